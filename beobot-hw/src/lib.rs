@@ -1,0 +1,2 @@
+//! beobot-hw (filled by its issue).
+#![deny(missing_docs)]

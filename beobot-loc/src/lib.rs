@@ -1,0 +1,2 @@
+//! beobot-loc (filled by its issue).
+#![deny(missing_docs)]

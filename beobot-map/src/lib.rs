@@ -1,0 +1,2 @@
+//! beobot-map (filled by its issue).
+#![deny(missing_docs)]

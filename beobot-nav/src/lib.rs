@@ -1,0 +1,2 @@
+//! beobot-nav (filled by its issue).
+#![deny(missing_docs)]

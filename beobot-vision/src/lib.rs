@@ -1,0 +1,2 @@
+//! beobot-vision (filled by its issue).
+#![deny(missing_docs)]

@@ -1,2 +1,5 @@
-//! beobot-map (filled by its issue).
+//! Maps for the Beobot 2.0 service robot: occupancy grids (with a MovingAI reader), the
+//! robot-centric local grid of dissertation 5.2.2, and the topological map of 5.2.1.
 #![deny(missing_docs)]
+
+pub mod topological;

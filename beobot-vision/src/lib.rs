@@ -1,2 +1,7 @@
-//! beobot-vision (filled by its issue).
+//! Robot vision for the Beobot 2.0 service robot: saliency, gist, SIFT keypoints, vanishing
+//! points, road lines and graph segmentation (dissertation chapters 3, 4 and 5).
 #![deny(missing_docs)]
+
+pub mod error;
+
+pub use error::VisionError;

@@ -1,0 +1,1 @@
+//! Topological map of dissertation 5.2.1 (being built).

@@ -20,7 +20,23 @@ struct Cli {
 enum Command {
     /// Run A* on a MovingAI map and its scenarios.
     Plan(cmd::plan::Args),
-    /// The default run: a planning demo on a bundled map.
+    /// Saliency map, salient points and regions of images.
+    Saliency(cmd::saliency::Args),
+    /// The 544-value gist vector of images.
+    Gist(cmd::gist::Args),
+    /// Road vanishing point, road lines and heading of images.
+    Road(cmd::road::Args),
+    /// Felzenszwalb-Huttenlocher graph segmentation of images.
+    Segment(cmd::segment::Args),
+    /// SIFT keypoints of images.
+    Keypoints(cmd::keypoints::Args),
+    /// Match SIFT keypoints between two images and fit a homography.
+    Match(cmd::match_::Args),
+    /// Decode a device capture (NMEA, Hokuyo SCIP, 3DM-GX2, PNI).
+    Decode(cmd::decode::Args),
+    /// The per-frame perception of chapter 5 on a frame sequence.
+    Pipeline(cmd::pipeline::Args),
+    /// The default run: perception, planning and decoding on bundled data, with a report.
     Demo(cmd::demo::Args),
 }
 
@@ -28,6 +44,14 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Plan(a) => cmd::plan::run(a),
+        Command::Saliency(a) => cmd::saliency::run(a),
+        Command::Gist(a) => cmd::gist::run(a),
+        Command::Road(a) => cmd::road::run(a),
+        Command::Segment(a) => cmd::segment::run(a),
+        Command::Keypoints(a) => cmd::keypoints::run(a),
+        Command::Match(a) => cmd::match_::run(a),
+        Command::Decode(a) => cmd::decode::run(a),
+        Command::Pipeline(a) => cmd::pipeline::run(a),
         Command::Demo(a) => cmd::demo::run(a),
     };
     match result {

@@ -1,0 +1,14 @@
+//! `beobot saliency` (being built by issue work; reports that it is not available yet).
+
+use std::process::ExitCode;
+
+use crate::common::CliError;
+
+/// Arguments of `beobot saliency`.
+#[derive(Debug, clap::Args)]
+pub(crate) struct Args {}
+
+/// Not available yet: says so instead of pretending.
+pub(crate) fn run(_args: Args) -> Result<ExitCode, CliError> {
+    Err(CliError::plain("`saliency` is not built yet"))
+}

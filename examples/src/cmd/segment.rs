@@ -1,0 +1,14 @@
+//! `beobot segment` (being built by issue work; reports that it is not available yet).
+
+use std::process::ExitCode;
+
+use crate::common::CliError;
+
+/// Arguments of `beobot segment`.
+#[derive(Debug, clap::Args)]
+pub(crate) struct Args {}
+
+/// Not available yet: says so instead of pretending.
+pub(crate) fn run(_args: Args) -> Result<ExitCode, CliError> {
+    Err(CliError::plain("`segment` is not built yet"))
+}

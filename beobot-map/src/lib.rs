@@ -2,4 +2,8 @@
 //! robot-centric local grid of dissertation 5.2.2, and the topological map of 5.2.1.
 #![deny(missing_docs)]
 
+pub mod blur;
+pub mod grid;
+pub mod local_grid;
+pub mod movingai;
 pub mod topological;

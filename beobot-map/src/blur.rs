@@ -1,0 +1,198 @@
+//! The blurred map B of dissertation eq. 5.8.
+//!
+//! `B(i,j) = max_{-n ≤ di,dj ≤ n} D(i+di, j+dj) · (1 − √(di²+dj²) / √((n+1)² + (n+1)²))`
+//! with `n = n_size = 4`: the centre weighs 1.0 and the farthest corners 0.2. Unknown cells
+//! ([`UNKNOWN`](crate::grid::UNKNOWN)) neither spread nor take part in the maximum, and are then
+//! given the conservative value 0.99 so a planner may still cross them when nothing else is
+//! left (5.2.2.2).
+
+use crate::grid::OccupancyGrid;
+
+/// Parameters of eq. 5.8.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct BlurParams {
+    /// Neighbourhood half-size `n_size` in cells (eq. 5.8: 4, "a full robot width").
+    pub n_size: usize,
+    /// Value given to unknown cells after blurring (5.2.2.2: 0.99).
+    pub unknown_value: f32,
+}
+
+impl Default for BlurParams {
+    fn default() -> Self {
+        Self {
+            n_size: 4,
+            unknown_value: 0.99,
+        }
+    }
+}
+
+/// The weight table of eq. 5.8, `(2n+1)²` values row-major, centre = 1.
+#[must_use]
+pub fn blur_weights(n_size: usize) -> Vec<f32> {
+    let n = n_size as i64;
+    let denom = (2.0 * ((n + 1) * (n + 1)) as f64).sqrt();
+    (-n..=n)
+        .flat_map(|di| (-n..=n).map(move |dj| (di, dj)))
+        .map(|(di, dj)| (1.0 - (((di * di + dj * dj) as f64).sqrt() / denom)) as f32)
+        .collect()
+}
+
+/// Eq. 5.8 on a discrete map `D` (values −1 unknown, 0..1 known). Same size and geometry.
+///
+/// Implemented as a scatter from the occupied cells (free cells contribute 0 to a maximum of
+/// non-negative values), which is exact and costs `O(occupied · (2n+1)²)` instead of
+/// `O(cells · (2n+1)²)`.
+///
+/// ```
+/// use beobot_map::blur::{blurred, BlurParams};
+/// use beobot_map::grid::OccupancyGrid;
+/// use nalgebra::Point2;
+/// // One occupied cell in the middle of a free 9x1 strip, n_size = 4.
+/// let mut cells = vec![0.0; 9];
+/// cells[4] = 1.0;
+/// let d = OccupancyGrid::from_cells(9, 1, 1.0, Point2::origin(), cells)?;
+/// let b = blurred(&d, &BlurParams::default());
+/// // Weight at distance k is 1 - k/sqrt(50).
+/// let w1 = 1.0 - 1.0 / 50f32.sqrt();
+/// assert!((b.get(3, 0).unwrap() - w1).abs() < 1e-6);
+/// assert_eq!(b.get(4, 0), Some(1.0));
+/// # Ok::<(), beobot_map::grid::GridError>(())
+/// ```
+#[must_use]
+pub fn blurred(discrete: &OccupancyGrid, params: &BlurParams) -> OccupancyGrid {
+    let (w, h) = (discrete.width(), discrete.height());
+    let n = params.n_size as i64;
+    let side = 2 * n + 1;
+    let weights = blur_weights(params.n_size);
+    let d = discrete.cells();
+    // Known cells start at their own value (centre weight 1); unknown ones take no part.
+    let mut b: Vec<f32> = d.iter().map(|&v| if v >= 0.0 { v } else { -1.0 }).collect();
+    for row in 0..h as i64 {
+        for col in 0..w as i64 {
+            let v = d[(row * w as i64 + col) as usize];
+            if v <= 0.0 {
+                continue;
+            }
+            let (r0, r1) = ((row - n).max(0), (row + n).min(h as i64 - 1));
+            let (c0, c1) = ((col - n).max(0), (col + n).min(w as i64 - 1));
+            for r in r0..=r1 {
+                let wrow = &weights[((r - row + n) * side) as usize..][..side as usize];
+                let brow = &mut b[(r * w as i64) as usize..][..w];
+                for c in c0..=c1 {
+                    let target = &mut brow[c as usize];
+                    if *target < 0.0 {
+                        continue;
+                    }
+                    let x = v * wrow[(c - col + n) as usize];
+                    if x > *target {
+                        *target = x;
+                    }
+                }
+            }
+        }
+    }
+    for x in &mut b {
+        if *x < 0.0 {
+            *x = params.unknown_value;
+        }
+    }
+    OccupancyGrid::from_cells(w, h, discrete.resolution(), discrete.origin(), b)
+        .expect("same geometry as a valid grid")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::{OCCUPIED, UNKNOWN};
+    use nalgebra::Point2;
+
+    /// Direct (gather) form of eq. 5.8, the reference for the scatter implementation.
+    pub(crate) fn blurred_reference(d: &OccupancyGrid, p: &BlurParams) -> Vec<f32> {
+        let (w, h) = (d.width() as i64, d.height() as i64);
+        let n = p.n_size as i64;
+        let denom = (2.0 * ((n + 1) * (n + 1)) as f64).sqrt();
+        let mut out = vec![0.0; (w * h) as usize];
+        for i in 0..h {
+            for j in 0..w {
+                let c = d.cells()[(i * w + j) as usize];
+                if c < 0.0 {
+                    out[(i * w + j) as usize] = p.unknown_value;
+                    continue;
+                }
+                let mut best = 0.0f32;
+                for di in -n..=n {
+                    for dj in -n..=n {
+                        let (a, b) = (i + di, j + dj);
+                        if a < 0 || b < 0 || a >= h || b >= w {
+                            continue;
+                        }
+                        let v = d.cells()[(a * w + b) as usize];
+                        if v < 0.0 {
+                            continue;
+                        }
+                        let wt = (1.0 - (((di * di + dj * dj) as f64).sqrt() / denom)) as f32;
+                        best = best.max(v * wt);
+                    }
+                }
+                out[(i * w + j) as usize] = best;
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn weights_match_the_dissertation() {
+        let w = blur_weights(4);
+        assert_eq!(w.len(), 81);
+        assert_eq!(w[40], 1.0);
+        assert!((w[0] - 0.2).abs() < 1e-6, "far corner weighs 0.2");
+    }
+
+    #[test]
+    fn unknown_cells_do_not_spread_and_become_099() {
+        let mut cells = vec![0.0; 25];
+        cells[12] = UNKNOWN;
+        cells[0] = OCCUPIED;
+        let d = OccupancyGrid::from_cells(5, 5, 0.15, Point2::origin(), cells).unwrap();
+        let b = blurred(&d, &BlurParams::default());
+        assert_eq!(b.get(2, 2), Some(0.99));
+        // (1,1) is one diagonal step from the obstacle: 1 - sqrt(2)/sqrt(50) = 0.8.
+        assert!((b.get(1, 1).unwrap() - 0.8).abs() < 1e-6);
+        assert_eq!(
+            b.cells(),
+            &blurred_reference(&d, &BlurParams::default())[..]
+        );
+    }
+}
+
+#[cfg(test)]
+mod proptests {
+    use super::tests::blurred_reference;
+    use super::*;
+    use nalgebra::Point2;
+    use proptest::prelude::*;
+
+    fn grid() -> impl Strategy<Value = OccupancyGrid> {
+        (1usize..24, 1usize..24).prop_flat_map(|(w, h)| {
+            proptest::collection::vec(
+                prop_oneof![Just(-1.0f32), Just(0.0f32), Just(1.0f32), 0.0f32..1.0],
+                w * h,
+            )
+            .prop_map(move |c| OccupancyGrid::from_cells(w, h, 0.15, Point2::origin(), c).unwrap())
+        })
+    }
+
+    proptest! {
+        #[test]
+        fn blurred_in_unit_range_and_never_below_discrete(d in grid(), n in 0usize..6) {
+            let p = BlurParams { n_size: n, ..BlurParams::default() };
+            let b = blurred(&d, &p);
+            for (&bv, &dv) in b.cells().iter().zip(d.cells()) {
+                prop_assert!((0.0..=1.0).contains(&bv));
+                prop_assert!(bv >= dv);
+            }
+            prop_assert_eq!(b.cells(), &blurred_reference(&d, &p)[..]);
+        }
+    }
+}

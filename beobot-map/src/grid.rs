@@ -1,0 +1,642 @@
+//! Occupancy grids of any size, with cell ↔ metre conversion and laser ray tracing
+//! (dissertation 5.2.2.2).
+//!
+//! Cell values follow the dissertation: [`UNKNOWN`] = −1, [`FREE`] = 0, [`OCCUPIED`] = 1, and
+//! anything in between is a partial occupancy (the blurred map B of eq. 5.8 lives in the same
+//! type).
+//!
+//! Coordinates: cell `(col, row)` covers the metric square
+//! `[origin.x + col·res, origin.x + (col+1)·res) × [origin.y + row·res, origin.y + (row+1)·res)`,
+//! so `x` grows with the column and `y` with the row. Continuous *cell coordinates* (used by the
+//! ray tracer) measure the same thing in cells: the centre of cell `(c, r)` is `(c + 0.5, r + 0.5)`.
+
+use nalgebra::{Isometry2, Point2};
+
+/// Value of a cell whose occupancy was never observed.
+pub const UNKNOWN: f32 = -1.0;
+/// Value of a cell observed free.
+pub const FREE: f32 = 0.0;
+/// Value of a cell observed occupied.
+pub const OCCUPIED: f32 = 1.0;
+
+/// Errors from building or querying grids.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum GridError {
+    /// Width or height is zero. Grids need at least one cell.
+    #[error("grid size {width}x{height} has no cells")]
+    ZeroSize {
+        /// Columns asked for.
+        width: usize,
+        /// Rows asked for.
+        height: usize,
+    },
+    /// The resolution is not a finite positive number of metres per cell.
+    #[error("resolution {0} m/cell is not finite and positive")]
+    BadResolution(f32),
+    /// The cell vector's length is not `width * height`.
+    #[error("expected {expected} cells, got {actual}")]
+    CellCount {
+        /// `width * height`.
+        expected: usize,
+        /// Length supplied.
+        actual: usize,
+    },
+    /// A scan's `ranges` and `angles` have different lengths.
+    #[error("scan has {ranges} ranges but {angles} angles")]
+    ScanLength {
+        /// Number of ranges.
+        ranges: usize,
+        /// Number of angles.
+        angles: usize,
+    },
+    /// A pose, origin or scan parameter is NaN or infinite.
+    #[error("non-finite {0}")]
+    NonFinite(&'static str),
+}
+
+/// One planar laser scan: beam `i` measured `ranges[i]` metres at `angles[i]` radians
+/// (counter-clockwise from the sensor's forward axis).
+///
+/// A range that is not finite or at/above `max_range` is a *no-return*: it marks free cells up
+/// to `no_return_distance` and no occupied end cell. A range below `min_range` is ignored.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct LaserScan {
+    /// Measured distances, metres.
+    pub ranges: Vec<f32>,
+    /// Beam directions in the sensor frame, radians.
+    pub angles: Vec<f32>,
+    /// Readings below this are ignored entirely, metres (the Beobot code ignores < 30 mm).
+    pub min_range: f32,
+    /// The sensor's maximum range, metres; a reading at or beyond it marks free cells only.
+    pub max_range: f32,
+    /// How far a no-return beam is traced as free, metres (the Beobot code treats invalid
+    /// readings as 10 m). [`LaserScan::evenly_spaced`] sets it to `max_range`.
+    pub no_return_distance: f32,
+}
+
+impl LaserScan {
+    /// A scan whose `n` beams are spread evenly from `first_angle` in steps of `step`
+    /// radians (the CARMEN and Hokuyo convention).
+    ///
+    /// ```
+    /// use beobot_map::grid::LaserScan;
+    /// let s = LaserScan::evenly_spaced(vec![1.0, 2.0, 3.0], -0.5, 0.5, 0.03, 30.0);
+    /// assert_eq!(s.angles, vec![-0.5, 0.0, 0.5]);
+    /// ```
+    #[must_use]
+    pub fn evenly_spaced(
+        ranges: Vec<f32>,
+        first_angle: f32,
+        step: f32,
+        min_range: f32,
+        max_range: f32,
+    ) -> Self {
+        let angles = (0..ranges.len())
+            .map(|i| first_angle + step * i as f32)
+            .collect();
+        Self {
+            ranges,
+            angles,
+            min_range,
+            max_range,
+            no_return_distance: max_range,
+        }
+    }
+
+    /// The same scan with another [`LaserScan::no_return_distance`].
+    #[must_use]
+    pub fn with_no_return_distance(mut self, metres: f32) -> Self {
+        self.no_return_distance = metres;
+        self
+    }
+
+    /// Checks lengths and finiteness of the limits.
+    ///
+    /// # Errors
+    /// [`GridError::ScanLength`] or [`GridError::NonFinite`].
+    pub fn validate(&self) -> Result<(), GridError> {
+        if self.ranges.len() != self.angles.len() {
+            return Err(GridError::ScanLength {
+                ranges: self.ranges.len(),
+                angles: self.angles.len(),
+            });
+        }
+        if !self.max_range.is_finite()
+            || !self.min_range.is_finite()
+            || !self.no_return_distance.is_finite()
+        {
+            return Err(GridError::NonFinite("scan range limit"));
+        }
+        Ok(())
+    }
+
+    /// The end points of the beams that returned (valid ranges), in the sensor frame, metres.
+    #[must_use]
+    pub fn points(&self) -> Vec<Point2<f32>> {
+        self.ranges
+            .iter()
+            .zip(&self.angles)
+            .filter(|(r, a)| self.is_return(**r) && a.is_finite())
+            .map(|(r, a)| Point2::new(r * a.cos(), r * a.sin()))
+            .collect()
+    }
+
+    /// Whether a range is a real obstacle return.
+    #[must_use]
+    pub fn is_return(&self, range: f32) -> bool {
+        range.is_finite() && range >= self.min_range && range < self.max_range
+    }
+}
+
+/// A rectangular occupancy grid, row-major, values as in the module docs.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct OccupancyGrid {
+    width: usize,
+    height: usize,
+    resolution: f32,
+    origin: Point2<f32>,
+    cells: Vec<f32>,
+}
+
+impl OccupancyGrid {
+    /// A grid of `width × height` cells of `resolution` metres, all [`UNKNOWN`], whose cell
+    /// `(0, 0)` starts at `origin` (metres).
+    ///
+    /// # Errors
+    /// [`GridError::ZeroSize`], [`GridError::BadResolution`], [`GridError::NonFinite`].
+    ///
+    /// ```
+    /// use beobot_map::grid::{OccupancyGrid, UNKNOWN};
+    /// use nalgebra::Point2;
+    /// let g = OccupancyGrid::new(4, 3, 0.5, Point2::origin())?;
+    /// assert_eq!((g.width(), g.height()), (4, 3));
+    /// assert_eq!(g.get(3, 2), Some(UNKNOWN));
+    /// assert_eq!(g.get(4, 0), None);
+    /// # Ok::<(), beobot_map::grid::GridError>(())
+    /// ```
+    pub fn new(
+        width: usize,
+        height: usize,
+        resolution: f32,
+        origin: Point2<f32>,
+    ) -> Result<Self, GridError> {
+        Self::from_cells(
+            width,
+            height,
+            resolution,
+            origin,
+            vec![UNKNOWN; width * height],
+        )
+    }
+
+    /// A grid from row-major cell values.
+    ///
+    /// # Errors
+    /// As [`OccupancyGrid::new`], plus [`GridError::CellCount`].
+    pub fn from_cells(
+        width: usize,
+        height: usize,
+        resolution: f32,
+        origin: Point2<f32>,
+        cells: Vec<f32>,
+    ) -> Result<Self, GridError> {
+        if width == 0 || height == 0 {
+            return Err(GridError::ZeroSize { width, height });
+        }
+        if !(resolution.is_finite() && resolution > 0.0) {
+            return Err(GridError::BadResolution(resolution));
+        }
+        if !(origin.x.is_finite() && origin.y.is_finite()) {
+            return Err(GridError::NonFinite("origin"));
+        }
+        if cells.len() != width * height {
+            return Err(GridError::CellCount {
+                expected: width * height,
+                actual: cells.len(),
+            });
+        }
+        Ok(Self {
+            width,
+            height,
+            resolution,
+            origin,
+            cells,
+        })
+    }
+
+    /// Number of columns.
+    #[must_use]
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Number of rows.
+    #[must_use]
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// Metres per cell side.
+    #[must_use]
+    pub fn resolution(&self) -> f32 {
+        self.resolution
+    }
+
+    /// Metric position of the outer corner of cell `(0, 0)`.
+    #[must_use]
+    pub fn origin(&self) -> Point2<f32> {
+        self.origin
+    }
+
+    /// Row-major cell values.
+    #[must_use]
+    pub fn cells(&self) -> &[f32] {
+        &self.cells
+    }
+
+    /// Mutable row-major cell values.
+    pub fn cells_mut(&mut self) -> &mut [f32] {
+        &mut self.cells
+    }
+
+    /// Value at `(col, row)`, `None` outside the grid.
+    #[must_use]
+    pub fn get(&self, col: usize, row: usize) -> Option<f32> {
+        (col < self.width && row < self.height).then(|| self.cells[row * self.width + col])
+    }
+
+    /// Sets `(col, row)`; returns `false` (and changes nothing) outside the grid.
+    pub fn set(&mut self, col: usize, row: usize, value: f32) -> bool {
+        if col < self.width && row < self.height {
+            self.cells[row * self.width + col] = value;
+            true
+        } else {
+            false
+        }
+    }
+
+    pub(crate) fn cells_mut_vec(&mut self) -> &mut Vec<f32> {
+        &mut self.cells
+    }
+
+    /// Sets every cell to `value`.
+    pub fn fill(&mut self, value: f32) {
+        self.cells.fill(value);
+    }
+
+    /// The cell containing a metric point, `None` outside the grid.
+    ///
+    /// ```
+    /// use beobot_map::grid::OccupancyGrid;
+    /// use nalgebra::Point2;
+    /// let g = OccupancyGrid::new(10, 10, 0.5, Point2::new(-1.0, -1.0))?;
+    /// assert_eq!(g.cell_of(Point2::new(0.0, 0.0)), Some((2, 2)));
+    /// assert_eq!(g.cell_of(Point2::new(-1.1, 0.0)), None);
+    /// # Ok::<(), beobot_map::grid::GridError>(())
+    /// ```
+    #[must_use]
+    pub fn cell_of(&self, p: Point2<f32>) -> Option<(usize, usize)> {
+        let c = self.to_cell_coords(p);
+        let (col, row) = (c.x.floor(), c.y.floor());
+        (col >= 0.0 && row >= 0.0 && (col as usize) < self.width && (row as usize) < self.height)
+            .then_some((col as usize, row as usize))
+    }
+
+    /// Metric centre of cell `(col, row)` (any indices, also outside the grid).
+    #[must_use]
+    pub fn cell_center(&self, col: i64, row: i64) -> Point2<f32> {
+        Point2::new(
+            self.origin.x + (col as f32 + 0.5) * self.resolution,
+            self.origin.y + (row as f32 + 0.5) * self.resolution,
+        )
+    }
+
+    /// Metric point → continuous cell coordinates.
+    #[must_use]
+    pub fn to_cell_coords(&self, p: Point2<f32>) -> Point2<f32> {
+        Point2::new(
+            (p.x - self.origin.x) / self.resolution,
+            (p.y - self.origin.y) / self.resolution,
+        )
+    }
+
+    /// Integrates one scan taken by a sensor at `sensor_pose` (sensor frame → grid frame,
+    /// metres): every cell a beam crosses becomes [`FREE`], the cell a returning beam ends in
+    /// becomes [`OCCUPIED`] (dissertation 5.2.2.2: "an observed 1.0 or 0.0 overwrites").
+    /// A no-return beam clears cells up to `max_range`. Beams leaving the grid are clipped.
+    ///
+    /// # Errors
+    /// [`GridError::ScanLength`] or [`GridError::NonFinite`] (non-finite pose).
+    ///
+    /// ```
+    /// use beobot_map::grid::{LaserScan, OccupancyGrid, FREE, OCCUPIED, UNKNOWN};
+    /// use nalgebra::{Isometry2, Point2};
+    /// let mut g = OccupancyGrid::new(10, 1, 1.0, Point2::origin())?;
+    /// let scan = LaserScan::evenly_spaced(vec![5.2], 0.0, 0.0, 0.0, 30.0);
+    /// g.integrate_scan(&scan, &Isometry2::translation(0.5, 0.5))?;
+    /// assert_eq!(&g.cells()[..7], &[FREE, FREE, FREE, FREE, FREE, OCCUPIED, UNKNOWN]);
+    /// # Ok::<(), beobot_map::grid::GridError>(())
+    /// ```
+    pub fn integrate_scan(
+        &mut self,
+        scan: &LaserScan,
+        sensor_pose: &Isometry2<f32>,
+    ) -> Result<(), GridError> {
+        let mut cells = std::mem::take(&mut self.cells);
+        let r = self.visit_scan(scan, sensor_pose, |i, v| cells[i] = v);
+        self.cells = cells;
+        r
+    }
+
+    /// Ray-traces a scan like [`OccupancyGrid::integrate_scan`] but, instead of writing, calls
+    /// `visit(cell_index, observed)` (row-major index; `observed` is [`FREE`] or
+    /// [`OCCUPIED`]) for every cell each beam observes, so callers can merge observations their
+    /// own way (hit counting, log-odds). The grid is not changed.
+    ///
+    /// # Errors
+    /// As [`OccupancyGrid::integrate_scan`].
+    pub fn visit_scan(
+        &self,
+        scan: &LaserScan,
+        sensor_pose: &Isometry2<f32>,
+        mut visit: impl FnMut(usize, f32),
+    ) -> Result<(), GridError> {
+        scan.validate()?;
+        let t = sensor_pose.translation.vector;
+        if !(t.x.is_finite() && t.y.is_finite() && sensor_pose.rotation.angle().is_finite()) {
+            return Err(GridError::NonFinite("sensor pose"));
+        }
+        let from = self.to_cell_coords(Point2::new(t.x, t.y));
+        for_each_beam(scan, sensor_pose, |end, hit| {
+            trace_ray(
+                self.width,
+                self.height,
+                from,
+                self.to_cell_coords(end),
+                hit,
+                &mut visit,
+            );
+        });
+        Ok(())
+    }
+}
+
+/// Calls `f(end_point, hit)` for every usable beam of a scan, the end point transformed by
+/// `sensor_pose`: returns at their range, no-returns at `no_return_distance`.
+pub(crate) fn for_each_beam(
+    scan: &LaserScan,
+    sensor_pose: &Isometry2<f32>,
+    mut f: impl FnMut(Point2<f32>, bool),
+) {
+    for (&range, &angle) in scan.ranges.iter().zip(&scan.angles) {
+        if !angle.is_finite() || (range.is_finite() && range < scan.min_range) {
+            continue;
+        }
+        let hit = scan.is_return(range);
+        let length = if hit { range } else { scan.no_return_distance };
+        f(
+            sensor_pose * Point2::new(length * angle.cos(), length * angle.sin()),
+            hit,
+        );
+    }
+}
+
+/// Walks the cells a segment crosses in continuous cell coordinates (Amanatides–Woo), calling
+/// `visit(index, FREE)` for each crossed cell inside the grid and, if `hit` and the end lies in
+/// the grid, `visit(index, OCCUPIED)` for the end cell (row-major indices). The segment is first clipped to the grid
+/// (Liang–Barsky), so the walk is bounded by the grid size whatever the coordinates.
+pub(crate) fn trace_ray(
+    width: usize,
+    height: usize,
+    from: Point2<f32>,
+    to: Point2<f32>,
+    hit: bool,
+    visit: &mut impl FnMut(usize, f32),
+) {
+    if !(from.x.is_finite() && from.y.is_finite() && to.x.is_finite() && to.y.is_finite()) {
+        return;
+    }
+    let (w, h) = (width as i64, height as i64);
+    let (dx, dy) = (to.x - from.x, to.y - from.y);
+    // Liang–Barsky clip of from + t·d, t in [0, 1], against [0, w] × [0, h].
+    let (mut t0, mut t1) = (0.0f32, 1.0f32);
+    for (p, q) in [
+        (-dx, from.x),
+        (dx, width as f32 - from.x),
+        (-dy, from.y),
+        (dy, height as f32 - from.y),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return;
+            }
+        } else {
+            let r = q / p;
+            if p < 0.0 {
+                t0 = t0.max(r);
+            } else {
+                t1 = t1.min(r);
+            }
+        }
+    }
+    if t0 > t1 {
+        return;
+    }
+    let clamp_cell = |v: f32, n: i64| (v.floor() as i64).clamp(0, n - 1);
+    let (sx, sy) = (from.x + t0 * dx, from.y + t0 * dy);
+    let (mut cx, mut cy) = (clamp_cell(sx, w), clamp_cell(sy, h));
+    let end_inside = t1 >= 1.0 && to.x < width as f32 && to.y < height as f32;
+    let (ex, ey) = (
+        clamp_cell(from.x + t1 * dx, w),
+        clamp_cell(from.y + t1 * dy, h),
+    );
+    let step_x: i64 = if dx > 0.0 { 1 } else { -1 };
+    let step_y: i64 = if dy > 0.0 { 1 } else { -1 };
+    // Parametric distance to the next vertical / horizontal cell boundary, and per cell.
+    let boundary = |c: i64, s: i64, p: f32, d: f32| -> (f32, f32) {
+        if d == 0.0 {
+            return (f32::INFINITY, f32::INFINITY);
+        }
+        let b = if s > 0 { (c + 1) as f32 } else { c as f32 };
+        ((b - p) / d, 1.0 / d.abs())
+    };
+    let (mut t_max_x, t_delta_x) = boundary(cx, step_x, from.x, dx);
+    let (mut t_max_y, t_delta_y) = boundary(cy, step_y, from.y, dy);
+    let steps = (ex - cx).abs() + (ey - cy).abs();
+    for i in 0..=steps {
+        let last = i == steps;
+        let value = if last && hit && end_inside {
+            OCCUPIED
+        } else {
+            FREE
+        };
+        visit((cy * w + cx) as usize, value);
+        if last {
+            break;
+        }
+        // Never step past the end column/row: float error at corners must not overshoot.
+        if cy == ey || (cx != ex && t_max_x < t_max_y) {
+            cx += step_x;
+            t_max_x += t_delta_x;
+        } else {
+            cy += step_y;
+            t_max_y += t_delta_y;
+        }
+        if cx < 0 || cy < 0 || cx >= w || cy >= h {
+            break;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rejects_bad_sizes() {
+        assert_eq!(
+            OccupancyGrid::new(0, 3, 1.0, Point2::origin()),
+            Err(GridError::ZeroSize {
+                width: 0,
+                height: 3
+            })
+        );
+        assert_eq!(
+            OccupancyGrid::new(2, 2, 0.0, Point2::origin()),
+            Err(GridError::BadResolution(0.0))
+        );
+        assert!(matches!(
+            OccupancyGrid::new(2, 2, f32::NAN, Point2::origin()),
+            Err(GridError::BadResolution(_))
+        ));
+        assert!(matches!(
+            OccupancyGrid::from_cells(2, 2, 1.0, Point2::origin(), vec![0.0; 3]),
+            Err(GridError::CellCount {
+                expected: 4,
+                actual: 3
+            })
+        ));
+    }
+
+    #[test]
+    fn cell_metre_round_trip() {
+        let g = OccupancyGrid::new(8, 6, 0.25, Point2::new(1.0, 2.0)).unwrap();
+        for row in 0..6 {
+            for col in 0..8 {
+                let c = g.cell_center(col, row);
+                assert_eq!(g.cell_of(c), Some((col as usize, row as usize)));
+            }
+        }
+        assert_eq!(g.cell_center(0, 0), Point2::new(1.125, 2.125));
+    }
+
+    #[test]
+    fn diagonal_ray_marks_hand_worked_cells() {
+        // From the centre of (0,0) to the centre of (3,3): a perfect diagonal passes through
+        // corners; with ties broken toward y the walk is (0,0) (0,1) (1,1) (1,2) (2,2) (2,3) (3,3).
+        let mut g = OccupancyGrid::new(5, 5, 1.0, Point2::origin()).unwrap();
+        let mut cells = g.cells.clone();
+        trace_ray(
+            5,
+            5,
+            Point2::new(0.5, 0.5),
+            Point2::new(3.5, 3.5),
+            true,
+            &mut |i, v| cells[i] = v,
+        );
+        g.cells = cells;
+        let marked: Vec<(usize, usize, f32)> = (0..5)
+            .flat_map(|r| (0..5).map(move |c| (c, r)))
+            .filter_map(|(c, r)| {
+                let v = g.get(c, r).unwrap();
+                (v != UNKNOWN).then_some((c, r, v))
+            })
+            .collect();
+        assert_eq!(
+            marked,
+            vec![
+                (0, 0, FREE),
+                (0, 1, FREE),
+                (1, 1, FREE),
+                (1, 2, FREE),
+                (2, 2, FREE),
+                (2, 3, FREE),
+                (3, 3, OCCUPIED)
+            ]
+        );
+    }
+
+    #[test]
+    fn ray_from_outside_enters_and_no_return_marks_only_free() {
+        let mut g = OccupancyGrid::new(4, 1, 1.0, Point2::origin()).unwrap();
+        // Sensor 2 m left of the grid looking right, no return (max range 4.5 m: ends at 2.5).
+        let scan = LaserScan::evenly_spaced(vec![f32::INFINITY], 0.0, 0.0, 0.0, 4.5);
+        g.integrate_scan(&scan, &Isometry2::translation(-2.0, 0.5))
+            .unwrap();
+        assert_eq!(g.cells(), &[FREE, FREE, FREE, UNKNOWN]);
+    }
+
+    #[test]
+    fn short_readings_are_ignored_and_nan_pose_is_an_error() {
+        let mut g = OccupancyGrid::new(4, 1, 1.0, Point2::origin()).unwrap();
+        let scan = LaserScan::evenly_spaced(vec![0.01], 0.0, 0.0, 0.03, 5.0);
+        g.integrate_scan(&scan, &Isometry2::translation(0.5, 0.5))
+            .unwrap();
+        assert!(g.cells().iter().all(|&v| v == UNKNOWN));
+        assert_eq!(
+            g.integrate_scan(&scan, &Isometry2::translation(f32::NAN, 0.5)),
+            Err(GridError::NonFinite("sensor pose"))
+        );
+        let bad = LaserScan {
+            ranges: vec![1.0],
+            angles: vec![],
+            min_range: 0.0,
+            max_range: 1.0,
+            no_return_distance: 1.0,
+        };
+        assert!(matches!(
+            g.integrate_scan(&bad, &Isometry2::identity()),
+            Err(GridError::ScanLength { .. })
+        ));
+    }
+}
+
+#[cfg(test)]
+mod proptests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn ray_marks_end_cell_and_never_panics(
+            w in 1usize..20, h in 1usize..20,
+            fx in -30.0f32..30.0, fy in -30.0f32..30.0,
+            tx in -30.0f32..30.0, ty in -30.0f32..30.0,
+        ) {
+            let mut cells = vec![UNKNOWN; w * h];
+            trace_ray(w, h, Point2::new(fx, fy), Point2::new(tx, ty), true, &mut |i, v| cells[i] = v);
+            let (ex, ey) = (tx.floor() as i64, ty.floor() as i64);
+            let end_inside = ex >= 0 && ey >= 0 && (ex as usize) < w && (ey as usize) < h;
+            let occupied = cells.iter().filter(|&&v| v == OCCUPIED).count();
+            prop_assert_eq!(occupied, usize::from(end_inside));
+            if end_inside {
+                prop_assert_eq!(cells[ey as usize * w + ex as usize], OCCUPIED);
+            }
+        }
+
+        #[test]
+        fn scan_integration_never_panics(
+            ranges in proptest::collection::vec(prop_oneof![Just(f32::NAN), Just(f32::INFINITY), -1.0f32..40.0], 0..50),
+            x in -5.0f32..15.0, y in -5.0f32..15.0, th in -7.0f32..7.0,
+        ) {
+            let mut g = OccupancyGrid::new(12, 9, 0.5, Point2::origin()).unwrap();
+            let n = ranges.len();
+            let scan = LaserScan::evenly_spaced(ranges, -1.5, 3.0 / n.max(1) as f32, 0.03, 30.0);
+            g.integrate_scan(&scan, &Isometry2::new(nalgebra::Vector2::new(x, y), th)).unwrap();
+            prop_assert!(g.cells().iter().all(|&v| v == UNKNOWN || v == FREE || v == OCCUPIED));
+        }
+    }
+}

@@ -8,9 +8,6 @@
 //! is admissible because entry costs are never negative (negative values are treated as 0 and
 //! NaN as blocked), so returned paths are optimal.
 
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
-
 use beobot_map::grid::{OCCUPIED, OccupancyGrid};
 use beobot_map::movingai::MovingAiMap;
 
@@ -30,6 +27,9 @@ pub trait CostGrid {
     fn can_step(&self, _from: (usize, usize), _to: (usize, usize)) -> bool {
         true
     }
+    /// Set when [`CostGrid::entry_cost`] is a plain lookup: A* then calls it again instead of
+    /// caching its value per search (the cache only pays for computed costs such as eq. 5.9).
+    const CHEAP_ENTRY_COST: bool = false;
 }
 
 /// A* options.
@@ -83,44 +83,96 @@ pub enum AstarError {
     },
 }
 
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Open {
-    f: f64,
+/// Resolution of the open-list ordering, in cost units. Keys are `f` quantised to this, so
+/// that paths whose costs differ only by rounding (√2 sums in different orders) tie exactly;
+/// returned costs stay exact and optimal to within one quantum.
+const F_QUANTUM: f64 = 1.0 / (1u64 << 24) as f64;
+
+#[inline]
+fn quantise(x: f64) -> u64 {
+    (x / F_QUANTUM).round() as u64
+}
+
+/// Monotone priority queue (radix heap, Ahuja et al. 1990) keyed by quantised `f`. A* with a
+/// consistent heuristic and non-negative costs pops non-decreasing `f`, which is all a radix
+/// heap needs; pushes are O(1) and pops amortised O(log C), several times cheaper than a binary
+/// heap here. Equal keys pop last-in first-out, which favours the deeper node as the usual
+/// larger-`g` tie-break does.
+#[derive(Debug, Clone)]
+struct RadixHeap {
+    buckets: Vec<Vec<(u64, u32)>>,
+    last: u64,
+}
+
+impl Default for RadixHeap {
+    fn default() -> Self {
+        Self {
+            buckets: vec![Vec::new(); 65],
+            last: 0,
+        }
+    }
+}
+
+impl RadixHeap {
+    fn clear(&mut self) {
+        for b in &mut self.buckets {
+            b.clear();
+        }
+        self.last = 0;
+    }
+
+    #[inline]
+    fn bucket(&self, key: u64) -> usize {
+        (64 - (key ^ self.last).leading_zeros()) as usize
+    }
+
+    #[inline]
+    fn push(&mut self, key: u64, idx: u32) {
+        // Rounding can put a successor's key one quantum below the current minimum.
+        let key = key.max(self.last);
+        let b = self.bucket(key);
+        self.buckets[b].push((key, idx));
+    }
+
+    fn pop(&mut self) -> Option<u32> {
+        if self.buckets[0].is_empty() {
+            let i = self.buckets.iter().position(|b| !b.is_empty())?;
+            let items = std::mem::take(&mut self.buckets[i]);
+            self.last = items.iter().map(|&(k, _)| k).min().unwrap_or(self.last);
+            for &(k, v) in &items {
+                let b = self.bucket(k);
+                self.buckets[b].push((k, v));
+            }
+            // Keep the allocation of the emptied bucket.
+            let mut items = items;
+            items.clear();
+            if self.buckets[i].is_empty() {
+                self.buckets[i] = items;
+            }
+        }
+        self.buckets[0].pop().map(|(_, v)| v)
+    }
+}
+
+/// Per-cell search state, kept together so one cache line serves a cell's whole visit.
+#[derive(Debug, Clone, Copy, Default)]
+struct Cell {
     g: f64,
-    idx: u32,
-}
-
-impl Eq for Open {}
-
-impl Ord for Open {
-    fn cmp(&self, other: &Self) -> Ordering {
-        // Min-heap on f; among equal f prefer the larger g (deeper node, fewer re-expansions).
-        other
-            .f
-            .total_cmp(&self.f)
-            .then_with(|| self.g.total_cmp(&other.g))
-    }
-}
-
-impl PartialOrd for Open {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
+    /// Cached entry cost (valid when `cost_stamp == stamp`); infinity = blocked.
+    cost: f64,
+    parent: u32,
+    /// `stamp` = opened in this search, `stamp + 1` = closed.
+    mark: u32,
+    cost_stamp: u32,
 }
 
 /// Reusable A* buffers: keep one per thread and call [`AstarSearch::find`] repeatedly to avoid
 /// reallocating per query (the MovingAI benchmark runs thousands of queries per map).
 #[derive(Debug, Default, Clone)]
 pub struct AstarSearch {
-    g: Vec<f64>,
-    parent: Vec<u32>,
-    /// Per cell: `stamp` = seen in this search, `stamp + 1` = closed.
-    mark: Vec<u32>,
-    /// Cached entry cost per cell (valid where `cost_stamp == stamp`); infinity = blocked.
-    cost: Vec<f64>,
-    cost_stamp: Vec<u32>,
+    cells: Vec<Cell>,
     stamp: u32,
-    heap: BinaryHeap<Open>,
+    heap: RadixHeap,
 }
 
 impl AstarSearch {
@@ -131,17 +183,12 @@ impl AstarSearch {
     }
 
     fn reset(&mut self, n: usize) {
-        if self.g.len() != n {
-            self.g = vec![0.0; n];
-            self.parent = vec![u32::MAX; n];
-            self.mark = vec![0; n];
-            self.cost = vec![0.0; n];
-            self.cost_stamp = vec![0; n];
+        if self.cells.len() != n {
+            self.cells = vec![Cell::default(); n];
             self.stamp = 0;
         }
         if self.stamp >= u32::MAX - 3 {
-            self.mark.fill(0);
-            self.cost_stamp.fill(0);
+            self.cells.fill(Cell::default());
             self.stamp = 0;
         }
         self.stamp += 2;
@@ -149,17 +196,26 @@ impl AstarSearch {
     }
 
     #[inline]
-    fn cost_of<G: CostGrid>(&mut self, grid: &G, idx: usize, w: usize) -> f64 {
-        if self.cost_stamp[idx] == self.stamp {
-            return self.cost[idx];
+    fn cost_of<G: CostGrid>(&mut self, grid: &G, idx: usize, col: usize, row: usize) -> f64 {
+        if G::CHEAP_ENTRY_COST {
+            return match grid.entry_cost(col, row) {
+                Some(c) if c >= 0.0 => c,
+                Some(c) if c.is_nan() => f64::INFINITY,
+                Some(_) => 0.0,
+                None => f64::INFINITY,
+            };
         }
-        let c = match grid.entry_cost(idx % w, idx / w) {
+        let cell = &mut self.cells[idx];
+        if cell.cost_stamp == self.stamp {
+            return cell.cost;
+        }
+        let c = match grid.entry_cost(col, row) {
             Some(c) if c.is_nan() => f64::INFINITY,
             Some(c) => c.max(0.0),
             None => f64::INFINITY,
         };
-        self.cost[idx] = c;
-        self.cost_stamp[idx] = self.stamp;
+        cell.cost = c;
+        cell.cost_stamp = self.stamp;
         c
     }
 
@@ -202,75 +258,90 @@ impl AstarSearch {
         self.reset(w * h);
         let s = start.1 * w + start.0;
         let t = goal.1 * w + goal.0;
-        if s != t && self.cost_of(grid, t, w).is_infinite() {
+        if s != t && self.cost_of(grid, t, goal.0, goal.1).is_infinite() {
             return Err(AstarError::GoalBlocked(goal.0, goal.1));
         }
-        let heuristic = |idx: usize| -> f64 {
-            let dx = (idx % w).abs_diff(goal.0) as f64;
-            let dy = (idx / w).abs_diff(goal.1) as f64;
+        let heuristic = |col: usize, row: usize| -> f64 {
+            let dx = col.abs_diff(goal.0) as f64;
+            let dy = row.abs_diff(goal.1) as f64;
             dx.max(dy) + (SQRT_2 - 1.0) * dx.min(dy)
         };
         let stamp = self.stamp;
-        self.g[s] = 0.0;
-        self.parent[s] = u32::MAX;
-        self.mark[s] = stamp;
-        self.heap.push(Open {
-            f: heuristic(s),
-            g: 0.0,
-            idx: s as u32,
-        });
+        self.cells[s].g = 0.0;
+        self.cells[s].parent = u32::MAX;
+        self.cells[s].mark = stamp;
+        self.heap
+            .push(quantise(heuristic(start.0, start.1)), s as u32);
         let mut expanded = 0;
-        while let Some(Open { g, idx, .. }) = self.heap.pop() {
+        while let Some(idx) = self.heap.pop() {
             let cur = idx as usize;
-            if self.mark[cur] == stamp + 1 || g > self.g[cur] {
-                continue; // stale heap entry
+            if self.cells[cur].mark == stamp + 1 {
+                continue; // stale heap entry of a closed cell
             }
-            self.mark[cur] = stamp + 1;
+            self.cells[cur].mark = stamp + 1;
+            let g = self.cells[cur].g;
             expanded += 1;
             if cur == t {
                 return Ok(self.reconstruct(s, t, w, expanded));
             }
             let (cx, cy) = (cur % w, cur / w);
             // Orthogonal neighbours first: their enterability decides the diagonals.
-            let mut open_dir = [false; 4]; // left, right, up, down
-            let orth = [(-1i64, 0i64), (1, 0), (0, -1), (0, 1)];
-            for (k, (dx, dy)) in orth.into_iter().enumerate() {
-                let (nx, ny) = (cx as i64 + dx, cy as i64 + dy);
-                if nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 {
+            // Order: left, right, up, down.
+            let mut open_dir = [false; 4];
+            let orth = [
+                (cx > 0, cx.wrapping_sub(1), cy),
+                (cx + 1 < w, cx + 1, cy),
+                (cy > 0, cx, cy.wrapping_sub(1)),
+                (cy + 1 < h, cx, cy + 1),
+            ];
+            for (k, (inside, nx, ny)) in orth.into_iter().enumerate() {
+                if !inside {
                     continue;
                 }
-                let n = ny as usize * w + nx as usize;
-                let c = self.cost_of(grid, n, w);
-                if c.is_infinite() {
+                let n = ny * w + nx;
+                let c = self.cost_of(grid, n, nx, ny);
+                if c.is_infinite() || !grid.can_step((cx, cy), (nx, ny)) {
                     continue;
                 }
                 open_dir[k] = true;
-                if grid.can_step((cx, cy), (nx as usize, ny as usize)) {
-                    self.relax(cur, n, g + 1.0 + c, heuristic(n));
-                } else {
-                    open_dir[k] = false;
-                }
+                self.relax(cur, n, g + 1.0 + c, heuristic(nx, ny));
             }
             let diag = [
-                (-1i64, -1i64, 0usize, 2usize),
-                (1, -1, 1, 2),
-                (-1, 1, 0, 3),
-                (1, 1, 1, 3),
+                (
+                    open_dir[0] && open_dir[2],
+                    cx > 0 && cy > 0,
+                    cx.wrapping_sub(1),
+                    cy.wrapping_sub(1),
+                ),
+                (
+                    open_dir[1] && open_dir[2],
+                    cx + 1 < w && cy > 0,
+                    cx + 1,
+                    cy.wrapping_sub(1),
+                ),
+                (
+                    open_dir[0] && open_dir[3],
+                    cx > 0 && cy + 1 < h,
+                    cx.wrapping_sub(1),
+                    cy + 1,
+                ),
+                (
+                    open_dir[1] && open_dir[3],
+                    cx + 1 < w && cy + 1 < h,
+                    cx + 1,
+                    cy + 1,
+                ),
             ];
-            for (dx, dy, hx, vy) in diag {
-                let (nx, ny) = (cx as i64 + dx, cy as i64 + dy);
-                if nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 {
+            for (corners_open, inside, nx, ny) in diag {
+                if !inside || !(params.corner_cutting || corners_open) {
                     continue;
                 }
-                if !(params.corner_cutting || (open_dir[hx] && open_dir[vy])) {
+                let n = ny * w + nx;
+                let c = self.cost_of(grid, n, nx, ny);
+                if c.is_infinite() || !grid.can_step((cx, cy), (nx, ny)) {
                     continue;
                 }
-                let n = ny as usize * w + nx as usize;
-                let c = self.cost_of(grid, n, w);
-                if c.is_infinite() || !grid.can_step((cx, cy), (nx as usize, ny as usize)) {
-                    continue;
-                }
-                self.relax(cur, n, g + SQRT_2 + c, heuristic(n));
+                self.relax(cur, n, g + SQRT_2 + c, heuristic(nx, ny));
             }
         }
         Err(AstarError::Unreachable { expanded })
@@ -279,31 +350,27 @@ impl AstarSearch {
     #[inline]
     fn relax(&mut self, from: usize, to: usize, g: f64, h: f64) {
         let stamp = self.stamp;
-        let seen = self.mark[to] >= stamp;
-        if self.mark[to] == stamp + 1 || (seen && g >= self.g[to]) {
+        let cell = &mut self.cells[to];
+        if cell.mark == stamp + 1 || (cell.mark == stamp && g >= cell.g) {
             return;
         }
-        self.mark[to] = stamp;
-        self.g[to] = g;
-        self.parent[to] = from as u32;
-        self.heap.push(Open {
-            f: g + h,
-            g,
-            idx: to as u32,
-        });
+        cell.mark = stamp;
+        cell.g = g;
+        cell.parent = from as u32;
+        self.heap.push(quantise(g + h), to as u32);
     }
 
     fn reconstruct(&self, s: usize, t: usize, w: usize, expanded: usize) -> GridPath {
         let mut cells = vec![(t % w, t / w)];
         let mut cur = t;
         while cur != s {
-            cur = self.parent[cur] as usize;
+            cur = self.cells[cur].parent as usize;
             cells.push((cur % w, cur / w));
         }
         cells.reverse();
         GridPath {
             cells,
-            cost: self.g[t],
+            cost: self.cells[t].g,
             expanded,
         }
     }
@@ -323,6 +390,7 @@ pub fn astar<G: CostGrid>(
 }
 
 impl CostGrid for MovingAiMap {
+    const CHEAP_ENTRY_COST: bool = true;
     fn width(&self) -> usize {
         self.width
     }
@@ -343,6 +411,7 @@ impl CostGrid for MovingAiMap {
 /// An occupancy grid searched with fully occupied cells blocked and every other cell
 /// (unknown included) free of extra cost.
 impl CostGrid for OccupancyGrid {
+    const CHEAP_ENTRY_COST: bool = true;
     fn width(&self) -> usize {
         OccupancyGrid::width(self)
     }
@@ -367,6 +436,7 @@ pub struct CostMap {
 }
 
 impl CostGrid for CostMap {
+    const CHEAP_ENTRY_COST: bool = true;
     fn width(&self) -> usize {
         self.width
     }

@@ -194,7 +194,8 @@ proptest! {
         match astar(&g, s, t, &params) {
             Ok(p) => {
                 let r = reference.expect("A* found a path Dijkstra did not");
-                prop_assert!((p.cost - r).abs() < 1e-9, "A* {} vs Dijkstra {}", p.cost, r);
+                // The open list orders by f quantised to 2^-24; costs agree far below that.
+                prop_assert!((p.cost - r).abs() < 1e-6, "A* {} vs Dijkstra {}", p.cost, r);
                 let (dx, dy) = (s.0.abs_diff(t.0) as f64, s.1.abs_diff(t.1) as f64);
                 let octile = dx.max(dy) + (SQRT_2 - 1.0) * dx.min(dy);
                 prop_assert!(p.cost >= octile - 1e-9);

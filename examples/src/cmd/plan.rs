@@ -1,14 +1,132 @@
-//! `beobot plan` (being built by issue work; reports that it is not available yet).
+//! `beobot plan --map FILE.map [--scen FILE.scen] [--out FILE.jsonl]`: A* (no corner cutting)
+//! on a MovingAI map, one JSON record per scenario, then a summary record.
 
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::time::Instant;
 
-use crate::common::CliError;
+use beobot_map::movingai::{MovingAiMap, Scenario, parse_scenarios};
+use beobot_nav::astar::{AstarError, AstarParams, AstarSearch, GridPath};
+use serde::Serialize;
+
+use crate::common::{CliError, JsonLines};
 
 /// Arguments of `beobot plan`.
 #[derive(Debug, clap::Args)]
-pub(crate) struct Args {}
+pub(crate) struct Args {
+    /// MovingAI `.map` file.
+    #[arg(long)]
+    map: PathBuf,
+    /// MovingAI `.scen` file (default: the map's path with `.scen` appended, if it exists).
+    #[arg(long)]
+    scen: Option<PathBuf>,
+    /// Write JSON Lines here instead of stdout.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Allow diagonal steps past blocked corners (the benchmarks' optimal lengths assume not).
+    #[arg(long)]
+    corner_cutting: bool,
+}
 
-/// Not available yet: says so instead of pretending.
-pub(crate) fn run(_args: Args) -> Result<ExitCode, CliError> {
-    Err(CliError::plain("`plan` is not built yet"))
+#[derive(Serialize)]
+struct Record {
+    start: [usize; 2],
+    goal: [usize; 2],
+    length: Option<f64>,
+    expanded: usize,
+    micros: f64,
+}
+
+#[derive(Serialize)]
+struct Summary {
+    scenarios: usize,
+    solved: usize,
+    total_micros: f64,
+}
+
+pub(crate) fn read_map(path: &Path) -> Result<MovingAiMap, CliError> {
+    let text = std::fs::read_to_string(path).map_err(|e| CliError::at(path, e))?;
+    MovingAiMap::parse(&text).map_err(|e| CliError::at(path, e))
+}
+
+pub(crate) fn read_scenarios(path: &Path) -> Result<Vec<Scenario>, CliError> {
+    let text = std::fs::read_to_string(path).map_err(|e| CliError::at(path, e))?;
+    parse_scenarios(&text).map_err(|e| CliError::at(path, e))
+}
+
+/// Solves one scenario, timing the search alone.
+pub(crate) fn solve(
+    search: &mut AstarSearch,
+    map: &MovingAiMap,
+    start: (usize, usize),
+    goal: (usize, usize),
+    params: &AstarParams,
+) -> (Result<GridPath, AstarError>, f64) {
+    let t = Instant::now();
+    let r = search.find(map, start, goal, params);
+    (r, t.elapsed().as_secs_f64() * 1e6)
+}
+
+/// Runs the subcommand.
+pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
+    let map = read_map(&args.map)?;
+    let scen_path = args.scen.clone().or_else(|| {
+        let p = PathBuf::from(format!("{}.scen", args.map.display()));
+        p.exists().then_some(p)
+    });
+    let Some(scen_path) = scen_path else {
+        return Err(CliError::at(
+            &args.map,
+            "no scenario file: pass --scen FILE.scen",
+        ));
+    };
+    let scenarios = read_scenarios(&scen_path)?;
+    for (i, s) in scenarios.iter().enumerate() {
+        for (x, y) in [s.start, s.goal] {
+            if x >= map.width || y >= map.height {
+                return Err(CliError::at(
+                    &scen_path,
+                    format!(
+                        "scenario {} (line {}): point ({x}, {y}) outside the {}x{} map",
+                        i + 1,
+                        i + 2,
+                        map.width,
+                        map.height
+                    ),
+                ));
+            }
+        }
+    }
+    let params = AstarParams {
+        corner_cutting: args.corner_cutting,
+    };
+    let mut out = JsonLines::open(args.out.as_deref())?;
+    let mut search = AstarSearch::new();
+    let (mut solved, mut total) = (0, 0.0);
+    for s in &scenarios {
+        let (result, micros) = solve(&mut search, &map, s.start, s.goal, &params);
+        total += micros;
+        let (length, expanded) = match result {
+            Ok(p) => {
+                solved += 1;
+                (Some(p.cost), p.expanded)
+            }
+            Err(AstarError::Unreachable { expanded }) => (None, expanded),
+            Err(_) => (None, 0),
+        };
+        out.write(&Record {
+            start: [s.start.0, s.start.1],
+            goal: [s.goal.0, s.goal.1],
+            length,
+            expanded,
+            micros,
+        })?;
+    }
+    out.write(&serde_json::json!({ "summary": Summary {
+        scenarios: scenarios.len(),
+        solved,
+        total_micros: total,
+    }}))?;
+    out.finish()?;
+    Ok(ExitCode::SUCCESS)
 }

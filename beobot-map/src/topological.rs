@@ -1,1 +1,646 @@
-//! Topological map of dissertation 5.2.1 (being built).
+//! Topological map of dissertation 5.2.1 (algorithms.md L1).
+//!
+//! The map is a graph G = {V, E}: nodes carry metric coordinates (metres), each edge costs
+//! its Euclidean length, and a **segment** is an ordered list of connected edges, the unit
+//! that gist classifies. A robot [`Location`] is `(segment, fraction)`, the fraction being
+//! the travelled length along the segment normalised by the segment length (0 at its first
+//! node, 1 at its last). Locations convert to an [`EdgeLocation`] (edge, metres from the
+//! edge's `from` node) and to a metric point.
+//!
+//! Segments are directed by their edge order: a positive distance moves a location towards
+//! fraction 1. Past a segment end, motion continues on a segment that *starts* at the end
+//! node (moving backwards past a segment start, on one that *ends* there); when several do,
+//! the caller's chooser or RNG picks one, and when none does the location stays at the end
+//! (the intersection rule of 5.2.1). Routing ([`TopologicalMap::shortest_route`]) treats
+//! edges as undirected, since the robot may drive a road either way.
+//!
+//! Construction validates the graph once ([`TopologicalMap::new`]); everything downstream
+//! trusts it. JSON load/save (feature `serde`) goes through the same validation.
+//!
+//! ```
+//! use beobot_map::topological::{Location, TopologicalMap};
+//! use nalgebra::Point2;
+//!
+//! // An L-shaped segment: 3 m east, then 4 m north.
+//! let nodes = vec![Point2::new(0.0, 0.0), Point2::new(3.0, 0.0), Point2::new(3.0, 4.0)];
+//! let map = TopologicalMap::new(nodes, vec![[0, 1], [1, 2]], vec![vec![0, 1]]).unwrap();
+//! assert_eq!(map.segment_length_m(0), 7.0);
+//! let loc = Location::new(0, 5.0 / 7.0);
+//! let p = map.point(loc).unwrap();
+//! assert!((p.x - 3.0).abs() < 1e-6 && (p.y - 2.0).abs() < 1e-6);
+//! ```
+
+use nalgebra::Point2;
+use rand::{Rng, RngExt};
+
+#[cfg(feature = "serde")]
+mod json;
+mod route;
+#[cfg(test)]
+mod tests;
+
+pub use route::{DistanceField, Route, RouteStep, Turn};
+
+/// Errors of topological-map construction, loading and queries.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum TopologicalMapError {
+    /// A node coordinate is NaN or infinite; fix the map data.
+    #[error("node {node} has a non-finite coordinate")]
+    NonFiniteNode {
+        /// Index of the offending node.
+        node: usize,
+    },
+    /// An edge names a node that does not exist.
+    #[error("edge {edge} refers to node {node}, but the map has {nodes} nodes")]
+    DanglingEdge {
+        /// Index of the offending edge.
+        edge: usize,
+        /// The missing node index.
+        node: usize,
+        /// Number of nodes in the map.
+        nodes: usize,
+    },
+    /// An edge joins two nodes at the same position (or a node to itself): its cost would
+    /// be zero and fractions along it undefined.
+    #[error("edge {edge} has zero length")]
+    ZeroLengthEdge {
+        /// Index of the offending edge.
+        edge: usize,
+    },
+    /// A segment has no edges.
+    #[error("segment {segment} has no edges")]
+    EmptySegment {
+        /// Index of the offending segment.
+        segment: usize,
+    },
+    /// A segment lists an edge index that does not exist.
+    #[error("segment {segment} refers to edge {edge}, but the map has {edges} edges")]
+    UnknownEdge {
+        /// Index of the offending segment.
+        segment: usize,
+        /// The missing edge index.
+        edge: usize,
+        /// Number of edges in the map.
+        edges: usize,
+    },
+    /// Two consecutive edges of a segment share no node, so the segment is not a
+    /// continuous path.
+    #[error("segment {segment} is disconnected between its edges {position} and {}", position + 1)]
+    DisconnectedSegment {
+        /// Index of the offending segment.
+        segment: usize,
+        /// Position (within the segment) of the edge after which the path breaks.
+        position: usize,
+    },
+    /// A location names a segment that does not exist, or its fraction is not in [0, 1].
+    #[error("invalid location: segment {segment} (map has {segments}), fraction {fraction}")]
+    InvalidLocation {
+        /// Segment index of the location.
+        segment: usize,
+        /// Fraction of the location.
+        fraction: f64,
+        /// Number of segments in the map.
+        segments: usize,
+    },
+    /// An edge location names an edge that does not exist or an offset outside the edge.
+    #[error("invalid edge location: edge {edge}, offset {offset_m} m")]
+    InvalidEdgeLocation {
+        /// Edge index.
+        edge: usize,
+        /// Offset in metres.
+        offset_m: f64,
+    },
+    /// The edge of an edge location is not part of the requested segment.
+    #[error("edge {edge} is not part of segment {segment}")]
+    EdgeNotInSegment {
+        /// Edge index.
+        edge: usize,
+        /// Segment index.
+        segment: usize,
+    },
+    /// A move distance is NaN or infinite.
+    #[error("move distance {distance_m} m is not finite")]
+    NonFiniteDistance {
+        /// The distance passed in.
+        distance_m: f64,
+    },
+    /// A chooser returned an index outside the candidate list it was given.
+    #[error("chooser returned {choice} for {candidates} candidates")]
+    BadChoice {
+        /// The returned index.
+        choice: usize,
+        /// Number of candidates offered.
+        candidates: usize,
+    },
+    /// No path joins the two locations.
+    #[error("no route between the two locations")]
+    Unreachable,
+    /// The JSON text is malformed or does not describe a map.
+    #[cfg(feature = "serde")]
+    #[error("map JSON: {0}")]
+    Json(#[from] serde_json::Error),
+}
+
+/// An undirected edge between two nodes; its cost is its length (5.2.1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Edge {
+    /// Index of the first node; edge offsets are measured from here.
+    pub from: usize,
+    /// Index of the second node.
+    pub to: usize,
+}
+
+/// A robot location on the map: segment index and normalised length along it (5.2.1,
+/// x = (k, l)).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Location {
+    /// Segment index k.
+    pub segment: usize,
+    /// Travelled length along the segment over the segment length, l in [0, 1].
+    pub fraction: f64,
+}
+
+impl Location {
+    /// A location on `segment` at `fraction` (not validated until used with a map).
+    #[must_use]
+    pub const fn new(segment: usize, fraction: f64) -> Self {
+        Self { segment, fraction }
+    }
+}
+
+/// A point on an edge: edge index and distance in metres from the edge's `from` node.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct EdgeLocation {
+    /// Edge index.
+    pub edge: usize,
+    /// Metres from the edge's `from` node, in [0, edge length].
+    pub offset_m: f64,
+}
+
+/// Validated topological map (5.2.1). Build with [`TopologicalMap::new`] or load from JSON.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TopologicalMap {
+    nodes: Vec<Point2<f32>>,
+    edges: Vec<Edge>,
+    segments: Vec<Vec<usize>>,
+    // Derived once at construction.
+    edge_len: Vec<f64>,
+    /// Per segment: node sequence n_0..n_k traversed in segment order.
+    seg_nodes: Vec<Vec<usize>>,
+    /// Per segment: cumulative length at each node of `seg_nodes` (first 0, last = length).
+    seg_cum: Vec<Vec<f64>>,
+    /// Per node: segments whose first node it is.
+    starts_at: Vec<Vec<usize>>,
+    /// Per node: segments whose last node it is.
+    ends_at: Vec<Vec<usize>>,
+    /// Per node: incident (edge, other node).
+    adjacency: Vec<Vec<(usize, usize)>>,
+    /// Per edge: segments containing it.
+    edge_segments: Vec<Vec<usize>>,
+}
+
+impl TopologicalMap {
+    /// Builds and validates a map.
+    ///
+    /// * `nodes`: metric coordinates in metres (finite).
+    /// * `edges`: `[from, to]` node index pairs; each must have positive length.
+    /// * `segments`: per segment the ordered edge indices; consecutive edges must share a
+    ///   node. The first edge is traversed away from the node it does not share with the
+    ///   second (a one-edge segment runs `from` → `to`).
+    ///
+    /// # Errors
+    /// [`TopologicalMapError::NonFiniteNode`], [`DanglingEdge`](TopologicalMapError::DanglingEdge),
+    /// [`ZeroLengthEdge`](TopologicalMapError::ZeroLengthEdge),
+    /// [`EmptySegment`](TopologicalMapError::EmptySegment),
+    /// [`UnknownEdge`](TopologicalMapError::UnknownEdge) and
+    /// [`DisconnectedSegment`](TopologicalMapError::DisconnectedSegment).
+    ///
+    /// ```
+    /// use beobot_map::topological::{TopologicalMap, TopologicalMapError};
+    /// use nalgebra::Point2;
+    /// let nodes = vec![Point2::new(0.0, 0.0), Point2::new(1.0, 0.0)];
+    /// let err = TopologicalMap::new(nodes, vec![[0, 2]], vec![vec![0]]).unwrap_err();
+    /// assert!(matches!(err, TopologicalMapError::DanglingEdge { edge: 0, node: 2, .. }));
+    /// ```
+    pub fn new(
+        nodes: Vec<Point2<f32>>,
+        edges: Vec<[usize; 2]>,
+        segments: Vec<Vec<usize>>,
+    ) -> Result<Self, TopologicalMapError> {
+        let edges = edges
+            .into_iter()
+            .map(|[from, to]| Edge { from, to })
+            .collect();
+        Self::from_parts(nodes, edges, segments)
+    }
+
+    fn from_parts(
+        nodes: Vec<Point2<f32>>,
+        edges: Vec<Edge>,
+        segments: Vec<Vec<usize>>,
+    ) -> Result<Self, TopologicalMapError> {
+        if let Some(node) = nodes
+            .iter()
+            .position(|p| !(p.x.is_finite() && p.y.is_finite()))
+        {
+            return Err(TopologicalMapError::NonFiniteNode { node });
+        }
+        let mut edge_len = Vec::with_capacity(edges.len());
+        let mut adjacency = vec![Vec::new(); nodes.len()];
+        for (i, e) in edges.iter().enumerate() {
+            for node in [e.from, e.to] {
+                if node >= nodes.len() {
+                    return Err(TopologicalMapError::DanglingEdge {
+                        edge: i,
+                        node,
+                        nodes: nodes.len(),
+                    });
+                }
+            }
+            let (a, b) = (nodes[e.from], nodes[e.to]);
+            let len = f64::from(b.x - a.x).hypot(f64::from(b.y - a.y));
+            if e.from == e.to || len <= 0.0 {
+                return Err(TopologicalMapError::ZeroLengthEdge { edge: i });
+            }
+            edge_len.push(len);
+            adjacency[e.from].push((i, e.to));
+            adjacency[e.to].push((i, e.from));
+        }
+        let mut seg_nodes = Vec::with_capacity(segments.len());
+        let mut seg_cum = Vec::with_capacity(segments.len());
+        let mut starts_at = vec![Vec::new(); nodes.len()];
+        let mut ends_at = vec![Vec::new(); nodes.len()];
+        let mut edge_segments = vec![Vec::new(); edges.len()];
+        for (s, seg) in segments.iter().enumerate() {
+            if seg.is_empty() {
+                return Err(TopologicalMapError::EmptySegment { segment: s });
+            }
+            if let Some(&edge) = seg.iter().find(|&&e| e >= edges.len()) {
+                return Err(TopologicalMapError::UnknownEdge {
+                    segment: s,
+                    edge,
+                    edges: edges.len(),
+                });
+            }
+            let seq = segment_node_sequence(&edges, seg).map_err(|position| {
+                TopologicalMapError::DisconnectedSegment {
+                    segment: s,
+                    position,
+                }
+            })?;
+            let mut cum = Vec::with_capacity(seq.len());
+            cum.push(0.0);
+            for &e in seg {
+                cum.push(cum.last().copied().unwrap_or(0.0) + edge_len[e]);
+            }
+            starts_at[seq[0]].push(s);
+            ends_at[seq[seq.len() - 1]].push(s);
+            for &e in seg {
+                if !edge_segments[e].contains(&s) {
+                    edge_segments[e].push(s);
+                }
+            }
+            seg_nodes.push(seq);
+            seg_cum.push(cum);
+        }
+        Ok(Self {
+            nodes,
+            edges,
+            segments,
+            edge_len,
+            seg_nodes,
+            seg_cum,
+            starts_at,
+            ends_at,
+            adjacency,
+            edge_segments,
+        })
+    }
+
+    /// Node coordinates in metres.
+    #[must_use]
+    pub fn nodes(&self) -> &[Point2<f32>] {
+        &self.nodes
+    }
+
+    /// The edges.
+    #[must_use]
+    pub fn edges(&self) -> &[Edge] {
+        &self.edges
+    }
+
+    /// Per segment, its ordered edge indices.
+    #[must_use]
+    pub fn segments(&self) -> &[Vec<usize>] {
+        &self.segments
+    }
+
+    /// Number of segments N_segment.
+    #[must_use]
+    pub fn segment_count(&self) -> usize {
+        self.segments.len()
+    }
+
+    /// Length (= cost W_e) of edge `edge` in metres. Panics if `edge` is out of range.
+    #[must_use]
+    pub fn edge_length_m(&self, edge: usize) -> f64 {
+        self.edge_len[edge]
+    }
+
+    /// Length of segment `segment` in metres (sum of its edge lengths). Panics if out of
+    /// range.
+    #[must_use]
+    pub fn segment_length_m(&self, segment: usize) -> f64 {
+        let cum = &self.seg_cum[segment];
+        cum[cum.len() - 1]
+    }
+
+    /// Node sequence of a segment in traversal order (one more than its edge count).
+    /// Panics if out of range.
+    #[must_use]
+    pub fn segment_nodes(&self, segment: usize) -> &[usize] {
+        &self.seg_nodes[segment]
+    }
+
+    /// Segments that contain `edge` (possibly none). Panics if out of range.
+    #[must_use]
+    pub fn segments_of_edge(&self, edge: usize) -> &[usize] {
+        &self.edge_segments[edge]
+    }
+
+    /// Segments whose first node is `node`: where motion continues past a segment ending
+    /// there. Panics if out of range.
+    #[must_use]
+    pub fn segments_starting_at(&self, node: usize) -> &[usize] {
+        &self.starts_at[node]
+    }
+
+    /// Segments whose last node is `node`. Panics if out of range.
+    #[must_use]
+    pub fn segments_ending_at(&self, node: usize) -> &[usize] {
+        &self.ends_at[node]
+    }
+
+    /// Diagonal of the nodes' bounding box in metres (0 for an empty map); eq. 5.4 uses 5 %
+    /// of it as the landmark σ.
+    #[must_use]
+    pub fn diagonal_m(&self) -> f64 {
+        let Some(first) = self.nodes.first() else {
+            return 0.0;
+        };
+        let (mut lo, mut hi) = (*first, *first);
+        for p in &self.nodes {
+            lo.x = lo.x.min(p.x);
+            lo.y = lo.y.min(p.y);
+            hi.x = hi.x.max(p.x);
+            hi.y = hi.y.max(p.y);
+        }
+        f64::from(hi.x - lo.x).hypot(f64::from(hi.y - lo.y))
+    }
+
+    /// Checks that `loc` names an existing segment and a fraction in [0, 1].
+    ///
+    /// # Errors
+    /// [`TopologicalMapError::InvalidLocation`].
+    pub fn validate(&self, loc: Location) -> Result<(), TopologicalMapError> {
+        if loc.segment < self.segments.len() && (0.0..=1.0).contains(&loc.fraction) {
+            Ok(())
+        } else {
+            Err(TopologicalMapError::InvalidLocation {
+                segment: loc.segment,
+                fraction: loc.fraction,
+                segments: self.segments.len(),
+            })
+        }
+    }
+
+    /// Metres travelled from the segment start to `loc`.
+    ///
+    /// # Errors
+    /// [`TopologicalMapError::InvalidLocation`].
+    pub fn along_m(&self, loc: Location) -> Result<f64, TopologicalMapError> {
+        self.validate(loc)?;
+        Ok(loc.fraction * self.segment_length_m(loc.segment))
+    }
+
+    /// Converts a location to (edge, metres from that edge's `from` node). At an interior
+    /// node the later edge of the segment is returned.
+    ///
+    /// # Errors
+    /// [`TopologicalMapError::InvalidLocation`].
+    pub fn edge_location(&self, loc: Location) -> Result<EdgeLocation, TopologicalMapError> {
+        let along = self.along_m(loc)?;
+        let (pos, within) = self.segment_position(loc.segment, along);
+        let edge = self.segments[loc.segment][pos];
+        let forward = self.edges[edge].from == self.seg_nodes[loc.segment][pos];
+        let offset_m = if forward {
+            within
+        } else {
+            self.edge_len[edge] - within
+        };
+        Ok(EdgeLocation { edge, offset_m })
+    }
+
+    /// Position in the segment's edge list and metres along that edge (in segment order).
+    fn segment_position(&self, segment: usize, along_m: f64) -> (usize, f64) {
+        let cum = &self.seg_cum[segment];
+        let n_edges = cum.len() - 1;
+        // Index of the last cumulative value <= along, clamped to a valid edge.
+        let pos = cum
+            .partition_point(|&c| c <= along_m)
+            .saturating_sub(1)
+            .min(n_edges - 1);
+        let within = (along_m - cum[pos]).clamp(0.0, self.edge_len[self.segments[segment][pos]]);
+        (pos, within)
+    }
+
+    /// Metric coordinates (metres) of a location.
+    ///
+    /// # Errors
+    /// [`TopologicalMapError::InvalidLocation`].
+    pub fn point(&self, loc: Location) -> Result<Point2<f32>, TopologicalMapError> {
+        let el = self.edge_location(loc)?;
+        Ok(self.edge_point(el))
+    }
+
+    /// Metric coordinates of a valid edge location (callers inside the crate validated it).
+    fn edge_point(&self, el: EdgeLocation) -> Point2<f32> {
+        let e = self.edges[el.edge];
+        let (a, b) = (self.nodes[e.from], self.nodes[e.to]);
+        let t = (el.offset_m / self.edge_len[el.edge]) as f32;
+        a + (b - a) * t
+    }
+
+    /// Converts an edge location to a location on `segment` (which must contain the edge).
+    ///
+    /// # Errors
+    /// [`TopologicalMapError::InvalidEdgeLocation`] or
+    /// [`TopologicalMapError::EdgeNotInSegment`].
+    pub fn location_on_segment(
+        &self,
+        segment: usize,
+        el: EdgeLocation,
+    ) -> Result<Location, TopologicalMapError> {
+        self.validate_edge_location(el)?;
+        let not_in = TopologicalMapError::EdgeNotInSegment {
+            edge: el.edge,
+            segment,
+        };
+        let seg = self.segments.get(segment).ok_or(not_in)?;
+        let pos = seg.iter().position(|&e| e == el.edge).ok_or(
+            TopologicalMapError::EdgeNotInSegment {
+                edge: el.edge,
+                segment,
+            },
+        )?;
+        let forward = self.edges[el.edge].from == self.seg_nodes[segment][pos];
+        let within = if forward {
+            el.offset_m
+        } else {
+            self.edge_len[el.edge] - el.offset_m
+        };
+        let fraction = ((self.seg_cum[segment][pos] + within) / self.segment_length_m(segment))
+            .clamp(0.0, 1.0);
+        Ok(Location { segment, fraction })
+    }
+
+    fn validate_edge_location(&self, el: EdgeLocation) -> Result<(), TopologicalMapError> {
+        if el.edge < self.edges.len() && (0.0..=self.edge_len[el.edge]).contains(&el.offset_m) {
+            Ok(())
+        } else {
+            Err(TopologicalMapError::InvalidEdgeLocation {
+                edge: el.edge,
+                offset_m: el.offset_m,
+            })
+        }
+    }
+
+    /// Moves `loc` by `distance_m` metres along its segment (positive towards fraction 1),
+    /// following the intersection rule of 5.2.1: past the segment end, the excess continues
+    /// on a segment starting at the end node (past the start when moving backwards, on a
+    /// segment ending at the start node, entered at fraction 1); with several candidates
+    /// `choose(candidates)` returns the index of the one to take; with none the location
+    /// stops at the end. A location with one candidate does not call `choose`.
+    ///
+    /// # Errors
+    /// [`TopologicalMapError::InvalidLocation`], [`TopologicalMapError::NonFiniteDistance`],
+    /// [`TopologicalMapError::BadChoice`] when `choose` returns an out-of-range index.
+    ///
+    /// ```
+    /// use beobot_map::topological::{Location, TopologicalMap};
+    /// use nalgebra::Point2;
+    /// // A T: segment 0 runs west→centre; segments 1 (north) and 2 (south) leave it.
+    /// let nodes = vec![
+    ///     Point2::new(-10.0, 0.0), Point2::new(0.0, 0.0),
+    ///     Point2::new(0.0, 5.0), Point2::new(0.0, -5.0),
+    /// ];
+    /// let map = TopologicalMap::new(nodes, vec![[0, 1], [1, 2], [1, 3]],
+    ///     vec![vec![0], vec![1], vec![2]]).unwrap();
+    /// let moved = map.advance_with(Location::new(0, 0.5), 6.0, |c| c.len() - 1).unwrap();
+    /// assert_eq!(moved, Location::new(2, 0.2)); // 1 m onto the south branch
+    /// ```
+    pub fn advance_with<C>(
+        &self,
+        loc: Location,
+        distance_m: f64,
+        mut choose: C,
+    ) -> Result<Location, TopologicalMapError>
+    where
+        C: FnMut(&[usize]) -> usize,
+    {
+        self.validate(loc)?;
+        if !distance_m.is_finite() {
+            return Err(TopologicalMapError::NonFiniteDistance { distance_m });
+        }
+        let mut seg = loc.segment;
+        let mut len = self.segment_length_m(seg);
+        let mut pos = loc.fraction * len + distance_m;
+        loop {
+            if pos > len {
+                let excess = pos - len;
+                let node = self.seg_nodes[seg][self.seg_nodes[seg].len() - 1];
+                let Some(next) = pick(&self.starts_at[node], &mut choose)? else {
+                    return Ok(Location::new(seg, 1.0));
+                };
+                seg = next;
+                len = self.segment_length_m(seg);
+                pos = excess;
+            } else if pos < 0.0 {
+                let node = self.seg_nodes[seg][0];
+                let Some(next) = pick(&self.ends_at[node], &mut choose)? else {
+                    return Ok(Location::new(seg, 0.0));
+                };
+                seg = next;
+                len = self.segment_length_m(seg);
+                pos += len;
+            } else {
+                return Ok(Location::new(seg, (pos / len).clamp(0.0, 1.0)));
+            }
+        }
+    }
+
+    /// [`advance_with`](Self::advance_with) choosing uniformly among continuing segments
+    /// with the caller's RNG (5.2.1: "we randomly select one").
+    ///
+    /// # Errors
+    /// As [`advance_with`](Self::advance_with), except `BadChoice`.
+    pub fn advance<R: Rng + ?Sized>(
+        &self,
+        loc: Location,
+        distance_m: f64,
+        rng: &mut R,
+    ) -> Result<Location, TopologicalMapError> {
+        self.advance_with(loc, distance_m, |c| rng.random_range(0..c.len()))
+    }
+}
+
+/// Picks one candidate: none → `None`, one → it, several → the chooser's pick.
+fn pick<C: FnMut(&[usize]) -> usize>(
+    candidates: &[usize],
+    choose: &mut C,
+) -> Result<Option<usize>, TopologicalMapError> {
+    match candidates.len() {
+        0 => Ok(None),
+        1 => Ok(Some(candidates[0])),
+        n => {
+            let choice = choose(candidates);
+            candidates
+                .get(choice)
+                .copied()
+                .map(Some)
+                .ok_or(TopologicalMapError::BadChoice {
+                    choice,
+                    candidates: n,
+                })
+        }
+    }
+}
+
+/// Node sequence of a segment, or the position after which it breaks.
+fn segment_node_sequence(edges: &[Edge], seg: &[usize]) -> Result<Vec<usize>, usize> {
+    let first = edges[seg[0]];
+    let mut seq = Vec::with_capacity(seg.len() + 1);
+    // Orient the first edge so that its last node is shared with the second edge.
+    let start = match seg.get(1).map(|&e| edges[e]) {
+        Some(next) if first.to != next.from && first.to != next.to => first.to,
+        _ => first.from,
+    };
+    seq.push(start);
+    let mut at = start;
+    for (position, &e) in seg.iter().enumerate() {
+        let edge = edges[e];
+        at = if edge.from == at {
+            edge.to
+        } else if edge.to == at {
+            edge.from
+        } else {
+            return Err(position.saturating_sub(1));
+        };
+        seq.push(at);
+    }
+    Ok(seq)
+}

@@ -1,0 +1,408 @@
+//! Prioritized landmark database search (dissertation 2.5.2.3, Table 2.11; 5.2.1;
+//! algorithms.md L3).
+//!
+//! The database holds salient regions recorded during training, each with where on the map
+//! it was recorded and its training order. [`prioritize`] orders the entries from most to
+//! least likely to match: by the gist likelihood φ of the entry's segment (descending),
+//! then the along-graph distance to the current belief (ascending), then training order
+//! (ascending), then index — a total order, so the queue is reproducible.
+//!
+//! [`search`] walks the queue: each entry is compared with every query region that has no
+//! match yet (the *first* match ends a region's search), and the whole query stops by the
+//! early-exit rules of 2.5.2.3: 3 regions matched; 2 matched and 5 % of the queue
+//! processed since the last match; 1 matched and 10 % since the last match; none matched
+//! and 30 % processed (or every query region matched, or the queue is exhausted).
+//!
+//! [`search_parallel`] runs the comparisons on rayon workers in blocks, then replays each
+//! block's outcomes in queue order with the same rules. Comparisons are pure, so its
+//! answer equals [`search`]'s for any number of threads — unlike the dissertation's
+//! master/worker scheme, whose results changed with the worker count (Table 2.13); the
+//! only cost of more threads is some comparisons past the exit point that are discarded.
+//!
+//! ```
+//! use beobot_loc::landmark_search::{DatabaseEntry, LandmarkDatabase, SearchParams, prioritize, search};
+//! use beobot_map::topological::{Location, TopologicalMap};
+//! use nalgebra::Point2;
+//!
+//! let map = TopologicalMap::new(
+//!     vec![Point2::new(0.0, 0.0), Point2::new(10.0, 0.0), Point2::new(20.0, 0.0)],
+//!     vec![[0, 1], [1, 2]], vec![vec![0], vec![1]],
+//! ).unwrap();
+//! // Region "signatures" are plain integers here; a match is equality.
+//! let db = LandmarkDatabase::new(&map, (0..10).map(|i| DatabaseEntry {
+//!     data: i,
+//!     location: Location::new(i as usize % 2, 0.5),
+//!     training_order: i as u64,
+//! }).collect()).unwrap();
+//! let queue = prioritize(&map, &db, &[0.2, 0.8], Location::new(1, 0.5)).unwrap();
+//! assert_eq!(&queue[..3], &[1, 3, 5]); // segment 1 first (φ = 0.8), in training order
+//! let result = search(&db, &queue, &[5, 1, 3], |q, d| q == d, &SearchParams::default());
+//! assert_eq!(result.matches.len(), 3);
+//! assert_eq!(result.processed, 3); // stopped by the 3-match rule
+//! ```
+
+use beobot_map::topological::{EdgeLocation, Location, TopologicalMap};
+use rayon::prelude::*;
+
+use crate::LocError;
+use crate::mcl::LandmarkObservation;
+
+/// One database region: its data (signatures), where it was recorded, and when.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct DatabaseEntry<D> {
+    /// Region data compared by the caller's match function (SIFT keys, salient features).
+    pub data: D,
+    /// Where on the map the region was recorded.
+    pub location: Location,
+    /// Training order (earlier training runs / discovery order first on ties).
+    pub training_order: u64,
+}
+
+/// A validated landmark database with the entries' edge locations cached.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LandmarkDatabase<D> {
+    entries: Vec<DatabaseEntry<D>>,
+    edge_locations: Vec<EdgeLocation>,
+}
+
+impl<D> LandmarkDatabase<D> {
+    /// Validates every entry's location against `map`.
+    ///
+    /// # Errors
+    /// Map errors for an entry with an invalid location.
+    pub fn new(map: &TopologicalMap, entries: Vec<DatabaseEntry<D>>) -> Result<Self, LocError> {
+        let edge_locations = entries
+            .iter()
+            .map(|e| map.edge_location(e.location))
+            .collect::<Result<_, _>>()?;
+        Ok(Self {
+            entries,
+            edge_locations,
+        })
+    }
+
+    /// The entries.
+    #[must_use]
+    pub fn entries(&self) -> &[DatabaseEntry<D>] {
+        &self.entries
+    }
+
+    /// Number of entries.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    /// True when there are no entries.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+}
+
+/// Early-exit rules of 2.5.2.3 (defaults from the dissertation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct SearchParams {
+    /// Stop after this many matched regions (3).
+    pub max_matches: usize,
+    /// With 2 matches, stop after this fraction of the queue since the last match (0.05).
+    pub after_two: f64,
+    /// With 1 match, stop after this fraction of the queue since the last match (0.10).
+    pub after_one: f64,
+    /// With no match, stop after this fraction of the queue (0.30).
+    pub after_none: f64,
+    /// Entries per parallel block in [`search_parallel`] (a throughput knob only; the
+    /// answer does not depend on it). 0 picks 8 per rayon thread.
+    pub block: usize,
+}
+
+impl Default for SearchParams {
+    fn default() -> Self {
+        Self {
+            max_matches: 3,
+            after_two: 0.05,
+            after_one: 0.10,
+            after_none: 0.30,
+            block: 0,
+        }
+    }
+}
+
+/// Why a search stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum StopReason {
+    /// `max_matches` regions matched.
+    EnoughMatches,
+    /// Every query region matched (fewer regions than `max_matches`).
+    AllQueriesMatched,
+    /// One of the queue-fraction rules fired.
+    EarlyExit,
+    /// The whole queue was processed.
+    QueueExhausted,
+}
+
+/// A matched query region.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct RegionMatch {
+    /// Index of the query region.
+    pub query: usize,
+    /// Index of the matched database entry.
+    pub entry: usize,
+    /// Where the entry was recorded.
+    pub location: Location,
+    /// Position in the queue where the match was found.
+    pub queue_position: usize,
+}
+
+/// Result of a landmark search.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct SearchResult {
+    /// Matches in the order found.
+    pub matches: Vec<RegionMatch>,
+    /// Queue entries processed (in the sequential semantics) before stopping.
+    pub processed: usize,
+    /// Queue length.
+    pub queue_len: usize,
+    /// Comparisons counted in the sequential semantics.
+    pub comparisons: usize,
+    /// Why it stopped.
+    pub stop: StopReason,
+}
+
+impl SearchResult {
+    /// The matches as observations for [`crate::mcl::MonteCarloLocalizer::update_landmarks`].
+    #[must_use]
+    pub fn observations(&self, frame_time_s: f64) -> Vec<LandmarkObservation> {
+        self.matches
+            .iter()
+            .map(|m| LandmarkObservation {
+                frame_time_s,
+                location: m.location,
+            })
+            .collect()
+    }
+}
+
+/// Orders the database (indices) from most to least likely to match, given the gist
+/// likelihood `phi` per segment and the current belief `belief` (see the module docs).
+///
+/// # Errors
+/// [`LocError::LikelihoodLength`], [`LocError::BadLikelihood`] (NaN), map errors for an
+/// invalid belief.
+pub fn prioritize<D>(
+    map: &TopologicalMap,
+    db: &LandmarkDatabase<D>,
+    phi: &[f64],
+    belief: Location,
+) -> Result<Vec<usize>, LocError> {
+    if phi.len() != map.segment_count() {
+        return Err(LocError::LikelihoodLength {
+            got: phi.len(),
+            segments: map.segment_count(),
+        });
+    }
+    if let Some((index, &value)) = phi.iter().enumerate().find(|(_, v)| v.is_nan()) {
+        return Err(LocError::BadLikelihood { index, value });
+    }
+    let field = map.distance_field(belief)?;
+    // Sort keys packed into one u128 so the sort compares integers: φ descending (its bit
+    // pattern inverted; φ ≥ 0 so the IEEE bits order like the values), distance ascending
+    // (as f32 bits; ∞ sorts last), then training order, then index (unique keys).
+    let mut keys: Vec<(u128, u32)> = db
+        .entries
+        .iter()
+        .zip(&db.edge_locations)
+        .enumerate()
+        .map(|(i, (e, el))| {
+            let f = phi[e.location.segment].max(0.0) as f32;
+            let d = field.to_edge_location(map, *el) as f32;
+            let order = e.training_order.min(u64::from(u32::MAX)) as u32;
+            let key = (u128::from(!f.to_bits()) << 96)
+                | (u128::from(d.to_bits()) << 64)
+                | (u128::from(order) << 32)
+                | i as u128;
+            (key, i as u32)
+        })
+        .collect();
+    keys.sort_unstable_by_key(|k| k.0);
+    Ok(keys.into_iter().map(|(_, i)| i as usize).collect())
+}
+
+/// Search state replayed in queue order; shared by the sequential and parallel paths.
+#[derive(Debug)]
+struct Walker {
+    matched: Vec<bool>,
+    matches: Vec<RegionMatch>,
+    last_match: usize,
+    comparisons: usize,
+    queue_len: usize,
+}
+
+impl Walker {
+    fn new(n_queries: usize, queue_len: usize) -> Self {
+        Self {
+            matched: vec![false; n_queries],
+            matches: Vec::new(),
+            last_match: 0,
+            comparisons: 0,
+            queue_len,
+        }
+    }
+
+    /// Whether the exit rules stop the search after `processed` entries.
+    fn stop(&self, processed: usize, p: &SearchParams) -> Option<StopReason> {
+        let n = self.matches.len();
+        let since = (processed - self.last_match) as f64;
+        let total = processed as f64;
+        let q = self.queue_len as f64;
+        if n >= p.max_matches {
+            Some(StopReason::EnoughMatches)
+        } else if n == self.matched.len() {
+            Some(StopReason::AllQueriesMatched)
+        } else if processed >= self.queue_len {
+            Some(StopReason::QueueExhausted)
+        } else if (n == 2 && since >= p.after_two * q)
+            || (n == 1 && since >= p.after_one * q)
+            || (n == 0 && total >= p.after_none * q)
+        {
+            Some(StopReason::EarlyExit)
+        } else {
+            None
+        }
+    }
+
+    /// Applies the outcome of comparing queue position `pos` (entry `entry`) with the
+    /// queries; `is_match(q)` is consulted only for still unmatched queries, in order.
+    fn visit(
+        &mut self,
+        pos: usize,
+        entry: usize,
+        location: Location,
+        mut is_match: impl FnMut(usize) -> bool,
+        p: &SearchParams,
+    ) {
+        for q in 0..self.matched.len() {
+            if self.matched[q] || self.matches.len() >= p.max_matches {
+                continue;
+            }
+            self.comparisons += 1;
+            if is_match(q) {
+                self.matched[q] = true;
+                self.matches.push(RegionMatch {
+                    query: q,
+                    entry,
+                    location,
+                    queue_position: pos,
+                });
+                self.last_match = pos + 1;
+            }
+        }
+    }
+
+    fn finish(self, processed: usize, stop: StopReason) -> SearchResult {
+        SearchResult {
+            matches: self.matches,
+            processed,
+            queue_len: self.queue_len,
+            comparisons: self.comparisons,
+            stop,
+        }
+    }
+}
+
+/// Sequential reference search over `queue` (from [`prioritize`]) with the caller's
+/// `is_match(query, entry_data)`. Queue indices out of range are skipped.
+#[must_use]
+pub fn search<Q, D, F>(
+    db: &LandmarkDatabase<D>,
+    queue: &[usize],
+    queries: &[Q],
+    is_match: F,
+    params: &SearchParams,
+) -> SearchResult
+where
+    F: Fn(&Q, &D) -> bool,
+{
+    let mut w = Walker::new(queries.len(), queue.len());
+    if let Some(stop) = w.stop(0, params) {
+        return w.finish(0, stop);
+    }
+    for (pos, &entry) in queue.iter().enumerate() {
+        if let Some(e) = db.entries.get(entry) {
+            w.visit(
+                pos,
+                entry,
+                e.location,
+                |q| is_match(&queries[q], &e.data),
+                params,
+            );
+        }
+        if let Some(stop) = w.stop(pos + 1, params) {
+            return w.finish(pos + 1, stop);
+        }
+    }
+    w.finish(queue.len(), StopReason::QueueExhausted)
+}
+
+/// Parallel search on the current rayon pool (install a `ThreadPool` to choose the
+/// thread count); returns exactly what [`search`] returns.
+#[must_use]
+pub fn search_parallel<Q, D, F>(
+    db: &LandmarkDatabase<D>,
+    queue: &[usize],
+    queries: &[Q],
+    is_match: F,
+    params: &SearchParams,
+) -> SearchResult
+where
+    Q: Sync,
+    D: Sync,
+    F: Fn(&Q, &D) -> bool + Sync,
+{
+    let mut w = Walker::new(queries.len(), queue.len());
+    if let Some(stop) = w.stop(0, params) {
+        return w.finish(0, stop);
+    }
+    let block = if params.block == 0 {
+        8 * rayon::current_num_threads()
+    } else {
+        params.block
+    };
+    let nq = queries.len();
+    let mut start = 0;
+    while start < queue.len() {
+        let end = (start + block).min(queue.len());
+        // Compare every entry of the block with the queries unmatched at block start.
+        let open: Vec<bool> = w.matched.iter().map(|m| !m).collect();
+        let outcomes: Vec<Vec<bool>> = queue[start..end]
+            .par_iter()
+            .map(|&entry| match db.entries.get(entry) {
+                Some(e) => (0..nq)
+                    .map(|q| open[q] && is_match(&queries[q], &e.data))
+                    .collect(),
+                None => vec![false; nq],
+            })
+            .collect();
+        // Replay in queue order with the sequential rules.
+        for (k, outcome) in outcomes.iter().enumerate() {
+            let pos = start + k;
+            let entry = queue[pos];
+            if let Some(e) = db.entries.get(entry) {
+                w.visit(pos, entry, e.location, |q| outcome[q], params);
+            }
+            if let Some(stop) = w.stop(pos + 1, params) {
+                return w.finish(pos + 1, stop);
+            }
+        }
+        start = end;
+    }
+    w.finish(queue.len(), StopReason::QueueExhausted)
+}
+
+#[cfg(test)]
+mod tests;

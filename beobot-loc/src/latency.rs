@@ -1,0 +1,209 @@
+//! Latency compensation (5.2.1, Fig. 5.4): landmark matching takes seconds, so the filter
+//! keeps the longitudinal odometry since each frame and applies a late observation where
+//! the robot is now — the matched location advanced by the distance driven since its
+//! frame ("adds the longitudinal movement offset before sending the resulting location").
+
+use std::collections::VecDeque;
+
+use beobot_map::topological::{Location, TopologicalMap};
+
+use crate::LocError;
+
+/// Time-stamped cumulative longitudinal odometry, kept for a bounded horizon.
+///
+/// ```
+/// use beobot_loc::latency::OdometryHistory;
+/// let mut h = OdometryHistory::new(10.0);
+/// h.push(0.0, 0.0).unwrap();
+/// h.push(1.0, 0.5).unwrap();
+/// h.push(2.0, 0.5).unwrap();
+/// assert_eq!(h.distance_since(0.5).unwrap(), 0.75); // interpolated at t = 0.5 s
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct OdometryHistory {
+    horizon_s: f64,
+    /// (time s, cumulative longitudinal metres).
+    entries: VecDeque<(f64, f64)>,
+}
+
+impl OdometryHistory {
+    /// An empty history keeping `horizon_s` seconds (at least the longest matching
+    /// latency; the dissertation's landmark search averages 3 s).
+    #[must_use]
+    pub fn new(horizon_s: f64) -> Self {
+        Self {
+            horizon_s,
+            entries: VecDeque::new(),
+        }
+    }
+
+    /// Records a motion of `delta_m` metres (signed, longitudinal) ending at `time_s`.
+    ///
+    /// # Errors
+    /// [`LocError::NonFiniteInput`], [`LocError::TimeNotMonotonic`].
+    pub fn push(&mut self, time_s: f64, delta_m: f64) -> Result<(), LocError> {
+        for (name, value) in [("time_s", time_s), ("delta_m", delta_m)] {
+            if !value.is_finite() {
+                return Err(LocError::NonFiniteInput { name, value });
+            }
+        }
+        let (last_t, last_d) = self.entries.back().copied().unwrap_or((time_s, 0.0));
+        if time_s < last_t {
+            return Err(LocError::TimeNotMonotonic {
+                time_s,
+                last_s: last_t,
+            });
+        }
+        self.entries.push_back((time_s, last_d + delta_m));
+        // Keep one entry at or before the horizon so interpolation still works there.
+        while self.entries.len() > 2 && self.entries[1].0 <= time_s - self.horizon_s {
+            self.entries.pop_front();
+        }
+        Ok(())
+    }
+
+    /// Oldest time still covered, seconds (`None` while empty).
+    #[must_use]
+    pub fn oldest_s(&self) -> Option<f64> {
+        self.entries.front().map(|e| e.0)
+    }
+
+    /// Longitudinal metres driven between `time_s` and the latest entry (linear
+    /// interpolation between entries; 0 for times after the latest).
+    ///
+    /// # Errors
+    /// [`LocError::ObservationTooOld`] when `time_s` is before the oldest entry, not
+    /// finite, or the history is empty.
+    pub fn distance_since(&self, time_s: f64) -> Result<f64, LocError> {
+        let too_old = || LocError::ObservationTooOld {
+            time_s,
+            oldest_s: self.oldest_s().unwrap_or(f64::NAN),
+        };
+        let (&(t0, _), &(tn, dn)) = match (self.entries.front(), self.entries.back()) {
+            (Some(a), Some(b)) => (a, b),
+            _ => return Err(too_old()),
+        };
+        if !time_s.is_finite() || time_s < t0 {
+            return Err(too_old());
+        }
+        if time_s >= tn {
+            return Ok(0.0);
+        }
+        // First entry strictly after time_s; it exists because time_s < tn.
+        let i = self.entries.partition_point(|e| e.0 <= time_s);
+        let (ta, da) = self.entries[i - 1];
+        let (tb, db) = self.entries[i];
+        let d_at = if tb > ta {
+            da + (db - da) * (time_s - ta) / (tb - ta)
+        } else {
+            db
+        };
+        Ok(dn - d_at)
+    }
+}
+
+/// Every location reached by moving `loc` by `distance_m` along the map, one per branch
+/// at intersections (the intersection rule of 5.2.1 without choosing), at most
+/// `max_branches` of them (the first ones in map order).
+///
+/// # Errors
+/// Map errors for an invalid location or distance.
+pub fn advance_all_branches(
+    map: &TopologicalMap,
+    loc: Location,
+    distance_m: f64,
+    max_branches: usize,
+) -> Result<Vec<Location>, LocError> {
+    map.validate(loc)?;
+    if !distance_m.is_finite() {
+        return Err(LocError::NonFiniteInput {
+            name: "distance_m",
+            value: distance_m,
+        });
+    }
+    let mut out = Vec::new();
+    // Work list of (segment, metres from segment start, possibly outside [0, len]).
+    let mut work = vec![(
+        loc.segment,
+        loc.fraction * map.segment_length_m(loc.segment) + distance_m,
+    )];
+    while let Some((seg, pos)) = work.pop() {
+        let len = map.segment_length_m(seg);
+        // Room for new branches: each pending item ends as one output.
+        let room = max_branches.saturating_sub(out.len() + work.len()).max(1);
+        if pos > len {
+            let nodes = map.segment_nodes(seg);
+            let next = map.segments_starting_at(nodes[nodes.len() - 1]);
+            if next.is_empty() {
+                out.push(Location::new(seg, 1.0));
+            }
+            for &s in next.iter().take(room).rev() {
+                work.push((s, pos - len));
+            }
+        } else if pos < 0.0 {
+            let next = map.segments_ending_at(map.segment_nodes(seg)[0]);
+            if next.is_empty() {
+                out.push(Location::new(seg, 0.0));
+            }
+            for &s in next.iter().take(room).rev() {
+                work.push((s, pos + map.segment_length_m(s)));
+            }
+        } else {
+            out.push(Location::new(seg, (pos / len).clamp(0.0, 1.0)));
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Point2;
+
+    #[test]
+    fn history_interpolates_and_prunes() {
+        let mut h = OdometryHistory::new(2.0);
+        for i in 0..=10 {
+            h.push(f64::from(i) * 0.5, 0.25).unwrap();
+        }
+        // Cumulative 2.75 m at t = 5 s; 0.5 m/s.
+        assert!((h.distance_since(4.0).unwrap() - 0.5).abs() < 1e-12);
+        assert!((h.distance_since(3.25).unwrap() - 0.875).abs() < 1e-12);
+        assert_eq!(h.distance_since(6.0).unwrap(), 0.0);
+        // Pruned to about the 2 s horizon.
+        assert_eq!(h.oldest_s(), Some(3.0));
+        assert!(matches!(
+            h.distance_since(1.0),
+            Err(LocError::ObservationTooOld { .. })
+        ));
+        assert!(matches!(
+            h.push(4.0, 0.1),
+            Err(LocError::TimeNotMonotonic { .. })
+        ));
+        assert!(OdometryHistory::new(1.0).distance_since(0.0).is_err());
+    }
+
+    #[test]
+    fn branches_at_an_intersection() {
+        // West road (10 m) into a T with north and south branches (5 m each).
+        let map = TopologicalMap::new(
+            vec![
+                Point2::new(-10.0, 0.0),
+                Point2::new(0.0, 0.0),
+                Point2::new(0.0, 5.0),
+                Point2::new(0.0, -5.0),
+            ],
+            vec![[0, 1], [1, 2], [1, 3]],
+            vec![vec![0], vec![1], vec![2]],
+        )
+        .unwrap();
+        let got = advance_all_branches(&map, Location::new(0, 0.8), 3.0, 8).unwrap();
+        assert_eq!(got, vec![Location::new(1, 0.2), Location::new(2, 0.2)]);
+        let got = advance_all_branches(&map, Location::new(0, 0.8), 1.0, 8).unwrap();
+        assert_eq!(got, vec![Location::new(0, 0.9)]);
+        let got = advance_all_branches(&map, Location::new(1, 0.2), -3.0, 8).unwrap();
+        assert_eq!(got, vec![Location::new(0, 0.8)]);
+        let got = advance_all_branches(&map, Location::new(0, 0.8), 30.0, 8).unwrap();
+        assert_eq!(got, vec![Location::new(1, 1.0), Location::new(2, 1.0)]);
+    }
+}

@@ -1,0 +1,627 @@
+//! Monte-Carlo localization over (segment, fraction) particles on the topological map
+//! (dissertation 5.2.1, algorithms.md L2).
+//!
+//! * Motion: each particle advances by u_t plus Gaussian noise (σ = 3 cm), crossing segment
+//!   ends by the intersection rule (random continuing segment, stay at a dead end).
+//! * Gist, eq. 5.1: p(z′|x) = (φ_k / Σ_j φ_j) · φ_k for the particle's segment k.
+//! * Landmarks, eq. 5.4: p(z″|x) = Π_j p(o_j|x), each factor the probability that a
+//!   Gaussian draw (σ = 5 % of the map diagonal) is longer than the along-graph distance d
+//!   between the particle and where the matched region was recorded: erfc(d / (σ√2))
+//!   (algorithms.md A9). Late observations are first moved to where the robot is now
+//!   ([`crate::latency`]).
+//! * Resampling when more than 75 % of the particles lie within the robot width (60 cm) of
+//!   the best particle: 95 % drawn by weight (systematic resampling), 5 % uniformly
+//!   (random segment, random fraction). As an addition to the dissertation (without it a
+//!   spread-out population never resamples), also when the effective sample size falls
+//!   below [`MclParams::min_effective_fraction`]·N; set it to 0 for the literal rule.
+//! * Estimate: the highest-weight particle, or the weighted mean of its cluster.
+//!
+//! Weights are f64 and every update works in the log domain (log-likelihoods summed,
+//! max subtracted, then normalised), so neither long runs nor many matches underflow.
+//! The RNG always comes from the caller.
+//!
+//! ```
+//! use beobot_loc::mcl::{MclParams, MonteCarloLocalizer};
+//! use beobot_map::topological::{Location, TopologicalMap};
+//! use nalgebra::Point2;
+//! use rand::{SeedableRng, rngs::StdRng};
+//!
+//! let map = TopologicalMap::new(
+//!     vec![Point2::new(0.0, 0.0), Point2::new(100.0, 0.0)], vec![[0, 1]], vec![vec![0]],
+//! ).unwrap();
+//! let mut rng = StdRng::seed_from_u64(1);
+//! let mut mcl = MonteCarloLocalizer::new_at(&map, Location::new(0, 0.1), MclParams::default()).unwrap();
+//! mcl.predict(&map, 0.1, 1.0, &mut rng).unwrap(); // 1 m forward at t = 0.1 s
+//! let est = mcl.estimate(&map, beobot_loc::mcl::EstimateKind::Best).unwrap();
+//! assert!((est.location.fraction * 100.0 - 11.0).abs() < 0.2);
+//! ```
+
+use beobot_map::topological::{DistanceField, Location, TopologicalMap};
+use nalgebra::Point2;
+use rand::{Rng, RngExt};
+use rand_distr::StandardNormal;
+
+use crate::LocError;
+use crate::latency::{OdometryHistory, advance_all_branches};
+
+/// Parameters of Monte-Carlo localization; defaults are the dissertation's (5.2.1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct MclParams {
+    /// Number of particles N (100, 5.2.1).
+    pub num_particles: usize,
+    /// Motion noise σ per update, metres (3 cm, "about 1/6th of a typical single step").
+    pub motion_sigma_m: f64,
+    /// Landmark σ of eq. 5.4 as a fraction of the map diagonal (5 %).
+    pub landmark_sigma_fraction: f64,
+    /// Robot width, metres (60 cm): the collapse radius is half of it.
+    pub robot_width_m: f64,
+    /// Resample when more than this fraction of particles is collapsed (0.75).
+    pub collapse_fraction: f64,
+    /// Fraction of particles drawn by weight when resampling (0.95); the rest is uniform.
+    pub keep_fraction: f64,
+    /// Also resample when the effective sample size 1/Σw² falls below this fraction of N
+    /// (0.5; not in the dissertation, 0 disables).
+    pub min_effective_fraction: f64,
+    /// Odometry history kept for latency compensation, seconds (10 s; matching takes
+    /// ~3 s on average, 5.2.1).
+    pub history_s: f64,
+    /// Most branches a late landmark location is split into at intersections (8).
+    pub max_branches: usize,
+}
+
+impl Default for MclParams {
+    fn default() -> Self {
+        Self {
+            num_particles: 100,
+            motion_sigma_m: 0.03,
+            landmark_sigma_fraction: 0.05,
+            robot_width_m: 0.6,
+            collapse_fraction: 0.75,
+            keep_fraction: 0.95,
+            min_effective_fraction: 0.5,
+            history_s: 10.0,
+            max_branches: 8,
+        }
+    }
+}
+
+impl MclParams {
+    /// The defaults with `n` particles.
+    #[must_use]
+    pub fn with_particles(self, n: usize) -> Self {
+        Self {
+            num_particles: n,
+            ..self
+        }
+    }
+
+    fn validate(&self) -> Result<(), LocError> {
+        let frac = |v: f64| (0.0..=1.0).contains(&v);
+        let checks = [
+            (
+                "num_particles",
+                self.num_particles as f64,
+                self.num_particles > 0,
+            ),
+            (
+                "motion_sigma_m",
+                self.motion_sigma_m,
+                self.motion_sigma_m >= 0.0,
+            ),
+            (
+                "landmark_sigma_fraction",
+                self.landmark_sigma_fraction,
+                self.landmark_sigma_fraction > 0.0,
+            ),
+            (
+                "robot_width_m",
+                self.robot_width_m,
+                self.robot_width_m >= 0.0,
+            ),
+            (
+                "collapse_fraction",
+                self.collapse_fraction,
+                frac(self.collapse_fraction),
+            ),
+            (
+                "keep_fraction",
+                self.keep_fraction,
+                frac(self.keep_fraction),
+            ),
+            (
+                "min_effective_fraction",
+                self.min_effective_fraction,
+                frac(self.min_effective_fraction),
+            ),
+            ("history_s", self.history_s, self.history_s >= 0.0),
+            (
+                "max_branches",
+                self.max_branches as f64,
+                self.max_branches > 0,
+            ),
+        ];
+        for (name, value, ok) in checks {
+            if !(ok && value.is_finite()) {
+                return Err(LocError::InvalidParameter { name, value });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A landmark match arriving at the filter: where the matched database region was
+/// recorded, and the time of the frame it was matched in.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct LandmarkObservation {
+    /// Time of the camera frame the query regions came from, seconds (same clock as
+    /// [`MonteCarloLocalizer::predict`]).
+    pub frame_time_s: f64,
+    /// Where the matched database region was recorded.
+    pub location: Location,
+}
+
+/// How [`MonteCarloLocalizer::estimate`] summarises the belief.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum EstimateKind {
+    /// The highest-weight particle (5.2.1).
+    Best,
+    /// The weighted mean of the particles within half the robot width of the best one,
+    /// projected onto the best particle's segment.
+    ClusterMean,
+}
+
+/// The location estimate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Estimate {
+    /// Estimated location.
+    pub location: Location,
+    /// Its metric coordinates, metres.
+    pub point: Point2<f32>,
+    /// Weight of the best particle.
+    pub best_weight: f64,
+    /// Fraction of particles within half the robot width of the best particle.
+    pub cluster_fraction: f64,
+    /// Total weight of that cluster.
+    pub cluster_weight: f64,
+}
+
+/// Monte-Carlo localizer: particles, weights and the odometry history for latency
+/// compensation. Plain data; every update takes the map (and RNG) from the caller.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MonteCarloLocalizer {
+    params: MclParams,
+    particles: Vec<Location>,
+    /// Normalised weights (sum 1).
+    weights: Vec<f64>,
+    history: OdometryHistory,
+    /// Scratch for log-likelihoods (kept to avoid reallocation).
+    scratch: Vec<f64>,
+}
+
+impl MonteCarloLocalizer {
+    /// All particles at `start` (runs "start from a given location", 5.2.1).
+    ///
+    /// # Errors
+    /// [`LocError::InvalidParameter`], map errors for an invalid `start`.
+    pub fn new_at(
+        map: &TopologicalMap,
+        start: Location,
+        params: MclParams,
+    ) -> Result<Self, LocError> {
+        params.validate()?;
+        map.validate(start)?;
+        let n = params.num_particles;
+        Ok(Self {
+            params,
+            particles: vec![start; n],
+            weights: vec![1.0 / n as f64; n],
+            history: OdometryHistory::new(params.history_s),
+            scratch: Vec::with_capacity(n),
+        })
+    }
+
+    /// Particles spread uniformly: random segment, random fraction (kidnapped start).
+    ///
+    /// # Errors
+    /// [`LocError::InvalidParameter`], [`LocError::EmptyMap`].
+    pub fn new_uniform<R: Rng + ?Sized>(
+        map: &TopologicalMap,
+        params: MclParams,
+        rng: &mut R,
+    ) -> Result<Self, LocError> {
+        params.validate()?;
+        if map.segment_count() == 0 {
+            return Err(LocError::EmptyMap);
+        }
+        let mut me = Self::new_at(map, Location::new(0, 0.0), params)?;
+        me.reseed_uniform(map, rng)?;
+        Ok(me)
+    }
+
+    /// The parameters.
+    #[must_use]
+    pub fn params(&self) -> &MclParams {
+        &self.params
+    }
+
+    /// Particle locations.
+    #[must_use]
+    pub fn particles(&self) -> &[Location] {
+        &self.particles
+    }
+
+    /// Normalised particle weights (sum 1).
+    #[must_use]
+    pub fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+
+    /// The kept odometry history.
+    #[must_use]
+    pub fn history(&self) -> &OdometryHistory {
+        &self.history
+    }
+
+    /// Replaces every particle by a uniform one (random segment, random fraction) with
+    /// equal weights: a full re-initialisation after a kidnapping.
+    ///
+    /// # Errors
+    /// [`LocError::EmptyMap`].
+    pub fn reseed_uniform<R: Rng + ?Sized>(
+        &mut self,
+        map: &TopologicalMap,
+        rng: &mut R,
+    ) -> Result<(), LocError> {
+        let nseg = map.segment_count();
+        if nseg == 0 {
+            return Err(LocError::EmptyMap);
+        }
+        for p in &mut self.particles {
+            *p = uniform_location(nseg, rng);
+        }
+        let n = self.particles.len();
+        self.weights.fill(1.0 / n as f64);
+        Ok(())
+    }
+
+    /// Motion update p(S_t | S_{t−1}, u_t): every particle moves by `u_m` metres plus
+    /// N(0, σ²) noise, following the intersection rule; the motion is recorded at
+    /// `time_s` for latency compensation.
+    ///
+    /// # Errors
+    /// [`LocError::NonFiniteInput`], [`LocError::TimeNotMonotonic`], map errors (a particle
+    /// validated against another map).
+    pub fn predict<R: Rng + ?Sized>(
+        &mut self,
+        map: &TopologicalMap,
+        time_s: f64,
+        u_m: f64,
+        rng: &mut R,
+    ) -> Result<(), LocError> {
+        self.history.push(time_s, u_m)?;
+        let sigma = self.params.motion_sigma_m;
+        for p in &mut self.particles {
+            let noise: f64 = rng.sample(StandardNormal);
+            *p = map.advance(*p, u_m + sigma * noise, rng)?;
+        }
+        Ok(())
+    }
+
+    /// Gist observation update, eq. 5.1: `phi[j]` is the segment classifier's likelihood
+    /// of segment j (φ_{t,j}); each weight is multiplied by (φ_k / Σ_j φ_j) · φ_k.
+    ///
+    /// # Errors
+    /// [`LocError::LikelihoodLength`], [`LocError::BadLikelihood`],
+    /// [`LocError::ZeroLikelihood`] (weights unchanged) when every particle's segment has
+    /// φ = 0 (including an all-zero φ).
+    pub fn update_gist(&mut self, map: &TopologicalMap, phi: &[f64]) -> Result<(), LocError> {
+        if phi.len() != map.segment_count() {
+            return Err(LocError::LikelihoodLength {
+                got: phi.len(),
+                segments: map.segment_count(),
+            });
+        }
+        if let Some((index, &value)) = phi
+            .iter()
+            .enumerate()
+            .find(|(_, v)| !(v.is_finite() && **v >= 0.0))
+        {
+            return Err(LocError::BadLikelihood { index, value });
+        }
+        let total: f64 = phi.iter().sum();
+        if total <= 0.0 {
+            return Err(LocError::ZeroLikelihood);
+        }
+        self.scratch.clear();
+        self.scratch.extend(self.particles.iter().map(|p| {
+            let f = phi[p.segment];
+            ((f / total) * f).ln()
+        }));
+        self.apply_log_likelihoods()
+    }
+
+    /// Landmark observation update, eq. 5.4, for the matched regions of one or more late
+    /// frames: each observation's location is advanced by the odometry driven since its
+    /// frame (every branch kept at intersections; the particle uses the nearest), then each
+    /// weight is multiplied by Π_j erfc(d_j / (σ√2)), d_j the along-graph distance.
+    ///
+    /// # Errors
+    /// [`LocError::ObservationTooOld`], map errors, [`LocError::ZeroLikelihood`] (weights
+    /// unchanged).
+    pub fn update_landmarks(
+        &mut self,
+        map: &TopologicalMap,
+        observations: &[LandmarkObservation],
+    ) -> Result<(), LocError> {
+        if observations.is_empty() {
+            return Ok(());
+        }
+        let sigma = self.params.landmark_sigma_fraction * map.diagonal_m();
+        if sigma.is_nan() || sigma <= 0.0 {
+            return Err(LocError::InvalidParameter {
+                name: "landmark sigma (map diagonal)",
+                value: sigma,
+            });
+        }
+        let inv = 1.0 / (sigma * std::f64::consts::SQRT_2);
+        let mut fields: Vec<Vec<DistanceField>> = Vec::with_capacity(observations.len());
+        for obs in observations {
+            let shift = self.history.distance_since(obs.frame_time_s)?;
+            let sources = advance_all_branches(map, obs.location, shift, self.params.max_branches)?;
+            fields.push(
+                sources
+                    .into_iter()
+                    .map(|s| map.distance_field(s))
+                    .collect::<Result<_, _>>()?,
+            );
+        }
+        self.scratch.clear();
+        for p in &self.particles {
+            let el = map.edge_location(*p)?;
+            let mut ll = 0.0;
+            for obs_fields in &fields {
+                let d = obs_fields
+                    .iter()
+                    .map(|f| f.to_edge_location(map, el))
+                    .fold(f64::INFINITY, f64::min);
+                ll += ln_erfc(d * inv);
+            }
+            self.scratch.push(ll);
+        }
+        self.apply_log_likelihoods()
+    }
+
+    /// Multiplies the weights by exp(scratch) and normalises, in the log domain.
+    fn apply_log_likelihoods(&mut self) -> Result<(), LocError> {
+        let max = self
+            .weights
+            .iter()
+            .zip(&self.scratch)
+            .map(|(w, l)| w.ln() + l)
+            .fold(f64::NEG_INFINITY, f64::max);
+        if !max.is_finite() {
+            return Err(LocError::ZeroLikelihood);
+        }
+        let mut total = 0.0;
+        for (w, l) in self.weights.iter_mut().zip(&self.scratch) {
+            *w = (w.ln() + l - max).exp();
+            total += *w;
+        }
+        for w in &mut self.weights {
+            *w /= total;
+        }
+        Ok(())
+    }
+
+    /// Effective sample size 1 / Σ w².
+    #[must_use]
+    pub fn effective_sample_size(&self) -> f64 {
+        1.0 / self.weights.iter().map(|w| w * w).sum::<f64>()
+    }
+
+    fn best_index(&self) -> usize {
+        // First maximum: deterministic on ties.
+        let mut best = 0;
+        for (i, &w) in self.weights.iter().enumerate() {
+            if w > self.weights[best] {
+                best = i;
+            }
+        }
+        best
+    }
+
+    /// Indices of the particles within half the robot width (metric) of particle `best`.
+    fn cluster(
+        &self,
+        map: &TopologicalMap,
+        best: usize,
+    ) -> Result<(Point2<f32>, Vec<usize>), LocError> {
+        let centre = map.point(self.particles[best])?;
+        let r2 = (self.params.robot_width_m * 0.5).powi(2);
+        let mut members = Vec::new();
+        for (i, p) in self.particles.iter().enumerate() {
+            let q = map.point(*p)?;
+            if f64::from((q - centre).norm_squared()) <= r2 {
+                members.push(i);
+            }
+        }
+        Ok((centre, members))
+    }
+
+    /// Resamples if the population collapsed (> `collapse_fraction` of the particles
+    /// within the robot width of the best one) or its effective sample size is low:
+    /// `keep_fraction`·N particles drawn by weight (systematic resampling), the rest
+    /// uniform; weights reset to 1/N. Returns whether it resampled.
+    ///
+    /// # Errors
+    /// Map errors.
+    pub fn resample_if_needed<R: Rng + ?Sized>(
+        &mut self,
+        map: &TopologicalMap,
+        rng: &mut R,
+    ) -> Result<bool, LocError> {
+        let n = self.particles.len();
+        let (_, members) = self.cluster(map, self.best_index())?;
+        let collapsed = members.len() as f64 > self.params.collapse_fraction * n as f64;
+        let degenerate =
+            self.effective_sample_size() < self.params.min_effective_fraction * n as f64;
+        if !(collapsed || degenerate) {
+            return Ok(false);
+        }
+        self.resample(map, rng)?;
+        Ok(true)
+    }
+
+    /// Unconditional resampling step (see [`resample_if_needed`](Self::resample_if_needed)).
+    ///
+    /// # Errors
+    /// [`LocError::EmptyMap`].
+    pub fn resample<R: Rng + ?Sized>(
+        &mut self,
+        map: &TopologicalMap,
+        rng: &mut R,
+    ) -> Result<(), LocError> {
+        let nseg = map.segment_count();
+        if nseg == 0 {
+            return Err(LocError::EmptyMap);
+        }
+        let n = self.particles.len();
+        let keep = ((self.params.keep_fraction * n as f64).round() as usize).min(n);
+        let mut out = Vec::with_capacity(n);
+        if keep > 0 {
+            // Systematic resampling: one uniform offset, `keep` evenly spaced pointers.
+            let step = 1.0 / keep as f64;
+            let mut u = rng.random::<f64>() * step;
+            let mut cum = self.weights[0];
+            let mut i = 0;
+            for _ in 0..keep {
+                while u > cum && i + 1 < n {
+                    i += 1;
+                    cum += self.weights[i];
+                }
+                out.push(self.particles[i]);
+                u += step;
+            }
+        }
+        while out.len() < n {
+            out.push(uniform_location(nseg, rng));
+        }
+        self.particles = out;
+        self.weights.fill(1.0 / n as f64);
+        Ok(())
+    }
+
+    /// One full filter step: motion, gist (if given), landmarks, then resampling if
+    /// needed. Returns whether it resampled.
+    ///
+    /// # Errors
+    /// As the individual updates. A [`LocError::ZeroLikelihood`] from an observation is
+    /// not an error here: that observation is skipped.
+    pub fn step<R: Rng + ?Sized>(
+        &mut self,
+        map: &TopologicalMap,
+        time_s: f64,
+        u_m: f64,
+        phi: Option<&[f64]>,
+        landmarks: &[LandmarkObservation],
+        rng: &mut R,
+    ) -> Result<bool, LocError> {
+        self.predict(map, time_s, u_m, rng)?;
+        if let Some(phi) = phi {
+            skip_zero(self.update_gist(map, phi))?;
+        }
+        skip_zero(self.update_landmarks(map, landmarks))?;
+        self.resample_if_needed(map, rng)
+    }
+
+    /// The location estimate: the best particle (5.2.1) or the weighted mean of its
+    /// cluster.
+    ///
+    /// # Errors
+    /// Map errors.
+    pub fn estimate(&self, map: &TopologicalMap, kind: EstimateKind) -> Result<Estimate, LocError> {
+        let best = self.best_index();
+        let (centre, members) = self.cluster(map, best)?;
+        let cluster_weight: f64 = members.iter().map(|&i| self.weights[i]).sum();
+        let best_loc = self.particles[best];
+        let location = match kind {
+            EstimateKind::Best => best_loc,
+            EstimateKind::ClusterMean => {
+                // Signed offsets projected on the segment direction at the best particle.
+                let len = map.segment_length_m(best_loc.segment);
+                let step = (0.05 / len).min(0.5);
+                let ahead = map.point(Location::new(
+                    best_loc.segment,
+                    (best_loc.fraction + step).min(1.0),
+                ))?;
+                let behind = map.point(Location::new(
+                    best_loc.segment,
+                    (best_loc.fraction - step).max(0.0),
+                ))?;
+                let dir = ahead - behind;
+                let norm = dir.norm();
+                let mut shift = 0.0;
+                if norm > 0.0 && cluster_weight > 0.0 {
+                    let dir = dir / norm;
+                    for &i in &members {
+                        let q = map.point(self.particles[i])?;
+                        shift += self.weights[i] * f64::from((q - centre).dot(&dir));
+                    }
+                    shift /= cluster_weight;
+                }
+                Location::new(
+                    best_loc.segment,
+                    (best_loc.fraction + shift / len).clamp(0.0, 1.0),
+                )
+            }
+        };
+        Ok(Estimate {
+            location,
+            point: map.point(location)?,
+            best_weight: self.weights[best],
+            cluster_fraction: members.len() as f64 / self.particles.len() as f64,
+            cluster_weight,
+        })
+    }
+}
+
+fn skip_zero(r: Result<(), LocError>) -> Result<(), LocError> {
+    match r {
+        Err(LocError::ZeroLikelihood) => Ok(()),
+        other => other,
+    }
+}
+
+fn uniform_location<R: Rng + ?Sized>(nseg: usize, rng: &mut R) -> Location {
+    Location::new(rng.random_range(0..nseg), rng.random::<f64>())
+}
+
+/// ln erfc(x) for x ≥ 0 without underflow: the Chebyshev fit erfc(x) = t·exp(−x² + P(t)),
+/// t = 1/(1 + x/2) (Numerical Recipes `erfcc`, relative error < 1.2e-7 everywhere).
+#[must_use]
+pub fn ln_erfc(x: f64) -> f64 {
+    let z = x.abs();
+    let t = 1.0 / (1.0 + 0.5 * z);
+    let poly = -1.265_512_23
+        + t * (1.000_023_68
+            + t * (0.374_091_96
+                + t * (0.096_784_18
+                    + t * (-0.186_288_06
+                        + t * (0.278_868_07
+                            + t * (-1.135_203_98
+                                + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
+    let ln_pos = t.ln() - z * z + poly;
+    if x >= 0.0 {
+        ln_pos
+    } else {
+        // erfc(−z) = 2 − erfc(z).
+        (2.0 - ln_pos.exp()).ln()
+    }
+}
+
+#[cfg(test)]
+mod tests;

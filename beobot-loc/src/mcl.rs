@@ -189,6 +189,16 @@ pub struct Estimate {
     pub cluster_weight: f64,
 }
 
+/// What [`MonteCarloLocalizer::step`] returns.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct StepOutcome {
+    /// The estimate after the observation updates.
+    pub estimate: Estimate,
+    /// Whether the step resampled.
+    pub resampled: bool,
+}
+
 /// Monte-Carlo localizer: particles, weights and the odometry history for latency
 /// compensation. Plain data; every update takes the map (and RNG) from the caller.
 #[derive(Debug, Clone, PartialEq)]
@@ -515,12 +525,14 @@ impl MonteCarloLocalizer {
         Ok(())
     }
 
-    /// One full filter step: motion, gist (if given), landmarks, then resampling if
-    /// needed. Returns whether it resampled.
+    /// One full filter step: motion, gist (if given), landmarks, the estimate of kind
+    /// `kind` (taken before resampling, while the weights still carry the evidence), then
+    /// resampling if needed.
     ///
     /// # Errors
     /// As the individual updates. A [`LocError::ZeroLikelihood`] from an observation is
     /// not an error here: that observation is skipped.
+    #[allow(clippy::too_many_arguments)]
     pub fn step<R: Rng + ?Sized>(
         &mut self,
         map: &TopologicalMap,
@@ -528,14 +540,20 @@ impl MonteCarloLocalizer {
         u_m: f64,
         phi: Option<&[f64]>,
         landmarks: &[LandmarkObservation],
+        kind: EstimateKind,
         rng: &mut R,
-    ) -> Result<bool, LocError> {
+    ) -> Result<StepOutcome, LocError> {
         self.predict(map, time_s, u_m, rng)?;
         if let Some(phi) = phi {
             skip_zero(self.update_gist(map, phi))?;
         }
         skip_zero(self.update_landmarks(map, landmarks))?;
-        self.resample_if_needed(map, rng)
+        let estimate = self.estimate(map, kind)?;
+        let resampled = self.resample_if_needed(map, rng)?;
+        Ok(StepOutcome {
+            estimate,
+            resampled,
+        })
     }
 
     /// The location estimate: the best particle (5.2.1) or the weighted mean of its

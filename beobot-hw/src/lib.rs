@@ -1,2 +1,22 @@
-//! beobot-hw (filled by its issue).
+//! Pure codecs for the devices of Beobot 2.0 (dissertation Table 2.1 and 5.2): build command
+//! frames, parse replies, and stream-decode captures, with no I/O inside the codecs.
+//!
+//! - [`scip`]: Hokuyo SCIP 2.0 laser range finders (URG-04LX, UTM-30LX, UXM-30LX-E).
+//! - [`gx2`]: MicroStrain 3DM-GX2 IMU, wired and wireless (ASPP) framing.
+//! - [`nmea`]: NMEA 0183 GPS sentences.
+//! - [`pni`]: PNI compass binary protocol (CRC-16/XMODEM) and TCM2 ASCII output.
+//! - [`sabertooth`]: Sabertooth packetized serial motor commands.
+//! - [`beopilot`]: Beobot's own motor-board status frame and sonar-board frame.
+//! - [`odometry`]: encoder ticks → differential-drive pose.
+//! - [`stream`]: the shared push/pull streaming decoder with resync counters.
+//! - `io` (feature `io`): blocking drivers over any `std::io::Read + Write`.
+//!
+//! Protocol facts and which of them were verified on real bytes are in the repository's
+//! `docs/hw-protocols.md` notes; the tests decode real captures under `testdata/hw/`.
 #![deny(missing_docs)]
+
+mod error;
+pub mod nmea;
+pub mod stream;
+
+pub use error::HwError;

@@ -17,6 +17,7 @@
 
 mod error;
 pub mod nmea;
+pub mod scip;
 pub mod stream;
 
 pub use error::HwError;

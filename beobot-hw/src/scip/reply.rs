@@ -1,0 +1,381 @@
+//! SCIP reply blocks: parsing, encoding (for simulators and round-trip tests), stream framing.
+
+use super::{Param, Reply, ReplyBody, Scan, ScanKind, ScanRequest, Status, line_checksum};
+use crate::error::{HwError, malformed};
+use crate::stream::{Framer, Step};
+
+/// Decodes `chars` as big-endian values of `width` 6-bit characters (char − 0x30), appending
+/// to `out`.
+///
+/// # Errors
+/// [`HwError::Malformed`] when the length is not a multiple of `width` (1..=4) or a byte is
+/// outside 0x30..=0x6F.
+///
+/// # Example
+/// ```
+/// let mut v = Vec::new();
+/// beobot_hw::scip::decode_values(b"CB", 2, &mut v)?;
+/// beobot_hw::scip::decode_values(b"1Dh", 3, &mut v)?;
+/// beobot_hw::scip::decode_values(b"m2@0", 4, &mut v)?;
+/// assert_eq!(v, [1234, 5432, 16_000_000]); // the spec examples
+/// # Ok::<(), beobot_hw::HwError>(())
+/// ```
+pub fn decode_values(chars: &[u8], width: usize, out: &mut Vec<u32>) -> Result<(), HwError> {
+    if !(1..=4).contains(&width) || !chars.len().is_multiple_of(width) {
+        return Err(malformed("encoded value length"));
+    }
+    // Any byte outside 0x30..0x70 leaves bits 6-7 set after the subtraction; OR them all and
+    // check once, so the hot loop has no branch.
+    let mut bad = 0u8;
+    out.reserve(chars.len() / width);
+    match width {
+        3 => {
+            for c in chars.chunks_exact(3) {
+                let (a, b, d) = (
+                    c[0].wrapping_sub(0x30),
+                    c[1].wrapping_sub(0x30),
+                    c[2].wrapping_sub(0x30),
+                );
+                bad |= a | b | d;
+                out.push(u32::from(a) << 12 | u32::from(b) << 6 | u32::from(d));
+            }
+        }
+        2 => {
+            for c in chars.chunks_exact(2) {
+                let (a, b) = (c[0].wrapping_sub(0x30), c[1].wrapping_sub(0x30));
+                bad |= a | b;
+                out.push(u32::from(a) << 6 | u32::from(b));
+            }
+        }
+        _ => {
+            for c in chars.chunks_exact(width) {
+                let mut v = 0u32;
+                for &x in c {
+                    let x = x.wrapping_sub(0x30);
+                    bad |= x;
+                    v = v << 6 | u32::from(x);
+                }
+                out.push(v);
+            }
+        }
+    }
+    if bad & 0xC0 != 0 {
+        out.truncate(out.len() - chars.len() / width);
+        return Err(malformed("encoded character"));
+    }
+    Ok(())
+}
+
+/// Encodes values as `width` characters each (the inverse of [`decode_values`]).
+///
+/// # Errors
+/// [`HwError::OutOfRange`] when a value needs more than `6·width` bits or `width` is not 1..=4.
+pub fn encode_values(values: &[u32], width: usize) -> Result<Vec<u8>, HwError> {
+    if !(1..=4).contains(&width) {
+        return Err(HwError::OutOfRange {
+            what: "encoding width",
+            value: width as i64,
+        });
+    }
+    let mut out = Vec::with_capacity(values.len() * width);
+    for &v in values {
+        if u64::from(v) >> (6 * width) != 0 {
+            return Err(HwError::OutOfRange {
+                what: "encoded value",
+                value: v.into(),
+            });
+        }
+        for k in (0..width).rev() {
+            out.push(((v >> (6 * k)) & 0x3F) as u8 + 0x30);
+        }
+    }
+    Ok(out)
+}
+
+fn digits(s: &[u8], what: &'static str) -> Result<u32, HwError> {
+    if s.is_empty() || !s.iter().all(u8::is_ascii_digit) {
+        return Err(malformed(what));
+    }
+    Ok(s.iter().fold(0, |a, &b| a * 10 + u32::from(b - b'0')))
+}
+
+/// The scan request encoded in an echo line (`GD0044072501`, `ME0000108001100;tag`).
+fn parse_request(kind: ScanKind, echo: &[u8]) -> Result<ScanRequest, HwError> {
+    let cmd = echo.split(|&b| b == b';').next().unwrap_or(&[]);
+    let need = if kind.continuous() { 15 } else { 12 };
+    if cmd.len() != need {
+        return Err(malformed("scan echo"));
+    }
+    let r = ScanRequest {
+        start_step: digits(&cmd[2..6], "start step")? as u16,
+        end_step: digits(&cmd[6..10], "end step")? as u16,
+        cluster: digits(&cmd[10..12], "cluster")? as u8,
+        interval: if kind.continuous() {
+            digits(&cmd[12..13], "interval")? as u8
+        } else {
+            0
+        },
+        scans: if kind.continuous() {
+            digits(&cmd[13..15], "scans")? as u8
+        } else {
+            0
+        },
+    };
+    if r.end_step < r.start_step {
+        return Err(malformed("scan echo"));
+    }
+    Ok(r)
+}
+
+/// Splits a line into content and checksum char, verifying it.
+fn checked(line: &[u8]) -> Result<&[u8], HwError> {
+    let Some((&sum, content)) = line.split_last() else {
+        return Err(malformed("empty line"));
+    };
+    let computed = line_checksum(content);
+    if computed != sum {
+        return Err(HwError::BadChecksum {
+            computed: computed.into(),
+            received: sum.into(),
+        });
+    }
+    Ok(content)
+}
+
+/// Parses one reply block: the echo line, the status line, the command's lines and the
+/// closing empty line (`block` may end in `\n\n` or omit the final empty line).
+///
+/// # Errors
+/// [`HwError::BadChecksum`] for a status, timestamp or data line whose checksum fails (a
+/// parameter line's mismatch is reported in [`Param::checksum_ok`] instead),
+/// [`HwError::Malformed`] for a block that does not follow the layout of its command.
+///
+/// # Example
+/// ```
+/// use beobot_hw::scip::{parse_reply, ReplyBody};
+/// let r = parse_reply(b"BM\n02R\n\n")?;
+/// assert_eq!((r.echo.as_str(), r.status.as_str()), ("BM", "02"));
+/// assert!(!r.status.is_error_for(b"BM")); // already on: benign
+/// let pp = parse_reply(b"PP\n00P\nDMIN:23;7\nAFRT:540;0\n\n")?;
+/// assert_eq!(pp.param("AFRT"), Some("540"));
+/// # Ok::<(), beobot_hw::HwError>(())
+/// ```
+pub fn parse_reply(block: &[u8]) -> Result<Reply, HwError> {
+    let block = block.strip_suffix(b"\n").unwrap_or(block);
+    let block = block.strip_suffix(b"\n").unwrap_or(block);
+    let mut lines = block.split(|&b| b == b'\n');
+    let echo = lines.next().unwrap_or(&[]);
+    if echo.len() < 2 || !echo.iter().all(|b| (0x20..0x7f).contains(b)) {
+        return Err(malformed("echo line"));
+    }
+    let status_line = lines.next().ok_or(malformed("status line"))?;
+    if status_line.len() != 3 {
+        return Err(malformed("status line"));
+    }
+    let status = checked(status_line)?;
+    let status = Status([status[0], status[1]]);
+    let echo_s = String::from_utf8_lossy(echo).into_owned();
+    let symbol = &echo[..2];
+    let body = match (symbol, &status.0) {
+        (b"VV" | b"PP" | b"II", b"00") => {
+            let mut params = Vec::new();
+            for line in lines {
+                let (content, ok) = match line {
+                    [content @ .., b';', sum] => (content, line_checksum(content) == *sum),
+                    _ => return Err(malformed("parameter line")),
+                };
+                let colon = content
+                    .iter()
+                    .position(|&b| b == b':')
+                    .ok_or(malformed("parameter line"))?;
+                params.push(Param {
+                    key: String::from_utf8_lossy(&content[..colon]).into_owned(),
+                    value: String::from_utf8_lossy(&content[colon + 1..]).into_owned(),
+                    checksum_ok: ok,
+                });
+            }
+            ReplyBody::Params(params)
+        }
+        (b"TM", b"00") if echo.get(2) == Some(&b'1') => {
+            let t = checked(lines.next().ok_or(malformed("time line"))?)?;
+            if t.len() != 4 || lines.next().is_some() {
+                return Err(malformed("time line"));
+            }
+            let mut v = Vec::with_capacity(1);
+            decode_values(t, 4, &mut v)?;
+            ReplyBody::Time(v[0])
+        }
+        _ => match ScanKind::from_symbol(symbol) {
+            Some(kind)
+                if (kind.continuous() && &status.0 == b"99")
+                    || (!kind.continuous() && &status.0 == b"00") =>
+            {
+                ReplyBody::Scan(parse_scan(kind, echo, lines)?)
+            }
+            _ => {
+                if lines.next().is_some() {
+                    return Err(malformed("unexpected lines"));
+                }
+                ReplyBody::Empty
+            }
+        },
+    };
+    Ok(Reply {
+        echo: echo_s,
+        status,
+        body,
+    })
+}
+
+fn parse_scan<'a>(
+    kind: ScanKind,
+    echo: &[u8],
+    mut lines: impl Iterator<Item = &'a [u8]>,
+) -> Result<Scan, HwError> {
+    let request = parse_request(kind, echo)?;
+    let ts = checked(lines.next().ok_or(malformed("timestamp line"))?)?;
+    if ts.len() != 4 {
+        return Err(malformed("timestamp line"));
+    }
+    let mut t = Vec::with_capacity(1);
+    decode_values(ts, 4, &mut t)?;
+    let per = if kind == ScanKind::Me { 2 } else { 1 };
+    let n = request.value_count() * per;
+    let mut chars = Vec::with_capacity(n * kind.width());
+    for line in lines {
+        if line.len() > 65 {
+            return Err(malformed("data line length"));
+        }
+        chars.extend_from_slice(checked(line)?);
+    }
+    if chars.len() != n * kind.width() {
+        return Err(malformed("scan value count"));
+    }
+    let mut values = Vec::with_capacity(n);
+    decode_values(&chars, kind.width(), &mut values)?;
+    let (distances_mm, intensities) = if kind == ScanKind::Me {
+        values.chunks_exact(2).map(|p| (p[0], p[1])).unzip()
+    } else {
+        (values, Vec::new())
+    };
+    Ok(Scan {
+        kind,
+        request,
+        timestamp_ms: t[0],
+        distances_mm,
+        intensities,
+    })
+}
+
+fn push_line(out: &mut Vec<u8>, content: &[u8]) {
+    out.extend_from_slice(content);
+    out.push(line_checksum(content));
+    out.push(b'\n');
+}
+
+/// Writes a reply block as a sensor would (lines with checksums, 64 data chars per line,
+/// closing empty line). Parameter checksums are written correct whatever
+/// [`Param::checksum_ok`] says.
+///
+/// # Errors
+/// [`HwError::OutOfRange`] when a value does not fit its encoding, [`HwError::Malformed`] when
+/// a scan's value count does not match its request.
+pub fn encode_reply(r: &Reply) -> Result<Vec<u8>, HwError> {
+    let mut out = Vec::new();
+    out.extend_from_slice(r.echo.as_bytes());
+    out.push(b'\n');
+    push_line(&mut out, &r.status.0);
+    match &r.body {
+        ReplyBody::Empty => {}
+        ReplyBody::Params(ps) => {
+            for p in ps {
+                let content = format!("{}:{}", p.key, p.value);
+                out.extend_from_slice(content.as_bytes());
+                out.push(b';');
+                out.push(line_checksum(content.as_bytes()));
+                out.push(b'\n');
+            }
+        }
+        ReplyBody::Time(t) => push_line(&mut out, &encode_values(&[*t], 4)?),
+        ReplyBody::Scan(s) => {
+            push_line(&mut out, &encode_values(&[s.timestamp_ms], 4)?);
+            let chars = if s.kind == ScanKind::Me {
+                if s.intensities.len() != s.distances_mm.len() {
+                    return Err(malformed("intensity count"));
+                }
+                let v: Vec<u32> = s
+                    .distances_mm
+                    .iter()
+                    .zip(&s.intensities)
+                    .flat_map(|(&d, &i)| [d, i])
+                    .collect();
+                encode_values(&v, 3)?
+            } else {
+                encode_values(&s.distances_mm, s.kind.width())?
+            };
+            if s.distances_mm.len() != s.request.value_count() {
+                return Err(malformed("scan value count"));
+            }
+            for line in chars.chunks(64) {
+                push_line(&mut out, line);
+            }
+        }
+    }
+    out.push(b'\n');
+    Ok(out)
+}
+
+/// Stream framer for the sensor → host byte stream (see [`crate::stream`]): a block ends at
+/// the first empty line; stray lines that cannot start a reply are skipped.
+#[derive(Debug, Clone, Copy)]
+pub struct ScipFramer {
+    /// Longest block accepted, bytes (an MD of 1440 steps is about 4.5 KiB, ME about 9 KiB).
+    pub max_block: usize,
+}
+
+impl Default for ScipFramer {
+    fn default() -> Self {
+        Self {
+            max_block: 32 * 1024,
+        }
+    }
+}
+
+impl Framer for ScipFramer {
+    type Message = Reply;
+
+    fn step(&mut self, buf: &[u8], eof: bool) -> Step<Reply> {
+        let line_end = buf.iter().position(|&b| b == b'\n');
+        let starts_reply = match buf {
+            [a, b, ..] => a.is_ascii_uppercase() && b.is_ascii_uppercase(),
+            [a] => a.is_ascii_uppercase() && !eof,
+            [] => false,
+        };
+        if !starts_reply {
+            // Not an echo line: skip through its end (wait for the end, so that what follows a
+            // chunk boundary inside the line is not mistaken for an echo).
+            return match line_end {
+                Some(p) => Step::Skip(p + 1),
+                None if eof || buf.len() >= self.max_block => Step::Skip(buf.len()),
+                None => Step::NeedMore,
+            };
+        }
+        if buf.len() < 2 {
+            return Step::NeedMore;
+        }
+        let lim = buf.len().min(self.max_block);
+        match buf[..lim].windows(2).position(|w| w == b"\n\n") {
+            Some(p) => {
+                let n = p + 2;
+                match parse_reply(&buf[..n]) {
+                    Ok(r) => Step::Message(r, n),
+                    Err(HwError::BadChecksum { .. }) => Step::BadChecksum(n),
+                    Err(_) => Step::Malformed(n),
+                }
+            }
+            None if buf.len() >= self.max_block => Step::Malformed(line_end.map_or(1, |p| p + 1)),
+            None if eof => Step::Truncated(buf.len()),
+            None => Step::NeedMore,
+        }
+    }
+}

@@ -16,6 +16,7 @@
 #![deny(missing_docs)]
 
 mod error;
+pub mod gx2;
 pub mod nmea;
 pub mod scip;
 pub mod stream;

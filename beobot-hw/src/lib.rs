@@ -18,6 +18,7 @@
 mod error;
 pub mod gx2;
 pub mod nmea;
+pub mod pni;
 pub mod scip;
 pub mod stream;
 

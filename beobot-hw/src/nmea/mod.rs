@@ -17,6 +17,12 @@ mod parse;
 pub use encode::encode_sentence;
 pub use parse::{checksum, parse_sentence};
 
+/// A decimal number `[-+]ddd[.ddd]` (up to 15 significant digits), correctly rounded.
+#[must_use]
+pub fn parse_decimal(field: &[u8]) -> Option<f64> {
+    parse::decimal(field)
+}
+
 use crate::stream::{Framer, Step};
 
 /// Metres per second in one knot (1852 m / 3600 s).

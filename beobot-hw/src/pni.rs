@@ -128,7 +128,7 @@ pub fn parse_frame(bytes: &[u8]) -> Result<PniFrame, HwError> {
         });
     }
     let n = usize::from(u16::from_be_bytes([bytes[0], bytes[1]]));
-    if n < 5 || n > MAX_FRAME {
+    if !(5..=MAX_FRAME).contains(&n) {
         return Err(malformed("PNI byte count"));
     }
     if bytes.len() < n {

@@ -15,10 +15,13 @@
 //! `docs/hw-protocols.md` notes; the tests decode real captures under `testdata/hw/`.
 #![deny(missing_docs)]
 
+pub mod beopilot;
 mod error;
 pub mod gx2;
 pub mod nmea;
+pub mod odometry;
 pub mod pni;
+pub mod sabertooth;
 pub mod scip;
 pub mod stream;
 

@@ -18,6 +18,8 @@
 pub mod beopilot;
 mod error;
 pub mod gx2;
+#[cfg(feature = "io")]
+pub mod io;
 pub mod nmea;
 pub mod odometry;
 pub mod pni;

@@ -145,10 +145,10 @@ impl<T: Read + Write> ScipDriver<T> {
     /// Port errors or [`DriverError::Eof`].
     pub fn next_reply(&mut self) -> Result<Reply, DriverError> {
         let r = self.reader.next_message()?.ok_or(DriverError::Eof)?;
-        if r.echo == "PP" {
-            if let Ok(g) = ScanGeometry::from_reply(&r) {
-                self.geometry = Some(g);
-            }
+        if r.echo == "PP"
+            && let Ok(g) = ScanGeometry::from_reply(&r)
+        {
+            self.geometry = Some(g);
         }
         Ok(r)
     }
@@ -159,10 +159,11 @@ impl<T: Read + Write> ScipDriver<T> {
     /// As [`request`](Self::request); [`HwError::Status`] when the sensor refuses.
     pub fn scan(&mut self, cmd: &Command) -> Result<Scan, DriverError> {
         let mut r = self.request(cmd)?;
-        if let (Command::Scan(kind, _), ReplyBody::Empty) = (cmd, &r.body) {
-            if kind.continuous() && r.status.as_str() == "00" {
-                r = self.next_reply()?;
-            }
+        if let (Command::Scan(kind, _), ReplyBody::Empty) = (cmd, &r.body)
+            && kind.continuous()
+            && r.status.as_str() == "00"
+        {
+            r = self.next_reply()?;
         }
         match r.body {
             ReplyBody::Scan(s) => Ok(s),

@@ -1,0 +1,522 @@
+//! The Dynamic Window Approach (Fox, Burgard & Thrun 1997) as the Beobot runs it to turn the
+//! smoothed path's first step into a motor command (dissertation 5.2.2.3; algorithms.md N5).
+//!
+//! The search space is circular arcs `(v, w)`. The dynamic window keeps the velocities
+//! reachable within `sim_time_s` from the current ones under the acceleration limits,
+//! intersected with the velocity limits, sampled in steps of 0.1. During the command delay
+//! the robot keeps its current velocity, so every candidate arc starts at the pose reached
+//! after the delay. Each arc is checked exactly against the laser points with the robot's
+//! rectangular footprint: for constant `(v, w)` an obstacle moves, in the robot's frame, on a
+//! circle about the instantaneous centre of rotation, so the first contact is the first
+//! crossing of that circle with the rectangle's edges. A command is admissible when its arc
+//! stays free for `sim_time_s` and the free distance along the arc exceeds the braking
+//! distance `v^2 / (2a)`. The cheapest admissible command wins, with the Beobot cost
+//!
+//! `0.97 |goal heading - heading after dt| / pi + 0.02 (1 - clearance) + 0.01 |v_des - v| / v_max`,
+//!
+//! `clearance = (dist - brake) / (d_max - brake)`, `d_max` = the local map's width (9.6 m).
+//!
+//! Frame: robot frame at the time of the call, x forward, y left, metres, radians,
+//! counter-clockwise positive.
+
+use nalgebra::{Isometry2, Point2, Vector2};
+use std::f64::consts::{PI, TAU};
+
+use crate::NavError;
+use crate::error::{check_non_negative, check_points, check_positive};
+use crate::footprint::Footprint;
+
+/// Parameters of [`dwa_command`]. `Default` is the Beobot implementation (algorithms.md N5)
+/// with the motor caps of [`DwaParams::from_motor_caps`]`(0.33, 0.1)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct DwaParams {
+    /// Largest forward speed, m/s.
+    pub max_speed_mps: f32,
+    /// Smallest forward speed searched, m/s (Beobot: 0.3; the window never goes below it).
+    pub min_speed_mps: f32,
+    /// Largest rotation speed either way, rad/s.
+    pub max_yaw_rate_radps: f32,
+    /// Translational acceleration and braking limit, m/s^2.
+    pub accel_mps2: f32,
+    /// Rotational acceleration limit, rad/s^2.
+    pub yaw_accel_radps2: f32,
+    /// Window and simulation interval `dt`, seconds (Beobot: 0.8).
+    pub sim_time_s: f32,
+    /// Time between the sensor reading and the command taking effect, seconds; the robot
+    /// keeps its current velocity meanwhile. Default 0.05, the Beobot's 50 ms command period.
+    pub command_delay_s: f32,
+    /// Speed sampling step, m/s (Beobot: 0.1).
+    pub speed_step_mps: f32,
+    /// Rotation-speed sampling step, rad/s (Beobot: 0.1).
+    pub yaw_rate_step_radps: f32,
+    /// Weight of the heading term (Beobot: 0.97).
+    pub heading_weight: f64,
+    /// Weight of the clearance term (Beobot: 0.02).
+    pub clearance_weight: f64,
+    /// Weight of the speed term (Beobot: 0.01).
+    pub speed_weight: f64,
+    /// Desired speed as a fraction of `max_speed_mps` (Beobot: 0.8; 0.6 near a dead end,
+    /// 0.4 at one).
+    pub desired_speed_fraction: f32,
+    /// `d_max`: obstacle look-ahead along each arc and clearance normaliser, metres (Beobot:
+    /// the local map's width, 64 x 0.15 = 9.6).
+    pub max_clearance_m: f32,
+    /// Number of intervals the returned arc is sampled into (after the delay pose).
+    pub arc_samples: usize,
+}
+
+impl Default for DwaParams {
+    fn default() -> Self {
+        Self::from_motor_caps(0.33, 0.1)
+    }
+}
+
+/// Beobot 2.0's wheel separation, metres (algorithms.md N5).
+const WHEEL_DISTANCE_M: f32 = 0.51;
+
+/// Beobot motor model: forward speed at a motor power in 0..1, m/s (algorithms.md N5).
+fn motor_speed(power: f32) -> f32 {
+    2.8 * power - 0.02964
+}
+
+/// Beobot motor model: acceleration at a motor power, m/s^2 (algorithms.md N5).
+fn motor_accel(power: f32) -> f32 {
+    8.9197 * power + 2.375
+}
+
+impl DwaParams {
+    /// Limits from the Beobot motor model for the remote control's translation and rotation
+    /// caps (0..1): `v_max = 2.8 cap - 0.02964`, `a = 8.9197 cap + 2.375`, and
+    /// `w_max = v(rot_cap) 4 / 0.51` (wheel distance 0.51 m); the rotational acceleration
+    /// follows the same scaling, `a(rot_cap) 4 / 0.51`. The default caps, 0.33 and 0.1, give
+    /// 0.894 m/s (the top speed of 5.3) and 1.96 rad/s (turns done in under 2 s, 5.2.2.3).
+    #[must_use]
+    pub fn from_motor_caps(trans_cap: f32, rot_cap: f32) -> Self {
+        let rot_scale = 4.0 / WHEEL_DISTANCE_M;
+        Self {
+            max_speed_mps: motor_speed(trans_cap),
+            min_speed_mps: 0.3,
+            max_yaw_rate_radps: motor_speed(rot_cap) * rot_scale,
+            accel_mps2: motor_accel(trans_cap),
+            yaw_accel_radps2: motor_accel(rot_cap) * rot_scale,
+            sim_time_s: 0.8,
+            command_delay_s: 0.05,
+            speed_step_mps: 0.1,
+            yaw_rate_step_radps: 0.1,
+            heading_weight: 0.97,
+            clearance_weight: 0.02,
+            speed_weight: 0.01,
+            desired_speed_fraction: 0.8,
+            max_clearance_m: 9.6,
+            arc_samples: 8,
+        }
+    }
+
+    fn validate(&self) -> Result<(), NavError> {
+        check_positive("max_speed_mps", self.max_speed_mps)?;
+        check_non_negative("min_speed_mps", self.min_speed_mps)?;
+        check_non_negative("max_yaw_rate_radps", self.max_yaw_rate_radps)?;
+        check_positive("accel_mps2", self.accel_mps2)?;
+        check_non_negative("yaw_accel_radps2", self.yaw_accel_radps2)?;
+        check_positive("sim_time_s", self.sim_time_s)?;
+        check_non_negative("command_delay_s", self.command_delay_s)?;
+        check_positive("speed_step_mps", self.speed_step_mps)?;
+        check_positive("yaw_rate_step_radps", self.yaw_rate_step_radps)?;
+        check_non_negative("desired_speed_fraction", self.desired_speed_fraction)?;
+        check_positive("max_clearance_m", self.max_clearance_m)?;
+        for (name, w) in [
+            ("heading_weight", self.heading_weight),
+            ("clearance_weight", self.clearance_weight),
+            ("speed_weight", self.speed_weight),
+        ] {
+            if !(w.is_finite() && w >= 0.0) {
+                return Err(NavError::InvalidParameter {
+                    name,
+                    reason: "must be finite and >= 0",
+                });
+            }
+        }
+        if self.arc_samples == 0 {
+            return Err(NavError::InvalidParameter {
+                name: "arc_samples",
+                reason: "must be >= 1",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// A forward and rotation speed pair.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Velocity {
+    /// Forward speed, m/s.
+    pub v_mps: f32,
+    /// Rotation speed, rad/s, counter-clockwise positive.
+    pub w_radps: f32,
+}
+
+impl Velocity {
+    /// `(v, w)`.
+    #[must_use]
+    pub fn new(v_mps: f32, w_radps: f32) -> Self {
+        Self { v_mps, w_radps }
+    }
+}
+
+/// What the heading term of the cost aims at.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum DwaGoal {
+    /// A heading in the robot frame, radians (the Beobot: the smoothed path's first-step
+    /// heading plus the lateral correction); compared with the heading after `dt`.
+    Heading(f32),
+    /// A point in the robot frame, metres (Fox et al.): compared with the direction from the
+    /// predicted pose to the point.
+    Point(Point2<f32>),
+}
+
+/// The command chosen by [`dwa_command`].
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct DwaCommand {
+    /// The chosen velocity.
+    pub velocity: Velocity,
+    /// Its cost (lower is better), in [0, 1] for the default weights.
+    pub cost: f64,
+    /// Free distance along the arc before the footprint meets a laser point, metres, capped
+    /// at `max_clearance_m`.
+    pub obstacle_distance_m: f32,
+    /// Pose after the delay and `sim_time_s`, robot frame.
+    pub end_pose: Isometry2<f32>,
+    /// The predicted arc: the current pose, the pose after the delay, then `arc_samples`
+    /// evenly spaced poses up to `end_pose`; robot frame.
+    pub arc: Vec<Isometry2<f32>>,
+    /// Number of `(v, w)` pairs simulated.
+    pub evaluated: usize,
+    /// Number of them that were admissible.
+    pub admissible: usize,
+}
+
+/// The pose reached from the origin after driving `(v, w)` for `t` seconds:
+/// `(v t, 0, 0)` if `w = 0`, else `(r sin(w t), r - r cos(w t), w t)` with `r = v / w`
+/// (algorithms.md N5).
+///
+/// # Example
+/// ```
+/// use beobot_nav::dwa::{arc_pose, Velocity};
+/// let p = arc_pose(Velocity::new(1.0, std::f32::consts::FRAC_PI_2), 1.0);
+/// // r = 2/pi; a quarter turn ends at (r, r) facing left.
+/// assert!((p.translation.x - 0.63662).abs() < 1e-5 && (p.translation.y - 0.63662).abs() < 1e-5);
+/// ```
+#[must_use]
+pub fn arc_pose(velocity: Velocity, t: f32) -> Isometry2<f32> {
+    let (x, y, th) = arc_pose_f64(velocity.v_mps as f64, velocity.w_radps as f64, t as f64);
+    Isometry2::new(Vector2::new(x as f32, y as f32), th as f32)
+}
+
+/// Below this rotation speed, rad/s, an arc is treated as straight (at 1 m/s its radius
+/// would exceed 1000 km).
+const STRAIGHT_W: f64 = 1e-6;
+
+fn arc_pose_f64(v: f64, w: f64, t: f64) -> (f64, f64, f64) {
+    if w.abs() < STRAIGHT_W {
+        (v * t, 0.0, w * t)
+    } else {
+        let r = v / w;
+        let th = w * t;
+        (r * th.sin(), r - r * th.cos(), th)
+    }
+}
+
+/// Chooses the motor command by the Dynamic Window Approach.
+///
+/// * `current`: the velocity the robot is executing now (estimated from the last command).
+/// * `goal`: what the heading term aims at.
+/// * `obstacles`: laser end points, robot frame, metres; may be empty.
+/// * `footprint`: the robot body.
+///
+/// # Errors
+/// [`NavError::NonFinite`] for a NaN or infinite input, [`NavError::InvalidParameter`] for
+/// bad parameters or footprint, [`NavError::NoAdmissibleCommand`] when every arc collides
+/// or cannot brake in time (the Beobot then rotates in place).
+///
+/// # Example
+/// ```
+/// use beobot_nav::dwa::{dwa_command, DwaGoal, DwaParams, Velocity};
+/// use beobot_nav::footprint::Footprint;
+/// use nalgebra::Point2;
+/// // Free space, goal straight ahead: no turn, and the sampled speed closest to
+/// // 0.8 v_max = 0.7155 m/s.
+/// let cmd = dwa_command(Velocity::new(0.5, 0.0), DwaGoal::Heading(0.0), &[],
+///     &Footprint::default(), &DwaParams::default()).unwrap();
+/// assert_eq!(cmd.velocity.w_radps, 0.0);
+/// assert!((cmd.velocity.v_mps - 0.7).abs() < 1e-6);
+/// // A wall 0.8 m ahead rules out that command.
+/// let wall: Vec<_> = (-6..=6).map(|i| Point2::new(0.8, i as f32 * 0.05)).collect();
+/// let cmd = dwa_command(Velocity::new(0.5, 0.0), DwaGoal::Heading(0.0), &wall,
+///     &Footprint::default(), &DwaParams::default()).unwrap();
+/// assert_ne!(cmd.velocity, Velocity::new(0.7, 0.0));
+/// ```
+pub fn dwa_command(
+    current: Velocity,
+    goal: DwaGoal,
+    obstacles: &[Point2<f32>],
+    footprint: &Footprint,
+    params: &DwaParams,
+) -> Result<DwaCommand, NavError> {
+    check_points("obstacles", obstacles)?;
+    if !(current.v_mps.is_finite() && current.w_radps.is_finite()) {
+        return Err(NavError::NonFinite {
+            what: "current",
+            index: 0,
+        });
+    }
+    match goal {
+        DwaGoal::Heading(h) if !h.is_finite() => {
+            return Err(NavError::NonFinite {
+                what: "goal",
+                index: 0,
+            });
+        }
+        DwaGoal::Point(p) => check_points("goal", &[p])?,
+        DwaGoal::Heading(_) => {}
+    }
+    params.validate()?;
+    check_positive("footprint.half_length_m", footprint.half_length_m)?;
+    check_positive("footprint.half_width_m", footprint.half_width_m)?;
+
+    let dt = params.sim_time_s as f64;
+    // Pose after the command delay, during which the current velocity is kept.
+    let delay = arc_pose(current, params.command_delay_s);
+    let inv = delay.inverse();
+    let look = params.max_clearance_m as f64 + footprint.circumradius() as f64;
+    let local: Vec<[f64; 2]> = obstacles
+        .iter()
+        .map(|o| inv * o)
+        .filter(|o| (o.coords.norm() as f64) <= look)
+        .map(|o| [o.x as f64, o.y as f64])
+        .collect();
+    // A millimetre of margin keeps the exact sweep on the safe side of rounding.
+    let body = Body {
+        hx: footprint.half_length_m as f64 + 1e-3,
+        hy: footprint.half_width_m as f64 + 1e-3,
+    };
+
+    let vs = window(
+        current.v_mps,
+        params.accel_mps2 * params.sim_time_s,
+        params.min_speed_mps,
+        params.max_speed_mps,
+        params.speed_step_mps,
+    );
+    let ws = window(
+        current.w_radps,
+        params.yaw_accel_radps2 * params.sim_time_s,
+        -params.max_yaw_rate_radps,
+        params.max_yaw_rate_radps,
+        params.yaw_rate_step_radps,
+    );
+    let v_max = params.max_speed_mps as f64;
+    let v_des = params.desired_speed_fraction as f64 * v_max;
+    let d_max = params.max_clearance_m as f64;
+    let (dx, dy, dth) = (
+        delay.translation.x as f64,
+        delay.translation.y as f64,
+        delay.rotation.angle() as f64,
+    );
+
+    let mut best: Option<(f64, f64, f64, f64)> = None; // (cost, v, w, dist)
+    let mut admissible = 0;
+    for &v in &vs {
+        let brake = v * v / (2.0 * params.accel_mps2 as f64);
+        for &w in &ws {
+            let t_hit = first_contact(&local, &body, v, w, d_max);
+            if t_hit <= dt {
+                continue;
+            }
+            let dist = if t_hit.is_finite() {
+                (v * t_hit).min(d_max)
+            } else {
+                d_max
+            };
+            if dist < brake {
+                continue;
+            }
+            admissible += 1;
+            // Heading after the delay and dt, and the end point, in the call's robot frame.
+            let (ex, ey, eth) = arc_pose_f64(v, w, dt);
+            let (s, c) = dth.sin_cos();
+            let (px, py, th) = (dx + c * ex - s * ey, dy + s * ex + c * ey, dth + eth);
+            let err = match goal {
+                DwaGoal::Heading(g) => wrap(g as f64 - th),
+                DwaGoal::Point(g) => {
+                    let (gx, gy) = (g.x as f64 - px, g.y as f64 - py);
+                    if gx == 0.0 && gy == 0.0 {
+                        0.0
+                    } else {
+                        wrap(gy.atan2(gx) - th)
+                    }
+                }
+            };
+            let clearance = if d_max > brake {
+                ((dist - brake) / (d_max - brake)).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let cost = params.heading_weight * err.abs() / PI
+                + params.clearance_weight * (1.0 - clearance)
+                + params.speed_weight * (v_des - v).abs() / v_max;
+            if best.is_none_or(|(b, ..)| cost < b) {
+                best = Some((cost, v, w, dist));
+            }
+        }
+    }
+    let evaluated = vs.len() * ws.len();
+    let Some((cost, v, w, dist)) = best else {
+        return Err(NavError::NoAdmissibleCommand { evaluated });
+    };
+    let velocity = Velocity::new(v as f32, w as f32);
+    let mut arc = Vec::with_capacity(params.arc_samples + 2);
+    arc.push(Isometry2::identity());
+    arc.push(delay);
+    for i in 1..=params.arc_samples {
+        let t = params.sim_time_s * i as f32 / params.arc_samples as f32;
+        arc.push(delay * arc_pose(velocity, t));
+    }
+    Ok(DwaCommand {
+        velocity,
+        cost,
+        obstacle_distance_m: dist as f32,
+        end_pose: *arc.last().unwrap_or(&delay),
+        arc,
+        evaluated,
+        admissible,
+    })
+}
+
+/// Samples `[max(now - reach, lo), min(now + reach, hi)]`: its ends plus every multiple of
+/// `step` strictly inside. A window left empty by the limits collapses to the nearer limit.
+fn window(now: f32, reach: f32, lo: f32, hi: f32, step: f32) -> Vec<f64> {
+    let (now, reach, lo, hi, step) = (now as f64, reach as f64, lo as f64, hi as f64, step as f64);
+    let mut a = (now - reach).max(lo);
+    let mut b = (now + reach).min(hi);
+    if a > b {
+        let only = if now < lo { a.min(hi) } else { b };
+        a = only;
+        b = only;
+    }
+    let mut out = vec![a];
+    let mut k = (a / step).floor() + 1.0;
+    // At most a few thousand samples even for odd parameters.
+    while k * step < b - 1e-9 && out.len() < 4096 {
+        out.push(k * step);
+        k += 1.0;
+    }
+    if b > a {
+        out.push(b);
+    }
+    out
+}
+
+/// Wraps an angle into (-pi, pi].
+fn wrap(a: f64) -> f64 {
+    let r = a.rem_euclid(TAU);
+    if r > PI { r - TAU } else { r }
+}
+
+/// The footprint's half extents, metres.
+#[derive(Debug, Clone, Copy)]
+struct Body {
+    hx: f64,
+    hy: f64,
+}
+
+impl Body {
+    fn contains(&self, x: f64, y: f64) -> bool {
+        x.abs() <= self.hx && y.abs() <= self.hy
+    }
+}
+
+/// Time, seconds, at which the footprint driving `(v, w)` from the origin first touches one
+/// of `obstacles` within `look_m` of travel (or one full turn); infinity if it never does.
+fn first_contact(obstacles: &[[f64; 2]], body: &Body, v: f64, w: f64, look_m: f64) -> f64 {
+    let mut best = f64::INFINITY;
+    if w.abs() < STRAIGHT_W {
+        // Straight: obstacles slide backwards through the body frame at speed v.
+        if v <= 0.0 {
+            return if obstacles.iter().any(|o| body.contains(o[0], o[1])) {
+                0.0
+            } else {
+                best
+            };
+        }
+        for o in obstacles {
+            if o[1].abs() <= body.hy && o[0] >= -body.hx {
+                let s = (o[0] - body.hx).max(0.0);
+                if s <= look_m {
+                    best = best.min(s / v);
+                }
+            }
+        }
+        return best;
+    }
+    // Turning about c = (0, r): in the body frame each obstacle circles c at rate -w.
+    let r = v / w;
+    let ar = r.abs();
+    let rho_min = (ar - body.hy).max(0.0);
+    let rho_max2 = body.hx * body.hx + (ar + body.hy) * (ar + body.hy);
+    let max_turn = if v > 0.0 { (look_m / ar).min(TAU) } else { TAU };
+    let aw = w.abs();
+    for o in obstacles {
+        let (qx, qy) = (o[0], o[1] - r);
+        let rho2 = qx * qx + qy * qy;
+        if rho2 > rho_max2 || rho2 < rho_min * rho_min {
+            continue;
+        }
+        if body.contains(o[0], o[1]) {
+            return 0.0;
+        }
+        let rho = rho2.sqrt();
+        let phi0 = qy.atan2(qx);
+        // Angle the obstacle must sweep to reach body-frame angle phi about c.
+        let sweep = |phi: f64| -> f64 {
+            let d = if w > 0.0 { phi0 - phi } else { phi - phi0 };
+            d.rem_euclid(TAU)
+        };
+        let mut consider = |phi: f64| {
+            let s = sweep(phi);
+            if s <= max_turn {
+                best = best.min(s / aw);
+            }
+        };
+        // Edges x = +-hx (|y| <= hy): rho cos(phi) = x.
+        for x in [body.hx, -body.hx] {
+            if x.abs() <= rho {
+                let a = (x / rho).acos();
+                for phi in [a, -a] {
+                    if (r + rho * phi.sin()).abs() <= body.hy {
+                        consider(phi);
+                    }
+                }
+            }
+        }
+        // Edges y = +-hy (|x| <= hx): r + rho sin(phi) = y.
+        for y in [body.hy, -body.hy] {
+            let s = (y - r) / rho;
+            if s.abs() <= 1.0 {
+                let a = s.asin();
+                for phi in [a, PI - a] {
+                    if (rho * phi.cos()).abs() <= body.hx {
+                        consider(phi);
+                    }
+                }
+            }
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests;

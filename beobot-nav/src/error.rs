@@ -1,0 +1,93 @@
+//! The error type shared by beobot-nav's planners.
+
+/// What can go wrong in a local planner. Every function lists the variants it returns.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum NavError {
+    /// An input that must hold at least one element is empty (for example the path given to
+    /// the elastic band). Pass a non-empty slice.
+    #[error("`{what}` is empty")]
+    EmptyInput {
+        /// Which argument was empty.
+        what: &'static str,
+    },
+    /// An input holds NaN or an infinite value. Filter invalid sensor readings first.
+    #[error("`{what}` contains a non-finite value at index {index}")]
+    NonFinite {
+        /// Which argument held the value.
+        what: &'static str,
+        /// Index of the first offending element (0 for a scalar argument).
+        index: usize,
+    },
+    /// A parameter is outside its valid range.
+    #[error("invalid parameter `{name}`: {reason}")]
+    InvalidParameter {
+        /// The parameter's field name.
+        name: &'static str,
+        /// Why it was rejected.
+        reason: &'static str,
+    },
+    /// Two inputs that must have the same length do not (for example scan ranges and angles).
+    #[error("length mismatch: {expected} vs {actual}")]
+    LengthMismatch {
+        /// Length of the first input.
+        expected: usize,
+        /// Length of the second input.
+        actual: usize,
+    },
+    /// Every candidate command of the dynamic window collides or cannot brake in time. The
+    /// Beobot then rotates in place (dissertation 5.2.2.3).
+    #[error("no admissible command among {evaluated} candidates")]
+    NoAdmissibleCommand {
+        /// How many (v, w) pairs were simulated.
+        evaluated: usize,
+    },
+}
+
+/// Returns [`NavError::NonFinite`] for the first non-finite coordinate of `points`.
+pub(crate) fn check_points(
+    what: &'static str,
+    points: &[nalgebra::Point2<f32>],
+) -> Result<(), NavError> {
+    match points
+        .iter()
+        .position(|p| !(p.x.is_finite() && p.y.is_finite()))
+    {
+        Some(index) => Err(NavError::NonFinite { what, index }),
+        None => Ok(()),
+    }
+}
+
+/// Returns [`NavError::NonFinite`] if `value` is NaN or infinite.
+#[allow(dead_code)]
+pub(crate) fn check_finite(what: &'static str, value: f32) -> Result<(), NavError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(NavError::NonFinite { what, index: 0 })
+    }
+}
+
+/// Returns [`NavError::InvalidParameter`] unless `value` is finite and strictly positive.
+pub(crate) fn check_positive(name: &'static str, value: f32) -> Result<(), NavError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(NavError::InvalidParameter {
+            name,
+            reason: "must be finite and > 0",
+        })
+    }
+}
+
+/// Returns [`NavError::InvalidParameter`] unless `value` is finite and non-negative.
+pub(crate) fn check_non_negative(name: &'static str, value: f32) -> Result<(), NavError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(NavError::InvalidParameter {
+            name,
+            reason: "must be finite and >= 0",
+        })
+    }
+}

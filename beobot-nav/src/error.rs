@@ -59,7 +59,6 @@ pub(crate) fn check_points(
 }
 
 /// Returns [`NavError::NonFinite`] if `value` is NaN or infinite.
-#[allow(dead_code)]
 pub(crate) fn check_finite(what: &'static str, value: f32) -> Result<(), NavError> {
     if value.is_finite() {
         Ok(())

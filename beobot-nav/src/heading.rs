@@ -1,1 +1,418 @@
-//! placeholder
+//! Heading control: the PID of dissertation 4.2.3, the lateral-deviation correction of
+//! eq. 5.7 and the road-heading histogram filter of 5.2.2.1 (algorithms.md N2).
+//!
+//! Angles are radians, counter-clockwise positive (algorithms.md N1), distances metres.
+
+use std::collections::VecDeque;
+use std::f32::consts::{PI, TAU};
+
+use crate::NavError;
+use crate::error::{check_finite, check_non_negative, check_positive};
+
+/// Gains and limits of a [`Pid`] controller. The dissertation (4.2.3) feeds the road-centre
+/// offset to "a PID robot heading control" but gives no gains, so there is no `Default`;
+/// [`PidParams::new`] leaves the limits open.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct PidParams {
+    /// Proportional gain (output units per error unit).
+    pub kp: f32,
+    /// Integral gain (output units per error unit-second).
+    pub ki: f32,
+    /// Derivative gain (output units per error unit per second).
+    pub kd: f32,
+    /// Bound on the integral term's accumulated error, error unit-seconds (anti-windup).
+    pub integral_limit: f32,
+    /// Bound on the output magnitude (e.g. 1 for a normalised rotation command).
+    pub output_limit: f32,
+}
+
+impl PidParams {
+    /// The gains with unbounded integral and output.
+    #[must_use]
+    pub fn new(kp: f32, ki: f32, kd: f32) -> Self {
+        Self {
+            kp,
+            ki,
+            kd,
+            integral_limit: f32::MAX,
+            output_limit: f32::MAX,
+        }
+    }
+
+    /// The same gains with the output clamped to `[-limit, limit]`.
+    #[must_use]
+    pub fn with_output_limit(mut self, limit: f32) -> Self {
+        self.output_limit = limit;
+        self
+    }
+
+    /// The same gains with the accumulated error clamped to `[-limit, limit]`.
+    #[must_use]
+    pub fn with_integral_limit(mut self, limit: f32) -> Self {
+        self.integral_limit = limit;
+        self
+    }
+}
+
+/// A PID controller: `u = kp e + ki sum(e dt) + kd de/dt`, the derivative taken between
+/// successive calls (zero on the first).
+///
+/// # Example
+/// ```
+/// use beobot_nav::heading::{Pid, PidParams};
+/// let mut pid = Pid::new(PidParams::new(2.0, 0.5, 0.1)).unwrap();
+/// // 2 * 1 + 0.5 * (1 * 0.1) = 2.05, no derivative on the first call.
+/// assert!((pid.update(1.0, 0.1).unwrap() - 2.05).abs() < 1e-6);
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pid {
+    params: PidParams,
+    integral: f32,
+    previous: Option<f32>,
+}
+
+impl Pid {
+    /// A controller at rest.
+    ///
+    /// # Errors
+    /// [`NavError::NonFinite`] for a non-finite gain, [`NavError::InvalidParameter`] for a
+    /// negative limit.
+    pub fn new(params: PidParams) -> Result<Self, NavError> {
+        check_finite("kp", params.kp)?;
+        check_finite("ki", params.ki)?;
+        check_finite("kd", params.kd)?;
+        if params.integral_limit.is_nan() || params.integral_limit < 0.0 {
+            return Err(NavError::InvalidParameter {
+                name: "integral_limit",
+                reason: "must be >= 0",
+            });
+        }
+        if params.output_limit.is_nan() || params.output_limit < 0.0 {
+            return Err(NavError::InvalidParameter {
+                name: "output_limit",
+                reason: "must be >= 0",
+            });
+        }
+        Ok(Self {
+            params,
+            integral: 0.0,
+            previous: None,
+        })
+    }
+
+    /// Feeds the error `error` measured `dt_s` seconds after the previous one and returns the
+    /// control output.
+    ///
+    /// # Errors
+    /// [`NavError::NonFinite`] for a non-finite error, [`NavError::InvalidParameter`] for
+    /// `dt_s <= 0`; the state is left unchanged.
+    pub fn update(&mut self, error: f32, dt_s: f32) -> Result<f32, NavError> {
+        check_finite("error", error)?;
+        check_positive("dt_s", dt_s)?;
+        let p = &self.params;
+        let lim = p.integral_limit;
+        self.integral = (self.integral + error * dt_s).clamp(-lim, lim);
+        let derivative = self.previous.map_or(0.0, |e| (error - e) / dt_s);
+        self.previous = Some(error);
+        let u = p.kp * error + p.ki * self.integral + p.kd * derivative;
+        Ok(u.clamp(-p.output_limit, p.output_limit))
+    }
+
+    /// Clears the integral and the derivative memory.
+    pub fn reset(&mut self) {
+        self.integral = 0.0;
+        self.previous = None;
+    }
+
+    /// The accumulated error, error unit-seconds.
+    #[must_use]
+    pub fn integral(&self) -> f32 {
+        self.integral
+    }
+}
+
+/// Constants of the lateral-deviation correction (eq. 5.7 and the N2 code notes).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct LateralParams {
+    /// Lateral metres per pixel of road-line shift at the image bottom (5.2.2.1: 9.525 mm).
+    pub metres_per_pixel: f32,
+    /// `long(g)`, the longitudinal distance to the goal, metres (5.2.2.1: 7.2 m, the top of
+    /// the local map).
+    pub goal_longitudinal_m: f32,
+    /// Largest change of the filtered deviation per update, metres (Beobot code: 5 mm).
+    pub max_step_m: f32,
+    /// Largest deviation magnitude, metres (Beobot code: the local map's half-width, 4.8 m).
+    pub max_deviation_m: f32,
+}
+
+impl Default for LateralParams {
+    fn default() -> Self {
+        Self {
+            metres_per_pixel: 0.009_525,
+            goal_longitudinal_m: 7.2,
+            max_step_m: 0.005,
+            max_deviation_m: 4.8,
+        }
+    }
+}
+
+/// Eq. 5.7: the road heading sent to the navigation, `theta_road = theta_psi +
+/// atan(delta / long(g))`.
+///
+/// * `theta_psi_rad`: the filtered absolute road heading.
+/// * `deviation_m`: `delta`, where the locked lateral position lies relative to the robot,
+///   metres, positive to the robot's left (so a positive correction turns back towards it).
+/// * `goal_longitudinal_m`: `long(g)`, > 0.
+///
+/// # Errors
+/// [`NavError::NonFinite`] for a non-finite input, [`NavError::InvalidParameter`] for
+/// `goal_longitudinal_m <= 0`.
+///
+/// # Example
+/// ```
+/// use beobot_nav::heading::road_heading;
+/// // Fig. 5.8: 22.8 px x 9.525 mm over 7.2 m adds 1.73 deg.
+/// let h = road_heading(0.0, 22.8 * 0.009525, 7.2).unwrap();
+/// assert!((h.to_degrees() - 1.73).abs() < 0.005);
+/// ```
+pub fn road_heading(
+    theta_psi_rad: f32,
+    deviation_m: f32,
+    goal_longitudinal_m: f32,
+) -> Result<f32, NavError> {
+    check_finite("theta_psi_rad", theta_psi_rad)?;
+    check_finite("deviation_m", deviation_m)?;
+    check_positive("goal_longitudinal_m", goal_longitudinal_m)?;
+    Ok(theta_psi_rad + (deviation_m / goal_longitudinal_m).atan())
+}
+
+/// The lateral deviation as the Beobot code feeds it to eq. 5.7: pixel shifts converted to
+/// metres, the change per update limited to `max_step_m`, the value clamped to
+/// `max_deviation_m`.
+///
+/// # Example
+/// ```
+/// use beobot_nav::heading::{LateralFilter, LateralParams};
+/// let mut f = LateralFilter::new(LateralParams::default()).unwrap();
+/// // 22.8 px = 0.217 m, but one update moves the estimate by at most 5 mm.
+/// assert!((f.update_pixels(22.8).unwrap() - 0.005).abs() < 1e-7);
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct LateralFilter {
+    params: LateralParams,
+    deviation_m: f32,
+}
+
+impl LateralFilter {
+    /// A filter at zero deviation (the robot on its locked lateral position).
+    ///
+    /// # Errors
+    /// [`NavError::InvalidParameter`] for a non-positive scale, distance or step, or a
+    /// negative bound.
+    pub fn new(params: LateralParams) -> Result<Self, NavError> {
+        check_positive("metres_per_pixel", params.metres_per_pixel)?;
+        check_positive("goal_longitudinal_m", params.goal_longitudinal_m)?;
+        check_positive("max_step_m", params.max_step_m)?;
+        check_non_negative("max_deviation_m", params.max_deviation_m)?;
+        Ok(Self {
+            params,
+            deviation_m: 0.0,
+        })
+    }
+
+    /// Feeds a measured deviation in metres and returns the filtered one.
+    ///
+    /// # Errors
+    /// [`NavError::NonFinite`] for a non-finite measurement (the state is kept).
+    pub fn update(&mut self, measured_m: f32) -> Result<f32, NavError> {
+        check_finite("measured_m", measured_m)?;
+        let step =
+            (measured_m - self.deviation_m).clamp(-self.params.max_step_m, self.params.max_step_m);
+        let m = self.params.max_deviation_m;
+        self.deviation_m = (self.deviation_m + step).clamp(-m, m);
+        Ok(self.deviation_m)
+    }
+
+    /// Feeds a deviation in image pixels (converted with `metres_per_pixel`).
+    ///
+    /// # Errors
+    /// As [`LateralFilter::update`].
+    pub fn update_pixels(&mut self, measured_px: f32) -> Result<f32, NavError> {
+        self.update(measured_px * self.params.metres_per_pixel)
+    }
+
+    /// The current filtered deviation, metres.
+    #[must_use]
+    pub fn deviation_m(&self) -> f32 {
+        self.deviation_m
+    }
+
+    /// Eq. 5.7 for the current deviation and `long(g)` from the parameters.
+    #[must_use]
+    pub fn road_heading(&self, theta_psi_rad: f32) -> f32 {
+        theta_psi_rad + (self.deviation_m / self.params.goal_longitudinal_m).atan()
+    }
+
+    /// Re-locks onto the current lateral position (e.g. after a long avoidance manoeuvre).
+    pub fn reset(&mut self) {
+        self.deviation_m = 0.0;
+    }
+}
+
+/// Parameters of the [`RoadHeadingFilter`] (5.2.2.1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct RoadHeadingParams {
+    /// Number of recent headings kept (5.2.2.1: 100).
+    pub window: usize,
+    /// Number of histogram bins over 360 deg (5.2.2.1: 72, i.e. 5 deg each).
+    pub bins: usize,
+    /// Number of adjacent bins that must hold the majority (5.2.2.1: 3).
+    pub adjacent_bins: usize,
+    /// Fraction of the stored headings those bins must hold (5.2.2.1: 0.75).
+    pub min_fraction: f32,
+    /// Inputs farther than this from the current estimate are discarded, radians
+    /// (5.2.2.1: 30 deg; the code's 27 deg is not used, algorithms.md A17).
+    pub reject_rad: f32,
+}
+
+impl Default for RoadHeadingParams {
+    fn default() -> Self {
+        Self {
+            window: 100,
+            bins: 72,
+            adjacent_bins: 3,
+            min_fraction: 0.75,
+            reject_rad: 30f32.to_radians(),
+        }
+    }
+}
+
+/// The road-heading histogram filter of 5.2.2.1: keeps the last `window` absolute road
+/// headings (VP deviation + IMU heading) and updates its estimate `theta_psi` only when at
+/// least `min_fraction` of them fall in `adjacent_bins` neighbouring bins, to the mean of the
+/// values there. Inputs too far from the current estimate are discarded.
+///
+/// # Example
+/// ```
+/// use beobot_nav::heading::{RoadHeadingFilter, RoadHeadingParams};
+/// let mut f = RoadHeadingFilter::new(RoadHeadingParams::default()).unwrap();
+/// for deg in [10.0f32, 12.0, 14.0] {
+///     f.push(deg.to_radians()).unwrap();
+/// }
+/// assert!((f.estimate().unwrap().to_degrees() - 12.0).abs() < 1e-4);
+/// // 50 deg is 38 deg from the estimate: discarded.
+/// assert!(!f.push(50f32.to_radians()).unwrap());
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct RoadHeadingFilter {
+    params: RoadHeadingParams,
+    values: VecDeque<f32>,
+    estimate: Option<f32>,
+}
+
+impl RoadHeadingFilter {
+    /// An empty filter with no estimate.
+    ///
+    /// # Errors
+    /// [`NavError::InvalidParameter`] for a zero window or bin count, `adjacent_bins` not in
+    /// `1..=bins`, `min_fraction` outside (0, 1] or a negative rejection angle.
+    pub fn new(params: RoadHeadingParams) -> Result<Self, NavError> {
+        let bad = |name, reason| Err(NavError::InvalidParameter { name, reason });
+        if params.window == 0 {
+            return bad("window", "must be >= 1");
+        }
+        if params.bins == 0 {
+            return bad("bins", "must be >= 1");
+        }
+        if params.adjacent_bins == 0 || params.adjacent_bins > params.bins {
+            return bad("adjacent_bins", "must be in 1..=bins");
+        }
+        if !(params.min_fraction > 0.0 && params.min_fraction <= 1.0) {
+            return bad("min_fraction", "must be in (0, 1]");
+        }
+        check_non_negative("reject_rad", params.reject_rad)?;
+        Ok(Self {
+            params,
+            values: VecDeque::with_capacity(params.window),
+            estimate: None,
+        })
+    }
+
+    /// Feeds one absolute road heading (radians, any range). Returns whether it was kept
+    /// (`false`: discarded as farther than `reject_rad` from the estimate).
+    ///
+    /// # Errors
+    /// [`NavError::NonFinite`] for a non-finite heading.
+    pub fn push(&mut self, heading_rad: f32) -> Result<bool, NavError> {
+        check_finite("heading_rad", heading_rad)?;
+        let h = heading_rad.rem_euclid(TAU);
+        if let Some(e) = self.estimate {
+            if angle_diff(h, e).abs() > self.params.reject_rad {
+                return Ok(false);
+            }
+        }
+        if self.values.len() == self.params.window {
+            self.values.pop_front();
+        }
+        self.values.push_back(h);
+        self.refresh();
+        Ok(true)
+    }
+
+    /// The current estimate `theta_psi` in [0, 2 pi), or `None` before the first majority.
+    #[must_use]
+    pub fn estimate(&self) -> Option<f32> {
+        self.estimate
+    }
+
+    /// Number of headings stored.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.values.len()
+    }
+
+    /// Whether no heading is stored.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+
+    fn refresh(&mut self) {
+        let nb = self.params.bins;
+        let width = TAU / nb as f32;
+        let bin = |h: f32| ((h / width) as usize).min(nb - 1);
+        let mut hist = vec![0usize; nb];
+        for &h in &self.values {
+            hist[bin(h)] += 1;
+        }
+        let k = self.params.adjacent_bins;
+        let (start, count) = (0..nb)
+            .map(|s| (s, (0..k).map(|j| hist[(s + j) % nb]).sum::<usize>()))
+            .fold((0, 0), |best, c| if c.1 > best.1 { c } else { best });
+        if (count as f32) < self.params.min_fraction * self.values.len() as f32 {
+            return;
+        }
+        // Mean of the values in the winning bins, unwrapped around their centre.
+        let centre = (start as f32 + k as f32 / 2.0) * width;
+        let in_run = |h: f32| (bin(h) + nb - start) % nb < k;
+        let (sum, n) = self
+            .values
+            .iter()
+            .filter(|&&h| in_run(h))
+            .fold((0.0f32, 0usize), |(s, n), &h| {
+                (s + angle_diff(h, centre), n + 1)
+            });
+        self.estimate = Some((centre + sum / n as f32).rem_euclid(TAU));
+    }
+}
+
+/// `a - b` wrapped into [-pi, pi).
+fn angle_diff(a: f32, b: f32) -> f32 {
+    (a - b + PI).rem_euclid(TAU) - PI
+}
+
+#[cfg(test)]
+mod tests;

@@ -349,10 +349,10 @@ impl RoadHeadingFilter {
     pub fn push(&mut self, heading_rad: f32) -> Result<bool, NavError> {
         check_finite("heading_rad", heading_rad)?;
         let h = heading_rad.rem_euclid(TAU);
-        if let Some(e) = self.estimate {
-            if angle_diff(h, e).abs() > self.params.reject_rad {
-                return Ok(false);
-            }
+        if let Some(e) = self.estimate
+            && angle_diff(h, e).abs() > self.params.reject_rad
+        {
+            return Ok(false);
         }
         if self.values.len() == self.params.window {
             self.values.pop_front();

@@ -42,6 +42,13 @@ pub enum NavError {
         /// How many (v, w) pairs were simulated.
         evaluated: usize,
     },
+    /// The nearness diagram found no region wide enough for the robot (`regions` were
+    /// examined). Stop, or rotate in place to look for one.
+    #[error("no navigable region among {regions}")]
+    NoNavigableRegion {
+        /// Number of regions between discontinuities.
+        regions: usize,
+    },
 }
 
 /// Returns [`NavError::NonFinite`] for the first non-finite coordinate of `points`.

@@ -266,7 +266,9 @@ pub fn nearness_diagram(
     };
 
     // Security zone, left (angle >= 0) and right of the heading.
-    let (mut left, mut right): (Option<(f32, f32)>, Option<(f32, f32)>) = (None, None);
+    // (distance, angle) of the nearest zone obstacle per side.
+    let mut left: Option<(f32, f32)> = None;
+    let mut right: Option<(f32, f32)> = None;
     for i in 0..n {
         let (d, phi) = (diagram.d[i], diagram.angle(i));
         if d <= zone && phi.abs() <= params.obstacle_cone_rad {

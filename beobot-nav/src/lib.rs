@@ -4,4 +4,12 @@
 #![deny(missing_docs)]
 
 pub mod astar;
+pub mod dwa;
+pub mod elastic_band;
+pub mod error;
 pub mod fallback;
+pub mod footprint;
+pub mod heading;
+pub mod nearness_diagram;
+
+pub use error::NavError;

@@ -3,5 +3,7 @@
 #![deny(missing_docs)]
 
 pub mod error;
+pub mod gabor;
+pub mod pyramid;
 
 pub use error::VisionError;

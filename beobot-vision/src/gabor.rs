@@ -23,7 +23,10 @@
 //! [G * (I e^{i omega u})] - kappa (G * I)` holds exactly, so the response costs three
 //! separable blurs instead of one dense 2-D convolution; `G * I` is shared by all
 //! orientations of a level. Other elongations use the direct 2-D correlation. Both paths
-//! treat borders the same way (taps outside the image dropped, envelope renormalised).
+//! treat borders the same way: taps outside the image are dropped, the envelope renormalised
+//! over the remaining taps and `kappa` recomputed over them, so a constant image gives exactly
+//! zero everywhere, borders included (in the separable path the border `kappa` factorises
+//! into an x table times a y table).
 
 use crate::VisionError;
 use crate::pyramid::{
@@ -130,6 +133,8 @@ pub struct GaborKernel {
     pub odd: Vec<f32>,
     /// Envelope (sum 1), kept for border renormalisation.
     pub envelope: Vec<f32>,
+    /// The DC correction `kappa` (real, imaginary) subtracted in `even`/`odd`.
+    pub kappa: [f32; 2],
 }
 
 /// Samples the zero-mean complex Gabor kernel of the module docs.
@@ -187,6 +192,7 @@ pub fn gabor_kernel(theta_rad: f32, params: &GaborParams) -> Result<GaborKernel,
         even,
         odd,
         envelope: env,
+        kappa: [kr, ki],
     })
 }
 
@@ -281,7 +287,8 @@ pub fn gabor_magnitude(
     Ok(gabor_response(img, theta_rad, params)?.magnitude())
 }
 
-/// Direct correlation with a dense kernel, envelope renormalised at borders.
+/// Direct correlation with a dense kernel; envelope and `kappa` recomputed over the taps
+/// inside the image.
 fn direct_response(
     src: &[f32],
     w: usize,
@@ -291,9 +298,23 @@ fn direct_response(
     odd: &mut [f32],
 ) {
     let r = (k.size / 2) as isize;
+    // env * cos and env * sin (the kernel before the DC correction).
+    let ec: Vec<f32> = k
+        .even
+        .iter()
+        .zip(&k.envelope)
+        .map(|(e, v)| e + k.kappa[0] * v)
+        .collect();
+    let es: Vec<f32> = k
+        .odd
+        .iter()
+        .zip(&k.envelope)
+        .map(|(o, v)| o + k.kappa[1] * v)
+        .collect();
     for y in 0..h as isize {
         for x in 0..w as isize {
-            let (mut e, mut o, mut wsum) = (0.0f32, 0.0f32, 0.0f32);
+            let (mut sc, mut ss, mut sv, mut kc, mut ks, mut wsum) =
+                (0.0f32, 0.0, 0.0, 0.0, 0.0, 0.0);
             for dy in -r..=r {
                 let sy = y + dy;
                 if sy < 0 || sy >= h as isize {
@@ -306,14 +327,18 @@ fn direct_response(
                     }
                     let ki = ((dy + r) as usize) * k.size + (dx + r) as usize;
                     let v = src[sy as usize * w + sx as usize];
-                    e += k.even[ki] * v;
-                    o += k.odd[ki] * v;
+                    sc += ec[ki] * v;
+                    ss += es[ki] * v;
+                    sv += k.envelope[ki] * v;
+                    kc += ec[ki];
+                    ks += es[ki];
                     wsum += k.envelope[ki];
                 }
             }
             let i = y as usize * w + x as usize;
-            even[i] = e / wsum;
-            odd[i] = o / wsum;
+            let (kc, ks, sv) = (kc / wsum, ks / wsum, sv / wsum);
+            even[i] = sc / wsum - kc * sv;
+            odd[i] = ss / wsum - ks * sv;
         }
     }
 }
@@ -358,17 +383,28 @@ impl SeparableBank {
         }
     }
 
-    /// `kappa = C(omega cos) * C(omega sin)`, `C(a) = sum g1(i) cos(a i)`.
-    fn kappa(&self, theta: f32) -> f32 {
-        let r = (self.g1.len() / 2) as i32;
-        let c = |a: f32| -> f32 {
-            (-r..=r)
-                .zip(&self.g1)
-                .map(|(i, g)| g * (a * i as f32).cos())
-                .sum()
-        };
-        let (s, co) = theta.sin_cos();
-        c(self.omega * co) * c(self.omega * s)
+    /// Border-aware `kappa` along one axis: for each position `i` of `n`,
+    /// `e^{-i a i} * sum_j g1(j - i) e^{i a j} / sum_j g1(j - i)` over taps inside `0..n`
+    /// (= the real `C(a) = sum g1(t) cos(a t)` in the interior).
+    fn kappa_axis(&self, a: f32, n: usize) -> Vec<(f32, f32)> {
+        let r = (self.g1.len() / 2) as isize;
+        (0..n as isize)
+            .map(|i| {
+                let (mut re, mut im, mut ws) = (0.0f32, 0.0f32, 0.0f32);
+                for t in -r..=r {
+                    let j = i + t;
+                    if j < 0 || j >= n as isize {
+                        continue;
+                    }
+                    let g = self.g1[(t + r) as usize];
+                    let (s, c) = (a * t as f32).sin_cos();
+                    re += g * c;
+                    im += g * s;
+                    ws += g;
+                }
+                (re / ws, im / ws)
+            })
+            .collect()
     }
 
     /// Even/odd response given the image and its envelope blur `blur_i`.
@@ -407,21 +443,25 @@ impl SeparableBank {
         }
         separable_filter_raw(&s.re[..n], w, h, &self.g1, &mut s.bre[..n]);
         separable_filter_raw(&s.im[..n], w, h, &self.g1, &mut s.bim[..n]);
-        let kappa = self.kappa(theta);
-        // Demodulate: e^{-i omega u} (Zr + i Zi) - kappa * blur(I).
-        for (y, &(sy, cy)) in py.iter().enumerate() {
+        let kx = self.kappa_axis(self.omega * ct, w);
+        let ky = self.kappa_axis(self.omega * st, h);
+        // Demodulate: e^{-i omega u} (Zr + i Zi) - kappa(x, y) * blur(I), kappa = kx * ky.
+        for (y, (&(sy, cy), &(kyr, kyi))) in py.iter().zip(&ky).enumerate() {
             let r = y * w..(y + 1) * w;
             let it = px
                 .iter()
+                .zip(&kx)
                 .zip(&s.bre[r.clone()])
                 .zip(&s.bim[r.clone()])
                 .zip(&blur_i[r.clone()])
                 .zip(even[r.clone()].iter_mut().zip(odd[r].iter_mut()));
-            for ((((&(sx, cx), &zr), &zi), &bi), (e, o)) in it {
+            for (((((&(sx, cx), &(kxr, kxi)), &zr), &zi), &bi), (e, o)) in it {
                 let c = cx * cy - sx * sy;
                 let sn = sx * cy + cx * sy;
-                *e = c * zr + sn * zi - kappa * bi;
-                *o = c * zi - sn * zr;
+                let kr = kxr * kyr - kxi * kyi;
+                let ki = kxr * kyi + kxi * kyr;
+                *e = c * zr + sn * zi - kr * bi;
+                *o = c * zi - sn * zr - ki * bi;
             }
         }
     }
@@ -574,12 +614,18 @@ mod tests {
     fn constant_image_gives_zero() {
         let img = FloatImage::from_pixel(20, 20, Luma([77.0]));
         let m = gabor_magnitude(&img, PI / 4.0, &GaborParams::default()).unwrap();
-        // Interior exactly zero-mean kernel: only rounding.
-        assert!(m.get_pixel(10, 10)[0] < 1e-3);
+        // Zero everywhere, borders included (only rounding).
+        assert!(m.as_raw().iter().all(|&v| v < 1e-3));
+        let p = GaborParams {
+            elongation: 2.0,
+            ..GaborParams::default()
+        };
+        let m = gabor_magnitude(&img, 0.7, &p).unwrap();
+        assert!(m.as_raw().iter().all(|&v| v < 1e-3));
     }
 
     #[test]
-    fn separable_path_matches_direct_in_interior() {
+    fn separable_path_matches_direct() {
         let img = FloatImage::from_fn(30, 24, |x, y| Luma([((x * 7 + y * 13) % 17) as f32]));
         let p = GaborParams::default();
         for t in [0.0, PI / 4.0, 0.3] {
@@ -587,8 +633,8 @@ mod tests {
             let k = gabor_kernel(t, &p).unwrap();
             let (mut e, mut o) = (vec![0.0; 30 * 24], vec![0.0; 30 * 24]);
             direct_response(img.as_raw(), 30, 24, &k, &mut e, &mut o);
-            for y in 4..20 {
-                for x in 4..26 {
+            for y in 0..24 {
+                for x in 0..30 {
                     let i = y * 30 + x;
                     assert!(
                         (fast.even.as_raw()[i] - e[i]).abs() < 1e-3,

@@ -2,8 +2,11 @@
 //! points, road lines and graph segmentation (dissertation chapters 3, 4 and 5).
 #![deny(missing_docs)]
 
+pub mod channels;
 pub mod error;
 pub mod gabor;
+pub mod normalize;
 pub mod pyramid;
+pub mod saliency;
 
 pub use error::VisionError;

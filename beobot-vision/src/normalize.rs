@@ -1,0 +1,335 @@
+//! The map normalisation operator N(.) of the saliency model (algorithms.md V2.4), in both
+//! forms: the local-maxima rule of Itti, Koch & Niebur 1998 (INVT `maxNormalizeStd`) and the
+//! iterative difference-of-Gaussians of Itti & Koch 2001 (INVT `maxNormalizeFancy`, the type
+//! BeobotBrainMT uses, ambiguity A4).
+
+use crate::VisionError;
+use crate::pyramid::{FloatImage, check_image, separable_filter_raw};
+
+/// Which N(.) to apply.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum Normalization {
+    /// Itti 1998: multiply by `(M - mean of local maxima)^2`.
+    LocalMax,
+    /// Itti & Koch 2001: `iterations` rounds of DoG self-excitation and inhibition.
+    Iterative {
+        /// Number of iterations (Beobot: 1, ambiguity A4; SaliencyToolbox: 3).
+        iterations: usize,
+    },
+    /// No normalisation (plain sum), for comparisons.
+    None,
+}
+
+impl Default for Normalization {
+    /// Iterative DoG with one iteration (what Beobot ran, algorithms.md A4).
+    fn default() -> Self {
+        Self::Iterative { iterations: 1 }
+    }
+}
+
+/// Upper end of the range feature maps are rescaled to before N(.): `[0, 10]`
+/// (INVT MAXNORMMIN..MAXNORMMAX).
+pub const MAXNORM_MAX: f32 = 10.0;
+
+/// Maps whose value range is at most this are treated as flat (all zero) before rescaling:
+/// far below one grey level for maps on the 0-255 pixel scale the front end uses.
+pub const FLAT_RANGE: f32 = 1e-2;
+
+/// Applies N(.) to a map. `rescale_to`: `Some(M)` rescales the (clamped) map to `[0, M]`
+/// first (feature maps, `M = 10`); `None` keeps its values (combined maps, INVT range
+/// `[0, 0]`).
+///
+/// # Errors
+/// [`VisionError::EmptyImage`], [`VisionError::NonFinite`],
+/// [`VisionError::InvalidParameter`] for a non-positive `rescale_to`.
+///
+/// # Example
+/// ```
+/// use beobot_vision::normalize::{normalize, Normalization};
+/// use beobot_vision::pyramid::FloatImage;
+/// // One peak: rescaled to 10 and multiplied by 10^2.
+/// let mut m = FloatImage::new(5, 5);
+/// m.put_pixel(2, 2, image::Luma([3.0]));
+/// let n = normalize(&m, Normalization::LocalMax, Some(10.0)).unwrap();
+/// assert_eq!(n.get_pixel(2, 2)[0], 1000.0);
+/// ```
+pub fn normalize(
+    map: &FloatImage,
+    kind: Normalization,
+    rescale_to: Option<f32>,
+) -> Result<FloatImage, VisionError> {
+    check_image(map)?;
+    if let Some(m) = rescale_to
+        && !(m.is_finite() && m > 0.0)
+    {
+        return Err(VisionError::InvalidParameter {
+            name: "rescale_to",
+            reason: format!("must be finite and > 0, got {m}"),
+        });
+    }
+    let mut data = map.as_raw().clone();
+    normalize_raw(
+        &mut data,
+        map.width() as usize,
+        map.height() as usize,
+        kind,
+        rescale_to,
+    );
+    Ok(FloatImage::from_raw(map.width(), map.height(), data).expect("size"))
+}
+
+/// In-place N(.) on a validated raw map.
+pub(crate) fn normalize_raw(
+    data: &mut [f32],
+    w: usize,
+    h: usize,
+    kind: Normalization,
+    rescale_to: Option<f32>,
+) {
+    for v in data.iter_mut() {
+        *v = v.max(0.0);
+    }
+    if let Some(m) = rescale_to {
+        let (lo, hi) = min_max(data);
+        // Differences at rounding level (a flat input through the pyramid and Gabor filters)
+        // count as flat, or the rescale would blow float noise up to full range.
+        if hi - lo > FLAT_RANGE {
+            let s = m / (hi - lo);
+            data.iter_mut().for_each(|v| *v = (*v - lo) * s);
+        } else {
+            // A flat map carries no information.
+            data.fill(0.0);
+            return;
+        }
+    }
+    match kind {
+        Normalization::None => {}
+        Normalization::LocalMax => local_max(data, w, h, rescale_to),
+        Normalization::Iterative { iterations } => iterative(data, w, h, iterations),
+    }
+}
+
+fn min_max(data: &[f32]) -> (f32, f32) {
+    data.iter()
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        })
+}
+
+fn local_max(data: &mut [f32], w: usize, h: usize, rescale_to: Option<f32>) {
+    let (lo, hi) = min_max(data);
+    let m = rescale_to.unwrap_or(hi);
+    if hi <= 0.0 || w < 3 || h < 3 {
+        return;
+    }
+    let thresh = lo + (hi - lo) / 10.0;
+    let (mut n, mut sum) = (0usize, 0.0f64);
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            let v = data[y * w + x];
+            if v >= thresh
+                && v >= data[y * w + x - 1]
+                && v >= data[y * w + x + 1]
+                && v >= data[(y - 1) * w + x]
+                && v >= data[(y + 1) * w + x]
+            {
+                n += 1;
+                sum += f64::from(v);
+            }
+        }
+    }
+    let f = match n {
+        0 => return,
+        1 => m * m,
+        _ => {
+            let d = m - (sum / n as f64) as f32;
+            d * d
+        }
+    };
+    data.iter_mut().for_each(|v| *v *= f);
+}
+
+/// 1-D Gaussian (sum 1) with half-width `min(ceil(3 sigma), limit)`.
+fn gaussian_1d(sigma: f32, limit: usize) -> Vec<f32> {
+    let half = ((3.0 * sigma).ceil() as usize).min(limit);
+    let s2 = 2.0 * sigma * sigma;
+    let k: Vec<f32> = (-(half as i32)..=half as i32)
+        .map(|i| (-((i * i) as f32) / s2).exp())
+        .collect();
+    let s: f32 = k.iter().sum();
+    k.into_iter().map(|v| v / s).collect()
+}
+
+/// Largest kernel half-width blurred exactly; wider Gaussians use three box passes
+/// (Wells 1986), which keeps N(.) linear in the map size on 4000x4000 inputs.
+const EXACT_HALF_LIMIT: usize = 16;
+
+/// Same-size Gaussian blur (weights renormalised at borders), `sigma` in pixels, kernel
+/// half-width capped at `limit`.
+pub(crate) fn gaussian_blur_raw(
+    src: &[f32],
+    w: usize,
+    h: usize,
+    sigma: f32,
+    limit: usize,
+    out: &mut [f32],
+) {
+    let half = ((3.0 * sigma).ceil() as usize).min(limit);
+    if half <= EXACT_HALF_LIMIT {
+        separable_filter_raw(src, w, h, &gaussian_1d(sigma, limit), out);
+        return;
+    }
+    // Three boxes of radius r have variance 3 * ((2r+1)^2 - 1) / 12 = sigma^2.
+    let r = (((4.0 * sigma * sigma + 1.0).sqrt() - 1.0) / 2.0)
+        .round()
+        .max(1.0) as usize;
+    let r = r.min(limit.max(1));
+    out.copy_from_slice(src);
+    let mut tmp = vec![0.0f32; w.max(h)];
+    for _ in 0..3 {
+        for y in 0..h {
+            box_line(&mut out[y * w..(y + 1) * w], 1, r, &mut tmp);
+        }
+        let mut col = vec![0.0f32; h];
+        for x in 0..w {
+            for y in 0..h {
+                col[y] = out[y * w + x];
+            }
+            box_line(&mut col, 1, r, &mut tmp);
+            for y in 0..h {
+                out[y * w + x] = col[y];
+            }
+        }
+    }
+}
+
+/// Running-mean box filter of radius `r` over a line, averaging only the samples inside.
+fn box_line(line: &mut [f32], _stride: usize, r: usize, tmp: &mut [f32]) {
+    let n = line.len();
+    let tmp = &mut tmp[..n];
+    let mut acc = 0.0f64;
+    let mut lo = 0usize;
+    let mut hi = 0usize; // window is [lo, hi)
+    for (i, t) in tmp.iter_mut().enumerate() {
+        let want_hi = (i + r + 1).min(n);
+        while hi < want_hi {
+            acc += f64::from(line[hi]);
+            hi += 1;
+        }
+        let want_lo = i.saturating_sub(r);
+        while lo < want_lo {
+            acc -= f64::from(line[lo]);
+            lo += 1;
+        }
+        *t = (acc / (hi - lo) as f64) as f32;
+    }
+    line.copy_from_slice(tmp);
+}
+
+/// Itti & Koch 2001 constants (algorithms.md V2.4).
+const SIGMA_EX_FRAC: f32 = 0.02;
+const SIGMA_INH_FRAC: f32 = 0.25;
+const C_EX: f32 = 0.5;
+const C_INH: f32 = 1.5;
+const C_INH_GLOBAL: f32 = 2.0;
+
+fn iterative(data: &mut [f32], w: usize, h: usize, iterations: usize) {
+    let size = w.max(h) as f32;
+    let limit = (w.min(h) / 2).saturating_sub(1);
+    let (mut ex, mut inh) = (vec![0.0f32; w * h], vec![0.0f32; w * h]);
+    // 2-D kernel sums are c^2 (Itti & Koch 2001).
+    let (a_ex, a_inh) = (C_EX * C_EX, C_INH * C_INH);
+    for _ in 0..iterations {
+        let (_, max) = min_max(data);
+        if max <= 0.0 {
+            return;
+        }
+        gaussian_blur_raw(data, w, h, (SIGMA_EX_FRAC * size).max(1e-3), limit, &mut ex);
+        gaussian_blur_raw(data, w, h, SIGMA_INH_FRAC * size, limit, &mut inh);
+        let glob = 0.01 * C_INH_GLOBAL * max;
+        for ((v, e), i) in data.iter_mut().zip(&ex).zip(&inh) {
+            *v = (*v + a_ex * e - a_inh * i - glob).max(0.0);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use image::Luma;
+
+    fn peaks(w: u32, h: u32, at: &[(u32, u32, f32)]) -> FloatImage {
+        let mut m = FloatImage::new(w, h);
+        for &(x, y, v) in at {
+            m.put_pixel(x, y, Luma([v]));
+        }
+        m
+    }
+
+    #[test]
+    fn local_max_one_vs_many_peaks() {
+        let one = normalize(
+            &peaks(7, 7, &[(3, 3, 2.0)]),
+            Normalization::LocalMax,
+            Some(10.0),
+        )
+        .unwrap();
+        assert_eq!(one.get_pixel(3, 3)[0], 1000.0);
+        // Two equal peaks: mean of maxima = 10 = M, factor 0: everything suppressed.
+        let two = normalize(
+            &peaks(7, 7, &[(1, 1, 2.0), (5, 5, 2.0)]),
+            Normalization::LocalMax,
+            Some(10.0),
+        )
+        .unwrap();
+        assert!(two.as_raw().iter().all(|&v| v == 0.0));
+        // Peaks 4 and 2 -> rescaled 10 and 5, mean 7.5, factor 2.5^2 = 6.25.
+        let uneven = normalize(
+            &peaks(7, 7, &[(1, 1, 4.0), (5, 5, 2.0)]),
+            Normalization::LocalMax,
+            Some(10.0),
+        )
+        .unwrap();
+        assert_eq!(uneven.get_pixel(1, 1)[0], 62.5);
+        assert_eq!(uneven.get_pixel(5, 5)[0], 31.25);
+    }
+
+    #[test]
+    fn iterative_uniform_vanishes_peak_survives() {
+        // Uniform c: c + 0.25c - 2.25c - 0.02 max < 0 -> 0 everywhere.
+        let flat = FloatImage::from_pixel(20, 20, Luma([5.0]));
+        let n = normalize(&flat, Normalization::Iterative { iterations: 1 }, None).unwrap();
+        assert!(n.as_raw().iter().all(|&v| v == 0.0));
+        let five = Normalization::Iterative { iterations: 5 };
+        let one = normalize(&peaks(40, 30, &[(20, 15, 1.0)]), five, Some(10.0)).unwrap();
+        let many: Vec<_> = (0..8)
+            .flat_map(|i| (0..6).map(move |j| (2 + 5 * i, 2 + 5 * j, 1.0)))
+            .collect();
+        let many = normalize(&peaks(40, 30, &many), five, Some(10.0)).unwrap();
+        let mx = |m: &FloatImage| m.as_raw().iter().copied().fold(0.0f32, f32::max);
+        // An isolated peak grows, a crowd of equal peaks shrinks.
+        assert!(mx(&one) > 10.0, "{}", mx(&one));
+        assert!(mx(&many) < 10.0, "{}", mx(&many));
+        assert!(mx(&many) < 0.75 * mx(&one), "{} vs {}", mx(&many), mx(&one));
+    }
+
+    #[test]
+    fn box_blur_matches_gaussian_roughly() {
+        let w = 101;
+        let mut src = vec![0.0f32; w * w];
+        src[50 * w + 50] = 1.0;
+        let mut a = vec![0.0; w * w];
+        let mut b = vec![0.0; w * w];
+        gaussian_blur_raw(&src, w, w, 8.0, 49, &mut a); // box path (half 24 > 16)
+        separable_filter_raw(&src, w, w, &gaussian_1d(8.0, 49), &mut b);
+        let err: f32 = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).sum();
+        assert!(err < 0.2, "L1 error {err}");
+    }
+
+    #[test]
+    fn errors() {
+        assert!(normalize(&FloatImage::new(0, 0), Normalization::LocalMax, None).is_err());
+        assert!(normalize(&FloatImage::new(2, 2), Normalization::LocalMax, Some(0.0)).is_err());
+    }
+}

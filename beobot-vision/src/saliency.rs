@@ -1,0 +1,602 @@
+//! Itti-Koch-Niebur saliency as Beobot's localisation front end computes it (dissertation
+//! 5.2.1, 3.2.1.1; INVT `BeobotBrainMT`, algorithms.md V2.1-V2.5).
+//!
+//! Sub-channels, in this order: red-green, blue-yellow, intensity (dyadic Gaussian pyramids,
+//! 5-tap binomial) and one Gabor orientation per angle (oriented pyramid on the intensity
+//! pyramid). For each centre level `c` and delta `d` the centre-surround feature map is
+//! `|C(c) - S(c + d)|`, the surround bilinearly upsampled to the centre size (INVT practice for
+//! the colour maps too: `|RG(c) - RG(s)|`). Each is brought to the map level, normalised with
+//! N(.) in `[0, 10]`, and summed into the sub-channel's conspicuity map, which gets N(.) without
+//! rescaling. The saliency map is `sum_j w_j N(CM_j)` with `w_j` the channel weight shared by
+//! the channel's sub-channels (intensity 0.7, colour 1, orientation 1: algorithms.md V2.5).
+//!
+//! INVT also adds random background noise to each conspicuity map before N(.); that is left
+//! out here so results are deterministic.
+
+use image::RgbImage;
+
+use crate::VisionError;
+use crate::channels::{BEOBOT_LUMINANCE_THRESHOLD, rgby_pixel};
+use crate::gabor::{GaborParams, Scratch, SeparableBank, gabor_magnitude};
+use crate::normalize::{MAXNORM_MAX, Normalization, normalize_raw};
+use crate::pyramid::{
+    FloatImage, binomial5, blur_decimate_unchecked, min_size_for_levels, normalised_kernel,
+    resize_bilinear_raw,
+};
+
+/// Parameters of the saliency front end.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct SaliencyParams {
+    /// Pyramid kernel. Default 5-tap binomial (INVT `Gaussian5`).
+    pub pyramid_kernel: Vec<f32>,
+    /// Orientation filters (4 orientations by default, any number allowed).
+    pub gabor: GaborParams,
+    /// Centre levels. Default `[0, 1, 2]` (Beobot at 160x120, ambiguity A1); Itti 1998 uses
+    /// `[2, 3, 4]` for 640x480 and larger ([`SaliencyParams::itti`]).
+    pub centre_levels: Vec<usize>,
+    /// Surround deltas `s = c + delta`. Default `[3, 4]`.
+    pub deltas: Vec<usize>,
+    /// Level of conspicuity and saliency maps. Default 2 (40x30 for 160x120, V1).
+    pub map_level: usize,
+    /// N(.) for feature and conspicuity maps. Default iterative DoG, 1 iteration (A4).
+    pub normalization: Normalization,
+    /// Luminance threshold of the colour opponency. Default 25.5 (V2.2).
+    pub luminance_threshold: f32,
+    /// Intensity channel weight. Default 0.7 (INVT IWEIGHT, V2.5).
+    pub intensity_weight: f32,
+    /// Colour channel weight, shared by RG and BY. Default 1.
+    pub colour_weight: f32,
+    /// Orientation channel weight, shared by all orientations. Default 1.
+    pub orientation_weight: f32,
+}
+
+impl Default for SaliencyParams {
+    fn default() -> Self {
+        Self {
+            pyramid_kernel: binomial5().to_vec(),
+            gabor: GaborParams::default(),
+            centre_levels: vec![0, 1, 2],
+            deltas: vec![3, 4],
+            map_level: 2,
+            normalization: Normalization::default(),
+            luminance_threshold: BEOBOT_LUMINANCE_THRESHOLD,
+            intensity_weight: 0.7,
+            colour_weight: 1.0,
+            orientation_weight: 1.0,
+        }
+    }
+}
+
+impl SaliencyParams {
+    /// Beobot's front end for 160x120 frames (the default).
+    #[must_use]
+    pub fn beobot() -> Self {
+        Self::default()
+    }
+
+    /// Itti et al. 1998 levels for large images: centres `[2, 3, 4]`, deltas `[3, 4]`, maps
+    /// at level 4 (needs at least 256x256).
+    #[must_use]
+    pub fn itti() -> Self {
+        Self {
+            centre_levels: vec![2, 3, 4],
+            map_level: 4,
+            ..Self::default()
+        }
+    }
+
+    /// Number of pyramid levels needed: `max(c) + max(delta) + 1`.
+    #[must_use]
+    pub fn pyramid_levels(&self) -> usize {
+        let c = self.centre_levels.iter().copied().max().unwrap_or(0);
+        let d = self.deltas.iter().copied().max().unwrap_or(0);
+        (c + d + 1).max(self.map_level + 1)
+    }
+
+    /// Smallest image side accepted.
+    #[must_use]
+    pub fn min_size(&self) -> u32 {
+        min_size_for_levels(self.pyramid_levels())
+    }
+
+    /// Number of sub-channels: RG, BY, intensity and one per orientation.
+    #[must_use]
+    pub fn sub_channel_count(&self) -> usize {
+        3 + self.gabor.orientations
+    }
+
+    pub(crate) fn validate(&self) -> Result<(), VisionError> {
+        let bad = |name, reason: &str| {
+            Err(VisionError::InvalidParameter {
+                name,
+                reason: reason.into(),
+            })
+        };
+        normalised_kernel(&self.pyramid_kernel)?;
+        if self.centre_levels.is_empty() || self.deltas.is_empty() {
+            return bad(
+                "centre_levels",
+                "need at least one centre level and one delta",
+            );
+        }
+        if self.deltas.contains(&0) {
+            return bad("deltas", "deltas must be >= 1");
+        }
+        if self.gabor.orientations == 0 {
+            return bad("gabor.orientations", "must be >= 1");
+        }
+        if self.pyramid_levels() > 24 {
+            return bad("centre_levels", "levels beyond 24 are not supported");
+        }
+        for (n, v) in [
+            ("intensity_weight", self.intensity_weight),
+            ("colour_weight", self.colour_weight),
+            ("orientation_weight", self.orientation_weight),
+            ("luminance_threshold", self.luminance_threshold),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(n, "must be finite and >= 0");
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One sub-channel of the model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum SubChannel {
+    /// Red-green opponency.
+    RedGreen,
+    /// Blue-yellow opponency.
+    BlueYellow,
+    /// Intensity.
+    Intensity,
+    /// Gabor orientation with this index (angle `k * pi / n`).
+    Orientation(usize),
+}
+
+/// The maps of one sub-channel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChannelMaps {
+    /// Which sub-channel.
+    pub channel: SubChannel,
+    /// Raw centre-surround maps `|C(c) - S(c + d)|` at the centre level's size, ordered
+    /// centre-major (`c` in `centre_levels`, then `d` in `deltas`).
+    pub raw_cs: Vec<FloatImage>,
+    /// The raw maps resampled to the map level.
+    pub cs_at_map: Vec<FloatImage>,
+    /// N(.) of `cs_at_map` (range `[0, 10]` before the competition).
+    pub normalized_cs: Vec<FloatImage>,
+    /// Conspicuity map: N(sum of `normalized_cs`), at the map level.
+    pub conspicuity: FloatImage,
+    /// Weight of this sub-channel in the saliency map.
+    pub weight: f32,
+}
+
+/// Everything the saliency computation produces for one frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SaliencyMaps {
+    /// Input size (pixels).
+    pub input_size: (u32, u32),
+    /// Sub-channels in the order RG, BY, intensity, orientations.
+    pub channels: Vec<ChannelMaps>,
+    /// Gabor energy maps of the first four oriented-pyramid levels from the lowest centre
+    /// level (`gist_orientation[level][orientation]`), used by the gist.
+    pub gist_orientation: Vec<Vec<FloatImage>>,
+    /// Saliency map at the map level: `sum_j weight_j * conspicuity_j`.
+    pub saliency: FloatImage,
+}
+
+impl SaliencyMaps {
+    /// Input pixels per map pixel along x and y.
+    #[must_use]
+    pub fn map_scale(&self) -> (f32, f32) {
+        (
+            self.input_size.0 as f32 / self.saliency.width() as f32,
+            self.input_size.1 as f32 / self.saliency.height() as f32,
+        )
+    }
+}
+
+/// Pyramids of one frame, built once and shared by saliency and gist.
+pub(crate) struct RawPyramids {
+    pub(crate) rg: Vec<FloatImage>,
+    pub(crate) by: Vec<FloatImage>,
+    pub(crate) intensity: Vec<FloatImage>,
+}
+
+pub(crate) fn check_input(img: &RgbImage, params: &SaliencyParams) -> Result<(), VisionError> {
+    params.validate()?;
+    let (w, h) = img.dimensions();
+    if w == 0 || h == 0 {
+        return Err(VisionError::EmptyImage {
+            width: w,
+            height: h,
+        });
+    }
+    let m = params.min_size();
+    if w < m || h < m {
+        return Err(VisionError::TooSmall {
+            width: w,
+            height: h,
+            min_width: m,
+            min_height: m,
+        });
+    }
+    Ok(())
+}
+
+/// Level-0 channels in one pass over the pixels.
+pub(crate) fn base_channels(img: &RgbImage, threshold: f32) -> [FloatImage; 3] {
+    let n = img.width() as usize * img.height() as usize;
+    let (mut rg, mut by, mut it) = (
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+    );
+    for p in img.as_raw().chunks_exact(3) {
+        let (r, g, b) = (f32::from(p[0]), f32::from(p[1]), f32::from(p[2]));
+        let (a, c) = rgby_pixel(r, g, b, threshold);
+        rg.push(a);
+        by.push(c);
+        it.push((r + g + b) * (1.0 / 3.0));
+    }
+    let mk = |d| FloatImage::from_raw(img.width(), img.height(), d).expect("size");
+    [mk(rg), mk(by), mk(it)]
+}
+
+pub(crate) fn build_pyramid(base: FloatImage, kernel: &[f32], levels: usize) -> Vec<FloatImage> {
+    let mut out = Vec::with_capacity(levels);
+    out.push(base);
+    for _ in 1..levels {
+        let next = blur_decimate_unchecked(out.last().expect("non-empty"), kernel);
+        out.push(next);
+    }
+    out
+}
+
+/// Gabor maps of intensity levels `from..levels` for every orientation (`None` for levels
+/// below `from`, which no centre or surround uses).
+pub(crate) fn orientation_levels(
+    intensity: &[FloatImage],
+    from: usize,
+    gabor: &GaborParams,
+) -> Vec<Option<Vec<FloatImage>>> {
+    let angles = gabor.angles_rad();
+    let mut s = Scratch::new(0);
+    let bank = (gabor.elongation == 1.0).then(|| SeparableBank::new(gabor));
+    intensity
+        .iter()
+        .enumerate()
+        .map(|(l, img)| {
+            if l < from {
+                return None;
+            }
+            let (w, h) = (img.width(), img.height());
+            Some(match &bank {
+                Some(b) => b
+                    .magnitudes(img.as_raw(), w as usize, h as usize, &angles, &mut s)
+                    .into_iter()
+                    .map(|m| FloatImage::from_raw(w, h, m).expect("size"))
+                    .collect(),
+                None => angles
+                    .iter()
+                    .map(|&t| gabor_magnitude(img, t, gabor).expect("validated"))
+                    .collect(),
+            })
+        })
+        .collect()
+}
+
+/// Resamples a map to `(dw, dh)`: exact block averaging for integer shrink factors,
+/// bilinear otherwise.
+pub(crate) fn resample(src: &FloatImage, dw: u32, dh: u32) -> FloatImage {
+    let (w, h) = src.dimensions();
+    let (w_, h_, dw_, dh_) = (w as usize, h as usize, dw as usize, dh as usize);
+    let mut out = vec![0.0f32; dw_ * dh_];
+    if w >= dw && h >= dh && w % dw == 0 && h % dh == 0 && (w > dw || h > dh) {
+        let (fx, fy) = (w_ / dw_, h_ / dh_);
+        let s = src.as_raw();
+        let inv = 1.0 / (fx * fy) as f32;
+        for y in 0..h_ {
+            let orow = &mut out[(y / fy) * dw_..(y / fy + 1) * dw_];
+            let row = &s[y * w_..(y + 1) * w_];
+            for (o, chunk) in orow.iter_mut().zip(row.chunks_exact(fx)) {
+                *o += chunk.iter().sum::<f32>();
+            }
+        }
+        out.iter_mut().for_each(|v| *v *= inv);
+    } else {
+        resize_bilinear_raw(src.as_raw(), w_, h_, dw_, dh_, &mut out);
+    }
+    FloatImage::from_raw(dw, dh, out).expect("size")
+}
+
+/// `|centre - upsample(surround)|`.
+pub(crate) fn center_surround(centre: &FloatImage, surround: &FloatImage) -> FloatImage {
+    let (w, h) = centre.dimensions();
+    let up = resample(surround, w, h);
+    let data = centre
+        .as_raw()
+        .iter()
+        .zip(up.as_raw())
+        .map(|(c, s)| (c - s).abs())
+        .collect();
+    FloatImage::from_raw(w, h, data).expect("size")
+}
+
+/// Centre-surround, normalisation and conspicuity for one sub-channel's pyramid.
+pub(crate) fn channel_maps(
+    channel: SubChannel,
+    levels: &[&FloatImage],
+    params: &SaliencyParams,
+    map_size: (u32, u32),
+    weight: f32,
+) -> ChannelMaps {
+    let mut raw_cs = Vec::new();
+    let mut cs_at_map = Vec::new();
+    let mut normalized_cs = Vec::new();
+    let (mw, mh) = (map_size.0 as usize, map_size.1 as usize);
+    let mut sum = vec![0.0f32; mw * mh];
+    for &c in &params.centre_levels {
+        for &d in &params.deltas {
+            let cs = center_surround(levels[c], levels[c + d]);
+            let at_map = resample(&cs, map_size.0, map_size.1);
+            let mut n = at_map.as_raw().clone();
+            normalize_raw(&mut n, mw, mh, params.normalization, Some(MAXNORM_MAX));
+            sum.iter_mut().zip(&n).for_each(|(s, v)| *s += v);
+            raw_cs.push(cs);
+            cs_at_map.push(at_map);
+            normalized_cs.push(FloatImage::from_raw(map_size.0, map_size.1, n).expect("size"));
+        }
+    }
+    normalize_raw(&mut sum, mw, mh, params.normalization, None);
+    ChannelMaps {
+        channel,
+        raw_cs,
+        cs_at_map,
+        normalized_cs,
+        conspicuity: FloatImage::from_raw(map_size.0, map_size.1, sum).expect("size"),
+        weight,
+    }
+}
+
+fn refs(v: &[FloatImage]) -> Vec<&FloatImage> {
+    v.iter().collect()
+}
+
+pub(crate) fn combine(channels: &[ChannelMaps], map_size: (u32, u32)) -> FloatImage {
+    let mut sm = vec![0.0f32; map_size.0 as usize * map_size.1 as usize];
+    for ch in channels {
+        for (s, v) in sm.iter_mut().zip(ch.conspicuity.as_raw()) {
+            *s += ch.weight * v;
+        }
+    }
+    FloatImage::from_raw(map_size.0, map_size.1, sm).expect("size")
+}
+
+pub(crate) fn weights(params: &SaliencyParams) -> (f32, f32, f32) {
+    (
+        params.colour_weight / 2.0,
+        params.intensity_weight,
+        params.orientation_weight / params.gabor.orientations as f32,
+    )
+}
+
+/// Computes all saliency maps of one RGB frame (serial).
+///
+/// # Errors
+/// [`VisionError::EmptyImage`]; [`VisionError::TooSmall`] below
+/// [`SaliencyParams::min_size`] (64 px per side by default); [`VisionError::InvalidParameter`].
+///
+/// # Example
+/// ```
+/// use beobot_vision::saliency::{saliency_maps, SaliencyParams};
+/// let mut img = image::RgbImage::from_pixel(160, 120, image::Rgb([40, 40, 40]));
+/// for y in 50..70 { for x in 100..120 { img.put_pixel(x, y, image::Rgb([250, 20, 20])); } }
+/// let maps = saliency_maps(&img, &SaliencyParams::default()).unwrap();
+/// assert_eq!(maps.saliency.dimensions(), (40, 30));
+/// // The most salient map cell lies on the red square (x 25..30, y 12..17 at map level).
+/// let (mut best, mut at) = (0.0, (0, 0));
+/// for (x, y, p) in maps.saliency.enumerate_pixels() { if p[0] > best { best = p[0]; at = (x, y); } }
+/// assert!((23..32).contains(&at.0) && (10..19).contains(&at.1), "{at:?}");
+/// ```
+pub fn saliency_maps(img: &RgbImage, params: &SaliencyParams) -> Result<SaliencyMaps, VisionError> {
+    check_input(img, params)?;
+    let kernel = normalised_kernel(&params.pyramid_kernel)?;
+    let levels = params.pyramid_levels();
+    let [rg, by, it] = base_channels(img, params.luminance_threshold);
+    let pyr = RawPyramids {
+        rg: build_pyramid(rg, &kernel, levels),
+        by: build_pyramid(by, &kernel, levels),
+        intensity: build_pyramid(it, &kernel, levels),
+    };
+    let from = params.centre_levels.iter().copied().min().unwrap_or(0);
+    let orient = orientation_levels(&pyr.intensity, from, &params.gabor);
+    Ok(assemble(img.dimensions(), &pyr, orient, params, |jobs| {
+        jobs.into_iter().map(|j| j()).collect()
+    }))
+}
+
+/// Runs the per-sub-channel jobs (serially or in parallel via `run`) and combines them.
+pub(crate) fn assemble(
+    input_size: (u32, u32),
+    pyr: &RawPyramids,
+    orient: Vec<Option<Vec<FloatImage>>>,
+    params: &SaliencyParams,
+    run: impl for<'a> FnOnce(
+        Vec<Box<dyn FnOnce() -> ChannelMaps + Send + Sync + 'a>>,
+    ) -> Vec<ChannelMaps>,
+) -> SaliencyMaps {
+    let map_size = pyr.intensity[params.map_level].dimensions();
+    let (wc, wi, wo) = weights(params);
+    let n_or = params.gabor.orientations;
+    let per_orientation: Vec<Vec<&FloatImage>> = (0..n_or)
+        .map(|k| {
+            orient
+                .iter()
+                .enumerate()
+                .map(|(l, o)| match o {
+                    Some(v) => &v[k],
+                    None => &pyr.intensity[l], // never read: below every centre level
+                })
+                .collect()
+        })
+        .collect();
+    let (rg, by, it) = (refs(&pyr.rg), refs(&pyr.by), refs(&pyr.intensity));
+    let mut jobs: Vec<Box<dyn FnOnce() -> ChannelMaps + Send + Sync + '_>> = vec![
+        Box::new(move || channel_maps(SubChannel::RedGreen, &rg, params, map_size, wc)),
+        Box::new(move || channel_maps(SubChannel::BlueYellow, &by, params, map_size, wc)),
+        Box::new(move || channel_maps(SubChannel::Intensity, &it, params, map_size, wi)),
+    ];
+    for (k, lv) in per_orientation.into_iter().enumerate() {
+        jobs.push(Box::new(move || {
+            channel_maps(SubChannel::Orientation(k), &lv, params, map_size, wo)
+        }));
+    }
+    let channels = run(jobs);
+    let saliency = combine(&channels, map_size);
+    let from = params.centre_levels.iter().copied().min().unwrap_or(0);
+    let gist_orientation = orient
+        .into_iter()
+        .skip(from)
+        .take(4)
+        .map(|o| o.expect("computed from the lowest centre level"))
+        .collect();
+    SaliencyMaps {
+        input_size,
+        channels,
+        gist_orientation,
+        saliency,
+    }
+}
+
+/// [`saliency_maps`] with the pyramids, Gabor levels and sub-channels spread over rayon's
+/// pool (for large images; the results equal the serial ones).
+///
+/// # Errors
+/// As [`saliency_maps`].
+pub fn saliency_maps_parallel(
+    img: &RgbImage,
+    params: &SaliencyParams,
+) -> Result<SaliencyMaps, VisionError> {
+    use rayon::prelude::*;
+    check_input(img, params)?;
+    let kernel = normalised_kernel(&params.pyramid_kernel)?;
+    let levels = params.pyramid_levels();
+    let [rg, by, it] = base_channels_parallel(img, params.luminance_threshold);
+    let (rg, (by, it)) = rayon::join(
+        || build_pyramid(rg, &kernel, levels),
+        || {
+            rayon::join(
+                || build_pyramid(by, &kernel, levels),
+                || build_pyramid(it, &kernel, levels),
+            )
+        },
+    );
+    let pyr = RawPyramids {
+        rg,
+        by,
+        intensity: it,
+    };
+    let from = params.centre_levels.iter().copied().min().unwrap_or(0);
+    // One job per (level, orientation): the finest level dominates, so split it by angle.
+    let angles = params.gabor.angles_rad();
+    let pairs: Vec<(usize, usize)> = (from..levels)
+        .flat_map(|l| (0..angles.len()).map(move |k| (l, k)))
+        .collect();
+    let maps: Vec<FloatImage> = pairs
+        .par_iter()
+        .map(|&(l, k)| {
+            let p = GaborParams {
+                orientations: angles.len(),
+                ..params.gabor.clone()
+            };
+            gabor_magnitude(&pyr.intensity[l], angles[k], &p).expect("validated")
+        })
+        .collect();
+    let mut orient: Vec<Option<Vec<FloatImage>>> = (0..levels).map(|_| None).collect();
+    for ((l, _), m) in pairs.into_iter().zip(maps) {
+        orient[l].get_or_insert_with(Vec::new).push(m);
+    }
+    Ok(assemble(img.dimensions(), &pyr, orient, params, |jobs| {
+        jobs.into_par_iter().map(|j| j()).collect()
+    }))
+}
+
+fn base_channels_parallel(img: &RgbImage, threshold: f32) -> [FloatImage; 3] {
+    use rayon::prelude::*;
+    let (w, h) = img.dimensions();
+    let n = w as usize * h as usize;
+    let (mut rg, mut by, mut it) = (vec![0.0f32; n], vec![0.0f32; n], vec![0.0f32; n]);
+    let row = w as usize;
+    img.as_raw()
+        .par_chunks(row * 3)
+        .zip(rg.par_chunks_mut(row))
+        .zip(by.par_chunks_mut(row))
+        .zip(it.par_chunks_mut(row))
+        .for_each(|(((src, a), b), c)| {
+            for (i, p) in src.chunks_exact(3).enumerate() {
+                let (r, g, bl) = (f32::from(p[0]), f32::from(p[1]), f32::from(p[2]));
+                let (x, y) = rgby_pixel(r, g, bl, threshold);
+                a[i] = x;
+                b[i] = y;
+                c[i] = (r + g + bl) * (1.0 / 3.0);
+            }
+        });
+    let mk = |d| FloatImage::from_raw(w, h, d).expect("size");
+    [mk(rg), mk(by), mk(it)]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use image::{Luma, Rgb};
+
+    #[test]
+    fn center_surround_hand_values() {
+        let c = FloatImage::from_raw(4, 2, vec![5.0, 5.0, 1.0, 1.0, 5.0, 5.0, 1.0, 1.0]).unwrap();
+        let s = FloatImage::from_raw(2, 1, vec![2.0, 2.0]).unwrap();
+        assert_eq!(
+            center_surround(&c, &s).into_raw(),
+            vec![3.0, 3.0, 1.0, 1.0, 3.0, 3.0, 1.0, 1.0]
+        );
+        // Block averaging for an exact factor.
+        let m = FloatImage::from_raw(4, 2, vec![1.0, 3.0, 5.0, 7.0, 1.0, 3.0, 5.0, 7.0]).unwrap();
+        assert_eq!(resample(&m, 2, 1).into_raw(), vec![2.0, 6.0]);
+        let _ = Luma([0.0f32]);
+    }
+
+    #[test]
+    fn constant_image_has_zero_saliency() {
+        let img = RgbImage::from_pixel(160, 120, Rgb([90, 120, 30]));
+        let m = saliency_maps(&img, &SaliencyParams::default()).unwrap();
+        assert_eq!(m.channels.len(), 7);
+        assert!(m.saliency.as_raw().iter().all(|&v| v == 0.0));
+        assert_eq!(m.gist_orientation.len(), 4);
+        assert_eq!(m.channels[0].raw_cs.len(), 6);
+        assert_eq!(m.channels[0].raw_cs[0].dimensions(), (160, 120));
+    }
+
+    #[test]
+    fn parallel_equals_serial() {
+        let img = RgbImage::from_fn(128, 96, |x, y| {
+            Rgb([(x * 2) as u8, (y * 3) as u8, ((x * y) % 251) as u8])
+        });
+        let p = SaliencyParams::default();
+        let a = saliency_maps(&img, &p).unwrap();
+        let b = saliency_maps_parallel(&img, &p).unwrap();
+        assert_eq!(a, b);
+    }
+
+    #[test]
+    fn too_small_is_typed() {
+        let img = RgbImage::new(63, 200);
+        assert!(matches!(
+            saliency_maps(&img, &SaliencyParams::default()),
+            Err(VisionError::TooSmall { min_width: 64, .. })
+        ));
+    }
+}

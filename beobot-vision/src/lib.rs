@@ -5,3 +5,5 @@
 pub mod error;
 
 pub use error::VisionError;
+pub mod edges;
+pub mod vanishing_point;

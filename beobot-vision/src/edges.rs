@@ -1,0 +1,464 @@
+//! Canny edge maps and probabilistic Hough line segments, the first two stages of the
+//! contour-based road recogniser ([T] 5.2.2.1; algorithms.md V6).
+//!
+//! [`canny`] wraps `imageproc::edges::canny` (Gaussian sigma 1.4, 3×3 Sobel, L2 magnitude) and
+//! turns the inputs on which imageproc 0.27 panics (0×0 image, low > high) into typed errors.
+//! [`hough_segments`] is our own port of OpenCV's `HoughLinesP` (Matas et al. 2000), which
+//! imageproc does not offer: random point order from a fixed seed, votes over all angles, a
+//! walk along the winning line with a gap tolerance, and un-voting of accepted pixels.
+//!
+//! Coordinates: x to the right, y down, pixel centres at integer coordinates.
+
+use image::GrayImage;
+use nalgebra::Point2;
+
+use crate::VisionError;
+
+/// Parameters of [`canny`].
+///
+/// The Beobot code runs OpenCV's Canny with a 7×7 aperture and L1 thresholds 19600 / 7840
+/// (algorithms.md V6). A 7×7 OpenCV Sobel gives 640·h on an unblurred step of height h, so
+/// those thresholds accept steps of h ≥ 30.6 (seed) and h ≥ 12.3 (hysteresis). imageproc
+/// first blurs with sigma 1.4 (peak slope h / (√(2π)·1.4) = 0.285·h per pixel) and its 3×3
+/// Sobel has gain 8, i.e. 2.28·h: the same steps give the defaults 70 / 28.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct CannyParams {
+    /// Hysteresis low threshold (imageproc gradient units, 0 ..= 1140.4). Default 28
+    /// (= 0.4 × high, as in BeoRoadFinder).
+    pub low: f32,
+    /// Hysteresis high threshold (seed pixels). Default 70 (see the type docs).
+    pub high: f32,
+}
+
+impl Default for CannyParams {
+    fn default() -> Self {
+        Self {
+            low: 28.0,
+            high: 70.0,
+        }
+    }
+}
+
+/// Canny edge map (255 = edge, 0 = background) of a grey image.
+///
+/// # Errors
+/// [`VisionError::EmptyImage`] for a zero-sized image; [`VisionError::InvalidParameter`] when a
+/// threshold is negative or not finite, or `low > high`.
+///
+/// # Example
+/// ```
+/// use beobot_vision::edges::{canny, CannyParams};
+/// let img = image::GrayImage::from_fn(32, 32, |x, _| image::Luma([if x < 16 { 0 } else { 200 }]));
+/// let e = canny(&img, &CannyParams::default()).unwrap();
+/// assert!(e.get_pixel(15, 16)[0] == 255 || e.get_pixel(16, 16)[0] == 255);
+/// assert_eq!(e.get_pixel(4, 16)[0], 0);
+/// ```
+pub fn canny(image: &GrayImage, params: &CannyParams) -> Result<GrayImage, VisionError> {
+    let (w, h) = image.dimensions();
+    if w == 0 || h == 0 {
+        return Err(VisionError::EmptyImage {
+            width: w,
+            height: h,
+        });
+    }
+    if !(params.low.is_finite() && params.high.is_finite()) || params.low < 0.0 {
+        return Err(VisionError::InvalidParameter {
+            name: "low",
+            reason: "thresholds must be finite and non-negative".into(),
+        });
+    }
+    if params.low > params.high {
+        return Err(VisionError::InvalidParameter {
+            name: "low",
+            reason: format!("low {} exceeds high {}", params.low, params.high),
+        });
+    }
+    if w < 3 || h < 3 {
+        // Non-maximum suppression needs a 3×3 neighbourhood: nothing can be an edge.
+        return Ok(GrayImage::new(w, h));
+    }
+    Ok(imageproc::edges::canny(image, params.low, params.high))
+}
+
+/// A line segment between two image points (pixels).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct LineSegment {
+    /// First end point (pixels).
+    pub p0: Point2<f32>,
+    /// Second end point (pixels).
+    pub p1: Point2<f32>,
+}
+
+impl LineSegment {
+    /// Segment from end-point coordinates in pixels.
+    #[must_use]
+    pub fn new(x0: f32, y0: f32, x1: f32, y1: f32) -> Self {
+        Self {
+            p0: Point2::new(x0, y0),
+            p1: Point2::new(x1, y1),
+        }
+    }
+
+    /// Euclidean length in pixels.
+    #[must_use]
+    pub fn length(&self) -> f32 {
+        (self.p1 - self.p0).norm()
+    }
+
+    /// Direction angle in degrees in (-180, 180], measured from +x towards +y (image down).
+    #[must_use]
+    pub fn angle_deg(&self) -> f32 {
+        let d = self.p1 - self.p0;
+        d.y.atan2(d.x).to_degrees()
+    }
+
+    /// The end point with the larger y (lower in the image) first.
+    #[must_use]
+    pub fn lower_first(&self) -> (Point2<f32>, Point2<f32>) {
+        if self.p0.y >= self.p1.y {
+            (self.p0, self.p1)
+        } else {
+            (self.p1, self.p0)
+        }
+    }
+
+    /// x where the segment's supporting line crosses the row `y`; `None` for a horizontal
+    /// segment.
+    #[must_use]
+    pub fn x_at_y(&self, y: f32) -> Option<f32> {
+        let d = self.p1 - self.p0;
+        if d.y.abs() < 1e-6 {
+            return None;
+        }
+        Some(self.p0.x + (y - self.p0.y) * d.x / d.y)
+    }
+}
+
+/// Parameters of [`hough_segments`]; defaults are BeoRoadFinder's `computeHoughSegments`
+/// (algorithms.md V6).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct HoughSegmentParams {
+    /// Distance resolution of the accumulator in pixels. Default 1.
+    pub rho: f32,
+    /// Angle resolution in radians. Default π/180.
+    pub theta: f32,
+    /// Minimum accumulator votes for a line. Default 10.
+    pub threshold: u32,
+    /// Minimum segment extent max(|dx|, |dy|) in pixels (OpenCV's test, A24). Default 5.
+    pub min_line_length: u32,
+    /// Largest run of missing edge pixels bridged inside a segment. Default 2.
+    pub max_line_gap: u32,
+    /// Seed of the point-order shuffle (OpenCV uses a fixed seed too). Default 0x1234_5678.
+    pub seed: u64,
+}
+
+impl Default for HoughSegmentParams {
+    fn default() -> Self {
+        Self {
+            rho: 1.0,
+            theta: std::f32::consts::PI / 180.0,
+            threshold: 10,
+            min_line_length: 5,
+            max_line_gap: 2,
+            seed: 0x1234_5678,
+        }
+    }
+}
+
+/// splitmix64: a tiny deterministic generator for the point shuffle.
+fn splitmix(state: &mut u64) -> u64 {
+    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Probabilistic Hough transform (OpenCV `HoughLinesP` semantics) on an edge map (non-zero =
+/// edge). Returns integer-valued end points in detection order.
+///
+/// # Errors
+/// [`VisionError::InvalidParameter`] when `rho` or `theta` is not a positive finite number,
+/// or `threshold` is 0. An empty image gives an empty list.
+///
+/// # Example
+/// ```
+/// use beobot_vision::edges::{hough_segments, HoughSegmentParams};
+/// let mut e = image::GrayImage::new(40, 40);
+/// for x in 5..35 { e.put_pixel(x, 20, image::Luma([255])); }
+/// let segs = hough_segments(&e, &HoughSegmentParams::default()).unwrap();
+/// assert_eq!(segs.len(), 1);
+/// assert_eq!(segs[0].length(), 29.0);
+/// ```
+pub fn hough_segments(
+    edges: &GrayImage,
+    params: &HoughSegmentParams,
+) -> Result<Vec<LineSegment>, VisionError> {
+    if !(params.rho.is_finite() && params.rho > 0.0) {
+        return Err(VisionError::InvalidParameter {
+            name: "rho",
+            reason: "must be positive".into(),
+        });
+    }
+    if !(params.theta.is_finite() && params.theta > 0.0) {
+        return Err(VisionError::InvalidParameter {
+            name: "theta",
+            reason: "must be positive".into(),
+        });
+    }
+    if params.threshold == 0 {
+        return Err(VisionError::InvalidParameter {
+            name: "threshold",
+            reason: "must be at least 1".into(),
+        });
+    }
+    let (w, h) = (edges.width() as i32, edges.height() as i32);
+    if w == 0 || h == 0 {
+        return Ok(Vec::new());
+    }
+    let irho = 1.0 / params.rho;
+    let numangle = ((std::f32::consts::PI / params.theta).round() as usize).max(1);
+    let numrho = (((w + h) * 2 + 1) as f32 / params.rho).round() as usize;
+    let mut trig = Vec::with_capacity(numangle * 2);
+    for n in 0..numangle {
+        let a = n as f32 * params.theta;
+        trig.push(a.cos() * irho);
+        trig.push(a.sin() * irho);
+    }
+    let off = ((numrho - 1) / 2) as i32;
+    let mut accum = vec![0i32; numangle * numrho];
+    let mut mask: Vec<u8> = edges.as_raw().iter().map(|&v| u8::from(v != 0)).collect();
+    let mut points: Vec<(i32, i32)> = Vec::new();
+    for (i, &m) in mask.iter().enumerate() {
+        if m != 0 {
+            points.push(((i as i32) % w, (i as i32) / w));
+        }
+    }
+    let mut state = params.seed;
+    for i in (1..points.len()).rev() {
+        let j = (splitmix(&mut state) % (i as u64 + 1)) as usize;
+        points.swap(i, j);
+    }
+    let threshold = params.threshold as i32;
+    let gap_max = params.max_line_gap as i32;
+    let min_len = params.min_line_length as i32;
+    const SHIFT: i32 = 16;
+    let mut out = Vec::new();
+    for &(px, py) in &points {
+        if mask[(py * w + px) as usize] == 0 {
+            continue;
+        }
+        let mut max_val = threshold - 1;
+        let mut max_n = 0usize;
+        for n in 0..numangle {
+            let r = (px as f32 * trig[2 * n] + py as f32 * trig[2 * n + 1]).round() as i32 + off;
+            let cell = &mut accum[n * numrho + r as usize];
+            *cell += 1;
+            if max_val < *cell {
+                max_val = *cell;
+                max_n = n;
+            }
+        }
+        if max_val < threshold {
+            continue;
+        }
+        let a = -trig[2 * max_n + 1];
+        let b = trig[2 * max_n];
+        let xflag = a.abs() > b.abs();
+        let (x0, y0, dx0, dy0) = if xflag {
+            let dy0 = ((b * (1 << SHIFT) as f32) / a.abs()).round() as i32;
+            (
+                px,
+                (py << SHIFT) + (1 << (SHIFT - 1)),
+                if a > 0.0 { 1 } else { -1 },
+                dy0,
+            )
+        } else {
+            let dx0 = ((a * (1 << SHIFT) as f32) / b.abs()).round() as i32;
+            (
+                (px << SHIFT) + (1 << (SHIFT - 1)),
+                py,
+                dx0,
+                if b > 0.0 { 1 } else { -1 },
+            )
+        };
+        let to_pixel = |x: i32, y: i32| {
+            if xflag {
+                (x, y >> SHIFT)
+            } else {
+                (x >> SHIFT, y)
+            }
+        };
+        let mut line_end = [(px, py); 2];
+        for (k, end) in line_end.iter_mut().enumerate() {
+            let (mut x, mut y) = (x0, y0);
+            let (dx, dy) = if k == 0 { (dx0, dy0) } else { (-dx0, -dy0) };
+            let mut gap = 0;
+            loop {
+                let (j1, i1) = to_pixel(x, y);
+                if j1 < 0 || j1 >= w || i1 < 0 || i1 >= h {
+                    break;
+                }
+                if mask[(i1 * w + j1) as usize] != 0 {
+                    gap = 0;
+                    *end = (j1, i1);
+                } else {
+                    gap += 1;
+                    if gap > gap_max {
+                        break;
+                    }
+                }
+                x += dx;
+                y += dy;
+            }
+        }
+        let good = (line_end[1].0 - line_end[0].0).abs() >= min_len
+            || (line_end[1].1 - line_end[0].1).abs() >= min_len;
+        for (k, end) in line_end.iter().enumerate() {
+            let (mut x, mut y) = (x0, y0);
+            let (dx, dy) = if k == 0 { (dx0, dy0) } else { (-dx0, -dy0) };
+            loop {
+                let (j1, i1) = to_pixel(x, y);
+                if j1 < 0 || j1 >= w || i1 < 0 || i1 >= h {
+                    break;
+                }
+                let idx = (i1 * w + j1) as usize;
+                if mask[idx] != 0 {
+                    if good {
+                        for n in 0..numangle {
+                            let r = (j1 as f32 * trig[2 * n] + i1 as f32 * trig[2 * n + 1]).round()
+                                as i32
+                                + off;
+                            accum[n * numrho + r as usize] -= 1;
+                        }
+                    }
+                    mask[idx] = 0;
+                }
+                if (j1, i1) == *end {
+                    break;
+                }
+                x += dx;
+                y += dy;
+            }
+        }
+        if good {
+            out.push(LineSegment::new(
+                line_end[0].0 as f32,
+                line_end[0].1 as f32,
+                line_end[1].0 as f32,
+                line_end[1].1 as f32,
+            ));
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use image::Luma;
+
+    #[test]
+    fn canny_rejects_degenerate_input() {
+        let img = GrayImage::new(0, 0);
+        assert!(matches!(
+            canny(&img, &CannyParams::default()),
+            Err(VisionError::EmptyImage { .. })
+        ));
+        let img = GrayImage::new(8, 8);
+        let p = CannyParams {
+            low: 10.0,
+            high: 5.0,
+        };
+        assert!(matches!(
+            canny(&img, &p),
+            Err(VisionError::InvalidParameter { .. })
+        ));
+        assert_eq!(
+            canny(&GrayImage::new(2, 9), &CannyParams::default()).unwrap(),
+            GrayImage::new(2, 9)
+        );
+    }
+
+    #[test]
+    fn hough_finds_a_diagonal_and_a_vertical() {
+        let mut e = GrayImage::new(50, 50);
+        for i in 5..40 {
+            e.put_pixel(i, i, Luma([255]));
+            e.put_pixel(45, i, Luma([255]));
+        }
+        let mut segs = hough_segments(&e, &HoughSegmentParams::default()).unwrap();
+        segs.sort_by(|a, b| a.p0.x.total_cmp(&b.p0.x));
+        assert_eq!(segs.len(), 2);
+        let (lo, hi) = segs[0].lower_first();
+        assert_eq!((lo.x, lo.y, hi.x, hi.y), (39.0, 39.0, 5.0, 5.0));
+        let (lo, hi) = segs[1].lower_first();
+        assert_eq!((lo.x, lo.y, hi.x, hi.y), (45.0, 39.0, 45.0, 5.0));
+    }
+
+    #[test]
+    fn hough_bridges_small_gaps_only() {
+        let mut e = GrayImage::new(60, 10);
+        for x in (0..20).chain(22..40).chain(44..60) {
+            e.put_pixel(x, 5, Luma([255]));
+        }
+        let segs = hough_segments(&e, &HoughSegmentParams::default()).unwrap();
+        let mut spans: Vec<(f32, f32)> = segs
+            .iter()
+            .map(|s| (s.p0.x.min(s.p1.x), s.p0.x.max(s.p1.x)))
+            .collect();
+        spans.sort_by(|a, b| a.0.total_cmp(&b.0));
+        assert_eq!(spans, vec![(0.0, 39.0), (44.0, 59.0)]);
+    }
+
+    #[test]
+    fn segment_geometry() {
+        let s = LineSegment::new(0.0, 10.0, 10.0, 0.0);
+        assert_eq!(s.x_at_y(5.0), Some(5.0));
+        assert_eq!(s.angle_deg(), -45.0);
+        assert_eq!(LineSegment::new(0.0, 1.0, 5.0, 1.0).x_at_y(3.0), None);
+    }
+
+    #[test]
+    fn hough_rejects_bad_params() {
+        let e = GrayImage::new(4, 4);
+        let p = HoughSegmentParams {
+            threshold: 0,
+            ..Default::default()
+        };
+        assert!(hough_segments(&e, &p).is_err());
+        let p = HoughSegmentParams {
+            rho: f32::NAN,
+            ..Default::default()
+        };
+        assert!(hough_segments(&e, &p).is_err());
+    }
+}
+
+#[cfg(test)]
+mod proptests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        #[test]
+        fn no_panic_any_size(w in 0u32..24, h in 0u32..24, seed in any::<u64>()) {
+            let mut s = seed;
+            let img = GrayImage::from_fn(w, h, |_, _| image::Luma([(splitmix(&mut s) & 255) as u8]));
+            let e = match canny(&img, &CannyParams::default()) {
+                Ok(e) => e,
+                Err(VisionError::EmptyImage { .. }) => { prop_assert!(w == 0 || h == 0); img.clone() }
+                Err(e) => return Err(TestCaseError::fail(e.to_string())),
+            };
+            prop_assert_eq!(e.dimensions(), (w, h));
+            let segs = hough_segments(&e, &HoughSegmentParams::default()).unwrap();
+            for sg in segs {
+                prop_assert!(sg.p0.x >= 0.0 && sg.p0.x < w as f32 && sg.p1.y < h as f32);
+            }
+        }
+    }
+}

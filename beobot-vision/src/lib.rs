@@ -6,4 +6,8 @@ pub mod error;
 
 pub use error::VisionError;
 pub mod edges;
+pub mod heading_filter;
+pub mod road_lines;
+pub mod road_tracker;
+pub mod segmentation;
 pub mod vanishing_point;

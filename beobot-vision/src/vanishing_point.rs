@@ -133,7 +133,7 @@ pub fn filter_segments(segments: &[LineSegment], params: &HoughVpParams) -> Vec<
         .iter()
         .copied()
         .filter(|s| {
-            if !(s.length() > params.min_segment_length) {
+            if s.length().is_nan() || s.length() <= params.min_segment_length {
                 return false;
             }
             let (lo, hi) = s.lower_first();
@@ -159,7 +159,7 @@ pub fn segment_vote(segment: &LineSegment, p: f32, params: &HoughVpParams) -> f3
         return 0.0;
     };
     let dist = (ic - p).abs();
-    if !(dist < params.mu) {
+    if dist.is_nan() || dist >= params.mu {
         return 0.0;
     }
     let (lo, hi) = segment.lower_first();

@@ -1,0 +1,294 @@
+//! The contour-based road recogniser of [T] 5.2.2.1 as a whole: Canny → Hough segments →
+//! filtering → horizon VP vote (eqs. 5.5/5.6) → road lines, and the line tracker with its
+//! health rules, detector/tracker merging, VP refinement and lateral offset (algorithms.md V9).
+//!
+//! [`recognize_road`] handles one image on its own; [`HoughRoadTracker::update`] runs the
+//! full pipeline per frame, tracks the lines through frames and feeds the VP back as the
+//! prior of eq. 5.6.
+
+use image::GrayImage;
+use nalgebra::Point2;
+
+use crate::VisionError;
+use crate::edges::{CannyParams, HoughSegmentParams, canny, hough_segments};
+use crate::heading_filter::{RoadGeometryParams, vp_heading_deg};
+use crate::road_lines::{
+    RoadLine, RoadLineParams, extract_road_lines, pick_boundaries, refine_vanishing_point,
+    track_line,
+};
+use crate::vanishing_point::{HoughVpParams, filter_segments, vote_vanishing_point};
+
+/// All parameters of the Hough road recogniser.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct HoughRoadParams {
+    /// Edge detection.
+    pub canny: CannyParams,
+    /// Probabilistic Hough transform.
+    pub hough: HoughSegmentParams,
+    /// Segment filter and VP vote.
+    pub vp: HoughVpParams,
+    /// Road-line extraction and tracking.
+    pub lines: RoadLineParams,
+    /// Heading and lateral factors.
+    pub geometry: RoadGeometryParams,
+}
+
+impl HoughRoadParams {
+    /// Defaults with the row/column constants scaled from 320×240 to `width`×`height`.
+    #[must_use]
+    pub fn for_size(width: u32, height: u32) -> Self {
+        let mut geometry = RoadGeometryParams::default();
+        geometry.deg_per_px *= 320.0 / width.max(1) as f32;
+        geometry.mm_per_px *= 320.0 / width.max(1) as f32;
+        Self {
+            vp: HoughVpParams::for_size(width, height),
+            lines: RoadLineParams::for_size(width, height),
+            geometry,
+            ..Self::default()
+        }
+    }
+}
+
+/// Result of the Hough road recogniser for one frame (pixels, degrees).
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct HoughRoad {
+    /// Vanishing point, if any segment voted (refined from tracked lines when tracking).
+    pub vp: Option<Point2<f32>>,
+    /// Left road boundary.
+    pub left: Option<RoadLine>,
+    /// Right road boundary.
+    pub right: Option<RoadLine>,
+    /// All road lines of this frame, best first.
+    pub lines: Vec<RoadLine>,
+    /// Road centre x at the bottom (midpoint of the two boundaries' bottom points).
+    pub center_x: Option<f32>,
+    /// Heading deviation from the VP (degrees, positive = right).
+    pub heading_deg: Option<f32>,
+    /// Number of Hough segments kept by the filter.
+    pub segments: usize,
+}
+
+fn assemble(
+    vp: Option<Point2<f32>>,
+    lines: Vec<RoadLine>,
+    segments: usize,
+    width: u32,
+    g: &RoadGeometryParams,
+) -> HoughRoad {
+    let (left, right) = match vp {
+        Some(v) => pick_boundaries(&lines, v.x),
+        None => (None, None),
+    };
+    let center_x = match (&left, &right) {
+        (Some(l), Some(r)) => Some(0.5 * (l.bottom_point.x + r.bottom_point.x)),
+        _ => None,
+    };
+    HoughRoad {
+        heading_deg: vp.map(|v| vp_heading_deg(v.x, width, g)),
+        vp,
+        left,
+        right,
+        lines,
+        center_x,
+        segments,
+    }
+}
+
+/// Edge map and detected lines of one frame (the expensive part of the pipeline).
+type Detection = (GrayImage, Option<Point2<f32>>, Vec<RoadLine>, usize);
+
+fn detect(
+    gray: &GrayImage,
+    previous_vp_x: Option<f32>,
+    params: &HoughRoadParams,
+) -> Result<Detection, VisionError> {
+    let edges = canny(gray, &params.canny)?;
+    let segs = hough_segments(&edges, &params.hough)?;
+    let kept = filter_segments(&segs, &params.vp);
+    let vote = vote_vanishing_point(&kept, previous_vp_x, &params.vp)?;
+    let Some(vote) = vote else {
+        return Ok((edges, None, Vec::new(), kept.len()));
+    };
+    let support: Vec<_> = vote.support.iter().map(|&i| kept[i]).collect();
+    let lines = extract_road_lines(&edges, &support, &params.lines);
+    Ok((edges, Some(Point2::new(vote.x, vote.y)), lines, kept.len()))
+}
+
+/// Runs the whole Hough road pipeline on one grey image without temporal state.
+///
+/// # Errors
+/// [`VisionError::EmptyImage`] for a zero-sized image; [`VisionError::InvalidParameter`] for
+/// invalid parameters.
+///
+/// # Example
+/// ```
+/// use beobot_vision::road_tracker::{recognize_road, HoughRoadParams};
+/// let img = image::GrayImage::new(320, 240);
+/// let r = recognize_road(&img, &HoughRoadParams::default()).unwrap();
+/// assert!(r.vp.is_none()); // a blank frame has no edges
+/// ```
+pub fn recognize_road(
+    gray: &GrayImage,
+    params: &HoughRoadParams,
+) -> Result<HoughRoad, VisionError> {
+    let (_, vp, lines, n) = detect(gray, None, params)?;
+    Ok(assemble(vp, lines, n, gray.width(), &params.geometry))
+}
+
+/// Health of a tracked line (BeoRoadFinder rules, algorithms.md V9 item 8).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum LineHealth {
+    /// New: needs more than 5 of its first 7 scores above 0.5.
+    Starting,
+    /// Established: dropped when 5 of its last 7 scores are below 0.3.
+    Healthy,
+}
+
+/// A road line with its identity and history.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct TrackedLine {
+    /// Identity, unique within one tracker.
+    pub id: u64,
+    /// Current geometry and score.
+    pub line: RoadLine,
+    /// Health state.
+    pub health: LineHealth,
+    /// Frames since the line was added.
+    pub age: u32,
+    /// Up to the last 7 scores, oldest first.
+    pub history: Vec<f32>,
+    /// Bottom-point x when the line became healthy (pixels).
+    pub anchor_x: Option<f32>,
+}
+
+/// Stateful Hough road recogniser: detection every frame plus line tracking.
+#[derive(Debug, Clone)]
+pub struct HoughRoadTracker {
+    params: HoughRoadParams,
+    lines: Vec<TrackedLine>,
+    next_id: u64,
+    previous_vp_x: Option<f32>,
+}
+
+const HISTORY: usize = 7;
+
+impl HoughRoadTracker {
+    /// A tracker with no lines.
+    #[must_use]
+    pub fn new(params: HoughRoadParams) -> Self {
+        Self {
+            params,
+            lines: Vec::new(),
+            next_id: 0,
+            previous_vp_x: None,
+        }
+    }
+
+    /// The lines currently tracked.
+    #[must_use]
+    pub fn lines(&self) -> &[TrackedLine] {
+        &self.lines
+    }
+
+    /// Tracking only (no detection): moves every line to its best fit on `edges` and applies
+    /// the health rules. This is also forward projection when called on buffered edge maps.
+    pub fn track(&mut self, edges: &GrayImage) {
+        let p = self.params.lines;
+        for t in &mut self.lines {
+            t.line = track_line(edges, &t.line, &p);
+            t.age += 1;
+            t.history.push(t.line.score);
+            if t.history.len() > HISTORY {
+                t.history.remove(0);
+            }
+            if t.health == LineHealth::Starting
+                && t.history.iter().filter(|&&s| s > 0.5).count() > 5
+            {
+                t.health = LineHealth::Healthy;
+                t.anchor_x = Some(t.line.bottom_point.x);
+            }
+        }
+        self.lines.retain(|t| match t.health {
+            LineHealth::Starting => t.age < HISTORY as u32,
+            LineHealth::Healthy => t.history.iter().filter(|&&s| s < 0.3).count() < 5,
+        });
+    }
+
+    /// Merges detector lines into the track set: a detection whose support- and bottom-point
+    /// distances to a tracked line sum below 7 px replaces it when its score is higher (below
+    /// 3 px it is a duplicate); other detections start new lines.
+    pub fn merge(&mut self, detections: &[RoadLine]) {
+        for d in detections {
+            let near = self
+                .lines
+                .iter_mut()
+                .map(|t| {
+                    let s = (t.line.support_point - d.support_point).norm()
+                        + (t.line.bottom_point - d.bottom_point).norm();
+                    (s, t)
+                })
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            match near {
+                Some((s, t)) if s < 7.0 => {
+                    if s >= 3.0 && d.score > t.line.score {
+                        t.line = *d;
+                    }
+                }
+                _ => {
+                    self.lines.push(TrackedLine {
+                        id: self.next_id,
+                        line: *d,
+                        health: LineHealth::Starting,
+                        age: 0,
+                        history: vec![d.score],
+                        anchor_x: None,
+                    });
+                    self.next_id += 1;
+                }
+            }
+        }
+    }
+
+    /// Lateral offset (pixels): score-weighted mean over healthy lines of the bottom-point
+    /// shift since each became healthy (algorithms.md V9 item 10).
+    #[must_use]
+    pub fn lateral_offset_px(&self) -> Option<f32> {
+        let (mut sw, mut s) = (0.0f32, 0.0f32);
+        for t in &self.lines {
+            if let (LineHealth::Healthy, Some(a)) = (t.health, t.anchor_x) {
+                sw += t.line.score;
+                s += t.line.score * (t.line.bottom_point.x - a);
+            }
+        }
+        (sw > 0.0).then(|| s / sw)
+    }
+
+    /// One frame: track existing lines, detect with the previous VP as prior, merge, refine
+    /// the VP from healthy lines (the vote when there are none).
+    ///
+    /// # Errors
+    /// As [`recognize_road`].
+    pub fn update(&mut self, gray: &GrayImage) -> Result<HoughRoad, VisionError> {
+        let (edges, vote, detections, n) = detect(gray, self.previous_vp_x, &self.params)?;
+        self.track(&edges);
+        self.merge(&detections);
+        let healthy: Vec<RoadLine> = self
+            .lines
+            .iter()
+            .filter(|t| t.health == LineHealth::Healthy && t.line.score > 0.0)
+            .map(|t| t.line)
+            .collect();
+        let vp = refine_vanishing_point(&healthy, self.params.lines.horizon_y).or(vote);
+        self.previous_vp_x = vp.map(|v| v.x).or(self.previous_vp_x);
+        let lines = if healthy.is_empty() {
+            detections
+        } else {
+            healthy
+        };
+        Ok(assemble(vp, lines, n, gray.width(), &self.params.geometry))
+    }
+}

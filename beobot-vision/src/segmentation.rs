@@ -1,0 +1,472 @@
+//! Felzenszwalb–Huttenlocher graph-based segmentation (IJCV 2004; original C++ semantics,
+//! algorithms.md V4, A27), used by the road-region estimator of [T] 4.2.1.
+//!
+//! Steps: separable Gaussian smoothing of R, G, B (sigma, mask length ⌈4σ⌉+1); an
+//! 8-connected grid graph built as four forward edges per pixel weighted by the Euclidean
+//! distance of the smoothed RGB vectors; edges sorted (stable radix sort on the f32 bit
+//! pattern); union–find merging when `w ≤ min(Int(C1) + k/|C1|, Int(C2) + k/|C2|)`; a final
+//! pass joining components smaller than `min_size`. Because 8-connectivity can leave a
+//! component connected only through a diagonal, labels are finally split into 4-connected
+//! pieces, so every output segment is 4-connected.
+
+use image::RgbImage;
+
+use crate::VisionError;
+
+/// Parameters of [`segment_image`]. Defaults: sigma 0.5, k 400, min size 100 (INVT
+/// `SuperPixelRoadSegmenter`, [T] 4.2.1 on the 80×60 image).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct SegmentationParams {
+    /// Gaussian pre-smoothing sigma (pixels, ≥ 0; values below 0.01 are raised to 0.01).
+    pub sigma: f32,
+    /// Scale constant k of tau(C) = k/|C| (colour units). Default 400.
+    pub k: f32,
+    /// Components smaller than this (pixels) are merged into a neighbour. Default 100.
+    pub min_size: usize,
+}
+
+impl Default for SegmentationParams {
+    fn default() -> Self {
+        Self {
+            sigma: 0.5,
+            k: 400.0,
+            min_size: 100,
+        }
+    }
+}
+
+/// A label image: one segment id per pixel, ids dense in `0..count`, row-major.
+#[derive(Debug, Clone, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Segmentation {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Row-major labels.
+    pub labels: Vec<u32>,
+    /// Number of segments.
+    pub count: usize,
+}
+
+impl Segmentation {
+    /// Label of pixel (x, y).
+    #[must_use]
+    pub fn label(&self, x: u32, y: u32) -> u32 {
+        self.labels[(y * self.width + x) as usize]
+    }
+
+    /// Pixel count of every segment.
+    #[must_use]
+    pub fn sizes(&self) -> Vec<usize> {
+        let mut s = vec![0usize; self.count];
+        for &l in &self.labels {
+            s[l as usize] += 1;
+        }
+        s
+    }
+
+    /// Mean RGB colour of every segment in `image` (which must have the same size).
+    #[must_use]
+    pub fn mean_colours(&self, image: &RgbImage) -> Vec<[f32; 3]> {
+        let mut sum = vec![[0f64; 3]; self.count];
+        let mut n = vec![0usize; self.count];
+        for (p, &l) in image.pixels().zip(&self.labels) {
+            for c in 0..3 {
+                sum[l as usize][c] += f64::from(p[c]);
+            }
+            n[l as usize] += 1;
+        }
+        sum.iter()
+            .zip(&n)
+            .map(|(s, &k)| {
+                let k = k.max(1) as f64;
+                [(s[0] / k) as f32, (s[1] / k) as f32, (s[2] / k) as f32]
+            })
+            .collect()
+    }
+}
+
+/// Smooths one channel plane separably (rows then columns) with the FH mask, clamping at the
+/// borders like the original `convolve_even`.
+fn smooth(plane: &[f32], w: usize, h: usize, sigma: f32) -> Vec<f32> {
+    let sigma = sigma.max(0.01);
+    let len = (4.0 * sigma).ceil() as usize + 1;
+    let mut mask: Vec<f32> = (0..len)
+        .map(|i| (-0.5 * (i as f32 / sigma).powi(2)).exp())
+        .collect();
+    let sum: f32 = 2.0 * mask.iter().sum::<f32>() - mask[0];
+    for m in &mut mask {
+        *m /= sum;
+    }
+    let mut tmp = vec![0f32; w * h];
+    for y in 0..h {
+        let row = &plane[y * w..(y + 1) * w];
+        for x in 0..w {
+            let mut acc = mask[0] * row[x];
+            for (i, &m) in mask.iter().enumerate().skip(1) {
+                acc += m * (row[x.saturating_sub(i)] + row[(x + i).min(w - 1)]);
+            }
+            tmp[y * w + x] = acc;
+        }
+    }
+    let mut out = vec![0f32; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            let mut acc = mask[0] * tmp[y * w + x];
+            for (i, &m) in mask.iter().enumerate().skip(1) {
+                acc += m * (tmp[y.saturating_sub(i) * w + x] + tmp[(y + i).min(h - 1) * w + x]);
+            }
+            out[y * w + x] = acc;
+        }
+    }
+    out
+}
+
+/// Union–find with union by rank and path halving (the FH `universe`).
+struct Universe {
+    parent: Vec<u32>,
+    rank: Vec<u8>,
+    size: Vec<u32>,
+}
+
+impl Universe {
+    fn new(n: usize) -> Self {
+        Self {
+            parent: (0..n as u32).collect(),
+            rank: vec![0; n],
+            size: vec![1; n],
+        }
+    }
+    fn find(&mut self, mut x: u32) -> u32 {
+        while self.parent[x as usize] != x {
+            let p = self.parent[x as usize];
+            self.parent[x as usize] = self.parent[p as usize];
+            x = p;
+        }
+        x
+    }
+    fn join(&mut self, a: u32, b: u32) -> u32 {
+        let (a, b) = (a as usize, b as usize);
+        if self.rank[a] > self.rank[b] {
+            self.parent[b] = a as u32;
+            self.size[a] += self.size[b];
+            a as u32
+        } else {
+            self.parent[a] = b as u32;
+            self.size[b] += self.size[a];
+            if self.rank[a] == self.rank[b] {
+                self.rank[b] += 1;
+            }
+            b as u32
+        }
+    }
+}
+
+/// Stable LSD radix sort of (key, payload) by key (3 passes of 11 bits). Non-negative f32
+/// bit patterns sort like the floats.
+fn radix_sort(keys: &mut Vec<u32>, vals: &mut Vec<u32>) {
+    let n = keys.len();
+    let mut k2 = vec![0u32; n];
+    let mut v2 = vec![0u32; n];
+    for pass in 0..3 {
+        let shift = pass * 11;
+        let mut count = [0usize; 2049];
+        for &k in keys.iter() {
+            count[((k >> shift) & 0x7FF) as usize + 1] += 1;
+        }
+        for i in 0..2048 {
+            count[i + 1] += count[i];
+        }
+        for i in 0..n {
+            let b = ((keys[i] >> shift) & 0x7FF) as usize;
+            k2[count[b]] = keys[i];
+            v2[count[b]] = vals[i];
+            count[b] += 1;
+        }
+        std::mem::swap(keys, &mut k2);
+        std::mem::swap(vals, &mut v2);
+    }
+}
+
+/// Segments an RGB image (Felzenszwalb–Huttenlocher, see the module docs).
+///
+/// # Errors
+/// [`VisionError::EmptyImage`] for a zero-sized image; [`VisionError::InvalidParameter`] for a
+/// negative or non-finite sigma or k.
+///
+/// # Example
+/// ```
+/// use beobot_vision::segmentation::{segment_image, SegmentationParams};
+/// // Two flat halves, no smoothing: two segments.
+/// let img = image::RgbImage::from_fn(40, 20, |x, _| image::Rgb(if x < 20 { [0, 0, 0] } else { [200, 50, 50] }));
+/// let s = segment_image(&img, &SegmentationParams { sigma: 0.0, min_size: 10, ..Default::default() }).unwrap();
+/// assert_eq!(s.count, 2);
+/// assert_ne!(s.label(0, 0), s.label(39, 0));
+/// ```
+pub fn segment_image(
+    image: &RgbImage,
+    params: &SegmentationParams,
+) -> Result<Segmentation, VisionError> {
+    let (wu, hu) = image.dimensions();
+    if wu == 0 || hu == 0 {
+        return Err(VisionError::EmptyImage {
+            width: wu,
+            height: hu,
+        });
+    }
+    if !(params.sigma.is_finite() && params.sigma >= 0.0) {
+        return Err(VisionError::InvalidParameter {
+            name: "sigma",
+            reason: format!("must be finite and >= 0, got {}", params.sigma),
+        });
+    }
+    if !(params.k.is_finite() && params.k >= 0.0) {
+        return Err(VisionError::InvalidParameter {
+            name: "k",
+            reason: format!("must be finite and >= 0, got {}", params.k),
+        });
+    }
+    let (w, h) = (wu as usize, hu as usize);
+    let n = w * h;
+    let raw = image.as_raw();
+    let planes: Vec<Vec<f32>> = (0..3)
+        .map(|c| {
+            let p: Vec<f32> = (0..n).map(|i| f32::from(raw[3 * i + c])).collect();
+            smooth(&p, w, h, params.sigma)
+        })
+        .collect();
+    let diff = |a: usize, b: usize| {
+        let d0 = planes[0][a] - planes[0][b];
+        let d1 = planes[1][a] - planes[1][b];
+        let d2 = planes[2][a] - planes[2][b];
+        (d0 * d0 + d1 * d1 + d2 * d2).sqrt()
+    };
+    // Edges as (weight bits, edge id); the id encodes pixel and direction.
+    let mut keys = Vec::with_capacity(4 * n);
+    let mut ids = Vec::with_capacity(4 * n);
+    for y in 0..h {
+        for x in 0..w {
+            let a = y * w + x;
+            let base = (a as u32) << 2;
+            if x + 1 < w {
+                keys.push(diff(a, a + 1).to_bits());
+                ids.push(base);
+            }
+            if y + 1 < h {
+                keys.push(diff(a, a + w).to_bits());
+                ids.push(base | 1);
+            }
+            if x + 1 < w && y + 1 < h {
+                keys.push(diff(a, a + w + 1).to_bits());
+                ids.push(base | 2);
+            }
+            if x + 1 < w && y > 0 {
+                keys.push(diff(a, a - w + 1).to_bits());
+                ids.push(base | 3);
+            }
+        }
+    }
+    if n > (u32::MAX >> 2) as usize {
+        return Err(VisionError::InvalidParameter {
+            name: "image",
+            reason: "too many pixels for 32-bit edge ids".into(),
+        });
+    }
+    radix_sort(&mut keys, &mut ids);
+    let other = |id: u32| {
+        let a = (id >> 2) as usize;
+        match id & 3 {
+            0 => a + 1,
+            1 => a + w,
+            2 => a + w + 1,
+            _ => a + 1 - w,
+        }
+    };
+    let mut u = Universe::new(n);
+    let mut thr = vec![params.k; n];
+    for (&kb, &id) in keys.iter().zip(&ids) {
+        let wgt = f32::from_bits(kb);
+        let a = u.find(id >> 2);
+        let b = u.find(other(id) as u32);
+        if a != b && wgt <= thr[a as usize] && wgt <= thr[b as usize] {
+            let r = u.join(a, b);
+            thr[r as usize] = wgt + params.k / u.size[r as usize] as f32;
+        }
+    }
+    for &id in &ids {
+        let a = u.find(id >> 2);
+        let b = u.find(other(id) as u32);
+        if a != b
+            && ((u.size[a as usize] as usize) < params.min_size
+                || (u.size[b as usize] as usize) < params.min_size)
+        {
+            u.join(a, b);
+        }
+    }
+    let roots: Vec<u32> = (0..n as u32).map(|i| u.find(i)).collect();
+    Ok(split_four_connected(&roots, wu, hu))
+}
+
+/// Relabels so that each label is one 4-connected component of equal input labels, ids in
+/// raster order of first appearance.
+fn split_four_connected(input: &[u32], w: u32, h: u32) -> Segmentation {
+    let (wu, hu) = (w as usize, h as usize);
+    let mut labels = vec![u32::MAX; input.len()];
+    let mut count = 0u32;
+    let mut stack = Vec::new();
+    for start in 0..input.len() {
+        if labels[start] != u32::MAX {
+            continue;
+        }
+        let src = input[start];
+        labels[start] = count;
+        stack.push(start);
+        while let Some(p) = stack.pop() {
+            let (x, y) = (p % wu, p / wu);
+            let mut visit = |q: usize| {
+                if labels[q] == u32::MAX && input[q] == src {
+                    labels[q] = count;
+                    stack.push(q);
+                }
+            };
+            if x > 0 {
+                visit(p - 1);
+            }
+            if x + 1 < wu {
+                visit(p + 1);
+            }
+            if y > 0 {
+                visit(p - wu);
+            }
+            if y + 1 < hu {
+                visit(p + wu);
+            }
+        }
+        count += 1;
+    }
+    Segmentation {
+        width: w,
+        height: h,
+        labels,
+        count: count as usize,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use image::Rgb;
+
+    #[test]
+    fn smoothing_mask_is_normalised() {
+        let p = vec![10.0f32; 25];
+        let s = smooth(&p, 5, 5, 0.8);
+        assert!(s.iter().all(|v| (v - 10.0).abs() < 1e-4));
+        // sigma 0.5: taps exp(0), exp(-2), exp(-8) over 1 + 2(e^-2 + e^-8).
+        let mut imp = vec![0.0f32; 9];
+        imp[4] = 1.0;
+        let s = smooth(&imp, 9, 1, 0.5);
+        let z = 1.0 + 2.0 * ((-2.0f32).exp() + (-8.0f32).exp());
+        assert!((s[4] - 1.0 / z).abs() < 1e-6);
+        assert!((s[3] - (-2.0f32).exp() / z).abs() < 1e-6);
+    }
+
+    #[test]
+    fn k_controls_merging_hand_example() {
+        // 3×1 pixels 0, 10, 200 (grey), no smoothing effect to speak of (sigma 0.01).
+        let img = RgbImage::from_fn(3, 1, |x, _| {
+            let v = [0u8, 10, 200][x as usize];
+            Rgb([v, v, v])
+        });
+        let d1 = (3.0f32 * 100.0).sqrt(); // 17.32: first edge
+        let d2 = (3.0f32 * 190.0 * 190.0).sqrt(); // 329.1
+        let p = |k| SegmentationParams {
+            sigma: 0.0,
+            k,
+            min_size: 0,
+        };
+        // k just above d1 merges the first pair only; k/2 + d1 must exceed d2 to merge all.
+        assert_eq!(segment_image(&img, &p(d1 + 0.1)).unwrap().count, 2);
+        assert_eq!(segment_image(&img, &p(d1 - 0.1)).unwrap().count, 3);
+        assert_eq!(
+            segment_image(&img, &p(2.0 * (d2 - d1) + 1.0))
+                .unwrap()
+                .count,
+            1
+        );
+        assert_eq!(
+            segment_image(&img, &p(2.0 * (d2 - d1) - 1.0))
+                .unwrap()
+                .count,
+            2
+        );
+    }
+
+    #[test]
+    fn min_size_absorbs_small_segments() {
+        let img = RgbImage::from_fn(10, 10, |x, y| {
+            if x == 5 && y == 5 {
+                Rgb([255, 0, 0])
+            } else {
+                Rgb([0, 0, 0])
+            }
+        });
+        let small = SegmentationParams {
+            sigma: 0.0,
+            k: 1.0,
+            min_size: 0,
+        };
+        assert_eq!(segment_image(&img, &small).unwrap().count, 2);
+        let big = SegmentationParams {
+            min_size: 2,
+            ..small
+        };
+        assert_eq!(segment_image(&img, &big).unwrap().count, 1);
+    }
+
+    #[test]
+    fn diagonal_only_segments_are_split() {
+        // A checkerboard: each label's two pixels touch only diagonally.
+        let s = split_four_connected(&[7, 1, 1, 7], 2, 2);
+        assert_eq!(s.labels, vec![0, 1, 2, 3]);
+        assert_eq!(s.count, 4);
+        let s = split_four_connected(&[7, 7, 1, 7], 2, 2);
+        assert_eq!(s.labels, vec![0, 0, 1, 0]);
+    }
+
+    #[test]
+    fn errors() {
+        assert!(segment_image(&RgbImage::new(0, 3), &SegmentationParams::default()).is_err());
+        let p = SegmentationParams {
+            sigma: f32::NAN,
+            ..Default::default()
+        };
+        assert!(segment_image(&RgbImage::new(3, 3), &p).is_err());
+    }
+}
+
+#[cfg(test)]
+mod proptests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        #[test]
+        fn labels_cover_and_are_4_connected(w in 1u32..20, h in 1u32..20, data in prop::collection::vec(any::<u8>(), 1200), k in 0f32..800.0, min in 0usize..30) {
+            let img = RgbImage::from_fn(w, h, |x, y| {
+                let i = ((y * w + x) * 3) as usize;
+                image::Rgb([data[i % 1200], data[(i + 1) % 1200], data[(i + 2) % 1200]])
+            });
+            let s = segment_image(&img, &SegmentationParams { sigma: 0.5, k, min_size: min }).unwrap();
+            prop_assert_eq!(s.labels.len(), (w * h) as usize);
+            prop_assert!(s.labels.iter().all(|&l| (l as usize) < s.count));
+            // Relabelling by 4-connected components must not change anything.
+            let again = split_four_connected(&s.labels, w, h);
+            prop_assert_eq!(again.count, s.count);
+            prop_assert!(s.sizes().iter().all(|&n| n > 0));
+        }
+    }
+}

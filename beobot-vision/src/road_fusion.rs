@@ -1,0 +1,280 @@
+//! Kalman fusion of the road-region and road-boundary estimators ([T] 4.2.3, eq. 4.6).
+//!
+//! State X_k = [R_r, R_g, R_b, x_k]: the road colour (RGB) and the horizontal road-middle
+//! position (pixels). The prediction model is zero acceleration (constant state, F = I) with
+//! process noise; each estimator's output is a measurement of (part of) the state with its own
+//! noise. The covariance is diagonal-measurement, so each component is updated as an exact
+//! scalar Kalman step in turn. The fused colour and centre are fed back to both estimators
+//! (the colour prior of the region estimator and R_road of the boundary colour difference).
+
+use nalgebra::{Matrix4, Vector4};
+
+use crate::VisionError;
+
+/// Noise parameters of [`RoadFusion`] (standard deviations). Observation values from INVT
+/// `SuperPixelRoadSegmenter` (10 px position, 25 per colour channel) and
+/// `VanishingPointDetector` (5 px boundary position).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct RoadFusionParams {
+    /// Process noise per frame, colour channels. Default 5.
+    pub process_colour_sd: f64,
+    /// Process noise per frame, road middle (pixels). Default 5.
+    pub process_x_sd: f64,
+    /// Region estimator: colour observation noise. Default 25.
+    pub region_colour_sd: f64,
+    /// Region estimator: road-middle observation noise (pixels). Default 10.
+    pub region_x_sd: f64,
+    /// Boundary estimator: colour observation noise. Default 25.
+    pub boundary_colour_sd: f64,
+    /// Boundary estimator: road-middle observation noise (pixels). Default 5.
+    pub boundary_x_sd: f64,
+}
+
+impl Default for RoadFusionParams {
+    fn default() -> Self {
+        Self {
+            process_colour_sd: 5.0,
+            process_x_sd: 5.0,
+            region_colour_sd: 25.0,
+            region_x_sd: 10.0,
+            boundary_colour_sd: 25.0,
+            boundary_x_sd: 5.0,
+        }
+    }
+}
+
+/// One estimator's measurement: the road middle (pixels) and optionally the road colour.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct RoadMeasurement {
+    /// Road middle x (pixels).
+    pub center_x: f32,
+    /// Road colour (RGB 0..255), when the estimator reports one.
+    pub colour: Option<[f32; 3]>,
+}
+
+/// The fused estimate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct FusedRoad {
+    /// Road colour (RGB).
+    pub colour: [f32; 3],
+    /// Road middle x (pixels).
+    pub center_x: f32,
+    /// Standard deviation of the road middle (pixels).
+    pub center_sd: f32,
+}
+
+/// The 4-state Kalman filter of eq. 4.6.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RoadFusion {
+    params: RoadFusionParams,
+    state: Vector4<f64>,
+    cov: Matrix4<f64>,
+    initialised: [bool; 4],
+}
+
+impl RoadFusion {
+    /// A filter with no estimate yet; the first measurement of each component initialises it.
+    ///
+    /// # Errors
+    /// [`VisionError::InvalidParameter`] when a standard deviation is not positive and finite.
+    pub fn new(params: RoadFusionParams) -> Result<Self, VisionError> {
+        for v in [
+            params.process_colour_sd,
+            params.process_x_sd,
+            params.region_colour_sd,
+            params.region_x_sd,
+            params.boundary_colour_sd,
+            params.boundary_x_sd,
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(VisionError::InvalidParameter {
+                    name: "sd",
+                    reason: format!("standard deviations must be positive, got {v}"),
+                });
+            }
+        }
+        Ok(Self {
+            params,
+            state: Vector4::zeros(),
+            cov: Matrix4::zeros(),
+            initialised: [false; 4],
+        })
+    }
+
+    /// Prediction with the zero-acceleration model: the state stays, covariance grows by Q.
+    pub fn predict(&mut self) {
+        let qc = self.params.process_colour_sd.powi(2);
+        let qx = self.params.process_x_sd.powi(2);
+        for (i, q) in [qc, qc, qc, qx].into_iter().enumerate() {
+            if self.initialised[i] {
+                self.cov[(i, i)] += q;
+            }
+        }
+    }
+
+    fn update_component(&mut self, i: usize, z: f64, sd: f64) {
+        if !z.is_finite() {
+            return;
+        }
+        let r = sd * sd;
+        if !self.initialised[i] {
+            self.state[i] = z;
+            self.cov[(i, i)] = r;
+            self.initialised[i] = true;
+            return;
+        }
+        // Scalar update with H = e_i: K = P e_i / (P_ii + r).
+        let s = self.cov[(i, i)] + r;
+        let k: Vector4<f64> = self.cov.column(i) / s;
+        let innov = z - self.state[i];
+        self.state += k * innov;
+        let row = self.cov.row(i).into_owned();
+        self.cov -= k * row;
+    }
+
+    fn measure(&mut self, m: &RoadMeasurement, colour_sd: f64, x_sd: f64) {
+        self.update_component(3, f64::from(m.center_x), x_sd);
+        if let Some(c) = m.colour {
+            for (i, &v) in c.iter().enumerate() {
+                self.update_component(i, f64::from(v), colour_sd);
+            }
+        }
+    }
+
+    /// One frame: predict, then fold in whichever measurements are present.
+    ///
+    /// # Example
+    /// ```
+    /// use beobot_vision::road_fusion::{RoadFusion, RoadFusionParams, RoadMeasurement};
+    /// let mut f = RoadFusion::new(RoadFusionParams::default()).unwrap();
+    /// let region = RoadMeasurement { center_x: 150.0, colour: Some([100.0, 100.0, 100.0]) };
+    /// let boundary = RoadMeasurement { center_x: 160.0, colour: None };
+    /// let out = f.update(Some(&region), Some(&boundary)).unwrap();
+    /// // First frame: inverse-variance mix of 150 (sd 10) and 160 (sd 5) = 158.
+    /// assert!((out.center_x - 158.0).abs() < 1e-4);
+    /// ```
+    pub fn update(
+        &mut self,
+        region: Option<&RoadMeasurement>,
+        boundary: Option<&RoadMeasurement>,
+    ) -> Option<FusedRoad> {
+        self.predict();
+        let p = self.params;
+        if let Some(m) = region {
+            self.measure(m, p.region_colour_sd, p.region_x_sd);
+        }
+        if let Some(m) = boundary {
+            self.measure(m, p.boundary_colour_sd, p.boundary_x_sd);
+        }
+        self.estimate()
+    }
+
+    /// The current estimate, once the road middle has been measured.
+    #[must_use]
+    pub fn estimate(&self) -> Option<FusedRoad> {
+        if !self.initialised[3] {
+            return None;
+        }
+        let c = |i: usize| {
+            if self.initialised[i] {
+                self.state[i] as f32
+            } else {
+                f32::NAN
+            }
+        };
+        Some(FusedRoad {
+            colour: [c(0), c(1), c(2)],
+            center_x: self.state[3] as f32,
+            center_sd: self.cov[(3, 3)].sqrt() as f32,
+        })
+    }
+
+    /// The fused road colour, if measured (feedback for both estimators).
+    #[must_use]
+    pub fn colour(&self) -> Option<[f32; 3]> {
+        self.initialised[..3].iter().all(|&b| b).then(|| {
+            [
+                self.state[0] as f32,
+                self.state[1] as f32,
+                self.state[2] as f32,
+            ]
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hand_worked_two_frames() {
+        let mut f = RoadFusion::new(RoadFusionParams::default()).unwrap();
+        let m = RoadMeasurement {
+            center_x: 100.0,
+            colour: None,
+        };
+        // Frame 1: initialised to 100 with variance 100 (sd 10).
+        let e = f.update(Some(&m), None).unwrap();
+        assert_eq!((e.center_x, e.center_sd), (100.0, 10.0));
+        assert_eq!(f.colour(), None);
+        // Frame 2: P = 100 + 25 = 125; measurement 110 with r = 100: K = 125/225.
+        let m2 = RoadMeasurement {
+            center_x: 110.0,
+            colour: Some([1.0, 2.0, 3.0]),
+        };
+        let e = f.update(Some(&m2), None).unwrap();
+        assert!((f64::from(e.center_x) - (100.0 + 10.0 * 125.0 / 225.0)).abs() < 1e-4);
+        assert!((f64::from(e.center_sd) - (125.0f64 * 100.0 / 225.0).sqrt()).abs() < 1e-4);
+        assert_eq!(f.colour(), Some([1.0, 2.0, 3.0]));
+    }
+
+    #[test]
+    fn converges_to_constant_truth_and_rejects_bad_params() {
+        let mut f = RoadFusion::new(RoadFusionParams::default()).unwrap();
+        for i in 0..200 {
+            let n = if i % 2 == 0 { 8.0 } else { -8.0 };
+            let m = RoadMeasurement {
+                center_x: 160.0 + n,
+                colour: Some([90.0 - n, 90.0, 90.0 + n]),
+            };
+            f.update(
+                Some(&m),
+                Some(&RoadMeasurement {
+                    center_x: 160.0 - n / 2.0,
+                    colour: None,
+                }),
+            );
+        }
+        let e = f.estimate().unwrap();
+        assert!((e.center_x - 160.0).abs() < 3.0);
+        assert!((e.colour[0] - 90.0).abs() < 5.0);
+        let bad = RoadFusionParams {
+            region_x_sd: 0.0,
+            ..Default::default()
+        };
+        assert!(RoadFusion::new(bad).is_err());
+    }
+}
+
+#[cfg(test)]
+mod proptests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        #[test]
+        fn estimate_stays_within_measurement_hull(xs in prop::collection::vec(-500f32..800.0, 1..40)) {
+            let mut f = RoadFusion::new(RoadFusionParams::default()).unwrap();
+            let (lo, hi) = xs.iter().fold((f32::MAX, f32::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+            for &x in &xs {
+                let e = f.update(Some(&RoadMeasurement { center_x: x, colour: None }), None).unwrap();
+                prop_assert!(e.center_x.is_finite() && e.center_sd > 0.0);
+                prop_assert!(e.center_x >= lo - 1e-2 && e.center_x <= hi + 1e-2);
+            }
+        }
+    }
+}

@@ -1,0 +1,453 @@
+//! Road-region estimation ([T] 4.2.1; INVT `SuperPixelRoadSegmenter`; algorithms.md V7).
+//!
+//! The frame is reduced to 80×60 and segmented (Felzenszwalb–Huttenlocher, k 400, sigma 0.5,
+//! min size 100). The segments hitting a 21×5 search window at the bottom centre are the
+//! candidates; the one closest in mean colour to the current road colour is the road. The
+//! window is W_fixed (bottom centre) normally and W_float (same size, at the previous road
+//! centre) after the region changed too much in pixel count, position or colour; it returns
+//! to W_fixed when the two windows overlap by at least 60 %. The road centre is the middle of
+//! a least-squares line through the row-wise road midpoints of the bottom rows.
+
+use image::RgbImage;
+
+use crate::VisionError;
+use crate::segmentation::{Segmentation, SegmentationParams, segment_image};
+
+/// Parameters of the road-region estimator (algorithms.md V7; sizes in work-image pixels).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct RoadRegionParams {
+    /// Work-image width (pixels). Default 80.
+    pub work_width: u32,
+    /// Work-image height (pixels). Default 60.
+    pub work_height: u32,
+    /// Graph segmentation (default sigma 0.5, k 400, min size 100).
+    pub segmentation: SegmentationParams,
+    /// Half width of the search window (pixels). Default 10 (21 columns).
+    pub window_half_width: u32,
+    /// Lowest window row, counted up from the bottom row (0 = bottom). Default 1.
+    pub window_row_low: u32,
+    /// Highest window row, counted up from the bottom row. Default 5.
+    pub window_row_high: u32,
+    /// Candidates smaller than this are ignored when a road colour is known (pixels).
+    /// Default 100.
+    pub min_region_px: usize,
+    /// Accept a candidate whose mean colour is within this RGB distance. Default 50.
+    pub colour_accept: f32,
+    /// Weight of the old road colour when blending towards a rejected candidate. Default 0.8.
+    pub blend: f32,
+    /// Single-candidate case: minimum green channel to accept (outdoor concrete). Default 150.
+    pub single_min_green: f32,
+    /// Switch to W_float when the pixel count changes by more than this fraction. Default 0.5.
+    pub change_pixels: f32,
+    /// Switch to W_float when the road centre moves more than this (pixels). Default 10.
+    pub change_centre: f32,
+    /// Return to W_fixed at this window overlap. Default 0.6.
+    pub overlap_back: f32,
+    /// Centre fit uses rows bottom−`fit_rows_top` ..= bottom−`fit_rows_bottom`. Default 21.
+    pub fit_rows_top: u32,
+    /// See `fit_rows_top`. Default 5.
+    pub fit_rows_bottom: u32,
+    /// The centre is read off the fitted line this many rows above the bottom. Default 8.
+    pub centre_row: u32,
+}
+
+impl Default for RoadRegionParams {
+    fn default() -> Self {
+        Self {
+            work_width: 80,
+            work_height: 60,
+            segmentation: SegmentationParams::default(),
+            window_half_width: 10,
+            window_row_low: 1,
+            window_row_high: 5,
+            min_region_px: 100,
+            colour_accept: 50.0,
+            blend: 0.8,
+            single_min_green: 150.0,
+            change_pixels: 0.5,
+            change_centre: 10.0,
+            overlap_back: 0.6,
+            fit_rows_top: 21,
+            fit_rows_bottom: 5,
+            centre_row: 8,
+        }
+    }
+}
+
+/// Which search window found the road.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum WindowMode {
+    /// W_fixed at the bottom centre.
+    Fixed,
+    /// W_float at the previous road centre.
+    Floating,
+}
+
+/// One frame's road region.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct RoadRegion {
+    /// Work-image width.
+    pub work_width: u32,
+    /// Work-image height.
+    pub work_height: u32,
+    /// Road mask on the work image, row-major (true = road).
+    pub mask: Vec<bool>,
+    /// Road pixel count (work pixels).
+    pub pixels: usize,
+    /// Road centre x in input-image pixels, if the bottom rows hold road.
+    pub center_x: Option<f32>,
+    /// Mean RGB colour of the road region.
+    pub region_colour: [f32; 3],
+    /// The estimator's road colour after this frame (the colour prior).
+    pub road_colour: [f32; 3],
+    /// Window used this frame.
+    pub window: WindowMode,
+}
+
+/// Area-average reduction of an RGB image to `w`×`h` (each output pixel averages the input
+/// pixels whose centres fall in its footprint; at least one).
+///
+/// # Errors
+/// [`VisionError::EmptyImage`] for an empty input or a zero target size.
+pub fn downsample_rgb(image: &RgbImage, w: u32, h: u32) -> Result<RgbImage, VisionError> {
+    let (iw, ih) = image.dimensions();
+    if iw == 0 || ih == 0 || w == 0 || h == 0 {
+        return Err(VisionError::EmptyImage {
+            width: iw.min(w),
+            height: ih.min(h),
+        });
+    }
+    let bounds = |o: u32, n: u32, big: u32| {
+        let a = (u64::from(o) * u64::from(big) / u64::from(n)) as u32;
+        let b = ((u64::from(o + 1) * u64::from(big)).div_ceil(u64::from(n)) as u32).max(a + 1);
+        (a, b.min(big))
+    };
+    Ok(RgbImage::from_fn(w, h, |x, y| {
+        let (x0, x1) = bounds(x, w, iw);
+        let (y0, y1) = bounds(y, h, ih);
+        let mut s = [0u32; 3];
+        for yy in y0..y1 {
+            for xx in x0..x1 {
+                let p = image.get_pixel(xx, yy);
+                for c in 0..3 {
+                    s[c] += u32::from(p[c]);
+                }
+            }
+        }
+        let n = (x1 - x0) * (y1 - y0);
+        image::Rgb([
+            ((s[0] + n / 2) / n) as u8,
+            ((s[1] + n / 2) / n) as u8,
+            ((s[2] + n / 2) / n) as u8,
+        ])
+    }))
+}
+
+fn colour_dist(a: [f32; 3], b: [f32; 3]) -> f32 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+/// Segments hitting the search window centred at column `centre_x` (work pixels), with their
+/// hit counts, most hits first (ties: lower label first).
+#[must_use]
+pub fn window_candidates(
+    seg: &Segmentation,
+    centre_x: f32,
+    params: &RoadRegionParams,
+) -> Vec<(u32, usize)> {
+    let (w, h) = (seg.width as i64, seg.height as i64);
+    let c = centre_x.round() as i64;
+    let hw = i64::from(params.window_half_width);
+    let mut hits: Vec<(u32, usize)> = Vec::new();
+    for r in params.window_row_low..=params.window_row_high {
+        let y = h - 1 - i64::from(r);
+        if y < 0 {
+            continue;
+        }
+        for x in (c - hw).max(0)..=(c + hw).min(w - 1) {
+            let l = seg.label(x as u32, y as u32);
+            match hits.iter_mut().find(|(k, _)| *k == l) {
+                Some(e) => e.1 += 1,
+                None => hits.push((l, 1)),
+            }
+        }
+    }
+    hits.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    hits
+}
+
+/// The road-colour decision of algorithms.md V7 step 2: returns the chosen label, the new
+/// road colour and whether the choice was a rejection (which sends the estimator to W_float).
+#[must_use]
+pub fn select_road_segment(
+    candidates: &[(u32, usize)],
+    means: &[[f32; 3]],
+    sizes: &[usize],
+    road_colour: Option<[f32; 3]>,
+    params: &RoadRegionParams,
+) -> Option<(u32, [f32; 3], bool)> {
+    let &(first, _) = candidates.first()?;
+    let Some(road) = road_colour else {
+        return Some((first, means[first as usize], false));
+    };
+    let blend = |c: [f32; 3]| {
+        let b = params.blend;
+        [
+            b * road[0] + (1.0 - b) * c[0],
+            b * road[1] + (1.0 - b) * c[1],
+            b * road[2] + (1.0 - b) * c[2],
+        ]
+    };
+    if candidates.len() == 1 {
+        let c = means[first as usize];
+        let d = colour_dist(c, road);
+        return Some(
+            if d < params.colour_accept && c[1] > params.single_min_green {
+                (first, c, false)
+            } else {
+                (first, blend(c), true)
+            },
+        );
+    }
+    let best = candidates
+        .iter()
+        .filter(|(l, _)| sizes[*l as usize] >= params.min_region_px)
+        .map(|&(l, _)| (l, colour_dist(means[l as usize], road)))
+        .min_by(|a, b| a.1.total_cmp(&b.1));
+    match best {
+        Some((l, d)) if d < params.colour_accept => Some((l, means[l as usize], false)),
+        _ => Some((first, blend(means[first as usize]), true)),
+    }
+}
+
+/// Road centre x on the work image: least-squares line x = a·y + b through the mean x of road
+/// pixels of rows bottom−`fit_rows_top` ..= bottom−`fit_rows_bottom`, read at bottom−
+/// `centre_row`. `None` with fewer than two rows holding road.
+#[must_use]
+pub fn road_centre(mask: &[bool], w: u32, h: u32, params: &RoadRegionParams) -> Option<f32> {
+    let bottom = i64::from(h) - 1;
+    let (mut n, mut sy, mut sx, mut syy, mut sxy) = (0.0f64, 0.0, 0.0, 0.0, 0.0);
+    for r in params.fit_rows_bottom..=params.fit_rows_top {
+        let y = bottom - i64::from(r);
+        if y < 0 {
+            continue;
+        }
+        let row = &mask[(y as usize) * w as usize..(y as usize + 1) * w as usize];
+        let (mut c, mut s) = (0usize, 0usize);
+        for (x, &m) in row.iter().enumerate() {
+            if m {
+                c += 1;
+                s += x;
+            }
+        }
+        if c > 0 {
+            let (yf, xf) = (y as f64, s as f64 / c as f64);
+            n += 1.0;
+            sy += yf;
+            sx += xf;
+            syy += yf * yf;
+            sxy += yf * xf;
+        }
+    }
+    if n < 2.0 {
+        return None;
+    }
+    let den = n * syy - sy * sy;
+    let a = if den.abs() < 1e-12 {
+        0.0
+    } else {
+        (n * sxy - sy * sx) / den
+    };
+    let b = (sx - a * sy) / n;
+    Some((a * (bottom - i64::from(params.centre_row)) as f64 + b) as f32)
+}
+
+/// Stateful road-region estimator ([T] 4.2.1).
+#[derive(Debug, Clone)]
+pub struct RoadRegionEstimator {
+    params: RoadRegionParams,
+    road_colour: Option<[f32; 3]>,
+    mode: WindowMode,
+    last_centre: Option<f32>,
+    last_pixels: Option<usize>,
+}
+
+impl RoadRegionEstimator {
+    /// An estimator with no road colour yet.
+    #[must_use]
+    pub fn new(params: RoadRegionParams) -> Self {
+        Self {
+            params,
+            road_colour: None,
+            mode: WindowMode::Fixed,
+            last_centre: None,
+            last_pixels: None,
+        }
+    }
+
+    /// The current road colour, if any.
+    #[must_use]
+    pub fn road_colour(&self) -> Option<[f32; 3]> {
+        self.road_colour
+    }
+
+    /// Feedback from the Kalman fusion ([T] 4.2.3): replaces the road colour prior.
+    pub fn set_road_colour(&mut self, colour: [f32; 3]) {
+        if colour.iter().all(|c| c.is_finite()) {
+            self.road_colour = Some(colour);
+        }
+    }
+
+    /// Processes one frame.
+    ///
+    /// # Errors
+    /// [`VisionError::EmptyImage`] for an empty frame or a zero work size;
+    /// [`VisionError::InvalidParameter`] for invalid segmentation parameters.
+    pub fn update(&mut self, frame: &RgbImage) -> Result<RoadRegion, VisionError> {
+        let p = self.params;
+        let small = downsample_rgb(frame, p.work_width, p.work_height)?;
+        let seg = segment_image(&small, &p.segmentation)?;
+        let means = seg.mean_colours(&small);
+        let sizes = seg.sizes();
+        let fixed_c = (p.work_width as f32 - 1.0) / 2.0;
+        let centre = match (self.mode, self.last_centre) {
+            (WindowMode::Floating, Some(c)) => c,
+            _ => fixed_c,
+        };
+        let cands = window_candidates(&seg, centre, &p);
+        let Some((label, colour, rejected)) =
+            select_road_segment(&cands, &means, &sizes, self.road_colour, &p)
+        else {
+            // Only when the work image is shorter than the window's lowest row.
+            return Err(VisionError::TooSmall {
+                width: p.work_width,
+                height: p.work_height,
+                min_width: 1,
+                min_height: p.window_row_low + 1,
+            });
+        };
+        let mask: Vec<bool> = seg.labels.iter().map(|&l| l == label).collect();
+        let pixels = sizes[label as usize];
+        let c_work = road_centre(&mask, p.work_width, p.work_height, &p);
+        let changed = match (self.last_pixels, self.last_centre, c_work) {
+            (Some(n0), Some(c0), Some(c1)) => {
+                (pixels as f32 - n0 as f32).abs() > p.change_pixels * n0.max(1) as f32
+                    || (c1 - c0).abs() > p.change_centre
+            }
+            _ => false,
+        };
+        let window = self.mode;
+        if rejected || changed {
+            self.mode = WindowMode::Floating;
+        } else if self.mode == WindowMode::Floating {
+            let c = c_work.unwrap_or(fixed_c);
+            let width = (2 * p.window_half_width + 1) as f32;
+            let overlap = 1.0 - (c - fixed_c).abs() / width;
+            if overlap >= p.overlap_back {
+                self.mode = WindowMode::Fixed;
+            }
+        }
+        self.road_colour = Some(colour);
+        if c_work.is_some() {
+            self.last_centre = c_work;
+        }
+        self.last_pixels = Some(pixels);
+        let sx = frame.width() as f32 / p.work_width as f32;
+        Ok(RoadRegion {
+            work_width: p.work_width,
+            work_height: p.work_height,
+            mask,
+            pixels,
+            center_x: c_work.map(|c| (c + 0.5) * sx - 0.5),
+            region_colour: means[label as usize],
+            road_colour: colour,
+            window,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use image::Rgb;
+
+    #[test]
+    fn downsample_averages_blocks() {
+        let img = RgbImage::from_fn(4, 2, |x, _| Rgb([(x * 10) as u8, 0, 0]));
+        let s = downsample_rgb(&img, 2, 1).unwrap();
+        assert_eq!(s.get_pixel(0, 0)[0], 5);
+        assert_eq!(s.get_pixel(1, 0)[0], 25);
+    }
+
+    #[test]
+    fn centre_of_a_slanted_road() {
+        // Road pixels x in [y−20, y−10] on rows 34..=54 of an 80×60 mask: mid = y − 15;
+        // centre row 51 → 36.
+        let (w, h) = (80u32, 60u32);
+        let mask: Vec<bool> = (0..w * h)
+            .map(|i| {
+                let (x, y) = ((i % w) as i64, (i / w) as i64);
+                x >= y - 20 && x <= y - 10
+            })
+            .collect();
+        let c = road_centre(&mask, w, h, &RoadRegionParams::default()).unwrap();
+        assert!((c - 36.0).abs() < 1e-4, "{c}");
+    }
+
+    #[test]
+    fn selection_rules() {
+        let p = RoadRegionParams::default();
+        let means = [
+            [100.0, 100.0, 100.0],
+            [110.0, 160.0, 100.0],
+            [0.0, 200.0, 0.0],
+        ];
+        let sizes = [500, 300, 50];
+        // No colour: most frequent candidate.
+        assert_eq!(
+            select_road_segment(&[(1, 9), (0, 3)], &means, &sizes, None, &p),
+            Some((1, means[1], false))
+        );
+        // Closest colour among regions ≥ 100 px: label 0 (label 2 is too small).
+        let road = Some([95.0, 95.0, 95.0]);
+        assert_eq!(
+            select_road_segment(&[(2, 9), (1, 5), (0, 3)], &means, &sizes, road, &p),
+            Some((0, means[0], false))
+        );
+        // Single candidate with low green: blended 80/20 and rejected.
+        let r = select_road_segment(&[(0, 9)], &means, &sizes, road, &p).unwrap();
+        assert_eq!(r.0, 0);
+        assert!(r.2);
+        assert!((r.1[0] - 96.0).abs() < 1e-4);
+        // Single candidate, close and green > 150: accepted.
+        let r = select_road_segment(&[(1, 9)], &means, &sizes, Some([100.0, 150.0, 100.0]), &p)
+            .unwrap();
+        assert_eq!(r, (1, means[1], false));
+    }
+
+    #[test]
+    fn estimator_finds_a_central_road() {
+        // Grey trapezoid road on green, 320×240.
+        let img = RgbImage::from_fn(320, 240, |x, y| {
+            let half = 20.0 + (y as f32 - 100.0).max(0.0) * 0.8;
+            if y > 100 && (x as f32 - 160.0).abs() < half {
+                Rgb([120, 120, 120])
+            } else {
+                Rgb([40, 140, 40])
+            }
+        });
+        let mut est = RoadRegionEstimator::new(RoadRegionParams::default());
+        let r = est.update(&img).unwrap();
+        assert!(
+            (r.center_x.unwrap() - 159.5).abs() < 2.0,
+            "{:?}",
+            r.center_x
+        );
+        assert!((r.region_colour[1] - 120.0).abs() < 5.0);
+        assert_eq!(r.window, WindowMode::Fixed);
+        assert!(est.update(&RgbImage::new(0, 0)).is_err());
+    }
+}

@@ -139,6 +139,15 @@ impl RoadLine {
     }
 }
 
+impl RoadLine {
+    /// x of the line at row `y` (pixels, extrapolated beyond the image).
+    #[must_use]
+    pub fn x_at(&self, y: f32) -> f32 {
+        let (a, b) = (self.horizon_point, self.support_point);
+        a.x + (y - a.y) * (b.x - a.x) / (b.y - a.y)
+    }
+}
+
 fn is_edge(edges: &GrayImage, x: i32, y: i32) -> bool {
     x >= 0
         && y >= 0

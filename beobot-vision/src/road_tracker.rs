@@ -62,7 +62,8 @@ pub struct HoughRoad {
     pub right: Option<RoadLine>,
     /// All road lines of this frame, best first.
     pub lines: Vec<RoadLine>,
-    /// Road centre x at the bottom (midpoint of the two boundaries' bottom points).
+    /// Road centre x on the bottom row: midpoint of the two boundaries there (extrapolated
+    /// past the image side when needed).
     pub center_x: Option<f32>,
     /// Heading deviation from the VP (degrees, positive = right).
     pub heading_deg: Option<f32>,
@@ -74,7 +75,7 @@ fn assemble(
     vp: Option<Point2<f32>>,
     lines: Vec<RoadLine>,
     segments: usize,
-    width: u32,
+    (width, height): (u32, u32),
     g: &RoadGeometryParams,
 ) -> HoughRoad {
     let (left, right) = match vp {
@@ -82,7 +83,11 @@ fn assemble(
         None => (None, None),
     };
     let center_x = match (&left, &right) {
-        (Some(l), Some(r)) => Some(0.5 * (l.bottom_point.x + r.bottom_point.x)),
+        (Some(l), Some(r)) => {
+            // On the bottom row, extrapolated when a boundary leaves through the side.
+            let yb = height as f32 - 1.0;
+            Some(0.5 * (l.x_at(yb) + r.x_at(yb)))
+        }
         _ => None,
     };
     HoughRoad {
@@ -133,8 +138,10 @@ pub fn recognize_road(
     gray: &GrayImage,
     params: &HoughRoadParams,
 ) -> Result<HoughRoad, VisionError> {
-    let (_, vp, lines, n) = detect(gray, None, params)?;
-    Ok(assemble(vp, lines, n, gray.width(), &params.geometry))
+    let (_, vote, lines, n) = detect(gray, None, params)?;
+    // VP refinement (item 9) from this frame's lines; the vote when none was accepted.
+    let vp = refine_vanishing_point(&lines, params.lines.horizon_y).or(vote);
+    Ok(assemble(vp, lines, n, gray.dimensions(), &params.geometry))
 }
 
 /// Health of a tracked line (BeoRoadFinder rules, algorithms.md V9 item 8).
@@ -289,6 +296,12 @@ impl HoughRoadTracker {
         } else {
             healthy
         };
-        Ok(assemble(vp, lines, n, gray.width(), &self.params.geometry))
+        Ok(assemble(
+            vp,
+            lines,
+            n,
+            gray.dimensions(),
+            &self.params.geometry,
+        ))
     }
 }

@@ -1,0 +1,133 @@
+//! Road recognisers on synthetic roads with exact VP, boundaries and centre
+//! (tests/common/road_render.rs).
+
+mod common;
+
+use beobot_vision::road_region::{RoadRegionEstimator, RoadRegionParams};
+use beobot_vision::road_tracker::{HoughRoadParams, HoughRoadTracker, recognize_road};
+use common::road_render::RoadScene;
+
+fn gray(img: &image::RgbImage) -> image::GrayImage {
+    image::DynamicImage::ImageRgb8(img.clone()).to_luma8()
+}
+
+fn scenes() -> Vec<RoadScene> {
+    let mut v = Vec::new();
+    for (i, (heading, offset)) in [
+        (0.0f32, 0.0f32),
+        (5.0, 0.3),
+        (-8.0, -0.4),
+        (3.0, -0.2),
+        (-3.0, 0.5),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        v.push(RoadScene {
+            heading: heading.to_radians(),
+            offset,
+            seed: i as u32 + 1,
+            ..RoadScene::default()
+        });
+    }
+    v
+}
+
+#[test]
+fn hough_single_frame_vp_and_centre() {
+    let params = HoughRoadParams::default();
+    for sc in scenes() {
+        let img = sc.render();
+        let r = recognize_road(&gray(&img), &params).unwrap();
+        let vp = r.vp.expect("vp");
+        let (tx, ty) = sc.vp();
+        let yb = 239.0;
+        eprintln!(
+            "vp {:?} truth ({tx},{ty}) centre {:?} truth {}",
+            vp,
+            r.center_x,
+            sc.centre_x(yb)
+        );
+        assert!((vp.x - tx).abs() < 2.0, "vp x {} vs {tx}", vp.x);
+        assert_eq!(vp.y, ty);
+        let c = r.center_x.expect("centre");
+        assert!(
+            (c - sc.centre_x(yb)).abs() < 0.01 * sc.width_px(yb),
+            "centre {c} vs {}",
+            sc.centre_x(yb)
+        );
+        let (l, rt) = (r.left.unwrap(), r.right.unwrap());
+        assert!((l.bottom_point.x - sc.boundary_x(yb, false)).abs() < 6.0 || l.bottom_point.y < yb);
+        assert!(
+            (rt.bottom_point.x - sc.boundary_x(yb, true)).abs() < 6.0 || rt.bottom_point.y < yb
+        );
+    }
+}
+
+#[test]
+fn hough_tracker_follows_a_turning_road() {
+    let mut t = HoughRoadTracker::new(HoughRoadParams::default());
+    let mut last = None;
+    for k in 0..15 {
+        let sc = RoadScene {
+            heading: (0.4 * k as f32).to_radians(),
+            offset: 0.2,
+            seed: 3,
+            ..RoadScene::default()
+        };
+        let r = t.update(&gray(&sc.render())).unwrap();
+        last = Some((r, sc));
+    }
+    let (r, sc) = last.unwrap();
+    let vp = r.vp.unwrap();
+    assert!((vp.x - sc.vp().0).abs() < 5.0, "{} vs {}", vp.x, sc.vp().0);
+    assert!(
+        t.lines()
+            .iter()
+            .any(|l| l.health == beobot_vision::road_tracker::LineHealth::Healthy)
+    );
+    // Heading: -(160 - vp_x) * 0.16875.
+    let h = r.heading_deg.unwrap();
+    assert!((h - (vp.x - 160.0) * 0.16875).abs() < 1e-4);
+}
+
+#[test]
+fn region_estimator_centre() {
+    for sc in scenes() {
+        let mut est = RoadRegionEstimator::new(RoadRegionParams::default());
+        let img = sc.render();
+        let mut r = est.update(&img).unwrap();
+        for _ in 0..2 {
+            r = est.update(&img).unwrap();
+        }
+        // The estimator reads the centre 8 work rows (32 px) above the bottom.
+        let y = 239.0 - 8.0 * 4.0;
+        let c = r.center_x.unwrap();
+        eprintln!("region centre {c} truth {}", sc.centre_x(y));
+        assert!(
+            (c - sc.centre_x(y)).abs() < 0.05 * sc.width_px(y),
+            "{c} vs {}",
+            sc.centre_x(y)
+        );
+    }
+}
+
+#[test]
+fn curved_road_hough_centre_near_the_bottom() {
+    let sc = RoadScene {
+        curve: 0.004,
+        seed: 9,
+        ..RoadScene::default()
+    };
+    let r = recognize_road(&gray(&sc.render()), &HoughRoadParams::default()).unwrap();
+    // Truth on the bottom row: X_c = curve * Z^2 at Z = f H / (239 - cy).
+    let z = sc.f * sc.cam_height / (239.0 - sc.cy);
+    let truth = sc.cx + sc.curve * z * z * (239.0 - sc.cy) / sc.cam_height;
+    let c = r.center_x.expect("centre");
+    eprintln!("curve centre {c} truth {truth} vp {:?}", r.vp);
+    assert!(
+        (c - truth).abs() < 0.05 * sc.width_px(239.0),
+        "{c} vs {truth}"
+    );
+    assert!(r.vp.unwrap().x > sc.cx, "a right curve pulls the VP right");
+}

@@ -10,3 +10,11 @@ pub mod pyramid;
 pub mod saliency;
 
 pub use error::VisionError;
+pub mod edges;
+pub mod heading_filter;
+pub mod road_fusion;
+pub mod road_lines;
+pub mod road_region;
+pub mod road_tracker;
+pub mod segmentation;
+pub mod vanishing_point;

@@ -3,18 +3,18 @@
 #![deny(missing_docs)]
 
 pub mod channels;
+pub mod edges;
 pub mod error;
 pub mod gabor;
+pub mod heading_filter;
 pub mod normalize;
 pub mod pyramid;
-pub mod saliency;
-
-pub use error::VisionError;
-pub mod edges;
-pub mod heading_filter;
 pub mod road_fusion;
 pub mod road_lines;
 pub mod road_region;
 pub mod road_tracker;
+pub mod saliency;
 pub mod segmentation;
 pub mod vanishing_point;
+
+pub use error::VisionError;

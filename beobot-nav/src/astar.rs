@@ -2,7 +2,7 @@
 //!
 //! A step from a cell to one of its eight neighbours costs its length (1 or √2) plus the
 //! *entry cost* of the destination cell, which the caller supplies through [`CostGrid`] (the
-//! dissertation's F(i,j) of eq. 5.9 is [`PathConsistencyCost`]). Cells with no entry cost are
+//! dissertation's F(i,j) of eq. 5.9 is [`path_consistency_costs`]). Cells with no entry cost are
 //! never entered. With `corner_cutting` off (the MovingAI rule), a diagonal step is allowed only
 //! when both orthogonal cells it passes are enterable. The octile distance is the heuristic; it
 //! is admissible because entry costs are never negative (negative values are treated as 0 and
@@ -469,96 +469,172 @@ impl Default for PathBiasParams {
     }
 }
 
-/// The dissertation's F(i,j) (eq. 5.9) as a [`CostGrid`]:
+/// The dissertation's F(i,j) (eq. 5.9) as a [`CostMap`]:
 /// `F = min(cap, B(i,j) + min_k ‖P_k − (i,j)‖ / λ)`, with B the blurred map (eq. 5.8), P the
-/// previous A* path, λ the map's diagonal in cells; cells whose discrete value D is 1 are never
-/// entered, and the bias is zeroed near obstacles so the planner may hug them when it must.
-#[derive(Debug, Clone)]
-pub struct PathConsistencyCost<'a> {
-    discrete: &'a OccupancyGrid,
-    blurred: &'a OccupancyGrid,
-    previous_path: &'a [(usize, usize)],
-    lambda: f32,
-    params: PathBiasParams,
-}
-
-impl<'a> PathConsistencyCost<'a> {
-    /// F over `discrete` (D) and `blurred` (B, same size) biased toward `previous_path`
-    /// (empty: no bias).
-    ///
-    /// ```
-    /// use beobot_map::blur::{blurred, BlurParams};
-    /// use beobot_map::grid::OccupancyGrid;
-    /// use beobot_nav::astar::{CostGrid, PathBiasParams, PathConsistencyCost};
-    /// use nalgebra::Point2;
-    /// let d = OccupancyGrid::from_cells(3, 4, 0.15, Point2::origin(), vec![0.0; 12])?;
-    /// let b = blurred(&d, &BlurParams::default());
-    /// let f = PathConsistencyCost::new(&d, &b, &[(0, 0)], PathBiasParams::default());
-    /// // lambda = 5 (3-4-5 diagonal): cell (0, 3) is 3 cells from the path.
-    /// assert!((f.entry_cost(0, 3).unwrap() - 0.6).abs() < 1e-6);
-    /// # Ok::<(), beobot_map::grid::GridError>(())
-    /// ```
-    #[must_use]
-    pub fn new(
-        discrete: &'a OccupancyGrid,
-        blurred: &'a OccupancyGrid,
-        previous_path: &'a [(usize, usize)],
-        params: PathBiasParams,
-    ) -> Self {
-        let (w, h) = (discrete.width() as f32, discrete.height() as f32);
-        Self {
-            discrete,
-            blurred,
-            previous_path,
-            lambda: (w * w + h * h).sqrt(),
-            params,
+/// previous A* path (`(col, row)` cells; empty for no bias), λ the map's diagonal in cells.
+/// Cells whose discrete value D is 1 are blocked, and the bias is zeroed closer than
+/// `obstacle_clearance_cells` to an occupied cell so the planner may hug obstacles when it
+/// must (5.2.2.3).
+///
+/// The distance to the path comes from an exact Euclidean distance transform (Felzenszwalb &
+/// Huttenlocher 2012), so the whole map costs O(cells) rather than O(cells × path length).
+///
+/// `blurred` must have the size of `discrete`; cells it lacks count as B = 0.
+///
+/// ```
+/// use beobot_map::blur::{blurred, BlurParams};
+/// use beobot_map::grid::OccupancyGrid;
+/// use beobot_nav::astar::{path_consistency_costs, CostGrid, PathBiasParams};
+/// use nalgebra::Point2;
+/// let d = OccupancyGrid::from_cells(3, 4, 0.15, Point2::origin(), vec![0.0; 12])?;
+/// let b = blurred(&d, &BlurParams::default());
+/// let f = path_consistency_costs(&d, &b, &[(0, 0)], &PathBiasParams::default());
+/// // lambda = 5 (3-4-5 diagonal): cell (0, 3) is 3 cells from the path.
+/// assert!((f.entry_cost(0, 3).unwrap() - 0.6).abs() < 1e-6);
+/// # Ok::<(), beobot_map::grid::GridError>(())
+/// ```
+#[must_use]
+pub fn path_consistency_costs(
+    discrete: &OccupancyGrid,
+    blurred: &OccupancyGrid,
+    previous_path: &[(usize, usize)],
+    params: &PathBiasParams,
+) -> CostMap {
+    let (w, h) = (discrete.width(), discrete.height());
+    let d = discrete.cells();
+    let lambda = ((w * w + h * h) as f32).sqrt();
+    let bias = if previous_path.is_empty() {
+        None
+    } else {
+        let mut seeds = vec![f32::INFINITY; w * h];
+        for &(c, r) in previous_path {
+            if c < w && r < h {
+                seeds[r * w + c] = 0.0;
+            }
         }
-    }
-
-    fn near_obstacle(&self, col: usize, row: usize) -> bool {
-        let r = self.params.obstacle_clearance_cells;
+        Some(squared_distance_transform(&seeds, w, h))
+    };
+    // Cells within the clearance radius of an occupied cell get no bias.
+    let mut near = vec![false; w * h];
+    let r = params.obstacle_clearance_cells;
+    if bias.is_some() && r > 0.0 {
         let k = r.ceil() as i64;
-        let (w, h) = (self.discrete.width() as i64, self.discrete.height() as i64);
-        for dy in -k..=k {
-            for dx in -k..=k {
-                let (x, y) = (col as i64 + dx, row as i64 + dy);
-                if x < 0 || y < 0 || x >= w || y >= h || ((dx * dx + dy * dy) as f32) >= r * r {
-                    continue;
-                }
-                if self.discrete.cells()[(y * w + x) as usize] >= OCCUPIED {
-                    return true;
+        for (i, _) in d.iter().enumerate().filter(|&(_, &v)| v >= OCCUPIED) {
+            let (col, row) = ((i % w) as i64, (i / w) as i64);
+            for dy in -k..=k {
+                for dx in -k..=k {
+                    let (x, y) = (col + dx, row + dy);
+                    if x >= 0
+                        && y >= 0
+                        && x < w as i64
+                        && y < h as i64
+                        && ((dx * dx + dy * dy) as f32) < r * r
+                    {
+                        near[y as usize * w + x as usize] = true;
+                    }
                 }
             }
         }
-        false
+    }
+    let costs = (0..w * h)
+        .map(|i| {
+            if d[i] >= OCCUPIED {
+                return f32::INFINITY;
+            }
+            let mut f = blurred.cells().get(i).copied().unwrap_or(0.0).max(0.0);
+            if let Some(b) = bias.as_ref().filter(|_| !near[i]) {
+                f += b[i].sqrt() / lambda;
+            }
+            f.min(params.cap)
+        })
+        .collect();
+    CostMap {
+        width: w,
+        height: h,
+        costs,
     }
 }
 
-impl CostGrid for PathConsistencyCost<'_> {
-    fn width(&self) -> usize {
-        self.discrete.width()
-    }
-    fn height(&self) -> usize {
-        self.discrete.height()
-    }
-    fn entry_cost(&self, col: usize, row: usize) -> Option<f64> {
-        let i = row * self.discrete.width() + col;
-        if self.discrete.cells()[i] >= OCCUPIED {
-            return None;
+/// Exact squared Euclidean distance transform of `f` (0 at seeds, infinity elsewhere), by the
+/// lower-envelope algorithm of Felzenszwalb & Huttenlocher (2012), columns then rows.
+fn squared_distance_transform(f: &[f32], w: usize, h: usize) -> Vec<f32> {
+    let n = w.max(h);
+    let (mut v, mut z, mut line, mut out) = (
+        vec![0usize; n],
+        vec![0f32; n + 1],
+        vec![0f32; n],
+        vec![0f32; n],
+    );
+    let mut grid = f.to_vec();
+    // Columns.
+    for c in 0..w {
+        for r in 0..h {
+            line[r] = grid[r * w + c];
         }
-        let mut f = self.blurred.cells().get(i).copied().unwrap_or(0.0).max(0.0);
-        if !self.previous_path.is_empty() && !self.near_obstacle(col, row) {
-            let d2 = self
-                .previous_path
-                .iter()
-                .map(|&(pc, pr)| {
-                    let (dx, dy) = (pc as f32 - col as f32, pr as f32 - row as f32);
-                    dx * dx + dy * dy
-                })
-                .fold(f32::INFINITY, f32::min);
-            f += d2.sqrt() / self.lambda;
+        edt_1d(&line[..h], &mut out[..h], &mut v, &mut z);
+        for r in 0..h {
+            grid[r * w + c] = out[r];
         }
-        Some(f64::from(f.min(self.params.cap)))
+    }
+    // Rows.
+    for r in 0..h {
+        line[..w].copy_from_slice(&grid[r * w..(r + 1) * w]);
+        edt_1d(&line[..w], &mut out[..w], &mut v, &mut z);
+        grid[r * w..(r + 1) * w].copy_from_slice(&out[..w]);
+    }
+    grid
+}
+
+/// One-dimensional squared distance transform of a sampled function (lower envelope of
+/// parabolas). Infinite samples are skipped; an all-infinite line stays infinite.
+fn edt_1d(f: &[f32], d: &mut [f32], v: &mut [usize], z: &mut [f32]) {
+    let n = f.len();
+    let mut k: usize = 0;
+    let mut any = false;
+    for q in 0..n {
+        if !f[q].is_finite() {
+            continue;
+        }
+        if !any {
+            any = true;
+            v[0] = q;
+            z[0] = f32::NEG_INFINITY;
+            z[1] = f32::INFINITY;
+            continue;
+        }
+        loop {
+            let p = v[k];
+            let s = ((f[q] + (q * q) as f32) - (f[p] + (p * p) as f32)) / (2.0 * (q - p) as f32);
+            if s <= z[k] && k > 0 {
+                k -= 1;
+                continue;
+            }
+            if s <= z[k] {
+                // k == 0 and the new parabola hides the old one everywhere.
+                v[0] = q;
+                z[0] = f32::NEG_INFINITY;
+                z[1] = f32::INFINITY;
+            } else {
+                k += 1;
+                v[k] = q;
+                z[k] = s;
+                z[k + 1] = f32::INFINITY;
+            }
+            break;
+        }
+    }
+    if !any {
+        d.fill(f32::INFINITY);
+        return;
+    }
+    k = 0;
+    for (q, out) in d.iter_mut().enumerate() {
+        while z[k + 1] < q as f32 {
+            k += 1;
+        }
+        let p = v[k];
+        let dq = q as f32 - p as f32;
+        *out = dq * dq + f[p];
     }
 }
 

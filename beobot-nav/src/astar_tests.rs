@@ -99,7 +99,7 @@ fn path_consistency_cost_hand_worked() {
     let d = OccupancyGrid::from_cells(5, 5, 0.15, Point2::origin(), cells).unwrap();
     let b = beobot_map::blur::blurred(&d, &beobot_map::blur::BlurParams::default());
     let path: Vec<(usize, usize)> = (0..5).map(|r| (0, r)).collect();
-    let f = PathConsistencyCost::new(&d, &b, &path, PathBiasParams::default());
+    let f = path_consistency_costs(&d, &b, &path, &PathBiasParams::default());
     let lambda = 50f32.sqrt();
     // (2, 0): B = 1 - sqrt(2^2 + 4^2)/sqrt(50), bias = 2 / lambda.
     let want = (1.0 - 20f32.sqrt() / 50f32.sqrt()) + 2.0 / lambda;
@@ -112,7 +112,7 @@ fn path_consistency_cost_hand_worked() {
     // Far cell capped: (4, 0) has B = 0.2 + 0 ... bias 4/lambda = 0.566 -> 0.766, below cap.
     let unknown = OccupancyGrid::from_cells(5, 5, 0.15, Point2::origin(), vec![-1.0; 25]).unwrap();
     let bu = beobot_map::blur::blurred(&unknown, &beobot_map::blur::BlurParams::default());
-    let fu = PathConsistencyCost::new(&unknown, &bu, &path, PathBiasParams::default());
+    let fu = path_consistency_costs(&unknown, &bu, &path, &PathBiasParams::default());
     assert!((fu.entry_cost(4, 0).unwrap() as f32 - 0.99).abs() < 1e-6);
 }
 
@@ -182,8 +182,42 @@ fn cost_map() -> impl Strategy<Value = CostMap> {
     })
 }
 
+#[test]
+fn distance_transform_matches_brute_force_by_hand() {
+    // Seeds at (0,0) and (4,2) on a 5x3 grid.
+    let mut f = vec![f32::INFINITY; 15];
+    f[0] = 0.0;
+    f[2 * 5 + 4] = 0.0;
+    let d = squared_distance_transform(&f, 5, 3);
+    assert_eq!(d[2 * 5], 4.0); // (0,2): 2 rows below the first seed
+    assert_eq!(d[2], 4.0); // (2,0): 2 from (0,0), 2^2 + 2^2 from (4,2)
+    assert_eq!(d[5 + 2], 5.0); // (2,1): 2^2 + 1^2 from either seed
+    assert!(
+        squared_distance_transform(&[f32::INFINITY; 6], 3, 2)
+            .iter()
+            .all(|v| v.is_infinite())
+    );
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(200))]
+
+    #[test]
+    fn distance_transform_is_exact(w in 1usize..20, h in 1usize..20, seeds in proptest::collection::vec((0usize..20, 0usize..20), 0..6)) {
+        let seeds: Vec<(usize, usize)> = seeds.into_iter().filter(|&(c, r)| c < w && r < h).collect();
+        let mut f = vec![f32::INFINITY; w * h];
+        for &(c, r) in &seeds { f[r * w + c] = 0.0; }
+        let d = squared_distance_transform(&f, w, h);
+        for r in 0..h {
+            for c in 0..w {
+                let want = seeds.iter().map(|&(sc, sr)| {
+                    let (dx, dy) = (sc as f32 - c as f32, sr as f32 - r as f32);
+                    dx * dx + dy * dy
+                }).fold(f32::INFINITY, f32::min);
+                prop_assert_eq!(d[r * w + c], want);
+            }
+        }
+    }
 
     #[test]
     fn astar_cost_equals_dijkstra(g in cost_map(), a in any::<(u8, u8, u8, u8)>(), cut in any::<bool>()) {

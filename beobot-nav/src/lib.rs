@@ -10,6 +10,7 @@ pub mod error;
 pub mod fallback;
 pub mod footprint;
 pub mod heading;
+pub mod local_planning;
 pub mod nearness_diagram;
 
 pub use error::NavError;

@@ -1,0 +1,307 @@
+//! The per-frame local planning of dissertation 5.2.2.3 on a [`LocalGrid`]: blur the discrete
+//! map (eq. 5.8), run A* with the path-consistency cost F (eq. 5.9) to the goal in the border
+//! ring, deform the path with the elastic band against the laser points (eqs. 5.10–5.12) and
+//! pick the motor command with the dynamic window approach. When A* finds no path, the
+//! straight-ahead fallback decides between driving on and spinning in place.
+
+use beobot_map::blur::{BlurParams, blurred};
+use beobot_map::grid::OccupancyGrid;
+use beobot_map::local_grid::{LocalGrid, RingCell};
+use nalgebra::Point2;
+
+use crate::NavError;
+use crate::astar::{
+    AstarError, AstarParams, AstarSearch, CostGrid, PathBiasParams, path_consistency_costs,
+};
+use crate::dwa::{DwaCommand, DwaGoal, DwaParams, Velocity, dwa_command};
+use crate::elastic_band::{ElasticBandParams, elastic_band};
+use crate::fallback::{Fallback, straight_ahead};
+use crate::footprint::Footprint;
+
+/// Everything the local planner is tuned by; `Default` is the dissertation's set-up.
+#[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct LocalPlanParams {
+    /// Eq. 5.8.
+    pub blur: BlurParams,
+    /// Eq. 5.9.
+    pub bias: PathBiasParams,
+    /// A* options.
+    pub astar: AstarParams,
+    /// Eqs. 5.10–5.12.
+    pub band: ElasticBandParams,
+    /// The dynamic window.
+    pub dwa: DwaParams,
+    /// Robot body, for the band and the DWA arcs (default 0.6 m square).
+    pub footprint: Footprint,
+}
+
+/// One frame's planning input.
+#[derive(Debug, Clone, Copy)]
+pub struct LocalPlanInput<'a> {
+    /// The discrete local map D, already updated with this frame's scan.
+    pub grid: &'a LocalGrid,
+    /// This frame's laser end points, robot frame, metres (obstacles for the band and DWA).
+    pub obstacles: &'a [Point2<f32>],
+    /// Goal cell, usually in the border ring ([`LocalGrid::border_goal`]).
+    pub goal: RingCell,
+    /// The previous frame's path cells (`(col, row)` inside the map) for the eq. 5.9 bias;
+    /// empty for none.
+    pub previous_path: &'a [(usize, usize)],
+    /// The robot's current velocity.
+    pub velocity: Velocity,
+}
+
+/// What the robot should do this frame.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum LocalCommand {
+    /// Follow the DWA command along the smoothed path.
+    Dwa(DwaCommand),
+    /// A* found no path: the 5.2.2.3 fallback.
+    Fallback(Fallback),
+}
+
+/// The planner's output for one frame.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct LocalPlan {
+    /// A* path cells inside the map, robot cell first (feed back as `previous_path`).
+    pub path_cells: Vec<(usize, usize)>,
+    /// The A* path in metres (robot frame), goal ring cell included.
+    pub path_m: Vec<Point2<f32>>,
+    /// The elastic-band path, metres.
+    pub band_m: Vec<Point2<f32>>,
+    /// A* cost (f64 sum of step lengths and F values).
+    pub cost: f64,
+    /// A* node expansions.
+    pub expanded: usize,
+    /// The command.
+    pub command: LocalCommand,
+}
+
+/// A cost grid one cell larger on every side: ring cells are blocked except the goal.
+struct Ringed<'a, G> {
+    inner: &'a G,
+    goal: (usize, usize),
+}
+
+impl<G: CostGrid> CostGrid for Ringed<'_, G> {
+    const CHEAP_ENTRY_COST: bool = G::CHEAP_ENTRY_COST;
+    fn width(&self) -> usize {
+        self.inner.width() + 2
+    }
+    fn height(&self) -> usize {
+        self.inner.height() + 2
+    }
+    fn entry_cost(&self, col: usize, row: usize) -> Option<f64> {
+        let (w, h) = (self.inner.width(), self.inner.height());
+        if col == 0 || row == 0 || col > w || row > h {
+            return ((col, row) == self.goal).then_some(0.0);
+        }
+        self.inner.entry_cost(col - 1, row - 1)
+    }
+}
+
+/// Runs one frame of 5.2.2.3 planning. `search` holds reusable A* buffers.
+///
+/// # Errors
+/// [`NavError::InvalidParameter`] for a goal outside the map and its ring, and the errors of
+/// [`elastic_band`] and [`dwa_command`] (non-finite points, bad parameters,
+/// [`NavError::NoAdmissibleCommand`] when every arc collides).
+///
+/// ```
+/// use beobot_map::grid::LaserScan;
+/// use beobot_map::local_grid::{LocalGrid, LocalGridParams};
+/// use beobot_nav::astar::AstarSearch;
+/// use beobot_nav::dwa::Velocity;
+/// use beobot_nav::local_planning::{plan_local, LocalCommand, LocalPlanInput, LocalPlanParams};
+/// use nalgebra::Isometry2;
+/// let mut grid = LocalGrid::new(&LocalGridParams::default())?;
+/// // A corridor: walls 1.5 m either side, seen by a 181-beam scan.
+/// let ranges: Vec<f32> = (0..181)
+///     .map(|i| {
+///         let a = (i as f32 - 90.0).to_radians();
+///         if a.sin().abs() > 1e-3 { (1.5 / a.sin().abs()).min(30.0) } else { 30.0 }
+///     })
+///     .collect();
+/// let scan = LaserScan::evenly_spaced(ranges, -std::f32::consts::FRAC_PI_2, 1f32.to_radians(), 0.03, 30.0);
+/// grid.update_from_scan(&scan, &Isometry2::identity())?;
+/// let obstacles = scan.points();
+/// let input = LocalPlanInput {
+///     grid: &grid, obstacles: &obstacles, goal: grid.border_goal(0.0),
+///     previous_path: &[], velocity: Velocity::new(0.5, 0.0),
+/// };
+/// let plan = plan_local(&input, &LocalPlanParams::default(), &mut AstarSearch::new())?;
+/// let LocalCommand::Dwa(cmd) = plan.command else { panic!("corridor has a path") };
+/// assert!(cmd.velocity.v_mps > 0.0 && cmd.velocity.w_radps.abs() < 0.2);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn plan_local(
+    input: &LocalPlanInput<'_>,
+    params: &LocalPlanParams,
+    search: &mut AstarSearch,
+) -> Result<LocalPlan, NavError> {
+    let grid = input.grid;
+    let (w, h) = (grid.width() as i32, grid.height() as i32);
+    let goal = input.goal;
+    if goal.col < -1 || goal.row < -1 || goal.col > w || goal.row > h {
+        return Err(NavError::InvalidParameter {
+            name: "goal",
+            reason: "outside the local map and its border ring",
+        });
+    }
+    let discrete: &OccupancyGrid = grid.discrete();
+    let b = blurred(discrete, &params.blur);
+    let f = path_consistency_costs(discrete, &b, input.previous_path, &params.bias);
+    let padded_goal = ((goal.col + 1) as usize, (goal.row + 1) as usize);
+    let ringed = Ringed {
+        inner: &f,
+        goal: padded_goal,
+    };
+    let (rc, rr) = grid.robot_cell();
+    let found = search.find(&ringed, (rc + 1, rr + 1), padded_goal, &params.astar);
+    let path = match found {
+        Ok(p) => p,
+        Err(AstarError::Unreachable { expanded }) => {
+            let fb = straight_ahead(
+                grid,
+                2.0 * params.footprint.half_width_m,
+                2.0 * params.footprint.half_length_m,
+            );
+            return Ok(LocalPlan {
+                path_cells: Vec::new(),
+                path_m: Vec::new(),
+                band_m: Vec::new(),
+                cost: f64::INFINITY,
+                expanded,
+                command: LocalCommand::Fallback(fb),
+            });
+        }
+        Err(_) => {
+            // The goal itself is occupied: no path can end there either.
+            let fb = straight_ahead(
+                grid,
+                2.0 * params.footprint.half_width_m,
+                2.0 * params.footprint.half_length_m,
+            );
+            return Ok(LocalPlan {
+                path_cells: Vec::new(),
+                path_m: Vec::new(),
+                band_m: Vec::new(),
+                cost: f64::INFINITY,
+                expanded: 0,
+                command: LocalCommand::Fallback(fb),
+            });
+        }
+    };
+    let path_m: Vec<Point2<f32>> = path
+        .cells
+        .iter()
+        .map(|&(c, r)| grid.cell_center(c as i32 - 1, r as i32 - 1))
+        .collect();
+    let path_cells = path
+        .cells
+        .iter()
+        .filter(|&&(c, r)| c >= 1 && r >= 1 && c <= w as usize && r <= h as usize)
+        .map(|&(c, r)| (c - 1, r - 1))
+        .collect();
+    let band = elastic_band(&path_m, input.obstacles, &params.footprint, &params.band)?;
+    // 5.2.2.3: the command follows the smoothed path's first step.
+    let heading = band
+        .path
+        .get(1)
+        .map_or(0.0, |p| (p.y - band.path[0].y).atan2(p.x - band.path[0].x));
+    let cmd = dwa_command(
+        input.velocity,
+        DwaGoal::Heading(heading),
+        input.obstacles,
+        &params.footprint,
+        &params.dwa,
+    )?;
+    Ok(LocalPlan {
+        path_cells,
+        path_m,
+        band_m: band.path,
+        cost: path.cost,
+        expanded: path.expanded,
+        command: LocalCommand::Dwa(cmd),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use beobot_map::grid::{LaserScan, OCCUPIED};
+    use beobot_map::local_grid::LocalGridParams;
+    use nalgebra::Isometry2;
+
+    fn corridor_scan(half_width: f32) -> LaserScan {
+        let ranges: Vec<f32> = (0..181)
+            .map(|i| {
+                let a = (i as f32 - 90.0).to_radians();
+                if a.sin().abs() > 1e-3 {
+                    (half_width / a.sin().abs()).min(30.0)
+                } else {
+                    30.0
+                }
+            })
+            .collect();
+        LaserScan::evenly_spaced(
+            ranges,
+            -std::f32::consts::FRAC_PI_2,
+            1f32.to_radians(),
+            0.03,
+            30.0,
+        )
+    }
+
+    #[test]
+    fn straight_corridor_goes_straight_to_the_ring_goal() {
+        let mut grid = LocalGrid::new(&LocalGridParams::default()).unwrap();
+        let scan = corridor_scan(1.5);
+        grid.update_from_scan(&scan, &Isometry2::identity())
+            .unwrap();
+        let obstacles = scan.points();
+        let input = LocalPlanInput {
+            grid: &grid,
+            obstacles: &obstacles,
+            goal: grid.border_goal(0.0),
+            previous_path: &[],
+            velocity: Velocity::new(0.5, 0.0),
+        };
+        let plan =
+            plan_local(&input, &LocalPlanParams::default(), &mut AstarSearch::new()).unwrap();
+        // Straight up column 32 from row 48 to the ring row -1: 49 unit steps, free cells with
+        // B = 0 (walls are 10 cells away, beyond n_size = 4).
+        assert_eq!(plan.cost, 49.0);
+        assert_eq!(plan.path_cells.len(), 49);
+        assert!(plan.path_cells.iter().all(|&(c, _)| c == 32));
+        assert!((plan.path_m.last().unwrap().x - 7.35).abs() < 1e-4);
+    }
+
+    #[test]
+    fn walled_in_robot_falls_back() {
+        let mut grid = LocalGrid::new(&LocalGridParams::default()).unwrap();
+        for c in 0..64 {
+            grid.discrete_mut().set(c, 40, OCCUPIED);
+        }
+        let input = LocalPlanInput {
+            grid: &grid,
+            obstacles: &[],
+            goal: grid.border_goal(0.0),
+            previous_path: &[],
+            velocity: Velocity::default(),
+        };
+        let plan =
+            plan_local(&input, &LocalPlanParams::default(), &mut AstarSearch::new()).unwrap();
+        // Unknown cells behind the robot are enterable (0.99), but the wall spans the map, so
+        // the goal is cut off. 7 free rows = 1.05 m < two robot lengths (1.2 m): spin.
+        assert_eq!(plan.command, LocalCommand::Fallback(Fallback::Spin));
+        let bad = LocalPlanInput {
+            goal: RingCell { col: 70, row: 0 },
+            ..input
+        };
+        assert!(plan_local(&bad, &LocalPlanParams::default(), &mut AstarSearch::new()).is_err());
+    }
+}

@@ -137,7 +137,8 @@ impl JsonLines {
 }
 
 /// Runs `each` on every file, reporting failures on stderr and carrying on; returns the exit
-/// code (failure when any file, or any input argument, failed).
+/// code (failure when any file, or any input argument, failed). Runs over more than one file
+/// show a progress bar on stderr, which indicatif hides when stderr is not a terminal.
 pub(crate) fn for_each_file(
     files: &[PathBuf],
     mut input_errors: Vec<CliError>,
@@ -146,12 +147,24 @@ pub(crate) fn for_each_file(
     for e in &input_errors {
         eprintln!("error: {e}");
     }
+    let bar = if files.len() > 1 {
+        indicatif::ProgressBar::new(files.len() as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed} {wide_msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
     for path in files {
+        bar.set_message(path.display().to_string());
         if let Err(e) = each(path) {
-            eprintln!("error: {e}");
+            bar.suspend(|| eprintln!("error: {e}"));
             input_errors.push(e);
         }
+        bar.inc(1);
     }
+    bar.finish_and_clear();
     if input_errors.is_empty() {
         ExitCode::SUCCESS
     } else {

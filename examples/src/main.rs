@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 
 mod cmd;
 mod common;
+mod report;
 
 /// Beobot 2.0 perception, planning and device decoding on files.
 #[derive(Debug, Parser)]

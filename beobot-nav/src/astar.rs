@@ -639,5 +639,4 @@ fn edt_1d(f: &[f32], d: &mut [f32], v: &mut [usize], z: &mut [f32]) {
 }
 
 #[cfg(test)]
-#[path = "astar_tests.rs"]
 mod tests;

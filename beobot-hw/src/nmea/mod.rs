@@ -275,7 +275,7 @@ pub struct Zda {
 /// The decoded content of a sentence.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(tag = "type"))]
+#[cfg_attr(feature = "serde", serde(tag = "type", rename_all = "UPPERCASE"))]
 pub enum Body {
     /// Fix data.
     Gga(Gga),

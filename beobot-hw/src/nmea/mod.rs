@@ -338,11 +338,8 @@ impl Framer for NmeaFramer {
             return Step::Skip(n);
         }
         let lim = buf.len().min(self.max_len);
-        let Some(end) = buf[1..lim]
-            .iter()
-            .position(|&b| !(0x20..0x7f).contains(&b) || b == b'$')
-            .map(|p| p + 1)
-        else {
+        let sc = parse::scan_line(buf, lim);
+        let Some(end) = sc.end else {
             if buf.len() >= self.max_len {
                 return Step::Malformed(1);
             }
@@ -367,11 +364,10 @@ impl Framer for NmeaFramer {
             end // the `$` or junk byte is left for the next step
         };
         let line = &buf[..end];
-        let has_star = line.contains(&b'*');
-        if !line_end && !has_star {
+        if !line_end && !parse::has_star(&sc) {
             return Step::Truncated(consumed);
         }
-        match parse_sentence(line) {
+        match parse::parse_scanned(line, &sc) {
             Ok(s) => Step::Message(s, consumed),
             Err(crate::HwError::BadChecksum { .. }) => Step::BadChecksum(consumed),
             Err(_) if !line_end => Step::Truncated(consumed),

@@ -48,39 +48,122 @@ fn hex(b: u8) -> Option<u8> {
 /// # Ok::<(), beobot_hw::HwError>(())
 /// ```
 pub fn parse_sentence(line: &[u8]) -> Result<Sentence, HwError> {
-    let Some((&b'$', rest)) = line.split_first() else {
+    if line.first() != Some(&b'$') {
         return Err(malformed("start of sentence"));
-    };
-    let (body, checksum_state) = match rest.iter().position(|&b| b == b'*') {
+    }
+    let sc = scan_line(line, line.len());
+    if sc.end.is_some() {
+        return Err(malformed("character in sentence"));
+    }
+    parse_scanned(line, &sc)
+}
+
+/// One pass over a candidate sentence: where it ends, where `*` is, the XOR up to it and the
+/// comma positions, so framing, checksum and field splitting read each byte once.
+#[derive(Debug)]
+pub(super) struct Scanned {
+    /// Index of the first byte that ends the sentence (CR, LF, `$`, non-printable), if seen.
+    pub(super) end: Option<usize>,
+    star: Option<usize>,
+    xor: u8,
+    commas: [u16; MAX_FIELDS],
+    ncommas: usize,
+}
+
+/// Byte classes for [`scan_line`]: 0 plain, 1 comma, 2 star, 3 end of sentence.
+const CLASS: [u8; 256] = {
+    let mut t = [3u8; 256];
+    let mut b = 0x20;
+    while b < 0x7f {
+        t[b] = 0;
+        b += 1;
+    }
+    t[b',' as usize] = 1;
+    t[b'*' as usize] = 2;
+    t[b'$' as usize] = 3;
+    t
+};
+
+/// Scans `buf[1..lim]` (`buf[0]` is `$`). One table lookup per byte; the common case (a
+/// plain field character) takes a single predictable branch.
+pub(super) fn scan_line(buf: &[u8], lim: usize) -> Scanned {
+    // Locals, not struct fields, in the loop: a read-modify-write of a stack field per byte
+    // would chain every iteration through memory.
+    let mut commas = [0u16; MAX_FIELDS];
+    let (mut xor, mut ncommas, mut star, mut end) = (0u8, 0usize, None, None);
+    let bytes = &buf[..lim];
+    let mut i = 1;
+    while i < bytes.len() {
+        let b = bytes[i];
+        match CLASS[usize::from(b)] {
+            0 => xor ^= b,
+            1 => {
+                xor ^= b;
+                if ncommas < MAX_FIELDS {
+                    commas[ncommas] = i as u16;
+                }
+                ncommas += 1;
+            }
+            2 => {
+                star = Some(i);
+                i += 1;
+                break;
+            }
+            _ => {
+                end = Some(i);
+                break;
+            }
+        }
+        i += 1;
+    }
+    if end.is_none() {
+        // After the star only the end matters.
+        end = bytes[i.min(bytes.len())..]
+            .iter()
+            .position(|&b| CLASS[usize::from(b)] == 3)
+            .map(|p| p + i);
+    }
+    Scanned {
+        end,
+        star,
+        xor,
+        commas,
+        ncommas,
+    }
+}
+
+/// Checks and parses `line` (`$` through the last byte before the terminator) using its scan.
+pub(super) fn parse_scanned(line: &[u8], sc: &Scanned) -> Result<Sentence, HwError> {
+    let (body_end, checksum_state) = match sc.star {
         Some(star) => {
-            let (body, tail) = (&rest[..star], &rest[star + 1..]);
-            let [h, l] = tail else {
+            let [h, l] = &line[star + 1..] else {
                 return Err(malformed("checksum field"));
             };
             let (Some(h), Some(l)) = (hex(*h), hex(*l)) else {
                 return Err(malformed("checksum field"));
             };
             let received = h << 4 | l;
-            let computed = checksum(body);
-            if computed != received {
+            if sc.xor != received {
                 return Err(HwError::BadChecksum {
-                    computed: computed.into(),
+                    computed: sc.xor.into(),
                     received: received.into(),
                 });
             }
-            (body, Checksum::Valid)
+            (star, Checksum::Valid)
         }
-        None => (rest, Checksum::Missing),
+        None => (line.len(), Checksum::Missing),
     };
-    let mut f: [&[u8]; MAX_FIELDS] = [&[]; MAX_FIELDS];
-    let mut n = 0;
-    for part in body.split(|&b| b == b',') {
-        if n == MAX_FIELDS {
-            return Err(malformed("field count"));
-        }
-        f[n] = part;
-        n += 1;
+    if sc.ncommas >= MAX_FIELDS {
+        return Err(malformed("field count"));
     }
+    let mut f: [&[u8]; MAX_FIELDS] = [&[]; MAX_FIELDS];
+    let mut from = 1;
+    for (k, &c) in sc.commas[..sc.ncommas].iter().enumerate() {
+        f[k] = &line[from..usize::from(c)];
+        from = usize::from(c) + 1;
+    }
+    f[sc.ncommas] = &line[from..body_end];
+    let n = sc.ncommas + 1;
     let tag = f[0];
     let (talker, kind) = if tag.first() == Some(&b'P') && tag.len() >= 2 {
         (Talker::Proprietary, &tag[1..])
@@ -452,4 +535,9 @@ fn zda(d: &Fields<'_>) -> Result<Zda, HwError> {
         zone_hours,
         zone_minutes: opt_uint(d.get(5), "zone minutes")?,
     })
+}
+
+/// Whether the scan saw a `*`.
+pub(super) fn has_star(sc: &Scanned) -> bool {
+    sc.star.is_some()
 }

@@ -24,46 +24,34 @@ pub fn decode_values(chars: &[u8], width: usize, out: &mut Vec<u32>) -> Result<(
     if !(1..=4).contains(&width) || !chars.len().is_multiple_of(width) {
         return Err(malformed("encoded value length"));
     }
-    // Any byte outside 0x30..0x70 leaves bits 6-7 set after the subtraction; OR them all and
-    // check once, so the hot loop has no branch.
-    let mut bad = 0u8;
+    check_chars(chars)?;
     out.reserve(chars.len() / width);
+    let d = |x: u8| u32::from(x - 0x30);
     match width {
-        3 => {
-            for c in chars.chunks_exact(3) {
-                let (a, b, d) = (
-                    c[0].wrapping_sub(0x30),
-                    c[1].wrapping_sub(0x30),
-                    c[2].wrapping_sub(0x30),
-                );
-                bad |= a | b | d;
-                out.push(u32::from(a) << 12 | u32::from(b) << 6 | u32::from(d));
-            }
-        }
-        2 => {
-            for c in chars.chunks_exact(2) {
-                let (a, b) = (c[0].wrapping_sub(0x30), c[1].wrapping_sub(0x30));
-                bad |= a | b;
-                out.push(u32::from(a) << 6 | u32::from(b));
-            }
-        }
-        _ => {
-            for c in chars.chunks_exact(width) {
-                let mut v = 0u32;
-                for &x in c {
-                    let x = x.wrapping_sub(0x30);
-                    bad |= x;
-                    v = v << 6 | u32::from(x);
-                }
-                out.push(v);
-            }
-        }
-    }
-    if bad & 0xC0 != 0 {
-        out.truncate(out.len() - chars.len() / width);
-        return Err(malformed("encoded character"));
+        3 => out.extend(
+            chars
+                .chunks_exact(3)
+                .map(|c| d(c[0]) << 12 | d(c[1]) << 6 | d(c[2])),
+        ),
+        2 => out.extend(chars.chunks_exact(2).map(|c| d(c[0]) << 6 | d(c[1]))),
+        _ => out.extend(
+            chars
+                .chunks_exact(width)
+                .map(|c| c.iter().fold(0, |v, &x| v << 6 | d(x))),
+        ),
     }
     Ok(())
+}
+
+/// Any byte outside 0x30..0x70 leaves bits 6-7 set after the subtraction: OR them all in one
+/// branch-free (vectorisable) pass, so the decoding loops need no per-value check.
+fn check_chars(chars: &[u8]) -> Result<(), HwError> {
+    let bad = chars.iter().fold(0u8, |a, &b| a | b.wrapping_sub(0x30));
+    if bad & 0xC0 != 0 {
+        Err(malformed("encoded character"))
+    } else {
+        Ok(())
+    }
 }
 
 /// Encodes values as `width` characters each (the inverse of [`decode_values`]).
@@ -210,7 +198,11 @@ pub fn parse_reply(block: &[u8]) -> Result<Reply, HwError> {
                 if (kind.continuous() && &status.0 == b"99")
                     || (!kind.continuous() && &status.0 == b"00") =>
             {
-                ReplyBody::Scan(parse_scan(kind, echo, lines)?)
+                ReplyBody::Scan(parse_scan(
+                    kind,
+                    echo,
+                    block.get(echo.len() + 5..).unwrap_or(&[]),
+                )?)
             }
             _ => {
                 if lines.next().is_some() {
@@ -227,13 +219,14 @@ pub fn parse_reply(block: &[u8]) -> Result<Reply, HwError> {
     })
 }
 
-fn parse_scan<'a>(
-    kind: ScanKind,
-    echo: &[u8],
-    mut lines: impl Iterator<Item = &'a [u8]>,
-) -> Result<Scan, HwError> {
+/// `rest`: the timestamp line and the data lines, LF-separated, without the closing empty line.
+fn parse_scan(kind: ScanKind, echo: &[u8], rest: &[u8]) -> Result<Scan, HwError> {
     let request = parse_request(kind, echo)?;
-    let ts = checked(lines.next().ok_or(malformed("timestamp line"))?)?;
+    let (ts, mut rest) = match rest.iter().position(|&b| b == b'\n') {
+        Some(p) => (&rest[..p], &rest[p + 1..]),
+        None => (rest, &[][..]),
+    };
+    let ts = checked(ts)?;
     if ts.len() != 4 {
         return Err(malformed("timestamp line"));
     }
@@ -241,21 +234,32 @@ fn parse_scan<'a>(
     decode_values(ts, 4, &mut t)?;
     let per = if kind == ScanKind::Me { 2 } else { 1 };
     let n = request.value_count() * per;
-    let mut chars = Vec::with_capacity(n * kind.width());
-    for line in lines {
+    let width = kind.width();
+    let mut chars = Vec::with_capacity(n * width);
+    while !rest.is_empty() {
+        // Fast path: a full line is 64 data chars, the checksum char and LF.
+        let (line, next) = if rest.len() > 66 && rest[65] == b'\n' {
+            (&rest[..65], &rest[66..])
+        } else {
+            match rest.iter().position(|&b| b == b'\n') {
+                Some(p) => (&rest[..p], &rest[p + 1..]),
+                None => (rest, &[][..]),
+            }
+        };
         if line.len() > 65 {
             return Err(malformed("data line length"));
         }
         chars.extend_from_slice(checked(line)?);
+        rest = next;
     }
-    if chars.len() != n * kind.width() {
+    if chars.len() != n * width {
         return Err(malformed("scan value count"));
     }
-    let mut values = Vec::with_capacity(n);
-    decode_values(&chars, kind.width(), &mut values)?;
     let (distances_mm, intensities) = if kind == ScanKind::Me {
-        values.chunks_exact(2).map(|p| (p[0], p[1])).unzip()
+        (decode_strided::<0>(&chars)?, decode_strided::<3>(&chars)?)
     } else {
+        let mut values = Vec::with_capacity(n);
+        decode_values(&chars, width, &mut values)?;
         (values, Vec::new())
     };
     Ok(Scan {
@@ -265,6 +269,20 @@ fn parse_scan<'a>(
         distances_mm,
         intensities,
     })
+}
+
+/// The 3-char values at `offset` of each 6-char group (ME: distance at 0, intensity at 3).
+fn decode_strided<const OFFSET: usize>(chars: &[u8]) -> Result<Vec<u32>, HwError> {
+    check_chars(chars)?;
+    let d = |x: u8| u32::from(x - 0x30);
+    // A const offset lets the compiler drop the bounds checks inside each 6-byte group.
+    Ok(chars
+        .chunks_exact(6)
+        .map(|c| {
+            let c: &[u8; 6] = c.try_into().unwrap_or(&[0x30; 6]);
+            d(c[OFFSET]) << 12 | d(c[OFFSET + 1]) << 6 | d(c[OFFSET + 2])
+        })
+        .collect())
 }
 
 fn push_line(out: &mut Vec<u8>, content: &[u8]) {

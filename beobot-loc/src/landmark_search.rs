@@ -70,8 +70,15 @@ impl<D> LandmarkDatabase<D> {
     /// Validates every entry's location against `map`.
     ///
     /// # Errors
-    /// Map errors for an entry with an invalid location.
+    /// Map errors for an entry with an invalid location; [`LocError::InvalidParameter`]
+    /// for more than 2³² entries.
     pub fn new(map: &TopologicalMap, entries: Vec<DatabaseEntry<D>>) -> Result<Self, LocError> {
+        if entries.len() > u32::MAX as usize {
+            return Err(LocError::InvalidParameter {
+                name: "database entries",
+                value: entries.len() as f64,
+            });
+        }
         let edge_locations = entries
             .iter()
             .map(|e| map.edge_location(e.location))
@@ -190,6 +197,8 @@ impl SearchResult {
 
 /// Orders the database (indices) from most to least likely to match, given the gist
 /// likelihood `phi` per segment and the current belief `belief` (see the module docs).
+/// Distances are compared at f32 precision and training orders clamped to u32; the
+/// database may hold up to 2³² entries.
 ///
 /// # Errors
 /// [`LocError::LikelihoodLength`], [`LocError::BadLikelihood`] (NaN), map errors for an
@@ -210,27 +219,36 @@ pub fn prioritize<D>(
         return Err(LocError::BadLikelihood { index, value });
     }
     let field = map.distance_field(belief)?;
-    // Sort keys packed into one u128 so the sort compares integers: φ descending (its bit
-    // pattern inverted; φ ≥ 0 so the IEEE bits order like the values), distance ascending
-    // (as f32 bits; ∞ sorts last), then training order, then index (unique keys).
-    let mut keys: Vec<(u128, u32)> = db
+    // Dense rank of each segment by φ descending (equal φ, equal rank).
+    let mut by_phi: Vec<usize> = (0..phi.len()).collect();
+    by_phi.sort_by(|&a, &b| phi[b].total_cmp(&phi[a]));
+    let mut rank = vec![0u32; phi.len()];
+    let mut r = 0u32;
+    for (k, &s) in by_phi.iter().enumerate() {
+        if k > 0 && phi[s] != phi[by_phi[k - 1]] {
+            r += 1;
+        }
+        rank[s] = r;
+    }
+    // One unique integer key per entry: rank | distance as f32 bits (non-negative floats
+    // order like their bits; ∞ last) | training order (clamped to u32) | index. Sorting
+    // 16-byte integers is several times faster than sorting by a comparator.
+    let mut keys: Vec<u128> = db
         .entries
         .iter()
         .zip(&db.edge_locations)
         .enumerate()
         .map(|(i, (e, el))| {
-            let f = phi[e.location.segment].max(0.0) as f32;
             let d = field.to_edge_location(map, *el) as f32;
             let order = e.training_order.min(u64::from(u32::MAX)) as u32;
-            let key = (u128::from(!f.to_bits()) << 96)
+            (u128::from(rank[e.location.segment]) << 96)
                 | (u128::from(d.to_bits()) << 64)
                 | (u128::from(order) << 32)
-                | i as u128;
-            (key, i as u32)
+                | i as u128
         })
         .collect();
-    keys.sort_unstable_by_key(|k| k.0);
-    Ok(keys.into_iter().map(|(_, i)| i as usize).collect())
+    keys.sort_unstable();
+    Ok(keys.into_iter().map(|k| (k as u32) as usize).collect())
 }
 
 /// Search state replayed in queue order; shared by the sequential and parallel paths.

@@ -349,9 +349,9 @@ impl MonteCarloLocalizer {
         self.scratch.clear();
         self.scratch.extend(self.particles.iter().map(|p| {
             let f = phi[p.segment];
-            ((f / total) * f).ln()
+            (f / total) * f
         }));
-        self.apply_log_likelihoods()
+        self.apply_likelihoods()
     }
 
     /// Landmark observation update, eq. 5.4, for the matched regions of one or more late
@@ -402,23 +402,51 @@ impl MonteCarloLocalizer {
             }
             self.scratch.push(ll);
         }
-        self.apply_log_likelihoods()
+        // Relative to the largest log-likelihood, so the product of many small factors
+        // cannot underflow to zero everywhere.
+        let max = self
+            .scratch
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        if max == f64::NEG_INFINITY {
+            return Err(LocError::ZeroLikelihood);
+        }
+        for l in &mut self.scratch {
+            *l = (*l - max).exp();
+        }
+        self.apply_likelihoods()
     }
 
-    /// Multiplies the weights by exp(scratch) and normalises, in the log domain.
-    fn apply_log_likelihoods(&mut self) -> Result<(), LocError> {
+    /// Multiplies the weights by the likelihoods in `scratch` and normalises; if every
+    /// product underflows, redoes it in the log domain (largest log weight → 1). With no
+    /// positive product at all the weights stay unchanged.
+    fn apply_likelihoods(&mut self) -> Result<(), LocError> {
+        let total: f64 = self
+            .weights
+            .iter()
+            .zip(&self.scratch)
+            .map(|(w, l)| w * l)
+            .sum();
+        if total > 0.0 && total.is_finite() {
+            let inv = 1.0 / total;
+            for (w, l) in self.weights.iter_mut().zip(&self.scratch) {
+                *w *= l * inv;
+            }
+            return Ok(());
+        }
         let max = self
             .weights
             .iter()
             .zip(&self.scratch)
-            .map(|(w, l)| w.ln() + l)
+            .map(|(w, l)| w.ln() + l.ln())
             .fold(f64::NEG_INFINITY, f64::max);
         if !max.is_finite() {
             return Err(LocError::ZeroLikelihood);
         }
         let mut total = 0.0;
         for (w, l) in self.weights.iter_mut().zip(&self.scratch) {
-            *w = (w.ln() + l - max).exp();
+            *w = (w.ln() + l.ln() - max).exp();
             total += *w;
         }
         for w in &mut self.weights {
@@ -444,22 +472,18 @@ impl MonteCarloLocalizer {
         best
     }
 
-    /// Indices of the particles within half the robot width (metric) of particle `best`.
-    fn cluster(
-        &self,
-        map: &TopologicalMap,
-        best: usize,
-    ) -> Result<(Point2<f32>, Vec<usize>), LocError> {
-        let centre = map.point(self.particles[best])?;
-        let r2 = (self.params.robot_width_m * 0.5).powi(2);
-        let mut members = Vec::new();
-        for (i, p) in self.particles.iter().enumerate() {
-            let q = map.point(*p)?;
-            if f64::from((q - centre).norm_squared()) <= r2 {
-                members.push(i);
-            }
-        }
-        Ok((centre, members))
+    /// Metric point of every particle.
+    fn points(&self, map: &TopologicalMap) -> Result<Vec<Point2<f32>>, LocError> {
+        self.particles
+            .iter()
+            .map(|p| map.point(*p).map_err(LocError::from))
+            .collect()
+    }
+
+    /// Whether particle `i` lies within half the robot width of `centre`.
+    fn in_cluster(&self, points: &[Point2<f32>], centre: Point2<f32>, i: usize) -> bool {
+        let r = self.params.robot_width_m * 0.5;
+        f64::from((points[i] - centre).norm_squared()) <= r * r
     }
 
     /// Resamples if the population collapsed (> `collapse_fraction` of the particles
@@ -474,9 +498,22 @@ impl MonteCarloLocalizer {
         map: &TopologicalMap,
         rng: &mut R,
     ) -> Result<bool, LocError> {
+        let points = self.points(map)?;
+        self.resample_if_needed_with(map, &points, rng)
+    }
+
+    fn resample_if_needed_with<R: Rng + ?Sized>(
+        &mut self,
+        map: &TopologicalMap,
+        points: &[Point2<f32>],
+        rng: &mut R,
+    ) -> Result<bool, LocError> {
         let n = self.particles.len();
-        let (_, members) = self.cluster(map, self.best_index())?;
-        let collapsed = members.len() as f64 > self.params.collapse_fraction * n as f64;
+        let centre = points[self.best_index()];
+        let members = (0..n)
+            .filter(|&i| self.in_cluster(points, centre, i))
+            .count();
+        let collapsed = members as f64 > self.params.collapse_fraction * n as f64;
         let degenerate =
             self.effective_sample_size() < self.params.min_effective_fraction * n as f64;
         if !(collapsed || degenerate) {
@@ -548,8 +585,9 @@ impl MonteCarloLocalizer {
             skip_zero(self.update_gist(map, phi))?;
         }
         skip_zero(self.update_landmarks(map, landmarks))?;
-        let estimate = self.estimate(map, kind)?;
-        let resampled = self.resample_if_needed(map, rng)?;
+        let points = self.points(map)?;
+        let estimate = self.estimate_with(map, kind, &points)?;
+        let resampled = self.resample_if_needed_with(map, &points, rng)?;
         Ok(StepOutcome {
             estimate,
             resampled,
@@ -562,9 +600,26 @@ impl MonteCarloLocalizer {
     /// # Errors
     /// Map errors.
     pub fn estimate(&self, map: &TopologicalMap, kind: EstimateKind) -> Result<Estimate, LocError> {
+        let points = self.points(map)?;
+        self.estimate_with(map, kind, &points)
+    }
+
+    fn estimate_with(
+        &self,
+        map: &TopologicalMap,
+        kind: EstimateKind,
+        points: &[Point2<f32>],
+    ) -> Result<Estimate, LocError> {
+        let n = self.particles.len();
         let best = self.best_index();
-        let (centre, members) = self.cluster(map, best)?;
-        let cluster_weight: f64 = members.iter().map(|&i| self.weights[i]).sum();
+        let centre = points[best];
+        let (mut members, mut cluster_weight) = (0usize, 0.0);
+        for i in 0..n {
+            if self.in_cluster(points, centre, i) {
+                members += 1;
+                cluster_weight += self.weights[i];
+            }
+        }
         let best_loc = self.particles[best];
         let location = match kind {
             EstimateKind::Best => best_loc,
@@ -585,9 +640,8 @@ impl MonteCarloLocalizer {
                 let mut shift = 0.0;
                 if norm > 0.0 && cluster_weight > 0.0 {
                     let dir = dir / norm;
-                    for &i in &members {
-                        let q = map.point(self.particles[i])?;
-                        shift += self.weights[i] * f64::from((q - centre).dot(&dir));
+                    for i in (0..n).filter(|&i| self.in_cluster(points, centre, i)) {
+                        shift += self.weights[i] * f64::from((points[i] - centre).dot(&dir));
                     }
                     shift /= cluster_weight;
                 }
@@ -601,7 +655,7 @@ impl MonteCarloLocalizer {
             location,
             point: map.point(location)?,
             best_weight: self.weights[best],
-            cluster_fraction: members.len() as f64 / self.particles.len() as f64,
+            cluster_fraction: members as f64 / n as f64,
             cluster_weight,
         })
     }

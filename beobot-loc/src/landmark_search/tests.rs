@@ -177,3 +177,39 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// The radix-sorted queue equals a comparison sort on (φ desc, distance asc at f32
+    /// precision, training order, index).
+    #[test]
+    fn queue_equals_comparison_sort(
+        entries in prop::collection::vec((0usize..3, 0.0f64..=1.0, 0u64..5), 0..300),
+        phi in prop::collection::vec(prop_oneof![Just(0.5f64), 0.0f64..1.0], 3),
+        belief in (0usize..3, 0.0f64..=1.0),
+    ) {
+        let map = map3();
+        let db = LandmarkDatabase::new(
+            &map,
+            entries.iter().enumerate().map(|(i, &(s, f, o))| entry(s, f, o, i as u32)).collect(),
+        ).unwrap();
+        let b = Location::new(belief.0, belief.1);
+        let q = prioritize(&map, &db, &phi, b).unwrap();
+        let field = map.distance_field(b).unwrap();
+        let mut reference: Vec<usize> = (0..entries.len()).collect();
+        let key = |i: usize| {
+            let e = &db.entries()[i];
+            let d = field.to_location(&map, e.location).unwrap() as f32;
+            (phi[e.location.segment], d, e.training_order)
+        };
+        reference.sort_by(|&a, &b| {
+            let (ka, kb) = (key(a), key(b));
+            kb.0.total_cmp(&ka.0)
+                .then(ka.1.total_cmp(&kb.1))
+                .then(ka.2.cmp(&kb.2))
+                .then(a.cmp(&b))
+        });
+        prop_assert_eq!(q, reference);
+    }
+}

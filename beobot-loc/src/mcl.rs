@@ -36,7 +36,7 @@
 //! assert!((est.location.fraction * 100.0 - 11.0).abs() < 0.2);
 //! ```
 
-use beobot_map::topological::{DistanceField, Location, TopologicalMap};
+use beobot_map::topological::{DistanceField, EdgeLocation, Location, TopologicalMap};
 use nalgebra::Point2;
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
@@ -208,8 +208,10 @@ pub struct MonteCarloLocalizer {
     /// Normalised weights (sum 1).
     weights: Vec<f64>,
     history: OdometryHistory,
-    /// Scratch for log-likelihoods (kept to avoid reallocation).
+    /// Scratch for likelihoods (kept to avoid reallocation).
     scratch: Vec<f64>,
+    /// Second scratch (eq. 5.4 prefactors).
+    scratch_t: Vec<f64>,
 }
 
 impl MonteCarloLocalizer {
@@ -231,6 +233,7 @@ impl MonteCarloLocalizer {
             weights: vec![1.0 / n as f64; n],
             history: OdometryHistory::new(params.history_s),
             scratch: Vec::with_capacity(n),
+            scratch_t: Vec::with_capacity(n),
         })
     }
 
@@ -370,6 +373,29 @@ impl MonteCarloLocalizer {
         if observations.is_empty() {
             return Ok(());
         }
+        let els = self.edge_locations(map)?;
+        self.update_landmarks_at(map, observations, &els)
+    }
+
+    /// Edge location of every particle.
+    fn edge_locations(&self, map: &TopologicalMap) -> Result<Vec<EdgeLocation>, LocError> {
+        self.particles
+            .iter()
+            .map(|p| map.edge_location(*p).map_err(LocError::from))
+            .collect()
+    }
+
+    /// [`update_landmarks`](Self::update_landmarks) with the particles' edge locations
+    /// already computed.
+    fn update_landmarks_at(
+        &mut self,
+        map: &TopologicalMap,
+        observations: &[LandmarkObservation],
+        els: &[EdgeLocation],
+    ) -> Result<(), LocError> {
+        if observations.is_empty() {
+            return Ok(());
+        }
         let sigma = self.params.landmark_sigma_fraction * map.diagonal_m();
         if sigma.is_nan() || sigma <= 0.0 {
             return Err(LocError::InvalidParameter {
@@ -389,21 +415,25 @@ impl MonteCarloLocalizer {
                     .collect::<Result<_, _>>()?,
             );
         }
+        // Per particle Π_j erfc(z_j) = (Π_j t_j) · exp(Σ_j s_j) (see `erfc_parts`): the
+        // exponent is taken relative to the largest one, so many small factors cannot
+        // underflow everywhere, and each particle costs one exp and no log.
         self.scratch.clear();
-        for p in &self.particles {
-            let el = map.edge_location(*p)?;
-            let mut ll = 0.0;
+        self.scratch_t.clear();
+        for &el in els {
+            let (mut t_prod, mut s_sum) = (1.0, 0.0);
             for obs_fields in &fields {
                 let d = obs_fields
                     .iter()
                     .map(|f| f.to_edge_location(map, el))
                     .fold(f64::INFINITY, f64::min);
-                ll += ln_erfc(d * inv);
+                let (t, s) = erfc_parts(d * inv);
+                t_prod *= t;
+                s_sum += s;
             }
-            self.scratch.push(ll);
+            self.scratch.push(s_sum);
+            self.scratch_t.push(t_prod);
         }
-        // Relative to the largest log-likelihood, so the product of many small factors
-        // cannot underflow to zero everywhere.
         let max = self
             .scratch
             .iter()
@@ -412,8 +442,8 @@ impl MonteCarloLocalizer {
         if max == f64::NEG_INFINITY {
             return Err(LocError::ZeroLikelihood);
         }
-        for l in &mut self.scratch {
-            *l = (*l - max).exp();
+        for (l, t) in self.scratch.iter_mut().zip(&self.scratch_t) {
+            *l = t * (*l - max).exp();
         }
         self.apply_likelihoods()
     }
@@ -584,8 +614,13 @@ impl MonteCarloLocalizer {
         if let Some(phi) = phi {
             skip_zero(self.update_gist(map, phi))?;
         }
-        skip_zero(self.update_landmarks(map, landmarks))?;
-        let points = self.points(map)?;
+        // Particles do not move until resampling: convert them to edges once.
+        let els = self.edge_locations(map)?;
+        skip_zero(self.update_landmarks_at(map, landmarks, &els))?;
+        let points = els
+            .iter()
+            .map(|el| map.point_on_edge(*el).map_err(LocError::from))
+            .collect::<Result<Vec<_>, _>>()?;
         let estimate = self.estimate_with(map, kind, &points)?;
         let resampled = self.resample_if_needed_with(map, &points, rng)?;
         Ok(StepOutcome {
@@ -672,11 +707,9 @@ fn uniform_location<R: Rng + ?Sized>(nseg: usize, rng: &mut R) -> Location {
     Location::new(rng.random_range(0..nseg), rng.random::<f64>())
 }
 
-/// ln erfc(x) for x ≥ 0 without underflow: the Chebyshev fit erfc(x) = t·exp(−x² + P(t)),
-/// t = 1/(1 + x/2) (Numerical Recipes `erfcc`, relative error < 1.2e-7 everywhere).
-#[must_use]
-pub fn ln_erfc(x: f64) -> f64 {
-    let z = x.abs();
+/// erfc(z) = t · exp(s) for z ≥ 0 (NaN → erfc of +∞): the Chebyshev fit
+/// t = 1/(1 + z/2), s = −z² + P(t) (Numerical Recipes `erfcc`, relative error < 1.2e-7).
+fn erfc_parts(z: f64) -> (f64, f64) {
     let t = 1.0 / (1.0 + 0.5 * z);
     let poly = -1.265_512_23
         + t * (1.000_023_68
@@ -686,7 +719,15 @@ pub fn ln_erfc(x: f64) -> f64 {
                         + t * (0.278_868_07
                             + t * (-1.135_203_98
                                 + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
-    let ln_pos = t.ln() - z * z + poly;
+    (t, -z * z + poly)
+}
+
+/// ln erfc(x) without underflow for large x (erfc(x) = t·exp(−x² + P(t)), Numerical
+/// Recipes `erfcc` Chebyshev fit, relative error < 1.2e-7 everywhere).
+#[must_use]
+pub fn ln_erfc(x: f64) -> f64 {
+    let (t, s) = erfc_parts(x.abs());
+    let ln_pos = t.ln() + s;
     if x >= 0.0 {
         ln_pos
     } else {

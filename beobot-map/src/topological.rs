@@ -467,6 +467,15 @@ impl TopologicalMap {
         Ok(self.edge_point(el))
     }
 
+    /// Metric coordinates (metres) of an edge location.
+    ///
+    /// # Errors
+    /// [`TopologicalMapError::InvalidEdgeLocation`].
+    pub fn point_on_edge(&self, el: EdgeLocation) -> Result<Point2<f32>, TopologicalMapError> {
+        self.validate_edge_location(el)?;
+        Ok(self.edge_point(el))
+    }
+
     /// Metric coordinates of a valid edge location (callers inside the crate validated it).
     fn edge_point(&self, el: EdgeLocation) -> Point2<f32> {
         let e = self.edges[el.edge];

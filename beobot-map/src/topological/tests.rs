@@ -42,6 +42,27 @@ fn l_shape_lengths_and_conversions() {
     assert!((el.offset_m - 3.0).abs() < 1e-12);
     let pt = map.point(Location::new(0, 4.0 / 7.0)).unwrap();
     assert!((pt.x - 3.0).abs() < 1e-6 && (pt.y - 1.0).abs() < 1e-6);
+    let pe = map
+        .point_on_edge(EdgeLocation {
+            edge: 1,
+            offset_m: 3.0,
+        })
+        .unwrap();
+    assert!((pe.x - 3.0).abs() < 1e-6 && (pe.y - 1.0).abs() < 1e-6);
+    assert!(
+        map.point_on_edge(EdgeLocation {
+            edge: 1,
+            offset_m: 4.5
+        })
+        .is_err()
+    );
+    assert!(
+        map.point_on_edge(EdgeLocation {
+            edge: 2,
+            offset_m: 0.0
+        })
+        .is_err()
+    );
     // Exactly at the interior node: the later edge, at its far end from `from`.
     let el = map.edge_location(Location::new(0, 3.0 / 7.0)).unwrap();
     assert_eq!(el.edge, 1);

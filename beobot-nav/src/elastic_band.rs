@@ -11,7 +11,9 @@
 //!
 //! The dissertation calls the weight of eq. 5.11 "exponential" although it is hyperbolic; we
 //! implement the formula as printed and cap its magnitude at 2 cells, which is what the
-//! Beobot code returns for `|C| = 0` (algorithms.md A20). Updates are simultaneous (Jacobi).
+//! Beobot code returns for `|C| = 0` (algorithms.md A20); when obstacles lie inside the
+//! square, the one nearest its centre counts and pushes the centre straight away from it.
+//! Updates are simultaneous (Jacobi).
 //! A move that would put an obstacle inside the footprint of a point whose footprint was free
 //! is refused (the point keeps its place for that iteration), so the band never drives the
 //! path into an obstacle. The footprint stays axis-aligned with the robot frame: the local
@@ -138,12 +140,30 @@ pub fn elastic_band(
         });
     }
     let influence_m = params.influence_cells * params.cell_size_m;
+    let reach =
+        Vector2::new(footprint.half_length_m, footprint.half_width_m).add_scalar(influence_m);
+    // Attraction keeps each point inside the hull of its neighbours, so a point can leave the
+    // path's bounding box only through the repulsion, by at most its capped step summed over
+    // the rounds; laser points farther than the reach from that box never matter.
+    let t_max = params.iterations as f32;
+    let drift: f32 = (0..params.iterations)
+        .map(|t| params.initial_weight * (1.0 - t as f32 / t_max))
+        .sum::<f32>()
+        * params.repulsion_share
+        * params.max_repulsion_cells
+        * params.cell_size_m;
+    let (lo, hi) = bounds(path);
     let index = Buckets::new(
         obstacles,
-        footprint.half_length_m.max(footprint.half_width_m) + influence_m,
+        lo - reach.add_scalar(drift),
+        hi + reach.add_scalar(drift),
+        params.cell_size_m,
     );
+    let mut colliding: Vec<bool> = current
+        .iter()
+        .map(|p| index.any_inside(footprint, *p))
+        .collect();
     let mut next = current.clone();
-    let t_max = params.iterations as f32;
     for t in 0..params.iterations {
         let w = params.initial_weight * (1.0 - t as f32 / t_max);
         for k in 1..current.len() - 1 {
@@ -151,13 +171,15 @@ pub fn elastic_band(
             // Eq. 5.10.
             let a = (current[k + 1].coords + current[k - 1].coords) / 2.0 - p.coords;
             // Eq. 5.11, computed in cells and converted back to metres.
-            let r = repulsion(&index, footprint, p, params) * params.cell_size_m;
+            let r = repulsion(&index, footprint, p, params, influence_m) * params.cell_size_m;
             // Eq. 5.12.
             let candidate = p + w * (params.attraction_share * a + params.repulsion_share * r);
-            next[k] = if index.any_inside(footprint, candidate) && !index.any_inside(footprint, p) {
+            let hits = index.any_inside(footprint, candidate);
+            next[k] = if hits && !colliding[k] {
                 rejected_moves += 1;
                 p
             } else {
+                colliding[k] = hits;
                 candidate
             };
         }
@@ -169,6 +191,13 @@ pub fn elastic_band(
     })
 }
 
+/// Corner-wise minimum and maximum of `points` (non-empty).
+fn bounds(points: &[Point2<f32>]) -> (Point2<f32>, Point2<f32>) {
+    points
+        .iter()
+        .fold((points[0], points[0]), |(lo, hi), p| (lo.inf(p), hi.sup(p)))
+}
+
 /// Eq. 5.11 in cells for the footprint centred at `p`: zero when no obstacle lies within
 /// `m` cells of the square.
 fn repulsion(
@@ -176,8 +205,9 @@ fn repulsion(
     footprint: &Footprint,
     p: Point2<f32>,
     params: &ElasticBandParams,
+    influence_m: f32,
 ) -> Vector2<f32> {
-    let Some((c, obstacle)) = index.closest(footprint, p) else {
+    let Some((c, obstacle)) = index.closest(footprint, p, influence_m) else {
         return Vector2::zeros();
     };
     let dist_cells = c.norm() / params.cell_size_m;
@@ -199,114 +229,8 @@ fn repulsion(
     c / c.norm() * magnitude
 }
 
-/// A uniform bucket grid over the laser points so that each query reads only the 3 x 3
-/// buckets around it. The bucket side is the largest distance at which a point matters.
-#[derive(Debug)]
-struct Buckets {
-    origin: Point2<f32>,
-    side: f32,
-    nx: usize,
-    ny: usize,
-    starts: Vec<u32>,
-    points: Vec<Point2<f32>>,
-}
-
-impl Buckets {
-    /// At most this many buckets per axis; a scan spread further gets larger buckets.
-    const MAX_PER_AXIS: usize = 128;
-
-    fn new(points: &[Point2<f32>], reach: f32) -> Self {
-        let mut min = Point2::new(f32::INFINITY, f32::INFINITY);
-        let mut max = Point2::new(f32::NEG_INFINITY, f32::NEG_INFINITY);
-        for p in points {
-            min = min.inf(p);
-            max = max.sup(p);
-        }
-        if points.is_empty() {
-            min = Point2::origin();
-            max = Point2::origin();
-        }
-        let extent = (max.x - min.x).max(max.y - min.y);
-        let side = reach.max(extent / Self::MAX_PER_AXIS as f32).max(1e-3);
-        let nx = ((max.x - min.x) / side) as usize + 1;
-        let ny = ((max.y - min.y) / side) as usize + 1;
-        let cell_of = |p: &Point2<f32>| {
-            let cx = (((p.x - min.x) / side) as usize).min(nx - 1);
-            let cy = (((p.y - min.y) / side) as usize).min(ny - 1);
-            cy * nx + cx
-        };
-        let mut starts = vec![0u32; nx * ny + 1];
-        for p in points {
-            starts[cell_of(p) + 1] += 1;
-        }
-        for i in 0..nx * ny {
-            starts[i + 1] += starts[i];
-        }
-        let mut fill = starts.clone();
-        let mut sorted = vec![Point2::origin(); points.len()];
-        for p in points {
-            let c = cell_of(p);
-            sorted[fill[c] as usize] = *p;
-            fill[c] += 1;
-        }
-        Self {
-            origin: min,
-            side,
-            nx,
-            ny,
-            starts,
-            points: sorted,
-        }
-    }
-
-    /// Calls `f` on every point in the 3 x 3 buckets around `p`.
-    fn for_near(&self, p: Point2<f32>, mut f: impl FnMut(Point2<f32>)) {
-        let fx = ((p.x - self.origin.x) / self.side).floor();
-        let fy = ((p.y - self.origin.y) / self.side).floor();
-        // Outside the grid by more than one bucket: nothing is near.
-        if fx < -1.0 || fy < -1.0 || fx > self.nx as f32 || fy > self.ny as f32 {
-            return;
-        }
-        let (cx, cy) = (fx as i64, fy as i64);
-        for y in (cy - 1).max(0)..=(cy + 1).min(self.ny as i64 - 1) {
-            let row = y as usize * self.nx;
-            let x0 = (cx - 1).max(0) as usize;
-            let x1 = (cx + 1).min(self.nx as i64 - 1);
-            if x1 < x0 as i64 {
-                continue;
-            }
-            let lo = self.starts[row + x0] as usize;
-            let hi = self.starts[row + x1 as usize + 1] as usize;
-            for &o in &self.points[lo..hi] {
-                f(o);
-            }
-        }
-    }
-
-    /// The vector `C` from the closest obstacle to the footprint at `p`, and that obstacle.
-    fn closest(
-        &self,
-        footprint: &Footprint,
-        p: Point2<f32>,
-    ) -> Option<(Vector2<f32>, Point2<f32>)> {
-        let mut best: Option<(f32, Vector2<f32>, Point2<f32>)> = None;
-        self.for_near(p, |o| {
-            let off = footprint.offset_to(Point2::from(o - p));
-            let d2 = off.norm_squared();
-            if best.is_none_or(|(b, _, _)| d2 < b) {
-                best = Some((d2, -off, o));
-            }
-        });
-        best.map(|(_, c, o)| (c, o))
-    }
-
-    /// Whether any obstacle lies inside the footprint centred at `p`.
-    fn any_inside(&self, footprint: &Footprint, p: Point2<f32>) -> bool {
-        let mut hit = false;
-        self.for_near(p, |o| hit |= footprint.contains(Point2::from(o - p)));
-        hit
-    }
-}
+mod buckets;
+use buckets::Buckets;
 
 #[cfg(test)]
 mod tests;

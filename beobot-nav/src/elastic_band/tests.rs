@@ -146,7 +146,7 @@ fn bad_input_is_a_typed_error() {
 
 #[test]
 fn buckets_find_the_same_closest_point_as_brute_force() {
-    // A wide scatter forces the bucket side above the reach (MAX_PER_AXIS clamp).
+    // A wide scatter forces buckets larger than asked for (MAX_PER_AXIS clamp).
     let pts: Vec<_> = (0..400)
         .map(|i| {
             let a = i as f32 * 0.731;
@@ -154,7 +154,7 @@ fn buckets_find_the_same_closest_point_as_brute_force() {
         })
         .collect();
     let fp = Footprint::rectangle(0.6, 0.4).unwrap();
-    let idx = Buckets::new(&pts, 1.05);
+    let idx = Buckets::new(&pts, p(-41.0, -31.0), p(41.0, 31.0), 0.15);
     for q in [p(0.0, 0.0), p(10.0, -5.0), p(-39.0, 29.5), p(100.0, 0.0)] {
         let brute = pts
             .iter()
@@ -163,11 +163,64 @@ fn buckets_find_the_same_closest_point_as_brute_force() {
         // Within the reach (0.75 m beyond the footprint) the buckets must see the true
         // closest point; beyond it they may see nothing.
         if brute <= 0.75 {
-            let (c, _) = idx.closest(&fp, q).unwrap();
+            let (c, _) = idx.closest(&fp, q, 0.75).unwrap();
             assert!((c.norm() - brute).abs() < 1e-5);
         }
         assert_eq!(idx.any_inside(&fp, q), brute == 0.0);
     }
+}
+
+/// The band computed without any index: every query scans every laser point.
+fn reference_band(
+    path: &[Point2<f32>],
+    obstacles: &[Point2<f32>],
+    fp: &Footprint,
+    params: &ElasticBandParams,
+) -> Vec<Point2<f32>> {
+    let inside = |q: Point2<f32>| obstacles.iter().any(|o| fp.contains(Point2::from(o - q)));
+    let mut cur = path.to_vec();
+    if cur.len() < 3 {
+        return cur;
+    }
+    let mut colliding: Vec<bool> = cur.iter().map(|q| inside(*q)).collect();
+    for t in 0..params.iterations {
+        let w = params.initial_weight * (1.0 - t as f32 / params.iterations as f32);
+        let mut next = cur.clone();
+        for k in 1..cur.len() - 1 {
+            let q = cur[k];
+            let a = (cur[k + 1].coords + cur[k - 1].coords) / 2.0 - q.coords;
+            let mut r = Vector2::zeros();
+            let best = obstacles
+                .iter()
+                .map(|o| (fp.offset_to(Point2::from(o - q)), *o))
+                .min_by(|x, y| {
+                    let kx = (x.0.norm_squared(), (x.1 - q).norm_squared());
+                    let ky = (y.0.norm_squared(), (y.1 - q).norm_squared());
+                    kx.partial_cmp(&ky).unwrap()
+                });
+            if let Some((off, o)) = best {
+                let d = off.norm() / params.cell_size_m;
+                if d <= 0.0 {
+                    let away = q - o;
+                    if away.norm() > 0.0 {
+                        r = away / away.norm() * params.max_repulsion_cells;
+                    }
+                } else if d <= params.influence_cells {
+                    let m = ((params.influence_cells - d) / d).min(params.max_repulsion_cells);
+                    r = -off / off.norm() * m;
+                }
+            }
+            let cand = q + w
+                * (params.attraction_share * a + params.repulsion_share * r * params.cell_size_m);
+            let hits = inside(cand);
+            if !hits || colliding[k] {
+                next[k] = cand;
+                colliding[k] = hits;
+            }
+        }
+        cur = next;
+    }
+    cur
 }
 
 fn arb_point(r: f32) -> impl Strategy<Value = Point2<f32>> {
@@ -197,6 +250,21 @@ proptest! {
                 );
             }
             prop_assert!(after.x.is_finite() && after.y.is_finite());
+        }
+    }
+
+    #[test]
+    fn matches_the_unindexed_reference(
+        path in prop::collection::vec(arb_point(3.0), 3..30),
+        obstacles in prop::collection::vec(arb_point(6.0), 0..150),
+        side in 0.1f32..0.8,
+    ) {
+        let fp = Footprint::square(side).unwrap();
+        let params = ElasticBandParams::default();
+        let band = elastic_band(&path, &obstacles, &fp, &params).unwrap();
+        let reference = reference_band(&path, &obstacles, &fp, &params);
+        for (a, b) in band.path.iter().zip(&reference) {
+            prop_assert!((a - b).norm() < 1e-4, "{:?} vs {:?}", a, b);
         }
     }
 

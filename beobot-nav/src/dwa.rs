@@ -292,12 +292,15 @@ pub fn dwa_command(
     let delay = arc_pose(current, params.command_delay_s);
     let inv = delay.inverse();
     let look = params.max_clearance_m as f64 + footprint.circumradius() as f64;
-    let local: Vec<[f64; 2]> = obstacles
+    // Obstacles in the delay pose's frame, nearest first, so that each arc can stop at the
+    // first one farther than its best contact so far.
+    let mut local: Vec<[f64; 3]> = obstacles
         .iter()
         .map(|o| inv * o)
-        .filter(|o| (o.coords.norm() as f64) <= look)
-        .map(|o| [o.x as f64, o.y as f64])
+        .map(|o| [o.x as f64, o.y as f64, (o.x as f64).hypot(o.y as f64)])
+        .filter(|o| o[2] <= look)
         .collect();
+    local.sort_unstable_by(|a, b| a[2].total_cmp(&b[2]));
     // A millimetre of margin keeps the exact sweep on the safe side of rounding.
     let body = Body {
         hx: footprint.half_length_m as f64 + 1e-3,
@@ -439,10 +442,28 @@ impl Body {
     }
 }
 
+/// A monotone stand-in in [0, 4) for the angle of `(x, y)` in [0, 2 pi), without trigonometry.
+fn pseudo_angle(y: f64, x: f64) -> f64 {
+    let s = x.abs() + y.abs();
+    if s == 0.0 {
+        return 0.0;
+    }
+    let p = y / s;
+    if x >= 0.0 {
+        if y >= 0.0 { p } else { 4.0 + p }
+    } else {
+        2.0 - p
+    }
+}
+
 /// Time, seconds, at which the footprint driving `(v, w)` from the origin first touches one
-/// of `obstacles` within `look_m` of travel (or one full turn); infinity if it never does.
-fn first_contact(obstacles: &[[f64; 2]], body: &Body, v: f64, w: f64, look_m: f64) -> f64 {
+/// of `obstacles` (`[x, y, |(x, y)|]`, sorted by the norm) within `look_m` of travel (or one
+/// full turn); infinity if it never does.
+fn first_contact(obstacles: &[[f64; 3]], body: &Body, v: f64, w: f64, look_m: f64) -> f64 {
     let mut best = f64::INFINITY;
+    // The centre must travel at least |o| - circumradius before the body can touch o.
+    let reach = body.hx.hypot(body.hy);
+    let beyond = |o: &[f64; 3], best: f64| o[2] - reach > (v * best).min(look_m);
     if w.abs() < STRAIGHT_W {
         // Straight: obstacles slide backwards through the body frame at speed v.
         if v <= 0.0 {
@@ -453,6 +474,9 @@ fn first_contact(obstacles: &[[f64; 2]], body: &Body, v: f64, w: f64, look_m: f6
             };
         }
         for o in obstacles {
+            if beyond(o, best) {
+                break;
+            }
             if o[1].abs() <= body.hy && o[0] >= -body.hx {
                 let s = (o[0] - body.hx).max(0.0);
                 if s <= look_m {
@@ -468,54 +492,83 @@ fn first_contact(obstacles: &[[f64; 2]], body: &Body, v: f64, w: f64, look_m: f6
     let rho_min = (ar - body.hy).max(0.0);
     let rho_max2 = body.hx * body.hx + (ar + body.hy) * (ar + body.hy);
     let max_turn = if v > 0.0 { (look_m / ar).min(TAU) } else { TAU };
-    let aw = w.abs();
     for o in obstacles {
+        if v > 0.0 && beyond(o, best) {
+            break;
+        }
+        if v <= 0.0 && o[2] > reach {
+            // Turning in place sweeps only the disc of the circumradius.
+            break;
+        }
         let (qx, qy) = (o[0], o[1] - r);
         let rho2 = qx * qx + qy * qy;
         if rho2 > rho_max2 || rho2 < rho_min * rho_min {
             continue;
         }
-        if body.contains(o[0], o[1]) {
+        let t = turning_contact(o, body, r, rho2, w, max_turn);
+        if t == 0.0 {
             return 0.0;
         }
-        let rho = rho2.sqrt();
-        let phi0 = qy.atan2(qx);
-        // Angle the obstacle must sweep to reach body-frame angle phi about c.
-        let sweep = |phi: f64| -> f64 {
-            let d = if w > 0.0 { phi0 - phi } else { phi - phi0 };
-            d.rem_euclid(TAU)
-        };
-        let mut consider = |phi: f64| {
-            let s = sweep(phi);
-            if s <= max_turn {
-                best = best.min(s / aw);
-            }
-        };
-        // Edges x = +-hx (|y| <= hy): rho cos(phi) = x.
-        for x in [body.hx, -body.hx] {
-            if x.abs() <= rho {
-                let a = (x / rho).acos();
-                for phi in [a, -a] {
-                    if (r + rho * phi.sin()).abs() <= body.hy {
-                        consider(phi);
-                    }
-                }
-            }
+        best = best.min(t);
+    }
+    best
+}
+
+/// Time until the obstacle `o` (body frame; 0 if already inside) enters the body turning at `w` about `(0, r)`; `rho2 = |o - (0, r)|^2`. Infinity if not within
+/// `max_turn` radians.
+fn turning_contact(o: &[f64; 3], body: &Body, r: f64, rho2: f64, w: f64, max_turn: f64) -> f64 {
+    if body.contains(o[0], o[1]) {
+        return 0.0;
+    }
+    let (qx, qy) = (o[0], o[1] - r);
+    let sign = w.signum();
+    // Where the obstacle's circle crosses the rectangle's edges, relative to c; the first
+    // crossing in the direction of motion is the entry. Candidates are ranked by a
+    // pseudo-angle, and only the winner's sweep is turned into radians.
+    let mut first: Option<(f64, [f64; 2])> = None;
+    let mut offer = |u: [f64; 2]| {
+        // Sweep from q to u in the obstacle's direction of motion (clockwise if w > 0).
+        let (d, c) = (u[0] * qx + u[1] * qy, sign * (u[0] * qy - u[1] * qx));
+        let pa = pseudo_angle(c, d);
+        if pa > 0.0 && first.is_none_or(|(b, _)| pa < b) {
+            first = Some((pa, u));
         }
-        // Edges y = +-hy (|x| <= hx): r + rho sin(phi) = y.
-        for y in [body.hy, -body.hy] {
-            let s = (y - r) / rho;
-            if s.abs() <= 1.0 {
-                let a = s.asin();
-                for phi in [a, PI - a] {
-                    if (rho * phi.cos()).abs() <= body.hx {
-                        consider(phi);
-                    }
+    };
+    // Edges x = +-hx, |y| <= hy.
+    for x in [body.hx, -body.hx] {
+        let h2 = rho2 - x * x;
+        if h2 >= 0.0 {
+            let h = h2.sqrt();
+            for uy in [h, -h] {
+                if (r + uy).abs() <= body.hy {
+                    offer([x, uy]);
                 }
             }
         }
     }
-    best
+    // Edges y = +-hy, |x| <= hx.
+    for y in [body.hy, -body.hy] {
+        let uy = y - r;
+        let h2 = rho2 - uy * uy;
+        if h2 >= 0.0 {
+            let h = h2.sqrt();
+            for ux in [h, -h] {
+                if ux.abs() <= body.hx {
+                    offer([ux, uy]);
+                }
+            }
+        }
+    }
+    let Some((_, u)) = first else {
+        return f64::INFINITY;
+    };
+    let (d, c) = (u[0] * qx + u[1] * qy, sign * (u[0] * qy - u[1] * qx));
+    let sweep = c.atan2(d).rem_euclid(TAU);
+    if sweep <= max_turn {
+        sweep / w.abs()
+    } else {
+        f64::INFINITY
+    }
 }
 
 #[cfg(test)]

@@ -5,6 +5,16 @@ fn p(x: f32, y: f32) -> Point2<f32> {
     Point2::new(x, y)
 }
 
+/// Obstacles in `first_contact`'s layout, sorted by range.
+fn obs(points: &[[f64; 2]]) -> Vec<[f64; 3]> {
+    let mut v: Vec<_> = points
+        .iter()
+        .map(|p| [p[0], p[1], p[0].hypot(p[1])])
+        .collect();
+    v.sort_by(|a, b| a[2].total_cmp(&b[2]));
+    v
+}
+
 #[test]
 fn arc_pose_by_hand() {
     let s = arc_pose(Velocity::new(0.5, 0.0), 0.8);
@@ -43,27 +53,30 @@ fn window_samples_ends_and_step_multiples() {
 fn first_contact_straight_and_turning_by_hand() {
     let body = Body { hx: 0.3, hy: 0.2 };
     // Straight at 0.5 m/s towards a point 2 m ahead: the front edge reaches it after 1.7 m.
-    let t = first_contact(&[[2.0, 0.1]], &body, 0.5, 0.0, 9.6);
+    let t = first_contact(&obs(&[[2.0, 0.1]]), &body, 0.5, 0.0, 9.6);
     assert!((t - 3.4).abs() < 1e-12);
     // Beside the swept band or behind: never.
-    assert!(first_contact(&[[2.0, 0.25], [-1.0, 0.0]], &body, 0.5, 0.0, 9.6).is_infinite());
+    assert!(first_contact(&obs(&[[2.0, 0.25], [-1.0, 0.0]]), &body, 0.5, 0.0, 9.6).is_infinite());
     // Beyond the look-ahead: ignored.
-    assert!(first_contact(&[[2.0, 0.0]], &body, 0.5, 0.0, 1.0).is_infinite());
+    assert!(first_contact(&obs(&[[2.0, 0.0]]), &body, 0.5, 0.0, 1.0).is_infinite());
     // v = w = 1 (centre (0, 1)), obstacle at (1, 1), a 0.1 m square body: in the body frame
     // the obstacle moves as (cos t, 1 - sin t) and enters through x = 0.05 at t = acos(0.05).
     let small = Body { hx: 0.05, hy: 0.05 };
-    let t = first_contact(&[[1.0, 1.0]], &small, 1.0, 1.0, 9.6);
+    let t = first_contact(&obs(&[[1.0, 1.0]]), &small, 1.0, 1.0, 9.6);
     assert!((t - 0.05f64.acos()).abs() < 1e-9, "{t}");
     // Turning right circles (0, -1) instead; (1, 1) is sqrt(5) from it, outside the annulus
     // the body sweeps.
-    assert!(first_contact(&[[1.0, 1.0]], &small, 1.0, -1.0, 9.6).is_infinite());
+    assert!(first_contact(&obs(&[[1.0, 1.0]]), &small, 1.0, -1.0, 9.6).is_infinite());
     // Rotating right in place with a 0.6 x 0.4 body: the point (0.32, 0) moves as
     // 0.32 (cos t, sin t) in the body frame and enters through x = 0.3 at t = acos(0.3/0.32),
     // where y = 0.111 < 0.2.
-    let t = first_contact(&[[0.32, 0.0]], &body, 0.0, -1.0, 9.6);
+    let t = first_contact(&obs(&[[0.32, 0.0]]), &body, 0.0, -1.0, 9.6);
     assert!((t - (0.3f64 / 0.32).acos()).abs() < 1e-9, "{t}");
     // Inside at the start: contact at once.
-    assert_eq!(first_contact(&[[0.1, 0.1]], &body, 0.5, 0.7, 9.6), 0.0);
+    assert_eq!(
+        first_contact(&obs(&[[0.1, 0.1]]), &body, 0.5, 0.7, 9.6),
+        0.0
+    );
 }
 
 #[test]
@@ -252,12 +265,27 @@ proptest! {
     }
 
     #[test]
+    fn early_exit_gives_the_minimum_over_single_obstacles(
+        points in prop::collection::vec((-5.0f64..5.0, -5.0f64..5.0), 0..40),
+        v in 0.0f64..1.0, w in -2.0f64..2.0,
+    ) {
+        let body = Body { hx: 0.3, hy: 0.25 };
+        let all: Vec<[f64; 2]> = points.iter().map(|&(x, y)| [x, y]).collect();
+        let joint = first_contact(&obs(&all), &body, v, w, 9.6);
+        let single = all
+            .iter()
+            .map(|p| first_contact(&obs(&[*p]), &body, v, w, 9.6))
+            .fold(f64::INFINITY, f64::min);
+        prop_assert_eq!(joint, single);
+    }
+
+    #[test]
     fn first_contact_matches_dense_sampling(
         ox in -3.0f64..3.0, oy in -3.0f64..3.0,
         v in 0.0f64..1.0, w in -2.0f64..2.0,
     ) {
         let body = Body { hx: 0.3, hy: 0.25 };
-        let t = first_contact(&[[ox, oy]], &body, v, w, 9.6);
+        let t = first_contact(&obs(&[[ox, oy]]), &body, v, w, 9.6);
         let fp = Footprint { half_length_m: 0.3, half_width_m: 0.25 };
         let o = [p(ox as f32, oy as f32)];
         if t == 0.0 {

@@ -157,13 +157,16 @@ pub fn elastic_band(
         obstacles,
         lo - reach.add_scalar(drift),
         hi + reach.add_scalar(drift),
-        params.cell_size_m,
+        // Buckets of 4 cells (0.6 m): fewer, longer runs per query beat tighter boxes here
+        // (laser points on nearby walls lie about 1 cm apart).
+        params.cell_size_m * 4.0,
     );
     let mut colliding: Vec<bool> = current
         .iter()
         .map(|p| index.any_inside(footprint, *p))
         .collect();
     let mut next = current.clone();
+    let mut scratch = Scratch::default();
     for t in 0..params.iterations {
         let w = params.initial_weight * (1.0 - t as f32 / t_max);
         for k in 1..current.len() - 1 {
@@ -171,7 +174,8 @@ pub fn elastic_band(
             // Eq. 5.10.
             let a = (current[k + 1].coords + current[k - 1].coords) / 2.0 - p.coords;
             // Eq. 5.11, computed in cells and converted back to metres.
-            let r = repulsion(&index, footprint, p, params, influence_m) * params.cell_size_m;
+            let r = repulsion(&index, footprint, p, params, influence_m, &mut scratch)
+                * params.cell_size_m;
             // Eq. 5.12.
             let candidate = p + w * (params.attraction_share * a + params.repulsion_share * r);
             let hits = index.any_inside(footprint, candidate);
@@ -206,8 +210,9 @@ fn repulsion(
     p: Point2<f32>,
     params: &ElasticBandParams,
     influence_m: f32,
+    scratch: &mut Scratch,
 ) -> Vector2<f32> {
-    let Some((c, obstacle)) = index.closest(footprint, p, influence_m) else {
+    let Some((c, obstacle)) = index.closest(footprint, p, influence_m, scratch) else {
         return Vector2::zeros();
     };
     let dist_cells = c.norm() / params.cell_size_m;
@@ -230,7 +235,7 @@ fn repulsion(
 }
 
 mod buckets;
-use buckets::Buckets;
+use buckets::{Buckets, Scratch};
 
 #[cfg(test)]
 mod tests;

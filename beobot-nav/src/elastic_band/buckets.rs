@@ -5,8 +5,12 @@ use nalgebra::{Point2, Vector2};
 
 use crate::footprint::Footprint;
 
-/// A closest-point candidate: its ordering key, the vector `C` and the obstacle.
-type Candidate = ((f32, f32), Vector2<f32>, Point2<f32>);
+/// Reusable candidate buffers for [`Buckets::closest`].
+#[derive(Debug, Default)]
+pub(super) struct Scratch {
+    xs: Vec<f32>,
+    ys: Vec<f32>,
+}
 
 #[derive(Debug)]
 pub(super) struct Buckets {
@@ -15,7 +19,9 @@ pub(super) struct Buckets {
     nx: usize,
     ny: usize,
     starts: Vec<u32>,
-    points: Vec<Point2<f32>>,
+    /// The indexed points, bucket by bucket, as separate x and y arrays for the scans.
+    xs: Vec<f32>,
+    ys: Vec<f32>,
 }
 
 impl Buckets {
@@ -54,7 +60,8 @@ impl Buckets {
             nx,
             ny,
             starts,
-            points: sorted,
+            xs: sorted.iter().map(|p| p.x).collect(),
+            ys: sorted.iter().map(|p| p.y).collect(),
         }
     }
 
@@ -69,8 +76,9 @@ impl Buckets {
         Some((fa.max(0.0) as usize, (fb as usize).min(n - 1)))
     }
 
-    /// Calls `f` on every indexed point in the buckets overlapping the box `lo..=hi`.
-    fn for_box(&self, lo: Point2<f32>, hi: Point2<f32>, mut f: impl FnMut(Point2<f32>)) {
+    /// Calls `f(start, end)` for each row's run of indexed points in the buckets overlapping
+    /// the box `lo..=hi` (a row's buckets are contiguous).
+    fn for_box(&self, lo: Point2<f32>, hi: Point2<f32>, mut f: impl FnMut(usize, usize)) {
         let Some((x0, x1)) = self.range(lo.x, hi.x, self.origin.x, self.nx) else {
             return;
         };
@@ -79,53 +87,121 @@ impl Buckets {
         };
         for y in y0..=y1 {
             let row = y * self.nx;
-            let a = self.starts[row + x0] as usize;
-            let b = self.starts[row + x1 + 1] as usize;
-            for &o in &self.points[a..b] {
-                f(o);
+            f(
+                self.starts[row + x0] as usize,
+                self.starts[row + x1 + 1] as usize,
+            );
+        }
+    }
+
+    /// Squared distance and position of the indexed point nearest the rectangle of half
+    /// extents `h` centred at `p`, among the buckets overlapping that rectangle grown by
+    /// `rho`. The candidates are first copied into `scratch` so that the distance loop runs
+    /// over one long slice in eight independent lanes, which the compiler vectorises.
+    fn nearest(
+        &self,
+        p: Point2<f32>,
+        h: Vector2<f32>,
+        rho: f32,
+        scratch: &mut Scratch,
+    ) -> Option<(f32, Point2<f32>)> {
+        const L: usize = 8;
+        scratch.xs.clear();
+        scratch.ys.clear();
+        self.for_box(p - h.add_scalar(rho), p + h.add_scalar(rho), |a, b| {
+            scratch.xs.extend_from_slice(&self.xs[a..b]);
+            scratch.ys.extend_from_slice(&self.ys[a..b]);
+        });
+        let (xs, ys) = (&scratch.xs, &scratch.ys);
+        if xs.is_empty() {
+            return None;
+        }
+        let dist2 = |x: f32, y: f32| {
+            let dx = (x - p.x).abs() - h.x;
+            let dy = (y - p.y).abs() - h.y;
+            let dx = if dx > 0.0 { dx } else { 0.0 };
+            let dy = if dy > 0.0 { dy } else { 0.0 };
+            dx * dx + dy * dy
+        };
+        let mut best_d = [f32::INFINITY; L];
+        let mut best_i = [0u32; L];
+        let mut base = 0u32;
+        for (cx, cy) in xs.chunks_exact(L).zip(ys.chunks_exact(L)) {
+            for l in 0..L {
+                let d = dist2(cx[l], cy[l]);
+                let better = d < best_d[l];
+                best_d[l] = if better { d } else { best_d[l] };
+                best_i[l] = if better { base + l as u32 } else { best_i[l] };
+            }
+            base += L as u32;
+        }
+        let (mut d, mut i) = (f32::INFINITY, 0usize);
+        for l in 0..L {
+            if best_d[l] < d || (best_d[l] == d && (best_i[l] as usize) < i) {
+                (d, i) = (best_d[l], best_i[l] as usize);
             }
         }
+        let tail = xs.len() / L * L;
+        for k in tail..xs.len() {
+            let dk = dist2(xs[k], ys[k]);
+            if dk < d {
+                (d, i) = (dk, k);
+            }
+        }
+        Some((d, Point2::new(xs[i], ys[i])))
     }
 
     /// The vector `C` from the closest indexed obstacle to the footprint centred at `p`, and
     /// that obstacle, searching up to `reach` metres from the footprint (exact within it).
+    /// Among obstacles inside the footprint the one nearest its centre counts.
     pub(super) fn closest(
         &self,
         footprint: &Footprint,
         p: Point2<f32>,
         reach: f32,
+        scratch: &mut Scratch,
     ) -> Option<(Vector2<f32>, Point2<f32>)> {
         let h = Vector2::new(footprint.half_length_m, footprint.half_width_m);
-        let search = |rho: f32| {
-            // Ordered by distance to the square, then (for points inside it) to the centre.
-            let mut best: Option<Candidate> = None;
-            self.for_box(p - h.add_scalar(rho), p + h.add_scalar(rho), |o| {
-                let off = footprint.offset_to(Point2::from(o - p));
-                let key = (off.norm_squared(), (o - p).norm_squared());
-                if best.is_none_or(|(b, _, _)| key < b) {
-                    best = Some((key, -off, o));
-                }
-            });
-            best
-        };
         // A small box first: any point outside the box grown by rho is at least rho away.
         let rho = self.side.min(reach);
-        let first = search(rho);
-        let found = match first {
-            Some(((d2, _), ..)) if d2 <= rho * rho => first,
-            Some(((d2, _), ..)) => search(d2.sqrt().min(reach)),
-            None if rho < reach => search(reach),
+        let found = match self.nearest(p, h, rho, scratch) {
+            Some((d2, o)) if d2 <= rho * rho => Some((d2, o)),
+            Some((d2, _)) => self.nearest(p, h, d2.sqrt().min(reach), scratch),
+            None if rho < reach => self.nearest(p, h, reach, scratch),
             None => None,
         };
-        found.map(|(_, c, o)| (c, o))
+        let (d2, mut o) = found?;
+        if d2 == 0.0 {
+            // Inside the square: the one nearest the centre.
+            let mut best = f32::INFINITY;
+            self.for_box(p - h, p + h, |a, b| {
+                for k in a..b {
+                    let (x, y) = (self.xs[k], self.ys[k]);
+                    if (x - p.x).abs() <= h.x && (y - p.y).abs() <= h.y {
+                        let c2 = (x - p.x).powi(2) + (y - p.y).powi(2);
+                        if c2 < best {
+                            best = c2;
+                            o = Point2::new(x, y);
+                        }
+                    }
+                }
+            });
+        }
+        Some((-footprint.offset_to(Point2::from(o - p)), o))
     }
 
     /// Whether any indexed obstacle lies inside the footprint centred at `p`.
     pub(super) fn any_inside(&self, footprint: &Footprint, p: Point2<f32>) -> bool {
         let h = Vector2::new(footprint.half_length_m, footprint.half_width_m);
         let mut hit = false;
-        self.for_box(p - h, p + h, |o| {
-            hit |= footprint.contains(Point2::from(o - p))
+        self.for_box(p - h, p + h, |a, b| {
+            // A fold instead of `any`, so that the loop has no early exit and vectorises.
+            hit |= self.xs[a..b]
+                .iter()
+                .zip(&self.ys[a..b])
+                .fold(false, |acc, (&x, &y)| {
+                    acc | (((x - p.x).abs() <= h.x) & ((y - p.y).abs() <= h.y))
+                });
         });
         hit
     }

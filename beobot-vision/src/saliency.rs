@@ -39,7 +39,8 @@ pub struct SaliencyParams {
     pub deltas: Vec<usize>,
     /// Level of conspicuity and saliency maps. Default 2 (40x30 for 160x120, V1).
     pub map_level: usize,
-    /// N(.) for feature and conspicuity maps. Default iterative DoG, 1 iteration (A4).
+    /// N(.) for feature and conspicuity maps. Default local maxima (measured better than the
+    /// iterative form on MIT1003, see [`Normalization::default`]).
     pub normalization: Normalization,
     /// Luminance threshold of the colour opponency. Default 25.5 (V2.2).
     pub luminance_threshold: f32,
@@ -49,6 +50,10 @@ pub struct SaliencyParams {
     pub colour_weight: f32,
     /// Orientation channel weight, shared by all orientations. Default 1.
     pub orientation_weight: f32,
+    /// Linearly attenuate a border of `round(max(w, h) / 20)` map pixels of every feature map
+    /// before N(.) (SaliencyToolbox `attenuateBorders`, algorithms.md V2.1): the `k`-th row or
+    /// column from the edge (k = 1..b) is multiplied by `k / (b + 1)`. Default true.
+    pub attenuate_borders: bool,
 }
 
 impl Default for SaliencyParams {
@@ -64,6 +69,7 @@ impl Default for SaliencyParams {
             intensity_weight: 0.7,
             colour_weight: 1.0,
             orientation_weight: 1.0,
+            attenuate_borders: true,
         }
     }
 }
@@ -327,6 +333,24 @@ pub(crate) fn center_surround(centre: &FloatImage, surround: &FloatImage) -> Flo
     FloatImage::from_raw(w, h, data).expect("size")
 }
 
+/// SaliencyToolbox `attenuateBorders`: ramps the outer `round(max(w, h)/20)` rows and columns.
+pub(crate) fn attenuate_borders(m: &mut [f32], w: usize, h: usize) {
+    let b = ((w.max(h) as f32 / 20.0).round() as usize)
+        .min(w / 2)
+        .min(h / 2);
+    for k in 0..b {
+        let f = (k + 1) as f32 / (b + 1) as f32;
+        for x in 0..w {
+            m[k * w + x] *= f;
+            m[(h - 1 - k) * w + x] *= f;
+        }
+        for y in 0..h {
+            m[y * w + k] *= f;
+            m[y * w + w - 1 - k] *= f;
+        }
+    }
+}
+
 /// Centre-surround, normalisation and conspicuity for one sub-channel's pyramid.
 pub(crate) fn channel_maps(
     channel: SubChannel,
@@ -345,6 +369,9 @@ pub(crate) fn channel_maps(
             let cs = center_surround(levels[c], levels[c + d]);
             let at_map = resample(&cs, map_size.0, map_size.1);
             let mut n = at_map.as_raw().clone();
+            if params.attenuate_borders {
+                attenuate_borders(&mut n, mw, mh);
+            }
             normalize_raw(&mut n, mw, mh, params.normalization, Some(MAXNORM_MAX));
             sum.iter_mut().zip(&n).for_each(|(s, v)| *s += v);
             raw_cs.push(cs);

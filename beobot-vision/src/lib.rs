@@ -2,11 +2,15 @@
 //! points, road lines and graph segmentation (dissertation chapters 3, 4 and 5).
 #![deny(missing_docs)]
 
+pub mod attention;
 pub mod channels;
 pub mod error;
+pub mod frontend;
 pub mod gabor;
+pub mod gist;
 pub mod normalize;
 pub mod pyramid;
 pub mod saliency;
+pub mod salient_features;
 
 pub use error::VisionError;

@@ -1,0 +1,148 @@
+//! One-frame entry point of the localisation front end (dissertation 5.2.1): from one RGB
+//! frame, the saliency map, the salient points and regions, each region's salient feature
+//! vector, the gist and the conspicuity maps the region tracker needs — all from one set of
+//! pyramids and centre-surround maps.
+
+use image::RgbImage;
+
+use crate::VisionError;
+use crate::attention::{AttentionParams, SalientPoint, SalientRegion, salient_regions};
+use crate::gist::gist_from_maps;
+use crate::pyramid::FloatImage;
+use crate::saliency::{SaliencyMaps, SaliencyParams, saliency_maps, saliency_maps_parallel};
+use crate::salient_features::salient_feature_vectors;
+
+/// Parameters of [`front_end`].
+#[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct FrontEndParams {
+    /// Channels, pyramids, normalisation.
+    pub saliency: SaliencyParams,
+    /// Winner-take-all, inhibition of return, region shapes.
+    pub attention: AttentionParams,
+}
+
+/// Everything the localiser needs from one frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrontEndResult {
+    /// Input size in pixels.
+    pub input_size: (u32, u32),
+    /// The gist vector (544 values by default).
+    pub gist: Vec<f32>,
+    /// Saliency map at the map level (40x30 for 160x120).
+    pub saliency: FloatImage,
+    /// Salient points in input pixels, most salient first (one per region).
+    pub points: Vec<SalientPoint>,
+    /// Salient regions, same order as `points`.
+    pub regions: Vec<SalientRegion>,
+    /// Salient feature vector of each region (1050 values by default), same order.
+    pub features: Vec<Vec<f32>>,
+    /// The sub-channels' conspicuity maps (RG, BY, intensity, orientations), for the tracker.
+    pub conspicuity: Vec<FloatImage>,
+}
+
+fn finish(maps: &SaliencyMaps, params: &FrontEndParams) -> FrontEndResult {
+    let regions = salient_regions(maps, &params.attention);
+    let cells: Vec<(u32, u32)> = regions
+        .iter()
+        .map(|r| (r.point.map_x, r.point.map_y))
+        .collect();
+    FrontEndResult {
+        input_size: maps.input_size,
+        gist: gist_from_maps(maps),
+        saliency: maps.saliency.clone(),
+        points: regions.iter().map(|r| r.point).collect(),
+        features: salient_feature_vectors(maps, &cells),
+        conspicuity: maps
+            .channels
+            .iter()
+            .map(|c| c.conspicuity.clone())
+            .collect(),
+        regions,
+    }
+}
+
+/// Runs the whole front end on one frame (serial, one core).
+///
+/// # Errors
+/// [`VisionError::EmptyImage`], [`VisionError::TooSmall`] (below 64x64 with the default
+/// levels), [`VisionError::InvalidParameter`].
+///
+/// # Example
+/// ```
+/// use beobot_vision::frontend::{front_end, FrontEndParams};
+/// let mut img = image::RgbImage::from_pixel(160, 120, image::Rgb([50, 50, 50]));
+/// for y in 40..60 { for x in 70..90 { img.put_pixel(x, y, image::Rgb([240, 200, 20])); } }
+/// let r = front_end(&img, &FrontEndParams::default()).unwrap();
+/// assert_eq!((r.gist.len(), r.saliency.dimensions(), r.conspicuity.len()), (544, (40, 30), 7));
+/// assert!(!r.regions.is_empty() && r.features[0].len() == 1050);
+/// ```
+pub fn front_end(img: &RgbImage, params: &FrontEndParams) -> Result<FrontEndResult, VisionError> {
+    Ok(finish(&saliency_maps(img, &params.saliency)?, params))
+}
+
+/// [`front_end`] with the channel work spread over rayon's pool (large images); same result.
+///
+/// # Errors
+/// As [`front_end`].
+pub fn front_end_parallel(
+    img: &RgbImage,
+    params: &FrontEndParams,
+) -> Result<FrontEndResult, VisionError> {
+    Ok(finish(
+        &saliency_maps_parallel(img, &params.saliency)?,
+        params,
+    ))
+}
+
+#[cfg(test)]
+mod proptests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn arb_image() -> impl Strategy<Value = RgbImage> {
+        (0u32..90, 0u32..90, any::<u64>()).prop_map(|(w, h, seed)| {
+            RgbImage::from_fn(w, h, |x, y| {
+                let v = ((u64::from(x) * 0x9E37_79B9) ^ (u64::from(y) * 0x85EB_CA6B) ^ seed) as u32;
+                image::Rgb([v as u8, (v >> 8) as u8, (v >> 16) as u8])
+            })
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        #[test]
+        fn typed_error_or_finite_nonnegative(img in arb_image()) {
+            match front_end(&img, &FrontEndParams::default()) {
+                Ok(r) => {
+                    prop_assert!(r.saliency.as_raw().iter().all(|v| v.is_finite() && *v >= 0.0));
+                    prop_assert_eq!(r.gist.len(), 544);
+                    for p in &r.points {
+                        prop_assert!(p.x >= 0.0 && p.x < img.width() as f32 && p.y >= 0.0 && p.y < img.height() as f32);
+                    }
+                }
+                Err(e) => {
+                    let ok = matches!(e, VisionError::EmptyImage { .. } | VisionError::TooSmall { .. });
+                    prop_assert!(ok);
+                }
+            }
+        }
+
+        #[test]
+        fn thin_images_are_typed_errors(len in 0u32..300, thin in 0u32..4, vertical in any::<bool>()) {
+            let (w, h) = if vertical { (thin, len) } else { (len, thin) };
+            let img = RgbImage::new(w, h);
+            let e = front_end(&img, &FrontEndParams::default()).unwrap_err();
+            let ok = matches!(e, VisionError::EmptyImage { .. } | VisionError::TooSmall { .. });
+            prop_assert!(ok);
+        }
+    }
+
+    #[test]
+    fn zero_and_one_pixel() {
+        for (w, h) in [(0, 0), (1, 1), (0, 5)] {
+            assert!(front_end(&RgbImage::new(w, h), &FrontEndParams::default()).is_err());
+            assert!(front_end_parallel(&RgbImage::new(w, h), &FrontEndParams::default()).is_err());
+        }
+    }
+}

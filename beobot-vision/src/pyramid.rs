@@ -302,6 +302,38 @@ pub fn separable_filter(img: &FloatImage, kernel: &[f32]) -> Result<FloatImage, 
     Ok(FloatImage::from_raw(w as u32, h as u32, out).expect("buffer size matches"))
 }
 
+/// One line of a same-size filter: the interior tap-major so it vectorises along x, the
+/// `r` samples at each end with renormalised weights.
+#[inline]
+fn filter_line(row: &[f32], k: &[f32], out: &mut [f32]) {
+    let (w, r) = (row.len(), k.len() / 2);
+    let border = |x: usize| {
+        let (lo, hi, norm) = border_norm(k, x, w);
+        let mut s = 0.0;
+        for sx in lo..=hi {
+            s += k[sx + r - x] * row[sx];
+        }
+        s * norm
+    };
+    if w > 2 * r {
+        let n = w - 2 * r;
+        let o = &mut out[r..w - r];
+        o.fill(0.0);
+        for (t, &kk) in k.iter().enumerate() {
+            for (oo, &ss) in o.iter_mut().zip(&row[t..t + n]) {
+                *oo += kk * ss;
+            }
+        }
+        for x in (0..r).chain(w - r..w) {
+            out[x] = border(x);
+        }
+    } else {
+        for (x, o) in out.iter_mut().enumerate() {
+            *o = border(x);
+        }
+    }
+}
+
 /// Raw-slice version of [`separable_filter`] (kernel already normalised); `out` has `w*h`.
 pub(crate) fn separable_filter_raw(src: &[f32], w: usize, h: usize, k: &[f32], out: &mut [f32]) {
     let r = k.len() / 2;
@@ -309,22 +341,7 @@ pub(crate) fn separable_filter_raw(src: &[f32], w: usize, h: usize, k: &[f32], o
     for y in 0..h {
         let row = &src[y * w..(y + 1) * w];
         let orow = &mut tmp[y * w..(y + 1) * w];
-        for (x, o) in orow.iter_mut().enumerate() {
-            if x >= r && x + r < w {
-                let mut s = 0.0;
-                for (kk, &v) in k.iter().zip(&row[x - r..=x + r]) {
-                    s += kk * v;
-                }
-                *o = s;
-            } else {
-                let (lo, hi, norm) = border_norm(k, x, w);
-                let mut s = 0.0;
-                for sx in lo..=hi {
-                    s += k[sx + r - x] * row[sx];
-                }
-                *o = s * norm;
-            }
-        }
+        filter_line(row, k, orow);
     }
     out.fill(0.0);
     for y in 0..h {

@@ -1,14 +1,58 @@
-//! `beobot gist` (being built by issue work; reports that it is not available yet).
+//! `beobot gist`: the 544-value gist vector of images (beobot-vision `gist`).
 
+use std::path::PathBuf;
 use std::process::ExitCode;
 
-use crate::common::CliError;
+use beobot_vision::gist::gist;
+use beobot_vision::saliency::SaliencyParams;
+use serde::Serialize;
+
+use crate::cmd::saliency::work_size;
+use crate::common::{
+    CliError, IMAGE_EXTENSIONS, JsonLines, collect_inputs, for_each_file, load_image,
+};
 
 /// Arguments of `beobot gist`.
 #[derive(Debug, clap::Args)]
-pub(crate) struct Args {}
+pub(crate) struct Args {
+    /// Write JSON Lines here instead of stdout.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Images are processed at most this large (longer side, pixels; aspect kept). Default
+    /// 160, the robot's 160x120 front-end frames.
+    #[arg(long, default_value_t = 160)]
+    max_side: u32,
+    /// Image files or folders of images.
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
+}
 
-/// Not available yet: says so instead of pretending.
-pub(crate) fn run(_args: Args) -> Result<ExitCode, CliError> {
-    Err(CliError::plain("`gist` is not built yet"))
+#[derive(Serialize)]
+struct Record {
+    image: String,
+    gist: Vec<f32>,
+}
+
+/// Prints one gist record per image.
+pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
+    let (files, errors) = collect_inputs(&args.inputs, IMAGE_EXTENSIONS);
+    let mut out = JsonLines::open(args.out.as_deref())?;
+    let params = SaliencyParams::default();
+    let code = for_each_file(&files, errors, |path| {
+        let img = load_image(path)?.to_rgb8();
+        let (w, h) = img.dimensions();
+        let (ww, wh) = work_size(w, h, args.max_side);
+        let work = if (ww, wh) == (w, h) {
+            img
+        } else {
+            image::imageops::resize(&img, ww, wh, image::imageops::FilterType::Triangle)
+        };
+        let g = gist(&work, &params).map_err(|e| CliError::at(path, e))?;
+        out.write(&Record {
+            image: path.display().to_string(),
+            gist: g,
+        })
+    });
+    out.finish()?;
+    Ok(code)
 }

@@ -1,14 +1,115 @@
-//! `beobot saliency` (being built by issue work; reports that it is not available yet).
+//! `beobot saliency`: saliency map, salient points and regions of images (beobot-vision
+//! `frontend`).
 
+use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Instant;
 
-use crate::common::CliError;
+use beobot_vision::frontend::{FrontEndParams, front_end};
+use beobot_vision::pyramid::{float_to_gray_scaled, resize_bilinear};
+use serde::Serialize;
+
+use crate::common::{
+    CliError, IMAGE_EXTENSIONS, JsonLines, collect_inputs, for_each_file, load_image, millis_since,
+};
 
 /// Arguments of `beobot saliency`.
 #[derive(Debug, clap::Args)]
-pub(crate) struct Args {}
+pub(crate) struct Args {
+    /// Write JSON Lines here instead of stdout.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Write each saliency map as an 8-bit PNG at the input size into this folder.
+    #[arg(long)]
+    maps: Option<PathBuf>,
+    /// Images are processed at most this large (longer side, pixels; aspect kept) — the
+    /// robot ran at 160x120; points and regions are reported in input pixels.
+    #[arg(long, default_value_t = 256)]
+    max_side: u32,
+    /// Image files or folders of images.
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
+}
 
-/// Not available yet: says so instead of pretending.
-pub(crate) fn run(_args: Args) -> Result<ExitCode, CliError> {
-    Err(CliError::plain("`saliency` is not built yet"))
+#[derive(Serialize)]
+struct Record {
+    image: String,
+    width: u32,
+    height: u32,
+    points: Vec<[f32; 3]>,
+    regions: Vec<[u32; 4]>,
+    millis: f64,
+}
+
+/// Processing size for an image of `w x h` with the longer side capped at `max_side`.
+pub(crate) fn work_size(w: u32, h: u32, max_side: u32) -> (u32, u32) {
+    let m = w.max(h);
+    if m <= max_side || max_side == 0 {
+        return (w, h);
+    }
+    let s = f64::from(max_side) / f64::from(m);
+    (
+        ((f64::from(w) * s).round() as u32).max(1),
+        ((f64::from(h) * s).round() as u32).max(1),
+    )
+}
+
+/// Runs the front end on every input and prints one record per image.
+pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
+    let (files, errors) = collect_inputs(&args.inputs, IMAGE_EXTENSIONS);
+    if let Some(d) = &args.maps {
+        std::fs::create_dir_all(d).map_err(|e| CliError::at(d, e))?;
+    }
+    let mut out = JsonLines::open(args.out.as_deref())?;
+    let params = FrontEndParams::default();
+    let code = for_each_file(&files, errors, |path| {
+        let img = load_image(path)?.to_rgb8();
+        let start = Instant::now();
+        let (w, h) = img.dimensions();
+        let (ww, wh) = work_size(w, h, args.max_side);
+        let work = if (ww, wh) == (w, h) {
+            img
+        } else {
+            image::imageops::resize(&img, ww, wh, image::imageops::FilterType::Triangle)
+        };
+        let r = front_end(&work, &params).map_err(|e| CliError::at(path, e))?;
+        let (sx, sy) = (w as f32 / ww as f32, h as f32 / wh as f32);
+        let scale = |v: u32, s: f32, max: u32| ((v as f32 * s).round() as u32).min(max);
+        let record = Record {
+            image: path.display().to_string(),
+            width: w,
+            height: h,
+            points: r
+                .points
+                .iter()
+                .map(|p| [p.x * sx, p.y * sy, p.value])
+                .collect(),
+            regions: r
+                .regions
+                .iter()
+                .map(|g| {
+                    [
+                        scale(g.bbox[0], sx, w),
+                        scale(g.bbox[1], sy, h),
+                        scale(g.bbox[2], sx, w),
+                        scale(g.bbox[3], sy, h),
+                    ]
+                })
+                .collect(),
+            millis: millis_since(start),
+        };
+        if let Some(d) = &args.maps {
+            let up = resize_bilinear(&r.saliency, w, h).map_err(|e| CliError::at(path, e))?;
+            let stem = path
+                .file_stem()
+                .map_or_else(|| "map".into(), |s| s.to_string_lossy());
+            let dst = d.join(format!("{stem}.png"));
+            float_to_gray_scaled(&up)
+                .save(&dst)
+                .map_err(|e| CliError::at(&dst, e))?;
+        }
+        out.write(&record)
+    });
+    out.finish()?;
+    Ok(code)
 }

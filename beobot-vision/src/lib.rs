@@ -12,5 +12,6 @@ pub mod normalize;
 pub mod pyramid;
 pub mod saliency;
 pub mod salient_features;
+pub mod tracker;
 
 pub use error::VisionError;

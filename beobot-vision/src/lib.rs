@@ -8,6 +8,7 @@ pub mod error;
 pub mod frontend;
 pub mod gabor;
 pub mod gist;
+pub mod gist_classifier;
 pub mod normalize;
 pub mod pyramid;
 pub mod saliency;

@@ -2,10 +2,14 @@
 //! points, road lines and graph segmentation (dissertation chapters 3, 4 and 5).
 #![deny(missing_docs)]
 
+pub mod attention;
 pub mod channels;
 pub mod edges;
 pub mod error;
+pub mod frontend;
 pub mod gabor;
+pub mod gist;
+pub mod gist_classifier;
 pub mod heading_filter;
 pub mod normalize;
 pub mod pyramid;
@@ -14,7 +18,9 @@ pub mod road_lines;
 pub mod road_region;
 pub mod road_tracker;
 pub mod saliency;
+pub mod salient_features;
 pub mod segmentation;
+pub mod tracker;
 pub mod vanishing_point;
 
 pub use error::VisionError;

@@ -1,6 +1,8 @@
 //! Canny edge maps and probabilistic Hough line segments, the first two stages of the
 //! contour-based road recogniser ([T] 5.2.2.1; algorithms.md V6).
 //!
+//! [`canny_sobel`] is our OpenCV-semantics Canny (aperture 7, L1 thresholds 19600 / 7840 as
+//! in BeoRoadFinder), used by the road pipeline; it is several times faster than imageproc's.
 //! [`canny`] wraps `imageproc::edges::canny` (Gaussian sigma 1.4, 3×3 Sobel, L2 magnitude) and
 //! turns the inputs on which imageproc 0.27 panics (0×0 image, low > high) into typed errors.
 //! [`hough_segments`] is our own port of OpenCV's `HoughLinesP` (Matas et al. 2000), which
@@ -13,6 +15,9 @@ use image::GrayImage;
 use nalgebra::Point2;
 
 use crate::VisionError;
+
+mod sobel_canny;
+pub use sobel_canny::{SobelCannyParams, canny_sobel};
 
 /// Parameters of [`canny`].
 ///
@@ -182,7 +187,8 @@ fn splitmix(state: &mut u64) -> u64 {
 ///
 /// # Errors
 /// [`VisionError::InvalidParameter`] when `rho` or `theta` is not a positive finite number,
-/// or `threshold` is 0. An empty image gives an empty list.
+/// or `threshold` is 0, or for an edge map with width + height ≥ 30000. An empty image gives an
+/// empty list.
 ///
 /// # Example
 /// ```
@@ -222,13 +228,22 @@ pub fn hough_segments(
     let irho = 1.0 / params.rho;
     let numangle = ((std::f32::consts::PI / params.theta).round() as usize).max(1);
     let numrho = (((w + h) * 2 + 1) as f32 / params.rho).round() as usize;
+    let off = ((numrho - 1) / 2) as i32;
     let mut trig = Vec::with_capacity(numangle * 2);
+    // 16.16 fixed-point copies for the voting loops (exact for |rho| < 2^15).
+    let mut fixed = Vec::with_capacity(numangle * 2);
     for n in 0..numangle {
         let a = n as f32 * params.theta;
         trig.push(a.cos() * irho);
         trig.push(a.sin() * irho);
+        fixed.push((a.cos() * irho * 65536.0).round() as i32);
+        fixed.push((a.sin() * irho * 65536.0).round() as i32);
     }
-    let off = ((numrho - 1) / 2) as i32;
+    let rho_index = |x: i32, y: i32, n: usize| -> usize {
+        (((x * fixed[2 * n] + y * fixed[2 * n + 1] + 32768) >> 16) + off) as usize
+    };
+    // i32 as in OpenCV: un-voting also removes pixels that had not voted yet, so cells can
+    // go negative.
     let mut accum = vec![0i32; numangle * numrho];
     let mut mask: Vec<u8> = edges.as_raw().iter().map(|&v| u8::from(v != 0)).collect();
     let mut points: Vec<(i32, i32)> = Vec::new();
@@ -242,7 +257,14 @@ pub fn hough_segments(
         let j = (splitmix(&mut state) % (i as u64 + 1)) as usize;
         points.swap(i, j);
     }
-    let threshold = params.threshold as i32;
+    if w + h > 30_000 {
+        // Keeps the 16.16 fixed-point rho computation in range.
+        return Err(VisionError::InvalidParameter {
+            name: "edges",
+            reason: format!("{w}x{h} image: width + height must stay below 30000"),
+        });
+    }
+    let threshold = params.threshold.min(i32::MAX as u32) as i32;
     let gap_max = params.max_line_gap as i32;
     let min_len = params.min_line_length as i32;
     const SHIFT: i32 = 16;
@@ -254,8 +276,7 @@ pub fn hough_segments(
         let mut max_val = threshold - 1;
         let mut max_n = 0usize;
         for n in 0..numangle {
-            let r = (px as f32 * trig[2 * n] + py as f32 * trig[2 * n + 1]).round() as i32 + off;
-            let cell = &mut accum[n * numrho + r as usize];
+            let cell = &mut accum[n * numrho + rho_index(px, py, n)];
             *cell += 1;
             if max_val < *cell {
                 max_val = *cell;
@@ -329,10 +350,7 @@ pub fn hough_segments(
                 if mask[idx] != 0 {
                     if good {
                         for n in 0..numangle {
-                            let r = (j1 as f32 * trig[2 * n] + i1 as f32 * trig[2 * n + 1]).round()
-                                as i32
-                                + off;
-                            accum[n * numrho + r as usize] -= 1;
+                            accum[n * numrho + rho_index(j1, i1, n)] -= 1;
                         }
                     }
                     mask[idx] = 0;

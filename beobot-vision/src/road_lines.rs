@@ -248,36 +248,74 @@ pub fn line_fitness(
     bottom: Point2<f32>,
     params: &RoadLineParams,
 ) -> f32 {
+    fitness_above(edges, support, bottom, params, -1.0)
+}
+
+/// Edge hits of the line from `a` to `b` shifted by `shift` columns: (hits, effective length
+/// from runs ≥ `min_run`, pixel count). A hit is an edge at x or x ± 1.
+fn line_hits(
+    edges: &GrayImage,
+    a: Point2<f32>,
+    b: Point2<f32>,
+    shift: i32,
+    min_run: usize,
+) -> (usize, usize, usize) {
+    let (w, h) = (edges.width() as i32, edges.height() as i32);
+    let raw = edges.as_raw();
+    let (mut hits, mut run, mut effective, mut total) = (0usize, 0usize, 0usize, 0usize);
+    line_pixels(a, b, |x, y| {
+        let x = x + shift;
+        total += 1;
+        let hit = y >= 0 && y < h && {
+            let row = &raw[(y * w) as usize..((y + 1) * w) as usize];
+            (x.max(1) - 1..=(x + 1).min(w - 1)).any(|xx| row[xx as usize] != 0)
+        };
+        if hit {
+            hits += 1;
+            run += 1;
+        } else {
+            if run >= min_run {
+                effective += run;
+            }
+            run = 0;
+        }
+    });
+    if run >= min_run {
+        effective += run;
+    }
+    (hits, effective, total.max(1))
+}
+
+/// [`line_fitness`], skipping the texture probes (and returning 0) when the run score cannot
+/// exceed `floor`: the tracker's 121-candidate search only needs candidates that beat the best.
+fn fitness_above(
+    edges: &GrayImage,
+    support: Point2<f32>,
+    bottom: Point2<f32>,
+    params: &RoadLineParams,
+    floor: f32,
+) -> f32 {
     let len = (bottom - support).norm();
     if len.is_nan() || len <= params.min_line_length {
         return 0.0;
     }
-    let count = |shift: i32| {
-        let (mut hits, mut run, mut effective, mut total) = (0usize, 0usize, 0usize, 0usize);
-        line_pixels(support, bottom, |x, y| {
-            let x = x + shift;
-            total += 1;
-            if is_edge(edges, x, y) || is_edge(edges, x - 1, y) || is_edge(edges, x + 1, y) {
-                hits += 1;
-                run += 1;
-            } else {
-                if run >= params.min_run {
-                    effective += run;
-                }
-                run = 0;
-            }
-        });
-        if run >= params.min_run {
-            effective += run;
-        }
-        (hits, effective, total.max(1))
-    };
-    let (hits, effective, total) = count(0);
-    let side = count(-params.texture_shift).0 + count(params.texture_shift).0;
-    if hits == 0 || hits < side {
+    let (hits, effective, total) = line_hits(edges, support, bottom, 0, params.min_run);
+    let score = effective as f32 / total as f32;
+    if hits == 0 || score <= floor {
         return 0.0;
     }
-    effective as f32 / total as f32
+    let side = line_hits(
+        edges,
+        support,
+        bottom,
+        -params.texture_shift,
+        params.min_run,
+    )
+    .0 + line_hits(edges, support, bottom, params.texture_shift, params.min_run).0;
+    if hits < side {
+        return 0.0;
+    }
+    score
 }
 
 /// Refits a line to the edge pixels within ±2 px of it between the support row and the bottom
@@ -397,7 +435,7 @@ pub fn track_line(edges: &GrayImage, line: &RoadLine, params: &RoadLineParams) -
             } else {
                 line.bottom_point + Vector2::new(db as f32, 0.0)
             };
-            let f = line_fitness(edges, s, b, params);
+            let f = fitness_above(edges, s, b, params, best.0);
             if f > best.0 {
                 best = (f, ds, db);
             }

@@ -10,7 +10,7 @@ use image::GrayImage;
 use nalgebra::Point2;
 
 use crate::VisionError;
-use crate::edges::{CannyParams, HoughSegmentParams, canny, hough_segments};
+use crate::edges::{HoughSegmentParams, SobelCannyParams, canny_sobel, hough_segments};
 use crate::heading_filter::{RoadGeometryParams, vp_heading_deg};
 use crate::road_lines::{
     RoadLine, RoadLineParams, extract_road_lines, pick_boundaries, refine_vanishing_point,
@@ -23,7 +23,7 @@ use crate::vanishing_point::{HoughVpParams, filter_segments, vote_vanishing_poin
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct HoughRoadParams {
     /// Edge detection.
-    pub canny: CannyParams,
+    pub canny: SobelCannyParams,
     /// Probabilistic Hough transform.
     pub hough: HoughSegmentParams,
     /// Segment filter and VP vote.
@@ -109,7 +109,7 @@ fn detect(
     previous_vp_x: Option<f32>,
     params: &HoughRoadParams,
 ) -> Result<Detection, VisionError> {
-    let edges = canny(gray, &params.canny)?;
+    let edges = canny_sobel(gray, &params.canny)?;
     let segs = hough_segments(&edges, &params.hough)?;
     let kept = filter_segments(&segs, &params.vp);
     let vote = vote_vanishing_point(&kept, previous_vp_x, &params.vp)?;

@@ -1,14 +1,88 @@
-//! `beobot segment` (being built by issue work; reports that it is not available yet).
+//! `beobot segment`: Felzenszwalb–Huttenlocher graph segmentation of images
+//! (beobot_vision::segmentation).
 
+use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Instant;
 
-use crate::common::CliError;
+use beobot_vision::segmentation::{SegmentationParams, segment_image};
+use image::{ImageBuffer, Luma};
+use serde::Serialize;
+
+use crate::common::{
+    CliError, IMAGE_EXTENSIONS, JsonLines, collect_inputs, for_each_file, load_image, millis_since,
+};
 
 /// Arguments of `beobot segment`.
 #[derive(Debug, clap::Args)]
-pub(crate) struct Args {}
+pub(crate) struct Args {
+    /// Scale constant k of tau(C) = k/|C| (dissertation 4.2.1: 400).
+    #[arg(long, default_value_t = 400.0)]
+    k: f32,
+    /// Gaussian pre-smoothing sigma in pixels (INVT: 0.5).
+    #[arg(long, default_value_t = 0.5)]
+    sigma: f32,
+    /// Minimum segment size in pixels (INVT: 100).
+    #[arg(long = "min-size", default_value_t = 100)]
+    min_size: usize,
+    /// Write a 16-bit PNG label image per input into this folder (`<stem>_labels.png`).
+    #[arg(long)]
+    labels: Option<PathBuf>,
+    /// Write JSON Lines here instead of stdout.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Image files or folders.
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
+}
 
-/// Not available yet: says so instead of pretending.
-pub(crate) fn run(_args: Args) -> Result<ExitCode, CliError> {
-    Err(CliError::plain("`segment` is not built yet"))
+#[derive(Serialize)]
+struct Record<'a> {
+    image: &'a str,
+    segments: usize,
+    millis: f64,
+}
+
+/// Segments every input and prints one record per image.
+pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
+    let params = SegmentationParams {
+        sigma: args.sigma,
+        k: args.k,
+        min_size: args.min_size,
+    };
+    if let Some(dir) = &args.labels {
+        std::fs::create_dir_all(dir).map_err(|e| CliError::at(dir, e))?;
+    }
+    let (files, errors) = collect_inputs(&args.inputs, IMAGE_EXTENSIONS);
+    let mut out = JsonLines::open(args.out.as_deref())?;
+    let code = for_each_file(&files, errors, |path| {
+        let rgb = load_image(path)?.to_rgb8();
+        let start = Instant::now();
+        let seg = segment_image(&rgb, &params).map_err(|e| CliError::at(path, e))?;
+        let millis = millis_since(start);
+        if let Some(dir) = &args.labels {
+            if seg.count > usize::from(u16::MAX) + 1 {
+                return Err(CliError::at(
+                    path,
+                    format!("{} segments do not fit a 16-bit label image", seg.count),
+                ));
+            }
+            let img: ImageBuffer<Luma<u16>, Vec<u16>> = ImageBuffer::from_raw(
+                seg.width,
+                seg.height,
+                seg.labels.iter().map(|&l| l as u16).collect(),
+            )
+            .ok_or_else(|| CliError::at(path, "label buffer size"))?;
+            let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("image");
+            let dest = dir.join(format!("{stem}_labels.png"));
+            img.save(&dest).map_err(|e| CliError::at(&dest, e))?;
+        }
+        out.write(&Record {
+            image: &path.to_string_lossy(),
+            segments: seg.count,
+            millis,
+        })
+    });
+    out.finish()?;
+    Ok(code)
 }

@@ -1,0 +1,119 @@
+//! Road recognition at 320×240 (dissertation 5.2.2.1 and ch. 4): Canny, Hough segments, VP
+//! vote, line extraction, the full Hough pipeline, tracking alone, graph segmentation and the
+//! road region. Input: a CamVid frame from testdata/road (320×240).
+
+use std::hint::black_box;
+
+use beobot_vision::edges::{
+    CannyParams, HoughSegmentParams, SobelCannyParams, canny, canny_sobel, hough_segments,
+};
+use beobot_vision::road_lines::{RoadLineParams, extract_road_lines};
+use beobot_vision::road_region::{RoadRegionEstimator, RoadRegionParams, downsample_rgb};
+use beobot_vision::road_tracker::{HoughRoadParams, HoughRoadTracker, recognize_road};
+use beobot_vision::segmentation::{SegmentationParams, segment_image};
+use beobot_vision::vanishing_point::{HoughVpParams, filter_segments, vote_vanishing_point};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+
+const FRAME: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../testdata/road/camvid/0001TP_008550.jpg"
+);
+
+fn frame() -> image::RgbImage {
+    image::open(FRAME).expect("testdata frame").to_rgb8()
+}
+
+fn synthetic_road() -> image::GrayImage {
+    image::GrayImage::from_fn(320, 240, |x, y| {
+        let n = ((x.wrapping_mul(2_654_435_761) ^ y.wrapping_mul(40_503)) >> 7) % 17;
+        let (xf, yf) = (x as f32, y as f32);
+        let half = if yf > 130.0 { (yf - 130.0) * 1.3 } else { -1.0 };
+        let v = if yf <= 130.0 {
+            190
+        } else if (xf - 160.0).abs() < half {
+            130
+        } else {
+            80
+        };
+        image::Luma([(v + n) as u8])
+    })
+}
+
+fn hough_pipeline(c: &mut Criterion) {
+    let rgb = frame();
+    let gray = image::DynamicImage::ImageRgb8(rgb.clone()).to_luma8();
+    let mut g = c.benchmark_group("road_hough_320x240");
+    g.throughput(Throughput::Elements(1));
+    let cp = CannyParams::default();
+    let hp = HoughSegmentParams::default();
+    let vp = HoughVpParams::default();
+    let lp = RoadLineParams::default();
+    g.bench_function("canny_imageproc", |b| {
+        b.iter(|| canny(black_box(&gray), &cp).unwrap())
+    });
+    let sp = SobelCannyParams::default();
+    g.bench_function("canny_sobel7_ours", |b| {
+        b.iter(|| canny_sobel(black_box(&gray), &sp).unwrap())
+    });
+    let edges = canny_sobel(&gray, &sp).unwrap();
+    g.bench_function("hough_segments", |b| {
+        b.iter(|| hough_segments(black_box(&edges), &hp).unwrap())
+    });
+    let segs = filter_segments(&hough_segments(&edges, &hp).unwrap(), &vp);
+    g.bench_function("vp_vote", |b| {
+        b.iter(|| vote_vanishing_point(black_box(&segs), Some(160.0), &vp).unwrap())
+    });
+    let vote = vote_vanishing_point(&segs, None, &vp)
+        .unwrap()
+        .expect("a VP on the test frame");
+    let support: Vec<_> = vote.support.iter().map(|&i| segs[i]).collect();
+    g.bench_function("extract_lines", |b| {
+        b.iter(|| extract_road_lines(black_box(&edges), &support, &lp))
+    });
+    let params = HoughRoadParams::default();
+    g.bench_function("full_single_frame", |b| {
+        b.iter(|| recognize_road(black_box(&gray), &params).unwrap())
+    });
+    // Tracking needs road lines: a plain synthetic road (two boundaries through (160, 130)
+    // on a noisy background) stands in for a road frame.
+    let road = synthetic_road();
+    let road_edges = canny_sobel(&road, &sp).unwrap();
+    let mut t = HoughRoadTracker::new(params);
+    for _ in 0..8 {
+        t.update(&road).unwrap();
+    }
+    eprintln!("tracked lines: {}", t.lines().len());
+    g.bench_function("full_single_frame_synthetic_road", |b| {
+        b.iter(|| recognize_road(black_box(&road), &params).unwrap())
+    });
+    g.bench_function("tracking_only_synthetic_road", |b| {
+        b.iter_batched(
+            || t.clone(),
+            |mut t| t.track(black_box(&road_edges)),
+            criterion::BatchSize::SmallInput,
+        )
+    });
+    g.finish();
+}
+
+fn segmentation(c: &mut Criterion) {
+    let rgb = frame();
+    let mut g = c.benchmark_group("segmentation");
+    g.throughput(Throughput::Elements(u64::from(rgb.width() * rgb.height())));
+    let p = SegmentationParams::default();
+    g.bench_function("fh_320x240_k400", |b| {
+        b.iter(|| segment_image(black_box(&rgb), &p).unwrap())
+    });
+    let small = downsample_rgb(&rgb, 80, 60).unwrap();
+    g.bench_function("fh_80x60_k400", |b| {
+        b.iter(|| segment_image(black_box(&small), &p).unwrap())
+    });
+    g.bench_function("road_region_frame", |b| {
+        let mut e = RoadRegionEstimator::new(RoadRegionParams::default());
+        b.iter(|| e.update(black_box(&rgb)).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, hough_pipeline, segmentation);
+criterion_main!(benches);

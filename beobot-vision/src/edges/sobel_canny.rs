@@ -1,0 +1,259 @@
+//! OpenCV-semantics Canny (algorithms.md V6, A25): integer Sobel of aperture 3, 5 or 7 with
+//! replicated borders, L1 (default) or L2 magnitude, non-maximum suppression quantised with
+//! the fixed-point tan(22.5°) test, and 8-connected hysteresis. This is what BeoRoadFinder
+//! runs (aperture 7, thresholds 19600 / 7840, unscaled Sobel).
+
+use image::GrayImage;
+
+use crate::VisionError;
+
+/// Parameters of [`canny_sobel`]; defaults are BeoRoadFinder's `getCannyEdge`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct SobelCannyParams {
+    /// Sobel aperture: 3, 5 or 7. Default 7.
+    pub aperture: u32,
+    /// Hysteresis low threshold on the unscaled Sobel magnitude. Default 7840 (= 0.4 × high).
+    pub low: f32,
+    /// Hysteresis high threshold. Default 19600 (= 400 · 7 · 7).
+    pub high: f32,
+    /// Use sqrt(dx² + dy²) instead of |dx| + |dy|. Default false (OpenCV's default).
+    pub l2: bool,
+}
+
+impl Default for SobelCannyParams {
+    fn default() -> Self {
+        Self {
+            aperture: 7,
+            low: 7840.0,
+            high: 19600.0,
+            l2: false,
+        }
+    }
+}
+
+fn kernels(aperture: u32) -> (&'static [i32], &'static [i32]) {
+    match aperture {
+        3 => (&[-1, 0, 1], &[1, 2, 1]),
+        5 => (&[-1, -2, 0, 2, 1], &[1, 4, 6, 4, 1]),
+        _ => (&[-1, -4, -5, 0, 5, 4, 1], &[1, 6, 15, 20, 15, 6, 1]),
+    }
+}
+
+/// Canny edge map (255 = edge) with OpenCV's semantics; thresholds are swapped when
+/// `low > high`, as OpenCV does.
+///
+/// # Errors
+/// [`VisionError::EmptyImage`] for a zero-sized image; [`VisionError::InvalidParameter`] for an
+/// aperture other than 3, 5, 7 or a negative / non-finite threshold.
+///
+/// # Example
+/// ```
+/// use beobot_vision::edges::{canny_sobel, SobelCannyParams};
+/// let img = image::GrayImage::from_fn(32, 32, |x, _| image::Luma([if x < 16 { 0 } else { 200 }]));
+/// let e = canny_sobel(&img, &SobelCannyParams::default()).unwrap();
+/// // The step between columns 15 and 16 gives one edge column.
+/// assert_eq!((0..32).filter(|&x| e.get_pixel(x, 10)[0] == 255).count(), 1);
+/// ```
+pub fn canny_sobel(image: &GrayImage, params: &SobelCannyParams) -> Result<GrayImage, VisionError> {
+    let (wu, hu) = image.dimensions();
+    if wu == 0 || hu == 0 {
+        return Err(VisionError::EmptyImage {
+            width: wu,
+            height: hu,
+        });
+    }
+    if !matches!(params.aperture, 3 | 5 | 7) {
+        return Err(VisionError::InvalidParameter {
+            name: "aperture",
+            reason: format!("must be 3, 5 or 7, got {}", params.aperture),
+        });
+    }
+    if !(params.low.is_finite()
+        && params.high.is_finite()
+        && params.low >= 0.0
+        && params.high >= 0.0)
+    {
+        return Err(VisionError::InvalidParameter {
+            name: "low",
+            reason: "thresholds must be finite and non-negative".into(),
+        });
+    }
+    let (mut low, mut high) = (params.low, params.high);
+    if low > high {
+        std::mem::swap(&mut low, &mut high);
+    }
+    let (w, h) = (wu as usize, hu as usize);
+    let (d, s) = kernels(params.aperture);
+    let r = d.len() / 2;
+    let src = image.as_raw();
+    // Horizontal pass: hd = d ⊗ row (for dx), hs = s ⊗ row (for dy), replicated borders.
+    let mut hd = vec![0i32; w * h];
+    let mut hs = vec![0i32; w * h];
+    let mut padded = vec![0i32; w + 2 * r];
+    for y in 0..h {
+        let row = &src[y * w..(y + 1) * w];
+        for (i, p) in padded.iter_mut().enumerate() {
+            *p = i32::from(row[(i as isize - r as isize).clamp(0, w as isize - 1) as usize]);
+        }
+        let (od, os) = (&mut hd[y * w..(y + 1) * w], &mut hs[y * w..(y + 1) * w]);
+        // Tap-outer loops vectorise.
+        for k in 0..2 * r + 1 {
+            let (dk, sk) = (d[k], s[k]);
+            let win = &padded[k..k + w];
+            for ((a, b), &v) in od.iter_mut().zip(os.iter_mut()).zip(win) {
+                *a += dk * v;
+                *b += sk * v;
+            }
+        }
+    }
+    // Vertical pass, then magnitude; mag is padded by one zero pixel on every side for NMS.
+    let pw = w + 2;
+    let mut mag = vec![0i64; pw * (h + 2)];
+    let mut dx = vec![0i32; w * h];
+    let mut dy = vec![0i32; w * h];
+    for y in 0..h {
+        let (gx, gy) = (&mut dx[y * w..(y + 1) * w], &mut dy[y * w..(y + 1) * w]);
+        for k in 0..2 * r + 1 {
+            let yy = (y as isize + k as isize - r as isize).clamp(0, h as isize - 1) as usize;
+            let (rd, rs) = (&hd[yy * w..(yy + 1) * w], &hs[yy * w..(yy + 1) * w]);
+            let (sk, dk) = (s[k], d[k]);
+            for (((a, b), &u), &v) in gx.iter_mut().zip(gy.iter_mut()).zip(rd).zip(rs) {
+                *a += sk * u;
+                *b += dk * v;
+            }
+        }
+        let mrow = &mut mag[(y + 1) * pw + 1..(y + 1) * pw + 1 + w];
+        for ((m, &a), &b) in mrow.iter_mut().zip(gx.iter()).zip(gy.iter()) {
+            *m = if params.l2 {
+                i64::from(a) * i64::from(a) + i64::from(b) * i64::from(b)
+            } else {
+                i64::from(a.abs()) + i64::from(b.abs())
+            };
+        }
+    }
+    let (lo, hi) = if params.l2 {
+        let l = f64::from(low.min(32767.0));
+        let hgh = f64::from(high.min(32767.0));
+        ((l * l).floor() as i64, (hgh * hgh).floor() as i64)
+    } else {
+        (low.floor() as i64, high.floor() as i64)
+    };
+    // 0 = weak candidate, 1 = not an edge, 2 = strong edge; padded like mag.
+    let mut map = vec![1u8; pw * (h + 2)];
+    let mut stack: Vec<usize> = Vec::new();
+    const TG22: i64 = 13573; // tan(22.5°)·2^15
+    for y in 0..h {
+        for x in 0..w {
+            let c = (y + 1) * pw + x + 1;
+            let m = mag[c];
+            if m <= lo {
+                continue;
+            }
+            let (gx, gy) = (i64::from(dx[y * w + x]), i64::from(dy[y * w + x]));
+            let xs = gx.abs();
+            let ys = gy.abs() << 15;
+            let tg22x = xs * TG22;
+            let keep = if ys < tg22x {
+                m > mag[c - 1] && m >= mag[c + 1]
+            } else {
+                let tg67x = tg22x + (xs << 16);
+                if ys > tg67x {
+                    m > mag[c - pw] && m >= mag[c + pw]
+                } else {
+                    let sgn: isize = if (gx ^ gy) < 0 { -1 } else { 1 };
+                    m > mag[(c as isize - pw as isize - sgn) as usize]
+                        && m > mag[(c as isize + pw as isize + sgn) as usize]
+                }
+            };
+            if keep {
+                if m > hi {
+                    map[c] = 2;
+                    stack.push(c);
+                } else {
+                    map[c] = 0;
+                }
+            }
+        }
+    }
+    while let Some(c) = stack.pop() {
+        for off in [
+            -(pw as isize) - 1,
+            -(pw as isize),
+            -(pw as isize) + 1,
+            -1,
+            1,
+            pw as isize - 1,
+            pw as isize,
+            pw as isize + 1,
+        ] {
+            let n = (c as isize + off) as usize;
+            if map[n] == 0 {
+                map[n] = 2;
+                stack.push(n);
+            }
+        }
+    }
+    let mut out = vec![0u8; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            if map[(y + 1) * pw + x + 1] == 2 {
+                out[y * w + x] = 255;
+            }
+        }
+    }
+    Ok(GrayImage::from_raw(wu, hu, out).expect("buffer size matches"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use image::Luma;
+
+    #[test]
+    fn sobel7_gain_and_thresholds() {
+        // A vertical step of height h gives |dx| = 640 h (positive taps 10, smoothing 64):
+        // h = 30 → 19200 < 19600: no seed, no edge; h = 31 → 19840: edge.
+        for (hgt, expect) in [(30u8, 0usize), (31, 32)] {
+            let img =
+                GrayImage::from_fn(32, 32, |x, _| Luma([if x < 16 { 100 } else { 100 + hgt }]));
+            let e = canny_sobel(&img, &SobelCannyParams::default()).unwrap();
+            assert_eq!(
+                e.pixels().filter(|p| p[0] == 255).count(),
+                expect,
+                "step {hgt}"
+            );
+        }
+    }
+
+    #[test]
+    fn aperture3_diagonal_and_errors() {
+        let img = GrayImage::from_fn(20, 20, |x, y| Luma([if x + y < 20 { 0 } else { 255 }]));
+        let p = SobelCannyParams {
+            aperture: 3,
+            low: 100.0,
+            high: 300.0,
+            l2: false,
+        };
+        let e = canny_sobel(&img, &p).unwrap();
+        // Away from the borders each row has one or two edge pixels, all on the boundary
+        // x + y = 19 or 20 (the staircase between the two regions).
+        for y in 3..17u32 {
+            let xs: Vec<u32> = (0..20).filter(|&x| e.get_pixel(x, y)[0] == 255).collect();
+            assert!((1..=2).contains(&xs.len()), "row {y}: {xs:?}");
+            assert!(
+                xs.iter().all(|&x| x + y == 19 || x + y == 20),
+                "row {y}: {xs:?}"
+            );
+        }
+        assert!(canny_sobel(&GrayImage::new(0, 1), &p).is_err());
+        assert!(canny_sobel(&img, &SobelCannyParams { aperture: 4, ..p }).is_err());
+        // Swapped thresholds behave like the ordered pair.
+        let sw = SobelCannyParams {
+            low: 300.0,
+            high: 100.0,
+            ..p
+        };
+        assert_eq!(canny_sobel(&img, &sw).unwrap(), e);
+    }
+}

@@ -2,14 +2,19 @@
 //! points, road lines and graph segmentation (dissertation chapters 3, 4 and 5).
 #![deny(missing_docs)]
 
-pub mod error;
-
-pub use error::VisionError;
+pub mod channels;
 pub mod edges;
+pub mod error;
+pub mod gabor;
 pub mod heading_filter;
+pub mod normalize;
+pub mod pyramid;
 pub mod road_fusion;
 pub mod road_lines;
 pub mod road_region;
 pub mod road_tracker;
+pub mod saliency;
 pub mod segmentation;
 pub mod vanishing_point;
+
+pub use error::VisionError;

@@ -10,6 +10,9 @@
 use nalgebra::{Matrix4, Vector4};
 
 use crate::VisionError;
+use crate::gabor_vp::GaborVpParams;
+use crate::road_boundary::{BoundaryParams, GaborRoad, GaborRoadTracker};
+use crate::road_region::{RoadRegion, RoadRegionEstimator, RoadRegionParams};
 
 /// Noise parameters of [`RoadFusion`] (standard deviations). Observation values from INVT
 /// `SuperPixelRoadSegmenter` (10 px position, 25 per colour channel) and
@@ -202,6 +205,105 @@ impl RoadFusion {
                 self.state[2] as f32,
             ]
         })
+    }
+}
+
+/// One frame of [`FusedRoadEstimator`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct FusedFrame {
+    /// The road-region estimator's output.
+    pub region: RoadRegion,
+    /// The Gabor boundary estimator's output.
+    pub boundary: GaborRoad,
+    /// Row (input pixels) at which both centres are measured and fused.
+    pub center_row: f32,
+    /// The fused estimate.
+    pub fused: Option<FusedRoad>,
+}
+
+/// The complete chapter-4 system: road region (4.2.1) and Gabor road boundary (4.2.2) fused by
+/// the Kalman filter (4.2.3), whose colour is fed back to both estimators.
+#[derive(Debug, Clone)]
+pub struct FusedRoadEstimator {
+    region: RoadRegionEstimator,
+    region_params: RoadRegionParams,
+    boundary: GaborRoadTracker,
+    fusion: RoadFusion,
+}
+
+impl FusedRoadEstimator {
+    /// A fresh system.
+    ///
+    /// # Errors
+    /// As [`RoadFusion::new`].
+    pub fn new(
+        region: RoadRegionParams,
+        vp: GaborVpParams,
+        boundary: BoundaryParams,
+        fusion: RoadFusionParams,
+    ) -> Result<Self, VisionError> {
+        Ok(Self {
+            region: RoadRegionEstimator::new(region),
+            region_params: region,
+            boundary: GaborRoadTracker::new(vp, boundary),
+            fusion: RoadFusion::new(fusion)?,
+        })
+    }
+
+    /// All defaults.
+    ///
+    /// # Errors
+    /// Never with the defaults; kept for symmetry with [`FusedRoadEstimator::new`].
+    pub fn with_defaults() -> Result<Self, VisionError> {
+        Self::new(
+            RoadRegionParams::default(),
+            GaborVpParams::default(),
+            BoundaryParams::default(),
+            RoadFusionParams::default(),
+        )
+    }
+
+    /// One frame: both estimators, the Kalman update, and the colour feedback.
+    ///
+    /// # Errors
+    /// As [`RoadRegionEstimator::update`] and [`GaborRoadTracker::update`].
+    pub fn update(&mut self, frame: &image::RgbImage) -> Result<FusedFrame, VisionError> {
+        let region = self.region.update(frame)?;
+        let boundary = self.boundary.update(frame)?;
+        // The region estimator reads its centre `centre_row` work rows above the bottom;
+        // measure the boundary middle on the same row.
+        let p = self.region_params;
+        let sy = frame.height() as f32 / p.work_height as f32;
+        let row_work = p.work_height as f32 - 1.0 - p.centre_row as f32;
+        let center_row = (row_work + 0.5) * sy - 0.5;
+        let rm = region.center_x.map(|x| RoadMeasurement {
+            center_x: x,
+            colour: Some(region.region_colour),
+        });
+        let bm = boundary.center_at(center_row).map(|x| RoadMeasurement {
+            center_x: x,
+            colour: boundary.road_colour,
+        });
+        let fused = self.update_measurements(rm.as_ref(), bm.as_ref());
+        Ok(FusedFrame {
+            region,
+            boundary,
+            center_row,
+            fused,
+        })
+    }
+
+    fn update_measurements(
+        &mut self,
+        rm: Option<&RoadMeasurement>,
+        bm: Option<&RoadMeasurement>,
+    ) -> Option<FusedRoad> {
+        let fused = self.fusion.update(rm, bm);
+        if let Some(c) = self.fusion.colour() {
+            self.region.set_road_colour(c);
+            self.boundary.set_road_colour(c);
+        }
+        fused
     }
 }
 

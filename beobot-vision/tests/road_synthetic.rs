@@ -131,3 +131,63 @@ fn curved_road_hough_centre_near_the_bottom() {
     );
     assert!(r.vp.unwrap().x > sc.cx, "a right curve pulls the VP right");
 }
+
+#[test]
+fn gabor_vp_boundaries_and_centre() {
+    use beobot_vision::gabor_vp::GaborVpParams;
+    use beobot_vision::road_boundary::{BoundaryParams, detect_gabor_road};
+    for sc in scenes() {
+        let r = detect_gabor_road(
+            &sc.render(),
+            &GaborVpParams::default(),
+            &BoundaryParams::default(),
+        )
+        .unwrap();
+        let vp = r.vp.expect("vp");
+        let (tx, ty) = sc.vp();
+        let y = 239.0 - 32.0;
+        eprintln!(
+            "gabor vp {vp:?} truth ({tx},{ty}); centre {:?} truth {}",
+            r.center_at(y),
+            sc.centre_x(y)
+        );
+        assert!(
+            (vp.x - tx).abs() < 8.0 && (vp.y - ty).abs() < 8.0,
+            "vp {vp:?} vs ({tx},{ty})"
+        );
+        let c = r.center_at(y).expect("centre");
+        assert!(
+            (c - sc.centre_x(y)).abs() < 0.05 * sc.width_px(y),
+            "{c} vs {}",
+            sc.centre_x(y)
+        );
+    }
+}
+
+#[test]
+fn fused_estimator_centre() {
+    use beobot_vision::road_fusion::FusedRoadEstimator;
+    for sc in scenes() {
+        let mut est = FusedRoadEstimator::with_defaults().unwrap();
+        let img = sc.render();
+        let mut out = est.update(&img).unwrap();
+        for _ in 0..4 {
+            out = est.update(&img).unwrap();
+        }
+        let f = out.fused.expect("fused");
+        let y = out.center_row;
+        eprintln!(
+            "fused {} truth {} (region {:?}, boundary {:?})",
+            f.center_x,
+            sc.centre_x(y),
+            out.region.center_x,
+            out.boundary.center_at(y)
+        );
+        assert!(
+            (f.center_x - sc.centre_x(y)).abs() < 0.05 * sc.width_px(y),
+            "{} vs {}",
+            f.center_x,
+            sc.centre_x(y)
+        );
+    }
+}

@@ -1,0 +1,488 @@
+//! Gabor vanishing point of [T] 4.2.2 (after Kong, Audibert, Ponce 2009; INVT
+//! `VanishingPointDetector`; algorithms.md V8, A10, A11, A14).
+//!
+//! 1. Dyadic Gabor pyramids G_{α,s} (4 orientations × 3 scales, crate `gabor`), each scale
+//!    min-max normalised to [0, 255], resized to the work image and averaged (eq. 4.1).
+//! 2. Per pixel, the dominant texture orientation and the confidence of eq. 4.2,
+//!    `1 − Ḡ_{SA(2)} / Ḡ_{SA(1)}`, min-max normalised to [0, 1]; voters need confidence > 0.3.
+//! 3. Voting: every candidate V collects from voters p in the half-disk below it (radius
+//!    0.35 × diagonal) eq. 4.3, `1 / (1 + γ·d)` for γ ≤ 8° (γ in degrees, d = |Vp| / diagonal),
+//!    or Kong's rule `1 / (1 + (γ·d)²)` for γ ≤ 5° / (1 + 2d) ([`VoteRule`]).
+//! 4. Candidates: a coarse grid refined densely around its best cell for a single image; in a
+//!    sequence, dense windows (image / 10) around the last 10 VPs plus a sparse grid (A14).
+//!
+//! Orientation: with only four filters the argmax orientation is quantised to 45°, which
+//! cannot meet the 8° test for most road edges. By default the orientation is interpolated
+//! from the four responses (θ = ½·atan2(Σ r_k sin 2θ_k, Σ r_k cos 2θ_k), the steerable
+//! estimate); [`OrientationEstimate::Argmax`] gives the code's quantised form.
+//! Coordinates are in work-image pixels (default 160 px wide) unless stated otherwise.
+
+use image::{GrayImage, Luma};
+use nalgebra::Point2;
+
+use crate::VisionError;
+use crate::gabor::{GaborParams, gabor_pyramid};
+use crate::pyramid::{FloatImage, PyramidParams, resize_bilinear};
+
+/// Voting rule (A10).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum VoteRule {
+    /// Eq. 4.3 as printed: 1/(1 + γ·d) if γ ≤ 8°.
+    Eq43,
+    /// Kong et al. / Chang's code: 1/(1 + (γ·d)²) if γ ≤ 5°/(1 + 2d).
+    Kong,
+}
+
+/// How the dominant orientation is read from the four filter responses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum OrientationEstimate {
+    /// Continuous (steerable) estimate from all four responses (default).
+    Interpolated,
+    /// The orientation of the largest response (the code; multiples of 45°).
+    Argmax,
+}
+
+/// Parameters of the Gabor vanishing point.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct GaborVpParams {
+    /// Work-image width (pixels; the height keeps the aspect ratio). Default 160.
+    pub work_width: u32,
+    /// Gabor bank (4 orientations). Default period 4 px, sigma 1.5 px, 9×9: at the 160-px
+    /// work image this is the 8-px period at 320 px (INVT's 2.2 px period at level 0 would be
+    /// below the Nyquist limit here).
+    pub gabor: GaborParams,
+    /// Pyramid scales (eq. 4.1). Default 3 ([T], A11).
+    pub scales: usize,
+    /// Divide the 0° and 90° maps by 2 as the code does (A11 option). Default false.
+    pub halve_axis_orientations: bool,
+    /// Orientation read-out. Default interpolated.
+    pub orientation: OrientationEstimate,
+    /// Voters need a normalised confidence above this. Default 0.3.
+    pub min_confidence: f32,
+    /// Voting half-disk radius as a fraction of the image diagonal. Default 0.35.
+    pub radius_fraction: f32,
+    /// Vote rule. Default eq. 4.3.
+    pub rule: VoteRule,
+    /// Largest γ of eq. 4.3 (degrees). Default 8.
+    pub max_gamma_deg: f32,
+    /// Voter subsampling step (pixels; 1 = every voter). Default 2.
+    pub voter_step: u32,
+    /// Candidate region, as fractions of width (x) and height (y): x in [0.1, 0.9), y in
+    /// [0.2, 0.6) (code).
+    pub candidate_x: (f32, f32),
+    /// See `candidate_x`.
+    pub candidate_y: (f32, f32),
+    /// Coarse / sparse candidate grid step (pixels). Default 4.
+    pub coarse_step: u32,
+    /// VPs remembered for the dense windows. Default 10 ([T]).
+    pub memory: usize,
+}
+
+impl Default for GaborVpParams {
+    fn default() -> Self {
+        Self {
+            work_width: 160,
+            gabor: GaborParams {
+                period_px: 4.0,
+                sigma_px: 1.5,
+                elongation: 1.0,
+                half_size: 4,
+                orientations: 4,
+            },
+            scales: 3,
+            halve_axis_orientations: false,
+            orientation: OrientationEstimate::Interpolated,
+            min_confidence: 0.3,
+            radius_fraction: 0.35,
+            rule: VoteRule::Eq43,
+            max_gamma_deg: 8.0,
+            voter_step: 2,
+            candidate_x: (0.1, 0.9),
+            candidate_y: (0.2, 0.6),
+            coarse_step: 4,
+            memory: 10,
+        }
+    }
+}
+
+/// Per-pixel texture orientation and confidence on the work image.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OrientationField {
+    /// Width (pixels).
+    pub width: u32,
+    /// Height (pixels).
+    pub height: u32,
+    /// Edge (texture) direction in radians in [0, π), row-major: the direction along the
+    /// stripes, perpendicular to the winning filter's wave vector.
+    pub direction: Vec<f32>,
+    /// Normalised confidence in [0, 1] (eq. 4.2, min-max normalised).
+    pub confidence: Vec<f32>,
+    /// Index of the largest orientation response.
+    pub argmax: Vec<u8>,
+    /// Averaged response of the largest orientation (0..255 scale).
+    pub strength: Vec<f32>,
+}
+
+fn normalise_255(img: &mut FloatImage) {
+    let (mut lo, mut hi) = (f32::MAX, f32::MIN);
+    for &v in img.as_raw() {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    let s = if hi > lo { 255.0 / (hi - lo) } else { 0.0 };
+    for v in img.iter_mut() {
+        *v = (*v - lo) * s;
+    }
+}
+
+/// Eqs. 4.1 and 4.2 on a grey work image.
+///
+/// # Errors
+/// [`VisionError::TooSmall`] when the image cannot hold `scales` pyramid levels;
+/// [`VisionError::InvalidParameter`] for bad Gabor parameters or fewer than 2 orientations.
+pub fn orientation_field(
+    gray: &GrayImage,
+    params: &GaborVpParams,
+) -> Result<OrientationField, VisionError> {
+    let (w, h) = gray.dimensions();
+    if w == 0 || h == 0 {
+        return Err(VisionError::EmptyImage {
+            width: w,
+            height: h,
+        });
+    }
+    if params.gabor.orientations < 2 || params.scales == 0 {
+        return Err(VisionError::InvalidParameter {
+            name: "gabor.orientations",
+            reason: "need at least 2 orientations and 1 scale".into(),
+        });
+    }
+    let img = FloatImage::from_fn(w, h, |x, y| Luma([f32::from(gray.get_pixel(x, y)[0])]));
+    let pyr = gabor_pyramid(
+        &img,
+        &PyramidParams::binomial5(params.scales),
+        &params.gabor,
+    )?;
+    let no = pyr.angles_rad.len();
+    let n = (w * h) as usize;
+    let mut avg = vec![vec![0f32; n]; no];
+    for level in &pyr.levels {
+        for (k, map) in level.iter().enumerate() {
+            let mut m = map.clone();
+            normalise_255(&mut m);
+            let full = if m.dimensions() == (w, h) {
+                m
+            } else {
+                resize_bilinear(&m, w, h)?
+            };
+            let axis = params.halve_axis_orientations && (k * 4) % no == 0 && no % 2 == 0;
+            let scale = if axis { 0.5 } else { 1.0 } / pyr.levels.len() as f32;
+            for (a, &v) in avg[k].iter_mut().zip(full.as_raw()) {
+                *a += v * scale;
+            }
+        }
+    }
+    let mut direction = vec![0f32; n];
+    let mut conf = vec![0f32; n];
+    let mut argmax = vec![0u8; n];
+    let mut strength = vec![0f32; n];
+    let (cs, sn): (Vec<f32>, Vec<f32>) = pyr
+        .angles_rad
+        .iter()
+        .map(|a| ((2.0 * a).cos(), (2.0 * a).sin()))
+        .unzip();
+    for i in 0..n {
+        let (mut b1, mut b2, mut k1) = (f32::MIN, f32::MIN, 0usize);
+        let (mut sc, mut ss) = (0f32, 0f32);
+        for k in 0..no {
+            let r = avg[k][i];
+            sc += r * cs[k];
+            ss += r * sn[k];
+            if r > b1 {
+                b2 = b1;
+                b1 = r;
+                k1 = k;
+            } else if r > b2 {
+                b2 = r;
+            }
+        }
+        conf[i] = if b1 > 0.0 { 1.0 - b2 / b1 } else { 0.0 };
+        argmax[i] = k1 as u8;
+        strength[i] = b1;
+        let wave = match params.orientation {
+            OrientationEstimate::Interpolated => 0.5 * ss.atan2(sc),
+            OrientationEstimate::Argmax => pyr.angles_rad[k1],
+        };
+        direction[i] = (wave + std::f32::consts::FRAC_PI_2).rem_euclid(std::f32::consts::PI);
+    }
+    let (lo, hi) = conf
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+    let s = if hi > lo { 1.0 / (hi - lo) } else { 0.0 };
+    conf.iter_mut().for_each(|c| *c = (*c - lo) * s);
+    Ok(OrientationField {
+        width: w,
+        height: h,
+        direction,
+        confidence: conf,
+        argmax,
+        strength,
+    })
+}
+
+/// A voter: position and unit edge direction.
+#[derive(Debug, Clone, Copy)]
+struct Voter {
+    x: f32,
+    y: f32,
+    ux: f32,
+    uy: f32,
+}
+
+fn voters(field: &OrientationField, params: &GaborVpParams) -> Vec<Voter> {
+    let step = params.voter_step.max(1) as usize;
+    let mut v = Vec::new();
+    for y in (0..field.height as usize).step_by(step) {
+        for x in (0..field.width as usize).step_by(step) {
+            let i = y * field.width as usize + x;
+            if field.confidence[i] > params.min_confidence {
+                let (s, c) = field.direction[i].sin_cos();
+                v.push(Voter {
+                    x: x as f32,
+                    y: y as f32,
+                    ux: c,
+                    uy: s,
+                });
+            }
+        }
+    }
+    v
+}
+
+/// Total vote of all voters for candidate (vx, vy).
+fn vote_at(vx: f32, vy: f32, voters: &[Voter], diag: f32, params: &GaborVpParams) -> f32 {
+    let r = params.radius_fraction * diag;
+    let r2 = r * r;
+    let cos_max = params.max_gamma_deg.to_radians().cos();
+    let mut total = 0.0f32;
+    for p in voters {
+        let (dx, dy) = (p.x - vx, p.y - vy);
+        if dy <= 0.0 {
+            continue;
+        }
+        let d2 = dx * dx + dy * dy;
+        if d2 > r2 {
+            continue;
+        }
+        let dist = d2.sqrt();
+        let c = (dx * p.ux + dy * p.uy).abs() / dist;
+        let d = dist / diag;
+        match params.rule {
+            VoteRule::Eq43 => {
+                if c >= cos_max {
+                    let g = c.min(1.0).acos().to_degrees();
+                    total += 1.0 / (1.0 + g * d);
+                }
+            }
+            VoteRule::Kong => {
+                let g = c.min(1.0).acos().to_degrees();
+                if g <= 5.0 / (1.0 + 2.0 * d) {
+                    total += 1.0 / (1.0 + (g * d).powi(2));
+                }
+            }
+        }
+    }
+    total
+}
+
+/// A voted vanishing point (work-image pixels).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct GaborVp {
+    /// VP position (work-image pixels).
+    pub point: Point2<f32>,
+    /// Vote total.
+    pub score: f32,
+    /// Candidates evaluated.
+    pub candidates: usize,
+}
+
+/// The best of the given candidates (work pixels); `None` when nothing votes.
+#[must_use]
+pub fn vote_candidates(
+    field: &OrientationField,
+    candidates: &[(u32, u32)],
+    params: &GaborVpParams,
+) -> Option<GaborVp> {
+    let vs = voters(field, params);
+    best_of(&vs, field, candidates, params)
+}
+
+fn best_of(
+    vs: &[Voter],
+    field: &OrientationField,
+    candidates: &[(u32, u32)],
+    params: &GaborVpParams,
+) -> Option<GaborVp> {
+    let diag = ((field.width * field.width + field.height * field.height) as f32).sqrt();
+    let mut best: Option<GaborVp> = None;
+    for &(x, y) in candidates {
+        let s = vote_at(x as f32, y as f32, vs, diag, params);
+        if s > 0.0 && best.is_none_or(|b| s > b.score) {
+            best = Some(GaborVp {
+                point: Point2::new(x as f32, y as f32),
+                score: s,
+                candidates: candidates.len(),
+            });
+        }
+    }
+    best
+}
+
+fn candidate_box(field: &OrientationField, params: &GaborVpParams) -> (u32, u32, u32, u32) {
+    let (w, h) = (field.width as f32, field.height as f32);
+    let x0 = (params.candidate_x.0 * w).floor().max(0.0) as u32;
+    let x1 = ((params.candidate_x.1 * w).ceil() as u32)
+        .min(field.width)
+        .max(x0 + 1);
+    let y0 = (params.candidate_y.0 * h).floor().max(0.0) as u32;
+    let y1 = ((params.candidate_y.1 * h).ceil() as u32)
+        .min(field.height)
+        .max(y0 + 1);
+    (x0, x1, y0, y1)
+}
+
+/// Single-image VP: coarse grid over the candidate region, then every pixel within one coarse
+/// step of the best coarse cell.
+#[must_use]
+pub fn detect_vanishing_point(field: &OrientationField, params: &GaborVpParams) -> Option<GaborVp> {
+    let vs = voters(field, params);
+    let (x0, x1, y0, y1) = candidate_box(field, params);
+    let step = params.coarse_step.max(1);
+    let coarse: Vec<(u32, u32)> = (y0..y1)
+        .step_by(step as usize)
+        .flat_map(|y| (x0..x1).step_by(step as usize).map(move |x| (x, y)))
+        .collect();
+    let c = best_of(&vs, field, &coarse, params)?;
+    let (cx, cy) = (c.point.x as u32, c.point.y as u32);
+    let fine: Vec<(u32, u32)> = (cy.saturating_sub(step)..(cy + step + 1).min(y1))
+        .flat_map(|y| (cx.saturating_sub(step)..(cx + step + 1).min(x1)).map(move |x| (x, y)))
+        .collect();
+    let f = best_of(&vs, field, &fine, params).unwrap_or(c);
+    Some(GaborVp {
+        candidates: coarse.len() + fine.len(),
+        ..f
+    })
+}
+
+/// Sequence candidates (A14): dense windows of (w/10 × h/10) around each remembered VP plus
+/// the sparse grid of `coarse_step` × 2 over the candidate region; deduplicated.
+#[must_use]
+pub fn tracking_candidates(
+    field: &OrientationField,
+    memory: &[Point2<f32>],
+    params: &GaborVpParams,
+) -> Vec<(u32, u32)> {
+    let (x0, x1, y0, y1) = candidate_box(field, params);
+    let (w, h) = (field.width as usize, field.height as usize);
+    let mut mark = vec![false; w * h];
+    let sparse = (params.coarse_step.max(1) * 2) as usize;
+    for y in (y0 as usize..y1 as usize).step_by(sparse) {
+        for x in (x0 as usize..x1 as usize).step_by(sparse) {
+            mark[y * w + x] = true;
+        }
+    }
+    let (hw, hh) = ((w / 20) as i64, (h / 20) as i64);
+    for p in memory {
+        if !(p.x.is_finite() && p.y.is_finite()) {
+            continue;
+        }
+        let (px, py) = (p.x.round() as i64, p.y.round() as i64);
+        for y in (py - hh).max(i64::from(y0))..=(py + hh).min(i64::from(y1) - 1) {
+            for x in (px - hw).max(i64::from(x0))..=(px + hw).min(i64::from(x1) - 1) {
+                mark[y as usize * w + x as usize] = true;
+            }
+        }
+    }
+    mark.iter()
+        .enumerate()
+        .filter(|(_, m)| **m)
+        .map(|(i, _)| ((i % w) as u32, (i / w) as u32))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Lines through (80, 40) on a 160×120 image, drawn as dark 2-px stripes.
+    fn rays(vx: f32, vy: f32) -> GrayImage {
+        GrayImage::from_fn(160, 120, |x, y| {
+            let (dx, dy) = (x as f32 - vx, y as f32 - vy);
+            if dy <= 2.0 {
+                return Luma([128]);
+            }
+            let ang = dy.atan2(dx).to_degrees();
+            let on = (ang / 12.0).fract() < 0.25;
+            Luma([if on { 40 } else { 200 }])
+        })
+    }
+
+    #[test]
+    fn vote_rules_hand_values() {
+        let p = GaborVpParams::default();
+        let field = OrientationField {
+            width: 100,
+            height: 100,
+            direction: vec![std::f32::consts::FRAC_PI_2; 10_000],
+            confidence: vec![1.0; 10_000],
+            argmax: vec![0; 10_000],
+            strength: vec![1.0; 10_000],
+        };
+        // One voter at (50, 60) pointing straight up at (50, 50): γ = 0 → vote 1.
+        let v = [Voter {
+            x: 50.0,
+            y: 60.0,
+            ux: 0.0,
+            uy: 1.0,
+        }];
+        let diag = (2.0f32).sqrt() * 100.0;
+        assert!((vote_at(50.0, 50.0, &v, diag, &p) - 1.0).abs() < 1e-6);
+        // V at (51, 50): γ = atan(1/10) = 5.71°, d = √101/141.42 → 1/(1 + γ d).
+        let g = (0.1f32).atan().to_degrees();
+        let d = (101.0f32).sqrt() / diag;
+        assert!((vote_at(51.0, 50.0, &v, diag, &p) - 1.0 / (1.0 + g * d)).abs() < 1e-4);
+        // Kong: γ = 5.71° > 5/(1 + 2d) = 4.66°: no vote.
+        let k = GaborVpParams {
+            rule: VoteRule::Kong,
+            ..p.clone()
+        };
+        assert_eq!(vote_at(51.0, 50.0, &v, diag, &k), 0.0);
+        // Above the candidate: no vote.
+        assert_eq!(vote_at(50.0, 70.0, &v, diag, &p), 0.0);
+        assert!(vote_candidates(&field, &[(50, 10)], &p).is_some());
+    }
+
+    #[test]
+    fn finds_the_centre_of_a_ray_fan() {
+        let p = GaborVpParams::default();
+        let f = orientation_field(&rays(80.0, 40.0), &p).unwrap();
+        let vp = detect_vanishing_point(&f, &p).unwrap();
+        assert!(
+            (vp.point.x - 80.0).abs() <= 3.0 && (vp.point.y - 40.0).abs() <= 3.0,
+            "{vp:?}"
+        );
+        let c = tracking_candidates(&f, &[Point2::new(80.0, 40.0)], &p);
+        assert!(c.contains(&(80, 40)) && c.len() < 600);
+    }
+
+    #[test]
+    fn errors_on_degenerate_input() {
+        let p = GaborVpParams::default();
+        assert!(orientation_field(&GrayImage::new(0, 0), &p).is_err());
+        assert!(orientation_field(&GrayImage::new(2, 2), &p).is_err());
+    }
+}

@@ -1,0 +1,447 @@
+//! Road boundaries from the Gabor vanishing point ([T] 4.2.2, eqs. 4.4 and 4.5; INVT
+//! `VanishingPointDetector::findBestRay`; algorithms.md V8, A12, A13), and the stateful Gabor
+//! road recogniser.
+//!
+//! Rays leave the VP downwards at 20°..160° in 5° steps (29 rays; angle from +x towards +y, so
+//! 90° is straight down, > 90° goes down-left). Each ray is scored by
+//! GRVS × CD: eq. 4.4 `GRVS = (|B_max| / |l|)² / std(B_max)` (ray pixels binned by their
+//! dominant orientation, std of the Gabor strength in the fullest bin, A13) and eq. 4.5
+//! `CD = diff(R1, R2) − diff(R_road, R1)` (mean RGB of the 20° fans inside and outside the
+//! ray; no road-colour term until a road colour is known). The left boundary is the best ray
+//! left of the vertical, the right one the best of the others. The road middle is the middle
+//! of the bottom-row segment between the boundaries.
+
+use image::{GrayImage, RgbImage, imageops::FilterType};
+use nalgebra::Point2;
+
+use crate::VisionError;
+use crate::gabor_vp::{
+    GaborVpParams, OrientationField, detect_vanishing_point, orientation_field,
+    tracking_candidates, vote_candidates,
+};
+
+/// Parameters of the boundary search.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct BoundaryParams {
+    /// Smallest ray angle (degrees). Default 20.
+    pub min_angle_deg: f32,
+    /// Largest ray angle (degrees). Default 160.
+    pub max_angle_deg: f32,
+    /// Ray spacing (degrees). Default 5.
+    pub step_deg: f32,
+    /// Fan width on each side of a ray (degrees). Default 20.
+    pub fan_deg: f32,
+    /// Weight of the road-colour term of eq. 4.5. Default 1.
+    pub road_colour_weight: f32,
+    /// Added to std(B_max) in eq. 4.4 so a flat bin does not divide by zero. Default 1.
+    pub std_epsilon: f32,
+}
+
+impl Default for BoundaryParams {
+    fn default() -> Self {
+        Self {
+            min_angle_deg: 20.0,
+            max_angle_deg: 160.0,
+            step_deg: 5.0,
+            fan_deg: 20.0,
+            road_colour_weight: 1.0,
+            std_epsilon: 1.0,
+        }
+    }
+}
+
+/// One road boundary ray (work-image pixels).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct BoundaryRay {
+    /// Ray angle (degrees, 90 = straight down).
+    pub angle_deg: f32,
+    /// Eq. 4.4 score.
+    pub grvs: f32,
+    /// Eq. 4.5 score.
+    pub cd: f32,
+    /// Where the ray leaves the image (bottom row or side).
+    pub end: Point2<f32>,
+}
+
+impl BoundaryRay {
+    /// x of the ray at row `y`, extrapolated (from its VP `vp`).
+    #[must_use]
+    pub fn x_at(&self, vp: Point2<f32>, y: f32) -> f32 {
+        let a = self.angle_deg.to_radians();
+        vp.x + (y - vp.y) * a.cos() / a.sin()
+    }
+}
+
+fn ray_end(vp: Point2<f32>, angle: f32, w: f32, h: f32) -> Point2<f32> {
+    let (s, c) = angle.to_radians().sin_cos();
+    let mut t = (h - 1.0 - vp.y) / s;
+    if c < -1e-6 {
+        t = t.min((0.0 - vp.x) / c);
+    } else if c > 1e-6 {
+        t = t.min((w - 1.0 - vp.x) / c);
+    }
+    Point2::new(vp.x + t.max(0.0) * c, vp.y + t.max(0.0) * s)
+}
+
+/// Eq. 4.4 for the ray from `vp` at `angle_deg`.
+#[must_use]
+pub fn grvs(
+    field: &OrientationField,
+    vp: Point2<f32>,
+    angle_deg: f32,
+    params: &BoundaryParams,
+) -> f32 {
+    let (w, h) = (field.width as f32, field.height as f32);
+    let end = ray_end(vp, angle_deg, w, h);
+    let len = (end - vp).norm();
+    let n = len.floor() as usize;
+    if n < 2 {
+        return 0.0;
+    }
+    let (s, c) = angle_deg.to_radians().sin_cos();
+    let mut bins: [Vec<f32>; 8] = Default::default();
+    let mut total = 0usize;
+    for i in 0..=n {
+        let (x, y) = ((vp.x + i as f32 * c).round(), (vp.y + i as f32 * s).round());
+        if x < 0.0 || y < 0.0 || x >= w || y >= h {
+            continue;
+        }
+        let idx = y as usize * field.width as usize + x as usize;
+        total += 1;
+        bins[usize::from(field.argmax[idx]).min(7)].push(field.strength[idx]);
+    }
+    let Some(b) = bins.iter().max_by_key(|b| b.len()) else {
+        return 0.0;
+    };
+    if total == 0 || b.len() < 2 {
+        return 0.0;
+    }
+    let m = b.iter().sum::<f32>() / b.len() as f32;
+    let sd = (b.iter().map(|v| (v - m).powi(2)).sum::<f32>() / b.len() as f32).sqrt();
+    (b.len() as f32 / total as f32).powi(2) / (sd + params.std_epsilon)
+}
+
+/// Mean RGB of the pixels below the VP per 1° angle bin (0..180), for the fans of eq. 4.5.
+struct AngleBins {
+    sum: Vec<[f64; 3]>,
+    n: Vec<usize>,
+}
+
+impl AngleBins {
+    fn new(rgb: &RgbImage, vp: Point2<f32>) -> Self {
+        let mut sum = vec![[0f64; 3]; 180];
+        let mut n = vec![0usize; 180];
+        let y0 = (vp.y.floor() + 1.0).max(0.0) as u32;
+        for y in y0..rgb.height() {
+            for x in 0..rgb.width() {
+                let a = (y as f32 - vp.y).atan2(x as f32 - vp.x).to_degrees();
+                let b = (a.floor() as i64).clamp(0, 179) as usize;
+                let p = rgb.get_pixel(x, y);
+                for k in 0..3 {
+                    sum[b][k] += f64::from(p[k]);
+                }
+                n[b] += 1;
+            }
+        }
+        Self { sum, n }
+    }
+
+    fn mean(&self, a0: f32, a1: f32) -> Option<[f32; 3]> {
+        let (lo, hi) = (
+            a0.max(0.0).round() as usize,
+            (a1.min(180.0).round() as usize).min(180),
+        );
+        let (mut s, mut n) = ([0f64; 3], 0usize);
+        for b in lo..hi {
+            for (acc, v) in s.iter_mut().zip(self.sum[b]) {
+                *acc += v;
+            }
+            n += self.n[b];
+        }
+        (n > 0).then(|| {
+            [
+                (s[0] / n as f64) as f32,
+                (s[1] / n as f64) as f32,
+                (s[2] / n as f64) as f32,
+            ]
+        })
+    }
+}
+
+fn dist(a: [f32; 3], b: [f32; 3]) -> f32 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+/// Both boundaries and the road colour between them (work-image pixels).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct RoadBoundaries {
+    /// Left boundary (angle > 90°).
+    pub left: Option<BoundaryRay>,
+    /// Right boundary (angle ≤ 90°).
+    pub right: Option<BoundaryRay>,
+    /// Mean colour of the fan between the two boundaries.
+    pub road_colour: Option<[f32; 3]>,
+}
+
+/// Scores all rays from `vp` by GRVS × CD and keeps the best on each side.
+#[must_use]
+pub fn find_boundaries(
+    field: &OrientationField,
+    rgb: &RgbImage,
+    vp: Point2<f32>,
+    road_colour: Option<[f32; 3]>,
+    params: &BoundaryParams,
+) -> RoadBoundaries {
+    let bins = AngleBins::new(rgb, vp);
+    let (w, h) = (field.width as f32, field.height as f32);
+    let mut best: [Option<(f32, BoundaryRay)>; 2] = [None, None];
+    let steps =
+        ((params.max_angle_deg - params.min_angle_deg) / params.step_deg.max(0.1)).floor() as usize;
+    for i in 0..=steps.min(720) {
+        let a = params.min_angle_deg + i as f32 * params.step_deg;
+        let left = a > 90.0;
+        // Road side: towards the vertical.
+        let (inner, outer) = if left {
+            (
+                bins.mean(a - params.fan_deg, a),
+                bins.mean(a, a + params.fan_deg),
+            )
+        } else {
+            (
+                bins.mean(a, a + params.fan_deg),
+                bins.mean(a - params.fan_deg, a),
+            )
+        };
+        let (Some(r1), Some(r2)) = (inner, outer) else {
+            continue;
+        };
+        let mut cd = dist(r1, r2);
+        if let Some(rc) = road_colour {
+            cd -= params.road_colour_weight * dist(rc, r1);
+        }
+        let g = grvs(field, vp, a, params);
+        let score = g * cd;
+        let side = usize::from(!left);
+        if best[side].is_none_or(|(s, _)| score > s) {
+            best[side] = Some((
+                score,
+                BoundaryRay {
+                    angle_deg: a,
+                    grvs: g,
+                    cd,
+                    end: ray_end(vp, a, w, h),
+                },
+            ));
+        }
+    }
+    let left = best[0].map(|b| b.1);
+    let right = best[1].map(|b| b.1);
+    let road_colour = match (left, right) {
+        (Some(l), Some(r)) => bins.mean(r.angle_deg, l.angle_deg),
+        _ => None,
+    };
+    RoadBoundaries {
+        left,
+        right,
+        road_colour,
+    }
+}
+
+/// The Gabor recogniser's output in input-image pixels.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct GaborRoad {
+    /// Vanishing point.
+    pub vp: Option<Point2<f32>>,
+    /// Left boundary as (VP, exit point).
+    pub left: Option<[Point2<f32>; 2]>,
+    /// Right boundary as (VP, exit point).
+    pub right: Option<[Point2<f32>; 2]>,
+    /// Road middle on the bottom row (between the two boundaries, extrapolated).
+    pub center_x: Option<f32>,
+    /// Mean road colour between the boundaries.
+    pub road_colour: Option<[f32; 3]>,
+}
+
+impl GaborRoad {
+    /// Middle of the two boundaries at row `y` (input pixels, extrapolated along the rays).
+    #[must_use]
+    pub fn center_at(&self, y: f32) -> Option<f32> {
+        let x = |s: &[Point2<f32>; 2]| {
+            let d = s[1] - s[0];
+            (d.y.abs() > 1e-6).then(|| s[0].x + (y - s[0].y) * d.x / d.y)
+        };
+        Some(0.5 * (x(self.left.as_ref()?)? + x(self.right.as_ref()?)?))
+    }
+}
+
+/// Stateful Gabor road recogniser: VP memory for the candidate windows (A14) and the road
+/// colour of eq. 4.5 (its own, or fed back by the Kalman fusion).
+#[derive(Debug, Clone)]
+pub struct GaborRoadTracker {
+    vp: GaborVpParams,
+    boundary: BoundaryParams,
+    memory: Vec<Point2<f32>>,
+    road_colour: Option<[f32; 3]>,
+    frames: usize,
+}
+
+impl GaborRoadTracker {
+    /// A tracker with no memory.
+    #[must_use]
+    pub fn new(vp: GaborVpParams, boundary: BoundaryParams) -> Self {
+        Self {
+            vp,
+            boundary,
+            memory: Vec::new(),
+            road_colour: None,
+            frames: 0,
+        }
+    }
+
+    /// Replaces R_road of eq. 4.5 (Kalman feedback, [T] 4.2.3).
+    pub fn set_road_colour(&mut self, colour: [f32; 3]) {
+        if colour.iter().all(|c| c.is_finite()) {
+            self.road_colour = Some(colour);
+        }
+    }
+
+    /// One frame. Without memory (first frame) the single-image search is used.
+    ///
+    /// # Errors
+    /// As [`orientation_field`]; [`VisionError::EmptyImage`] for an empty frame.
+    pub fn update(&mut self, frame: &RgbImage) -> Result<GaborRoad, VisionError> {
+        let (w, h) = frame.dimensions();
+        if w == 0 || h == 0 {
+            return Err(VisionError::EmptyImage {
+                width: w,
+                height: h,
+            });
+        }
+        let ww = self.vp.work_width.max(8);
+        let wh = ((u64::from(h) * u64::from(ww) / u64::from(w)) as u32).max(8);
+        let small = if (w, h) == (ww, wh) {
+            frame.clone()
+        } else {
+            image::imageops::resize(frame, ww, wh, FilterType::Triangle)
+        };
+        let gray: GrayImage = image::DynamicImage::ImageRgb8(small.clone()).to_luma8();
+        let field = orientation_field(&gray, &self.vp)?;
+        let vp = if self.memory.is_empty() {
+            detect_vanishing_point(&field, &self.vp)
+        } else {
+            let c = tracking_candidates(&field, &self.memory, &self.vp);
+            vote_candidates(&field, &c, &self.vp)
+        };
+        self.frames += 1;
+        let Some(vp) = vp else {
+            return Ok(GaborRoad {
+                vp: None,
+                left: None,
+                right: None,
+                center_x: None,
+                road_colour: None,
+            });
+        };
+        self.memory.push(vp.point);
+        if self.memory.len() > self.vp.memory {
+            self.memory.remove(0);
+        }
+        let b = find_boundaries(&field, &small, vp.point, self.road_colour, &self.boundary);
+        if let Some(c) = b.road_colour {
+            self.road_colour = Some(c);
+        }
+        let (sx, sy) = (w as f32 / ww as f32, h as f32 / wh as f32);
+        let up = |p: Point2<f32>| Point2::new((p.x + 0.5) * sx - 0.5, (p.y + 0.5) * sy - 0.5);
+        let yb = wh as f32 - 1.0;
+        let center_x = match (b.left, b.right) {
+            (Some(l), Some(r)) => {
+                Some((0.5 * (l.x_at(vp.point, yb) + r.x_at(vp.point, yb)) + 0.5) * sx - 0.5)
+            }
+            _ => None,
+        };
+        Ok(GaborRoad {
+            vp: Some(up(vp.point)),
+            left: b.left.map(|l| [up(vp.point), up(l.end)]),
+            right: b.right.map(|r| [up(vp.point), up(r.end)]),
+            center_x,
+            road_colour: b.road_colour,
+        })
+    }
+}
+
+/// Single-image Gabor road recognition (no memory, no road-colour prior).
+///
+/// # Errors
+/// As [`GaborRoadTracker::update`].
+///
+/// # Example
+/// ```
+/// use beobot_vision::gabor_vp::GaborVpParams;
+/// use beobot_vision::road_boundary::{detect_gabor_road, BoundaryParams};
+/// let img = image::RgbImage::from_pixel(160, 120, image::Rgb([90, 90, 90]));
+/// let r = detect_gabor_road(&img, &GaborVpParams::default(), &BoundaryParams::default()).unwrap();
+/// assert!(r.vp.is_none() || r.vp.unwrap().x.is_finite());
+/// ```
+pub fn detect_gabor_road(
+    frame: &RgbImage,
+    vp: &GaborVpParams,
+    boundary: &BoundaryParams,
+) -> Result<GaborRoad, VisionError> {
+    GaborRoadTracker::new(vp.clone(), *boundary).update(frame)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ray_geometry() {
+        let vp = Point2::new(80.0, 40.0);
+        let e = ray_end(vp, 90.0, 160.0, 120.0);
+        assert!((e.x - 80.0).abs() < 1e-4 && (e.y - 119.0).abs() < 1e-4);
+        // 135°: down-left at slope 1 → reaches x = 0 at y = 120 > 119, so the bottom row first
+        // at x = 80 − 79 = 1.
+        let e = ray_end(vp, 135.0, 160.0, 120.0);
+        assert!((e.x - 1.0).abs() < 1e-3 && (e.y - 119.0).abs() < 1e-3);
+        let r = BoundaryRay {
+            angle_deg: 45.0,
+            grvs: 0.0,
+            cd: 0.0,
+            end: e,
+        };
+        assert!((r.x_at(vp, 50.0) - 90.0).abs() < 1e-4);
+    }
+
+    #[test]
+    fn colour_difference_picks_the_colour_edge() {
+        // Flat field (GRVS equal for all rays) and a grey wedge between 60° and 120°.
+        let (w, h) = (160u32, 120u32);
+        let vp = Point2::new(80.0, 20.0);
+        let rgb = RgbImage::from_fn(w, h, |x, y| {
+            let a = (y as f32 - vp.y).atan2(x as f32 - vp.x).to_degrees();
+            if y as f32 > vp.y && (60.0..120.0).contains(&a) {
+                image::Rgb([120, 120, 120])
+            } else {
+                image::Rgb([40, 110, 30])
+            }
+        });
+        let n = (w * h) as usize;
+        let field = OrientationField {
+            width: w,
+            height: h,
+            direction: vec![0.0; n],
+            confidence: vec![1.0; n],
+            argmax: vec![0; n],
+            strength: vec![10.0; n],
+        };
+        let b = find_boundaries(&field, &rgb, vp, None, &BoundaryParams::default());
+        assert_eq!(b.left.unwrap().angle_deg, 120.0);
+        assert_eq!(b.right.unwrap().angle_deg, 60.0);
+        let c = b.road_colour.unwrap();
+        assert!((c[0] - 120.0).abs() < 1.0);
+    }
+}

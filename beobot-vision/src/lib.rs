@@ -3,6 +3,7 @@
 #![deny(missing_docs)]
 
 pub mod error;
+pub mod matching;
 pub mod sift;
 
 pub use error::VisionError;

@@ -1,0 +1,186 @@
+//! Nearest-neighbour matching of SIFT descriptors and Lowe's ratio test (Lowe 2004 section
+//! 7.1; algorithms.md V5): exact brute force over u8 descriptors, and an approximate
+//! randomised kd-forest searched best-bin-first ([`KdForest`]) for databases too large to scan,
+//! like the 905,968-keypoint database of the dissertation's Table 2.8.
+//!
+//! Distances are squared Euclidean distances between the byte vectors, as u32 (the largest
+//! possible is 128 x 255^2 < 2^24, so they are exact).
+
+mod kdtree;
+
+pub use kdtree::{KdForest, KdForestParams};
+
+use rayon::prelude::*;
+
+use crate::sift::{DESCRIPTOR_LEN, Descriptor};
+
+/// Squared Euclidean distance between two descriptors.
+///
+/// Written as a fixed-length widening loop so the compiler turns it into packed
+/// multiply-adds (`pmaddwd`) without hand-written intrinsics.
+///
+/// # Example
+/// ```
+/// use beobot_vision::matching::distance2;
+/// let mut a = [0u8; 128];
+/// let mut b = [0u8; 128];
+/// a[0] = 3;
+/// b[127] = 4;
+/// assert_eq!(distance2(&a, &b), 25);
+/// ```
+#[inline]
+#[must_use]
+pub fn distance2(a: &Descriptor, b: &Descriptor) -> u32 {
+    let mut acc = [0i32; 16];
+    for (ca, cb) in a.chunks_exact(16).zip(b.chunks_exact(16)) {
+        for i in 0..16 {
+            let d = i32::from(ca[i]) - i32::from(cb[i]);
+            acc[i] += d * d;
+        }
+    }
+    acc.iter().sum::<i32>() as u32
+}
+
+/// The two nearest database descriptors of a query.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Neighbors {
+    /// Index of the nearest database descriptor.
+    pub best: usize,
+    /// Its squared distance.
+    pub best_distance2: u32,
+    /// Index of the second nearest, if the database has two or more entries.
+    pub second: Option<usize>,
+    /// Its squared distance (`u32::MAX` when there is no second).
+    pub second_distance2: u32,
+}
+
+impl Neighbors {
+    fn offer(&mut self, index: usize, d: u32) {
+        if d < self.best_distance2 || (d == self.best_distance2 && index < self.best) {
+            if self.best != usize::MAX {
+                self.second = Some(self.best);
+                self.second_distance2 = self.best_distance2;
+            }
+            self.best = index;
+            self.best_distance2 = d;
+        } else if d < self.second_distance2 {
+            self.second = Some(index);
+            self.second_distance2 = d;
+        }
+    }
+
+    fn empty() -> Self {
+        Self {
+            best: usize::MAX,
+            best_distance2: u32::MAX,
+            second: None,
+            second_distance2: u32::MAX,
+        }
+    }
+
+    fn finish(self) -> Option<Self> {
+        (self.best != usize::MAX).then_some(self)
+    }
+}
+
+/// Exact two nearest neighbours of one query by scanning the whole database; `None` for an
+/// empty database. Ties go to the lower index.
+#[must_use]
+pub fn nearest2(query: &Descriptor, database: &[Descriptor]) -> Option<Neighbors> {
+    let mut n = Neighbors::empty();
+    for (i, d) in database.iter().enumerate() {
+        let dist = distance2(query, d);
+        // Cheap reject first: most candidates are farther than the current second.
+        if dist < n.second_distance2 {
+            n.offer(i, dist);
+        }
+    }
+    n.finish()
+}
+
+/// Exact two nearest neighbours of every query (brute force), on the calling thread.
+///
+/// # Example
+/// ```
+/// use beobot_vision::matching::brute_force_knn2;
+/// let db = vec![[0u8; 128], [10u8; 128], [20u8; 128]];
+/// let nn = brute_force_knn2(&[[9u8; 128]], &db);
+/// let n = nn[0].unwrap();
+/// assert_eq!((n.best, n.best_distance2), (1, 128));
+/// assert_eq!((n.second, n.second_distance2), (Some(0), 128 * 81));
+/// ```
+#[must_use]
+pub fn brute_force_knn2(queries: &[Descriptor], database: &[Descriptor]) -> Vec<Option<Neighbors>> {
+    queries.iter().map(|q| nearest2(q, database)).collect()
+}
+
+/// [`brute_force_knn2`] with the queries spread over rayon's thread pool.
+#[must_use]
+pub fn brute_force_knn2_parallel(
+    queries: &[Descriptor],
+    database: &[Descriptor],
+) -> Vec<Option<Neighbors>> {
+    queries.par_iter().map(|q| nearest2(q, database)).collect()
+}
+
+/// A putative correspondence that passed the ratio test.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Match {
+    /// Index into the query set.
+    pub query: usize,
+    /// Index into the database.
+    pub database: usize,
+    /// Squared descriptor distance.
+    pub distance2: u32,
+}
+
+/// Lowe's ratio test: keeps query `i` when its nearest distance is below `ratio` times the
+/// second nearest (both as Euclidean distances; Lowe's 0.8 rejects 90 % of false matches).
+/// A query whose database had only one entry is kept (nothing to compare against).
+///
+/// # Example
+/// ```
+/// use beobot_vision::matching::{brute_force_knn2, ratio_test};
+/// let db = vec![[0u8; 128], [10u8; 128], [11u8; 128]];
+/// // Query 0 sits on db[0] (distance 0 vs 12800): kept. Query 1 is as close to db[1] as
+/// // to db[2] (ratio 1): rejected.
+/// let nn = brute_force_knn2(&[[0u8; 128], [10u8; 128]], &db);
+/// let m = ratio_test(&nn, 0.8);
+/// assert_eq!(m.len(), 1);
+/// assert_eq!((m[0].query, m[0].database), (0, 0));
+/// ```
+#[must_use]
+pub fn ratio_test(neighbors: &[Option<Neighbors>], ratio: f32) -> Vec<Match> {
+    let r2 = f64::from(ratio) * f64::from(ratio);
+    neighbors
+        .iter()
+        .enumerate()
+        .filter_map(|(i, n)| {
+            let n = n.as_ref()?;
+            let keep = n.second.is_none()
+                || f64::from(n.best_distance2) < r2 * f64::from(n.second_distance2);
+            keep.then_some(Match {
+                query: i,
+                database: n.best,
+                distance2: n.best_distance2,
+            })
+        })
+        .collect()
+}
+
+/// Lowe's ratio for the recogniser (algorithms.md V5).
+pub const LOWE_RATIO: f32 = 0.8;
+
+/// True when every byte is zero: the descriptor of a flat patch, useless for matching, which
+/// callers building databases may want to drop.
+#[must_use]
+pub fn is_blank(d: &Descriptor) -> bool {
+    d.iter().all(|&v| v == 0)
+}
+
+const _: () = assert!(DESCRIPTOR_LEN.is_multiple_of(16));
+
+#[cfg(test)]
+mod tests;

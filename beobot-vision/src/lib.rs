@@ -4,6 +4,7 @@
 
 pub mod error;
 pub mod matching;
+pub mod ransac;
 pub mod sift;
 
 pub use error::VisionError;

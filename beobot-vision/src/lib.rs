@@ -7,6 +7,7 @@ pub mod edges;
 pub mod error;
 pub mod gabor;
 pub mod heading_filter;
+pub mod landmark;
 pub mod matching;
 pub mod normalize;
 pub mod pyramid;
@@ -18,6 +19,7 @@ pub mod road_tracker;
 pub mod saliency;
 pub mod segmentation;
 pub mod sift;
+pub mod steering;
 pub mod vanishing_point;
 
 pub use error::VisionError;

@@ -1,0 +1,249 @@
+//! Salient-region matching (dissertation 5.2.1, Figure 5.3; algorithms.md L3): two regions
+//! match when their salient feature vectors are similar (eq. 5.2, sfSim > 0.75), their SIFT
+//! keypoints inside the region boxes agree on a proper affine map (>= 3 inliers), and after
+//! aligning the regions by that map their salient points are close (eq. 5.3, sfProx >= 0.95,
+//! i.e. within 5 % of the image diagonal).
+//!
+//! The salient feature vector (1050 values: 7 sub-channels x 6 maps x 5x5 window around the
+//! salient point) is taken as plain `Vec<f32>` so any producer can feed it; values are
+//! expected in [0, 1] as eq. 5.2's bound of 1 presumes.
+//!
+//! The match also returns the image offset between the regions (database minus input, the
+//! mean over inlier pairs), which the lateral-difference estimation of 3.2.1.2 (see
+//! [`crate::steering`]) and the forward projection need.
+
+use nalgebra::{Matrix3, Point2, Vector2};
+use rand::Rng;
+
+use crate::VisionError;
+use crate::matching::{LOWE_RATIO, brute_force_knn2, ratio_test};
+use crate::ransac::{AcceptanceParams, RansacParams, apply, is_proper_affine, ransac_affine};
+use crate::sift::{Descriptor, Keypoint, SiftFeatures};
+
+/// An axis-aligned region box in image pixels (inclusive bounds).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct RegionBox {
+    /// Left edge, pixels.
+    pub x_min: f32,
+    /// Top edge, pixels.
+    pub y_min: f32,
+    /// Right edge, pixels.
+    pub x_max: f32,
+    /// Bottom edge, pixels.
+    pub y_max: f32,
+}
+
+impl RegionBox {
+    /// True when (x, y) lies inside or on the box.
+    #[must_use]
+    pub fn contains(&self, x: f32, y: f32) -> bool {
+        x >= self.x_min && x <= self.x_max && y >= self.y_min && y <= self.y_max
+    }
+}
+
+/// The signature of one salient region: its box, salient point, the SIFT keypoints inside the
+/// box and the salient feature vector.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct SalientRegion {
+    /// The region's bounding box, image pixels.
+    pub bbox: RegionBox,
+    /// The salient point, image pixels.
+    pub salient_point: Point2<f32>,
+    /// Keypoints inside `bbox` with their descriptors.
+    pub features: SiftFeatures,
+    /// The salient feature vector (eq. 5.2's rho), values in [0, 1].
+    pub feature_vector: Vec<f32>,
+}
+
+impl SalientRegion {
+    /// Builds a region from a whole image's SIFT features, keeping those inside `bbox`.
+    #[must_use]
+    pub fn from_image_features(
+        bbox: RegionBox,
+        salient_point: Point2<f32>,
+        image_features: &SiftFeatures,
+        feature_vector: Vec<f32>,
+    ) -> Self {
+        let (keypoints, descriptors): (Vec<Keypoint>, Vec<Descriptor>) = image_features
+            .keypoints
+            .iter()
+            .zip(&image_features.descriptors)
+            .filter(|(k, _)| bbox.contains(k.x, k.y))
+            .map(|(k, d)| (*k, *d))
+            .unzip();
+        Self {
+            bbox,
+            salient_point,
+            features: SiftFeatures {
+                keypoints,
+                descriptors,
+            },
+            feature_vector,
+        }
+    }
+}
+
+/// Parameters of [`match_regions`]; `Default` is the dissertation's 5.2.1 values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct RegionMatchParams {
+    /// Lowe's ratio (0.8).
+    pub ratio: f32,
+    /// RANSAC for the affine map (3 px, 2000 iterations, 0.995).
+    pub ransac: RansacParams,
+    /// The ">= 3 keypoints in a proper affine configuration" rule.
+    pub acceptance: AcceptanceParams,
+    /// Smallest sfSim (eq. 5.2) for a match (0.75).
+    pub min_sf_sim: f64,
+    /// Smallest sfProx (eq. 5.3) for a match (0.95: within 5 % of the diagonal).
+    pub min_sf_prox: f64,
+}
+
+impl Default for RegionMatchParams {
+    fn default() -> Self {
+        Self {
+            ratio: LOWE_RATIO,
+            ransac: RansacParams::default(),
+            acceptance: AcceptanceParams::default(),
+            min_sf_sim: 0.75,
+            min_sf_prox: 0.95,
+        }
+    }
+}
+
+/// A confirmed match of an input region to a database region.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct RegionMatch {
+    /// Affine map from input-image to database-image pixels.
+    pub affine: Matrix3<f64>,
+    /// Inlier keypoint pairs: (index in the input region, index in the database region).
+    pub inliers: Vec<(usize, usize)>,
+    /// The inlier pairs' positions: (input, database), pixels.
+    pub inlier_points: Vec<(Point2<f32>, Point2<f32>)>,
+    /// Mean database-minus-input displacement of the inliers, pixels.
+    pub offset: Vector2<f32>,
+    /// Eq. 5.2 feature similarity.
+    pub sf_sim: f64,
+    /// Eq. 5.3 salient-point proximity after alignment.
+    pub sf_prox: f64,
+}
+
+/// Eq. 5.2: `sfSim = 1 - sqrt(sum (rho1_i - rho2_i)^2 / N_sf)`.
+///
+/// Errors: [`VisionError::SizeMismatch`] for vectors of different lengths or empty ones,
+/// [`VisionError::NonFinite`] for NaN or infinite entries.
+///
+/// # Example
+/// ```
+/// use beobot_vision::landmark::sf_sim;
+/// // RMS difference 0.1 -> similarity 0.9.
+/// assert!((sf_sim(&[0.5, 0.5, 0.5, 0.5], &[0.6, 0.4, 0.6, 0.4]).unwrap() - 0.9).abs() < 1e-6);
+/// ```
+pub fn sf_sim(a: &[f32], b: &[f32]) -> Result<f64, VisionError> {
+    if a.len() != b.len() || a.is_empty() {
+        return Err(VisionError::SizeMismatch {
+            expected: (a.len() as u32, 1),
+            actual: (b.len() as u32, 1),
+        });
+    }
+    if a.iter().chain(b).any(|v| !v.is_finite()) {
+        return Err(VisionError::NonFinite);
+    }
+    let ss: f64 = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (f64::from(*x) - f64::from(*y)).powi(2))
+        .sum();
+    Ok(1.0 - (ss / a.len() as f64).sqrt())
+}
+
+/// Eq. 5.3: `sfProx = 1 - dist(p1, p2) / eta` with `eta` the image diagonal, pixels.
+#[must_use]
+pub fn sf_prox(p1: Point2<f64>, p2: Point2<f64>, diagonal_px: f64) -> f64 {
+    1.0 - (p1 - p2).norm() / diagonal_px
+}
+
+/// Matches an input region against a database region (5.2.1, Figure 5.3). `Ok(None)` when
+/// any test fails: sfSim, too few keypoint matches, no proper affine configuration, or sfProx.
+/// `image_diagonal_px` is eta of eq. 5.3; the RNG drives RANSAC.
+///
+/// Errors: those of [`sf_sim`] for unequal feature vectors, [`VisionError::InvalidParameter`]
+/// for a non-positive diagonal, and RANSAC's parameter errors.
+pub fn match_regions<R: Rng + ?Sized>(
+    input: &SalientRegion,
+    database: &SalientRegion,
+    image_diagonal_px: f32,
+    params: &RegionMatchParams,
+    rng: &mut R,
+) -> Result<Option<RegionMatch>, VisionError> {
+    if !(image_diagonal_px.is_finite() && image_diagonal_px > 0.0) {
+        return Err(VisionError::InvalidParameter {
+            name: "image_diagonal_px",
+            reason: "must be finite and > 0".to_string(),
+        });
+    }
+    // The cheap test first: most database regions fail here.
+    let sim = sf_sim(&input.feature_vector, &database.feature_vector)?;
+    if sim <= params.min_sf_sim {
+        return Ok(None);
+    }
+    let (fa, fb) = (&input.features, &database.features);
+    let nn = brute_force_knn2(&fa.descriptors, &fb.descriptors);
+    let matches = ratio_test(&nn, params.ratio);
+    if matches.len() < params.acceptance.min_inliers.max(3) {
+        return Ok(None);
+    }
+    let src: Vec<Point2<f32>> = matches
+        .iter()
+        .map(|m| Point2::new(fa.keypoints[m.query].x, fa.keypoints[m.query].y))
+        .collect();
+    let dst: Vec<Point2<f32>> = matches
+        .iter()
+        .map(|m| Point2::new(fb.keypoints[m.database].x, fb.keypoints[m.database].y))
+        .collect();
+    let Some(fit) = ransac_affine(&src, &dst, &params.ransac, rng)? else {
+        return Ok(None);
+    };
+    if !is_proper_affine(&fit, &src, &params.acceptance) {
+        return Ok(None);
+    }
+    let Some(mapped) = apply(&fit.matrix, input.salient_point) else {
+        return Ok(None);
+    };
+    let sp = database.salient_point;
+    let prox = sf_prox(
+        mapped,
+        Point2::new(f64::from(sp.x), f64::from(sp.y)),
+        f64::from(image_diagonal_px),
+    );
+    if prox < params.min_sf_prox {
+        return Ok(None);
+    }
+    let inliers: Vec<(usize, usize)> = fit
+        .inliers
+        .iter()
+        .map(|&i| (matches[i].query, matches[i].database))
+        .collect();
+    let inlier_points: Vec<(Point2<f32>, Point2<f32>)> =
+        fit.inliers.iter().map(|&i| (src[i], dst[i])).collect();
+    let n = inlier_points.len() as f32;
+    let offset = inlier_points
+        .iter()
+        .fold(Vector2::zeros(), |acc: Vector2<f32>, (a, b)| acc + (b - a))
+        / n;
+    Ok(Some(RegionMatch {
+        affine: fit.matrix,
+        inliers,
+        inlier_points,
+        offset,
+        sf_sim: sim,
+        sf_prox: prox,
+    }))
+}
+
+#[cfg(test)]
+#[path = "landmark_tests.rs"]
+mod tests;

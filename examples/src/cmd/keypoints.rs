@@ -1,14 +1,63 @@
-//! `beobot keypoints` (being built by issue work; reports that it is not available yet).
+//! `beobot keypoints [--out FILE.jsonl] [--no-upsample] INPUT...`: SIFT keypoints of images
+//! (OpenCV defaults, beobot_vision::sift), one JSON record per image:
+//! `{"image":path,"keypoints":[[x,y,scale,angle],...],"millis":f}` with x, y in pixels,
+//! scale the blob sigma in pixels and angle in radians (atan2 with y down).
 
+use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Instant;
 
-use crate::common::CliError;
+use beobot_vision::sift::{SiftParams, sift_parallel};
+use serde::Serialize;
+
+use crate::common::{
+    CliError, IMAGE_EXTENSIONS, JsonLines, collect_inputs, for_each_file, load_image, millis_since,
+};
 
 /// Arguments of `beobot keypoints`.
 #[derive(Debug, clap::Args)]
-pub(crate) struct Args {}
+pub(crate) struct Args {
+    /// Image files or folders (walked recursively).
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
+    /// Write JSON Lines here instead of stdout.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Skip the initial doubling of the image (faster, fewer small keypoints).
+    #[arg(long)]
+    no_upsample: bool,
+}
 
-/// Not available yet: says so instead of pretending.
-pub(crate) fn run(_args: Args) -> Result<ExitCode, CliError> {
-    Err(CliError::plain("`keypoints` is not built yet"))
+#[derive(Serialize)]
+struct Record {
+    image: String,
+    keypoints: Vec<[f32; 4]>,
+    millis: f64,
+}
+
+/// Runs SIFT on every input image; `millis` covers the extraction only (not decoding).
+pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
+    let (files, errors) = collect_inputs(&args.inputs, IMAGE_EXTENSIONS);
+    let params = SiftParams {
+        upsample: !args.no_upsample,
+        ..SiftParams::default()
+    };
+    let mut out = JsonLines::open(args.out.as_deref())?;
+    let code = for_each_file(&files, errors, |path| {
+        let img = load_image(path)?.to_luma8();
+        let start = Instant::now();
+        let f = sift_parallel(&img, &params).map_err(|e| CliError::at(path, e))?;
+        let millis = millis_since(start);
+        out.write(&Record {
+            image: path.display().to_string(),
+            keypoints: f
+                .keypoints
+                .iter()
+                .map(|k| [k.x, k.y, k.scale, k.angle])
+                .collect(),
+            millis,
+        })
+    });
+    out.finish()?;
+    Ok(code)
 }

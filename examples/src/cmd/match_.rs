@@ -1,14 +1,108 @@
-//! `beobot match` (being built by issue work; reports that it is not available yet).
+//! `beobot match IMAGE_A IMAGE_B [--out FILE.json]`: SIFT keypoints of both images, exact
+//! nearest neighbours with Lowe's ratio test (0.8), and a RANSAC homography (3 px) mapping A
+//! to B. One JSON record:
+//! `{"matches":[[xa,ya,xb,yb],...],"homography":[h11,...,h33]|null,"inliers":n,"millis":f}`;
+//! `matches` are the ratio-test matches (inliers first when a homography was found) and the
+//! homography is row-major, normalised to h33 = 1.
 
+use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Instant;
 
-use crate::common::CliError;
+use beobot_vision::matching::{LOWE_RATIO, brute_force_knn2_parallel, ratio_test};
+use beobot_vision::ransac::{RansacParams, ransac_homography};
+use beobot_vision::sift::{SiftParams, sift_parallel};
+use nalgebra::Point2;
+use rand::SeedableRng;
+use serde::Serialize;
+
+use crate::common::{CliError, JsonLines, load_image, millis_since};
 
 /// Arguments of `beobot match`.
 #[derive(Debug, clap::Args)]
-pub(crate) struct Args {}
+pub(crate) struct Args {
+    /// The source image (the homography maps its pixels to IMAGE_B's).
+    image_a: PathBuf,
+    /// The destination image.
+    image_b: PathBuf,
+    /// Write the JSON record here instead of stdout.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Lowe's ratio.
+    #[arg(long, default_value_t = LOWE_RATIO)]
+    ratio: f32,
+    /// RANSAC inlier threshold, pixels.
+    #[arg(long, default_value_t = 3.0)]
+    threshold: f32,
+    /// RANSAC seed (the result is deterministic for a given seed).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
 
-/// Not available yet: says so instead of pretending.
-pub(crate) fn run(_args: Args) -> Result<ExitCode, CliError> {
-    Err(CliError::plain("`match` is not built yet"))
+#[derive(Serialize)]
+struct Record {
+    matches: Vec<[f32; 4]>,
+    homography: Option<[f64; 9]>,
+    inliers: usize,
+    millis: f64,
+}
+
+/// Extracts, matches and fits; `millis` covers all three (not image decoding).
+pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
+    let a = load_image(&args.image_a)?.to_luma8();
+    let b = load_image(&args.image_b)?.to_luma8();
+    let start = Instant::now();
+    let params = SiftParams::default();
+    let fa = sift_parallel(&a, &params).map_err(|e| CliError::at(&args.image_a, e))?;
+    let fb = sift_parallel(&b, &params).map_err(|e| CliError::at(&args.image_b, e))?;
+    let nn = brute_force_knn2_parallel(&fa.descriptors, &fb.descriptors);
+    let good = ratio_test(&nn, args.ratio);
+    let pa: Vec<Point2<f32>> = good
+        .iter()
+        .map(|m| Point2::new(fa.keypoints[m.query].x, fa.keypoints[m.query].y))
+        .collect();
+    let pb: Vec<Point2<f32>> = good
+        .iter()
+        .map(|m| Point2::new(fb.keypoints[m.database].x, fb.keypoints[m.database].y))
+        .collect();
+    let ransac = RansacParams {
+        threshold_px: args.threshold,
+        ..RansacParams::default()
+    };
+    let mut rng = rand::rngs::StdRng::seed_from_u64(args.seed);
+    let fit = ransac_homography(&pa, &pb, &ransac, &mut rng).map_err(CliError::plain)?;
+    // Inliers first, then the other ratio-test matches.
+    let mut order: Vec<usize> = (0..good.len()).collect();
+    let mut is_inlier = vec![false; good.len()];
+    if let Some(f) = &fit {
+        f.inliers.iter().for_each(|&i| is_inlier[i] = true);
+        order.sort_by_key(|&i| !is_inlier[i]);
+    }
+    let millis = millis_since(start);
+    let record = Record {
+        matches: order
+            .iter()
+            .map(|&i| [pa[i].x, pa[i].y, pb[i].x, pb[i].y])
+            .collect(),
+        homography: fit.as_ref().map(|f| {
+            let m = f.matrix;
+            [
+                m[(0, 0)],
+                m[(0, 1)],
+                m[(0, 2)],
+                m[(1, 0)],
+                m[(1, 1)],
+                m[(1, 2)],
+                m[(2, 0)],
+                m[(2, 1)],
+                m[(2, 2)],
+            ]
+        }),
+        inliers: fit.as_ref().map_or(0, |f| f.inliers.len()),
+        millis,
+    };
+    let mut out = JsonLines::open(args.out.as_deref())?;
+    out.write(&record)?;
+    out.finish()?;
+    Ok(ExitCode::SUCCESS)
 }

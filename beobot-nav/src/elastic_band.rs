@@ -166,7 +166,6 @@ pub fn elastic_band(
         .map(|p| index.any_inside(footprint, *p))
         .collect();
     let mut next = current.clone();
-    let mut scratch = Scratch::default();
     for t in 0..params.iterations {
         let w = params.initial_weight * (1.0 - t as f32 / t_max);
         for k in 1..current.len() - 1 {
@@ -174,8 +173,7 @@ pub fn elastic_band(
             // Eq. 5.10.
             let a = (current[k + 1].coords + current[k - 1].coords) / 2.0 - p.coords;
             // Eq. 5.11, computed in cells and converted back to metres.
-            let r = repulsion(&index, footprint, p, params, influence_m, &mut scratch)
-                * params.cell_size_m;
+            let r = repulsion(&index, footprint, p, params, influence_m) * params.cell_size_m;
             // Eq. 5.12.
             let candidate = p + w * (params.attraction_share * a + params.repulsion_share * r);
             let hits = index.any_inside(footprint, candidate);
@@ -210,9 +208,8 @@ fn repulsion(
     p: Point2<f32>,
     params: &ElasticBandParams,
     influence_m: f32,
-    scratch: &mut Scratch,
 ) -> Vector2<f32> {
-    let Some((c, obstacle)) = index.closest(footprint, p, influence_m, scratch) else {
+    let Some((c, obstacle)) = index.closest(footprint, p, influence_m) else {
         return Vector2::zeros();
     };
     let dist_cells = c.norm() / params.cell_size_m;
@@ -235,7 +232,7 @@ fn repulsion(
 }
 
 mod buckets;
-use buckets::{Buckets, Scratch};
+use buckets::Buckets;
 
 #[cfg(test)]
 mod tests;

@@ -5,13 +5,6 @@ use nalgebra::{Point2, Vector2};
 
 use crate::footprint::Footprint;
 
-/// Reusable candidate buffers for [`Buckets::closest`].
-#[derive(Debug, Default)]
-pub(super) struct Scratch {
-    xs: Vec<f32>,
-    ys: Vec<f32>,
-}
-
 #[derive(Debug)]
 pub(super) struct Buckets {
     origin: Point2<f32>,
@@ -67,8 +60,10 @@ impl Buckets {
 
     /// Bucket index range on one axis overlapping `[a, b]`, or `None` if outside the grid.
     fn range(&self, a: f32, b: f32, origin: f32, n: usize) -> Option<(usize, usize)> {
-        let fa = ((a - origin) / self.side).floor();
-        let fb = ((b - origin) / self.side).floor();
+        // Truncation equals floor once clamped at 0 (and `floor` is a libm call on baseline
+        // x86-64).
+        let fa = (a - origin) / self.side;
+        let fb = (b - origin) / self.side;
         // NaN compares false everywhere and is rejected here too.
         if !(fb >= 0.0 && fa < n as f32) {
             return None;
@@ -96,26 +91,10 @@ impl Buckets {
 
     /// Squared distance and position of the indexed point nearest the rectangle of half
     /// extents `h` centred at `p`, among the buckets overlapping that rectangle grown by
-    /// `rho`. The candidates are first copied into `scratch` so that the distance loop runs
-    /// over one long slice in eight independent lanes, which the compiler vectorises.
-    fn nearest(
-        &self,
-        p: Point2<f32>,
-        h: Vector2<f32>,
-        rho: f32,
-        scratch: &mut Scratch,
-    ) -> Option<(f32, Point2<f32>)> {
+    /// `rho`. Each row's run of points is scanned in eight independent lanes, which the
+    /// compiler vectorises.
+    fn nearest(&self, p: Point2<f32>, h: Vector2<f32>, rho: f32) -> Option<(f32, Point2<f32>)> {
         const L: usize = 8;
-        scratch.xs.clear();
-        scratch.ys.clear();
-        self.for_box(p - h.add_scalar(rho), p + h.add_scalar(rho), |a, b| {
-            scratch.xs.extend_from_slice(&self.xs[a..b]);
-            scratch.ys.extend_from_slice(&self.ys[a..b]);
-        });
-        let (xs, ys) = (&scratch.xs, &scratch.ys);
-        if xs.is_empty() {
-            return None;
-        }
         let dist2 = |x: f32, y: f32| {
             let dx = (x - p.x).abs() - h.x;
             let dy = (y - p.y).abs() - h.y;
@@ -124,31 +103,34 @@ impl Buckets {
             dx * dx + dy * dy
         };
         let mut best_d = [f32::INFINITY; L];
-        let mut best_i = [0u32; L];
-        let mut base = 0u32;
-        for (cx, cy) in xs.chunks_exact(L).zip(ys.chunks_exact(L)) {
-            for l in 0..L {
-                let d = dist2(cx[l], cy[l]);
-                let better = d < best_d[l];
-                best_d[l] = if better { d } else { best_d[l] };
-                best_i[l] = if better { base + l as u32 } else { best_i[l] };
+        let mut best_i = [u32::MAX; L];
+        self.for_box(p - h.add_scalar(rho), p + h.add_scalar(rho), |a, b| {
+            let (xs, ys) = (&self.xs[a..b], &self.ys[a..b]);
+            let mut base = a as u32;
+            for (cx, cy) in xs.chunks_exact(L).zip(ys.chunks_exact(L)) {
+                for l in 0..L {
+                    let d = dist2(cx[l], cy[l]);
+                    let better = d < best_d[l];
+                    best_d[l] = if better { d } else { best_d[l] };
+                    best_i[l] = if better { base + l as u32 } else { best_i[l] };
+                }
+                base += L as u32;
             }
-            base += L as u32;
-        }
-        let (mut d, mut i) = (f32::INFINITY, 0usize);
+            for k in xs.len() / L * L..xs.len() {
+                let d = dist2(xs[k], ys[k]);
+                if d < best_d[0] {
+                    best_d[0] = d;
+                    best_i[0] = (a + k) as u32;
+                }
+            }
+        });
+        let (mut d, mut i) = (f32::INFINITY, u32::MAX);
         for l in 0..L {
-            if best_d[l] < d || (best_d[l] == d && (best_i[l] as usize) < i) {
-                (d, i) = (best_d[l], best_i[l] as usize);
+            if best_i[l] != u32::MAX && (best_d[l] < d || (best_d[l] == d && best_i[l] < i)) {
+                (d, i) = (best_d[l], best_i[l]);
             }
         }
-        let tail = xs.len() / L * L;
-        for k in tail..xs.len() {
-            let dk = dist2(xs[k], ys[k]);
-            if dk < d {
-                (d, i) = (dk, k);
-            }
-        }
-        Some((d, Point2::new(xs[i], ys[i])))
+        (i != u32::MAX).then(|| (d, Point2::new(self.xs[i as usize], self.ys[i as usize])))
     }
 
     /// The vector `C` from the closest indexed obstacle to the footprint centred at `p`, and
@@ -159,15 +141,14 @@ impl Buckets {
         footprint: &Footprint,
         p: Point2<f32>,
         reach: f32,
-        scratch: &mut Scratch,
     ) -> Option<(Vector2<f32>, Point2<f32>)> {
         let h = Vector2::new(footprint.half_length_m, footprint.half_width_m);
         // A small box first: any point outside the box grown by rho is at least rho away.
         let rho = self.side.min(reach);
-        let found = match self.nearest(p, h, rho, scratch) {
+        let found = match self.nearest(p, h, rho) {
             Some((d2, o)) if d2 <= rho * rho => Some((d2, o)),
-            Some((d2, _)) => self.nearest(p, h, d2.sqrt().min(reach), scratch),
-            None if rho < reach => self.nearest(p, h, reach, scratch),
+            Some((d2, _)) => self.nearest(p, h, d2.sqrt().min(reach)),
+            None if rho < reach => self.nearest(p, h, reach),
             None => None,
         };
         let (d2, mut o) = found?;

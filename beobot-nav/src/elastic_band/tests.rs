@@ -163,7 +163,7 @@ fn buckets_find_the_same_closest_point_as_brute_force() {
         // Within the reach (0.75 m beyond the footprint) the buckets must see the true
         // closest point; beyond it they may see nothing.
         if brute <= 0.75 {
-            let (c, _) = idx.closest(&fp, q, 0.75, &mut Scratch::default()).unwrap();
+            let (c, _) = idx.closest(&fp, q, 0.75).unwrap();
             assert!((c.norm() - brute).abs() < 1e-5);
         }
         assert_eq!(idx.any_inside(&fp, q), brute == 0.0);

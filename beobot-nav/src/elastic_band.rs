@@ -173,10 +173,18 @@ pub fn elastic_band(
             // Eq. 5.10.
             let a = (current[k + 1].coords + current[k - 1].coords) / 2.0 - p.coords;
             // Eq. 5.11, computed in cells and converted back to metres.
-            let r = repulsion(&index, footprint, p, params, influence_m) * params.cell_size_m;
+            let (r, clearance) = repulsion(&index, footprint, p, params, influence_m);
+            let r = r * params.cell_size_m;
             // Eq. 5.12.
-            let candidate = p + w * (params.attraction_share * a + params.repulsion_share * r);
-            let hits = index.any_inside(footprint, candidate);
+            let step = w * (params.attraction_share * a + params.repulsion_share * r);
+            let candidate = p + step;
+            // Moving the square by `step` brings it at most |step| closer to any point, so a
+            // step shorter than the clearance cannot reach an obstacle.
+            let hits = if clearance > step.norm() + 1e-6 {
+                false
+            } else {
+                index.any_inside(footprint, candidate)
+            };
             next[k] = if hits && !colliding[k] {
                 rejected_moves += 1;
                 p
@@ -201,34 +209,36 @@ fn bounds(points: &[Point2<f32>]) -> (Point2<f32>, Point2<f32>) {
 }
 
 /// Eq. 5.11 in cells for the footprint centred at `p`: zero when no obstacle lies within
-/// `m` cells of the square.
+/// `m` cells of the square. Also returns a lower bound on the square's clearance, metres.
 fn repulsion(
     index: &Buckets,
     footprint: &Footprint,
     p: Point2<f32>,
     params: &ElasticBandParams,
     influence_m: f32,
-) -> Vector2<f32> {
+) -> (Vector2<f32>, f32) {
     let Some((c, obstacle)) = index.closest(footprint, p, influence_m) else {
-        return Vector2::zeros();
+        return (Vector2::zeros(), influence_m);
     };
+    let clearance = c.norm().min(influence_m);
     let dist_cells = c.norm() / params.cell_size_m;
     if dist_cells > params.influence_cells {
-        return Vector2::zeros();
+        return (Vector2::zeros(), clearance);
     }
     if dist_cells <= 0.0 {
         // The obstacle is inside the square: push the centre straight away from it.
         let away = p - obstacle;
         let n = away.norm();
-        return if n > 0.0 {
+        let r = if n > 0.0 {
             away / n * params.max_repulsion_cells
         } else {
             Vector2::zeros()
         };
+        return (r, 0.0);
     }
     let magnitude =
         ((params.influence_cells - dist_cells) / dist_cells).min(params.max_repulsion_cells);
-    c / c.norm() * magnitude
+    (c / c.norm() * magnitude, clearance)
 }
 
 mod buckets;

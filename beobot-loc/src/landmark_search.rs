@@ -230,25 +230,85 @@ pub fn prioritize<D>(
         }
         rank[s] = r;
     }
-    // One unique integer key per entry: rank | distance as f32 bits (non-negative floats
-    // order like their bits; ∞ last) | training order (clamped to u32) | index. Sorting
-    // 16-byte integers is several times faster than sorting by a comparator.
-    let mut keys: Vec<u128> = db
+    // 8-byte integer keys, distance as f32 bits (non-negative floats order like their
+    // bits; ∞ last) in the high half and the index in the low half, written in index
+    // order. A stable LSD radix sort on the four distance bytes, then a stable counting
+    // pass by rank, gives (rank, distance, index) order. Runs of equal distance (regions
+    // recorded at the same place are common) are then ordered by training order.
+    let n = db.entries.len();
+    let entry_rank: Vec<u32> = db
         .entries
         .iter()
-        .zip(&db.edge_locations)
+        .map(|e| rank[e.location.segment])
+        .collect();
+    let mut keys: Vec<u64> = db
+        .edge_locations
+        .iter()
         .enumerate()
-        .map(|(i, (e, el))| {
+        .map(|(i, el)| {
             let d = field.to_edge_location(map, *el) as f32;
-            let order = e.training_order.min(u64::from(u32::MAX)) as u32;
-            (u128::from(rank[e.location.segment]) << 96)
-                | (u128::from(d.to_bits()) << 64)
-                | (u128::from(order) << 32)
-                | i as u128
+            (u64::from(d.to_bits()) << 32) | i as u64
         })
         .collect();
-    keys.sort_unstable();
-    Ok(keys.into_iter().map(|k| (k as u32) as usize).collect())
+    let mut buf = vec![0u64; n];
+    for byte in 4..8 {
+        let digit = |k: u64| ((k >> (8 * byte)) & 0xff) as usize;
+        let mut count = [0usize; 257];
+        for &k in &keys {
+            count[digit(k) + 1] += 1;
+        }
+        if count.contains(&n) {
+            continue; // all keys share this byte
+        }
+        for b in 0..256 {
+            count[b + 1] += count[b];
+        }
+        for &k in &keys {
+            let d = digit(k);
+            buf[count[d]] = k;
+            count[d] += 1;
+        }
+        std::mem::swap(&mut keys, &mut buf);
+    }
+    let n_ranks = rank.iter().max().map_or(0, |&r| r as usize + 1);
+    if n_ranks > 1 {
+        let mut start = vec![0usize; n_ranks + 1];
+        for &r in &entry_rank {
+            start[r as usize + 1] += 1;
+        }
+        for r in 0..n_ranks {
+            start[r + 1] += start[r];
+        }
+        for &k in &keys {
+            let r = entry_rank[(k & 0xffff_ffff) as usize] as usize;
+            buf[start[r]] = k;
+            start[r] += 1;
+        }
+        std::mem::swap(&mut keys, &mut buf);
+    }
+    let order = |k: u64| db.entries[(k & 0xffff_ffff) as usize].training_order;
+    let mut i = 0;
+    while i < n {
+        let mut j = i + 1;
+        while j < n && keys[j] >> 32 == keys[i] >> 32 {
+            j += 1;
+        }
+        // A run may straddle two buckets; sorting by rank first keeps them apart.
+        if j - i > 1 {
+            keys[i..j].sort_by_key(|&k| {
+                (
+                    entry_rank[(k & 0xffff_ffff) as usize],
+                    order(k),
+                    k & 0xffff_ffff,
+                )
+            });
+        }
+        i = j;
+    }
+    Ok(keys
+        .into_iter()
+        .map(|k| (k & 0xffff_ffff) as usize)
+        .collect())
 }
 
 /// Search state replayed in queue order; shared by the sequential and parallel paths.

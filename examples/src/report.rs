@@ -118,7 +118,10 @@ pub(crate) fn svg_points(points: &[(f64, f64)], size_px: f64, polyline: bool) ->
     } else {
         for &p in &finite {
             let (u, v) = map(p);
-            let _ = write!(s, "<circle cx=\"{u:.1}\" cy=\"{v:.1}\" r=\"1.2\" fill=\"#c22\"/>");
+            let _ = write!(
+                s,
+                "<circle cx=\"{u:.1}\" cy=\"{v:.1}\" r=\"1.2\" fill=\"#c22\"/>"
+            );
         }
     }
     let (ou, ov) = map((0.0, 0.0));

@@ -11,8 +11,12 @@ use beobot_map::movingai::{MovingAiMap, Tile, parse_scenarios};
 use beobot_nav::astar::{AstarParams, AstarSearch};
 use image::{Rgb, RgbImage};
 
+use beobot_hw::scip::{Range, ReplyBody, ScanGeometry, ScipFramer};
+use beobot_hw::stream::decode_all;
+
+use crate::cmd::pipeline::{Pipeline, Timings};
 use crate::common::CliError;
-use crate::report::{Block, Section, render};
+use crate::report::{Block, Section, render, svg_points};
 
 /// Arguments of `beobot demo`.
 #[derive(Debug, clap::Args)]
@@ -24,12 +28,35 @@ pub(crate) struct Args {
 
 const ARENA_MAP: &str = include_str!("../../assets/arena.map");
 const ARENA_SCEN: &str = include_str!("../../assets/arena.map.scen");
+const UTM_30LX: &[u8] = include_bytes!("../../assets/example_utm_30lx.rx.bin");
+/// Four CamVid frames in sequence order.
+const FRAMES: [(&str, &[u8]); 4] = [
+    (
+        "Seq05VD_f03420",
+        include_bytes!("../../assets/frames/Seq05VD_f03420.jpg"),
+    ),
+    (
+        "Seq05VD_f03900",
+        include_bytes!("../../assets/frames/Seq05VD_f03900.jpg"),
+    ),
+    (
+        "Seq05VD_f04380",
+        include_bytes!("../../assets/frames/Seq05VD_f04380.jpg"),
+    ),
+    (
+        "Seq05VD_f04860",
+        include_bytes!("../../assets/frames/Seq05VD_f04860.jpg"),
+    ),
+];
 
 /// Runs the subcommand.
 pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
     std::fs::create_dir_all(&args.out).map_err(|e| CliError::at(&args.out, e))?;
-    let mut sections = Vec::new();
-    sections.push(plan_section(&args.out)?);
+    let sections = vec![
+        pipeline_section(&args.out)?,
+        plan_section(&args.out)?,
+        laser_section()?,
+    ];
     let html = render("beobot demo report", &sections);
     let page = args.out.join("report.html");
     std::fs::write(&page, html).map_err(|e| CliError::at(&page, e))?;
@@ -42,6 +69,147 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
     }
     println!("report: {}", page.display());
     Ok(ExitCode::SUCCESS)
+}
+
+/// The chapter-5 perception on the bundled frames: overlays and per-stage timings.
+fn pipeline_section(dir: &Path) -> Result<Section, CliError> {
+    let frames_dir = dir.join("frames");
+    std::fs::create_dir_all(&frames_dir).map_err(|e| CliError::at(&frames_dir, e))?;
+    let mut pipeline = Pipeline::new(true);
+    let mut blocks = vec![Block::Text(
+        "Per frame: the localisation front end (saliency, gist, salient regions; green boxes, \
+         yellow points, the most salient boxed) on a 160x120 copy, the Canny/Hough road \
+         recogniser with its line tracker (red boundaries, cyan VP, yellow centre tick) on the \
+         320x240 frame, and the chapter-4 fused road estimator (magenta centre tick)."
+            .into(),
+    )];
+    let mut rows = Vec::new();
+    let mut sum = Timings::default();
+    let ms = |v: f64| format!("{v:.2}");
+    for (name, bytes) in FRAMES {
+        let asset = PathBuf::from(format!("examples/assets/frames/{name}.jpg"));
+        let img = image::load_from_memory(bytes)
+            .map_err(|e| CliError::at(&asset, e))?
+            .to_rgb8();
+        let file = format!("frames/{name}.png");
+        let rec = pipeline.frame(name, &img, Some(&dir.join(&file)))?;
+        let t = rec.timings_ms;
+        for (acc, v) in [
+            (&mut sum.resize, t.resize),
+            (&mut sum.front_end, t.front_end),
+            (&mut sum.road_hough, t.road_hough),
+            (&mut sum.road_fused, t.road_fused),
+            (&mut sum.overlay, t.overlay),
+        ] {
+            *acc += v;
+        }
+        rows.push(vec![
+            name.to_string(),
+            ms(t.resize),
+            ms(t.front_end),
+            ms(t.road_hough),
+            ms(t.front_end + t.road_hough),
+            ms(t.road_fused),
+            ms(rec.millis),
+        ]);
+        blocks.push(Block::Image {
+            file,
+            caption: format!(
+                "{name}: {} salient regions, VP {}, heading {}",
+                rec.regions.len(),
+                rec.vp
+                    .map_or("none".into(), |v| format!("({:.0}, {:.0})", v[0], v[1])),
+                rec.heading_deg
+                    .map_or("none".into(), |h| format!("{h:.1}°"))
+            ),
+        });
+    }
+    let n = FRAMES.len() as f64;
+    rows.push(vec![
+        "mean".into(),
+        ms(sum.resize / n),
+        ms(sum.front_end / n),
+        ms(sum.road_hough / n),
+        ms((sum.front_end + sum.road_hough) / n),
+        ms(sum.road_fused / n),
+        ms((sum.resize + sum.front_end + sum.road_hough + sum.road_fused + sum.overlay) / n),
+    ]);
+    blocks.push(Block::Table(
+        [
+            "frame",
+            "resize ms",
+            "front end ms",
+            "Hough road ms",
+            "front end + Hough ms",
+            "fused road (ch. 4) ms",
+            "total ms",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows,
+    ));
+    blocks.push(Block::Text(format!(
+        "Saliency + gist + Hough road recognition: {:.2} ms per frame on average (one core).",
+        (sum.front_end + sum.road_hough) / n
+    )));
+    Ok(Section {
+        title: "Perception pipeline".into(),
+        blocks,
+    })
+}
+
+/// Decodes the bundled UTM-30LX session and plots its scan.
+fn laser_section() -> Result<Section, CliError> {
+    let asset = Path::new("examples/assets/example_utm_30lx.rx.bin");
+    let (replies, stats) = decode_all(ScipFramer::default(), UTM_30LX);
+    let geometry = replies
+        .iter()
+        .find(|r| r.echo == "PP")
+        .and_then(|r| ScanGeometry::from_reply(r).ok())
+        .unwrap_or(ScanGeometry::UTM_30LX);
+    let scan = replies.iter().find_map(|r| match &r.body {
+        ReplyBody::Scan(s) => Some(s),
+        _ => None,
+    });
+    let Some(scan) = scan else {
+        return Err(CliError::at(asset, "no scan in the bundled capture"));
+    };
+    let readings = scan.readings(&geometry);
+    let points: Vec<(f64, f64)> = readings
+        .iter()
+        .filter_map(|r| match r.range {
+            Range::Metres(m) => Some((
+                f64::from(m) * f64::from(r.angle_rad).cos(),
+                f64::from(m) * f64::from(r.angle_rad).sin(),
+            )),
+            _ => None,
+        })
+        .collect();
+    let errors = readings.len() - points.len();
+    Ok(Section {
+        title: "Device decoding".into(),
+        blocks: vec![
+            Block::Text(format!(
+                "Hokuyo UTM-30LX capture ({} bytes): {} SCIP replies, {} bad checksums, {} \
+                 truncated, {} bytes skipped; the scan has {} steps, {} valid ranges and {} \
+                 error codes.",
+                UTM_30LX.len(),
+                stats.messages,
+                stats.bad_checksum,
+                stats.truncated,
+                stats.skipped_bytes,
+                readings.len(),
+                points.len(),
+                errors
+            )),
+            Block::Svg {
+                svg: svg_points(&points, 420.0, false),
+                caption: "The decoded scan in the sensor frame, metres: forward (x) to the \
+                          right, left (y) up; blue dot = sensor."
+                    .into(),
+            },
+        ],
+    })
 }
 
 /// A* on the bundled Dragon Age arena map: every scenario timed, the longest one drawn.
@@ -82,7 +250,13 @@ fn plan_section(dir: &Path) -> Result<Section, CliError> {
                 Tile::Water => Rgb([150, 180, 240]),
                 Tile::Tree | Tile::OutOfBounds => Rgb([60, 60, 60]),
             };
-            fill_cell(&mut img, (i % map.width) as u32, (i / map.width) as u32, scale, c);
+            fill_cell(
+                &mut img,
+                (i % map.width) as u32,
+                (i / map.width) as u32,
+                scale,
+                c,
+            );
         }
         for &(x, y) in &path.cells {
             fill_cell(&mut img, x as u32, y as u32, scale, Rgb([220, 40, 40]));

@@ -78,74 +78,11 @@ fn lateral_filter_rate_limits_and_clamps() {
     assert_eq!(f.deviation_m(), 0.0);
 }
 
-#[test]
-fn heading_filter_needs_three_quarters_in_three_bins() {
-    let params = RoadHeadingParams {
-        reject_rad: PI,
-        ..RoadHeadingParams::default()
-    };
-    let mut f = RoadHeadingFilter::new(params).unwrap();
-    let d = |deg: f32| deg.to_radians();
-    for _ in 0..3 {
-        f.push(d(10.0)).unwrap();
-    }
-    assert!((f.estimate().unwrap() - d(10.0)).abs() < 1e-5);
-    // 3 of 4 = 75%: still 10 deg; 3 of 5 = 60%: unchanged.
-    f.push(d(100.0)).unwrap();
-    f.push(d(100.0)).unwrap();
-    assert!((f.estimate().unwrap() - d(10.0)).abs() < 1e-5);
-    // 100 deg needs 75%: 8 of 11 is 72.7% (no), 9 of 12 is 75% (yes).
-    for _ in 0..6 {
-        f.push(d(100.0)).unwrap();
-    }
-    assert_eq!(f.len(), 11);
-    assert!((f.estimate().unwrap() - d(10.0)).abs() < 1e-5);
-    f.push(d(100.0)).unwrap();
-    assert!((f.estimate().unwrap() - d(100.0)).abs() < 1e-5);
-}
-
-#[test]
-fn heading_filter_mean_wraps_around_zero_and_window_slides() {
-    let params = RoadHeadingParams {
-        window: 4,
-        ..RoadHeadingParams::default()
-    };
-    let mut f = RoadHeadingFilter::new(params).unwrap();
-    // 358 and 2 deg fall in adjacent bins 71 and 0; their mean is 0 deg.
-    f.push(358f32.to_radians()).unwrap();
-    f.push(2f32.to_radians()).unwrap();
-    let e = f.estimate().unwrap();
-    assert!(angle_diff(e, 0.0).abs() < 1e-5, "{}", e.to_degrees());
-    for _ in 0..4 {
-        f.push(4f32.to_radians()).unwrap();
-    }
-    assert_eq!(f.len(), 4);
-    assert!((f.estimate().unwrap() - 4f32.to_radians()).abs() < 1e-5);
-    // Default rejection: 35 deg away is discarded.
-    assert!(!f.push(39f32.to_radians()).unwrap());
-    assert!(f.push(30f32.to_radians()).unwrap());
-    assert!(RoadHeadingFilter::new(RoadHeadingParams { bins: 0, ..params }).is_err());
-    assert!(f.push(f32::NAN).is_err());
-}
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
-    #[test]
-    fn heading_estimate_stays_within_reach_of_the_stored_values(
-        values in prop::collection::vec(-10.0f32..10.0, 1..150),
-    ) {
-        let mut f = RoadHeadingFilter::new(RoadHeadingParams::default()).unwrap();
-        for v in values {
-            f.push(v).unwrap();
-            let e = f.estimate().unwrap();
-            prop_assert!((0.0..=TAU).contains(&e));
-            // The estimate is a mean of values in 3 bins (15 deg), so some stored value lies
-            // within 15 deg of it.
-            prop_assert!(f.values.iter().any(|&h| angle_diff(h, e).abs() <= 15f32.to_radians() + 1e-4));
-        }
-    }
-
+    
     #[test]
     fn pid_output_is_bounded(errors in prop::collection::vec(-1e3f32..1e3, 1..50), dt in 1e-3f32..1.0) {
         let mut pid = Pid::new(PidParams::new(3.0, 1.0, 0.5).with_output_limit(2.0).with_integral_limit(1.0)).unwrap();

@@ -28,3 +28,8 @@ pub mod scip;
 pub mod stream;
 
 pub use error::HwError;
+
+/// The README example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

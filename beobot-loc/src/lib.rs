@@ -16,3 +16,8 @@ pub mod mcl;
 pub mod odometry;
 
 pub use error::LocError;
+
+/// The README example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

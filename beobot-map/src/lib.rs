@@ -7,3 +7,8 @@ pub mod grid;
 pub mod local_grid;
 pub mod movingai;
 pub mod topological;
+
+/// The README example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -14,3 +14,8 @@ pub mod local_planning;
 pub mod nearness_diagram;
 
 pub use error::NavError;
+
+/// The README example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -54,6 +54,9 @@ pub struct SaliencyParams {
     /// before N(.) (SaliencyToolbox `attenuateBorders`, algorithms.md V2.1): the `k`-th row or
     /// column from the edge (k = 1..b) is multiplied by `k / (b + 1)`. Default true.
     pub attenuate_borders: bool,
+    /// Weight of the flicker sub-channel when a previous frame is given
+    /// ([`saliency_maps_with_flicker`]). Default 1.
+    pub flicker_weight: f32,
 }
 
 impl Default for SaliencyParams {
@@ -70,6 +73,7 @@ impl Default for SaliencyParams {
             colour_weight: 1.0,
             orientation_weight: 1.0,
             attenuate_borders: true,
+            flicker_weight: 1.0,
         }
     }
 }
@@ -139,6 +143,7 @@ impl SaliencyParams {
             ("intensity_weight", self.intensity_weight),
             ("colour_weight", self.colour_weight),
             ("orientation_weight", self.orientation_weight),
+            ("flicker_weight", self.flicker_weight),
             ("luminance_threshold", self.luminance_threshold),
         ] {
             if !(v.is_finite() && v >= 0.0) {
@@ -161,6 +166,9 @@ pub enum SubChannel {
     Intensity,
     /// Gabor orientation with this index (angle `k * pi / n`).
     Orientation(usize),
+    /// Flicker: absolute difference of consecutive intensity frames
+    /// ([`saliency_maps_with_flicker`]).
+    Flicker,
 }
 
 /// The maps of one sub-channel.
@@ -551,6 +559,62 @@ pub fn saliency_maps_parallel(
     Ok(assemble(img.dimensions(), &pyr, orient, params, |jobs| {
         jobs.into_par_iter().map(|j| j()).collect()
     }))
+}
+
+/// [`saliency_maps`] plus the flicker sub-channel from the previous frame (INVT flicker
+/// channel; the 16th job of the distributed benchmark, dissertation 2.5.2.2): the pyramid of
+/// `|I_t - I_{t-1}|` goes through the same centre-surround and N(.) and enters the saliency
+/// map with `flicker_weight`. The flicker maps are the last entry of `channels`.
+///
+/// # Errors
+/// As [`saliency_maps`]; [`VisionError::SizeMismatch`] when the frames differ in size.
+///
+/// # Example
+/// ```
+/// use beobot_vision::saliency::{saliency_maps_with_flicker, SaliencyParams, SubChannel};
+/// let prev = image::RgbImage::from_pixel(96, 96, image::Rgb([80, 80, 80]));
+/// let mut cur = prev.clone();
+/// for y in 60..76 { for x in 10..26 { cur.put_pixel(x, y, image::Rgb([160, 160, 160])); } }
+/// let maps = saliency_maps_with_flicker(&cur, &prev, &SaliencyParams::default()).unwrap();
+/// let f = maps.channels.last().unwrap();
+/// assert_eq!(f.channel, SubChannel::Flicker);
+/// // The change at map cells x 2..6, y 15..19 (map level 2) is where flicker peaks.
+/// let (mut best, mut at) = (0.0, (0, 0));
+/// for (x, y, p) in f.conspicuity.enumerate_pixels() { if p[0] > best { best = p[0]; at = (x, y); } }
+/// assert!((1..8).contains(&at.0) && (13..21).contains(&at.1), "{at:?}");
+/// ```
+pub fn saliency_maps_with_flicker(
+    img: &RgbImage,
+    previous: &RgbImage,
+    params: &SaliencyParams,
+) -> Result<SaliencyMaps, VisionError> {
+    if img.dimensions() != previous.dimensions() {
+        return Err(VisionError::SizeMismatch {
+            expected: img.dimensions(),
+            actual: previous.dimensions(),
+        });
+    }
+    let mut maps = saliency_maps(img, params)?;
+    let kernel = normalised_kernel(&params.pyramid_kernel)?;
+    let lum = |p: &image::Rgb<u8>| (f32::from(p[0]) + f32::from(p[1]) + f32::from(p[2])) / 3.0;
+    let diff: Vec<f32> = img
+        .pixels()
+        .zip(previous.pixels())
+        .map(|(a, b)| (lum(a) - lum(b)).abs())
+        .collect();
+    let base = FloatImage::from_raw(img.width(), img.height(), diff).expect("size");
+    let pyr = build_pyramid(base, &kernel, params.pyramid_levels());
+    let map_size = maps.saliency.dimensions();
+    let ch = channel_maps(
+        SubChannel::Flicker,
+        &refs(&pyr),
+        params,
+        map_size,
+        params.flicker_weight,
+    );
+    maps.channels.push(ch);
+    maps.saliency = combine(&maps.channels, map_size);
+    Ok(maps)
 }
 
 fn base_channels_parallel(img: &RgbImage, threshold: f32) -> [FloatImage; 3] {

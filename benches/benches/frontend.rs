@@ -48,6 +48,15 @@ fn bench_frontend(c: &mut Criterion) {
             .unwrap()
         })
     });
+    g.bench_function("separable_filter_9tap_level0", |b| {
+        b.iter(|| beobot_vision::pyramid::separable_filter(black_box(&gray), &[1.0; 9]).unwrap())
+    });
+    g.bench_function("gabor_magnitude_1_orientation_level0", |b| {
+        b.iter(|| {
+            beobot_vision::gabor::gabor_magnitude(black_box(&gray), 0.5, &GaborParams::default())
+                .unwrap()
+        })
+    });
     g.bench_function("imageproc_gaussian_blur_f32_level0", |b| {
         b.iter(|| imageproc::filter::gaussian_blur_f32(black_box(&gray), 1.0))
     });

@@ -691,3 +691,29 @@ mod tests {
         ));
     }
 }
+
+#[cfg(test)]
+mod proptests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+        #[test]
+        fn saliency_finite_nonnegative_and_parallel_equal(w in 64u32..130, h in 64u32..130, seed in any::<u64>(), flat in any::<bool>()) {
+            let img = RgbImage::from_fn(w, h, |x, y| {
+                if flat { return image::Rgb([seed as u8, (seed >> 8) as u8, (seed >> 16) as u8]); }
+                let v = (u64::from(x) * 0x9E37_79B9) ^ (u64::from(y) * 0x85EB_CA6B) ^ seed;
+                image::Rgb([v as u8, (v >> 11) as u8, (v >> 23) as u8])
+            });
+            let p = SaliencyParams::default();
+            let a = saliency_maps(&img, &p).unwrap();
+            prop_assert!(a.saliency.as_raw().iter().all(|v| v.is_finite() && *v >= 0.0));
+            for c in &a.channels {
+                prop_assert!(c.conspicuity.as_raw().iter().all(|v| v.is_finite() && *v >= 0.0));
+            }
+            let b = saliency_maps_parallel(&img, &p).unwrap();
+            prop_assert_eq!(a, b);
+        }
+    }
+}

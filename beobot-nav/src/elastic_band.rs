@@ -1,0 +1,248 @@
+//! The modified elastic band of dissertation 5.2.2.3 (eqs. 5.10–5.12), after Quinlan &
+//! Khatib 1993: the A* path is deformed against the current laser points.
+//!
+//! Every interior path point `k` is updated `t_max = 20` times (the end points stay fixed):
+//!
+//! * eq. 5.10, attraction `A = (P[k+1] + P[k-1]) / 2 - P[k]` straightens the path;
+//! * eq. 5.11, repulsion `R = C/|C| * (m - |C|)/|C|` with `C = P[k] - closestObs(P[k])`,
+//!   distances in grid cells, `m = 5`, and `R = 0` beyond `m`; the robot is modelled as a
+//!   square, so `|C|` is the distance from the obstacle to the square centred at `P[k]`;
+//! * eq. 5.12, `P[k] += W_t (A/3 + 2R/3)` with `W_t = 0.2 (1 - t/t_max)` (0.2 down to 0.01).
+//!
+//! The dissertation calls the weight of eq. 5.11 "exponential" although it is hyperbolic; we
+//! implement the formula as printed and cap its magnitude at 2 cells, which is what the
+//! Beobot code returns for `|C| = 0` (algorithms.md A20); when obstacles lie inside the
+//! square, the one nearest its centre counts and pushes the centre straight away from it.
+//! Updates are simultaneous (Jacobi).
+//! A move that would put an obstacle inside the footprint of a point whose footprint was free
+//! is refused (the point keeps its place for that iteration), so the band never drives the
+//! path into an obstacle. The footprint stays axis-aligned with the robot frame: the local
+//! grid is robot-centric, and the path's first metres, which the DWA uses, run close to the
+//! robot's heading.
+//!
+//! Frame: robot frame, x forward, y left, metres, for the path and the laser points alike.
+
+use nalgebra::{Point2, Vector2};
+
+use crate::NavError;
+use crate::error::{check_non_negative, check_points, check_positive};
+use crate::footprint::Footprint;
+
+/// Parameters of [`elastic_band`]. `Default` holds the values of dissertation 5.2.2.3.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct ElasticBandParams {
+    /// `t_max`, the number of update rounds (5.2.2.3: 20). 0 returns the path unchanged.
+    pub iterations: u32,
+    /// `W_0`, the step weight of the first round; `W_t = W_0 (1 - t/t_max)` (eq. 5.12: 0.2).
+    pub initial_weight: f32,
+    /// `m`, the largest obstacle distance that still repels, in cells (eq. 5.11: 5).
+    pub influence_cells: f32,
+    /// Size of one grid cell in metres: eq. 5.11 measures `|C|` in cells (5.2.2: 0.15 m).
+    pub cell_size_m: f32,
+    /// Cap on the repulsion magnitude, in cells (Beobot code: 2 when `|C| = 0`; A20).
+    pub max_repulsion_cells: f32,
+    /// Share of the attraction in eq. 5.12 (1/3).
+    pub attraction_share: f32,
+    /// Share of the repulsion in eq. 5.12 (2/3).
+    pub repulsion_share: f32,
+}
+
+impl Default for ElasticBandParams {
+    fn default() -> Self {
+        Self {
+            iterations: 20,
+            initial_weight: 0.2,
+            influence_cells: 5.0,
+            cell_size_m: 0.15,
+            max_repulsion_cells: 2.0,
+            attraction_share: 1.0 / 3.0,
+            repulsion_share: 2.0 / 3.0,
+        }
+    }
+}
+
+impl ElasticBandParams {
+    /// The same parameters with `t_max` set to `iterations`.
+    #[must_use]
+    pub fn with_iterations(mut self, iterations: u32) -> Self {
+        self.iterations = iterations;
+        self
+    }
+
+    fn validate(&self) -> Result<(), NavError> {
+        check_non_negative("initial_weight", self.initial_weight)?;
+        check_positive("influence_cells", self.influence_cells)?;
+        check_positive("cell_size_m", self.cell_size_m)?;
+        check_non_negative("max_repulsion_cells", self.max_repulsion_cells)?;
+        check_non_negative("attraction_share", self.attraction_share)?;
+        check_non_negative("repulsion_share", self.repulsion_share)
+    }
+}
+
+/// The deformed path returned by [`elastic_band`].
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct ElasticBand {
+    /// The deformed path, robot frame, metres; same length and end points as the input.
+    pub path: Vec<Point2<f32>>,
+    /// How many point updates were refused because they would have moved an obstacle into
+    /// the footprint (summed over all rounds).
+    pub rejected_moves: usize,
+}
+
+/// Deforms `path` (e.g. the A* path converted to metres) away from the laser points
+/// `obstacles` by eqs. 5.10–5.12, with `footprint` as the robot body.
+///
+/// * `path`: robot frame, metres, at least one point. Paths of one or two points have no
+///   interior point and come back unchanged.
+/// * `obstacles`: laser end points, robot frame, metres; may be empty (pure smoothing).
+///
+/// # Errors
+/// [`NavError::EmptyInput`] for an empty path, [`NavError::NonFinite`] for a NaN or infinite
+/// coordinate in either slice, [`NavError::InvalidParameter`] for a negative weight or a
+/// non-positive cell size or influence radius.
+///
+/// # Example
+/// ```
+/// use beobot_nav::elastic_band::{elastic_band, ElasticBandParams};
+/// use beobot_nav::footprint::Footprint;
+/// use nalgebra::Point2;
+/// // One round on a kinked three-point path without obstacles: eq. 5.10 gives
+/// // A = (0, -0.3), eq. 5.12 moves the middle point by 0.2 * A / 3.
+/// let path = [Point2::new(0.0, 0.0), Point2::new(1.0, 0.3), Point2::new(2.0, 0.0)];
+/// let band = elastic_band(&path, &[], &Footprint::default(),
+///     &ElasticBandParams::default().with_iterations(1)).unwrap();
+/// assert!((band.path[1].y - 0.28).abs() < 1e-6);
+/// assert_eq!(band.path[0], path[0]);
+/// ```
+pub fn elastic_band(
+    path: &[Point2<f32>],
+    obstacles: &[Point2<f32>],
+    footprint: &Footprint,
+    params: &ElasticBandParams,
+) -> Result<ElasticBand, NavError> {
+    if path.is_empty() {
+        return Err(NavError::EmptyInput { what: "path" });
+    }
+    check_points("path", path)?;
+    check_points("obstacles", obstacles)?;
+    params.validate()?;
+    check_positive("footprint.half_length_m", footprint.half_length_m)?;
+    check_positive("footprint.half_width_m", footprint.half_width_m)?;
+
+    let mut current = path.to_vec();
+    let mut rejected_moves = 0;
+    if path.len() < 3 || params.iterations == 0 {
+        return Ok(ElasticBand {
+            path: current,
+            rejected_moves,
+        });
+    }
+    let influence_m = params.influence_cells * params.cell_size_m;
+    let reach =
+        Vector2::new(footprint.half_length_m, footprint.half_width_m).add_scalar(influence_m);
+    // Attraction keeps each point inside the hull of its neighbours, so a point can leave the
+    // path's bounding box only through the repulsion, by at most its capped step summed over
+    // the rounds; laser points farther than the reach from that box never matter.
+    let t_max = params.iterations as f32;
+    let drift: f32 = (0..params.iterations)
+        .map(|t| params.initial_weight * (1.0 - t as f32 / t_max))
+        .sum::<f32>()
+        * params.repulsion_share
+        * params.max_repulsion_cells
+        * params.cell_size_m;
+    let (lo, hi) = bounds(path);
+    let index = Buckets::new(
+        obstacles,
+        lo - reach.add_scalar(drift),
+        hi + reach.add_scalar(drift),
+        // Buckets of 4 cells (0.6 m): fewer, longer runs per query beat tighter boxes here
+        // (laser points on nearby walls lie about 1 cm apart).
+        params.cell_size_m * 4.0,
+    );
+    let mut colliding: Vec<bool> = current
+        .iter()
+        .map(|p| index.any_inside(footprint, *p))
+        .collect();
+    let mut next = current.clone();
+    for t in 0..params.iterations {
+        let w = params.initial_weight * (1.0 - t as f32 / t_max);
+        for k in 1..current.len() - 1 {
+            let p = current[k];
+            // Eq. 5.10.
+            let a = (current[k + 1].coords + current[k - 1].coords) / 2.0 - p.coords;
+            // Eq. 5.11, computed in cells and converted back to metres.
+            let (r, clearance) = repulsion(&index, footprint, p, params, influence_m);
+            let r = r * params.cell_size_m;
+            // Eq. 5.12.
+            let step = w * (params.attraction_share * a + params.repulsion_share * r);
+            let candidate = p + step;
+            // Moving the square by `step` brings it at most |step| closer to any point, so a
+            // step shorter than the clearance cannot reach an obstacle.
+            let hits = if clearance > step.norm() + 1e-6 {
+                false
+            } else {
+                index.any_inside(footprint, candidate)
+            };
+            next[k] = if hits && !colliding[k] {
+                rejected_moves += 1;
+                p
+            } else {
+                colliding[k] = hits;
+                candidate
+            };
+        }
+        std::mem::swap(&mut current, &mut next);
+    }
+    Ok(ElasticBand {
+        path: current,
+        rejected_moves,
+    })
+}
+
+/// Corner-wise minimum and maximum of `points` (non-empty).
+fn bounds(points: &[Point2<f32>]) -> (Point2<f32>, Point2<f32>) {
+    points
+        .iter()
+        .fold((points[0], points[0]), |(lo, hi), p| (lo.inf(p), hi.sup(p)))
+}
+
+/// Eq. 5.11 in cells for the footprint centred at `p`: zero when no obstacle lies within
+/// `m` cells of the square. Also returns a lower bound on the square's clearance, metres.
+fn repulsion(
+    index: &Buckets,
+    footprint: &Footprint,
+    p: Point2<f32>,
+    params: &ElasticBandParams,
+    influence_m: f32,
+) -> (Vector2<f32>, f32) {
+    let Some((c, obstacle)) = index.closest(footprint, p, influence_m) else {
+        return (Vector2::zeros(), influence_m);
+    };
+    let clearance = c.norm().min(influence_m);
+    let dist_cells = c.norm() / params.cell_size_m;
+    if dist_cells > params.influence_cells {
+        return (Vector2::zeros(), clearance);
+    }
+    if dist_cells <= 0.0 {
+        // The obstacle is inside the square: push the centre straight away from it.
+        let away = p - obstacle;
+        let n = away.norm();
+        let r = if n > 0.0 {
+            away / n * params.max_repulsion_cells
+        } else {
+            Vector2::zeros()
+        };
+        return (r, 0.0);
+    }
+    let magnitude =
+        ((params.influence_cells - dist_cells) / dist_cells).min(params.max_repulsion_cells);
+    (c / c.norm() * magnitude, clearance)
+}
+
+mod buckets;
+use buckets::Buckets;
+
+#[cfg(test)]
+mod tests;

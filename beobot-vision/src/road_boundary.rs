@@ -321,8 +321,9 @@ impl GaborRoadTracker {
                 height: h,
             });
         }
-        let ww = self.vp.work_width.max(8);
-        let wh = ((u64::from(h) * u64::from(ww) / u64::from(w)) as u32).max(8);
+        // Never upscale: a narrow input is processed at its own width.
+        let ww = self.vp.work_width.max(1).min(w);
+        let wh = ((u64::from(h) * u64::from(ww) / u64::from(w)) as u32).max(1);
         let small = if (w, h) == (ww, wh) {
             frame.clone()
         } else {

@@ -178,8 +178,8 @@ fn draw_overlay(frame: &RgbImage, r: &FrameResult, dest: &Path) -> Result<(), Cl
 
 /// Runs the chosen recogniser on every input and prints one record per image.
 pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
-    if args.work_width < 16 {
-        return Err(CliError::plain("--work-width must be at least 16"));
+    if args.work_width == 0 {
+        return Err(CliError::plain("--work-width must be positive"));
     }
     if let Some(dir) = &args.overlay {
         std::fs::create_dir_all(dir).map_err(|e| CliError::at(dir, e))?;
@@ -197,8 +197,9 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
             return Err(CliError::at(path, "empty image"));
         }
         let start = Instant::now();
-        let ww = args.work_width;
-        let wh = ((u64::from(h) * u64::from(ww) / u64::from(w)) as u32).max(8);
+        // Never upscale: narrower inputs run at their own width.
+        let ww = args.work_width.min(w);
+        let wh = ((u64::from(h) * u64::from(ww) / u64::from(w)) as u32).max(1);
         let frame = if (w, h) == (ww, wh) {
             input.clone()
         } else {

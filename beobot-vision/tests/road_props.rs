@@ -44,8 +44,10 @@ proptest! {
         }
         let mut t = HoughRoadTracker::new(HoughRoadParams::for_size(w.max(1), h.max(1)));
         for _ in 0..2 {
-            if let Ok(r) = t.update(&gray) {
-                if let Some(vp) = r.vp { prop_assert!(vp.x.is_finite()); }
+            if let Ok(r) = t.update(&gray)
+                && let Some(vp) = r.vp
+            {
+                prop_assert!(vp.x.is_finite());
             }
         }
     }

@@ -1,6 +1,7 @@
 //! `beobot road`: road vanishing point, boundaries, centre and heading of images
 //! (beobot_vision: `road_tracker` for the Canny/Hough recogniser of dissertation 5.2.2.1,
-//! `road_region` for the graph-segmentation road region of 4.2.1).
+//! `road_region` for the graph-segmentation road region of 4.2.1, `road_boundary` for the
+//! Gabor vanishing point and boundaries of 4.2.2, `road_fusion` for their Kalman fusion, 4.2.3).
 //!
 //! Frames are reduced to `--work-width` columns (320 by default, the resolution the
 //! dissertation's constants are tuned for) and the results are scaled back to input pixels.
@@ -9,6 +10,10 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
+use beobot_vision::gabor_vp::GaborVpParams;
+use beobot_vision::heading_filter::{RoadGeometryParams, vp_heading_deg};
+use beobot_vision::road_boundary::{BoundaryParams, GaborRoad, GaborRoadTracker};
+use beobot_vision::road_fusion::FusedRoadEstimator;
 use beobot_vision::road_region::{RoadRegion, RoadRegionEstimator, RoadRegionParams};
 use beobot_vision::road_tracker::{HoughRoadParams, HoughRoadTracker, recognize_road};
 use image::{Rgb, RgbImage, imageops::FilterType};
@@ -25,6 +30,10 @@ pub(crate) enum Method {
     Hough,
     /// Road region from graph segmentation (4.2.1).
     Region,
+    /// Gabor vanishing point and GRVS x CD boundaries (4.2.2).
+    Gabor,
+    /// Region and Gabor boundary fused by the Kalman filter (4.2.3).
+    Fused,
 }
 
 /// Arguments of `beobot road`.
@@ -78,13 +87,37 @@ struct FrameResult {
 enum State {
     Hough(HoughRoadTracker),
     Region(RoadRegionEstimator),
+    Gabor(GaborRoadTracker),
+    Fused(Box<FusedRoadEstimator>),
 }
 
 fn fresh(method: Method, w: u32, h: u32) -> State {
     match method {
         Method::Hough => State::Hough(HoughRoadTracker::new(HoughRoadParams::for_size(w, h))),
         Method::Region => State::Region(RoadRegionEstimator::new(RoadRegionParams::default())),
+        Method::Gabor => State::Gabor(GaborRoadTracker::new(
+            GaborVpParams::default(),
+            BoundaryParams::default(),
+        )),
+        Method::Fused => State::Fused(Box::new(
+            FusedRoadEstimator::with_defaults().expect("default parameters are valid"),
+        )),
     }
+}
+
+fn heading(vp: Option<Pt>, width: u32) -> Option<f32> {
+    let mut g = RoadGeometryParams::default();
+    g.deg_per_px *= 320.0 / width.max(1) as f32;
+    vp.map(|v| vp_heading_deg(v[0], width, &g))
+}
+
+fn gabor_fields(r: &GaborRoad) -> (Option<Pt>, Option<[Pt; 2]>, Option<[Pt; 2]>) {
+    let seg = |s: &[nalgebra::Point2<f32>; 2]| [[s[0].x, s[0].y], [s[1].x, s[1].y]];
+    (
+        r.vp.map(|p| [p.x, p.y]),
+        r.left.as_ref().map(seg),
+        r.right.as_ref().map(seg),
+    )
 }
 
 fn process(
@@ -128,6 +161,36 @@ fn process(
                 center_x: r.center_x,
                 heading_deg: None,
                 region: Some(r),
+            })
+        }
+        State::Gabor(t) => {
+            if !sequence {
+                *t = GaborRoadTracker::new(GaborVpParams::default(), BoundaryParams::default());
+            }
+            let r = t.update(frame)?;
+            let (vp, left, right) = gabor_fields(&r);
+            Ok(FrameResult {
+                heading_deg: heading(vp, frame.width()),
+                vp,
+                left,
+                right,
+                center_x: r.center_x,
+                region: None,
+            })
+        }
+        State::Fused(f) => {
+            if !sequence {
+                **f = FusedRoadEstimator::with_defaults()?;
+            }
+            let r = f.update(frame)?;
+            let (vp, left, right) = gabor_fields(&r.boundary);
+            Ok(FrameResult {
+                heading_deg: heading(vp, frame.width()),
+                vp,
+                left,
+                right,
+                center_x: r.fused.map(|x| x.center_x),
+                region: Some(r.region),
             })
         }
     }

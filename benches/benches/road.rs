@@ -7,6 +7,9 @@ use std::hint::black_box;
 use beobot_vision::edges::{
     CannyParams, HoughSegmentParams, SobelCannyParams, canny, canny_sobel, hough_segments,
 };
+use beobot_vision::gabor_vp::{GaborVpParams, detect_vanishing_point, orientation_field};
+use beobot_vision::road_boundary::{BoundaryParams, GaborRoadTracker, detect_gabor_road};
+use beobot_vision::road_fusion::FusedRoadEstimator;
 use beobot_vision::road_lines::{RoadLineParams, extract_road_lines};
 use beobot_vision::road_region::{RoadRegionEstimator, RoadRegionParams, downsample_rgb};
 use beobot_vision::road_tracker::{HoughRoadParams, HoughRoadTracker, recognize_road};
@@ -115,5 +118,35 @@ fn segmentation(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, hough_pipeline, segmentation);
+fn gabor(c: &mut Criterion) {
+    let rgb = frame();
+    let mut g = c.benchmark_group("road_gabor_320x240");
+    g.throughput(Throughput::Elements(1));
+    let vp = GaborVpParams::default();
+    let bp = BoundaryParams::default();
+    let small = image::imageops::resize(&rgb, 160, 120, image::imageops::FilterType::Triangle);
+    let gray = image::DynamicImage::ImageRgb8(small).to_luma8();
+    g.bench_function("orientation_field_160x120", |b| {
+        b.iter(|| orientation_field(black_box(&gray), &vp).unwrap())
+    });
+    let field = orientation_field(&gray, &vp).unwrap();
+    g.bench_function("vp_vote_single_image", |b| {
+        b.iter(|| detect_vanishing_point(black_box(&field), &vp))
+    });
+    g.bench_function("gabor_road_single_image", |b| {
+        b.iter(|| detect_gabor_road(black_box(&rgb), &vp, &bp).unwrap())
+    });
+    g.bench_function("gabor_road_tracking_frame", |b| {
+        let mut t = GaborRoadTracker::new(vp.clone(), bp);
+        t.update(&rgb).unwrap();
+        b.iter(|| t.update(black_box(&rgb)).unwrap())
+    });
+    g.bench_function("fused_frame", |b| {
+        let mut f = FusedRoadEstimator::with_defaults().unwrap();
+        b.iter(|| f.update(black_box(&rgb)).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, hough_pipeline, segmentation, gabor);
 criterion_main!(benches);

@@ -460,7 +460,7 @@ mod tests {
         assert!((vote_at(51.0, 50.0, &v, diag, &p) - 1.0 / (1.0 + g * d)).abs() < 1e-4);
         // Kong: γ = 5.71° > 5/(1 + 2d) = 4.66°: no vote.
         let k = GaborVpParams {
-            rule: VoteRule::Eq43,
+            rule: VoteRule::Kong,
             ..p.clone()
         };
         assert_eq!(vote_at(51.0, 50.0, &v, diag, &k), 0.0);

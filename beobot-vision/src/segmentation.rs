@@ -7,7 +7,8 @@
 //! pattern); union–find merging when `w ≤ min(Int(C1) + k/|C1|, Int(C2) + k/|C2|)`; a final
 //! pass joining components smaller than `min_size`. Because 8-connectivity can leave a
 //! component connected only through a diagonal, labels are finally split into 4-connected
-//! pieces, so every output segment is 4-connected.
+//! pieces and pieces below `min_size` join a 4-adjacent piece, so every output segment is
+//! 4-connected.
 
 use image::RgbImage;
 
@@ -306,7 +307,58 @@ pub fn segment_image(
         }
     }
     let roots: Vec<u32> = (0..n as u32).map(|i| u.find(i)).collect();
-    Ok(split_four_connected(&roots, wu, hu))
+    let split = split_four_connected(&roots, wu, hu);
+    Ok(merge_small_four_connected(&split, params.min_size))
+}
+
+/// The min-size rule again after the 4-connected split: a piece smaller than `min_size`
+/// joins a 4-adjacent piece (raster order), so the result stays 4-connected.
+fn merge_small_four_connected(seg: &Segmentation, min_size: usize) -> Segmentation {
+    if min_size <= 1 || seg.count <= 1 {
+        return seg.clone();
+    }
+    let (w, h) = (seg.width as usize, seg.height as usize);
+    let mut u = Universe::new(seg.count);
+    for (l, s) in seg.sizes().into_iter().enumerate() {
+        u.size[l] = s as u32;
+    }
+    for y in 0..h {
+        for x in 0..w {
+            let i = y * w + x;
+            for j in [(x + 1 < w).then(|| i + 1), (y + 1 < h).then(|| i + w)]
+                .into_iter()
+                .flatten()
+            {
+                let (a, b) = (u.find(seg.labels[i]), u.find(seg.labels[j]));
+                if a != b
+                    && ((u.size[a as usize] as usize) < min_size
+                        || (u.size[b as usize] as usize) < min_size)
+                {
+                    u.join(a, b);
+                }
+            }
+        }
+    }
+    let mut map = vec![u32::MAX; seg.count];
+    let mut next = 0u32;
+    let labels = seg
+        .labels
+        .iter()
+        .map(|&l| {
+            let r = u.find(l) as usize;
+            if map[r] == u32::MAX {
+                map[r] = next;
+                next += 1;
+            }
+            map[r]
+        })
+        .collect();
+    Segmentation {
+        width: seg.width,
+        height: seg.height,
+        labels,
+        count: next as usize,
+    }
 }
 
 /// Relabels so that each label is one 4-connected component of equal input labels, ids in
@@ -466,6 +518,10 @@ mod proptests {
             // Relabelling by 4-connected components must not change anything.
             let again = split_four_connected(&s.labels, w, h);
             prop_assert_eq!(again.count, s.count);
+            // Every segment reaches min size unless the image is smaller.
+            if (w * h) as usize >= min {
+                prop_assert!(s.sizes().iter().all(|&n| n >= min.max(1)) || s.count == 1);
+            }
             prop_assert!(s.sizes().iter().all(|&n| n > 0));
         }
     }

@@ -125,43 +125,51 @@ fn smooth(plane: &[f32], w: usize, h: usize, sigma: f32) -> Vec<f32> {
     out
 }
 
-/// Union–find with union by rank and path halving (the FH `universe`).
+/// Union–find with union by size and path halving (the FH `universe`). Parent, size and the
+/// merge threshold of a node share one record so a lookup touches one cache line.
 struct Universe {
-    parent: Vec<u32>,
-    rank: Vec<u8>,
-    size: Vec<u32>,
+    nodes: Vec<Node>,
+}
+
+#[derive(Clone, Copy)]
+struct Node {
+    parent: u32,
+    size: u32,
+    thr: f32,
 }
 
 impl Universe {
-    fn new(n: usize) -> Self {
+    fn new(n: usize, thr: f32) -> Self {
         Self {
-            parent: (0..n as u32).collect(),
-            rank: vec![0; n],
-            size: vec![1; n],
+            nodes: (0..n as u32)
+                .map(|i| Node {
+                    parent: i,
+                    size: 1,
+                    thr,
+                })
+                .collect(),
         }
     }
     fn find(&mut self, mut x: u32) -> u32 {
-        while self.parent[x as usize] != x {
-            let p = self.parent[x as usize];
-            self.parent[x as usize] = self.parent[p as usize];
+        while self.nodes[x as usize].parent != x {
+            let p = self.nodes[x as usize].parent;
+            self.nodes[x as usize].parent = self.nodes[p as usize].parent;
             x = p;
         }
         x
     }
+    fn size(&self, r: u32) -> usize {
+        self.nodes[r as usize].size as usize
+    }
     fn join(&mut self, a: u32, b: u32) -> u32 {
-        let (a, b) = (a as usize, b as usize);
-        if self.rank[a] > self.rank[b] {
-            self.parent[b] = a as u32;
-            self.size[a] += self.size[b];
-            a as u32
+        let (big, small) = if self.nodes[a as usize].size >= self.nodes[b as usize].size {
+            (a, b)
         } else {
-            self.parent[a] = b as u32;
-            self.size[b] += self.size[a];
-            if self.rank[a] == self.rank[b] {
-                self.rank[b] += 1;
-            }
-            b as u32
-        }
+            (b, a)
+        };
+        self.nodes[small as usize].parent = big;
+        self.nodes[big as usize].size += self.nodes[small as usize].size;
+        big
     }
 }
 
@@ -238,10 +246,13 @@ pub fn segment_image(
             smooth(&p, w, h, params.sigma)
         })
         .collect();
+    // Interleaved copy: one cache line serves all three channels of a pixel.
+    let rgb: Vec<[f32; 3]> = (0..n)
+        .map(|i| [planes[0][i], planes[1][i], planes[2][i]])
+        .collect();
     let diff = |a: usize, b: usize| {
-        let d0 = planes[0][a] - planes[0][b];
-        let d1 = planes[1][a] - planes[1][b];
-        let d2 = planes[2][a] - planes[2][b];
+        let (p, q) = (rgb[a], rgb[b]);
+        let (d0, d1, d2) = (p[0] - q[0], p[1] - q[1], p[2] - q[2]);
         (d0 * d0 + d1 * d1 + d2 * d2).sqrt()
     };
     // Edges as (weight bits, edge id); the id encodes pixel and direction.
@@ -285,25 +296,23 @@ pub fn segment_image(
             _ => a + 1 - w,
         }
     };
-    let mut u = Universe::new(n);
-    let mut thr = vec![params.k; n];
+    let mut u = Universe::new(n, params.k);
     for (&kb, &id) in keys.iter().zip(&ids) {
         let wgt = f32::from_bits(kb);
         let a = u.find(id >> 2);
         let b = u.find(other(id) as u32);
-        if a != b && wgt <= thr[a as usize] && wgt <= thr[b as usize] {
+        if a != b && wgt <= u.nodes[a as usize].thr && wgt <= u.nodes[b as usize].thr {
             let r = u.join(a, b);
-            thr[r as usize] = wgt + params.k / u.size[r as usize] as f32;
+            u.nodes[r as usize].thr = wgt + params.k / u.size(r) as f32;
         }
     }
-    for &id in &ids {
-        let a = u.find(id >> 2);
-        let b = u.find(other(id) as u32);
-        if a != b
-            && ((u.size[a as usize] as usize) < params.min_size
-                || (u.size[b as usize] as usize) < params.min_size)
-        {
-            u.join(a, b);
+    if params.min_size > 1 {
+        for &id in &ids {
+            let a = u.find(id >> 2);
+            let b = u.find(other(id) as u32);
+            if a != b && (u.size(a) < params.min_size || u.size(b) < params.min_size) {
+                u.join(a, b);
+            }
         }
     }
     let roots: Vec<u32> = (0..n as u32).map(|i| u.find(i)).collect();
@@ -318,9 +327,9 @@ fn merge_small_four_connected(seg: &Segmentation, min_size: usize) -> Segmentati
         return seg.clone();
     }
     let (w, h) = (seg.width as usize, seg.height as usize);
-    let mut u = Universe::new(seg.count);
+    let mut u = Universe::new(seg.count, 0.0);
     for (l, s) in seg.sizes().into_iter().enumerate() {
-        u.size[l] = s as u32;
+        u.nodes[l].size = s as u32;
     }
     for y in 0..h {
         for x in 0..w {
@@ -330,10 +339,7 @@ fn merge_small_four_connected(seg: &Segmentation, min_size: usize) -> Segmentati
                 .flatten()
             {
                 let (a, b) = (u.find(seg.labels[i]), u.find(seg.labels[j]));
-                if a != b
-                    && ((u.size[a as usize] as usize) < min_size
-                        || (u.size[b as usize] as usize) < min_size)
-                {
+                if a != b && (u.size(a) < min_size || u.size(b) < min_size) {
                     u.join(a, b);
                 }
             }

@@ -7,7 +7,8 @@
 //! pattern); union–find merging when `w ≤ min(Int(C1) + k/|C1|, Int(C2) + k/|C2|)`; a final
 //! pass joining components smaller than `min_size`. Because 8-connectivity can leave a
 //! component connected only through a diagonal, labels are finally split into 4-connected
-//! pieces, so every output segment is 4-connected.
+//! pieces and pieces below `min_size` join a 4-adjacent piece, so every output segment is
+//! 4-connected.
 
 use image::RgbImage;
 
@@ -124,43 +125,51 @@ fn smooth(plane: &[f32], w: usize, h: usize, sigma: f32) -> Vec<f32> {
     out
 }
 
-/// Union–find with union by rank and path halving (the FH `universe`).
+/// Union–find with union by size and path halving (the FH `universe`). Parent, size and the
+/// merge threshold of a node share one record so a lookup touches one cache line.
 struct Universe {
-    parent: Vec<u32>,
-    rank: Vec<u8>,
-    size: Vec<u32>,
+    nodes: Vec<Node>,
+}
+
+#[derive(Clone, Copy)]
+struct Node {
+    parent: u32,
+    size: u32,
+    thr: f32,
 }
 
 impl Universe {
-    fn new(n: usize) -> Self {
+    fn new(n: usize, thr: f32) -> Self {
         Self {
-            parent: (0..n as u32).collect(),
-            rank: vec![0; n],
-            size: vec![1; n],
+            nodes: (0..n as u32)
+                .map(|i| Node {
+                    parent: i,
+                    size: 1,
+                    thr,
+                })
+                .collect(),
         }
     }
     fn find(&mut self, mut x: u32) -> u32 {
-        while self.parent[x as usize] != x {
-            let p = self.parent[x as usize];
-            self.parent[x as usize] = self.parent[p as usize];
+        while self.nodes[x as usize].parent != x {
+            let p = self.nodes[x as usize].parent;
+            self.nodes[x as usize].parent = self.nodes[p as usize].parent;
             x = p;
         }
         x
     }
+    fn size(&self, r: u32) -> usize {
+        self.nodes[r as usize].size as usize
+    }
     fn join(&mut self, a: u32, b: u32) -> u32 {
-        let (a, b) = (a as usize, b as usize);
-        if self.rank[a] > self.rank[b] {
-            self.parent[b] = a as u32;
-            self.size[a] += self.size[b];
-            a as u32
+        let (big, small) = if self.nodes[a as usize].size >= self.nodes[b as usize].size {
+            (a, b)
         } else {
-            self.parent[a] = b as u32;
-            self.size[b] += self.size[a];
-            if self.rank[a] == self.rank[b] {
-                self.rank[b] += 1;
-            }
-            b as u32
-        }
+            (b, a)
+        };
+        self.nodes[small as usize].parent = big;
+        self.nodes[big as usize].size += self.nodes[small as usize].size;
+        big
     }
 }
 
@@ -237,10 +246,13 @@ pub fn segment_image(
             smooth(&p, w, h, params.sigma)
         })
         .collect();
+    // Interleaved copy: one cache line serves all three channels of a pixel.
+    let rgb: Vec<[f32; 3]> = (0..n)
+        .map(|i| [planes[0][i], planes[1][i], planes[2][i]])
+        .collect();
     let diff = |a: usize, b: usize| {
-        let d0 = planes[0][a] - planes[0][b];
-        let d1 = planes[1][a] - planes[1][b];
-        let d2 = planes[2][a] - planes[2][b];
+        let (p, q) = (rgb[a], rgb[b]);
+        let (d0, d1, d2) = (p[0] - q[0], p[1] - q[1], p[2] - q[2]);
         (d0 * d0 + d1 * d1 + d2 * d2).sqrt()
     };
     // Edges as (weight bits, edge id); the id encodes pixel and direction.
@@ -284,29 +296,75 @@ pub fn segment_image(
             _ => a + 1 - w,
         }
     };
-    let mut u = Universe::new(n);
-    let mut thr = vec![params.k; n];
+    let mut u = Universe::new(n, params.k);
     for (&kb, &id) in keys.iter().zip(&ids) {
         let wgt = f32::from_bits(kb);
         let a = u.find(id >> 2);
         let b = u.find(other(id) as u32);
-        if a != b && wgt <= thr[a as usize] && wgt <= thr[b as usize] {
+        if a != b && wgt <= u.nodes[a as usize].thr && wgt <= u.nodes[b as usize].thr {
             let r = u.join(a, b);
-            thr[r as usize] = wgt + params.k / u.size[r as usize] as f32;
+            u.nodes[r as usize].thr = wgt + params.k / u.size(r) as f32;
         }
     }
-    for &id in &ids {
-        let a = u.find(id >> 2);
-        let b = u.find(other(id) as u32);
-        if a != b
-            && ((u.size[a as usize] as usize) < params.min_size
-                || (u.size[b as usize] as usize) < params.min_size)
-        {
-            u.join(a, b);
+    if params.min_size > 1 {
+        for &id in &ids {
+            let a = u.find(id >> 2);
+            let b = u.find(other(id) as u32);
+            if a != b && (u.size(a) < params.min_size || u.size(b) < params.min_size) {
+                u.join(a, b);
+            }
         }
     }
     let roots: Vec<u32> = (0..n as u32).map(|i| u.find(i)).collect();
-    Ok(split_four_connected(&roots, wu, hu))
+    let split = split_four_connected(&roots, wu, hu);
+    Ok(merge_small_four_connected(&split, params.min_size))
+}
+
+/// The min-size rule again after the 4-connected split: a piece smaller than `min_size`
+/// joins a 4-adjacent piece (raster order), so the result stays 4-connected.
+fn merge_small_four_connected(seg: &Segmentation, min_size: usize) -> Segmentation {
+    if min_size <= 1 || seg.count <= 1 {
+        return seg.clone();
+    }
+    let (w, h) = (seg.width as usize, seg.height as usize);
+    let mut u = Universe::new(seg.count, 0.0);
+    for (l, s) in seg.sizes().into_iter().enumerate() {
+        u.nodes[l].size = s as u32;
+    }
+    for y in 0..h {
+        for x in 0..w {
+            let i = y * w + x;
+            for j in [(x + 1 < w).then(|| i + 1), (y + 1 < h).then(|| i + w)]
+                .into_iter()
+                .flatten()
+            {
+                let (a, b) = (u.find(seg.labels[i]), u.find(seg.labels[j]));
+                if a != b && (u.size(a) < min_size || u.size(b) < min_size) {
+                    u.join(a, b);
+                }
+            }
+        }
+    }
+    let mut map = vec![u32::MAX; seg.count];
+    let mut next = 0u32;
+    let labels = seg
+        .labels
+        .iter()
+        .map(|&l| {
+            let r = u.find(l) as usize;
+            if map[r] == u32::MAX {
+                map[r] = next;
+                next += 1;
+            }
+            map[r]
+        })
+        .collect();
+    Segmentation {
+        width: seg.width,
+        height: seg.height,
+        labels,
+        count: next as usize,
+    }
 }
 
 /// Relabels so that each label is one 4-connected component of equal input labels, ids in
@@ -466,6 +524,10 @@ mod proptests {
             // Relabelling by 4-connected components must not change anything.
             let again = split_four_connected(&s.labels, w, h);
             prop_assert_eq!(again.count, s.count);
+            // Every segment reaches min size unless the image is smaller.
+            if (w * h) as usize >= min {
+                prop_assert!(s.sizes().iter().all(|&n| n >= min.max(1)) || s.count == 1);
+            }
             prop_assert!(s.sizes().iter().all(|&n| n > 0));
         }
     }

@@ -1,5 +1,5 @@
 //! Canny edge maps and probabilistic Hough line segments, the first two stages of the
-//! contour-based road recogniser ([T] 5.2.2.1; algorithms.md V6).
+//! contour-based road recogniser (dissertation 5.2.2.1; algorithms.md V6).
 //!
 //! [`canny_sobel`] is our OpenCV-semantics Canny (aperture 7, L1 thresholds 19600 / 7840 as
 //! in BeoRoadFinder), used by the road pipeline; it is several times faster than imageproc's.

@@ -1,4 +1,4 @@
-//! Gabor vanishing point of [T] 4.2.2 (after Kong, Audibert, Ponce 2009; INVT
+//! Gabor vanishing point of dissertation 4.2.2 (after Kong, Audibert, Ponce 2009; INVT
 //! `VanishingPointDetector`; algorithms.md V8, A10, A11, A14).
 //!
 //! 1. Dyadic Gabor pyramids G_{α,s} (4 orientations × 3 scales, crate `gabor`), each scale
@@ -55,7 +55,7 @@ pub struct GaborVpParams {
     /// work image this is the 8-px period at 320 px (INVT's 2.2 px period at level 0 would be
     /// below the Nyquist limit here).
     pub gabor: GaborParams,
-    /// Pyramid scales (eq. 4.1). Default 3 ([T], A11).
+    /// Pyramid scales (eq. 4.1). Default 3 (dissertation, A11).
     pub scales: usize,
     /// Divide the 0° and 90° maps by 2 as the code does (A11 option). Default false: on the
     /// YUD fixture `true` raises the within-5° count from 3 to 5 of 51 (building edges are
@@ -80,7 +80,7 @@ pub struct GaborVpParams {
     pub candidate_y: (f32, f32),
     /// Coarse / sparse candidate grid step (pixels). Default 4.
     pub coarse_step: u32,
-    /// VPs remembered for the dense windows. Default 10 ([T]).
+    /// VPs remembered for the dense windows. Default 10 (dissertation).
     pub memory: usize,
 }
 

@@ -1,5 +1,5 @@
 //! Road heading from the vanishing point and the histogram filter over recent headings
-//! ([T] 5.2.2.1; algorithms.md V9 item 11 and N2), plus the lateral deviation of the road
+//! (dissertation 5.2.2.1; algorithms.md V9 item 11 and N2), plus the lateral deviation of the road
 //! bottom points.
 //!
 //! The filter keeps the last 100 absolute road headings in 72 bins of 5°. It outputs a new

@@ -1,4 +1,4 @@
-//! Road boundaries from the Gabor vanishing point ([T] 4.2.2, eqs. 4.4 and 4.5; INVT
+//! Road boundaries from the Gabor vanishing point (dissertation 4.2.2, eqs. 4.4 and 4.5; INVT
 //! `VanishingPointDetector::findBestRay`; algorithms.md V8, A12, A13), and the stateful Gabor
 //! road recogniser.
 //!
@@ -302,7 +302,7 @@ impl GaborRoadTracker {
         }
     }
 
-    /// Replaces R_road of eq. 4.5 (Kalman feedback, [T] 4.2.3).
+    /// Replaces R_road of eq. 4.5 (Kalman feedback, dissertation 4.2.3).
     pub fn set_road_colour(&mut self, colour: [f32; 3]) {
         if colour.iter().all(|c| c.is_finite()) {
             self.road_colour = Some(colour);

@@ -1,4 +1,4 @@
-//! Kalman fusion of the road-region and road-boundary estimators ([T] 4.2.3, eq. 4.6).
+//! Kalman fusion of the road-region and road-boundary estimators (dissertation 4.2.3, eq. 4.6).
 //!
 //! State X_k = [R_r, R_g, R_b, x_k]: the road colour (RGB) and the horizontal road-middle
 //! position (pixels). The prediction model is zero acceleration (constant state, F = I) with

@@ -1,4 +1,4 @@
-//! Road-line extraction, fitness and tracking on a Canny edge map ([T] 5.2.2.1; INVT
+//! Road-line extraction, fitness and tracking on a Canny edge map (dissertation 5.2.2.1; INVT
 //! `BeoRoadFinder`; algorithms.md V9 items 5–9).
 //!
 //! A road line is the least-squares line through edge pixels collected along the VP's
@@ -28,7 +28,7 @@ pub struct RoadLineParams {
     pub absorb_dist_loose: f32,
     /// Edgels needed on each side of the line for the loose rule. Default 2.
     pub absorb_min_each_side: usize,
-    /// Minimum edgels supporting an extracted line ([T]). Default 50.
+    /// Minimum edgels supporting an extracted line (dissertation). Default 50.
     pub min_edgels: usize,
     /// Minimum fitness of an extracted line (code, A16). Default 0.5.
     pub min_fitness: f32,

@@ -1,4 +1,4 @@
-//! Road-region estimation ([T] 4.2.1; INVT `SuperPixelRoadSegmenter`; algorithms.md V7).
+//! Road-region estimation (dissertation 4.2.1; INVT `SuperPixelRoadSegmenter`; algorithms.md V7).
 //!
 //! The frame is reduced to 80×60 and segmented (Felzenszwalb–Huttenlocher, k 400, sigma 0.5,
 //! min size 100). The segments hitting a 21×5 search window at the bottom centre are the
@@ -265,7 +265,7 @@ pub fn road_centre(mask: &[bool], w: u32, h: u32, params: &RoadRegionParams) -> 
     Some((a * (bottom - i64::from(params.centre_row)) as f64 + b) as f32)
 }
 
-/// Stateful road-region estimator ([T] 4.2.1).
+/// Stateful road-region estimator (dissertation 4.2.1).
 #[derive(Debug, Clone)]
 pub struct RoadRegionEstimator {
     params: RoadRegionParams,
@@ -294,7 +294,7 @@ impl RoadRegionEstimator {
         self.road_colour
     }
 
-    /// Feedback from the Kalman fusion ([T] 4.2.3): replaces the road colour prior.
+    /// Feedback from the Kalman fusion (dissertation 4.2.3): replaces the road colour prior.
     pub fn set_road_colour(&mut self, colour: [f32; 3]) {
         if colour.iter().all(|c| c.is_finite()) {
             self.road_colour = Some(colour);

@@ -1,4 +1,4 @@
-//! The contour-based road recogniser of [T] 5.2.2.1 as a whole: Canny → Hough segments →
+//! The contour-based road recogniser of dissertation 5.2.2.1 as a whole: Canny → Hough segments →
 //! filtering → horizon VP vote (eqs. 5.5/5.6) → road lines, and the line tracker with its
 //! health rules, detector/tracker merging, VP refinement and lateral offset (algorithms.md V9).
 //!

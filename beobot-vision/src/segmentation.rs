@@ -1,5 +1,5 @@
 //! Felzenszwalb–Huttenlocher graph-based segmentation (IJCV 2004; original C++ semantics,
-//! algorithms.md V4, A27), used by the road-region estimator of [T] 4.2.1.
+//! algorithms.md V4, A27), used by the road-region estimator of dissertation 4.2.1.
 //!
 //! Steps: separable Gaussian smoothing of R, G, B (sigma, mask length ⌈4σ⌉+1); an
 //! 8-connected grid graph built as four forward edges per pixel weighted by the Euclidean
@@ -15,7 +15,7 @@ use image::RgbImage;
 use crate::VisionError;
 
 /// Parameters of [`segment_image`]. Defaults: sigma 0.5, k 400, min size 100 (INVT
-/// `SuperPixelRoadSegmenter`, [T] 4.2.1 on the 80×60 image).
+/// `SuperPixelRoadSegmenter`, dissertation 4.2.1 on the 80×60 image).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SegmentationParams {

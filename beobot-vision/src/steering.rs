@@ -1,5 +1,5 @@
 //! The chapter-3 steering vote (lateral difference estimation, dissertation 3.2.1.2, adapted
-//! from Chen & Birchfield's [24] on matched salient regions; algorithms.md N1).
+//! from Chen & Birchfield's (dissertation ref. 24) on matched salient regions; algorithms.md N1).
 //!
 //! Each SIFT keypoint pair of a matched region votes with its horizontal coordinates, origin
 //! at the image centre: `X_t` in the input region, `X_d` in the database region.

@@ -19,7 +19,7 @@ use crate::pyramid::FloatImage;
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct TrackerParams {
-    /// Template half-width, map pixels. Default 3 (7x7, [T] 3.2.1.1).
+    /// Template half-width, map pixels. Default 3 (7x7, dissertation 3.2.1.1).
     pub template_half: u32,
     /// Candidates within this many map pixels of the previous position. Default 8.
     pub search_radius_px: u32,
@@ -29,7 +29,7 @@ pub struct TrackerParams {
     pub update_rate: f32,
     /// Relative template change above which the update is skipped. Default 0.5.
     pub max_relative_change: f32,
-    /// Skipped updates in a row after which the track is lost. Default 3 ([T] 3.2.1.1).
+    /// Skipped updates in a row after which the track is lost. Default 3 (dissertation 3.2.1.1).
     pub max_skips: u32,
 }
 

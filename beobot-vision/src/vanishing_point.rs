@@ -1,4 +1,4 @@
-//! Vanishing point voting on the horizon line from Hough segments ([T] 5.2.2.1, eqs. 5.5 and
+//! Vanishing point voting on the horizon line from Hough segments (dissertation 5.2.2.1, eqs. 5.5 and
 //! 5.6; INVT `BeoRoadFinder`; algorithms.md V9 items 2–4).
 //!
 //! Segments are filtered (too short, above the horizon, near vertical, near horizontal), then
@@ -40,7 +40,7 @@ pub struct HoughVpParams {
     /// Segments within this many degrees of vertical are dropped. Default 10 (the code's
     /// (80, 100) band).
     pub near_vertical_deg: f32,
-    /// Segments within this many degrees of horizontal are dropped ([T] names the filter; the
+    /// Segments within this many degrees of horizontal are dropped (dissertation names the filter; the
     /// code has none, a small band keeps eq. 5.5 well conditioned). Default 5.
     pub near_horizontal_deg: f32,
 }

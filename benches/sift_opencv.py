@@ -71,12 +71,12 @@ def figures(ka, da, kb, db, h, w, hgt):
     return len(ka), rep / len(common), correct / len(common), int(mask.sum()), err
 
 
-def best_time(f, runs):
+def best_time(f, runs, clock=time.perf_counter):
     best = float("inf")
     for _ in range(runs):
-        t = time.perf_counter()
+        t = clock()
         f()
-        best = min(best, time.perf_counter() - t)
+        best = min(best, clock() - t)
     return best * 1e3
 
 
@@ -99,7 +99,11 @@ def main():
     for name, im, runs in (("640x480", vga, 10), ("1920x1080", hd, 3)):
         n = len(sift.detect(im, None))
         t = best_time(lambda: sift.detectAndCompute(im, None), runs)
-        print(f"extract {name}: {t:.1f} ms (best of {runs}), {n} keypoints, 1 thread")
+        # With one OpenCV thread the work runs on the calling thread, so its CPU time is
+        # the figure to compare on a shared machine (the Rust bench prints the same).
+        tc = best_time(lambda: sift.detectAndCompute(im, None), runs, time.thread_time)
+        print(f"extract {name}: {t:.1f} ms wall, {tc:.1f} ms thread CPU (best of {runs}), "
+              f"{n} keypoints, 1 thread")
     cv2.setNumThreads(2)
     t = best_time(lambda: sift.detectAndCompute(hd, None), 3)
     print(f"extract 1920x1080: {t:.1f} ms (best of 3), 2 threads")

@@ -14,12 +14,17 @@ const DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../testdata/keypoints/")
 const TOL_PX: f64 = 2.5;
 
 fn load(i: usize) -> image::GrayImage {
-    image::open(format!("{DIR}img{i}.png")).expect("testdata image").to_luma8()
+    image::open(format!("{DIR}img{i}.png"))
+        .expect("testdata image")
+        .to_luma8()
 }
 
 fn homography(i: usize) -> Matrix3<f64> {
     let text = std::fs::read_to_string(format!("{DIR}H1to{i}p")).expect("testdata H");
-    let v: Vec<f64> = text.split_whitespace().map(|t| t.parse().expect("number")).collect();
+    let v: Vec<f64> = text
+        .split_whitespace()
+        .map(|t| t.parse().expect("number"))
+        .collect();
     Matrix3::from_row_slice(&v)
 }
 
@@ -38,7 +43,11 @@ fn evaluate(a: &SiftFeatures, b: &SiftFeatures, h: &Matrix3<f64>, w: f64, hgt: f
         .keypoints
         .iter()
         .enumerate()
-        .filter_map(|(i, k)| apply(h, Point2::new(k.x, k.y)).filter(inside).map(|p| (i, p)))
+        .filter_map(|(i, k)| {
+            apply(h, Point2::new(k.x, k.y))
+                .filter(inside)
+                .map(|p| (i, p))
+        })
         .collect();
     let repeated = common
         .iter()
@@ -71,7 +80,12 @@ fn evaluate(a: &SiftFeatures, b: &SiftFeatures, h: &Matrix3<f64>, w: f64, hgt: f
     let fit = ransac_homography(&src, &dst, &RansacParams::default(), &mut rng)
         .unwrap()
         .expect("a homography");
-    let corners = [(0.0, 0.0), (w - 1.0, 0.0), (0.0, hgt - 1.0), (w - 1.0, hgt - 1.0)];
+    let corners = [
+        (0.0, 0.0),
+        (w - 1.0, 0.0),
+        (0.0, hgt - 1.0),
+        (w - 1.0, hgt - 1.0),
+    ];
     let err = corners
         .iter()
         .map(|&(x, y)| {
@@ -118,9 +132,21 @@ fn graf_repeatability_matching_score_and_homography_error() {
             f.inliers,
             f.homography_error_px
         );
-        assert!(f.repeatability >= min_rep, "1-{i} repeatability {}", f.repeatability);
-        assert!(f.matching_score >= min_ms, "1-{i} matching score {}", f.matching_score);
-        assert!(f.homography_error_px <= max_err, "1-{i} H error {}", f.homography_error_px);
+        assert!(
+            f.repeatability >= min_rep,
+            "1-{i} repeatability {}",
+            f.repeatability
+        );
+        assert!(
+            f.matching_score >= min_ms,
+            "1-{i} matching score {}",
+            f.matching_score
+        );
+        assert!(
+            f.homography_error_px <= max_err,
+            "1-{i} H error {}",
+            f.homography_error_px
+        );
         assert!(f.inliers >= min_inl, "1-{i} inliers {}", f.inliers);
     }
 }

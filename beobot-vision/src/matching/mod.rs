@@ -31,11 +31,17 @@ use crate::sift::{DESCRIPTOR_LEN, Descriptor};
 #[inline]
 #[must_use]
 pub fn distance2(a: &Descriptor, b: &Descriptor) -> u32 {
-    let mut acc = [0i32; 16];
+    // Differences as i16 and products widened to i32 in pairs: the shape of SSE2's
+    // `pmaddwd` (and AVX2's `vpmaddwd`), so this compiles to packed code on baseline x86-64.
+    let mut acc = [0i32; 8];
     for (ca, cb) in a.chunks_exact(16).zip(b.chunks_exact(16)) {
+        let mut d = [0i16; 16];
         for i in 0..16 {
-            let d = i32::from(ca[i]) - i32::from(cb[i]);
-            acc[i] += d * d;
+            d[i] = i16::from(ca[i]) - i16::from(cb[i]);
+        }
+        for i in 0..8 {
+            acc[i] += i32::from(d[2 * i]) * i32::from(d[2 * i])
+                + i32::from(d[2 * i + 1]) * i32::from(d[2 * i + 1]);
         }
     }
     acc.iter().sum::<i32>() as u32

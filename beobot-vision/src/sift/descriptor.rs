@@ -19,6 +19,37 @@ pub(crate) const DESCR_MAG_THR: f32 = 0.2;
 /// Scale of the float descriptor before rounding to u8.
 const INT_DESCR_FCTR: f32 = 512.0;
 
+/// OpenCV's `fastAtan2` (a 7th-order polynomial, max error about 0.01 degrees): degrees in
+/// [0, 360). SIFT spends most of its descriptor time in atan2, and OpenCV's SIFT uses this one.
+#[inline]
+pub(crate) fn fast_atan2_deg(y: f32, x: f32) -> f32 {
+    const K: f32 = 180.0 / std::f32::consts::PI;
+    const P1: f32 = 0.999_787_84 * K;
+    const P3: f32 = -0.325_808_4 * K;
+    const P5: f32 = 0.155_578_65 * K;
+    const P7: f32 = -0.044_326_556 * K;
+    let (ax, ay) = (x.abs(), y.abs());
+    let a = if ax >= ay {
+        let c = ay / (ax + f32::EPSILON);
+        let c2 = c * c;
+        (((P7 * c2 + P5) * c2 + P3) * c2 + P1) * c
+    } else {
+        let c = ax / (ay + f32::EPSILON);
+        let c2 = c * c;
+        90.0 - (((P7 * c2 + P5) * c2 + P3) * c2 + P1) * c
+    };
+    let a = if x < 0.0 { 180.0 - a } else { a };
+    if y < 0.0 { 360.0 - a } else { a }
+}
+
+/// `exp(k^2 * s)` (s < 0) for k in -radius..=radius: Gaussian window weights factor into rows and
+/// columns, so two lookups and a product replace an `exp` per pixel.
+fn gaussian_row(radius: isize, s: f32) -> Vec<f32> {
+    (-radius..=radius)
+        .map(|k| ((k * k) as f32 * s).exp())
+        .collect()
+}
+
 /// 36-bin orientation histogram around (x, y) with Gaussian weight `sigma` (octave pixels),
 /// smoothed with the circular [1 4 6 4 1]/16 filter. Returns the smoothed histogram.
 pub(crate) fn orientation_histogram(
@@ -30,6 +61,7 @@ pub(crate) fn orientation_histogram(
     bins: usize,
 ) -> Vec<f32> {
     let expf_scale = -1.0 / (2.0 * sigma * sigma);
+    let g = gaussian_row(radius, expf_scale);
     let mut raw = vec![0.0f32; bins];
     let (w, h) = (img.width as isize, img.height as isize);
     for i in -radius..=radius {
@@ -45,12 +77,9 @@ pub(crate) fn orientation_histogram(
             let (xu, yu) = (xx as usize, yy as usize);
             let dx = img.at(xu + 1, yu) - img.at(xu - 1, yu);
             let dy = img.at(xu, yu - 1) - img.at(xu, yu + 1);
-            let weight = (((i * i + j * j) as f32) * expf_scale).exp();
+            let weight = g[(i + radius) as usize] * g[(j + radius) as usize];
             let mag = (dx * dx + dy * dy).sqrt();
-            let mut ori = dy.atan2(dx).to_degrees();
-            if ori < 0.0 {
-                ori += 360.0;
-            }
+            let ori = fast_atan2_deg(dy, dx);
             let mut bin = (ori * bins as f32 / 360.0).round() as isize;
             if bin >= bins as isize {
                 bin -= bins as isize;
@@ -120,6 +149,9 @@ pub(crate) fn float_descriptor(
         .round()
         .min(max_radius) as isize;
     let (cos_t, sin_t) = (cos_t / hist_width, sin_t / hist_width);
+    // The rotation keeps c_rot^2 + r_rot^2 = (i^2 + j^2) / hist_width^2, so the window weight
+    // is separable in (i, j).
+    let g = gaussian_row(radius, exp_scale / (hist_width * hist_width));
     // (D + 2) x (D + 2) x (N + 2) with a guard cell on each side for trilinear spill-over.
     let mut hist = [0.0f32; (D + 2) * (D + 2) * (N + 2)];
     let half = D as f32 / 2.0 - 0.5;
@@ -143,19 +175,19 @@ pub(crate) fn float_descriptor(
             let (cu, ru) = (c as usize, r as usize);
             let dx = img.at(cu + 1, ru) - img.at(cu - 1, ru);
             let dy = img.at(cu, ru - 1) - img.at(cu, ru + 1);
-            let weight = ((c_rot * c_rot + r_rot * r_rot) * exp_scale).exp();
+            let weight = g[(i + radius) as usize] * g[(j + radius) as usize];
             let mag = (dx * dx + dy * dy).sqrt() * weight;
             if mag == 0.0 {
                 continue;
             }
-            let mut ori = dy.atan2(dx).to_degrees();
-            if ori < 0.0 {
-                ori += 360.0;
-            }
+            let ori = fast_atan2_deg(dy, dx);
             let obin = (ori - ori_deg) * bins_per_deg;
-            let (r0, c0, o0) = (rbin.floor(), cbin.floor(), obin.floor());
-            let (fr, fc, fo) = (rbin - r0, cbin - c0, obin - o0);
-            let mut o0 = o0 as isize;
+            // Floors by truncation of shifted values: rbin, cbin > -1 and obin > -N here.
+            let r0 = (rbin + 1.0) as isize - 1;
+            let c0 = (cbin + 1.0) as isize - 1;
+            let o0 = (obin + N as f32) as isize - N as isize;
+            let (fr, fc, fo) = (rbin - r0 as f32, cbin - c0 as f32, obin - o0 as f32);
+            let mut o0 = o0;
             let n = N as isize;
             if o0 < 0 {
                 o0 += n;
@@ -163,7 +195,6 @@ pub(crate) fn float_descriptor(
             if o0 >= n {
                 o0 -= n;
             }
-            let (r0, c0) = (r0 as isize, c0 as isize);
             for (dr, wr) in [(0, 1.0 - fr), (1, fr)] {
                 for (dc, wc) in [(0, 1.0 - fc), (1, fc)] {
                     let base = (((r0 + 1 + dr) * (D as isize + 2) + c0 + 1 + dc) * (N as isize + 2)
@@ -223,6 +254,18 @@ pub(crate) fn quantise(v: &[f32; DESCRIPTOR_LEN]) -> [u8; DESCRIPTOR_LEN] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fast_atan2_is_within_a_hundredth_of_a_degree() {
+        for k in 0..3600 {
+            let a = (k as f32 * 0.1).to_radians();
+            let (y, x) = (a.sin() * 3.0, a.cos() * 3.0);
+            let exact = y.atan2(x).to_degrees().rem_euclid(360.0);
+            let d = (fast_atan2_deg(y, x) - exact).abs();
+            assert!(d.min(360.0 - d) < 0.01, "{k}: {d}");
+        }
+        assert_eq!(fast_atan2_deg(0.0, 0.0), 0.0);
+    }
 
     #[test]
     fn single_peak_histogram_gives_one_refined_orientation() {

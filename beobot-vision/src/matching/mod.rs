@@ -149,10 +149,10 @@ pub struct Match {
 /// # Example
 /// ```
 /// use beobot_vision::matching::{brute_force_knn2, ratio_test};
-/// let db = vec![[0u8; 128], [10u8; 128], [11u8; 128]];
+/// let db = vec![[0u8; 128], [10u8; 128], [12u8; 128]];
 /// // Query 0 sits on db[0] (distance 0 vs 12800): kept. Query 1 is as close to db[1] as
-/// // to db[2] (ratio 1): rejected.
-/// let nn = brute_force_knn2(&[[0u8; 128], [10u8; 128]], &db);
+/// // to db[2] (128 each, ratio 1): rejected.
+/// let nn = brute_force_knn2(&[[0u8; 128], [11u8; 128]], &db);
 /// let m = ratio_test(&nn, 0.8);
 /// assert_eq!(m.len(), 1);
 /// assert_eq!((m[0].query, m[0].database), (0, 0));

@@ -362,12 +362,27 @@ fn find_extrema(space: &ScaleSpace, o: usize, layer: usize, params: &SiftParams)
             if v.abs() <= threshold {
                 continue;
             }
+            // Current layer first: most pixels fail against their own neighbours, and
+            // checking those before the adjacent scales saves most of the 26 comparisons.
+            let (cu, cm, cd) = rows[1];
             let is_ext = if v > 0.0 {
-                rows.iter()
-                    .all(|(a, b, d)| (c - 1..=c + 1).all(|x| v >= a[x] && v >= b[x] && v >= d[x]))
+                let ge = |r: &[f32]| v >= r[c - 1] && v >= r[c] && v >= r[c + 1];
+                v >= cm[c - 1]
+                    && v >= cm[c + 1]
+                    && ge(cu)
+                    && ge(cd)
+                    && [rows[0], rows[2]]
+                        .iter()
+                        .all(|(a, m, d)| ge(a) && ge(m) && ge(d))
             } else {
-                rows.iter()
-                    .all(|(a, b, d)| (c - 1..=c + 1).all(|x| v <= a[x] && v <= b[x] && v <= d[x]))
+                let le = |r: &[f32]| v <= r[c - 1] && v <= r[c] && v <= r[c + 1];
+                v <= cm[c - 1]
+                    && v <= cm[c + 1]
+                    && le(cu)
+                    && le(cd)
+                    && [rows[0], rows[2]]
+                        .iter()
+                        .all(|(a, m, d)| le(a) && le(m) && le(d))
             };
             if is_ext && let Some(e) = refine(space, o, layer, c, r, params) {
                 out.push(e);

@@ -70,8 +70,15 @@ impl<D> LandmarkDatabase<D> {
     /// Validates every entry's location against `map`.
     ///
     /// # Errors
-    /// Map errors for an entry with an invalid location.
+    /// Map errors for an entry with an invalid location; [`LocError::InvalidParameter`]
+    /// for more than 2³² entries.
     pub fn new(map: &TopologicalMap, entries: Vec<DatabaseEntry<D>>) -> Result<Self, LocError> {
+        if entries.len() > u32::MAX as usize {
+            return Err(LocError::InvalidParameter {
+                name: "database entries",
+                value: entries.len() as f64,
+            });
+        }
         let edge_locations = entries
             .iter()
             .map(|e| map.edge_location(e.location))
@@ -190,6 +197,8 @@ impl SearchResult {
 
 /// Orders the database (indices) from most to least likely to match, given the gist
 /// likelihood `phi` per segment and the current belief `belief` (see the module docs).
+/// Distances are compared at f32 precision and training orders clamped to u32; the
+/// database may hold up to 2³² entries.
 ///
 /// # Errors
 /// [`LocError::LikelihoodLength`], [`LocError::BadLikelihood`] (NaN), map errors for an
@@ -210,27 +219,96 @@ pub fn prioritize<D>(
         return Err(LocError::BadLikelihood { index, value });
     }
     let field = map.distance_field(belief)?;
-    // Sort keys packed into one u128 so the sort compares integers: φ descending (its bit
-    // pattern inverted; φ ≥ 0 so the IEEE bits order like the values), distance ascending
-    // (as f32 bits; ∞ sorts last), then training order, then index (unique keys).
-    let mut keys: Vec<(u128, u32)> = db
+    // Dense rank of each segment by φ descending (equal φ, equal rank).
+    let mut by_phi: Vec<usize> = (0..phi.len()).collect();
+    by_phi.sort_by(|&a, &b| phi[b].total_cmp(&phi[a]));
+    let mut rank = vec![0u32; phi.len()];
+    let mut r = 0u32;
+    for (k, &s) in by_phi.iter().enumerate() {
+        if k > 0 && phi[s] != phi[by_phi[k - 1]] {
+            r += 1;
+        }
+        rank[s] = r;
+    }
+    // 8-byte integer keys, distance as f32 bits (non-negative floats order like their
+    // bits; ∞ last) in the high half and the index in the low half, written in index
+    // order. A stable LSD radix sort on the four distance bytes, then a stable counting
+    // pass by rank, gives (rank, distance, index) order. Runs of equal distance (regions
+    // recorded at the same place are common) are then ordered by training order.
+    let n = db.entries.len();
+    let entry_rank: Vec<u32> = db
         .entries
         .iter()
-        .zip(&db.edge_locations)
+        .map(|e| rank[e.location.segment])
+        .collect();
+    let mut keys: Vec<u64> = db
+        .edge_locations
+        .iter()
         .enumerate()
-        .map(|(i, (e, el))| {
-            let f = phi[e.location.segment].max(0.0) as f32;
+        .map(|(i, el)| {
             let d = field.to_edge_location(map, *el) as f32;
-            let order = e.training_order.min(u64::from(u32::MAX)) as u32;
-            let key = (u128::from(!f.to_bits()) << 96)
-                | (u128::from(d.to_bits()) << 64)
-                | (u128::from(order) << 32)
-                | i as u128;
-            (key, i as u32)
+            (u64::from(d.to_bits()) << 32) | i as u64
         })
         .collect();
-    keys.sort_unstable_by_key(|k| k.0);
-    Ok(keys.into_iter().map(|(_, i)| i as usize).collect())
+    let mut buf = vec![0u64; n];
+    for byte in 4..8 {
+        let digit = |k: u64| ((k >> (8 * byte)) & 0xff) as usize;
+        let mut count = [0usize; 257];
+        for &k in &keys {
+            count[digit(k) + 1] += 1;
+        }
+        if count.contains(&n) {
+            continue; // all keys share this byte
+        }
+        for b in 0..256 {
+            count[b + 1] += count[b];
+        }
+        for &k in &keys {
+            let d = digit(k);
+            buf[count[d]] = k;
+            count[d] += 1;
+        }
+        std::mem::swap(&mut keys, &mut buf);
+    }
+    let n_ranks = rank.iter().max().map_or(0, |&r| r as usize + 1);
+    if n_ranks > 1 {
+        let mut start = vec![0usize; n_ranks + 1];
+        for &r in &entry_rank {
+            start[r as usize + 1] += 1;
+        }
+        for r in 0..n_ranks {
+            start[r + 1] += start[r];
+        }
+        for &k in &keys {
+            let r = entry_rank[(k & 0xffff_ffff) as usize] as usize;
+            buf[start[r]] = k;
+            start[r] += 1;
+        }
+        std::mem::swap(&mut keys, &mut buf);
+    }
+    let order = |k: u64| db.entries[(k & 0xffff_ffff) as usize].training_order;
+    let mut i = 0;
+    while i < n {
+        let mut j = i + 1;
+        while j < n && keys[j] >> 32 == keys[i] >> 32 {
+            j += 1;
+        }
+        // A run may straddle two buckets; sorting by rank first keeps them apart.
+        if j - i > 1 {
+            keys[i..j].sort_by_key(|&k| {
+                (
+                    entry_rank[(k & 0xffff_ffff) as usize],
+                    order(k),
+                    k & 0xffff_ffff,
+                )
+            });
+        }
+        i = j;
+    }
+    Ok(keys
+        .into_iter()
+        .map(|k| (k & 0xffff_ffff) as usize)
+        .collect())
 }
 
 /// Search state replayed in queue order; shared by the sequential and parallel paths.

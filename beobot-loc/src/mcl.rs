@@ -36,7 +36,7 @@
 //! assert!((est.location.fraction * 100.0 - 11.0).abs() < 0.2);
 //! ```
 
-use beobot_map::topological::{DistanceField, Location, TopologicalMap};
+use beobot_map::topological::{DistanceField, EdgeLocation, Location, TopologicalMap};
 use nalgebra::Point2;
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
@@ -208,8 +208,10 @@ pub struct MonteCarloLocalizer {
     /// Normalised weights (sum 1).
     weights: Vec<f64>,
     history: OdometryHistory,
-    /// Scratch for log-likelihoods (kept to avoid reallocation).
+    /// Scratch for likelihoods (kept to avoid reallocation).
     scratch: Vec<f64>,
+    /// Second scratch (eq. 5.4 prefactors).
+    scratch_t: Vec<f64>,
 }
 
 impl MonteCarloLocalizer {
@@ -231,6 +233,7 @@ impl MonteCarloLocalizer {
             weights: vec![1.0 / n as f64; n],
             history: OdometryHistory::new(params.history_s),
             scratch: Vec::with_capacity(n),
+            scratch_t: Vec::with_capacity(n),
         })
     }
 
@@ -349,9 +352,9 @@ impl MonteCarloLocalizer {
         self.scratch.clear();
         self.scratch.extend(self.particles.iter().map(|p| {
             let f = phi[p.segment];
-            ((f / total) * f).ln()
+            (f / total) * f
         }));
-        self.apply_log_likelihoods()
+        self.apply_likelihoods()
     }
 
     /// Landmark observation update, eq. 5.4, for the matched regions of one or more late
@@ -366,6 +369,29 @@ impl MonteCarloLocalizer {
         &mut self,
         map: &TopologicalMap,
         observations: &[LandmarkObservation],
+    ) -> Result<(), LocError> {
+        if observations.is_empty() {
+            return Ok(());
+        }
+        let els = self.edge_locations(map)?;
+        self.update_landmarks_at(map, observations, &els)
+    }
+
+    /// Edge location of every particle.
+    fn edge_locations(&self, map: &TopologicalMap) -> Result<Vec<EdgeLocation>, LocError> {
+        self.particles
+            .iter()
+            .map(|p| map.edge_location(*p).map_err(LocError::from))
+            .collect()
+    }
+
+    /// [`update_landmarks`](Self::update_landmarks) with the particles' edge locations
+    /// already computed.
+    fn update_landmarks_at(
+        &mut self,
+        map: &TopologicalMap,
+        observations: &[LandmarkObservation],
+        els: &[EdgeLocation],
     ) -> Result<(), LocError> {
         if observations.is_empty() {
             return Ok(());
@@ -389,36 +415,68 @@ impl MonteCarloLocalizer {
                     .collect::<Result<_, _>>()?,
             );
         }
+        // Per particle Π_j erfc(z_j) = (Π_j t_j) · exp(Σ_j s_j) (see `erfc_parts`): the
+        // exponent is taken relative to the largest one, so many small factors cannot
+        // underflow everywhere, and each particle costs one exp and no log.
         self.scratch.clear();
-        for p in &self.particles {
-            let el = map.edge_location(*p)?;
-            let mut ll = 0.0;
+        self.scratch_t.clear();
+        for &el in els {
+            let (mut t_prod, mut s_sum) = (1.0, 0.0);
             for obs_fields in &fields {
                 let d = obs_fields
                     .iter()
                     .map(|f| f.to_edge_location(map, el))
                     .fold(f64::INFINITY, f64::min);
-                ll += ln_erfc(d * inv);
+                let (t, s) = erfc_parts(d * inv);
+                t_prod *= t;
+                s_sum += s;
             }
-            self.scratch.push(ll);
+            self.scratch.push(s_sum);
+            self.scratch_t.push(t_prod);
         }
-        self.apply_log_likelihoods()
+        let max = self
+            .scratch
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        if max == f64::NEG_INFINITY {
+            return Err(LocError::ZeroLikelihood);
+        }
+        for (l, t) in self.scratch.iter_mut().zip(&self.scratch_t) {
+            *l = t * (*l - max).exp();
+        }
+        self.apply_likelihoods()
     }
 
-    /// Multiplies the weights by exp(scratch) and normalises, in the log domain.
-    fn apply_log_likelihoods(&mut self) -> Result<(), LocError> {
+    /// Multiplies the weights by the likelihoods in `scratch` and normalises; if every
+    /// product underflows, redoes it in the log domain (largest log weight → 1). With no
+    /// positive product at all the weights stay unchanged.
+    fn apply_likelihoods(&mut self) -> Result<(), LocError> {
+        let total: f64 = self
+            .weights
+            .iter()
+            .zip(&self.scratch)
+            .map(|(w, l)| w * l)
+            .sum();
+        if total > 0.0 && total.is_finite() {
+            let inv = 1.0 / total;
+            for (w, l) in self.weights.iter_mut().zip(&self.scratch) {
+                *w *= l * inv;
+            }
+            return Ok(());
+        }
         let max = self
             .weights
             .iter()
             .zip(&self.scratch)
-            .map(|(w, l)| w.ln() + l)
+            .map(|(w, l)| w.ln() + l.ln())
             .fold(f64::NEG_INFINITY, f64::max);
         if !max.is_finite() {
             return Err(LocError::ZeroLikelihood);
         }
         let mut total = 0.0;
         for (w, l) in self.weights.iter_mut().zip(&self.scratch) {
-            *w = (w.ln() + l - max).exp();
+            *w = (w.ln() + l.ln() - max).exp();
             total += *w;
         }
         for w in &mut self.weights {
@@ -444,22 +502,18 @@ impl MonteCarloLocalizer {
         best
     }
 
-    /// Indices of the particles within half the robot width (metric) of particle `best`.
-    fn cluster(
-        &self,
-        map: &TopologicalMap,
-        best: usize,
-    ) -> Result<(Point2<f32>, Vec<usize>), LocError> {
-        let centre = map.point(self.particles[best])?;
-        let r2 = (self.params.robot_width_m * 0.5).powi(2);
-        let mut members = Vec::new();
-        for (i, p) in self.particles.iter().enumerate() {
-            let q = map.point(*p)?;
-            if f64::from((q - centre).norm_squared()) <= r2 {
-                members.push(i);
-            }
-        }
-        Ok((centre, members))
+    /// Metric point of every particle.
+    fn points(&self, map: &TopologicalMap) -> Result<Vec<Point2<f32>>, LocError> {
+        self.particles
+            .iter()
+            .map(|p| map.point(*p).map_err(LocError::from))
+            .collect()
+    }
+
+    /// Whether particle `i` lies within half the robot width of `centre`.
+    fn in_cluster(&self, points: &[Point2<f32>], centre: Point2<f32>, i: usize) -> bool {
+        let r = self.params.robot_width_m * 0.5;
+        f64::from((points[i] - centre).norm_squared()) <= r * r
     }
 
     /// Resamples if the population collapsed (> `collapse_fraction` of the particles
@@ -474,9 +528,22 @@ impl MonteCarloLocalizer {
         map: &TopologicalMap,
         rng: &mut R,
     ) -> Result<bool, LocError> {
+        let points = self.points(map)?;
+        self.resample_if_needed_with(map, &points, rng)
+    }
+
+    fn resample_if_needed_with<R: Rng + ?Sized>(
+        &mut self,
+        map: &TopologicalMap,
+        points: &[Point2<f32>],
+        rng: &mut R,
+    ) -> Result<bool, LocError> {
         let n = self.particles.len();
-        let (_, members) = self.cluster(map, self.best_index())?;
-        let collapsed = members.len() as f64 > self.params.collapse_fraction * n as f64;
+        let centre = points[self.best_index()];
+        let members = (0..n)
+            .filter(|&i| self.in_cluster(points, centre, i))
+            .count();
+        let collapsed = members as f64 > self.params.collapse_fraction * n as f64;
         let degenerate =
             self.effective_sample_size() < self.params.min_effective_fraction * n as f64;
         if !(collapsed || degenerate) {
@@ -547,9 +614,15 @@ impl MonteCarloLocalizer {
         if let Some(phi) = phi {
             skip_zero(self.update_gist(map, phi))?;
         }
-        skip_zero(self.update_landmarks(map, landmarks))?;
-        let estimate = self.estimate(map, kind)?;
-        let resampled = self.resample_if_needed(map, rng)?;
+        // Particles do not move until resampling: convert them to edges once.
+        let els = self.edge_locations(map)?;
+        skip_zero(self.update_landmarks_at(map, landmarks, &els))?;
+        let points = els
+            .iter()
+            .map(|el| map.point_on_edge(*el).map_err(LocError::from))
+            .collect::<Result<Vec<_>, _>>()?;
+        let estimate = self.estimate_with(map, kind, &points)?;
+        let resampled = self.resample_if_needed_with(map, &points, rng)?;
         Ok(StepOutcome {
             estimate,
             resampled,
@@ -562,9 +635,26 @@ impl MonteCarloLocalizer {
     /// # Errors
     /// Map errors.
     pub fn estimate(&self, map: &TopologicalMap, kind: EstimateKind) -> Result<Estimate, LocError> {
+        let points = self.points(map)?;
+        self.estimate_with(map, kind, &points)
+    }
+
+    fn estimate_with(
+        &self,
+        map: &TopologicalMap,
+        kind: EstimateKind,
+        points: &[Point2<f32>],
+    ) -> Result<Estimate, LocError> {
+        let n = self.particles.len();
         let best = self.best_index();
-        let (centre, members) = self.cluster(map, best)?;
-        let cluster_weight: f64 = members.iter().map(|&i| self.weights[i]).sum();
+        let centre = points[best];
+        let (mut members, mut cluster_weight) = (0usize, 0.0);
+        for i in 0..n {
+            if self.in_cluster(points, centre, i) {
+                members += 1;
+                cluster_weight += self.weights[i];
+            }
+        }
         let best_loc = self.particles[best];
         let location = match kind {
             EstimateKind::Best => best_loc,
@@ -585,9 +675,8 @@ impl MonteCarloLocalizer {
                 let mut shift = 0.0;
                 if norm > 0.0 && cluster_weight > 0.0 {
                     let dir = dir / norm;
-                    for &i in &members {
-                        let q = map.point(self.particles[i])?;
-                        shift += self.weights[i] * f64::from((q - centre).dot(&dir));
+                    for i in (0..n).filter(|&i| self.in_cluster(points, centre, i)) {
+                        shift += self.weights[i] * f64::from((points[i] - centre).dot(&dir));
                     }
                     shift /= cluster_weight;
                 }
@@ -601,7 +690,7 @@ impl MonteCarloLocalizer {
             location,
             point: map.point(location)?,
             best_weight: self.weights[best],
-            cluster_fraction: members.len() as f64 / self.particles.len() as f64,
+            cluster_fraction: members as f64 / n as f64,
             cluster_weight,
         })
     }
@@ -618,11 +707,9 @@ fn uniform_location<R: Rng + ?Sized>(nseg: usize, rng: &mut R) -> Location {
     Location::new(rng.random_range(0..nseg), rng.random::<f64>())
 }
 
-/// ln erfc(x) for x ≥ 0 without underflow: the Chebyshev fit erfc(x) = t·exp(−x² + P(t)),
-/// t = 1/(1 + x/2) (Numerical Recipes `erfcc`, relative error < 1.2e-7 everywhere).
-#[must_use]
-pub fn ln_erfc(x: f64) -> f64 {
-    let z = x.abs();
+/// erfc(z) = t · exp(s) for z ≥ 0 (NaN → erfc of +∞): the Chebyshev fit
+/// t = 1/(1 + z/2), s = −z² + P(t) (Numerical Recipes `erfcc`, relative error < 1.2e-7).
+fn erfc_parts(z: f64) -> (f64, f64) {
     let t = 1.0 / (1.0 + 0.5 * z);
     let poly = -1.265_512_23
         + t * (1.000_023_68
@@ -632,7 +719,15 @@ pub fn ln_erfc(x: f64) -> f64 {
                         + t * (0.278_868_07
                             + t * (-1.135_203_98
                                 + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
-    let ln_pos = t.ln() - z * z + poly;
+    (t, -z * z + poly)
+}
+
+/// ln erfc(x) without underflow for large x (erfc(x) = t·exp(−x² + P(t)), Numerical
+/// Recipes `erfcc` Chebyshev fit, relative error < 1.2e-7 everywhere).
+#[must_use]
+pub fn ln_erfc(x: f64) -> f64 {
+    let (t, s) = erfc_parts(x.abs());
+    let ln_pos = t.ln() + s;
     if x >= 0.0 {
         ln_pos
     } else {

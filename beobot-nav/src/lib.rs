@@ -10,6 +10,12 @@ pub mod error;
 pub mod fallback;
 pub mod footprint;
 pub mod heading;
+pub mod local_planning;
 pub mod nearness_diagram;
 
 pub use error::NavError;
+
+/// The README example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -5,8 +5,10 @@
 //! i.e. within 5 % of the image diagonal).
 //!
 //! The salient feature vector (1050 values: 7 sub-channels x 6 maps x 5x5 window around the
-//! salient point) is taken as plain `Vec<f32>` so any producer can feed it; values are
-//! expected in [0, 1] as eq. 5.2's bound of 1 presumes.
+//! salient point) is a plain `Vec<f32>`, as
+//! [`crate::salient_features::salient_feature_vectors`] produces it; sfSim and sfProx are that
+//! module's [`sf_sim`] and [`sf_prox`]. Values are expected in [0, 1], as eq. 5.2's bound of 1
+//! presumes.
 //!
 //! The match also returns the image offset between the regions (database minus input, the
 //! mean over inlier pairs), which the lateral-difference estimation of 3.2.1.2 (see
@@ -18,6 +20,7 @@ use rand::Rng;
 use crate::VisionError;
 use crate::matching::{LOWE_RATIO, brute_force_knn2, ratio_test};
 use crate::ransac::{AcceptanceParams, RansacParams, apply, is_proper_affine, ransac_affine};
+use crate::salient_features::{sf_prox, sf_sim};
 use crate::sift::{Descriptor, Keypoint, SiftFeatures};
 
 /// An axis-aligned region box in image pixels (inclusive bounds).
@@ -131,46 +134,13 @@ pub struct RegionMatch {
     pub sf_prox: f64,
 }
 
-/// Eq. 5.2: `sfSim = 1 - sqrt(sum (rho1_i - rho2_i)^2 / N_sf)`.
-///
-/// Errors: [`VisionError::SizeMismatch`] for vectors of different lengths or empty ones,
-/// [`VisionError::NonFinite`] for NaN or infinite entries.
-///
-/// # Example
-/// ```
-/// use beobot_vision::landmark::sf_sim;
-/// // RMS difference 0.1 -> similarity 0.9.
-/// assert!((sf_sim(&[0.5, 0.5, 0.5, 0.5], &[0.6, 0.4, 0.6, 0.4]).unwrap() - 0.9).abs() < 1e-6);
-/// ```
-pub fn sf_sim(a: &[f32], b: &[f32]) -> Result<f64, VisionError> {
-    if a.len() != b.len() || a.is_empty() {
-        return Err(VisionError::SizeMismatch {
-            expected: (a.len() as u32, 1),
-            actual: (b.len() as u32, 1),
-        });
-    }
-    if a.iter().chain(b).any(|v| !v.is_finite()) {
-        return Err(VisionError::NonFinite);
-    }
-    let ss: f64 = a
-        .iter()
-        .zip(b)
-        .map(|(x, y)| (f64::from(*x) - f64::from(*y)).powi(2))
-        .sum();
-    Ok(1.0 - (ss / a.len() as f64).sqrt())
-}
-
-/// Eq. 5.3: `sfProx = 1 - dist(p1, p2) / eta` with `eta` the image diagonal, pixels.
-#[must_use]
-pub fn sf_prox(p1: Point2<f64>, p2: Point2<f64>, diagonal_px: f64) -> f64 {
-    1.0 - (p1 - p2).norm() / diagonal_px
-}
-
 /// Matches an input region against a database region (5.2.1, Figure 5.3). `Ok(None)` when
 /// any test fails: sfSim, too few keypoint matches, no proper affine configuration, or sfProx.
 /// `image_diagonal_px` is eta of eq. 5.3; the RNG drives RANSAC.
 ///
-/// Errors: those of [`sf_sim`] for unequal feature vectors, [`VisionError::InvalidParameter`]
+/// sfSim and sfProx are [`crate::salient_features`]' eqs. 5.2 and 5.3.
+///
+/// Errors: those of [`sf_sim`] for unequal or empty feature vectors, [`VisionError::InvalidParameter`]
 /// for a non-positive diagonal, and RANSAC's parameter errors.
 pub fn match_regions<R: Rng + ?Sized>(
     input: &SalientRegion,
@@ -215,10 +185,10 @@ pub fn match_regions<R: Rng + ?Sized>(
     };
     let sp = database.salient_point;
     let prox = sf_prox(
-        mapped,
-        Point2::new(f64::from(sp.x), f64::from(sp.y)),
-        f64::from(image_diagonal_px),
-    );
+        (mapped.x as f32, mapped.y as f32),
+        (sp.x, sp.y),
+        image_diagonal_px,
+    )?;
     if prox < params.min_sf_prox {
         return Ok(None);
     }

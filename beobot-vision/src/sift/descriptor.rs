@@ -183,8 +183,9 @@ pub(crate) fn float_descriptor(
             let ori = fast_atan2_deg(dy, dx);
             let obin = (ori - ori_deg) * bins_per_deg;
             // Floors by truncation of shifted values: rbin, cbin > -1 and obin > -N here.
-            let r0 = (rbin + 1.0) as isize - 1;
-            let c0 = (cbin + 1.0) as isize - 1;
+            // The min() matters: for rbin just under D, rbin + 1 rounds up to D + 1 in f32.
+            let r0 = ((rbin + 1.0) as isize - 1).min(D as isize - 1);
+            let c0 = ((cbin + 1.0) as isize - 1).min(D as isize - 1);
             let o0 = (obin + N as f32) as isize - N as isize;
             let (fr, fc, fo) = (rbin - r0 as f32, cbin - c0 as f32, obin - o0 as f32);
             let mut o0 = o0;

@@ -123,6 +123,29 @@ fn constant_patch_has_zero_descriptor_and_no_keypoints() {
     );
 }
 
+/// Regression (found by `beobot keypoints` on the RGB graf img1): a sample whose row bin is
+/// just under 4 rounded up to 5 in `rbin + 1`, indexing past the histogram.
+#[test]
+fn descriptor_bins_just_below_the_edge_stay_in_range() {
+    let mut p = Plane::new(48, 48);
+    for y in 0..48 {
+        for x in 0..48 {
+            p.data[y * 48 + x] = ((x * 7 + y * 13) % 17) as f32 * 10.0;
+        }
+    }
+    // rbin = i / (3 scl) + 1.5 sits within an ulp of 4 when 3 scl = i / 2.5.
+    for i in 1..=8 {
+        let mut scl = i as f32 / 2.5 / 3.0;
+        for _ in 0..60 {
+            for ori in [0.0, 90.0, 180.0, 270.0] {
+                let d = float_descriptor(&p, 24.0, 24.0, ori, scl);
+                assert!(d.iter().all(|v| v.is_finite()));
+            }
+            scl = f32::from_bits(scl.to_bits() - 1);
+        }
+    }
+}
+
 #[test]
 fn a_ramp_has_one_orientation_bin_in_every_cell() {
     // Intensity rising to the right: every gradient points at 0 degrees, so each spatial cell

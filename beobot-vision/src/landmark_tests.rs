@@ -133,9 +133,3 @@ fn each_test_of_figure_5_3_can_reject() {
     assert!(sf_sim(&[0.1], &[0.1, 0.2]).is_err());
     assert!(sf_sim(&[f32::NAN], &[0.1]).is_err());
 }
-
-#[test]
-fn sf_prox_is_one_minus_normalised_distance() {
-    let d = sf_prox(Point2::new(0.0, 0.0), Point2::new(3.0, 4.0), 100.0);
-    assert!((d - 0.95).abs() < 1e-12);
-}

@@ -140,11 +140,16 @@ pub fn elastic_band(
         });
     }
     let influence_m = params.influence_cells * params.cell_size_m;
+    // Queries look a little beyond the influence radius, so that the clearance they return
+    // stays a useful lower bound while the point moves: a square moved by `s` comes at most
+    // `|s|` closer to any point, and a point whose bound exceeds the influence radius has
+    // R = 0 without a query (most points of a path down a corridor).
+    let query_reach = influence_m + 2.0 * params.cell_size_m;
     let reach =
-        Vector2::new(footprint.half_length_m, footprint.half_width_m).add_scalar(influence_m);
+        Vector2::new(footprint.half_length_m, footprint.half_width_m).add_scalar(query_reach);
     // Attraction keeps each point inside the hull of its neighbours, so a point can leave the
     // path's bounding box only through the repulsion, by at most its capped step summed over
-    // the rounds; laser points farther than the reach from that box never matter.
+    // the rounds; laser points farther than the query reach from that box never matter.
     let t_max = params.iterations as f32;
     let drift: f32 = (0..params.iterations)
         .map(|t| params.initial_weight * (1.0 - t as f32 / t_max))
@@ -166,6 +171,7 @@ pub fn elastic_band(
         .map(|p| index.any_inside(footprint, *p))
         .collect();
     let mut next = current.clone();
+    let mut lower_bound = vec![f32::NEG_INFINITY; current.len()];
     for t in 0..params.iterations {
         let w = params.initial_weight * (1.0 - t as f32 / t_max);
         for k in 1..current.len() - 1 {
@@ -173,7 +179,13 @@ pub fn elastic_band(
             // Eq. 5.10.
             let a = (current[k + 1].coords + current[k - 1].coords) / 2.0 - p.coords;
             // Eq. 5.11, computed in cells and converted back to metres.
-            let (r, clearance) = repulsion(&index, footprint, p, params, influence_m);
+            let (r, clearance) = if lower_bound[k] > influence_m + 1e-5 {
+                (Vector2::zeros(), lower_bound[k])
+            } else {
+                let found = repulsion(&index, footprint, p, params, query_reach);
+                lower_bound[k] = found.1;
+                found
+            };
             let r = r * params.cell_size_m;
             // Eq. 5.12.
             let step = w * (params.attraction_share * a + params.repulsion_share * r);
@@ -190,6 +202,7 @@ pub fn elastic_band(
                 p
             } else {
                 colliding[k] = hits;
+                lower_bound[k] -= step.norm();
                 candidate
             };
         }
@@ -209,18 +222,19 @@ fn bounds(points: &[Point2<f32>]) -> (Point2<f32>, Point2<f32>) {
 }
 
 /// Eq. 5.11 in cells for the footprint centred at `p`: zero when no obstacle lies within
-/// `m` cells of the square. Also returns a lower bound on the square's clearance, metres.
+/// `m` cells of the square. Also returns a lower bound on the square's clearance, metres,
+/// exact up to `reach_m` (at least the influence radius).
 fn repulsion(
     index: &Buckets,
     footprint: &Footprint,
     p: Point2<f32>,
     params: &ElasticBandParams,
-    influence_m: f32,
+    reach_m: f32,
 ) -> (Vector2<f32>, f32) {
-    let Some((c, obstacle)) = index.closest(footprint, p, influence_m) else {
-        return (Vector2::zeros(), influence_m);
+    let Some((c, obstacle)) = index.closest(footprint, p, reach_m) else {
+        return (Vector2::zeros(), reach_m);
     };
-    let clearance = c.norm().min(influence_m);
+    let clearance = c.norm().min(reach_m);
     let dist_cells = c.norm() / params.cell_size_m;
     if dist_cells > params.influence_cells {
         return (Vector2::zeros(), clearance);

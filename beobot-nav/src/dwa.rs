@@ -301,6 +301,7 @@ pub fn dwa_command(
         .filter(|o| o[2] <= look)
         .collect();
     local.sort_unstable_by(|a, b| a[2].total_cmp(&b[2]));
+    let local = Sorted::new(local);
     // A millimetre of margin keeps the exact sweep on the safe side of rounding.
     let body = Body {
         hx: footprint.half_length_m as f64 + 1e-3,
@@ -442,6 +443,30 @@ impl Body {
     }
 }
 
+/// Lanes of the blocks [`first_contact`] culls at once.
+const B: usize = 8;
+
+/// The obstacles `[x, y, |(x, y)|]`, sorted by the norm, and their coordinates as separate
+/// arrays padded with NaN to whole blocks of [`B`].
+#[derive(Debug)]
+struct Sorted {
+    points: Vec<[f64; 3]>,
+    xs: Vec<f64>,
+    ys: Vec<f64>,
+}
+
+impl Sorted {
+    /// `points` must already be sorted by the norm.
+    fn new(points: Vec<[f64; 3]>) -> Self {
+        let padded = points.len().div_ceil(B) * B;
+        let mut xs: Vec<f64> = points.iter().map(|o| o[0]).collect();
+        let mut ys: Vec<f64> = points.iter().map(|o| o[1]).collect();
+        xs.resize(padded, f64::NAN);
+        ys.resize(padded, f64::NAN);
+        Self { points, xs, ys }
+    }
+}
+
 /// A monotone stand-in in [0, 4) for the angle of `(x, y)` in [0, 2 pi), without trigonometry.
 fn pseudo_angle(y: f64, x: f64) -> f64 {
     let s = x.abs() + y.abs();
@@ -459,7 +484,8 @@ fn pseudo_angle(y: f64, x: f64) -> f64 {
 /// Time, seconds, at which the footprint driving `(v, w)` from the origin first touches one
 /// of `obstacles` (`[x, y, |(x, y)|]`, sorted by the norm) within `look_m` of travel (or one
 /// full turn); infinity if it never does.
-fn first_contact(obstacles: &[[f64; 3]], body: &Body, v: f64, w: f64, look_m: f64) -> f64 {
+fn first_contact(sorted: &Sorted, body: &Body, v: f64, w: f64, look_m: f64) -> f64 {
+    let obstacles = &sorted.points[..];
     let mut best = f64::INFINITY;
     // The centre must travel at least |o| - circumradius before the body can touch o.
     let reach = body.hx.hypot(body.hy);
@@ -492,39 +518,73 @@ fn first_contact(obstacles: &[[f64; 3]], body: &Body, v: f64, w: f64, look_m: f6
     let rho_min = (ar - body.hy).max(0.0);
     let rho_max2 = body.hx * body.hx + (ar + body.hy) * (ar + body.hy);
     let max_turn = if v > 0.0 { (look_m / ar).min(TAU) } else { TAU };
-    for o in obstacles {
-        if v > 0.0 && beyond(o, best) {
+    let rho_min2 = rho_min * rho_min;
+    let mut best_pa = f64::INFINITY;
+    // Blocks of obstacles are culled by the annulus rho_min <= |o - c| <= rho_max that the
+    // body sweeps, branch-free, before the exact contact of the few inside it. The order of
+    // the exact tests does not matter (the result is a minimum), and an obstacle of a block
+    // that lies beyond the best contact cannot improve it.
+    let blocks = sorted.xs.chunks_exact(B).zip(sorted.ys.chunks_exact(B));
+    for (i, (bx, by)) in blocks.enumerate() {
+        let block = &obstacles[i * B..];
+        if v > 0.0 && beyond(&block[0], best) {
             break;
         }
-        if v <= 0.0 && o[2] > reach {
+        if v <= 0.0 && block[0][2] > reach {
             // Turning in place sweeps only the disc of the circumradius.
             break;
         }
-        let (qx, qy) = (o[0], o[1] - r);
-        let rho2 = qx * qx + qy * qy;
-        if rho2 > rho_max2 || rho2 < rho_min * rho_min {
-            continue;
+        // Lane-wise and without branches, so that it vectorises; the NaN padding never
+        // passes.
+        let mut pass = [false; B];
+        for l in 0..B {
+            let qy = by[l] - r;
+            let rho2 = bx[l] * bx[l] + qy * qy;
+            pass[l] = (rho2 <= rho_max2) & (rho2 >= rho_min2);
         }
-        let t = turning_contact(o, body, r, rho2, w, max_turn);
-        if t == 0.0 {
-            return 0.0;
+        let mut mask = pass
+            .iter()
+            .enumerate()
+            .fold(0u32, |m, (l, &p)| m | (u32::from(p) << l));
+        while mask != 0 {
+            let o = &block[mask.trailing_zeros() as usize];
+            mask &= mask - 1;
+            let (qx, qy) = (o[0], o[1] - r);
+            let Some((pa, d, c)) = turning_entry(o, body, r, qx * qx + qy * qy, w) else {
+                continue;
+            };
+            if pa == 0.0 {
+                return 0.0;
+            }
+            // All candidates of one arc turn at the same rate, so the smallest sweep wins:
+            // ranked by its pseudo-angle, only an improvement is turned into radians.
+            if pa < best_pa {
+                best_pa = pa;
+                let sweep = c.atan2(d);
+                // atan2 lies in [-pi, pi]: one addition is `rem_euclid(TAU)` without fmod.
+                let sweep = if sweep < 0.0 { sweep + TAU } else { sweep };
+                if sweep <= max_turn {
+                    best = best.min(sweep / w.abs());
+                }
+            }
         }
-        best = best.min(t);
     }
     best
 }
 
-/// Time until the obstacle `o` (body frame; 0 if already inside) enters the body turning at `w` about `(0, r)`; `rho2 = |o - (0, r)|^2`. Infinity if not within
-/// `max_turn` radians.
-fn turning_contact(o: &[f64; 3], body: &Body, r: f64, rho2: f64, w: f64, max_turn: f64) -> f64 {
+/// Where the obstacle `o` (body frame) enters the body turning at `w` about `(0, r)`;
+/// `rho2 = |o - (0, r)|^2`. Returns the pseudo-angle of the sweep (0 if `o` is already
+/// inside) and the sweep's unnormalised cosine and sine `(d, c)`, or `None` if the
+/// obstacle's circle misses the body.
+fn turning_entry(o: &[f64; 3], body: &Body, r: f64, rho2: f64, w: f64) -> Option<(f64, f64, f64)> {
     if body.contains(o[0], o[1]) {
-        return 0.0;
+        return Some((0.0, 0.0, 0.0));
     }
     let (qx, qy) = (o[0], o[1] - r);
     let sign = w.signum();
     // Where the obstacle's circle crosses the rectangle's edges, relative to c; the first
     // crossing in the direction of motion is the entry. Candidates are ranked by a
-    // pseudo-angle, and only the winner's sweep is turned into radians.
+    // pseudo-angle.
     let mut first: Option<(f64, [f64; 2])> = None;
     let mut offer = |u: [f64; 2]| {
         // Sweep from q to u in the obstacle's direction of motion (clockwise if w > 0).
@@ -559,16 +619,8 @@ fn turning_contact(o: &[f64; 3], body: &Body, r: f64, rho2: f64, w: f64, max_tur
             }
         }
     }
-    let Some((_, u)) = first else {
-        return f64::INFINITY;
-    };
-    let (d, c) = (u[0] * qx + u[1] * qy, sign * (u[0] * qy - u[1] * qx));
-    let sweep = c.atan2(d).rem_euclid(TAU);
-    if sweep <= max_turn {
-        sweep / w.abs()
-    } else {
-        f64::INFINITY
-    }
+    let (pa, u) = first?;
+    Some((pa, u[0] * qx + u[1] * qy, sign * (u[0] * qy - u[1] * qx)))
 }
 
 #[cfg(test)]

@@ -6,13 +6,13 @@ fn p(x: f32, y: f32) -> Point2<f32> {
 }
 
 /// Obstacles in `first_contact`'s layout, sorted by range.
-fn obs(points: &[[f64; 2]]) -> Vec<[f64; 3]> {
+fn obs(points: &[[f64; 2]]) -> Sorted {
     let mut v: Vec<_> = points
         .iter()
         .map(|p| [p[0], p[1], p[0].hypot(p[1])])
         .collect();
     v.sort_by(|a, b| a[2].total_cmp(&b[2]));
-    v
+    Sorted::new(v)
 }
 
 #[test]

@@ -520,6 +520,18 @@ fn first_contact(sorted: &Sorted, body: &Body, v: f64, w: f64, look_m: f64) -> f
     let max_turn = if v > 0.0 { (look_m / ar).min(TAU) } else { TAU };
     let rho_min2 = rho_min * rho_min;
     let mut best_pa = f64::INFINITY;
+    // The unnormalised cosine and sine of the best sweep not yet turned into a time.
+    let mut pending: Option<(f64, f64)> = None;
+    let settle = |pending: &mut Option<(f64, f64)>, best: &mut f64| {
+        if let Some((d, c)) = pending.take() {
+            let sweep = c.atan2(d);
+            // atan2 lies in [-pi, pi]: one addition is `rem_euclid(TAU)` without fmod.
+            let sweep = if sweep < 0.0 { sweep + TAU } else { sweep };
+            if sweep <= max_turn {
+                *best = best.min(sweep / w.abs());
+            }
+        }
+    };
     // Blocks of obstacles are culled by the annulus rho_min <= |o - c| <= rho_max that the
     // body sweeps, branch-free, before the exact contact of the few inside it. The order of
     // the exact tests does not matter (the result is a minimum), and an obstacle of a block
@@ -527,6 +539,7 @@ fn first_contact(sorted: &Sorted, body: &Body, v: f64, w: f64, look_m: f64) -> f
     let blocks = sorted.xs.chunks_exact(B).zip(sorted.ys.chunks_exact(B));
     for (i, (bx, by)) in blocks.enumerate() {
         let block = &obstacles[i * B..];
+        settle(&mut pending, &mut best);
         if v > 0.0 && beyond(&block[0], best) {
             break;
         }
@@ -557,18 +570,15 @@ fn first_contact(sorted: &Sorted, body: &Body, v: f64, w: f64, look_m: f64) -> f
                 return 0.0;
             }
             // All candidates of one arc turn at the same rate, so the smallest sweep wins:
-            // ranked by its pseudo-angle, only an improvement is turned into radians.
+            // ranked by its pseudo-angle, only a block's best improvement is turned into
+            // radians, before the next block's distance test needs it.
             if pa < best_pa {
                 best_pa = pa;
-                let sweep = c.atan2(d);
-                // atan2 lies in [-pi, pi]: one addition is `rem_euclid(TAU)` without fmod.
-                let sweep = if sweep < 0.0 { sweep + TAU } else { sweep };
-                if sweep <= max_turn {
-                    best = best.min(sweep / w.abs());
-                }
+                pending = Some((d, c));
             }
         }
     }
+    settle(&mut pending, &mut best);
     best
 }
 

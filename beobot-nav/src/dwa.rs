@@ -549,16 +549,12 @@ fn first_contact(sorted: &Sorted, body: &Body, v: f64, w: f64, look_m: f64) -> f
         }
         // Lane-wise and without branches, so that it vectorises; the NaN padding never
         // passes.
-        let mut pass = [false; B];
+        let mut mask = 0u32;
         for l in 0..B {
             let qy = by[l] - r;
             let rho2 = bx[l] * bx[l] + qy * qy;
-            pass[l] = (rho2 <= rho_max2) & (rho2 >= rho_min2);
+            mask |= u32::from((rho2 <= rho_max2) & (rho2 >= rho_min2)) << l;
         }
-        let mut mask = pass
-            .iter()
-            .enumerate()
-            .fold(0u32, |m, (l, &p)| m | (u32::from(p) << l));
         while mask != 0 {
             let o = &block[mask.trailing_zeros() as usize];
             mask &= mask - 1;

@@ -558,6 +558,9 @@ pub fn path_consistency_costs(
 /// Exact squared Euclidean distance transform of `f` (0 at seeds, infinity elsewhere), by the
 /// lower-envelope algorithm of Felzenszwalb & Huttenlocher (2012), columns then rows.
 fn squared_distance_transform(f: &[f32], w: usize, h: usize) -> Vec<f32> {
+    if w == 0 || h == 0 {
+        return Vec::new();
+    }
     let n = w.max(h);
     let (mut v, mut z, mut line, mut out) = (
         vec![0usize; n],
@@ -565,9 +568,23 @@ fn squared_distance_transform(f: &[f32], w: usize, h: usize) -> Vec<f32> {
         vec![0f32; n],
         vec![0f32; n],
     );
-    let mut grid = f.to_vec();
-    // Columns.
-    for c in 0..w {
+    // Columns. One without a finite value comes out infinite (the previous path's seeds lie
+    // in a few columns only).
+    let mut finite_col = vec![false; w];
+    for row in f.chunks_exact(w) {
+        for (any, v) in finite_col.iter_mut().zip(row) {
+            *any |= v.is_finite();
+        }
+    }
+    let mut grid: Vec<f32> = f
+        .chunks_exact(w)
+        .flat_map(|row| {
+            row.iter()
+                .zip(&finite_col)
+                .map(|(&v, &any)| if any { v } else { f32::INFINITY })
+        })
+        .collect();
+    for c in (0..w).filter(|&c| finite_col[c]) {
         for r in 0..h {
             line[r] = grid[r * w + c];
         }

@@ -484,6 +484,9 @@ fn pseudo_angle(y: f64, x: f64) -> f64 {
 /// Time, seconds, at which the footprint driving `(v, w)` from the origin first touches one
 /// of `obstacles` (`[x, y, |(x, y)|]`, sorted by the norm) within `look_m` of travel (or one
 /// full turn); infinity if it never does.
+// Kept out of line: inlined into `dwa_command`, its block loop's code generation varied with
+// unrelated edits elsewhere in the crate (up to 12 % more instructions).
+#[inline(never)]
 fn first_contact(sorted: &Sorted, body: &Body, v: f64, w: f64, look_m: f64) -> f64 {
     let obstacles = &sorted.points[..];
     let mut best = f64::INFINITY;

@@ -31,6 +31,7 @@
 use crate::VisionError;
 use crate::pyramid::{
     FloatImage, Pyramid, PyramidParams, check_image, gaussian_pyramid, separable_filter_raw,
+    separable_filter_tmp,
 };
 
 /// Parameters of the Gabor filter bank.
@@ -357,6 +358,10 @@ pub(crate) struct Scratch {
     im: Vec<f32>,
     bre: Vec<f32>,
     bim: Vec<f32>,
+    tmp: Vec<f32>,
+    blur: Vec<f32>,
+    even: Vec<f32>,
+    odd: Vec<f32>,
 }
 
 impl Scratch {
@@ -366,11 +371,23 @@ impl Scratch {
             im: vec![0.0; n],
             bre: vec![0.0; n],
             bim: vec![0.0; n],
+            tmp: vec![0.0; n],
+            blur: Vec::new(),
+            even: Vec::new(),
+            odd: Vec::new(),
         }
     }
     fn ensure(&mut self, n: usize) {
-        for b in [&mut self.re, &mut self.im, &mut self.bre, &mut self.bim] {
-            b.resize(n, 0.0);
+        for b in [
+            &mut self.re,
+            &mut self.im,
+            &mut self.bre,
+            &mut self.bim,
+            &mut self.tmp,
+        ] {
+            if b.len() < n {
+                b.resize(n, 0.0);
+            }
         }
     }
 }
@@ -388,21 +405,36 @@ impl SeparableBank {
     /// (= the real `C(a) = sum g1(t) cos(a t)` in the interior).
     fn kappa_axis(&self, a: f32, n: usize) -> Vec<(f32, f32)> {
         let r = (self.g1.len() / 2) as isize;
+        // The tap phasors are the same for every position: one sin_cos per tap, not per
+        // (position, tap); same values and summation order as evaluating them in the loop.
+        let taps: Vec<(f32, f32)> = (-r..=r).map(|t| (a * t as f32).sin_cos()).collect();
+        let at = |i: isize| {
+            let (mut re, mut im, mut ws) = (0.0f32, 0.0f32, 0.0f32);
+            for t in -r..=r {
+                let j = i + t;
+                if j < 0 || j >= n as isize {
+                    continue;
+                }
+                let g = self.g1[(t + r) as usize];
+                let (s, c) = taps[(t + r) as usize];
+                re += g * c;
+                im += g * s;
+                ws += g;
+            }
+            (re / ws, im / ws)
+        };
+        if n as isize <= 2 * r {
+            return (0..n as isize).map(at).collect();
+        }
+        // Every interior position keeps all taps, so it has the same value.
+        let interior = at(r);
         (0..n as isize)
             .map(|i| {
-                let (mut re, mut im, mut ws) = (0.0f32, 0.0f32, 0.0f32);
-                for t in -r..=r {
-                    let j = i + t;
-                    if j < 0 || j >= n as isize {
-                        continue;
-                    }
-                    let g = self.g1[(t + r) as usize];
-                    let (s, c) = (a * t as f32).sin_cos();
-                    re += g * c;
-                    im += g * s;
-                    ws += g;
+                if i >= r && i < n as isize - r {
+                    interior
+                } else {
+                    at(i)
                 }
-                (re / ws, im / ws)
             })
             .collect()
     }
@@ -441,8 +473,8 @@ impl SeparableBank {
                 *m = v * (sx * cy + cx * sy);
             }
         }
-        separable_filter_raw(&s.re[..n], w, h, &self.g1, &mut s.bre[..n]);
-        separable_filter_raw(&s.im[..n], w, h, &self.g1, &mut s.bim[..n]);
+        separable_filter_tmp(&s.re[..n], w, h, &self.g1, &mut s.bre[..n], &mut s.tmp);
+        separable_filter_tmp(&s.im[..n], w, h, &self.g1, &mut s.bim[..n], &mut s.tmp);
         let kx = self.kappa_axis(self.omega * ct, w);
         let ky = self.kappa_axis(self.omega * st, h);
         // Demodulate: e^{-i omega u} (Zr + i Zi) - kappa(x, y) * blur(I), kappa = kx * ky.
@@ -476,19 +508,28 @@ impl SeparableBank {
         s: &mut Scratch,
     ) -> Vec<Vec<f32>> {
         let n = w * h;
-        let mut blur_i = vec![0.0; n];
-        separable_filter_raw(src, w, h, &self.g1, &mut blur_i);
-        let (mut even, mut odd) = (vec![0.0; n], vec![0.0; n]);
-        thetas
+        s.ensure(n);
+        // Take the level buffers out of the scratch so `response` can borrow it mutably.
+        let mut blur_i = std::mem::take(&mut s.blur);
+        let mut even = std::mem::take(&mut s.even);
+        let mut odd = std::mem::take(&mut s.odd);
+        for b in [&mut blur_i, &mut even, &mut odd] {
+            b.resize(n, 0.0);
+        }
+        separable_filter_tmp(src, w, h, &self.g1, &mut blur_i[..n], &mut s.tmp);
+        let out = thetas
             .iter()
             .map(|&t| {
-                self.response(src, &blur_i, w, h, t, s, &mut even, &mut odd);
-                even.iter()
-                    .zip(&odd)
+                self.response(src, &blur_i[..n], w, h, t, s, &mut even[..n], &mut odd[..n]);
+                even[..n]
+                    .iter()
+                    .zip(&odd[..n])
                     .map(|(a, b)| (a * a + b * b).sqrt())
                     .collect()
             })
-            .collect()
+            .collect();
+        (s.blur, s.even, s.odd) = (blur_i, even, odd);
+        out
     }
 }
 

@@ -336,8 +336,22 @@ fn filter_line(row: &[f32], k: &[f32], out: &mut [f32]) {
 
 /// Raw-slice version of [`separable_filter`] (kernel already normalised); `out` has `w*h`.
 pub(crate) fn separable_filter_raw(src: &[f32], w: usize, h: usize, k: &[f32], out: &mut [f32]) {
-    let r = k.len() / 2;
     let mut tmp = vec![0.0f32; w * h];
+    separable_filter_tmp(src, w, h, k, out, &mut tmp);
+}
+
+/// [`separable_filter_raw`] with a caller-owned intermediate buffer (`tmp` has `w*h`), so
+/// repeated filtering (the Gabor bank) allocates nothing.
+pub(crate) fn separable_filter_tmp(
+    src: &[f32],
+    w: usize,
+    h: usize,
+    k: &[f32],
+    out: &mut [f32],
+    tmp: &mut [f32],
+) {
+    let r = k.len() / 2;
+    let tmp = &mut tmp[..w * h];
     for y in 0..h {
         let row = &src[y * w..(y + 1) * w];
         let orow = &mut tmp[y * w..(y + 1) * w];
@@ -394,7 +408,7 @@ pub fn resize_bilinear(
     Ok(FloatImage::from_raw(width, height, out).expect("buffer size matches"))
 }
 
-fn axis_taps(n_src: usize, n_dst: usize) -> Vec<(usize, usize, f32)> {
+pub(crate) fn axis_taps(n_src: usize, n_dst: usize) -> Vec<(usize, usize, f32)> {
     let scale = n_src as f32 / n_dst as f32;
     (0..n_dst)
         .map(|d| {

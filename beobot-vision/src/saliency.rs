@@ -20,8 +20,8 @@ use crate::channels::{BEOBOT_LUMINANCE_THRESHOLD, rgby_pixel};
 use crate::gabor::{GaborParams, Scratch, SeparableBank, gabor_magnitude};
 use crate::normalize::{MAXNORM_MAX, Normalization, normalize_raw};
 use crate::pyramid::{
-    FloatImage, binomial5, blur_decimate_unchecked, min_size_for_levels, normalised_kernel,
-    resize_bilinear_raw,
+    FloatImage, axis_taps, binomial5, blur_decimate_unchecked, min_size_for_levels,
+    normalised_kernel, resize_bilinear_raw,
 };
 
 /// Parameters of the saliency front end.
@@ -314,14 +314,20 @@ pub(crate) fn resample(src: &FloatImage, dw: u32, dh: u32) -> FloatImage {
         let (fx, fy) = (w_ / dw_, h_ / dh_);
         let s = src.as_raw();
         let inv = 1.0 / (fx * fy) as f32;
-        for y in 0..h_ {
-            let orow = &mut out[(y / fy) * dw_..(y / fy + 1) * dw_];
-            let row = &s[y * w_..(y + 1) * w_];
-            for (o, chunk) in orow.iter_mut().zip(row.chunks_exact(fx)) {
-                *o += chunk.iter().sum::<f32>();
+        // Sum the `fy` rows of a block row first (whole-row adds vectorise), then the `fx`
+        // columns once per output row.
+        let mut acc = vec![0.0f32; w_];
+        for (oy, orow) in out.chunks_exact_mut(dw_).enumerate() {
+            acc.copy_from_slice(&s[oy * fy * w_..(oy * fy + 1) * w_]);
+            for y in oy * fy + 1..(oy + 1) * fy {
+                for (a, &v) in acc.iter_mut().zip(&s[y * w_..(y + 1) * w_]) {
+                    *a += v;
+                }
+            }
+            for (o, chunk) in orow.iter_mut().zip(acc.chunks_exact(fx)) {
+                *o = chunk.iter().sum::<f32>() * inv;
             }
         }
-        out.iter_mut().for_each(|v| *v *= inv);
     } else {
         resize_bilinear_raw(src.as_raw(), w_, h_, dw_, dh_, &mut out);
     }
@@ -331,6 +337,10 @@ pub(crate) fn resample(src: &FloatImage, dw: u32, dh: u32) -> FloatImage {
 /// `|centre - upsample(surround)|`.
 pub(crate) fn center_surround(centre: &FloatImage, surround: &FloatImage) -> FloatImage {
     let (w, h) = centre.dimensions();
+    let (sw, sh) = surround.dimensions();
+    if sw <= w && sh <= h && (sw, sh) != (w, h) {
+        return center_surround_up(centre, surround);
+    }
     let up = resample(surround, w, h);
     let data = centre
         .as_raw()
@@ -339,6 +349,36 @@ pub(crate) fn center_surround(centre: &FloatImage, surround: &FloatImage) -> Flo
         .map(|(c, s)| (c - s).abs())
         .collect();
     FloatImage::from_raw(w, h, data).expect("size")
+}
+
+/// [`center_surround`] for a smaller surround, fused with its bilinear upsampling: the
+/// surround rows are interpolated along x once each (`sh x w` samples instead of `h x w`),
+/// then every centre row is a vectorisable lerp of two of them, minus the centre, in
+/// absolute value. Same bilinear weights as [`resize_bilinear_raw`], only the x/y order of
+/// the two lerps differs (float rounding).
+fn center_surround_up(centre: &FloatImage, surround: &FloatImage) -> FloatImage {
+    let (w, h) = (centre.width() as usize, centre.height() as usize);
+    let (sw, sh) = (surround.width() as usize, surround.height() as usize);
+    let xt = axis_taps(sw, w);
+    let yt = axis_taps(sh, h);
+    let s = surround.as_raw();
+    let mut hr = vec![0.0f32; sh * w];
+    for (sy, hrow) in hr.chunks_exact_mut(w).enumerate() {
+        let row = &s[sy * sw..(sy + 1) * sw];
+        for (o, &(x0, x1, fx)) in hrow.iter_mut().zip(&xt) {
+            *o = row[x0] + fx * (row[x1] - row[x0]);
+        }
+    }
+    let c = centre.as_raw();
+    let mut out = vec![0.0f32; w * h];
+    for (y, (orow, &(y0, y1, fy))) in out.chunks_exact_mut(w).zip(&yt).enumerate() {
+        let (a, b) = (&hr[y0 * w..(y0 + 1) * w], &hr[y1 * w..(y1 + 1) * w]);
+        let crow = &c[y * w..(y + 1) * w];
+        for (((o, &cv), &av), &bv) in orow.iter_mut().zip(crow).zip(a).zip(b) {
+            *o = (cv - (av + fy * (bv - av))).abs();
+        }
+    }
+    FloatImage::from_raw(w as u32, h as u32, out).expect("size")
 }
 
 /// SaliencyToolbox `attenuateBorders`: ramps the outer `round(max(w, h)/20)` rows and columns.

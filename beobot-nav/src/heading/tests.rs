@@ -78,11 +78,10 @@ fn lateral_filter_rate_limits_and_clamps() {
     assert_eq!(f.deviation_m(), 0.0);
 }
 
-
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
-    
+
     #[test]
     fn pid_output_is_bounded(errors in prop::collection::vec(-1e3f32..1e3, 1..50), dt in 1e-3f32..1.0) {
         let mut pid = Pid::new(PidParams::new(3.0, 1.0, 0.5).with_output_limit(2.0).with_integral_limit(1.0)).unwrap();

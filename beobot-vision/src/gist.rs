@@ -49,10 +49,8 @@ pub fn grid_means(map: &FloatImage) -> [f32; 16] {
             let (x0, x1) = span(gx, w);
             let mut s = 0.0f64;
             for y in y0..y1 {
-                s += data[y * w + x0..y * w + x1]
-                    .iter()
-                    .map(|&v| f64::from(v))
-                    .sum::<f64>();
+                // f32 within a row (vectorises), f64 across rows.
+                s += f64::from(data[y * w + x0..y * w + x1].iter().sum::<f32>());
             }
             out[gy * 4 + gx] = (s / ((y1 - y0) * (x1 - x0)) as f64) as f32;
         }

@@ -237,28 +237,51 @@ fn border_norm(kernel: &[f32], c: usize, n: usize) -> (usize, usize, f32) {
 pub(crate) fn blur_decimate_unchecked(img: &FloatImage, kernel: &[f32]) -> FloatImage {
     let (w, h) = (img.width() as usize, img.height() as usize);
     let (w2, h2) = (w / 2, h / 2);
-    let src = img.as_raw();
+    let mut out = vec![0.0f32; w2 * h2];
+    let mut tmp = Vec::new();
+    blur_decimate_band(img.as_raw(), 0, w, h, kernel, 0..h2, &mut out, &mut tmp);
+    FloatImage::from_raw(w2 as u32, h2 as u32, out).expect("buffer size matches")
+}
+
+/// Output rows `y2s` of [`blur_decimate_unchecked`] of a `w x h` image of which `src` holds
+/// rows `src_row0..` (at least the rows the band's taps reach). Every output pixel gets the
+/// same arithmetic as in the whole-image call, so bands can be computed independently (in
+/// parallel, or from rows generated on the fly) with identical results. `out` holds
+/// `y2s.len()` rows of `w / 2`; `tmp` is scratch.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn blur_decimate_band(
+    src: &[f32],
+    src_row0: usize,
+    w: usize,
+    h: usize,
+    kernel: &[f32],
+    y2s: std::ops::Range<usize>,
+    out: &mut [f32],
+    tmp: &mut Vec<f32>,
+) {
+    let w2 = w / 2;
     let r = kernel.len() / 2;
+    let rows = y2s.len();
     // Vertical pass for the kept rows only: each is a weighted sum of whole input rows, which
     // the compiler vectorises along x.
-    let mut tmp = vec![0.0f32; h2 * w];
-    for y2 in 0..h2 {
+    tmp.clear();
+    tmp.resize(rows * w, 0.0);
+    for (i, y2) in y2s.enumerate() {
         let cy = 2 * y2;
-        let row = &mut tmp[y2 * w..(y2 + 1) * w];
+        let row = &mut tmp[i * w..(i + 1) * w];
         let (lo, hi, norm) = border_norm(kernel, cy, h);
         for sy in lo..=hi {
             let k = kernel[sy + r - cy] * norm;
-            let srow = &src[sy * w..(sy + 1) * w];
+            let srow = &src[(sy - src_row0) * w..(sy - src_row0 + 1) * w];
             for (o, &s) in row.iter_mut().zip(srow) {
                 *o += k * s;
             }
         }
     }
     // Horizontal pass for the kept columns.
-    let mut out = vec![0.0f32; w2 * h2];
-    for y2 in 0..h2 {
-        let row = &tmp[y2 * w..(y2 + 1) * w];
-        let orow = &mut out[y2 * w2..(y2 + 1) * w2];
+    for i in 0..rows {
+        let row = &tmp[i * w..(i + 1) * w];
+        let orow = &mut out[i * w2..(i + 1) * w2];
         for (x2, o) in orow.iter_mut().enumerate() {
             let cx = 2 * x2;
             if cx >= r && cx + r < w {
@@ -277,6 +300,26 @@ pub(crate) fn blur_decimate_unchecked(img: &FloatImage, kernel: &[f32]) -> Float
             }
         }
     }
+}
+
+/// [`blur_decimate_unchecked`] with bands of output rows spread over rayon's pool (large
+/// levels only); identical result.
+pub(crate) fn blur_decimate_parallel(img: &FloatImage, kernel: &[f32]) -> FloatImage {
+    use rayon::prelude::*;
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    if w * h < 1 << 18 {
+        return blur_decimate_unchecked(img, kernel);
+    }
+    let (w2, h2) = (w / 2, h / 2);
+    const BAND: usize = 32;
+    let mut out = vec![0.0f32; w2 * h2];
+    out.par_chunks_mut(BAND * w2.max(1))
+        .enumerate()
+        .for_each_init(Vec::new, |tmp, (b, chunk)| {
+            let a = b * BAND;
+            let rows = chunk.len() / w2.max(1);
+            blur_decimate_band(img.as_raw(), 0, w, h, kernel, a..a + rows, chunk, tmp);
+        });
     FloatImage::from_raw(w2 as u32, h2 as u32, out).expect("buffer size matches")
 }
 

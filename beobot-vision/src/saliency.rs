@@ -20,8 +20,8 @@ use crate::channels::{BEOBOT_LUMINANCE_THRESHOLD, rgby_pixel};
 use crate::gabor::{GaborParams, Scratch, SeparableBank, gabor_magnitude};
 use crate::normalize::{MAXNORM_MAX, Normalization, normalize_raw};
 use crate::pyramid::{
-    FloatImage, axis_taps, binomial5, blur_decimate_unchecked, min_size_for_levels,
-    normalised_kernel, resize_bilinear_raw,
+    FloatImage, axis_taps, binomial5, blur_decimate_band, blur_decimate_parallel,
+    blur_decimate_unchecked, min_size_for_levels, normalised_kernel, resize_bilinear_raw,
 };
 
 /// Parameters of the saliency front end.
@@ -261,6 +261,133 @@ pub(crate) fn base_channels(img: &RgbImage, threshold: f32) -> [FloatImage; 3] {
     [mk(rg), mk(by), mk(it)]
 }
 
+/// Base-channel values of one RGB row into the three output rows (same arithmetic as
+/// [`base_channels`]).
+#[inline]
+fn base_row(src: &[u8], threshold: f32, rg: &mut [f32], by: &mut [f32], it: &mut [f32]) {
+    for (((p, a), b), c) in src.chunks_exact(3).zip(rg).zip(by).zip(it) {
+        let (r, g, bl) = (f32::from(p[0]), f32::from(p[1]), f32::from(p[2]));
+        let (x, y) = rgby_pixel(r, g, bl, threshold);
+        *a = x;
+        *b = y;
+        *c = (r + g + bl) * (1.0 / 3.0);
+    }
+}
+
+/// Rows per band of the fused level-0 -> level-1 step.
+const FUSED_BAND: usize = 16;
+
+/// Level 1 of the RG, BY and intensity pyramids straight from the RGB frame, for when no
+/// centre, surround or map uses level 0 ([`SaliencyParams::itti`]): each band of level-1
+/// rows computes only the level-0 rows its taps reach, so the three full-resolution planes
+/// (192 MB at 4000x4000) are never allocated. Bitwise equal to `blur_decimate` of
+/// [`base_channels`]; `parallel` spreads the bands over rayon's pool.
+fn fused_level1(img: &RgbImage, threshold: f32, kernel: &[f32], parallel: bool) -> [FloatImage; 3] {
+    use rayon::prelude::*;
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let (w2, h2) = (w / 2, h / 2);
+    let r = kernel.len() / 2;
+    let raw = img.as_raw();
+    let band = |b: usize, outs: [&mut [f32]; 3], bufs: &mut (Vec<f32>, Vec<f32>)| {
+        let a = b * FUSED_BAND;
+        let rows = outs[0].len() / w2;
+        let lo = (2 * a).saturating_sub(r);
+        let hi = (2 * (a + rows - 1) + r).min(h - 1);
+        let n = (hi - lo + 1) * w;
+        let planes = &mut bufs.0;
+        planes.resize(3 * n, 0.0);
+        let (prg, rest) = planes.split_at_mut(n);
+        let (pby, pit) = rest.split_at_mut(n);
+        for y in lo..=hi {
+            let o = (y - lo) * w;
+            base_row(
+                &raw[y * w * 3..(y + 1) * w * 3],
+                threshold,
+                &mut prg[o..o + w],
+                &mut pby[o..o + w],
+                &mut pit[o..o + w],
+            );
+        }
+        for (src, out) in [&*prg, &*pby, &*pit].into_iter().zip(outs) {
+            blur_decimate_band(src, lo, w, h, kernel, a..a + rows, out, &mut bufs.1);
+        }
+    };
+    let (mut rg, mut by, mut it) = (
+        vec![0.0f32; w2 * h2],
+        vec![0.0f32; w2 * h2],
+        vec![0.0f32; w2 * h2],
+    );
+    let chunk = FUSED_BAND * w2;
+    if parallel {
+        rg.par_chunks_mut(chunk)
+            .zip(by.par_chunks_mut(chunk))
+            .zip(it.par_chunks_mut(chunk))
+            .enumerate()
+            .for_each_init(
+                || (Vec::new(), Vec::new()),
+                |bufs, (b, ((x, y), z))| band(b, [x, y, z], bufs),
+            );
+    } else {
+        let mut bufs = (Vec::new(), Vec::new());
+        for (b, ((x, y), z)) in rg
+            .chunks_mut(chunk)
+            .zip(by.chunks_mut(chunk))
+            .zip(it.chunks_mut(chunk))
+            .enumerate()
+        {
+            band(b, [x, y, z], &mut bufs);
+        }
+    }
+    let mk = |d| FloatImage::from_raw(w2 as u32, h2 as u32, d).expect("size");
+    [mk(rg), mk(by), mk(it)]
+}
+
+/// The three pyramids of a frame. Level 0 is skipped (left as a 0x0 placeholder, never
+/// read) when no centre level and not the map level is 0.
+fn raw_pyramids(
+    img: &RgbImage,
+    params: &SaliencyParams,
+    kernel: &[f32],
+    parallel: bool,
+) -> RawPyramids {
+    let levels = params.pyramid_levels();
+    let from = params.centre_levels.iter().copied().min().unwrap_or(0);
+    let build = |base: FloatImage, start: Vec<FloatImage>| {
+        let mut out = start;
+        out.push(base);
+        while out.len() < levels {
+            let last = out.last().expect("non-empty");
+            let next = if parallel {
+                blur_decimate_parallel(last, kernel)
+            } else {
+                blur_decimate_unchecked(last, kernel)
+            };
+            out.push(next);
+        }
+        out
+    };
+    if from >= 1 && params.map_level >= 1 && levels >= 2 {
+        let [rg, by, it] = fused_level1(img, params.luminance_threshold, kernel, parallel);
+        let empty = || vec![FloatImage::new(0, 0)];
+        RawPyramids {
+            rg: build(rg, empty()),
+            by: build(by, empty()),
+            intensity: build(it, empty()),
+        }
+    } else {
+        let [rg, by, it] = if parallel {
+            base_channels_parallel(img, params.luminance_threshold)
+        } else {
+            base_channels(img, params.luminance_threshold)
+        };
+        RawPyramids {
+            rg: build(rg, Vec::new()),
+            by: build(by, Vec::new()),
+            intensity: build(it, Vec::new()),
+        }
+    }
+}
+
 pub(crate) fn build_pyramid(base: FloatImage, kernel: &[f32], levels: usize) -> Vec<FloatImage> {
     let mut out = Vec::with_capacity(levels);
     out.push(base);
@@ -481,13 +608,7 @@ pub(crate) fn weights(params: &SaliencyParams) -> (f32, f32, f32) {
 pub fn saliency_maps(img: &RgbImage, params: &SaliencyParams) -> Result<SaliencyMaps, VisionError> {
     check_input(img, params)?;
     let kernel = normalised_kernel(&params.pyramid_kernel)?;
-    let levels = params.pyramid_levels();
-    let [rg, by, it] = base_channels(img, params.luminance_threshold);
-    let pyr = RawPyramids {
-        rg: build_pyramid(rg, &kernel, levels),
-        by: build_pyramid(by, &kernel, levels),
-        intensity: build_pyramid(it, &kernel, levels),
-    };
+    let pyr = raw_pyramids(img, params, &kernel, false);
     let from = params.centre_levels.iter().copied().min().unwrap_or(0);
     let orient = orientation_levels(&pyr.intensity, from, &params.gabor);
     Ok(assemble(img.dimensions(), &pyr, orient, params, |jobs| {
@@ -561,21 +682,7 @@ pub fn saliency_maps_parallel(
     check_input(img, params)?;
     let kernel = normalised_kernel(&params.pyramid_kernel)?;
     let levels = params.pyramid_levels();
-    let [rg, by, it] = base_channels_parallel(img, params.luminance_threshold);
-    let (rg, (by, it)) = rayon::join(
-        || build_pyramid(rg, &kernel, levels),
-        || {
-            rayon::join(
-                || build_pyramid(by, &kernel, levels),
-                || build_pyramid(it, &kernel, levels),
-            )
-        },
-    );
-    let pyr = RawPyramids {
-        rg,
-        by,
-        intensity: it,
-    };
+    let pyr = raw_pyramids(img, params, &kernel, true);
     let from = params.centre_levels.iter().copied().min().unwrap_or(0);
     // One job per (level, orientation): the finest level dominates, so split it by angle.
     let angles = params.gabor.angles_rad();
@@ -720,6 +827,41 @@ mod tests {
         let a = saliency_maps(&img, &p).unwrap();
         let b = saliency_maps_parallel(&img, &p).unwrap();
         assert_eq!(a, b);
+    }
+
+    #[test]
+    fn fused_level1_equals_blur_decimate_of_base_channels() {
+        // Odd sizes so the last band is partial and the borders are uneven.
+        let img = RgbImage::from_fn(75, 69, |x, y| {
+            Rgb([(x * 3) as u8, (y * 5) as u8, ((x * y) % 253) as u8])
+        });
+        let k = normalised_kernel(&binomial5()).unwrap();
+        let base = base_channels(&img, BEOBOT_LUMINANCE_THRESHOLD);
+        for parallel in [false, true] {
+            let fused = fused_level1(&img, BEOBOT_LUMINANCE_THRESHOLD, &k, parallel);
+            for (f, b) in fused.iter().zip(&base) {
+                assert_eq!(f, &blur_decimate_unchecked(b, &k));
+                assert_eq!(f, &blur_decimate_parallel(b, &k));
+            }
+        }
+        let big = FloatImage::from_fn(530, 517, |x, y| Luma([((x * 7 + y * 13) % 31) as f32]));
+        assert_eq!(
+            blur_decimate_parallel(&big, &k),
+            blur_decimate_unchecked(&big, &k)
+        );
+    }
+
+    #[test]
+    fn parallel_equals_serial_itti_levels() {
+        // Centres from level 2: the fused path that never builds level 0.
+        let img = RgbImage::from_fn(270, 260, |x, y| {
+            Rgb([(x * 2) as u8, (y * 3) as u8, ((x * y) % 251) as u8])
+        });
+        let p = SaliencyParams::itti();
+        let a = saliency_maps(&img, &p).unwrap();
+        let b = saliency_maps_parallel(&img, &p).unwrap();
+        assert_eq!(a, b);
+        assert_eq!(a.saliency.dimensions(), (16, 16));
     }
 
     #[test]

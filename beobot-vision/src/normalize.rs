@@ -114,10 +114,23 @@ pub(crate) fn normalize_raw(
 }
 
 fn min_max(data: &[f32]) -> (f32, f32) {
-    data.iter()
-        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &v| {
-            (a.min(v), b.max(v))
-        })
+    // Eight independent lanes so the reduction vectorises; min and max are exact, so the
+    // result does not depend on the order.
+    let mut lo = [f32::INFINITY; 8];
+    let mut hi = [f32::NEG_INFINITY; 8];
+    let chunks = data.chunks_exact(8);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for i in 0..8 {
+            lo[i] = lo[i].min(c[i]);
+            hi[i] = hi[i].max(c[i]);
+        }
+    }
+    let init = (
+        lo.iter().copied().fold(f32::INFINITY, f32::min),
+        hi.iter().copied().fold(f32::NEG_INFINITY, f32::max),
+    );
+    tail.iter().fold(init, |(a, b), &v| (a.min(v), b.max(v)))
 }
 
 fn local_max(data: &mut [f32], w: usize, h: usize, rescale_to: Option<f32>) {
@@ -131,15 +144,14 @@ fn local_max(data: &mut [f32], w: usize, h: usize, rescale_to: Option<f32>) {
     for y in 1..h - 1 {
         for x in 1..w - 1 {
             let v = data[y * w + x];
-            if v >= thresh
-                && v >= data[y * w + x - 1]
-                && v >= data[y * w + x + 1]
-                && v >= data[(y - 1) * w + x]
-                && v >= data[(y + 1) * w + x]
-            {
-                n += 1;
-                sum += f64::from(v);
-            }
+            // Non-short-circuit `&`: no data-dependent branches in the scan.
+            let is_max = (v >= thresh)
+                & (v >= data[y * w + x - 1])
+                & (v >= data[y * w + x + 1])
+                & (v >= data[(y - 1) * w + x])
+                & (v >= data[(y + 1) * w + x]);
+            n += usize::from(is_max);
+            sum += if is_max { f64::from(v) } else { 0.0 };
         }
     }
     let f = match n {

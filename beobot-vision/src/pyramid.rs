@@ -393,6 +393,17 @@ pub(crate) fn separable_filter_tmp(
     out: &mut [f32],
     tmp: &mut [f32],
 ) {
+    match k.len() {
+        5 => return separable_fixed::<5>(src, w, h, k, out, &mut tmp[..w * h]),
+        7 => return separable_fixed::<7>(src, w, h, k, out, &mut tmp[..w * h]),
+        9 => return separable_fixed::<9>(src, w, h, k, out, &mut tmp[..w * h]),
+        _ => {}
+    }
+    separable_generic(src, w, h, k, out, tmp);
+}
+
+/// Any kernel length: tap-major passes over whole rows.
+fn separable_generic(src: &[f32], w: usize, h: usize, k: &[f32], out: &mut [f32], tmp: &mut [f32]) {
     let r = k.len() / 2;
     let tmp = &mut tmp[..w * h];
     for y in 0..h {
@@ -408,6 +419,84 @@ pub(crate) fn separable_filter_tmp(
             let kk = k[sy + r - y] * norm;
             for (o, &s) in orow.iter_mut().zip(&tmp[sy * w..(sy + 1) * w]) {
                 *o += kk * s;
+            }
+        }
+    }
+}
+
+/// Lanes of the register-blocked inner loops.
+const LANES: usize = 8;
+
+/// `out[i] = sum_t kk[t] * rows[t][i]`, accumulated from 0 in tap order (the same order,
+/// hence the same rounding, as the tap-major passes of the generic path), eight outputs
+/// held in registers at a time instead of `K` read-modify-write passes over memory.
+#[inline]
+fn weighted_rows<const K: usize>(kk: &[f32; K], rows: [&[f32]; K], out: &mut [f32]) {
+    let n = out.len();
+    let blocks = n / LANES * LANES;
+    for x in (0..blocks).step_by(LANES) {
+        let mut acc = [0.0f32; LANES];
+        for t in 0..K {
+            let src = &rows[t][x..x + LANES];
+            for i in 0..LANES {
+                acc[i] += kk[t] * src[i];
+            }
+        }
+        out[x..x + LANES].copy_from_slice(&acc);
+    }
+    for x in blocks..n {
+        let mut a = 0.0f32;
+        for t in 0..K {
+            a += kk[t] * rows[t][x];
+        }
+        out[x] = a;
+    }
+}
+
+/// [`separable_filter_tmp`] for a kernel of length `K`: interior samples through
+/// [`weighted_rows`], borders as in the generic path; bitwise the same result.
+fn separable_fixed<const K: usize>(
+    src: &[f32],
+    w: usize,
+    h: usize,
+    k: &[f32],
+    out: &mut [f32],
+    tmp: &mut [f32],
+) {
+    let r = K / 2;
+    let kk: [f32; K] = k.try_into().expect("length K");
+    for (row, orow) in src.chunks_exact(w).zip(tmp.chunks_exact_mut(w)) {
+        if w > 2 * r {
+            let n = w - 2 * r;
+            let rows: [&[f32]; K] = std::array::from_fn(|t| &row[t..t + n]);
+            weighted_rows(&kk, rows, &mut orow[r..w - r]);
+            for x in (0..r).chain(w - r..w) {
+                // The generic border rule.
+                let (lo, hi, norm) = border_norm(k, x, w);
+                let mut s = 0.0;
+                for sx in lo..=hi {
+                    s += k[sx + r - x] * row[sx];
+                }
+                orow[x] = s * norm;
+            }
+        } else {
+            filter_line(row, k, orow);
+        }
+    }
+    for y in 0..h {
+        let (lo, hi, norm) = border_norm(k, y, h);
+        let orow = &mut out[y * w..(y + 1) * w];
+        if hi - lo + 1 == K {
+            let kt: [f32; K] = std::array::from_fn(|t| k[t] * norm);
+            let rows: [&[f32]; K] = std::array::from_fn(|t| &tmp[(lo + t) * w..(lo + t + 1) * w]);
+            weighted_rows(&kt, rows, orow);
+        } else {
+            orow.fill(0.0);
+            for sy in lo..=hi {
+                let kt = k[sy + r - y] * norm;
+                for (o, &s) in orow.iter_mut().zip(&tmp[sy * w..(sy + 1) * w]) {
+                    *o += kt * s;
+                }
             }
         }
     }
@@ -594,6 +683,25 @@ mod tests {
         let img = FloatImage::from_raw(5, 1, vec![0.0, 0.0, 4.0, 0.0, 0.0]).unwrap();
         let out = separable_filter(&img, &[1.0, 2.0, 1.0]).unwrap();
         assert_eq!(out.into_raw(), vec![0.0, 1.0, 2.0, 1.0, 0.0]);
+    }
+
+    #[test]
+    fn fixed_length_filters_equal_the_generic_path_bitwise() {
+        for (w, h) in [(1, 1), (3, 2), (8, 9), (17, 11), (40, 23)] {
+            let src: Vec<f32> = (0..w * h).map(|i| ((i * 37) % 101) as f32 * 0.37).collect();
+            for len in [5usize, 7, 9] {
+                let k = normalised_kernel(
+                    &(1..=len)
+                        .map(|i| (i * (len + 1 - i)) as f32)
+                        .collect::<Vec<_>>(),
+                )
+                .unwrap();
+                let (mut a, mut b, mut t) = (vec![0.0; w * h], vec![0.0; w * h], vec![0.0; w * h]);
+                separable_filter_tmp(&src, w, h, &k, &mut a, &mut t);
+                separable_generic(&src, w, h, &k, &mut b, &mut t);
+                assert_eq!(a, b, "{w}x{h} len {len}");
+            }
+        }
     }
 
     #[test]

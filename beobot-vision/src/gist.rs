@@ -49,13 +49,27 @@ pub fn grid_means(map: &FloatImage) -> [f32; 16] {
             let (x0, x1) = span(gx, w);
             let mut s = 0.0f64;
             for y in y0..y1 {
-                // f32 within a row (vectorises), f64 across rows.
-                s += f64::from(data[y * w + x0..y * w + x1].iter().sum::<f32>());
+                // f32 within a row (eight lanes, vectorises), f64 across rows.
+                s += f64::from(lane_sum(&data[y * w + x0..y * w + x1]));
             }
             out[gy * 4 + gx] = (s / ((y1 - y0) * (x1 - x0)) as f64) as f32;
         }
     }
     out
+}
+
+/// Sum of a slice in eight independent lanes (a sequential f32 sum is bound by the add
+/// latency; this one vectorises).
+fn lane_sum(v: &[f32]) -> f32 {
+    let mut acc = [0.0f32; 8];
+    let chunks = v.chunks_exact(8);
+    let tail: f32 = chunks.remainder().iter().sum();
+    for c in chunks {
+        for i in 0..8 {
+            acc[i] += c[i];
+        }
+    }
+    acc.iter().sum::<f32>() + tail
 }
 
 /// The gist vector from already computed saliency maps (no extra filtering).

@@ -237,28 +237,51 @@ fn border_norm(kernel: &[f32], c: usize, n: usize) -> (usize, usize, f32) {
 pub(crate) fn blur_decimate_unchecked(img: &FloatImage, kernel: &[f32]) -> FloatImage {
     let (w, h) = (img.width() as usize, img.height() as usize);
     let (w2, h2) = (w / 2, h / 2);
-    let src = img.as_raw();
+    let mut out = vec![0.0f32; w2 * h2];
+    let mut tmp = Vec::new();
+    blur_decimate_band(img.as_raw(), 0, w, h, kernel, 0..h2, &mut out, &mut tmp);
+    FloatImage::from_raw(w2 as u32, h2 as u32, out).expect("buffer size matches")
+}
+
+/// Output rows `y2s` of [`blur_decimate_unchecked`] of a `w x h` image of which `src` holds
+/// rows `src_row0..` (at least the rows the band's taps reach). Every output pixel gets the
+/// same arithmetic as in the whole-image call, so bands can be computed independently (in
+/// parallel, or from rows generated on the fly) with identical results. `out` holds
+/// `y2s.len()` rows of `w / 2`; `tmp` is scratch.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn blur_decimate_band(
+    src: &[f32],
+    src_row0: usize,
+    w: usize,
+    h: usize,
+    kernel: &[f32],
+    y2s: std::ops::Range<usize>,
+    out: &mut [f32],
+    tmp: &mut Vec<f32>,
+) {
+    let w2 = w / 2;
     let r = kernel.len() / 2;
+    let rows = y2s.len();
     // Vertical pass for the kept rows only: each is a weighted sum of whole input rows, which
     // the compiler vectorises along x.
-    let mut tmp = vec![0.0f32; h2 * w];
-    for y2 in 0..h2 {
+    tmp.clear();
+    tmp.resize(rows * w, 0.0);
+    for (i, y2) in y2s.enumerate() {
         let cy = 2 * y2;
-        let row = &mut tmp[y2 * w..(y2 + 1) * w];
+        let row = &mut tmp[i * w..(i + 1) * w];
         let (lo, hi, norm) = border_norm(kernel, cy, h);
         for sy in lo..=hi {
             let k = kernel[sy + r - cy] * norm;
-            let srow = &src[sy * w..(sy + 1) * w];
+            let srow = &src[(sy - src_row0) * w..(sy - src_row0 + 1) * w];
             for (o, &s) in row.iter_mut().zip(srow) {
                 *o += k * s;
             }
         }
     }
     // Horizontal pass for the kept columns.
-    let mut out = vec![0.0f32; w2 * h2];
-    for y2 in 0..h2 {
-        let row = &tmp[y2 * w..(y2 + 1) * w];
-        let orow = &mut out[y2 * w2..(y2 + 1) * w2];
+    for i in 0..rows {
+        let row = &tmp[i * w..(i + 1) * w];
+        let orow = &mut out[i * w2..(i + 1) * w2];
         for (x2, o) in orow.iter_mut().enumerate() {
             let cx = 2 * x2;
             if cx >= r && cx + r < w {
@@ -277,6 +300,26 @@ pub(crate) fn blur_decimate_unchecked(img: &FloatImage, kernel: &[f32]) -> Float
             }
         }
     }
+}
+
+/// [`blur_decimate_unchecked`] with bands of output rows spread over rayon's pool (large
+/// levels only); identical result.
+pub(crate) fn blur_decimate_parallel(img: &FloatImage, kernel: &[f32]) -> FloatImage {
+    use rayon::prelude::*;
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    if w * h < 1 << 18 {
+        return blur_decimate_unchecked(img, kernel);
+    }
+    let (w2, h2) = (w / 2, h / 2);
+    const BAND: usize = 32;
+    let mut out = vec![0.0f32; w2 * h2];
+    out.par_chunks_mut(BAND * w2.max(1))
+        .enumerate()
+        .for_each_init(Vec::new, |tmp, (b, chunk)| {
+            let a = b * BAND;
+            let rows = chunk.len() / w2.max(1);
+            blur_decimate_band(img.as_raw(), 0, w, h, kernel, a..a + rows, chunk, tmp);
+        });
     FloatImage::from_raw(w2 as u32, h2 as u32, out).expect("buffer size matches")
 }
 
@@ -336,8 +379,33 @@ fn filter_line(row: &[f32], k: &[f32], out: &mut [f32]) {
 
 /// Raw-slice version of [`separable_filter`] (kernel already normalised); `out` has `w*h`.
 pub(crate) fn separable_filter_raw(src: &[f32], w: usize, h: usize, k: &[f32], out: &mut [f32]) {
-    let r = k.len() / 2;
     let mut tmp = vec![0.0f32; w * h];
+    separable_filter_tmp(src, w, h, k, out, &mut tmp);
+}
+
+/// [`separable_filter_raw`] with a caller-owned intermediate buffer (`tmp` has `w*h`), so
+/// repeated filtering (the Gabor bank) allocates nothing.
+pub(crate) fn separable_filter_tmp(
+    src: &[f32],
+    w: usize,
+    h: usize,
+    k: &[f32],
+    out: &mut [f32],
+    tmp: &mut [f32],
+) {
+    match k.len() {
+        5 => return separable_fixed::<5>(src, w, h, k, out, &mut tmp[..w * h]),
+        7 => return separable_fixed::<7>(src, w, h, k, out, &mut tmp[..w * h]),
+        9 => return separable_fixed::<9>(src, w, h, k, out, &mut tmp[..w * h]),
+        _ => {}
+    }
+    separable_generic(src, w, h, k, out, tmp);
+}
+
+/// Any kernel length: tap-major passes over whole rows.
+fn separable_generic(src: &[f32], w: usize, h: usize, k: &[f32], out: &mut [f32], tmp: &mut [f32]) {
+    let r = k.len() / 2;
+    let tmp = &mut tmp[..w * h];
     for y in 0..h {
         let row = &src[y * w..(y + 1) * w];
         let orow = &mut tmp[y * w..(y + 1) * w];
@@ -351,6 +419,84 @@ pub(crate) fn separable_filter_raw(src: &[f32], w: usize, h: usize, k: &[f32], o
             let kk = k[sy + r - y] * norm;
             for (o, &s) in orow.iter_mut().zip(&tmp[sy * w..(sy + 1) * w]) {
                 *o += kk * s;
+            }
+        }
+    }
+}
+
+/// Lanes of the register-blocked inner loops.
+const LANES: usize = 8;
+
+/// `out[i] = sum_t kk[t] * rows[t][i]`, accumulated from 0 in tap order (the same order,
+/// hence the same rounding, as the tap-major passes of the generic path), eight outputs
+/// held in registers at a time instead of `K` read-modify-write passes over memory.
+#[inline]
+fn weighted_rows<const K: usize>(kk: &[f32; K], rows: [&[f32]; K], out: &mut [f32]) {
+    let n = out.len();
+    let blocks = n / LANES * LANES;
+    for x in (0..blocks).step_by(LANES) {
+        let mut acc = [0.0f32; LANES];
+        for t in 0..K {
+            let src = &rows[t][x..x + LANES];
+            for i in 0..LANES {
+                acc[i] += kk[t] * src[i];
+            }
+        }
+        out[x..x + LANES].copy_from_slice(&acc);
+    }
+    for x in blocks..n {
+        let mut a = 0.0f32;
+        for t in 0..K {
+            a += kk[t] * rows[t][x];
+        }
+        out[x] = a;
+    }
+}
+
+/// [`separable_filter_tmp`] for a kernel of length `K`: interior samples through
+/// [`weighted_rows`], borders as in the generic path; bitwise the same result.
+fn separable_fixed<const K: usize>(
+    src: &[f32],
+    w: usize,
+    h: usize,
+    k: &[f32],
+    out: &mut [f32],
+    tmp: &mut [f32],
+) {
+    let r = K / 2;
+    let kk: [f32; K] = k.try_into().expect("length K");
+    for (row, orow) in src.chunks_exact(w).zip(tmp.chunks_exact_mut(w)) {
+        if w > 2 * r {
+            let n = w - 2 * r;
+            let rows: [&[f32]; K] = std::array::from_fn(|t| &row[t..t + n]);
+            weighted_rows(&kk, rows, &mut orow[r..w - r]);
+            for x in (0..r).chain(w - r..w) {
+                // The generic border rule.
+                let (lo, hi, norm) = border_norm(k, x, w);
+                let mut s = 0.0;
+                for sx in lo..=hi {
+                    s += k[sx + r - x] * row[sx];
+                }
+                orow[x] = s * norm;
+            }
+        } else {
+            filter_line(row, k, orow);
+        }
+    }
+    for y in 0..h {
+        let (lo, hi, norm) = border_norm(k, y, h);
+        let orow = &mut out[y * w..(y + 1) * w];
+        if hi - lo + 1 == K {
+            let kt: [f32; K] = std::array::from_fn(|t| k[t] * norm);
+            let rows: [&[f32]; K] = std::array::from_fn(|t| &tmp[(lo + t) * w..(lo + t + 1) * w]);
+            weighted_rows(&kt, rows, orow);
+        } else {
+            orow.fill(0.0);
+            for sy in lo..=hi {
+                let kt = k[sy + r - y] * norm;
+                for (o, &s) in orow.iter_mut().zip(&tmp[sy * w..(sy + 1) * w]) {
+                    *o += kt * s;
+                }
             }
         }
     }
@@ -394,7 +540,7 @@ pub fn resize_bilinear(
     Ok(FloatImage::from_raw(width, height, out).expect("buffer size matches"))
 }
 
-fn axis_taps(n_src: usize, n_dst: usize) -> Vec<(usize, usize, f32)> {
+pub(crate) fn axis_taps(n_src: usize, n_dst: usize) -> Vec<(usize, usize, f32)> {
     let scale = n_src as f32 / n_dst as f32;
     (0..n_dst)
         .map(|d| {
@@ -537,6 +683,25 @@ mod tests {
         let img = FloatImage::from_raw(5, 1, vec![0.0, 0.0, 4.0, 0.0, 0.0]).unwrap();
         let out = separable_filter(&img, &[1.0, 2.0, 1.0]).unwrap();
         assert_eq!(out.into_raw(), vec![0.0, 1.0, 2.0, 1.0, 0.0]);
+    }
+
+    #[test]
+    fn fixed_length_filters_equal_the_generic_path_bitwise() {
+        for (w, h) in [(1, 1), (3, 2), (8, 9), (17, 11), (40, 23)] {
+            let src: Vec<f32> = (0..w * h).map(|i| ((i * 37) % 101) as f32 * 0.37).collect();
+            for len in [5usize, 7, 9] {
+                let k = normalised_kernel(
+                    &(1..=len)
+                        .map(|i| (i * (len + 1 - i)) as f32)
+                        .collect::<Vec<_>>(),
+                )
+                .unwrap();
+                let (mut a, mut b, mut t) = (vec![0.0; w * h], vec![0.0; w * h], vec![0.0; w * h]);
+                separable_filter_tmp(&src, w, h, &k, &mut a, &mut t);
+                separable_generic(&src, w, h, &k, &mut b, &mut t);
+                assert_eq!(a, b, "{w}x{h} len {len}");
+            }
+        }
     }
 
     #[test]

@@ -163,7 +163,12 @@ pub fn plan_local(
     let found = search.find(&ringed, (rc + 1, rr + 1), padded_goal, &params.astar);
     let path = match found {
         Ok(p) => p,
-        Err(AstarError::Unreachable { expanded }) => {
+        // No path, or the goal cell itself is occupied: the 5.2.2.3 fallback.
+        Err(e) => {
+            let expanded = match e {
+                AstarError::Unreachable { expanded } => expanded,
+                _ => 0,
+            };
             let fb = straight_ahead(
                 grid,
                 2.0 * params.footprint.half_width_m,
@@ -175,22 +180,6 @@ pub fn plan_local(
                 band_m: Vec::new(),
                 cost: f64::INFINITY,
                 expanded,
-                command: LocalCommand::Fallback(fb),
-            });
-        }
-        Err(_) => {
-            // The goal itself is occupied: no path can end there either.
-            let fb = straight_ahead(
-                grid,
-                2.0 * params.footprint.half_width_m,
-                2.0 * params.footprint.half_length_m,
-            );
-            return Ok(LocalPlan {
-                path_cells: Vec::new(),
-                path_m: Vec::new(),
-                band_m: Vec::new(),
-                cost: f64::INFINITY,
-                expanded: 0,
                 command: LocalCommand::Fallback(fb),
             });
         }

@@ -259,6 +259,10 @@ pub(super) fn decimal(f: &[u8]) -> Option<f64> {
     for (i, &b) in digits.iter().enumerate() {
         match b {
             b'0'..=b'9' => {
+                // Stop before the mantissa can overflow (found by the `nmea` fuzz target).
+                if ndig == 15 {
+                    return None;
+                }
                 mant = mant * 10 + u64::from(b - b'0');
                 ndig += 1;
             }
@@ -267,7 +271,7 @@ pub(super) fn decimal(f: &[u8]) -> Option<f64> {
         }
     }
     let scale = frac.map_or(0, |p| digits.len() - p);
-    if ndig == 0 || ndig > 15 {
+    if ndig == 0 {
         return None;
     }
     let v = mant as f64 / POW10[scale];

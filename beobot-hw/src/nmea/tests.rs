@@ -44,6 +44,18 @@ fn checksum_example() {
     ));
 }
 
+/// Regression: fuzz target `nmea` found a u64 overflow (a panic with overflow checks) on a
+/// coordinate with 20+ digits.
+#[test]
+fn long_number_is_malformed_not_a_panic() {
+    assert!(p("$GPRMC,000344.03,A,480800000000000000000000008.9992,N,,,,,,,,").is_err());
+    assert_eq!(
+        parse::decimal(b"123456789012345"),
+        Some(123_456_789_012_345.0)
+    );
+    assert_eq!(parse::decimal(b"1234567890123456"), None);
+}
+
 #[test]
 fn coordinates_by_decimal_point() {
     let s = p("$GPGLL,00207.2822,W,4134.49821229,N,,,").unwrap();

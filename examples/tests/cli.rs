@@ -63,6 +63,20 @@ fn frames() -> Vec<String> {
         .collect()
 }
 
+/// Runs `args` followed by the two bundled frames and asserts success.
+fn run_on_frames(args: &[&str]) -> Output {
+    let f = frames();
+    let mut all = args.to_vec();
+    all.extend(f.iter().map(String::as_str));
+    let out = run(&all);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
 #[test]
 fn every_subcommand_has_help() {
     for sub in [
@@ -126,15 +140,7 @@ fn plan_reports_the_bad_file_and_line() {
 #[test]
 fn saliency_and_gist_formats() {
     let d = tmp("maps");
-    let f = frames();
-    let mut args = vec!["saliency", "--maps", d.to_str().unwrap()];
-    args.extend(f.iter().map(String::as_str));
-    let out = run(&args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = run_on_frames(&["saliency", "--maps", d.to_str().unwrap()]);
     let recs = records(&out);
     assert_eq!(recs.len(), 2);
     for r in &recs {
@@ -145,9 +151,7 @@ fn saliency_and_gist_formats() {
         std::fs::read_dir(&d).unwrap().count() >= 2,
         "one map PNG per input"
     );
-    let mut args = vec!["gist"];
-    args.extend(f.iter().map(String::as_str));
-    let recs = records(&run(&args));
+    let recs = records(&run_on_frames(&["gist"]));
     assert!(
         recs.iter()
             .all(|r| r["gist"].as_array().is_some_and(|g| g.len() == 544))
@@ -156,15 +160,7 @@ fn saliency_and_gist_formats() {
 
 #[test]
 fn road_and_segment_formats() {
-    let f = frames();
-    let mut args = vec!["road", "--sequence"];
-    args.extend(f.iter().map(String::as_str));
-    let out = run(&args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = run_on_frames(&["road", "--sequence"]);
     for r in records(&out) {
         assert!(r["image"].is_string() && r["width"].is_u64() && r["height"].is_u64());
         assert!(opt(&r["vp"], is_pt));
@@ -177,10 +173,7 @@ fn road_and_segment_formats() {
         assert!(is_num(&r["millis"]));
     }
     let d = tmp("labels");
-    let mut args = vec!["segment", "--labels", d.to_str().unwrap()];
-    args.extend(f.iter().map(String::as_str));
-    let out = run(&args);
-    assert!(out.status.success());
+    let out = run_on_frames(&["segment", "--labels", d.to_str().unwrap()]);
     for r in records(&out) {
         assert!(r["segments"].as_u64().is_some_and(|n| n > 0) && is_num(&r["millis"]));
     }
@@ -232,15 +225,7 @@ fn decode_formats_end_with_a_summary() {
 #[test]
 fn pipeline_records_carry_stage_timings() {
     let d = tmp("overlay");
-    let f = frames();
-    let mut args = vec!["pipeline", "--overlay", d.to_str().unwrap()];
-    args.extend(f.iter().map(String::as_str));
-    let out = run(&args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = run_on_frames(&["pipeline", "--overlay", d.to_str().unwrap()]);
     let recs = records(&out);
     assert_eq!(recs.len(), 2);
     for r in &recs {

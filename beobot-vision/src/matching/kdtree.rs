@@ -106,6 +106,40 @@ impl KdForest {
     /// assert_eq!((n.best, n.best_distance2), (37, 0));
     /// ```
     pub fn build(database: Vec<Descriptor>, params: KdForestParams) -> Result<Self, VisionError> {
+        let seeds = Self::tree_seeds(&params, database.len())?;
+        let trees = seeds
+            .into_iter()
+            .map(|s| build_tree(&database, params.leaf_size, s))
+            .collect();
+        Ok(Self {
+            database,
+            trees,
+            params,
+        })
+    }
+
+    /// [`KdForest::build`] with one tree per rayon task; the same trees.
+    ///
+    /// Errors: as [`KdForest::build`].
+    pub fn build_parallel(
+        database: Vec<Descriptor>,
+        params: KdForestParams,
+    ) -> Result<Self, VisionError> {
+        let seeds = Self::tree_seeds(&params, database.len())?;
+        let trees = seeds
+            .into_par_iter()
+            .map(|s| build_tree(&database, params.leaf_size, s))
+            .collect();
+        Ok(Self {
+            database,
+            trees,
+            params,
+        })
+    }
+
+    /// Checks the parameters and the database size, then draws one seed per tree, so the
+    /// serial and parallel builds make identical trees.
+    fn tree_seeds(params: &KdForestParams, len: usize) -> Result<Vec<u64>, VisionError> {
         let bad = |name, reason: &str| VisionError::InvalidParameter {
             name,
             reason: reason.to_string(),
@@ -119,46 +153,11 @@ impl KdForest {
         if params.max_checks == 0 {
             return Err(bad("max_checks", "must be >= 1"));
         }
-        if u32::try_from(database.len()).is_err() {
+        if u32::try_from(len).is_err() {
             return Err(bad("database", "more than u32::MAX descriptors"));
         }
         let mut rng = StdRng::seed_from_u64(params.seed);
-        let seeds: Vec<u64> = (0..params.trees).map(|_| rng.random()).collect();
-        let trees = seeds
-            .into_iter()
-            .map(|s| build_tree(&database, params.leaf_size, s))
-            .collect();
-        Ok(Self {
-            database,
-            trees,
-            params,
-        })
-    }
-
-    /// [`KdForest::build`] with one tree per rayon task.
-    pub fn build_parallel(
-        database: Vec<Descriptor>,
-        params: KdForestParams,
-    ) -> Result<Self, VisionError> {
-        // Validate through the serial path on an empty set, then build in parallel.
-        Self::build(Vec::new(), params)?;
-        if u32::try_from(database.len()).is_err() {
-            return Err(VisionError::InvalidParameter {
-                name: "database",
-                reason: "more than u32::MAX descriptors".to_string(),
-            });
-        }
-        let mut rng = StdRng::seed_from_u64(params.seed);
-        let seeds: Vec<u64> = (0..params.trees).map(|_| rng.random()).collect();
-        let trees = seeds
-            .into_par_iter()
-            .map(|s| build_tree(&database, params.leaf_size, s))
-            .collect();
-        Ok(Self {
-            database,
-            trees,
-            params,
-        })
+        Ok((0..params.trees).map(|_| rng.random()).collect())
     }
 
     /// The indexed descriptors.

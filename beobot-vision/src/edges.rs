@@ -187,8 +187,9 @@ fn splitmix(state: &mut u64) -> u64 {
 ///
 /// # Errors
 /// [`VisionError::InvalidParameter`] when `rho` or `theta` is not a positive finite number,
-/// or `threshold` is 0, or for an edge map with width + height ≥ 30000. An empty image gives an
-/// empty list.
+/// or `threshold` is 0, when `theta` gives more than 65536 angles, or when (width + height) / rho
+/// ≥ 30000 (the fixed-point accumulator index would overflow). An empty image gives an empty
+/// list.
 ///
 /// # Example
 /// ```
@@ -226,25 +227,130 @@ pub fn hough_segments(
         return Ok(Vec::new());
     }
     let irho = 1.0 / params.rho;
-    let numangle = ((std::f32::consts::PI / params.theta).round() as usize).max(1);
-    let numrho = (((w + h) * 2 + 1) as f32 / params.rho).round() as usize;
-    let off = ((numrho - 1) / 2) as i32;
-    let mut trig = Vec::with_capacity(numangle * 2);
-    // 16.16 fixed-point copies for the voting loops (exact for |rho| < 2^15).
-    let mut fixed = Vec::with_capacity(numangle * 2);
-    for n in 0..numangle {
-        let a = n as f32 * params.theta;
-        trig.push(a.cos() * irho);
-        trig.push(a.sin() * irho);
-        fixed.push((a.cos() * irho * 65536.0).round() as i32);
-        fixed.push((a.sin() * irho * 65536.0).round() as i32);
+    if (w + h) as f32 * irho >= 30_000.0 {
+        // Keeps the 16.16 fixed-point rho computation in range.
+        return Err(VisionError::InvalidParameter {
+            name: "rho",
+            reason: format!(
+                "{w}x{h} image at rho {}: (width + height) / rho must stay below 30000",
+                params.rho
+            ),
+        });
     }
-    let rho_index = |x: i32, y: i32, n: usize| -> usize {
-        (((x * fixed[2 * n] + y * fixed[2 * n + 1] + 32768) >> 16) + off) as usize
-    };
-    // i32 as in OpenCV: un-voting also removes pixels that had not voted yet, so cells can
+    let numangle = ((std::f32::consts::PI / params.theta).round() as usize).max(1);
+    if numangle > 1 << 16 {
+        return Err(VisionError::InvalidParameter {
+            name: "theta",
+            reason: format!("{} rad gives more than 65536 angles", params.theta),
+        });
+    }
+    let table = AngleTable::new(numangle, params.theta, irho, w, h);
+    // A cell counts pixels of one 1-rho-wide strip: at most (rho·√2 + 1)·max(w, h) of them
+    // (and un-voting can take it as far below zero), so i16 cells suffice for frame-sized
+    // images and halve the accumulator's cache footprint.
+    let bound = (f64::from(params.rho) * 1.5 + 2.0) * f64::from(w.max(h));
+    if bound < f64::from(i16::MAX) {
+        Ok(hough_core::<i16>(edges, params, &table))
+    } else {
+        Ok(hough_core::<i32>(edges, params, &table))
+    }
+}
+
+/// Per-angle constants of the accumulator: 16.16 fixed-point `cos/rho`, `sin/rho`, and the
+/// offset of the angle's row, laid out compactly (each row spans only the rho range the image
+/// can reach at that angle).
+struct AngleTable {
+    trig: Vec<f32>,
+    cos_fx: Vec<i32>,
+    sin_fx: Vec<i32>,
+    base: Vec<i32>,
+    cells: usize,
+}
+
+impl AngleTable {
+    fn new(numangle: usize, theta: f32, irho: f32, w: i32, h: i32) -> Self {
+        let mut t = Self {
+            trig: Vec::with_capacity(numangle * 2),
+            cos_fx: Vec::with_capacity(numangle),
+            sin_fx: Vec::with_capacity(numangle),
+            base: Vec::with_capacity(numangle),
+            cells: 0,
+        };
+        for n in 0..numangle {
+            let a = n as f32 * theta;
+            let (c, s) = (a.cos() * irho, a.sin() * irho);
+            t.trig.extend([c, s]);
+            let (cf, sf) = ((c * 65536.0).round() as i32, (s * 65536.0).round() as i32);
+            // The index is monotone in x and y, so its extremes lie at the image corners.
+            let (mut lo, mut hi) = (i32::MAX, i32::MIN);
+            for (x, y) in [(0, 0), (w - 1, 0), (0, h - 1), (w - 1, h - 1)] {
+                let r = (x * cf + y * sf + 32768) >> 16;
+                lo = lo.min(r);
+                hi = hi.max(r);
+            }
+            t.cos_fx.push(cf);
+            t.sin_fx.push(sf);
+            t.base.push(t.cells as i32 - lo);
+            t.cells += (hi - lo + 1) as usize;
+        }
+        t
+    }
+
+    /// Accumulator index of pixel (x, y) for every angle.
+    #[inline]
+    fn indices(&self, x: i32, y: i32, out: &mut [u32]) {
+        for (o, ((&c, &s), &b)) in out
+            .iter_mut()
+            .zip(self.cos_fx.iter().zip(&self.sin_fx).zip(&self.base))
+        {
+            *o = (((x * c + y * s + 32768) >> 16) + b) as u32;
+        }
+    }
+}
+
+/// An accumulator cell type (i16 for frame-sized images, i32 beyond).
+trait VoteCell: Copy + Default {
+    /// Adds one vote and returns the new count.
+    fn vote(&mut self) -> i32;
+    fn unvote(&mut self);
+}
+
+impl VoteCell for i16 {
+    #[inline]
+    fn vote(&mut self) -> i32 {
+        *self += 1;
+        i32::from(*self)
+    }
+    #[inline]
+    fn unvote(&mut self) {
+        *self -= 1;
+    }
+}
+
+impl VoteCell for i32 {
+    #[inline]
+    fn vote(&mut self) -> i32 {
+        *self += 1;
+        *self
+    }
+    #[inline]
+    fn unvote(&mut self) {
+        *self -= 1;
+    }
+}
+
+fn hough_core<T: VoteCell>(
+    edges: &GrayImage,
+    params: &HoughSegmentParams,
+    table: &AngleTable,
+) -> Vec<LineSegment> {
+    let (w, h) = (edges.width() as i32, edges.height() as i32);
+    let trig = &table.trig;
+    // Signed as in OpenCV: un-voting also removes pixels that had not voted yet, so cells can
     // go negative.
-    let mut accum = vec![0i32; numangle * numrho];
+    let mut accum = vec![T::default(); table.cells];
+    let mut idx = vec![0u32; table.base.len()];
+    let mut vals = vec![0i32; table.base.len()];
     let mut mask: Vec<u8> = edges.as_raw().iter().map(|&v| u8::from(v != 0)).collect();
     let mut points: Vec<(i32, i32)> = Vec::new();
     for (i, &m) in mask.iter().enumerate() {
@@ -257,13 +363,6 @@ pub fn hough_segments(
         let j = (splitmix(&mut state) % (i as u64 + 1)) as usize;
         points.swap(i, j);
     }
-    if w + h > 30_000 {
-        // Keeps the 16.16 fixed-point rho computation in range.
-        return Err(VisionError::InvalidParameter {
-            name: "edges",
-            reason: format!("{w}x{h} image: width + height must stay below 30000"),
-        });
-    }
     let threshold = params.threshold.min(i32::MAX as u32) as i32;
     let gap_max = params.max_line_gap as i32;
     let min_len = params.min_line_length as i32;
@@ -273,19 +372,18 @@ pub fn hough_segments(
         if mask[(py * w + px) as usize] == 0 {
             continue;
         }
-        let mut max_val = threshold - 1;
-        let mut max_n = 0usize;
-        for n in 0..numangle {
-            let cell = &mut accum[n * numrho + rho_index(px, py, n)];
-            *cell += 1;
-            if max_val < *cell {
-                max_val = *cell;
-                max_n = n;
-            }
+        // Index pass (vectorises), then the scatter with a first-maximum search.
+        table.indices(px, py, &mut idx);
+        let mut max_val = i32::MIN;
+        for (v, &i) in vals.iter_mut().zip(&idx) {
+            *v = accum[i as usize].vote();
+            max_val = max_val.max(*v);
         }
         if max_val < threshold {
             continue;
         }
+        // OpenCV keeps the first angle with the maximum count.
+        let max_n = vals.iter().position(|&v| v == max_val).unwrap_or(0);
         let a = -trig[2 * max_n + 1];
         let b = trig[2 * max_n];
         let xflag = a.abs() > b.abs();
@@ -346,14 +444,15 @@ pub fn hough_segments(
                 if j1 < 0 || j1 >= w || i1 < 0 || i1 >= h {
                     break;
                 }
-                let idx = (i1 * w + j1) as usize;
-                if mask[idx] != 0 {
+                let pix = (i1 * w + j1) as usize;
+                if mask[pix] != 0 {
                     if good {
-                        for n in 0..numangle {
-                            accum[n * numrho + rho_index(j1, i1, n)] -= 1;
+                        table.indices(j1, i1, &mut idx);
+                        for &i in &idx {
+                            accum[i as usize].unvote();
                         }
                     }
-                    mask[idx] = 0;
+                    mask[pix] = 0;
                 }
                 if (j1, i1) == *end {
                     break;
@@ -371,7 +470,7 @@ pub fn hough_segments(
             ));
         }
     }
-    Ok(out)
+    out
 }
 
 #[cfg(test)]
@@ -453,6 +552,48 @@ mod tests {
             ..Default::default()
         };
         assert!(hough_segments(&e, &p).is_err());
+        // Accumulators that would overflow the fixed-point index or memory are refused.
+        let p = HoughSegmentParams {
+            theta: 1e-6,
+            ..Default::default()
+        };
+        assert!(hough_segments(&e, &p).is_err());
+        let p = HoughSegmentParams {
+            rho: 0.01,
+            ..Default::default()
+        };
+        assert!(hough_segments(&GrayImage::new(200, 200), &p).is_err());
+        assert!(hough_segments(&e, &p).is_ok());
+    }
+
+    #[test]
+    fn compact_rows_never_overlap() {
+        // Row extents come from the corners: the indices of every pixel for angle n must stay
+        // inside row n, i.e. the per-angle index ranges are disjoint, ordered and in bounds.
+        use std::f32::consts::PI;
+        for (w, h, rho, theta) in [
+            (7, 5, 1.0, 0.3),
+            (320, 240, 1.0, PI / 180.0),
+            (9, 40, 1.7, 0.05),
+        ] {
+            let na = (PI / theta).round() as usize;
+            let t = AngleTable::new(na, theta, 1.0 / rho, w, h);
+            let mut idx = vec![0u32; na];
+            let mut range = vec![(u32::MAX, 0u32); na];
+            for y in 0..h {
+                for x in 0..w {
+                    t.indices(x, y, &mut idx);
+                    for (r, &i) in range.iter_mut().zip(&idx) {
+                        *r = (r.0.min(i), r.1.max(i));
+                    }
+                }
+            }
+            assert_eq!(range[0].0, 0);
+            assert_eq!(range[na - 1].1 as usize, t.cells - 1);
+            for n in 1..na {
+                assert_eq!(range[n].0, range[n - 1].1 + 1, "{w}x{h} angle {n}");
+            }
+        }
     }
 }
 
@@ -463,6 +604,15 @@ mod proptests {
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(64))]
+        #[test]
+        fn i16_and_i32_accumulators_agree(w in 1u32..60, h in 1u32..60, density in 1u64..6, seed in any::<u64>()) {
+            let mut s = seed;
+            let e = GrayImage::from_fn(w, h, |_, _| image::Luma([if splitmix(&mut s) % density == 0 { 255 } else { 0 }]));
+            let p = HoughSegmentParams { threshold: 4, ..Default::default() };
+            let t = AngleTable::new(180, p.theta, 1.0, w as i32, h as i32);
+            prop_assert_eq!(hough_core::<i16>(&e, &p, &t), hough_core::<i32>(&e, &p, &t));
+        }
+
         #[test]
         fn no_panic_any_size(w in 0u32..24, h in 0u32..24, seed in any::<u64>()) {
             let mut s = seed;

@@ -156,20 +156,41 @@ fn is_edge(edges: &GrayImage, x: i32, y: i32) -> bool {
         && edges.as_raw()[y as usize * edges.width() as usize + x as usize] != 0
 }
 
-/// Integer pixels of the straight line from `a` to `b` (one per step of the major axis).
-fn line_pixels(a: Point2<f32>, b: Point2<f32>, mut f: impl FnMut(i32, i32)) {
+/// Steps of the straight line from `a` to `b`: (n, dx, dy) with pixels at
+/// round(a + i·(dx, dy)) for i in 0..=n.
+fn line_steps(a: Point2<f32>, b: Point2<f32>) -> (i32, f32, f32) {
     let d = b - a;
     let n = d.x.abs().max(d.y.abs()).ceil().min(100_000.0) as i32;
     if n == 0 {
-        f(a.x.round() as i32, a.y.round() as i32);
-        return;
+        (0, 0.0, 0.0)
+    } else {
+        (n, d.x / n as f32, d.y / n as f32)
     }
-    let (sx, sy) = (d.x / n as f32, d.y / n as f32);
+}
+
+/// Integer pixels of the straight line from `a` to `b` (one per step of the major axis).
+fn line_pixels(a: Point2<f32>, b: Point2<f32>, mut f: impl FnMut(i32, i32)) {
+    let (n, sx, sy) = line_steps(a, b);
     for i in 0..=n {
         f(
-            (a.x + sx * i as f32).round() as i32,
-            (a.y + sy * i as f32).round() as i32,
+            round_i32(a.x + sx * i as f32),
+            round_i32(a.y + sy * i as f32),
         );
+    }
+}
+
+/// `v.round() as i32`, bit for bit, without the libm call (`roundf` is not inlined on
+/// baseline x86-64 and was a fifth of the tracker's time).
+#[inline]
+fn round_i32(v: f32) -> i32 {
+    if v.abs() < 8_388_608.0 {
+        // Below 2^23 the truncation and the fraction v − trunc(v) are exact. Branch-free:
+        // the fraction's sign is a coin flip along a line.
+        let t = v as i32;
+        let frac = v - t as f32;
+        t + i32::from(frac >= 0.5) - i32::from(frac <= -0.5)
+    } else {
+        v.round() as i32
     }
 }
 
@@ -252,20 +273,42 @@ pub fn line_fitness(
 }
 
 /// Edge hits of the line from `a` to `b` shifted by `shift` columns: (hits, effective length
-/// from runs ≥ `min_run`, pixel count). A hit is an edge at x or x ± 1.
+/// from runs ≥ `min_run`, pixel count). A hit is an edge at x or x ± 1. `None` as soon as the
+/// run score effective / count can no longer exceed `floor` (pass a negative floor for the
+/// full count).
 fn line_hits(
     edges: &GrayImage,
     a: Point2<f32>,
     b: Point2<f32>,
     shift: i32,
     min_run: usize,
-) -> (usize, usize, usize) {
+    floor: f32,
+) -> Option<(usize, usize, usize)> {
     let (w, h) = (edges.width() as i32, edges.height() as i32);
     let raw = edges.as_raw();
-    let (mut hits, mut run, mut effective, mut total) = (0usize, 0usize, 0usize, 0usize);
-    line_pixels(a, b, |x, y| {
-        let x = x + shift;
-        total += 1;
+    let (n, sx, sy) = line_steps(a, b);
+    let total = n as usize + 1;
+    // Largest effective length whose score is still ≤ floor (f32 division is monotone, so
+    // an upper bound on the final effective length at or below it proves score ≤ floor).
+    let limit: isize = if !(floor >= 0.0) {
+        -1
+    } else if floor >= 1.0 {
+        total as isize
+    } else {
+        let ok = |e: isize| e as f32 / total as f32 <= floor;
+        let mut e = (floor * total as f32).floor() as isize;
+        while e >= 0 && !ok(e) {
+            e -= 1;
+        }
+        while ok(e + 1) {
+            e += 1;
+        }
+        e
+    };
+    let (mut hits, mut run, mut effective) = (0usize, 0usize, 0usize);
+    for i in 0..=n {
+        let x = round_i32(a.x + sx * i as f32) + shift;
+        let y = round_i32(a.y + sy * i as f32);
         let hit = y >= 0 && y < h && {
             let row = &raw[(y * w) as usize..((y + 1) * w) as usize];
             (x.max(1) - 1..=(x + 1).min(w - 1)).any(|xx| row[xx as usize] != 0)
@@ -278,12 +321,16 @@ fn line_hits(
                 effective += run;
             }
             run = 0;
+            // Even if every remaining pixel hits, the score stays at or below the floor.
+            if (effective + (n - i) as usize) as isize <= limit {
+                return None;
+            }
         }
-    });
+    }
     if run >= min_run {
         effective += run;
     }
-    (hits, effective, total.max(1))
+    Some((hits, effective, total))
 }
 
 /// [`line_fitness`], skipping the texture probes (and returning 0) when the run score cannot
@@ -299,20 +346,18 @@ fn fitness_above(
     if len.is_nan() || len <= params.min_line_length {
         return 0.0;
     }
-    let (hits, effective, total) = line_hits(edges, support, bottom, 0, params.min_run);
+    let Some((hits, effective, total)) =
+        line_hits(edges, support, bottom, 0, params.min_run, floor)
+    else {
+        return 0.0;
+    };
     let score = effective as f32 / total as f32;
     if hits == 0 || score <= floor {
         return 0.0;
     }
-    let side = line_hits(
-        edges,
-        support,
-        bottom,
-        -params.texture_shift,
-        params.min_run,
-    )
-    .0 + line_hits(edges, support, bottom, params.texture_shift, params.min_run).0;
-    if hits < side {
+    let count =
+        |shift| line_hits(edges, support, bottom, shift, params.min_run, -1.0).map_or(0, |r| r.0);
+    if hits < count(-params.texture_shift) + count(params.texture_shift) {
         return 0.0;
     }
     score
@@ -510,6 +555,38 @@ pub fn pick_boundaries(lines: &[RoadLine], vp_x: f32) -> (Option<RoadLine>, Opti
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn round_i32_matches_round() {
+        let cases = [
+            0.0f32,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            -1.5,
+            2.5,
+            0.499_999_97,
+            -0.499_999_97,
+            239.5,
+            8_388_607.5,
+            8_388_608.0,
+            -8_388_609.0,
+            3e9,
+            -3e9,
+            f32::NAN,
+            f32::INFINITY,
+        ];
+        for v in cases {
+            assert_eq!(round_i32(v), v.round() as i32, "{v}");
+        }
+        let mut s = 1u32;
+        for _ in 0..100_000 {
+            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            let v = f32::from_bits(s);
+            assert_eq!(round_i32(v), v.round() as i32, "{v}");
+        }
+    }
     use image::Luma;
 
     fn draw(e: &mut GrayImage, a: (f32, f32), b: (f32, f32)) {
@@ -637,5 +714,39 @@ mod tests {
         assert_eq!(c, Point2::new(1.5, 1.5));
         assert!((d.x.abs() - d.y.abs()).abs() < 1e-6);
         assert!(fit_line(&[(1, 1)]).is_none());
+    }
+}
+
+#[cfg(test)]
+mod proptests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(128))]
+        /// The tracker's early exit is exact: the pruned score is the full score whenever the
+        /// latter beats the floor, and 0 otherwise.
+        #[test]
+        fn pruned_fitness_is_exact(
+            seed in any::<u32>(),
+            density in 1u32..4,
+            col in 1u32..8,
+            (o0, o1) in (-2.5f32..2.5, -2.5f32..2.5),
+            sy in -5.0f32..25.0, by in 25.0f32..70.0,
+            floor in -0.1f32..1.1,
+        ) {
+            // Lines roughly along a mostly-on column: long runs broken by gaps, scores over
+            // the whole range, so the early exit fires near the floor.
+            let e = GrayImage::from_fn(80, 60, |x, y| {
+                let v = (x.wrapping_mul(73_856_093) ^ y.wrapping_mul(19_349_663) ^ seed) % 7;
+                image::Luma([if x % 9 == 0 && v != 0 || v < density - 1 { 255 } else { 0 }])
+            });
+            let p = RoadLineParams { min_line_length: 3.0, ..Default::default() };
+            let x = (9 * col) as f32;
+            let (s, b) = (Point2::new(x + o0, sy), Point2::new(x + o1, by));
+            let full = line_fitness(&e, s, b, &p);
+            let pruned = fitness_above(&e, s, b, &p, floor);
+            prop_assert_eq!(pruned, if full > floor { full } else { 0.0 });
+        }
     }
 }

@@ -32,14 +32,6 @@ impl Default for SobelCannyParams {
     }
 }
 
-fn kernels(aperture: u32) -> (&'static [i32], &'static [i32]) {
-    match aperture {
-        3 => (&[-1, 0, 1], &[1, 2, 1]),
-        5 => (&[-1, -2, 0, 2, 1], &[1, 4, 6, 4, 1]),
-        _ => (&[-1, -4, -5, 0, 5, 4, 1], &[1, 6, 15, 20, 15, 6, 1]),
-    }
-}
-
 /// Canny edge map (255 = edge) with OpenCV's semantics; thresholds are swapped when
 /// `low > high`, as OpenCV does.
 ///
@@ -84,21 +76,66 @@ pub fn canny_sobel(image: &GrayImage, params: &SobelCannyParams) -> Result<GrayI
         std::mem::swap(&mut low, &mut high);
     }
     let (w, h) = (wu as usize, hu as usize);
-    let (d, s) = kernels(params.aperture);
-    let r = d.len() / 2;
     let src = image.as_raw();
-    // Horizontal pass: hd = d ⊗ row (for dx), hs = s ⊗ row (for dy), replicated borders.
-    let mut hd = vec![0i32; w * h];
-    let mut hs = vec![0i32; w * h];
-    let mut padded = vec![0i32; w + 2 * r];
+    // Constant kernels per aperture let the compiler turn the taps into shifts and adds.
+    let (dx, dy) = match params.aperture {
+        3 => sobel::<3>(src, w, h, [-1, 0, 1], [1, 2, 1]),
+        5 => sobel::<5>(src, w, h, [-1, -2, 0, 2, 1], [1, 4, 6, 4, 1]),
+        _ => sobel::<7>(
+            src,
+            w,
+            h,
+            [-1, -4, -5, 0, 5, 4, 1],
+            [1, 6, 15, 20, 15, 6, 1],
+        ),
+    };
+    let out = if params.l2 {
+        // Squared magnitudes reach 2.1e11 at aperture 7: i64.
+        let l = f64::from(low.min(32767.0));
+        let hg = f64::from(high.min(32767.0));
+        let mag = magnitudes(&dx, &dy, w, h, |a, b| {
+            i64::from(a) * i64::from(a) + i64::from(b) * i64::from(b)
+        });
+        suppress_and_link(
+            &mag,
+            &dx,
+            &dy,
+            w,
+            h,
+            (l * l).floor() as i64,
+            (hg * hg).floor() as i64,
+        )
+    } else {
+        // |dx| + |dy| ≤ 2 · 255 · 20 · 64 at aperture 7: i32 is plenty.
+        let mag = magnitudes(&dx, &dy, w, h, |a, b| a.abs() + b.abs());
+        let clamp = |t: f32| t.floor().min(i32::MAX as f32) as i32;
+        suppress_and_link(&mag, &dx, &dy, w, h, clamp(low), clamp(high))
+    };
+    Ok(GrayImage::from_raw(wu, hu, out).expect("buffer size matches"))
+}
+
+/// Separable Sobel derivatives (dx, dy) with replicated borders. The horizontal pass runs in
+/// i16: |d ⊗ row| ≤ 255 · 20 and |s ⊗ row| ≤ 255 · 64 at aperture 7.
+#[inline(always)]
+fn sobel<const N: usize>(
+    src: &[u8],
+    w: usize,
+    h: usize,
+    d: [i16; N],
+    s: [i16; N],
+) -> (Vec<i32>, Vec<i32>) {
+    let r = N / 2;
+    let mut hd = vec![0i16; w * h];
+    let mut hs = vec![0i16; w * h];
+    let mut padded = vec![0i16; w + 2 * r];
     for y in 0..h {
         let row = &src[y * w..(y + 1) * w];
         for (i, p) in padded.iter_mut().enumerate() {
-            *p = i32::from(row[(i as isize - r as isize).clamp(0, w as isize - 1) as usize]);
+            *p = i16::from(row[(i as isize - r as isize).clamp(0, w as isize - 1) as usize]);
         }
         let (od, os) = (&mut hd[y * w..(y + 1) * w], &mut hs[y * w..(y + 1) * w]);
         // Tap-outer loops vectorise.
-        for k in 0..2 * r + 1 {
+        for k in 0..N {
             let (dk, sk) = (d[k], s[k]);
             let win = &padded[k..k + w];
             for ((a, b), &v) in od.iter_mut().zip(os.iter_mut()).zip(win) {
@@ -107,49 +144,65 @@ pub fn canny_sobel(image: &GrayImage, params: &SobelCannyParams) -> Result<GrayI
             }
         }
     }
-    // Vertical pass, then magnitude; mag is padded by one zero pixel on every side for NMS.
-    let pw = w + 2;
-    let mut mag = vec![0i64; pw * (h + 2)];
     let mut dx = vec![0i32; w * h];
     let mut dy = vec![0i32; w * h];
     for y in 0..h {
         let (gx, gy) = (&mut dx[y * w..(y + 1) * w], &mut dy[y * w..(y + 1) * w]);
-        for k in 0..2 * r + 1 {
+        for k in 0..N {
             let yy = (y as isize + k as isize - r as isize).clamp(0, h as isize - 1) as usize;
             let (rd, rs) = (&hd[yy * w..(yy + 1) * w], &hs[yy * w..(yy + 1) * w]);
-            let (sk, dk) = (s[k], d[k]);
+            let (sk, dk) = (i32::from(s[k]), i32::from(d[k]));
             for (((a, b), &u), &v) in gx.iter_mut().zip(gy.iter_mut()).zip(rd).zip(rs) {
-                *a += sk * u;
-                *b += dk * v;
+                *a += sk * i32::from(u);
+                *b += dk * i32::from(v);
             }
         }
+    }
+    (dx, dy)
+}
+
+/// Gradient magnitudes, padded by one zero pixel on every side for the suppression.
+fn magnitudes<M: Copy + Default>(
+    dx: &[i32],
+    dy: &[i32],
+    w: usize,
+    h: usize,
+    f: impl Fn(i32, i32) -> M,
+) -> Vec<M> {
+    let pw = w + 2;
+    let mut mag = vec![M::default(); pw * (h + 2)];
+    for y in 0..h {
         let mrow = &mut mag[(y + 1) * pw + 1..(y + 1) * pw + 1 + w];
-        for ((m, &a), &b) in mrow.iter_mut().zip(gx.iter()).zip(gy.iter()) {
-            *m = if params.l2 {
-                i64::from(a) * i64::from(a) + i64::from(b) * i64::from(b)
-            } else {
-                i64::from(a.abs()) + i64::from(b.abs())
-            };
+        for ((m, &a), &b) in mrow.iter_mut().zip(&dx[y * w..]).zip(&dy[y * w..]) {
+            *m = f(a, b);
         }
     }
-    let (lo, hi) = if params.l2 {
-        let l = f64::from(low.min(32767.0));
-        let hgh = f64::from(high.min(32767.0));
-        ((l * l).floor() as i64, (hgh * hgh).floor() as i64)
-    } else {
-        (low.floor() as i64, high.floor() as i64)
-    };
+    mag
+}
+
+/// Non-maximum suppression with OpenCV's fixed-point sector test, then 8-connected
+/// hysteresis from the pixels above `hi`. Returns the 255/0 edge bytes.
+fn suppress_and_link<M: Copy + PartialOrd>(
+    mag: &[M],
+    dx: &[i32],
+    dy: &[i32],
+    w: usize,
+    h: usize,
+    lo: M,
+    hi: M,
+) -> Vec<u8> {
+    let pw = w + 2;
     // 0 = weak candidate, 1 = not an edge, 2 = strong edge; padded like mag.
     let mut map = vec![1u8; pw * (h + 2)];
     let mut stack: Vec<usize> = Vec::new();
     const TG22: i64 = 13573; // tan(22.5°)·2^15
     for y in 0..h {
-        for x in 0..w {
-            let c = (y + 1) * pw + x + 1;
-            let m = mag[c];
+        let mrow = &mag[(y + 1) * pw + 1..(y + 1) * pw + 1 + w];
+        for (x, &m) in mrow.iter().enumerate() {
             if m <= lo {
                 continue;
             }
+            let c = (y + 1) * pw + x + 1;
             let (gx, gy) = (i64::from(dx[y * w + x]), i64::from(dy[y * w + x]));
             let xs = gx.abs();
             let ys = gy.abs() << 15;
@@ -195,14 +248,12 @@ pub fn canny_sobel(image: &GrayImage, params: &SobelCannyParams) -> Result<GrayI
         }
     }
     let mut out = vec![0u8; w * h];
-    for y in 0..h {
-        for x in 0..w {
-            if map[(y + 1) * pw + x + 1] == 2 {
-                out[y * w + x] = 255;
-            }
+    for (orow, mrow) in out.chunks_exact_mut(w).zip(map[pw..].chunks_exact(pw)) {
+        for (o, &m) in orow.iter_mut().zip(&mrow[1..]) {
+            *o = if m == 2 { 255 } else { 0 };
         }
     }
-    Ok(GrayImage::from_raw(wu, hu, out).expect("buffer size matches"))
+    out
 }
 
 #[cfg(test)]

@@ -607,7 +607,7 @@ mod proptests {
         #[test]
         fn i16_and_i32_accumulators_agree(w in 1u32..60, h in 1u32..60, density in 1u64..6, seed in any::<u64>()) {
             let mut s = seed;
-            let e = GrayImage::from_fn(w, h, |_, _| image::Luma([if splitmix(&mut s) % density == 0 { 255 } else { 0 }]));
+            let e = GrayImage::from_fn(w, h, |_, _| image::Luma([if splitmix(&mut s).is_multiple_of(density) { 255 } else { 0 }]));
             let p = HoughSegmentParams { threshold: 4, ..Default::default() };
             let t = AngleTable::new(180, p.theta, 1.0, w as i32, h as i32);
             prop_assert_eq!(hough_core::<i16>(&e, &p, &t), hough_core::<i32>(&e, &p, &t));

@@ -290,7 +290,7 @@ fn line_hits(
     let total = n as usize + 1;
     // Largest effective length whose score is still ≤ floor (f32 division is monotone, so
     // an upper bound on the final effective length at or below it proves score ≤ floor).
-    let limit: isize = if !(floor >= 0.0) {
+    let limit: isize = if floor.is_nan() || floor < 0.0 {
         -1
     } else if floor >= 1.0 {
         total as isize

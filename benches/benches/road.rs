@@ -89,6 +89,26 @@ fn hough_pipeline(c: &mut Criterion) {
     g.bench_function("full_single_frame_synthetic_road", |b| {
         b.iter(|| recognize_road(black_box(&road), &params).unwrap())
     });
+    // The demo's bundled frames in sequence (about 10k edge pixels each, against 6.3k on the
+    // testdata frame above): what `beobot pipeline` runs per frame.
+    let assets: Vec<image::GrayImage> = ["03420", "03900", "04380", "04860"]
+        .iter()
+        .map(|n| {
+            let path = format!(
+                "{}/../examples/assets/frames/Seq05VD_f{n}.jpg",
+                env!("CARGO_MANIFEST_DIR")
+            );
+            image::open(path).expect("bundled frame").to_luma8()
+        })
+        .collect();
+    g.bench_function("tracker_update_bundled_frames", |b| {
+        let mut t = HoughRoadTracker::new(params);
+        let mut k = 0;
+        b.iter(|| {
+            k = (k + 1) % assets.len();
+            t.update(black_box(&assets[k])).unwrap()
+        })
+    });
     g.bench_function("tracking_only_synthetic_road", |b| {
         b.iter_batched(
             || t.clone(),

@@ -296,14 +296,48 @@ impl AngleTable {
         t
     }
 
-    /// Accumulator index of pixel (x, y) for every angle.
-    #[inline]
+    /// Accumulator index of pixel (x, y) for every angle (the reference for
+    /// [`ProductTable::indices`]).
+    #[cfg(test)]
     fn indices(&self, x: i32, y: i32, out: &mut [u32]) {
         for (o, ((&c, &s), &b)) in out
             .iter_mut()
             .zip(self.cos_fx.iter().zip(&self.sin_fx).zip(&self.base))
         {
             *o = (((x * c + y * s + 32768) >> 16) + b) as u32;
+        }
+    }
+}
+
+/// x·cos and y·sin + ½ of every angle, tabulated per column and row: the voting loop then
+/// needs no multiplies (baseline x86-64 has no packed 32-bit multiply).
+struct ProductTable {
+    na: usize,
+    xc: Vec<i32>,
+    ys: Vec<i32>,
+}
+
+impl ProductTable {
+    fn new(t: &AngleTable, w: i32, h: i32) -> Self {
+        let na = t.base.len();
+        let mut xc = Vec::with_capacity(w as usize * na);
+        for x in 0..w {
+            xc.extend(t.cos_fx.iter().map(|&c| x * c));
+        }
+        let mut ys = Vec::with_capacity(h as usize * na);
+        for y in 0..h {
+            ys.extend(t.sin_fx.iter().map(|&s| y * s + 32768));
+        }
+        Self { na, xc, ys }
+    }
+
+    /// The same indices as [`AngleTable::indices`].
+    #[inline]
+    fn indices(&self, t: &AngleTable, x: i32, y: i32, out: &mut [u32]) {
+        let xc = &self.xc[x as usize * self.na..(x as usize + 1) * self.na];
+        let ys = &self.ys[y as usize * self.na..(y as usize + 1) * self.na];
+        for (o, ((&a, &b), &base)) in out.iter_mut().zip(xc.iter().zip(ys).zip(&t.base)) {
+            *o = (((a + b) >> 16) + base) as u32;
         }
     }
 }
@@ -350,6 +384,7 @@ fn hough_core<T: VoteCell>(
     // go negative.
     let mut accum = vec![T::default(); table.cells];
     let mut idx = vec![0u32; table.base.len()];
+    let prod = ProductTable::new(table, w, h);
     let mut vals = vec![0i32; table.base.len()];
     let mut mask: Vec<u8> = edges.as_raw().iter().map(|&v| u8::from(v != 0)).collect();
     let mut points: Vec<(i32, i32)> = Vec::new();
@@ -373,7 +408,7 @@ fn hough_core<T: VoteCell>(
             continue;
         }
         // Index pass (vectorises), then the scatter with a first-maximum search.
-        table.indices(px, py, &mut idx);
+        prod.indices(table, px, py, &mut idx);
         let mut max_val = i32::MIN;
         for (v, &i) in vals.iter_mut().zip(&idx) {
             *v = accum[i as usize].vote();
@@ -447,7 +482,7 @@ fn hough_core<T: VoteCell>(
                 let pix = (i1 * w + j1) as usize;
                 if mask[pix] != 0 {
                     if good {
-                        table.indices(j1, i1, &mut idx);
+                        prod.indices(table, j1, i1, &mut idx);
                         for &i in &idx {
                             accum[i as usize].unvote();
                         }
@@ -586,6 +621,15 @@ mod tests {
                     for (r, &i) in range.iter_mut().zip(&idx) {
                         *r = (r.0.min(i), r.1.max(i));
                     }
+                }
+            }
+            let prod = ProductTable::new(&t, w, h);
+            let mut fast = vec![0u32; na];
+            for y in 0..h {
+                for x in 0..w {
+                    t.indices(x, y, &mut idx);
+                    prod.indices(&t, x, y, &mut fast);
+                    assert_eq!(idx, fast, "({x},{y})");
                 }
             }
             assert_eq!(range[0].0, 0);

@@ -269,28 +269,88 @@ pub fn line_fitness(
     bottom: Point2<f32>,
     params: &RoadLineParams,
 ) -> f32 {
-    fitness_above(edges, support, bottom, params, -1.0)
+    fitness_above(
+        &RawProbe(edges),
+        support,
+        bottom,
+        params,
+        -1.0,
+        &mut Vec::new(),
+    )
 }
 
-/// Edge hits of the line from `a` to `b` shifted by `shift` columns: (hits, effective length
-/// from runs ≥ `min_run`, pixel count). A hit is an edge at x or x ± 1. `None` as soon as the
-/// run score effective / count can no longer exceed `floor` (pass a negative floor for the
-/// full count).
-fn line_hits(
-    edges: &GrayImage,
-    a: Point2<f32>,
-    b: Point2<f32>,
-    shift: i32,
-    min_run: usize,
-    floor: f32,
-) -> Option<(usize, usize, usize)> {
-    let (w, h) = (edges.width() as i32, edges.height() as i32);
-    let raw = edges.as_raw();
-    let (n, sx, sy) = line_steps(a, b);
-    let total = n as usize + 1;
-    // Largest effective length whose score is still ≤ floor (f32 division is monotone, so
-    // an upper bound on the final effective length at or below it proves score ≤ floor).
-    let limit: isize = if floor.is_nan() || floor < 0.0 {
+/// "Is there an edge at x or x ± 1 on row y" for the fitness walk.
+trait HitProbe {
+    fn hit(&self, x: i32, y: i32) -> bool;
+}
+
+/// Probes the edge map directly (three reads per pixel).
+struct RawProbe<'a>(&'a GrayImage);
+
+impl HitProbe for RawProbe<'_> {
+    #[inline]
+    fn hit(&self, x: i32, y: i32) -> bool {
+        let (w, h) = (self.0.width() as i32, self.0.height() as i32);
+        y >= 0 && y < h && {
+            let row = &self.0.as_raw()[(y * w) as usize..((y + 1) * w) as usize];
+            (x.max(1) - 1..=(x + 1).min(w - 1)).any(|xx| row[xx as usize] != 0)
+        }
+    }
+}
+
+/// The edge map dilated by one pixel along x, with one extra column on each side (x = −1
+/// and x = w still touch the border pixels): one read per probe. Built once per frame for
+/// the tracker's 121 candidates × 3 walks per line.
+#[derive(Debug, Clone)]
+pub(crate) struct HitMap {
+    pw: usize,
+    h: i32,
+    data: Vec<u8>,
+}
+
+impl HitMap {
+    pub(crate) fn new(edges: &GrayImage) -> Self {
+        let (w, h) = (edges.width() as usize, edges.height() as usize);
+        let pw = w + 2;
+        let mut data = vec![0u8; pw * h];
+        let mut pad = vec![0u8; w + 4];
+        if w > 0 {
+            for (out, row) in data
+                .chunks_exact_mut(pw)
+                .zip(edges.as_raw().chunks_exact(w))
+            {
+                // out[i] covers x = i − 1, i.e. edges at x − 1, x, x + 1 = pad[i..i + 3].
+                pad[2..w + 2].copy_from_slice(row);
+                for (i, o) in out.iter_mut().enumerate() {
+                    *o = pad[i] | pad[i + 1] | pad[i + 2];
+                }
+            }
+        }
+        Self {
+            pw,
+            h: h as i32,
+            data,
+        }
+    }
+}
+
+impl HitProbe for HitMap {
+    #[inline]
+    fn hit(&self, x: i32, y: i32) -> bool {
+        let col = x + 1;
+        y >= 0
+            && y < self.h
+            && col >= 0
+            && (col as usize) < self.pw
+            && self.data[y as usize * self.pw + col as usize] != 0
+    }
+}
+
+/// Largest effective length whose run score effective / `total` is still ≤ `floor` (−1 for
+/// a negative or NaN floor). f32 division is monotone, so an upper bound on the final
+/// effective length at or below it proves score ≤ floor.
+fn floor_limit(floor: f32, total: usize) -> isize {
+    if floor.is_nan() || floor < 0.0 {
         -1
     } else if floor >= 1.0 {
         total as isize
@@ -304,16 +364,32 @@ fn line_hits(
             e += 1;
         }
         e
-    };
+    }
+}
+
+/// Walks the line from `a` to `b` on the probe, recording its pixels in `px`: (hits,
+/// effective length from runs ≥ `min_run`, pixel count). `None` as soon as the run score
+/// effective / count can no longer exceed `floor` (`px` is then incomplete).
+fn walk_hits(
+    probe: &impl HitProbe,
+    a: Point2<f32>,
+    b: Point2<f32>,
+    min_run: usize,
+    floor: f32,
+    px: &mut Vec<(i32, i32)>,
+) -> Option<(usize, usize, usize)> {
+    px.clear();
+    let (n, sx, sy) = line_steps(a, b);
+    let total = n as usize + 1;
+    let limit = floor_limit(floor, total);
     let (mut hits, mut run, mut effective) = (0usize, 0usize, 0usize);
     for i in 0..=n {
-        let x = round_i32(a.x + sx * i as f32) + shift;
-        let y = round_i32(a.y + sy * i as f32);
-        let hit = y >= 0 && y < h && {
-            let row = &raw[(y * w) as usize..((y + 1) * w) as usize];
-            (x.max(1) - 1..=(x + 1).min(w - 1)).any(|xx| row[xx as usize] != 0)
-        };
-        if hit {
+        let (x, y) = (
+            round_i32(a.x + sx * i as f32),
+            round_i32(a.y + sy * i as f32),
+        );
+        px.push((x, y));
+        if probe.hit(x, y) {
             hits += 1;
             run += 1;
         } else {
@@ -333,21 +409,28 @@ fn line_hits(
     Some((hits, effective, total))
 }
 
+/// Edge hits of the pixels `px` shifted by `shift` columns (the texture probes).
+fn shifted_hits(probe: &impl HitProbe, px: &[(i32, i32)], shift: i32) -> usize {
+    px.iter().filter(|&&(x, y)| probe.hit(x + shift, y)).count()
+}
+
 /// [`line_fitness`], skipping the texture probes (and returning 0) when the run score cannot
 /// exceed `floor`: the tracker's 121-candidate search only needs candidates that beat the best.
+/// `buf` holds the line's pixels (reused between calls).
 fn fitness_above(
-    edges: &GrayImage,
+    probe: &impl HitProbe,
     support: Point2<f32>,
     bottom: Point2<f32>,
     params: &RoadLineParams,
     floor: f32,
+    buf: &mut Vec<(i32, i32)>,
 ) -> f32 {
     let len = (bottom - support).norm();
     if len.is_nan() || len <= params.min_line_length {
         return 0.0;
     }
     let Some((hits, effective, total)) =
-        line_hits(edges, support, bottom, 0, params.min_run, floor)
+        walk_hits(probe, support, bottom, params.min_run, floor, buf)
     else {
         return 0.0;
     };
@@ -355,8 +438,7 @@ fn fitness_above(
     if hits == 0 || score <= floor {
         return 0.0;
     }
-    let count =
-        |shift| line_hits(edges, support, bottom, shift, params.min_run, -1.0).map_or(0, |r| r.0);
+    let count = |shift| shifted_hits(probe, buf, shift);
     if hits < count(-params.texture_shift) + count(params.texture_shift) {
         return 0.0;
     }
@@ -460,10 +542,28 @@ pub fn extract_road_lines(
 /// fitness (0 if the line was lost).
 #[must_use]
 pub fn track_line(edges: &GrayImage, line: &RoadLine, params: &RoadLineParams) -> RoadLine {
+    track_line_on(edges, &HitMap::new(edges), line, params)
+}
+
+/// [`track_line`] with the frame's [`HitMap`] built once by the caller.
+pub(crate) fn track_line_on(
+    edges: &GrayImage,
+    map: &HitMap,
+    line: &RoadLine,
+    params: &RoadLineParams,
+) -> RoadLine {
     let (w, h) = edges.dimensions();
     let step = params.track_step.max(1);
+    let mut buf = Vec::new();
     let mut best = (
-        line_fitness(edges, line.support_point, line.bottom_point, params),
+        fitness_above(
+            map,
+            line.support_point,
+            line.bottom_point,
+            params,
+            -1.0,
+            &mut buf,
+        ),
         0,
         0,
     );
@@ -480,7 +580,7 @@ pub fn track_line(edges: &GrayImage, line: &RoadLine, params: &RoadLineParams) -
             } else {
                 line.bottom_point + Vector2::new(db as f32, 0.0)
             };
-            let f = fitness_above(edges, s, b, params, best.0);
+            let f = fitness_above(map, s, b, params, best.0, &mut buf);
             if f > best.0 {
                 best = (f, ds, db);
             }
@@ -497,7 +597,7 @@ pub fn track_line(edges: &GrayImage, line: &RoadLine, params: &RoadLineParams) -
     if best.0 > 0.0
         && let Some(r) = refit(edges, &moved, params)
     {
-        let f = line_fitness(edges, r.support_point, r.bottom_point, params);
+        let f = fitness_above(map, r.support_point, r.bottom_point, params, -1.0, &mut buf);
         if f >= best.0 {
             return RoadLine { score: f, ..r };
         }
@@ -514,14 +614,14 @@ pub fn forward_project(
     edge_maps: &[GrayImage],
     params: &RoadLineParams,
 ) -> Vec<RoadLine> {
-    lines
-        .iter()
-        .map(|l| {
-            edge_maps
-                .iter()
-                .fold(*l, |acc, e| track_line(e, &acc, params))
-        })
-        .collect()
+    let mut out = lines.to_vec();
+    for e in edge_maps {
+        let map = HitMap::new(e);
+        for l in &mut out {
+            *l = track_line_on(e, &map, l, params);
+        }
+    }
+    out
 }
 
 /// VP refinement (algorithms.md V9 item 9): score-weighted mean of the lines' horizon-point x,
@@ -724,6 +824,23 @@ mod proptests {
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(128))]
+        /// The dilated map answers every probe, inside or outside the image, like the
+        /// three-pixel test on the edge map.
+        #[test]
+        fn hit_map_matches_raw_probe(w in 1u32..12, h in 1u32..6, seed in any::<u64>()) {
+            let mut s = seed;
+            let e = GrayImage::from_fn(w, h, |_, _| {
+                s = s.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+                image::Luma([if s >> 61 == 0 { 255 } else { 0 }])
+            });
+            let map = HitMap::new(&e);
+            for y in -2..h as i32 + 2 {
+                for x in -4..w as i32 + 4 {
+                    prop_assert_eq!(map.hit(x, y), RawProbe(&e).hit(x, y), "({}, {})", x, y);
+                }
+            }
+        }
+
         /// The tracker's early exit is exact: the pruned score is the full score whenever the
         /// latter beats the floor, and 0 otherwise.
         #[test]
@@ -745,7 +862,7 @@ mod proptests {
             let x = (9 * col) as f32;
             let (s, b) = (Point2::new(x + o0, sy), Point2::new(x + o1, by));
             let full = line_fitness(&e, s, b, &p);
-            let pruned = fitness_above(&e, s, b, &p, floor);
+            let pruned = fitness_above(&HitMap::new(&e), s, b, &p, floor, &mut Vec::new());
             prop_assert_eq!(pruned, if full > floor { full } else { 0.0 });
         }
     }

@@ -123,27 +123,36 @@ pub fn downsample_rgb(image: &RgbImage, w: u32, h: u32) -> Result<RgbImage, Visi
     let bounds = |o: u32, n: u32, big: u32| {
         let a = (u64::from(o) * u64::from(big) / u64::from(n)) as u32;
         let b = ((u64::from(o + 1) * u64::from(big)).div_ceil(u64::from(n)) as u32).max(a + 1);
-        (a, b.min(big))
+        (a as usize, b.min(big) as usize)
     };
-    Ok(RgbImage::from_fn(w, h, |x, y| {
-        let (x0, x1) = bounds(x, w, iw);
-        let (y0, y1) = bounds(y, h, ih);
-        let mut s = [0u32; 3];
-        for yy in y0..y1 {
-            for xx in x0..x1 {
-                let p = image.get_pixel(xx, yy);
-                for c in 0..3 {
-                    s[c] += u32::from(p[c]);
+    let (w, h, iw) = (w as usize, h as usize, iw as usize);
+    let xb: Vec<(usize, usize)> = (0..w as u32)
+        .map(|x| bounds(x, w as u32, iw as u32))
+        .collect();
+    let src = image.as_raw();
+    let mut out = vec![0u8; w * h * 3];
+    let mut acc = vec![0u32; w * 3];
+    for (y, orow) in out.chunks_exact_mut(w * 3).enumerate() {
+        let (y0, y1) = bounds(y as u32, h as u32, ih);
+        acc.fill(0);
+        for row in src[y0 * iw * 3..y1 * iw * 3].chunks_exact(iw * 3) {
+            for (a, &(x0, x1)) in acc.chunks_exact_mut(3).zip(&xb) {
+                for p in row[x0 * 3..x1 * 3].chunks_exact(3) {
+                    a[0] += u32::from(p[0]);
+                    a[1] += u32::from(p[1]);
+                    a[2] += u32::from(p[2]);
                 }
             }
         }
-        let n = (x1 - x0) * (y1 - y0);
-        image::Rgb([
-            ((s[0] + n / 2) / n) as u8,
-            ((s[1] + n / 2) / n) as u8,
-            ((s[2] + n / 2) / n) as u8,
-        ])
-    }))
+        for ((o, a), &(x0, x1)) in orow.chunks_exact_mut(3).zip(acc.chunks_exact(3)).zip(&xb) {
+            let n = ((x1 - x0) * (y1 - y0)) as u32;
+            for c in 0..3 {
+                // (s + n/2) / n: f32 division of integers below 2^24 rounds to the same floor.
+                o[c] = ((a[c] + n / 2) as f32 / n as f32) as u8;
+            }
+        }
+    }
+    Ok(RgbImage::from_raw(w as u32, h as u32, out).expect("buffer size matches"))
 }
 
 fn colour_dist(a: [f32; 3], b: [f32; 3]) -> f32 {
@@ -449,5 +458,47 @@ mod tests {
         assert!((r.region_colour[1] - 120.0).abs() < 5.0);
         assert_eq!(r.window, WindowMode::Fixed);
         assert!(est.update(&RgbImage::new(0, 0)).is_err());
+    }
+}
+
+#[cfg(test)]
+mod proptests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// The per-pixel definition: integer mean of the footprint, rounded half up.
+    fn reference(image: &RgbImage, w: u32, h: u32) -> RgbImage {
+        let (iw, ih) = image.dimensions();
+        let bounds = |o: u32, n: u32, big: u32| {
+            let a = o * big / n;
+            ((a), ((o + 1) * big).div_ceil(n).max(a + 1).min(big))
+        };
+        RgbImage::from_fn(w, h, |x, y| {
+            let ((x0, x1), (y0, y1)) = (bounds(x, w, iw), bounds(y, h, ih));
+            let mut s = [0u32; 3];
+            for yy in y0..y1 {
+                for xx in x0..x1 {
+                    for (c, v) in s.iter_mut().enumerate() {
+                        *v += u32::from(image.get_pixel(xx, yy)[c]);
+                    }
+                }
+            }
+            let n = (x1 - x0) * (y1 - y0);
+            image::Rgb(s.map(|v| ((v + n / 2) / n) as u8))
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        #[test]
+        fn downsample_matches_the_definition(
+            iw in 1u32..40, ih in 1u32..40, w in 1u32..50, h in 1u32..50, seed in any::<u32>(),
+        ) {
+            let img = RgbImage::from_fn(iw, ih, |x, y| {
+                let v = (x.wrapping_mul(2_654_435_761) ^ y.wrapping_mul(40_503) ^ seed) >> 3;
+                image::Rgb([v as u8, (v >> 8) as u8, if v & 1 == 0 { 255 } else { 0 }])
+            });
+            prop_assert_eq!(downsample_rgb(&img, w, h).unwrap(), reference(&img, w, h));
+        }
     }
 }

@@ -13,8 +13,8 @@ use crate::VisionError;
 use crate::edges::{HoughSegmentParams, SobelCannyParams, canny_sobel, hough_segments};
 use crate::heading_filter::{RoadGeometryParams, vp_heading_deg};
 use crate::road_lines::{
-    RoadLine, RoadLineParams, extract_road_lines, pick_boundaries, refine_vanishing_point,
-    track_line,
+    HitMap, RoadLine, RoadLineParams, extract_road_lines, pick_boundaries, refine_vanishing_point,
+    track_line_on,
 };
 use crate::vanishing_point::{HoughVpParams, filter_segments, vote_vanishing_point};
 
@@ -205,8 +205,9 @@ impl HoughRoadTracker {
     /// the health rules. This is also forward projection when called on buffered edge maps.
     pub fn track(&mut self, edges: &GrayImage) {
         let p = self.params.lines;
+        let map = HitMap::new(edges);
         for t in &mut self.lines {
-            t.line = track_line(edges, &t.line, &p);
+            t.line = track_line_on(edges, &map, &t.line, &p);
             t.age += 1;
             t.history.push(t.line.score);
             if t.history.len() > HISTORY {
@@ -223,6 +224,36 @@ impl HoughRoadTracker {
             LineHealth::Starting => t.age < HISTORY as u32,
             LineHealth::Healthy => t.history.iter().filter(|&&s| s < 0.3).count() < 5,
         });
+        self.drop_converged();
+    }
+
+    /// Tracked lines that moved onto the same edge (end-point distances summing below the
+    /// 7 px merge radius of [`merge`](Self::merge)) are one line: keep the healthy one, then
+    /// the higher score, then the older. Without this the set grows on a changing scene
+    /// (BeoRoadFinder's "typically ≤ 6 lines").
+    fn drop_converged(&mut self) {
+        let rank = |t: &TrackedLine| (t.health == LineHealth::Healthy, t.line.score);
+        let mut keep = vec![true; self.lines.len()];
+        for i in 0..self.lines.len() {
+            for j in i + 1..self.lines.len() {
+                if !(keep[i] && keep[j]) {
+                    continue;
+                }
+                let (a, b) = (&self.lines[i], &self.lines[j]);
+                let d = (a.line.support_point - b.line.support_point).norm()
+                    + (a.line.bottom_point - b.line.bottom_point).norm();
+                if d < 7.0 {
+                    // Lines are stored oldest first, so ties keep i.
+                    if rank(b) > rank(a) {
+                        keep[i] = false;
+                    } else {
+                        keep[j] = false;
+                    }
+                }
+            }
+        }
+        let mut k = keep.iter();
+        self.lines.retain(|_| *k.next().unwrap_or(&true));
     }
 
     /// Merges detector lines into the track set: a detection whose support- and bottom-point

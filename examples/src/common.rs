@@ -177,3 +177,37 @@ pub(crate) fn for_each_file(
 pub(crate) fn millis_since(start: std::time::Instant) -> f64 {
     start.elapsed().as_secs_f64() * 1e3
 }
+
+/// `image` resized to `w`×`h` for a working resolution: a copy when the size already matches,
+/// an area average when shrinking (the 2×2 mean for the common 320×240 → 160×120; several
+/// times cheaper than a triangle filter and as free of aliasing), a triangle filter when
+/// enlarging.
+pub(crate) fn fit_rgb(image: &image::RgbImage, w: u32, h: u32) -> image::RgbImage {
+    let (iw, ih) = image.dimensions();
+    if (iw, ih) == (w, h) {
+        image.clone()
+    } else if w <= iw && h <= ih && w > 0 && h > 0 {
+        beobot_vision::road_region::downsample_rgb(image, w, h)
+            .unwrap_or_else(|_| image::RgbImage::new(w, h))
+    } else {
+        image::imageops::resize(image, w, h, image::imageops::FilterType::Triangle)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fit_copies_shrinks_by_area_and_enlarges() {
+        let img = image::RgbImage::from_fn(64, 48, |x, y| {
+            image::Rgb([(x * 4) as u8, (y * 5) as u8, ((x * y) % 251) as u8])
+        });
+        assert_eq!(fit_rgb(&img, 64, 48), img);
+        let half = fit_rgb(&img, 32, 24);
+        // Pixel (3, 2) averages input (6..8, 4..6): red 24, 28 → 26; green 20, 25 → 22.5 → 23.
+        assert_eq!(half.get_pixel(3, 2)[0], 26);
+        assert_eq!(half.get_pixel(3, 2)[1], 23);
+        assert_eq!(fit_rgb(&img, 128, 96).dimensions(), (128, 96));
+    }
+}

@@ -12,13 +12,14 @@ use std::time::Instant;
 use beobot_vision::frontend::{FrontEndParams, FrontEndResult, front_end};
 use beobot_vision::road_fusion::{FusedFrame, FusedRoadEstimator};
 use beobot_vision::road_tracker::{HoughRoad, HoughRoadParams, HoughRoadTracker};
-use image::{DynamicImage, Rgb, RgbImage, imageops::FilterType};
+use image::{DynamicImage, Rgb, RgbImage};
 use imageproc::drawing::{draw_cross_mut, draw_hollow_rect_mut, draw_line_segment_mut};
 use imageproc::rect::Rect;
 use serde::Serialize;
 
 use crate::common::{
-    CliError, IMAGE_EXTENSIONS, JsonLines, collect_inputs, for_each_file, load_image, millis_since,
+    CliError, IMAGE_EXTENSIONS, JsonLines, collect_inputs, fit_rgb, for_each_file, load_image,
+    millis_since,
 };
 
 /// Arguments of `beobot pipeline`.
@@ -105,9 +106,10 @@ impl Pipeline {
         }
         let s = Instant::now();
         let (rw, rh) = (320, ((320.0 * h as f64 / w as f64).round() as u32).max(1));
-        let road_frame = image::imageops::resize(input, rw, rh, FilterType::Triangle);
-        let small = image::imageops::resize(input, 160, 120, FilterType::Triangle);
-        let gray = DynamicImage::ImageRgb8(road_frame.clone()).to_luma8();
+        let road_frame = DynamicImage::ImageRgb8(fit_rgb(input, rw, rh));
+        let small = fit_rgb(input, 160, 120);
+        let gray = road_frame.to_luma8();
+        let road_frame = road_frame.into_rgb8();
         t.resize = millis_since(s);
 
         let s = Instant::now();

@@ -16,11 +16,12 @@ use beobot_vision::road_boundary::{BoundaryParams, GaborRoad, GaborRoadTracker};
 use beobot_vision::road_fusion::FusedRoadEstimator;
 use beobot_vision::road_region::{RoadRegion, RoadRegionEstimator, RoadRegionParams};
 use beobot_vision::road_tracker::{HoughRoadParams, HoughRoadTracker, recognize_road};
-use image::{Rgb, RgbImage, imageops::FilterType};
+use image::{Rgb, RgbImage};
 use serde::Serialize;
 
 use crate::common::{
-    CliError, IMAGE_EXTENSIONS, JsonLines, collect_inputs, for_each_file, load_image, millis_since,
+    CliError, IMAGE_EXTENSIONS, JsonLines, collect_inputs, fit_rgb, for_each_file, load_image,
+    millis_since,
 };
 
 /// Which recogniser to run.
@@ -263,11 +264,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
         // Never upscale: narrower inputs run at their own width.
         let ww = args.work_width.min(w);
         let wh = ((u64::from(h) * u64::from(ww) / u64::from(w)) as u32).max(1);
-        let frame = if (w, h) == (ww, wh) {
-            input.clone()
-        } else {
-            image::imageops::resize(&input, ww, wh, FilterType::Triangle)
-        };
+        let frame = fit_rgb(&input, ww, wh);
         if state.as_ref().is_none_or(|(_, size)| *size != (ww, wh)) {
             state = Some((fresh(args.method, ww, wh), (ww, wh)));
         }

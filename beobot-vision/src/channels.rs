@@ -2,7 +2,7 @@
 //! red-green / blue-yellow opponency (INVT `getRGBY`, what Beobot ran, ambiguity A2) and
 //! flicker.
 
-use image::RgbImage;
+use image::{GrayImage, RgbImage};
 
 use crate::VisionError;
 use crate::pyramid::FloatImage;
@@ -40,6 +40,25 @@ pub fn intensity(img: &RgbImage) -> Result<FloatImage, VisionError> {
         .map(|p| (f32::from(p[0]) + f32::from(p[1]) + f32::from(p[2])) / 3.0)
         .collect();
     Ok(FloatImage::from_raw(img.width(), img.height(), data).expect("size"))
+}
+
+/// Intensity `(r + g + b) / 3` rounded to a byte: the "luminance of the 320×240 image" that
+/// BeoRoadFinder hands to Canny (algorithms.md V6), for the grey-image entry points such as
+/// [`recognize_road`](crate::road_tracker::recognize_road). An empty image gives an empty one.
+///
+/// # Example
+/// ```
+/// let img = image::RgbImage::from_pixel(1, 1, image::Rgb([30, 60, 91]));
+/// assert_eq!(beobot_vision::channels::intensity_u8(&img).get_pixel(0, 0)[0], 60);
+/// ```
+#[must_use]
+pub fn intensity_u8(img: &RgbImage) -> GrayImage {
+    let data = img
+        .as_raw()
+        .chunks_exact(3)
+        .map(|p| ((u16::from(p[0]) + u16::from(p[1]) + u16::from(p[2]) + 1) / 3) as u8)
+        .collect();
+    GrayImage::from_raw(img.width(), img.height(), data).expect("size")
 }
 
 /// Red-green and blue-yellow opponency maps `(RG, BY)` of INVT `getRGBY`
@@ -136,6 +155,25 @@ pub fn flicker(previous: &FloatImage, current: &FloatImage) -> Result<FloatImage
 mod tests {
     use super::*;
     use image::Rgb;
+
+    #[test]
+    fn intensity_u8_rounds_the_mean() {
+        for (r, g, b) in [
+            (0u8, 0u8, 0u8),
+            (255, 255, 255),
+            (1, 0, 0),
+            (1, 1, 0),
+            (255, 255, 254),
+        ] {
+            let img = RgbImage::from_pixel(2, 1, Rgb([r, g, b]));
+            let mean = (f32::from(r) + f32::from(g) + f32::from(b)) / 3.0;
+            assert_eq!(
+                f32::from(intensity_u8(&img).get_pixel(1, 0)[0]),
+                mean.round()
+            );
+        }
+        assert_eq!(intensity_u8(&RgbImage::new(0, 3)).dimensions(), (0, 3));
+    }
 
     fn px(r: u8, g: u8, b: u8) -> (f32, f32) {
         let img = RgbImage::from_pixel(1, 1, Rgb([r, g, b]));

@@ -17,7 +17,7 @@ use nalgebra::Point2;
 use crate::VisionError;
 
 mod sobel_canny;
-pub use sobel_canny::{SobelCannyParams, canny_sobel};
+pub use sobel_canny::{CannyScratch, SobelCannyParams, canny_sobel, canny_sobel_with};
 
 /// Parameters of [`canny`].
 ///
@@ -204,6 +204,53 @@ pub fn hough_segments(
     edges: &GrayImage,
     params: &HoughSegmentParams,
 ) -> Result<Vec<LineSegment>, VisionError> {
+    hough_segments_with(edges, params, &mut HoughScratch::default())
+}
+
+/// Reusable buffers of [`hough_segments_with`]: the angle and product tables (kept while the
+/// image size, `rho` and `theta` stay the same), the accumulator, the edge mask and the point
+/// list. A frame loop that keeps one avoids rebuilding and re-faulting about 0.6 MB per
+/// 320×240 frame.
+#[derive(Clone, Default)]
+pub struct HoughScratch {
+    key: Option<(i32, i32, u32, u32)>,
+    tables: Option<(AngleTable, ProductTable)>,
+    acc16: Vec<i16>,
+    acc32: Vec<i32>,
+    mask: Vec<u8>,
+    points: Vec<(i32, i32)>,
+    idx: Vec<u32>,
+}
+
+impl std::fmt::Debug for HoughScratch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("HoughScratch")
+            .field("key", &self.key)
+            .finish_non_exhaustive()
+    }
+}
+
+/// [`hough_segments`] with caller-owned buffers; the same result.
+///
+/// # Errors
+/// As [`hough_segments`].
+///
+/// # Example
+/// ```
+/// use beobot_vision::edges::{hough_segments, hough_segments_with, HoughScratch, HoughSegmentParams};
+/// let mut e = image::GrayImage::new(40, 40);
+/// for x in 5..35 { e.put_pixel(x, 20, image::Luma([255])); }
+/// let p = HoughSegmentParams::default();
+/// let mut scratch = HoughScratch::default();
+/// for _ in 0..2 {
+///     assert_eq!(hough_segments_with(&e, &p, &mut scratch).unwrap(), hough_segments(&e, &p).unwrap());
+/// }
+/// ```
+pub fn hough_segments_with(
+    edges: &GrayImage,
+    params: &HoughSegmentParams,
+    scratch: &mut HoughScratch,
+) -> Result<Vec<LineSegment>, VisionError> {
     if !(params.rho.is_finite() && params.rho > 0.0) {
         return Err(VisionError::InvalidParameter {
             name: "rho",
@@ -244,21 +291,48 @@ pub fn hough_segments(
             reason: format!("{} rad gives more than 65536 angles", params.theta),
         });
     }
-    let table = AngleTable::new(numangle, params.theta, irho, w, h);
+    let key = Some((w, h, params.rho.to_bits(), params.theta.to_bits()));
+    if scratch.key != key || scratch.tables.is_none() {
+        let table = AngleTable::new(numangle, params.theta, irho, w, h);
+        let prod = ProductTable::new(&table, w, h);
+        scratch.tables = Some((table, prod));
+        scratch.key = key;
+    }
+    let HoughScratch {
+        tables: Some(tables),
+        acc16,
+        acc32,
+        mask,
+        points,
+        idx,
+        ..
+    } = scratch
+    else {
+        unreachable!("tables were just set");
+    };
+    let mut bufs = Buffers { mask, points, idx };
     // A cell counts pixels of one 1-rho-wide strip: at most (rho·√2 + 1)·max(w, h) of them
     // (and un-voting can take it as far below zero), so i16 cells suffice for frame-sized
     // images and halve the accumulator's cache footprint.
     let bound = (f64::from(params.rho) * 1.5 + 2.0) * f64::from(w.max(h));
     if bound < f64::from(i16::MAX) {
-        Ok(hough_core::<i16>(edges, params, &table))
+        Ok(hough_core(edges, params, tables, acc16, &mut bufs))
     } else {
-        Ok(hough_core::<i32>(edges, params, &table))
+        Ok(hough_core(edges, params, tables, acc32, &mut bufs))
     }
+}
+
+/// The per-call buffers of [`hough_core`] other than the accumulator.
+struct Buffers<'a> {
+    mask: &'a mut Vec<u8>,
+    points: &'a mut Vec<(i32, i32)>,
+    idx: &'a mut Vec<u32>,
 }
 
 /// Per-angle constants of the accumulator: 16.16 fixed-point `cos/rho`, `sin/rho`, and the
 /// offset of the angle's row, laid out compactly (each row spans only the rho range the image
 /// can reach at that angle).
+#[derive(Clone)]
 struct AngleTable {
     trig: Vec<f32>,
     cos_fx: Vec<i32>,
@@ -311,6 +385,7 @@ impl AngleTable {
 
 /// x·cos and y·sin + ½ of every angle, tabulated per column and row: the voting loop then
 /// needs no multiplies (baseline x86-64 has no packed 32-bit multiply).
+#[derive(Clone)]
 struct ProductTable {
     na: usize,
     xc: Vec<i32>,
@@ -347,6 +422,7 @@ trait VoteCell: Copy + Default {
     /// Adds one vote and returns the new count.
     fn vote(&mut self) -> i32;
     fn unvote(&mut self);
+    fn count(self) -> i32;
 }
 
 impl VoteCell for i16 {
@@ -358,6 +434,10 @@ impl VoteCell for i16 {
     #[inline]
     fn unvote(&mut self) {
         *self -= 1;
+    }
+    #[inline]
+    fn count(self) -> i32 {
+        i32::from(self)
     }
 }
 
@@ -371,28 +451,41 @@ impl VoteCell for i32 {
     fn unvote(&mut self) {
         *self -= 1;
     }
+    #[inline]
+    fn count(self) -> i32 {
+        self
+    }
 }
 
 fn hough_core<T: VoteCell>(
     edges: &GrayImage,
     params: &HoughSegmentParams,
-    table: &AngleTable,
+    (table, prod): &(AngleTable, ProductTable),
+    accum: &mut Vec<T>,
+    bufs: &mut Buffers<'_>,
 ) -> Vec<LineSegment> {
     let (w, h) = (edges.width() as i32, edges.height() as i32);
     let trig = &table.trig;
     // Signed as in OpenCV: un-voting also removes pixels that had not voted yet, so cells can
     // go negative.
-    let mut accum = vec![T::default(); table.cells];
-    let mut idx = vec![0u32; table.base.len()];
-    let prod = ProductTable::new(table, w, h);
-    let mut vals = vec![0i32; table.base.len()];
-    let mut mask: Vec<u8> = edges.as_raw().iter().map(|&v| u8::from(v != 0)).collect();
-    let mut points: Vec<(i32, i32)> = Vec::new();
+    accum.clear();
+    accum.resize(table.cells, T::default());
+    let accum = &mut accum[..];
+    bufs.idx.clear();
+    bufs.idx.resize(table.base.len(), 0);
+    let idx = &mut bufs.idx[..];
+    bufs.mask.clear();
+    bufs.mask
+        .extend(edges.as_raw().iter().map(|&v| u8::from(v != 0)));
+    let mask = &mut bufs.mask[..];
+    let points = &mut *bufs.points;
+    points.clear();
     for (i, &m) in mask.iter().enumerate() {
         if m != 0 {
             points.push(((i as i32) % w, (i as i32) / w));
         }
     }
+    let points = &mut points[..];
     let mut state = params.seed;
     for i in (1..points.len()).rev() {
         let j = (splitmix(&mut state) % (i as u64 + 1)) as usize;
@@ -403,22 +496,24 @@ fn hough_core<T: VoteCell>(
     let min_len = params.min_line_length as i32;
     const SHIFT: i32 = 16;
     let mut out = Vec::new();
-    for &(px, py) in &points {
+    for &(px, py) in points.iter() {
         if mask[(py * w + px) as usize] == 0 {
             continue;
         }
         // Index pass (vectorises), then the scatter with a first-maximum search.
-        prod.indices(table, px, py, &mut idx);
+        prod.indices(table, px, py, idx);
         let mut max_val = i32::MIN;
-        for (v, &i) in vals.iter_mut().zip(&idx) {
-            *v = accum[i as usize].vote();
-            max_val = max_val.max(*v);
+        for &i in idx.iter() {
+            max_val = max_val.max(accum[i as usize].vote());
         }
         if max_val < threshold {
             continue;
         }
         // OpenCV keeps the first angle with the maximum count.
-        let max_n = vals.iter().position(|&v| v == max_val).unwrap_or(0);
+        let max_n = idx
+            .iter()
+            .position(|&i| accum[i as usize].count() == max_val)
+            .unwrap_or(0);
         let a = -trig[2 * max_n + 1];
         let b = trig[2 * max_n];
         let xflag = a.abs() > b.abs();
@@ -482,8 +577,8 @@ fn hough_core<T: VoteCell>(
                 let pix = (i1 * w + j1) as usize;
                 if mask[pix] != 0 {
                     if good {
-                        prod.indices(table, j1, i1, &mut idx);
-                        for &i in &idx {
+                        prod.indices(table, j1, i1, idx);
+                        for &i in idx.iter() {
                             accum[i as usize].unvote();
                         }
                     }
@@ -648,13 +743,37 @@ mod proptests {
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(64))]
+        /// Scratch buffers reused across images of changing size and parameters never leak
+        /// state: every call equals a fresh one.
+        #[test]
+        fn reused_scratch_matches_fresh(
+            frames in proptest::collection::vec((1u32..40, 1u32..40, 0usize..3, any::<bool>(), any::<u64>()), 1..5),
+        ) {
+            let (mut cs, mut hs) = (CannyScratch::default(), HoughScratch::default());
+            for (w, h, ap, l2, seed) in frames {
+                let mut s = seed;
+                let img = GrayImage::from_fn(w, h, |x, _| image::Luma([if x < w / 2 { 20 } else { 200 } ^ (splitmix(&mut s) & 31) as u8]));
+                let cp = SobelCannyParams { aperture: [3, 5, 7][ap], l2, low: 100.0, high: 300.0 };
+                let e = canny_sobel_with(&img, &cp, &mut cs).unwrap();
+                prop_assert_eq!(&e, &canny_sobel(&img, &cp).unwrap());
+                let hp = HoughSegmentParams { threshold: 3, theta: if l2 { 0.05 } else { 0.02 }, ..Default::default() };
+                prop_assert_eq!(hough_segments_with(&e, &hp, &mut hs).unwrap(), hough_segments(&e, &hp).unwrap());
+            }
+        }
+
         #[test]
         fn i16_and_i32_accumulators_agree(w in 1u32..60, h in 1u32..60, density in 1u64..6, seed in any::<u64>()) {
             let mut s = seed;
             let e = GrayImage::from_fn(w, h, |_, _| image::Luma([if splitmix(&mut s).is_multiple_of(density) { 255 } else { 0 }]));
             let p = HoughSegmentParams { threshold: 4, ..Default::default() };
             let t = AngleTable::new(180, p.theta, 1.0, w as i32, h as i32);
-            prop_assert_eq!(hough_core::<i16>(&e, &p, &t), hough_core::<i32>(&e, &p, &t));
+            let prod = ProductTable::new(&t, w as i32, h as i32);
+            let tables = (t, prod);
+            let (mut mask, mut points, mut idx) = (Vec::new(), Vec::new(), Vec::new());
+            let mut bufs = Buffers { mask: &mut mask, points: &mut points, idx: &mut idx };
+            let narrow = hough_core(&e, &p, &tables, &mut Vec::<i16>::new(), &mut bufs);
+            let wide = hough_core(&e, &p, &tables, &mut Vec::<i32>::new(), &mut bufs);
+            prop_assert_eq!(narrow, wide);
         }
 
         #[test]

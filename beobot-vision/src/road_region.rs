@@ -125,6 +125,9 @@ pub fn downsample_rgb(image: &RgbImage, w: u32, h: u32) -> Result<RgbImage, Visi
         let b = ((u64::from(o + 1) * u64::from(big)).div_ceil(u64::from(n)) as u32).max(a + 1);
         (a as usize, b.min(big) as usize)
     };
+    if (iw, ih) == (2 * w, 2 * h) {
+        return Ok(halve_rgb(image));
+    }
     let (w, h, iw) = (w as usize, h as usize, iw as usize);
     let xb: Vec<(usize, usize)> = (0..w as u32)
         .map(|x| bounds(x, w as u32, iw as u32))
@@ -153,6 +156,29 @@ pub fn downsample_rgb(image: &RgbImage, w: u32, h: u32) -> Result<RgbImage, Visi
         }
     }
     Ok(RgbImage::from_raw(w as u32, h as u32, out).expect("buffer size matches"))
+}
+
+/// [`downsample_rgb`] to exactly half size: the rounded mean of each 2×2 block.
+fn halve_rgb(image: &RgbImage) -> RgbImage {
+    let (iw, ih) = (image.width() as usize, image.height() as usize);
+    let (w, h) = (iw / 2, ih / 2);
+    let mut out = vec![0u8; w * h * 3];
+    let src = image.as_raw();
+    for (orow, rows) in out.chunks_exact_mut(w * 3).zip(src.chunks_exact(iw * 6)) {
+        let (top, bottom) = rows.split_at(iw * 3);
+        for ((o, t), b) in orow
+            .chunks_exact_mut(3)
+            .zip(top.chunks_exact(6))
+            .zip(bottom.chunks_exact(6))
+        {
+            for c in 0..3 {
+                let s =
+                    u16::from(t[c]) + u16::from(t[c + 3]) + u16::from(b[c]) + u16::from(b[c + 3]);
+                o[c] = ((s + 2) / 4) as u8;
+            }
+        }
+    }
+    RgbImage::from_raw(w as u32, h as u32, out).expect("buffer size matches")
 }
 
 fn colour_dist(a: [f32; 3], b: [f32; 3]) -> f32 {
@@ -499,6 +525,12 @@ mod proptests {
                 image::Rgb([v as u8, (v >> 8) as u8, if v & 1 == 0 { 255 } else { 0 }])
             });
             prop_assert_eq!(downsample_rgb(&img, w, h).unwrap(), reference(&img, w, h));
+            // The 2×2 fast path, on the largest even-sized crop.
+            let (hw, hh) = (iw / 2, ih / 2);
+            if hw > 0 && hh > 0 {
+                let even = image::imageops::crop_imm(&img, 0, 0, 2 * hw, 2 * hh).to_image();
+                prop_assert_eq!(downsample_rgb(&even, hw, hh).unwrap(), reference(&even, hw, hh));
+            }
         }
     }
 }

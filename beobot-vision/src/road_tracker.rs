@@ -10,7 +10,10 @@ use image::GrayImage;
 use nalgebra::Point2;
 
 use crate::VisionError;
-use crate::edges::{HoughSegmentParams, SobelCannyParams, canny_sobel, hough_segments};
+use crate::edges::{
+    CannyScratch, HoughScratch, HoughSegmentParams, SobelCannyParams, canny_sobel_with,
+    hough_segments_with,
+};
 use crate::heading_filter::{RoadGeometryParams, vp_heading_deg};
 use crate::road_lines::{
     HitMap, RoadLine, RoadLineParams, extract_road_lines, pick_boundaries, refine_vanishing_point,
@@ -101,6 +104,9 @@ fn assemble(
     }
 }
 
+/// The tracker's reusable Canny and Hough buffers.
+type Scratch = (CannyScratch, HoughScratch);
+
 /// Edge map and detected lines of one frame (the expensive part of the pipeline).
 type Detection = (GrayImage, Option<Point2<f32>>, Vec<RoadLine>, usize);
 
@@ -108,9 +114,10 @@ fn detect(
     gray: &GrayImage,
     previous_vp_x: Option<f32>,
     params: &HoughRoadParams,
+    scratch: &mut Scratch,
 ) -> Result<Detection, VisionError> {
-    let edges = canny_sobel(gray, &params.canny)?;
-    let segs = hough_segments(&edges, &params.hough)?;
+    let edges = canny_sobel_with(gray, &params.canny, &mut scratch.0)?;
+    let segs = hough_segments_with(&edges, &params.hough, &mut scratch.1)?;
     let kept = filter_segments(&segs, &params.vp);
     let vote = vote_vanishing_point(&kept, previous_vp_x, &params.vp)?;
     let Some(vote) = vote else {
@@ -138,7 +145,7 @@ pub fn recognize_road(
     gray: &GrayImage,
     params: &HoughRoadParams,
 ) -> Result<HoughRoad, VisionError> {
-    let (_, vote, lines, n) = detect(gray, None, params)?;
+    let (_, vote, lines, n) = detect(gray, None, params, &mut Scratch::default())?;
     // VP refinement (item 9) from this frame's lines; the vote when none was accepted.
     let vp = refine_vanishing_point(&lines, params.lines.horizon_y).or(vote);
     Ok(assemble(vp, lines, n, gray.dimensions(), &params.geometry))
@@ -179,6 +186,7 @@ pub struct HoughRoadTracker {
     lines: Vec<TrackedLine>,
     next_id: u64,
     previous_vp_x: Option<f32>,
+    scratch: Box<Scratch>,
 }
 
 const HISTORY: usize = 7;
@@ -192,6 +200,7 @@ impl HoughRoadTracker {
             lines: Vec::new(),
             next_id: 0,
             previous_vp_x: None,
+            scratch: Box::default(),
         }
     }
 
@@ -311,7 +320,8 @@ impl HoughRoadTracker {
     /// # Errors
     /// As [`recognize_road`].
     pub fn update(&mut self, gray: &GrayImage) -> Result<HoughRoad, VisionError> {
-        let (edges, vote, detections, n) = detect(gray, self.previous_vp_x, &self.params)?;
+        let (edges, vote, detections, n) =
+            detect(gray, self.previous_vp_x, &self.params, &mut self.scratch)?;
         self.track(&edges);
         self.merge(&detections);
         let healthy: Vec<RoadLine> = self

@@ -48,6 +48,52 @@ impl Default for SobelCannyParams {
 /// assert_eq!((0..32).filter(|&x| e.get_pixel(x, 10)[0] == 255).count(), 1);
 /// ```
 pub fn canny_sobel(image: &GrayImage, params: &SobelCannyParams) -> Result<GrayImage, VisionError> {
+    canny_sobel_with(image, params, &mut CannyScratch::default())
+}
+
+/// Reusable buffers of [`canny_sobel_with`] (about 1.3 MB at 320×240): a frame loop that
+/// keeps one skips the allocation, zeroing and page faults of every call.
+#[derive(Clone, Default)]
+pub struct CannyScratch {
+    hd: Vec<i16>,
+    hs: Vec<i16>,
+    padded: Vec<i16>,
+    dx: Vec<i32>,
+    dy: Vec<i32>,
+    mag32: Vec<i32>,
+    mag64: Vec<i64>,
+    map: Vec<u8>,
+    stack: Vec<usize>,
+}
+
+impl std::fmt::Debug for CannyScratch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("CannyScratch")
+            .field("pixels", &self.dx.len())
+            .finish_non_exhaustive()
+    }
+}
+
+/// [`canny_sobel`] with caller-owned buffers; the same result.
+///
+/// # Errors
+/// As [`canny_sobel`].
+///
+/// # Example
+/// ```
+/// use beobot_vision::edges::{canny_sobel, canny_sobel_with, CannyScratch, SobelCannyParams};
+/// let img = image::GrayImage::from_fn(32, 32, |x, _| image::Luma([if x < 16 { 0 } else { 200 }]));
+/// let p = SobelCannyParams::default();
+/// let mut scratch = CannyScratch::default();
+/// let a = canny_sobel_with(&img, &p, &mut scratch).unwrap();
+/// assert_eq!(a, canny_sobel_with(&img, &p, &mut scratch).unwrap());
+/// assert_eq!(a, canny_sobel(&img, &p).unwrap());
+/// ```
+pub fn canny_sobel_with(
+    image: &GrayImage,
+    params: &SobelCannyParams,
+    scratch: &mut CannyScratch,
+) -> Result<GrayImage, VisionError> {
     let (wu, hu) = image.dimensions();
     if wu == 0 || hu == 0 {
         return Err(VisionError::EmptyImage {
@@ -77,45 +123,43 @@ pub fn canny_sobel(image: &GrayImage, params: &SobelCannyParams) -> Result<GrayI
     }
     let (w, h) = (wu as usize, hu as usize);
     let src = image.as_raw();
+    let sc = scratch;
     // Constant kernels per aperture let the compiler turn the taps into shifts and adds.
-    let (dx, dy) = match params.aperture {
-        3 => sobel::<3>(src, w, h, [-1, 0, 1], [1, 2, 1]),
-        5 => sobel::<5>(src, w, h, [-1, -2, 0, 2, 1], [1, 4, 6, 4, 1]),
+    match params.aperture {
+        3 => sobel::<3>(src, w, h, [-1, 0, 1], [1, 2, 1], sc),
+        5 => sobel::<5>(src, w, h, [-1, -2, 0, 2, 1], [1, 4, 6, 4, 1], sc),
         _ => sobel::<7>(
             src,
             w,
             h,
             [-1, -4, -5, 0, 5, 4, 1],
             [1, 6, 15, 20, 15, 6, 1],
+            sc,
         ),
-    };
+    }
+    let (dx, dy) = (&sc.dx[..], &sc.dy[..]);
     let out = if params.l2 {
         // Squared magnitudes reach 2.1e11 at aperture 7: i64.
         let l = f64::from(low.min(32767.0));
         let hg = f64::from(high.min(32767.0));
-        let mag = magnitudes(&dx, &dy, w, h, |a, b| {
+        magnitudes(dx, dy, w, h, &mut sc.mag64, |a, b| {
             i64::from(a) * i64::from(a) + i64::from(b) * i64::from(b)
         });
-        suppress_and_link(
-            &mag,
-            &dx,
-            &dy,
-            w,
-            h,
-            (l * l).floor() as i64,
-            (hg * hg).floor() as i64,
-        )
+        let t = ((l * l).floor() as i64, (hg * hg).floor() as i64);
+        suppress_and_link(&sc.mag64, dx, dy, w, h, t, &mut sc.map, &mut sc.stack)
     } else {
         // |dx| + |dy| ≤ 2 · 255 · 20 · 64 at aperture 7: i32 is plenty.
-        let mag = magnitudes(&dx, &dy, w, h, |a, b| a.abs() + b.abs());
+        magnitudes(dx, dy, w, h, &mut sc.mag32, |a, b| a.abs() + b.abs());
         let clamp = |t: f32| t.floor().min(i32::MAX as f32) as i32;
-        suppress_and_link(&mag, &dx, &dy, w, h, clamp(low), clamp(high))
+        let t = (clamp(low), clamp(high));
+        suppress_and_link(&sc.mag32, dx, dy, w, h, t, &mut sc.map, &mut sc.stack)
     };
     Ok(GrayImage::from_raw(wu, hu, out).expect("buffer size matches"))
 }
 
-/// Separable Sobel derivatives (dx, dy) with replicated borders. The horizontal pass runs in
-/// i16: |d ⊗ row| ≤ 255 · 20 and |s ⊗ row| ≤ 255 · 64 at aperture 7.
+/// Separable Sobel derivatives into `sc.dx`, `sc.dy` with replicated borders. The horizontal
+/// pass runs in i16: |d ⊗ row| ≤ 255 · 20 and |s ⊗ row| ≤ 255 · 64 at aperture 7. Every
+/// output is assigned by its first tap, so reused buffers need no clearing.
 #[inline(always)]
 fn sobel<const N: usize>(
     src: &[u8],
@@ -123,19 +167,30 @@ fn sobel<const N: usize>(
     h: usize,
     d: [i16; N],
     s: [i16; N],
-) -> (Vec<i32>, Vec<i32>) {
+    sc: &mut CannyScratch,
+) {
     let r = N / 2;
-    let mut hd = vec![0i16; w * h];
-    let mut hs = vec![0i16; w * h];
-    let mut padded = vec![0i16; w + 2 * r];
+    let n = w * h;
+    for buf in [&mut sc.hd, &mut sc.hs] {
+        buf.resize(n, 0);
+    }
+    sc.padded.resize(w + 2 * r, 0);
+    let padded = &mut sc.padded[..w + 2 * r];
     for y in 0..h {
         let row = &src[y * w..(y + 1) * w];
         for (i, p) in padded.iter_mut().enumerate() {
             *p = i16::from(row[(i as isize - r as isize).clamp(0, w as isize - 1) as usize]);
         }
-        let (od, os) = (&mut hd[y * w..(y + 1) * w], &mut hs[y * w..(y + 1) * w]);
+        let (od, os) = (
+            &mut sc.hd[y * w..(y + 1) * w],
+            &mut sc.hs[y * w..(y + 1) * w],
+        );
         // Tap-outer loops vectorise.
-        for k in 0..N {
+        for ((a, b), &v) in od.iter_mut().zip(os.iter_mut()).zip(&padded[..w]) {
+            *a = d[0] * v;
+            *b = s[0] * v;
+        }
+        for k in 1..N {
             let (dk, sk) = (d[k], s[k]);
             let win = &padded[k..k + w];
             for ((a, b), &v) in od.iter_mut().zip(os.iter_mut()).zip(win) {
@@ -144,13 +199,32 @@ fn sobel<const N: usize>(
             }
         }
     }
-    let mut dx = vec![0i32; w * h];
-    let mut dy = vec![0i32; w * h];
+    for buf in [&mut sc.dx, &mut sc.dy] {
+        buf.resize(n, 0);
+    }
+    let row_of = |y: usize, k: usize| {
+        let yy = (y as isize + k as isize - r as isize).clamp(0, h as isize - 1) as usize;
+        yy * w..(yy + 1) * w
+    };
     for y in 0..h {
-        let (gx, gy) = (&mut dx[y * w..(y + 1) * w], &mut dy[y * w..(y + 1) * w]);
-        for k in 0..N {
-            let yy = (y as isize + k as isize - r as isize).clamp(0, h as isize - 1) as usize;
-            let (rd, rs) = (&hd[yy * w..(yy + 1) * w], &hs[yy * w..(yy + 1) * w]);
+        let (gx, gy) = (
+            &mut sc.dx[y * w..(y + 1) * w],
+            &mut sc.dy[y * w..(y + 1) * w],
+        );
+        let (s0, d0) = (i32::from(s[0]), i32::from(d[0]));
+        let rr = row_of(y, 0);
+        for (((a, b), &u), &v) in gx
+            .iter_mut()
+            .zip(gy.iter_mut())
+            .zip(&sc.hd[rr.clone()])
+            .zip(&sc.hs[rr])
+        {
+            *a = s0 * i32::from(u);
+            *b = d0 * i32::from(v);
+        }
+        for k in 1..N {
+            let rr = row_of(y, k);
+            let (rd, rs) = (&sc.hd[rr.clone()], &sc.hs[rr]);
             let (sk, dk) = (i32::from(s[k]), i32::from(d[k]));
             for (((a, b), &u), &v) in gx.iter_mut().zip(gy.iter_mut()).zip(rd).zip(rs) {
                 *a += sk * i32::from(u);
@@ -158,43 +232,51 @@ fn sobel<const N: usize>(
             }
         }
     }
-    (dx, dy)
 }
 
-/// Gradient magnitudes, padded by one zero pixel on every side for the suppression.
+/// Gradient magnitudes into `mag`, padded by one zero pixel on every side for the
+/// suppression.
 fn magnitudes<M: Copy + Default>(
     dx: &[i32],
     dy: &[i32],
     w: usize,
     h: usize,
+    mag: &mut Vec<M>,
     f: impl Fn(i32, i32) -> M,
-) -> Vec<M> {
+) {
     let pw = w + 2;
-    let mut mag = vec![M::default(); pw * (h + 2)];
+    mag.resize(pw * (h + 2), M::default());
+    // Only the padding ring needs zeros; the interior is overwritten.
+    mag[..pw].fill(M::default());
+    mag[(h + 1) * pw..].fill(M::default());
     for y in 0..h {
-        let mrow = &mut mag[(y + 1) * pw + 1..(y + 1) * pw + 1 + w];
-        for ((m, &a), &b) in mrow.iter_mut().zip(&dx[y * w..]).zip(&dy[y * w..]) {
+        let prow = &mut mag[(y + 1) * pw..(y + 2) * pw];
+        prow[0] = M::default();
+        prow[pw - 1] = M::default();
+        for ((m, &a), &b) in prow[1..=w].iter_mut().zip(&dx[y * w..]).zip(&dy[y * w..]) {
             *m = f(a, b);
         }
     }
-    mag
 }
 
 /// Non-maximum suppression with OpenCV's fixed-point sector test, then 8-connected
 /// hysteresis from the pixels above `hi`. Returns the 255/0 edge bytes.
+#[allow(clippy::too_many_arguments)]
 fn suppress_and_link<M: Copy + PartialOrd>(
     mag: &[M],
     dx: &[i32],
     dy: &[i32],
     w: usize,
     h: usize,
-    lo: M,
-    hi: M,
+    (lo, hi): (M, M),
+    map: &mut Vec<u8>,
+    stack: &mut Vec<usize>,
 ) -> Vec<u8> {
     let pw = w + 2;
     // 0 = weak candidate, 1 = not an edge, 2 = strong edge; padded like mag.
-    let mut map = vec![1u8; pw * (h + 2)];
-    let mut stack: Vec<usize> = Vec::new();
+    map.clear();
+    map.resize(pw * (h + 2), 1);
+    stack.clear();
     const TG22: i64 = 13573; // tan(22.5°)·2^15
     for y in 0..h {
         let mrow = &mag[(y + 1) * pw + 1..(y + 1) * pw + 1 + w];
@@ -247,11 +329,9 @@ fn suppress_and_link<M: Copy + PartialOrd>(
             }
         }
     }
-    let mut out = vec![0u8; w * h];
-    for (orow, mrow) in out.chunks_exact_mut(w).zip(map[pw..].chunks_exact(pw)) {
-        for (o, &m) in orow.iter_mut().zip(&mrow[1..]) {
-            *o = if m == 2 { 255 } else { 0 };
-        }
+    let mut out = Vec::with_capacity(w * h);
+    for mrow in map[pw..].chunks_exact(pw).take(h) {
+        out.extend(mrow[1..=w].iter().map(|&m| if m == 2 { 255 } else { 0 }));
     }
     out
 }

@@ -29,6 +29,8 @@ pub(crate) struct Args {
 const ARENA_MAP: &str = include_str!("../../assets/arena.map");
 const ARENA_SCEN: &str = include_str!("../../assets/arena.map.scen");
 const UTM_30LX: &[u8] = include_bytes!("../../assets/example_utm_30lx.rx.bin");
+/// Frames in the steady-state timing loop of the pipeline section (the first pass is dropped).
+const STEADY_FRAMES: usize = 40;
 /// Four CamVid frames in sequence order.
 const FRAMES: [(&str, &[u8]); 4] = [
     (
@@ -148,9 +150,38 @@ fn pipeline_section(dir: &Path) -> Result<Section, CliError> {
         .to_vec(),
         rows,
     ));
+    // The table above is one cold pass (first-touch allocations, empty caches, a fresh
+    // tracker). Steady state: the frames again as a 40-frame sequence, without overlays.
+    let decoded: Vec<RgbImage> = FRAMES
+        .iter()
+        .map(|(name, bytes)| {
+            image::load_from_memory(bytes)
+                .map(|i| i.to_rgb8())
+                .map_err(|e| CliError::at(Path::new(name), e))
+        })
+        .collect::<Result<_, _>>()?;
+    let mut warm = Pipeline::new(false);
+    let mut per_frame = Vec::new();
+    for k in 0..STEADY_FRAMES {
+        let (name, _) = FRAMES[k % FRAMES.len()];
+        let rec = warm.frame(name, &decoded[k % FRAMES.len()], None)?;
+        if k >= FRAMES.len() {
+            per_frame.push(rec.timings_ms.front_end + rec.timings_ms.road_hough);
+        }
+    }
+    per_frame.sort_by(f64::total_cmp);
+    let mean = per_frame.iter().sum::<f64>() / per_frame.len().max(1) as f64;
+    let median = per_frame
+        .get(per_frame.len() / 2)
+        .copied()
+        .unwrap_or(f64::NAN);
     blocks.push(Block::Text(format!(
-        "Saliency + gist + Hough road recognition: {:.2} ms per frame on average (one core).",
-        (sum.front_end + sum.road_hough) / n
+        "Saliency + gist + Hough road recognition: {:.2} ms per frame in the cold pass above; \
+         steady state over frames {}-{} of a {STEADY_FRAMES}-frame loop of the same four \
+         frames: mean {mean:.2} ms, median {median:.2} ms (one core).",
+        (sum.front_end + sum.road_hough) / n,
+        FRAMES.len() + 1,
+        STEADY_FRAMES,
     )));
     Ok(Section {
         title: "Perception pipeline".into(),

@@ -9,10 +9,11 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
+use beobot_vision::channels::intensity_u8;
 use beobot_vision::frontend::{FrontEndParams, FrontEndResult, front_end};
 use beobot_vision::road_fusion::{FusedFrame, FusedRoadEstimator};
 use beobot_vision::road_tracker::{HoughRoad, HoughRoadParams, HoughRoadTracker};
-use image::{DynamicImage, Rgb, RgbImage};
+use image::{Rgb, RgbImage};
 use imageproc::drawing::{draw_cross_mut, draw_hollow_rect_mut, draw_line_segment_mut};
 use imageproc::rect::Rect;
 use serde::Serialize;
@@ -106,10 +107,9 @@ impl Pipeline {
         }
         let s = Instant::now();
         let (rw, rh) = (320, ((320.0 * h as f64 / w as f64).round() as u32).max(1));
-        let road_frame = DynamicImage::ImageRgb8(fit_rgb(input, rw, rh));
+        let road_frame = fit_rgb(input, rw, rh);
         let small = fit_rgb(input, 160, 120);
-        let gray = road_frame.to_luma8();
-        let road_frame = road_frame.into_rgb8();
+        let gray = intensity_u8(&road_frame);
         t.resize = millis_since(s);
 
         let s = Instant::now();

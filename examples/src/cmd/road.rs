@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
+use beobot_vision::channels::intensity_u8;
 use beobot_vision::gabor_vp::GaborVpParams;
 use beobot_vision::heading_filter::{RoadGeometryParams, vp_heading_deg};
 use beobot_vision::road_boundary::{BoundaryParams, GaborRoad, GaborRoadTracker};
@@ -128,7 +129,7 @@ fn process(
 ) -> Result<FrameResult, beobot_vision::VisionError> {
     match state {
         State::Hough(t) => {
-            let gray = image::DynamicImage::ImageRgb8(frame.clone()).to_luma8();
+            let gray = intensity_u8(frame);
             let (w, h) = frame.dimensions();
             let r = if sequence {
                 t.update(&gray)?

@@ -109,10 +109,35 @@ fn hough_pipeline(c: &mut Criterion) {
             t.update(black_box(&assets[k])).unwrap()
         })
     });
+    // Tracking on a real frame: lines settled by eight updates on the first bundled frame
+    // (the testdata frame above yields a VP but no road lines), then tracked onto its edge
+    // map shifted 2 px right (the camera moved between frames).
+    let mut real = HoughRoadTracker::new(params);
+    for _ in 0..8 {
+        real.update(&assets[0]).unwrap();
+    }
+    let shifted = image::GrayImage::from_fn(320, 240, |x, y| {
+        *assets[0].get_pixel(x.saturating_sub(2), y)
+    });
+    let shifted_edges = canny_sobel(&shifted, &sp).unwrap();
+    eprintln!("lines tracked on the real frame: {}", real.lines().len());
+    g.bench_function("tracking_only_real_frame", |b| {
+        b.iter_batched(
+            || real.clone(),
+            |mut t| {
+                t.track(black_box(&shifted_edges));
+                t
+            },
+            criterion::BatchSize::SmallInput,
+        )
+    });
     g.bench_function("tracking_only_synthetic_road", |b| {
         b.iter_batched(
             || t.clone(),
-            |mut t| t.track(black_box(&road_edges)),
+            |mut t| {
+                t.track(black_box(&road_edges));
+                t
+            },
             criterion::BatchSize::SmallInput,
         )
     });

@@ -502,10 +502,19 @@ fn hough_core<T: VoteCell>(
         }
         // Index pass (vectorises), then the scatter with a first-maximum search.
         prod.indices(table, px, py, idx);
-        let mut max_val = i32::MIN;
-        for &i in idx.iter() {
-            max_val = max_val.max(accum[i as usize].vote());
+        // Unrolled by four: the loop overhead was a quarter of the instructions.
+        let (mut m0, mut m1) = (i32::MIN, i32::MIN);
+        let mut quads = idx.chunks_exact(4);
+        for q in quads.by_ref() {
+            m0 = m0.max(accum[q[0] as usize].vote());
+            m1 = m1.max(accum[q[1] as usize].vote());
+            m0 = m0.max(accum[q[2] as usize].vote());
+            m1 = m1.max(accum[q[3] as usize].vote());
         }
+        for &i in quads.remainder() {
+            m0 = m0.max(accum[i as usize].vote());
+        }
+        let max_val = m0.max(m1);
         if max_val < threshold {
             continue;
         }
@@ -578,7 +587,13 @@ fn hough_core<T: VoteCell>(
                 if mask[pix] != 0 {
                     if good {
                         prod.indices(table, j1, i1, idx);
-                        for &i in idx.iter() {
+                        let mut quads = idx.chunks_exact(4);
+                        for q in quads.by_ref() {
+                            for &i in q {
+                                accum[i as usize].unvote();
+                            }
+                        }
+                        for &i in quads.remainder() {
                             accum[i as usize].unvote();
                         }
                     }

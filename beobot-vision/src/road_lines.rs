@@ -274,7 +274,7 @@ pub fn line_fitness(
         support,
         bottom,
         params,
-        -1.0,
+        Floor::NONE,
         &mut Vec::new(),
     )
 }
@@ -346,48 +346,90 @@ impl HitProbe for HitMap {
     }
 }
 
-/// Largest effective length whose run score effective / `total` is still ≤ `floor` (−1 for
-/// a negative or NaN floor). f32 division is monotone, so an upper bound on the final
-/// effective length at or below it proves score ≤ floor.
-fn floor_limit(floor: f32, total: usize) -> isize {
-    if floor.is_nan() || floor < 0.0 {
-        -1
-    } else if floor >= 1.0 {
-        total as isize
-    } else {
-        let ok = |e: isize| e as f32 / total as f32 <= floor;
-        let mut e = (floor * total as f32).floor() as isize;
-        while e >= 0 && !ok(e) {
-            e -= 1;
+/// What a tracking candidate must score to matter: more than `value`, or exactly `value`
+/// when `tie` (it would win a tie against the current best). `from_b` walks the line from its
+/// bottom end (where a candidate that moved that end first misses).
+#[derive(Debug, Clone, Copy)]
+struct Floor {
+    value: f32,
+    tie: bool,
+    from_b: bool,
+}
+
+impl Floor {
+    /// No floor: every score counts.
+    const NONE: Self = Self {
+        value: -1.0,
+        tie: false,
+        from_b: false,
+    };
+
+    fn fails(self, score: f32) -> bool {
+        if self.tie {
+            score < self.value
+        } else {
+            score <= self.value
         }
-        while ok(e + 1) {
-            e += 1;
-        }
-        e
     }
+}
+
+/// Largest effective length whose run score effective / `total` fails the floor (−1 when
+/// none does). f32 division is monotone, so an upper bound on the final effective length at
+/// or below it proves that the candidate fails.
+fn floor_limit(floor: Floor, total: usize) -> isize {
+    let fails = |e: isize| floor.fails(e as f32 / total as f32);
+    let total = total as isize;
+    if !fails(0) {
+        return -1;
+    }
+    if fails(total) {
+        return total;
+    }
+    let mut e = ((floor.value * total as f32).floor() as isize).clamp(0, total);
+    while e > 0 && !fails(e) {
+        e -= 1;
+    }
+    while fails(e + 1) {
+        e += 1;
+    }
+    e
 }
 
 /// Walks the line from `a` to `b` on the probe, recording its pixels in `px`: (hits,
 /// effective length from runs ≥ `min_run`, pixel count). `None` as soon as the run score
-/// effective / count can no longer exceed `floor` (`px` is then incomplete).
+/// effective / count can no longer pass `floor` (`px` is then incomplete).
 fn walk_hits(
     probe: &impl HitProbe,
     a: Point2<f32>,
     b: Point2<f32>,
     min_run: usize,
-    floor: f32,
+    floor: Floor,
     px: &mut Vec<(i32, i32)>,
 ) -> Option<(usize, usize, usize)> {
     px.clear();
     let (n, sx, sy) = line_steps(a, b);
     let total = n as usize + 1;
     let limit = floor_limit(floor, total);
+    if total as isize <= limit {
+        // Not even a full score would pass (a perfect line is being tracked).
+        return None;
+    }
     let (mut hits, mut run, mut effective) = (0usize, 0usize, 0usize);
-    for i in 0..=n {
-        let (x, y) = (
-            round_i32(a.x + sx * i as f32),
-            round_i32(a.y + sy * i as f32),
-        );
+    // Runs, hits and pixels are the same walked either way; starting at `b` finds the misses
+    // of a candidate whose `b` end moved first.
+    let reverse = floor.from_b;
+    // Tracker lines run between integer rows with y the major axis: then a.y + ±1·i is an
+    // exact integer and needs no rounding.
+    let y_exact = sy.abs() == 1.0 && a.y.fract() == 0.0 && a.y.abs() < 8_388_608.0;
+    let (y0, ystep) = (a.y as i32, sy as i32);
+    for k in 0..=n {
+        let i = if reverse { n - k } else { k };
+        let x = round_i32(a.x + sx * i as f32);
+        let y = if y_exact {
+            y0 + ystep * i
+        } else {
+            round_i32(a.y + sy * i as f32)
+        };
         px.push((x, y));
         if probe.hit(x, y) {
             hits += 1;
@@ -397,8 +439,8 @@ fn walk_hits(
                 effective += run;
             }
             run = 0;
-            // Even if every remaining pixel hits, the score stays at or below the floor.
-            if (effective + (n - i) as usize) as isize <= limit {
+            // Even if every remaining pixel hits, the candidate fails the floor.
+            if (effective + (n - k) as usize) as isize <= limit {
                 return None;
             }
         }
@@ -415,14 +457,14 @@ fn shifted_hits(probe: &impl HitProbe, px: &[(i32, i32)], shift: i32) -> usize {
 }
 
 /// [`line_fitness`], skipping the texture probes (and returning 0) when the run score cannot
-/// exceed `floor`: the tracker's 121-candidate search only needs candidates that beat the best.
+/// pass `floor`: the tracker's 121-candidate search only needs candidates that beat the best.
 /// `buf` holds the line's pixels (reused between calls).
 fn fitness_above(
     probe: &impl HitProbe,
     support: Point2<f32>,
     bottom: Point2<f32>,
     params: &RoadLineParams,
-    floor: f32,
+    floor: Floor,
     buf: &mut Vec<(i32, i32)>,
 ) -> f32 {
     let len = (bottom - support).norm();
@@ -435,7 +477,7 @@ fn fitness_above(
         return 0.0;
     };
     let score = effective as f32 / total as f32;
-    if hits == 0 || score <= floor {
+    if hits == 0 || floor.fails(score) {
         return 0.0;
     }
     let count = |shift| shifted_hits(probe, buf, shift);
@@ -542,48 +584,71 @@ pub fn extract_road_lines(
 /// fitness (0 if the line was lost).
 #[must_use]
 pub fn track_line(edges: &GrayImage, line: &RoadLine, params: &RoadLineParams) -> RoadLine {
-    track_line_on(edges, &HitMap::new(edges), line, params)
+    track_line_on(
+        edges,
+        &HitMap::new(edges),
+        &search_order(params),
+        line,
+        params,
+    )
 }
 
-/// [`track_line`] with the frame's [`HitMap`] built once by the caller.
+/// The tracker's candidate shifts (ds, db, raster position), every shift of
+/// −range..=range in `track_step` steps except (0, 0), nearest first.
+pub(crate) fn search_order(params: &RoadLineParams) -> Vec<(i32, i32, usize)> {
+    let (range, step) = (params.track_range, params.track_step.max(1) as usize);
+    let mut order: Vec<(i32, i32, usize)> = (-range..=range)
+        .step_by(step)
+        .flat_map(|ds| (-range..=range).step_by(step).map(move |db| (ds, db)))
+        .enumerate()
+        .filter(|&(_, (ds, db))| (ds, db) != (0, 0))
+        .map(|(r, (ds, db))| (ds, db, r))
+        .collect();
+    order.sort_by_key(|&(ds, db, _)| ds * ds + db * db);
+    order
+}
+
+/// [`track_line`] with the frame's [`HitMap`] and the [`search_order`] built once by the
+/// caller.
 pub(crate) fn track_line_on(
     edges: &GrayImage,
     map: &HitMap,
+    order: &[(i32, i32, usize)],
     line: &RoadLine,
     params: &RoadLineParams,
 ) -> RoadLine {
     let (w, h) = edges.dimensions();
-    let step = params.track_step.max(1);
     let mut buf = Vec::new();
-    let mut best = (
-        fitness_above(
-            map,
-            line.support_point,
-            line.bottom_point,
-            params,
-            -1.0,
-            &mut buf,
-        ),
-        0,
-        0,
+    let f0 = fitness_above(
+        map,
+        line.support_point,
+        line.bottom_point,
+        params,
+        Floor::NONE,
+        &mut buf,
     );
+    // The result is the raster-order search's: the best score, ties to the unshifted line,
+    // then to the earlier raster position. Candidates are visited nearest first, so a good
+    // floor is found early and most walks stop after a few pixels.
+    // (score, ds, db, raster position + 1; 0 for the unshifted line).
+    let mut best = (f0, 0, 0, 0usize);
     let on_side = line.bottom_point.y < h as f32 - 1.5;
-    for ds in (-params.track_range..=params.track_range).step_by(step as usize) {
-        for db in (-params.track_range..=params.track_range).step_by(step as usize) {
-            if ds == 0 && db == 0 {
-                continue;
-            }
-            let s = line.support_point + Vector2::new(ds as f32, 0.0);
-            // A bottom point on the image side moves along the side.
-            let b = if on_side {
-                line.bottom_point + Vector2::new(0.0, db as f32)
-            } else {
-                line.bottom_point + Vector2::new(db as f32, 0.0)
-            };
-            let f = fitness_above(map, s, b, params, best.0, &mut buf);
-            if f > best.0 {
-                best = (f, ds, db);
-            }
+    for &(ds, db, r) in order {
+        let s = line.support_point + Vector2::new(ds as f32, 0.0);
+        // A bottom point on the image side moves along the side.
+        let b = if on_side {
+            line.bottom_point + Vector2::new(0.0, db as f32)
+        } else {
+            line.bottom_point + Vector2::new(db as f32, 0.0)
+        };
+        let floor = Floor {
+            value: best.0,
+            tie: r + 1 < best.3,
+            from_b: db.abs() > ds.abs(),
+        };
+        let f = fitness_above(map, s, b, params, floor, &mut buf);
+        if f > best.0 || (floor.tie && f == best.0 && f > 0.0) {
+            best = (f, ds, db, r + 1);
         }
     }
     let s = line.support_point + Vector2::new(best.1 as f32, 0.0);
@@ -597,7 +662,14 @@ pub(crate) fn track_line_on(
     if best.0 > 0.0
         && let Some(r) = refit(edges, &moved, params)
     {
-        let f = fitness_above(map, r.support_point, r.bottom_point, params, -1.0, &mut buf);
+        let f = fitness_above(
+            map,
+            r.support_point,
+            r.bottom_point,
+            params,
+            Floor::NONE,
+            &mut buf,
+        );
         if f >= best.0 {
             return RoadLine { score: f, ..r };
         }
@@ -615,10 +687,11 @@ pub fn forward_project(
     params: &RoadLineParams,
 ) -> Vec<RoadLine> {
     let mut out = lines.to_vec();
+    let order = search_order(params);
     for e in edge_maps {
         let map = HitMap::new(e);
         for l in &mut out {
-            *l = track_line_on(e, &map, l, params);
+            *l = track_line_on(e, &map, &order, l, params);
         }
     }
     out
@@ -851,7 +924,12 @@ mod proptests {
             (o0, o1) in (-2.5f32..2.5, -2.5f32..2.5),
             sy in -5.0f32..25.0, by in 25.0f32..70.0,
             floor in -0.1f32..1.1,
+            tie in any::<bool>(),
+            from_b in any::<bool>(),
+            int_rows in any::<bool>(),
         ) {
+            // Integer end rows (the tracker's case) take the exact-row path of the walk.
+            let (sy, by) = if int_rows { (sy.round(), by.round()) } else { (sy, by) };
             // Lines roughly along a mostly-on column: long runs broken by gaps, scores over
             // the whole range, so the early exit fires near the floor.
             let e = GrayImage::from_fn(80, 60, |x, y| {
@@ -862,8 +940,15 @@ mod proptests {
             let x = (9 * col) as f32;
             let (s, b) = (Point2::new(x + o0, sy), Point2::new(x + o1, by));
             let full = line_fitness(&e, s, b, &p);
+            let floor = Floor { value: floor, tie, from_b };
             let pruned = fitness_above(&HitMap::new(&e), s, b, &p, floor, &mut Vec::new());
-            prop_assert_eq!(pruned, if full > floor { full } else { 0.0 });
+            let passes = if tie { full >= floor.value } else { full > floor.value };
+            prop_assert_eq!(pruned, if passes { full } else { 0.0 });
+            // Exact ties: a tie-eligible candidate keeps its score, another one is dropped.
+            let map = HitMap::new(&e);
+            let at = |tie| fitness_above(&map, s, b, &p, Floor { value: full, tie, from_b }, &mut Vec::new());
+            prop_assert_eq!(at(true), full);
+            prop_assert_eq!(at(false), 0.0);
         }
     }
 }

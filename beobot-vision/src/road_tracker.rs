@@ -17,7 +17,7 @@ use crate::edges::{
 use crate::heading_filter::{RoadGeometryParams, vp_heading_deg};
 use crate::road_lines::{
     HitMap, RoadLine, RoadLineParams, extract_road_lines, pick_boundaries, refine_vanishing_point,
-    track_line_on,
+    search_order, track_line_on,
 };
 use crate::vanishing_point::{HoughVpParams, filter_segments, vote_vanishing_point};
 
@@ -104,8 +104,16 @@ fn assemble(
     }
 }
 
-/// The tracker's reusable Canny and Hough buffers.
-type Scratch = (CannyScratch, HoughScratch);
+/// The tracker's reusable Canny and Hough buffers. They are caches, so a cloned tracker
+/// starts with empty ones instead of copying about 2 MB.
+#[derive(Debug, Default)]
+struct Scratch(CannyScratch, HoughScratch);
+
+impl Clone for Scratch {
+    fn clone(&self) -> Self {
+        Self::default()
+    }
+}
 
 /// Edge map and detected lines of one frame (the expensive part of the pipeline).
 type Detection = (GrayImage, Option<Point2<f32>>, Vec<RoadLine>, usize);
@@ -215,8 +223,9 @@ impl HoughRoadTracker {
     pub fn track(&mut self, edges: &GrayImage) {
         let p = self.params.lines;
         let map = HitMap::new(edges);
+        let order = search_order(&p);
         for t in &mut self.lines {
-            t.line = track_line_on(edges, &map, &t.line, &p);
+            t.line = track_line_on(edges, &map, &order, &t.line, &p);
             t.age += 1;
             t.history.push(t.line.score);
             if t.history.len() > HISTORY {

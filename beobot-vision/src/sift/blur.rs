@@ -62,18 +62,52 @@ pub(crate) fn gaussian_kernel(sigma: f32) -> Vec<f32> {
     k.into_iter().map(|v| v as f32).collect()
 }
 
+/// Lanes of the register-blocked convolution loops (four SSE registers of accumulators).
+const LANES: usize = 16;
+
+/// `out[x] = k[r] * rows[r][x] + sum_{t=1..=r} k[r + t] * (rows[r - t][x] + rows[r + t][x])`
+/// for a symmetric kernel of `2 r + 1` taps: folding the mirrored taps halves the multiplies.
+/// Sixteen outputs are held in registers at a time (one store per output instead of a
+/// read-modify-write pass over the row per tap); the f32 lanes vectorise on baseline SSE2.
+#[inline]
+fn symmetric_rows(kernel: &[f32], rows: &[&[f32]], out: &mut [f32]) {
+    let r = kernel.len() / 2;
+    let n = out.len();
+    let blocks = n / LANES * LANES;
+    let (centre, side) = (kernel[r], &kernel[r + 1..]);
+    let (below, above) = (&rows[..r], &rows[r + 1..]);
+    let mid = rows[r];
+    for (x, o) in (0..blocks)
+        .step_by(LANES)
+        .zip(out[..blocks].chunks_exact_mut(LANES))
+    {
+        let m: &[f32; LANES] = mid[x..x + LANES].try_into().expect("LANES long");
+        let mut acc: [f32; LANES] = std::array::from_fn(|i| centre * m[i]);
+        // below[r - t] and above[t - 1] are the rows t taps before and after the centre.
+        for ((&kt, lo), hi) in side.iter().zip(below.iter().rev()).zip(above) {
+            let lo: &[f32; LANES] = lo[x..x + LANES].try_into().expect("LANES long");
+            let hi: &[f32; LANES] = hi[x..x + LANES].try_into().expect("LANES long");
+            for i in 0..LANES {
+                acc[i] += kt * (lo[i] + hi[i]);
+            }
+        }
+        o.copy_from_slice(&acc);
+    }
+    for (x, o) in out.iter_mut().enumerate().skip(blocks) {
+        let mut a = centre * mid[x];
+        for ((&kt, lo), hi) in side.iter().zip(below.iter().rev()).zip(above) {
+            a += kt * (lo[x] + hi[x]);
+        }
+        *o = a;
+    }
+}
+
 /// Horizontal pass of one row: `padded` holds the row with `radius` reflected pixels each side.
 #[inline]
 fn convolve_row(padded: &[f32], kernel: &[f32], out: &mut [f32]) {
-    out.fill(0.0);
     let w = out.len();
-    // Tap-outer, pixel-inner: the inner loop is a contiguous multiply-add that vectorises.
-    for (j, &kj) in kernel.iter().enumerate() {
-        let src = &padded[j..j + w];
-        for (o, &s) in out.iter_mut().zip(src) {
-            *o += kj * s;
-        }
-    }
+    let rows: Vec<&[f32]> = (0..kernel.len()).map(|j| &padded[j..j + w]).collect();
+    symmetric_rows(kernel, &rows, out);
 }
 
 fn pad_row(row: &[f32], radius: usize, padded: &mut Vec<f32>) {
@@ -115,13 +149,10 @@ pub(crate) fn gaussian_blur(src: &Plane, sigma: f32, parallel: bool) -> Plane {
     // Vertical pass: each output row is a weighted sum of whole input rows.
     let mut out = Plane::new(w, h);
     let vpass = |(y, orow): (usize, &mut [f32])| {
-        for (j, &kj) in kernel.iter().enumerate() {
-            let sy = reflect101(y as isize + j as isize - radius as isize, h);
-            let srow = tmp.row(sy);
-            for (o, &s) in orow.iter_mut().zip(srow) {
-                *o += kj * s;
-            }
-        }
+        let rows: Vec<&[f32]> = (0..kernel.len())
+            .map(|j| tmp.row(reflect101(y as isize + j as isize - radius as isize, h)))
+            .collect();
+        symmetric_rows(&kernel, &rows, orow);
     };
     if parallel {
         out.data.par_chunks_mut(w).enumerate().for_each(vpass);

@@ -29,17 +29,96 @@ pub(crate) fn fast_atan2_deg(y: f32, x: f32) -> f32 {
     const P5: f32 = 0.155_578_65 * K;
     const P7: f32 = -0.044_326_556 * K;
     let (ax, ay) = (x.abs(), y.abs());
-    let a = if ax >= ay {
-        let c = ay / (ax + f32::EPSILON);
-        let c2 = c * c;
-        (((P7 * c2 + P5) * c2 + P3) * c2 + P1) * c
-    } else {
-        let c = ax / (ay + f32::EPSILON);
-        let c2 = c * c;
-        90.0 - (((P7 * c2 + P5) * c2 + P3) * c2 + P1) * c
-    };
+    // Selects rather than branches, so loops over gradient arrays vectorise; the same
+    // operations on the same values as the two-branch form.
+    let ge = ax >= ay;
+    let (num, den) = if ge { (ay, ax) } else { (ax, ay) };
+    let c = num / (den + f32::EPSILON);
+    let c2 = c * c;
+    let p = (((P7 * c2 + P5) * c2 + P3) * c2 + P1) * c;
+    let a = if ge { p } else { 90.0 - p };
     let a = if x < 0.0 { 180.0 - a } else { a };
     if y < 0.0 { 360.0 - a } else { a }
+}
+
+/// Gradient magnitudes times window weights and OpenCV angles (degrees) of gathered samples,
+/// in one pass without branches (vectorises: sqrt, div and the atan2 polynomial).
+fn magnitudes_and_angles(dx: &[f32], dy: &[f32], weight: &mut [f32], ori: &mut [f32]) {
+    for (((&x, &y), w), o) in dx.iter().zip(dy).zip(weight.iter_mut()).zip(ori.iter_mut()) {
+        *w *= (x * x + y * y).sqrt();
+        *o = fast_atan2_deg(y, x);
+    }
+}
+
+/// Gradient samples of a window, gathered before the vectorised magnitude/angle pass. The
+/// buffers are reused from keypoint to keypoint; only the first `n` entries are live.
+#[derive(Debug, Default)]
+pub(crate) struct Samples {
+    dx: Vec<f32>,
+    dy: Vec<f32>,
+    /// Window weight, then weight x magnitude.
+    weight: Vec<f32>,
+    ori: Vec<f32>,
+    /// Descriptor row and column bins (unused by the orientation histogram).
+    rbin: Vec<f32>,
+    cbin: Vec<f32>,
+    n: usize,
+}
+
+impl Samples {
+    /// Empties the set and makes room for `cap` samples.
+    fn reset(&mut self, cap: usize) {
+        self.n = 0;
+        if self.dx.len() < cap {
+            for v in [
+                &mut self.dx,
+                &mut self.dy,
+                &mut self.weight,
+                &mut self.ori,
+                &mut self.rbin,
+                &mut self.cbin,
+            ] {
+                v.resize(cap, 0.0);
+            }
+        }
+    }
+
+    /// Stores the central-difference gradient at (c, r) (OpenCV signs: dy is up) and its
+    /// window weight; returns the sample's index.
+    #[inline(always)]
+    fn push(&mut self, img: &Plane, c: usize, r: usize, weight: f32) -> usize {
+        let k = self.n;
+        let row = img.row(r);
+        self.dx[k] = row[c + 1] - row[c - 1];
+        self.dy[k] = img.at(c, r - 1) - img.at(c, r + 1);
+        self.weight[k] = weight;
+        self.n = k + 1;
+        k
+    }
+
+    fn finish(&mut self) {
+        let n = self.n;
+        magnitudes_and_angles(
+            &self.dx[..n],
+            &self.dy[..n],
+            &mut self.weight[..n],
+            &mut self.ori[..n],
+        );
+    }
+}
+
+/// Inclusive range of integer `j` in `[lo, hi]` where `a j + b` may lie in the open interval
+/// `(min, max)`, widened by one step each side so that rounding cannot drop a sample; the
+/// exact test still runs on every sample in it.
+fn linear_range(a: f32, b: f32, min: f32, max: f32, lo: isize, hi: isize) -> (isize, isize) {
+    if a.abs() < 1e-6 {
+        return (lo, hi);
+    }
+    let (t0, t1) = ((min - b) / a, (max - b) / a);
+    let (t0, t1) = if a > 0.0 { (t0, t1) } else { (t1, t0) };
+    let from = (t0.floor() as isize - 1).max(lo);
+    let to = (t1.ceil() as isize + 1).min(hi);
+    (from, to)
 }
 
 /// `exp(k^2 * s)` (s < 0) for k in -radius..=radius: Gaussian window weights factor into rows and
@@ -53,6 +132,7 @@ fn gaussian_row(radius: isize, s: f32) -> Vec<f32> {
 /// 36-bin orientation histogram around (x, y) with Gaussian weight `sigma` (octave pixels),
 /// smoothed with the circular [1 4 6 4 1]/16 filter. Returns the smoothed histogram.
 pub(crate) fn orientation_histogram(
+    s: &mut Samples,
     img: &Plane,
     x: usize,
     y: usize,
@@ -64,31 +144,31 @@ pub(crate) fn orientation_histogram(
     let g = gaussian_row(radius, expf_scale);
     let mut raw = vec![0.0f32; bins];
     let (w, h) = (img.width as isize, img.height as isize);
-    for i in -radius..=radius {
-        let yy = y as isize + i;
-        if yy <= 0 || yy >= h - 1 {
-            continue;
+    let (x, y) = (x as isize, y as isize);
+    // The window clipped to pixels with both neighbours (1..w-1, 1..h-1), row-major as before.
+    let (i0, i1) = ((1 - y).max(-radius), (h - 2 - y).min(radius));
+    let (j0, j1) = ((1 - x).max(-radius), (w - 2 - x).min(radius));
+    if i0 > i1 || j0 > j1 {
+        return vec![0.0; bins];
+    }
+    s.reset(((i1 - i0 + 1) * (j1 - j0 + 1)) as usize);
+    for i in i0..=i1 {
+        let gi = g[(i + radius) as usize];
+        let r = (y + i) as usize;
+        for j in j0..=j1 {
+            s.push(img, (x + j) as usize, r, gi * g[(j + radius) as usize]);
         }
-        for j in -radius..=radius {
-            let xx = x as isize + j;
-            if xx <= 0 || xx >= w - 1 {
-                continue;
-            }
-            let (xu, yu) = (xx as usize, yy as usize);
-            let dx = img.at(xu + 1, yu) - img.at(xu - 1, yu);
-            let dy = img.at(xu, yu - 1) - img.at(xu, yu + 1);
-            let weight = g[(i + radius) as usize] * g[(j + radius) as usize];
-            let mag = (dx * dx + dy * dy).sqrt();
-            let ori = fast_atan2_deg(dy, dx);
-            let mut bin = (ori * bins as f32 / 360.0).round() as isize;
-            if bin >= bins as isize {
-                bin -= bins as isize;
-            }
-            if bin < 0 {
-                bin += bins as isize;
-            }
-            raw[bin as usize] += weight * mag;
+    }
+    s.finish();
+    for (&ori, &m) in s.ori[..s.n].iter().zip(&s.weight[..s.n]) {
+        let mut bin = (ori * bins as f32 / 360.0).round() as isize;
+        if bin >= bins as isize {
+            bin -= bins as isize;
         }
+        if bin < 0 {
+            bin += bins as isize;
+        }
+        raw[bin as usize] += m;
     }
     let n = bins as isize;
     let at = |k: isize| raw[k.rem_euclid(n) as usize];
@@ -131,7 +211,20 @@ pub(crate) fn dominant_orientations(hist: &[f32], peak_ratio: f32) -> Vec<f32> {
 /// The normalised float descriptor (unit L2 norm after the 0.2 clamp, or all zeros where the
 /// patch has no gradient) at (x, y) in octave pixels, orientation `ori_deg` (counter-clockwise
 /// on screen) and keypoint sigma `scl` in octave pixels.
+#[cfg(test)]
 pub(crate) fn float_descriptor(
+    img: &Plane,
+    x: f32,
+    y: f32,
+    ori_deg: f32,
+    scl: f32,
+) -> [f32; DESCRIPTOR_LEN] {
+    float_descriptor_with(&mut Samples::default(), img, x, y, ori_deg, scl)
+}
+
+/// [`float_descriptor`] gathering its samples in `s` (reused between keypoints).
+pub(crate) fn float_descriptor_with(
+    s: &mut Samples,
     img: &Plane,
     x: f32,
     y: f32,
@@ -155,55 +248,66 @@ pub(crate) fn float_descriptor(
     // (D + 2) x (D + 2) x (N + 2) with a guard cell on each side for trilinear spill-over.
     let mut hist = [0.0f32; (D + 2) * (D + 2) * (N + 2)];
     let half = D as f32 / 2.0 - 0.5;
-    for i in -radius..=radius {
-        let r = cy + i;
-        if r <= 0 || r >= h - 1 {
-            continue;
-        }
-        for j in -radius..=radius {
-            let c = cx + j;
-            if c <= 0 || c >= w - 1 {
-                continue;
-            }
-            let c_rot = j as f32 * cos_t - i as f32 * sin_t;
-            let r_rot = j as f32 * sin_t + i as f32 * cos_t;
+    let dmax = D as f32;
+    // Gather the samples inside the rotated D x D cell grid. Per row, the columns where the
+    // rotated bins can be in (-1, D) are an interval (both bins are linear in j); the exact
+    // test below still decides, so the set and order of samples are those of the full scan.
+    let (ri0, ri1) = ((1 - cy).max(-radius), (h - 2 - cy).min(radius));
+    let (cj0, cj1) = ((1 - cx).max(-radius), (w - 2 - cx).min(radius));
+    let side = (2 * radius + 1) as usize;
+    s.reset(side * side);
+    for i in ri0..=ri1 {
+        let r = (cy + i) as usize;
+        let fi = i as f32;
+        let (a0, a1) = linear_range(sin_t, fi * cos_t + half, -1.0, dmax, cj0, cj1);
+        let (b0, b1) = linear_range(cos_t, -fi * sin_t + half, -1.0, dmax, a0, a1);
+        let gi = g[(i + radius) as usize];
+        for j in b0..=b1 {
+            let c_rot = j as f32 * cos_t - fi * sin_t;
+            let r_rot = j as f32 * sin_t + fi * cos_t;
             let rbin = r_rot + half;
             let cbin = c_rot + half;
-            if rbin <= -1.0 || rbin >= D as f32 || cbin <= -1.0 || cbin >= D as f32 {
+            if rbin <= -1.0 || rbin >= dmax || cbin <= -1.0 || cbin >= dmax {
                 continue;
             }
-            let (cu, ru) = (c as usize, r as usize);
-            let dx = img.at(cu + 1, ru) - img.at(cu - 1, ru);
-            let dy = img.at(cu, ru - 1) - img.at(cu, ru + 1);
-            let weight = g[(i + radius) as usize] * g[(j + radius) as usize];
-            let mag = (dx * dx + dy * dy).sqrt() * weight;
-            if mag == 0.0 {
-                continue;
-            }
-            let ori = fast_atan2_deg(dy, dx);
-            let obin = (ori - ori_deg) * bins_per_deg;
-            // Floors by truncation of shifted values: rbin, cbin > -1 and obin > -N here.
-            // The min() matters: for rbin just under D, rbin + 1 rounds up to D + 1 in f32.
-            let r0 = ((rbin + 1.0) as isize - 1).min(D as isize - 1);
-            let c0 = ((cbin + 1.0) as isize - 1).min(D as isize - 1);
-            let o0 = (obin + N as f32) as isize - N as isize;
-            let (fr, fc, fo) = (rbin - r0 as f32, cbin - c0 as f32, obin - o0 as f32);
-            let mut o0 = o0;
-            let n = N as isize;
-            if o0 < 0 {
-                o0 += n;
-            }
-            if o0 >= n {
-                o0 -= n;
-            }
-            for (dr, wr) in [(0, 1.0 - fr), (1, fr)] {
-                for (dc, wc) in [(0, 1.0 - fc), (1, fc)] {
-                    let base = (((r0 + 1 + dr) * (D as isize + 2) + c0 + 1 + dc) * (N as isize + 2)
-                        + o0) as usize;
-                    let v = mag * wr * wc;
-                    hist[base] += v * (1.0 - fo);
-                    hist[base + 1] += v * fo;
-                }
+            let k = s.push(img, (cx + j) as usize, r, gi * g[(j + radius) as usize]);
+            s.rbin[k] = rbin;
+            s.cbin[k] = cbin;
+        }
+    }
+    s.finish();
+    let n = N as isize;
+    let live = s.n;
+    let samples = s.weight[..live]
+        .iter()
+        .zip(&s.ori[..live])
+        .zip(&s.rbin[..live])
+        .zip(&s.cbin[..live]);
+    for (((&mag, &ori), &rbin), &cbin) in samples {
+        if mag == 0.0 {
+            continue;
+        }
+        let obin = (ori - ori_deg) * bins_per_deg;
+        // Floors by truncation of shifted values: rbin, cbin > -1 and obin > -N here.
+        // The min() matters: for rbin just under D, rbin + 1 rounds up to D + 1 in f32.
+        let r0 = ((rbin + 1.0) as isize - 1).min(D as isize - 1);
+        let c0 = ((cbin + 1.0) as isize - 1).min(D as isize - 1);
+        let o0 = (obin + N as f32) as isize - n;
+        let (fr, fc, fo) = (rbin - r0 as f32, cbin - c0 as f32, obin - o0 as f32);
+        let mut o0 = o0;
+        if o0 < 0 {
+            o0 += n;
+        }
+        if o0 >= n {
+            o0 -= n;
+        }
+        for (dr, wr) in [(0, 1.0 - fr), (1, fr)] {
+            for (dc, wc) in [(0, 1.0 - fc), (1, fc)] {
+                let base = (((r0 + 1 + dr) * (D as isize + 2) + c0 + 1 + dc) * (N as isize + 2)
+                    + o0) as usize;
+                let v = mag * wr * wc;
+                hist[base] += v * (1.0 - fo);
+                hist[base + 1] += v * fo;
             }
         }
     }

@@ -25,7 +25,9 @@ use rayon::prelude::*;
 use crate::VisionError;
 use blur::{Plane, difference, gaussian_blur, subsample2, upsample2};
 pub use descriptor::DESCRIPTOR_LEN;
-use descriptor::{dominant_orientations, float_descriptor, orientation_histogram, quantise};
+use descriptor::{
+    Samples, dominant_orientations, float_descriptor_with, orientation_histogram, quantise,
+};
 
 /// A SIFT descriptor quantised to bytes (the float descriptor x 512, saturated).
 pub type Descriptor = [u8; DESCRIPTOR_LEN];
@@ -275,11 +277,16 @@ pub(crate) fn extract(
     } else {
         jobs.iter().flat_map(find).collect()
     };
-    let describe = |e: &Extremum| describe_extremum(&space, e, params);
+    let describe = |s: &mut Samples, e: &Extremum| describe_extremum(s, &space, e, params);
     let described: Vec<(Keypoint, [f32; DESCRIPTOR_LEN])> = if parallel {
-        extrema.par_iter().flat_map_iter(describe).collect()
+        let per: Vec<Vec<_>> = extrema
+            .par_iter()
+            .map_init(Samples::default, describe)
+            .collect();
+        per.into_iter().flatten().collect()
     } else {
-        extrema.iter().flat_map(describe).collect()
+        let mut s = Samples::default();
+        extrema.iter().flat_map(|e| describe(&mut s, e)).collect()
     };
     let mut described = described;
     if params.max_features > 0 && described.len() > params.max_features {
@@ -510,6 +517,7 @@ fn solve3(a: &[[f32; 3]; 3], b: &[f32; 3]) -> Option<[f32; 3]> {
 
 /// Orientations and descriptors of one refined extremum, mapped to input pixels.
 fn describe_extremum(
+    s: &mut Samples,
     space: &ScaleSpace,
     e: &Extremum,
     params: &SiftParams,
@@ -519,7 +527,15 @@ fn describe_extremum(
     // Sigma in this octave's pixels.
     let scl_oct = params.sigma * 2f32.powf((e.layer as f32 + e.xi) / layers);
     let radius = (ORI_RADIUS * scl_oct).round() as isize;
-    let hist = orientation_histogram(img, e.c, e.r, radius, ORI_SIG_FCTR * scl_oct, ORI_HIST_BINS);
+    let hist = orientation_histogram(
+        s,
+        img,
+        e.c,
+        e.r,
+        radius,
+        ORI_SIG_FCTR * scl_oct,
+        ORI_HIST_BINS,
+    );
     let step = 2f32.powi(e.octave as i32);
     let (mut x, mut y, mut scale) = (e.x * step, e.y * step, scl_oct * step);
     if params.upsample {
@@ -532,7 +548,7 @@ fn describe_extremum(
     dominant_orientations(&hist, params.orientation_peak_ratio)
         .into_iter()
         .map(|ori| {
-            let desc = float_descriptor(img, e.x, e.y, ori, scl_oct);
+            let desc = float_descriptor_with(s, img, e.x, e.y, ori, scl_oct);
             // Counter-clockwise with y up -> clockwise with y down, in [0, 2 pi).
             let mut angle = (360.0 - ori).to_radians();
             if angle >= std::f32::consts::TAU - 1e-6 {

@@ -62,52 +62,63 @@ pub(crate) fn gaussian_kernel(sigma: f32) -> Vec<f32> {
     k.into_iter().map(|v| v as f32).collect()
 }
 
-/// Lanes of the register-blocked convolution loops (four SSE registers of accumulators).
-const LANES: usize = 16;
+/// `k[r] * rows[r][x..x + L] + sum_{t=1..=r} k[r + t] * (rows[r - t][..] + rows[r + t][..])`
+/// for a symmetric kernel of `2 r + 1` taps (`below[r - t]`, `above[t - 1]` are the rows `t`
+/// taps before and after the centre). Folding the mirrored taps halves the multiplies; the
+/// `L` sums stay in registers over all taps and the f32 lanes vectorise on baseline SSE2.
+#[inline(always)]
+fn symmetric_block<const L: usize>(
+    x: usize,
+    centre: f32,
+    side: &[f32],
+    mid: &[f32],
+    below: &[&[f32]],
+    above: &[&[f32]],
+) -> [f32; L] {
+    let m: &[f32; L] = mid[x..x + L].try_into().expect("L long");
+    let mut acc: [f32; L] = std::array::from_fn(|i| centre * m[i]);
+    for ((&kt, lo), hi) in side.iter().zip(below.iter().rev()).zip(above) {
+        let lo: &[f32; L] = lo[x..x + L].try_into().expect("L long");
+        let hi: &[f32; L] = hi[x..x + L].try_into().expect("L long");
+        for i in 0..L {
+            acc[i] += kt * (lo[i] + hi[i]);
+        }
+    }
+    acc
+}
 
-/// `out[x] = k[r] * rows[r][x] + sum_{t=1..=r} k[r + t] * (rows[r - t][x] + rows[r + t][x])`
-/// for a symmetric kernel of `2 r + 1` taps: folding the mirrored taps halves the multiplies.
-/// Sixteen outputs are held in registers at a time (one store per output instead of a
-/// read-modify-write pass over the row per tap); the f32 lanes vectorise on baseline SSE2.
+/// The symmetric convolution of `rows` (the `2 r + 1` source rows of each tap, `n` long) at
+/// `0..n`, handed to `emit` block by block in order: 32 outputs at a time (eight SSE
+/// registers of sums), then 8, then single pixels.
 #[inline]
-fn symmetric_rows(kernel: &[f32], rows: &[&[f32]], out: &mut [f32]) {
+fn symmetric_rows(kernel: &[f32], rows: &[&[f32]], n: usize, mut emit: impl FnMut(&[f32])) {
     let r = kernel.len() / 2;
-    let n = out.len();
-    let blocks = n / LANES * LANES;
     let (centre, side) = (kernel[r], &kernel[r + 1..]);
     let (below, above) = (&rows[..r], &rows[r + 1..]);
     let mid = rows[r];
-    for (x, o) in (0..blocks)
-        .step_by(LANES)
-        .zip(out[..blocks].chunks_exact_mut(LANES))
-    {
-        let m: &[f32; LANES] = mid[x..x + LANES].try_into().expect("LANES long");
-        let mut acc: [f32; LANES] = std::array::from_fn(|i| centre * m[i]);
-        // below[r - t] and above[t - 1] are the rows t taps before and after the centre.
-        for ((&kt, lo), hi) in side.iter().zip(below.iter().rev()).zip(above) {
-            let lo: &[f32; LANES] = lo[x..x + LANES].try_into().expect("LANES long");
-            let hi: &[f32; LANES] = hi[x..x + LANES].try_into().expect("LANES long");
-            for i in 0..LANES {
-                acc[i] += kt * (lo[i] + hi[i]);
-            }
-        }
-        o.copy_from_slice(&acc);
+    let mut x = 0;
+    while x + 32 <= n {
+        emit(&symmetric_block::<32>(x, centre, side, mid, below, above));
+        x += 32;
     }
-    for (x, o) in out.iter_mut().enumerate().skip(blocks) {
-        let mut a = centre * mid[x];
-        for ((&kt, lo), hi) in side.iter().zip(below.iter().rev()).zip(above) {
-            a += kt * (lo[x] + hi[x]);
-        }
-        *o = a;
+    while x + 8 <= n {
+        emit(&symmetric_block::<8>(x, centre, side, mid, below, above));
+        x += 8;
+    }
+    while x < n {
+        emit(&symmetric_block::<1>(x, centre, side, mid, below, above));
+        x += 1;
     }
 }
 
-/// Horizontal pass of one row: `padded` holds the row with `radius` reflected pixels each side.
+/// Writes the blocks of [`symmetric_rows`] into `out`.
 #[inline]
-fn convolve_row(padded: &[f32], kernel: &[f32], out: &mut [f32]) {
-    let w = out.len();
-    let rows: Vec<&[f32]> = (0..kernel.len()).map(|j| &padded[j..j + w]).collect();
-    symmetric_rows(kernel, &rows, out);
+fn symmetric_rows_into(kernel: &[f32], rows: &[&[f32]], out: &mut [f32]) {
+    let mut at = 0;
+    symmetric_rows(kernel, rows, out.len(), |b| {
+        out[at..at + b.len()].copy_from_slice(b);
+        at += b.len();
+    });
 }
 
 fn pad_row(row: &[f32], radius: usize, padded: &mut Vec<f32>) {
@@ -122,44 +133,84 @@ fn pad_row(row: &[f32], radius: usize, padded: &mut Vec<f32>) {
     }
 }
 
-/// Blurs `src` with a Gaussian of standard deviation `sigma` (pixels), separably.
-/// `parallel` splits the rows over rayon's pool.
-pub(crate) fn gaussian_blur(src: &Plane, sigma: f32, parallel: bool) -> Plane {
-    let kernel = gaussian_kernel(sigma);
+/// Horizontal pass of one row into `out`, via `padded` (scratch).
+fn horizontal_row(row: &[f32], kernel: &[f32], padded: &mut Vec<f32>, out: &mut [f32]) {
     let radius = kernel.len() / 2;
+    let w = out.len();
+    pad_row(row, radius, padded);
+    let rows: Vec<&[f32]> = (0..kernel.len()).map(|j| &padded[j..j + w]).collect();
+    symmetric_rows_into(kernel, &rows, out);
+}
+
+/// The `2 r + 1` rows of `tmp` (rows of `w` pixels, `h` of them) that vertical tap `t` of
+/// output row `y` reads, reflected at the borders.
+fn tap_rows(tmp: &[f32], w: usize, h: usize, y: usize, taps: usize) -> Vec<&[f32]> {
+    let radius = taps / 2;
+    (0..taps)
+        .map(|j| {
+            let sy = reflect101(y as isize + j as isize - radius as isize, h);
+            &tmp[sy * w..(sy + 1) * w]
+        })
+        .collect()
+}
+
+/// Blurs `src` with a Gaussian of standard deviation `sigma` (pixels), separably, using
+/// `scratch` for the horizontal pass (grown as needed, reused between calls so that no
+/// plane is zero-filled per blur). `parallel` splits the rows over rayon's pool.
+pub(crate) fn gaussian_blur_with(
+    src: &Plane,
+    sigma: f32,
+    parallel: bool,
+    scratch: &mut Vec<f32>,
+) -> Plane {
+    let kernel = gaussian_kernel(sigma);
+    let taps = kernel.len();
     let (w, h) = (src.width, src.height);
-    let mut tmp = Plane::new(w, h);
-    // Horizontal pass.
-    let hpass = |(y, out): (usize, &mut [f32]), padded: &mut Vec<f32>| {
-        pad_row(src.row(y), radius, padded);
-        convolve_row(padded, &kernel, out);
-    };
+    if scratch.len() < w * h {
+        scratch.resize(w * h, 0.0);
+    }
+    let tmp = &mut scratch[..w * h];
     if parallel {
-        tmp.data
-            .par_chunks_mut(w)
+        tmp.par_chunks_mut(w)
             .enumerate()
-            .for_each_init(Vec::new, |p, a| hpass(a, p));
+            .for_each_init(Vec::new, |p, (y, out)| {
+                horizontal_row(src.row(y), &kernel, p, out);
+            });
     } else {
         let mut padded = Vec::new();
-        tmp.data
-            .chunks_mut(w)
-            .enumerate()
-            .for_each(|a| hpass(a, &mut padded));
+        for (y, out) in tmp.chunks_mut(w).enumerate() {
+            horizontal_row(src.row(y), &kernel, &mut padded, out);
+        }
     }
-    // Vertical pass: each output row is a weighted sum of whole input rows.
-    let mut out = Plane::new(w, h);
-    let vpass = |(y, orow): (usize, &mut [f32])| {
-        let rows: Vec<&[f32]> = (0..kernel.len())
-            .map(|j| tmp.row(reflect101(y as isize + j as isize - radius as isize, h)))
-            .collect();
-        symmetric_rows(&kernel, &rows, orow);
-    };
-    if parallel {
-        out.data.par_chunks_mut(w).enumerate().for_each(vpass);
+    let tmp = &*tmp;
+    // Vertical pass: each output row is a weighted sum of whole rows of the horizontal pass.
+    let data = if parallel {
+        // Zero-filled in parallel too (the rows need initialised memory to be split).
+        let mut data = Vec::with_capacity(w * h);
+        data.par_extend(rayon::iter::repeat_n(0.0f32, w * h));
+        data.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
+            symmetric_rows_into(&kernel, &tap_rows(tmp, w, h, y, taps), out);
+        });
+        data
     } else {
-        out.data.chunks_mut(w).enumerate().for_each(vpass);
+        let mut data = Vec::with_capacity(w * h);
+        for y in 0..h {
+            let tr = tap_rows(tmp, w, h, y, taps);
+            symmetric_rows(&kernel, &tr, w, |blk| data.extend_from_slice(blk));
+        }
+        data
+    };
+    Plane {
+        width: w,
+        height: h,
+        data,
     }
-    out
+}
+
+/// [`gaussian_blur_with`] with its own scratch.
+#[cfg(test)]
+pub(crate) fn gaussian_blur(src: &Plane, sigma: f32, parallel: bool) -> Plane {
+    gaussian_blur_with(src, sigma, parallel, &mut Vec::new())
 }
 
 /// Bilinear 2x upsampling with OpenCV's pixel-centre convention: output pixel `x` samples the

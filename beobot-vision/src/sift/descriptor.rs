@@ -12,6 +12,9 @@ use super::blur::Plane;
 pub const DESCRIPTOR_LEN: usize = 128;
 const D: usize = 4;
 const N: usize = 8;
+/// Strides of the guarded (D + 2) x (D + 2) x (N + 2) histogram: one cell, one cell row.
+const CELL_STRIDE: usize = N + 2;
+const ROW_STRIDE: usize = (D + 2) * CELL_STRIDE;
 /// Cell width in units of the keypoint sigma (`SIFT_DESCR_SCL_FCTR`).
 const DESCR_SCL_FCTR: f32 = 3.0;
 /// Clamp of normalised entries (Lowe 2004 section 6.1).
@@ -301,13 +304,16 @@ pub(crate) fn float_descriptor_with(
         if o0 >= n {
             o0 -= n;
         }
+        // The four cells (r0 + dr, c0 + dc) and two orientation bins o0, o0 + 1 of the
+        // trilinear spread, at fixed offsets from the first: one bounds check per sample.
+        let first = (((r0 + 1) * (D as isize + 2) + c0 + 1) * (N as isize + 2) + o0) as usize;
+        let cells = &mut hist[first..first + ROW_STRIDE + CELL_STRIDE + 2];
         for (dr, wr) in [(0, 1.0 - fr), (1, fr)] {
             for (dc, wc) in [(0, 1.0 - fc), (1, fc)] {
-                let base = (((r0 + 1 + dr) * (D as isize + 2) + c0 + 1 + dc) * (N as isize + 2)
-                    + o0) as usize;
+                let at = dr * ROW_STRIDE + dc * CELL_STRIDE;
                 let v = mag * wr * wc;
-                hist[base] += v * (1.0 - fo);
-                hist[base + 1] += v * fo;
+                cells[at] += v * (1.0 - fo);
+                cells[at + 1] += v * fo;
             }
         }
     }

@@ -23,7 +23,7 @@ use image::GrayImage;
 use rayon::prelude::*;
 
 use crate::VisionError;
-use blur::{Plane, difference, gaussian_blur, subsample2, upsample2};
+use blur::{Plane, difference, gaussian_blur_with, subsample2, upsample2};
 pub use descriptor::DESCRIPTOR_LEN;
 use descriptor::{
     Samples, dominant_orientations, float_descriptor_with, orientation_histogram, quantise,
@@ -306,7 +306,14 @@ fn build_scale_space(input: &Plane, params: &SiftParams, parallel: bool) -> Scal
         (input.clone(), params.initial_blur)
     };
     let sig_diff = (sigma * sigma - init * init).max(0.01).sqrt();
-    let base = gaussian_blur(&base_src, sig_diff, parallel);
+    let mut scratch = Vec::new();
+    let mut base = Some(gaussian_blur_with(
+        &base_src,
+        sig_diff,
+        parallel,
+        &mut scratch,
+    ));
+    drop(base_src);
     // OpenCV: round(log2(min side)) - 2 octaves above the input resolution.
     let min_side = input.width.min(input.height) as f32;
     let first = i32::from(params.upsample);
@@ -326,7 +333,7 @@ fn build_scale_space(input: &Plane, params: &SiftParams, parallel: bool) -> Scal
     let mut gauss: Vec<Vec<Plane>> = Vec::with_capacity(n_octaves);
     for o in 0..n_octaves {
         let first_layer = if o == 0 {
-            base.clone()
+            base.take().expect("octave 0 takes the base")
         } else {
             let prev: &Plane = &gauss[o - 1][layers];
             if prev.width < 2 * BORDER + 4 || prev.height < 2 * BORDER + 4 {
@@ -337,14 +344,27 @@ fn build_scale_space(input: &Plane, params: &SiftParams, parallel: bool) -> Scal
         let mut oct = Vec::with_capacity(layers + 3);
         oct.push(first_layer);
         for s in &sig[1..] {
-            let next = gaussian_blur(oct.last().expect("layer 0 pushed"), *s, parallel);
+            let next = gaussian_blur_with(
+                oct.last().expect("layer 0 pushed"),
+                *s,
+                parallel,
+                &mut scratch,
+            );
             oct.push(next);
         }
         gauss.push(oct);
     }
     let dog = gauss
         .iter()
-        .map(|oct| oct.windows(2).map(|p| difference(&p[1], &p[0])).collect())
+        .map(|oct| {
+            if parallel {
+                oct.par_windows(2)
+                    .map(|p| difference(&p[1], &p[0]))
+                    .collect()
+            } else {
+                oct.windows(2).map(|p| difference(&p[1], &p[0])).collect()
+            }
+        })
         .collect();
     ScaleSpace { gauss, dog }
 }
@@ -365,35 +385,63 @@ fn find_extrema(space: &ScaleSpace, o: usize, layer: usize, params: &SiftParams)
             (next.row(r - 1), next.row(r), next.row(r + 1)),
         ];
         let crow = rows[1].1;
-        for (c, &v) in crow.iter().enumerate().take(w - BORDER).skip(BORDER) {
-            if v.abs() <= threshold {
-                continue;
+        let mut c = BORDER;
+        while c < w - BORDER {
+            // Branch-free pre-screen of 16 pixels: above the threshold and an extremum
+            // against its left and right neighbours (vectorises); the exact test below runs
+            // only in blocks where some pixel passes.
+            let end = (c + 16).min(w - BORDER);
+            if end - c == 16 {
+                let (l, m, rr): (&[f32; 16], &[f32; 16], &[f32; 16]) = (
+                    crow[c - 1..c + 15].try_into().expect("16"),
+                    crow[c..c + 16].try_into().expect("16"),
+                    crow[c + 1..c + 17].try_into().expect("16"),
+                );
+                let mut hits = 0u32;
+                for i in 0..16 {
+                    let v = m[i];
+                    let hi = (v > threshold) & (v >= l[i]) & (v >= rr[i]);
+                    let lo = (v < -threshold) & (v <= l[i]) & (v <= rr[i]);
+                    hits += u32::from(hi | lo);
+                }
+                let any = hits > 0;
+                if !any {
+                    c = end;
+                    continue;
+                }
             }
-            // Current layer first: most pixels fail against their own neighbours, and
-            // checking those before the adjacent scales saves most of the 26 comparisons.
-            let (cu, cm, cd) = rows[1];
-            let is_ext = if v > 0.0 {
-                let ge = |r: &[f32]| v >= r[c - 1] && v >= r[c] && v >= r[c + 1];
-                v >= cm[c - 1]
-                    && v >= cm[c + 1]
-                    && ge(cu)
-                    && ge(cd)
-                    && [rows[0], rows[2]]
-                        .iter()
-                        .all(|(a, m, d)| ge(a) && ge(m) && ge(d))
-            } else {
-                let le = |r: &[f32]| v <= r[c - 1] && v <= r[c] && v <= r[c + 1];
-                v <= cm[c - 1]
-                    && v <= cm[c + 1]
-                    && le(cu)
-                    && le(cd)
-                    && [rows[0], rows[2]]
-                        .iter()
-                        .all(|(a, m, d)| le(a) && le(m) && le(d))
-            };
-            if is_ext && let Some(e) = refine(space, o, layer, c, r, params) {
-                out.push(e);
+            for c in c..end {
+                let v = crow[c];
+                if v.abs() <= threshold {
+                    continue;
+                }
+                // Current layer first: most pixels fail against their own neighbours, and
+                // checking those before the adjacent scales saves most of the 26 comparisons.
+                let (cu, cm, cd) = rows[1];
+                let is_ext = if v > 0.0 {
+                    let ge = |r: &[f32]| v >= r[c - 1] && v >= r[c] && v >= r[c + 1];
+                    v >= cm[c - 1]
+                        && v >= cm[c + 1]
+                        && ge(cu)
+                        && ge(cd)
+                        && [rows[0], rows[2]]
+                            .iter()
+                            .all(|(a, m, d)| ge(a) && ge(m) && ge(d))
+                } else {
+                    let le = |r: &[f32]| v <= r[c - 1] && v <= r[c] && v <= r[c + 1];
+                    v <= cm[c - 1]
+                        && v <= cm[c + 1]
+                        && le(cu)
+                        && le(cd)
+                        && [rows[0], rows[2]]
+                            .iter()
+                            .all(|(a, m, d)| le(a) && le(m) && le(d))
+                };
+                if is_ext && let Some(e) = refine(space, o, layer, c, r, params) {
+                    out.push(e);
+                }
             }
+            c = end;
         }
     }
     out

@@ -215,9 +215,16 @@ pub(crate) fn gaussian_blur(src: &Plane, sigma: f32, parallel: bool) -> Plane {
 
 /// Bilinear 2x upsampling with OpenCV's pixel-centre convention: output pixel `x` samples the
 /// input at `(x + 0.5) / 2 - 0.5`, so input pixel `i` sits at output `2 i + 0.5`.
+#[cfg(test)]
 pub(crate) fn upsample2(src: &Plane) -> Plane {
+    upsample2_with(src, false)
+}
+
+/// [`upsample2`], rows spread over rayon's pool when `parallel`. Each input row is
+/// interpolated horizontally once; output rows are then blends of two of those (the same
+/// operations as interpolating each output pixel from its four neighbours).
+pub(crate) fn upsample2_with(src: &Plane, parallel: bool) -> Plane {
     let (w, h) = (src.width, src.height);
-    let mut out = Plane::new(2 * w, 2 * h);
     let coord = |x: usize, n: usize| -> (usize, usize, f32) {
         let f = (x as f32 + 0.5) * 0.5 - 0.5;
         let f = f.max(0.0);
@@ -226,15 +233,40 @@ pub(crate) fn upsample2(src: &Plane) -> Plane {
         (i0, i1, f - i0 as f32)
     };
     let xs: Vec<(usize, usize, f32)> = (0..2 * w).map(|x| coord(x, w)).collect();
-    for y in 0..2 * h {
-        let (y0, y1, fy) = coord(y, h);
-        let (r0, r1) = (src.row(y0), src.row(y1));
-        let orow = &mut out.data[y * 2 * w..(y + 1) * 2 * w];
-        for (o, &(x0, x1, fx)) in orow.iter_mut().zip(&xs) {
-            let top = r0[x0] + (r0[x1] - r0[x0]) * fx;
-            let bot = r1[x0] + (r1[x1] - r1[x0]) * fx;
-            *o = top + (bot - top) * fy;
+    let hrow = |y: usize, out: &mut [f32]| {
+        let r = src.row(y);
+        for (o, &(x0, x1, fx)) in out.iter_mut().zip(&xs) {
+            *o = r[x0] + (r[x1] - r[x0]) * fx;
         }
+    };
+    let vrow = |y: usize, hp: &[f32], out: &mut [f32]| {
+        let (y0, y1, fy) = coord(y, h);
+        let (top, bot) = (
+            &hp[y0 * 2 * w..(y0 + 1) * 2 * w],
+            &hp[y1 * 2 * w..(y1 + 1) * 2 * w],
+        );
+        for ((o, &t), &b) in out.iter_mut().zip(top).zip(bot) {
+            *o = t + (b - t) * fy;
+        }
+    };
+    let mut hp = vec![0.0f32; 2 * w * h];
+    let mut out = Plane::new(2 * w, 2 * h);
+    if parallel {
+        hp.par_chunks_mut(2 * w)
+            .enumerate()
+            .for_each(|(y, o)| hrow(y, o));
+        out.data
+            .par_chunks_mut(2 * w)
+            .enumerate()
+            .for_each(|(y, o)| vrow(y, &hp, o));
+    } else {
+        hp.chunks_mut(2 * w)
+            .enumerate()
+            .for_each(|(y, o)| hrow(y, o));
+        out.data
+            .chunks_mut(2 * w)
+            .enumerate()
+            .for_each(|(y, o)| vrow(y, &hp, o));
     }
     out
 }

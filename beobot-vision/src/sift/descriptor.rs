@@ -65,6 +65,8 @@ pub(crate) struct Samples {
     /// Descriptor row and column bins (unused by the orientation histogram).
     rbin: Vec<f32>,
     cbin: Vec<f32>,
+    /// First histogram entry of each descriptor sample's trilinear spread.
+    first: Vec<u32>,
     n: usize,
 }
 
@@ -83,6 +85,7 @@ impl Samples {
             ] {
                 v.resize(cap, 0.0);
             }
+            self.first.resize(cap, 0);
         }
     }
 
@@ -279,34 +282,40 @@ pub(crate) fn float_descriptor_with(
         }
     }
     s.finish();
-    let n = N as isize;
     let live = s.n;
+    // Bin floors and fractions of all samples in one branch-free pass (vectorises); the
+    // fractions replace the bins in place and `first` is the first histogram entry of each.
+    let (di, ni) = (D as i32, N as i32);
+    let bins = s.ori[..live]
+        .iter_mut()
+        .zip(&mut s.rbin[..live])
+        .zip(&mut s.cbin[..live])
+        .zip(&mut s.first[..live]);
+    for (((ori, rbin), cbin), first) in bins {
+        let obin = (*ori - ori_deg) * bins_per_deg;
+        // Floors by truncation of shifted values: rbin, cbin > -1 and obin > -N here.
+        // The min() matters: for rbin just under D, rbin + 1 rounds up to D + 1 in f32.
+        let r0 = ((*rbin + 1.0) as i32 - 1).min(di - 1);
+        let c0 = ((*cbin + 1.0) as i32 - 1).min(di - 1);
+        let o0 = (obin + N as f32) as i32 - ni;
+        (*rbin, *cbin, *ori) = (*rbin - r0 as f32, *cbin - c0 as f32, obin - o0 as f32);
+        let o0 = if o0 < 0 { o0 + ni } else { o0 };
+        let o0 = if o0 >= ni { o0 - ni } else { o0 };
+        *first = (((r0 + 1) * (di + 2) + c0 + 1) * (ni + 2) + o0) as u32;
+    }
     let samples = s.weight[..live]
         .iter()
-        .zip(&s.ori[..live])
+        .zip(&s.first[..live])
         .zip(&s.rbin[..live])
-        .zip(&s.cbin[..live]);
-    for (((&mag, &ori), &rbin), &cbin) in samples {
+        .zip(&s.cbin[..live])
+        .zip(&s.ori[..live]);
+    for ((((&mag, &first), &fr), &fc), &fo) in samples {
         if mag == 0.0 {
             continue;
         }
-        let obin = (ori - ori_deg) * bins_per_deg;
-        // Floors by truncation of shifted values: rbin, cbin > -1 and obin > -N here.
-        // The min() matters: for rbin just under D, rbin + 1 rounds up to D + 1 in f32.
-        let r0 = ((rbin + 1.0) as isize - 1).min(D as isize - 1);
-        let c0 = ((cbin + 1.0) as isize - 1).min(D as isize - 1);
-        let o0 = (obin + N as f32) as isize - n;
-        let (fr, fc, fo) = (rbin - r0 as f32, cbin - c0 as f32, obin - o0 as f32);
-        let mut o0 = o0;
-        if o0 < 0 {
-            o0 += n;
-        }
-        if o0 >= n {
-            o0 -= n;
-        }
         // The four cells (r0 + dr, c0 + dc) and two orientation bins o0, o0 + 1 of the
         // trilinear spread, at fixed offsets from the first: one bounds check per sample.
-        let first = (((r0 + 1) * (D as isize + 2) + c0 + 1) * (N as isize + 2) + o0) as usize;
+        let first = first as usize;
         let cells = &mut hist[first..first + ROW_STRIDE + CELL_STRIDE + 2];
         for (dr, wr) in [(0, 1.0 - fr), (1, fr)] {
             for (dc, wc) in [(0, 1.0 - fc), (1, fc)] {

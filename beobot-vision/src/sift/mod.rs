@@ -23,7 +23,7 @@ use image::GrayImage;
 use rayon::prelude::*;
 
 use crate::VisionError;
-use blur::{Plane, difference, gaussian_blur_with, subsample2, upsample2};
+use blur::{Plane, difference, gaussian_blur_with, subsample2, upsample2_with};
 pub use descriptor::DESCRIPTOR_LEN;
 use descriptor::{
     Samples, dominant_orientations, float_descriptor_with, orientation_histogram, quantise,
@@ -176,6 +176,8 @@ const MAX_INTERP_STEPS: usize = 5;
 const ORI_RADIUS: f32 = 3.0 * 1.5;
 const ORI_SIG_FCTR: f32 = 1.5;
 const ORI_HIST_BINS: usize = 36;
+/// Rows per extremum-search task.
+const EXTREMA_BAND: usize = 64;
 
 /// Detects SIFT keypoints of a grey image and describes them, on the calling thread.
 ///
@@ -268,10 +270,16 @@ pub(crate) fn extract(
     let space = build_scale_space(&input, params, parallel);
     let layers = params.octave_layers;
     // Candidates per (octave, layer) in a fixed order so both entry points agree.
-    let jobs: Vec<(usize, usize)> = (0..space.dog.len())
-        .flat_map(|o| (1..=layers).map(move |l| (o, l)))
+    // Row bands of EXTREMA_BAND rows, so that the large first octave splits evenly.
+    let jobs: Vec<(usize, usize, usize)> = (0..space.dog.len())
+        .flat_map(|o| {
+            let bands = space.dog[o][0].height.div_ceil(EXTREMA_BAND);
+            (1..=layers).flat_map(move |l| (0..bands).map(move |b| (o, l, b * EXTREMA_BAND)))
+        })
         .collect();
-    let find = |&(o, l): &(usize, usize)| find_extrema(&space, o, l, params);
+    let find = |&(o, l, r0): &(usize, usize, usize)| {
+        find_extrema(&space, o, l, r0..r0 + EXTREMA_BAND, params)
+    };
     let extrema: Vec<Extremum> = if parallel {
         jobs.par_iter().flat_map_iter(find).collect()
     } else {
@@ -301,7 +309,7 @@ fn build_scale_space(input: &Plane, params: &SiftParams, parallel: bool) -> Scal
     let layers = params.octave_layers;
     let sigma = params.sigma;
     let (base_src, init) = if params.upsample {
-        (upsample2(input), 2.0 * params.initial_blur)
+        (upsample2_with(input, parallel), 2.0 * params.initial_blur)
     } else {
         (input.clone(), params.initial_blur)
     };
@@ -369,7 +377,14 @@ fn build_scale_space(input: &Plane, params: &SiftParams, parallel: bool) -> Scal
     ScaleSpace { gauss, dog }
 }
 
-fn find_extrema(space: &ScaleSpace, o: usize, layer: usize, params: &SiftParams) -> Vec<Extremum> {
+/// Extrema of DoG layer `layer` of octave `o` whose row is in `band` (and inside the border).
+fn find_extrema(
+    space: &ScaleSpace,
+    o: usize,
+    layer: usize,
+    band: std::ops::Range<usize>,
+    params: &SiftParams,
+) -> Vec<Extremum> {
     let dogs = &space.dog[o];
     let (prev, cur, next) = (&dogs[layer - 1], &dogs[layer], &dogs[layer + 1]);
     let (w, h) = (cur.width, cur.height);
@@ -378,7 +393,7 @@ fn find_extrema(space: &ScaleSpace, o: usize, layer: usize, params: &SiftParams)
         return out;
     }
     let threshold = (0.5 * params.contrast_threshold / params.octave_layers as f32 * 255.0).floor();
-    for r in BORDER..h - BORDER {
+    for r in band.start.max(BORDER)..band.end.min(h - BORDER) {
         let rows = [
             (prev.row(r - 1), prev.row(r), prev.row(r + 1)),
             (cur.row(r - 1), cur.row(r), cur.row(r + 1)),

@@ -205,6 +205,21 @@ fn max_features_keeps_the_strongest() {
     assert_eq!(top.keypoints[4].response, r[4]);
 }
 
+#[test]
+fn parallel_matches_serial_on_a_real_image() {
+    // graf img1 cropped to 400x300: several extremum bands and blur row splits per octave.
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../testdata/keypoints/img1.png"
+    );
+    let img = image::open(path).expect("testdata").to_luma8();
+    let img = image::imageops::crop_imm(&img, 200, 150, 400, 300).to_image();
+    let p = SiftParams::default();
+    let a = sift(&img, &p).unwrap();
+    assert!(a.keypoints.len() > 300, "{}", a.keypoints.len());
+    assert_eq!(a, sift_parallel(&img, &p).unwrap());
+}
+
 fn arbitrary_gray(max: u32) -> impl Strategy<Value = GrayImage> {
     (0..max, 0..max).prop_flat_map(|(w, h)| {
         proptest::collection::vec(any::<u8>(), (w * h) as usize)

@@ -65,8 +65,8 @@ pub(crate) struct Samples {
     /// Descriptor row and column bins (unused by the orientation histogram).
     rbin: Vec<f32>,
     cbin: Vec<f32>,
-    /// First histogram entry of each descriptor sample's trilinear spread.
-    first: Vec<u32>,
+    /// First histogram entry of each descriptor sample's trilinear spread (an integer).
+    first: Vec<f32>,
     n: usize,
 }
 
@@ -85,7 +85,7 @@ impl Samples {
             ] {
                 v.resize(cap, 0.0);
             }
-            self.first.resize(cap, 0);
+            self.first.resize(cap, 0.0);
         }
     }
 
@@ -111,6 +111,21 @@ impl Samples {
             &mut self.ori[..n],
         );
     }
+}
+
+/// `floor(x)` for `0 <= x < 2^22` without a float-to-int conversion (vectorises on SSE2):
+/// adding and removing 2^23 rounds to the nearest integer, which is then corrected down.
+#[inline(always)]
+fn floor_non_negative(x: f32) -> f32 {
+    const MAGIC: f32 = 8_388_608.0;
+    let t = (x + MAGIC) - MAGIC;
+    if t > x { t - 1.0 } else { t }
+}
+
+/// `a.min(b)` for non-NaN values, as a plain select.
+#[inline(always)]
+fn select_min(a: f32, b: f32) -> f32 {
+    if a < b { a } else { b }
 }
 
 /// Inclusive range of integer `j` in `[lo, hi]` where `a j + b` may lie in the open interval
@@ -285,7 +300,7 @@ pub(crate) fn float_descriptor_with(
     let live = s.n;
     // Bin floors and fractions of all samples in one branch-free pass (vectorises); the
     // fractions replace the bins in place and `first` is the first histogram entry of each.
-    let (di, ni) = (D as i32, N as i32);
+    let (df, nf) = (D as f32, N as f32);
     let bins = s.ori[..live]
         .iter_mut()
         .zip(&mut s.rbin[..live])
@@ -293,15 +308,16 @@ pub(crate) fn float_descriptor_with(
         .zip(&mut s.first[..live]);
     for (((ori, rbin), cbin), first) in bins {
         let obin = (*ori - ori_deg) * bins_per_deg;
-        // Floors by truncation of shifted values: rbin, cbin > -1 and obin > -N here.
-        // The min() matters: for rbin just under D, rbin + 1 rounds up to D + 1 in f32.
-        let r0 = ((*rbin + 1.0) as i32 - 1).min(di - 1);
-        let c0 = ((*cbin + 1.0) as i32 - 1).min(di - 1);
-        let o0 = (obin + N as f32) as i32 - ni;
-        (*rbin, *cbin, *ori) = (*rbin - r0 as f32, *cbin - c0 as f32, obin - o0 as f32);
-        let o0 = if o0 < 0 { o0 + ni } else { o0 };
-        let o0 = if o0 >= ni { o0 - ni } else { o0 };
-        *first = (((r0 + 1) * (di + 2) + c0 + 1) * (ni + 2) + o0) as u32;
+        // Floors of shifted values (rbin, cbin > -1 and obin > -N here), exact in f32.
+        // The min matters: for rbin just under D, rbin + 1 rounds up to D + 1 in f32.
+        let r0 = select_min(floor_non_negative(*rbin + 1.0) - 1.0, df - 1.0);
+        let c0 = select_min(floor_non_negative(*cbin + 1.0) - 1.0, df - 1.0);
+        let o0 = floor_non_negative(obin + nf) - nf;
+        (*rbin, *cbin, *ori) = (*rbin - r0, *cbin - c0, obin - o0);
+        let o0 = if o0 < 0.0 { o0 + nf } else { o0 };
+        let o0 = if o0 >= nf { o0 - nf } else { o0 };
+        // A small integer, exact in f32.
+        *first = ((r0 + 1.0) * (df + 2.0) + c0 + 1.0) * (nf + 2.0) + o0;
     }
     let samples = s.weight[..live]
         .iter()

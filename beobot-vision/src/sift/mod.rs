@@ -400,63 +400,72 @@ fn find_extrema(
             (next.row(r - 1), next.row(r), next.row(r + 1)),
         ];
         let crow = rows[1].1;
+        // The exact test: above the threshold and >= (<=) all 26 neighbours.
+        let mut check = |c: usize| {
+            let v = crow[c];
+            if v.abs() <= threshold {
+                return;
+            }
+            // Current layer first: most pixels fail against their own neighbours, and
+            // checking those before the adjacent scales saves most of the 26 comparisons.
+            let (cu, cm, cd) = rows[1];
+            let is_ext = if v > 0.0 {
+                let ge = |r: &[f32]| v >= r[c - 1] && v >= r[c] && v >= r[c + 1];
+                v >= cm[c - 1]
+                    && v >= cm[c + 1]
+                    && ge(cu)
+                    && ge(cd)
+                    && [rows[0], rows[2]]
+                        .iter()
+                        .all(|(a, m, d)| ge(a) && ge(m) && ge(d))
+            } else {
+                let le = |r: &[f32]| v <= r[c - 1] && v <= r[c] && v <= r[c + 1];
+                v <= cm[c - 1]
+                    && v <= cm[c + 1]
+                    && le(cu)
+                    && le(cd)
+                    && [rows[0], rows[2]]
+                        .iter()
+                        .all(|(a, m, d)| le(a) && le(m) && le(d))
+            };
+            if is_ext && let Some(e) = refine(space, o, layer, c, r, params) {
+                out.push(e);
+            }
+        };
         let mut c = BORDER;
-        while c < w - BORDER {
+        while c + 16 <= w - BORDER {
             // Branch-free pre-screen of 16 pixels: above the threshold and an extremum
-            // against its left and right neighbours (vectorises); the exact test below runs
-            // only in blocks where some pixel passes.
-            let end = (c + 16).min(w - BORDER);
-            if end - c == 16 {
-                let (l, m, rr): (&[f32; 16], &[f32; 16], &[f32; 16]) = (
-                    crow[c - 1..c + 15].try_into().expect("16"),
-                    crow[c..c + 16].try_into().expect("16"),
-                    crow[c + 1..c + 17].try_into().expect("16"),
-                );
-                let mut hits = 0u32;
+            // against its left and right neighbours (a necessary condition); the exact test
+            // runs only on the pixels that pass, in column order.
+            let (l, m, rr): (&[f32; 16], &[f32; 16], &[f32; 16]) = (
+                crow[c - 1..c + 15].try_into().expect("16"),
+                crow[c..c + 16].try_into().expect("16"),
+                crow[c + 1..c + 17].try_into().expect("16"),
+            );
+            let mut hits = 0u32;
+            for i in 0..16 {
+                let v = m[i];
+                let hi = (v > threshold) & (v >= l[i]) & (v >= rr[i]);
+                let lo = (v < -threshold) & (v <= l[i]) & (v <= rr[i]);
+                hits += u32::from(hi | lo);
+            }
+            if hits > 0 {
+                let mut mask = 0u32;
                 for i in 0..16 {
                     let v = m[i];
                     let hi = (v > threshold) & (v >= l[i]) & (v >= rr[i]);
                     let lo = (v < -threshold) & (v <= l[i]) & (v <= rr[i]);
-                    hits += u32::from(hi | lo);
+                    mask |= u32::from(hi | lo) << i;
                 }
-                let any = hits > 0;
-                if !any {
-                    c = end;
-                    continue;
-                }
-            }
-            for c in c..end {
-                let v = crow[c];
-                if v.abs() <= threshold {
-                    continue;
-                }
-                // Current layer first: most pixels fail against their own neighbours, and
-                // checking those before the adjacent scales saves most of the 26 comparisons.
-                let (cu, cm, cd) = rows[1];
-                let is_ext = if v > 0.0 {
-                    let ge = |r: &[f32]| v >= r[c - 1] && v >= r[c] && v >= r[c + 1];
-                    v >= cm[c - 1]
-                        && v >= cm[c + 1]
-                        && ge(cu)
-                        && ge(cd)
-                        && [rows[0], rows[2]]
-                            .iter()
-                            .all(|(a, m, d)| ge(a) && ge(m) && ge(d))
-                } else {
-                    let le = |r: &[f32]| v <= r[c - 1] && v <= r[c] && v <= r[c + 1];
-                    v <= cm[c - 1]
-                        && v <= cm[c + 1]
-                        && le(cu)
-                        && le(cd)
-                        && [rows[0], rows[2]]
-                            .iter()
-                            .all(|(a, m, d)| le(a) && le(m) && le(d))
-                };
-                if is_ext && let Some(e) = refine(space, o, layer, c, r, params) {
-                    out.push(e);
+                while mask != 0 {
+                    check(c + mask.trailing_zeros() as usize);
+                    mask &= mask - 1;
                 }
             }
-            c = end;
+            c += 16;
+        }
+        for c in c..w - BORDER {
+            check(c);
         }
     }
     out

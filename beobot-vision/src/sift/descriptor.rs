@@ -89,16 +89,26 @@ impl Samples {
         }
     }
 
-    /// Stores the central-difference gradient at (c, r) (OpenCV signs: dy is up) and its
-    /// window weight; returns the sample's index.
-    #[inline(always)]
-    fn push(&mut self, img: &Plane, c: usize, r: usize, weight: f32) -> usize {
+    /// Stores the central-difference gradients (OpenCV signs: dy is up) of row `r` at
+    /// columns `c0..c0 + n` as `n` new samples, leaving their weights to the caller; returns
+    /// the index of the first. Contiguous slices, so the differences vectorise.
+    #[inline]
+    fn push_row(&mut self, img: &Plane, r: usize, c0: usize, n: usize) -> usize {
         let k = self.n;
-        let row = img.row(r);
-        self.dx[k] = row[c + 1] - row[c - 1];
-        self.dy[k] = img.at(c, r - 1) - img.at(c, r + 1);
-        self.weight[k] = weight;
-        self.n = k + 1;
+        let (up, row, down) = (img.row(r - 1), img.row(r), img.row(r + 1));
+        let dx = &mut self.dx[k..k + n];
+        for ((d, &a), &b) in dx
+            .iter_mut()
+            .zip(&row[c0 + 1..c0 + 1 + n])
+            .zip(&row[c0 - 1..])
+        {
+            *d = a - b;
+        }
+        let dy = &mut self.dy[k..k + n];
+        for ((d, &a), &b) in dy.iter_mut().zip(&up[c0..c0 + n]).zip(&down[c0..]) {
+            *d = a - b;
+        }
+        self.n = k + n;
         k
     }
 
@@ -183,11 +193,13 @@ pub(crate) fn orientation_histogram(
         return vec![0.0; bins];
     }
     s.reset(((i1 - i0 + 1) * (j1 - j0 + 1)) as usize);
+    let n = (j1 - j0 + 1) as usize;
+    let gj = &g[(j0 + radius) as usize..(j1 + radius) as usize + 1];
     for i in i0..=i1 {
         let gi = g[(i + radius) as usize];
-        let r = (y + i) as usize;
-        for j in j0..=j1 {
-            s.push(img, (x + j) as usize, r, gi * g[(j + radius) as usize]);
+        let k = s.push_row(img, (y + i) as usize, (x + j0) as usize, n);
+        for (wt, &g) in s.weight[k..k + n].iter_mut().zip(gj) {
+            *wt = gi * g;
         }
     }
     s.finish();
@@ -292,18 +304,29 @@ pub(crate) fn float_descriptor_with(
         let fi = i as f32;
         let (a0, a1) = linear_range(sin_t, fi * cos_t + half, -1.0, dmax, cj0, cj1);
         let (b0, b1) = linear_range(cos_t, -fi * sin_t + half, -1.0, dmax, a0, a1);
+        if b0 > b1 {
+            continue;
+        }
         let gi = g[(i + radius) as usize];
-        for j in b0..=b1 {
+        let n = (b1 - b0 + 1) as usize;
+        let k = s.push_row(img, r, (cx + b0) as usize, n);
+        let gj = &g[(b0 + radius) as usize..(b1 + radius) as usize + 1];
+        // Samples outside the grid keep a zero weight (hence magnitude), which the spread
+        // below skips: the same contributions as leaving them out, in a loop that vectorises.
+        let row = s.weight[k..k + n]
+            .iter_mut()
+            .zip(&mut s.rbin[k..k + n])
+            .zip(&mut s.cbin[k..k + n])
+            .zip(gj)
+            .zip(b0 as i32..);
+        for ((((wt, rb), cb), &gjv), j) in row {
             let c_rot = j as f32 * cos_t - fi * sin_t;
             let r_rot = j as f32 * sin_t + fi * cos_t;
             let rbin = r_rot + half;
             let cbin = c_rot + half;
-            if rbin <= -1.0 || rbin >= dmax || cbin <= -1.0 || cbin >= dmax {
-                continue;
-            }
-            let k = s.push(img, (cx + j) as usize, r, gi * g[(j + radius) as usize]);
-            s.rbin[k] = rbin;
-            s.cbin[k] = cbin;
+            let outside = (rbin <= -1.0) | (rbin >= dmax) | (cbin <= -1.0) | (cbin >= dmax);
+            *wt = if outside { 0.0 } else { gi * gjv };
+            (*rb, *cb) = (rbin, cbin);
         }
     }
     s.finish();

@@ -111,9 +111,11 @@ fn graf_repeatability_matching_score_and_homography_error() {
     let f1 = sift_parallel(&img1, &p).unwrap();
     // Guards a little below our measured figures. Measured (ours | OpenCV 5.1 SIFT defaults,
     // benches/sift_opencv.py): repeatability, matching score, inliers, H corner error px
-    // 1-2: 0.528 0.376 1054 1.06 | 0.530 0.384 1036 1.05
-    // 1-3: 0.425 0.136  382 0.89 | 0.420 0.144  447 4.34
-    // 1-4: 0.349 0.031   83 1.94 | 0.345 0.030   77 2.07
+    // 1-2: 0.528 0.376 1052 1.02 | 0.530 0.384 1036 1.05
+    // 1-3: 0.425 0.135  378 1.07 | 0.420 0.144  447 4.34
+    // 1-4: 0.348 0.031   81 1.60 | 0.345 0.030   77 2.07
+    // (before the symmetric-kernel blur of issue 5's speed work: 1-2 0.528 0.376 1054 1.06,
+    // 1-3 0.425 0.136 382 0.89, 1-4 0.349 0.031 83 1.94; img1 2779 -> 2777 keypoints)
     // (pair, min repeatability, min matching score, max homography error px, min inliers)
     let guards = [
         (2, 0.50, 0.35, 2.0, 900),

@@ -363,21 +363,63 @@ fn build_scale_space(input: &Plane, params: &SiftParams, parallel: bool) -> Scal
         gauss.push(oct);
     }
     let dog = gauss
-        .iter()
-        .map(|oct| {
-            if parallel {
-                oct.par_windows(2)
-                    .map(|p| difference(&p[1], &p[0]))
-                    .collect()
-            } else {
-                oct.windows(2).map(|p| difference(&p[1], &p[0])).collect()
-            }
-        })
+        .iter_mut()
+        .map(|oct| octave_dog(oct, layers, parallel))
         .collect();
     ScaleSpace { gauss, dog }
 }
 
 /// Extrema of DoG layer `layer` of octave `o` whose row is in `band` (and inside the border).
+/// The difference-of-Gaussian layers `D_i = G_{i+1} - G_i` of one octave. Only the Gaussian
+/// layers `1..=layers` are read later (by the descriptors), so `D_0` is written over `G_0`
+/// and the last two over `G_{layers+1}` and `G_{layers+2}` (left empty): three fewer
+/// full-size planes to allocate and fault in. The same values as fresh differences.
+fn octave_dog(oct: &mut [Plane], layers: usize, parallel: bool) -> Vec<Plane> {
+    let n = oct.len();
+    let take = |p: &mut Plane| std::mem::replace(p, Plane::new(0, 0));
+    // D_0 = G_1 - G_0 into G_0.
+    let mut d0 = take(&mut oct[0]);
+    sub_into(&mut d0, &oct[1], true, parallel);
+    // D_{n-2} = G_{n-1} - G_{n-2} into G_{n-1}, then D_{n-3} = G_{n-2} - G_{n-3} into G_{n-2}
+    // (in that order: G_{n-2} is read by both).
+    let mut last = take(&mut oct[n - 1]);
+    sub_into(&mut last, &oct[n - 2], false, parallel);
+    let mut second_last = take(&mut oct[n - 2]);
+    sub_into(&mut second_last, &oct[n - 3], false, parallel);
+    let middle = |i: usize| difference(&oct[i + 1], &oct[i]);
+    let mut dogs = Vec::with_capacity(n - 1);
+    dogs.push(d0);
+    if parallel {
+        dogs.par_extend((1..layers).into_par_iter().map(middle));
+    } else {
+        dogs.extend((1..layers).map(middle));
+    }
+    dogs.push(second_last);
+    dogs.push(last);
+    dogs
+}
+
+/// `dst = other - dst` when `reversed`, else `dst = dst - other`, pixelwise.
+fn sub_into(dst: &mut Plane, other: &Plane, reversed: bool, parallel: bool) {
+    let op = |(d, o): (&mut [f32], &[f32])| {
+        for (d, &o) in d.iter_mut().zip(o) {
+            *d = if reversed { o - *d } else { *d - o };
+        }
+    };
+    const CHUNK: usize = 1 << 15;
+    if parallel {
+        dst.data
+            .par_chunks_mut(CHUNK)
+            .zip(other.data.par_chunks(CHUNK))
+            .for_each(op);
+    } else {
+        dst.data
+            .chunks_mut(CHUNK)
+            .zip(other.data.chunks(CHUNK))
+            .for_each(op);
+    }
+}
+
 fn find_extrema(
     space: &ScaleSpace,
     o: usize,

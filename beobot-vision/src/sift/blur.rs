@@ -62,18 +62,63 @@ pub(crate) fn gaussian_kernel(sigma: f32) -> Vec<f32> {
     k.into_iter().map(|v| v as f32).collect()
 }
 
-/// Horizontal pass of one row: `padded` holds the row with `radius` reflected pixels each side.
-#[inline]
-fn convolve_row(padded: &[f32], kernel: &[f32], out: &mut [f32]) {
-    out.fill(0.0);
-    let w = out.len();
-    // Tap-outer, pixel-inner: the inner loop is a contiguous multiply-add that vectorises.
-    for (j, &kj) in kernel.iter().enumerate() {
-        let src = &padded[j..j + w];
-        for (o, &s) in out.iter_mut().zip(src) {
-            *o += kj * s;
+/// `k[r] * rows[r][x..x + L] + sum_{t=1..=r} k[r + t] * (rows[r - t][..] + rows[r + t][..])`
+/// for a symmetric kernel of `2 r + 1` taps (`below[r - t]`, `above[t - 1]` are the rows `t`
+/// taps before and after the centre). Folding the mirrored taps halves the multiplies; the
+/// `L` sums stay in registers over all taps and the f32 lanes vectorise on baseline SSE2.
+#[inline(always)]
+fn symmetric_block<const L: usize>(
+    x: usize,
+    centre: f32,
+    side: &[f32],
+    mid: &[f32],
+    below: &[&[f32]],
+    above: &[&[f32]],
+) -> [f32; L] {
+    let m: &[f32; L] = mid[x..x + L].try_into().expect("L long");
+    let mut acc: [f32; L] = std::array::from_fn(|i| centre * m[i]);
+    for ((&kt, lo), hi) in side.iter().zip(below.iter().rev()).zip(above) {
+        let lo: &[f32; L] = lo[x..x + L].try_into().expect("L long");
+        let hi: &[f32; L] = hi[x..x + L].try_into().expect("L long");
+        for i in 0..L {
+            acc[i] += kt * (lo[i] + hi[i]);
         }
     }
+    acc
+}
+
+/// The symmetric convolution of `rows` (the `2 r + 1` source rows of each tap, `n` long) at
+/// `0..n`, handed to `emit` block by block in order: 32 outputs at a time (eight SSE
+/// registers of sums), then 8, then single pixels.
+#[inline]
+fn symmetric_rows(kernel: &[f32], rows: &[&[f32]], n: usize, mut emit: impl FnMut(&[f32])) {
+    let r = kernel.len() / 2;
+    let (centre, side) = (kernel[r], &kernel[r + 1..]);
+    let (below, above) = (&rows[..r], &rows[r + 1..]);
+    let mid = rows[r];
+    let mut x = 0;
+    while x + 32 <= n {
+        emit(&symmetric_block::<32>(x, centre, side, mid, below, above));
+        x += 32;
+    }
+    while x + 8 <= n {
+        emit(&symmetric_block::<8>(x, centre, side, mid, below, above));
+        x += 8;
+    }
+    while x < n {
+        emit(&symmetric_block::<1>(x, centre, side, mid, below, above));
+        x += 1;
+    }
+}
+
+/// Writes the blocks of [`symmetric_rows`] into `out`.
+#[inline]
+fn symmetric_rows_into(kernel: &[f32], rows: &[&[f32]], out: &mut [f32]) {
+    let mut at = 0;
+    symmetric_rows(kernel, rows, out.len(), |b| {
+        out[at..at + b.len()].copy_from_slice(b);
+        at += b.len();
+    });
 }
 
 fn pad_row(row: &[f32], radius: usize, padded: &mut Vec<f32>) {
@@ -88,54 +133,98 @@ fn pad_row(row: &[f32], radius: usize, padded: &mut Vec<f32>) {
     }
 }
 
-/// Blurs `src` with a Gaussian of standard deviation `sigma` (pixels), separably.
-/// `parallel` splits the rows over rayon's pool.
-pub(crate) fn gaussian_blur(src: &Plane, sigma: f32, parallel: bool) -> Plane {
-    let kernel = gaussian_kernel(sigma);
+/// Horizontal pass of one row into `out`, via `padded` (scratch).
+fn horizontal_row(row: &[f32], kernel: &[f32], padded: &mut Vec<f32>, out: &mut [f32]) {
     let radius = kernel.len() / 2;
+    let w = out.len();
+    pad_row(row, radius, padded);
+    let rows: Vec<&[f32]> = (0..kernel.len()).map(|j| &padded[j..j + w]).collect();
+    symmetric_rows_into(kernel, &rows, out);
+}
+
+/// The `2 r + 1` rows of `tmp` (rows of `w` pixels, `h` of them) that vertical tap `t` of
+/// output row `y` reads, reflected at the borders.
+fn tap_rows(tmp: &[f32], w: usize, h: usize, y: usize, taps: usize) -> Vec<&[f32]> {
+    let radius = taps / 2;
+    (0..taps)
+        .map(|j| {
+            let sy = reflect101(y as isize + j as isize - radius as isize, h);
+            &tmp[sy * w..(sy + 1) * w]
+        })
+        .collect()
+}
+
+/// Blurs `src` with a Gaussian of standard deviation `sigma` (pixels), separably, using
+/// `scratch` for the horizontal pass (grown as needed, reused between calls so that no
+/// plane is zero-filled per blur). `parallel` splits the rows over rayon's pool.
+pub(crate) fn gaussian_blur_with(
+    src: &Plane,
+    sigma: f32,
+    parallel: bool,
+    scratch: &mut Vec<f32>,
+) -> Plane {
+    let kernel = gaussian_kernel(sigma);
+    let taps = kernel.len();
     let (w, h) = (src.width, src.height);
-    let mut tmp = Plane::new(w, h);
-    // Horizontal pass.
-    let hpass = |(y, out): (usize, &mut [f32]), padded: &mut Vec<f32>| {
-        pad_row(src.row(y), radius, padded);
-        convolve_row(padded, &kernel, out);
-    };
+    if scratch.len() < w * h {
+        scratch.resize(w * h, 0.0);
+    }
+    let tmp = &mut scratch[..w * h];
     if parallel {
-        tmp.data
-            .par_chunks_mut(w)
+        tmp.par_chunks_mut(w)
             .enumerate()
-            .for_each_init(Vec::new, |p, a| hpass(a, p));
+            .for_each_init(Vec::new, |p, (y, out)| {
+                horizontal_row(src.row(y), &kernel, p, out);
+            });
     } else {
         let mut padded = Vec::new();
-        tmp.data
-            .chunks_mut(w)
-            .enumerate()
-            .for_each(|a| hpass(a, &mut padded));
-    }
-    // Vertical pass: each output row is a weighted sum of whole input rows.
-    let mut out = Plane::new(w, h);
-    let vpass = |(y, orow): (usize, &mut [f32])| {
-        for (j, &kj) in kernel.iter().enumerate() {
-            let sy = reflect101(y as isize + j as isize - radius as isize, h);
-            let srow = tmp.row(sy);
-            for (o, &s) in orow.iter_mut().zip(srow) {
-                *o += kj * s;
-            }
+        for (y, out) in tmp.chunks_mut(w).enumerate() {
+            horizontal_row(src.row(y), &kernel, &mut padded, out);
         }
-    };
-    if parallel {
-        out.data.par_chunks_mut(w).enumerate().for_each(vpass);
-    } else {
-        out.data.chunks_mut(w).enumerate().for_each(vpass);
     }
-    out
+    let tmp = &*tmp;
+    // Vertical pass: each output row is a weighted sum of whole rows of the horizontal pass.
+    let data = if parallel {
+        // Zero-filled in parallel too (the rows need initialised memory to be split).
+        let mut data = Vec::with_capacity(w * h);
+        data.par_extend(rayon::iter::repeat_n(0.0f32, w * h));
+        data.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
+            symmetric_rows_into(&kernel, &tap_rows(tmp, w, h, y, taps), out);
+        });
+        data
+    } else {
+        let mut data = Vec::with_capacity(w * h);
+        for y in 0..h {
+            let tr = tap_rows(tmp, w, h, y, taps);
+            symmetric_rows(&kernel, &tr, w, |blk| data.extend_from_slice(blk));
+        }
+        data
+    };
+    Plane {
+        width: w,
+        height: h,
+        data,
+    }
+}
+
+/// [`gaussian_blur_with`] with its own scratch.
+#[cfg(test)]
+pub(crate) fn gaussian_blur(src: &Plane, sigma: f32, parallel: bool) -> Plane {
+    gaussian_blur_with(src, sigma, parallel, &mut Vec::new())
 }
 
 /// Bilinear 2x upsampling with OpenCV's pixel-centre convention: output pixel `x` samples the
 /// input at `(x + 0.5) / 2 - 0.5`, so input pixel `i` sits at output `2 i + 0.5`.
+#[cfg(test)]
 pub(crate) fn upsample2(src: &Plane) -> Plane {
+    upsample2_with(src, false)
+}
+
+/// [`upsample2`], rows spread over rayon's pool when `parallel`. Each input row is
+/// interpolated horizontally once; output rows are then blends of two of those (the same
+/// operations as interpolating each output pixel from its four neighbours).
+pub(crate) fn upsample2_with(src: &Plane, parallel: bool) -> Plane {
     let (w, h) = (src.width, src.height);
-    let mut out = Plane::new(2 * w, 2 * h);
     let coord = |x: usize, n: usize| -> (usize, usize, f32) {
         let f = (x as f32 + 0.5) * 0.5 - 0.5;
         let f = f.max(0.0);
@@ -144,15 +233,40 @@ pub(crate) fn upsample2(src: &Plane) -> Plane {
         (i0, i1, f - i0 as f32)
     };
     let xs: Vec<(usize, usize, f32)> = (0..2 * w).map(|x| coord(x, w)).collect();
-    for y in 0..2 * h {
-        let (y0, y1, fy) = coord(y, h);
-        let (r0, r1) = (src.row(y0), src.row(y1));
-        let orow = &mut out.data[y * 2 * w..(y + 1) * 2 * w];
-        for (o, &(x0, x1, fx)) in orow.iter_mut().zip(&xs) {
-            let top = r0[x0] + (r0[x1] - r0[x0]) * fx;
-            let bot = r1[x0] + (r1[x1] - r1[x0]) * fx;
-            *o = top + (bot - top) * fy;
+    let hrow = |y: usize, out: &mut [f32]| {
+        let r = src.row(y);
+        for (o, &(x0, x1, fx)) in out.iter_mut().zip(&xs) {
+            *o = r[x0] + (r[x1] - r[x0]) * fx;
         }
+    };
+    let vrow = |y: usize, hp: &[f32], out: &mut [f32]| {
+        let (y0, y1, fy) = coord(y, h);
+        let (top, bot) = (
+            &hp[y0 * 2 * w..(y0 + 1) * 2 * w],
+            &hp[y1 * 2 * w..(y1 + 1) * 2 * w],
+        );
+        for ((o, &t), &b) in out.iter_mut().zip(top).zip(bot) {
+            *o = t + (b - t) * fy;
+        }
+    };
+    let mut hp = vec![0.0f32; 2 * w * h];
+    let mut out = Plane::new(2 * w, 2 * h);
+    if parallel {
+        hp.par_chunks_mut(2 * w)
+            .enumerate()
+            .for_each(|(y, o)| hrow(y, o));
+        out.data
+            .par_chunks_mut(2 * w)
+            .enumerate()
+            .for_each(|(y, o)| vrow(y, &hp, o));
+    } else {
+        hp.chunks_mut(2 * w)
+            .enumerate()
+            .for_each(|(y, o)| hrow(y, o));
+        out.data
+            .chunks_mut(2 * w)
+            .enumerate()
+            .for_each(|(y, o)| vrow(y, &hp, o));
     }
     out
 }

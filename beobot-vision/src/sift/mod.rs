@@ -23,9 +23,11 @@ use image::GrayImage;
 use rayon::prelude::*;
 
 use crate::VisionError;
-use blur::{Plane, difference, gaussian_blur, subsample2, upsample2};
+use blur::{Plane, difference, gaussian_blur_with, subsample2, upsample2_with};
 pub use descriptor::DESCRIPTOR_LEN;
-use descriptor::{dominant_orientations, float_descriptor, orientation_histogram, quantise};
+use descriptor::{
+    Samples, dominant_orientations, float_descriptor_with, orientation_histogram, quantise,
+};
 
 /// A SIFT descriptor quantised to bytes (the float descriptor x 512, saturated).
 pub type Descriptor = [u8; DESCRIPTOR_LEN];
@@ -174,6 +176,8 @@ const MAX_INTERP_STEPS: usize = 5;
 const ORI_RADIUS: f32 = 3.0 * 1.5;
 const ORI_SIG_FCTR: f32 = 1.5;
 const ORI_HIST_BINS: usize = 36;
+/// Rows per extremum-search task.
+const EXTREMA_BAND: usize = 64;
 
 /// Detects SIFT keypoints of a grey image and describes them, on the calling thread.
 ///
@@ -266,20 +270,31 @@ pub(crate) fn extract(
     let space = build_scale_space(&input, params, parallel);
     let layers = params.octave_layers;
     // Candidates per (octave, layer) in a fixed order so both entry points agree.
-    let jobs: Vec<(usize, usize)> = (0..space.dog.len())
-        .flat_map(|o| (1..=layers).map(move |l| (o, l)))
+    // Row bands of EXTREMA_BAND rows, so that the large first octave splits evenly.
+    let jobs: Vec<(usize, usize, usize)> = (0..space.dog.len())
+        .flat_map(|o| {
+            let bands = space.dog[o][0].height.div_ceil(EXTREMA_BAND);
+            (1..=layers).flat_map(move |l| (0..bands).map(move |b| (o, l, b * EXTREMA_BAND)))
+        })
         .collect();
-    let find = |&(o, l): &(usize, usize)| find_extrema(&space, o, l, params);
+    let find = |&(o, l, r0): &(usize, usize, usize)| {
+        find_extrema(&space, o, l, r0..r0 + EXTREMA_BAND, params)
+    };
     let extrema: Vec<Extremum> = if parallel {
         jobs.par_iter().flat_map_iter(find).collect()
     } else {
         jobs.iter().flat_map(find).collect()
     };
-    let describe = |e: &Extremum| describe_extremum(&space, e, params);
+    let describe = |s: &mut Samples, e: &Extremum| describe_extremum(s, &space, e, params);
     let described: Vec<(Keypoint, [f32; DESCRIPTOR_LEN])> = if parallel {
-        extrema.par_iter().flat_map_iter(describe).collect()
+        let per: Vec<Vec<_>> = extrema
+            .par_iter()
+            .map_init(Samples::default, describe)
+            .collect();
+        per.into_iter().flatten().collect()
     } else {
-        extrema.iter().flat_map(describe).collect()
+        let mut s = Samples::default();
+        extrema.iter().flat_map(|e| describe(&mut s, e)).collect()
     };
     let mut described = described;
     if params.max_features > 0 && described.len() > params.max_features {
@@ -294,12 +309,19 @@ fn build_scale_space(input: &Plane, params: &SiftParams, parallel: bool) -> Scal
     let layers = params.octave_layers;
     let sigma = params.sigma;
     let (base_src, init) = if params.upsample {
-        (upsample2(input), 2.0 * params.initial_blur)
+        (upsample2_with(input, parallel), 2.0 * params.initial_blur)
     } else {
         (input.clone(), params.initial_blur)
     };
     let sig_diff = (sigma * sigma - init * init).max(0.01).sqrt();
-    let base = gaussian_blur(&base_src, sig_diff, parallel);
+    let mut scratch = Vec::new();
+    let mut base = Some(gaussian_blur_with(
+        &base_src,
+        sig_diff,
+        parallel,
+        &mut scratch,
+    ));
+    drop(base_src);
     // OpenCV: round(log2(min side)) - 2 octaves above the input resolution.
     let min_side = input.width.min(input.height) as f32;
     let first = i32::from(params.upsample);
@@ -319,7 +341,7 @@ fn build_scale_space(input: &Plane, params: &SiftParams, parallel: bool) -> Scal
     let mut gauss: Vec<Vec<Plane>> = Vec::with_capacity(n_octaves);
     for o in 0..n_octaves {
         let first_layer = if o == 0 {
-            base.clone()
+            base.take().expect("octave 0 takes the base")
         } else {
             let prev: &Plane = &gauss[o - 1][layers];
             if prev.width < 2 * BORDER + 4 || prev.height < 2 * BORDER + 4 {
@@ -330,19 +352,81 @@ fn build_scale_space(input: &Plane, params: &SiftParams, parallel: bool) -> Scal
         let mut oct = Vec::with_capacity(layers + 3);
         oct.push(first_layer);
         for s in &sig[1..] {
-            let next = gaussian_blur(oct.last().expect("layer 0 pushed"), *s, parallel);
+            let next = gaussian_blur_with(
+                oct.last().expect("layer 0 pushed"),
+                *s,
+                parallel,
+                &mut scratch,
+            );
             oct.push(next);
         }
         gauss.push(oct);
     }
     let dog = gauss
-        .iter()
-        .map(|oct| oct.windows(2).map(|p| difference(&p[1], &p[0])).collect())
+        .iter_mut()
+        .map(|oct| octave_dog(oct, layers, parallel))
         .collect();
     ScaleSpace { gauss, dog }
 }
 
-fn find_extrema(space: &ScaleSpace, o: usize, layer: usize, params: &SiftParams) -> Vec<Extremum> {
+/// Extrema of DoG layer `layer` of octave `o` whose row is in `band` (and inside the border).
+/// The difference-of-Gaussian layers `D_i = G_{i+1} - G_i` of one octave. Only the Gaussian
+/// layers `1..=layers` are read later (by the descriptors), so `D_0` is written over `G_0`
+/// and the last two over `G_{layers+1}` and `G_{layers+2}` (left empty): three fewer
+/// full-size planes to allocate and fault in. The same values as fresh differences.
+fn octave_dog(oct: &mut [Plane], layers: usize, parallel: bool) -> Vec<Plane> {
+    let n = oct.len();
+    let take = |p: &mut Plane| std::mem::replace(p, Plane::new(0, 0));
+    // D_0 = G_1 - G_0 into G_0.
+    let mut d0 = take(&mut oct[0]);
+    sub_into(&mut d0, &oct[1], true, parallel);
+    // D_{n-2} = G_{n-1} - G_{n-2} into G_{n-1}, then D_{n-3} = G_{n-2} - G_{n-3} into G_{n-2}
+    // (in that order: G_{n-2} is read by both).
+    let mut last = take(&mut oct[n - 1]);
+    sub_into(&mut last, &oct[n - 2], false, parallel);
+    let mut second_last = take(&mut oct[n - 2]);
+    sub_into(&mut second_last, &oct[n - 3], false, parallel);
+    let middle = |i: usize| difference(&oct[i + 1], &oct[i]);
+    let mut dogs = Vec::with_capacity(n - 1);
+    dogs.push(d0);
+    if parallel {
+        dogs.par_extend((1..layers).into_par_iter().map(middle));
+    } else {
+        dogs.extend((1..layers).map(middle));
+    }
+    dogs.push(second_last);
+    dogs.push(last);
+    dogs
+}
+
+/// `dst = other - dst` when `reversed`, else `dst = dst - other`, pixelwise.
+fn sub_into(dst: &mut Plane, other: &Plane, reversed: bool, parallel: bool) {
+    let op = |(d, o): (&mut [f32], &[f32])| {
+        for (d, &o) in d.iter_mut().zip(o) {
+            *d = if reversed { o - *d } else { *d - o };
+        }
+    };
+    const CHUNK: usize = 1 << 15;
+    if parallel {
+        dst.data
+            .par_chunks_mut(CHUNK)
+            .zip(other.data.par_chunks(CHUNK))
+            .for_each(op);
+    } else {
+        dst.data
+            .chunks_mut(CHUNK)
+            .zip(other.data.chunks(CHUNK))
+            .for_each(op);
+    }
+}
+
+fn find_extrema(
+    space: &ScaleSpace,
+    o: usize,
+    layer: usize,
+    band: std::ops::Range<usize>,
+    params: &SiftParams,
+) -> Vec<Extremum> {
     let dogs = &space.dog[o];
     let (prev, cur, next) = (&dogs[layer - 1], &dogs[layer], &dogs[layer + 1]);
     let (w, h) = (cur.width, cur.height);
@@ -351,16 +435,18 @@ fn find_extrema(space: &ScaleSpace, o: usize, layer: usize, params: &SiftParams)
         return out;
     }
     let threshold = (0.5 * params.contrast_threshold / params.octave_layers as f32 * 255.0).floor();
-    for r in BORDER..h - BORDER {
+    for r in band.start.max(BORDER)..band.end.min(h - BORDER) {
         let rows = [
             (prev.row(r - 1), prev.row(r), prev.row(r + 1)),
             (cur.row(r - 1), cur.row(r), cur.row(r + 1)),
             (next.row(r - 1), next.row(r), next.row(r + 1)),
         ];
         let crow = rows[1].1;
-        for (c, &v) in crow.iter().enumerate().take(w - BORDER).skip(BORDER) {
+        // The exact test: above the threshold and >= (<=) all 26 neighbours.
+        let mut check = |c: usize| {
+            let v = crow[c];
             if v.abs() <= threshold {
-                continue;
+                return;
             }
             // Current layer first: most pixels fail against their own neighbours, and
             // checking those before the adjacent scales saves most of the 26 comparisons.
@@ -387,6 +473,41 @@ fn find_extrema(space: &ScaleSpace, o: usize, layer: usize, params: &SiftParams)
             if is_ext && let Some(e) = refine(space, o, layer, c, r, params) {
                 out.push(e);
             }
+        };
+        let mut c = BORDER;
+        while c + 16 <= w - BORDER {
+            // Branch-free pre-screen of 16 pixels: above the threshold and an extremum
+            // against its left and right neighbours (a necessary condition); the exact test
+            // runs only on the pixels that pass, in column order.
+            let (l, m, rr): (&[f32; 16], &[f32; 16], &[f32; 16]) = (
+                crow[c - 1..c + 15].try_into().expect("16"),
+                crow[c..c + 16].try_into().expect("16"),
+                crow[c + 1..c + 17].try_into().expect("16"),
+            );
+            let mut hits = 0u32;
+            for i in 0..16 {
+                let v = m[i];
+                let hi = (v > threshold) & (v >= l[i]) & (v >= rr[i]);
+                let lo = (v < -threshold) & (v <= l[i]) & (v <= rr[i]);
+                hits += u32::from(hi | lo);
+            }
+            if hits > 0 {
+                let mut mask = 0u32;
+                for i in 0..16 {
+                    let v = m[i];
+                    let hi = (v > threshold) & (v >= l[i]) & (v >= rr[i]);
+                    let lo = (v < -threshold) & (v <= l[i]) & (v <= rr[i]);
+                    mask |= u32::from(hi | lo) << i;
+                }
+                while mask != 0 {
+                    check(c + mask.trailing_zeros() as usize);
+                    mask &= mask - 1;
+                }
+            }
+            c += 16;
+        }
+        for c in c..w - BORDER {
+            check(c);
         }
     }
     out
@@ -510,6 +631,7 @@ fn solve3(a: &[[f32; 3]; 3], b: &[f32; 3]) -> Option<[f32; 3]> {
 
 /// Orientations and descriptors of one refined extremum, mapped to input pixels.
 fn describe_extremum(
+    s: &mut Samples,
     space: &ScaleSpace,
     e: &Extremum,
     params: &SiftParams,
@@ -519,7 +641,15 @@ fn describe_extremum(
     // Sigma in this octave's pixels.
     let scl_oct = params.sigma * 2f32.powf((e.layer as f32 + e.xi) / layers);
     let radius = (ORI_RADIUS * scl_oct).round() as isize;
-    let hist = orientation_histogram(img, e.c, e.r, radius, ORI_SIG_FCTR * scl_oct, ORI_HIST_BINS);
+    let hist = orientation_histogram(
+        s,
+        img,
+        e.c,
+        e.r,
+        radius,
+        ORI_SIG_FCTR * scl_oct,
+        ORI_HIST_BINS,
+    );
     let step = 2f32.powi(e.octave as i32);
     let (mut x, mut y, mut scale) = (e.x * step, e.y * step, scl_oct * step);
     if params.upsample {
@@ -532,7 +662,7 @@ fn describe_extremum(
     dominant_orientations(&hist, params.orientation_peak_ratio)
         .into_iter()
         .map(|ori| {
-            let desc = float_descriptor(img, e.x, e.y, ori, scl_oct);
+            let desc = float_descriptor_with(s, img, e.x, e.y, ori, scl_oct);
             // Counter-clockwise with y up -> clockwise with y down, in [0, 2 pi).
             let mut angle = (360.0 - ori).to_radians();
             if angle >= std::f32::consts::TAU - 1e-6 {

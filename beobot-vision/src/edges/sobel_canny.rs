@@ -51,7 +51,8 @@ pub fn canny_sobel(image: &GrayImage, params: &SobelCannyParams) -> Result<GrayI
     canny_sobel_with(image, params, &mut CannyScratch::default())
 }
 
-/// Reusable buffers of [`canny_sobel_with`] (about 1.3 MB at 320×240): a frame loop that
+/// Reusable buffers of [`canny_sobel_with`]: row rings for the Sobel passes and the
+/// magnitudes, plus the full-size hysteresis map (about 0.1 MB at 320×240). A frame loop that
 /// keeps one skips the allocation, zeroing and page faults of every call.
 #[derive(Clone, Default)]
 pub struct CannyScratch {
@@ -124,193 +125,243 @@ pub fn canny_sobel_with(
     let (w, h) = (wu as usize, hu as usize);
     let src = image.as_raw();
     let sc = scratch;
-    // Constant kernels per aperture let the compiler turn the taps into shifts and adds.
-    match params.aperture {
-        3 => sobel::<3>(src, w, h, [-1, 0, 1], [1, 2, 1], sc),
-        5 => sobel::<5>(src, w, h, [-1, -2, 0, 2, 1], [1, 4, 6, 4, 1], sc),
-        _ => sobel::<7>(
+    let out = if params.l2 {
+        // Squared magnitudes reach 2.1e11 at aperture 7: i64.
+        let l = f64::from(low.min(32767.0));
+        let hg = f64::from(high.min(32767.0));
+        let t = ((l * l).floor() as i64, (hg * hg).floor() as i64);
+        let mut mag = std::mem::take(&mut sc.mag64);
+        let out = run_aperture(src, w, h, params.aperture, t, sc, &mut mag, |a, b| {
+            i64::from(a) * i64::from(a) + i64::from(b) * i64::from(b)
+        });
+        sc.mag64 = mag;
+        out
+    } else {
+        // |dx| + |dy| ≤ 2 · 255 · 20 · 64 at aperture 7: i32 is plenty.
+        let clamp = |t: f32| t.floor().min(i32::MAX as f32) as i32;
+        let t = (clamp(low), clamp(high));
+        let mut mag = std::mem::take(&mut sc.mag32);
+        let out = run_aperture(src, w, h, params.aperture, t, sc, &mut mag, |a, b| {
+            a.abs() + b.abs()
+        });
+        sc.mag32 = mag;
+        out
+    };
+    Ok(GrayImage::from_raw(wu, hu, out).expect("buffer size matches"))
+}
+
+/// Dispatches on the aperture: constant kernels let the compiler turn the taps into shifts
+/// and adds.
+#[allow(clippy::too_many_arguments)]
+fn run_aperture<M: Copy + Default + PartialOrd>(
+    src: &[u8],
+    w: usize,
+    h: usize,
+    aperture: u32,
+    thresholds: (M, M),
+    sc: &mut CannyScratch,
+    mag: &mut Vec<M>,
+    f: impl Fn(i32, i32) -> M,
+) -> Vec<u8> {
+    match aperture {
+        3 => stream::<3, M>(src, w, h, [-1, 0, 1], [1, 2, 1], thresholds, sc, mag, f),
+        5 => stream::<5, M>(
+            src,
+            w,
+            h,
+            [-1, -2, 0, 2, 1],
+            [1, 4, 6, 4, 1],
+            thresholds,
+            sc,
+            mag,
+            f,
+        ),
+        _ => stream::<7, M>(
             src,
             w,
             h,
             [-1, -4, -5, 0, 5, 4, 1],
             [1, 6, 15, 20, 15, 6, 1],
+            thresholds,
             sc,
+            mag,
+            f,
         ),
     }
-    let (dx, dy) = (&sc.dx[..], &sc.dy[..]);
-    let out = if params.l2 {
-        // Squared magnitudes reach 2.1e11 at aperture 7: i64.
-        let l = f64::from(low.min(32767.0));
-        let hg = f64::from(high.min(32767.0));
-        magnitudes(dx, dy, w, h, &mut sc.mag64, |a, b| {
-            i64::from(a) * i64::from(a) + i64::from(b) * i64::from(b)
-        });
-        let t = ((l * l).floor() as i64, (hg * hg).floor() as i64);
-        suppress_and_link(&sc.mag64, dx, dy, w, h, t, &mut sc.map, &mut sc.stack)
-    } else {
-        // |dx| + |dy| ≤ 2 · 255 · 20 · 64 at aperture 7: i32 is plenty.
-        magnitudes(dx, dy, w, h, &mut sc.mag32, |a, b| a.abs() + b.abs());
-        let clamp = |t: f32| t.floor().min(i32::MAX as f32) as i32;
-        let t = (clamp(low), clamp(high));
-        suppress_and_link(&sc.mag32, dx, dy, w, h, t, &mut sc.map, &mut sc.stack)
-    };
-    Ok(GrayImage::from_raw(wu, hu, out).expect("buffer size matches"))
 }
 
-/// Separable Sobel derivatives into `sc.dx`, `sc.dy` with replicated borders. The horizontal
-/// pass runs in i16: |d ⊗ row| ≤ 255 · 20 and |s ⊗ row| ≤ 255 · 64 at aperture 7. Every
-/// output is assigned by its first tap, so reused buffers need no clearing.
+/// One sweep down the image: horizontal Sobel rows into an N-row ring (i16: |d ⊗ row| ≤
+/// 255 · 20 and |s ⊗ row| ≤ 255 · 64 at aperture 7), vertical pass and magnitude of row y
+/// into 2- and 3-row rings, and non-maximum suppression of row y − 1 as soon as row y exists.
+/// Replicated borders; every ring slot is fully assigned before it is read, so reused buffers
+/// need no clearing. Then hysteresis.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn sobel<const N: usize>(
+fn stream<const N: usize, M: Copy + Default + PartialOrd>(
     src: &[u8],
     w: usize,
     h: usize,
     d: [i16; N],
     s: [i16; N],
+    (lo, hi): (M, M),
     sc: &mut CannyScratch,
-) {
-    let r = N / 2;
-    let n = w * h;
-    for buf in [&mut sc.hd, &mut sc.hs] {
-        buf.resize(n, 0);
-    }
-    sc.padded.resize(w + 2 * r, 0);
-    let padded = &mut sc.padded[..w + 2 * r];
-    for y in 0..h {
-        let row = &src[y * w..(y + 1) * w];
-        for (i, p) in padded.iter_mut().enumerate() {
-            *p = i16::from(row[(i as isize - r as isize).clamp(0, w as isize - 1) as usize]);
-        }
-        let (od, os) = (
-            &mut sc.hd[y * w..(y + 1) * w],
-            &mut sc.hs[y * w..(y + 1) * w],
-        );
-        // Tap-outer loops vectorise.
-        for ((a, b), &v) in od.iter_mut().zip(os.iter_mut()).zip(&padded[..w]) {
-            *a = d[0] * v;
-            *b = s[0] * v;
-        }
-        for k in 1..N {
-            let (dk, sk) = (d[k], s[k]);
-            let win = &padded[k..k + w];
-            for ((a, b), &v) in od.iter_mut().zip(os.iter_mut()).zip(win) {
-                *a += dk * v;
-                *b += sk * v;
-            }
-        }
-    }
-    for buf in [&mut sc.dx, &mut sc.dy] {
-        buf.resize(n, 0);
-    }
-    let row_of = |y: usize, k: usize| {
-        let yy = (y as isize + k as isize - r as isize).clamp(0, h as isize - 1) as usize;
-        yy * w..(yy + 1) * w
-    };
-    for y in 0..h {
-        let (gx, gy) = (
-            &mut sc.dx[y * w..(y + 1) * w],
-            &mut sc.dy[y * w..(y + 1) * w],
-        );
-        let (s0, d0) = (i32::from(s[0]), i32::from(d[0]));
-        let rr = row_of(y, 0);
-        for (((a, b), &u), &v) in gx
-            .iter_mut()
-            .zip(gy.iter_mut())
-            .zip(&sc.hd[rr.clone()])
-            .zip(&sc.hs[rr])
-        {
-            *a = s0 * i32::from(u);
-            *b = d0 * i32::from(v);
-        }
-        for k in 1..N {
-            let rr = row_of(y, k);
-            let (rd, rs) = (&sc.hd[rr.clone()], &sc.hs[rr]);
-            let (sk, dk) = (i32::from(s[k]), i32::from(d[k]));
-            for (((a, b), &u), &v) in gx.iter_mut().zip(gy.iter_mut()).zip(rd).zip(rs) {
-                *a += sk * i32::from(u);
-                *b += dk * i32::from(v);
-            }
-        }
-    }
-}
-
-/// Gradient magnitudes into `mag`, padded by one zero pixel on every side for the
-/// suppression.
-fn magnitudes<M: Copy + Default>(
-    dx: &[i32],
-    dy: &[i32],
-    w: usize,
-    h: usize,
     mag: &mut Vec<M>,
     f: impl Fn(i32, i32) -> M,
-) {
+) -> Vec<u8> {
+    let r = N / 2;
     let pw = w + 2;
-    mag.resize(pw * (h + 2), M::default());
-    // Only the padding ring needs zeros; the interior is overwritten.
-    mag[..pw].fill(M::default());
-    mag[(h + 1) * pw..].fill(M::default());
-    for y in 0..h {
-        let prow = &mut mag[(y + 1) * pw..(y + 2) * pw];
-        prow[0] = M::default();
-        prow[pw - 1] = M::default();
-        for ((m, &a), &b) in prow[1..=w].iter_mut().zip(&dx[y * w..]).zip(&dy[y * w..]) {
-            *m = f(a, b);
+    sc.hd.resize(N * w, 0);
+    sc.hs.resize(N * w, 0);
+    sc.padded.resize(w + 2 * r, 0);
+    sc.dx.resize(2 * w, 0);
+    sc.dy.resize(2 * w, 0);
+    // Three magnitude rows plus one zero row for y = −1 and y = h, each with a zero pad.
+    mag.clear();
+    mag.resize(4 * pw, M::default());
+    // 0 = weak candidate, 1 = not an edge, 2 = strong edge; padded by one pixel.
+    sc.map.clear();
+    sc.map.resize(pw * (h + 2), 1);
+    sc.stack.clear();
+    let mut next_h = 0usize;
+    for y in 0..=h {
+        if y < h {
+            // Horizontal rows up to y + r (clamped), each into slot row % N.
+            while next_h <= (y + r).min(h - 1) {
+                let row = &src[next_h * w..(next_h + 1) * w];
+                let padded = &mut sc.padded[..];
+                for (i, p) in padded.iter_mut().enumerate() {
+                    *p =
+                        i16::from(row[(i as isize - r as isize).clamp(0, w as isize - 1) as usize]);
+                }
+                let slot = next_h % N;
+                let od = &mut sc.hd[slot * w..(slot + 1) * w];
+                let os = &mut sc.hs[slot * w..(slot + 1) * w];
+                // Tap-outer loops vectorise.
+                for ((a, b), &v) in od.iter_mut().zip(os.iter_mut()).zip(&padded[..w]) {
+                    *a = d[0] * v;
+                    *b = s[0] * v;
+                }
+                for k in 1..N {
+                    let (dk, sk) = (d[k], s[k]);
+                    for ((a, b), &v) in od.iter_mut().zip(os.iter_mut()).zip(&padded[k..k + w]) {
+                        *a += dk * v;
+                        *b += sk * v;
+                    }
+                }
+                next_h += 1;
+            }
+            let slot_of = |k: usize| {
+                let yy = (y as isize + k as isize - r as isize).clamp(0, h as isize - 1) as usize;
+                (yy % N) * w..(yy % N + 1) * w
+            };
+            let g = (y % 2) * w..(y % 2 + 1) * w;
+            let (gx, gy) = (&mut sc.dx[g.clone()], &mut sc.dy[g]);
+            let (s0, d0) = (i32::from(s[0]), i32::from(d[0]));
+            let rr = slot_of(0);
+            for (((a, b), &u), &v) in gx
+                .iter_mut()
+                .zip(gy.iter_mut())
+                .zip(&sc.hd[rr.clone()])
+                .zip(&sc.hs[rr])
+            {
+                *a = s0 * i32::from(u);
+                *b = d0 * i32::from(v);
+            }
+            for k in 1..N {
+                let rr = slot_of(k);
+                let (sk, dk) = (i32::from(s[k]), i32::from(d[k]));
+                for (((a, b), &u), &v) in gx
+                    .iter_mut()
+                    .zip(gy.iter_mut())
+                    .zip(&sc.hd[rr.clone()])
+                    .zip(&sc.hs[rr])
+                {
+                    *a += sk * i32::from(u);
+                    *b += dk * i32::from(v);
+                }
+            }
+            let m = &mut mag[(y % 3) * pw..(y % 3 + 1) * pw];
+            m[0] = M::default();
+            m[pw - 1] = M::default();
+            for ((o, &a), &b) in m[1..=w].iter_mut().zip(gx.iter()).zip(gy.iter()) {
+                *o = f(a, b);
+            }
+        }
+        if y >= 1 {
+            let row = y - 1;
+            let at = |yy: isize| {
+                if yy < 0 || yy >= h as isize {
+                    3 * pw..4 * pw
+                } else {
+                    (yy as usize % 3) * pw..(yy as usize % 3 + 1) * pw
+                }
+            };
+            let (up, mid, down) = (
+                &mag[at(row as isize - 1)],
+                &mag[at(row as isize)],
+                &mag[at(row as isize + 1)],
+            );
+            let g = (row % 2) * w..(row % 2 + 1) * w;
+            suppress_row(
+                (up, mid, down),
+                (&sc.dx[g.clone()], &sc.dy[g]),
+                (lo, hi),
+                (row + 1) * pw,
+                &mut sc.map,
+                &mut sc.stack,
+            );
+        }
+    }
+    link(w, h, &mut sc.map, &mut sc.stack)
+}
+
+/// Non-maximum suppression of one row with OpenCV's fixed-point sector test; `base` is the
+/// row's offset in the padded map. Strong pixels are pushed as hysteresis seeds.
+fn suppress_row<M: Copy + PartialOrd>(
+    (up, mid, down): (&[M], &[M], &[M]),
+    (dx, dy): (&[i32], &[i32]),
+    (lo, hi): (M, M),
+    base: usize,
+    map: &mut [u8],
+    stack: &mut Vec<usize>,
+) {
+    const TG22: i64 = 13573; // tan(22.5°)·2^15
+    let w = dx.len();
+    for x in 0..w {
+        let m = mid[x + 1];
+        if m <= lo {
+            continue;
+        }
+        let (gx, gy) = (i64::from(dx[x]), i64::from(dy[x]));
+        let xs = gx.abs();
+        let ys = gy.abs() << 15;
+        let tg22x = xs * TG22;
+        let keep = if ys < tg22x {
+            m > mid[x] && m >= mid[x + 2]
+        } else {
+            let tg67x = tg22x + (xs << 16);
+            if ys > tg67x {
+                m > up[x + 1] && m >= down[x + 1]
+            } else {
+                let sgn: isize = if (gx ^ gy) < 0 { -1 } else { 1 };
+                m > up[(x as isize + 1 - sgn) as usize] && m > down[(x as isize + 1 + sgn) as usize]
+            }
+        };
+        if keep {
+            let c = base + x + 1;
+            if m > hi {
+                map[c] = 2;
+                stack.push(c);
+            } else {
+                map[c] = 0;
+            }
         }
     }
 }
 
-/// Non-maximum suppression with OpenCV's fixed-point sector test, then 8-connected
-/// hysteresis from the pixels above `hi`. Returns the 255/0 edge bytes.
-#[allow(clippy::too_many_arguments)]
-fn suppress_and_link<M: Copy + PartialOrd>(
-    mag: &[M],
-    dx: &[i32],
-    dy: &[i32],
-    w: usize,
-    h: usize,
-    (lo, hi): (M, M),
-    map: &mut Vec<u8>,
-    stack: &mut Vec<usize>,
-) -> Vec<u8> {
+/// 8-connected hysteresis from the seeds on `stack`; returns the 255/0 edge bytes.
+fn link(w: usize, h: usize, map: &mut [u8], stack: &mut Vec<usize>) -> Vec<u8> {
     let pw = w + 2;
-    // 0 = weak candidate, 1 = not an edge, 2 = strong edge; padded like mag.
-    map.clear();
-    map.resize(pw * (h + 2), 1);
-    stack.clear();
-    const TG22: i64 = 13573; // tan(22.5°)·2^15
-    for y in 0..h {
-        let mrow = &mag[(y + 1) * pw + 1..(y + 1) * pw + 1 + w];
-        for (x, &m) in mrow.iter().enumerate() {
-            if m <= lo {
-                continue;
-            }
-            let c = (y + 1) * pw + x + 1;
-            let (gx, gy) = (i64::from(dx[y * w + x]), i64::from(dy[y * w + x]));
-            let xs = gx.abs();
-            let ys = gy.abs() << 15;
-            let tg22x = xs * TG22;
-            let keep = if ys < tg22x {
-                m > mag[c - 1] && m >= mag[c + 1]
-            } else {
-                let tg67x = tg22x + (xs << 16);
-                if ys > tg67x {
-                    m > mag[c - pw] && m >= mag[c + pw]
-                } else {
-                    let sgn: isize = if (gx ^ gy) < 0 { -1 } else { 1 };
-                    m > mag[(c as isize - pw as isize - sgn) as usize]
-                        && m > mag[(c as isize + pw as isize + sgn) as usize]
-                }
-            };
-            if keep {
-                if m > hi {
-                    map[c] = 2;
-                    stack.push(c);
-                } else {
-                    map[c] = 0;
-                }
-            }
-        }
-    }
     while let Some(c) = stack.pop() {
         for off in [
             -(pw as isize) - 1,

@@ -88,13 +88,19 @@ fn pipeline_section(dir: &Path) -> Result<Section, CliError> {
     let mut rows = Vec::new();
     let mut sum = Timings::default();
     let ms = |v: f64| format!("{v:.2}");
-    for (name, bytes) in FRAMES {
-        let asset = PathBuf::from(format!("examples/assets/frames/{name}.jpg"));
-        let img = image::load_from_memory(bytes)
-            .map_err(|e| CliError::at(&asset, e))?
-            .to_rgb8();
+    // Decoded once: the cold pass and the steady-state loop below share them.
+    let decoded: Vec<RgbImage> = FRAMES
+        .iter()
+        .map(|(name, bytes)| {
+            let asset = PathBuf::from(format!("examples/assets/frames/{name}.jpg"));
+            image::load_from_memory(bytes)
+                .map(|i| i.to_rgb8())
+                .map_err(|e| CliError::at(&asset, e))
+        })
+        .collect::<Result<_, _>>()?;
+    for ((name, _), img) in FRAMES.iter().zip(&decoded) {
         let file = format!("frames/{name}.png");
-        let rec = pipeline.frame(name, &img, Some(&dir.join(&file)))?;
+        let rec = pipeline.frame(name, img, Some(&dir.join(&file)))?;
         let t = rec.timings_ms;
         for (acc, v) in [
             (&mut sum.resize, t.resize),
@@ -152,14 +158,6 @@ fn pipeline_section(dir: &Path) -> Result<Section, CliError> {
     ));
     // The table above is one cold pass (first-touch allocations, empty caches, a fresh
     // tracker). Steady state: the frames again as a 40-frame sequence, without overlays.
-    let decoded: Vec<RgbImage> = FRAMES
-        .iter()
-        .map(|(name, bytes)| {
-            image::load_from_memory(bytes)
-                .map(|i| i.to_rgb8())
-                .map_err(|e| CliError::at(Path::new(name), e))
-        })
-        .collect::<Result<_, _>>()?;
     let mut warm = Pipeline::new(false);
     let mut per_frame = Vec::new();
     for k in 0..STEADY_FRAMES {

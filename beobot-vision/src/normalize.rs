@@ -142,14 +142,20 @@ fn local_max(data: &mut [f32], w: usize, h: usize, rescale_to: Option<f32>) {
     let thresh = lo + (hi - lo) / 10.0;
     let (mut n, mut sum) = (0usize, 0.0f64);
     for y in 1..h - 1 {
-        for x in 1..w - 1 {
-            let v = data[y * w + x];
+        // Row slices aligned on x: no bounds checks in the scan.
+        let (up, mid, down) = (
+            &data[(y - 1) * w + 1..y * w - 1],
+            &data[y * w..(y + 1) * w],
+            &data[(y + 1) * w + 1..(y + 2) * w - 1],
+        );
+        let it = mid[1..w - 1]
+            .iter()
+            .zip(&mid[..w - 2])
+            .zip(&mid[2..])
+            .zip(up.iter().zip(down));
+        for (((&v, &left), &right), (&u, &d)) in it {
             // Non-short-circuit `&`: no data-dependent branches in the scan.
-            let is_max = (v >= thresh)
-                & (v >= data[y * w + x - 1])
-                & (v >= data[y * w + x + 1])
-                & (v >= data[(y - 1) * w + x])
-                & (v >= data[(y + 1) * w + x]);
+            let is_max = (v >= thresh) & (v >= left) & (v >= right) & (v >= u) & (v >= d);
             n += usize::from(is_max);
             sum += if is_max { f64::from(v) } else { 0.0 };
         }

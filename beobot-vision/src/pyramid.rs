@@ -233,6 +233,60 @@ fn border_norm(kernel: &[f32], c: usize, n: usize) -> (usize, usize, f32) {
     (lo, hi, 1.0 / s)
 }
 
+/// One output position of a same-size filter near a border, as [`border_norm`] gives it:
+/// the in-range taps `kernel[k0..k0 + len]` over samples `lo..lo + len`, scaled by `norm`.
+/// Computed once per line length instead of once per row.
+#[derive(Debug, Clone, Copy)]
+struct BorderTap {
+    /// Output position.
+    at: usize,
+    lo: usize,
+    k0: usize,
+    len: usize,
+    norm: f32,
+}
+
+impl BorderTap {
+    fn new(kernel: &[f32], c: usize, n: usize) -> Self {
+        let (lo, hi, norm) = border_norm(kernel, c, n);
+        Self {
+            at: c,
+            lo,
+            k0: lo + kernel.len() / 2 - c,
+            len: hi - lo + 1,
+            norm,
+        }
+    }
+
+    /// The border rule's sum, in tap order (the same rounding as summing `kernel[sx + r -
+    /// c] * line[sx]` for `sx` in `lo..=hi`).
+    #[inline]
+    fn apply(&self, kernel: &[f32], line: &[f32]) -> f32 {
+        let mut s = 0.0;
+        for (k, v) in kernel[self.k0..self.k0 + self.len]
+            .iter()
+            .zip(&line[self.lo..self.lo + self.len])
+        {
+            s += k * v;
+        }
+        s * self.norm
+    }
+}
+
+/// The border positions of a same-size filter of `kernel` over lines of length `n`: the `r`
+/// at each end, or every position when `n <= 2r`.
+fn border_taps(kernel: &[f32], n: usize) -> Vec<BorderTap> {
+    let r = kernel.len() / 2;
+    if n > 2 * r {
+        (0..r)
+            .chain(n - r..n)
+            .map(|c| BorderTap::new(kernel, c, n))
+            .collect()
+    } else {
+        (0..n).map(|c| BorderTap::new(kernel, c, n)).collect()
+    }
+}
+
 /// Blur + decimate for validated input (w, h >= 2, kernel normalised).
 pub(crate) fn blur_decimate_unchecked(img: &FloatImage, kernel: &[f32]) -> FloatImage {
     let (w, h) = (img.width() as usize, img.height() as usize);
@@ -279,6 +333,11 @@ pub(crate) fn blur_decimate_band(
         }
     }
     // Horizontal pass for the kept columns.
+    let borders: Vec<BorderTap> = (0..w2)
+        .map(|x2| 2 * x2)
+        .filter(|&cx| !(cx >= r && cx + r < w))
+        .map(|cx| BorderTap::new(kernel, cx, w))
+        .collect();
     for i in 0..rows {
         let row = &tmp[i * w..(i + 1) * w];
         let orow = &mut out[i * w2..(i + 1) * w2];
@@ -290,14 +349,10 @@ pub(crate) fn blur_decimate_band(
                     s += k * v;
                 }
                 *o = s;
-            } else {
-                let (lo, hi, norm) = border_norm(kernel, cx, w);
-                let mut s = 0.0;
-                for sx in lo..=hi {
-                    s += kernel[sx + r - cx] * row[sx];
-                }
-                *o = s * norm;
             }
+        }
+        for b in &borders {
+            orow[b.at / 2] = b.apply(kernel, row);
         }
     }
 }
@@ -347,17 +402,10 @@ pub fn separable_filter(img: &FloatImage, kernel: &[f32]) -> Result<FloatImage, 
 
 /// One line of a same-size filter: the interior tap-major so it vectorises along x, the
 /// `r` samples at each end with renormalised weights.
+/// `borders` comes from [`border_taps`] for this kernel and line length.
 #[inline]
-fn filter_line(row: &[f32], k: &[f32], out: &mut [f32]) {
+fn filter_line(row: &[f32], k: &[f32], borders: &[BorderTap], out: &mut [f32]) {
     let (w, r) = (row.len(), k.len() / 2);
-    let border = |x: usize| {
-        let (lo, hi, norm) = border_norm(k, x, w);
-        let mut s = 0.0;
-        for sx in lo..=hi {
-            s += k[sx + r - x] * row[sx];
-        }
-        s * norm
-    };
     if w > 2 * r {
         let n = w - 2 * r;
         let o = &mut out[r..w - r];
@@ -367,13 +415,9 @@ fn filter_line(row: &[f32], k: &[f32], out: &mut [f32]) {
                 *oo += kk * ss;
             }
         }
-        for x in (0..r).chain(w - r..w) {
-            out[x] = border(x);
-        }
-    } else {
-        for (x, o) in out.iter_mut().enumerate() {
-            *o = border(x);
-        }
+    }
+    for b in borders {
+        out[b.at] = b.apply(k, row);
     }
 }
 
@@ -406,10 +450,11 @@ pub(crate) fn separable_filter_tmp(
 fn separable_generic(src: &[f32], w: usize, h: usize, k: &[f32], out: &mut [f32], tmp: &mut [f32]) {
     let r = k.len() / 2;
     let tmp = &mut tmp[..w * h];
+    let borders = border_taps(k, w);
     for y in 0..h {
         let row = &src[y * w..(y + 1) * w];
         let orow = &mut tmp[y * w..(y + 1) * w];
-        filter_line(row, k, orow);
+        filter_line(row, k, &borders, orow);
     }
     out.fill(0.0);
     for y in 0..h {
@@ -465,22 +510,18 @@ fn separable_fixed<const K: usize>(
 ) {
     let r = K / 2;
     let kk: [f32; K] = k.try_into().expect("length K");
+    let borders = border_taps(k, w);
     for (row, orow) in src.chunks_exact(w).zip(tmp.chunks_exact_mut(w)) {
         if w > 2 * r {
             let n = w - 2 * r;
             let rows: [&[f32]; K] = std::array::from_fn(|t| &row[t..t + n]);
             weighted_rows(&kk, rows, &mut orow[r..w - r]);
-            for x in (0..r).chain(w - r..w) {
-                // The generic border rule.
-                let (lo, hi, norm) = border_norm(k, x, w);
-                let mut s = 0.0;
-                for sx in lo..=hi {
-                    s += k[sx + r - x] * row[sx];
-                }
-                orow[x] = s * norm;
+            // The generic border rule.
+            for b in &borders {
+                orow[b.at] = b.apply(k, row);
             }
         } else {
-            filter_line(row, k, orow);
+            filter_line(row, k, &borders, orow);
         }
     }
     for y in 0..h {

@@ -437,34 +437,55 @@ pub(crate) fn separable_filter_tmp(
     out: &mut [f32],
     tmp: &mut [f32],
 ) {
+    let tmp = &mut tmp[..w * h];
+    separable_rows(src, w, h, k, tmp);
+    separable_cols(tmp, w, h, k, out);
+}
+
+/// The horizontal pass of [`separable_filter_tmp`] (`out` has `w*h`).
+pub(crate) fn separable_rows(src: &[f32], w: usize, h: usize, k: &[f32], out: &mut [f32]) {
     match k.len() {
-        5 => return separable_fixed::<5>(src, w, h, k, out, &mut tmp[..w * h]),
-        7 => return separable_fixed::<7>(src, w, h, k, out, &mut tmp[..w * h]),
-        9 => return separable_fixed::<9>(src, w, h, k, out, &mut tmp[..w * h]),
-        _ => {}
+        5 => rows_fixed::<5>(src, w, h, k, out),
+        7 => rows_fixed::<7>(src, w, h, k, out),
+        9 => rows_fixed::<9>(src, w, h, k, out),
+        _ => rows_generic(src, w, h, k, out),
     }
-    separable_generic(src, w, h, k, out, tmp);
+}
+
+/// Any kernel length: one [`filter_line`] per row.
+fn rows_generic(src: &[f32], w: usize, h: usize, k: &[f32], out: &mut [f32]) {
+    let borders = border_taps(k, w);
+    for (row, orow) in src.chunks_exact(w).zip(out.chunks_exact_mut(w)).take(h) {
+        filter_line(row, k, &borders, orow);
+    }
+}
+
+/// The vertical pass of [`separable_filter_tmp`] (`out` has `w*h`).
+pub(crate) fn separable_cols(src: &[f32], w: usize, h: usize, k: &[f32], out: &mut [f32]) {
+    match k.len() {
+        5 => cols_fixed::<5>(src, w, h, k, out),
+        7 => cols_fixed::<7>(src, w, h, k, out),
+        9 => cols_fixed::<9>(src, w, h, k, out),
+        _ => cols_generic(src, w, h, k, out),
+    }
 }
 
 /// Any kernel length: tap-major passes over whole rows.
-fn separable_generic(src: &[f32], w: usize, h: usize, k: &[f32], out: &mut [f32], tmp: &mut [f32]) {
-    let r = k.len() / 2;
-    let tmp = &mut tmp[..w * h];
-    let borders = border_taps(k, w);
+fn cols_generic(src: &[f32], w: usize, h: usize, k: &[f32], out: &mut [f32]) {
     for y in 0..h {
-        let row = &src[y * w..(y + 1) * w];
-        let orow = &mut tmp[y * w..(y + 1) * w];
-        filter_line(row, k, &borders, orow);
+        col_taps(src, w, h, k, y, &mut out[y * w..(y + 1) * w]);
     }
-    out.fill(0.0);
-    for y in 0..h {
-        let (lo, hi, norm) = border_norm(k, y, h);
-        let orow = &mut out[y * w..(y + 1) * w];
-        for sy in lo..=hi {
-            let kk = k[sy + r - y] * norm;
-            for (o, &s) in orow.iter_mut().zip(&tmp[sy * w..(sy + 1) * w]) {
-                *o += kk * s;
-            }
+}
+
+/// Output row `y` of the vertical pass, tap-major over whole rows (the generic rule).
+fn col_taps(src: &[f32], w: usize, h: usize, k: &[f32], y: usize, orow: &mut [f32]) {
+    let r = k.len() / 2;
+    let (lo, hi, norm) = border_norm(k, y, h);
+    orow.fill(0.0);
+    for sy in lo..=hi {
+        let kt = k[sy + r - y] * norm;
+        for (o, &s) in orow.iter_mut().zip(&src[sy * w..(sy + 1) * w]) {
+            *o += kt * s;
         }
     }
 }
@@ -498,20 +519,13 @@ fn weighted_rows<const K: usize>(kk: &[f32; K], rows: [&[f32]; K], out: &mut [f3
     }
 }
 
-/// [`separable_filter_tmp`] for a kernel of length `K`: interior samples through
+/// [`separable_rows`] for a kernel of length `K`: interior samples through
 /// [`weighted_rows`], borders as in the generic path; bitwise the same result.
-fn separable_fixed<const K: usize>(
-    src: &[f32],
-    w: usize,
-    h: usize,
-    k: &[f32],
-    out: &mut [f32],
-    tmp: &mut [f32],
-) {
+fn rows_fixed<const K: usize>(src: &[f32], w: usize, h: usize, k: &[f32], out: &mut [f32]) {
     let r = K / 2;
     let kk: [f32; K] = k.try_into().expect("length K");
     let borders = border_taps(k, w);
-    for (row, orow) in src.chunks_exact(w).zip(tmp.chunks_exact_mut(w)) {
+    for (row, orow) in src.chunks_exact(w).zip(out.chunks_exact_mut(w)).take(h) {
         if w > 2 * r {
             let n = w - 2 * r;
             let rows: [&[f32]; K] = std::array::from_fn(|t| &row[t..t + n]);
@@ -524,21 +538,19 @@ fn separable_fixed<const K: usize>(
             filter_line(row, k, &borders, orow);
         }
     }
+}
+
+/// [`separable_cols`] for a kernel of length `K`; bitwise the same result.
+fn cols_fixed<const K: usize>(src: &[f32], w: usize, h: usize, k: &[f32], out: &mut [f32]) {
     for y in 0..h {
         let (lo, hi, norm) = border_norm(k, y, h);
         let orow = &mut out[y * w..(y + 1) * w];
         if hi - lo + 1 == K {
             let kt: [f32; K] = std::array::from_fn(|t| k[t] * norm);
-            let rows: [&[f32]; K] = std::array::from_fn(|t| &tmp[(lo + t) * w..(lo + t + 1) * w]);
+            let rows: [&[f32]; K] = std::array::from_fn(|t| &src[(lo + t) * w..(lo + t + 1) * w]);
             weighted_rows(&kt, rows, orow);
         } else {
-            orow.fill(0.0);
-            for sy in lo..=hi {
-                let kt = k[sy + r - y] * norm;
-                for (o, &s) in orow.iter_mut().zip(&tmp[sy * w..(sy + 1) * w]) {
-                    *o += kt * s;
-                }
-            }
+            col_taps(src, w, h, k, y, orow);
         }
     }
 }
@@ -739,7 +751,9 @@ mod tests {
                 .unwrap();
                 let (mut a, mut b, mut t) = (vec![0.0; w * h], vec![0.0; w * h], vec![0.0; w * h]);
                 separable_filter_tmp(&src, w, h, &k, &mut a, &mut t);
-                separable_generic(&src, w, h, &k, &mut b, &mut t);
+                let mut t = vec![0.0; w * h];
+                rows_generic(&src, w, h, &k, &mut t);
+                cols_generic(&t, w, h, &k, &mut b);
                 assert_eq!(a, b, "{w}x{h} len {len}");
             }
         }

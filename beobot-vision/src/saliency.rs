@@ -406,7 +406,7 @@ pub(crate) fn orientation_levels(
     gabor: &GaborParams,
 ) -> Vec<Option<Vec<FloatImage>>> {
     let angles = gabor.angles_rad();
-    let mut s = Scratch::new(0);
+    let mut s = Scratch::default();
     let bank = (gabor.elongation == 1.0).then(|| SeparableBank::new(gabor));
     intensity
         .iter()
@@ -418,7 +418,7 @@ pub(crate) fn orientation_levels(
             let (w, h) = (img.width(), img.height());
             Some(match &bank {
                 Some(b) => b
-                    .magnitudes(img.as_raw(), w as usize, h as usize, &angles, &mut s)
+                    .magnitudes(img.as_raw(), w as usize, h as usize, angles.len(), &mut s)
                     .into_iter()
                     .map(|m| FloatImage::from_raw(w, h, m).expect("size"))
                     .collect(),
@@ -686,17 +686,22 @@ pub fn saliency_maps_parallel(
     let from = params.centre_levels.iter().copied().min().unwrap_or(0);
     // One job per (level, orientation): the finest level dominates, so split it by angle.
     let angles = params.gabor.angles_rad();
+    let bank = (params.gabor.elongation == 1.0).then(|| SeparableBank::new(&params.gabor));
     let pairs: Vec<(usize, usize)> = (from..levels)
         .flat_map(|l| (0..angles.len()).map(move |k| (l, k)))
         .collect();
     let maps: Vec<FloatImage> = pairs
         .par_iter()
         .map(|&(l, k)| {
-            let p = GaborParams {
-                orientations: angles.len(),
-                ..params.gabor.clone()
-            };
-            gabor_magnitude(&pyr.intensity[l], angles[k], &p).expect("validated")
+            let img = &pyr.intensity[l];
+            match &bank {
+                Some(b) => {
+                    let (w, h) = img.dimensions();
+                    let m = b.magnitude(img.as_raw(), w as usize, h as usize, k, angles.len());
+                    FloatImage::from_raw(w, h, m).expect("size")
+                }
+                None => gabor_magnitude(img, angles[k], &params.gabor).expect("validated"),
+            }
         })
         .collect();
     let mut orient: Vec<Option<Vec<FloatImage>>> = (0..levels).map(|_| None).collect();

@@ -240,11 +240,12 @@ proptest! {
 
     #[test]
     fn streams_any_bytes_any_chunks(data in proptest::collection::vec(prop_oneof![any::<u8>(), Just(0xAAu8), Just(0x07), Just(0x00), Just(0xCE)], 0..300), chunk in 1usize..40) {
+        // Random bytes can decode to NaN floats (NaN != NaN): compare the debug text.
         let w = decode_all(Gx2Framer, &data);
-        prop_assert_eq!(&w, &decode_chunked(Gx2Framer, &data, &[chunk, 1]));
+        prop_assert_eq!(format!("{w:?}"), format!("{:?}", decode_chunked(Gx2Framer, &data, &[chunk, 1])));
         prop_assert_eq!(w.1.message_bytes + w.1.skipped_bytes, data.len() as u64);
         let a = decode_all(AsppFramer, &data);
-        prop_assert_eq!(&a, &decode_chunked(AsppFramer, &data, &[chunk, 2]));
+        prop_assert_eq!(format!("{a:?}"), format!("{:?}", decode_chunked(AsppFramer, &data, &[chunk, 2])));
         prop_assert_eq!(a.1.message_bytes + a.1.skipped_bytes, data.len() as u64);
     }
 

@@ -190,18 +190,16 @@ fn walk_hits(
             round_i32(a.y + sy * i as f32)
         };
         px.push((x, y));
-        if probe.hit(x, y) {
-            hits += 1;
-            run += 1;
-        } else {
-            if run >= min_run {
-                effective += run;
-            }
-            run = 0;
-            // Even if every remaining pixel hits, the candidate fails the floor.
-            if (effective + (n - k) as usize) as isize <= limit {
-                return None;
-            }
+        // Hit or miss is a coin flip along a line: count without branching on it.
+        let hit = probe.hit(x, y);
+        hits += usize::from(hit);
+        effective += if !hit && run >= min_run { run } else { 0 };
+        run = if hit { run + 1 } else { 0 };
+        // Even if every remaining pixel hits (and the current run counts), the candidate
+        // fails the floor. Checked at every pixel: at a miss it is the bound of the
+        // run-by-run count, at a hit a looser one, so it fires no later.
+        if (effective + run + (n - k) as usize) as isize <= limit {
+            return None;
         }
     }
     if run >= min_run {

@@ -497,13 +497,17 @@ fn center_surround_up(centre: &FloatImage, surround: &FloatImage) -> FloatImage 
         }
     }
     let c = centre.as_raw();
-    let mut out = vec![0.0f32; w * h];
-    for (y, (orow, &(y0, y1, fy))) in out.chunks_exact_mut(w).zip(&yt).enumerate() {
+    // Filled row by row without zeroing first: these full-resolution maps are the largest
+    // allocations of a frame.
+    let mut out = Vec::with_capacity(w * h);
+    for (crow, &(y0, y1, fy)) in c.chunks_exact(w).zip(&yt) {
         let (a, b) = (&hr[y0 * w..(y0 + 1) * w], &hr[y1 * w..(y1 + 1) * w]);
-        let crow = &c[y * w..(y + 1) * w];
-        for (((o, &cv), &av), &bv) in orow.iter_mut().zip(crow).zip(a).zip(b) {
-            *o = (cv - (av + fy * (bv - av))).abs();
-        }
+        out.extend(
+            crow.iter()
+                .zip(a)
+                .zip(b)
+                .map(|((&cv, &av), &bv)| (cv - (av + fy * (bv - av))).abs()),
+        );
     }
     FloatImage::from_raw(w as u32, h as u32, out).expect("size")
 }

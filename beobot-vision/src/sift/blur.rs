@@ -142,62 +142,93 @@ fn horizontal_row(row: &[f32], kernel: &[f32], padded: &mut Vec<f32>, out: &mut 
     symmetric_rows_into(kernel, &rows, out);
 }
 
-/// The `2 r + 1` rows of `tmp` (rows of `w` pixels, `h` of them) that vertical tap `t` of
-/// output row `y` reads, reflected at the borders.
-fn tap_rows(tmp: &[f32], w: usize, h: usize, y: usize, taps: usize) -> Vec<&[f32]> {
-    let radius = taps / 2;
-    (0..taps)
-        .map(|j| {
-            let sy = reflect101(y as isize + j as isize - radius as isize, h);
-            &tmp[sy * w..(sy + 1) * w]
-        })
-        .collect()
+/// Output rows `rows` of the separable blur of `src`, handed to `emit` block by block in
+/// order. The horizontal pass streams through a ring of the `2 r + 1` rows the vertical taps
+/// need (each computed once per band), so the only full-size memory traffic is reading `src`
+/// and writing the output: the 3840x2160 first octave no longer round-trips through a
+/// full-size intermediate plane. The same arithmetic, in the same order, as a horizontal
+/// pass over the whole plane followed by the vertical one.
+fn blur_rows(
+    src: &Plane,
+    kernel: &[f32],
+    rows: std::ops::Range<usize>,
+    ring: &mut Vec<f32>,
+    padded: &mut Vec<f32>,
+    mut emit: impl FnMut(&[f32]),
+) {
+    let taps = kernel.len();
+    let r = taps / 2;
+    let (w, h) = (src.width, src.height);
+    // Planes no taller than the kernel keep every row (reflection can reach any of them);
+    // otherwise each output row reads only rows y - r ..= y + r, reflected once.
+    let slots = if h <= taps { h } else { taps };
+    ring.resize(slots * w, 0.0);
+    let mut next = if slots == h {
+        0
+    } else {
+        rows.start.saturating_sub(r)
+    };
+    for y in rows {
+        let last = if slots == h {
+            h - 1
+        } else {
+            (y + r).min(h - 1)
+        };
+        while next <= last {
+            let slot = next % slots;
+            horizontal_row(
+                src.row(next),
+                kernel,
+                padded,
+                &mut ring[slot * w..(slot + 1) * w],
+            );
+            next += 1;
+        }
+        let tr: Vec<&[f32]> = (0..taps)
+            .map(|j| {
+                let slot = reflect101(y as isize + j as isize - r as isize, h) % slots;
+                &ring[slot * w..(slot + 1) * w]
+            })
+            .collect();
+        symmetric_rows(kernel, &tr, w, &mut emit);
+    }
 }
 
-/// Blurs `src` with a Gaussian of standard deviation `sigma` (pixels), separably, using
-/// `scratch` for the horizontal pass (grown as needed, reused between calls so that no
-/// plane is zero-filled per blur). `parallel` splits the rows over rayon's pool.
-pub(crate) fn gaussian_blur_with(
-    src: &Plane,
-    sigma: f32,
-    parallel: bool,
-    scratch: &mut Vec<f32>,
-) -> Plane {
+/// Output rows per parallel band of [`gaussian_blur_with`]: a few bands per thread, tall
+/// enough that recomputing each band's `2 r` halo rows costs little.
+fn band_rows(h: usize) -> usize {
+    h.div_ceil(4 * rayon::current_num_threads()).max(64)
+}
+
+/// Blurs `src` with a Gaussian of standard deviation `sigma` (pixels), separably (OpenCV's
+/// row then column filter, reflect-101 borders). `parallel` splits the rows over rayon's
+/// pool in bands.
+pub(crate) fn gaussian_blur_with(src: &Plane, sigma: f32, parallel: bool) -> Plane {
     let kernel = gaussian_kernel(sigma);
-    let taps = kernel.len();
     let (w, h) = (src.width, src.height);
-    if scratch.len() < w * h {
-        scratch.resize(w * h, 0.0);
-    }
-    let tmp = &mut scratch[..w * h];
-    if parallel {
-        tmp.par_chunks_mut(w)
-            .enumerate()
-            .for_each_init(Vec::new, |p, (y, out)| {
-                horizontal_row(src.row(y), &kernel, p, out);
-            });
-    } else {
-        let mut padded = Vec::new();
-        for (y, out) in tmp.chunks_mut(w).enumerate() {
-            horizontal_row(src.row(y), &kernel, &mut padded, out);
-        }
-    }
-    let tmp = &*tmp;
-    // Vertical pass: each output row is a weighted sum of whole rows of the horizontal pass.
     let data = if parallel {
-        // Zero-filled in parallel too (the rows need initialised memory to be split).
+        // Zero-filled in parallel (the rows need initialised memory to be split).
         let mut data = Vec::with_capacity(w * h);
         data.par_extend(rayon::iter::repeat_n(0.0f32, w * h));
-        data.par_chunks_mut(w).enumerate().for_each(|(y, out)| {
-            symmetric_rows_into(&kernel, &tap_rows(tmp, w, h, y, taps), out);
-        });
+        let band = band_rows(h);
+        data.par_chunks_mut(band * w).enumerate().for_each_init(
+            || (Vec::new(), Vec::new()),
+            |(ring, padded), (b, out)| {
+                let y0 = b * band;
+                let mut at = 0;
+                blur_rows(src, &kernel, y0..y0 + out.len() / w, ring, padded, |blk| {
+                    out[at..at + blk.len()].copy_from_slice(blk);
+                    at += blk.len();
+                });
+            },
+        );
         data
     } else {
         let mut data = Vec::with_capacity(w * h);
-        for y in 0..h {
-            let tr = tap_rows(tmp, w, h, y, taps);
-            symmetric_rows(&kernel, &tr, w, |blk| data.extend_from_slice(blk));
-        }
+        let (mut ring, mut padded) = (Vec::new(), Vec::new());
+        blur_rows(src, &kernel, 0..h, &mut ring, &mut padded, |blk| {
+            data.extend_from_slice(blk);
+        });
         data
     };
     Plane {
@@ -207,10 +238,10 @@ pub(crate) fn gaussian_blur_with(
     }
 }
 
-/// [`gaussian_blur_with`] with its own scratch.
+/// [`gaussian_blur_with`] under its test name.
 #[cfg(test)]
 pub(crate) fn gaussian_blur(src: &Plane, sigma: f32, parallel: bool) -> Plane {
-    gaussian_blur_with(src, sigma, parallel, &mut Vec::new())
+    gaussian_blur_with(src, sigma, parallel)
 }
 
 /// Bilinear 2x upsampling with OpenCV's pixel-centre convention: output pixel `x` samples the
@@ -330,6 +361,48 @@ mod tests {
         // Separable: the centre is the product of the 1-D centre taps.
         let k = gaussian_kernel(2.0);
         assert!((s.at(15, 15) - k[8] * k[8]).abs() < 1e-7);
+    }
+
+    /// The row-streaming blur (serial, and in parallel bands with their halos) equals a
+    /// whole-plane horizontal pass followed by the vertical one, bitwise, including planes
+    /// shorter than the kernel and band edges.
+    #[test]
+    fn streamed_blur_equals_two_full_passes() {
+        for (w, h, sigma) in [
+            (7, 3, 1.6),
+            (5, 13, 2.5),
+            (40, 200, 1.2),
+            (33, 131, 3.1),
+            (1, 1, 1.0),
+        ] {
+            let mut p = Plane::new(w, h);
+            for (i, v) in p.data.iter_mut().enumerate() {
+                *v = ((i * 7919) % 251) as f32;
+            }
+            let k = gaussian_kernel(sigma);
+            let r = k.len() / 2;
+            let mut tmp = vec![0.0; w * h];
+            let mut padded = Vec::new();
+            for y in 0..h {
+                horizontal_row(p.row(y), &k, &mut padded, &mut tmp[y * w..(y + 1) * w]);
+            }
+            let mut want = Vec::new();
+            for y in 0..h {
+                let tr: Vec<&[f32]> = (0..k.len())
+                    .map(|j| {
+                        let sy = reflect101(y as isize + j as isize - r as isize, h);
+                        &tmp[sy * w..(sy + 1) * w]
+                    })
+                    .collect();
+                symmetric_rows(&k, &tr, w, |b| want.extend_from_slice(b));
+            }
+            assert_eq!(gaussian_blur(&p, sigma, false).data, want, "{w}x{h} serial");
+            assert_eq!(
+                gaussian_blur(&p, sigma, true).data,
+                want,
+                "{w}x{h} parallel"
+            );
+        }
     }
 
     #[test]

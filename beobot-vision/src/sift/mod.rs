@@ -314,13 +314,7 @@ fn build_scale_space(input: &Plane, params: &SiftParams, parallel: bool) -> Scal
         (input.clone(), params.initial_blur)
     };
     let sig_diff = (sigma * sigma - init * init).max(0.01).sqrt();
-    let mut scratch = Vec::new();
-    let mut base = Some(gaussian_blur_with(
-        &base_src,
-        sig_diff,
-        parallel,
-        &mut scratch,
-    ));
+    let mut base = Some(gaussian_blur_with(&base_src, sig_diff, parallel));
     drop(base_src);
     // OpenCV: round(log2(min side)) - 2 octaves above the input resolution.
     let min_side = input.width.min(input.height) as f32;
@@ -352,12 +346,7 @@ fn build_scale_space(input: &Plane, params: &SiftParams, parallel: bool) -> Scal
         let mut oct = Vec::with_capacity(layers + 3);
         oct.push(first_layer);
         for s in &sig[1..] {
-            let next = gaussian_blur_with(
-                oct.last().expect("layer 0 pushed"),
-                *s,
-                parallel,
-                &mut scratch,
-            );
+            let next = gaussian_blur_with(oct.last().expect("layer 0 pushed"), *s, parallel);
             oct.push(next);
         }
         gauss.push(oct);

@@ -22,7 +22,12 @@
 //! Speed: with `elongation == 1` the envelope is separable, and `I * g = e^{-i omega u}
 //! [G * (I e^{i omega u})] - kappa (G * I)` holds exactly, so the response costs three
 //! separable blurs instead of one dense 2-D convolution; `G * I` is shared by all
-//! orientations of a level. Other elongations use the direct 2-D correlation. Both paths
+//! orientations of a level. The carrier factorises as `e^{i omega x cos} e^{i omega y sin}`
+//! and the second factor is constant along a row, so the row pass of the modulated image is
+//! that factor times the row passes of `I cos` and `I sin` of the x carrier alone: `theta =
+//! pi/2` reuses the row pass of `I` itself, and mirrored orientations (`k` and `n - k`, whose
+//! x carriers are conjugate) share theirs (5 row passes per level instead of 9 for 4
+//! orientations). Other elongations use the direct 2-D correlation. Both paths
 //! treat borders the same way: taps outside the image are dropped, the envelope renormalised
 //! over the remaining taps and `kappa` recomputed over them, so a constant image gives exactly
 //! zero everywhere, borders included (in the separable path the border `kappa` factorises

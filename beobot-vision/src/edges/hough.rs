@@ -252,9 +252,15 @@ impl AngleTable {
 
 /// x·cos and y·sin + ½ of every angle, tabulated per column and row: the voting loop then
 /// needs no multiplies (baseline x86-64 has no packed 32-bit multiply).
+///
+/// When the accumulator has at most 2^16 cells (320×240 at 1° has 64,132), each angle's row
+/// offset is folded into the x table as `base · 2^16`: the true sum `x·cos + y·sin + ½ +
+/// base · 2^16` then lies in `[0, 2^32)`, so wrapping u32 arithmetic gives it exactly and
+/// one logical shift yields the index (no per-angle offset to load and add).
 #[derive(Clone)]
 struct ProductTable {
     na: usize,
+    folded: bool,
     xc: Vec<i32>,
     ys: Vec<i32>,
 }
@@ -262,15 +268,25 @@ struct ProductTable {
 impl ProductTable {
     fn new(t: &AngleTable, w: i32, h: i32) -> Self {
         let na = t.base.len();
+        let folded = t.cells <= 1 << 16;
         let mut xc = Vec::with_capacity(w as usize * na);
         for x in 0..w {
-            xc.extend(t.cos_fx.iter().map(|&c| x * c));
+            if folded {
+                xc.extend(
+                    t.cos_fx
+                        .iter()
+                        .zip(&t.base)
+                        .map(|(&c, &b)| (x * c).wrapping_add(b.wrapping_shl(16))),
+                );
+            } else {
+                xc.extend(t.cos_fx.iter().map(|&c| x * c));
+            }
         }
         let mut ys = Vec::with_capacity(h as usize * na);
         for y in 0..h {
             ys.extend(t.sin_fx.iter().map(|&s| y * s + 32768));
         }
-        Self { na, xc, ys }
+        Self { na, folded, xc, ys }
     }
 
     /// The same indices as [`AngleTable::indices`].
@@ -278,8 +294,14 @@ impl ProductTable {
     fn indices(&self, t: &AngleTable, x: i32, y: i32, out: &mut [u32]) {
         let xc = &self.xc[x as usize * self.na..(x as usize + 1) * self.na];
         let ys = &self.ys[y as usize * self.na..(y as usize + 1) * self.na];
-        for (o, ((&a, &b), &base)) in out.iter_mut().zip(xc.iter().zip(ys).zip(&t.base)) {
-            *o = (((a + b) >> 16) + base) as u32;
+        if self.folded {
+            for (o, (&a, &b)) in out.iter_mut().zip(xc.iter().zip(ys)) {
+                *o = (a as u32).wrapping_add(b as u32) >> 16;
+            }
+        } else {
+            for (o, ((&a, &b), &base)) in out.iter_mut().zip(xc.iter().zip(ys).zip(&t.base)) {
+                *o = (((a + b) >> 16) + base) as u32;
+            }
         }
     }
 }
@@ -557,6 +579,8 @@ mod tests {
             (7, 5, 1.0, 0.3),
             (320, 240, 1.0, PI / 180.0),
             (9, 40, 1.7, 0.05),
+            // More than 2^16 cells: the offsets are not folded into the x table.
+            (400, 300, 1.0, PI / 180.0),
         ] {
             let na = (PI / theta).round() as usize;
             let t = AngleTable::new(na, theta, 1.0 / rho, w, h);
@@ -571,6 +595,8 @@ mod tests {
                 }
             }
             let prod = ProductTable::new(&t, w, h);
+            assert_eq!(prod.folded, t.cells <= 1 << 16, "{w}x{h}");
+            assert_eq!(prod.folded, w < 400, "both table forms are checked");
             let mut fast = vec![0u32; na];
             for y in 0..h {
                 for x in 0..w {

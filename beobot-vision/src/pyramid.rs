@@ -20,6 +20,11 @@ use image::{GrayImage, ImageBuffer, Luma};
 
 use crate::VisionError;
 
+mod separable;
+
+pub use separable::separable_filter;
+pub(crate) use separable::{separable_cols, separable_filter_raw, separable_rows};
+
 /// A single-channel `f32` image: the map type used throughout the front end.
 pub type FloatImage = ImageBuffer<Luma<f32>, Vec<f32>>;
 
@@ -378,183 +383,6 @@ pub(crate) fn blur_decimate_parallel(img: &FloatImage, kernel: &[f32]) -> FloatI
     FloatImage::from_raw(w2 as u32, h2 as u32, out).expect("buffer size matches")
 }
 
-/// Same-size separable filter with the same kernel along x and y (normalised internally),
-/// borders renormalised as in the pyramid.
-///
-/// # Errors
-/// [`VisionError::EmptyImage`], [`VisionError::NonFinite`], [`VisionError::InvalidParameter`].
-///
-/// # Example
-/// ```
-/// use beobot_vision::pyramid::{separable_filter, FloatImage};
-/// let img = FloatImage::from_pixel(3, 3, image::Luma([2.0]));
-/// let out = separable_filter(&img, &[1.0, 2.0, 1.0]).unwrap();
-/// assert!((out.get_pixel(0, 0)[0] - 2.0).abs() < 1e-6);
-/// ```
-pub fn separable_filter(img: &FloatImage, kernel: &[f32]) -> Result<FloatImage, VisionError> {
-    let kernel = normalised_kernel(kernel)?;
-    check_image(img)?;
-    let (w, h) = (img.width() as usize, img.height() as usize);
-    let mut out = vec![0.0f32; w * h];
-    separable_filter_raw(img.as_raw(), w, h, &kernel, &mut out);
-    Ok(FloatImage::from_raw(w as u32, h as u32, out).expect("buffer size matches"))
-}
-
-/// One line of a same-size filter: the interior tap-major so it vectorises along x, the
-/// `r` samples at each end with renormalised weights.
-/// `borders` comes from [`border_taps`] for this kernel and line length.
-#[inline]
-fn filter_line(row: &[f32], k: &[f32], borders: &[BorderTap], out: &mut [f32]) {
-    let (w, r) = (row.len(), k.len() / 2);
-    if w > 2 * r {
-        let n = w - 2 * r;
-        let o = &mut out[r..w - r];
-        o.fill(0.0);
-        for (t, &kk) in k.iter().enumerate() {
-            for (oo, &ss) in o.iter_mut().zip(&row[t..t + n]) {
-                *oo += kk * ss;
-            }
-        }
-    }
-    for b in borders {
-        out[b.at] = b.apply(k, row);
-    }
-}
-
-/// Raw-slice version of [`separable_filter`] (kernel already normalised); `out` has `w*h`.
-pub(crate) fn separable_filter_raw(src: &[f32], w: usize, h: usize, k: &[f32], out: &mut [f32]) {
-    let mut tmp = vec![0.0f32; w * h];
-    separable_filter_tmp(src, w, h, k, out, &mut tmp);
-}
-
-/// [`separable_filter_raw`] with a caller-owned intermediate buffer (`tmp` has `w*h`), so
-/// repeated filtering (the Gabor bank) allocates nothing.
-pub(crate) fn separable_filter_tmp(
-    src: &[f32],
-    w: usize,
-    h: usize,
-    k: &[f32],
-    out: &mut [f32],
-    tmp: &mut [f32],
-) {
-    let tmp = &mut tmp[..w * h];
-    separable_rows(src, w, h, k, tmp);
-    separable_cols(tmp, w, h, k, out);
-}
-
-/// The horizontal pass of [`separable_filter_tmp`] (`out` has `w*h`).
-pub(crate) fn separable_rows(src: &[f32], w: usize, h: usize, k: &[f32], out: &mut [f32]) {
-    match k.len() {
-        5 => rows_fixed::<5>(src, w, h, k, out),
-        7 => rows_fixed::<7>(src, w, h, k, out),
-        9 => rows_fixed::<9>(src, w, h, k, out),
-        _ => rows_generic(src, w, h, k, out),
-    }
-}
-
-/// Any kernel length: one [`filter_line`] per row.
-fn rows_generic(src: &[f32], w: usize, h: usize, k: &[f32], out: &mut [f32]) {
-    let borders = border_taps(k, w);
-    for (row, orow) in src.chunks_exact(w).zip(out.chunks_exact_mut(w)).take(h) {
-        filter_line(row, k, &borders, orow);
-    }
-}
-
-/// The vertical pass of [`separable_filter_tmp`] (`out` has `w*h`).
-pub(crate) fn separable_cols(src: &[f32], w: usize, h: usize, k: &[f32], out: &mut [f32]) {
-    match k.len() {
-        5 => cols_fixed::<5>(src, w, h, k, out),
-        7 => cols_fixed::<7>(src, w, h, k, out),
-        9 => cols_fixed::<9>(src, w, h, k, out),
-        _ => cols_generic(src, w, h, k, out),
-    }
-}
-
-/// Any kernel length: tap-major passes over whole rows.
-fn cols_generic(src: &[f32], w: usize, h: usize, k: &[f32], out: &mut [f32]) {
-    for y in 0..h {
-        col_taps(src, w, h, k, y, &mut out[y * w..(y + 1) * w]);
-    }
-}
-
-/// Output row `y` of the vertical pass, tap-major over whole rows (the generic rule).
-fn col_taps(src: &[f32], w: usize, h: usize, k: &[f32], y: usize, orow: &mut [f32]) {
-    let r = k.len() / 2;
-    let (lo, hi, norm) = border_norm(k, y, h);
-    orow.fill(0.0);
-    for sy in lo..=hi {
-        let kt = k[sy + r - y] * norm;
-        for (o, &s) in orow.iter_mut().zip(&src[sy * w..(sy + 1) * w]) {
-            *o += kt * s;
-        }
-    }
-}
-
-/// Lanes of the register-blocked inner loops.
-const LANES: usize = 8;
-
-/// `out[i] = sum_t kk[t] * rows[t][i]`, accumulated from 0 in tap order (the same order,
-/// hence the same rounding, as the tap-major passes of the generic path), eight outputs
-/// held in registers at a time instead of `K` read-modify-write passes over memory.
-#[inline]
-fn weighted_rows<const K: usize>(kk: &[f32; K], rows: [&[f32]; K], out: &mut [f32]) {
-    let n = out.len();
-    let blocks = n / LANES * LANES;
-    for x in (0..blocks).step_by(LANES) {
-        let mut acc = [0.0f32; LANES];
-        for t in 0..K {
-            let src = &rows[t][x..x + LANES];
-            for i in 0..LANES {
-                acc[i] += kk[t] * src[i];
-            }
-        }
-        out[x..x + LANES].copy_from_slice(&acc);
-    }
-    for x in blocks..n {
-        let mut a = 0.0f32;
-        for t in 0..K {
-            a += kk[t] * rows[t][x];
-        }
-        out[x] = a;
-    }
-}
-
-/// [`separable_rows`] for a kernel of length `K`: interior samples through
-/// [`weighted_rows`], borders as in the generic path; bitwise the same result.
-fn rows_fixed<const K: usize>(src: &[f32], w: usize, h: usize, k: &[f32], out: &mut [f32]) {
-    let r = K / 2;
-    let kk: [f32; K] = k.try_into().expect("length K");
-    let borders = border_taps(k, w);
-    for (row, orow) in src.chunks_exact(w).zip(out.chunks_exact_mut(w)).take(h) {
-        if w > 2 * r {
-            let n = w - 2 * r;
-            let rows: [&[f32]; K] = std::array::from_fn(|t| &row[t..t + n]);
-            weighted_rows(&kk, rows, &mut orow[r..w - r]);
-            // The generic border rule.
-            for b in &borders {
-                orow[b.at] = b.apply(k, row);
-            }
-        } else {
-            filter_line(row, k, &borders, orow);
-        }
-    }
-}
-
-/// [`separable_cols`] for a kernel of length `K`; bitwise the same result.
-fn cols_fixed<const K: usize>(src: &[f32], w: usize, h: usize, k: &[f32], out: &mut [f32]) {
-    for y in 0..h {
-        let (lo, hi, norm) = border_norm(k, y, h);
-        let orow = &mut out[y * w..(y + 1) * w];
-        if hi - lo + 1 == K {
-            let kt: [f32; K] = std::array::from_fn(|t| k[t] * norm);
-            let rows: [&[f32]; K] = std::array::from_fn(|t| &src[(lo + t) * w..(lo + t + 1) * w]);
-            weighted_rows(&kt, rows, orow);
-        } else {
-            col_taps(src, w, h, k, y, orow);
-        }
-    }
-}
-
 /// Bilinear resize with pixel-centre alignment (`src = (x + 0.5) * sw / dw - 0.5`, clamped):
 /// used to bring surround levels to the centre size and maps to the conspicuity or input
 /// size.
@@ -736,27 +564,6 @@ mod tests {
         let img = FloatImage::from_raw(5, 1, vec![0.0, 0.0, 4.0, 0.0, 0.0]).unwrap();
         let out = separable_filter(&img, &[1.0, 2.0, 1.0]).unwrap();
         assert_eq!(out.into_raw(), vec![0.0, 1.0, 2.0, 1.0, 0.0]);
-    }
-
-    #[test]
-    fn fixed_length_filters_equal_the_generic_path_bitwise() {
-        for (w, h) in [(1, 1), (3, 2), (8, 9), (17, 11), (40, 23)] {
-            let src: Vec<f32> = (0..w * h).map(|i| ((i * 37) % 101) as f32 * 0.37).collect();
-            for len in [5usize, 7, 9] {
-                let k = normalised_kernel(
-                    &(1..=len)
-                        .map(|i| (i * (len + 1 - i)) as f32)
-                        .collect::<Vec<_>>(),
-                )
-                .unwrap();
-                let (mut a, mut b, mut t) = (vec![0.0; w * h], vec![0.0; w * h], vec![0.0; w * h]);
-                separable_filter_tmp(&src, w, h, &k, &mut a, &mut t);
-                let mut t = vec![0.0; w * h];
-                rows_generic(&src, w, h, &k, &mut t);
-                cols_generic(&t, w, h, &k, &mut b);
-                assert_eq!(a, b, "{w}x{h} len {len}");
-            }
-        }
     }
 
     #[test]

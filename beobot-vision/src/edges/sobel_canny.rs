@@ -209,6 +209,8 @@ fn stream<const N: usize, M: Copy + Default + PartialOrd>(
     f: impl Fn(i32, i32) -> M,
 ) -> Vec<u8> {
     let r = N / 2;
+    // The folded taps below rely on the Sobel pair's symmetry.
+    debug_assert!((0..N).all(|k| d[k] == -d[N - 1 - k] && s[k] == s[N - 1 - k]));
     let pw = w + 2;
     sc.hd.resize(N * w, 0);
     sc.hs.resize(N * w, 0);
@@ -236,16 +238,18 @@ fn stream<const N: usize, M: Copy + Default + PartialOrd>(
                 let slot = next_h % N;
                 let od = &mut sc.hd[slot * w..(slot + 1) * w];
                 let os = &mut sc.hs[slot * w..(slot + 1) * w];
-                // Tap-outer loops vectorise.
-                for ((a, b), &v) in od.iter_mut().zip(os.iter_mut()).zip(&padded[..w]) {
-                    *a = d[0] * v;
-                    *b = s[0] * v;
+                // Tap-outer loops vectorise. Mirrored taps are folded (d is odd, s even):
+                // r + 1 passes instead of N, exact in integers.
+                for ((a, b), &v) in od.iter_mut().zip(os.iter_mut()).zip(&padded[r..r + w]) {
+                    *a = d[r] * v;
+                    *b = s[r] * v;
                 }
-                for k in 1..N {
-                    let (dk, sk) = (d[k], s[k]);
-                    for ((a, b), &v) in od.iter_mut().zip(os.iter_mut()).zip(&padded[k..k + w]) {
-                        *a += dk * v;
-                        *b += sk * v;
+                for k in 0..r {
+                    let (dk, sk, m) = (d[k], s[k], N - 1 - k);
+                    let taps = padded[k..k + w].iter().zip(&padded[m..m + w]);
+                    for ((a, b), (&u, &v)) in od.iter_mut().zip(os.iter_mut()).zip(taps) {
+                        *a += dk * (u - v);
+                        *b += sk * (u + v);
                     }
                 }
                 next_h += 1;
@@ -256,28 +260,27 @@ fn stream<const N: usize, M: Copy + Default + PartialOrd>(
             };
             let g = (y % 2) * w..(y % 2 + 1) * w;
             let (gx, gy) = (&mut sc.dx[g.clone()], &mut sc.dy[g]);
-            let (s0, d0) = (i32::from(s[0]), i32::from(d[0]));
-            let rr = slot_of(0);
+            let (sr, dr) = (i32::from(s[r]), i32::from(d[r]));
+            let rr = slot_of(r);
             for (((a, b), &u), &v) in gx
                 .iter_mut()
                 .zip(gy.iter_mut())
                 .zip(&sc.hd[rr.clone()])
                 .zip(&sc.hs[rr])
             {
-                *a = s0 * i32::from(u);
-                *b = d0 * i32::from(v);
+                *a = sr * i32::from(u);
+                *b = dr * i32::from(v);
             }
-            for k in 1..N {
-                let rr = slot_of(k);
+            for k in 0..r {
+                let (rk, rm) = (slot_of(k), slot_of(N - 1 - k));
                 let (sk, dk) = (i32::from(s[k]), i32::from(d[k]));
-                for (((a, b), &u), &v) in gx
-                    .iter_mut()
-                    .zip(gy.iter_mut())
-                    .zip(&sc.hd[rr.clone()])
-                    .zip(&sc.hs[rr])
+                let hd = sc.hd[rk.clone()].iter().zip(&sc.hd[rm.clone()]);
+                let hs = sc.hs[rk].iter().zip(&sc.hs[rm]);
+                for ((a, b), ((&u0, &u1), (&v0, &v1))) in
+                    gx.iter_mut().zip(gy.iter_mut()).zip(hd.zip(hs))
                 {
-                    *a += sk * i32::from(u);
-                    *b += dk * i32::from(v);
+                    *a += sk * (i32::from(u0) + i32::from(u1));
+                    *b += dk * (i32::from(v0) - i32::from(v1));
                 }
             }
             let m = &mut mag[(y % 3) * pw..(y % 3 + 1) * pw];

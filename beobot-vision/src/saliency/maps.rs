@@ -1,0 +1,158 @@
+//! Centre-surround differences, their normalisation and the conspicuity maps (algorithms.md
+//! V2.3–V2.5).
+
+use super::{ChannelMaps, SaliencyParams, SubChannel};
+use crate::normalize::{MAXNORM_MAX, normalize_raw};
+use crate::pyramid::{FloatImage, axis_taps, resize_bilinear_raw};
+
+/// Resamples a map to `(dw, dh)`: exact block averaging for integer shrink factors,
+/// bilinear otherwise.
+pub(crate) fn resample(src: &FloatImage, dw: u32, dh: u32) -> FloatImage {
+    let (w, h) = src.dimensions();
+    let (w_, h_, dw_, dh_) = (w as usize, h as usize, dw as usize, dh as usize);
+    let mut out = vec![0.0f32; dw_ * dh_];
+    if w >= dw && h >= dh && w % dw == 0 && h % dh == 0 && (w > dw || h > dh) {
+        let (fx, fy) = (w_ / dw_, h_ / dh_);
+        let s = src.as_raw();
+        let inv = 1.0 / (fx * fy) as f32;
+        // Sum the `fy` rows of a block row first (whole-row adds vectorise), then the `fx`
+        // columns once per output row.
+        let mut acc = vec![0.0f32; w_];
+        for (oy, orow) in out.chunks_exact_mut(dw_).enumerate() {
+            acc.copy_from_slice(&s[oy * fy * w_..(oy * fy + 1) * w_]);
+            for y in oy * fy + 1..(oy + 1) * fy {
+                for (a, &v) in acc.iter_mut().zip(&s[y * w_..(y + 1) * w_]) {
+                    *a += v;
+                }
+            }
+            for (o, chunk) in orow.iter_mut().zip(acc.chunks_exact(fx)) {
+                *o = chunk.iter().sum::<f32>() * inv;
+            }
+        }
+    } else {
+        resize_bilinear_raw(src.as_raw(), w_, h_, dw_, dh_, &mut out);
+    }
+    FloatImage::from_raw(dw, dh, out).expect("size")
+}
+
+/// `|centre - upsample(surround)|`.
+pub(crate) fn center_surround(centre: &FloatImage, surround: &FloatImage) -> FloatImage {
+    let (w, h) = centre.dimensions();
+    let (sw, sh) = surround.dimensions();
+    if sw <= w && sh <= h && (sw, sh) != (w, h) {
+        return center_surround_up(centre, surround);
+    }
+    let up = resample(surround, w, h);
+    let data = centre
+        .as_raw()
+        .iter()
+        .zip(up.as_raw())
+        .map(|(c, s)| (c - s).abs())
+        .collect();
+    FloatImage::from_raw(w, h, data).expect("size")
+}
+
+/// [`center_surround`] for a smaller surround, fused with its bilinear upsampling: the
+/// surround rows are interpolated along x once each (`sh x w` samples instead of `h x w`),
+/// then every centre row is a vectorisable lerp of two of them, minus the centre, in
+/// absolute value. Same bilinear weights as [`resize_bilinear_raw`], only the x/y order of
+/// the two lerps differs (float rounding).
+pub(super) fn center_surround_up(centre: &FloatImage, surround: &FloatImage) -> FloatImage {
+    let (w, h) = (centre.width() as usize, centre.height() as usize);
+    let (sw, sh) = (surround.width() as usize, surround.height() as usize);
+    let xt = axis_taps(sw, w);
+    let yt = axis_taps(sh, h);
+    let s = surround.as_raw();
+    let mut hr = vec![0.0f32; sh * w];
+    for (sy, hrow) in hr.chunks_exact_mut(w).enumerate() {
+        let row = &s[sy * sw..(sy + 1) * sw];
+        for (o, &(x0, x1, fx)) in hrow.iter_mut().zip(&xt) {
+            *o = row[x0] + fx * (row[x1] - row[x0]);
+        }
+    }
+    let c = centre.as_raw();
+    // Filled row by row without zeroing first: these full-resolution maps are the largest
+    // allocations of a frame.
+    let mut out = Vec::with_capacity(w * h);
+    for (crow, &(y0, y1, fy)) in c.chunks_exact(w).zip(&yt) {
+        let (a, b) = (&hr[y0 * w..(y0 + 1) * w], &hr[y1 * w..(y1 + 1) * w]);
+        out.extend(
+            crow.iter()
+                .zip(a)
+                .zip(b)
+                .map(|((&cv, &av), &bv)| (cv - (av + fy * (bv - av))).abs()),
+        );
+    }
+    FloatImage::from_raw(w as u32, h as u32, out).expect("size")
+}
+
+/// SaliencyToolbox `attenuateBorders`: ramps the outer `round(max(w, h)/20)` rows and columns.
+pub(crate) fn attenuate_borders(m: &mut [f32], w: usize, h: usize) {
+    let b = ((w.max(h) as f32 / 20.0).round() as usize)
+        .min(w / 2)
+        .min(h / 2);
+    for k in 0..b {
+        let f = (k + 1) as f32 / (b + 1) as f32;
+        for x in 0..w {
+            m[k * w + x] *= f;
+            m[(h - 1 - k) * w + x] *= f;
+        }
+        for y in 0..h {
+            m[y * w + k] *= f;
+            m[y * w + w - 1 - k] *= f;
+        }
+    }
+}
+
+/// Centre-surround, normalisation and conspicuity for one sub-channel's pyramid.
+pub(crate) fn channel_maps(
+    channel: SubChannel,
+    levels: &[&FloatImage],
+    params: &SaliencyParams,
+    map_size: (u32, u32),
+    weight: f32,
+) -> ChannelMaps {
+    let mut raw_cs = Vec::new();
+    let mut cs_at_map = Vec::new();
+    let mut normalized_cs = Vec::new();
+    let (mw, mh) = (map_size.0 as usize, map_size.1 as usize);
+    let mut sum = vec![0.0f32; mw * mh];
+    for &c in &params.centre_levels {
+        for &d in &params.deltas {
+            let cs = center_surround(levels[c], levels[c + d]);
+            let at_map = resample(&cs, map_size.0, map_size.1);
+            let mut n = at_map.as_raw().clone();
+            if params.attenuate_borders {
+                attenuate_borders(&mut n, mw, mh);
+            }
+            normalize_raw(&mut n, mw, mh, params.normalization, Some(MAXNORM_MAX));
+            sum.iter_mut().zip(&n).for_each(|(s, v)| *s += v);
+            raw_cs.push(cs);
+            cs_at_map.push(at_map);
+            normalized_cs.push(FloatImage::from_raw(map_size.0, map_size.1, n).expect("size"));
+        }
+    }
+    normalize_raw(&mut sum, mw, mh, params.normalization, None);
+    ChannelMaps {
+        channel,
+        raw_cs,
+        cs_at_map,
+        normalized_cs,
+        conspicuity: FloatImage::from_raw(map_size.0, map_size.1, sum).expect("size"),
+        weight,
+    }
+}
+
+pub(super) fn refs(v: &[FloatImage]) -> Vec<&FloatImage> {
+    v.iter().collect()
+}
+
+pub(crate) fn combine(channels: &[ChannelMaps], map_size: (u32, u32)) -> FloatImage {
+    let mut sm = vec![0.0f32; map_size.0 as usize * map_size.1 as usize];
+    for ch in channels {
+        for (s, v) in sm.iter_mut().zip(ch.conspicuity.as_raw()) {
+            *s += ch.weight * v;
+        }
+    }
+    FloatImage::from_raw(map_size.0, map_size.1, sm).expect("size")
+}

@@ -160,17 +160,7 @@ impl Pca {
                 reason: format!("need 1 <= k <= {d}, got {k}"),
             });
         }
-        for s in samples {
-            if s.len() != d {
-                return Err(VisionError::SizeMismatch {
-                    expected: (d as u32, 1),
-                    actual: (s.len() as u32, 1),
-                });
-            }
-            if s.iter().any(|v| !v.is_finite()) {
-                return Err(VisionError::NonFinite);
-            }
-        }
+        check_samples(samples, d)?;
         let n = samples.len() as f64;
         let mut mean = vec![0.0f64; d];
         for s in samples {
@@ -230,6 +220,23 @@ impl Pca {
             })
             .collect())
     }
+}
+
+/// Every training sample has `d` values, all finite (the inputs of the gist PCA and of the
+/// segment classifier).
+pub(crate) fn check_samples(samples: &[Vec<f32>], d: usize) -> Result<(), VisionError> {
+    for s in samples {
+        if s.len() != d {
+            return Err(VisionError::SizeMismatch {
+                expected: (d as u32, 1),
+                actual: (s.len() as u32, 1),
+            });
+        }
+        if s.iter().any(|v| !v.is_finite()) {
+            return Err(VisionError::NonFinite);
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -12,6 +12,7 @@ use rand::seq::SliceRandom;
 use rand::{RngExt, SeedableRng};
 
 use crate::VisionError;
+use crate::gist::check_samples;
 
 /// Training parameters.
 #[derive(Debug, Clone, PartialEq)]
@@ -127,16 +128,8 @@ impl SegmentClassifier {
             return Err(bad("learning_rate", "must be finite and > 0".into()));
         }
         let d = samples[0].len();
-        for (s, &l) in samples.iter().zip(labels) {
-            if s.len() != d {
-                return Err(VisionError::SizeMismatch {
-                    expected: (d as u32, 1),
-                    actual: (s.len() as u32, 1),
-                });
-            }
-            if s.iter().any(|v| !v.is_finite()) {
-                return Err(VisionError::NonFinite);
-            }
+        check_samples(samples, d)?;
+        for &l in labels {
             if l >= n_segments {
                 return Err(bad(
                     "labels",

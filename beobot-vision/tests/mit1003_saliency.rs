@@ -80,6 +80,26 @@ fn gaussian_baseline(w: u32, h: u32) -> Vec<f64> {
         .collect()
 }
 
+/// Stimulus `n` and its human fixation density (same size) as f64.
+fn stimulus(n: &str) -> (image::RgbImage, Vec<f64>) {
+    let img = image::open(Path::new(DATA).join("stimuli").join(n))
+        .unwrap()
+        .to_rgb8();
+    let fix = image::open(Path::new(DATA).join("fixation_maps").join(n))
+        .unwrap()
+        .to_luma8();
+    assert_eq!(img.dimensions(), fix.dimensions(), "{n}");
+    let human = fix.as_raw().iter().map(|&v| f64::from(v)).collect();
+    (img, human)
+}
+
+/// The model's saliency map of `img`, bilinearly resized to the image size.
+fn model_map(img: &image::RgbImage, params: &SaliencyParams) -> FloatImage {
+    let maps = saliency_maps(img, params).unwrap();
+    let (w, h) = img.dimensions();
+    resize_bilinear(&maps.saliency, w, h).unwrap()
+}
+
 struct Scores {
     cc: f64,
     kl: f64,
@@ -102,17 +122,9 @@ fn mit1003_saliency_beats_uniform_and_is_stable() {
     let (mut ours, mut uni, mut gau) = (Vec::new(), Vec::new(), Vec::new());
     let mut beats_uniform = 0;
     for n in &names {
-        let img = image::open(Path::new(DATA).join("stimuli").join(n))
-            .unwrap()
-            .to_rgb8();
-        let fix = image::open(Path::new(DATA).join("fixation_maps").join(n))
-            .unwrap()
-            .to_luma8();
-        assert_eq!(img.dimensions(), fix.dimensions(), "{n}");
+        let (img, human) = stimulus(n);
         let (w, h) = img.dimensions();
-        let human: Vec<f64> = fix.as_raw().iter().map(|&v| f64::from(v)).collect();
-        let maps = saliency_maps(&img, &params).unwrap();
-        let up: FloatImage = resize_bilinear(&maps.saliency, w, h).unwrap();
+        let up = model_map(&img, &params);
         let m: Vec<f64> = up.as_raw().iter().map(|&v| f64::from(v)).collect();
         let s = score(&human, &m);
         // A uniform map has zero variance: CC 0 by definition.
@@ -226,14 +238,8 @@ fn explore() {
         let mut beat = 0;
         let mut beatb = 0;
         for n in &names {
-            let img = image::open(Path::new(DATA).join("stimuli").join(n))
-                .unwrap()
-                .to_rgb8();
-            let fix = image::open(Path::new(DATA).join("fixation_maps").join(n))
-                .unwrap()
-                .to_luma8();
+            let (img, human) = stimulus(n);
             let (w, h) = img.dimensions();
-            let human: Vec<f64> = fix.as_raw().iter().map(|&v| f64::from(v)).collect();
             let maps = saliency_maps(&img, &p).unwrap();
             let up = resize_bilinear(&maps.saliency, w, h).unwrap();
             let m: Vec<f64> = up.as_raw().iter().map(|&v| f64::from(v)).collect();

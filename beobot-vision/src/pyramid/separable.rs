@@ -48,28 +48,15 @@ fn filter_line(row: &[f32], k: &[f32], borders: &[BorderTap], out: &mut [f32]) {
     }
 }
 
-/// Raw-slice version of [`separable_filter`] (kernel already normalised); `out` has `w*h`.
+/// Raw-slice version of [`separable_filter`] (kernel already normalised); `out` has `w*h`:
+/// the row pass into a temporary plane, then the column pass.
 pub(crate) fn separable_filter_raw(src: &[f32], w: usize, h: usize, k: &[f32], out: &mut [f32]) {
     let mut tmp = vec![0.0f32; w * h];
-    separable_filter_tmp(src, w, h, k, out, &mut tmp);
+    separable_rows(src, w, h, k, &mut tmp);
+    separable_cols(&tmp, w, h, k, out);
 }
 
-/// [`separable_filter_raw`] with a caller-owned intermediate buffer (`tmp` has `w*h`), so
-/// repeated filtering (the Gabor bank) allocates nothing.
-pub(crate) fn separable_filter_tmp(
-    src: &[f32],
-    w: usize,
-    h: usize,
-    k: &[f32],
-    out: &mut [f32],
-    tmp: &mut [f32],
-) {
-    let tmp = &mut tmp[..w * h];
-    separable_rows(src, w, h, k, tmp);
-    separable_cols(tmp, w, h, k, out);
-}
-
-/// The horizontal pass of [`separable_filter_tmp`] (`out` has `w*h`).
+/// The horizontal pass of [`separable_filter_raw`] (`out` has `w*h`).
 pub(crate) fn separable_rows(src: &[f32], w: usize, h: usize, k: &[f32], out: &mut [f32]) {
     match k.len() {
         5 => rows_fixed::<5>(src, w, h, k, out),
@@ -87,7 +74,7 @@ fn rows_generic(src: &[f32], w: usize, h: usize, k: &[f32], out: &mut [f32]) {
     }
 }
 
-/// The vertical pass of [`separable_filter_tmp`] (`out` has `w*h`).
+/// The vertical pass of [`separable_filter_raw`] (`out` has `w*h`).
 pub(crate) fn separable_cols(src: &[f32], w: usize, h: usize, k: &[f32], out: &mut [f32]) {
     match k.len() {
         5 => cols_fixed::<5>(src, w, h, k, out),
@@ -198,8 +185,7 @@ mod tests {
                 )
                 .unwrap();
                 let (mut a, mut b, mut t) = (vec![0.0; w * h], vec![0.0; w * h], vec![0.0; w * h]);
-                separable_filter_tmp(&src, w, h, &k, &mut a, &mut t);
-                let mut t = vec![0.0; w * h];
+                separable_filter_raw(&src, w, h, &k, &mut a);
                 rows_generic(&src, w, h, &k, &mut t);
                 cols_generic(&t, w, h, &k, &mut b);
                 assert_eq!(a, b, "{w}x{h} len {len}");

@@ -35,7 +35,7 @@
 
 mod separable;
 
-pub(crate) use separable::{Scratch, SeparableBank};
+pub(crate) use separable::{Scratch, SeparableBank, carrier_groups};
 
 use crate::VisionError;
 use crate::pyramid::{

@@ -15,6 +15,7 @@ pub mod heading_filter;
 pub mod landmark;
 pub mod matching;
 pub mod normalize;
+mod numeric;
 pub mod pyramid;
 pub mod ransac;
 pub mod road_boundary;

@@ -11,6 +11,7 @@ use image::GrayImage;
 use nalgebra::{Point2, Vector2};
 
 use crate::edges::LineSegment;
+use crate::numeric::round_i32;
 
 mod fitness;
 pub(crate) use fitness::HitMap;
@@ -181,21 +182,6 @@ fn line_pixels(a: Point2<f32>, b: Point2<f32>, mut f: impl FnMut(i32, i32)) {
             round_i32(a.x + sx * i as f32),
             round_i32(a.y + sy * i as f32),
         );
-    }
-}
-
-/// `v.round() as i32`, bit for bit, without the libm call (`roundf` is not inlined on
-/// baseline x86-64 and was a fifth of the tracker's time).
-#[inline]
-fn round_i32(v: f32) -> i32 {
-    if v.abs() < 8_388_608.0 {
-        // Below 2^23 the truncation and the fraction v − trunc(v) are exact. Branch-free:
-        // the fraction's sign is a coin flip along a line.
-        let t = v as i32;
-        let frac = v - t as f32;
-        t + i32::from(frac >= 0.5) - i32::from(frac <= -0.5)
-    } else {
-        v.round() as i32
     }
 }
 
@@ -398,14 +384,19 @@ pub(crate) fn track_line_on(
     // (score, ds, db, raster position + 1; 0 for the unshifted line).
     let mut best = (f0, 0, 0, 0usize);
     let on_side = line.bottom_point.y < h as f32 - 1.5;
-    for &(ds, db, r) in order {
+    // The candidate's end points: the support point moves along x, a bottom point on the
+    // image side along the side.
+    let shifted = |ds: i32, db: i32| {
         let s = line.support_point + Vector2::new(ds as f32, 0.0);
-        // A bottom point on the image side moves along the side.
         let b = if on_side {
             line.bottom_point + Vector2::new(0.0, db as f32)
         } else {
             line.bottom_point + Vector2::new(db as f32, 0.0)
         };
+        (s, b)
+    };
+    for &(ds, db, r) in order {
+        let (s, b) = shifted(ds, db);
         let floor = Floor {
             value: best.0,
             tie: r + 1 < best.3,
@@ -416,12 +407,7 @@ pub(crate) fn track_line_on(
             best = (f, ds, db, r + 1);
         }
     }
-    let s = line.support_point + Vector2::new(best.1 as f32, 0.0);
-    let b = if on_side {
-        line.bottom_point + Vector2::new(0.0, best.2 as f32)
-    } else {
-        line.bottom_point + Vector2::new(best.2 as f32, 0.0)
-    };
+    let (s, b) = shifted(best.1, best.2);
     let mut moved = RoadLine::through(s, b, w, h, params).unwrap_or(*line);
     moved.edgels = 0;
     if best.0 > 0.0
@@ -494,37 +480,6 @@ pub fn pick_boundaries(lines: &[RoadLine], vp_x: f32) -> (Option<RoadLine>, Opti
 mod tests {
     use super::*;
 
-    #[test]
-    fn round_i32_matches_round() {
-        let cases = [
-            0.0f32,
-            -0.0,
-            0.5,
-            -0.5,
-            1.5,
-            -1.5,
-            2.5,
-            0.499_999_97,
-            -0.499_999_97,
-            239.5,
-            8_388_607.5,
-            8_388_608.0,
-            -8_388_609.0,
-            3e9,
-            -3e9,
-            f32::NAN,
-            f32::INFINITY,
-        ];
-        for v in cases {
-            assert_eq!(round_i32(v), v.round() as i32, "{v}");
-        }
-        let mut s = 1u32;
-        for _ in 0..100_000 {
-            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
-            let v = f32::from_bits(s);
-            assert_eq!(round_i32(v), v.round() as i32, "{v}");
-        }
-    }
     use image::Luma;
 
     fn draw(e: &mut GrayImage, a: (f32, f32), b: (f32, f32)) {

@@ -150,8 +150,7 @@ pub fn downsample_rgb(image: &RgbImage, w: u32, h: u32) -> Result<RgbImage, Visi
         for ((o, a), &(x0, x1)) in orow.chunks_exact_mut(3).zip(acc.chunks_exact(3)).zip(&xb) {
             let n = ((x1 - x0) * (y1 - y0)) as u32;
             for c in 0..3 {
-                // (s + n/2) / n: f32 division of integers below 2^24 rounds to the same floor.
-                o[c] = ((a[c] + n / 2) as f32 / n as f32) as u8;
+                o[c] = ((a[c] + n / 2) / n) as u8;
             }
         }
     }
@@ -407,6 +406,20 @@ impl RoadRegionEstimator {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn downsample_rounds_large_footprints_exactly() {
+        // 600x600 -> 1x1: n = 360,000 pixels summing to 254.5 n - 1, so the rounded mean is
+        // 254 (an f32 division of the sums rounds it up to 255).
+        let mut img = RgbImage::from_pixel(600, 600, image::Rgb([255, 255, 255]));
+        for i in 0..705 {
+            img.put_pixel(i % 600, i / 600, image::Rgb([0, 0, 0]));
+        }
+        img.put_pixel(105, 1, image::Rgb([29, 29, 29]));
+        let sum: u64 = img.as_raw().iter().step_by(3).map(|&v| u64::from(v)).sum();
+        assert_eq!(sum, 254 * 360_000 + 180_000 - 1);
+        assert_eq!(downsample_rgb(&img, 1, 1).unwrap().get_pixel(0, 0)[0], 254);
+    }
     use image::Rgb;
 
     #[test]

@@ -199,6 +199,15 @@ pub struct HoughRoadTracker {
 
 const HISTORY: usize = 7;
 
+/// Lines whose support- and bottom-point distances sum below this (pixels) are the same line
+/// (BeoRoadFinder's merge radius).
+const MERGE_RADIUS: f32 = 7.0;
+
+/// The merge distance of two lines: support-point plus bottom-point distance, pixels.
+fn endpoint_distance(a: &RoadLine, b: &RoadLine) -> f32 {
+    (a.support_point - b.support_point).norm() + (a.bottom_point - b.bottom_point).norm()
+}
+
 impl HoughRoadTracker {
     /// A tracker with no lines.
     #[must_use]
@@ -258,9 +267,7 @@ impl HoughRoadTracker {
                     continue;
                 }
                 let (a, b) = (&self.lines[i], &self.lines[j]);
-                let d = (a.line.support_point - b.line.support_point).norm()
-                    + (a.line.bottom_point - b.line.bottom_point).norm();
-                if d < 7.0 {
+                if endpoint_distance(&a.line, &b.line) < MERGE_RADIUS {
                     // Lines are stored oldest first, so ties keep i.
                     if rank(b) > rank(a) {
                         keep[i] = false;
@@ -282,14 +289,10 @@ impl HoughRoadTracker {
             let near = self
                 .lines
                 .iter_mut()
-                .map(|t| {
-                    let s = (t.line.support_point - d.support_point).norm()
-                        + (t.line.bottom_point - d.bottom_point).norm();
-                    (s, t)
-                })
+                .map(|t| (endpoint_distance(&t.line, d), t))
                 .min_by(|a, b| a.0.total_cmp(&b.0));
             match near {
-                Some((s, t)) if s < 7.0 => {
+                Some((s, t)) if s < MERGE_RADIUS => {
                     if s >= 3.0 && d.score > t.line.score {
                         t.line = *d;
                     }

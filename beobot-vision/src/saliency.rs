@@ -23,7 +23,7 @@ use pyramids::{build_pyramid, orientation_levels, raw_pyramids};
 
 use crate::VisionError;
 use crate::channels::BEOBOT_LUMINANCE_THRESHOLD;
-use crate::gabor::{GaborParams, SeparableBank, gabor_magnitude};
+use crate::gabor::{GaborParams, SeparableBank, carrier_groups, gabor_magnitude};
 use crate::normalize::Normalization;
 use crate::pyramid::{FloatImage, binomial5, min_size_for_levels, normalised_kernel};
 
@@ -350,29 +350,39 @@ pub fn saliency_maps_parallel(
     let levels = params.pyramid_levels();
     let pyr = raw_pyramids(img, params, &kernel, true);
     let from = params.centre_levels.iter().copied().min().unwrap_or(0);
-    // One job per (level, orientation): the finest level dominates, so split it by angle.
+    // One job per (level, shared carrier): the finest level dominates, so split it by
+    // carrier (theta = 0, pi/2, and each mirrored pair).
     let angles = params.gabor.angles_rad();
+    let n = angles.len();
     let bank = (params.gabor.elongation == 1.0).then(|| SeparableBank::new(&params.gabor));
-    let pairs: Vec<(usize, usize)> = (from..levels)
-        .flat_map(|l| (0..angles.len()).map(move |k| (l, k)))
+    let groups = carrier_groups(n);
+    let jobs: Vec<(usize, &(usize, Vec<usize>))> = (from..levels)
+        .flat_map(|l| groups.iter().map(move |g| (l, g)))
         .collect();
-    let maps: Vec<FloatImage> = pairs
+    let maps: Vec<Vec<FloatImage>> = jobs
         .par_iter()
-        .map(|&(l, k)| {
+        .map(|&(l, (base, targets))| {
             let img = &pyr.intensity[l];
+            let (w, h) = img.dimensions();
             match &bank {
-                Some(b) => {
-                    let (w, h) = img.dimensions();
-                    let m = b.magnitude(img.as_raw(), w as usize, h as usize, k, angles.len());
-                    FloatImage::from_raw(w, h, m).expect("size")
-                }
-                None => gabor_magnitude(img, angles[k], &params.gabor).expect("validated"),
+                Some(b) => b
+                    .group_magnitudes(img.as_raw(), (w as usize, h as usize), (*base, targets), n)
+                    .into_iter()
+                    .map(|m| FloatImage::from_raw(w, h, m).expect("size"))
+                    .collect(),
+                None => targets
+                    .iter()
+                    .map(|&k| gabor_magnitude(img, angles[k], &params.gabor).expect("validated"))
+                    .collect(),
             }
         })
         .collect();
     let mut orient: Vec<Option<Vec<FloatImage>>> = (0..levels).map(|_| None).collect();
-    for ((l, _), m) in pairs.into_iter().zip(maps) {
-        orient[l].get_or_insert_with(Vec::new).push(m);
+    for ((l, (_, targets)), ms) in jobs.into_iter().zip(maps) {
+        let level = orient[l].get_or_insert_with(|| vec![FloatImage::new(0, 0); n]);
+        for (&k, m) in targets.iter().zip(ms) {
+            level[k] = m;
+        }
     }
     Ok(assemble(img.dimensions(), &pyr, orient, params, |jobs| {
         jobs.into_par_iter().map(|j| j()).collect()

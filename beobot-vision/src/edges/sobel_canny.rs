@@ -70,7 +70,7 @@ pub struct CannyScratch {
 impl std::fmt::Debug for CannyScratch {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("CannyScratch")
-            .field("pixels", &self.dx.len())
+            .field("width", &(self.dx.len() / 2))
             .finish_non_exhaustive()
     }
 }

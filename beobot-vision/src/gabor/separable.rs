@@ -282,7 +282,7 @@ impl SeparableBank {
     /// Magnitudes of all `orientations` (`theta_k = k pi / n`, [`orientation_trig`]) of one
     /// level, one buffer per orientation. The image's row pass serves the envelope blur and
     /// `theta = pi/2`, and mirrored orientations `k` and `n - k` share one carrier's row
-    /// passes: 5 row passes instead of 9 for 4 orientations.
+    /// passes ([`carrier_groups`]): 5 row passes instead of 9 for 4 orientations.
     pub(crate) fn magnitudes(
         &self,
         src: &[f32],
@@ -293,40 +293,43 @@ impl SeparableBank {
     ) -> Vec<Vec<f32>> {
         self.level_rows(src, w, h, s);
         let mut out = vec![Vec::new(); orientations];
-        for k in (0..orientations).filter(|&k| 2 * k <= orientations) {
-            let mirror = orientations - k;
-            let targets: &[usize] = if k == 0 || mirror == k {
-                &[k]
-            } else {
-                &[k, mirror]
-            };
-            let maps = self.carrier_magnitudes(src, w, h, k, orientations, targets, s);
-            for (&t, m) in targets.iter().zip(maps) {
+        for (base, targets) in carrier_groups(orientations) {
+            let maps = self.carrier_magnitudes(src, w, h, base, orientations, &targets, s);
+            for (t, m) in targets.into_iter().zip(maps) {
                 out[t] = m;
             }
         }
         out
     }
 
-    /// Orientation `k` of [`magnitudes`](Self::magnitudes) alone (bitwise the same map), for
-    /// one parallel job per (level, orientation).
-    pub(crate) fn magnitude(
+    /// One group of [`carrier_groups`] of [`magnitudes`](Self::magnitudes) alone (bitwise the
+    /// same maps, in `targets` order), for one parallel job per (level, carrier).
+    pub(crate) fn group_magnitudes(
         &self,
         src: &[f32],
-        w: usize,
-        h: usize,
-        k: usize,
+        (w, h): (usize, usize),
+        (base, targets): (usize, &[usize]),
         orientations: usize,
-    ) -> Vec<f32> {
+    ) -> Vec<Vec<f32>> {
         let mut s = Scratch::default();
         self.level_rows(src, w, h, &mut s);
-        let base = if 2 * k > orientations {
-            orientations - k
-        } else {
-            k
-        };
-        self.carrier_magnitudes(src, w, h, base, orientations, &[k], &mut s)
-            .pop()
-            .unwrap_or_default()
+        self.carrier_magnitudes(src, w, h, base, orientations, targets, &mut s)
     }
+}
+
+/// The orientations of `n` grouped by shared x carrier: `(base, [base])` for `theta = 0` and
+/// `pi/2`, `(k, [k, n - k])` for the mirrored pairs in between; every orientation once.
+pub(crate) fn carrier_groups(n: usize) -> Vec<(usize, Vec<usize>)> {
+    (0..n)
+        .filter(|&k| 2 * k <= n)
+        .map(|k| {
+            let mirror = n - k;
+            let targets = if k == 0 || mirror == k {
+                vec![k]
+            } else {
+                vec![k, mirror]
+            };
+            (k, targets)
+        })
+        .collect()
 }

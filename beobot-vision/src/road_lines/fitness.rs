@@ -4,7 +4,8 @@
 use image::GrayImage;
 use nalgebra::Point2;
 
-use super::{RoadLineParams, line_steps, round_i32};
+use super::{RoadLineParams, line_steps};
+use crate::numeric::round_i32;
 
 /// Fitness of the line through `support` and `bottom` on the edge map (algorithms.md V9
 /// item 7): effective length (edge runs of at least `min_run` pixels, 1-px horizontal

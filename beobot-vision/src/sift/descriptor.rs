@@ -7,6 +7,7 @@
 //! clockwise-on-screen one (`atan2` of the gradient with y pointing down), in radians.
 
 use super::blur::Plane;
+use crate::numeric::round_i32;
 
 /// Descriptor length: 4 x 4 spatial cells x 8 orientation bins.
 pub const DESCRIPTOR_LEN: usize = 128;
@@ -82,10 +83,10 @@ impl Samples {
                 &mut self.ori,
                 &mut self.rbin,
                 &mut self.cbin,
+                &mut self.first,
             ] {
                 v.resize(cap, 0.0);
             }
-            self.first.resize(cap, 0.0);
         }
     }
 
@@ -130,16 +131,6 @@ fn floor_non_negative(x: f32) -> f32 {
     const MAGIC: f32 = 8_388_608.0;
     let t = (x + MAGIC) - MAGIC;
     if t > x { t - 1.0 } else { t }
-}
-
-/// `x.round()` (half away from zero) for `0 <= x < 2^22`, inline rather than a `roundf` call:
-/// the magic-number rounding breaks ties to even, so exact halves rounded down go up.
-#[inline(always)]
-fn round_non_negative(x: f32) -> f32 {
-    const MAGIC: f32 = 8_388_608.0;
-    let t = (x + MAGIC) - MAGIC;
-    // x - t is exact (|x - t| <= 0.5 and both are small).
-    if x - t == 0.5 { t + 1.0 } else { t }
 }
 
 /// `a.min(b)` for non-NaN values, as a plain select.
@@ -204,7 +195,7 @@ pub(crate) fn orientation_histogram(
     }
     s.finish();
     for (&ori, &m) in s.ori[..s.n].iter().zip(&s.weight[..s.n]) {
-        let mut bin = round_non_negative(ori * bins as f32 / 360.0) as isize;
+        let mut bin = round_i32(ori * bins as f32 / 360.0) as isize;
         if bin >= bins as isize {
             bin -= bins as isize;
         }
@@ -415,8 +406,8 @@ pub(crate) fn normalise_clamp(v: &mut [f32; DESCRIPTOR_LEN]) {
 pub(crate) fn quantise(v: &[f32; DESCRIPTOR_LEN]) -> [u8; DESCRIPTOR_LEN] {
     let mut out = [0u8; DESCRIPTOR_LEN];
     for (o, &x) in out.iter_mut().zip(v) {
-        // Clamping first gives the same bytes and keeps the rounding argument >= 0.
-        *o = round_non_negative((x * INT_DESCR_FCTR).clamp(0.0, 255.0)) as u8;
+        // Clamping first gives the same bytes.
+        *o = round_i32((x * INT_DESCR_FCTR).clamp(0.0, 255.0)) as u8;
     }
     out
 }
@@ -438,17 +429,14 @@ mod tests {
     }
 
     #[test]
-    fn inline_floor_and_round_match_std() {
+    fn inline_floor_matches_std() {
         let mut x = 0.0f32;
         while x < 40.0 {
             for v in [x, f32::from_bits(x.to_bits() + 1), (x - 1e-6).max(0.0)] {
                 assert_eq!(floor_non_negative(v), v.floor(), "{v}");
-                assert_eq!(round_non_negative(v), v.round(), "{v}");
             }
             x += 0.125;
         }
-        assert_eq!(round_non_negative(2.5), 3.0);
-        assert_eq!(round_non_negative(0.49999997), 0.0);
     }
 
     #[test]

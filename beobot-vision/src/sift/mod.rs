@@ -287,11 +287,11 @@ pub(crate) fn extract(
     };
     let describe = |s: &mut Samples, e: &Extremum| describe_extremum(s, &space, e, params);
     let described: Vec<(Keypoint, [f32; DESCRIPTOR_LEN])> = if parallel {
-        let per: Vec<Vec<_>> = extrema
+        extrema
             .par_iter()
             .map_init(Samples::default, describe)
-            .collect();
-        per.into_iter().flatten().collect()
+            .flatten_iter()
+            .collect()
     } else {
         let mut s = Samples::default();
         extrema.iter().flat_map(|e| describe(&mut s, e)).collect()
@@ -358,7 +358,6 @@ fn build_scale_space(input: &Plane, params: &SiftParams, parallel: bool) -> Scal
     ScaleSpace { gauss, dog }
 }
 
-/// Extrema of DoG layer `layer` of octave `o` whose row is in `band` (and inside the border).
 /// The difference-of-Gaussian layers `D_i = G_{i+1} - G_i` of one octave. Only the Gaussian
 /// layers `1..=layers` are read later (by the descriptors), so `D_0` is written over `G_0`
 /// and the last two over `G_{layers+1}` and `G_{layers+2}` (left empty): three fewer
@@ -409,6 +408,7 @@ fn sub_into(dst: &mut Plane, other: &Plane, reversed: bool, parallel: bool) {
     }
 }
 
+/// Extrema of DoG layer `layer` of octave `o` whose row is in `band` (and inside the border).
 fn find_extrema(
     space: &ScaleSpace,
     o: usize,
@@ -473,25 +473,16 @@ fn find_extrema(
                 crow[c..c + 16].try_into().expect("16"),
                 crow[c + 1..c + 17].try_into().expect("16"),
             );
-            let mut hits = 0u32;
+            let mut mask = 0u32;
             for i in 0..16 {
                 let v = m[i];
                 let hi = (v > threshold) & (v >= l[i]) & (v >= rr[i]);
                 let lo = (v < -threshold) & (v <= l[i]) & (v <= rr[i]);
-                hits += u32::from(hi | lo);
+                mask |= u32::from(hi | lo) << i;
             }
-            if hits > 0 {
-                let mut mask = 0u32;
-                for i in 0..16 {
-                    let v = m[i];
-                    let hi = (v > threshold) & (v >= l[i]) & (v >= rr[i]);
-                    let lo = (v < -threshold) & (v <= l[i]) & (v <= rr[i]);
-                    mask |= u32::from(hi | lo) << i;
-                }
-                while mask != 0 {
-                    check(c + mask.trailing_zeros() as usize);
-                    mask &= mask - 1;
-                }
+            while mask != 0 {
+                check(c + mask.trailing_zeros() as usize);
+                mask &= mask - 1;
             }
             c += 16;
         }

@@ -7,14 +7,14 @@ use std::process::ExitCode;
 
 use serde::Serialize;
 
-/// Image file extensions the image subcommands pick up when walking a folder.
-pub(crate) const IMAGE_EXTENSIONS: &[&str] = &["png", "jpg", "jpeg", "pgm", "ppm", "pnm", "pbm"];
-
 /// An error a user can act on: what failed and on which path.
 #[derive(Debug)]
 pub(crate) struct CliError {
     pub(crate) path: Option<PathBuf>,
     pub(crate) message: String,
+    /// An output could not be written (a full disk, a closed pipe): the run stops here
+    /// instead of counting it against the input and going on.
+    pub(crate) fatal: bool,
 }
 
 impl CliError {
@@ -23,6 +23,16 @@ impl CliError {
         Self {
             path: Some(path.to_path_buf()),
             message: message.to_string(),
+            fatal: false,
+        }
+    }
+
+    /// An output (JSON Lines, overlay, map or label file) could not be written.
+    pub(crate) fn output(path: Option<&Path>, e: impl std::fmt::Display) -> Self {
+        Self {
+            path: path.map(Path::to_path_buf),
+            message: format!("cannot write output: {e}"),
+            fatal: true,
         }
     }
 
@@ -31,6 +41,7 @@ impl CliError {
         Self {
             path: None,
             message: message.to_string(),
+            fatal: false,
         }
     }
 }
@@ -50,64 +61,10 @@ impl From<io::Error> for CliError {
     }
 }
 
-/// Expands INPUT arguments: files are kept as given, folders are walked recursively in sorted
-/// order and contribute the files whose extension is in `extensions` (case-insensitive).
-/// A path that does not exist is returned as an error for the caller to report.
-pub(crate) fn collect_inputs(
-    inputs: &[PathBuf],
-    extensions: &[&str],
-) -> (Vec<PathBuf>, Vec<CliError>) {
-    let mut files = Vec::new();
-    let mut errors = Vec::new();
-    for input in inputs {
-        if input.is_dir() {
-            walk(input, extensions, &mut files, &mut errors);
-        } else if input.exists() {
-            files.push(input.clone());
-        } else {
-            errors.push(CliError::at(input, "no such file or folder"));
-        }
-    }
-    (files, errors)
-}
-
-fn walk(dir: &Path, extensions: &[&str], files: &mut Vec<PathBuf>, errors: &mut Vec<CliError>) {
-    let mut entries: Vec<PathBuf> = match std::fs::read_dir(dir) {
-        Ok(rd) => rd.filter_map(|e| e.ok().map(|e| e.path())).collect(),
-        Err(e) => {
-            errors.push(CliError::at(dir, e));
-            return;
-        }
-    };
-    entries.sort();
-    for path in entries {
-        if path.is_dir() {
-            walk(&path, extensions, files, errors);
-        } else if has_extension(&path, extensions) {
-            files.push(path);
-        }
-    }
-}
-
-fn has_extension(path: &Path, extensions: &[&str]) -> bool {
-    path.extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| extensions.iter().any(|x| x.eq_ignore_ascii_case(e)))
-}
-
-/// Reads an image, naming the path in the error.
-pub(crate) fn load_image(path: &Path) -> Result<image::DynamicImage, CliError> {
-    image::ImageReader::open(path)
-        .map_err(|e| CliError::at(path, e))?
-        .with_guessed_format()
-        .map_err(|e| CliError::at(path, e))?
-        .decode()
-        .map_err(|e| CliError::at(path, e))
-}
-
 /// JSON Lines sink: stdout, or the file given with `--out`.
 pub(crate) struct JsonLines {
     out: Box<dyn Write>,
+    path: Option<PathBuf>,
 }
 
 impl JsonLines {
@@ -119,31 +76,38 @@ impl JsonLines {
             )),
             None => Box::new(BufWriter::new(io::stdout().lock())),
         };
-        Ok(Self { out })
+        Ok(Self {
+            out,
+            path: path.map(Path::to_path_buf),
+        })
     }
 
     /// Writes one record as a line of JSON.
     pub(crate) fn write<T: Serialize>(&mut self, record: &T) -> Result<(), CliError> {
-        serde_json::to_writer(&mut self.out, record).map_err(CliError::plain)?;
-        self.out.write_all(b"\n")?;
-        Ok(())
+        serde_json::to_writer(&mut self.out, record)
+            .map_err(|e| CliError::output(self.path.as_deref(), e))?;
+        self.out
+            .write_all(b"\n")
+            .map_err(|e| CliError::output(self.path.as_deref(), e))
     }
 
     /// Flushes buffered output.
     pub(crate) fn finish(mut self) -> Result<(), CliError> {
-        self.out.flush()?;
-        Ok(())
+        self.out
+            .flush()
+            .map_err(|e| CliError::output(self.path.as_deref(), e))
     }
 }
 
 /// Runs `each` on every file, reporting failures on stderr and carrying on; returns the exit
-/// code (failure when any file, or any input argument, failed). Runs over more than one file
+/// code (failure when any file, or any input argument, failed). An output error
+/// ([`CliError::output`]) stops the run at once: it is returned as the error. Runs over more than one file
 /// show a progress bar on stderr, which indicatif hides when stderr is not a terminal.
 pub(crate) fn for_each_file(
     files: &[PathBuf],
     mut input_errors: Vec<CliError>,
     mut each: impl FnMut(&Path) -> Result<(), CliError>,
-) -> ExitCode {
+) -> Result<ExitCode, CliError> {
     for e in &input_errors {
         eprintln!("error: {e}");
     }
@@ -159,6 +123,10 @@ pub(crate) fn for_each_file(
     for path in files {
         bar.set_message(path.display().to_string());
         if let Err(e) = each(path) {
+            if e.fatal {
+                bar.finish_and_clear();
+                return Err(e);
+            }
             bar.suspend(|| eprintln!("error: {e}"));
             input_errors.push(e);
         }
@@ -166,10 +134,10 @@ pub(crate) fn for_each_file(
     }
     bar.finish_and_clear();
     if input_errors.is_empty() {
-        ExitCode::SUCCESS
+        Ok(ExitCode::SUCCESS)
     } else {
         eprintln!("{} input(s) failed", input_errors.len());
-        ExitCode::FAILURE
+        Ok(ExitCode::FAILURE)
     }
 }
 
@@ -182,15 +150,23 @@ pub(crate) fn millis_since(start: std::time::Instant) -> f64 {
 /// an area average when shrinking (the 2×2 mean for the common 320×240 → 160×120; several
 /// times cheaper than a triangle filter and as free of aliasing), a triangle filter when
 /// enlarging.
-pub(crate) fn fit_rgb(image: &image::RgbImage, w: u32, h: u32) -> image::RgbImage {
+pub(crate) fn fit_rgb(
+    image: &image::RgbImage,
+    w: u32,
+    h: u32,
+) -> Result<image::RgbImage, beobot_vision::VisionError> {
     let (iw, ih) = image.dimensions();
     if (iw, ih) == (w, h) {
-        image.clone()
-    } else if w <= iw && h <= ih && w > 0 && h > 0 {
+        Ok(image.clone())
+    } else if w <= iw && h <= ih {
         beobot_vision::road_region::downsample_rgb(image, w, h)
-            .unwrap_or_else(|_| image::RgbImage::new(w, h))
     } else {
-        image::imageops::resize(image, w, h, image::imageops::FilterType::Triangle)
+        Ok(image::imageops::resize(
+            image,
+            w,
+            h,
+            image::imageops::FilterType::Triangle,
+        ))
     }
 }
 
@@ -203,11 +179,13 @@ mod tests {
         let img = image::RgbImage::from_fn(64, 48, |x, y| {
             image::Rgb([(x * 4) as u8, (y * 5) as u8, ((x * y) % 251) as u8])
         });
-        assert_eq!(fit_rgb(&img, 64, 48), img);
-        let half = fit_rgb(&img, 32, 24);
+        assert_eq!(fit_rgb(&img, 64, 48).unwrap(), img);
+        let half = fit_rgb(&img, 32, 24).unwrap();
         // Pixel (3, 2) averages input (6..8, 4..6): red 24, 28 → 26; green 20, 25 → 22.5 → 23.
         assert_eq!(half.get_pixel(3, 2)[0], 26);
         assert_eq!(half.get_pixel(3, 2)[1], 23);
-        assert_eq!(fit_rgb(&img, 128, 96).dimensions(), (128, 96));
+        assert_eq!(fit_rgb(&img, 128, 96).unwrap().dimensions(), (128, 96));
+        // A zero-size target is an error, not a black image.
+        assert!(fit_rgb(&img, 0, 24).is_err());
     }
 }

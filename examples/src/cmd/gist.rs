@@ -8,9 +8,8 @@ use beobot_vision::saliency::SaliencyParams;
 use serde::Serialize;
 
 use crate::cmd::saliency::work_size;
-use crate::common::{
-    CliError, IMAGE_EXTENSIONS, JsonLines, collect_inputs, for_each_file, load_image,
-};
+use crate::common::{CliError, JsonLines, for_each_file};
+use crate::input::{IMAGE_EXTENSIONS, SHRINKING_MAX_PIXELS, collect_inputs, load_image};
 
 /// Arguments of `beobot gist`.
 #[derive(Debug, clap::Args)]
@@ -18,10 +17,14 @@ pub(crate) struct Args {
     /// Write JSON Lines here instead of stdout.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Images are processed at most this large (longer side, pixels; aspect kept). Default
-    /// 160, the robot's 160x120 front-end frames.
-    #[arg(long, default_value_t = 160)]
+    /// Images are processed at most this large (longer side, pixels, 1 to 2048; aspect
+    /// kept). Default 160, the robot's 160x120 front-end frames.
+    #[arg(long, default_value_t = 160, value_parser = clap::value_parser!(u32).range(1..=2048))]
     max_side: u32,
+    /// Refuse images with more pixels than this (width x height, read from the file header
+    /// before decoding); about 6 bytes of memory a pixel.
+    #[arg(long = "max-pixels", default_value_t = SHRINKING_MAX_PIXELS, value_parser = clap::value_parser!(u64).range(1..))]
+    max_pixels: u64,
     /// Image files or folders of images.
     #[arg(required = true)]
     inputs: Vec<PathBuf>,
@@ -39,7 +42,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
     let mut out = JsonLines::open(args.out.as_deref())?;
     let params = SaliencyParams::default();
     let code = for_each_file(&files, errors, |path| {
-        let img = load_image(path)?.to_rgb8();
+        let img = load_image(path, args.max_pixels)?.into_rgb8();
         let (w, h) = img.dimensions();
         let (ww, wh) = work_size(w, h, args.max_side);
         let work = if (ww, wh) == (w, h) {
@@ -52,7 +55,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
             image: path.display().to_string(),
             gist: g,
         })
-    });
+    })?;
     out.finish()?;
     Ok(code)
 }

@@ -10,9 +10,8 @@ use std::time::Instant;
 use beobot_vision::sift::{SiftParams, sift_parallel};
 use serde::Serialize;
 
-use crate::common::{
-    CliError, IMAGE_EXTENSIONS, JsonLines, collect_inputs, for_each_file, load_image, millis_since,
-};
+use crate::common::{CliError, JsonLines, for_each_file, millis_since};
+use crate::input::{IMAGE_EXTENSIONS, SIFT_MAX_PIXELS, collect_inputs, load_image};
 
 /// Arguments of `beobot keypoints`.
 #[derive(Debug, clap::Args)]
@@ -26,6 +25,10 @@ pub(crate) struct Args {
     /// Skip the initial doubling of the image (faster, fewer small keypoints).
     #[arg(long)]
     no_upsample: bool,
+    /// Refuse images with more pixels than this (width x height, read from the file header
+    /// before decoding); SIFT doubles the image first, about 170 bytes of memory a pixel.
+    #[arg(long = "max-pixels", default_value_t = SIFT_MAX_PIXELS, value_parser = clap::value_parser!(u64).range(1..))]
+    max_pixels: u64,
 }
 
 #[derive(Serialize)]
@@ -44,7 +47,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
     };
     let mut out = JsonLines::open(args.out.as_deref())?;
     let code = for_each_file(&files, errors, |path| {
-        let img = load_image(path)?.to_luma8();
+        let img = load_image(path, args.max_pixels)?.into_luma8();
         let start = Instant::now();
         let f = sift_parallel(&img, &params).map_err(|e| CliError::at(path, e))?;
         let millis = millis_since(start);
@@ -57,7 +60,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
                 .collect(),
             millis,
         })
-    });
+    })?;
     out.finish()?;
     Ok(code)
 }

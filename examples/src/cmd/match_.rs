@@ -16,7 +16,8 @@ use nalgebra::Point2;
 use rand::SeedableRng;
 use serde::Serialize;
 
-use crate::common::{CliError, JsonLines, load_image, millis_since};
+use crate::common::{CliError, JsonLines, millis_since};
+use crate::input::{SIFT_MAX_PIXELS, load_image};
 
 /// Arguments of `beobot match`.
 #[derive(Debug, clap::Args)]
@@ -28,15 +29,38 @@ pub(crate) struct Args {
     /// Write the JSON record here instead of stdout.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Lowe's ratio.
-    #[arg(long, default_value_t = LOWE_RATIO)]
+    /// Lowe's ratio: keep a match when its nearest distance is below this share of the
+    /// second nearest (0 < ratio <= 1).
+    #[arg(long, default_value_t = LOWE_RATIO, value_parser = parse_ratio)]
     ratio: f32,
-    /// RANSAC inlier threshold, pixels.
-    #[arg(long, default_value_t = 3.0)]
+    /// RANSAC inlier threshold, pixels (positive, finite).
+    #[arg(long, default_value_t = 3.0, value_parser = parse_threshold)]
     threshold: f32,
     /// RANSAC seed (the result is deterministic for a given seed).
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Refuse images with more pixels than this (width x height, read from the file header
+    /// before decoding) (each image); SIFT doubles the image first, about 170 bytes of memory a pixel.
+    #[arg(long = "max-pixels", default_value_t = SIFT_MAX_PIXELS, value_parser = clap::value_parser!(u64).range(1..))]
+    max_pixels: u64,
+}
+
+fn parse_ratio(s: &str) -> Result<f32, String> {
+    let r: f32 = s.parse().map_err(|e| format!("{e}"))?;
+    if r > 0.0 && r <= 1.0 {
+        Ok(r)
+    } else {
+        Err(format!("{r} is not in (0, 1]"))
+    }
+}
+
+fn parse_threshold(s: &str) -> Result<f32, String> {
+    let t: f32 = s.parse().map_err(|e| format!("{e}"))?;
+    if t.is_finite() && t > 0.0 {
+        Ok(t)
+    } else {
+        Err(format!("{t} is not a positive, finite number of pixels"))
+    }
 }
 
 #[derive(Serialize)]
@@ -49,8 +73,8 @@ struct Record {
 
 /// Extracts, matches and fits; `millis` covers all three (not image decoding).
 pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
-    let a = load_image(&args.image_a)?.to_luma8();
-    let b = load_image(&args.image_b)?.to_luma8();
+    let a = load_image(&args.image_a, args.max_pixels)?.into_luma8();
+    let b = load_image(&args.image_b, args.max_pixels)?.into_luma8();
     let start = Instant::now();
     let params = SiftParams::default();
     let fa = sift_parallel(&a, &params).map_err(|e| CliError::at(&args.image_a, e))?;

@@ -18,10 +18,8 @@ use imageproc::drawing::{draw_cross_mut, draw_hollow_rect_mut, draw_line_segment
 use imageproc::rect::Rect;
 use serde::Serialize;
 
-use crate::common::{
-    CliError, IMAGE_EXTENSIONS, JsonLines, collect_inputs, fit_rgb, for_each_file, load_image,
-    millis_since,
-};
+use crate::common::{CliError, JsonLines, fit_rgb, for_each_file, millis_since};
+use crate::input::{IMAGE_EXTENSIONS, SHRINKING_MAX_PIXELS, collect_inputs, load_image};
 
 /// Arguments of `beobot pipeline`.
 #[derive(Debug, clap::Args)]
@@ -35,6 +33,10 @@ pub(crate) struct Args {
     /// Skip the chapter-4 fused road estimator (Gabor VP + region), the slowest stage.
     #[arg(long)]
     no_fused: bool,
+    /// Refuse images with more pixels than this (width x height, read from the file header
+    /// before decoding); frames are shrunk to 320 columns first, about 6 bytes of memory a pixel.
+    #[arg(long = "max-pixels", default_value_t = SHRINKING_MAX_PIXELS, value_parser = clap::value_parser!(u64).range(1..))]
+    max_pixels: u64,
     /// Frame files or folders (frames run in file-name order).
     #[arg(required = true)]
     inputs: Vec<PathBuf>,
@@ -73,6 +75,9 @@ pub(crate) struct Record {
 
 /// The trackers that carry state from frame to frame.
 pub(crate) struct Pipeline {
+    /// The road-frame size the trackers were started for; a frame of another size starts
+    /// them afresh (their lines and filters are in that frame's pixels).
+    road_size: Option<(u32, u32)>,
     hough: Option<HoughRoadTracker>,
     fused: Option<FusedRoadEstimator>,
     with_fused: bool,
@@ -82,6 +87,7 @@ pub(crate) struct Pipeline {
 impl Pipeline {
     pub(crate) fn new(with_fused: bool) -> Self {
         Self {
+            road_size: None,
             hough: None,
             fused: None,
             with_fused,
@@ -105,10 +111,27 @@ impl Pipeline {
                 format!("frame {w}x{h} is smaller than 64x48"),
             ));
         }
+        // The road stage runs on a 320-wide copy; a frame much taller or wider than the
+        // camera's 4:3 would become a needle-thin or 300,000-row road frame.
+        if u64::from(h) * 4 < u64::from(w) || u64::from(h) > u64::from(w) * 2 {
+            return Err(CliError::at(
+                Path::new(name),
+                format!(
+                    "frame {w}x{h}: height/width outside the 1:4 to 2:1 the pipeline supports \
+                     (its road stage works on a 320-wide copy)"
+                ),
+            ));
+        }
         let s = Instant::now();
         let (rw, rh) = (320, ((320.0 * h as f64 / w as f64).round() as u32).max(1));
-        let road_frame = fit_rgb(input, rw, rh);
-        let small = fit_rgb(input, 160, 120);
+        if self.road_size != Some((rw, rh)) {
+            self.road_size = Some((rw, rh));
+            self.hough = None;
+            self.fused = None;
+        }
+        let at = |e: beobot_vision::VisionError| CliError::at(Path::new(name), e);
+        let road_frame = fit_rgb(input, rw, rh).map_err(at)?;
+        let small = fit_rgb(input, 160, 120).map_err(at)?;
         let gray = intensity_u8(&road_frame);
         t.resize = millis_since(s);
 
@@ -252,19 +275,19 @@ fn draw(frame: &RgbImage, r: &Record, dest: &Path) -> Result<(), CliError> {
             Rgb([0, 255, 255]),
         );
     }
-    img.save(dest).map_err(|e| CliError::at(dest, e))
+    img.save(dest).map_err(|e| CliError::output(Some(dest), e))
 }
 
 /// Runs the subcommand.
 pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
     let (files, errors) = collect_inputs(&args.inputs, IMAGE_EXTENSIONS);
     if let Some(d) = &args.overlay {
-        std::fs::create_dir_all(d).map_err(|e| CliError::at(d, e))?;
+        std::fs::create_dir_all(d).map_err(|e| CliError::output(Some(d), e))?;
     }
     let mut out = JsonLines::open(args.out.as_deref())?;
     let mut pipeline = Pipeline::new(!args.no_fused);
     let code = for_each_file(&files, errors, |path| {
-        let img = load_image(path)?.to_rgb8();
+        let img = load_image(path, args.max_pixels)?.into_rgb8();
         let dest = args.overlay.as_ref().map(|d| {
             let stem = path
                 .file_stem()
@@ -273,7 +296,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
         });
         let rec = pipeline.frame(&path.display().to_string(), &img, dest.as_deref())?;
         out.write(&rec)
-    });
+    })?;
     out.finish()?;
     Ok(code)
 }

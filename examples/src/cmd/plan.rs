@@ -10,6 +10,7 @@ use beobot_nav::astar::{AstarError, AstarParams, AstarSearch, GridPath};
 use serde::Serialize;
 
 use crate::common::{CliError, JsonLines};
+use crate::input::read_text;
 
 /// Arguments of `beobot plan`.
 #[derive(Debug, clap::Args)]
@@ -35,6 +36,9 @@ struct Record {
     length: Option<f64>,
     expanded: usize,
     micros: f64,
+    /// Why no path was found (A*'s error: start or goal blocked, unreachable, ...).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    reason: Option<String>,
 }
 
 #[derive(Serialize)]
@@ -45,12 +49,12 @@ struct Summary {
 }
 
 pub(crate) fn read_map(path: &Path) -> Result<MovingAiMap, CliError> {
-    let text = std::fs::read_to_string(path).map_err(|e| CliError::at(path, e))?;
+    let text = read_text(path)?;
     MovingAiMap::parse(&text).map_err(|e| CliError::at(path, e))
 }
 
 pub(crate) fn read_scenarios(path: &Path) -> Result<Vec<Scenario>, CliError> {
-    let text = std::fs::read_to_string(path).map_err(|e| CliError::at(path, e))?;
+    let text = read_text(path)?;
     parse_scenarios(&text).map_err(|e| CliError::at(path, e))
 }
 
@@ -106,13 +110,18 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
     for s in &scenarios {
         let (result, micros) = solve(&mut search, &map, s.start, s.goal, &params);
         total += micros;
-        let (length, expanded) = match result {
+        let (length, expanded, reason) = match result {
             Ok(p) => {
                 solved += 1;
-                (Some(p.cost), p.expanded)
+                (Some(p.cost), p.expanded, None)
             }
-            Err(AstarError::Unreachable { expanded }) => (None, expanded),
-            Err(_) => (None, 0),
+            Err(e) => {
+                let expanded = match e {
+                    AstarError::Unreachable { expanded } => expanded,
+                    _ => 0,
+                };
+                (None, expanded, Some(e.to_string()))
+            }
         };
         out.write(&Record {
             start: [s.start.0, s.start.1],
@@ -120,6 +129,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
             length,
             expanded,
             micros,
+            reason,
         })?;
     }
     out.write(&serde_json::json!({ "summary": Summary {

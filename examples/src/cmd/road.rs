@@ -20,10 +20,8 @@ use beobot_vision::road_tracker::{HoughRoadParams, HoughRoadTracker, recognize_r
 use image::{Rgb, RgbImage};
 use serde::Serialize;
 
-use crate::common::{
-    CliError, IMAGE_EXTENSIONS, JsonLines, collect_inputs, fit_rgb, for_each_file, load_image,
-    millis_since,
-};
+use crate::common::{CliError, JsonLines, fit_rgb, for_each_file, millis_since};
+use crate::input::{IMAGE_EXTENSIONS, SHRINKING_MAX_PIXELS, collect_inputs, load_image};
 
 /// Which recogniser to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -50,9 +48,15 @@ pub(crate) struct Args {
     /// Write a PNG per input with the VP, road lines and region drawn into this folder.
     #[arg(long)]
     overlay: Option<PathBuf>,
-    /// Width the frames are processed at (pixels; aspect ratio kept).
-    #[arg(long = "work-width", default_value_t = 320)]
+    /// Width the frames are processed at (pixels, 16 to 4096; aspect ratio kept; narrower
+    /// inputs run at their own width).
+    #[arg(long = "work-width", default_value_t = 320, value_parser = clap::value_parser!(u32).range(16..=4096))]
     work_width: u32,
+    /// Refuse images with more pixels than this (width x height, read from the file header
+    /// before decoding); frames are shrunk to --work-width first, about 6 bytes of memory a pixel.
+    #[arg(long = "max-pixels", default_value_t = SHRINKING_MAX_PIXELS, value_parser = clap::value_parser!(u64).range(1..))]
+    max_pixels: u64,
+
     /// Write JSON Lines here instead of stdout.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -238,16 +242,13 @@ fn draw_overlay(frame: &RgbImage, r: &FrameResult, dest: &Path) -> Result<(), Cl
             v[1].round() as i32,
         );
     }
-    img.save(dest).map_err(|e| CliError::at(dest, e))
+    img.save(dest).map_err(|e| CliError::output(Some(dest), e))
 }
 
 /// Runs the chosen recogniser on every input and prints one record per image.
 pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
-    if args.work_width == 0 {
-        return Err(CliError::plain("--work-width must be positive"));
-    }
     if let Some(dir) = &args.overlay {
-        std::fs::create_dir_all(dir).map_err(|e| CliError::at(dir, e))?;
+        std::fs::create_dir_all(dir).map_err(|e| CliError::output(Some(dir), e))?;
     }
     let (mut files, errors) = collect_inputs(&args.inputs, IMAGE_EXTENSIONS);
     if args.sequence {
@@ -256,7 +257,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
     let mut out = JsonLines::open(args.out.as_deref())?;
     let mut state: Option<(State, (u32, u32))> = None;
     let code = for_each_file(&files, errors, |path| {
-        let input = load_image(path)?.to_rgb8();
+        let input = load_image(path, args.max_pixels)?.into_rgb8();
         let (w, h) = input.dimensions();
         if w == 0 || h == 0 {
             return Err(CliError::at(path, "empty image"));
@@ -265,7 +266,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
         // Never upscale: narrower inputs run at their own width.
         let ww = args.work_width.min(w);
         let wh = ((u64::from(h) * u64::from(ww) / u64::from(w)) as u32).max(1);
-        let frame = fit_rgb(&input, ww, wh);
+        let frame = fit_rgb(&input, ww, wh).map_err(|e| CliError::at(path, e))?;
         if state.as_ref().is_none_or(|(_, size)| *size != (ww, wh)) {
             state = Some((fresh(args.method, ww, wh), (ww, wh)));
         }
@@ -298,7 +299,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
             heading_deg: scaled.heading_deg,
             millis,
         })
-    });
+    })?;
     out.finish()?;
     Ok(code)
 }

@@ -9,9 +9,8 @@ use beobot_vision::frontend::{FrontEndParams, front_end};
 use beobot_vision::pyramid::{float_to_gray_scaled, resize_bilinear};
 use serde::Serialize;
 
-use crate::common::{
-    CliError, IMAGE_EXTENSIONS, JsonLines, collect_inputs, for_each_file, load_image, millis_since,
-};
+use crate::common::{CliError, JsonLines, for_each_file, millis_since};
+use crate::input::{IMAGE_EXTENSIONS, SHRINKING_MAX_PIXELS, collect_inputs, load_image};
 
 /// Arguments of `beobot saliency`.
 #[derive(Debug, clap::Args)]
@@ -22,10 +21,14 @@ pub(crate) struct Args {
     /// Write each saliency map as an 8-bit PNG at the input size into this folder.
     #[arg(long)]
     maps: Option<PathBuf>,
-    /// Images are processed at most this large (longer side, pixels; aspect kept) — the
-    /// robot ran at 160x120; points and regions are reported in input pixels.
-    #[arg(long, default_value_t = 256)]
+    /// Images are processed at most this large (longer side, pixels, 1 to 2048; aspect
+    /// kept) — the robot ran at 160x120; points and regions are reported in input pixels.
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..=2048))]
     max_side: u32,
+    /// Refuse images with more pixels than this (width x height, read from the file header
+    /// before decoding); about 6 bytes of memory a pixel.
+    #[arg(long = "max-pixels", default_value_t = SHRINKING_MAX_PIXELS, value_parser = clap::value_parser!(u64).range(1..))]
+    max_pixels: u64,
     /// Image files or folders of images.
     #[arg(required = true)]
     inputs: Vec<PathBuf>,
@@ -44,7 +47,7 @@ struct Record {
 /// Processing size for an image of `w x h` with the longer side capped at `max_side`.
 pub(crate) fn work_size(w: u32, h: u32, max_side: u32) -> (u32, u32) {
     let m = w.max(h);
-    if m <= max_side || max_side == 0 {
+    if m <= max_side {
         return (w, h);
     }
     let s = f64::from(max_side) / f64::from(m);
@@ -58,12 +61,12 @@ pub(crate) fn work_size(w: u32, h: u32, max_side: u32) -> (u32, u32) {
 pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
     let (files, errors) = collect_inputs(&args.inputs, IMAGE_EXTENSIONS);
     if let Some(d) = &args.maps {
-        std::fs::create_dir_all(d).map_err(|e| CliError::at(d, e))?;
+        std::fs::create_dir_all(d).map_err(|e| CliError::output(Some(d), e))?;
     }
     let mut out = JsonLines::open(args.out.as_deref())?;
     let params = FrontEndParams::default();
     let code = for_each_file(&files, errors, |path| {
-        let img = load_image(path)?.to_rgb8();
+        let img = load_image(path, args.max_pixels)?.into_rgb8();
         let start = Instant::now();
         let (w, h) = img.dimensions();
         let (ww, wh) = work_size(w, h, args.max_side);
@@ -106,10 +109,10 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
             let dst = d.join(format!("{stem}.png"));
             float_to_gray_scaled(&up)
                 .save(&dst)
-                .map_err(|e| CliError::at(&dst, e))?;
+                .map_err(|e| CliError::output(Some(&dst), e))?;
         }
         out.write(&record)
-    });
+    })?;
     out.finish()?;
     Ok(code)
 }

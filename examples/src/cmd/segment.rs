@@ -9,9 +9,8 @@ use beobot_vision::segmentation::{SegmentationParams, segment_image};
 use image::{ImageBuffer, Luma};
 use serde::Serialize;
 
-use crate::common::{
-    CliError, IMAGE_EXTENSIONS, JsonLines, collect_inputs, for_each_file, load_image, millis_since,
-};
+use crate::common::{CliError, JsonLines, for_each_file, millis_since};
+use crate::input::{IMAGE_EXTENSIONS, SEGMENT_MAX_PIXELS, collect_inputs, load_image};
 
 /// Arguments of `beobot segment`.
 #[derive(Debug, clap::Args)]
@@ -25,6 +24,10 @@ pub(crate) struct Args {
     /// Minimum segment size in pixels (INVT: 100).
     #[arg(long = "min-size", default_value_t = 100)]
     min_size: usize,
+    /// Refuse images with more pixels than this (width x height, read from the file header
+    /// before decoding); segmentation works at full resolution, about 100 bytes of memory a pixel.
+    #[arg(long = "max-pixels", default_value_t = SEGMENT_MAX_PIXELS, value_parser = clap::value_parser!(u64).range(1..))]
+    max_pixels: u64,
     /// Write a 16-bit PNG label image per input into this folder (`<stem>_labels.png`).
     #[arg(long)]
     labels: Option<PathBuf>,
@@ -51,12 +54,12 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
         min_size: args.min_size,
     };
     if let Some(dir) = &args.labels {
-        std::fs::create_dir_all(dir).map_err(|e| CliError::at(dir, e))?;
+        std::fs::create_dir_all(dir).map_err(|e| CliError::output(Some(dir), e))?;
     }
     let (files, errors) = collect_inputs(&args.inputs, IMAGE_EXTENSIONS);
     let mut out = JsonLines::open(args.out.as_deref())?;
     let code = for_each_file(&files, errors, |path| {
-        let rgb = load_image(path)?.to_rgb8();
+        let rgb = load_image(path, args.max_pixels)?.into_rgb8();
         let start = Instant::now();
         let seg = segment_image(&rgb, &params).map_err(|e| CliError::at(path, e))?;
         let millis = millis_since(start);
@@ -75,14 +78,15 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
             .ok_or_else(|| CliError::at(path, "label buffer size"))?;
             let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("image");
             let dest = dir.join(format!("{stem}_labels.png"));
-            img.save(&dest).map_err(|e| CliError::at(&dest, e))?;
+            img.save(&dest)
+                .map_err(|e| CliError::output(Some(&dest), e))?;
         }
         out.write(&Record {
             image: &path.to_string_lossy(),
             segments: seg.count,
             millis,
         })
-    });
+    })?;
     out.finish()?;
     Ok(code)
 }

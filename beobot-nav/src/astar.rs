@@ -7,9 +7,22 @@
 //! when both orthogonal cells it passes are enterable. The octile distance is the heuristic; it
 //! is admissible because entry costs are never negative (negative values are treated as 0 and
 //! NaN as blocked), so returned paths are optimal.
+//!
+//! # Limits
+//! A search allocates about 32 bytes per grid cell, so a grid may hold at most
+//! [`AstarSearch::max_cells`] cells (default [`DEFAULT_MAX_CELLS`] = 2²⁴, about 540 MB of
+//! search state; never more than [`MAX_CELLS_LIMIT`]); a larger one is
+//! [`AstarError::GridTooLarge`]. The search ends after at most one expansion per cell, so its
+//! time is bounded by the same limit. Path costs must stay below [`MAX_PATH_COST`] (2⁴⁰),
+//! the range in which the open list orders them exactly; a goal only reachable at a higher
+//! cost is [`AstarError::CostOverflow`] rather than a possibly non-optimal path.
 
-use beobot_map::grid::{OCCUPIED, OccupancyGrid};
-use beobot_map::movingai::MovingAiMap;
+mod costs;
+#[cfg(test)]
+use beobot_map::grid::OccupancyGrid;
+#[cfg(test)]
+use costs::squared_distance_transform;
+pub use costs::{CostMap, PathBiasParams, path_consistency_costs};
 
 const SQRT_2: f64 = std::f64::consts::SQRT_2;
 
@@ -30,7 +43,34 @@ pub trait CostGrid {
     /// Set when [`CostGrid::entry_cost`] is a plain lookup: A* then calls it again instead of
     /// caching its value per search (the cache only pays for computed costs such as eq. 5.9).
     const CHEAP_ENTRY_COST: bool = false;
+    /// Whether a search may start in a cell that may not be entered. Defaults to yes: a
+    /// robot standing in an inflated obstacle must still be able to leave it. Grids whose
+    /// rules forbid it (MovingAI benchmarks: start and goal lie on passable tiles) return
+    /// `false`, and A* then reports [`AstarError::StartBlocked`].
+    fn start_may_be_blocked(&self) -> bool {
+        true
+    }
+    /// Checks that the grid's storage matches its `width × height` (a grid built from public
+    /// fields may not); A* calls it before searching. Defaults to `Ok`.
+    ///
+    /// # Errors
+    /// [`AstarError::CellCountMismatch`] when the storage does not hold `width × height`
+    /// cells.
+    fn check_cells(&self) -> Result<(), AstarError> {
+        Ok(())
+    }
 }
+
+/// Default of [`AstarSearch::max_cells`]: 2²⁴ cells (4096 × 4096; about 540 MB of search
+/// state), larger than every MovingAI benchmark map.
+pub const DEFAULT_MAX_CELLS: usize = 1 << 24;
+
+/// The most cells [`AstarSearch::with_max_cells`] can allow: cell indices are 32-bit.
+pub const MAX_CELLS_LIMIT: usize = (u32::MAX - 1) as usize;
+
+/// Path costs at or above this (2⁴⁰) cannot be ordered exactly by the open list; see
+/// [`AstarError::CostOverflow`].
+pub const MAX_PATH_COST: f64 = (1u64 << 40) as f64;
 
 /// A* options.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
@@ -53,7 +93,8 @@ pub struct GridPath {
     pub expanded: usize,
 }
 
-/// Why A* returned no path.
+/// Why A* returned no path. Each variant's message names the cause: out of the grid, start
+/// blocked, goal blocked, unreachable, or a grid or cost beyond the search's limits.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[non_exhaustive]
 pub enum AstarError {
@@ -74,6 +115,37 @@ pub enum AstarError {
     /// The goal cell may not be entered.
     #[error("goal ({0}, {1}) is blocked")]
     GoalBlocked(usize, usize),
+    /// The start cell may not be entered and the grid does not allow starting in such a cell
+    /// ([`CostGrid::start_may_be_blocked`]; MovingAI maps: a wall or tree tile).
+    #[error("start ({0}, {1}) is blocked")]
+    StartBlocked(usize, usize),
+    /// The grid has more cells than [`AstarSearch::max_cells`] allows (or `width × height`
+    /// overflows).
+    #[error("the {width}x{height} grid exceeds the A* limit of {max_cells} cells")]
+    GridTooLarge {
+        /// Grid width.
+        width: usize,
+        /// Grid height.
+        height: usize,
+        /// The limit in force.
+        max_cells: usize,
+    },
+    /// The grid's storage does not hold `width × height` cells.
+    #[error("the grid declares {expected} cells but stores {actual}")]
+    CellCountMismatch {
+        /// `width × height`.
+        expected: usize,
+        /// Cells stored.
+        actual: usize,
+    },
+    /// The goal's cheapest path costs at least [`MAX_PATH_COST`], beyond the range in which
+    /// the open list orders costs exactly, so optimality could not be guaranteed. Scale the
+    /// entry costs down.
+    #[error("path cost reaches {cost}, beyond the A* limit of 2^40")]
+    CostOverflow {
+        /// The cost at which the goal was reached, rounded down (saturating).
+        cost: u64,
+    },
     /// No path connects start and goal; `expanded` cells were searched. The dissertation's
     /// straight-ahead fallback is [`crate::fallback::straight_ahead`].
     #[error("goal unreachable after expanding {expanded} cells")]
@@ -168,18 +240,44 @@ struct Cell {
 
 /// Reusable A* buffers: keep one per thread and call [`AstarSearch::find`] repeatedly to avoid
 /// reallocating per query (the MovingAI benchmark runs thousands of queries per map).
-#[derive(Debug, Default, Clone)]
+#[derive(Debug, Clone)]
 pub struct AstarSearch {
     cells: Vec<Cell>,
     stamp: u32,
     heap: RadixHeap,
+    max_cells: usize,
+}
+
+impl Default for AstarSearch {
+    fn default() -> Self {
+        Self::with_max_cells(DEFAULT_MAX_CELLS)
+    }
 }
 
 impl AstarSearch {
-    /// Empty buffers; they grow to the first grid searched.
+    /// Empty buffers; they grow to the first grid searched, up to [`DEFAULT_MAX_CELLS`].
     #[must_use]
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// Empty buffers that grow to grids of at most `max_cells` cells (`width × height`;
+    /// about 32 bytes each); values above [`MAX_CELLS_LIMIT`] act as that limit. A larger
+    /// grid is [`AstarError::GridTooLarge`].
+    #[must_use]
+    pub fn with_max_cells(max_cells: usize) -> Self {
+        Self {
+            cells: Vec::new(),
+            stamp: 0,
+            heap: RadixHeap::default(),
+            max_cells: max_cells.min(MAX_CELLS_LIMIT),
+        }
+    }
+
+    /// The largest grid this search accepts, in cells.
+    #[must_use]
+    pub fn max_cells(&self) -> usize {
+        self.max_cells
     }
 
     fn reset(&mut self, n: usize) {
@@ -222,10 +320,16 @@ impl AstarSearch {
     /// Finds a least-cost path from `start` to `goal` (`(col, row)`).
     ///
     /// The start cell is never charged its entry cost and may itself be blocked (a robot
-    /// standing in an inflated obstacle must still be able to leave it).
+    /// standing in an inflated obstacle must still be able to leave it) unless the grid
+    /// forbids it ([`CostGrid::start_may_be_blocked`]).
     ///
     /// # Errors
-    /// [`AstarError::OutOfGrid`], [`AstarError::GoalBlocked`], [`AstarError::Unreachable`].
+    /// In the order checked: [`AstarError::GridTooLarge`] beyond [`AstarSearch::max_cells`],
+    /// [`AstarError::CellCountMismatch`] from [`CostGrid::check_cells`],
+    /// [`AstarError::OutOfGrid`] for a start or goal outside the grid,
+    /// [`AstarError::StartBlocked`], [`AstarError::GoalBlocked`], [`AstarError::Unreachable`]
+    /// when no path exists, [`AstarError::CostOverflow`] when the path costs
+    /// [`MAX_PATH_COST`] or more.
     ///
     /// ```
     /// use beobot_map::movingai::MovingAiMap;
@@ -244,6 +348,18 @@ impl AstarSearch {
         params: &AstarParams,
     ) -> Result<GridPath, AstarError> {
         let (w, h) = (grid.width(), grid.height());
+        let max_cells = self.max_cells;
+        let n = match w.checked_mul(h) {
+            Some(n) if n <= max_cells => n,
+            _ => {
+                return Err(AstarError::GridTooLarge {
+                    width: w,
+                    height: h,
+                    max_cells,
+                });
+            }
+        };
+        grid.check_cells()?;
         for (which, (col, row)) in [("start", start), ("goal", goal)] {
             if col >= w || row >= h {
                 return Err(AstarError::OutOfGrid {
@@ -255,9 +371,12 @@ impl AstarSearch {
                 });
             }
         }
-        self.reset(w * h);
+        self.reset(n);
         let s = start.1 * w + start.0;
         let t = goal.1 * w + goal.0;
+        if !grid.start_may_be_blocked() && self.cost_of(grid, s, start.0, start.1).is_infinite() {
+            return Err(AstarError::StartBlocked(start.0, start.1));
+        }
         if s != t && self.cost_of(grid, t, goal.0, goal.1).is_infinite() {
             return Err(AstarError::GoalBlocked(goal.0, goal.1));
         }
@@ -282,6 +401,13 @@ impl AstarSearch {
             let g = self.cells[cur].g;
             expanded += 1;
             if cur == t {
+                // Keys of costs below the limit are exact, and every saturated key is larger,
+                // so the goal popped below the limit is optimal; at or above it, it may not be.
+                if g >= MAX_PATH_COST {
+                    return Err(AstarError::CostOverflow {
+                        cost: g as u64, // saturating cast
+                    });
+                }
                 return Ok(self.reconstruct(s, t, w, expanded));
             }
             let (cx, cy) = (cur % w, cur / w);
@@ -387,272 +513,6 @@ pub fn astar<G: CostGrid>(
     params: &AstarParams,
 ) -> Result<GridPath, AstarError> {
     AstarSearch::new().find(grid, start, goal, params)
-}
-
-impl CostGrid for MovingAiMap {
-    const CHEAP_ENTRY_COST: bool = true;
-    fn width(&self) -> usize {
-        self.width
-    }
-    fn height(&self) -> usize {
-        self.height
-    }
-    fn entry_cost(&self, col: usize, row: usize) -> Option<f64> {
-        self.tiles[row * self.width + col]
-            .is_passable()
-            .then_some(0.0)
-    }
-    fn can_step(&self, from: (usize, usize), to: (usize, usize)) -> bool {
-        let t = |(c, r): (usize, usize)| self.tiles[r * self.width + c];
-        t(from).can_move_to(t(to))
-    }
-}
-
-/// An occupancy grid searched with fully occupied cells blocked and every other cell
-/// (unknown included) free of extra cost.
-impl CostGrid for OccupancyGrid {
-    const CHEAP_ENTRY_COST: bool = true;
-    fn width(&self) -> usize {
-        OccupancyGrid::width(self)
-    }
-    fn height(&self) -> usize {
-        OccupancyGrid::height(self)
-    }
-    fn entry_cost(&self, col: usize, row: usize) -> Option<f64> {
-        (self.cells()[row * OccupancyGrid::width(self) + col] < OCCUPIED).then_some(0.0)
-    }
-}
-
-/// A precomputed cost grid: `costs[row * width + col]`, `f32::INFINITY` (or NaN) = blocked.
-#[derive(Debug, Clone, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct CostMap {
-    /// Columns.
-    pub width: usize,
-    /// Rows.
-    pub height: usize,
-    /// Entry costs, row-major.
-    pub costs: Vec<f32>,
-}
-
-impl CostGrid for CostMap {
-    const CHEAP_ENTRY_COST: bool = true;
-    fn width(&self) -> usize {
-        self.width
-    }
-    fn height(&self) -> usize {
-        self.height
-    }
-    fn entry_cost(&self, col: usize, row: usize) -> Option<f64> {
-        let c = self.costs[row * self.width + col];
-        c.is_finite().then_some(f64::from(c))
-    }
-}
-
-/// Parameters of the path-consistency cost F of eq. 5.9.
-#[derive(Debug, Clone, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct PathBiasParams {
-    /// Cap on F for every cell that is not fully occupied (5.2.2.3: 0.99).
-    pub cap: f32,
-    /// The bias is zeroed for cells closer than this to an occupied cell, in cells
-    /// (5.2.2.3: 2).
-    pub obstacle_clearance_cells: f32,
-}
-
-impl Default for PathBiasParams {
-    fn default() -> Self {
-        Self {
-            cap: 0.99,
-            obstacle_clearance_cells: 2.0,
-        }
-    }
-}
-
-/// The dissertation's F(i,j) (eq. 5.9) as a [`CostMap`]:
-/// `F = min(cap, B(i,j) + min_k ‖P_k − (i,j)‖ / λ)`, with B the blurred map (eq. 5.8), P the
-/// previous A* path (`(col, row)` cells; empty for no bias), λ the map's diagonal in cells.
-/// Cells whose discrete value D is 1 are blocked, and the bias is zeroed closer than
-/// `obstacle_clearance_cells` to an occupied cell so the planner may hug obstacles when it
-/// must (5.2.2.3).
-///
-/// The distance to the path comes from an exact Euclidean distance transform (Felzenszwalb &
-/// Huttenlocher 2012), so the whole map costs O(cells) rather than O(cells × path length).
-///
-/// `blurred` must have the size of `discrete`; cells it lacks count as B = 0.
-///
-/// ```
-/// use beobot_map::blur::{blurred, BlurParams};
-/// use beobot_map::grid::OccupancyGrid;
-/// use beobot_nav::astar::{path_consistency_costs, CostGrid, PathBiasParams};
-/// use nalgebra::Point2;
-/// let d = OccupancyGrid::from_cells(3, 4, 0.15, Point2::origin(), vec![0.0; 12])?;
-/// let b = blurred(&d, &BlurParams::default());
-/// let f = path_consistency_costs(&d, &b, &[(0, 0)], &PathBiasParams::default());
-/// // lambda = 5 (3-4-5 diagonal): cell (0, 3) is 3 cells from the path.
-/// assert!((f.entry_cost(0, 3).unwrap() - 0.6).abs() < 1e-6);
-/// # Ok::<(), beobot_map::grid::GridError>(())
-/// ```
-#[must_use]
-pub fn path_consistency_costs(
-    discrete: &OccupancyGrid,
-    blurred: &OccupancyGrid,
-    previous_path: &[(usize, usize)],
-    params: &PathBiasParams,
-) -> CostMap {
-    let (w, h) = (discrete.width(), discrete.height());
-    let d = discrete.cells();
-    let lambda = ((w * w + h * h) as f32).sqrt();
-    let bias = if previous_path.is_empty() {
-        None
-    } else {
-        let mut seeds = vec![f32::INFINITY; w * h];
-        for &(c, r) in previous_path {
-            if c < w && r < h {
-                seeds[r * w + c] = 0.0;
-            }
-        }
-        Some(squared_distance_transform(&seeds, w, h))
-    };
-    // Cells within the clearance radius of an occupied cell get no bias.
-    let mut near = vec![false; w * h];
-    let r = params.obstacle_clearance_cells;
-    if bias.is_some() && r > 0.0 {
-        let k = r.ceil() as i64;
-        for (i, _) in d.iter().enumerate().filter(|&(_, &v)| v >= OCCUPIED) {
-            let (col, row) = ((i % w) as i64, (i / w) as i64);
-            for dy in -k..=k {
-                for dx in -k..=k {
-                    let (x, y) = (col + dx, row + dy);
-                    if x >= 0
-                        && y >= 0
-                        && x < w as i64
-                        && y < h as i64
-                        && ((dx * dx + dy * dy) as f32) < r * r
-                    {
-                        near[y as usize * w + x as usize] = true;
-                    }
-                }
-            }
-        }
-    }
-    let costs = (0..w * h)
-        .map(|i| {
-            if d[i] >= OCCUPIED {
-                return f32::INFINITY;
-            }
-            let mut f = blurred.cells().get(i).copied().unwrap_or(0.0).max(0.0);
-            if let Some(b) = bias.as_ref().filter(|_| !near[i]) {
-                f += b[i].sqrt() / lambda;
-            }
-            f.min(params.cap)
-        })
-        .collect();
-    CostMap {
-        width: w,
-        height: h,
-        costs,
-    }
-}
-
-/// Exact squared Euclidean distance transform of `f` (0 at seeds, infinity elsewhere), by the
-/// lower-envelope algorithm of Felzenszwalb & Huttenlocher (2012), columns then rows.
-fn squared_distance_transform(f: &[f32], w: usize, h: usize) -> Vec<f32> {
-    if w == 0 || h == 0 {
-        return Vec::new();
-    }
-    let n = w.max(h);
-    let (mut v, mut z, mut line, mut out) = (
-        vec![0usize; n],
-        vec![0f32; n + 1],
-        vec![0f32; n],
-        vec![0f32; n],
-    );
-    // Columns. One without a finite value comes out infinite (the previous path's seeds lie
-    // in a few columns only).
-    let mut finite_col = vec![false; w];
-    for row in f.chunks_exact(w) {
-        for (any, v) in finite_col.iter_mut().zip(row) {
-            *any |= v.is_finite();
-        }
-    }
-    let mut grid: Vec<f32> = f
-        .chunks_exact(w)
-        .flat_map(|row| {
-            row.iter()
-                .zip(&finite_col)
-                .map(|(&v, &any)| if any { v } else { f32::INFINITY })
-        })
-        .collect();
-    for c in (0..w).filter(|&c| finite_col[c]) {
-        for r in 0..h {
-            line[r] = grid[r * w + c];
-        }
-        edt_1d(&line[..h], &mut out[..h], &mut v, &mut z);
-        for r in 0..h {
-            grid[r * w + c] = out[r];
-        }
-    }
-    // Rows.
-    for r in 0..h {
-        line[..w].copy_from_slice(&grid[r * w..(r + 1) * w]);
-        edt_1d(&line[..w], &mut out[..w], &mut v, &mut z);
-        grid[r * w..(r + 1) * w].copy_from_slice(&out[..w]);
-    }
-    grid
-}
-
-/// One-dimensional squared distance transform of a sampled function (lower envelope of
-/// parabolas). Infinite samples are skipped; an all-infinite line stays infinite.
-fn edt_1d(f: &[f32], d: &mut [f32], v: &mut [usize], z: &mut [f32]) {
-    let n = f.len();
-    let mut k: usize = 0;
-    let mut any = false;
-    for q in 0..n {
-        if !f[q].is_finite() {
-            continue;
-        }
-        if !any {
-            any = true;
-            v[0] = q;
-            z[0] = f32::NEG_INFINITY;
-            z[1] = f32::INFINITY;
-            continue;
-        }
-        loop {
-            let p = v[k];
-            let s = ((f[q] + (q * q) as f32) - (f[p] + (p * p) as f32)) / (2.0 * (q - p) as f32);
-            if s <= z[k] && k > 0 {
-                k -= 1;
-                continue;
-            }
-            if s <= z[k] {
-                // k == 0 and the new parabola hides the old one everywhere.
-                v[0] = q;
-                z[0] = f32::NEG_INFINITY;
-                z[1] = f32::INFINITY;
-            } else {
-                k += 1;
-                v[k] = q;
-                z[k] = s;
-                z[k + 1] = f32::INFINITY;
-            }
-            break;
-        }
-    }
-    if !any {
-        d.fill(f32::INFINITY);
-        return;
-    }
-    k = 0;
-    for (q, out) in d.iter_mut().enumerate() {
-        while z[k + 1] < q as f32 {
-            k += 1;
-        }
-        let p = v[k];
-        let dq = q as f32 - p as f32;
-        *out = dq * dq + f[p];
-    }
 }
 
 #[cfg(test)]

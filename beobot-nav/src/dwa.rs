@@ -1,5 +1,5 @@
 //! The Dynamic Window Approach (Fox, Burgard & Thrun 1997) as the Beobot runs it to turn the
-//! smoothed path's first step into a motor command (dissertation 5.2.2.3; algorithms.md N5).
+//! smoothed path's first step into a motor command (dissertation 5.2.2.3 and the Beobot 2.0 code).
 //!
 //! The search space is circular arcs `(v, w)`. The dynamic window keeps the velocities
 //! reachable within `sim_time_s` from the current ones under the acceleration limits,
@@ -23,11 +23,37 @@ use nalgebra::{Isometry2, Point2, Vector2};
 use std::f64::consts::{PI, TAU};
 
 use crate::NavError;
-use crate::error::{check_non_negative, check_points, check_positive};
+use crate::error::{check_len, check_points, check_range};
 use crate::footprint::Footprint;
 
-/// Parameters of [`dwa_command`]. `Default` is the Beobot implementation (algorithms.md N5)
+/// Largest speed, m/s, any speed parameter or current speed may have (far above any mobile
+/// robot; it keeps every arc's geometry finite).
+pub const MAX_SPEED_MPS: f32 = 100.0;
+/// Largest rotation speed, rad/s, any parameter or current rotation speed may have.
+pub const MAX_YAW_RATE_RADPS: f32 = 100.0;
+/// Largest acceleration, m/s² or rad/s².
+pub const MAX_ACCEL: f32 = 1000.0;
+/// Longest simulation interval or command delay, seconds.
+pub const MAX_TIME_S: f32 = 100.0;
+/// Largest look-ahead [`DwaParams::max_clearance_m`], metres.
+pub const MAX_CLEARANCE_M: f32 = 10_000.0;
+/// Largest cost weight (the terms are normalised to [0, 1], so only ratios matter).
+pub const MAX_WEIGHT: f64 = 1e6;
+/// Most samples of either axis of the dynamic window: a finer step is an error, so a call
+/// simulates at most `MAX_WINDOW_SAMPLES²` arcs (the default window has 6 × 40).
+pub const MAX_WINDOW_SAMPLES: usize = 128;
+/// Most intervals of the returned arc, [`DwaParams::arc_samples`].
+pub const MAX_ARC_SAMPLES: usize = 1024;
+
+/// Parameters of [`dwa_command`]. `Default` is the Beobot 2.0 implementation
 /// with the motor caps of [`DwaParams::from_motor_caps`]`(0.33, 0.1)`.
+///
+/// Limits ([`DwaParams::validate`]): speeds in `[0, MAX_SPEED_MPS]` (the largest > 0),
+/// rotation speeds in `[0, MAX_YAW_RATE_RADPS]`, accelerations up to [`MAX_ACCEL`] (the
+/// translational one > 0), times up to [`MAX_TIME_S`] (`sim_time_s` > 0), steps > 0 and
+/// fine enough for at most [`MAX_WINDOW_SAMPLES`] samples per window axis (checked per call),
+/// weights in `[0, MAX_WEIGHT]`, `desired_speed_fraction` in `[0, 1]`, `max_clearance_m` in
+/// `(0, MAX_CLEARANCE_M]`, `arc_samples` in `1..=MAX_ARC_SAMPLES`. NaN fails every check.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct DwaParams {
@@ -62,7 +88,8 @@ pub struct DwaParams {
     /// `d_max`: obstacle look-ahead along each arc and clearance normaliser, metres (Beobot:
     /// the local map's width, 64 x 0.15 = 9.6).
     pub max_clearance_m: f32,
-    /// Number of intervals the returned arc is sampled into (after the delay pose).
+    /// Number of intervals the returned arc is sampled into (after the delay pose);
+    /// `1..=MAX_ARC_SAMPLES`.
     pub arc_samples: usize,
 }
 
@@ -72,15 +99,15 @@ impl Default for DwaParams {
     }
 }
 
-/// Beobot 2.0's wheel separation, metres (algorithms.md N5).
+/// Beobot 2.0's wheel separation, metres (Beobot 2.0 code).
 const WHEEL_DISTANCE_M: f32 = 0.51;
 
-/// Beobot motor model: forward speed at a motor power in 0..1, m/s (algorithms.md N5).
+/// Beobot motor model: forward speed at a motor power in 0..1, m/s (Beobot 2.0 code).
 fn motor_speed(power: f32) -> f32 {
     2.8 * power - 0.02964
 }
 
-/// Beobot motor model: acceleration at a motor power, m/s^2 (algorithms.md N5).
+/// Beobot motor model: acceleration at a motor power, m/s^2 (Beobot 2.0 code).
 fn motor_accel(power: f32) -> f32 {
     8.9197 * power + 2.375
 }
@@ -113,34 +140,110 @@ impl DwaParams {
         }
     }
 
-    fn validate(&self) -> Result<(), NavError> {
-        check_positive("max_speed_mps", self.max_speed_mps)?;
-        check_non_negative("min_speed_mps", self.min_speed_mps)?;
-        check_non_negative("max_yaw_rate_radps", self.max_yaw_rate_radps)?;
-        check_positive("accel_mps2", self.accel_mps2)?;
-        check_non_negative("yaw_accel_radps2", self.yaw_accel_radps2)?;
-        check_positive("sim_time_s", self.sim_time_s)?;
-        check_non_negative("command_delay_s", self.command_delay_s)?;
-        check_positive("speed_step_mps", self.speed_step_mps)?;
-        check_positive("yaw_rate_step_radps", self.yaw_rate_step_radps)?;
-        check_non_negative("desired_speed_fraction", self.desired_speed_fraction)?;
-        check_positive("max_clearance_m", self.max_clearance_m)?;
+    /// Checks the limits listed on [`DwaParams`] (all but the per-call window sample count).
+    ///
+    /// # Errors
+    /// [`NavError::InvalidParameter`] naming the first field out of range.
+    pub fn validate(&self) -> Result<(), NavError> {
+        const POS: f32 = f32::MIN_POSITIVE;
+        let checks: [(&'static str, f32, f32, f32, &'static str); 11] = [
+            (
+                "max_speed_mps",
+                self.max_speed_mps,
+                POS,
+                MAX_SPEED_MPS,
+                "must be > 0 and <= MAX_SPEED_MPS (100)",
+            ),
+            (
+                "min_speed_mps",
+                self.min_speed_mps,
+                0.0,
+                MAX_SPEED_MPS,
+                "must be >= 0 and <= MAX_SPEED_MPS (100)",
+            ),
+            (
+                "max_yaw_rate_radps",
+                self.max_yaw_rate_radps,
+                0.0,
+                MAX_YAW_RATE_RADPS,
+                "must be >= 0 and <= MAX_YAW_RATE_RADPS (100)",
+            ),
+            (
+                "accel_mps2",
+                self.accel_mps2,
+                POS,
+                MAX_ACCEL,
+                "must be > 0 and <= MAX_ACCEL (1000)",
+            ),
+            (
+                "yaw_accel_radps2",
+                self.yaw_accel_radps2,
+                0.0,
+                MAX_ACCEL,
+                "must be >= 0 and <= MAX_ACCEL (1000)",
+            ),
+            (
+                "sim_time_s",
+                self.sim_time_s,
+                POS,
+                MAX_TIME_S,
+                "must be > 0 and <= MAX_TIME_S (100)",
+            ),
+            (
+                "command_delay_s",
+                self.command_delay_s,
+                0.0,
+                MAX_TIME_S,
+                "must be >= 0 and <= MAX_TIME_S (100)",
+            ),
+            (
+                "speed_step_mps",
+                self.speed_step_mps,
+                POS,
+                f32::MAX,
+                "must be finite and > 0",
+            ),
+            (
+                "yaw_rate_step_radps",
+                self.yaw_rate_step_radps,
+                POS,
+                f32::MAX,
+                "must be finite and > 0",
+            ),
+            (
+                "desired_speed_fraction",
+                self.desired_speed_fraction,
+                0.0,
+                1.0,
+                "must lie in [0, 1]",
+            ),
+            (
+                "max_clearance_m",
+                self.max_clearance_m,
+                POS,
+                MAX_CLEARANCE_M,
+                "must be > 0 and <= MAX_CLEARANCE_M (10 km)",
+            ),
+        ];
+        for (name, v, lo, hi, reason) in checks {
+            check_range(name, v, lo, hi, reason)?;
+        }
         for (name, w) in [
             ("heading_weight", self.heading_weight),
             ("clearance_weight", self.clearance_weight),
             ("speed_weight", self.speed_weight),
         ] {
-            if !(w.is_finite() && w >= 0.0) {
+            if !(0.0..=MAX_WEIGHT).contains(&w) {
                 return Err(NavError::InvalidParameter {
                     name,
-                    reason: "must be finite and >= 0",
+                    reason: "must be >= 0 and <= MAX_WEIGHT (1e6)",
                 });
             }
         }
-        if self.arc_samples == 0 {
+        if !(1..=MAX_ARC_SAMPLES).contains(&self.arc_samples) {
             return Err(NavError::InvalidParameter {
                 name: "arc_samples",
-                reason: "must be >= 1",
+                reason: "must be >= 1 and <= MAX_ARC_SAMPLES (1024)",
             });
         }
         Ok(())
@@ -201,7 +304,7 @@ pub struct DwaCommand {
 
 /// The pose reached from the origin after driving `(v, w)` for `t` seconds:
 /// `(v t, 0, 0)` if `w = 0`, else `(r sin(w t), r - r cos(w t), w t)` with `r = v / w`
-/// (algorithms.md N5).
+/// (Fox, Burgard & Thrun 1997).
 ///
 /// # Example
 /// ```
@@ -237,10 +340,14 @@ fn arc_pose_f64(v: f64, w: f64, t: f64) -> (f64, f64, f64) {
 /// * `obstacles`: laser end points, robot frame, metres; may be empty.
 /// * `footprint`: the robot body.
 ///
+/// Time: at most `MAX_WINDOW_SAMPLES²` arcs, each checked against the obstacles.
+///
 /// # Errors
+/// [`NavError::TooLarge`] for more than [`crate::MAX_OBSTACLES`] obstacles,
 /// [`NavError::NonFinite`] for a NaN or infinite input, [`NavError::InvalidParameter`] for
-/// bad parameters or footprint, [`NavError::NoAdmissibleCommand`] when every arc collides
-/// or cannot brake in time (the Beobot then rotates in place).
+/// parameters or footprint out of their limits (see [`DwaParams`]) or a current velocity
+/// beyond [`MAX_SPEED_MPS`] / [`MAX_YAW_RATE_RADPS`], [`NavError::NoAdmissibleCommand`]
+/// when every arc collides or cannot brake in time (the Beobot then rotates in place).
 ///
 /// # Example
 /// ```
@@ -266,13 +373,9 @@ pub fn dwa_command(
     footprint: &Footprint,
     params: &DwaParams,
 ) -> Result<DwaCommand, NavError> {
+    check_len("obstacles", obstacles.len(), crate::MAX_OBSTACLES)?;
     check_points("obstacles", obstacles)?;
-    if !(current.v_mps.is_finite() && current.w_radps.is_finite()) {
-        return Err(NavError::NonFinite {
-            what: "current",
-            index: 0,
-        });
-    }
+    check_velocity("current", current)?;
     match goal {
         DwaGoal::Heading(h) if !h.is_finite() => {
             return Err(NavError::NonFinite {
@@ -284,8 +387,7 @@ pub fn dwa_command(
         DwaGoal::Heading(_) => {}
     }
     params.validate()?;
-    check_positive("footprint.half_length_m", footprint.half_length_m)?;
-    check_positive("footprint.half_width_m", footprint.half_width_m)?;
+    footprint.validate()?;
 
     let dt = params.sim_time_s as f64;
     // Pose after the command delay, during which the current velocity is kept.
@@ -308,20 +410,22 @@ pub fn dwa_command(
         hy: footprint.half_width_m as f64 + 1e-3,
     };
 
-    let vs = window(
+    let vs = checked_window(
         current.v_mps,
         params.accel_mps2 * params.sim_time_s,
         params.min_speed_mps,
         params.max_speed_mps,
         params.speed_step_mps,
-    );
-    let ws = window(
+        "speed_step_mps",
+    )?;
+    let ws = checked_window(
         current.w_radps,
         params.yaw_accel_radps2 * params.sim_time_s,
         -params.max_yaw_rate_radps,
         params.max_yaw_rate_radps,
         params.yaw_rate_step_radps,
-    );
+        "yaw_rate_step_radps",
+    )?;
     let v_max = params.max_speed_mps as f64;
     let v_des = params.desired_speed_fraction as f64 * v_max;
     let d_max = params.max_clearance_m as f64;
@@ -400,21 +504,51 @@ pub fn dwa_command(
     })
 }
 
-/// Samples `[max(now - reach, lo), min(now + reach, hi)]`: its ends plus every multiple of
-/// `step` strictly inside. A window left empty by the limits collapses to the nearer limit.
-fn window(now: f32, reach: f32, lo: f32, hi: f32, step: f32) -> Vec<f64> {
-    let (now, reach, lo, hi, step) = (now as f64, reach as f64, lo as f64, hi as f64, step as f64);
-    let mut a = (now - reach).max(lo);
-    let mut b = (now + reach).min(hi);
+/// The ends `[max(now - reach, lo), min(now + reach, hi)]` of a window axis. A window left
+/// empty by the limits collapses to the nearer limit.
+fn window_ends(now: f64, reach: f64, lo: f64, hi: f64) -> (f64, f64) {
+    let a = (now - reach).max(lo);
+    let b = (now + reach).min(hi);
     if a > b {
         let only = if now < lo { a.min(hi) } else { b };
-        a = only;
-        b = only;
+        (only, only)
+    } else {
+        (a, b)
     }
+}
+
+/// Samples a window axis ([`window_ends`]): its ends plus every multiple of `step` strictly
+/// inside, or [`NavError::InvalidParameter`] for `step_name` when that takes more than
+/// [`MAX_WINDOW_SAMPLES`] samples (checked first, so that a tiny step fails at once).
+fn checked_window(
+    now: f32,
+    reach: f32,
+    lo: f32,
+    hi: f32,
+    step: f32,
+    step_name: &'static str,
+) -> Result<Vec<f64>, NavError> {
+    let (a, b) = window_ends(now as f64, reach as f64, lo as f64, hi as f64);
+    // The ends plus at most (b - a) / step + 1 interior multiples.
+    if (b - a) / step as f64 + 3.0 > MAX_WINDOW_SAMPLES as f64 {
+        return Err(NavError::InvalidParameter {
+            name: step_name,
+            reason: "samples the window into more than MAX_WINDOW_SAMPLES (128) values",
+        });
+    }
+    Ok(window(now, reach, lo, hi, step))
+}
+
+/// Samples `[max(now - reach, lo), min(now + reach, hi)]`: its ends plus every multiple of
+/// `step` strictly inside. A window left empty by the limits collapses to the nearer limit.
+/// Callers check the sample count first ([`checked_window`]); the loop also stops at
+/// [`MAX_WINDOW_SAMPLES`].
+fn window(now: f32, reach: f32, lo: f32, hi: f32, step: f32) -> Vec<f64> {
+    let (now, reach, lo, hi, step) = (now as f64, reach as f64, lo as f64, hi as f64, step as f64);
+    let (a, b) = window_ends(now, reach, lo, hi);
     let mut out = vec![a];
     let mut k = (a / step).floor() + 1.0;
-    // At most a few thousand samples even for odd parameters.
-    while k * step < b - 1e-9 && out.len() < 4096 {
+    while k * step < b - 1e-9 && out.len() < MAX_WINDOW_SAMPLES - 1 {
         out.push(k * step);
         k += 1.0;
     }
@@ -424,213 +558,29 @@ fn window(now: f32, reach: f32, lo: f32, hi: f32, step: f32) -> Vec<f64> {
     out
 }
 
+/// [`NavError::NonFinite`] for a non-finite `velocity`, [`NavError::InvalidParameter`] when
+/// its speed exceeds [`MAX_SPEED_MPS`] or its rotation speed [`MAX_YAW_RATE_RADPS`].
+pub(crate) fn check_velocity(what: &'static str, velocity: Velocity) -> Result<(), NavError> {
+    if !(velocity.v_mps.is_finite() && velocity.w_radps.is_finite()) {
+        return Err(NavError::NonFinite { what, index: 0 });
+    }
+    if velocity.v_mps.abs() > MAX_SPEED_MPS || velocity.w_radps.abs() > MAX_YAW_RATE_RADPS {
+        return Err(NavError::InvalidParameter {
+            name: what,
+            reason: "speed beyond MAX_SPEED_MPS or rotation beyond MAX_YAW_RATE_RADPS (100)",
+        });
+    }
+    Ok(())
+}
+
 /// Wraps an angle into (-pi, pi].
 fn wrap(a: f64) -> f64 {
     let r = a.rem_euclid(TAU);
     if r > PI { r - TAU } else { r }
 }
 
-/// The footprint's half extents, metres.
-#[derive(Debug, Clone, Copy)]
-struct Body {
-    hx: f64,
-    hy: f64,
-}
-
-impl Body {
-    fn contains(&self, x: f64, y: f64) -> bool {
-        x.abs() <= self.hx && y.abs() <= self.hy
-    }
-}
-
-/// Lanes of the blocks [`first_contact`] culls at once.
-const B: usize = 8;
-
-/// The obstacles `[x, y, |(x, y)|]`, sorted by the norm, and their coordinates as separate
-/// arrays padded with NaN to whole blocks of [`B`].
-#[derive(Debug)]
-struct Sorted {
-    points: Vec<[f64; 3]>,
-    xs: Vec<f64>,
-    ys: Vec<f64>,
-}
-
-impl Sorted {
-    /// `points` must already be sorted by the norm.
-    fn new(points: Vec<[f64; 3]>) -> Self {
-        let padded = points.len().div_ceil(B) * B;
-        let mut xs: Vec<f64> = points.iter().map(|o| o[0]).collect();
-        let mut ys: Vec<f64> = points.iter().map(|o| o[1]).collect();
-        xs.resize(padded, f64::NAN);
-        ys.resize(padded, f64::NAN);
-        Self { points, xs, ys }
-    }
-}
-
-/// A monotone stand-in in [0, 4) for the angle of `(x, y)` in [0, 2 pi), without trigonometry.
-fn pseudo_angle(y: f64, x: f64) -> f64 {
-    let s = x.abs() + y.abs();
-    if s == 0.0 {
-        return 0.0;
-    }
-    let p = y / s;
-    if x >= 0.0 {
-        if y >= 0.0 { p } else { 4.0 + p }
-    } else {
-        2.0 - p
-    }
-}
-
-/// Time, seconds, at which the footprint driving `(v, w)` from the origin first touches one
-/// of `obstacles` (`[x, y, |(x, y)|]`, sorted by the norm) within `look_m` of travel (or one
-/// full turn); infinity if it never does.
-// Kept out of line: inlined into `dwa_command`, its block loop's code generation varied with
-// unrelated edits elsewhere in the crate (up to 12 % more instructions).
-#[inline(never)]
-fn first_contact(sorted: &Sorted, body: &Body, v: f64, w: f64, look_m: f64) -> f64 {
-    let obstacles = &sorted.points[..];
-    let mut best = f64::INFINITY;
-    // The centre must travel at least |o| - circumradius before the body can touch o.
-    let reach = body.hx.hypot(body.hy);
-    let beyond = |o: &[f64; 3], best: f64| o[2] - reach > (v * best).min(look_m);
-    if w.abs() < STRAIGHT_W {
-        // Straight: obstacles slide backwards through the body frame at speed v.
-        if v <= 0.0 {
-            return if obstacles.iter().any(|o| body.contains(o[0], o[1])) {
-                0.0
-            } else {
-                best
-            };
-        }
-        for o in obstacles {
-            if beyond(o, best) {
-                break;
-            }
-            if o[1].abs() <= body.hy && o[0] >= -body.hx {
-                let s = (o[0] - body.hx).max(0.0);
-                if s <= look_m {
-                    best = best.min(s / v);
-                }
-            }
-        }
-        return best;
-    }
-    // Turning about c = (0, r): in the body frame each obstacle circles c at rate -w.
-    let r = v / w;
-    let ar = r.abs();
-    let rho_min = (ar - body.hy).max(0.0);
-    let rho_max2 = body.hx * body.hx + (ar + body.hy) * (ar + body.hy);
-    let max_turn = if v > 0.0 { (look_m / ar).min(TAU) } else { TAU };
-    let rho_min2 = rho_min * rho_min;
-    let mut best_pa = f64::INFINITY;
-    // The unnormalised cosine and sine of the best sweep not yet turned into a time.
-    let mut pending: Option<(f64, f64)> = None;
-    let settle = |pending: &mut Option<(f64, f64)>, best: &mut f64| {
-        if let Some((d, c)) = pending.take() {
-            let sweep = c.atan2(d);
-            // atan2 lies in [-pi, pi]: one addition is `rem_euclid(TAU)` without fmod.
-            let sweep = if sweep < 0.0 { sweep + TAU } else { sweep };
-            if sweep <= max_turn {
-                *best = best.min(sweep / w.abs());
-            }
-        }
-    };
-    // Blocks of obstacles are culled by the annulus rho_min <= |o - c| <= rho_max that the
-    // body sweeps, branch-free, before the exact contact of the few inside it. The order of
-    // the exact tests does not matter (the result is a minimum), and an obstacle of a block
-    // that lies beyond the best contact cannot improve it.
-    let blocks = sorted.xs.chunks_exact(B).zip(sorted.ys.chunks_exact(B));
-    for (i, (bx, by)) in blocks.enumerate() {
-        let block = &obstacles[i * B..];
-        settle(&mut pending, &mut best);
-        if v > 0.0 && beyond(&block[0], best) {
-            break;
-        }
-        if v <= 0.0 && block[0][2] > reach {
-            // Turning in place sweeps only the disc of the circumradius.
-            break;
-        }
-        // Lane-wise and without branches, so that it vectorises; the NaN padding never
-        // passes.
-        let mut mask = 0u32;
-        for l in 0..B {
-            let qy = by[l] - r;
-            let rho2 = bx[l] * bx[l] + qy * qy;
-            mask |= u32::from((rho2 <= rho_max2) & (rho2 >= rho_min2)) << l;
-        }
-        while mask != 0 {
-            let o = &block[mask.trailing_zeros() as usize];
-            mask &= mask - 1;
-            let (qx, qy) = (o[0], o[1] - r);
-            let Some((pa, d, c)) = turning_entry(o, body, r, qx * qx + qy * qy, w) else {
-                continue;
-            };
-            if pa == 0.0 {
-                return 0.0;
-            }
-            // All candidates of one arc turn at the same rate, so the smallest sweep wins:
-            // ranked by its pseudo-angle, only a block's best improvement is turned into
-            // radians, before the next block's distance test needs it.
-            if pa < best_pa {
-                best_pa = pa;
-                pending = Some((d, c));
-            }
-        }
-    }
-    settle(&mut pending, &mut best);
-    best
-}
-
-/// Where the obstacle `o` (body frame) enters the body turning at `w` about `(0, r)`;
-/// `rho2 = |o - (0, r)|^2`. Returns the pseudo-angle of the sweep (0 if `o` is already
-/// inside) and the sweep's unnormalised cosine and sine `(d, c)`, or `None` if the
-/// obstacle's circle misses the body.
-fn turning_entry(o: &[f64; 3], body: &Body, r: f64, rho2: f64, w: f64) -> Option<(f64, f64, f64)> {
-    if body.contains(o[0], o[1]) {
-        return Some((0.0, 0.0, 0.0));
-    }
-    let (qx, qy) = (o[0], o[1] - r);
-    let sign = w.signum();
-    // Where the obstacle's circle crosses the rectangle's edges, relative to c; the first
-    // crossing in the direction of motion is the entry. Candidates are ranked by a
-    // pseudo-angle.
-    let mut first: Option<(f64, [f64; 2])> = None;
-    let mut offer = |u: [f64; 2]| {
-        // Sweep from q to u in the obstacle's direction of motion (clockwise if w > 0).
-        let (d, c) = (u[0] * qx + u[1] * qy, sign * (u[0] * qy - u[1] * qx));
-        let pa = pseudo_angle(c, d);
-        if pa > 0.0 && first.is_none_or(|(b, _)| pa < b) {
-            first = Some((pa, u));
-        }
-    };
-    // Edges x = +-hx, |y| <= hy.
-    for x in [body.hx, -body.hx] {
-        let h2 = rho2 - x * x;
-        if h2 >= 0.0 {
-            let h = h2.sqrt();
-            for uy in [h, -h] {
-                if (r + uy).abs() <= body.hy {
-                    offer([x, uy]);
-                }
-            }
-        }
-    }
-    // Edges y = +-hy, |x| <= hx.
-    for y in [body.hy, -body.hy] {
-        let uy = y - r;
-        let h2 = rho2 - uy * uy;
-        if h2 >= 0.0 {
-            let h = h2.sqrt();
-            for ux in [h, -h] {
-                if ux.abs() <= body.hx {
-                    offer([ux, uy]);
-                }
-            }
-        }
-    }
-    let (pa, u) = first?;
-    Some((pa, u[0] * qx + u[1] * qy, sign * (u[0] * qy - u[1] * qx)))
-}
+mod contact;
+use contact::{Body, Sorted, first_contact};
 
 #[cfg(test)]
 mod tests;

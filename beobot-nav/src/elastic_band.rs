@@ -11,7 +11,7 @@
 //!
 //! The dissertation calls the weight of eq. 5.11 "exponential" although it is hyperbolic; we
 //! implement the formula as printed and cap its magnitude at 2 cells, which is what the
-//! Beobot code returns for `|C| = 0` (algorithms.md A20); when obstacles lie inside the
+//! Beobot code returns for `|C| = 0`; when obstacles lie inside the
 //! square, the one nearest its centre counts and pushes the centre straight away from it.
 //! Updates are simultaneous (Jacobi).
 //! A move that would put an obstacle inside the footprint of a point whose footprint was free
@@ -25,14 +25,35 @@
 use nalgebra::{Point2, Vector2};
 
 use crate::NavError;
-use crate::error::{check_non_negative, check_points, check_positive};
+use crate::error::{check_len, check_points, check_range};
 use crate::footprint::Footprint;
 
+/// Most update rounds, [`ElasticBandParams::iterations`] (the dissertation uses 20).
+pub const MAX_ITERATIONS: u32 = 1000;
+/// Most path points [`elastic_band`] accepts.
+pub const MAX_PATH_POINTS: usize = 1 << 16;
+/// Most point updates per call, `iterations × path points` (2²²; the dissertation's local
+/// path takes about 20 × 60).
+pub const MAX_UPDATES: u64 = 1 << 22;
+/// Most `iterations × path points × laser points` per call (2³²): a bound on the distance
+/// tests when the laser points crowd around the path.
+pub const MAX_WORK: u64 = 1 << 32;
+/// Largest path coordinate magnitude, metres (robot frame), so that the band's sums stay
+/// finite in `f32`.
+pub const MAX_COORD_M: f32 = 1e6;
+
 /// Parameters of [`elastic_band`]. `Default` holds the values of dissertation 5.2.2.3.
+///
+/// Limits ([`ElasticBandParams::validate`]; NaN fails each): `iterations` at most
+/// [`MAX_ITERATIONS`]; `initial_weight`, `attraction_share` and `repulsion_share` in
+/// `[0, 1]` (so that one step keeps a point between itself and its neighbours' midpoint);
+/// `influence_cells` in `(0, 1000]`, `max_repulsion_cells` in `[0, 1000]`, `cell_size_m` in
+/// `(0, 100]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ElasticBandParams {
-    /// `t_max`, the number of update rounds (5.2.2.3: 20). 0 returns the path unchanged.
+    /// `t_max`, the number of update rounds (5.2.2.3: 20), at most [`MAX_ITERATIONS`]. 0
+    /// returns the path unchanged.
     pub iterations: u32,
     /// `W_0`, the step weight of the first round; `W_t = W_0 (1 - t/t_max)` (eq. 5.12: 0.2).
     pub initial_weight: f32,
@@ -40,7 +61,7 @@ pub struct ElasticBandParams {
     pub influence_cells: f32,
     /// Size of one grid cell in metres: eq. 5.11 measures `|C|` in cells (5.2.2: 0.15 m).
     pub cell_size_m: f32,
-    /// Cap on the repulsion magnitude, in cells (Beobot code: 2 when `|C| = 0`; A20).
+    /// Cap on the repulsion magnitude, in cells (Beobot code: 2 when `|C| = 0`).
     pub max_repulsion_cells: f32,
     /// Share of the attraction in eq. 5.12 (1/3).
     pub attraction_share: f32,
@@ -70,13 +91,49 @@ impl ElasticBandParams {
         self
     }
 
-    fn validate(&self) -> Result<(), NavError> {
-        check_non_negative("initial_weight", self.initial_weight)?;
-        check_positive("influence_cells", self.influence_cells)?;
-        check_positive("cell_size_m", self.cell_size_m)?;
-        check_non_negative("max_repulsion_cells", self.max_repulsion_cells)?;
-        check_non_negative("attraction_share", self.attraction_share)?;
-        check_non_negative("repulsion_share", self.repulsion_share)
+    /// Checks the limits listed on [`ElasticBandParams`].
+    ///
+    /// # Errors
+    /// [`NavError::InvalidParameter`] naming the first field out of range.
+    pub fn validate(&self) -> Result<(), NavError> {
+        if self.iterations > MAX_ITERATIONS {
+            return Err(NavError::InvalidParameter {
+                name: "iterations",
+                reason: "must be <= MAX_ITERATIONS (1000)",
+            });
+        }
+        const POS: f32 = f32::MIN_POSITIVE;
+        const UNIT: &str = "must lie in [0, 1]";
+        let checks: [(&'static str, f32, f32, f32, &'static str); 6] = [
+            ("initial_weight", self.initial_weight, 0.0, 1.0, UNIT),
+            (
+                "influence_cells",
+                self.influence_cells,
+                POS,
+                1000.0,
+                "must be > 0 and <= 1000",
+            ),
+            (
+                "cell_size_m",
+                self.cell_size_m,
+                POS,
+                100.0,
+                "must be > 0 and <= 100",
+            ),
+            (
+                "max_repulsion_cells",
+                self.max_repulsion_cells,
+                0.0,
+                1000.0,
+                "must lie in [0, 1000]",
+            ),
+            ("attraction_share", self.attraction_share, 0.0, 1.0, UNIT),
+            ("repulsion_share", self.repulsion_share, 0.0, 1.0, UNIT),
+        ];
+        for (name, v, lo, hi, reason) in checks {
+            check_range(name, v, lo, hi, reason)?;
+        }
+        Ok(())
     }
 }
 
@@ -98,10 +155,17 @@ pub struct ElasticBand {
 ///   interior point and come back unchanged.
 /// * `obstacles`: laser end points, robot frame, metres; may be empty (pure smoothing).
 ///
+/// Time is linear in `iterations × path points`, times the laser points near the path in the
+/// worst case; see [`MAX_UPDATES`] and [`MAX_WORK`].
+///
 /// # Errors
-/// [`NavError::EmptyInput`] for an empty path, [`NavError::NonFinite`] for a NaN or infinite
-/// coordinate in either slice, [`NavError::InvalidParameter`] for a negative weight or a
-/// non-positive cell size or influence radius.
+/// [`NavError::EmptyInput`] for an empty path, [`NavError::TooLarge`] for more than
+/// [`MAX_PATH_POINTS`] path points or [`crate::MAX_OBSTACLES`] laser points, or more than
+/// [`MAX_UPDATES`] updates or [`MAX_WORK`] work (reported against `path`),
+/// [`NavError::NonFinite`] for a NaN or infinite coordinate in either slice,
+/// [`NavError::InvalidParameter`] for a path coordinate beyond [`MAX_COORD_M`] or a
+/// parameter or footprint out of its limits (see [`ElasticBandParams`],
+/// [`Footprint::validate`]).
 ///
 /// # Example
 /// ```
@@ -125,11 +189,36 @@ pub fn elastic_band(
     if path.is_empty() {
         return Err(NavError::EmptyInput { what: "path" });
     }
+    check_len("path", path.len(), MAX_PATH_POINTS)?;
+    check_len("obstacles", obstacles.len(), crate::MAX_OBSTACLES)?;
     check_points("path", path)?;
     check_points("obstacles", obstacles)?;
+    if path
+        .iter()
+        .any(|p| p.x.abs() > MAX_COORD_M || p.y.abs() > MAX_COORD_M)
+    {
+        return Err(NavError::InvalidParameter {
+            name: "path",
+            reason: "coordinates must lie within +-MAX_COORD_M (1e6 m)",
+        });
+    }
     params.validate()?;
-    check_positive("footprint.half_length_m", footprint.half_length_m)?;
-    check_positive("footprint.half_width_m", footprint.half_width_m)?;
+    footprint.validate()?;
+    // At most 1000 x 2^16 x 2^16: no overflow in u64.
+    let updates = u64::from(params.iterations) * path.len() as u64;
+    let work = updates * (obstacles.len() as u64).max(1);
+    if updates > MAX_UPDATES || work > MAX_WORK {
+        let per_point = if updates > MAX_UPDATES {
+            MAX_UPDATES
+        } else {
+            MAX_WORK / (obstacles.len() as u64).max(1)
+        };
+        return Err(NavError::TooLarge {
+            what: "path",
+            len: path.len(),
+            max: (per_point / u64::from(params.iterations.max(1))) as usize,
+        });
+    }
 
     let mut current = path.to_vec();
     let mut rejected_moves = 0;

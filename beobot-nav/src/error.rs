@@ -49,6 +49,23 @@ pub enum NavError {
         /// Number of regions between discontinuities.
         regions: usize,
     },
+    /// An input slice is longer than the documented limit of the function it was given to
+    /// (for example more laser points than [`crate::MAX_OBSTACLES`]). Thin
+    /// or crop the input first.
+    #[error("`{what}` holds {len} elements, more than the limit of {max}")]
+    TooLarge {
+        /// Which argument was too long.
+        what: &'static str,
+        /// Its length.
+        len: usize,
+        /// The limit.
+        max: usize,
+    },
+    /// A* failed for a reason other than "no path" (the grid exceeds the search's cell
+    /// limit, its cell count does not match its size, or the path cost overflows the
+    /// search's ordering); the local planner reports it rather than falling back.
+    #[error("A* search failed: {0}")]
+    Search(#[from] crate::astar::AstarError),
 }
 
 /// Returns [`NavError::NonFinite`] for the first non-finite coordinate of `points`.
@@ -83,6 +100,31 @@ pub(crate) fn check_positive(name: &'static str, value: f32) -> Result<(), NavEr
             name,
             reason: "must be finite and > 0",
         })
+    }
+}
+
+/// Returns [`NavError::InvalidParameter`] with `reason` unless `lo <= value <= hi` (so NaN
+/// fails too).
+pub(crate) fn check_range(
+    name: &'static str,
+    value: f32,
+    lo: f32,
+    hi: f32,
+    reason: &'static str,
+) -> Result<(), NavError> {
+    if value >= lo && value <= hi {
+        Ok(())
+    } else {
+        Err(NavError::InvalidParameter { name, reason })
+    }
+}
+
+/// Returns [`NavError::TooLarge`] if `len > max`.
+pub(crate) fn check_len(what: &'static str, len: usize, max: usize) -> Result<(), NavError> {
+    if len > max {
+        Err(NavError::TooLarge { what, len, max })
+    } else {
+        Ok(())
     }
 }
 

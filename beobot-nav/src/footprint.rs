@@ -6,6 +6,13 @@
 
 use nalgebra::{Isometry2, Point2, Vector2};
 
+use crate::NavError;
+use crate::error::check_range;
+
+/// Largest half extent [`Footprint::validate`] accepts, metres: far beyond any robot, and
+/// small enough that the planners' geometry stays finite in `f32`.
+pub const MAX_HALF_EXTENT_M: f32 = 100.0;
+
 /// An axis-aligned rectangle centred on the robot's reference point (robot frame).
 ///
 /// # Example
@@ -19,9 +26,11 @@ use nalgebra::{Isometry2, Point2, Vector2};
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Footprint {
-    /// Half the length along the robot's x axis (forward), metres; > 0.
+    /// Half the length along the robot's x axis (forward), metres; > 0 and at most
+    /// [`MAX_HALF_EXTENT_M`].
     pub half_length_m: f32,
-    /// Half the width along the robot's y axis (left), metres; > 0.
+    /// Half the width along the robot's y axis (left), metres; > 0 and at most
+    /// [`MAX_HALF_EXTENT_M`].
     pub half_width_m: f32,
 }
 
@@ -38,7 +47,7 @@ impl Default for Footprint {
 
 impl Footprint {
     /// A `length_m` x `width_m` rectangle (length along x). `None` unless both are finite
-    /// and > 0.
+    /// and > 0. (The planners also require [`Footprint::validate`]'s upper bound.)
     #[must_use]
     pub fn rectangle(length_m: f32, width_m: f32) -> Option<Self> {
         let ok = |v: f32| v.is_finite() && v > 0.0;
@@ -48,13 +57,31 @@ impl Footprint {
         })
     }
 
+    /// Checks the footprint the planners are given (its fields are public, and
+    /// [`Footprint::inflated`] does not check its margin).
+    ///
+    /// # Errors
+    /// [`NavError::InvalidParameter`] unless both half extents are > 0 and at most
+    /// [`MAX_HALF_EXTENT_M`] (NaN fails).
+    pub fn validate(&self) -> Result<(), NavError> {
+        const REASON: &str = "must be > 0 and <= MAX_HALF_EXTENT_M (100 m)";
+        for (name, v) in [
+            ("footprint.half_length_m", self.half_length_m),
+            ("footprint.half_width_m", self.half_width_m),
+        ] {
+            check_range(name, v, f32::MIN_POSITIVE, MAX_HALF_EXTENT_M, REASON)?;
+        }
+        Ok(())
+    }
+
     /// A square of side `side_m`. `None` unless the side is finite and > 0.
     #[must_use]
     pub fn square(side_m: f32) -> Option<Self> {
         Self::rectangle(side_m, side_m)
     }
 
-    /// The same footprint grown by `margin_m` on every side.
+    /// The same footprint grown by `margin_m` on every side (a negative margin shrinks it).
+    /// Not checked: a NaN or excessive margin gives a footprint the planners reject.
     #[must_use]
     pub fn inflated(self, margin_m: f32) -> Self {
         Self {

@@ -1,8 +1,8 @@
 //! Heading control: the PID of dissertation 4.2.3 and the lateral-deviation correction of
-//! eq. 5.7 (algorithms.md N2). The road-heading histogram filter of 5.2.2.1 that produces
+//! eq. 5.7 (as in the Beobot 2.0 code). The road-heading histogram filter of 5.2.2.1 that produces
 //! `theta_psi` lives with the vanishing-point code in `beobot_vision::heading_filter`.
 //!
-//! Angles are radians, counter-clockwise positive (algorithms.md N1), distances metres.
+//! Angles are radians, counter-clockwise positive, distances metres.
 
 use crate::NavError;
 use crate::error::{check_finite, check_non_negative, check_positive};
@@ -19,9 +19,11 @@ pub struct PidParams {
     pub ki: f32,
     /// Derivative gain (output units per error unit per second).
     pub kd: f32,
-    /// Bound on the integral term's accumulated error, error unit-seconds (anti-windup).
+    /// Bound on the integral term's accumulated error, error unit-seconds (anti-windup);
+    /// >= 0, and `+inf` acts as `f32::MAX` (the integral stays finite).
     pub integral_limit: f32,
-    /// Bound on the output magnitude (e.g. 1 for a normalised rotation command).
+    /// Bound on the output magnitude (e.g. 1 for a normalised rotation command); >= 0, and
+    /// `+inf` acts as `f32::MAX` (the output is always finite).
     pub output_limit: f32,
 }
 
@@ -100,21 +102,33 @@ impl Pid {
     }
 
     /// Feeds the error `error` measured `dt_s` seconds after the previous one and returns the
-    /// control output.
+    /// control output, always finite: terms that overflow `f32` (huge gains, errors or a tiny
+    /// `dt_s`) saturate at the output limit instead of giving infinity or NaN.
     ///
     /// # Errors
     /// [`NavError::NonFinite`] for a non-finite error, [`NavError::InvalidParameter`] for
-    /// `dt_s <= 0`; the state is left unchanged.
+    /// `dt_s <= 0` or non-finite; the state is left unchanged.
     pub fn update(&mut self, error: f32, dt_s: f32) -> Result<f32, NavError> {
         check_finite("error", error)?;
         check_positive("dt_s", dt_s)?;
         let p = &self.params;
-        let lim = p.integral_limit;
+        // Finite limits keep the integral finite, so `ki * integral` is never `0 * inf`.
+        let lim = p.integral_limit.min(f32::MAX);
+        let out_lim = p.output_limit.min(f32::MAX);
         self.integral = (self.integral + error * dt_s).clamp(-lim, lim);
-        let derivative = self.previous.map_or(0.0, |e| (error - e) / dt_s);
-        self.previous = Some(error);
+        let previous = self.previous.replace(error);
+        let derivative = previous.map_or(0.0, |e| (error - e) / dt_s);
         let u = p.kp * error + p.ki * self.integral + p.kd * derivative;
-        Ok(u.clamp(-p.output_limit, p.output_limit))
+        if u.is_finite() {
+            return Ok(u.clamp(-out_lim, out_lim));
+        }
+        // An f32 overflow (inf, or NaN from inf - inf): f64 holds every product of f32
+        // values and the difference quotient, so the sum is finite there.
+        let e = f64::from(error);
+        let d = previous.map_or(0.0, |prev| (e - f64::from(prev)) / f64::from(dt_s));
+        let u =
+            f64::from(p.kp) * e + f64::from(p.ki) * f64::from(self.integral) + f64::from(p.kd) * d;
+        Ok(u.clamp(-f64::from(out_lim), f64::from(out_lim)) as f32)
     }
 
     /// Clears the integral and the derivative memory.

@@ -1,6 +1,10 @@
 //! Local navigation for the Beobot 2.0 service robot (dissertation 5.2.2.3 and 2.5.1): A* on
 //! grids, the no-path fallback, elastic band, dynamic window approach, nearness diagram and
 //! heading control.
+//!
+//! Every parameter that sizes memory or a loop has a documented bound, and NaN, infinite or
+//! out-of-range values are typed errors ([`NavError`], [`astar::AstarError`]); the README's
+//! "Input limits" table lists them all.
 #![deny(missing_docs)]
 
 pub mod astar;
@@ -14,6 +18,11 @@ pub mod local_planning;
 pub mod nearness_diagram;
 
 pub use error::NavError;
+
+/// Most laser points the dynamic window approach, the elastic band and the local planner
+/// accept in one call (2¹⁶; a 2-D laser gives about a thousand): their time grows with the
+/// number of points times the candidates or path points examined.
+pub const MAX_OBSTACLES: usize = 1 << 16;
 
 /// The README example, compiled and run as a doctest.
 #[cfg(doctest)]

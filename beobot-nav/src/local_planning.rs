@@ -15,10 +15,20 @@ use crate::astar::{
 };
 use crate::dwa::{DwaCommand, DwaGoal, DwaParams, Velocity, dwa_command};
 use crate::elastic_band::{ElasticBandParams, elastic_band};
+use crate::error::{check_len, check_non_negative, check_points};
 use crate::fallback::{Fallback, straight_ahead};
 use crate::footprint::Footprint;
 
+/// Largest [`BlurParams::n_size`] [`plan_local`] accepts: eq. 5.8 costs `(2n + 1)²` per
+/// occupied cell, and 32 cells (4.8 m at 15 cm) is eight times the dissertation's 4.
+pub const MAX_BLUR_N_SIZE: usize = 32;
+
 /// Everything the local planner is tuned by; `Default` is the dissertation's set-up.
+///
+/// Limits, checked by [`plan_local`] before any work: `blur.n_size` at most
+/// [`MAX_BLUR_N_SIZE`], `blur.unknown_value` finite and >= 0, the local grid plus its ring at
+/// most [`AstarSearch::max_cells`] cells, and the limits of [`PathBiasParams`],
+/// [`ElasticBandParams`], [`DwaParams`] and [`Footprint::validate`].
 #[derive(Debug, Clone, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct LocalPlanParams {
@@ -88,11 +98,15 @@ struct Ringed<'a, G> {
 
 impl<G: CostGrid> CostGrid for Ringed<'_, G> {
     const CHEAP_ENTRY_COST: bool = G::CHEAP_ENTRY_COST;
+    // Saturating: an absurd inner size then fails A*'s cell limit instead of wrapping.
     fn width(&self) -> usize {
-        self.inner.width() + 2
+        self.inner.width().saturating_add(2)
     }
     fn height(&self) -> usize {
-        self.inner.height() + 2
+        self.inner.height().saturating_add(2)
+    }
+    fn check_cells(&self) -> Result<(), AstarError> {
+        self.inner.check_cells()
     }
     fn entry_cost(&self, col: usize, row: usize) -> Option<f64> {
         let (w, h) = (self.inner.width(), self.inner.height());
@@ -105,10 +119,17 @@ impl<G: CostGrid> CostGrid for Ringed<'_, G> {
 
 /// Runs one frame of 5.2.2.3 planning. `search` holds reusable A* buffers.
 ///
+/// All parameters and inputs are checked before any work, so a bad one fails the same way
+/// whether or not A* finds a path.
+///
 /// # Errors
-/// [`NavError::InvalidParameter`] for a goal outside the map and its ring, and the errors of
-/// [`elastic_band`] and [`dwa_command`] (non-finite points, bad parameters,
-/// [`NavError::NoAdmissibleCommand`] when every arc collides).
+/// [`NavError::InvalidParameter`] for a goal outside the map and its ring or a parameter out
+/// of its range (see [`LocalPlanParams`]); [`NavError::NonFinite`] for a non-finite obstacle
+/// or velocity; [`NavError::TooLarge`] for more than
+/// [`crate::MAX_OBSTACLES`] obstacles; [`NavError::Search`] when A* fails for
+/// a reason other than "no path" (grid beyond [`AstarSearch::max_cells`], cost overflow); and the
+/// errors of [`elastic_band`] and [`dwa_command`] ([`NavError::NoAdmissibleCommand`] when
+/// every arc collides).
 ///
 /// ```
 /// use beobot_map::grid::LaserScan;
@@ -143,17 +164,19 @@ pub fn plan_local(
     search: &mut AstarSearch,
 ) -> Result<LocalPlan, NavError> {
     let grid = input.grid;
-    let (w, h) = (grid.width() as i32, grid.height() as i32);
+    let (w, h) = (grid.width(), grid.height());
     let goal = input.goal;
-    if goal.col < -1 || goal.row < -1 || goal.col > w || goal.row > h {
+    let inside = |v: i32, n: usize| v >= -1 && i64::from(v) <= n as i64;
+    if !(inside(goal.col, w) && inside(goal.row, h)) {
         return Err(NavError::InvalidParameter {
             name: "goal",
             reason: "outside the local map and its border ring",
         });
     }
+    validate(input, params, search.max_cells())?;
     let discrete: &OccupancyGrid = grid.discrete();
     let b = blurred(discrete, &params.blur);
-    let f = path_consistency_costs(discrete, &b, input.previous_path, &params.bias);
+    let f = path_consistency_costs(discrete, &b, input.previous_path, &params.bias)?;
     let padded_goal = ((goal.col + 1) as usize, (goal.row + 1) as usize);
     let ringed = Ringed {
         inner: &f,
@@ -164,7 +187,7 @@ pub fn plan_local(
     let path = match found {
         Ok(p) => p,
         // No path, or the goal cell itself is occupied: the 5.2.2.3 fallback.
-        Err(e) => {
+        Err(e @ (AstarError::Unreachable { .. } | AstarError::GoalBlocked(..))) => {
             let expanded = match e {
                 AstarError::Unreachable { expanded } => expanded,
                 _ => 0,
@@ -173,7 +196,7 @@ pub fn plan_local(
                 grid,
                 2.0 * params.footprint.half_width_m,
                 2.0 * params.footprint.half_length_m,
-            );
+            )?;
             return Ok(LocalPlan {
                 path_cells: Vec::new(),
                 path_m: Vec::new(),
@@ -183,6 +206,7 @@ pub fn plan_local(
                 command: LocalCommand::Fallback(fb),
             });
         }
+        Err(e) => return Err(NavError::Search(e)),
     };
     let path_m: Vec<Point2<f32>> = path
         .cells
@@ -192,7 +216,7 @@ pub fn plan_local(
     let path_cells = path
         .cells
         .iter()
-        .filter(|&&(c, r)| c >= 1 && r >= 1 && c <= w as usize && r <= h as usize)
+        .filter(|&&(c, r)| c >= 1 && r >= 1 && c <= w && r <= h)
         .map(|&(c, r)| (c - 1, r - 1))
         .collect();
     let band = elastic_band(&path_m, input.obstacles, &params.footprint, &params.band)?;
@@ -216,6 +240,44 @@ pub fn plan_local(
         expanded: path.expanded,
         command: LocalCommand::Dwa(cmd),
     })
+}
+
+/// The checks of [`plan_local`] that do not depend on A*'s result.
+fn validate(
+    input: &LocalPlanInput<'_>,
+    params: &LocalPlanParams,
+    max_cells: usize,
+) -> Result<(), NavError> {
+    let (w, h) = (input.grid.width(), input.grid.height());
+    let cells = w
+        .checked_add(2)
+        .zip(h.checked_add(2))
+        .and_then(|(a, b)| a.checked_mul(b));
+    if cells.is_none_or(|n| n > max_cells) {
+        return Err(NavError::Search(AstarError::GridTooLarge {
+            width: w.saturating_add(2),
+            height: h.saturating_add(2),
+            max_cells,
+        }));
+    }
+    if params.blur.n_size > MAX_BLUR_N_SIZE {
+        return Err(NavError::InvalidParameter {
+            name: "blur.n_size",
+            reason: "must be <= MAX_BLUR_N_SIZE (32)",
+        });
+    }
+    check_non_negative("blur.unknown_value", params.blur.unknown_value)?;
+    check_non_negative("bias.cap", params.bias.cap)?;
+    check_non_negative(
+        "bias.obstacle_clearance_cells",
+        params.bias.obstacle_clearance_cells,
+    )?;
+    params.band.validate()?;
+    params.dwa.validate()?;
+    params.footprint.validate()?;
+    check_len("obstacles", input.obstacles.len(), crate::MAX_OBSTACLES)?;
+    check_points("obstacles", input.obstacles)?;
+    crate::dwa::check_velocity("velocity", input.velocity)
 }
 
 #[cfg(test)]

@@ -1,5 +1,5 @@
 //! Nearness Diagram navigation (Minguez & Montano 2004) as tested on Beobot 2.0
-//! (dissertation 2.5.1, Table 2.5; algorithms.md N6).
+//! (dissertation 2.5.1, Table 2.5).
 //!
 //! The scan is reduced to `n` angular sectors (180 over 360 deg, as in Minguez's driver)
 //! holding the nearest reading; sectors without a reading count as free. A *gap*
@@ -11,7 +11,7 @@
 //! nearest the goal sector is chosen. The security zone is a circle of twice the robot's
 //! radius (2.5.1); only obstacles in it within +-60 deg of the heading count, split into left
 //! and right of the heading. Table 2.5's five situations and their actions, with the angle
-//! formulas of Minguez's code (algorithms.md N6.2):
+//! formulas of Minguez's code:
 //!
 //! | situation | when | direction |
 //! |---|---|---|
@@ -32,14 +32,30 @@ use nalgebra::Point2;
 use std::f32::consts::{FRAC_PI_2, PI, TAU};
 
 use crate::NavError;
-use crate::dwa::Velocity;
-use crate::error::{check_non_negative, check_points, check_positive};
+use crate::dwa::{MAX_SPEED_MPS, MAX_YAW_RATE_RADPS, Velocity};
+use crate::error::{check_non_negative, check_points, check_positive, check_range};
+use crate::footprint::MAX_HALF_EXTENT_M;
+
+/// Most sectors, [`NearnessParams::sectors`] (2¹⁶, about 0.0055 deg each; Minguez's driver
+/// uses 180): the diagram takes memory and time linear in them.
+pub const MAX_SECTORS: usize = 1 << 16;
+/// Largest scan angle magnitude, radians: beyond it an `f32` angle is too coarse to place a
+/// reading in a sector of [`MAX_SECTORS`].
+pub const MAX_ANGLE_RAD: f32 = 256.0;
+/// Largest [`NearnessParams::security_factor`].
+pub const MAX_SECURITY_FACTOR: f32 = 100.0;
 
 /// Parameters of [`nearness_diagram`].
+///
+/// Limits (checked by [`NearnessParams::validate`]; NaN fails each): `sectors` in
+/// `4..=MAX_SECTORS`, `security_factor` in `(1, MAX_SECURITY_FACTOR]`, `obstacle_cone_rad`
+/// finite and >= 0, `max_range_m` finite and > 0, `max_speed_mps` in `[0, MAX_SPEED_MPS]`,
+/// `max_yaw_rate_radps` in `[0, MAX_YAW_RATE_RADPS]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct NearnessParams {
-    /// Number of sectors over 360 deg (Minguez's driver: 180, i.e. 2 deg each); >= 4.
+    /// Number of sectors over 360 deg (Minguez's driver: 180, i.e. 2 deg each); >= 4 and at
+    /// most [`MAX_SECTORS`].
     pub sectors: usize,
     /// Security-zone radius as a multiple of the robot radius (2.5.1: twice).
     pub security_factor: f32,
@@ -52,6 +68,49 @@ pub struct NearnessParams {
     pub max_speed_mps: f32,
     /// Rotation speed at full command, rad/s (as the DWA default: 1.96).
     pub max_yaw_rate_radps: f32,
+}
+
+impl NearnessParams {
+    /// Checks the limits listed on [`NearnessParams`].
+    ///
+    /// # Errors
+    /// [`NavError::InvalidParameter`] naming the first field out of range.
+    pub fn validate(&self) -> Result<(), NavError> {
+        if self.sectors < 4 {
+            return Err(NavError::InvalidParameter {
+                name: "sectors",
+                reason: "must be >= 4",
+            });
+        }
+        if self.sectors > MAX_SECTORS {
+            return Err(NavError::InvalidParameter {
+                name: "sectors",
+                reason: "must be <= MAX_SECTORS (65536)",
+            });
+        }
+        if !(self.security_factor > 1.0 && self.security_factor <= MAX_SECURITY_FACTOR) {
+            return Err(NavError::InvalidParameter {
+                name: "security_factor",
+                reason: "must be > 1 and <= MAX_SECURITY_FACTOR (100)",
+            });
+        }
+        check_non_negative("obstacle_cone_rad", self.obstacle_cone_rad)?;
+        check_positive("max_range_m", self.max_range_m)?;
+        check_range(
+            "max_speed_mps",
+            self.max_speed_mps,
+            0.0,
+            MAX_SPEED_MPS,
+            "must be >= 0 and <= MAX_SPEED_MPS (100)",
+        )?;
+        check_range(
+            "max_yaw_rate_radps",
+            self.max_yaw_rate_radps,
+            0.0,
+            MAX_YAW_RATE_RADPS,
+            "must be >= 0 and <= MAX_YAW_RATE_RADPS (100)",
+        )
+    }
 }
 
 impl Default for NearnessParams {
@@ -105,15 +164,21 @@ pub struct NdCommand {
 /// Runs one step of Nearness Diagram navigation.
 ///
 /// * `ranges_m`, `angles_rad`: the scan, robot frame; a range `<= 0` is an invalid reading
-///   and skipped, `+inf` or `>= max_range_m` is "no return".
+///   and skipped, `+inf` or `>= max_range_m` is "no return"; a NaN range is an error (a
+///   driver's "no reading" should be mapped to `+inf` or 0 explicitly). Angles must lie
+///   within +-[`MAX_ANGLE_RAD`].
 /// * `goal`: the goal, robot frame, metres.
-/// * `robot_radius_m`: the robot as a disc (Beobot 2.0: 0.3 m).
+/// * `robot_radius_m`: the robot as a disc (Beobot 2.0: 0.3 m), > 0 and at most
+///   [`MAX_HALF_EXTENT_M`].
+///
+/// Time and memory are linear in the scan's length plus [`NearnessParams::sectors`].
 ///
 /// # Errors
 /// [`NavError::EmptyInput`] for an empty scan, [`NavError::LengthMismatch`] when the slices
-/// differ in length, [`NavError::NonFinite`] for a NaN range, a non-finite angle or goal,
-/// [`NavError::InvalidParameter`] for bad parameters, [`NavError::NoNavigableRegion`] when
-/// no valley is wide enough for the robot.
+/// differ in length, [`NavError::NonFinite`] for a NaN or `-inf` range, a non-finite angle
+/// or goal, [`NavError::InvalidParameter`] for an angle beyond [`MAX_ANGLE_RAD`], a robot
+/// radius or parameter out of its limits (see [`NearnessParams`]),
+/// [`NavError::NoNavigableRegion`] when no valley is wide enough for the robot.
 ///
 /// # Example
 /// ```
@@ -158,24 +223,21 @@ pub fn nearness_diagram(
             index,
         });
     }
+    if angles_rad.iter().any(|a| a.abs() > MAX_ANGLE_RAD) {
+        return Err(NavError::InvalidParameter {
+            name: "angles_rad",
+            reason: "must lie within +-MAX_ANGLE_RAD (256 rad)",
+        });
+    }
     check_points("goal", &[goal])?;
-    check_positive("robot_radius_m", robot_radius_m)?;
-    if params.sectors < 4 {
-        return Err(NavError::InvalidParameter {
-            name: "sectors",
-            reason: "must be >= 4",
-        });
-    }
-    if !(params.security_factor.is_finite() && params.security_factor > 1.0) {
-        return Err(NavError::InvalidParameter {
-            name: "security_factor",
-            reason: "must be finite and > 1",
-        });
-    }
-    check_non_negative("obstacle_cone_rad", params.obstacle_cone_rad)?;
-    check_positive("max_range_m", params.max_range_m)?;
-    check_non_negative("max_speed_mps", params.max_speed_mps)?;
-    check_non_negative("max_yaw_rate_radps", params.max_yaw_rate_radps)?;
+    check_range(
+        "robot_radius_m",
+        robot_radius_m,
+        f32::MIN_POSITIVE,
+        MAX_HALF_EXTENT_M,
+        "must be > 0 and <= MAX_HALF_EXTENT_M (100 m)",
+    )?;
+    params.validate()?;
 
     let n = params.sectors;
     let r = robot_radius_m;

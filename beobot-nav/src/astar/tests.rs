@@ -99,7 +99,7 @@ fn path_consistency_cost_hand_worked() {
     let d = OccupancyGrid::from_cells(5, 5, 0.15, Point2::origin(), cells).unwrap();
     let b = beobot_map::blur::blurred(&d, &beobot_map::blur::BlurParams::default());
     let path: Vec<(usize, usize)> = (0..5).map(|r| (0, r)).collect();
-    let f = path_consistency_costs(&d, &b, &path, &PathBiasParams::default());
+    let f = path_consistency_costs(&d, &b, &path, &PathBiasParams::default()).unwrap();
     let lambda = 50f32.sqrt();
     // (2, 0): B = 1 - sqrt(2^2 + 4^2)/sqrt(50), bias = 2 / lambda.
     let want = (1.0 - 20f32.sqrt() / 50f32.sqrt()) + 2.0 / lambda;
@@ -112,7 +112,7 @@ fn path_consistency_cost_hand_worked() {
     // Far cell capped: (4, 0) has B = 0.2 + 0 ... bias 4/lambda = 0.566 -> 0.766, below cap.
     let unknown = OccupancyGrid::from_cells(5, 5, 0.15, Point2::origin(), vec![-1.0; 25]).unwrap();
     let bu = beobot_map::blur::blurred(&unknown, &beobot_map::blur::BlurParams::default());
-    let fu = path_consistency_costs(&unknown, &bu, &path, &PathBiasParams::default());
+    let fu = path_consistency_costs(&unknown, &bu, &path, &PathBiasParams::default()).unwrap();
     assert!((fu.entry_cost(4, 0).unwrap() as f32 - 0.99).abs() < 1e-6);
 }
 

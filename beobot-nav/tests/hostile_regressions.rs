@@ -173,7 +173,8 @@ fn elastic_band_loops_and_weights_are_bounded() {
     // u32::MAX rounds used to run for hours.
     let long = ElasticBandParams::default().with_iterations(u32::MAX);
     invalid(elastic_band(&path, &[], &fp, &long), "iterations");
-    // A weight of 1e30 used to fling the path to infinity and back as NaN.
+    // A weight of 1e30 used to be accepted: on a kinked path each step overshoots the
+    // neighbours' midpoint 1e30-fold.
     let wild = ElasticBandParams {
         initial_weight: 1e30,
         ..ElasticBandParams::default()
@@ -184,9 +185,9 @@ fn elastic_band_loops_and_weights_are_bounded() {
         ..ElasticBandParams::default()
     };
     invalid(elastic_band(&path, &[], &fp, &wild), "max_repulsion_cells");
-    // Path coordinates near f32::MAX overflowed the midpoint of eq. 5.10 (NaN output).
+    // Path coordinates near f32::MAX overflow the neighbour sum of eq. 5.10 (3e38 + 3e38).
     let far = [
-        Point2::new(-3e38, 0.0),
+        Point2::new(3e38, 0.0),
         Point2::new(0.0, 3e38),
         Point2::new(3e38, 0.0),
     ];
@@ -291,12 +292,12 @@ fn astar_reports_each_reason() {
 
 #[test]
 fn astar_costs_beyond_exact_ordering_are_an_error() {
-    // Two routes, both past 2^40: the open list's keys saturate and cannot order them, so
-    // the result could be the dearer one.
+    // Two routes, both past 2^40: the open list's keys saturate and cannot order them; the
+    // search used to return the 3e12 route through the bottom row instead of the 2e12 one.
     let g = CostMap {
         width: 3,
         height: 2,
-        costs: vec![0.0, 3e12, 0.0, 0.0, 2e12, 0.0],
+        costs: vec![0.0, 2e12, 0.0, 0.0, 3e12, 0.0],
     };
     let e = AstarSearch::new()
         .find(&g, (0, 0), (2, 0), &AstarParams::default())

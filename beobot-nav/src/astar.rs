@@ -10,7 +10,7 @@
 //!
 //! # Limits
 //! A search allocates about 32 bytes per grid cell, so a grid may hold at most
-//! [`AstarSearch::max_cells`] cells (default [`DEFAULT_MAX_CELLS`] = 2²⁴, about 540 MB of
+//! [`AstarSearch::max_cells`] cells (default [`DEFAULT_MAX_CELLS`] = 2²², about 135 MB of
 //! search state; never more than [`MAX_CELLS_LIMIT`]); a larger one is
 //! [`AstarError::GridTooLarge`]. The search ends after at most one expansion per cell, so its
 //! time is bounded by the same limit. Path costs must stay below [`MAX_PATH_COST`] (2⁴⁰),
@@ -61,9 +61,10 @@ pub trait CostGrid {
     }
 }
 
-/// Default of [`AstarSearch::max_cells`]: 2²⁴ cells (4096 × 4096; about 540 MB of search
-/// state), larger than every MovingAI benchmark map.
-pub const DEFAULT_MAX_CELLS: usize = 1 << 24;
+/// Default of [`AstarSearch::max_cells`]: 2²² cells (2048 × 2048; about 135 MB of search
+/// state and a few seconds for a search that expands them all), as large as the largest
+/// MovingAI benchmark maps. Larger grids need [`AstarSearch::with_max_cells`].
+pub const DEFAULT_MAX_CELLS: usize = 1 << 22;
 
 /// The most cells [`AstarSearch::with_max_cells`] can allow: cell indices are 32-bit.
 pub const MAX_CELLS_LIMIT: usize = (u32::MAX - 1) as usize;

@@ -42,6 +42,10 @@ pub const MAX_WEIGHT: f64 = 1e6;
 /// Most samples of either axis of the dynamic window: a finer step is an error, so a call
 /// simulates at most `MAX_WINDOW_SAMPLES²` arcs (the default window has 6 × 40).
 pub const MAX_WINDOW_SAMPLES: usize = 128;
+/// Most `arcs × laser points within reach` per call (2²⁸, about a second): the window's
+/// sample counts times the obstacles within `max_clearance_m` plus the footprint. The default
+/// window (8 × 42 arcs) takes 2¹⁶ points with room to spare.
+pub const MAX_WORK: u64 = 1 << 28;
 /// Most intervals of the returned arc, [`DwaParams::arc_samples`].
 pub const MAX_ARC_SAMPLES: usize = 1024;
 
@@ -340,10 +344,12 @@ fn arc_pose_f64(v: f64, w: f64, t: f64) -> (f64, f64, f64) {
 /// * `obstacles`: laser end points, robot frame, metres; may be empty.
 /// * `footprint`: the robot body.
 ///
-/// Time: at most `MAX_WINDOW_SAMPLES²` arcs, each checked against the obstacles.
+/// Time: at most `MAX_WINDOW_SAMPLES²` arcs, each checked against the obstacles within
+/// reach, and at most [`MAX_WORK`] such checks.
 ///
 /// # Errors
-/// [`NavError::TooLarge`] for more than [`crate::MAX_OBSTACLES`] obstacles,
+/// [`NavError::TooLarge`] for more than [`crate::MAX_OBSTACLES`] obstacles, or more than
+/// [`MAX_WORK`] arcs × obstacles within reach,
 /// [`NavError::NonFinite`] for a NaN or infinite input, [`NavError::InvalidParameter`] for
 /// parameters or footprint out of their limits (see [`DwaParams`]) or a current velocity
 /// beyond [`MAX_SPEED_MPS`] / [`MAX_YAW_RATE_RADPS`], [`NavError::NoAdmissibleCommand`]
@@ -426,6 +432,15 @@ pub fn dwa_command(
         params.yaw_rate_step_radps,
         "yaw_rate_step_radps",
     )?;
+    // Both factors are at most 2^16 after the checks above: no overflow in u64.
+    let arcs = (vs.len() * ws.len()) as u64;
+    if arcs * (local.points_len() as u64).max(1) > MAX_WORK {
+        return Err(NavError::TooLarge {
+            what: "obstacles",
+            len: local.points_len(),
+            max: (MAX_WORK / arcs) as usize,
+        });
+    }
     let v_max = params.max_speed_mps as f64;
     let v_des = params.desired_speed_fraction as f64 * v_max;
     let d_max = params.max_clearance_m as f64;

@@ -32,12 +32,13 @@ use crate::footprint::Footprint;
 pub const MAX_ITERATIONS: u32 = 1000;
 /// Most path points [`elastic_band`] accepts.
 pub const MAX_PATH_POINTS: usize = 1 << 16;
-/// Most point updates per call, `iterations × path points` (2²²; the dissertation's local
+/// Most point updates per call, `iterations × path points` (2²⁰; the dissertation's local
 /// path takes about 20 × 60).
-pub const MAX_UPDATES: u64 = 1 << 22;
-/// Most `iterations × path points × laser points` per call (2³²): a bound on the distance
-/// tests when the laser points crowd around the path.
-pub const MAX_WORK: u64 = 1 << 32;
+pub const MAX_UPDATES: u64 = 1 << 20;
+/// Most `iterations × path points × laser points` per call (2²⁸, about a second when the
+/// laser points crowd around the path; 20 rounds over 60 points with a 1081-beam scan take
+/// 1.3 million).
+pub const MAX_WORK: u64 = 1 << 28;
 /// Largest path coordinate magnitude, metres (robot frame), so that the band's sums stay
 /// finite in `f32`.
 pub const MAX_COORD_M: f32 = 1e6;

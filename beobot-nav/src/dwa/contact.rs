@@ -31,6 +31,11 @@ pub(super) struct Sorted {
 
 impl Sorted {
     /// `points` must already be sorted by the norm.
+    /// Number of obstacles (without the padding).
+    pub(super) fn points_len(&self) -> usize {
+        self.points.len()
+    }
+
     pub(super) fn new(points: Vec<[f64; 3]>) -> Self {
         let padded = points.len().div_ceil(B) * B;
         let mut xs: Vec<f64> = points.iter().map(|o| o[0]).collect();

@@ -308,7 +308,8 @@ pub struct DwaCommand {
 
 /// The pose reached from the origin after driving `(v, w)` for `t` seconds:
 /// `(v t, 0, 0)` if `w = 0`, else `(r sin(w t), r - r cos(w t), w t)` with `r = v / w`
-/// (Fox, Burgard & Thrun 1997).
+/// (Fox, Burgard & Thrun 1997). A plain formula: non-finite inputs give a non-finite pose
+/// ([`dwa_command`] checks its inputs before using it).
 ///
 /// # Example
 /// ```

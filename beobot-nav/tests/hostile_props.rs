@@ -2,10 +2,12 @@
 //! extreme but representable parameters (0, negative, NaN, +-inf, 1e30, `usize::MAX`); each
 //! returns a finite result or the crate's typed error.
 
-use beobot_map::grid::OCCUPIED;
+use beobot_map::grid::{OCCUPIED, OccupancyGrid};
 use beobot_map::local_grid::{LocalGrid, LocalGridParams, RingCell};
 use beobot_nav::NavError;
-use beobot_nav::astar::{AstarParams, AstarSearch, CostMap, PathBiasParams, astar};
+use beobot_nav::astar::{
+    AstarParams, AstarSearch, CostMap, PathBiasParams, astar, path_consistency_costs,
+};
 use beobot_nav::dwa::{DwaGoal, DwaParams, Velocity, arc_pose, dwa_command};
 use beobot_nav::elastic_band::{ElasticBandParams, elastic_band};
 use beobot_nav::fallback::{Fallback, straight_ahead};
@@ -197,6 +199,32 @@ proptest! {
             prop_assert!(p.cost.is_finite());
             prop_assert_eq!(p.cells.first(), Some(&start));
             prop_assert_eq!(p.cells.last(), Some(&goal));
+        }
+    }
+
+    #[test]
+    fn path_bias_never_panics(
+        cap in f32_or(0.99),
+        radius in f32_or(2.0),
+        occupied in prop::collection::vec((0usize..12, 0usize..9), 0..10),
+        previous in prop::collection::vec((usize_or(3), usize_or(4)), 0..5),
+    ) {
+        let mut cells = vec![0.0f32; 12 * 9];
+        for &(c, r) in &occupied {
+            cells[r * 12 + c] = OCCUPIED;
+        }
+        let d = OccupancyGrid::from_cells(12, 9, 0.15, Point2::origin(), cells).unwrap();
+        let b = beobot_map::blur::blurred(&d, &beobot_map::blur::BlurParams::default());
+        let params = PathBiasParams { cap, obstacle_clearance_cells: radius };
+        match path_consistency_costs(&d, &b, &previous, &params) {
+            Ok(f) => {
+                prop_assert_eq!(f.costs.len(), 12 * 9);
+                prop_assert!(f.costs.iter().all(|c| *c >= 0.0 && (c.is_finite() || *c == f32::INFINITY)));
+            }
+            Err(e) => {
+                let expected = matches!(e, NavError::InvalidParameter { .. });
+                prop_assert!(expected, "{e:?}");
+            }
         }
     }
 

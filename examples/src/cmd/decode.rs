@@ -145,12 +145,18 @@ fn scip_json(r: &Reply, geometry: &mut Option<ScanGeometry>) -> Value {
     match &r.body {
         ReplyBody::Empty => base("status"),
         ReplyBody::Params(ps) => {
-            if r.echo == "PP"
-                && let Ok(g) = ScanGeometry::from_reply(r)
-            {
-                *geometry = Some(g);
-            }
             let mut v = base("params");
+            if r.echo == "PP" {
+                // Scans after a PP reply whose geometry is refused carry no angles or ranges;
+                // the reason is given here rather than dropped.
+                match ScanGeometry::from_reply(r) {
+                    Ok(g) => *geometry = Some(g),
+                    Err(e) => {
+                        *geometry = None;
+                        v["geometry_error"] = json!(e.to_string());
+                    }
+                }
+            }
             let map: Map<String, Value> =
                 ps.iter().map(|p| (p.key.clone(), json!(p.value))).collect();
             v["params"] = Value::Object(map);

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use beobot_map::movingai::{MovingAiMap, Scenario, parse_scenarios};
-use beobot_nav::astar::{AstarError, AstarParams, AstarSearch, GridPath};
+use beobot_nav::astar::{AstarError, AstarParams, AstarSearch, DEFAULT_MAX_CELLS, GridPath};
 use serde::Serialize;
 
 use crate::common::{CliError, JsonLines};
@@ -27,6 +27,10 @@ pub(crate) struct Args {
     /// Allow diagonal steps past blocked corners (the benchmarks' optimal lengths assume not).
     #[arg(long)]
     corner_cutting: bool,
+    /// Refuse maps with more cells than this (width x height; A* keeps about 32 bytes a cell,
+    /// and a full search of 2048x2048 takes about a second).
+    #[arg(long = "max-cells", default_value_t = DEFAULT_MAX_CELLS, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=u64::from(u32::MAX - 1)))]
+    max_cells: usize,
 }
 
 #[derive(Serialize)]
@@ -74,6 +78,16 @@ pub(crate) fn solve(
 /// Runs the subcommand.
 pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
     let map = read_map(&args.map)?;
+    let cells = map.width.saturating_mul(map.height);
+    if cells > args.max_cells {
+        return Err(CliError::at(
+            &args.map,
+            format!(
+                "map is {}x{} = {cells} cells, over the limit of {} (raise --max-cells)",
+                map.width, map.height, args.max_cells
+            ),
+        ));
+    }
     let scen_path = args.scen.clone().or_else(|| {
         let p = PathBuf::from(format!("{}.scen", args.map.display()));
         p.exists().then_some(p)
@@ -105,7 +119,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
         corner_cutting: args.corner_cutting,
     };
     let mut out = JsonLines::open(args.out.as_deref())?;
-    let mut search = AstarSearch::new();
+    let mut search = AstarSearch::with_max_cells(args.max_cells);
     let (mut solved, mut total) = (0, 0.0);
     for s in &scenarios {
         let (result, micros) = solve(&mut search, &map, s.start, s.goal, &params);

@@ -12,7 +12,8 @@ pub enum LocError {
     /// The map has no segments, so no particle can be placed on it.
     #[error("the map has no segments")]
     EmptyMap,
-    /// A parameter is out of its valid range; the message names it.
+    /// A parameter is out of its valid range (NaN, infinite, or beyond the bound documented
+    /// on its field); the message names it.
     #[error("invalid parameter {name} = {value}")]
     InvalidParameter {
         /// Parameter name.
@@ -27,6 +28,18 @@ pub enum LocError {
         name: &'static str,
         /// The offending value.
         value: f64,
+    },
+    /// A finite measurement is beyond its documented bound (an odometry step longer than
+    /// [`MAX_STEP_M`](crate::latency::MAX_STEP_M), a wheel travel longer than
+    /// [`MAX_WHEEL_STEP_M`](crate::odometry::MAX_WHEEL_STEP_M), ...).
+    #[error("measurement {name} = {value} is beyond its limit {limit}")]
+    InputOutOfRange {
+        /// Which measurement.
+        name: &'static str,
+        /// The offending value.
+        value: f64,
+        /// The largest accepted magnitude.
+        limit: f64,
     },
     /// The gist likelihood vector has the wrong length (one value per segment expected).
     #[error("gist likelihoods: {got} values for {segments} segments")]

@@ -108,7 +108,13 @@ impl<D> LandmarkDatabase<D> {
     }
 }
 
-/// Early-exit rules of 2.5.2.3 (defaults from the dissertation).
+/// Largest [`SearchParams::block`] used; larger values are used as this (the answer does
+/// not depend on the block, only the memory of one block's outcomes does).
+pub const MAX_BLOCK: usize = 1 << 16;
+
+/// Early-exit rules of 2.5.2.3 (defaults from the dissertation). [`SearchParams::validate`]
+/// checks them; the searches themselves accept any values: a NaN fraction never fires its
+/// rule and a negative one fires at once.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SearchParams {
@@ -121,8 +127,29 @@ pub struct SearchParams {
     /// With no match, stop after this fraction of the queue (0.30).
     pub after_none: f64,
     /// Entries per parallel block in [`search_parallel`] (a throughput knob only; the
-    /// answer does not depend on it). 0 picks 8 per rayon thread.
+    /// answer does not depend on it). 0 picks 8 per rayon thread; at most [`MAX_BLOCK`]
+    /// is used.
     pub block: usize,
+}
+
+impl SearchParams {
+    /// Checks that the three fractions are in [0, 1] (`max_matches` and `block` take any
+    /// value).
+    ///
+    /// # Errors
+    /// [`LocError::InvalidParameter`] naming the field.
+    pub fn validate(&self) -> Result<(), LocError> {
+        for (name, value) in [
+            ("after_two", self.after_two),
+            ("after_one", self.after_one),
+            ("after_none", self.after_none),
+        ] {
+            if !(0.0..=1.0).contains(&value) {
+                return Err(LocError::InvalidParameter { name, value });
+            }
+        }
+        Ok(())
+    }
 }
 
 impl Default for SearchParams {
@@ -202,7 +229,7 @@ impl SearchResult {
 ///
 /// # Errors
 /// [`LocError::LikelihoodLength`], [`LocError::BadLikelihood`] (NaN), map errors for an
-/// invalid belief.
+/// invalid belief or a database built on another map.
 pub fn prioritize<D>(
     map: &TopologicalMap,
     db: &LandmarkDatabase<D>,
@@ -246,10 +273,10 @@ pub fn prioritize<D>(
         .iter()
         .enumerate()
         .map(|(i, el)| {
-            let d = field.to_edge_location(map, *el) as f32;
-            (u64::from(d.to_bits()) << 32) | i as u64
+            let d = field.to_edge_location(map, *el)? as f32;
+            Ok((u64::from(d.to_bits()) << 32) | i as u64)
         })
-        .collect();
+        .collect::<Result<_, LocError>>()?;
     let mut buf = vec![0u64; n];
     for byte in 4..8 {
         let digit = |k: u64| ((k >> (8 * byte)) & 0xff) as usize;
@@ -450,11 +477,12 @@ where
         8 * rayon::current_num_threads()
     } else {
         params.block
-    };
+    }
+    .min(MAX_BLOCK);
     let nq = queries.len();
     let mut start = 0;
     while start < queue.len() {
-        let end = (start + block).min(queue.len());
+        let end = start.saturating_add(block).min(queue.len());
         // Compare every entry of the block with the queries unmatched at block start.
         let open: Vec<bool> = w.matched.iter().map(|m| !m).collect();
         let outcomes: Vec<Vec<bool>> = queue[start..end]

@@ -5,11 +5,23 @@
 
 use std::collections::VecDeque;
 
-use beobot_map::topological::{Location, TopologicalMap};
+use beobot_map::topological::{
+    Location, MAX_BRANCH_CHOICES, TopologicalMap, TopologicalMapError, Walk,
+};
 
 use crate::LocError;
 
-/// Time-stamped cumulative longitudinal odometry, kept for a bounded horizon.
+/// Largest accepted odometry step, metres (10 000 km): one motion update longer than this is
+/// [`LocError::InputOutOfRange`], so cumulative distances stay finite and exact enough.
+pub const MAX_STEP_M: f64 = 1e7;
+
+/// Most entries an [`OdometryHistory`] keeps; past it the oldest are dropped (an
+/// observation from before the kept span is then [`LocError::ObservationTooOld`]). Bounds
+/// the memory when many motions arrive within the horizon (or with equal time stamps).
+pub const MAX_HISTORY_ENTRIES: usize = 1 << 16;
+
+/// Time-stamped cumulative longitudinal odometry, kept for a bounded horizon and at most
+/// [`MAX_HISTORY_ENTRIES`] entries.
 ///
 /// ```
 /// use beobot_loc::latency::OdometryHistory;
@@ -28,7 +40,8 @@ pub struct OdometryHistory {
 
 impl OdometryHistory {
     /// An empty history keeping `horizon_s` seconds (at least the longest matching
-    /// latency; the dissertation's landmark search averages 3 s).
+    /// latency; the dissertation's landmark search averages 3 s). A NaN horizon prunes by
+    /// the entry bound only; a negative one keeps just the latest two entries.
     #[must_use]
     pub fn new(horizon_s: f64) -> Self {
         Self {
@@ -37,29 +50,49 @@ impl OdometryHistory {
         }
     }
 
-    /// Records a motion of `delta_m` metres (signed, longitudinal) ending at `time_s`.
+    /// Records a motion of `delta_m` metres (signed, longitudinal, |δ| ≤ [`MAX_STEP_M`])
+    /// ending at `time_s`.
     ///
     /// # Errors
-    /// [`LocError::NonFiniteInput`], [`LocError::TimeNotMonotonic`].
+    /// [`LocError::NonFiniteInput`], [`LocError::InputOutOfRange`],
+    /// [`LocError::TimeNotMonotonic`]; the history is unchanged.
     pub fn push(&mut self, time_s: f64, delta_m: f64) -> Result<(), LocError> {
-        for (name, value) in [("time_s", time_s), ("delta_m", delta_m)] {
-            if !value.is_finite() {
-                return Err(LocError::NonFiniteInput { name, value });
-            }
-        }
-        let (last_t, last_d) = self.entries.back().copied().unwrap_or((time_s, 0.0));
-        if time_s < last_t {
-            return Err(LocError::TimeNotMonotonic {
-                time_s,
-                last_s: last_t,
-            });
-        }
+        self.check(time_s, delta_m)?;
+        let last_d = self.entries.back().map_or(0.0, |e| e.1);
         self.entries.push_back((time_s, last_d + delta_m));
+        if self.entries.len() > MAX_HISTORY_ENTRIES {
+            self.entries.pop_front();
+        }
         // Keep one entry at or before the horizon so interpolation still works there.
         while self.entries.len() > 2 && self.entries[1].0 <= time_s - self.horizon_s {
             self.entries.pop_front();
         }
         Ok(())
+    }
+
+    /// The checks of [`push`](Self::push), without recording.
+    ///
+    /// # Errors
+    /// As [`push`](Self::push).
+    pub fn check(&self, time_s: f64, delta_m: f64) -> Result<(), LocError> {
+        for (name, value) in [("time_s", time_s), ("delta_m", delta_m)] {
+            if !value.is_finite() {
+                return Err(LocError::NonFiniteInput { name, value });
+            }
+        }
+        if delta_m.abs() > MAX_STEP_M {
+            return Err(LocError::InputOutOfRange {
+                name: "delta_m",
+                value: delta_m,
+                limit: MAX_STEP_M,
+            });
+        }
+        match self.entries.back() {
+            Some(&(last_s, _)) if time_s < last_s => {
+                Err(LocError::TimeNotMonotonic { time_s, last_s })
+            }
+            _ => Ok(()),
+        }
     }
 
     /// Oldest time still covered, seconds (`None` while empty).
@@ -104,10 +137,13 @@ impl OdometryHistory {
 
 /// Every location reached by moving `loc` by `distance_m` along the map, one per branch
 /// at intersections (the intersection rule of 5.2.1 without choosing), at most
-/// `max_branches` of them (the first ones in map order).
+/// `max_branches` of them (the first ones in map order). Time does not grow with the
+/// distance: loops without choices are skipped arithmetically
+/// ([`TopologicalMap::walk`]) and at most [`MAX_BRANCH_CHOICES`] intersections are expanded.
 ///
 /// # Errors
-/// Map errors for an invalid location or distance.
+/// Map errors for an invalid location; [`LocError::NonFiniteInput`] for a NaN or infinite
+/// distance; [`TopologicalMapError::TooManyBranches`] past the intersection bound.
 pub fn advance_all_branches(
     map: &TopologicalMap,
     loc: Location,
@@ -121,35 +157,31 @@ pub fn advance_all_branches(
             value: distance_m,
         });
     }
+    let (seg, forward, remaining) = map.start_move(loc, distance_m)?;
     let mut out = Vec::new();
-    // Work list of (segment, metres from segment start, possibly outside [0, len]).
-    let mut work = vec![(
-        loc.segment,
-        loc.fraction * map.segment_length_m(loc.segment) + distance_m,
-    )];
-    while let Some((seg, pos)) = work.pop() {
-        let len = map.segment_length_m(seg);
-        // Room for new branches: each pending item ends as one output.
-        let room = max_branches.saturating_sub(out.len() + work.len()).max(1);
-        if pos > len {
-            let nodes = map.segment_nodes(seg);
-            let next = map.segments_starting_at(nodes[nodes.len() - 1]);
-            if next.is_empty() {
-                out.push(Location::new(seg, 1.0));
+    // Work list of (segment entered, metres still to go from its entry end).
+    let mut work = vec![(seg, remaining)];
+    let mut expanded = 0usize;
+    while let Some((seg, r)) = work.pop() {
+        match map.walk(seg, forward, r) {
+            Walk::Arrived(l) => out.push(l),
+            Walk::Branch {
+                candidates,
+                remaining_m,
+            } => {
+                expanded += 1;
+                if expanded > MAX_BRANCH_CHOICES {
+                    return Err(TopologicalMapError::TooManyBranches {
+                        limit: MAX_BRANCH_CHOICES,
+                    }
+                    .into());
+                }
+                // Room for new branches: each pending item ends as one output.
+                let room = max_branches.saturating_sub(out.len() + work.len()).max(1);
+                for &s in candidates.iter().take(room).rev() {
+                    work.push((s, remaining_m));
+                }
             }
-            for &s in next.iter().take(room).rev() {
-                work.push((s, pos - len));
-            }
-        } else if pos < 0.0 {
-            let next = map.segments_ending_at(map.segment_nodes(seg)[0]);
-            if next.is_empty() {
-                out.push(Location::new(seg, 0.0));
-            }
-            for &s in next.iter().take(room).rev() {
-                work.push((s, pos + map.segment_length_m(s)));
-            }
-        } else {
-            out.push(Location::new(seg, (pos / len).clamp(0.0, 1.0)));
         }
     }
     Ok(out)

@@ -44,17 +44,34 @@ use rand_distr::StandardNormal;
 use crate::LocError;
 use crate::latency::OdometryHistory;
 
-/// Parameters of Monte-Carlo localization; defaults are the dissertation's (5.2.1).
+/// Largest accepted [`MclParams::num_particles`] (2²⁰).
+pub const MAX_PARTICLES: usize = 1 << 20;
+/// Largest accepted [`MclParams::max_branches`]: each branch costs one distance field (one
+/// f64 per map node) per landmark observation.
+pub const MAX_BRANCHES: usize = 64;
+/// Largest accepted length parameter ([`MclParams::motion_sigma_m`],
+/// [`MclParams::robot_width_m`]), metres.
+pub const MAX_LENGTH_PARAM_M: f64 = 1e3;
+/// Largest accepted [`MclParams::history_s`], seconds (one day).
+pub const MAX_HISTORY_S: f64 = 86_400.0;
+/// Largest accepted [`MclParams::landmark_sigma_fraction`].
+pub const MAX_LANDMARK_SIGMA_FRACTION: f64 = 100.0;
+
+/// Parameters of Monte-Carlo localization; defaults are the dissertation's (5.2.1). Every
+/// field is checked (finite, and within the bound given on it) when a filter is built.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct MclParams {
-    /// Number of particles N (100, 5.2.1).
+    /// Number of particles N (100, 5.2.1); 1 ..= [`MAX_PARTICLES`].
     pub num_particles: usize,
-    /// Motion noise σ per update, metres (3 cm, "about 1/6th of a typical single step").
+    /// Motion noise σ per update, metres (3 cm, "about 1/6th of a typical single step");
+    /// 0 ..= [`MAX_LENGTH_PARAM_M`].
     pub motion_sigma_m: f64,
-    /// Landmark σ of eq. 5.4 as a fraction of the map diagonal (5 %).
+    /// Landmark σ of eq. 5.4 as a fraction of the map diagonal (5 %); above 0, at most
+    /// [`MAX_LANDMARK_SIGMA_FRACTION`].
     pub landmark_sigma_fraction: f64,
-    /// Robot width, metres (60 cm): the collapse radius is half of it.
+    /// Robot width, metres (60 cm): the collapse radius is half of it; 0 ..=
+    /// [`MAX_LENGTH_PARAM_M`].
     pub robot_width_m: f64,
     /// Resample when more than this fraction of particles is collapsed (0.75).
     pub collapse_fraction: f64,
@@ -64,9 +81,10 @@ pub struct MclParams {
     /// (0.5; not in the dissertation, 0 disables).
     pub min_effective_fraction: f64,
     /// Odometry history kept for latency compensation, seconds (10 s; matching takes
-    /// ~3 s on average, 5.2.1).
+    /// ~3 s on average, 5.2.1); 0 ..= [`MAX_HISTORY_S`].
     pub history_s: f64,
-    /// Most branches a late landmark location is split into at intersections (8).
+    /// Most branches a late landmark location is split into at intersections (8);
+    /// 1 ..= [`MAX_BRANCHES`].
     pub max_branches: usize,
 }
 
@@ -96,28 +114,34 @@ impl MclParams {
         }
     }
 
-    fn validate(&self) -> Result<(), LocError> {
+    /// Checks every field against the bound documented on it.
+    ///
+    /// # Errors
+    /// [`LocError::InvalidParameter`] naming the first bad field.
+    pub fn validate(&self) -> Result<(), LocError> {
         let frac = |v: f64| (0.0..=1.0).contains(&v);
+        let length = |v: f64| (0.0..=MAX_LENGTH_PARAM_M).contains(&v);
         let checks = [
             (
                 "num_particles",
                 self.num_particles as f64,
-                self.num_particles > 0,
+                (1..=MAX_PARTICLES).contains(&self.num_particles),
             ),
             (
                 "motion_sigma_m",
                 self.motion_sigma_m,
-                self.motion_sigma_m >= 0.0,
+                length(self.motion_sigma_m),
             ),
             (
                 "landmark_sigma_fraction",
                 self.landmark_sigma_fraction,
-                self.landmark_sigma_fraction > 0.0,
+                self.landmark_sigma_fraction > 0.0
+                    && self.landmark_sigma_fraction <= MAX_LANDMARK_SIGMA_FRACTION,
             ),
             (
                 "robot_width_m",
                 self.robot_width_m,
-                self.robot_width_m >= 0.0,
+                length(self.robot_width_m),
             ),
             (
                 "collapse_fraction",
@@ -134,11 +158,15 @@ impl MclParams {
                 self.min_effective_fraction,
                 frac(self.min_effective_fraction),
             ),
-            ("history_s", self.history_s, self.history_s >= 0.0),
+            (
+                "history_s",
+                self.history_s,
+                (0.0..=MAX_HISTORY_S).contains(&self.history_s),
+            ),
             (
                 "max_branches",
                 self.max_branches as f64,
-                self.max_branches > 0,
+                (1..=MAX_BRANCHES).contains(&self.max_branches),
             ),
         ];
         for (name, value, ok) in checks {
@@ -303,11 +331,14 @@ impl MonteCarloLocalizer {
 
     /// Motion update p(S_t | S_{t−1}, u_t): every particle moves by `u_m` metres plus
     /// N(0, σ²) noise, following the intersection rule; the motion is recorded at
-    /// `time_s` for latency compensation.
+    /// `time_s` for latency compensation. |`u_m`| ≤ [`MAX_STEP_M`](crate::latency::MAX_STEP_M);
+    /// the time per particle does not grow with the distance
+    /// ([`TopologicalMap::advance`]).
     ///
     /// # Errors
-    /// [`LocError::NonFiniteInput`], [`LocError::TimeNotMonotonic`], map errors (a particle
-    /// validated against another map).
+    /// [`LocError::NonFiniteInput`], [`LocError::InputOutOfRange`],
+    /// [`LocError::TimeNotMonotonic`], map errors (a particle validated against another
+    /// map, a move through too many intersections). On error nothing changes.
     pub fn predict<R: Rng + ?Sized>(
         &mut self,
         map: &TopologicalMap,
@@ -315,13 +346,18 @@ impl MonteCarloLocalizer {
         u_m: f64,
         rng: &mut R,
     ) -> Result<(), LocError> {
-        self.history.push(time_s, u_m)?;
+        self.history.check(time_s, u_m)?;
         let sigma = self.params.motion_sigma_m;
-        for p in &mut self.particles {
-            let noise: f64 = rng.sample(StandardNormal);
-            *p = map.advance(*p, u_m + sigma * noise, rng)?;
-        }
-        Ok(())
+        let moved = self
+            .particles
+            .iter()
+            .map(|p| {
+                let noise: f64 = rng.sample(StandardNormal);
+                map.advance(*p, u_m + sigma * noise, rng)
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        self.particles = moved;
+        self.history.push(time_s, u_m)
     }
 
     /// Effective sample size 1 / Σ w².
@@ -499,7 +535,13 @@ impl MonteCarloLocalizer {
             EstimateKind::Best => best_loc,
             EstimateKind::ClusterMean => {
                 // Signed offsets projected on the segment direction at the best particle.
-                let len = map.segment_length_m(best_loc.segment);
+                let len = map.segment_length_m(best_loc.segment).ok_or(
+                    beobot_map::topological::TopologicalMapError::InvalidLocation {
+                        segment: best_loc.segment,
+                        fraction: best_loc.fraction,
+                        segments: map.segment_count(),
+                    },
+                )?;
                 let step = (0.05 / len).min(0.5);
                 let ahead = map.point(Location::new(
                     best_loc.segment,

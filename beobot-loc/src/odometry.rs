@@ -24,21 +24,29 @@ use nalgebra::{Matrix2, Vector2};
 
 use crate::LocError;
 
+/// Largest accepted wheel travel per [`OdometryKalman::predict_wheels`] call, metres.
+pub const MAX_WHEEL_STEP_M: f64 = 1e3;
+
 /// Noise parameters of [`OdometryKalman`]. The dissertation gives none; the defaults are
-/// typical of a wheelchair base with quadrature encoders and a MEMS IMU.
+/// typical of a wheelchair base with quadrature encoders and a MEMS IMU. Every field must be
+/// finite and within the range given on it (checked by each update), so that the filter
+/// cannot produce NaN or infinite states.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct OdometryParams {
     /// Distance between the wheel contact points, metres (Beobot 2.0's Liberty 312 base:
-    /// about 0.52 m; not stated in the dissertation).
+    /// about 0.52 m; not stated in the dissertation); [0.001, 1000].
     pub track_width_m: f64,
-    /// Wheel-distance error as a fraction of the wheel's travel (slip), dimensionless.
+    /// Wheel-distance error as a fraction of the wheel's travel (slip), dimensionless;
+    /// [0, 10].
     pub wheel_slip_fraction: f64,
-    /// Additive wheel-distance error per prediction, metres (encoder quantisation).
+    /// Additive wheel-distance error per prediction, metres (encoder quantisation);
+    /// [0, 1000].
     pub wheel_noise_m: f64,
-    /// Standard deviation of an IMU heading reading, radians (1° default).
+    /// Standard deviation of an IMU heading reading, radians (1° default); [1e-9, 1000]
+    /// (above 0, so the Kalman gain's denominator never vanishes).
     pub imu_heading_sigma_rad: f64,
-    /// Initial heading standard deviation, radians.
+    /// Initial heading standard deviation, radians; [0, 1000].
     pub initial_heading_sigma_rad: f64,
 }
 
@@ -55,36 +63,30 @@ impl Default for OdometryParams {
 }
 
 impl OdometryParams {
-    fn validate(&self) -> Result<(), LocError> {
+    /// Checks every field against the range documented on it.
+    ///
+    /// # Errors
+    /// [`LocError::InvalidParameter`] naming the first bad field.
+    pub fn validate(&self) -> Result<(), LocError> {
         let checks = [
-            (
-                "track_width_m",
-                self.track_width_m,
-                self.track_width_m > 0.0,
-            ),
-            (
-                "wheel_slip_fraction",
-                self.wheel_slip_fraction,
-                self.wheel_slip_fraction >= 0.0,
-            ),
-            (
-                "wheel_noise_m",
-                self.wheel_noise_m,
-                self.wheel_noise_m >= 0.0,
-            ),
+            ("track_width_m", self.track_width_m, 1e-3, 1e3),
+            ("wheel_slip_fraction", self.wheel_slip_fraction, 0.0, 10.0),
+            ("wheel_noise_m", self.wheel_noise_m, 0.0, 1e3),
             (
                 "imu_heading_sigma_rad",
                 self.imu_heading_sigma_rad,
-                self.imu_heading_sigma_rad > 0.0,
+                1e-9,
+                1e3,
             ),
             (
                 "initial_heading_sigma_rad",
                 self.initial_heading_sigma_rad,
-                self.initial_heading_sigma_rad >= 0.0,
+                0.0,
+                1e3,
             ),
         ];
-        for (name, value, ok) in checks {
-            if !(ok && value.is_finite()) {
+        for (name, value, lo, hi) in checks {
+            if !(lo..=hi).contains(&value) {
                 return Err(LocError::InvalidParameter { name, value });
             }
         }
@@ -92,16 +94,15 @@ impl OdometryParams {
     }
 }
 
-/// Wraps an angle to (−π, π].
+/// Wraps an angle to (−π, π] (NaN and ±∞ give NaN). Exact remainder, so even huge finite
+/// angles land in range.
 #[must_use]
 pub fn wrap_angle_rad(a: f64) -> f64 {
-    let two_pi = std::f64::consts::TAU;
-    let w = a - two_pi * (a / two_pi).round();
-    if w <= -std::f64::consts::PI {
-        w + two_pi
-    } else {
-        w
-    }
+    use std::f64::consts::{PI, TAU};
+    // rem_euclid is exact (fmod), unlike a − 2π·round(a/2π), which leaves |a| ≫ π for
+    // |a| above ~1e16.
+    let w = a.rem_euclid(TAU);
+    if w > PI { w - TAU } else { w }
 }
 
 /// The fused-odometry Kalman filter of 5.2.1 (state θ, d; see the module docs).
@@ -117,7 +118,8 @@ pub struct OdometryKalman {
 
 impl OdometryKalman {
     /// A filter at heading `heading_rad`, distance 0, with the initial heading σ of
-    /// `params`. Invalid parameters are reported by the first update.
+    /// `params`. Invalid parameters and a NaN or infinite heading are reported by every
+    /// update ([`LocError::InvalidParameter`], [`LocError::NonFiniteInput`]).
     #[must_use]
     pub fn new(heading_rad: f64, params: OdometryParams) -> Self {
         let s = params.initial_heading_sigma_rad;
@@ -157,12 +159,20 @@ impl OdometryKalman {
     /// wheel rolled since the last call (negative = backwards).
     ///
     /// # Errors
-    /// [`LocError::NonFiniteInput`], [`LocError::InvalidParameter`].
+    /// [`LocError::NonFiniteInput`], [`LocError::InputOutOfRange`] (a wheel travel beyond
+    /// ±[`MAX_WHEEL_STEP_M`]), [`LocError::InvalidParameter`]; the state is unchanged.
     pub fn predict_wheels(&mut self, left_m: f64, right_m: f64) -> Result<(), LocError> {
-        self.params.validate()?;
+        self.check()?;
         for (name, value) in [("left_m", left_m), ("right_m", right_m)] {
             if !value.is_finite() {
                 return Err(LocError::NonFiniteInput { name, value });
+            }
+            if value.abs() > MAX_WHEEL_STEP_M {
+                return Err(LocError::InputOutOfRange {
+                    name,
+                    value,
+                    limit: MAX_WHEEL_STEP_M,
+                });
             }
         }
         let b = self.params.track_width_m;
@@ -185,9 +195,9 @@ impl OdometryKalman {
     /// wrapped to (−π, π]).
     ///
     /// # Errors
-    /// [`LocError::NonFiniteInput`], [`LocError::InvalidParameter`].
+    /// [`LocError::NonFiniteInput`], [`LocError::InvalidParameter`]; the state is unchanged.
     pub fn update_imu_heading(&mut self, yaw_rad: f64) -> Result<(), LocError> {
-        self.params.validate()?;
+        self.check()?;
         if !yaw_rad.is_finite() {
             return Err(LocError::NonFiniteInput {
                 name: "yaw_rad",
@@ -207,25 +217,48 @@ impl OdometryKalman {
         Ok(())
     }
 
-    /// Total longitudinal distance d·cos(θ − θψ) in metres for road direction
-    /// `road_heading_rad` (5.2.1).
-    #[must_use]
-    pub fn longitudinal_m(&self, road_heading_rad: f64) -> f64 {
-        self.state[1] * (self.state[0] - road_heading_rad).cos()
+    /// Parameters valid and the state (from the initial heading) finite.
+    fn check(&self) -> Result<(), LocError> {
+        self.params.validate()?;
+        for (name, value) in [
+            ("initial heading_rad", self.state[0]),
+            ("distance_m", self.state[1]),
+        ] {
+            if !value.is_finite() {
+                return Err(LocError::NonFiniteInput { name, value });
+            }
+        }
+        Ok(())
     }
 
-    /// The motion input of Monte-Carlo localization: the distance travelled since the
-    /// previous call, times cos(θ − θψ) (u_t of 5.2.1), in metres.
+    /// Total longitudinal distance d·cos(θ − θψ) in metres for road direction
+    /// `road_heading_rad` (5.2.1).
     ///
     /// # Errors
-    /// [`LocError::NonFiniteInput`] for a non-finite road heading.
-    pub fn take_longitudinal_m(&mut self, road_heading_rad: f64) -> Result<f64, LocError> {
+    /// [`LocError::NonFiniteInput`] for a non-finite road heading or filter state.
+    pub fn longitudinal_m(&self, road_heading_rad: f64) -> Result<f64, LocError> {
+        self.check_road(road_heading_rad)?;
+        Ok(self.state[1] * (self.state[0] - road_heading_rad).cos())
+    }
+
+    fn check_road(&self, road_heading_rad: f64) -> Result<(), LocError> {
         if !road_heading_rad.is_finite() {
             return Err(LocError::NonFiniteInput {
                 name: "road_heading_rad",
                 value: road_heading_rad,
             });
         }
+        self.check()
+    }
+
+    /// The motion input of Monte-Carlo localization: the distance travelled since the
+    /// previous call, times cos(θ − θψ) (u_t of 5.2.1), in metres.
+    ///
+    /// # Errors
+    /// [`LocError::NonFiniteInput`] for a non-finite road heading or filter state;
+    /// [`LocError::InvalidParameter`].
+    pub fn take_longitudinal_m(&mut self, road_heading_rad: f64) -> Result<f64, LocError> {
+        self.check_road(road_heading_rad)?;
         let delta = self.state[1] - self.taken_m;
         self.taken_m = self.state[1];
         Ok(delta * (self.state[0] - road_heading_rad).cos())

@@ -44,7 +44,7 @@ fn grid_map() -> TopologicalMap {
 const ROUTE: [usize; 12] = [0, 8, 11, 3, 4, 5, 6, 10, 9, 5, 6, 7];
 
 fn segment_heading(map: &TopologicalMap, seg: usize) -> f64 {
-    let nodes = map.segment_nodes(seg);
+    let nodes = map.segment_nodes(seg).unwrap();
     let (a, b) = (map.nodes()[nodes[0]], map.nodes()[nodes[nodes.len() - 1]]);
     f64::from(b.y - a.y).atan2(f64::from(b.x - a.x))
 }
@@ -124,7 +124,7 @@ fn simulate(seed: u64, kidnap_at_m: Option<f64>) -> Stats {
     loop {
         t += DT;
         let seg = ROUTE[robot.leg];
-        let len = map.segment_length_m(seg);
+        let len = map.segment_length_m(seg).unwrap();
         // --- True motion and wheel distances.
         let (l, r): (f64, f64);
         if robot.turn_left_rad.abs() > 1e-9 {
@@ -165,7 +165,7 @@ fn simulate(seed: u64, kidnap_at_m: Option<f64>) -> Stats {
             kidnapped = true;
             let mut skip = 200.0;
             while skip > 0.0 {
-                let rest = map.segment_length_m(ROUTE[robot.leg]) - robot.along_m;
+                let rest = map.segment_length_m(ROUTE[robot.leg]).unwrap() - robot.along_m;
                 if skip < rest {
                     robot.along_m += skip;
                     skip = 0.0;
@@ -181,7 +181,7 @@ fn simulate(seed: u64, kidnap_at_m: Option<f64>) -> Stats {
         let seg = ROUTE[robot.leg];
         let truth = Location::new(
             seg,
-            (robot.along_m / map.segment_length_m(seg)).clamp(0.0, 1.0),
+            (robot.along_m / map.segment_length_m(seg).unwrap()).clamp(0.0, 1.0),
         );
         // --- Sensors: encoders with noise and slip events (wheels spin, over-reading 25 %).
         if robot.slip_steps == 0 && rng.random::<f64>() < 0.002 {
@@ -211,7 +211,7 @@ fn simulate(seed: u64, kidnap_at_m: Option<f64>) -> Stats {
             if rng.random::<f64>() < 0.85 {
                 let delay = rng.random_range(1.0..3.0);
                 for _ in 0..rng.random_range(1..=3) {
-                    let len = map.segment_length_m(seg);
+                    let len = map.segment_length_m(seg).unwrap();
                     let at = (robot.along_m + landmark_noise.sample(&mut rng)).clamp(0.0, len);
                     let obs = LandmarkObservation {
                         frame_time_s: t,

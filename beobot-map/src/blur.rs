@@ -6,16 +6,32 @@
 //! given the conservative value 0.99 so a planner may still cross them when nothing else is
 //! left (5.2.2.2).
 
-use crate::grid::OccupancyGrid;
+use crate::grid::{GridError, OccupancyGrid, in_range};
+
+/// Largest accepted [`BlurParams::n_size`]: 32 cells, so one occupied cell spreads over at
+/// most 65 × 65 cells and the blur costs at most 4225 operations per occupied cell.
+pub const MAX_N_SIZE: usize = 32;
 
 /// Parameters of eq. 5.8.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct BlurParams {
-    /// Neighbourhood half-size `n_size` in cells (eq. 5.8: 4, "a full robot width").
+    /// Neighbourhood half-size `n_size` in cells (eq. 5.8: 4, "a full robot width");
+    /// at most [`MAX_N_SIZE`].
     pub n_size: usize,
-    /// Value given to unknown cells after blurring (5.2.2.2: 0.99).
+    /// Value given to unknown cells after blurring (5.2.2.2: 0.99), in [0, 1].
     pub unknown_value: f32,
+}
+
+impl BlurParams {
+    /// Checks `n_size <= MAX_N_SIZE` and `unknown_value` in [0, 1].
+    ///
+    /// # Errors
+    /// [`GridError::OutOfRange`] naming the parameter.
+    pub fn validate(&self) -> Result<(), GridError> {
+        in_range("n_size", self.n_size as f64, 0.0, MAX_N_SIZE as f64)?;
+        in_range("unknown_value", f64::from(self.unknown_value), 0.0, 1.0)
+    }
 }
 
 impl Default for BlurParams {
@@ -28,17 +44,22 @@ impl Default for BlurParams {
 }
 
 /// The weight table of eq. 5.8, `(2n+1)²` values row-major, centre = 1.
-#[must_use]
-pub fn blur_weights(n_size: usize) -> Vec<f32> {
+///
+/// # Errors
+/// [`GridError::OutOfRange`] for `n_size > MAX_N_SIZE`.
+pub fn blur_weights(n_size: usize) -> Result<Vec<f32>, GridError> {
+    in_range("n_size", n_size as f64, 0.0, MAX_N_SIZE as f64)?;
     let n = n_size as i64;
     let denom = (2.0 * ((n + 1) * (n + 1)) as f64).sqrt();
-    (-n..=n)
+    let weights = (-n..=n)
         .flat_map(|di| (-n..=n).map(move |dj| (di, dj)))
         .map(|(di, dj)| (1.0 - (((di * di + dj * dj) as f64).sqrt() / denom)) as f32)
-        .collect()
+        .collect();
+    Ok(weights)
 }
 
-/// Eq. 5.8 on a discrete map `D` (values −1 unknown, 0..1 known). Same size and geometry.
+/// Eq. 5.8 on a discrete map `D` (values −1 unknown, 0..1 known; a NaN cell counts as
+/// unknown). Same size and geometry.
 ///
 /// Implemented as a scatter from the occupied cells (free cells contribute 0 to a maximum of
 /// non-negative values), which is exact and costs `O(occupied · (2n+1)²)` instead of
@@ -52,26 +73,31 @@ pub fn blur_weights(n_size: usize) -> Vec<f32> {
 /// let mut cells = vec![0.0; 9];
 /// cells[4] = 1.0;
 /// let d = OccupancyGrid::from_cells(9, 1, 1.0, Point2::origin(), cells)?;
-/// let b = blurred(&d, &BlurParams::default());
+/// let b = blurred(&d, &BlurParams::default())?;
 /// // Weight at distance k is 1 - k/sqrt(50).
 /// let w1 = 1.0 - 1.0 / 50f32.sqrt();
 /// assert!((b.get(3, 0).unwrap() - w1).abs() < 1e-6);
 /// assert_eq!(b.get(4, 0), Some(1.0));
 /// # Ok::<(), beobot_map::grid::GridError>(())
 /// ```
-#[must_use]
-pub fn blurred(discrete: &OccupancyGrid, params: &BlurParams) -> OccupancyGrid {
+///
+/// # Errors
+/// [`GridError::OutOfRange`] from [`BlurParams::validate`]; [`GridError::NonFinite`] if
+/// `cells_mut` wrote an infinite cell.
+pub fn blurred(discrete: &OccupancyGrid, params: &BlurParams) -> Result<OccupancyGrid, GridError> {
+    params.validate()?;
     let (w, h) = (discrete.width(), discrete.height());
     let n = params.n_size as i64;
     let side = 2 * n + 1;
-    let weights = blur_weights(params.n_size);
+    let weights = blur_weights(params.n_size)?;
     let d = discrete.cells();
     // Known cells start at their own value (centre weight 1); unknown ones take no part.
     let mut b: Vec<f32> = d.iter().map(|&v| if v >= 0.0 { v } else { -1.0 }).collect();
     for row in 0..h as i64 {
         for col in 0..w as i64 {
             let v = d[(row * w as i64 + col) as usize];
-            if v <= 0.0 {
+            // NaN fails this test too: it neither spreads nor is known.
+            if v.is_nan() || v <= 0.0 {
                 continue;
             }
             let (r0, r1) = ((row - n).max(0), (row + n).min(h as i64 - 1));
@@ -98,7 +124,6 @@ pub fn blurred(discrete: &OccupancyGrid, params: &BlurParams) -> OccupancyGrid {
         }
     }
     OccupancyGrid::from_cells(w, h, discrete.resolution(), discrete.origin(), b)
-        .expect("same geometry as a valid grid")
 }
 
 #[cfg(test)]
@@ -143,7 +168,7 @@ mod tests {
 
     #[test]
     fn weights_match_the_dissertation() {
-        let w = blur_weights(4);
+        let w = blur_weights(4).unwrap();
         assert_eq!(w.len(), 81);
         assert_eq!(w[40], 1.0);
         assert!((w[0] - 0.2).abs() < 1e-6, "far corner weighs 0.2");
@@ -155,7 +180,7 @@ mod tests {
         cells[12] = UNKNOWN;
         cells[0] = OCCUPIED;
         let d = OccupancyGrid::from_cells(5, 5, 0.15, Point2::origin(), cells).unwrap();
-        let b = blurred(&d, &BlurParams::default());
+        let b = blurred(&d, &BlurParams::default()).unwrap();
         assert_eq!(b.get(2, 2), Some(0.99));
         // (1,1) is one diagonal step from the obstacle: 1 - sqrt(2)/sqrt(50) = 0.8.
         assert!((b.get(1, 1).unwrap() - 0.8).abs() < 1e-6);
@@ -187,7 +212,7 @@ mod proptests {
         #[test]
         fn blurred_in_unit_range_and_never_below_discrete(d in grid(), n in 0usize..6) {
             let p = BlurParams { n_size: n, ..BlurParams::default() };
-            let b = blurred(&d, &p);
+            let b = blurred(&d, &p).unwrap();
             for (&bv, &dv) in b.cells().iter().zip(d.cells()) {
                 prop_assert!((0.0..=1.0).contains(&bv));
                 prop_assert!(bv >= dv);

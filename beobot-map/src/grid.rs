@@ -12,6 +12,37 @@
 
 use nalgebra::{Isometry2, Point2};
 
+/// Most cells a grid may have: 2²⁷ = 134 217 728 (512 MiB of `f32`). Every constructor checks
+/// `width × height` against it (with checked arithmetic) before allocating.
+pub const MAX_CELLS: usize = 1 << 27;
+/// Smallest accepted resolution, metres per cell (1 µm).
+pub const MIN_RESOLUTION_M: f32 = 1e-6;
+/// Largest accepted resolution, metres per cell (1000 km).
+pub const MAX_RESOLUTION_M: f32 = 1e6;
+/// Largest accepted absolute coordinate of a grid origin or sensor position, metres
+/// (10 000 km), so that cell coordinates stay finite at every resolution.
+pub const MAX_COORDINATE_M: f32 = 1e7;
+/// Largest accepted scan range limit (`max_range`, `no_return_distance`), metres.
+pub const MAX_RANGE_M: f32 = 1e6;
+
+/// `width × height` if it is at least one cell and at most `max_cells`.
+///
+/// # Errors
+/// [`GridError::ZeroSize`] or [`GridError::TooLarge`] (also when the product overflows).
+pub fn checked_cells(width: usize, height: usize, max_cells: usize) -> Result<usize, GridError> {
+    if width == 0 || height == 0 {
+        return Err(GridError::ZeroSize { width, height });
+    }
+    width
+        .checked_mul(height)
+        .filter(|&n| n <= max_cells)
+        .ok_or(GridError::TooLarge {
+            width,
+            height,
+            max_cells,
+        })
+}
+
 /// Value of a cell whose occupancy was never observed.
 pub const UNKNOWN: f32 = -1.0;
 /// Value of a cell observed free.
@@ -31,9 +62,34 @@ pub enum GridError {
         /// Rows asked for.
         height: usize,
     },
-    /// The resolution is not a finite positive number of metres per cell.
-    #[error("resolution {0} m/cell is not finite and positive")]
+    /// The grid would have more than `max_cells` cells ([`MAX_CELLS`]), or `width × height`
+    /// overflows.
+    #[error("grid size {width}x{height} exceeds the limit of {max_cells} cells")]
+    TooLarge {
+        /// Columns asked for.
+        width: usize,
+        /// Rows asked for.
+        height: usize,
+        /// The limit.
+        max_cells: usize,
+    },
+    /// The resolution is not a finite number of metres per cell in
+    /// [[`MIN_RESOLUTION_M`], [`MAX_RESOLUTION_M`]].
+    #[error("resolution {0} m/cell is not finite and within [1e-6, 1e6]")]
     BadResolution(f32),
+    /// A parameter (origin, sensor position, scan limit, blur size, ...) lies outside its
+    /// documented range.
+    #[error("{name} = {value} is outside [{min}, {max}]")]
+    OutOfRange {
+        /// Which parameter.
+        name: &'static str,
+        /// The offending value.
+        value: f64,
+        /// Smallest accepted value.
+        min: f64,
+        /// Largest accepted value.
+        max: f64,
+    },
     /// The cell vector's length is not `width * height`.
     #[error("expected {expected} cells, got {actual}")]
     CellCount {
@@ -50,16 +106,37 @@ pub enum GridError {
         /// Number of angles.
         angles: usize,
     },
-    /// A pose, origin or scan parameter is NaN or infinite.
+    /// A pose, origin, cell value, distance, angle or scan parameter is NaN or infinite.
     #[error("non-finite {0}")]
     NonFinite(&'static str),
+}
+
+/// `Err(OutOfRange)` unless `min <= value <= max` (NaN fails).
+pub(crate) fn in_range(
+    name: &'static str,
+    value: f64,
+    min: f64,
+    max: f64,
+) -> Result<(), GridError> {
+    if (min..=max).contains(&value) {
+        Ok(())
+    } else {
+        Err(GridError::OutOfRange {
+            name,
+            value,
+            min,
+            max,
+        })
+    }
 }
 
 /// One planar laser scan: beam `i` measured `ranges[i]` metres at `angles[i]` radians
 /// (counter-clockwise from the sensor's forward axis).
 ///
-/// A range that is not finite or at/above `max_range` is a *no-return*: it marks free cells up
-/// to `no_return_distance` and no occupied end cell. A range below `min_range` is ignored.
+/// A range that is not finite (NaN, ±∞: the sensor reported no valid echo) or at/above
+/// `max_range` is a *no-return*: it marks free cells up to `no_return_distance` and no occupied
+/// end cell. A finite range below `min_range` (negative ones included) is ignored, and so is a
+/// beam whose angle is not finite.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct LaserScan {
@@ -112,10 +189,11 @@ impl LaserScan {
         self
     }
 
-    /// Checks lengths and finiteness of the limits.
+    /// Checks lengths and the limits: finite, `0 <= min_range`, and `max_range` and
+    /// `no_return_distance` in `[0, MAX_RANGE_M]`.
     ///
     /// # Errors
-    /// [`GridError::ScanLength`] or [`GridError::NonFinite`].
+    /// [`GridError::ScanLength`], [`GridError::NonFinite`] or [`GridError::OutOfRange`].
     pub fn validate(&self) -> Result<(), GridError> {
         if self.ranges.len() != self.angles.len() {
             return Err(GridError::ScanLength {
@@ -129,7 +207,15 @@ impl LaserScan {
         {
             return Err(GridError::NonFinite("scan range limit"));
         }
-        Ok(())
+        let max = f64::from(MAX_RANGE_M);
+        in_range("min_range", f64::from(self.min_range), 0.0, max)?;
+        in_range("max_range", f64::from(self.max_range), 0.0, max)?;
+        in_range(
+            "no_return_distance",
+            f64::from(self.no_return_distance),
+            0.0,
+            max,
+        )
     }
 
     /// The end points of the beams that returned (valid ranges), in the sensor frame, metres.
@@ -150,9 +236,12 @@ impl LaserScan {
     }
 }
 
-/// A rectangular occupancy grid, row-major, values as in the module docs.
+/// A rectangular occupancy grid, row-major, values as in the module docs. Deserialisation
+/// (feature `serde`) goes through [`OccupancyGrid::from_cells`], so a decoded grid is as
+/// valid as a constructed one.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "GridData"))]
 pub struct OccupancyGrid {
     width: usize,
     height: usize,
@@ -161,12 +250,38 @@ pub struct OccupancyGrid {
     cells: Vec<f32>,
 }
 
+/// The serialised fields of an [`OccupancyGrid`], validated into one on load.
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GridData {
+    width: usize,
+    height: usize,
+    resolution: f32,
+    origin: Point2<f32>,
+    cells: Vec<f32>,
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<GridData> for OccupancyGrid {
+    type Error = GridError;
+
+    fn try_from(d: GridData) -> Result<Self, GridError> {
+        Self::from_cells(d.width, d.height, d.resolution, d.origin, d.cells)
+    }
+}
+
 impl OccupancyGrid {
     /// A grid of `width × height` cells of `resolution` metres, all [`UNKNOWN`], whose cell
     /// `(0, 0)` starts at `origin` (metres).
     ///
+    /// Limits: at most [`MAX_CELLS`] cells, resolution in
+    /// [[`MIN_RESOLUTION_M`], [`MAX_RESOLUTION_M`]], origin coordinates within
+    /// ±[`MAX_COORDINATE_M`]. Sizes are checked before anything is allocated.
+    ///
     /// # Errors
-    /// [`GridError::ZeroSize`], [`GridError::BadResolution`], [`GridError::NonFinite`].
+    /// [`GridError::ZeroSize`], [`GridError::TooLarge`], [`GridError::BadResolution`],
+    /// [`GridError::NonFinite`], [`GridError::OutOfRange`] (origin).
     ///
     /// ```
     /// use beobot_map::grid::{OccupancyGrid, UNKNOWN};
@@ -183,19 +298,42 @@ impl OccupancyGrid {
         resolution: f32,
         origin: Point2<f32>,
     ) -> Result<Self, GridError> {
-        Self::from_cells(
+        let n = Self::check_geometry(width, height, resolution, origin)?;
+        Ok(Self {
             width,
             height,
             resolution,
             origin,
-            vec![UNKNOWN; width * height],
-        )
+            cells: vec![UNKNOWN; n],
+        })
     }
 
-    /// A grid from row-major cell values.
+    /// Checks everything but the cells; returns the cell count.
+    fn check_geometry(
+        width: usize,
+        height: usize,
+        resolution: f32,
+        origin: Point2<f32>,
+    ) -> Result<usize, GridError> {
+        let n = checked_cells(width, height, MAX_CELLS)?;
+        if !(resolution.is_finite() && (MIN_RESOLUTION_M..=MAX_RESOLUTION_M).contains(&resolution))
+        {
+            return Err(GridError::BadResolution(resolution));
+        }
+        if !(origin.x.is_finite() && origin.y.is_finite()) {
+            return Err(GridError::NonFinite("origin"));
+        }
+        let max = f64::from(MAX_COORDINATE_M);
+        in_range("origin x", f64::from(origin.x), -max, max)?;
+        in_range("origin y", f64::from(origin.y), -max, max)?;
+        Ok(n)
+    }
+
+    /// A grid from row-major cell values (each finite; the module docs give their meaning).
     ///
     /// # Errors
-    /// As [`OccupancyGrid::new`], plus [`GridError::CellCount`].
+    /// As [`OccupancyGrid::new`], plus [`GridError::CellCount`] and
+    /// [`GridError::NonFinite`] for a NaN or infinite cell.
     pub fn from_cells(
         width: usize,
         height: usize,
@@ -203,20 +341,15 @@ impl OccupancyGrid {
         origin: Point2<f32>,
         cells: Vec<f32>,
     ) -> Result<Self, GridError> {
-        if width == 0 || height == 0 {
-            return Err(GridError::ZeroSize { width, height });
-        }
-        if !(resolution.is_finite() && resolution > 0.0) {
-            return Err(GridError::BadResolution(resolution));
-        }
-        if !(origin.x.is_finite() && origin.y.is_finite()) {
-            return Err(GridError::NonFinite("origin"));
-        }
-        if cells.len() != width * height {
+        let n = Self::check_geometry(width, height, resolution, origin)?;
+        if cells.len() != n {
             return Err(GridError::CellCount {
-                expected: width * height,
+                expected: n,
                 actual: cells.len(),
             });
+        }
+        if !cells.iter().all(|v| v.is_finite()) {
+            return Err(GridError::NonFinite("cell value"));
         }
         Ok(Self {
             width,
@@ -257,7 +390,8 @@ impl OccupancyGrid {
         &self.cells
     }
 
-    /// Mutable row-major cell values.
+    /// Mutable row-major cell values. Callers keep them finite (the blur treats NaN as
+    /// unknown).
     pub fn cells_mut(&mut self) -> &mut [f32] {
         &mut self.cells
     }
@@ -329,7 +463,9 @@ impl OccupancyGrid {
     /// A no-return beam clears cells up to `max_range`. Beams leaving the grid are clipped.
     ///
     /// # Errors
-    /// [`GridError::ScanLength`] or [`GridError::NonFinite`] (non-finite pose).
+    /// [`GridError::ScanLength`], [`GridError::NonFinite`] (non-finite pose) or
+    /// [`GridError::OutOfRange`] (scan limits, or a sensor farther than
+    /// [`MAX_COORDINATE_M`] from the origin of coordinates).
     ///
     /// ```
     /// use beobot_map::grid::{LaserScan, OccupancyGrid, FREE, OCCUPIED, UNKNOWN};
@@ -365,10 +501,8 @@ impl OccupancyGrid {
         mut visit: impl FnMut(usize, f32),
     ) -> Result<(), GridError> {
         scan.validate()?;
+        check_sensor_pose(sensor_pose)?;
         let t = sensor_pose.translation.vector;
-        if !(t.x.is_finite() && t.y.is_finite() && sensor_pose.rotation.angle().is_finite()) {
-            return Err(GridError::NonFinite("sensor pose"));
-        }
         let from = self.to_cell_coords(Point2::new(t.x, t.y));
         for_each_beam(scan, sensor_pose, |end, hit| {
             trace_ray(
@@ -382,6 +516,17 @@ impl OccupancyGrid {
         });
         Ok(())
     }
+}
+
+/// A sensor pose must be finite and within ±[`MAX_COORDINATE_M`].
+pub(crate) fn check_sensor_pose(pose: &Isometry2<f32>) -> Result<(), GridError> {
+    let t = pose.translation.vector;
+    if !(t.x.is_finite() && t.y.is_finite() && pose.rotation.angle().is_finite()) {
+        return Err(GridError::NonFinite("sensor pose"));
+    }
+    let max = f64::from(MAX_COORDINATE_M);
+    in_range("sensor x", f64::from(t.x), -max, max)?;
+    in_range("sensor y", f64::from(t.y), -max, max)
 }
 
 /// Calls `f(end_point, hit)` for every usable beam of a scan, the end point transformed by

@@ -11,10 +11,14 @@
 //! The robot sits at the centre of cell [`LocalGrid::robot_cell`].
 
 use crate::blur::{BlurParams, blurred};
-use crate::grid::{GridError, LaserScan, OccupancyGrid, UNKNOWN, for_each_beam, trace_ray};
+use crate::grid::{
+    GridError, LaserScan, OccupancyGrid, UNKNOWN, check_sensor_pose, for_each_beam, trace_ray,
+};
 use nalgebra::{Isometry2, Point2, Rotation2};
 
-/// Geometry of a local grid (dissertation 5.2.2).
+/// Geometry of a local grid (dissertation 5.2.2). The limits of
+/// [`OccupancyGrid::new`] apply (at most [`MAX_CELLS`](crate::grid::MAX_CELLS) cells,
+/// resolution in [1 µm, 1000 km]).
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct LocalGridParams {
@@ -52,9 +56,11 @@ pub struct RingCell {
     pub row: i32,
 }
 
-/// The discrete local map D with its robot-centric geometry.
+/// The discrete local map D with its robot-centric geometry. Deserialisation (feature
+/// `serde`) validates the robot cell and the pending advance.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "LocalGridData"))]
 pub struct LocalGrid {
     discrete: OccupancyGrid,
     robot_col: usize,
@@ -63,12 +69,42 @@ pub struct LocalGrid {
     pending_advance: f32,
 }
 
+/// The serialised fields of a [`LocalGrid`], validated into one on load.
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LocalGridData {
+    discrete: OccupancyGrid,
+    robot_col: usize,
+    robot_row: usize,
+    pending_advance: f32,
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<LocalGridData> for LocalGrid {
+    type Error = GridError;
+
+    fn try_from(d: LocalGridData) -> Result<Self, GridError> {
+        let (w, h) = (d.discrete.width(), d.discrete.height());
+        crate::grid::in_range("robot_col", d.robot_col as f64, 0.0, (w - 1) as f64)?;
+        crate::grid::in_range("robot_row", d.robot_row as f64, 0.0, (h - 1) as f64)?;
+        let res = f64::from(d.discrete.resolution());
+        crate::grid::in_range("pending_advance", f64::from(d.pending_advance), -res, res)?;
+        Ok(Self {
+            discrete: d.discrete,
+            robot_col: d.robot_col,
+            robot_row: d.robot_row,
+            pending_advance: d.pending_advance,
+        })
+    }
+}
+
 impl LocalGrid {
     /// An all-unknown local grid.
     ///
     /// # Errors
-    /// [`GridError::ZeroSize`], [`GridError::BadResolution`], or [`GridError::NonFinite`] for a
-    /// ratio outside `[0, 1)`.
+    /// [`GridError::ZeroSize`], [`GridError::TooLarge`], [`GridError::BadResolution`], or
+    /// [`GridError::NonFinite`] for a ratio outside `[0, 1)`.
     ///
     /// ```
     /// use beobot_map::local_grid::{LocalGrid, LocalGridParams};
@@ -87,9 +123,11 @@ impl LocalGrid {
             params.resolution,
             Point2::origin(),
         )?;
+        // In f64 and clamped: a ratio just below 1 must not round to the cell past the edge.
+        let cell = |ratio: f32, n: usize| ((f64::from(ratio) * n as f64) as usize).min(n - 1);
         Ok(Self {
-            robot_col: (params.robot_col_ratio * params.width as f32) as usize,
-            robot_row: (params.robot_row_ratio * params.height as f32) as usize,
+            robot_col: cell(params.robot_col_ratio, params.width),
+            robot_row: cell(params.robot_row_ratio, params.height),
             discrete,
             pending_advance: 0.0,
         })
@@ -107,8 +145,10 @@ impl LocalGrid {
     }
 
     /// The blurred map B of eq. 5.8.
-    #[must_use]
-    pub fn blurred(&self, params: &BlurParams) -> OccupancyGrid {
+    ///
+    /// # Errors
+    /// As [`blurred`](crate::blur::blurred).
+    pub fn blurred(&self, params: &BlurParams) -> Result<OccupancyGrid, GridError> {
         blurred(&self.discrete, params)
     }
 
@@ -159,9 +199,10 @@ impl LocalGrid {
     #[must_use]
     pub fn cell_center(&self, col: i32, row: i32) -> Point2<f32> {
         let res = self.resolution();
+        // i64: no overflow for any i32 index.
         Point2::new(
-            (self.robot_row as i32 - row) as f32 * res,
-            (self.robot_col as i32 - col) as f32 * res,
+            (self.robot_row as i64 - i64::from(row)) as f32 * res,
+            (self.robot_col as i64 - i64::from(col)) as f32 * res,
         )
     }
 
@@ -182,7 +223,8 @@ impl LocalGrid {
     /// clears up to the scan's `max_range` (5.2.2.2). Observed values overwrite old ones.
     ///
     /// # Errors
-    /// [`GridError::ScanLength`], [`GridError::NonFinite`].
+    /// [`GridError::ScanLength`], [`GridError::NonFinite`], [`GridError::OutOfRange`] (as
+    /// [`OccupancyGrid::visit_scan`]).
     ///
     /// ```
     /// use beobot_map::grid::{LaserScan, FREE, OCCUPIED};
@@ -202,10 +244,8 @@ impl LocalGrid {
         sensor_pose: &Isometry2<f32>,
     ) -> Result<(), GridError> {
         scan.validate()?;
+        check_sensor_pose(sensor_pose)?;
         let t = sensor_pose.translation.vector;
-        if !(t.x.is_finite() && t.y.is_finite() && sensor_pose.rotation.angle().is_finite()) {
-            return Err(GridError::NonFinite("sensor pose"));
-        }
         let from = self.cell_coords_of(Point2::new(t.x, t.y));
         let (w, h) = (self.width(), self.height());
         let mut cells = std::mem::take(self.discrete.cells_mut_vec());
@@ -220,26 +260,34 @@ impl LocalGrid {
 
     /// Records forward travel (metres, negative = backwards). Whole rows are shifted toward the
     /// robot's rear as they accumulate; the rows entering at the far edge are unknown. Returns
-    /// the number of rows shifted (signed).
+    /// the number of rows shifted (signed, saturated to `i32`). Any finite distance is handled
+    /// in time bounded by the grid size; a move of a whole map height or more leaves every
+    /// cell unknown.
+    ///
+    /// # Errors
+    /// [`GridError::NonFinite`] for a NaN or infinite distance (nothing changes).
     ///
     /// ```
     /// use beobot_map::grid::{OCCUPIED, UNKNOWN};
     /// use beobot_map::local_grid::{LocalGrid, LocalGridParams};
     /// let mut g = LocalGrid::new(&LocalGridParams::default())?;
     /// g.discrete_mut().set(10, 5, OCCUPIED);
-    /// assert_eq!(g.advance(0.1), 0); // less than one 15 cm row
-    /// assert_eq!(g.advance(0.25), 2); // 0.35 m in all
+    /// assert_eq!(g.advance(0.1)?, 0); // less than one 15 cm row
+    /// assert_eq!(g.advance(0.25)?, 2); // 0.35 m in all
     /// assert_eq!(g.discrete().get(10, 7), Some(OCCUPIED));
     /// assert_eq!(g.discrete().get(10, 0), Some(UNKNOWN));
     /// # Ok::<(), beobot_map::grid::GridError>(())
     /// ```
-    pub fn advance(&mut self, metres: f32) -> i32 {
+    pub fn advance(&mut self, metres: f32) -> Result<i32, GridError> {
         if !metres.is_finite() {
-            return 0;
+            return Err(GridError::NonFinite("advance distance"));
         }
-        self.pending_advance += metres;
-        let rows = (self.pending_advance / self.resolution()).trunc();
-        self.pending_advance -= rows * self.resolution();
+        // f64 and an exact remainder: a huge move must not leave a huge or NaN remainder.
+        let res = f64::from(self.resolution());
+        let total = f64::from(self.pending_advance) + f64::from(metres);
+        let rest = total % res;
+        let rows = ((total - rest) / res).round();
+        self.pending_advance = rest as f32;
         let rows = rows as i64;
         let (w, h) = (self.width(), self.height() as i64);
         let cells = self.discrete.cells_mut();
@@ -255,16 +303,22 @@ impl LocalGrid {
             cells.copy_within(k.., 0);
             cells[n - k..].fill(UNKNOWN);
         }
-        rows.clamp(i32::MIN as i64, i32::MAX as i64) as i32
+        Ok(rows.clamp(i32::MIN as i64, i32::MAX as i64) as i32)
     }
 
     /// Re-aligns the map after the robot turned by `angle` radians (counter-clockwise
     /// positive) in place: content rotates by `−angle` about the robot, by nearest-neighbour
     /// resampling; cells that come from outside the map become unknown (5.2.2.3: "the map is
     /// rotated after a turn").
-    pub fn rotate(&mut self, angle: f32) {
-        if !angle.is_finite() || angle == 0.0 {
-            return;
+    ///
+    /// # Errors
+    /// [`GridError::NonFinite`] for a NaN or infinite angle (nothing changes).
+    pub fn rotate(&mut self, angle: f32) -> Result<(), GridError> {
+        if !angle.is_finite() {
+            return Err(GridError::NonFinite("rotation angle"));
+        }
+        if angle == 0.0 {
+            return Ok(());
         }
         let rot = Rotation2::new(angle);
         let old = self.discrete.clone();
@@ -281,11 +335,13 @@ impl LocalGrid {
                 self.discrete.set(col, row, v);
             }
         }
+        Ok(())
     }
 
     /// The ring cell where a goal at `angle` radians from straight ahead (counter-clockwise
     /// positive) leaves the map: the intermediate goal of 5.2.2.3. `angle = 0` gives the
-    /// default goal straight ahead, `(robot column, −1)`.
+    /// default goal straight ahead, `(robot column, −1)`; a NaN or infinite angle is taken
+    /// as 0 (straight ahead).
     ///
     /// ```
     /// use beobot_map::local_grid::{LocalGrid, LocalGridParams, RingCell};
@@ -349,7 +405,7 @@ mod tests {
         let mut g = LocalGrid::new(&LocalGridParams::default()).unwrap();
         // Obstacle 1.5 m ahead; the robot turns left 90 degrees: it is now 1.5 m to the right.
         g.discrete_mut().set(32, 38, OCCUPIED);
-        g.rotate(std::f32::consts::FRAC_PI_2);
+        g.rotate(std::f32::consts::FRAC_PI_2).unwrap();
         assert_eq!(g.discrete().get(42, 48), Some(OCCUPIED));
         assert_eq!(g.discrete().get(32, 38), Some(UNKNOWN));
     }
@@ -358,12 +414,15 @@ mod tests {
     fn backward_advance_and_full_reset() {
         let mut g = LocalGrid::new(&LocalGridParams::default()).unwrap();
         g.discrete_mut().set(3, 10, OCCUPIED);
-        assert_eq!(g.advance(-0.15), -1);
+        assert_eq!(g.advance(-0.15).unwrap(), -1);
         assert_eq!(g.discrete().get(3, 9), Some(OCCUPIED));
         assert_eq!(g.discrete().get(3, 63), Some(UNKNOWN));
-        assert_eq!(g.advance(100.0), 666);
+        assert_eq!(g.advance(100.0).unwrap(), 666);
         assert!(g.discrete().cells().iter().all(|&v| v == UNKNOWN));
-        assert_eq!(g.advance(f32::NAN), 0);
+        assert_eq!(
+            g.advance(f32::NAN),
+            Err(GridError::NonFinite("advance distance"))
+        );
     }
 
     #[test]
@@ -412,8 +471,8 @@ mod proptests {
             let mut g = LocalGrid::new(&LocalGridParams::default()).unwrap();
             for r in 0..64 { g.discrete_mut().set(5, r, crate::grid::OCCUPIED); }
             // Offsets keep the totals away from row boundaries (float truncation).
-            prop_assert_eq!(g.advance(rows as f32 * 0.15 + 0.07), rows);
-            prop_assert_eq!(g.advance(-(rows as f32 * 0.15 + 0.14)), -rows);
+            prop_assert_eq!(g.advance(rows as f32 * 0.15 + 0.07).unwrap(), rows);
+            prop_assert_eq!(g.advance(-(rows as f32 * 0.15 + 0.14)).unwrap(), -rows);
             for r in 0..(64 - rows as usize) {
                 prop_assert_eq!(g.discrete().get(5, r), Some(crate::grid::OCCUPIED));
             }

@@ -5,9 +5,18 @@
 //! tree (blocked), `S` is swamp (passable from ground), `W` is water (traversable, but not
 //! passable from ground: a move may not cross between water and land). Scenario coordinates are
 //! 0-based with `x` = column, `y` = row.
+//!
+//! Limits: a map may have at most [`DEFAULT_MAX_CELLS`] tiles ([`MovingAiMap::parse_with_limit`]
+//! sets another bound). The header's size is checked (overflow included) before anything is
+//! allocated, and storage grows with the rows actually read, so a short file declaring a huge
+//! map costs no more than its own length. Every error names its 1-based line.
 
-use crate::grid::{FREE, GridError, OCCUPIED, OccupancyGrid};
+use crate::grid::{FREE, GridError, MAX_CELLS, OCCUPIED, OccupancyGrid};
 use nalgebra::Point2;
+
+/// Most tiles [`MovingAiMap::parse`] accepts: [`MAX_CELLS`](crate::grid::MAX_CELLS)
+/// (2²⁷), the most an [`OccupancyGrid`] may hold.
+pub const DEFAULT_MAX_CELLS: usize = MAX_CELLS;
 
 /// One map tile.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -70,6 +79,17 @@ pub enum MovingAiErrorKind {
     /// A header line (`type`, `height`, `width`, `map`, `version`) is missing or malformed.
     #[error("bad header: expected {0}")]
     Header(&'static str),
+    /// The header declares more than the allowed number of tiles (or `width × height`
+    /// overflows).
+    #[error("map {width}x{height} exceeds the limit of {max_cells} tiles")]
+    TooLarge {
+        /// Declared width.
+        width: usize,
+        /// Declared height.
+        height: usize,
+        /// The limit.
+        max_cells: usize,
+    },
     /// A map row has the wrong length.
     #[error("row has {actual} tiles, expected {expected}")]
     RowLength {
@@ -89,7 +109,13 @@ pub enum MovingAiErrorKind {
     /// A character the format does not define.
     #[error("unknown tile character {0:?}")]
     Tile(char),
-    /// A scenario line does not have nine tab-separated fields, or one does not parse.
+    /// A scenario line does not have nine tab-separated fields.
+    #[error("expected 9 tab-separated fields, found {found}")]
+    FieldCount {
+        /// Fields found on the line.
+        found: usize,
+    },
+    /// A scenario field does not parse; names the field.
     #[error("bad scenario field: {0}")]
     Field(&'static str),
     /// A scenario point lies outside its map.
@@ -110,9 +136,12 @@ fn err(line: usize, kind: MovingAiErrorKind) -> MovingAiError {
     MovingAiError { line, kind }
 }
 
-/// A MovingAI map: `width × height` tiles, row-major.
+/// A MovingAI map: `width × height` tiles, row-major. The fields are public; code that builds
+/// one by hand keeps `tiles.len() == width * height` ([`MovingAiMap::tile`] returns `None`
+/// where it does not hold). Deserialisation (feature `serde`) checks it.
 #[derive(Debug, Clone, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "MapData"))]
 pub struct MovingAiMap {
     /// Columns.
     pub width: usize,
@@ -122,11 +151,42 @@ pub struct MovingAiMap {
     pub tiles: Vec<Tile>,
 }
 
+/// The serialised fields of a [`MovingAiMap`], checked on load.
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MapData {
+    width: usize,
+    height: usize,
+    tiles: Vec<Tile>,
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<MapData> for MovingAiMap {
+    type Error = GridError;
+
+    fn try_from(d: MapData) -> Result<Self, GridError> {
+        let n = crate::grid::checked_cells(d.width, d.height, DEFAULT_MAX_CELLS)?;
+        if d.tiles.len() != n {
+            return Err(GridError::CellCount {
+                expected: n,
+                actual: d.tiles.len(),
+            });
+        }
+        Ok(Self {
+            width: d.width,
+            height: d.height,
+            tiles: d.tiles,
+        })
+    }
+}
+
 impl MovingAiMap {
-    /// Parses a `.map` file's text.
+    /// Parses a `.map` file's text, with at most [`DEFAULT_MAX_CELLS`] tiles.
     ///
     /// # Errors
-    /// [`MovingAiError`] naming the line: bad header, unknown tile, wrong row length or count.
+    /// [`MovingAiError`] naming the 1-based line: bad header, too large, unknown tile, wrong
+    /// row length or count.
     ///
     /// ```
     /// use beobot_map::movingai::{MovingAiMap, Tile};
@@ -137,16 +197,31 @@ impl MovingAiMap {
     /// # Ok::<(), beobot_map::movingai::MovingAiError>(())
     /// ```
     pub fn parse(text: &str) -> Result<Self, MovingAiError> {
+        Self::parse_with_limit(text, DEFAULT_MAX_CELLS)
+    }
+
+    /// [`parse`](Self::parse) with another bound on `width × height`.
+    ///
+    /// # Errors
+    /// As [`parse`](Self::parse); [`MovingAiErrorKind::TooLarge`] names the height line.
+    pub fn parse_with_limit(text: &str, max_cells: usize) -> Result<Self, MovingAiError> {
         let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l.trim_end()));
+        // A header missing at the end of the file is reported on the line after the last.
+        let mut next_line = 1;
         let mut header = |key: &'static str| -> Result<(usize, String), MovingAiError> {
             let (n, l) = lines
                 .next()
-                .ok_or_else(|| err(0, MovingAiErrorKind::Header(key)))?;
+                .ok_or_else(|| err(next_line, MovingAiErrorKind::Header(key)))?;
+            next_line = n + 1;
             let mut parts = l.split_whitespace();
             if parts.next() != Some(key) {
                 return Err(err(n, MovingAiErrorKind::Header(key)));
             }
-            Ok((n, parts.next().unwrap_or("").to_string()))
+            let value = parts.next().unwrap_or("").to_string();
+            if parts.next().is_some() {
+                return Err(err(n, MovingAiErrorKind::Header(key)));
+            }
+            Ok((n, value))
         };
         header("type")?;
         let (hl, h) = header("height")?;
@@ -157,16 +232,30 @@ impl MovingAiMap {
         let width: usize = w
             .parse()
             .map_err(|_| err(wl, MovingAiErrorKind::Header("width N")))?;
-        header("map")?;
+        let (ml, _) = header("map")?;
         if width == 0 || height == 0 {
             return Err(err(
-                hl,
+                if height == 0 { hl } else { wl },
                 MovingAiErrorKind::Header("non-zero height and width"),
             ));
         }
-        let mut tiles = Vec::with_capacity(width * height);
+        let total = width
+            .checked_mul(height)
+            .filter(|&n| n <= max_cells)
+            .ok_or_else(|| {
+                err(
+                    hl,
+                    MovingAiErrorKind::TooLarge {
+                        width,
+                        height,
+                        max_cells,
+                    },
+                )
+            })?;
+        // Grow with the rows that arrive, never from the header alone.
+        let mut tiles = Vec::with_capacity(total.min(1 << 16));
         let mut rows = 0;
-        let mut last_line = wl;
+        let mut last_line = ml;
         for (n, l) in lines {
             last_line = n;
             if rows == height {
@@ -181,18 +270,18 @@ impl MovingAiMap {
                     },
                 ));
             }
-            let before = tiles.len();
-            for c in l.chars() {
-                tiles.push(Tile::from_char(c).ok_or_else(|| err(n, MovingAiErrorKind::Tile(c)))?);
-            }
-            if tiles.len() - before != width {
+            let actual = l.chars().count();
+            if actual != width {
                 return Err(err(
                     n,
                     MovingAiErrorKind::RowLength {
                         expected: width,
-                        actual: tiles.len() - before,
+                        actual,
                     },
                 ));
+            }
+            for c in l.chars() {
+                tiles.push(Tile::from_char(c).ok_or_else(|| err(n, MovingAiErrorKind::Tile(c)))?);
             }
             rows += 1;
         }
@@ -212,17 +301,23 @@ impl MovingAiMap {
         })
     }
 
-    /// The tile at column `x`, row `y`.
+    /// The tile at column `x`, row `y` (`None` outside the map).
     #[must_use]
     pub fn tile(&self, x: usize, y: usize) -> Option<Tile> {
-        (x < self.width && y < self.height).then(|| self.tiles[y * self.width + x])
+        if x >= self.width || y >= self.height {
+            return None;
+        }
+        // Checked: the fields are public and may disagree with each other.
+        let i = y.checked_mul(self.width)?.checked_add(x)?;
+        self.tiles.get(i).copied()
     }
 
     /// An occupancy grid with passable tiles [`FREE`] and blocked ones [`OCCUPIED`]
     /// (the water/land rule is not representable there; planners that need it use the map).
     ///
     /// # Errors
-    /// [`GridError::BadResolution`].
+    /// [`GridError::BadResolution`], and the size errors of [`OccupancyGrid::from_cells`]
+    /// (for a hand-built map whose fields disagree).
     pub fn to_occupancy_grid(&self, resolution: f32) -> Result<OccupancyGrid, GridError> {
         let cells = self
             .tiles
@@ -237,6 +332,9 @@ impl MovingAiMap {
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Scenario {
+    /// 1-based line of the `.scen` text the scenario was read from (for messages about it:
+    /// not its index, since the `version` line and blank lines take lines too).
+    pub line: usize,
     /// Difficulty bucket.
     pub bucket: u32,
     /// Map file name as written in the scenario.
@@ -253,16 +351,19 @@ pub struct Scenario {
     pub optimal_length: f64,
 }
 
-/// Parses a `.scen` file (`version 1` header optional, then tab-separated lines).
+/// Parses a `.scen` file (`version 1` header optional, then tab-separated lines; blank lines
+/// are skipped). Each [`Scenario`] records its own line.
 ///
 /// # Errors
-/// [`MovingAiError`] naming the line of the first malformed scenario.
+/// [`MovingAiError`] naming the 1-based line of the first malformed scenario and, for a
+/// field that does not parse, the field.
 ///
 /// ```
 /// use beobot_map::movingai::parse_scenarios;
 /// let s = parse_scenarios("version 1\n0\tm.map\t4\t4\t0\t1\t2\t3\t2.82842712\n")?;
 /// assert_eq!(s[0].start, (0, 1));
 /// assert_eq!(s[0].goal, (2, 3));
+/// assert_eq!(s[0].line, 2);
 /// # Ok::<(), beobot_map::movingai::MovingAiError>(())
 /// ```
 pub fn parse_scenarios(text: &str) -> Result<Vec<Scenario>, MovingAiError> {
@@ -273,12 +374,15 @@ pub fn parse_scenarios(text: &str) -> Result<Vec<Scenario>, MovingAiError> {
         if line.trim().is_empty() || (n == 1 && line.starts_with("version")) {
             continue;
         }
-        let f: Vec<&str> = line.split('\t').collect();
+        // At most 10 pieces: a line of a million tabs costs no more than ten fields.
+        let f: Vec<&str> = line.splitn(10, '\t').collect();
         if f.len() != 9 {
-            return Err(err(
-                n,
-                MovingAiErrorKind::Field("expected 9 tab-separated fields"),
-            ));
+            let found = if f.len() == 10 {
+                line.split('\t').count()
+            } else {
+                f.len()
+            };
+            return Err(err(n, MovingAiErrorKind::FieldCount { found }));
         }
         let num = |s: &str, what: &'static str| -> Result<usize, MovingAiError> {
             s.trim()
@@ -286,6 +390,7 @@ pub fn parse_scenarios(text: &str) -> Result<Vec<Scenario>, MovingAiError> {
                 .map_err(|_| err(n, MovingAiErrorKind::Field(what)))
         };
         let sc = Scenario {
+            line: n,
             bucket: f[0]
                 .trim()
                 .parse()
@@ -352,7 +457,7 @@ mod tests {
         let e = parse_scenarios("version 1\n0\tm\t4\t4\t0\t1\t9\t3\t2.8\n").unwrap_err();
         assert_eq!(e.line, 2);
         let e = parse_scenarios("0\tm\t4\t4\t0\t1\n").unwrap_err();
-        assert_eq!(e.line, 1);
+        assert_eq!(e, err(1, MovingAiErrorKind::FieldCount { found: 6 }));
     }
 
     #[test]

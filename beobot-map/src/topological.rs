@@ -17,6 +17,12 @@
 //! Construction validates the graph once ([`TopologicalMap::new`]); everything downstream
 //! trusts it. JSON load/save (feature `serde`) goes through the same validation.
 //!
+//! Limits: node coordinates are finite and within ±[`MAX_COORDINATE_M`] (10⁷ m), every edge
+//! is longer than 0 and at most [`MAX_EDGE_LENGTH_M`] (10⁷ m). A move accepts any finite
+//! distance and costs time independent of it: the remaining distance around a loop without
+//! choices is reduced arithmetically, and a single move may pass at most
+//! [`MAX_BRANCH_CHOICES`] intersections where it has to choose (more is an error).
+//!
 //! ```
 //! use beobot_map::topological::{Location, TopologicalMap};
 //! use nalgebra::Point2;
@@ -24,7 +30,7 @@
 //! // An L-shaped segment: 3 m east, then 4 m north.
 //! let nodes = vec![Point2::new(0.0, 0.0), Point2::new(3.0, 0.0), Point2::new(3.0, 4.0)];
 //! let map = TopologicalMap::new(nodes, vec![[0, 1], [1, 2]], vec![vec![0, 1]]).unwrap();
-//! assert_eq!(map.segment_length_m(0), 7.0);
+//! assert_eq!(map.segment_length_m(0), Some(7.0));
 //! let loc = Location::new(0, 5.0 / 7.0);
 //! let p = map.point(loc).unwrap();
 //! assert!((p.x - 3.0).abs() < 1e-6 && (p.y - 2.0).abs() < 1e-6);
@@ -41,6 +47,16 @@ mod tests;
 
 pub use route::{DistanceField, Route, RouteStep, Turn};
 
+/// Largest accepted absolute node coordinate, metres (10 000 km).
+pub const MAX_COORDINATE_M: f32 = 1e7;
+/// Largest accepted edge length, metres (10 000 km).
+pub const MAX_EDGE_LENGTH_M: f64 = 1e7;
+/// Most intersections with several continuing segments one move may pass (each one a
+/// random or chooser pick); a move that would pass more is
+/// [`TopologicalMapError::TooManyBranches`]. Bounds the time of a move on maps with
+/// branching loops shorter than the distance.
+pub const MAX_BRANCH_CHOICES: usize = 1024;
+
 /// Errors of topological-map construction, loading and queries.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -50,6 +66,27 @@ pub enum TopologicalMapError {
     NonFiniteNode {
         /// Index of the offending node.
         node: usize,
+    },
+    /// A node coordinate is farther than [`MAX_COORDINATE_M`] from 0.
+    #[error("node {node} has a coordinate beyond ±1e7 m")]
+    NodeOutOfRange {
+        /// Index of the offending node.
+        node: usize,
+    },
+    /// An edge is longer than [`MAX_EDGE_LENGTH_M`].
+    #[error("edge {edge} is {length_m} m long, more than the 1e7 m limit")]
+    EdgeTooLong {
+        /// Index of the offending edge.
+        edge: usize,
+        /// Its length.
+        length_m: f64,
+    },
+    /// A move would pass more than [`MAX_BRANCH_CHOICES`] intersections where it has to
+    /// choose (a distance far longer than the branching loops it runs around).
+    #[error("the move passes more than {limit} intersections with a choice")]
+    TooManyBranches {
+        /// The limit.
+        limit: usize,
     },
     /// An edge names a node that does not exist.
     #[error("edge {edge} refers to node {node}, but the map has {nodes} nodes")]
@@ -249,6 +286,13 @@ impl TopologicalMap {
         {
             return Err(TopologicalMapError::NonFiniteNode { node });
         }
+        let max = MAX_COORDINATE_M;
+        if let Some(node) = nodes
+            .iter()
+            .position(|p| p.x.abs() > max || p.y.abs() > max)
+        {
+            return Err(TopologicalMapError::NodeOutOfRange { node });
+        }
         let mut edge_len = Vec::with_capacity(edges.len());
         let mut adjacency = vec![Vec::new(); nodes.len()];
         for (i, e) in edges.iter().enumerate() {
@@ -265,6 +309,12 @@ impl TopologicalMap {
             let len = f64::from(b.x - a.x).hypot(f64::from(b.y - a.y));
             if e.from == e.to || len <= 0.0 {
                 return Err(TopologicalMapError::ZeroLengthEdge { edge: i });
+            }
+            if len > MAX_EDGE_LENGTH_M {
+                return Err(TopologicalMapError::EdgeTooLong {
+                    edge: i,
+                    length_m: len,
+                });
             }
             edge_len.push(len);
             adjacency[e.from].push((i, e.to));
@@ -300,7 +350,9 @@ impl TopologicalMap {
             starts_at[seq[0]].push(s);
             ends_at[seq[seq.len() - 1]].push(s);
             for &e in seg {
-                if !edge_segments[e].contains(&s) {
+                // Segments come in order, so only the last entry can be `s`: O(1), not a
+                // scan (a segment may repeat an edge many times).
+                if edge_segments[e].last() != Some(&s) {
                     edge_segments[e].push(s);
                 }
             }
@@ -345,44 +397,49 @@ impl TopologicalMap {
         self.segments.len()
     }
 
-    /// Length (= cost W_e) of edge `edge` in metres. Panics if `edge` is out of range.
+    /// Length (= cost W_e) of edge `edge` in metres; `None` for an unknown edge.
     #[must_use]
-    pub fn edge_length_m(&self, edge: usize) -> f64 {
-        self.edge_len[edge]
+    pub fn edge_length_m(&self, edge: usize) -> Option<f64> {
+        self.edge_len.get(edge).copied()
     }
 
-    /// Length of segment `segment` in metres (sum of its edge lengths). Panics if out of
-    /// range.
+    /// Length of segment `segment` in metres (sum of its edge lengths); `None` for an
+    /// unknown segment.
     #[must_use]
-    pub fn segment_length_m(&self, segment: usize) -> f64 {
+    pub fn segment_length_m(&self, segment: usize) -> Option<f64> {
+        self.seg_cum.get(segment).and_then(|c| c.last()).copied()
+    }
+
+    /// Length of a segment known to exist (validated by the caller).
+    fn seg_len(&self, segment: usize) -> f64 {
         let cum = &self.seg_cum[segment];
         cum[cum.len() - 1]
     }
 
-    /// Node sequence of a segment in traversal order (one more than its edge count).
-    /// Panics if out of range.
+    /// Node sequence of a segment in traversal order (one more than its edge count);
+    /// `None` for an unknown segment.
     #[must_use]
-    pub fn segment_nodes(&self, segment: usize) -> &[usize] {
-        &self.seg_nodes[segment]
+    pub fn segment_nodes(&self, segment: usize) -> Option<&[usize]> {
+        self.seg_nodes.get(segment).map(Vec::as_slice)
     }
 
-    /// Segments that contain `edge` (possibly none). Panics if out of range.
+    /// Segments that contain `edge` (possibly none); `None` for an unknown edge.
     #[must_use]
-    pub fn segments_of_edge(&self, edge: usize) -> &[usize] {
-        &self.edge_segments[edge]
+    pub fn segments_of_edge(&self, edge: usize) -> Option<&[usize]> {
+        self.edge_segments.get(edge).map(Vec::as_slice)
     }
 
     /// Segments whose first node is `node`: where motion continues past a segment ending
-    /// there. Panics if out of range.
+    /// there; `None` for an unknown node.
     #[must_use]
-    pub fn segments_starting_at(&self, node: usize) -> &[usize] {
-        &self.starts_at[node]
+    pub fn segments_starting_at(&self, node: usize) -> Option<&[usize]> {
+        self.starts_at.get(node).map(Vec::as_slice)
     }
 
-    /// Segments whose last node is `node`. Panics if out of range.
+    /// Segments whose last node is `node`; `None` for an unknown node.
     #[must_use]
-    pub fn segments_ending_at(&self, node: usize) -> &[usize] {
-        &self.ends_at[node]
+    pub fn segments_ending_at(&self, node: usize) -> Option<&[usize]> {
+        self.ends_at.get(node).map(Vec::as_slice)
     }
 
     /// Diagonal of the nodes' bounding box in metres (0 for an empty map); eq. 5.4 uses 5 %
@@ -424,7 +481,7 @@ impl TopologicalMap {
     /// [`TopologicalMapError::InvalidLocation`].
     pub fn along_m(&self, loc: Location) -> Result<f64, TopologicalMapError> {
         self.validate(loc)?;
-        Ok(loc.fraction * self.segment_length_m(loc.segment))
+        Ok(loc.fraction * self.seg_len(loc.segment))
     }
 
     /// Converts a location to (edge, metres from that edge's `from` node). At an interior
@@ -512,12 +569,15 @@ impl TopologicalMap {
         } else {
             self.edge_len[el.edge] - el.offset_m
         };
-        let fraction = ((self.seg_cum[segment][pos] + within) / self.segment_length_m(segment))
-            .clamp(0.0, 1.0);
+        let fraction =
+            ((self.seg_cum[segment][pos] + within) / self.seg_len(segment)).clamp(0.0, 1.0);
         Ok(Location { segment, fraction })
     }
 
-    fn validate_edge_location(&self, el: EdgeLocation) -> Result<(), TopologicalMapError> {
+    pub(crate) fn validate_edge_location(
+        &self,
+        el: EdgeLocation,
+    ) -> Result<(), TopologicalMapError> {
         if el.edge < self.edges.len() && (0.0..=self.edge_len[el.edge]).contains(&el.offset_m) {
             Ok(())
         } else {
@@ -561,33 +621,104 @@ impl TopologicalMap {
     where
         C: FnMut(&[usize]) -> usize,
     {
+        let (mut seg, forward, mut remaining) = self.start_move(loc, distance_m)?;
+        for _ in 0..=MAX_BRANCH_CHOICES {
+            match self.walk(seg, forward, remaining) {
+                Walk::Arrived(l) => return Ok(l),
+                Walk::Branch {
+                    candidates,
+                    remaining_m,
+                } => {
+                    seg = pick(candidates, &mut choose)?.unwrap_or(seg);
+                    remaining = remaining_m;
+                }
+            }
+        }
+        Err(TopologicalMapError::TooManyBranches {
+            limit: MAX_BRANCH_CHOICES,
+        })
+    }
+
+    /// Validates a move and returns where it starts: the segment, the direction
+    /// (`true` = towards fraction 1) and the metres to go measured from the segment's
+    /// entry end (its start when moving forward, its end when moving backward).
+    ///
+    /// # Errors
+    /// [`TopologicalMapError::InvalidLocation`], [`TopologicalMapError::NonFiniteDistance`].
+    pub fn start_move(
+        &self,
+        loc: Location,
+        distance_m: f64,
+    ) -> Result<(usize, bool, f64), TopologicalMapError> {
         self.validate(loc)?;
         if !distance_m.is_finite() {
             return Err(TopologicalMapError::NonFiniteDistance { distance_m });
         }
-        let mut seg = loc.segment;
-        let mut len = self.segment_length_m(seg);
-        let mut pos = loc.fraction * len + distance_m;
+        let len = self.seg_len(loc.segment);
+        Ok(if distance_m >= 0.0 {
+            (loc.segment, true, loc.fraction * len + distance_m)
+        } else {
+            (loc.segment, false, (1.0 - loc.fraction) * len - distance_m)
+        })
+    }
+
+    /// Follows a move from the entry end of `segment` (see [`start_move`](Self::start_move))
+    /// through every intersection with a single continuation, until it arrives (inside a
+    /// segment, or at a dead end) or reaches a node with several continuing segments. Loops
+    /// without choices are handled arithmetically, so the time is O(segments), whatever
+    /// `remaining_m`. `segment` must exist and `remaining_m` be finite and non-negative
+    /// (as [`start_move`](Self::start_move) returns them); otherwise the move arrives at
+    /// once at the entry end of a valid segment.
+    #[must_use]
+    pub fn walk(&self, segment: usize, forward: bool, remaining_m: f64) -> Walk<'_> {
+        if segment >= self.segments.len() || !(remaining_m >= 0.0 && remaining_m.is_finite()) {
+            let seg = segment.min(self.segments.len().saturating_sub(1));
+            return Walk::Arrived(Location::new(seg, if forward { 0.0 } else { 1.0 }));
+        }
+        let (mut seg, mut r) = (segment, remaining_m);
+        // Brent's cycle detection on the forced walk: a checkpoint segment, moved to the
+        // current one after 1, 2, 4, ... hops; metres driven since it was set.
+        let (mut mark, mut since_mark, mut hops, mut next_mark) = (seg, 0.0, 0usize, 1usize);
         loop {
-            if pos > len {
-                let excess = pos - len;
-                let node = self.seg_nodes[seg][self.seg_nodes[seg].len() - 1];
-                let Some(next) = pick(&self.starts_at[node], &mut choose)? else {
-                    return Ok(Location::new(seg, 1.0));
-                };
-                seg = next;
-                len = self.segment_length_m(seg);
-                pos = excess;
-            } else if pos < 0.0 {
-                let node = self.seg_nodes[seg][0];
-                let Some(next) = pick(&self.ends_at[node], &mut choose)? else {
-                    return Ok(Location::new(seg, 0.0));
-                };
-                seg = next;
-                len = self.segment_length_m(seg);
-                pos += len;
+            let len = self.seg_len(seg);
+            if r <= len {
+                let along = if forward { r } else { len - r };
+                return Walk::Arrived(Location::new(seg, (along / len).clamp(0.0, 1.0)));
+            }
+            r -= len;
+            let nodes = &self.seg_nodes[seg];
+            let next = if forward {
+                &self.starts_at[nodes[nodes.len() - 1]]
             } else {
-                return Ok(Location::new(seg, (pos / len).clamp(0.0, 1.0)));
+                &self.ends_at[nodes[0]]
+            };
+            match next.len() {
+                0 => return Walk::Arrived(Location::new(seg, if forward { 1.0 } else { 0.0 })),
+                1 => {}
+                _ => {
+                    return Walk::Branch {
+                        candidates: next,
+                        remaining_m: r,
+                    };
+                }
+            }
+            since_mark += len;
+            seg = next[0];
+            hops += 1;
+            if seg == mark {
+                // Back where the checkpoint was, with no choice on the way: the walk repeats
+                // every `since_mark` metres. Skip the whole laps, keeping the last one (a
+                // remainder of 0 ends at the far end of the lap, as the walk would).
+                if r > since_mark {
+                    let rest = r % since_mark;
+                    r = if rest > 0.0 { rest } else { since_mark };
+                }
+                since_mark = 0.0;
+            }
+            if hops == next_mark {
+                mark = seg;
+                since_mark = 0.0;
+                next_mark = next_mark.saturating_mul(2);
             }
         }
     }
@@ -605,6 +736,21 @@ impl TopologicalMap {
     ) -> Result<Location, TopologicalMapError> {
         self.advance_with(loc, distance_m, |c| rng.random_range(0..c.len()))
     }
+}
+
+/// Where [`TopologicalMap::walk`] stopped.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Walk<'a> {
+    /// The move ends here.
+    Arrived(Location),
+    /// The move reached a node with several continuing segments (entered at the same end
+    /// as the one it left by: their start when moving forward, their end when backward).
+    Branch {
+        /// The continuing segments.
+        candidates: &'a [usize],
+        /// Metres still to go from the node.
+        remaining_m: f64,
+    },
 }
 
 /// Picks one candidate: none → `None`, one → it, several → the chooser's pick.

@@ -9,7 +9,9 @@ use crate::latency::advance_all_branches;
 
 impl MonteCarloLocalizer {
     /// Gist observation update, eq. 5.1: `phi[j]` is the segment classifier's likelihood
-    /// of segment j (φ_{t,j}); each weight is multiplied by (φ_k / Σ_j φ_j) · φ_k.
+    /// of segment j (φ_{t,j}); each weight is multiplied by (φ_k / Σ_j φ_j) · φ_k. Any
+    /// finite non-negative φ works: the factor is computed as (φ_k / max φ)², which differs
+    /// by a constant only, so huge values (Σ φ = ∞) cannot overflow.
     ///
     /// # Errors
     /// [`LocError::LikelihoodLength`], [`LocError::BadLikelihood`],
@@ -29,14 +31,15 @@ impl MonteCarloLocalizer {
         {
             return Err(LocError::BadLikelihood { index, value });
         }
-        let total: f64 = phi.iter().sum();
-        if total <= 0.0 {
+        let max = phi.iter().copied().fold(0.0, f64::max);
+        if max <= 0.0 {
             return Err(LocError::ZeroLikelihood);
         }
         self.scratch.clear();
         self.scratch.extend(self.particles.iter().map(|p| {
-            let f = phi[p.segment];
-            (f / total) * f
+            // (φ_k/Σφ)·φ_k = (φ_k/max)² · max²/Σφ; the constant drops out on normalising.
+            let f = phi.get(p.segment).copied().unwrap_or(0.0) / max;
+            f * f
         }));
         self.apply_likelihoods()
     }
@@ -110,10 +113,10 @@ impl MonteCarloLocalizer {
         for &el in els {
             let (mut t_prod, mut s_sum) = (1.0, 0.0);
             for obs_fields in &fields {
-                let d = obs_fields
-                    .iter()
-                    .map(|f| f.to_edge_location(map, el))
-                    .fold(f64::INFINITY, f64::min);
+                let mut d = f64::INFINITY;
+                for f in obs_fields {
+                    d = d.min(f.to_edge_location(map, el)?);
+                }
                 let (t, s) = erfc_parts(d * inv);
                 t_prod *= t;
                 s_sum += s;

@@ -55,7 +55,7 @@ impl TopologicalMap {
     /// use beobot_map::topological::{TopologicalMap, TopologicalMapError};
     /// let json = r#"{"nodes":[[0,0],[4,3]],"edges":[{"from":0,"to":1}],"segments":[[0]]}"#;
     /// let map = TopologicalMap::from_json_str(json).unwrap();
-    /// assert_eq!(map.segment_length_m(0), 5.0);
+    /// assert_eq!(map.segment_length_m(0), Some(5.0));
     /// let bad = r#"{"nodes":[[0,0],[0,0]],"edges":[{"from":0,"to":1}],"segments":[[0]]}"#;
     /// assert!(matches!(
     ///     TopologicalMap::from_json_str(bad),

@@ -65,18 +65,30 @@ impl DistanceField {
     }
 
     /// Along-graph distance in metres from the source to `el` (∞ if unreachable).
-    /// `el` must be valid for the map the field was built on (out-of-range edges panic).
-    #[must_use]
-    pub fn to_edge_location(&self, map: &TopologicalMap, el: EdgeLocation) -> f64 {
+    ///
+    /// # Errors
+    /// [`TopologicalMapError::InvalidEdgeLocation`] when `el` is not valid on `map`, or
+    /// `map` is not the map the field was built on (a different node count).
+    pub fn to_edge_location(
+        &self,
+        map: &TopologicalMap,
+        el: EdgeLocation,
+    ) -> Result<f64, TopologicalMapError> {
+        map.validate_edge_location(el)?;
         let e = map.edges[el.edge];
+        let (Some(&df), Some(&dt)) = (self.node_dist.get(e.from), self.node_dist.get(e.to)) else {
+            return Err(TopologicalMapError::InvalidEdgeLocation {
+                edge: el.edge,
+                offset_m: el.offset_m,
+            });
+        };
         let len = map.edge_len[el.edge];
-        let via_nodes =
-            (self.node_dist[e.from] + el.offset_m).min(self.node_dist[e.to] + (len - el.offset_m));
-        if el.edge == self.source.edge {
+        let via_nodes = (df + el.offset_m).min(dt + (len - el.offset_m));
+        Ok(if el.edge == self.source.edge {
             via_nodes.min((el.offset_m - self.source.offset_m).abs())
         } else {
             via_nodes
-        }
+        })
     }
 
     /// Along-graph distance in metres from the source to `loc` (∞ if unreachable).
@@ -88,7 +100,7 @@ impl DistanceField {
         map: &TopologicalMap,
         loc: Location,
     ) -> Result<f64, TopologicalMapError> {
-        Ok(self.to_edge_location(map, map.edge_location(loc)?))
+        self.to_edge_location(map, map.edge_location(loc)?)
     }
 }
 

@@ -27,10 +27,10 @@ fn l_shape_lengths_and_conversions() {
         vec![vec![0, 1]],
     )
     .unwrap();
-    assert_eq!(map.edge_length_m(0), 3.0);
-    assert_eq!(map.edge_length_m(1), 4.0);
-    assert_eq!(map.segment_length_m(0), 7.0);
-    assert_eq!(map.segment_nodes(0), &[0, 1, 2]);
+    assert_eq!(map.edge_length_m(0), Some(3.0));
+    assert_eq!(map.edge_length_m(1), Some(4.0));
+    assert_eq!(map.segment_length_m(0), Some(7.0));
+    assert_eq!(map.segment_nodes(0), Some(&[0, 1, 2][..]));
     assert_eq!(map.diagonal_m(), 5.0);
     // 2 m along: edge 0, 2 m from node 0.
     let el = map.edge_location(Location::new(0, 2.0 / 7.0)).unwrap();
@@ -92,9 +92,9 @@ fn first_edge_orientation_from_shared_node() {
         vec![vec![0, 1]],
     )
     .unwrap();
-    assert_eq!(map.segment_nodes(0), &[1, 0, 2]);
-    assert_eq!(map.segments_starting_at(1), &[0]);
-    assert_eq!(map.segments_ending_at(2), &[0]);
+    assert_eq!(map.segment_nodes(0), Some(&[1, 0, 2][..]));
+    assert_eq!(map.segments_starting_at(1), Some(&[0][..]));
+    assert_eq!(map.segments_ending_at(2), Some(&[0][..]));
 }
 
 #[test]
@@ -512,7 +512,7 @@ proptest! {
         let mut rng = StdRng::seed_from_u64(seed);
         let moved = map.advance(a, d, &mut rng).unwrap();
         prop_assert!(map.validate(moved).is_ok());
-        let len = map.segment_length_m(a.segment);
+        let len = map.segment_length_m(a.segment).unwrap();
         let target = a.fraction * len + d;
         if (0.0..=len).contains(&target) {
             prop_assert_eq!(moved.segment, a.segment);
@@ -553,7 +553,7 @@ proptest! {
         }
         // Interior steps are whole edges; the total is bounded by their sum plus the ends.
         let interior: f64 = r.steps.iter().skip(1).take(r.steps.len().saturating_sub(2))
-            .map(|s| map.edge_length_m(s.edge)).sum();
+            .map(|s| map.edge_length_m(s.edge).unwrap()).sum();
         prop_assert!(interior <= r.length_m + 1e-6);
         for t in &r.turns {
             prop_assert!(t.angle_rad > -std::f32::consts::PI - 1e-6);

@@ -291,7 +291,7 @@ impl LocalGrid {
         let rows = rows as i64;
         let (w, h) = (self.width(), self.height() as i64);
         let cells = self.discrete.cells_mut();
-        if rows.abs() >= h {
+        if rows.unsigned_abs() >= h as u64 {
             cells.fill(UNKNOWN);
         } else if rows > 0 {
             let k = rows as usize * w;

@@ -37,14 +37,15 @@
 //! ```
 
 use nalgebra::Point2;
-use rand::{Rng, RngExt};
 
 #[cfg(feature = "serde")]
 mod json;
+mod motion;
 mod route;
 #[cfg(test)]
 mod tests;
 
+pub use motion::Walk;
 pub use route::{DistanceField, Route, RouteStep, Turn};
 
 /// Largest accepted absolute node coordinate, metres (10 000 km).
@@ -156,7 +157,7 @@ pub enum TopologicalMapError {
         /// Segment index.
         segment: usize,
     },
-    /// A move distance is NaN or infinite.
+    /// A move distance is NaN or infinite (or, for [`TopologicalMap::walk`], negative).
     #[error("move distance {distance_m} m is not finite")]
     NonFiniteDistance {
         /// The distance passed in.
@@ -585,192 +586,6 @@ impl TopologicalMap {
                 edge: el.edge,
                 offset_m: el.offset_m,
             })
-        }
-    }
-
-    /// Moves `loc` by `distance_m` metres along its segment (positive towards fraction 1),
-    /// following the intersection rule of 5.2.1: past the segment end, the excess continues
-    /// on a segment starting at the end node (past the start when moving backwards, on a
-    /// segment ending at the start node, entered at fraction 1); with several candidates
-    /// `choose(candidates)` returns the index of the one to take; with none the location
-    /// stops at the end. A location with one candidate does not call `choose`.
-    ///
-    /// # Errors
-    /// [`TopologicalMapError::InvalidLocation`], [`TopologicalMapError::NonFiniteDistance`],
-    /// [`TopologicalMapError::BadChoice`] when `choose` returns an out-of-range index.
-    ///
-    /// ```
-    /// use beobot_map::topological::{Location, TopologicalMap};
-    /// use nalgebra::Point2;
-    /// // A T: segment 0 runs west→centre; segments 1 (north) and 2 (south) leave it.
-    /// let nodes = vec![
-    ///     Point2::new(-10.0, 0.0), Point2::new(0.0, 0.0),
-    ///     Point2::new(0.0, 5.0), Point2::new(0.0, -5.0),
-    /// ];
-    /// let map = TopologicalMap::new(nodes, vec![[0, 1], [1, 2], [1, 3]],
-    ///     vec![vec![0], vec![1], vec![2]]).unwrap();
-    /// let moved = map.advance_with(Location::new(0, 0.5), 6.0, |c| c.len() - 1).unwrap();
-    /// assert_eq!(moved, Location::new(2, 0.2)); // 1 m onto the south branch
-    /// ```
-    pub fn advance_with<C>(
-        &self,
-        loc: Location,
-        distance_m: f64,
-        mut choose: C,
-    ) -> Result<Location, TopologicalMapError>
-    where
-        C: FnMut(&[usize]) -> usize,
-    {
-        let (mut seg, forward, mut remaining) = self.start_move(loc, distance_m)?;
-        for _ in 0..=MAX_BRANCH_CHOICES {
-            match self.walk(seg, forward, remaining) {
-                Walk::Arrived(l) => return Ok(l),
-                Walk::Branch {
-                    candidates,
-                    remaining_m,
-                } => {
-                    seg = pick(candidates, &mut choose)?.unwrap_or(seg);
-                    remaining = remaining_m;
-                }
-            }
-        }
-        Err(TopologicalMapError::TooManyBranches {
-            limit: MAX_BRANCH_CHOICES,
-        })
-    }
-
-    /// Validates a move and returns where it starts: the segment, the direction
-    /// (`true` = towards fraction 1) and the metres to go measured from the segment's
-    /// entry end (its start when moving forward, its end when moving backward).
-    ///
-    /// # Errors
-    /// [`TopologicalMapError::InvalidLocation`], [`TopologicalMapError::NonFiniteDistance`].
-    pub fn start_move(
-        &self,
-        loc: Location,
-        distance_m: f64,
-    ) -> Result<(usize, bool, f64), TopologicalMapError> {
-        self.validate(loc)?;
-        if !distance_m.is_finite() {
-            return Err(TopologicalMapError::NonFiniteDistance { distance_m });
-        }
-        let len = self.seg_len(loc.segment);
-        Ok(if distance_m >= 0.0 {
-            (loc.segment, true, loc.fraction * len + distance_m)
-        } else {
-            (loc.segment, false, (1.0 - loc.fraction) * len - distance_m)
-        })
-    }
-
-    /// Follows a move from the entry end of `segment` (see [`start_move`](Self::start_move))
-    /// through every intersection with a single continuation, until it arrives (inside a
-    /// segment, or at a dead end) or reaches a node with several continuing segments. Loops
-    /// without choices are handled arithmetically, so the time is O(segments), whatever
-    /// `remaining_m`. `segment` must exist and `remaining_m` be finite and non-negative
-    /// (as [`start_move`](Self::start_move) returns them); otherwise the move arrives at
-    /// once at the entry end of a valid segment.
-    #[must_use]
-    pub fn walk(&self, segment: usize, forward: bool, remaining_m: f64) -> Walk<'_> {
-        if segment >= self.segments.len() || !(remaining_m >= 0.0 && remaining_m.is_finite()) {
-            let seg = segment.min(self.segments.len().saturating_sub(1));
-            return Walk::Arrived(Location::new(seg, if forward { 0.0 } else { 1.0 }));
-        }
-        let (mut seg, mut r) = (segment, remaining_m);
-        // Brent's cycle detection on the forced walk: a checkpoint segment, moved to the
-        // current one after 1, 2, 4, ... hops; metres driven since it was set.
-        let (mut mark, mut since_mark, mut hops, mut next_mark) = (seg, 0.0, 0usize, 1usize);
-        loop {
-            let len = self.seg_len(seg);
-            if r <= len {
-                let along = if forward { r } else { len - r };
-                return Walk::Arrived(Location::new(seg, (along / len).clamp(0.0, 1.0)));
-            }
-            r -= len;
-            let nodes = &self.seg_nodes[seg];
-            let next = if forward {
-                &self.starts_at[nodes[nodes.len() - 1]]
-            } else {
-                &self.ends_at[nodes[0]]
-            };
-            match next.len() {
-                0 => return Walk::Arrived(Location::new(seg, if forward { 1.0 } else { 0.0 })),
-                1 => {}
-                _ => {
-                    return Walk::Branch {
-                        candidates: next,
-                        remaining_m: r,
-                    };
-                }
-            }
-            since_mark += len;
-            seg = next[0];
-            hops += 1;
-            if seg == mark {
-                // Back where the checkpoint was, with no choice on the way: the walk repeats
-                // every `since_mark` metres. Skip the whole laps, keeping the last one (a
-                // remainder of 0 ends at the far end of the lap, as the walk would).
-                if r > since_mark {
-                    let rest = r % since_mark;
-                    r = if rest > 0.0 { rest } else { since_mark };
-                }
-                since_mark = 0.0;
-            }
-            if hops == next_mark {
-                mark = seg;
-                since_mark = 0.0;
-                next_mark = next_mark.saturating_mul(2);
-            }
-        }
-    }
-
-    /// [`advance_with`](Self::advance_with) choosing uniformly among continuing segments
-    /// with the caller's RNG (5.2.1: "we randomly select one").
-    ///
-    /// # Errors
-    /// As [`advance_with`](Self::advance_with), except `BadChoice`.
-    pub fn advance<R: Rng + ?Sized>(
-        &self,
-        loc: Location,
-        distance_m: f64,
-        rng: &mut R,
-    ) -> Result<Location, TopologicalMapError> {
-        self.advance_with(loc, distance_m, |c| rng.random_range(0..c.len()))
-    }
-}
-
-/// Where [`TopologicalMap::walk`] stopped.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Walk<'a> {
-    /// The move ends here.
-    Arrived(Location),
-    /// The move reached a node with several continuing segments (entered at the same end
-    /// as the one it left by: their start when moving forward, their end when backward).
-    Branch {
-        /// The continuing segments.
-        candidates: &'a [usize],
-        /// Metres still to go from the node.
-        remaining_m: f64,
-    },
-}
-
-/// Picks one candidate: none → `None`, one → it, several → the chooser's pick.
-fn pick<C: FnMut(&[usize]) -> usize>(
-    candidates: &[usize],
-    choose: &mut C,
-) -> Result<Option<usize>, TopologicalMapError> {
-    match candidates.len() {
-        0 => Ok(None),
-        1 => Ok(Some(candidates[0])),
-        n => {
-            let choice = choose(candidates);
-            candidates
-                .get(choice)
-                .copied()
-                .map(Some)
-                .ok_or(TopologicalMapError::BadChoice {
-                    choice,
-                    candidates: n,
-                })
         }
     }
 }

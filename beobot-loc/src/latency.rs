@@ -70,6 +70,18 @@ impl OdometryHistory {
         Ok(())
     }
 
+    /// Number of kept entries (at most [`MAX_HISTORY_ENTRIES`]).
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    /// True when nothing was recorded yet.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+
     /// The checks of [`push`](Self::push), without recording.
     ///
     /// # Errors
@@ -127,7 +139,9 @@ impl OdometryHistory {
         let (ta, da) = self.entries[i - 1];
         let (tb, db) = self.entries[i];
         let d_at = if tb > ta {
-            da + (db - da) * (time_s - ta) / (tb - ta)
+            // Halved (exactly) so that time stamps near ±f64::MAX cannot overflow to ∞/∞.
+            let t = (0.5 * time_s - 0.5 * ta) / (0.5 * tb - 0.5 * ta);
+            da + (db - da) * t
         } else {
             db
         };
@@ -163,7 +177,7 @@ pub fn advance_all_branches(
     let mut work = vec![(seg, remaining)];
     let mut expanded = 0usize;
     while let Some((seg, r)) = work.pop() {
-        match map.walk(seg, forward, r) {
+        match map.walk(seg, forward, r)? {
             Walk::Arrived(l) => out.push(l),
             Walk::Branch {
                 candidates,

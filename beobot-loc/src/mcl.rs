@@ -473,7 +473,8 @@ impl MonteCarloLocalizer {
     ///
     /// # Errors
     /// As the individual updates. A [`LocError::ZeroLikelihood`] from an observation is
-    /// not an error here: that observation is skipped.
+    /// not an error here: that observation is skipped. A bad `phi` is reported before the
+    /// motion update (nothing changes); a landmark error after it (the motion is kept).
     #[allow(clippy::too_many_arguments)]
     pub fn step<R: Rng + ?Sized>(
         &mut self,
@@ -485,6 +486,9 @@ impl MonteCarloLocalizer {
         kind: EstimateKind,
         rng: &mut R,
     ) -> Result<StepOutcome, LocError> {
+        if let Some(phi) = phi {
+            observation::check_phi(map, phi)?;
+        }
         self.predict(map, time_s, u_m, rng)?;
         if let Some(phi) = phi {
             skip_zero(self.update_gist(map, phi))?;

@@ -18,19 +18,7 @@ impl MonteCarloLocalizer {
     /// [`LocError::ZeroLikelihood`] (weights unchanged) when every particle's segment has
     /// φ = 0 (including an all-zero φ).
     pub fn update_gist(&mut self, map: &TopologicalMap, phi: &[f64]) -> Result<(), LocError> {
-        if phi.len() != map.segment_count() {
-            return Err(LocError::LikelihoodLength {
-                got: phi.len(),
-                segments: map.segment_count(),
-            });
-        }
-        if let Some((index, &value)) = phi
-            .iter()
-            .enumerate()
-            .find(|(_, v)| !(v.is_finite() && **v >= 0.0))
-        {
-            return Err(LocError::BadLikelihood { index, value });
-        }
+        check_phi(map, phi)?;
         let max = phi.iter().copied().fold(0.0, f64::max);
         if max <= 0.0 {
             return Err(LocError::ZeroLikelihood);
@@ -94,35 +82,35 @@ impl MonteCarloLocalizer {
             });
         }
         let inv = 1.0 / (sigma * std::f64::consts::SQRT_2);
-        let mut fields: Vec<Vec<DistanceField>> = Vec::with_capacity(observations.len());
+        // Per particle Π_j erfc(z_j) = (Π_j t_j) · exp(Σ_j s_j) (see `erfc_parts`): the
+        // exponent is taken relative to the largest one, so many small factors cannot
+        // underflow everywhere, and each particle costs one exp and no log. One
+        // observation's distance fields at a time: memory is bounded by `max_branches`
+        // fields, whatever the number of observations.
+        self.scratch.clear();
+        self.scratch.resize(els.len(), 0.0);
+        self.scratch_t.clear();
+        self.scratch_t.resize(els.len(), 1.0);
         for obs in observations {
             let shift = self.history.distance_since(obs.frame_time_s)?;
             let sources = advance_all_branches(map, obs.location, shift, self.params.max_branches)?;
-            fields.push(
-                sources
-                    .into_iter()
-                    .map(|s| map.distance_field(s))
-                    .collect::<Result<_, _>>()?,
-            );
-        }
-        // Per particle Π_j erfc(z_j) = (Π_j t_j) · exp(Σ_j s_j) (see `erfc_parts`): the
-        // exponent is taken relative to the largest one, so many small factors cannot
-        // underflow everywhere, and each particle costs one exp and no log.
-        self.scratch.clear();
-        self.scratch_t.clear();
-        for &el in els {
-            let (mut t_prod, mut s_sum) = (1.0, 0.0);
-            for obs_fields in &fields {
+            let fields = sources
+                .into_iter()
+                .map(|s| map.distance_field(s))
+                .collect::<Result<Vec<DistanceField>, _>>()?;
+            for ((&el, s_sum), t_prod) in els
+                .iter()
+                .zip(self.scratch.iter_mut())
+                .zip(self.scratch_t.iter_mut())
+            {
                 let mut d = f64::INFINITY;
-                for f in obs_fields {
+                for f in &fields {
                     d = d.min(f.to_edge_location(map, el)?);
                 }
                 let (t, s) = erfc_parts(d * inv);
-                t_prod *= t;
-                s_sum += s;
+                *t_prod *= t;
+                *s_sum += s;
             }
-            self.scratch.push(s_sum);
-            self.scratch_t.push(t_prod);
         }
         let max = self
             .scratch
@@ -174,6 +162,24 @@ impl MonteCarloLocalizer {
         }
         Ok(())
     }
+}
+
+/// One finite non-negative φ per segment.
+pub(super) fn check_phi(map: &TopologicalMap, phi: &[f64]) -> Result<(), LocError> {
+    if phi.len() != map.segment_count() {
+        return Err(LocError::LikelihoodLength {
+            got: phi.len(),
+            segments: map.segment_count(),
+        });
+    }
+    if let Some((index, &value)) = phi
+        .iter()
+        .enumerate()
+        .find(|(_, v)| !(v.is_finite() && **v >= 0.0))
+    {
+        return Err(LocError::BadLikelihood { index, value });
+    }
+    Ok(())
 }
 
 /// erfc(z) = t · exp(s) for z ≥ 0 (NaN → erfc of +∞): the Chebyshev fit

@@ -12,9 +12,14 @@ impl TopologicalMap {
     /// `choose(candidates)` returns the index of the one to take; with none the location
     /// stops at the end. A location with one candidate does not call `choose`.
     ///
+    /// Any finite distance is accepted and the time does not grow with it: loops without
+    /// choices are skipped arithmetically ([`walk`](Self::walk)), and at most
+    /// [`MAX_BRANCH_CHOICES`] choices are made.
+    ///
     /// # Errors
     /// [`TopologicalMapError::InvalidLocation`], [`TopologicalMapError::NonFiniteDistance`],
-    /// [`TopologicalMapError::BadChoice`] when `choose` returns an out-of-range index.
+    /// [`TopologicalMapError::BadChoice`] when `choose` returns an out-of-range index,
+    /// [`TopologicalMapError::TooManyBranches`] when the move needs more choices.
     ///
     /// ```
     /// use beobot_map::topological::{Location, TopologicalMap};

@@ -17,7 +17,8 @@
 //! Construction validates the graph once ([`TopologicalMap::new`]); everything downstream
 //! trusts it. JSON load/save (feature `serde`) goes through the same validation.
 //!
-//! Limits: node coordinates are finite and within ±[`MAX_COORDINATE_M`] (10⁷ m), every edge
+//! Limits: at most [`MAX_MAP_ELEMENTS`] nodes, edges and segments, [`MAX_SEGMENT_EDGES`]
+//! edge references in all segments, [`MAX_JSON_BYTES`] of JSON text; node coordinates are finite and within ±[`MAX_COORDINATE_M`] (10⁷ m), every edge
 //! is longer than 0 and at most [`MAX_EDGE_LENGTH_M`] (10⁷ m). A move accepts any finite
 //! distance and costs time independent of it: the remaining distance around a loop without
 //! choices is reduced arithmetically, and a single move may pass at most
@@ -52,6 +53,15 @@ pub use route::{DistanceField, Route, RouteStep, Turn};
 pub const MAX_COORDINATE_M: f32 = 1e7;
 /// Largest accepted edge length, metres (10 000 km).
 pub const MAX_EDGE_LENGTH_M: f64 = 1e7;
+/// Most nodes, edges or segments a map may have (2²⁰ each).
+pub const MAX_MAP_ELEMENTS: usize = 1 << 20;
+/// Most edge references all segments together may list (2²²).
+pub const MAX_SEGMENT_EDGES: usize = 1 << 22;
+/// Longest JSON text [`TopologicalMap::from_json_str`] and
+/// [`TopologicalMap::from_json_reader`] accept (16 MiB): the decoded map takes several times
+/// its text, so the text is bounded before decoding.
+pub const MAX_JSON_BYTES: usize = 16 << 20;
+
 /// Most intersections with several continuing segments one move may pass (each one a
 /// random or chooser pick); a move that would pass more is
 /// [`TopologicalMapError::TooManyBranches`]. Bounds the time of a move on maps with
@@ -88,6 +98,17 @@ pub enum TopologicalMapError {
     TooManyBranches {
         /// The limit.
         limit: usize,
+    },
+    /// The map has more elements than its documented limit ([`MAX_MAP_ELEMENTS`],
+    /// [`MAX_SEGMENT_EDGES`], [`MAX_JSON_BYTES`]).
+    #[error("map has {count} {what}, more than the limit of {max}")]
+    TooLarge {
+        /// What was counted: "nodes", "edges", "segments", "segment edges" or "JSON bytes".
+        what: &'static str,
+        /// How many there are (for a reader, at least this many).
+        count: usize,
+        /// The limit.
+        max: usize,
     },
     /// An edge names a node that does not exist.
     #[error("edge {edge} refers to node {node}, but the map has {nodes} nodes")]
@@ -281,6 +302,20 @@ impl TopologicalMap {
         edges: Vec<Edge>,
         segments: Vec<Vec<usize>>,
     ) -> Result<Self, TopologicalMapError> {
+        let refs = segments
+            .iter()
+            .map(Vec::len)
+            .fold(0usize, usize::saturating_add);
+        for (what, count, max) in [
+            ("nodes", nodes.len(), MAX_MAP_ELEMENTS),
+            ("edges", edges.len(), MAX_MAP_ELEMENTS),
+            ("segments", segments.len(), MAX_MAP_ELEMENTS),
+            ("segment edges", refs, MAX_SEGMENT_EDGES),
+        ] {
+            if count > max {
+                return Err(TopologicalMapError::TooLarge { what, count, max });
+            }
+        }
         if let Some(node) = nodes
             .iter()
             .position(|p| !(p.x.is_finite() && p.y.is_finite()))

@@ -410,6 +410,41 @@ fn advance_round_branching_loops_is_bounded() {
 }
 
 #[test]
+fn map_element_counts_and_json_length_are_bounded() {
+    use beobot_map::topological::{MAX_JSON_BYTES, MAX_MAP_ELEMENTS};
+    let e = TopologicalMap::new(
+        vec![p(0.0, 0.0), p(1.0, 0.0)],
+        vec![[0, 1]],
+        vec![vec![0]; MAX_MAP_ELEMENTS + 1],
+    )
+    .unwrap_err();
+    assert!(matches!(
+        e,
+        TopologicalMapError::TooLarge {
+            what: "segments",
+            ..
+        }
+    ));
+    let long = format!("{}{{}}", " ".repeat(MAX_JSON_BYTES));
+    assert!(matches!(
+        TopologicalMap::from_json_str(&long),
+        Err(TopologicalMapError::TooLarge {
+            what: "JSON bytes",
+            ..
+        })
+    ));
+    assert!(matches!(
+        TopologicalMap::from_json_reader(long.as_bytes()),
+        Err(TopologicalMapError::TooLarge {
+            what: "JSON bytes",
+            ..
+        })
+    ));
+    let ok = r#"{"nodes":[[0,0],[4,3]],"edges":[{"from":0,"to":1}],"segments":[[0]]}"#;
+    assert!(TopologicalMap::from_json_reader(ok.as_bytes()).is_ok());
+}
+
+#[test]
 fn many_segments_sharing_an_edge_build_in_linear_time() {
     let t = Instant::now();
     let map = TopologicalMap::new(

@@ -8,7 +8,15 @@ use std::io::{Read, Write};
 use nalgebra::Point2;
 use serde::{Deserialize, Serialize};
 
-use super::{Edge, TopologicalMap, TopologicalMapError};
+use super::{Edge, MAX_JSON_BYTES, TopologicalMap, TopologicalMapError};
+
+fn too_long(count: usize) -> TopologicalMapError {
+    TopologicalMapError::TooLarge {
+        what: "JSON bytes",
+        count,
+        max: MAX_JSON_BYTES,
+    }
+}
 
 #[derive(Serialize)]
 struct MapDataRef<'a> {
@@ -47,9 +55,10 @@ impl TopologicalMap {
     /// Loads and validates a map from JSON text.
     ///
     /// # Errors
-    /// [`TopologicalMapError::Json`] for malformed JSON or a wrong shape; the validation
-    /// errors of [`TopologicalMap::new`] (dangling or zero-length edges, disconnected
-    /// segments, ...) as their own variants.
+    /// [`TopologicalMapError::Json`] for malformed JSON or a wrong shape;
+    /// [`TopologicalMapError::TooLarge`] for text longer than [`MAX_JSON_BYTES`]; the
+    /// validation errors of [`TopologicalMap::new`] (dangling or zero-length edges,
+    /// disconnected segments, too many elements, ...) as their own variants.
     ///
     /// ```
     /// use beobot_map::topological::{TopologicalMap, TopologicalMapError};
@@ -63,6 +72,9 @@ impl TopologicalMap {
     /// ));
     /// ```
     pub fn from_json_str(json: &str) -> Result<Self, TopologicalMapError> {
+        if json.len() > MAX_JSON_BYTES {
+            return Err(too_long(json.len()));
+        }
         let d: MapData = serde_json::from_str(json)?;
         Self::from_parts(d.nodes, d.edges, d.segments)
     }
@@ -70,9 +82,18 @@ impl TopologicalMap {
     /// Loads and validates a map from a JSON reader (see [`from_json_str`](Self::from_json_str)).
     ///
     /// # Errors
-    /// As [`from_json_str`](Self::from_json_str); I/O errors arrive as `Json`.
+    /// As [`from_json_str`](Self::from_json_str) (at most [`MAX_JSON_BYTES`] are read);
+    /// I/O errors arrive as `Json`.
     pub fn from_json_reader<R: Read>(reader: R) -> Result<Self, TopologicalMapError> {
-        let d: MapData = serde_json::from_reader(reader)?;
+        let mut bytes = Vec::new();
+        reader
+            .take(MAX_JSON_BYTES as u64 + 1)
+            .read_to_end(&mut bytes)
+            .map_err(serde_json::Error::io)?;
+        if bytes.len() > MAX_JSON_BYTES {
+            return Err(too_long(bytes.len()));
+        }
+        let d: MapData = serde_json::from_slice(&bytes)?;
         Self::from_parts(d.nodes, d.edges, d.segments)
     }
 

@@ -12,6 +12,10 @@ use crate::grid::{GridError, OccupancyGrid, in_range};
 /// most 65 × 65 cells and the blur costs at most 4225 operations per occupied cell.
 pub const MAX_N_SIZE: usize = 32;
 
+/// Most weight applications one blur may need, `cells × (2·n_size + 1)²` (2³²): bounds its
+/// time on large grids (a 64 × 64 local grid needs 331 776 at the default n_size = 4).
+pub const MAX_BLUR_WORK: u64 = 1 << 32;
+
 /// Parameters of eq. 5.8.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -82,10 +86,14 @@ pub fn blur_weights(n_size: usize) -> Result<Vec<f32>, GridError> {
 /// ```
 ///
 /// # Errors
-/// [`GridError::OutOfRange`] from [`BlurParams::validate`]; [`GridError::NonFinite`] if
-/// `cells_mut` wrote an infinite cell.
+/// [`GridError::OutOfRange`] from [`BlurParams::validate`], or naming `"blur work"` when
+/// the grid is too large for the neighbourhood ([`MAX_BLUR_WORK`]); [`GridError::NonFinite`]
+/// if `cells_mut` wrote an infinite cell.
 pub fn blurred(discrete: &OccupancyGrid, params: &BlurParams) -> Result<OccupancyGrid, GridError> {
     params.validate()?;
+    let side = 2 * params.n_size as u64 + 1;
+    let work = (discrete.cells().len() as u64).saturating_mul(side * side);
+    in_range("blur work", work as f64, 0.0, MAX_BLUR_WORK as f64)?;
     let (w, h) = (discrete.width(), discrete.height());
     let n = params.n_size as i64;
     let side = 2 * n + 1;

@@ -243,6 +243,15 @@ fn blur_neighbourhood_is_bounded() {
         ..BlurParams::default()
     };
     assert_eq!(blurred(&g, &params).unwrap().get(0, 0), Some(1.0));
+    // A grid too large for the neighbourhood: bounded time, typed error.
+    let big = OccupancyGrid::new(1 << 10, 1 << 12, 1.0, Point2::origin()).unwrap();
+    assert!(matches!(
+        blurred(&big, &params),
+        Err(GridError::OutOfRange {
+            name: "blur work",
+            ..
+        })
+    ));
 }
 
 #[test]

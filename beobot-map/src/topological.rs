@@ -17,6 +17,13 @@
 //! Construction validates the graph once ([`TopologicalMap::new`]); everything downstream
 //! trusts it. JSON load/save (feature `serde`) goes through the same validation.
 //!
+//! Limits: at most [`MAX_MAP_ELEMENTS`] nodes, edges and segments, [`MAX_SEGMENT_EDGES`]
+//! edge references in all segments, [`MAX_JSON_BYTES`] of JSON text; node coordinates are finite and within ±[`MAX_COORDINATE_M`] (10⁷ m), every edge
+//! is longer than 0 and at most [`MAX_EDGE_LENGTH_M`] (10⁷ m). A move accepts any finite
+//! distance and costs time independent of it: the remaining distance around a loop without
+//! choices is reduced arithmetically, and a single move may pass at most
+//! [`MAX_BRANCH_CHOICES`] intersections where it has to choose (more is an error).
+//!
 //! ```
 //! use beobot_map::topological::{Location, TopologicalMap};
 //! use nalgebra::Point2;
@@ -24,22 +31,42 @@
 //! // An L-shaped segment: 3 m east, then 4 m north.
 //! let nodes = vec![Point2::new(0.0, 0.0), Point2::new(3.0, 0.0), Point2::new(3.0, 4.0)];
 //! let map = TopologicalMap::new(nodes, vec![[0, 1], [1, 2]], vec![vec![0, 1]]).unwrap();
-//! assert_eq!(map.segment_length_m(0), 7.0);
+//! assert_eq!(map.segment_length_m(0), Some(7.0));
 //! let loc = Location::new(0, 5.0 / 7.0);
 //! let p = map.point(loc).unwrap();
 //! assert!((p.x - 3.0).abs() < 1e-6 && (p.y - 2.0).abs() < 1e-6);
 //! ```
 
 use nalgebra::Point2;
-use rand::{Rng, RngExt};
 
 #[cfg(feature = "serde")]
 mod json;
+mod motion;
 mod route;
 #[cfg(test)]
 mod tests;
 
+pub use motion::Walk;
 pub use route::{DistanceField, Route, RouteStep, Turn};
+
+/// Largest accepted absolute node coordinate, metres (10 000 km).
+pub const MAX_COORDINATE_M: f32 = 1e7;
+/// Largest accepted edge length, metres (10 000 km).
+pub const MAX_EDGE_LENGTH_M: f64 = 1e7;
+/// Most nodes, edges or segments a map may have (2²⁰ each).
+pub const MAX_MAP_ELEMENTS: usize = 1 << 20;
+/// Most edge references all segments together may list (2²²).
+pub const MAX_SEGMENT_EDGES: usize = 1 << 22;
+/// Longest JSON text [`TopologicalMap::from_json_str`] and
+/// [`TopologicalMap::from_json_reader`] accept (16 MiB): the decoded map takes several times
+/// its text, so the text is bounded before decoding.
+pub const MAX_JSON_BYTES: usize = 16 << 20;
+
+/// Most intersections with several continuing segments one move may pass (each one a
+/// random or chooser pick); a move that would pass more is
+/// [`TopologicalMapError::TooManyBranches`]. Bounds the time of a move on maps with
+/// branching loops shorter than the distance.
+pub const MAX_BRANCH_CHOICES: usize = 1024;
 
 /// Errors of topological-map construction, loading and queries.
 #[derive(Debug, thiserror::Error)]
@@ -50,6 +77,38 @@ pub enum TopologicalMapError {
     NonFiniteNode {
         /// Index of the offending node.
         node: usize,
+    },
+    /// A node coordinate is farther than [`MAX_COORDINATE_M`] from 0.
+    #[error("node {node} has a coordinate beyond ±1e7 m")]
+    NodeOutOfRange {
+        /// Index of the offending node.
+        node: usize,
+    },
+    /// An edge is longer than [`MAX_EDGE_LENGTH_M`].
+    #[error("edge {edge} is {length_m} m long, more than the 1e7 m limit")]
+    EdgeTooLong {
+        /// Index of the offending edge.
+        edge: usize,
+        /// Its length.
+        length_m: f64,
+    },
+    /// A move would pass more than [`MAX_BRANCH_CHOICES`] intersections where it has to
+    /// choose (a distance far longer than the branching loops it runs around).
+    #[error("the move passes more than {limit} intersections with a choice")]
+    TooManyBranches {
+        /// The limit.
+        limit: usize,
+    },
+    /// The map has more elements than its documented limit ([`MAX_MAP_ELEMENTS`],
+    /// [`MAX_SEGMENT_EDGES`], [`MAX_JSON_BYTES`]).
+    #[error("map has {count} {what}, more than the limit of {max}")]
+    TooLarge {
+        /// What was counted: "nodes", "edges", "segments", "segment edges" or "JSON bytes".
+        what: &'static str,
+        /// How many there are (for a reader, at least this many).
+        count: usize,
+        /// The limit.
+        max: usize,
     },
     /// An edge names a node that does not exist.
     #[error("edge {edge} refers to node {node}, but the map has {nodes} nodes")]
@@ -119,7 +178,7 @@ pub enum TopologicalMapError {
         /// Segment index.
         segment: usize,
     },
-    /// A move distance is NaN or infinite.
+    /// A move distance is NaN or infinite (or, for [`TopologicalMap::walk`], negative).
     #[error("move distance {distance_m} m is not finite")]
     NonFiniteDistance {
         /// The distance passed in.
@@ -243,11 +302,32 @@ impl TopologicalMap {
         edges: Vec<Edge>,
         segments: Vec<Vec<usize>>,
     ) -> Result<Self, TopologicalMapError> {
+        let refs = segments
+            .iter()
+            .map(Vec::len)
+            .fold(0usize, usize::saturating_add);
+        for (what, count, max) in [
+            ("nodes", nodes.len(), MAX_MAP_ELEMENTS),
+            ("edges", edges.len(), MAX_MAP_ELEMENTS),
+            ("segments", segments.len(), MAX_MAP_ELEMENTS),
+            ("segment edges", refs, MAX_SEGMENT_EDGES),
+        ] {
+            if count > max {
+                return Err(TopologicalMapError::TooLarge { what, count, max });
+            }
+        }
         if let Some(node) = nodes
             .iter()
             .position(|p| !(p.x.is_finite() && p.y.is_finite()))
         {
             return Err(TopologicalMapError::NonFiniteNode { node });
+        }
+        let max = MAX_COORDINATE_M;
+        if let Some(node) = nodes
+            .iter()
+            .position(|p| p.x.abs() > max || p.y.abs() > max)
+        {
+            return Err(TopologicalMapError::NodeOutOfRange { node });
         }
         let mut edge_len = Vec::with_capacity(edges.len());
         let mut adjacency = vec![Vec::new(); nodes.len()];
@@ -265,6 +345,12 @@ impl TopologicalMap {
             let len = f64::from(b.x - a.x).hypot(f64::from(b.y - a.y));
             if e.from == e.to || len <= 0.0 {
                 return Err(TopologicalMapError::ZeroLengthEdge { edge: i });
+            }
+            if len > MAX_EDGE_LENGTH_M {
+                return Err(TopologicalMapError::EdgeTooLong {
+                    edge: i,
+                    length_m: len,
+                });
             }
             edge_len.push(len);
             adjacency[e.from].push((i, e.to));
@@ -300,7 +386,9 @@ impl TopologicalMap {
             starts_at[seq[0]].push(s);
             ends_at[seq[seq.len() - 1]].push(s);
             for &e in seg {
-                if !edge_segments[e].contains(&s) {
+                // Segments come in order, so only the last entry can be `s`: O(1), not a
+                // scan (a segment may repeat an edge many times).
+                if edge_segments[e].last() != Some(&s) {
                     edge_segments[e].push(s);
                 }
             }
@@ -345,44 +433,49 @@ impl TopologicalMap {
         self.segments.len()
     }
 
-    /// Length (= cost W_e) of edge `edge` in metres. Panics if `edge` is out of range.
+    /// Length (= cost W_e) of edge `edge` in metres; `None` for an unknown edge.
     #[must_use]
-    pub fn edge_length_m(&self, edge: usize) -> f64 {
-        self.edge_len[edge]
+    pub fn edge_length_m(&self, edge: usize) -> Option<f64> {
+        self.edge_len.get(edge).copied()
     }
 
-    /// Length of segment `segment` in metres (sum of its edge lengths). Panics if out of
-    /// range.
+    /// Length of segment `segment` in metres (sum of its edge lengths); `None` for an
+    /// unknown segment.
     #[must_use]
-    pub fn segment_length_m(&self, segment: usize) -> f64 {
+    pub fn segment_length_m(&self, segment: usize) -> Option<f64> {
+        self.seg_cum.get(segment).and_then(|c| c.last()).copied()
+    }
+
+    /// Length of a segment known to exist (validated by the caller).
+    fn seg_len(&self, segment: usize) -> f64 {
         let cum = &self.seg_cum[segment];
         cum[cum.len() - 1]
     }
 
-    /// Node sequence of a segment in traversal order (one more than its edge count).
-    /// Panics if out of range.
+    /// Node sequence of a segment in traversal order (one more than its edge count);
+    /// `None` for an unknown segment.
     #[must_use]
-    pub fn segment_nodes(&self, segment: usize) -> &[usize] {
-        &self.seg_nodes[segment]
+    pub fn segment_nodes(&self, segment: usize) -> Option<&[usize]> {
+        self.seg_nodes.get(segment).map(Vec::as_slice)
     }
 
-    /// Segments that contain `edge` (possibly none). Panics if out of range.
+    /// Segments that contain `edge` (possibly none); `None` for an unknown edge.
     #[must_use]
-    pub fn segments_of_edge(&self, edge: usize) -> &[usize] {
-        &self.edge_segments[edge]
+    pub fn segments_of_edge(&self, edge: usize) -> Option<&[usize]> {
+        self.edge_segments.get(edge).map(Vec::as_slice)
     }
 
     /// Segments whose first node is `node`: where motion continues past a segment ending
-    /// there. Panics if out of range.
+    /// there; `None` for an unknown node.
     #[must_use]
-    pub fn segments_starting_at(&self, node: usize) -> &[usize] {
-        &self.starts_at[node]
+    pub fn segments_starting_at(&self, node: usize) -> Option<&[usize]> {
+        self.starts_at.get(node).map(Vec::as_slice)
     }
 
-    /// Segments whose last node is `node`. Panics if out of range.
+    /// Segments whose last node is `node`; `None` for an unknown node.
     #[must_use]
-    pub fn segments_ending_at(&self, node: usize) -> &[usize] {
-        &self.ends_at[node]
+    pub fn segments_ending_at(&self, node: usize) -> Option<&[usize]> {
+        self.ends_at.get(node).map(Vec::as_slice)
     }
 
     /// Diagonal of the nodes' bounding box in metres (0 for an empty map); eq. 5.4 uses 5 %
@@ -424,7 +517,7 @@ impl TopologicalMap {
     /// [`TopologicalMapError::InvalidLocation`].
     pub fn along_m(&self, loc: Location) -> Result<f64, TopologicalMapError> {
         self.validate(loc)?;
-        Ok(loc.fraction * self.segment_length_m(loc.segment))
+        Ok(loc.fraction * self.seg_len(loc.segment))
     }
 
     /// Converts a location to (edge, metres from that edge's `from` node). At an interior
@@ -512,12 +605,15 @@ impl TopologicalMap {
         } else {
             self.edge_len[el.edge] - el.offset_m
         };
-        let fraction = ((self.seg_cum[segment][pos] + within) / self.segment_length_m(segment))
-            .clamp(0.0, 1.0);
+        let fraction =
+            ((self.seg_cum[segment][pos] + within) / self.seg_len(segment)).clamp(0.0, 1.0);
         Ok(Location { segment, fraction })
     }
 
-    fn validate_edge_location(&self, el: EdgeLocation) -> Result<(), TopologicalMapError> {
+    pub(crate) fn validate_edge_location(
+        &self,
+        el: EdgeLocation,
+    ) -> Result<(), TopologicalMapError> {
         if el.edge < self.edges.len() && (0.0..=self.edge_len[el.edge]).contains(&el.offset_m) {
             Ok(())
         } else {
@@ -525,106 +621,6 @@ impl TopologicalMap {
                 edge: el.edge,
                 offset_m: el.offset_m,
             })
-        }
-    }
-
-    /// Moves `loc` by `distance_m` metres along its segment (positive towards fraction 1),
-    /// following the intersection rule of 5.2.1: past the segment end, the excess continues
-    /// on a segment starting at the end node (past the start when moving backwards, on a
-    /// segment ending at the start node, entered at fraction 1); with several candidates
-    /// `choose(candidates)` returns the index of the one to take; with none the location
-    /// stops at the end. A location with one candidate does not call `choose`.
-    ///
-    /// # Errors
-    /// [`TopologicalMapError::InvalidLocation`], [`TopologicalMapError::NonFiniteDistance`],
-    /// [`TopologicalMapError::BadChoice`] when `choose` returns an out-of-range index.
-    ///
-    /// ```
-    /// use beobot_map::topological::{Location, TopologicalMap};
-    /// use nalgebra::Point2;
-    /// // A T: segment 0 runs west→centre; segments 1 (north) and 2 (south) leave it.
-    /// let nodes = vec![
-    ///     Point2::new(-10.0, 0.0), Point2::new(0.0, 0.0),
-    ///     Point2::new(0.0, 5.0), Point2::new(0.0, -5.0),
-    /// ];
-    /// let map = TopologicalMap::new(nodes, vec![[0, 1], [1, 2], [1, 3]],
-    ///     vec![vec![0], vec![1], vec![2]]).unwrap();
-    /// let moved = map.advance_with(Location::new(0, 0.5), 6.0, |c| c.len() - 1).unwrap();
-    /// assert_eq!(moved, Location::new(2, 0.2)); // 1 m onto the south branch
-    /// ```
-    pub fn advance_with<C>(
-        &self,
-        loc: Location,
-        distance_m: f64,
-        mut choose: C,
-    ) -> Result<Location, TopologicalMapError>
-    where
-        C: FnMut(&[usize]) -> usize,
-    {
-        self.validate(loc)?;
-        if !distance_m.is_finite() {
-            return Err(TopologicalMapError::NonFiniteDistance { distance_m });
-        }
-        let mut seg = loc.segment;
-        let mut len = self.segment_length_m(seg);
-        let mut pos = loc.fraction * len + distance_m;
-        loop {
-            if pos > len {
-                let excess = pos - len;
-                let node = self.seg_nodes[seg][self.seg_nodes[seg].len() - 1];
-                let Some(next) = pick(&self.starts_at[node], &mut choose)? else {
-                    return Ok(Location::new(seg, 1.0));
-                };
-                seg = next;
-                len = self.segment_length_m(seg);
-                pos = excess;
-            } else if pos < 0.0 {
-                let node = self.seg_nodes[seg][0];
-                let Some(next) = pick(&self.ends_at[node], &mut choose)? else {
-                    return Ok(Location::new(seg, 0.0));
-                };
-                seg = next;
-                len = self.segment_length_m(seg);
-                pos += len;
-            } else {
-                return Ok(Location::new(seg, (pos / len).clamp(0.0, 1.0)));
-            }
-        }
-    }
-
-    /// [`advance_with`](Self::advance_with) choosing uniformly among continuing segments
-    /// with the caller's RNG (5.2.1: "we randomly select one").
-    ///
-    /// # Errors
-    /// As [`advance_with`](Self::advance_with), except `BadChoice`.
-    pub fn advance<R: Rng + ?Sized>(
-        &self,
-        loc: Location,
-        distance_m: f64,
-        rng: &mut R,
-    ) -> Result<Location, TopologicalMapError> {
-        self.advance_with(loc, distance_m, |c| rng.random_range(0..c.len()))
-    }
-}
-
-/// Picks one candidate: none → `None`, one → it, several → the chooser's pick.
-fn pick<C: FnMut(&[usize]) -> usize>(
-    candidates: &[usize],
-    choose: &mut C,
-) -> Result<Option<usize>, TopologicalMapError> {
-    match candidates.len() {
-        0 => Ok(None),
-        1 => Ok(Some(candidates[0])),
-        n => {
-            let choice = choose(candidates);
-            candidates
-                .get(choice)
-                .copied()
-                .map(Some)
-                .ok_or(TopologicalMapError::BadChoice {
-                    choice,
-                    candidates: n,
-                })
         }
     }
 }

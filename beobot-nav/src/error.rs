@@ -66,6 +66,10 @@ pub enum NavError {
     /// search's ordering); the local planner reports it rather than falling back.
     #[error("A* search failed: {0}")]
     Search(#[from] crate::astar::AstarError),
+    /// A grid operation of beobot-map refused its input (for example the blur of a grid too
+    /// large for its neighbourhood).
+    #[error("grid: {0}")]
+    Grid(#[from] beobot_map::grid::GridError),
 }
 
 /// Returns [`NavError::NonFinite`] for the first non-finite coordinate of `points`.

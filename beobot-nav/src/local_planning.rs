@@ -175,7 +175,7 @@ pub fn plan_local(
     }
     validate(input, params, search.max_cells())?;
     let discrete: &OccupancyGrid = grid.discrete();
-    let b = blurred(discrete, &params.blur);
+    let b = blurred(discrete, &params.blur)?;
     let f = path_consistency_costs(discrete, &b, input.previous_path, &params.bias)?;
     let padded_goal = ((goal.col + 1) as usize, (goal.row + 1) as usize);
     let ringed = Ringed {

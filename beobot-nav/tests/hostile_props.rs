@@ -214,7 +214,7 @@ proptest! {
             cells[r * 12 + c] = OCCUPIED;
         }
         let d = OccupancyGrid::from_cells(12, 9, 0.15, Point2::origin(), cells).unwrap();
-        let b = beobot_map::blur::blurred(&d, &beobot_map::blur::BlurParams::default());
+        let b = beobot_map::blur::blurred(&d, &beobot_map::blur::BlurParams::default()).unwrap();
         let params = PathBiasParams { cap, obstacle_clearance_cells: radius };
         match path_consistency_costs(&d, &b, &previous, &params) {
             Ok(f) => {

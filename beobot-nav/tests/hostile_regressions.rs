@@ -310,7 +310,7 @@ fn path_bias_radius_is_bounded_and_checked() {
     let mut g = LocalGrid::new(&LocalGridParams::default()).unwrap();
     g.discrete_mut().set(10, 10, OCCUPIED);
     let d = g.discrete();
-    let b = beobot_map::blur::blurred(d, &beobot_map::blur::BlurParams::default());
+    let b = beobot_map::blur::blurred(d, &beobot_map::blur::BlurParams::default()).unwrap();
     let path = [(32usize, 48usize), (32, 0)];
     // A radius of 1e30 cells used to loop over 2e30 x 2e30 offsets per occupied cell.
     let huge = PathBiasParams {

@@ -277,3 +277,28 @@ fn plan_refuses_non_regular_files() {
         stderr(&out)
     );
 }
+
+/// Class 5: a scenario file without a `version` line reports the true line of a scenario
+/// outside the map it is run on (the scenario declares a larger map; the tool used to assume
+/// a version line and said line 3).
+#[test]
+fn plan_names_the_true_line_of_a_bad_scenario() {
+    let d = tmp("plan-line");
+    let scen = d.join("arena.scen");
+    std::fs::write(
+        &scen,
+        "0\tarena.map\t49\t49\t1\t1\t2\t2\t1\n0\tarena.map\t99\t99\t1\t1\t60\t2\t1\n",
+    )
+    .unwrap();
+    let map = repo("testdata/planning/arena.map");
+    let out = run(&[
+        "plan",
+        "--map",
+        map.to_str().unwrap(),
+        "--scen",
+        scen.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    let err = stderr(&out);
+    assert!(err.contains("(line 2)"), "{err}");
+}

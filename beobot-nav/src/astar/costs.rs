@@ -155,7 +155,7 @@ impl Default for PathBiasParams {
 /// use beobot_nav::astar::{path_consistency_costs, CostGrid, PathBiasParams};
 /// use nalgebra::Point2;
 /// let d = OccupancyGrid::from_cells(3, 4, 0.15, Point2::origin(), vec![0.0; 12])?;
-/// let b = blurred(&d, &BlurParams::default());
+/// let b = blurred(&d, &BlurParams::default())?;
 /// let f = path_consistency_costs(&d, &b, &[(0, 0)], &PathBiasParams::default())?;
 /// // lambda = 5 (3-4-5 diagonal): cell (0, 3) is 3 cells from the path.
 /// assert!((f.entry_cost(0, 3).unwrap() - 0.6).abs() < 1e-6);

@@ -97,7 +97,7 @@ fn path_consistency_cost_hand_worked() {
     let mut cells = vec![0.0f32; 25];
     cells[24] = 1.0;
     let d = OccupancyGrid::from_cells(5, 5, 0.15, Point2::origin(), cells).unwrap();
-    let b = beobot_map::blur::blurred(&d, &beobot_map::blur::BlurParams::default());
+    let b = beobot_map::blur::blurred(&d, &beobot_map::blur::BlurParams::default()).unwrap();
     let path: Vec<(usize, usize)> = (0..5).map(|r| (0, r)).collect();
     let f = path_consistency_costs(&d, &b, &path, &PathBiasParams::default()).unwrap();
     let lambda = 50f32.sqrt();
@@ -111,7 +111,7 @@ fn path_consistency_cost_hand_worked() {
     assert_eq!(f.entry_cost(4, 4), None);
     // Far cell capped: (4, 0) has B = 0.2 + 0 ... bias 4/lambda = 0.566 -> 0.766, below cap.
     let unknown = OccupancyGrid::from_cells(5, 5, 0.15, Point2::origin(), vec![-1.0; 25]).unwrap();
-    let bu = beobot_map::blur::blurred(&unknown, &beobot_map::blur::BlurParams::default());
+    let bu = beobot_map::blur::blurred(&unknown, &beobot_map::blur::BlurParams::default()).unwrap();
     let fu = path_consistency_costs(&unknown, &bu, &path, &PathBiasParams::default()).unwrap();
     assert!((fu.entry_cost(4, 0).unwrap() as f32 - 0.99).abs() < 1e-6);
 }

@@ -107,7 +107,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
                     format!(
                         "scenario {} (line {}): point ({x}, {y}) outside the {}x{} map",
                         i + 1,
-                        i + 2,
+                        s.line,
                         map.width,
                         map.height
                     ),

@@ -35,6 +35,9 @@ pub(crate) enum Protocol {
 
 /// Arguments of `beobot decode`.
 #[derive(Debug, clap::Args)]
+#[command(
+    after_help = "Input limits: the capture is streamed in 64 KiB chunks, in linear time and constant memory whatever it holds; garbage between messages is skipped and counted (skipped_bytes)."
+)]
 pub(crate) struct Args {
     /// Protocol of the capture.
     #[arg(value_enum)]

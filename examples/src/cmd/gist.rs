@@ -13,6 +13,9 @@ use crate::input::{IMAGE_EXTENSIONS, SHRINKING_MAX_PIXELS, collect_inputs, load_
 
 /// Arguments of `beobot gist`.
 #[derive(Debug, clap::Args)]
+#[command(
+    after_help = "Input limits: images of at most --max-pixels pixels (checked from the header before decoding); truncated JPEGs are refused; folders are walked once per real file, skipping what is not a regular file."
+)]
 pub(crate) struct Args {
     /// Write JSON Lines here instead of stdout.
     #[arg(long)]

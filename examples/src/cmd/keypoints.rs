@@ -15,6 +15,9 @@ use crate::input::{IMAGE_EXTENSIONS, SIFT_MAX_PIXELS, collect_inputs, load_image
 
 /// Arguments of `beobot keypoints`.
 #[derive(Debug, clap::Args)]
+#[command(
+    after_help = "Input limits: images of at most --max-pixels pixels (checked from the header before decoding; SIFT doubles the image, about 170 bytes a pixel); truncated JPEGs are refused; folders are walked once per real file, skipping what is not a regular file."
+)]
 pub(crate) struct Args {
     /// Image files or folders (walked recursively).
     #[arg(required = true)]

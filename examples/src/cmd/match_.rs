@@ -21,6 +21,9 @@ use crate::input::{SIFT_MAX_PIXELS, load_image};
 
 /// Arguments of `beobot match`.
 #[derive(Debug, clap::Args)]
+#[command(
+    after_help = "Input limits: each image of at most --max-pixels pixels (checked from the header before decoding); --ratio in (0, 1], --threshold positive; truncated JPEGs are refused."
+)]
 pub(crate) struct Args {
     /// The source image (the homography maps its pixels to IMAGE_B's).
     image_a: PathBuf,

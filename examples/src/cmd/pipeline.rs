@@ -23,6 +23,9 @@ use crate::input::{IMAGE_EXTENSIONS, SHRINKING_MAX_PIXELS, collect_inputs, load_
 
 /// Arguments of `beobot pipeline`.
 #[derive(Debug, clap::Args)]
+#[command(
+    after_help = "Input limits: frames of at most --max-pixels pixels (checked from the header before decoding), at least 64x48, height/width between 1:4 and 2:1; the trackers restart when the frame size changes; truncated JPEGs are refused; folders are walked once per real file."
+)]
 pub(crate) struct Args {
     /// Write a PNG per frame with saliency, regions, road lines, VP and road centre drawn.
     #[arg(long)]

@@ -14,6 +14,9 @@ use crate::input::read_text;
 
 /// Arguments of `beobot plan`.
 #[derive(Debug, clap::Args)]
+#[command(
+    after_help = "Input limits: regular map and scenario files of at most 256 MiB; maps of at most --max-cells cells; every scenario point inside the map (errors name the line)."
+)]
 pub(crate) struct Args {
     /// MovingAI `.map` file.
     #[arg(long)]

@@ -38,6 +38,9 @@ pub(crate) enum Method {
 
 /// Arguments of `beobot road`.
 #[derive(Debug, clap::Args)]
+#[command(
+    after_help = "Input limits: images of at most --max-pixels pixels (checked from the header before decoding), processed at --work-width 16..=4096; truncated JPEGs are refused; folders are walked once per real file, skipping what is not a regular file."
+)]
 pub(crate) struct Args {
     /// Recogniser.
     #[arg(long, value_enum, default_value_t = Method::Hough)]

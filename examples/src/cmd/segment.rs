@@ -14,6 +14,9 @@ use crate::input::{IMAGE_EXTENSIONS, SEGMENT_MAX_PIXELS, collect_inputs, load_im
 
 /// Arguments of `beobot segment`.
 #[derive(Debug, clap::Args)]
+#[command(
+    after_help = "Input limits: images of at most --max-pixels pixels (checked from the header before decoding; segmentation works at full resolution, about 100 bytes a pixel); parameters outside the documented ranges of SegmentationParams are refused; truncated JPEGs are refused."
+)]
 pub(crate) struct Args {
     /// Scale constant k of tau(C) = k/|C| (dissertation 4.2.1: 400).
     #[arg(long, default_value_t = 400.0)]

@@ -58,6 +58,34 @@ impl Default for AttentionParams {
     }
 }
 
+impl AttentionParams {
+    /// Checks the fields: every fraction and threshold finite, the fractions of the map and
+    /// image in `[0, 1]` (`stop_fraction`, `max_shape_fraction`, `stop_area_fraction`, the box
+    /// fractions), `segment_threshold` and `max_overlap` finite, `ior_sigma_px` in
+    /// `[0, 1e4]`. [`salient_regions`] itself takes any values (a NaN compares false, so it
+    /// only stops early); [`crate::frontend::front_end`] refuses invalid ones.
+    ///
+    /// # Errors
+    /// [`VisionError::InvalidParameter`] naming the first field out of range.
+    pub fn validate(&self) -> Result<(), crate::VisionError> {
+        use crate::numeric::in_range;
+        in_range("stop_fraction", self.stop_fraction, 0.0, 1.0)?;
+        in_range(
+            "segment_threshold",
+            self.segment_threshold,
+            f32::MIN,
+            f32::MAX,
+        )?;
+        in_range("max_shape_fraction", self.max_shape_fraction, 0.0, 1.0)?;
+        in_range("stop_area_fraction", self.stop_area_fraction, 0.0, 1.0)?;
+        in_range("ior_sigma_px", self.ior_sigma_px, 0.0, 1e4)?;
+        in_range("max_overlap", self.max_overlap, f32::MIN, f32::MAX)?;
+        in_range("box_min_fraction", self.box_min_fraction, 0.0, 1.0)?;
+        in_range("box_max_fraction", self.box_max_fraction, 0.0, 1.0)?;
+        Ok(())
+    }
+}
+
 /// A winner of the saliency competition.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -225,7 +253,7 @@ pub fn salient_regions(maps: &SaliencyMaps, params: &AttentionParams) -> Vec<Sal
     }
     let mut blur = vec![0.0f32; mw * mh];
     // Each round suppresses the winner, so this terminates; the cap guards discarded overlaps.
-    for _round in 0..params.max_regions * 4 {
+    for _round in 0..params.max_regions.saturating_mul(4) {
         if out.len() >= params.max_regions {
             break;
         }
@@ -375,8 +403,10 @@ pub fn salient_regions(maps: &SaliencyMaps, params: &AttentionParams) -> Vec<Sal
 /// ```
 #[must_use]
 pub fn saliency_at_input_size(maps: &SaliencyMaps) -> FloatImage {
+    // Maps from `saliency_maps` are never empty; hand-built empty or oversized ones give an
+    // empty image rather than a panic.
     crate::pyramid::resize_bilinear(&maps.saliency, maps.input_size.0, maps.input_size.1)
-        .expect("non-empty maps")
+        .unwrap_or_else(|_| FloatImage::new(0, 0))
 }
 
 #[cfg(test)]

@@ -44,4 +44,30 @@ pub enum VisionError {
     /// Input contains NaN or infinite values.
     #[error("input contains non-finite values")]
     NonFinite,
+    /// The buffers an algorithm needs for this image size (pixels × channels × working
+    /// copies) cannot be addressed: their size overflows `usize` or exceeds `isize::MAX`
+    /// bytes. Bound the input size before calling (the CLI checks a pixel budget from the
+    /// file header).
+    #[error("image {width}x{height} is too large: {reason}")]
+    TooLarge {
+        /// Width in pixels.
+        width: u32,
+        /// Height in pixels.
+        height: u32,
+        /// Which buffer overflowed.
+        reason: &'static str,
+    },
+    /// A stateful estimator received a frame of another size than its state was built for,
+    /// and its parameters are tied to the frame size (for example [`HoughRoadTracker`]'s
+    /// rows scaled by [`HoughRoadParams::for_size`]). Build a new estimator for the new size.
+    ///
+    /// [`HoughRoadTracker`]: crate::road_tracker::HoughRoadTracker
+    /// [`HoughRoadParams::for_size`]: crate::road_tracker::HoughRoadParams::for_size
+    #[error("frame size changed from {expected:?} to {actual:?}; build a new estimator")]
+    FrameSizeChanged {
+        /// (width, height) of the frames the state belongs to.
+        expected: (u32, u32),
+        /// (width, height) of the new frame.
+        actual: (u32, u32),
+    },
 }

@@ -66,7 +66,8 @@ fn finish(maps: &SaliencyMaps, params: &FrontEndParams) -> FrontEndResult {
 ///
 /// # Errors
 /// [`VisionError::EmptyImage`], [`VisionError::TooSmall`] (below 64x64 with the default
-/// levels), [`VisionError::InvalidParameter`].
+/// levels), [`VisionError::InvalidParameter`] (saliency parameters, or attention parameters
+/// failing [`AttentionParams::validate`](crate::attention::AttentionParams::validate)).
 ///
 /// # Example
 /// ```
@@ -78,6 +79,7 @@ fn finish(maps: &SaliencyMaps, params: &FrontEndParams) -> FrontEndResult {
 /// assert!(!r.regions.is_empty() && r.features[0].len() == 1050);
 /// ```
 pub fn front_end(img: &RgbImage, params: &FrontEndParams) -> Result<FrontEndResult, VisionError> {
+    params.attention.validate()?;
     Ok(finish(&saliency_maps(img, &params.saliency)?, params))
 }
 
@@ -89,6 +91,7 @@ pub fn front_end_parallel(
     img: &RgbImage,
     params: &FrontEndParams,
 ) -> Result<FrontEndResult, VisionError> {
+    params.attention.validate()?;
     Ok(finish(
         &saliency_maps_parallel(img, &params.saliency)?,
         params,

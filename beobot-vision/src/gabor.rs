@@ -46,20 +46,26 @@ use crate::pyramid::{
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct GaborParams {
-    /// Wavelength in pixels (of the level the filter runs on). Default 7 (SaliencyToolbox
-    /// `defaultGaborParams`, algorithms.md V2.3).
+    /// Wavelength in pixels (of the level the filter runs on), in `[0.01, 1e6]`. Default 7
+    /// (SaliencyToolbox `defaultGaborParams`, algorithms.md V2.3).
     pub period_px: f32,
-    /// Envelope standard deviation across the stripes, pixels. Default 7/3 = 2.333.
+    /// Envelope standard deviation across the stripes, pixels, in `[0.01, 1e6]` (below that
+    /// `2σ²` underflows and the envelope turns NaN). Default 7/3 = 2.333.
     pub sigma_px: f32,
-    /// Envelope elongation along the stripes (sigma_v / sigma_u). Default 1 (fast separable
-    /// path); Kong et al.'s vanishing-point kernel uses 2.
+    /// Envelope elongation along the stripes (sigma_v / sigma_u), in `[0.01, 100]`. Default 1
+    /// (fast separable path); Kong et al.'s vanishing-point kernel uses 2.
     pub elongation: f32,
-    /// Kernel half-width in pixels (kernel is `2*half_size + 1` square). Default 4 (9x9).
+    /// Kernel half-width in pixels (kernel is `2*half_size + 1` square), at most 64.
+    /// Default 4 (9x9).
     pub half_size: usize,
-    /// Number of orientations, evenly spaced over 180 degrees. Default 4 (0, 45, 90, 135
-    /// degrees); the distributed benchmark of dissertation 2.5.2.2 uses 12.
+    /// Number of orientations, evenly spaced over 180 degrees, in `1..=`
+    /// [`MAX_ORIENTATIONS`] (each one is a full-size map per level). Default 4 (0, 45, 90,
+    /// 135 degrees); the distributed benchmark of dissertation 2.5.2.2 uses 12.
     pub orientations: usize,
 }
+
+/// Largest accepted [`GaborParams::orientations`].
+pub const MAX_ORIENTATIONS: usize = 64;
 
 impl Default for GaborParams {
     fn default() -> Self {
@@ -81,36 +87,23 @@ impl GaborParams {
         self
     }
 
-    /// Orientation angles `k * pi / n`, radians.
+    /// Orientation angles `k * pi / n`, radians. At most [`MAX_ORIENTATIONS`] of them (the
+    /// filters refuse larger counts, so this never allocates for an unchecked one).
     #[must_use]
     pub fn angles_rad(&self) -> Vec<f32> {
-        (0..self.orientations)
+        (0..self.orientations.min(MAX_ORIENTATIONS))
             .map(|k| k as f32 * std::f32::consts::PI / self.orientations as f32)
             .collect()
     }
 
-    fn validate(&self) -> Result<(), VisionError> {
-        let bad = |name, reason: &str| {
-            Err(VisionError::InvalidParameter {
-                name,
-                reason: reason.into(),
-            })
-        };
-        if !(self.period_px.is_finite() && self.period_px > 0.0) {
-            return bad("period_px", "must be finite and > 0");
-        }
-        if !(self.sigma_px.is_finite() && self.sigma_px > 0.0) {
-            return bad("sigma_px", "must be finite and > 0");
-        }
-        if !(self.elongation.is_finite() && self.elongation > 0.0) {
-            return bad("elongation", "must be finite and > 0");
-        }
-        if self.half_size > 64 {
-            return bad("half_size", "must be <= 64");
-        }
-        if self.orientations == 0 {
-            return bad("orientations", "must be >= 1");
-        }
+    /// Checks every field against the range its doc states.
+    pub(crate) fn validate(&self) -> Result<(), VisionError> {
+        use crate::numeric::{count_in, in_range};
+        in_range("period_px", self.period_px, 0.01, 1e6)?;
+        in_range("sigma_px", self.sigma_px, 0.01, 1e6)?;
+        in_range("elongation", self.elongation, 0.01, 100.0)?;
+        count_in("half_size", self.half_size, 0, 64)?;
+        count_in("orientations", self.orientations, 1, MAX_ORIENTATIONS)?;
         Ok(())
     }
 
@@ -149,8 +142,8 @@ pub struct GaborKernel {
 /// Samples the zero-mean complex Gabor kernel of the module docs.
 ///
 /// # Errors
-/// [`VisionError::InvalidParameter`] for a non-positive period, sigma or elongation, or
-/// `half_size > 64`.
+/// [`VisionError::InvalidParameter`] for a period, sigma, elongation, half size or
+/// orientation count outside the ranges of [`GaborParams`].
 ///
 /// # Example
 /// ```

@@ -48,14 +48,14 @@ pub enum OrientationEstimate {
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct GaborVpParams {
-    /// Work-image width (pixels; the height keeps the aspect ratio; narrower inputs are used
-    /// at their own size). Default 160.
+    /// Work-image width (pixels, `1..=4096`; the height keeps the aspect ratio; narrower
+    /// inputs are used at their own size). Default 160.
     pub work_width: u32,
     /// Gabor bank (4 orientations). Default period 4 px, sigma 1.5 px, 9×9: at the 160-px
     /// work image this is the 8-px period at 320 px (INVT's 2.2 px period at level 0 would be
     /// below the Nyquist limit here).
     pub gabor: GaborParams,
-    /// Pyramid scales (eq. 4.1). Default 3 (dissertation, A11).
+    /// Pyramid scales (eq. 4.1), `1..=16`. Default 3 (dissertation, A11).
     pub scales: usize,
     /// Divide the 0° and 90° maps by 2 as the code does (A11 option). Default false: on the
     /// YUD fixture `true` raises the within-5° count from 3 to 5 of 51 (building edges are
@@ -63,25 +63,71 @@ pub struct GaborVpParams {
     pub halve_axis_orientations: bool,
     /// Orientation read-out. Default interpolated.
     pub orientation: OrientationEstimate,
-    /// Voters need a normalised confidence above this. Default 0.3.
+    /// Voters need a normalised confidence above this (finite, in `[0, 1]`). Default 0.3.
     pub min_confidence: f32,
-    /// Voting half-disk radius as a fraction of the image diagonal. Default 0.35.
+    /// Absolute floor of the Gabor energy, grey levels of the 0..255 work image (finite, in
+    /// `[0, 255]`). A (scale, orientation) map whose largest response is at most this is flat:
+    /// it contributes zero instead of being min-max stretched to [0, 255] (eq. 4.1), which
+    /// would turn float rounding on a uniform frame into confident orientations. When every
+    /// map is flat the confidence is zero everywhere and no VP is reported. Default 1 (a road
+    /// edge of 20 grey levels gives responses above 5; a uniform frame below 1e-3).
+    pub min_response: f32,
+    /// Voting half-disk radius as a fraction of the image diagonal (finite, in `(0, 2]`).
+    /// Default 0.35.
     pub radius_fraction: f32,
     /// Vote rule. Default eq. 4.3.
     pub rule: VoteRule,
-    /// Largest γ of eq. 4.3 (degrees). Default 8.
+    /// Largest γ of eq. 4.3 (degrees, finite, in `[0, 90]`). Default 8.
     pub max_gamma_deg: f32,
     /// Voter subsampling step (pixels; 1 = every voter). Default 2.
     pub voter_step: u32,
     /// Candidate region, as fractions of width (x) and height (y): x in [0.1, 0.9), y in
-    /// [0.2, 0.6) (code).
+    /// [0.2, 0.6) (code). Both ends finite, in `[0, 1]`, first ≤ second: the reported VP is
+    /// always inside the image.
     pub candidate_x: (f32, f32),
     /// See `candidate_x`.
     pub candidate_y: (f32, f32),
     /// Coarse / sparse candidate grid step (pixels). Default 4.
     pub coarse_step: u32,
-    /// VPs remembered for the dense windows. Default 10 (dissertation).
+    /// VPs remembered for the dense windows, at most 1000. Default 10 (dissertation).
     pub memory: usize,
+}
+
+impl GaborVpParams {
+    /// Checks every field against the range its doc states.
+    ///
+    /// # Errors
+    /// [`VisionError::InvalidParameter`] naming the first field out of range.
+    pub fn validate(&self) -> Result<(), VisionError> {
+        use crate::numeric::{count_in, in_range};
+        count_in("work_width", self.work_width as usize, 1, 4096)?;
+        self.gabor.validate()?;
+        if self.gabor.orientations < 2 {
+            return Err(VisionError::InvalidParameter {
+                name: "gabor.orientations",
+                reason: "need at least 2 orientations".into(),
+            });
+        }
+        count_in("scales", self.scales, 1, 16)?;
+        in_range("min_confidence", self.min_confidence, 0.0, 1.0)?;
+        in_range("min_response", self.min_response, 0.0, 255.0)?;
+        in_range(
+            "radius_fraction",
+            self.radius_fraction,
+            f32::MIN_POSITIVE,
+            2.0,
+        )?;
+        in_range("max_gamma_deg", self.max_gamma_deg, 0.0, 90.0)?;
+        for (name, (a, b)) in [
+            ("candidate_x", self.candidate_x),
+            ("candidate_y", self.candidate_y),
+        ] {
+            in_range(name, a, 0.0, 1.0)?;
+            in_range(name, b, a, 1.0)?;
+        }
+        count_in("memory", self.memory, 0, 1000)?;
+        Ok(())
+    }
 }
 
 impl Default for GaborVpParams {
@@ -99,6 +145,7 @@ impl Default for GaborVpParams {
             halve_axis_orientations: false,
             orientation: OrientationEstimate::Interpolated,
             min_confidence: 0.3,
+            min_response: 1.0,
             radius_fraction: 0.35,
             rule: VoteRule::Eq43,
             max_gamma_deg: 8.0,
@@ -129,13 +176,33 @@ pub struct OrientationField {
     pub strength: Vec<f32>,
 }
 
-fn normalise_255(img: &mut FloatImage) {
+/// Min-max stretch to [0, 255]; a map whose largest response is at most `floor` is flat
+/// (all zero), see [`GaborVpParams::min_response`].
+impl OrientationField {
+    /// True when the field is non-empty and every per-pixel vector holds `width × height`
+    /// entries. The voting functions treat any other field (built by hand) as having no VP.
+    #[must_use]
+    pub fn is_consistent(&self) -> bool {
+        let n = self.width as usize * self.height as usize;
+        n > 0
+            && self.direction.len() == n
+            && self.confidence.len() == n
+            && self.argmax.len() == n
+            && self.strength.len() == n
+    }
+}
+
+fn normalise_255(img: &mut FloatImage, floor: f32) {
     let (mut lo, mut hi) = (f32::MAX, f32::MIN);
     for &v in img.as_raw() {
         lo = lo.min(v);
         hi = hi.max(v);
     }
-    let s = if hi > lo { 255.0 / (hi - lo) } else { 0.0 };
+    let s = if hi > lo && hi > floor {
+        255.0 / (hi - lo)
+    } else {
+        0.0
+    };
     for v in img.iter_mut() {
         *v = (*v - lo) * s;
     }
@@ -145,7 +212,8 @@ fn normalise_255(img: &mut FloatImage) {
 ///
 /// # Errors
 /// [`VisionError::TooSmall`] when the image cannot hold `scales` pyramid levels;
-/// [`VisionError::InvalidParameter`] for bad Gabor parameters or fewer than 2 orientations.
+/// [`VisionError::InvalidParameter`] for parameters outside their documented ranges
+/// ([`GaborVpParams::validate`]) or fewer than 2 orientations.
 pub fn orientation_field(
     gray: &GrayImage,
     params: &GaborVpParams,
@@ -157,12 +225,7 @@ pub fn orientation_field(
             height: h,
         });
     }
-    if params.gabor.orientations < 2 || params.scales == 0 {
-        return Err(VisionError::InvalidParameter {
-            name: "gabor.orientations",
-            reason: "need at least 2 orientations and 1 scale".into(),
-        });
-    }
+    params.validate()?;
     let img = FloatImage::from_fn(w, h, |x, y| Luma([f32::from(gray.get_pixel(x, y)[0])]));
     let pyr = gabor_pyramid(
         &img,
@@ -170,12 +233,12 @@ pub fn orientation_field(
         &params.gabor,
     )?;
     let no = pyr.angles_rad.len();
-    let n = (w * h) as usize;
+    let n = crate::numeric::checked_len(w, h, 1, 4, "orientation field")?;
     let mut avg = vec![vec![0f32; n]; no];
     for level in &pyr.levels {
         for (k, map) in level.iter().enumerate() {
             let mut m = map.clone();
-            normalise_255(&mut m);
+            normalise_255(&mut m, params.min_response);
             let full = if m.dimensions() == (w, h) {
                 m
             } else {
@@ -313,13 +376,18 @@ pub struct GaborVp {
     pub candidates: usize,
 }
 
-/// The best of the given candidates (work pixels); `None` when nothing votes.
+/// The best of the given candidates (work pixels); `None` when nothing votes, when the
+/// field is not [consistent](OrientationField::is_consistent) or the parameters are invalid.
+/// Candidates outside the field are skipped.
 #[must_use]
 pub fn vote_candidates(
     field: &OrientationField,
     candidates: &[(u32, u32)],
     params: &GaborVpParams,
 ) -> Option<GaborVp> {
+    if !field.is_consistent() || params.validate().is_err() {
+        return None;
+    }
     let vs = voters(field, params);
     best_of(&vs, field, candidates, params)
 }
@@ -330,9 +398,13 @@ fn best_of(
     candidates: &[(u32, u32)],
     params: &GaborVpParams,
 ) -> Option<GaborVp> {
-    let diag = ((field.width * field.width + field.height * field.height) as f32).sqrt();
+    let (w, h) = (u64::from(field.width), u64::from(field.height));
+    let diag = ((w * w + h * h) as f32).sqrt();
     let mut best: Option<GaborVp> = None;
     for &(x, y) in candidates {
+        if x >= field.width || y >= field.height {
+            continue;
+        }
         let s = vote_at(x as f32, y as f32, vs, diag, params);
         if s > 0.0 && best.is_none_or(|b| s > b.score) {
             best = Some(GaborVp {
@@ -347,11 +419,12 @@ fn best_of(
 
 fn candidate_box(field: &OrientationField, params: &GaborVpParams) -> (u32, u32, u32, u32) {
     let (w, h) = (field.width as f32, field.height as f32);
-    let x0 = (params.candidate_x.0 * w).floor().max(0.0) as u32;
+    // Clamped so even unchecked fractions give a box inside a non-empty field.
+    let x0 = ((params.candidate_x.0 * w).floor().max(0.0) as u32).min(field.width - 1);
     let x1 = ((params.candidate_x.1 * w).ceil() as u32)
         .min(field.width)
         .max(x0 + 1);
-    let y0 = (params.candidate_y.0 * h).floor().max(0.0) as u32;
+    let y0 = ((params.candidate_y.0 * h).floor().max(0.0) as u32).min(field.height - 1);
     let y1 = ((params.candidate_y.1 * h).ceil() as u32)
         .min(field.height)
         .max(y0 + 1);
@@ -359,9 +432,12 @@ fn candidate_box(field: &OrientationField, params: &GaborVpParams) -> (u32, u32,
 }
 
 /// Single-image VP: coarse grid over the candidate region, then every pixel within one coarse
-/// step of the best coarse cell.
+/// step of the best coarse cell. `None` as for [`vote_candidates`].
 #[must_use]
 pub fn detect_vanishing_point(field: &OrientationField, params: &GaborVpParams) -> Option<GaborVp> {
+    if !field.is_consistent() || params.validate().is_err() {
+        return None;
+    }
     let vs = voters(field, params);
     let (x0, x1, y0, y1) = candidate_box(field, params);
     let step = params.coarse_step.max(1);
@@ -371,8 +447,12 @@ pub fn detect_vanishing_point(field: &OrientationField, params: &GaborVpParams) 
         .collect();
     let c = best_of(&vs, field, &coarse, params)?;
     let (cx, cy) = (c.point.x as u32, c.point.y as u32);
-    let fine: Vec<(u32, u32)> = (cy.saturating_sub(step)..(cy + step + 1).min(y1))
-        .flat_map(|y| (cx.saturating_sub(step)..(cx + step + 1).min(x1)).map(move |x| (x, y)))
+    let fine: Vec<(u32, u32)> = (cy.saturating_sub(step)
+        ..cy.saturating_add(step).saturating_add(1).min(y1))
+        .flat_map(|y| {
+            (cx.saturating_sub(step)..cx.saturating_add(step).saturating_add(1).min(x1))
+                .map(move |x| (x, y))
+        })
         .collect();
     let f = best_of(&vs, field, &fine, params).unwrap_or(c);
     Some(GaborVp {
@@ -382,17 +462,21 @@ pub fn detect_vanishing_point(field: &OrientationField, params: &GaborVpParams) 
 }
 
 /// Sequence candidates (A14): dense windows of (w/10 × h/10) around each remembered VP plus
-/// the sparse grid of `coarse_step` × 2 over the candidate region; deduplicated.
+/// the sparse grid of `coarse_step` × 2 over the candidate region; deduplicated. Empty for
+/// a field that is not [consistent](OrientationField::is_consistent) or invalid parameters.
 #[must_use]
 pub fn tracking_candidates(
     field: &OrientationField,
     memory: &[Point2<f32>],
     params: &GaborVpParams,
 ) -> Vec<(u32, u32)> {
+    if !field.is_consistent() || params.validate().is_err() {
+        return Vec::new();
+    }
     let (x0, x1, y0, y1) = candidate_box(field, params);
     let (w, h) = (field.width as usize, field.height as usize);
     let mut mark = vec![false; w * h];
-    let sparse = (params.coarse_step.max(1) * 2) as usize;
+    let sparse = params.coarse_step.max(1).saturating_mul(2) as usize;
     for y in (y0 as usize..y1 as usize).step_by(sparse) {
         for x in (x0 as usize..x1 as usize).step_by(sparse) {
             mark[y * w + x] = true;

@@ -113,6 +113,10 @@ pub fn gist(img: &RgbImage, params: &SaliencyParams) -> Result<Vec<f32>, VisionE
     Ok(gist_from_maps(&saliency_maps(img, params)?))
 }
 
+/// Largest sample dimension [`Pca::fit`] accepts: its covariance is `d × d` f64 values (128 MiB
+/// at this bound; the gist vector has 544 entries).
+pub const MAX_DIMENSION: usize = 4096;
+
 /// A PCA projection fitted on training gists (INVT uses PCA then ICA to 80 dimensions; the
 /// ICA step is not done here).
 #[derive(Debug, Clone, PartialEq)]
@@ -132,7 +136,7 @@ impl Pca {
     ///
     /// # Errors
     /// [`VisionError::InvalidParameter`] for fewer than 2 samples, `k == 0`, `k` above the
-    /// dimension or a failed decomposition; [`VisionError::SizeMismatch`] for ragged samples;
+    /// dimension, a dimension above [`MAX_DIMENSION`] or a failed decomposition; [`VisionError::SizeMismatch`] for ragged samples;
     /// [`VisionError::NonFinite`].
     ///
     /// # Example
@@ -154,6 +158,11 @@ impl Pca {
             return Err(bad("need at least 2 samples".into()));
         }
         let d = samples[0].len();
+        if d > MAX_DIMENSION {
+            return Err(bad(format!(
+                "dimension {d} above {MAX_DIMENSION} (the covariance is d x d)"
+            )));
+        }
         if k == 0 || k > d {
             return Err(VisionError::InvalidParameter {
                 name: "k",

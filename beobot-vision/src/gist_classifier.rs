@@ -18,15 +18,23 @@ use crate::gist::check_samples;
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ClassifierParams {
-    /// Hidden layer sizes. Default `[200, 100]` (A7).
+    /// Hidden layer sizes, each `1..=`[`MAX_LAYER`]. Default `[200, 100]` (A7).
     pub hidden: [usize; 2],
-    /// Learning rate. Default 0.002 (train-FFN).
+    /// Learning rate (finite, > 0). Default 0.002 (train-FFN).
     pub learning_rate: f32,
-    /// Epoch limit. Default 1000.
+    /// Epoch limit, at most [`MAX_EPOCHS`]. Default 1000.
     pub max_epochs: usize,
-    /// Stop once the fraction of misclassified training samples is below this. Default 0.01.
+    /// Stop once the fraction of misclassified training samples is below this (in
+    /// `[0, 1]`). Default 0.01.
     pub target_error: f64,
 }
+
+/// Largest accepted layer width: hidden sizes, the segment count and the input dimension
+/// (the gist vector has 544 entries). A layer's weights are `width × (fan_in + 1)` floats.
+pub const MAX_LAYER: usize = 4096;
+
+/// Largest accepted [`ClassifierParams::max_epochs`].
+pub const MAX_EPOCHS: usize = 1_000_000;
 
 impl Default for ClassifierParams {
     fn default() -> Self {
@@ -86,7 +94,9 @@ impl SegmentClassifier {
     ///
     /// # Errors
     /// [`VisionError::InvalidParameter`] for no samples, `n_segments == 0`, a label out of
-    /// range, zero-sized layers or a non-positive learning rate; [`VisionError::SizeMismatch`]
+    /// range, zero-sized layers, layers or an input above [`MAX_LAYER`], more than
+    /// [`MAX_EPOCHS`] epochs, a target error outside [0, 1] or a non-positive learning rate;
+    /// [`VisionError::SizeMismatch`]
     /// for ragged samples or a label count that differs; [`VisionError::NonFinite`].
     ///
     /// # Example
@@ -124,6 +134,25 @@ impl SegmentClassifier {
                 "layer sizes and n_segments must be >= 1".into(),
             ));
         }
+        if n_segments > MAX_LAYER || params.hidden.iter().any(|&n| n > MAX_LAYER) {
+            return Err(bad(
+                "hidden",
+                format!("layer sizes and n_segments must be <= {MAX_LAYER}"),
+            ));
+        }
+        if samples[0].len() > MAX_LAYER {
+            return Err(bad(
+                "samples",
+                format!("input dimension must be <= {MAX_LAYER}"),
+            ));
+        }
+        if params.max_epochs > MAX_EPOCHS {
+            return Err(bad(
+                "max_epochs",
+                format!("must be <= {MAX_EPOCHS}, got {}", params.max_epochs),
+            ));
+        }
+        crate::numeric::in_range_f64("target_error", params.target_error, 0.0, 1.0)?;
         if !(params.learning_rate.is_finite() && params.learning_rate > 0.0) {
             return Err(bad("learning_rate", "must be finite and > 0".into()));
         }

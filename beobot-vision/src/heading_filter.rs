@@ -87,15 +87,16 @@ pub fn lateral_deviation_mm(center_x: f32, width: u32, params: &RoadGeometryPara
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct HeadingFilterParams {
-    /// Headings kept. Default 100.
+    /// Headings kept, `1..=100_000`. Default 100.
     pub capacity: usize,
-    /// Histogram bins over 360°. Default 72 (5° each).
+    /// Histogram bins over 360°, `1..=3600`. Default 72 (5° each).
     pub bins: usize,
-    /// Adjacent bins that must hold the mass. Default 3.
+    /// Adjacent bins that must hold the mass, `1..=bins`. Default 3.
     pub window_bins: usize,
-    /// Share of stored headings needed in the window. Default 0.75.
+    /// Share of stored headings needed in the window, in `(0, 1]`. Default 0.75.
     pub min_fraction: f64,
-    /// Inputs farther than this from the current estimate are discarded (degrees). Default 30.
+    /// Inputs farther than this from the current estimate are discarded (degrees, > 0;
+    /// infinity keeps every input). Default 30.
     pub reject_deg: f64,
 }
 
@@ -117,6 +118,10 @@ fn wrap_diff(a: f64, b: f64) -> f64 {
 }
 
 /// Histogram filter over recent absolute road headings (degrees).
+///
+/// Frame size: it holds headings in degrees only, which do not depend on the frame size
+/// (the pixel-to-degree factor is applied before, by [`vp_heading_deg`] with the caller's
+/// [`RoadGeometryParams`]), so frames of any size may feed one filter.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HeadingFilter {
     params: HeadingFilterParams,
@@ -128,11 +133,11 @@ impl HeadingFilter {
     /// An empty filter.
     ///
     /// # Errors
-    /// [`VisionError::InvalidParameter`] for zero capacity or bins, a window wider than the
-    /// histogram, or a fraction outside (0, 1].
+    /// [`VisionError::InvalidParameter`] for a capacity or bin count outside its documented
+    /// range, a window wider than the histogram, or a fraction outside (0, 1].
     pub fn new(params: HeadingFilterParams) -> Result<Self, VisionError> {
-        if params.capacity == 0
-            || params.bins == 0
+        if !(1..=100_000).contains(&params.capacity)
+            || !(1..=3600).contains(&params.bins)
             || params.window_bins == 0
             || params.window_bins > params.bins
             || !(params.min_fraction > 0.0 && params.min_fraction <= 1.0)

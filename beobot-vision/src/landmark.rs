@@ -116,6 +116,17 @@ impl Default for RegionMatchParams {
     }
 }
 
+impl RegionMatchParams {
+    /// The checks that do not wait for RANSAC: acceptance bounds and finite thresholds.
+    fn ransac_check(&self) -> Result<(), VisionError> {
+        crate::ransac::check_params(&self.ransac)?;
+        self.acceptance.validate()?;
+        crate::numeric::in_range_f64("min_sf_sim", self.min_sf_sim, f64::MIN, f64::MAX)?;
+        crate::numeric::in_range_f64("min_sf_prox", self.min_sf_prox, f64::MIN, f64::MAX)?;
+        Ok(())
+    }
+}
+
 /// A confirmed match of an input region to a database region.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -141,7 +152,10 @@ pub struct RegionMatch {
 /// sfSim and sfProx are [`crate::salient_features`]' eqs. 5.2 and 5.3.
 ///
 /// Errors: those of [`sf_sim`] for unequal or empty feature vectors, [`VisionError::InvalidParameter`]
-/// for a non-positive diagonal, and RANSAC's parameter errors.
+/// for a non-positive diagonal, a ratio outside (0, 1] ([`ratio_test`]), acceptance bounds
+/// that fail [`AcceptanceParams::validate`], non-finite sfSim / sfProx thresholds, and
+/// RANSAC's parameter errors; [`VisionError::SizeMismatch`] when a region's keypoints and
+/// descriptors differ in number.
 pub fn match_regions<R: Rng + ?Sized>(
     input: &SalientRegion,
     database: &SalientRegion,
@@ -155,6 +169,18 @@ pub fn match_regions<R: Rng + ?Sized>(
             reason: "must be finite and > 0".to_string(),
         });
     }
+    crate::matching::check_ratio(params.ratio)?;
+    params.ransac_check()?;
+    for r in [input, database] {
+        let (k, d) = (r.features.keypoints.len(), r.features.descriptors.len());
+        if k != d {
+            let n = |v: usize| u32::try_from(v).unwrap_or(u32::MAX);
+            return Err(VisionError::SizeMismatch {
+                expected: (n(k), 1),
+                actual: (n(d), 1),
+            });
+        }
+    }
     // The cheap test first: most database regions fail here.
     let sim = sf_sim(&input.feature_vector, &database.feature_vector)?;
     if sim <= params.min_sf_sim {
@@ -162,7 +188,7 @@ pub fn match_regions<R: Rng + ?Sized>(
     }
     let (fa, fb) = (&input.features, &database.features);
     let nn = brute_force_knn2(&fa.descriptors, &fb.descriptors);
-    let matches = ratio_test(&nn, params.ratio);
+    let matches = ratio_test(&nn, params.ratio)?;
     if matches.len() < params.acceptance.min_inliers.max(3) {
         return Ok(None);
     }

@@ -1,5 +1,42 @@
 //! Robot vision for the Beobot 2.0 service robot: saliency, gist, SIFT keypoints, vanishing
 //! points, road lines and graph segmentation (dissertation chapters 3, 4 and 5).
+//!
+//! # Input limits
+//!
+//! Every entry point returns [`VisionError`] for bad input instead of panicking, hanging or
+//! returning a silently wrong answer:
+//!
+//! - **Images.** Empty images give [`VisionError::EmptyImage`], images below an algorithm's
+//!   minimum [`VisionError::TooSmall`] (SIFT 12 px per side, saliency `2^(levels−1)`, the
+//!   Gabor VP `2^(scales−1)`). Size arithmetic is checked: buffers whose element count
+//!   overflows or exceeds `isize::MAX` bytes give [`VisionError::TooLarge`], as do resampling
+//!   targets above [`pyramid::MAX_UPSAMPLED_PIXELS`] that are larger than their input, and
+//!   segmentation above 2^30 − 1 pixels. The library allocates in proportion to the image
+//!   (SIFT about `4·(octave_layers + 3)·4/3` f32 per input pixel with upsampling,
+//!   segmentation about 40 bytes per pixel, saliency a few f32 maps per pixel), so a caller
+//!   facing untrusted files bounds the pixel count before decoding (the CLI checks a budget
+//!   from the file header).
+//! - **Parameters that size memory or loops** are bounded, each bound stated on its field:
+//!   kernel sigmas ([`segmentation::MAX_SIGMA`], [`sift::MAX_SIGMA`]), Gabor half size (64)
+//!   and orientations ([`gabor::MAX_ORIENTATIONS`]), pyramid levels (32; saliency 24; Gabor
+//!   VP scales 16), N(.) iterations ([`normalize::MAX_ITERATIONS`]), RANSAC iterations
+//!   ([`ransac::MAX_ITERATIONS`]), kd-forest trees ([`matching::MAX_TREES`]), classifier
+//!   layers and epochs ([`gist_classifier::MAX_LAYER`], [`gist_classifier::MAX_EPOCHS`]),
+//!   PCA dimension ([`gist::MAX_DIMENSION`]), heading-filter capacity and bins, tracker
+//!   template and search radius, road-line tracking range
+//!   ([`road_lines::MAX_TRACK_RANGE`]), work-image sizes (4096), Hough accumulators.
+//! - **Float parameters** (thresholds, sigmas, weights, ratios, probabilities) must be finite
+//!   and inside their documented range: NaN or ±inf is [`VisionError::InvalidParameter`],
+//!   never a NaN result. Lowe's ratio must be in (0, 1], RANSAC's confidence in (0, 1).
+//! - **No answer is an answer.** A uniform or featureless frame has no Gabor vanishing point
+//!   ([`gabor_vp::GaborVpParams::min_response`] is an absolute floor on the filter energy);
+//!   road centres are `None` rather than outside the image; VPs lie inside the image.
+//! - **Stateful estimators across frame sizes.** [`road_tracker::HoughRoadTracker`] refuses a
+//!   frame of another size ([`VisionError::FrameSizeChanged`]: its parameters are sized for
+//!   the first); [`road_boundary::GaborRoadTracker`] and [`road_fusion::FusedRoadEstimator`]
+//!   reset their state; [`tracker::RegionTrack`] restarts at the rescaled position
+//!   ([`tracker::TrackStatus::Reset`]); [`road_region::RoadRegionEstimator`] and
+//!   [`heading_filter::HeadingFilter`] hold size-independent state.
 #![deny(missing_docs)]
 
 pub mod attention;

@@ -14,7 +14,8 @@ pub enum Normalization {
     LocalMax,
     /// Itti & Koch 2001: `iterations` rounds of DoG self-excitation and inhibition.
     Iterative {
-        /// Number of iterations (Beobot: 1, ambiguity A4; SaliencyToolbox: 3).
+        /// Number of iterations (Beobot: 1, ambiguity A4; SaliencyToolbox: 3), at most
+        /// [`MAX_ITERATIONS`].
         iterations: usize,
     },
     /// No normalisation (plain sum), for comparisons.
@@ -31,6 +32,14 @@ impl Default for Normalization {
     }
 }
 
+/// Most iterations of [`Normalization::Iterative`] accepted: each is two blurs of the map,
+/// and the map has converged to its peaks long before (SaliencyToolbox uses 3).
+pub const MAX_ITERATIONS: usize = 1000;
+
+/// Largest accepted `rescale_to` of [`normalize`]: the local-max rule multiplies by up to
+/// `M²`, so `M³` must stay finite in f32 with room to spare.
+pub const MAX_RESCALE: f32 = 1e6;
+
 /// Upper end of the range feature maps are rescaled to before N(.): `[0, 10]`
 /// (INVT MAXNORMMIN..MAXNORMMAX).
 pub const MAXNORM_MAX: f32 = 10.0;
@@ -45,7 +54,8 @@ pub const FLAT_RANGE: f32 = 1e-2;
 ///
 /// # Errors
 /// [`VisionError::EmptyImage`], [`VisionError::NonFinite`],
-/// [`VisionError::InvalidParameter`] for a non-positive `rescale_to`.
+/// [`VisionError::InvalidParameter`] for a `rescale_to` outside (0, [`MAX_RESCALE`]] or more than
+/// [`MAX_ITERATIONS`] iterations.
 ///
 /// # Example
 /// ```
@@ -64,12 +74,15 @@ pub fn normalize(
 ) -> Result<FloatImage, VisionError> {
     check_image(map)?;
     if let Some(m) = rescale_to
-        && !(m.is_finite() && m > 0.0)
+        && !(m.is_finite() && m > 0.0 && m <= MAX_RESCALE)
     {
         return Err(VisionError::InvalidParameter {
             name: "rescale_to",
-            reason: format!("must be finite and > 0, got {m}"),
+            reason: format!("must be finite and in (0, {MAX_RESCALE}], got {m}"),
         });
+    }
+    if let Normalization::Iterative { iterations } = kind {
+        crate::numeric::count_in("iterations", iterations, 0, MAX_ITERATIONS)?;
     }
     let mut data = map.as_raw().clone();
     normalize_raw(

@@ -1,4 +1,103 @@
-//! Small numeric helpers shared by the pixel loops.
+//! Small numeric helpers shared by the pixel loops, and the checks every entry point uses
+//! for sizes and float parameters taken from its input.
+
+use crate::VisionError;
+
+/// Element count `width × height × per_pixel` of a buffer of `elem_bytes`-byte values,
+/// checked: [`VisionError::TooLarge`] when the count overflows `usize` or the buffer would
+/// exceed `isize::MAX` bytes (the most a `Vec` can hold), instead of a panic or an abort.
+pub(crate) fn checked_len(
+    width: u32,
+    height: u32,
+    per_pixel: usize,
+    elem_bytes: usize,
+    what: &'static str,
+) -> Result<usize, VisionError> {
+    let n = (width as usize)
+        .checked_mul(height as usize)
+        .and_then(|n| n.checked_mul(per_pixel));
+    match n {
+        Some(n)
+            if n.checked_mul(elem_bytes.max(1))
+                .is_some_and(|b| b <= isize::MAX as usize) =>
+        {
+            Ok(n)
+        }
+        _ => Err(VisionError::TooLarge {
+            width,
+            height,
+            reason: what,
+        }),
+    }
+}
+
+/// Most pixels a resampling function creates beyond its input's own count (2^28: 1 GiB of
+/// f32). Shrinking, or growing up to the input's size, is always allowed; a larger target
+/// from a tiny input (1×1 to `u32::MAX`×1) is refused instead of allocated.
+pub(crate) const MAX_UPSAMPLED_PIXELS: usize = 1 << 28;
+
+/// [`VisionError::TooLarge`] when a `dw × dh` target from a `sw × sh` source has more pixels
+/// than both the source and [`MAX_UPSAMPLED_PIXELS`].
+pub(crate) fn check_target(sw: u32, sh: u32, dw: u32, dh: u32) -> Result<(), VisionError> {
+    let src = sw as usize * sh as usize;
+    let dst = dw as usize * dh as usize;
+    if dst > src.max(MAX_UPSAMPLED_PIXELS) {
+        return Err(VisionError::TooLarge {
+            width: dw,
+            height: dh,
+            reason: "resampling target above 2^28 pixels and larger than its input",
+        });
+    }
+    Ok(())
+}
+
+/// `Ok(v)` when `v` is finite and in `[lo, hi]`, else [`VisionError::InvalidParameter`]
+/// naming the field and its range.
+pub(crate) fn in_range(name: &'static str, v: f32, lo: f32, hi: f32) -> Result<f32, VisionError> {
+    if v.is_finite() && v >= lo && v <= hi {
+        Ok(v)
+    } else {
+        Err(VisionError::InvalidParameter {
+            name,
+            reason: format!("must be finite and in [{lo}, {hi}], got {v}"),
+        })
+    }
+}
+
+/// [`in_range`] for `f64`.
+pub(crate) fn in_range_f64(
+    name: &'static str,
+    v: f64,
+    lo: f64,
+    hi: f64,
+) -> Result<f64, VisionError> {
+    if v.is_finite() && v >= lo && v <= hi {
+        Ok(v)
+    } else {
+        Err(VisionError::InvalidParameter {
+            name,
+            reason: format!("must be finite and in [{lo}, {hi}], got {v}"),
+        })
+    }
+}
+
+/// `Ok(v)` when `lo <= v <= hi`, else [`VisionError::InvalidParameter`]: the bound on a count
+/// that sizes memory or a loop.
+pub(crate) fn count_in(
+    name: &'static str,
+    v: usize,
+    lo: usize,
+    hi: usize,
+) -> Result<usize, VisionError> {
+    if (lo..=hi).contains(&v) {
+        Ok(v)
+    } else {
+        Err(VisionError::InvalidParameter {
+            name,
+            reason: format!("must be in {lo}..={hi}, got {v}"),
+        })
+    }
+}
 
 /// `v.round() as i32`, bit for bit, without the libm call (`roundf` is not inlined on
 /// baseline x86-64: it was a fifth of the road tracker's time).

@@ -23,6 +23,10 @@ use crate::VisionError;
 mod separable;
 
 pub use separable::separable_filter;
+
+/// Most pixels [`resize_bilinear`] (and [`crate::road_region::downsample_rgb`]) create beyond
+/// the input's own count: 2^28, 1 GiB of f32.
+pub const MAX_UPSAMPLED_PIXELS: usize = crate::numeric::MAX_UPSAMPLED_PIXELS;
 pub(crate) use separable::{separable_cols, separable_filter_raw, separable_rows};
 
 /// A single-channel `f32` image: the map type used throughout the front end.
@@ -388,7 +392,9 @@ pub(crate) fn blur_decimate_parallel(img: &FloatImage, kernel: &[f32]) -> FloatI
 /// size.
 ///
 /// # Errors
-/// [`VisionError::EmptyImage`] if the input or the target size is empty.
+/// [`VisionError::EmptyImage`] if the input or the target size is empty;
+/// [`VisionError::TooLarge`] when the target has more pixels than both the input and 2^28
+/// (an upscale that large is a hostile size, not a resolution).
 ///
 /// # Example
 /// ```
@@ -409,7 +415,9 @@ pub fn resize_bilinear(
             height: if w == 0 || h == 0 { h } else { height },
         });
     }
-    let mut out = vec![0.0f32; width as usize * height as usize];
+    crate::numeric::check_target(w, h, width, height)?;
+    let n = crate::numeric::checked_len(width, height, 1, 4, "resized image")?;
+    let mut out = vec![0.0f32; n];
     resize_bilinear_raw(
         img.as_raw(),
         w as usize,

@@ -17,14 +17,19 @@ use crate::VisionError;
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RansacParams {
-    /// Largest destination-image distance of an inlier from its prediction, pixels (> 0).
+    /// Largest destination-image distance of an inlier from its prediction, pixels (finite,
+    /// > 0).
     pub threshold_px: f32,
-    /// Most hypotheses drawn (>= 1).
+    /// Most hypotheses drawn, `1..=`[`MAX_ITERATIONS`].
     pub max_iterations: usize,
     /// Stop early once the chance of having missed an all-inlier sample is below
     /// `1 - confidence` (in (0, 1)).
     pub confidence: f64,
 }
+
+/// Largest accepted [`RansacParams::max_iterations`]: 500 times OpenCV's 2000, far beyond
+/// what any inlier ratio needs, and a bound on the time an unchecked count could take.
+pub const MAX_ITERATIONS: usize = 1_000_000;
 
 impl Default for RansacParams {
     fn default() -> Self {
@@ -33,6 +38,21 @@ impl Default for RansacParams {
             max_iterations: 2000,
             confidence: 0.995,
         }
+    }
+}
+
+impl AcceptanceParams {
+    /// Checks the fields: `max_scale` and `max_anisotropy` finite and ≥ 1, `min_spread_px`
+    /// finite and ≥ 0.
+    ///
+    /// # Errors
+    /// [`VisionError::InvalidParameter`] naming the first field out of range.
+    pub fn validate(&self) -> Result<(), VisionError> {
+        use crate::numeric::in_range_f64;
+        in_range_f64("max_scale", self.max_scale, 1.0, f64::MAX)?;
+        in_range_f64("max_anisotropy", self.max_anisotropy, 1.0, f64::MAX)?;
+        in_range_f64("min_spread_px", self.min_spread_px, 0.0, f64::MAX)?;
+        Ok(())
     }
 }
 
@@ -100,7 +120,7 @@ fn check_inputs(src: &[Point2<f32>], dst: &[Point2<f32>]) -> Result<(), VisionEr
     Ok(())
 }
 
-fn check_params(p: &RansacParams) -> Result<(), VisionError> {
+pub(crate) fn check_params(p: &RansacParams) -> Result<(), VisionError> {
     let bad = |name, reason: &str| {
         Err(VisionError::InvalidParameter {
             name,
@@ -110,8 +130,8 @@ fn check_params(p: &RansacParams) -> Result<(), VisionError> {
     if !(p.threshold_px.is_finite() && p.threshold_px > 0.0) {
         return bad("threshold_px", "must be finite and > 0");
     }
-    if p.max_iterations == 0 {
-        return bad("max_iterations", "must be >= 1");
+    if p.max_iterations == 0 || p.max_iterations > MAX_ITERATIONS {
+        return bad("max_iterations", "must be in 1..=1000000");
     }
     if !(p.confidence > 0.0 && p.confidence < 1.0) {
         return bad("confidence", "must be in (0, 1)");
@@ -416,12 +436,17 @@ pub fn ransac_homography<R: Rng + ?Sized>(
 
 /// The dissertation's acceptance rule (5.2.1): `fit` (an affine fit of `src` points) has at
 /// least `min_inliers` inliers in a proper affine configuration (see [`AcceptanceParams`]).
+/// False for parameters that fail [`AcceptanceParams::validate`] (a NaN bound must not
+/// accept everything) and for a non-finite matrix.
 #[must_use]
 pub fn is_proper_affine(
     fit: &TransformFit,
     src: &[Point2<f32>],
     params: &AcceptanceParams,
 ) -> bool {
+    if params.validate().is_err() || fit.matrix.iter().any(|v| !v.is_finite()) {
+        return false;
+    }
     if fit.inliers.len() < params.min_inliers.max(3) {
         return false;
     }

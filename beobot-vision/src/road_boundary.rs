@@ -24,17 +24,18 @@ use crate::gabor_vp::{
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct BoundaryParams {
-    /// Smallest ray angle (degrees). Default 20.
+    /// Smallest ray angle (degrees, in `[0, 180]`). Default 20.
     pub min_angle_deg: f32,
-    /// Largest ray angle (degrees). Default 160.
+    /// Largest ray angle (degrees, in `[min_angle_deg, 180]`). Default 160.
     pub max_angle_deg: f32,
-    /// Ray spacing (degrees). Default 5.
+    /// Ray spacing (degrees, in `[0.1, 180]`: at most 1801 rays). Default 5.
     pub step_deg: f32,
-    /// Fan width on each side of a ray (degrees). Default 20.
+    /// Fan width on each side of a ray (degrees, in `[0, 180]`). Default 20.
     pub fan_deg: f32,
-    /// Weight of the road-colour term of eq. 4.5. Default 1.
+    /// Weight of the road-colour term of eq. 4.5 (finite, in `[0, 1e6]`). Default 1.
     pub road_colour_weight: f32,
-    /// Added to std(B_max) in eq. 4.4 so a flat bin does not divide by zero. Default 1.
+    /// Added to std(B_max) in eq. 4.4 so a flat bin does not divide by zero (finite, in
+    /// `(0, 1e6]`). Default 1.
     pub std_epsilon: f32,
 }
 
@@ -48,6 +49,28 @@ impl Default for BoundaryParams {
             road_colour_weight: 1.0,
             std_epsilon: 1.0,
         }
+    }
+}
+
+impl BoundaryParams {
+    /// Checks every field against the range its doc states.
+    ///
+    /// # Errors
+    /// [`VisionError::InvalidParameter`] naming the first field out of range.
+    pub fn validate(&self) -> Result<(), VisionError> {
+        use crate::numeric::in_range;
+        in_range("min_angle_deg", self.min_angle_deg, 0.0, 180.0)?;
+        in_range(
+            "max_angle_deg",
+            self.max_angle_deg,
+            self.min_angle_deg,
+            180.0,
+        )?;
+        in_range("step_deg", self.step_deg, 0.1, 180.0)?;
+        in_range("fan_deg", self.fan_deg, 0.0, 180.0)?;
+        in_range("road_colour_weight", self.road_colour_weight, 0.0, 1e6)?;
+        in_range("std_epsilon", self.std_epsilon, f32::MIN_POSITIVE, 1e6)?;
+        Ok(())
     }
 }
 
@@ -85,7 +108,8 @@ fn ray_end(vp: Point2<f32>, angle: f32, w: f32, h: f32) -> Point2<f32> {
     Point2::new(vp.x + t.max(0.0) * c, vp.y + t.max(0.0) * s)
 }
 
-/// Eq. 4.4 for the ray from `vp` at `angle_deg`.
+/// Eq. 4.4 for the ray from `vp` at `angle_deg`; 0 for a field that is not
+/// [consistent](OrientationField::is_consistent) or a non-finite VP or angle.
 #[must_use]
 pub fn grvs(
     field: &OrientationField,
@@ -93,6 +117,9 @@ pub fn grvs(
     angle_deg: f32,
     params: &BoundaryParams,
 ) -> f32 {
+    if !(field.is_consistent() && vp.x.is_finite() && vp.y.is_finite() && angle_deg.is_finite()) {
+        return 0.0;
+    }
     let (w, h) = (field.width as f32, field.height as f32);
     let end = ray_end(vp, angle_deg, w, h);
     let len = (end - vp).norm();
@@ -186,7 +213,9 @@ pub struct RoadBoundaries {
     pub road_colour: Option<[f32; 3]>,
 }
 
-/// Scores all rays from `vp` by GRVS × CD and keeps the best on each side.
+/// Scores all rays from `vp` by GRVS × CD and keeps the best on each side. No boundaries
+/// for invalid parameters ([`BoundaryParams::validate`]), a non-finite VP, or a field that is
+/// not [consistent](OrientationField::is_consistent).
 #[must_use]
 pub fn find_boundaries(
     field: &OrientationField,
@@ -195,6 +224,15 @@ pub fn find_boundaries(
     road_colour: Option<[f32; 3]>,
     params: &BoundaryParams,
 ) -> RoadBoundaries {
+    if params.validate().is_err()
+        || !(field.is_consistent() && vp.x.is_finite() && vp.y.is_finite())
+    {
+        return RoadBoundaries {
+            left: None,
+            right: None,
+            road_colour: None,
+        };
+    }
     let bins = AngleBins::new(rgb, vp);
     let (w, h) = (field.width as f32, field.height as f32);
     let mut best: [Option<(f32, BoundaryRay)>; 2] = [None, None];
@@ -260,26 +298,34 @@ pub struct GaborRoad {
     pub left: Option<[Point2<f32>; 2]>,
     /// Right boundary as (VP, exit point).
     pub right: Option<[Point2<f32>; 2]>,
-    /// Road middle on the bottom row (between the two boundaries, extrapolated).
+    /// Road middle on the bottom row (between the two boundaries, extrapolated along them);
+    /// `None` when it falls outside the image (`0 ..= width − 1`): boundaries that cross
+    /// before the bottom row are no road.
     pub center_x: Option<f32>,
     /// Mean road colour between the boundaries.
     pub road_colour: Option<[f32; 3]>,
 }
 
 impl GaborRoad {
-    /// Middle of the two boundaries at row `y` (input pixels, extrapolated along the rays).
+    /// Middle of the two boundaries at row `y` (input pixels, extrapolated along the rays, so
+    /// it may lie outside the image for a row far from the boundaries' exit points; the
+    /// fusion drops such values); `None` when it is not finite.
     #[must_use]
     pub fn center_at(&self, y: f32) -> Option<f32> {
         let x = |s: &[Point2<f32>; 2]| {
             let d = s[1] - s[0];
             (d.y.abs() > 1e-6).then(|| s[0].x + (y - s[0].y) * d.x / d.y)
         };
-        Some(0.5 * (x(self.left.as_ref()?)? + x(self.right.as_ref()?)?))
+        Some(0.5 * (x(self.left.as_ref()?)? + x(self.right.as_ref()?)?)).filter(|c| c.is_finite())
     }
 }
 
 /// Stateful Gabor road recogniser: VP memory for the candidate windows (A14) and the road
 /// colour of eq. 4.5 (its own, or fed back by the Kalman fusion).
+///
+/// Frame size: the memory holds work-image positions of one frame size. A frame of another
+/// size than the previous one starts a new sequence: the VP memory and the road colour are
+/// cleared first (its parameters do not depend on the frame size, so no error is needed).
 #[derive(Debug, Clone)]
 pub struct GaborRoadTracker {
     vp: GaborVpParams,
@@ -287,6 +333,7 @@ pub struct GaborRoadTracker {
     memory: Vec<Point2<f32>>,
     road_colour: Option<[f32; 3]>,
     frames: usize,
+    frame_size: Option<(u32, u32)>,
 }
 
 impl GaborRoadTracker {
@@ -299,7 +346,16 @@ impl GaborRoadTracker {
             memory: Vec::new(),
             road_colour: None,
             frames: 0,
+            frame_size: None,
         }
+    }
+
+    /// Forgets the VP memory and the road colour (as a frame of a new size does).
+    pub fn reset(&mut self) {
+        self.memory.clear();
+        self.road_colour = None;
+        self.frames = 0;
+        self.frame_size = None;
     }
 
     /// Replaces R_road of eq. 4.5 (Kalman feedback, dissertation 4.2.3).
@@ -309,10 +365,13 @@ impl GaborRoadTracker {
         }
     }
 
-    /// One frame. Without memory (first frame) the single-image search is used.
+    /// One frame. Without memory (first frame, or the first of a new size) the single-image
+    /// search is used.
     ///
     /// # Errors
-    /// As [`orientation_field`]; [`VisionError::EmptyImage`] for an empty frame.
+    /// As [`orientation_field`]; [`VisionError::EmptyImage`] for an empty frame;
+    /// [`VisionError::InvalidParameter`] for parameters outside their documented ranges
+    /// ([`GaborVpParams::validate`], [`BoundaryParams::validate`]).
     pub fn update(&mut self, frame: &RgbImage) -> Result<GaborRoad, VisionError> {
         let (w, h) = frame.dimensions();
         if w == 0 || h == 0 {
@@ -321,6 +380,12 @@ impl GaborRoadTracker {
                 height: h,
             });
         }
+        self.vp.validate()?;
+        self.boundary.validate()?;
+        if self.frame_size.is_some_and(|s| s != (w, h)) {
+            self.reset();
+        }
+        self.frame_size = Some((w, h));
         // Never upscale: a narrow input is processed at its own width.
         let ww = self.vp.work_width.max(1).min(w);
         let wh = ((u64::from(h) * u64::from(ww) / u64::from(w)) as u32).max(1);
@@ -363,7 +428,8 @@ impl GaborRoadTracker {
                 Some((0.5 * (l.x_at(vp.point, yb) + r.x_at(vp.point, yb)) + 0.5) * sx - 0.5)
             }
             _ => None,
-        };
+        }
+        .filter(|&c| (0.0..=(w - 1) as f32).contains(&c));
         Ok(GaborRoad {
             vp: Some(up(vp.point)),
             left: b.left.map(|l| [up(vp.point), up(l.end)]),

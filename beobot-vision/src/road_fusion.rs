@@ -16,7 +16,8 @@ use crate::road_region::{RoadRegion, RoadRegionEstimator, RoadRegionParams};
 
 /// Noise parameters of [`RoadFusion`] (standard deviations). Observation values from INVT
 /// `SuperPixelRoadSegmenter` (10 px position, 25 per colour channel) and
-/// `VanishingPointDetector` (5 px boundary position).
+/// `VanishingPointDetector` (5 px boundary position). Every standard deviation must be finite
+/// and in `(0, 1e6]` (squared, it stays far from overflow in the covariance).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RoadFusionParams {
@@ -82,7 +83,8 @@ impl RoadFusion {
     /// A filter with no estimate yet; the first measurement of each component initialises it.
     ///
     /// # Errors
-    /// [`VisionError::InvalidParameter`] when a standard deviation is not positive and finite.
+    /// [`VisionError::InvalidParameter`] when a standard deviation is not finite and in
+    /// `(0, 1e6]`.
     pub fn new(params: RoadFusionParams) -> Result<Self, VisionError> {
         for v in [
             params.process_colour_sd,
@@ -92,10 +94,10 @@ impl RoadFusion {
             params.boundary_colour_sd,
             params.boundary_x_sd,
         ] {
-            if !(v.is_finite() && v > 0.0) {
+            if !(v.is_finite() && v > 0.0 && v <= 1e6) {
                 return Err(VisionError::InvalidParameter {
                     name: "sd",
-                    reason: format!("standard deviations must be positive, got {v}"),
+                    reason: format!("standard deviations must be in (0, 1e6], got {v}"),
                 });
             }
         }
@@ -223,31 +225,55 @@ pub struct FusedFrame {
 
 /// The complete chapter-4 system: road region (4.2.1) and Gabor road boundary (4.2.2) fused by
 /// the Kalman filter (4.2.3), whose colour is fed back to both estimators.
+///
+/// Frame size: the fused road middle is in input pixels of one frame size. A frame of another
+/// size than the previous one starts a new sequence: both estimators and the Kalman filter
+/// are reset first. Measurements outside the image (`0 ..= width − 1`) are not fused, so the
+/// fused centre always lies inside the image.
 #[derive(Debug, Clone)]
 pub struct FusedRoadEstimator {
     region: RoadRegionEstimator,
     region_params: RoadRegionParams,
     boundary: GaborRoadTracker,
     fusion: RoadFusion,
+    frame_size: Option<(u32, u32)>,
 }
 
 impl FusedRoadEstimator {
     /// A fresh system.
     ///
     /// # Errors
-    /// As [`RoadFusion::new`].
+    /// As [`RoadFusion::new`]; [`VisionError::InvalidParameter`] for region, VP or boundary
+    /// parameters outside their documented ranges.
     pub fn new(
         region: RoadRegionParams,
         vp: GaborVpParams,
         boundary: BoundaryParams,
         fusion: RoadFusionParams,
     ) -> Result<Self, VisionError> {
+        region.validate()?;
+        vp.validate()?;
+        boundary.validate()?;
         Ok(Self {
             region: RoadRegionEstimator::new(region),
             region_params: region,
             boundary: GaborRoadTracker::new(vp, boundary),
             fusion: RoadFusion::new(fusion)?,
+            frame_size: None,
         })
+    }
+
+    /// Forgets everything learnt from earlier frames (as a frame of a new size does).
+    pub fn reset(&mut self) {
+        self.region = RoadRegionEstimator::new(self.region_params);
+        self.boundary.reset();
+        self.fusion = RoadFusion {
+            state: Vector4::zeros(),
+            cov: Matrix4::zeros(),
+            initialised: [false; 4],
+            ..self.fusion.clone()
+        };
+        self.frame_size = None;
     }
 
     /// All defaults.
@@ -268,6 +294,11 @@ impl FusedRoadEstimator {
     /// # Errors
     /// As [`RoadRegionEstimator::update`] and [`GaborRoadTracker::update`].
     pub fn update(&mut self, frame: &image::RgbImage) -> Result<FusedFrame, VisionError> {
+        let size = frame.dimensions();
+        if self.frame_size.is_some_and(|s| s != size) {
+            self.reset();
+        }
+        self.frame_size = Some(size);
         let region = self.region.update(frame)?;
         let boundary = self.boundary.update(frame)?;
         // The region estimator reads its centre `centre_row` work rows above the bottom;
@@ -276,14 +307,18 @@ impl FusedRoadEstimator {
         let sy = frame.height() as f32 / p.work_height as f32;
         let row_work = p.work_height as f32 - 1.0 - p.centre_row as f32;
         let center_row = (row_work + 0.5) * sy - 0.5;
-        let rm = region.center_x.map(|x| RoadMeasurement {
+        let inside = |x: &f32| (0.0..=(size.0 - 1) as f32).contains(x);
+        let rm = region.center_x.filter(inside).map(|x| RoadMeasurement {
             center_x: x,
             colour: Some(region.region_colour),
         });
-        let bm = boundary.center_at(center_row).map(|x| RoadMeasurement {
-            center_x: x,
-            colour: boundary.road_colour,
-        });
+        let bm = boundary
+            .center_at(center_row)
+            .filter(inside)
+            .map(|x| RoadMeasurement {
+                center_x: x,
+                colour: boundary.road_colour,
+            });
         let fused = self.update_measurements(rm.as_ref(), bm.as_ref());
         Ok(FusedFrame {
             region,

@@ -43,11 +43,12 @@ pub struct RoadLineParams {
     pub min_line_length: f32,
     /// Shortest edge run counted in the fitness (pixels). Default 5.
     pub min_run: usize,
-    /// Horizontal shift of the texture-rejection probes (pixels). Default 4.
+    /// Horizontal shift of the texture-rejection probes (pixels, `-1000..=1000`). Default 4.
     pub texture_shift: i32,
-    /// Tracking search half-range for the support and bottom points (pixels). Default 10.
+    /// Tracking search half-range for the support and bottom points (pixels,
+    /// `0..=`[`MAX_TRACK_RANGE`]; the search has `(2·range/step + 1)²` candidates). Default 10.
     pub track_range: i32,
-    /// Tracking search step (pixels). Default 2.
+    /// Tracking search step (pixels, `0..=`[`MAX_TRACK_RANGE`]; 0 counts as 1). Default 2.
     pub track_step: i32,
 }
 
@@ -70,7 +71,45 @@ impl Default for RoadLineParams {
     }
 }
 
+/// Largest accepted [`RoadLineParams::track_range`] (and step), pixels. The road trackers
+/// refuse larger values; [`track_line`] clamps to it.
+pub const MAX_TRACK_RANGE: i32 = 100;
+
 impl RoadLineParams {
+    /// Checks every field against the range its doc states.
+    ///
+    /// # Errors
+    /// [`VisionError::InvalidParameter`] naming the first field out of range.
+    pub fn validate(&self) -> Result<(), crate::VisionError> {
+        use crate::numeric::in_range;
+        in_range("horizon_y", self.horizon_y, f32::MIN, f32::MAX)?;
+        in_range("support_y", self.support_y, f32::MIN, f32::MAX)?;
+        in_range("absorb_dist", self.absorb_dist, 0.0, f32::MAX)?;
+        in_range("absorb_dist_loose", self.absorb_dist_loose, 0.0, f32::MAX)?;
+        in_range("min_fitness", self.min_fitness, f32::MIN, f32::MAX)?;
+        in_range("min_line_length", self.min_line_length, f32::MIN, f32::MAX)?;
+        let range = MAX_TRACK_RANGE;
+        if !(0..=range).contains(&self.track_range) {
+            return Err(crate::VisionError::InvalidParameter {
+                name: "track_range",
+                reason: format!("must be in 0..={range}, got {}", self.track_range),
+            });
+        }
+        if !(0..=MAX_TRACK_RANGE).contains(&self.track_step) {
+            return Err(crate::VisionError::InvalidParameter {
+                name: "track_step",
+                reason: format!("must be in 0..={range}, got {}", self.track_step),
+            });
+        }
+        if !(-1000..=1000).contains(&self.texture_shift) {
+            return Err(crate::VisionError::InvalidParameter {
+                name: "texture_shift",
+                reason: format!("must be in -1000..=1000, got {}", self.texture_shift),
+            });
+        }
+        Ok(())
+    }
+
     /// The defaults with the horizon and support rows scaled from 240 rows to `height`.
     #[must_use]
     pub fn for_size(_width: u32, height: u32) -> Self {
@@ -193,10 +232,11 @@ pub fn edgels_along(edges: &GrayImage, segment: &LineSegment) -> Vec<(i32, i32)>
     let x_major = d.x.abs() >= d.y.abs();
     let mut out = Vec::new();
     line_pixels(segment.p0, segment.p1, |x, y| {
+        // Saturating: a segment far outside the image rounds to i32::MAX.
         let probes = if x_major {
-            [(x, y), (x, y - 1), (x, y + 1)]
+            [(x, y), (x, y.saturating_sub(1)), (x, y.saturating_add(1))]
         } else {
-            [(x, y), (x - 1, y), (x + 1, y)]
+            [(x, y), (x.saturating_sub(1), y), (x.saturating_add(1), y)]
         };
         if let Some(&p) = probes.iter().find(|&&(px, py)| is_edge(edges, px, py)) {
             out.push(p);
@@ -245,8 +285,8 @@ fn refit(edges: &GrayImage, line: &RoadLine, params: &RoadLineParams) -> Option<
     let mut pts = Vec::new();
     line_pixels(a, b, |x, y| {
         for dx in [0, -1, 1, -2, 2] {
-            if is_edge(edges, x + dx, y) {
-                pts.push((x + dx, y));
+            if is_edge(edges, x.saturating_add(dx), y) {
+                pts.push((x.saturating_add(dx), y));
                 break;
             }
         }
@@ -332,7 +372,8 @@ pub fn extract_road_lines(
 /// One tracking step (algorithms.md V9 item 8): every shift of the support and bottom points
 /// by −range..=+range px in `track_step` steps along x (11×11 candidates by default); the best
 /// fitness wins and the line is refitted to the edge pixels near it. The score is the best
-/// fitness (0 if the line was lost).
+/// fitness (0 if the line was lost). `track_range` and `track_step` are clamped to
+/// [`MAX_TRACK_RANGE`].
 #[must_use]
 pub fn track_line(edges: &GrayImage, line: &RoadLine, params: &RoadLineParams) -> RoadLine {
     track_line_on(
@@ -347,7 +388,9 @@ pub fn track_line(edges: &GrayImage, line: &RoadLine, params: &RoadLineParams) -
 /// The tracker's candidate shifts (ds, db, raster position), every shift of
 /// −range..=range in `track_step` steps except (0, 0), nearest first.
 pub(crate) fn search_order(params: &RoadLineParams) -> Vec<(i32, i32, usize)> {
-    let (range, step) = (params.track_range, params.track_step.max(1) as usize);
+    // Clamped: unchecked parameters must not make the search quadratic in i32::MAX.
+    let range = params.track_range.clamp(0, MAX_TRACK_RANGE);
+    let step = params.track_step.clamp(1, MAX_TRACK_RANGE) as usize;
     let mut order: Vec<(i32, i32, usize)> = (-range..=range)
         .step_by(step)
         .flat_map(|ds| (-range..=range).step_by(step).map(move |db| (ds, db)))

@@ -17,9 +17,9 @@ use crate::segmentation::{Segmentation, SegmentationParams, segment_image};
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RoadRegionParams {
-    /// Work-image width (pixels). Default 80.
+    /// Work-image width (pixels, `1..=4096`). Default 80.
     pub work_width: u32,
-    /// Work-image height (pixels). Default 60.
+    /// Work-image height (pixels, `1..=4096`). Default 60.
     pub work_height: u32,
     /// Graph segmentation (default sigma 0.5, k 400, min size 100).
     pub segmentation: SegmentationParams,
@@ -32,17 +32,22 @@ pub struct RoadRegionParams {
     /// Candidates smaller than this are ignored when a road colour is known (pixels).
     /// Default 100.
     pub min_region_px: usize,
-    /// Accept a candidate whose mean colour is within this RGB distance. Default 50.
+    /// Accept a candidate whose mean colour is within this RGB distance (finite, ≥ 0).
+    /// Default 50.
     pub colour_accept: f32,
-    /// Weight of the old road colour when blending towards a rejected candidate. Default 0.8.
+    /// Weight of the old road colour when blending towards a rejected candidate (in
+    /// `[0, 1]`). Default 0.8.
     pub blend: f32,
-    /// Single-candidate case: minimum green channel to accept (outdoor concrete). Default 150.
+    /// Single-candidate case: minimum green channel to accept (outdoor concrete; finite).
+    /// Default 150.
     pub single_min_green: f32,
-    /// Switch to W_float when the pixel count changes by more than this fraction. Default 0.5.
+    /// Switch to W_float when the pixel count changes by more than this fraction (finite,
+    /// ≥ 0). Default 0.5.
     pub change_pixels: f32,
-    /// Switch to W_float when the road centre moves more than this (pixels). Default 10.
+    /// Switch to W_float when the road centre moves more than this (pixels, finite, ≥ 0).
+    /// Default 10.
     pub change_centre: f32,
-    /// Return to W_fixed at this window overlap. Default 0.6.
+    /// Return to W_fixed at this window overlap (finite). Default 0.6.
     pub overlap_back: f32,
     /// Centre fit uses rows bottom−`fit_rows_top` ..= bottom−`fit_rows_bottom`. Default 21.
     pub fit_rows_top: u32,
@@ -75,6 +80,49 @@ impl Default for RoadRegionParams {
     }
 }
 
+impl RoadRegionParams {
+    /// Checks every field against the range its doc states, and that the window rows are
+    /// not empty (`window_row_low ≤ window_row_high`; rows beyond the work image are allowed:
+    /// they are skipped).
+    ///
+    /// # Errors
+    /// [`VisionError::InvalidParameter`] naming the first field out of range.
+    pub fn validate(&self) -> Result<(), VisionError> {
+        use crate::numeric::{count_in, in_range};
+        count_in("work_width", self.work_width as usize, 1, 4096)?;
+        count_in("work_height", self.work_height as usize, 1, 4096)?;
+        if self.window_row_low > self.window_row_high {
+            return Err(VisionError::InvalidParameter {
+                name: "window_row_low",
+                reason: format!(
+                    "window rows {}..={} are empty",
+                    self.window_row_low, self.window_row_high
+                ),
+            });
+        }
+        in_range("colour_accept", self.colour_accept, 0.0, f32::MAX)?;
+        in_range("blend", self.blend, 0.0, 1.0)?;
+        in_range(
+            "single_min_green",
+            self.single_min_green,
+            f32::MIN,
+            f32::MAX,
+        )?;
+        in_range("change_pixels", self.change_pixels, 0.0, f32::MAX)?;
+        in_range("change_centre", self.change_centre, 0.0, f32::MAX)?;
+        in_range("overlap_back", self.overlap_back, f32::MIN, f32::MAX)?;
+        let s = &self.segmentation;
+        in_range(
+            "segmentation.sigma",
+            s.sigma,
+            0.0,
+            crate::segmentation::MAX_SIGMA,
+        )?;
+        in_range("segmentation.k", s.k, 0.0, f32::MAX)?;
+        Ok(())
+    }
+}
+
 /// Which search window found the road.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -97,7 +145,8 @@ pub struct RoadRegion {
     pub mask: Vec<bool>,
     /// Road pixel count (work pixels).
     pub pixels: usize,
-    /// Road centre x in input-image pixels, if the bottom rows hold road.
+    /// Road centre x in input-image pixels, if the bottom rows hold road and the fitted
+    /// line's centre falls inside the image (`0 ..= width − 1`).
     pub center_x: Option<f32>,
     /// Mean RGB colour of the road region.
     pub region_colour: [f32; 3],
@@ -111,7 +160,8 @@ pub struct RoadRegion {
 /// pixels whose centres fall in its footprint; at least one).
 ///
 /// # Errors
-/// [`VisionError::EmptyImage`] for an empty input or a zero target size.
+/// [`VisionError::EmptyImage`] for an empty input or a zero target size;
+/// [`VisionError::TooLarge`] for a target with more pixels than both the input and 2^28.
 pub fn downsample_rgb(image: &RgbImage, w: u32, h: u32) -> Result<RgbImage, VisionError> {
     let (iw, ih) = image.dimensions();
     if iw == 0 || ih == 0 || w == 0 || h == 0 {
@@ -128,27 +178,31 @@ pub fn downsample_rgb(image: &RgbImage, w: u32, h: u32) -> Result<RgbImage, Visi
     if (iw, ih) == (2 * w, 2 * h) {
         return Ok(halve_rgb(image));
     }
+    crate::numeric::check_target(iw, ih, w, h)?;
+    crate::numeric::checked_len(w, h, 3, 1, "downsampled image")?;
     let (w, h, iw) = (w as usize, h as usize, iw as usize);
     let xb: Vec<(usize, usize)> = (0..w as u32)
         .map(|x| bounds(x, w as u32, iw as u32))
         .collect();
     let src = image.as_raw();
     let mut out = vec![0u8; w * h * 3];
-    let mut acc = vec![0u32; w * 3];
+    // u64: a footprint of more than 2^24 pixels (a huge input reduced to a tiny work image)
+    // would overflow u32 sums.
+    let mut acc = vec![0u64; w * 3];
     for (y, orow) in out.chunks_exact_mut(w * 3).enumerate() {
         let (y0, y1) = bounds(y as u32, h as u32, ih);
         acc.fill(0);
         for row in src[y0 * iw * 3..y1 * iw * 3].chunks_exact(iw * 3) {
             for (a, &(x0, x1)) in acc.chunks_exact_mut(3).zip(&xb) {
                 for p in row[x0 * 3..x1 * 3].chunks_exact(3) {
-                    a[0] += u32::from(p[0]);
-                    a[1] += u32::from(p[1]);
-                    a[2] += u32::from(p[2]);
+                    a[0] += u64::from(p[0]);
+                    a[1] += u64::from(p[1]);
+                    a[2] += u64::from(p[2]);
                 }
             }
         }
         for ((o, a), &(x0, x1)) in orow.chunks_exact_mut(3).zip(acc.chunks_exact(3)).zip(&xb) {
-            let n = ((x1 - x0) * (y1 - y0)) as u32;
+            let n = ((x1 - x0) * (y1 - y0)) as u64;
             for c in 0..3 {
                 o[c] = ((a[c] + n / 2) / n) as u8;
             }
@@ -196,7 +250,12 @@ pub fn window_candidates(
     let c = centre_x.round() as i64;
     let hw = i64::from(params.window_half_width);
     let mut hits: Vec<(u32, usize)> = Vec::new();
-    for r in params.window_row_low..=params.window_row_high {
+    if seg.labels.len() != seg.width as usize * seg.height as usize || seg.labels.is_empty() {
+        return hits;
+    }
+    // Rows above the image are skipped, so the loop never runs past the image height.
+    let high = params.window_row_high.min(seg.height);
+    for r in params.window_row_low..=high {
         let y = h - 1 - i64::from(r);
         if y < 0 {
             continue;
@@ -215,6 +274,7 @@ pub fn window_candidates(
 
 /// The road-colour decision of algorithms.md V7 step 2: returns the chosen label, the new
 /// road colour and whether the choice was a rejection (which sends the estimator to W_float).
+/// `None` without candidates, or when a candidate label has no entry in `means` or `sizes`.
 #[must_use]
 pub fn select_road_segment(
     candidates: &[(u32, usize)],
@@ -224,6 +284,12 @@ pub fn select_road_segment(
     params: &RoadRegionParams,
 ) -> Option<(u32, [f32; 3], bool)> {
     let &(first, _) = candidates.first()?;
+    if candidates
+        .iter()
+        .any(|&(l, _)| l as usize >= means.len() || l as usize >= sizes.len())
+    {
+        return None;
+    }
     let Some(road) = road_colour else {
         return Some((first, means[first as usize], false));
     };
@@ -259,12 +325,17 @@ pub fn select_road_segment(
 
 /// Road centre x on the work image: least-squares line x = a·y + b through the mean x of road
 /// pixels of rows bottom−`fit_rows_top` ..= bottom−`fit_rows_bottom`, read at bottom−
-/// `centre_row`. `None` with fewer than two rows holding road.
+/// `centre_row`. `None` with fewer than two rows holding road, when the read-out falls
+/// outside the mask's columns (`0 ..= w − 1`), or for a mask that is not `w × h`.
 #[must_use]
 pub fn road_centre(mask: &[bool], w: u32, h: u32, params: &RoadRegionParams) -> Option<f32> {
+    if mask.len() != w as usize * h as usize || mask.is_empty() {
+        return None;
+    }
     let bottom = i64::from(h) - 1;
     let (mut n, mut sy, mut sx, mut syy, mut sxy) = (0.0f64, 0.0, 0.0, 0.0, 0.0);
-    for r in params.fit_rows_bottom..=params.fit_rows_top {
+    // Rows above the image are skipped, so the loop never runs past the image height.
+    for r in params.fit_rows_bottom..=params.fit_rows_top.min(h) {
         let y = bottom - i64::from(r);
         if y < 0 {
             continue;
@@ -296,7 +367,9 @@ pub fn road_centre(mask: &[bool], w: u32, h: u32, params: &RoadRegionParams) -> 
         (n * sxy - sy * sx) / den
     };
     let b = (sx - a * sy) / n;
-    Some((a * (bottom - i64::from(params.centre_row)) as f64 + b) as f32)
+    let c = (a * (bottom - i64::from(params.centre_row)) as f64 + b) as f32;
+    // An extrapolated line (centre row far outside the fitted rows) can leave the image.
+    (0.0..=(w - 1) as f32).contains(&c).then_some(c)
 }
 
 /// Stateful road-region estimator (dissertation 4.2.1).
@@ -338,10 +411,22 @@ impl RoadRegionEstimator {
     /// Processes one frame.
     ///
     /// # Errors
-    /// [`VisionError::EmptyImage`] for an empty frame or a zero work size;
-    /// [`VisionError::InvalidParameter`] for invalid segmentation parameters.
+    /// [`VisionError::EmptyImage`] for an empty frame;
+    /// [`VisionError::InvalidParameter`] for parameters outside their documented ranges
+    /// ([`RoadRegionParams::validate`]).
+    ///
+    /// Frame size: the state (window mode, last centre and pixel count) is in work-image
+    /// pixels, whose size is fixed by the parameters, so frames of any size may follow each
+    /// other.
     pub fn update(&mut self, frame: &RgbImage) -> Result<RoadRegion, VisionError> {
         let p = self.params;
+        if frame.width() == 0 || frame.height() == 0 {
+            return Err(VisionError::EmptyImage {
+                width: frame.width(),
+                height: frame.height(),
+            });
+        }
+        p.validate()?;
         let small = downsample_rgb(frame, p.work_width, p.work_height)?;
         let seg = segment_image(&small, &p.segmentation)?;
         let means = seg.mean_colours(&small);
@@ -360,7 +445,7 @@ impl RoadRegionEstimator {
                 width: p.work_width,
                 height: p.work_height,
                 min_width: 1,
-                min_height: p.window_row_low + 1,
+                min_height: p.window_row_low.saturating_add(1),
             });
         };
         let mask: Vec<bool> = seg.labels.iter().map(|&l| l == label).collect();
@@ -378,7 +463,7 @@ impl RoadRegionEstimator {
             self.mode = WindowMode::Floating;
         } else if self.mode == WindowMode::Floating {
             let c = c_work.unwrap_or(fixed_c);
-            let width = (2 * p.window_half_width + 1) as f32;
+            let width = 2.0 * p.window_half_width as f32 + 1.0;
             let overlap = 1.0 - (c - fixed_c).abs() / width;
             if overlap >= p.overlap_back {
                 self.mode = WindowMode::Fixed;

@@ -38,6 +38,30 @@ pub struct HoughRoadParams {
 }
 
 impl HoughRoadParams {
+    /// Checks the sub-parameters that [`recognize_road`] does not reach through its stages'
+    /// own checks: the road-line ranges ([`RoadLineParams::validate`]), the VP vote
+    /// ([`HoughVpParams::validate`]) and finite geometry factors.
+    ///
+    /// # Errors
+    /// [`VisionError::InvalidParameter`] naming the first field out of range.
+    pub fn validate(&self) -> Result<(), VisionError> {
+        self.lines.validate()?;
+        self.vp.validate()?;
+        crate::numeric::in_range(
+            "geometry.deg_per_px",
+            self.geometry.deg_per_px,
+            f32::MIN,
+            f32::MAX,
+        )?;
+        crate::numeric::in_range(
+            "geometry.mm_per_px",
+            self.geometry.mm_per_px,
+            f32::MIN,
+            f32::MAX,
+        )?;
+        Ok(())
+    }
+
     /// Defaults with the row/column constants scaled from 320×240 to `width`×`height`.
     #[must_use]
     pub fn for_size(width: u32, height: u32) -> Self {
@@ -65,8 +89,9 @@ pub struct HoughRoad {
     pub right: Option<RoadLine>,
     /// All road lines of this frame, best first.
     pub lines: Vec<RoadLine>,
-    /// Road centre x on the bottom row: midpoint of the two boundaries there (extrapolated
-    /// past the image side when needed).
+    /// Road centre x on the bottom row: midpoint of the two boundaries there (each
+    /// extrapolated past the image side when needed); `None` when the midpoint itself falls
+    /// outside the image (`0 ..= width − 1`).
     pub center_x: Option<f32>,
     /// Heading deviation from the VP (degrees, positive = right).
     pub heading_deg: Option<f32>,
@@ -92,7 +117,8 @@ fn assemble(
             Some(0.5 * (l.x_at(yb) + r.x_at(yb)))
         }
         _ => None,
-    };
+    }
+    .filter(|c| (0.0..=width.saturating_sub(1) as f32).contains(c));
     HoughRoad {
         heading_deg: vp.map(|v| vp_heading_deg(v.x, width, g)),
         vp,
@@ -124,6 +150,7 @@ fn detect(
     params: &HoughRoadParams,
     scratch: &mut Scratch,
 ) -> Result<Detection, VisionError> {
+    params.validate()?;
     let edges = canny_sobel_with(gray, &params.canny, &mut scratch.0)?;
     let segs = hough_segments_with(&edges, &params.hough, &mut scratch.1)?;
     let kept = filter_segments(&segs, &params.vp);
@@ -140,7 +167,8 @@ fn detect(
 ///
 /// # Errors
 /// [`VisionError::EmptyImage`] for a zero-sized image; [`VisionError::InvalidParameter`] for
-/// invalid parameters.
+/// parameters outside their documented ranges ([`HoughRoadParams::validate`] and each stage's
+/// own).
 ///
 /// # Example
 /// ```
@@ -188,6 +216,11 @@ pub struct TrackedLine {
 }
 
 /// Stateful Hough road recogniser: detection every frame plus line tracking.
+///
+/// Frame size: the tracked lines are in pixels of the first frame and the parameters are
+/// sized for it ([`HoughRoadParams::for_size`]), so a frame of another size is refused with
+/// [`VisionError::FrameSizeChanged`]; build a new tracker with parameters for the new size
+/// (or call [`HoughRoadTracker::reset`] if the parameters suit both sizes).
 #[derive(Debug, Clone)]
 pub struct HoughRoadTracker {
     params: HoughRoadParams,
@@ -195,6 +228,7 @@ pub struct HoughRoadTracker {
     next_id: u64,
     previous_vp_x: Option<f32>,
     scratch: Box<Scratch>,
+    frame_size: Option<(u32, u32)>,
 }
 
 const HISTORY: usize = 7;
@@ -218,7 +252,16 @@ impl HoughRoadTracker {
             next_id: 0,
             previous_vp_x: None,
             scratch: Box::default(),
+            frame_size: None,
         }
+    }
+
+    /// Drops the tracked lines, the VP prior and the frame size (the next frame may have any
+    /// size).
+    pub fn reset(&mut self) {
+        self.lines.clear();
+        self.previous_vp_x = None;
+        self.frame_size = None;
     }
 
     /// The lines currently tracked.
@@ -229,7 +272,12 @@ impl HoughRoadTracker {
 
     /// Tracking only (no detection): moves every line to its best fit on `edges` and applies
     /// the health rules. This is also forward projection when called on buffered edge maps.
+    /// An edge map of another size than the tracker's frames is ignored (the lines are in
+    /// pixels of that size); [`HoughRoadTracker::update`] reports it as an error.
     pub fn track(&mut self, edges: &GrayImage) {
+        if self.frame_size.is_some_and(|s| s != edges.dimensions()) {
+            return;
+        }
         let p = self.params.lines;
         let map = HitMap::new(edges);
         let order = search_order(&p);
@@ -330,10 +378,21 @@ impl HoughRoadTracker {
     /// the VP from healthy lines (the vote when there are none).
     ///
     /// # Errors
-    /// As [`recognize_road`].
+    /// As [`recognize_road`]; [`VisionError::FrameSizeChanged`] for a frame of another size
+    /// than the first (see the type docs).
     pub fn update(&mut self, gray: &GrayImage) -> Result<HoughRoad, VisionError> {
+        let size = gray.dimensions();
+        if let Some(expected) = self.frame_size
+            && expected != size
+        {
+            return Err(VisionError::FrameSizeChanged {
+                expected,
+                actual: size,
+            });
+        }
         let (edges, vote, detections, n) =
             detect(gray, self.previous_vp_x, &self.params, &mut self.scratch)?;
+        self.frame_size = Some(size);
         self.track(&edges);
         self.merge(&detections);
         let healthy: Vec<RoadLine> = self

@@ -104,7 +104,11 @@ impl SaliencyParams {
     pub fn pyramid_levels(&self) -> usize {
         let c = self.centre_levels.iter().copied().max().unwrap_or(0);
         let d = self.deltas.iter().copied().max().unwrap_or(0);
-        (c + d + 1).max(self.map_level + 1)
+        // Saturating: unchecked levels from a params file must not overflow before
+        // `validate` refuses them.
+        c.saturating_add(d)
+            .saturating_add(1)
+            .max(self.map_level.saturating_add(1))
     }
 
     /// Smallest image side accepted.
@@ -116,7 +120,7 @@ impl SaliencyParams {
     /// Number of sub-channels: RG, BY, intensity and one per orientation.
     #[must_use]
     pub fn sub_channel_count(&self) -> usize {
-        3 + self.gabor.orientations
+        self.gabor.orientations.saturating_add(3)
     }
 
     pub(crate) fn validate(&self) -> Result<(), VisionError> {
@@ -138,6 +142,15 @@ impl SaliencyParams {
         }
         if self.gabor.orientations == 0 {
             return bad("gabor.orientations", "must be >= 1");
+        }
+        self.gabor.validate()?;
+        if let Normalization::Iterative { iterations } = self.normalization {
+            crate::numeric::count_in(
+                "normalization.iterations",
+                iterations,
+                0,
+                crate::normalize::MAX_ITERATIONS,
+            )?;
         }
         if self.pyramid_levels() > 24 {
             return bad("centre_levels", "levels beyond 24 are not supported");

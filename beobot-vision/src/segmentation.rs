@@ -19,9 +19,11 @@ use crate::VisionError;
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SegmentationParams {
-    /// Gaussian pre-smoothing sigma (pixels, ≥ 0; values below 0.01 are raised to 0.01).
+    /// Gaussian pre-smoothing sigma (pixels, in `0 ..=` [`MAX_SIGMA`]; values below 0.01 are
+    /// raised to 0.01). The mask has ⌈4σ⌉ + 1 taps per side, so the bound keeps it at most
+    /// 201 taps.
     pub sigma: f32,
-    /// Scale constant k of tau(C) = k/|C| (colour units). Default 400.
+    /// Scale constant k of tau(C) = k/|C| (colour units, finite, ≥ 0). Default 400.
     pub k: f32,
     /// Components smaller than this (pixels) are merged into a neighbour. Default 100.
     pub min_size: usize,
@@ -36,6 +38,10 @@ impl Default for SegmentationParams {
         }
     }
 }
+
+/// Largest accepted [`SegmentationParams::sigma`], pixels. Smoothing wider than this has no
+/// use on the 80×60 road image and would make the mask (and the time) grow without bound.
+pub const MAX_SIGMA: f32 = 50.0;
 
 /// A label image: one segment id per pixel, ids dense in `0..count`, row-major.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -53,9 +59,16 @@ pub struct Segmentation {
 
 impl Segmentation {
     /// Label of pixel (x, y).
+    ///
+    /// # Panics
+    /// When (x, y) is outside the image, like slice indexing.
     #[must_use]
     pub fn label(&self, x: u32, y: u32) -> u32 {
-        self.labels[(y * self.width + x) as usize]
+        assert!(
+            x < self.width && y < self.height,
+            "pixel outside the label image"
+        );
+        self.labels[y as usize * self.width as usize + x as usize]
     }
 
     /// Pixel count of every segment.
@@ -203,7 +216,9 @@ fn radix_sort(keys: &mut Vec<u32>, vals: &mut Vec<u32>) {
 ///
 /// # Errors
 /// [`VisionError::EmptyImage`] for a zero-sized image; [`VisionError::InvalidParameter`] for a
-/// negative or non-finite sigma or k.
+/// negative or non-finite sigma or k, or sigma above [`MAX_SIGMA`];
+/// [`VisionError::TooLarge`] when the edge list (4 edges per pixel, 32-bit edge ids) cannot
+/// be indexed: at most 2^30 − 1 pixels.
 ///
 /// # Example
 /// ```
@@ -225,10 +240,13 @@ pub fn segment_image(
             height: hu,
         });
     }
-    if !(params.sigma.is_finite() && params.sigma >= 0.0) {
+    if !(params.sigma.is_finite() && params.sigma >= 0.0 && params.sigma <= MAX_SIGMA) {
         return Err(VisionError::InvalidParameter {
             name: "sigma",
-            reason: format!("must be finite and >= 0, got {}", params.sigma),
+            reason: format!(
+                "must be finite and in [0, {MAX_SIGMA}], got {}",
+                params.sigma
+            ),
         });
     }
     if !(params.k.is_finite() && params.k >= 0.0) {
@@ -237,8 +255,16 @@ pub fn segment_image(
             reason: format!("must be finite and >= 0, got {}", params.k),
         });
     }
+    // Edge ids are pixel << 2 | direction in a u32; checked before anything is allocated.
+    let n = crate::numeric::checked_len(wu, hu, 4, 8, "segmentation edge list")? / 4;
+    if n > (u32::MAX >> 2) as usize {
+        return Err(VisionError::TooLarge {
+            width: wu,
+            height: hu,
+            reason: "too many pixels for 32-bit edge ids",
+        });
+    }
     let (w, h) = (wu as usize, hu as usize);
-    let n = w * h;
     let raw = image.as_raw();
     let planes: Vec<Vec<f32>> = (0..3)
         .map(|c| {
@@ -279,12 +305,6 @@ pub fn segment_image(
                 ids.push(base | 3);
             }
         }
-    }
-    if n > (u32::MAX >> 2) as usize {
-        return Err(VisionError::InvalidParameter {
-            name: "image",
-            reason: "too many pixels for 32-bit edge ids".into(),
-        });
     }
     radix_sort(&mut keys, &mut ids);
     let other = |id: u32| {

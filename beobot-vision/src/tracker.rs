@@ -19,15 +19,18 @@ use crate::pyramid::FloatImage;
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct TrackerParams {
-    /// Template half-width, map pixels. Default 3 (7x7, dissertation 3.2.1.1).
+    /// Template half-width, map pixels, at most 64. Default 3 (7x7, dissertation 3.2.1.1).
     pub template_half: u32,
-    /// Candidates within this many map pixels of the previous position. Default 8.
+    /// Candidates within this many map pixels of the previous position, at most 4096.
+    /// Default 8.
     pub search_radius_px: u32,
-    /// Distance scale of the temporal weighting, map pixels. Default 4.
+    /// Distance scale of the temporal weighting, map pixels (finite, in `[1e-3, 1e6]`).
+    /// Default 4.
     pub distance_scale_px: f32,
-    /// Update rate of eq. 3.1. Default 0.1.
+    /// Update rate of eq. 3.1 (in `[0, 1]`). Default 0.1.
     pub update_rate: f32,
-    /// Relative template change above which the update is skipped. Default 0.5.
+    /// Relative template change above which the update is skipped (finite, ≥ 0).
+    /// Default 0.5.
     pub max_relative_change: f32,
     /// Skipped updates in a row after which the track is lost. Default 3 (dissertation 3.2.1.1).
     pub max_skips: u32,
@@ -46,6 +49,27 @@ impl Default for TrackerParams {
     }
 }
 
+impl TrackerParams {
+    /// Checks every field against the range its doc states.
+    ///
+    /// # Errors
+    /// [`VisionError::InvalidParameter`] naming the first field out of range.
+    pub fn validate(&self) -> Result<(), VisionError> {
+        use crate::numeric::{count_in, in_range};
+        count_in("template_half", self.template_half as usize, 0, 64)?;
+        count_in("search_radius_px", self.search_radius_px as usize, 0, 4096)?;
+        in_range("distance_scale_px", self.distance_scale_px, 1e-3, 1e6)?;
+        in_range("update_rate", self.update_rate, 0.0, 1.0)?;
+        in_range(
+            "max_relative_change",
+            self.max_relative_change,
+            0.0,
+            f32::MAX,
+        )?;
+        Ok(())
+    }
+}
+
 /// What one tracking step concluded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -56,6 +80,10 @@ pub enum TrackStatus {
     Skipped,
     /// Too many skips in a row: the track is lost (and stays lost).
     Lost,
+    /// The maps have another size than the previous frame's: the track restarted at its
+    /// position rescaled to the new size, with templates cut from the new maps (the old ones
+    /// describe another scale) and the skip count cleared.
+    Reset,
 }
 
 /// One tracked region.
@@ -72,6 +100,9 @@ pub struct RegionTrack {
     pub skips: u32,
     /// Whether the track is lost.
     pub lost: bool,
+    /// (width, height) of the maps the templates were cut from.
+    #[cfg_attr(feature = "serde", serde(default))]
+    map_size: (u32, u32),
 }
 
 fn check_maps(maps: &[FloatImage]) -> Result<(u32, u32), VisionError> {
@@ -119,9 +150,9 @@ impl RegionTrack {
     /// maps of the frame).
     ///
     /// # Errors
-    /// [`VisionError::InvalidParameter`] for no maps, [`VisionError::SizeMismatch`] for maps
-    /// of different sizes or a position outside them, [`VisionError::EmptyImage`],
-    /// [`VisionError::NonFinite`].
+    /// [`VisionError::InvalidParameter`] for no maps or parameters outside their documented
+    /// ranges, [`VisionError::SizeMismatch`] for maps of different sizes or a position
+    /// outside them, [`VisionError::EmptyImage`], [`VisionError::NonFinite`].
     ///
     /// # Example
     /// ```
@@ -142,6 +173,7 @@ impl RegionTrack {
         y: u32,
         params: &TrackerParams,
     ) -> Result<Self, VisionError> {
+        params.validate()?;
         let (w, h) = check_maps(maps)?;
         if x >= w || y >= h {
             return Err(VisionError::SizeMismatch {
@@ -158,10 +190,14 @@ impl RegionTrack {
                 .collect(),
             skips: 0,
             lost: false,
+            map_size: (w, h),
         })
     }
 
     /// Tracks into the next frame's maps.
+    ///
+    /// Maps of another size than the previous frame's restart the track
+    /// ([`TrackStatus::Reset`]); a lost track stays lost.
     ///
     /// # Errors
     /// As [`RegionTrack::new`]; [`VisionError::SizeMismatch`] when the number of maps changed.
@@ -170,24 +206,44 @@ impl RegionTrack {
         maps: &[FloatImage],
         params: &TrackerParams,
     ) -> Result<TrackStatus, VisionError> {
+        params.validate()?;
         let (w, h) = check_maps(maps)?;
         if maps.len() != self.templates.len() {
             return Err(VisionError::SizeMismatch {
-                expected: (self.templates.len() as u32, 1),
-                actual: (maps.len() as u32, 1),
+                expected: (u32::try_from(self.templates.len()).unwrap_or(u32::MAX), 1),
+                actual: (u32::try_from(maps.len()).unwrap_or(u32::MAX), 1),
             });
         }
         let (px, py) = (self.x.min(w - 1), self.y.min(h - 1));
         if self.lost {
             (self.x, self.y) = (px, py);
+            self.map_size = (w, h);
             return Ok(TrackStatus::Lost);
+        }
+        if self.map_size != (w, h) {
+            // Pixel centres map onto pixel centres: x' = (x + 0.5) w' / w - 0.5.
+            let rescale = |v: u32, old: u32, new: u32| {
+                let old = f64::from(old.max(1));
+                let r = ((f64::from(v) + 0.5) * f64::from(new) / old - 0.5).round();
+                (r.max(0.0) as u32).min(new - 1)
+            };
+            let (ow, oh) = self.map_size;
+            self.x = rescale(self.x, ow, w);
+            self.y = rescale(self.y, oh, h);
+            self.templates = maps
+                .iter()
+                .map(|m| template(m, self.x, self.y, params.template_half))
+                .collect();
+            self.skips = 0;
+            self.map_size = (w, h);
+            return Ok(TrackStatus::Reset);
         }
         let r = params.search_radius_px;
         let energy: f32 = self.templates.iter().flatten().map(|v| v * v).sum::<f32>();
         let eps = 1e-3 * (energy / self.templates.len().max(1) as f32) + 1e-9;
         let (mut best, mut bx, mut by) = (f32::INFINITY, px, py);
-        for cy in py.saturating_sub(r)..=(py + r).min(h - 1) {
-            for cx in px.saturating_sub(r)..=(px + r).min(w - 1) {
+        for cy in py.saturating_sub(r)..=py.saturating_add(r).min(h - 1) {
+            for cx in px.saturating_sub(r)..=px.saturating_add(r).min(w - 1) {
                 let mut d = 0.0f32;
                 for (m, t) in maps.iter().zip(&self.templates) {
                     let c = template(m, cx, cy, params.template_half);

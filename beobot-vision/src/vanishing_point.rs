@@ -85,7 +85,22 @@ impl HoughVpParams {
         }
     }
 
-    fn validate(&self) -> Result<(), VisionError> {
+    /// Checks the fields: spacing, mu and prior width positive and finite, a finite
+    /// candidate range with `x_max ≥ x_min` (at most 100,000 candidates are voted), finite
+    /// rows, and the other fields finite.
+    ///
+    /// # Errors
+    /// [`VisionError::InvalidParameter`] naming the first field out of range.
+    pub fn validate(&self) -> Result<(), VisionError> {
+        for (v, n) in [
+            (self.prior_floor, "prior_floor"),
+            (self.min_segment_length, "min_segment_length"),
+            (self.direction_slack, "direction_slack"),
+            (self.near_vertical_deg, "near_vertical_deg"),
+            (self.near_horizontal_deg, "near_horizontal_deg"),
+        ] {
+            crate::numeric::in_range(n, v, f32::MIN, f32::MAX)?;
+        }
         let bad = |name: &'static str| VisionError::InvalidParameter {
             name,
             reason: "must be positive and finite".into(),

@@ -58,7 +58,7 @@ fn evaluate(a: &SiftFeatures, b: &SiftFeatures, h: &Matrix3<f64>, w: f64, hgt: f
         })
         .count();
     let nn = brute_force_knn2_parallel(&a.descriptors, &b.descriptors);
-    let matches = ratio_test(&nn, LOWE_RATIO);
+    let matches = ratio_test(&nn, LOWE_RATIO).unwrap();
     let correct = matches
         .iter()
         .filter(|m| {

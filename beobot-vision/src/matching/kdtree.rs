@@ -33,7 +33,8 @@ use crate::sift::{DESCRIPTOR_LEN, Descriptor};
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct KdForestParams {
-    /// Number of randomised trees (>= 1).
+    /// Number of randomised trees, `1..=`[`MAX_TREES`] (each is a full index of the
+    /// database).
     pub trees: usize,
     /// Most points in a leaf (>= 1).
     pub leaf_size: usize,
@@ -43,6 +44,9 @@ pub struct KdForestParams {
     /// Seed of the generator that shuffles points and picks split dimensions.
     pub seed: u64,
 }
+
+/// Largest accepted [`KdForestParams::trees`] (FLANN's SIFT settings use 4 to 16).
+pub const MAX_TREES: usize = 64;
 
 impl Default for KdForestParams {
     fn default() -> Self {
@@ -93,8 +97,8 @@ struct Scratch {
 impl KdForest {
     /// Builds the forest over `database` (which it keeps).
     ///
-    /// Errors: [`VisionError::InvalidParameter`] for zero trees, leaf size or checks, or a
-    /// database of more than `u32::MAX` descriptors. An empty database is accepted (every
+    /// Errors: [`VisionError::InvalidParameter`] for zero or more than [`MAX_TREES`] trees,
+    /// zero leaf size or checks, or a database of more than `u32::MAX` descriptors. An empty database is accepted (every
     /// search then returns `None`).
     ///
     /// # Example
@@ -144,8 +148,8 @@ impl KdForest {
             name,
             reason: reason.to_string(),
         };
-        if params.trees == 0 {
-            return Err(bad("trees", "must be >= 1"));
+        if params.trees == 0 || params.trees > MAX_TREES {
+            return Err(bad("trees", "must be in 1..=64"));
         }
         if params.leaf_size == 0 {
             return Err(bad("leaf_size", "must be >= 1"));

@@ -8,10 +8,11 @@
 
 mod kdtree;
 
-pub use kdtree::{KdForest, KdForestParams};
+pub use kdtree::{KdForest, KdForestParams, MAX_TREES};
 
 use rayon::prelude::*;
 
+use crate::VisionError;
 use crate::sift::{DESCRIPTOR_LEN, Descriptor};
 
 /// Squared Euclidean distance between two descriptors.
@@ -146,6 +147,11 @@ pub struct Match {
 /// second nearest (both as Euclidean distances; Lowe's 0.8 rejects 90 % of false matches).
 /// A query whose database had only one entry is kept (nothing to compare against).
 ///
+/// # Errors
+/// [`VisionError::InvalidParameter`] unless `ratio` is finite and in `(0, 1]`: above 1 the
+/// nearest neighbour always passes (the test would keep every query), and 0, negative or NaN
+/// ratios keep none.
+///
 /// # Example
 /// ```
 /// use beobot_vision::matching::{brute_force_knn2, ratio_test};
@@ -153,14 +159,15 @@ pub struct Match {
 /// // Query 0 sits on db[0] (distance 0 vs 12800): kept. Query 1 is as close to db[1] as
 /// // to db[2] (128 each, ratio 1): rejected.
 /// let nn = brute_force_knn2(&[[0u8; 128], [11u8; 128]], &db);
-/// let m = ratio_test(&nn, 0.8);
+/// let m = ratio_test(&nn, 0.8).unwrap();
 /// assert_eq!(m.len(), 1);
 /// assert_eq!((m[0].query, m[0].database), (0, 0));
+/// assert!(ratio_test(&nn, 2.0).is_err());
 /// ```
-#[must_use]
-pub fn ratio_test(neighbors: &[Option<Neighbors>], ratio: f32) -> Vec<Match> {
+pub fn ratio_test(neighbors: &[Option<Neighbors>], ratio: f32) -> Result<Vec<Match>, VisionError> {
+    check_ratio(ratio)?;
     let r2 = f64::from(ratio) * f64::from(ratio);
-    neighbors
+    Ok(neighbors
         .iter()
         .enumerate()
         .filter_map(|(i, n)| {
@@ -173,7 +180,19 @@ pub fn ratio_test(neighbors: &[Option<Neighbors>], ratio: f32) -> Vec<Match> {
                 distance2: n.best_distance2,
             })
         })
-        .collect()
+        .collect())
+}
+
+/// Lowe's ratio must be finite and in `(0, 1]` (see [`ratio_test`]).
+pub(crate) fn check_ratio(ratio: f32) -> Result<(), VisionError> {
+    if ratio.is_finite() && ratio > 0.0 && ratio <= 1.0 {
+        Ok(())
+    } else {
+        Err(VisionError::InvalidParameter {
+            name: "ratio",
+            reason: format!("Lowe's ratio must be in (0, 1], got {ratio}"),
+        })
+    }
 }
 
 /// Lowe's ratio for the recogniser (algorithms.md V5).

@@ -58,7 +58,7 @@ fn brute_force_agrees_with_a_sorted_scan() {
     assert_eq!(brute_force_knn2(&qs[..1], &[]), vec![None]);
     let one = brute_force_knn2(&qs[..1], &db[..1])[0].unwrap();
     assert_eq!((one.best, one.second), (0, None));
-    assert_eq!(ratio_test(&[Some(one)], 0.8).len(), 1);
+    assert_eq!(ratio_test(&[Some(one)], 0.8).unwrap().len(), 1);
 }
 
 #[test]
@@ -70,9 +70,9 @@ fn ratio_test_threshold_is_on_distances_not_squares() {
         second: Some(1),
         second_distance2: d2,
     };
-    assert_eq!(ratio_test(&[Some(mk(6241, 10000))], 0.8).len(), 1);
-    assert_eq!(ratio_test(&[Some(mk(6561, 10000))], 0.8).len(), 0);
-    assert_eq!(ratio_test(&[None], 0.8).len(), 0);
+    assert_eq!(ratio_test(&[Some(mk(6241, 10000))], 0.8).unwrap().len(), 1);
+    assert_eq!(ratio_test(&[Some(mk(6561, 10000))], 0.8).unwrap().len(), 0);
+    assert_eq!(ratio_test(&[None], 0.8).unwrap().len(), 0);
 }
 
 #[test]
@@ -171,7 +171,7 @@ proptest! {
             // The query's own leaf is checked first in every tree, so the index finds it too.
             prop_assert_eq!(approx[i].unwrap().best, i);
         }
-        let m = ratio_test(&nn, LOWE_RATIO);
+        let m = ratio_test(&nn, LOWE_RATIO).unwrap();
         prop_assert_eq!(m.len(), n);
         prop_assert!(m.iter().all(|x| x.query == x.database));
     }

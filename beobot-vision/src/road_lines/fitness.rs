@@ -53,7 +53,7 @@ impl HitProbe for RawProbe<'_> {
         let (w, h) = (self.0.width() as i32, self.0.height() as i32);
         y >= 0 && y < h && {
             let row = &self.0.as_raw()[(y * w) as usize..((y + 1) * w) as usize];
-            (x.max(1) - 1..=(x + 1).min(w - 1)).any(|xx| row[xx as usize] != 0)
+            (x.max(1) - 1..=x.saturating_add(1).min(w - 1)).any(|xx| row[xx as usize] != 0)
         }
     }
 }
@@ -97,7 +97,8 @@ impl HitMap {
 impl HitProbe for HitMap {
     #[inline]
     fn hit(&self, x: i32, y: i32) -> bool {
-        let col = x + 1;
+        // Saturating: far-off lines round to i32::MAX.
+        let col = x.saturating_add(1);
         y >= 0
             && y < self.h
             && col >= 0
@@ -211,7 +212,9 @@ fn walk_hits(
 
 /// Edge hits of the pixels `px` shifted by `shift` columns (the texture probes).
 fn shifted_hits(probe: &impl HitProbe, px: &[(i32, i32)], shift: i32) -> usize {
-    px.iter().filter(|&&(x, y)| probe.hit(x + shift, y)).count()
+    px.iter()
+        .filter(|&&(x, y)| probe.hit(x.saturating_add(shift), y))
+        .count()
 }
 
 /// [`line_fitness`], skipping the texture probes (and returning 0) when the run score cannot

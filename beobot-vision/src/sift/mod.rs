@@ -37,11 +37,14 @@ pub type Descriptor = [u8; DESCRIPTOR_LEN];
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SiftParams {
-    /// Layers per octave (Lowe's s; default 3).
+    /// Layers per octave (Lowe's s; default 3; `1..=16`).
     pub octave_layers: usize,
-    /// Blur of the first layer of each octave, pixels of that octave (default 1.6).
+    /// Blur of the first layer of each octave, pixels of that octave (default 1.6; in
+    /// `(0, `[`MAX_SIGMA`]`]`: the widest layer blur is below 8σ and its kernel has
+    /// 2·round(4·blur) + 1 taps, so the bound keeps kernels under 1025 taps).
     pub sigma: f32,
-    /// Blur the camera is assumed to have applied already, input pixels (default 0.5).
+    /// Blur the camera is assumed to have applied already, input pixels (default 0.5; in
+    /// `[0, `[`MAX_SIGMA`]`]`).
     pub initial_blur: f32,
     /// Contrast threshold on a [0, 1] intensity scale, divided by `octave_layers` as in
     /// OpenCV (default 0.04; Lowe's paper value 0.03 corresponds to 0.09 here).
@@ -92,11 +95,14 @@ impl SiftParams {
         if !(1..=16).contains(&self.octave_layers) {
             return bad("octave_layers", "must be in 1..=16");
         }
-        if !(self.sigma.is_finite() && self.sigma > 0.0) {
-            return bad("sigma", "must be finite and > 0");
+        if !(self.sigma.is_finite() && self.sigma > 0.0 && self.sigma <= MAX_SIGMA) {
+            return bad("sigma", "must be finite and in (0, 16]");
         }
-        if !(self.initial_blur.is_finite() && self.initial_blur >= 0.0) {
-            return bad("initial_blur", "must be finite and >= 0");
+        if !(self.initial_blur.is_finite()
+            && self.initial_blur >= 0.0
+            && self.initial_blur <= MAX_SIGMA)
+        {
+            return bad("initial_blur", "must be finite and in [0, 16]");
         }
         if !(self.contrast_threshold.is_finite() && self.contrast_threshold >= 0.0) {
             return bad("contrast_threshold", "must be finite and >= 0");
@@ -166,6 +172,11 @@ mod descriptor_serde {
     }
 }
 
+/// Largest accepted [`SiftParams::sigma`] and [`SiftParams::initial_blur`], pixels: ten
+/// times OpenCV's 1.6. Wider blurs only smear the octave, and a kernel radius of 4σ taken
+/// from an unbounded sigma would allocate and loop without bound.
+pub const MAX_SIGMA: f32 = 16.0;
+
 /// Smallest accepted side, pixels: one octave must keep pixels inside its 5-pixel border.
 pub const MIN_SIDE: u32 = 12;
 /// Border of each octave where no extremum is searched (`SIFT_IMG_BORDER`).
@@ -182,8 +193,11 @@ const EXTREMA_BAND: usize = 64;
 /// Detects SIFT keypoints of a grey image and describes them, on the calling thread.
 ///
 /// Errors: [`VisionError::EmptyImage`] for a 0-pixel side, [`VisionError::TooSmall`] when a
-/// side is under [`MIN_SIDE`], [`VisionError::InvalidParameter`] for bad params. A flat image
-/// gives no keypoints.
+/// side is under [`MIN_SIDE`], [`VisionError::InvalidParameter`] for bad params,
+/// [`VisionError::TooLarge`] when the scale space's planes (the doubled image when
+/// `upsample`, `octave_layers + 3` f32 planes per octave) cannot be addressed. A flat image
+/// gives no keypoints. Memory is about `4 · (octave_layers + 3) · 4/3 · pixels` f32 values
+/// with upsampling (a quarter without), so bound the input size before calling.
 ///
 /// # Example
 /// ```
@@ -262,6 +276,10 @@ pub(crate) fn extract(
             min_height: MIN_SIDE,
         });
     }
+    // The largest plane is the doubled image; one octave holds octave_layers + 3 of them.
+    let side = if params.upsample { 2 } else { 1 };
+    let per_pixel = side * side * (params.octave_layers + 3);
+    crate::numeric::checked_len(w, h, per_pixel, 4, "SIFT scale space")?;
     let input = Plane {
         width: w as usize,
         height: h as usize,

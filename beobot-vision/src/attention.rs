@@ -141,7 +141,9 @@ impl RegionMask {
     /// Whether cell `(x, y)` is set (false outside).
     #[must_use]
     pub fn contains(&self, x: u32, y: u32) -> bool {
-        x < self.width && y < self.height && self.bits[(y * self.width + x) as usize]
+        x < self.width
+            && y < self.height
+            && self.bits.get(y as usize * self.width as usize + x as usize) == Some(&true)
     }
 }
 

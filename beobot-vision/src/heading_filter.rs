@@ -58,7 +58,8 @@ impl RoadGeometryParams {
 }
 
 /// Heading deviation of the road from the VP: `−(W/2 − vp_x) · deg_per_px` (degrees, positive
-/// = road to the right).
+/// = road to the right). A plain formula: a non-finite `vp_x` or factor gives a non-finite
+/// result, so pass only VPs the estimators reported (always finite and inside the image).
 ///
 /// # Example
 /// ```
@@ -71,7 +72,8 @@ pub fn vp_heading_deg(vp_x: f32, width: u32, params: &RoadGeometryParams) -> f32
 }
 
 /// Lateral deviation in millimetres of the road centre from the image centre at the bottom:
-/// `(centre_x − W/2) · mm_per_px`.
+/// `(centre_x − W/2) · mm_per_px`. A plain formula, like [`vp_heading_deg`]: non-finite in,
+/// non-finite out.
 ///
 /// # Example
 /// ```

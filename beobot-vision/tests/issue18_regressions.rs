@@ -375,6 +375,30 @@ fn issue18_trackers_across_frame_sizes() {
 }
 
 #[test]
+fn issue18_extreme_values_in_geometry_and_maps() {
+    use beobot_vision::edges::LineSegment;
+    use beobot_vision::road_lines::{RoadLineParams, edgels_along, extract_road_lines};
+    // A segment at 1e30 rounded to i32::MAX and overflowed the probes one pixel aside.
+    let e = GrayImage::from_pixel(16, 16, Luma([255]));
+    for s in [
+        LineSegment::new(1e30, 0.0, 1e30, 5.0),
+        LineSegment::new(0.0, 1e30, 5.0, 1e30),
+        LineSegment::new(-1e30, 3.0, 1e30, 4.0),
+    ] {
+        let _ = edgels_along(&e, &s);
+        let _ = extract_road_lines(&e, &[s], &RoadLineParams::default());
+    }
+    // rescale_to = 1e30 made the local-max rule overflow to inf.
+    let mut m = FloatImage::new(5, 5);
+    m.put_pixel(2, 2, Luma([3.0]));
+    assert!(invalid(normalize(&m, Normalization::LocalMax, Some(1e30))));
+    assert!(
+        normalize(&m, Normalization::LocalMax, Some(1e6))
+            .is_ok_and(|n| n.iter().all(|v| v.is_finite()))
+    );
+}
+
+#[test]
 fn issue18_ratio_and_ransac_ranges() {
     let n = Neighbors {
         best: 0,

@@ -138,10 +138,19 @@ pub fn hough_segments_with(
             reason: "must be at least 1".into(),
         });
     }
-    let (w, h) = (edges.width() as i32, edges.height() as i32);
-    if w == 0 || h == 0 {
+    if edges.width() == 0 || edges.height() == 0 {
         return Ok(Vec::new());
     }
+    // The accumulator and point coordinates are i32; wider images (over 2^30 px per side)
+    // cannot be indexed.
+    if edges.width() > 1 << 30 || edges.height() > 1 << 30 {
+        return Err(VisionError::TooLarge {
+            width: edges.width(),
+            height: edges.height(),
+            reason: "Hough coordinates are 32-bit",
+        });
+    }
+    let (w, h) = (edges.width() as i32, edges.height() as i32);
     let irho = 1.0 / params.rho;
     if (w + h) as f32 * irho >= 30_000.0 {
         // Keeps the 16.16 fixed-point rho computation in range.

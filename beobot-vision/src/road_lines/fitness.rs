@@ -50,10 +50,13 @@ struct RawProbe<'a>(&'a GrayImage);
 impl HitProbe for RawProbe<'_> {
     #[inline]
     fn hit(&self, x: i32, y: i32) -> bool {
-        let (w, h) = (self.0.width() as i32, self.0.height() as i32);
-        y >= 0 && y < h && {
-            let row = &self.0.as_raw()[(y * w) as usize..((y + 1) * w) as usize];
-            (x.max(1) - 1..=x.saturating_add(1).min(w - 1)).any(|xx| row[xx as usize] != 0)
+        // Row offsets in usize: y · w can pass i32::MAX on a large edge map.
+        let (w, h) = (self.0.width() as usize, self.0.height() as usize);
+        let wi = i32::try_from(w).unwrap_or(i32::MAX);
+        y >= 0 && (y as usize) < h && {
+            let y = y as usize;
+            let row = &self.0.as_raw()[y * w..(y + 1) * w];
+            (x.max(1) - 1..=x.saturating_add(1).min(wi - 1)).any(|xx| row[xx as usize] != 0)
         }
     }
 }

@@ -53,7 +53,8 @@ impl Default for CannyParams {
 ///
 /// # Errors
 /// [`VisionError::EmptyImage`] for a zero-sized image; [`VisionError::InvalidParameter`] when a
-/// threshold is negative or not finite, or `low > high`.
+/// threshold is negative or not finite, or `low > high`. Thresholds of 0 act as the smallest
+/// positive value (a pixel of zero gradient is never an edge).
 ///
 /// # Example
 /// ```
@@ -87,7 +88,11 @@ pub fn canny(image: &GrayImage, params: &CannyParams) -> Result<GrayImage, Visio
         // Non-maximum suppression needs a 3×3 neighbourhood: nothing can be an edge.
         return Ok(GrayImage::new(w, h));
     }
-    Ok(imageproc::edges::canny(image, params.low, params.high))
+    // imageproc's hysteresis follows neighbours down to the border pixels (magnitude 0) when
+    // low is 0 and then steps off the image (a panic); a zero magnitude is no edge anyway.
+    let low = params.low.max(f32::MIN_POSITIVE);
+    let high = params.high.max(low);
+    Ok(imageproc::edges::canny(image, low, high))
 }
 
 /// A line segment between two image points (pixels).

@@ -488,8 +488,13 @@ pub fn tracking_candidates(
             continue;
         }
         let (px, py) = (p.x.round() as i64, p.y.round() as i64);
-        for y in (py - hh).max(i64::from(y0))..=(py + hh).min(i64::from(y1) - 1) {
-            for x in (px - hw).max(i64::from(x0))..=(px + hw).min(i64::from(x1) - 1) {
+        // Saturating: a remembered point at ±3e38 casts to i64::MAX.
+        for y in
+            py.saturating_sub(hh).max(i64::from(y0))..=py.saturating_add(hh).min(i64::from(y1) - 1)
+        {
+            for x in px.saturating_sub(hw).max(i64::from(x0))
+                ..=px.saturating_add(hw).min(i64::from(x1) - 1)
+            {
                 mark[y as usize * w + x as usize] = true;
             }
         }

@@ -109,7 +109,8 @@ fn ray_end(vp: Point2<f32>, angle: f32, w: f32, h: f32) -> Point2<f32> {
 }
 
 /// Eq. 4.4 for the ray from `vp` at `angle_deg`; 0 for a field that is not
-/// [consistent](OrientationField::is_consistent) or a non-finite VP or angle.
+/// [consistent](OrientationField::is_consistent), a non-finite angle, or a VP outside the
+/// field (the detectors' VPs are always inside; a far-off one would make the walk unbounded).
 #[must_use]
 pub fn grvs(
     field: &OrientationField,
@@ -121,6 +122,9 @@ pub fn grvs(
         return 0.0;
     }
     let (w, h) = (field.width as f32, field.height as f32);
+    if !((0.0..=w - 1.0).contains(&vp.x) && (0.0..=h - 1.0).contains(&vp.y)) {
+        return 0.0;
+    }
     let end = ray_end(vp, angle_deg, w, h);
     let len = (end - vp).norm();
     let n = len.floor() as usize;

@@ -175,7 +175,7 @@ pub fn downsample_rgb(image: &RgbImage, w: u32, h: u32) -> Result<RgbImage, Visi
         let b = ((u64::from(o + 1) * u64::from(big)).div_ceil(u64::from(n)) as u32).max(a + 1);
         (a as usize, b.min(big) as usize)
     };
-    if (iw, ih) == (2 * w, 2 * h) {
+    if (u64::from(iw), u64::from(ih)) == (2 * u64::from(w), 2 * u64::from(h)) {
         return Ok(halve_rgb(image));
     }
     crate::numeric::check_target(iw, ih, w, h)?;
@@ -480,7 +480,9 @@ impl RoadRegionEstimator {
             work_height: p.work_height,
             mask,
             pixels,
-            center_x: c_work.map(|c| (c + 0.5) * sx - 0.5),
+            // Clamped: for inputs narrower than the work image the work column's centre can
+            // map up to half an input pixel outside the outermost input pixel centre.
+            center_x: c_work.map(|c| ((c + 0.5) * sx - 0.5).clamp(0.0, (frame.width() - 1) as f32)),
             region_colour: means[label as usize],
             road_colour: colour,
             window,

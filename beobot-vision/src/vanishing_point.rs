@@ -224,7 +224,8 @@ pub fn vote_vanishing_point(
     params: &HoughVpParams,
 ) -> Result<Option<HorizonVp>, VisionError> {
     params.validate()?;
-    let n = ((params.x_max - params.x_min) / params.spacing).floor() as usize + 1;
+    // Saturating: x_max − x_min may overflow to inf; at most 100,000 candidates are voted.
+    let n = (((params.x_max - params.x_min) / params.spacing).floor() as usize).saturating_add(1);
     let mut best: Option<(f32, f32)> = None;
     for i in 0..n.min(100_000) {
         let p = params.x_min + i as f32 * params.spacing;

@@ -131,27 +131,88 @@ fn gabor_params() -> impl Strategy<Value = GaborParams> {
 }
 
 fn vp_params() -> impl Strategy<Value = GaborVpParams> {
-    (
-        (xu32(), gabor_params(), xu(), xf(), xf(), xf()),
-        (xf(), xu32(), (xf(), xf()), (xf(), xf()), xu32(), xu()),
-    )
-        .prop_map(
-            |((ww, gabor, scales, mc, mr, rf), (mg, vs, cx, cy, cs, mem))| GaborVpParams {
-                work_width: ww,
-                gabor,
-                scales,
-                min_confidence: mc,
-                min_response: mr,
-                radius_fraction: rf,
-                max_gamma_deg: mg,
-                voter_step: vs,
-                candidate_x: cx,
-                candidate_y: cy,
-                coarse_step: cs,
-                memory: mem,
-                ..GaborVpParams::default()
-            },
-        )
+    let d = GaborVpParams::default;
+    let g = |f: fn(&mut GaborParams, f32)| {
+        xf().prop_map(move |v| {
+            let mut p = GaborVpParams::default();
+            f(&mut p.gabor, v);
+            p
+        })
+    };
+    one_of(vec![
+        xu32()
+            .prop_map(move |v| GaborVpParams {
+                work_width: v,
+                ..d()
+            })
+            .boxed(),
+        xu().prop_map(move |v| GaborVpParams { scales: v, ..d() })
+            .boxed(),
+        xf().prop_map(move |v| GaborVpParams {
+            min_confidence: v,
+            ..d()
+        })
+        .boxed(),
+        xf().prop_map(move |v| GaborVpParams {
+            min_response: v,
+            ..d()
+        })
+        .boxed(),
+        xf().prop_map(move |v| GaborVpParams {
+            radius_fraction: v,
+            ..d()
+        })
+        .boxed(),
+        xf().prop_map(move |v| GaborVpParams {
+            max_gamma_deg: v,
+            ..d()
+        })
+        .boxed(),
+        xu32()
+            .prop_map(move |v| GaborVpParams {
+                voter_step: v,
+                ..d()
+            })
+            .boxed(),
+        (xf(), xf())
+            .prop_map(move |v| GaborVpParams {
+                candidate_x: v,
+                ..d()
+            })
+            .boxed(),
+        (xf(), xf())
+            .prop_map(move |v| GaborVpParams {
+                candidate_y: v,
+                ..d()
+            })
+            .boxed(),
+        xu32()
+            .prop_map(move |v| GaborVpParams {
+                coarse_step: v,
+                ..d()
+            })
+            .boxed(),
+        xu().prop_map(move |v| GaborVpParams { memory: v, ..d() })
+            .boxed(),
+        g(|p, v| p.period_px = v).boxed(),
+        g(|p, v| p.sigma_px = v).boxed(),
+        g(|p, v| p.elongation = v).boxed(),
+        xu().prop_map(move |v| {
+            let mut p = d();
+            p.gabor.orientations = v;
+            p
+        })
+        .boxed(),
+        xu().prop_map(move |v| {
+            let mut p = d();
+            p.gabor.half_size = v;
+            p
+        })
+        .boxed(),
+        gabor_params()
+            .prop_map(move |gabor| GaborVpParams { gabor, ..d() })
+            .boxed(),
+    ])
 }
 
 /// One field of a default parameter set replaced by an extreme value: the realistic attack
@@ -337,6 +398,46 @@ fn hough_params() -> impl Strategy<Value = HoughRoadParams> {
     ])
 }
 
+fn sift_params() -> impl Strategy<Value = SiftParams> {
+    let d = SiftParams::default;
+    one_of(vec![
+        xu().prop_map(move |v| SiftParams {
+            octave_layers: v,
+            ..d()
+        })
+        .boxed(),
+        xf().prop_map(move |v| SiftParams { sigma: v, ..d() })
+            .boxed(),
+        xf().prop_map(move |v| SiftParams {
+            initial_blur: v,
+            ..d()
+        })
+        .boxed(),
+        xf().prop_map(move |v| SiftParams {
+            contrast_threshold: v,
+            ..d()
+        })
+        .boxed(),
+        xf().prop_map(move |v| SiftParams {
+            edge_threshold: v,
+            ..d()
+        })
+        .boxed(),
+        xf().prop_map(move |v| SiftParams {
+            orientation_peak_ratio: v,
+            ..d()
+        })
+        .boxed(),
+        (xu(), any::<bool>())
+            .prop_map(move |(v, upsample)| SiftParams {
+                max_features: v,
+                upsample,
+                ..d()
+            })
+            .boxed(),
+    ])
+}
+
 fn ok_or_typed<T>(r: &Result<T, VisionError>) -> bool {
     // Every error is one of the crate's variants by construction; the property is that the
     // call returned at all (no panic, no hang) — and for `Ok`, the checks at the call site.
@@ -345,7 +446,7 @@ fn ok_or_typed<T>(r: &Result<T, VisionError>) -> bool {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(40))]
+    #![proptest_config(ProptestConfig::with_cases(64))]
 
     #[test]
     fn segmentation_never_panics(img in small_rgb(12), sigma in xf(), k in xf(), min_size in xu()) {
@@ -358,11 +459,7 @@ proptest! {
     }
 
     #[test]
-    fn sift_never_panics(img in small_rgb(20), layers in xu(), sigma in xf(), blur in xf(), c in xf(), e in xf(), up in any::<bool>(), ratio in xf(), maxf in xu()) {
-        let p = SiftParams {
-            octave_layers: layers, sigma, initial_blur: blur, contrast_threshold: c,
-            edge_threshold: e, upsample: up, orientation_peak_ratio: ratio, max_features: maxf,
-        };
+    fn sift_never_panics(img in small_rgb(20), p in sift_params()) {
         if let Ok(f) = sift(&gray_of(&img), &p) {
             prop_assert_eq!(f.keypoints.len(), f.descriptors.len());
             prop_assert!(f.keypoints.iter().all(|k| k.x.is_finite() && k.y.is_finite() && k.scale.is_finite()));

@@ -399,6 +399,62 @@ fn issue18_extreme_values_in_geometry_and_maps() {
 }
 
 #[test]
+fn issue18_found_by_the_no_panic_properties() {
+    use beobot_vision::edges::{CannyParams, LineSegment, canny};
+    use beobot_vision::gabor_vp::tracking_candidates;
+    use beobot_vision::road_boundary::grvs;
+    use beobot_vision::road_lines::{RoadLineParams, extract_road_lines};
+    use beobot_vision::vanishing_point::{HoughVpParams, vote_vanishing_point};
+    // imageproc's hysteresis walked off the image with a zero low threshold.
+    let step = GrayImage::from_fn(12, 12, |x, _| Luma([if x < 6 { 0 } else { 200 }]));
+    assert!(
+        canny(
+            &step,
+            &CannyParams {
+                low: 0.0,
+                high: 0.0
+            }
+        )
+        .is_ok()
+    );
+    // A remembered VP at f32::MAX overflowed the window arithmetic.
+    let g = GrayImage::from_fn(40, 30, |x, y| Luma([((x * 7 + y * 13) % 255) as u8]));
+    let p = GaborVpParams::default();
+    let field = orientation_field(&g, &p).unwrap();
+    let far = [Point2::new(f32::MAX, f32::MAX), Point2::new(-f32::MAX, 3.0)];
+    assert!(!tracking_candidates(&field, &far, &p).is_empty());
+    // A VP at -1e30 walked a ray of 1e30 steps.
+    assert_eq!(
+        grvs(
+            &field,
+            Point2::new(-1e30, 5.0),
+            45.0,
+            &BoundaryParams::default()
+        ),
+        0.0
+    );
+    // A 2^31 target width overflowed the half-size test.
+    assert!(downsample_rgb(&road(4, 4), 1 << 31, 2).is_err());
+    // x_max − x_min = inf overflowed the candidate count.
+    let vp = HoughVpParams {
+        x_min: -3e38,
+        x_max: 3e38,
+        ..Default::default()
+    };
+    assert!(vote_vanishing_point(&[], None, &vp).is_ok());
+    // texture_shift = i32::MIN overflowed its negation.
+    let lp = RoadLineParams {
+        texture_shift: i32::MIN,
+        min_edgels: 2,
+        min_line_length: 1.0,
+        ..Default::default()
+    };
+    let e = GrayImage::from_fn(64, 64, |x, y| Luma([if x == y { 255 } else { 0 }]));
+    let s = LineSegment::new(10.0, 10.0, 60.0, 60.0);
+    let _ = extract_road_lines(&e, &[s], &lp);
+}
+
+#[test]
 fn issue18_ratio_and_ransac_ranges() {
     let n = Neighbors {
         best: 0,

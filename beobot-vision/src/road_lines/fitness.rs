@@ -245,7 +245,7 @@ pub(super) fn fitness_above(
         return 0.0;
     }
     let count = |shift| shifted_hits(probe, buf, shift);
-    if hits < count(-params.texture_shift) + count(params.texture_shift) {
+    if hits < count(params.texture_shift.saturating_neg()) + count(params.texture_shift) {
         return 0.0;
     }
     score

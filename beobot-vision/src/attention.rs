@@ -66,7 +66,7 @@ impl AttentionParams {
     /// only stops early); [`crate::frontend::front_end`] refuses invalid ones.
     ///
     /// # Errors
-    /// [`VisionError::InvalidParameter`] naming the first field out of range.
+    /// [`VisionError::InvalidParameter`](crate::VisionError::InvalidParameter) naming the first field out of range.
     pub fn validate(&self) -> Result<(), crate::VisionError> {
         use crate::numeric::in_range;
         in_range("stop_fraction", self.stop_fraction, 0.0, 1.0)?;

@@ -79,7 +79,7 @@ impl RoadLineParams {
     /// Checks every field against the range its doc states.
     ///
     /// # Errors
-    /// [`VisionError::InvalidParameter`] naming the first field out of range.
+    /// [`VisionError::InvalidParameter`](crate::VisionError::InvalidParameter) naming the first field out of range.
     pub fn validate(&self) -> Result<(), crate::VisionError> {
         use crate::numeric::in_range;
         in_range("horizon_y", self.horizon_y, f32::MIN, f32::MAX)?;

@@ -48,8 +48,10 @@ pub enum OrientationEstimate {
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct GaborVpParams {
-    /// Work-image width (pixels, `1..=4096`; the height keeps the aspect ratio; narrower
-    /// inputs are used at their own size). Default 160.
+    /// Work-image width (pixels, `1..=640`; the height keeps the aspect ratio; narrower
+    /// inputs are used at their own size). The vote costs candidates × voters, which grows
+    /// with the square of the work image's pixel count, so the work image is also limited to
+    /// [`MAX_WORK_PIXELS`] (an extreme aspect ratio such as 64×60000 is refused). Default 160.
     pub work_width: u32,
     /// Gabor bank (4 orientations). Default period 4 px, sigma 1.5 px, 9×9: at the 160-px
     /// work image this is the 8-px period at 320 px (INVT's 2.2 px period at level 0 would be
@@ -93,6 +95,10 @@ pub struct GaborVpParams {
     pub memory: usize,
 }
 
+/// Most pixels of the Gabor road trackers' work image (640×480): the vote then takes well
+/// under a second.
+pub const MAX_WORK_PIXELS: usize = 640 * 480;
+
 impl GaborVpParams {
     /// Checks every field against the range its doc states.
     ///
@@ -100,7 +106,7 @@ impl GaborVpParams {
     /// [`VisionError::InvalidParameter`] naming the first field out of range.
     pub fn validate(&self) -> Result<(), VisionError> {
         use crate::numeric::{count_in, in_range};
-        count_in("work_width", self.work_width as usize, 1, 4096)?;
+        count_in("work_width", self.work_width as usize, 1, 640)?;
         self.gabor.validate()?;
         if self.gabor.orientations < 2 {
             return Err(VisionError::InvalidParameter {

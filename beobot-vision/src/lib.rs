@@ -24,7 +24,9 @@
 //!   layers and epochs ([`gist_classifier::MAX_LAYER`], [`gist_classifier::MAX_EPOCHS`]),
 //!   PCA dimension ([`gist::MAX_DIMENSION`]), heading-filter capacity and bins, tracker
 //!   template and search radius, road-line tracking range
-//!   ([`road_lines::MAX_TRACK_RANGE`]), work-image sizes (4096), Hough accumulators.
+//!   ([`road_lines::MAX_TRACK_RANGE`]), work images (Gabor VP 640 px wide and
+//!   [`gabor_vp::MAX_WORK_PIXELS`], so an extreme aspect ratio is [`VisionError::TooLarge`];
+//!   road region 1024 per side), Hough accumulators.
 //! - **Float parameters** (thresholds, sigmas, weights, ratios, probabilities) must be finite
 //!   and inside their documented range: NaN or ±inf is [`VisionError::InvalidParameter`],
 //!   never a NaN result. Lowe's ratio must be in (0, 1], RANSAC's confidence in (0, 1).

@@ -375,7 +375,9 @@ impl GaborRoadTracker {
     /// # Errors
     /// As [`orientation_field`]; [`VisionError::EmptyImage`] for an empty frame;
     /// [`VisionError::InvalidParameter`] for parameters outside their documented ranges
-    /// ([`GaborVpParams::validate`], [`BoundaryParams::validate`]).
+    /// ([`GaborVpParams::validate`], [`BoundaryParams::validate`]);
+    /// [`VisionError::TooLarge`] when the work image (the frame scaled to `work_width`) has
+    /// more than [`MAX_WORK_PIXELS`](crate::gabor_vp::MAX_WORK_PIXELS) pixels.
     pub fn update(&mut self, frame: &RgbImage) -> Result<GaborRoad, VisionError> {
         let (w, h) = frame.dimensions();
         if w == 0 || h == 0 {
@@ -392,7 +394,15 @@ impl GaborRoadTracker {
         self.frame_size = Some((w, h));
         // Never upscale: a narrow input is processed at its own width.
         let ww = self.vp.work_width.max(1).min(w);
-        let wh = ((u64::from(h) * u64::from(ww) / u64::from(w)) as u32).max(1);
+        let wh = (u64::from(h) * u64::from(ww) / u64::from(w)).max(1);
+        if wh * u64::from(ww) > crate::gabor_vp::MAX_WORK_PIXELS as u64 {
+            return Err(VisionError::TooLarge {
+                width: w,
+                height: h,
+                reason: "Gabor work image above 640x480 pixels (aspect ratio too extreme)",
+            });
+        }
+        let wh = wh as u32;
         let small = if (w, h) == (ww, wh) {
             frame.clone()
         } else {

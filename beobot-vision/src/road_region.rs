@@ -17,9 +17,9 @@ use crate::segmentation::{Segmentation, SegmentationParams, segment_image};
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RoadRegionParams {
-    /// Work-image width (pixels, `1..=4096`). Default 80.
+    /// Work-image width (pixels, `1..=1024`). Default 80.
     pub work_width: u32,
-    /// Work-image height (pixels, `1..=4096`). Default 60.
+    /// Work-image height (pixels, `1..=1024`). Default 60.
     pub work_height: u32,
     /// Graph segmentation (default sigma 0.5, k 400, min size 100).
     pub segmentation: SegmentationParams,
@@ -89,8 +89,8 @@ impl RoadRegionParams {
     /// [`VisionError::InvalidParameter`] naming the first field out of range.
     pub fn validate(&self) -> Result<(), VisionError> {
         use crate::numeric::{count_in, in_range};
-        count_in("work_width", self.work_width as usize, 1, 4096)?;
-        count_in("work_height", self.work_height as usize, 1, 4096)?;
+        count_in("work_width", self.work_width as usize, 1, 1024)?;
+        count_in("work_height", self.work_height as usize, 1, 1024)?;
         if self.window_row_low > self.window_row_high {
             return Err(VisionError::InvalidParameter {
                 name: "window_row_low",

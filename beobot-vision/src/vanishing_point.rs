@@ -85,7 +85,22 @@ impl HoughVpParams {
         }
     }
 
-    fn validate(&self) -> Result<(), VisionError> {
+    /// Checks the fields: spacing, mu and prior width positive and finite, a finite
+    /// candidate range with `x_max ≥ x_min` (at most 100,000 candidates are voted), finite
+    /// rows, and the other fields finite.
+    ///
+    /// # Errors
+    /// [`VisionError::InvalidParameter`] naming the first field out of range.
+    pub fn validate(&self) -> Result<(), VisionError> {
+        for (v, n) in [
+            (self.prior_floor, "prior_floor"),
+            (self.min_segment_length, "min_segment_length"),
+            (self.direction_slack, "direction_slack"),
+            (self.near_vertical_deg, "near_vertical_deg"),
+            (self.near_horizontal_deg, "near_horizontal_deg"),
+        ] {
+            crate::numeric::in_range(n, v, f32::MIN, f32::MAX)?;
+        }
         let bad = |name: &'static str| VisionError::InvalidParameter {
             name,
             reason: "must be positive and finite".into(),
@@ -209,7 +224,8 @@ pub fn vote_vanishing_point(
     params: &HoughVpParams,
 ) -> Result<Option<HorizonVp>, VisionError> {
     params.validate()?;
-    let n = ((params.x_max - params.x_min) / params.spacing).floor() as usize + 1;
+    // Saturating: x_max − x_min may overflow to inf; at most 100,000 candidates are voted.
+    let n = (((params.x_max - params.x_min) / params.spacing).floor() as usize).saturating_add(1);
     let mut best: Option<(f32, f32)> = None;
     for i in 0..n.min(100_000) {
         let p = params.x_min + i as f32 * params.spacing;

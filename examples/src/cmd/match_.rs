@@ -83,7 +83,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
     let fa = sift_parallel(&a, &params).map_err(|e| CliError::at(&args.image_a, e))?;
     let fb = sift_parallel(&b, &params).map_err(|e| CliError::at(&args.image_b, e))?;
     let nn = brute_force_knn2_parallel(&fa.descriptors, &fb.descriptors);
-    let good = ratio_test(&nn, args.ratio);
+    let good = ratio_test(&nn, args.ratio).map_err(CliError::plain)?;
     let pa: Vec<Point2<f32>> = good
         .iter()
         .map(|m| Point2::new(fa.keypoints[m.query].x, fa.keypoints[m.query].y))

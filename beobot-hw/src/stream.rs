@@ -31,7 +31,33 @@ pub enum Step<M> {
     Malformed(usize),
 }
 
+impl<M> Step<M> {
+    /// How many leading bytes of a `len`-byte buffer [`StreamDecoder`] consumes for this step:
+    /// 0 for [`Step::NeedMore`] before the end of the stream (all `len` after it), otherwise
+    /// the step's count clamped to `1..=len`.
+    #[must_use]
+    pub fn consumed(&self, len: usize, eof: bool) -> usize {
+        match self {
+            Self::NeedMore if eof => len,
+            Self::NeedMore => 0,
+            Self::Skip(n)
+            | Self::Message(_, n)
+            | Self::BadChecksum(n)
+            | Self::Truncated(n)
+            | Self::Malformed(n) => (*n).clamp(1, len.max(1)),
+        }
+    }
+}
+
 /// A protocol's framing rule, used by [`StreamDecoder`].
+///
+/// Calling contract (what [`StreamDecoder`] guarantees, so a framer may keep state about bytes
+/// it has already examined, e.g. how far it has searched for a terminator): the bytes of one
+/// stream are shown in order; after a step the decoder removes exactly
+/// [`Step::consumed`] leading bytes, so the next `buf` starts right after them, and after
+/// [`Step::NeedMore`] the next `buf` starts at the same byte, extended by what was pushed since.
+/// A framer's decisions must depend only on the bytes (and `eof`), never on how they were
+/// chunked; a framer keeping state must give the same decisions it would give without it.
 pub trait Framer {
     /// The decoded message type.
     type Message;

@@ -6,6 +6,6 @@ fuzz_target!(|data: &[u8]| {
         let _ = beobot_hw::pni::parse_message(&f);
     }
     let _ = beobot_hw::pni::parse_tcm2(data);
-    beobot_hw_fuzz::check(beobot_hw::pni::PniFramer, data);
+    beobot_hw_fuzz::check(beobot_hw::pni::PniFramer::new(), data);
     beobot_hw_fuzz::check(beobot_hw::pni::Tcm2Framer, data);
 });

@@ -10,10 +10,11 @@
 //! optional, checksum as NMEA (XOR between `$` and `*`).
 
 use crate::error::{HwError, malformed};
-use crate::stream::{Framer, Step};
 
+mod framer;
 mod tcm2;
 
+pub use framer::PniFramer;
 pub use tcm2::{Tcm2Framer, Tcm2Reading, encode_tcm2, parse_tcm2};
 
 /// CRC-16/XMODEM: polynomial 0x1021, initial value 0, MSB first, no final XOR.
@@ -357,57 +358,6 @@ pub fn message_frame(m: &PniMessage) -> PniFrame {
     PniFrame { id, payload }
 }
 
-/// Stream framer for the binary protocol: a ByteCount of 5..=4096 and a known frame id, then
-/// the CRC; on a failed CRC the scan resumes one byte later.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct PniFramer;
-
-impl Framer for PniFramer {
-    type Message = PniMessage;
-
-    fn step(&mut self, buf: &[u8], eof: bool) -> Step<PniMessage> {
-        let plausible_count = |n: usize| (5..=MAX_FRAME).contains(&n);
-        match buf {
-            [a] if usize::from(*a) << 8 <= MAX_FRAME => {
-                return if eof {
-                    Step::Truncated(1)
-                } else {
-                    Step::NeedMore
-                };
-            }
-            [_] => return Step::Skip(1),
-            [a, b] if plausible_count(usize::from(u16::from_be_bytes([*a, *b]))) => {
-                return if eof {
-                    Step::Truncated(1)
-                } else {
-                    Step::NeedMore
-                };
-            }
-            [_, _] => return Step::Skip(1),
-            _ => {}
-        }
-        let n = usize::from(u16::from_be_bytes([buf[0], buf[1]]));
-        if !plausible_count(n) || !known_id(buf[2]) {
-            return Step::Skip(1);
-        }
-        if buf.len() < n {
-            return if eof {
-                Step::Truncated(1)
-            } else {
-                Step::NeedMore
-            };
-        }
-        match parse_frame(&buf[..n]) {
-            Ok(f) => match parse_message(&f) {
-                Ok(m) => Step::Message(m, n),
-                Err(_) => Step::Malformed(1),
-            },
-            Err(HwError::BadChecksum { .. }) => Step::BadChecksum(1),
-            Err(_) => Step::Malformed(1),
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -476,7 +426,7 @@ mod tests {
     fn nmea_text_is_skipped() {
         let text =
             b"$GPGGA,030719.000,3747.0873,S,17518.8938,E,1,08,1.1,59.9,M,23.7,M,,0000*7D\r\n";
-        let (m, s) = decode_all(PniFramer, text);
+        let (m, s) = decode_all(PniFramer::new(), text);
         assert!(m.is_empty());
         assert_eq!(s.skipped_bytes, text.len() as u64);
     }
@@ -538,7 +488,7 @@ mod tests {
             prop_assert_eq!(parse_message(&parse_frame(&bytes).unwrap()).unwrap(), m.clone());
             let mut stream = junk.clone();
             stream.extend(&bytes);
-            let (ms, s) = decode_all(PniFramer, &stream);
+            let (ms, s) = decode_all(PniFramer::new(), &stream);
             prop_assert_eq!(ms, vec![m]);
             prop_assert_eq!(s.skipped_bytes, junk.len() as u64);
         }
@@ -557,8 +507,8 @@ mod tests {
 
         #[test]
         fn streams_any_bytes_any_chunks(data in proptest::collection::vec(prop_oneof![any::<u8>(), Just(0u8), Just(5), Just(b'$'), Just(b'C')], 0..300), chunk in 1usize..40) {
-            let w = decode_all(PniFramer, &data);
-            prop_assert_eq!(&w, &decode_chunked(PniFramer, &data, &[chunk, 1]));
+            let w = decode_all(PniFramer::new(), &data);
+            prop_assert_eq!(&w, &decode_chunked(PniFramer::new(), &data, &[chunk, 1]));
             prop_assert_eq!(w.1.message_bytes + w.1.skipped_bytes, data.len() as u64);
             let t = decode_all(Tcm2Framer, &data);
             prop_assert_eq!(&t, &decode_chunked(Tcm2Framer, &data, &[chunk, 3]));

@@ -15,7 +15,9 @@
 
 mod reply;
 
-pub use reply::{ScipFramer, decode_values, encode_reply, encode_values, parse_reply};
+pub use reply::{
+    MAX_BLOCK_LIMIT, MAX_ECHO, ScipFramer, decode_values, encode_reply, encode_values, parse_reply,
+};
 
 use crate::error::HwError;
 

@@ -343,46 +343,118 @@ pub fn encode_reply(r: &Reply) -> Result<Vec<u8>, HwError> {
     Ok(out)
 }
 
-/// Stream framer for the sensor → host byte stream (see [`crate::stream`]): a block ends at
-/// the first empty line; stray lines that cannot start a reply are skipped.
+/// Longest echo line accepted by [`ScipFramer`], bytes before its LF: the longest command a
+/// host sends (a 15-char scan command, `;` and a 16-char tag) is 32, so anything longer is not
+/// an echo and is skipped as garbage.
+pub const MAX_ECHO: usize = 64;
+
+/// Largest [`ScipFramer`] block limit accepted by [`ScipFramer::with_max_block`], bytes.
+pub const MAX_BLOCK_LIMIT: usize = 1 << 20;
+
+/// Stream framer for the sensor → host byte stream (see [`crate::stream`]).
+///
+/// A reply block starts at the beginning of a line with two upper-case letters, has an echo
+/// line of at most [`MAX_ECHO`] bytes, and ends at the first empty line (`\n\n`), at most
+/// [`max_block`](Self::max_block) bytes after its start. Resynchronisation: a line that cannot
+/// start a reply is skipped through its LF; a block that parses badly is dropped whole; a
+/// block with no end within `max_block` loses its echo line and the next line is tried.
+///
+/// Decoding takes linear time on any input, whatever the chunking: the framer remembers how far
+/// it has already searched for the closing empty line (across [`Step::NeedMore`] and across
+/// dropped echo lines), so no byte is searched twice, and a line being skipped is consumed as
+/// it arrives.
 #[derive(Debug, Clone, Copy)]
 pub struct ScipFramer {
-    /// Longest block accepted, bytes (an MD of 1440 steps is about 4.5 KiB, ME about 9 KiB).
-    pub max_block: usize,
+    max_block: usize,
+    /// Whether the next unconsumed byte starts a line.
+    line_start: bool,
+    /// Stream offset of the next unconsumed byte.
+    pos: u64,
+    /// No `\n\n` starts at a stream offset below this (from an earlier search).
+    clear_until: u64,
 }
 
 impl Default for ScipFramer {
+    /// A 32 KiB block limit (an MD of 1440 steps is about 4.5 KiB, ME about 9 KiB).
     fn default() -> Self {
         Self {
             max_block: 32 * 1024,
+            line_start: true,
+            pos: 0,
+            clear_until: 0,
         }
     }
 }
 
-impl Framer for ScipFramer {
-    type Message = Reply;
+impl ScipFramer {
+    /// A framer accepting blocks of up to `max_block` bytes (the decoder buffers at most about
+    /// that much while waiting for a block's end).
+    ///
+    /// # Errors
+    /// [`HwError::OutOfRange`] unless `MAX_ECHO + 2 <= max_block <= MAX_BLOCK_LIMIT`.
+    pub fn with_max_block(max_block: usize) -> Result<Self, HwError> {
+        if !(MAX_ECHO + 2..=MAX_BLOCK_LIMIT).contains(&max_block) {
+            return Err(HwError::OutOfRange {
+                what: "SCIP max block",
+                value: i64::try_from(max_block).unwrap_or(i64::MAX),
+            });
+        }
+        Ok(Self {
+            max_block,
+            ..Self::default()
+        })
+    }
 
-    fn step(&mut self, buf: &[u8], eof: bool) -> Step<Reply> {
-        let line_end = buf.iter().position(|&b| b == b'\n');
-        let starts_reply = match buf {
-            [a, b, ..] => a.is_ascii_uppercase() && b.is_ascii_uppercase(),
-            [a] => a.is_ascii_uppercase() && !eof,
-            [] => false,
-        };
-        if !starts_reply {
-            // Not an echo line: skip through its end (wait for the end, so that what follows a
-            // chunk boundary inside the line is not mistaken for an echo).
-            return match line_end {
-                Some(p) => Step::Skip(p + 1),
-                None if eof || buf.len() >= self.max_block => Step::Skip(buf.len()),
-                None => Step::NeedMore,
+    /// Longest block accepted, bytes.
+    #[must_use]
+    pub fn max_block(&self) -> usize {
+        self.max_block
+    }
+
+    /// Skips the rest of a line that cannot start a reply: through its LF, or all of `buf`
+    /// when the LF has not arrived (consuming it now or later is the same).
+    fn skip_line(buf: &[u8]) -> Step<Reply> {
+        match buf.iter().position(|&b| b == b'\n') {
+            Some(p) => Step::Skip(p + 1),
+            None => Step::Skip(buf.len()),
+        }
+    }
+
+    fn decide(&mut self, buf: &[u8], eof: bool) -> Step<Reply> {
+        if !self.line_start {
+            return Self::skip_line(buf);
+        }
+        let [a, b, ..] = buf else {
+            return if eof {
+                Step::Skip(buf.len())
+            } else {
+                Step::NeedMore
             };
+        };
+        if !(a.is_ascii_uppercase() && b.is_ascii_uppercase()) {
+            return Self::skip_line(buf);
         }
-        if buf.len() < 2 {
-            return Step::NeedMore;
-        }
+        let Some(echo_end) = buf[..buf.len().min(MAX_ECHO + 1)]
+            .iter()
+            .position(|&b| b == b'\n')
+        else {
+            return if buf.len() > MAX_ECHO {
+                Self::skip_line(buf)
+            } else if eof {
+                Step::Truncated(buf.len())
+            } else {
+                Step::NeedMore
+            };
+        };
+        // Search for the closing `\n\n` only where no earlier search has looked.
         let lim = buf.len().min(self.max_block);
-        match buf[..lim].windows(2).position(|w| w == b"\n\n") {
+        let already = usize::try_from(self.clear_until.saturating_sub(self.pos)).unwrap_or(lim);
+        let from = echo_end.max(already).min(lim);
+        let found = buf[from..lim]
+            .windows(2)
+            .position(|w| w == b"\n\n")
+            .map(|p| p + from);
+        match found {
             Some(p) => {
                 let n = p + 2;
                 match parse_reply(&buf[..n]) {
@@ -391,9 +463,32 @@ impl Framer for ScipFramer {
                     Err(_) => Step::Malformed(n),
                 }
             }
-            None if buf.len() >= self.max_block => Step::Malformed(line_end.map_or(1, |p| p + 1)),
-            None if eof => Step::Truncated(buf.len()),
-            None => Step::NeedMore,
+            None => {
+                // Window starts below lim − 1 have all been looked at now.
+                self.clear_until = self.clear_until.max(self.pos + (lim.max(1) - 1) as u64);
+                if buf.len() >= self.max_block {
+                    Step::Malformed(echo_end + 1)
+                } else if eof {
+                    Step::Truncated(buf.len())
+                } else {
+                    Step::NeedMore
+                }
+            }
         }
+    }
+}
+
+impl Framer for ScipFramer {
+    type Message = Reply;
+
+    fn step(&mut self, buf: &[u8], eof: bool) -> Step<Reply> {
+        let step = self.decide(buf, eof);
+        let n = step.consumed(buf.len(), eof);
+        if n > 0 {
+            self.pos += n as u64;
+            // A new stream (bytes pushed after the end) starts at a line start.
+            self.line_start = buf[n - 1] == b'\n' || (eof && n == buf.len());
+        }
+        step
     }
 }

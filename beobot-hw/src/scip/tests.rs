@@ -327,3 +327,48 @@ proptest! {
         prop_assert_eq!(decode_all(ScipFramer::default(), &bytes), decode_chunked(ScipFramer::default(), &bytes, &[chunk]));
     }
 }
+
+#[test]
+fn garbage_megabyte_in_linear_time() {
+    // Issue 18: 1 MB of `A` rescanned up to 32 KiB at every byte; lines of `AB` without an
+    // empty line did the same once per line.
+    for unit in [&b"A"[..], b"AB\n", b"GD0000076801\n00P\n"] {
+        let data: Vec<u8> = unit.iter().copied().cycle().take(1 << 20).collect();
+        let t = std::time::Instant::now();
+        let (m, s) = decode_all(ScipFramer::default(), &data);
+        assert!(m.is_empty());
+        assert_eq!(s.skipped_bytes, data.len() as u64);
+        assert!(
+            t.elapsed().as_secs_f64() < 5.0,
+            "{unit:?}: {:?}",
+            t.elapsed()
+        );
+        // Chunked pushes must not rescan either.
+        let t = std::time::Instant::now();
+        assert_eq!(
+            decode_chunked(ScipFramer::default(), &data, &[7, 1, 100]).1,
+            s
+        );
+        assert!(
+            t.elapsed().as_secs_f64() < 5.0,
+            "{unit:?} chunked: {:?}",
+            t.elapsed()
+        );
+    }
+}
+
+#[test]
+fn max_block_bounds() {
+    assert!(ScipFramer::with_max_block(0).is_err());
+    assert!(ScipFramer::with_max_block(usize::MAX).is_err());
+    let f = ScipFramer::with_max_block(100).unwrap();
+    assert_eq!(f.max_block(), 100);
+    // A block longer than the limit loses its echo line; the next block decodes.
+    let mut data = b"PP\n00P\n".to_vec();
+    data.extend(std::iter::repeat_n(b"ARES:1440;O\n".as_slice(), 10).flatten());
+    data.extend(b"\nBM\n00P\n\n");
+    let (m, s) = decode_all(f, &data);
+    assert_eq!(m.len(), 1, "{m:?}");
+    assert_eq!(m[0].echo, "BM");
+    assert_eq!(s.message_bytes + s.skipped_bytes, data.len() as u64);
+}

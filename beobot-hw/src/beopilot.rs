@@ -80,14 +80,19 @@ impl BoardCommand {
         })
     }
 
-    /// Motor command from a normalised speed −1..=1 (clamp(s) × 100; NaN → 0).
-    #[must_use]
-    pub fn motor_value(s: f32) -> i8 {
-        if s.is_nan() {
-            0
-        } else {
-            (s.clamp(-1.0, 1.0) * 100.0).round() as i8
+    /// Motor command from a normalised speed −1..=1 (s × 100, rounded; finite speeds beyond ±1
+    /// are clamped to full speed).
+    ///
+    /// # Errors
+    /// [`HwError::OutOfRange`] for a NaN or infinite speed (a controller fault, not a speed).
+    pub fn motor_value(s: f32) -> Result<i8, HwError> {
+        if !s.is_finite() {
+            return Err(HwError::OutOfRange {
+                what: "motor speed",
+                value: if s.is_nan() { 0 } else { s as i64 },
+            });
         }
+        Ok((s.clamp(-1.0, 1.0) * 100.0).round() as i8)
     }
 }
 
@@ -195,18 +200,42 @@ impl BoardReply {
 
 /// Sonar distances, metres: ticks / clock × c / 2.
 ///
+/// # Errors
+/// [`HwError::OutOfRange`] when the clock or the speed of sound is not finite and positive.
+///
 /// # Example
 /// ```
 /// use beobot_hw::beopilot::{sonar_distances_m, SonarParams};
-/// let d = sonar_distances_m(&[466_472], &SonarParams::default());
+/// let d = sonar_distances_m(&[466_472], &SonarParams::default())?;
 /// assert!((d[0] - 1.0).abs() < 1e-5); // 5.8309 ms round trip ≈ 1 m
+/// # Ok::<(), beobot_hw::HwError>(())
 /// ```
-#[must_use]
-pub fn sonar_distances_m(ticks: &[u32], p: &SonarParams) -> Vec<f64> {
-    ticks
+pub fn sonar_distances_m(ticks: &[u32], p: &SonarParams) -> Result<Vec<f64>, HwError> {
+    let pos = |v: f64| v.is_finite() && v > 0.0;
+    if !pos(p.clock_hz) {
+        return Err(HwError::OutOfRange {
+            what: "sonar clock (Hz)",
+            value: p.clock_hz as i64,
+        });
+    }
+    if !pos(p.speed_of_sound_mps) {
+        return Err(HwError::OutOfRange {
+            what: "speed of sound (m/s)",
+            value: p.speed_of_sound_mps as i64,
+        });
+    }
+    // A tiny positive clock (say 1e-300 Hz) still overflows to infinity: check the results.
+    let d: Vec<f64> = ticks
         .iter()
         .map(|&t| f64::from(t) / p.clock_hz * p.speed_of_sound_mps / 2.0)
-        .collect()
+        .collect();
+    if let Some(&bad) = d.iter().find(|v| !v.is_finite()) {
+        return Err(HwError::OutOfRange {
+            what: "sonar distance (m)",
+            value: bad as i64,
+        });
+    }
+    Ok(d)
 }
 
 fn length_ok(start: u8, n: usize) -> bool {
@@ -385,7 +414,25 @@ mod tests {
                 value: 101
             })
         );
-        assert_eq!(BoardCommand::motor_value(-0.5), -50);
+        assert_eq!(BoardCommand::motor_value(-0.5), Ok(-50));
+        assert_eq!(BoardCommand::motor_value(1e30), Ok(100));
+        for s in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            assert!(BoardCommand::motor_value(s).is_err());
+        }
+        let bad = |clock_hz, speed_of_sound_mps| SonarParams {
+            clock_hz,
+            speed_of_sound_mps,
+        };
+        for p in [
+            bad(0.0, 343.0),
+            bad(f64::NAN, 343.0),
+            bad(80e6, -1.0),
+            bad(80e6, f64::INFINITY),
+            bad(1e-300, 343.0),
+        ] {
+            assert!(sonar_distances_m(&[u32::MAX], &p).is_err(), "{p:?}");
+        }
+        assert_eq!(sonar_distances_m(&[], &SonarParams::default()), Ok(vec![]));
     }
 
     fn arb_reply() -> impl Strategy<Value = BoardReply> {

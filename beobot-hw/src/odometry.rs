@@ -51,6 +51,37 @@ impl Default for OdometryParams {
     }
 }
 
+impl OdometryParams {
+    /// Checks the parameters: ticks per metre and the wheel base finite and positive, each
+    /// sign ±1.
+    ///
+    /// # Errors
+    /// [`HwError::OutOfRange`] naming the first parameter that breaks a rule (the value is
+    /// reported truncated to an integer; NaN as 0).
+    pub fn validate(&self) -> Result<(), HwError> {
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        if !pos(self.ticks_per_metre) {
+            return Err(HwError::OutOfRange {
+                what: "ticks per metre",
+                value: self.ticks_per_metre as i64,
+            });
+        }
+        if !pos(self.wheel_base_m) {
+            return Err(HwError::OutOfRange {
+                what: "wheel base (mm)",
+                value: (self.wheel_base_m * 1000.0) as i64,
+            });
+        }
+        if self.left_sign.abs() != 1.0 || self.right_sign.abs() != 1.0 {
+            return Err(HwError::OutOfRange {
+                what: "encoder sign",
+                value: 0,
+            });
+        }
+        Ok(())
+    }
+}
+
 /// A planar pose in the odometry frame.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -65,14 +96,36 @@ pub struct Pose2 {
 
 /// Advances `pose` by counter increments (ΔL, ΔR, already signed and assigned).
 ///
+/// # Errors
+/// [`HwError::OutOfRange`] when the parameters fail [`OdometryParams::validate`], an
+/// increment or the pose is not finite (`"ticks"`, `"pose"`), or the new pose would not be
+/// finite (`"pose"`, e.g. x = 1.7e308 moved further).
+///
 /// # Example
 /// ```
 /// use beobot_hw::odometry::{integrate, OdometryParams, Pose2};
-/// let p = integrate(Pose2::default(), 105_268.0, 105_268.0, &OdometryParams::default());
+/// let p = integrate(Pose2::default(), 105_268.0, 105_268.0, &OdometryParams::default())?;
 /// assert!((p.x_m - 1.0).abs() < 1e-5 && p.y_m == 0.0 && p.theta_rad == 0.0);
+/// # Ok::<(), beobot_hw::HwError>(())
 /// ```
-#[must_use]
-pub fn integrate(pose: Pose2, dl_ticks: f64, dr_ticks: f64, p: &OdometryParams) -> Pose2 {
+pub fn integrate(
+    pose: Pose2,
+    dl_ticks: f64,
+    dr_ticks: f64,
+    p: &OdometryParams,
+) -> Result<Pose2, HwError> {
+    p.validate()?;
+    if !(dl_ticks.is_finite() && dr_ticks.is_finite()) {
+        return Err(HwError::OutOfRange {
+            what: "ticks",
+            value: if dl_ticks.is_finite() {
+                dr_ticks as i64
+            } else {
+                dl_ticks as i64
+            },
+        });
+    }
+    pose.check()?;
     let (dl, dr) = (dl_ticks / p.ticks_per_metre, dr_ticks / p.ticks_per_metre);
     let d = (dl + dr) / 2.0;
     let dth = (dr - dl) / p.wheel_base_m;
@@ -80,10 +133,27 @@ pub fn integrate(pose: Pose2, dl_ticks: f64, dr_ticks: f64, p: &OdometryParams) 
         Integration::Midpoint => pose.theta_rad + dth / 2.0,
         Integration::NewHeading => pose.theta_rad + dth,
     };
-    Pose2 {
+    let out = Pose2 {
         x_m: pose.x_m + d * heading.cos(),
         y_m: pose.y_m + d * heading.sin(),
         theta_rad: pose.theta_rad + dth,
+    };
+    out.check()?;
+    Ok(out)
+}
+
+impl Pose2 {
+    /// Every coordinate finite.
+    fn check(&self) -> Result<(), HwError> {
+        for v in [self.x_m, self.y_m, self.theta_rad] {
+            if !v.is_finite() {
+                return Err(HwError::OutOfRange {
+                    what: "pose",
+                    value: v as i64,
+                });
+            }
+        }
+        Ok(())
     }
 }
 
@@ -118,28 +188,11 @@ impl Odometry {
     /// Starts at `pose`; the first update only records the counters.
     ///
     /// # Errors
-    /// [`HwError::OutOfRange`] when ticks per metre or the wheel base is not finite and
-    /// positive, or a sign is not ±1.
+    /// [`HwError::OutOfRange`] when the parameters fail [`OdometryParams::validate`] or the
+    /// pose is not finite.
     pub fn new(params: OdometryParams, pose: Pose2) -> Result<Self, HwError> {
-        let pos = |v: f64| v.is_finite() && v > 0.0;
-        if !pos(params.ticks_per_metre) {
-            return Err(HwError::OutOfRange {
-                what: "ticks per metre",
-                value: params.ticks_per_metre as i64,
-            });
-        }
-        if !pos(params.wheel_base_m) {
-            return Err(HwError::OutOfRange {
-                what: "wheel base (mm)",
-                value: (params.wheel_base_m * 1000.0) as i64,
-            });
-        }
-        if params.left_sign.abs() != 1.0 || params.right_sign.abs() != 1.0 {
-            return Err(HwError::OutOfRange {
-                what: "encoder sign",
-                value: 0,
-            });
-        }
+        params.validate()?;
+        pose.check()?;
         Ok(Self {
             params,
             pose,
@@ -148,52 +201,63 @@ impl Odometry {
     }
 
     /// Feeds the absolute counter readings (as the board reports them) taken `dt_s` seconds
-    /// after the previous ones.
+    /// after the previous ones (`dt_s` is ignored on the first sample, which only records the
+    /// counters). On an error the state is left as it was.
+    ///
+    /// # Errors
+    /// [`HwError::OutOfRange`] when `dt_s` is not finite and positive (`"dt (µs)"`; a rate
+    /// over no time has no value), or from [`integrate`] (parameters changed to invalid
+    /// values, pose no longer finite).
     ///
     /// # Example
     /// ```
     /// use beobot_hw::odometry::{Odometry, OdometryParams, Pose2};
     /// let mut o = Odometry::new(OdometryParams::default(), Pose2::default())?;
-    /// o.update(i32::MAX - 10, i32::MAX - 10, 0.0);
-    /// let s = o.update(i32::MIN + 105_257, i32::MIN + 105_257, 0.5); // wrapped: +105 268 each
+    /// o.update(i32::MAX - 10, i32::MAX - 10, 0.0)?;
+    /// let s = o.update(i32::MIN + 105_257, i32::MIN + 105_257, 0.5)?; // wrapped: +105 268 each
     /// assert!((s.distance_m - 1.0).abs() < 1e-5 && (s.v_mps - 2.0).abs() < 1e-4);
+    /// assert!(o.update(0, 0, f64::NAN).is_err());
     /// # Ok::<(), beobot_hw::HwError>(())
     /// ```
-    pub fn update(&mut self, left: i32, right: i32, dt_s: f64) -> OdometryStep {
+    pub fn update(&mut self, left: i32, right: i32, dt_s: f64) -> Result<OdometryStep, HwError> {
         let (l, r) = if self.params.swap_sides {
             (right, left)
         } else {
             (left, right)
         };
-        let Some((pl, pr)) = self.last.replace((l, r)) else {
-            return OdometryStep {
+        let Some((pl, pr)) = self.last else {
+            self.params.validate()?;
+            self.pose.check()?;
+            self.last = Some((l, r));
+            return Ok(OdometryStep {
                 pose: self.pose,
                 distance_m: 0.0,
                 dtheta_rad: 0.0,
                 v_mps: 0.0,
                 omega_rad_s: 0.0,
-            };
+            });
         };
+        if !(dt_s.is_finite() && dt_s > 0.0) {
+            return Err(HwError::OutOfRange {
+                what: "dt (µs)",
+                value: (dt_s * 1e6) as i64,
+            });
+        }
         let dl = f64::from(l.wrapping_sub(pl)) * self.params.left_sign;
         let dr = f64::from(r.wrapping_sub(pr)) * self.params.right_sign;
         let before = self.pose;
-        self.pose = integrate(before, dl, dr, &self.params);
+        let pose = integrate(before, dl, dr, &self.params)?;
+        self.pose = pose;
+        self.last = Some((l, r));
         let distance_m = (dl + dr) / 2.0 / self.params.ticks_per_metre;
-        let dtheta_rad = self.pose.theta_rad - before.theta_rad;
-        let rate = |x: f64| {
-            if dt_s > 0.0 && dt_s.is_finite() {
-                x / dt_s
-            } else {
-                0.0
-            }
-        };
-        OdometryStep {
-            pose: self.pose,
+        let dtheta_rad = pose.theta_rad - before.theta_rad;
+        Ok(OdometryStep {
+            pose,
             distance_m,
             dtheta_rad,
-            v_mps: rate(distance_m),
-            omega_rad_s: rate(dtheta_rad),
-        }
+            v_mps: distance_m / dt_s,
+            omega_rad_s: dtheta_rad / dt_s,
+        })
     }
 }
 
@@ -206,13 +270,13 @@ mod tests {
     #[test]
     fn doc_vectors() {
         let p = OdometryParams::default();
-        let s = integrate(Pose2::default(), 105_268.0, 105_268.0, &p);
+        let s = integrate(Pose2::default(), 105_268.0, 105_268.0, &p).unwrap();
         assert!((s.x_m - 105_268.0 / 105_267.836).abs() < 1e-12);
-        let q = integrate(Pose2::default(), -42_165.35, 42_165.35, &p);
+        let q = integrate(Pose2::default(), -42_165.35, 42_165.35, &p).unwrap();
         assert!((q.theta_rad - FRAC_PI_2).abs() < 1e-5, "{q:?}");
         assert!(q.x_m.abs() < 1e-12 && q.y_m.abs() < 1e-12);
         // Quarter circle of radius W/2 on the left wheel pivot: midpoint vs new-heading.
-        let arc = integrate(Pose2::default(), 0.0, 84_330.7, &p);
+        let arc = integrate(Pose2::default(), 0.0, 84_330.7, &p).unwrap();
         let new = integrate(
             Pose2::default(),
             0.0,
@@ -221,7 +285,8 @@ mod tests {
                 integration: Integration::NewHeading,
                 ..p
             },
-        );
+        )
+        .unwrap();
         assert!((arc.theta_rad - new.theta_rad).abs() < 1e-15);
         assert!((arc.x_m - 0.4006 * (FRAC_PI_4).cos()).abs() < 1e-3 && new.x_m.abs() < 1e-4);
         assert!(
@@ -241,19 +306,19 @@ mod tests {
         #[test]
         fn straight_and_spin_are_exact(t in -1_000_000i32..1_000_000) {
             let p = OdometryParams::default();
-            let s = integrate(Pose2::default(), f64::from(t), f64::from(t), &p);
+            let s = integrate(Pose2::default(), f64::from(t), f64::from(t), &p).unwrap();
             prop_assert!((s.x_m - f64::from(t) / p.ticks_per_metre).abs() < 1e-9);
             prop_assert_eq!(s.theta_rad, 0.0);
-            let r = integrate(Pose2::default(), f64::from(-t), f64::from(t), &p);
+            let r = integrate(Pose2::default(), f64::from(-t), f64::from(t), &p).unwrap();
             prop_assert!(r.x_m.abs() < 1e-12 && r.y_m.abs() < 1e-12);
         }
 
         #[test]
         fn wrapping_is_harmless(start_l in any::<i32>(), start_r in any::<i32>(), dl in -50_000i32..50_000, dr in -50_000i32..50_000) {
             let mut a = Odometry::new(OdometryParams::default(), Pose2::default()).unwrap();
-            a.update(start_l, start_r, 0.1);
-            let s = a.update(start_l.wrapping_add(dl), start_r.wrapping_add(dr), 0.1);
-            let e = integrate(Pose2::default(), f64::from(dl), f64::from(dr), &OdometryParams::default());
+            a.update(start_l, start_r, 0.1).unwrap();
+            let s = a.update(start_l.wrapping_add(dl), start_r.wrapping_add(dr), 0.1).unwrap();
+            let e = integrate(Pose2::default(), f64::from(dl), f64::from(dr), &OdometryParams::default()).unwrap();
             prop_assert!((s.pose.x_m - e.x_m).abs() < 1e-12 && (s.pose.theta_rad - e.theta_rad).abs() < 1e-12);
         }
     }

@@ -151,17 +151,21 @@ impl SabertoothCommand {
         })
     }
 
-    /// Motor 1 7-bit command from a normalised speed −1..=1 (64 + 64·s, rounded, clamped to
-    /// 0..=127; NaN stops).
-    #[must_use]
-    pub fn motor1_speed(s: f32) -> Self {
-        Self::Motor1(seven_bit(s))
+    /// Motor 1 7-bit command from a normalised speed −1..=1 (64 + 64·s, rounded; finite
+    /// speeds beyond ±1 are clamped to full speed).
+    ///
+    /// # Errors
+    /// [`HwError::OutOfRange`] for a NaN or infinite speed (a controller fault, not a speed).
+    pub fn motor1_speed(s: f32) -> Result<Self, HwError> {
+        Ok(Self::Motor1(seven_bit(s)?))
     }
 
-    /// Motor 2 7-bit command from a normalised speed −1..=1.
-    #[must_use]
-    pub fn motor2_speed(s: f32) -> Self {
-        Self::Motor2(seven_bit(s))
+    /// Motor 2 7-bit command from a normalised speed −1..=1 (as [`Self::motor1_speed`]).
+    ///
+    /// # Errors
+    /// [`HwError::OutOfRange`] for a NaN or infinite speed.
+    pub fn motor2_speed(s: f32) -> Result<Self, HwError> {
+        Ok(Self::Motor2(seven_bit(s)?))
     }
 
     /// Minimum-voltage command for `volts` (6..=30 V): data = (V − 6) × 5.
@@ -179,11 +183,14 @@ impl SabertoothCommand {
     }
 }
 
-fn seven_bit(s: f32) -> u8 {
-    if s.is_nan() {
-        return 64;
+fn seven_bit(s: f32) -> Result<u8, HwError> {
+    if !s.is_finite() {
+        return Err(HwError::OutOfRange {
+            what: "motor speed",
+            value: if s.is_nan() { 0 } else { s as i64 },
+        });
     }
-    (64.0 + 64.0 * s.clamp(-1.0, 1.0)).round().clamp(0.0, 127.0) as u8
+    Ok((64.0 + 64.0 * s.clamp(-1.0, 1.0)).round().clamp(0.0, 127.0) as u8)
 }
 
 /// A decoded packet.
@@ -302,16 +309,25 @@ mod tests {
         );
         assert_eq!(
             SabertoothCommand::motor1_speed(0.0),
-            SabertoothCommand::Motor1(64)
+            Ok(SabertoothCommand::Motor1(64))
         );
         assert_eq!(
             SabertoothCommand::motor1_speed(1.0),
-            SabertoothCommand::Motor1(127)
+            Ok(SabertoothCommand::Motor1(127))
         );
         assert_eq!(
             SabertoothCommand::motor2_speed(-1.0),
-            SabertoothCommand::Motor2(0)
+            Ok(SabertoothCommand::Motor2(0))
         );
+        assert_eq!(
+            SabertoothCommand::motor2_speed(-1e30),
+            Ok(SabertoothCommand::Motor2(0))
+        );
+        for s in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            assert!(SabertoothCommand::motor1_speed(s).is_err());
+            assert!(SabertoothCommand::motor2_speed(s).is_err());
+        }
+        assert!(SabertoothCommand::min_voltage(f32::NAN).is_err());
         assert_eq!(
             SabertoothCommand::min_voltage(12.0).unwrap(),
             SabertoothCommand::MinVoltage(30)

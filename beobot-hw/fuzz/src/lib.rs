@@ -30,3 +30,9 @@ where
     assert_eq!(format!("{whole:?}"), format!("{chunked:?}"));
     assert_eq!(stats, dec.stats());
 }
+
+/// Decodes `data` in one piece and checks only the accounting (for the linear-time target).
+pub fn decode_whole<F: Framer>(framer: F, data: &[u8]) {
+    let (_, stats) = decode_all(framer, data);
+    assert_eq!(stats.message_bytes + stats.skipped_bytes, data.len() as u64);
+}

@@ -394,10 +394,12 @@ impl ScanGeometry {
         afrt: 380,
     };
 
-    /// Reads DMIN, DMAX, ARES, AMIN, AMAX, AFRT from a PP reply.
+    /// Reads DMIN, DMAX, ARES, AMIN, AMAX, AFRT from a PP reply and checks them with
+    /// [`validate`](Self::validate).
     ///
     /// # Errors
-    /// [`HwError::Malformed`] when a key is missing or not a number, or ARES is 0.
+    /// [`HwError::Malformed`] when a key is missing or not a number, [`HwError::OutOfRange`]
+    /// when the values are not a geometry a sensor can have (e.g. AFRT 4294967295).
     pub fn from_reply(pp: &Reply) -> Result<Self, HwError> {
         let get = |k: &'static str| -> Result<u32, HwError> {
             pp.param(k)
@@ -412,18 +414,59 @@ impl ScanGeometry {
             amax: get("AMAX")?,
             afrt: get("AFRT")?,
         };
-        if g.ares == 0 {
-            return Err(HwError::Malformed { what: "ARES" });
-        }
+        g.validate()?;
         Ok(g)
     }
 
-    /// Angle of a step, radians, counter-clockwise positive, 0 straight ahead.
+    /// Checks that the values can describe a sensor, so that every bearing computed from
+    /// them lies within one revolution of straight ahead: `1 <= ARES <= MAX_ARES`,
+    /// `AMIN <= AMAX <= MAX_STEP`, `AMAX < ARES`, `AFRT < ARES`, `DMIN <= DMAX <=
+    /// MAX_DISTANCE_MM`.
+    ///
+    /// # Errors
+    /// [`HwError::OutOfRange`] naming the first field that breaks a rule.
+    pub fn validate(&self) -> Result<(), HwError> {
+        let fail = |what: &'static str, v: u32| {
+            Err(HwError::OutOfRange {
+                what,
+                value: v.into(),
+            })
+        };
+        if !(1..=MAX_ARES).contains(&self.ares) {
+            return fail("ARES", self.ares);
+        }
+        if self.amax > MAX_STEP || self.amax >= self.ares {
+            return fail("AMAX", self.amax);
+        }
+        if self.amin > self.amax {
+            return fail("AMIN", self.amin);
+        }
+        if self.afrt >= self.ares {
+            return fail("AFRT", self.afrt);
+        }
+        if self.dmax_mm > MAX_DISTANCE_MM {
+            return fail("DMAX", self.dmax_mm);
+        }
+        if self.dmin_mm > self.dmax_mm {
+            return fail("DMIN", self.dmin_mm);
+        }
+        Ok(())
+    }
+
+    /// Angle of a step, radians, counter-clockwise positive, 0 straight ahead (for a
+    /// geometry that passes [`validate`](Self::validate); ARES 0 is read as 1).
     #[must_use]
     pub fn angle_rad(&self, step: f64) -> f64 {
         (step - f64::from(self.afrt)) * std::f64::consts::TAU / f64::from(self.ares.max(1))
     }
 }
+
+/// Largest step a scan command can name (four decimal digits).
+pub const MAX_STEP: u32 = 9999;
+/// Largest ARES (steps per revolution) [`ScanGeometry::validate`] accepts.
+pub const MAX_ARES: u32 = 65_536;
+/// Largest distance a 3-character value can carry, mm (18 bits).
+pub const MAX_DISTANCE_MM: u32 = (1 << 18) - 1;
 
 /// One value of a scan, classified against the geometry.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -461,29 +504,54 @@ impl Scan {
     ///     distances_mm: vec![1500, 1],
     ///     intensities: vec![],
     /// };
-    /// let r = scan.readings(&ScanGeometry::UTM_30LX);
+    /// let r = scan.readings(&ScanGeometry::UTM_30LX)?;
     /// assert_eq!(r[0], Reading { angle_rad: 0.0, range: Range::Metres(1.5) });
     /// assert_eq!(r[1].range, Range::Error(1)); // UTM-30LX code 1: no object in range
     /// assert!((r[1].angle_rad - 0.25f32.to_radians()).abs() < 1e-7);
+    /// # Ok::<(), beobot_hw::HwError>(())
     /// ```
-    #[must_use]
-    pub fn readings(&self, g: &ScanGeometry) -> Vec<Reading> {
-        let c = f64::from(self.request.cluster.max(1));
-        let first = f64::from(self.request.start_step) + (c - 1.0) / 2.0;
-        self.distances_mm
+    ///
+    /// # Errors
+    /// [`HwError::OutOfRange`] when the geometry fails [`ScanGeometry::validate`] or the
+    /// scan's steps lie outside AMIN..=AMAX, [`HwError::Malformed`] when the number of values
+    /// does not match the request.
+    pub fn readings(&self, g: &ScanGeometry) -> Result<Vec<Reading>, HwError> {
+        g.validate()?;
+        let (start, end) = (self.request.start_step, self.request.end_step);
+        for step in [start, end] {
+            if !(g.amin..=g.amax).contains(&u32::from(step)) || end < start {
+                return Err(HwError::OutOfRange {
+                    what: "scan step",
+                    value: step.into(),
+                });
+            }
+        }
+        if self.distances_mm.len() != self.request.value_count() {
+            return Err(HwError::Malformed {
+                what: "scan value count",
+            });
+        }
+        let c = usize::from(self.request.cluster.max(1));
+        Ok(self
+            .distances_mm
             .iter()
             .enumerate()
-            .map(|(i, &d)| Reading {
-                angle_rad: g.angle_rad(first + i as f64 * c) as f32,
-                range: if d < g.dmin_mm {
-                    Range::Error(d)
-                } else if d > g.dmax_mm {
-                    Range::BeyondMax(d)
-                } else {
-                    Range::Metres(d as f32 / 1000.0)
-                },
+            .map(|(i, &d)| {
+                // Centre of the merged steps; the last cluster may be cut short by end_step.
+                let lo = usize::from(start) + i * c;
+                let hi = (lo + c - 1).min(usize::from(end));
+                Reading {
+                    angle_rad: g.angle_rad((lo + hi) as f64 / 2.0) as f32,
+                    range: if d < g.dmin_mm {
+                        Range::Error(d)
+                    } else if d > g.dmax_mm {
+                        Range::BeyondMax(d)
+                    } else {
+                        Range::Metres(d as f32 / 1000.0)
+                    },
+                }
             })
-            .collect()
+            .collect())
     }
 }
 

@@ -129,7 +129,7 @@ fn urg_04lx_session() {
     assert_eq!(s.distances_mm[..4], [392, 392, 391, 385]);
     assert_eq!(s.distances_mm.iter().min(), Some(&0));
     assert_eq!(s.distances_mm.iter().max(), Some(&4166));
-    let rd = s.readings(&ScanGeometry::URG_04LX);
+    let rd = s.readings(&ScanGeometry::URG_04LX).unwrap();
     assert_eq!(rd[0].range, Range::Metres(0.392));
     assert!(
         (f64::from(rd[0].angle_rad) - (44.0f64 - 384.0) * std::f64::consts::TAU / 1024.0).abs()
@@ -161,7 +161,7 @@ fn utm_30lx_session() {
     assert_eq!((s.distances_mm.len(), s.intensities.len()), (1081, 1081));
     assert_eq!((s.distances_mm[0], s.intensities[0]), (45, 1809));
     assert_eq!((s.distances_mm[1], s.intensities[1]), (48, 1780));
-    let rd = s.readings(&ScanGeometry::UTM_30LX);
+    let rd = s.readings(&ScanGeometry::UTM_30LX).unwrap();
     assert!((rd[0].angle_rad + 135f32.to_radians()).abs() < 1e-6);
     assert!((rd[1080].angle_rad - 135f32.to_radians()).abs() < 1e-6);
     assert_eq!(rd[0].range, Range::Metres(0.045));
@@ -371,4 +371,105 @@ fn max_block_bounds() {
     assert_eq!(m.len(), 1, "{m:?}");
     assert_eq!(m[0].echo, "BM");
     assert_eq!(s.message_bytes + s.skipped_bytes, data.len() as u64);
+}
+
+/// A PP reply with the UTM-30LX values, one of them replaced.
+fn pp_with(key: &str, value: &str) -> Reply {
+    let mut params: Vec<Param> = [
+        ("DMIN", "23"),
+        ("DMAX", "60000"),
+        ("ARES", "1440"),
+        ("AMIN", "0"),
+        ("AMAX", "1080"),
+        ("AFRT", "540"),
+    ]
+    .iter()
+    .map(|(k, v)| Param {
+        key: (*k).into(),
+        value: (*v).into(),
+        checksum_ok: true,
+    })
+    .collect();
+    for p in &mut params {
+        if p.key == key {
+            p.value = value.into();
+        }
+    }
+    let bytes = encode_reply(&Reply {
+        echo: "PP".into(),
+        status: Status(*b"00"),
+        body: ReplyBody::Params(params),
+    })
+    .unwrap();
+    parse_reply(&bytes).unwrap()
+}
+
+#[test]
+fn nonsense_geometry_is_refused() {
+    assert_eq!(
+        ScanGeometry::from_reply(&pp_with("AFRT", "540")).unwrap(),
+        ScanGeometry::UTM_30LX
+    );
+    // Issue 18: AFRT 4294967295 gave bearings of -2.7e10 rad.
+    let bad = [
+        ("AFRT", "4294967295", "AFRT"),
+        ("AFRT", "1440", "AFRT"),
+        ("ARES", "0", "ARES"),
+        ("ARES", "4294967295", "ARES"),
+        ("ARES", "1000", "AMAX"),
+        ("AMAX", "10000", "AMAX"),
+        ("AMIN", "1081", "AMIN"),
+        ("DMIN", "60001", "DMIN"),
+        ("DMAX", "4294967295", "DMAX"),
+    ];
+    for (key, value, what) in bad {
+        assert!(
+            matches!(ScanGeometry::from_reply(&pp_with(key, value)), Err(HwError::OutOfRange { what: w, .. }) if w == what),
+            "{key}={value}"
+        );
+    }
+    for (key, value) in [
+        ("AFRT", "-1"),
+        ("ARES", "1e3"),
+        ("DMAX", "99999999999"),
+        ("AMIN", ""),
+    ] {
+        assert!(
+            matches!(
+                ScanGeometry::from_reply(&pp_with(key, value)),
+                Err(HwError::Malformed { .. })
+            ),
+            "{key}={value}"
+        );
+    }
+}
+
+#[test]
+fn readings_check_geometry_and_steps() {
+    let scan = |start, end, cluster, n| Scan {
+        kind: ScanKind::Gd,
+        request: ScanRequest {
+            start_step: start,
+            end_step: end,
+            cluster,
+            interval: 0,
+            scans: 0,
+        },
+        timestamp_ms: 0,
+        distances_mm: vec![1000; n],
+        intensities: vec![],
+    };
+    let g = ScanGeometry::UTM_30LX;
+    let mut hand = g;
+    hand.afrt = u32::MAX;
+    assert!(scan(0, 10, 1, 11).readings(&hand).is_err());
+    assert!(scan(0, 1081, 1, 1082).readings(&g).is_err());
+    assert!(scan(0, 10, 1, 12).readings(&g).is_err());
+    // Steps 538..=542 in clusters of 2: centres 538.5, 540.5 and the lone 542.
+    let r = scan(538, 542, 2, 3).readings(&g).unwrap();
+    let step = |s: f64| ((s - 540.0) * std::f64::consts::TAU / 1440.0) as f32;
+    assert_eq!(
+        r.iter().map(|x| x.angle_rad).collect::<Vec<_>>(),
+        [step(538.5), step(540.5), step(542.0)]
+    );
 }

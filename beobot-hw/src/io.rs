@@ -33,6 +33,9 @@ pub enum DriverError {
     },
 }
 
+/// Largest read size of a [`MessageReader`], bytes.
+pub const MAX_READ_CHUNK: usize = 1 << 20;
+
 /// Reads messages of one protocol from a byte stream, chunk by chunk.
 #[derive(Debug)]
 pub struct MessageReader<R, F: Framer> {
@@ -42,13 +45,14 @@ pub struct MessageReader<R, F: Framer> {
 }
 
 impl<R: Read, F: Framer> MessageReader<R, F> {
-    /// Wraps `port`; reads up to `chunk` bytes at a time.
+    /// Wraps `port`; reads up to `chunk` bytes at a time (`chunk` sizes a buffer, so it is
+    /// taken as `1..=MAX_READ_CHUNK`: 0 reads one byte, larger values read `MAX_READ_CHUNK`).
     #[must_use]
     pub fn new(port: R, framer: F, chunk: usize) -> Self {
         Self {
             port,
             decoder: StreamDecoder::new(framer),
-            buf: vec![0; chunk.max(1)],
+            buf: vec![0; chunk.clamp(1, MAX_READ_CHUNK)],
         }
     }
 

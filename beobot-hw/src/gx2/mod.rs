@@ -196,6 +196,10 @@ pub fn reply_len(cmd: u8) -> Option<usize> {
 
 /// A decoded IMU reply. Every variant except the EEPROM, firmware and id replies carries the
 /// `timer` (ticks at [`TICKS_PER_SECOND`]).
+///
+/// Float fields are passed on as sent, NaN included: NaN is the device's flag for a quantity
+/// it does not measure (the Inertia-Link sends NaN magnetometer fields), so check
+/// `is_finite` before using a field.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(tag = "type"))]

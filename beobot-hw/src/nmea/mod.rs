@@ -23,6 +23,7 @@ pub fn parse_decimal(field: &[u8]) -> Option<f64> {
     parse::decimal(field)
 }
 
+use crate::error::HwError;
 use crate::stream::{Framer, Step};
 
 /// Metres per second in one knot (1852 m / 3600 s).
@@ -312,20 +313,47 @@ pub struct Sentence {
     pub body: Body,
 }
 
+/// Largest [`NmeaFramer`] sentence limit accepted by [`NmeaFramer::with_max_len`], bytes.
+pub const MAX_SENTENCE_LIMIT: usize = 4096;
+
 /// Stream framer for NMEA (see [`crate::stream`]).
 ///
 /// Resynchronises on `$`; a sentence ends at CR/LF, or at the next `$` or a non-printable byte
 /// (then it must end with a checksum, else it is counted as truncated). A candidate longer than
-/// `max_len` bytes without an end is dropped as malformed.
+/// [`max_len`](Self::max_len) bytes without an end is dropped as malformed (its `$` only; the
+/// rest is skipped up to the next `$`). Each step examines at most `max_len` bytes, and bytes
+/// after a rejected `$` are skipped in one step, so decoding is linear in the input.
 #[derive(Debug, Clone, Copy)]
 pub struct NmeaFramer {
-    /// Longest sentence accepted, bytes (the standard says 82; real receivers exceed it).
-    pub max_len: usize,
+    max_len: usize,
 }
 
 impl Default for NmeaFramer {
+    /// A 256-byte limit (the standard says 82; real receivers exceed it).
     fn default() -> Self {
         Self { max_len: 256 }
+    }
+}
+
+impl NmeaFramer {
+    /// A framer accepting sentences of up to `max_len` bytes.
+    ///
+    /// # Errors
+    /// [`HwError::OutOfRange`] unless `8 <= max_len <= MAX_SENTENCE_LIMIT`.
+    pub fn with_max_len(max_len: usize) -> Result<Self, HwError> {
+        if !(8..=MAX_SENTENCE_LIMIT).contains(&max_len) {
+            return Err(HwError::OutOfRange {
+                what: "NMEA max sentence length",
+                value: i64::try_from(max_len).unwrap_or(i64::MAX),
+            });
+        }
+        Ok(Self { max_len })
+    }
+
+    /// Longest sentence accepted, bytes.
+    #[must_use]
+    pub fn max_len(&self) -> usize {
+        self.max_len
     }
 }
 

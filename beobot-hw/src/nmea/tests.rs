@@ -468,3 +468,17 @@ proptest! {
         prop_assert_eq!(decode_all(NmeaFramer::default(), &bytes), decode_chunked(NmeaFramer::default(), &bytes, &[chunk]));
     }
 }
+
+#[test]
+fn max_len_is_bounded() {
+    assert!(NmeaFramer::with_max_len(0).is_err());
+    assert!(NmeaFramer::with_max_len(usize::MAX).is_err());
+    // 65 536 used to wrap the u16 comma offsets of the line scan.
+    assert!(NmeaFramer::with_max_len(65_536).is_err());
+    let f = NmeaFramer::with_max_len(MAX_SENTENCE_LIMIT).unwrap();
+    assert_eq!(f.max_len(), MAX_SENTENCE_LIMIT);
+    let line = b"$GPZDA,010203.05,06,07,2008,-08,30\r\n";
+    let (m, s) = decode_all(NmeaFramer::with_max_len(20).unwrap(), line);
+    assert!(m.is_empty());
+    assert_eq!((s.malformed, s.skipped_bytes), (1, line.len() as u64));
+}

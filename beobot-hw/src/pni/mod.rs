@@ -233,11 +233,19 @@ pub enum PniMessage {
     },
 }
 
+/// Headings the compasses report, degrees (binary and TCM2 alike).
+pub const HEADING_DEG: std::ops::RangeInclusive<f64> = 0.0..=360.0;
+/// Pitch range, degrees.
+pub const PITCH_DEG: std::ops::RangeInclusive<f64> = -90.0..=90.0;
+/// Roll range, degrees.
+pub const ROLL_DEG: std::ops::RangeInclusive<f64> = -180.0..=180.0;
+
 /// Interprets a frame's payload.
 ///
 /// # Errors
 /// [`HwError::Malformed`] when a known frame's payload has the wrong size or an unknown
-/// component id (whose size is therefore unknown).
+/// component id (whose size is therefore unknown), a value is NaN or infinite, or a heading,
+/// pitch or roll lies outside [`HEADING_DEG`], [`PITCH_DEG`], [`ROLL_DEG`].
 ///
 /// # Example
 /// ```
@@ -273,9 +281,21 @@ pub fn parse_message(f: &PniFrame) -> Result<PniMessage, HwError> {
             for _ in 0..n {
                 let (&id, r) = rest.split_first().ok_or(malformed("kDataResp payload"))?;
                 let f32_at = |r: &[u8]| -> Result<f32, HwError> {
-                    r.get(..4)
+                    let v = r
+                        .get(..4)
                         .map(|b| f32::from_be_bytes([b[0], b[1], b[2], b[3]]))
-                        .ok_or(malformed("kDataResp payload"))
+                        .ok_or(malformed("kDataResp payload"))?;
+                    if !v.is_finite() {
+                        return Err(malformed("non-finite component"));
+                    }
+                    Ok(v)
+                };
+                let angle = |v: f32, lim: std::ops::RangeInclusive<f64>, what| {
+                    if lim.contains(&f64::from(v)) {
+                        Ok(v)
+                    } else {
+                        Err(malformed(what))
+                    }
                 };
                 let (c, used) = match id {
                     8 | 9 => {
@@ -292,11 +312,17 @@ pub fn parse_message(f: &PniFrame) -> Result<PniMessage, HwError> {
                             1,
                         )
                     }
-                    5 => (Component::HeadingDeg(f32_at(r)?), 4),
+                    5 => (
+                        Component::HeadingDeg(angle(f32_at(r)?, HEADING_DEG, "heading")?),
+                        4,
+                    ),
                     7 => (Component::TemperatureC(f32_at(r)?), 4),
                     21..=23 => (Component::AccelG(id - 21, f32_at(r)?), 4),
-                    24 => (Component::PitchDeg(f32_at(r)?), 4),
-                    25 => (Component::RollDeg(f32_at(r)?), 4),
+                    24 => (
+                        Component::PitchDeg(angle(f32_at(r)?, PITCH_DEG, "pitch")?),
+                        4,
+                    ),
+                    25 => (Component::RollDeg(angle(f32_at(r)?, ROLL_DEG, "roll")?), 4),
                     27..=29 => (Component::MagMicroTesla(id - 27, f32_at(r)?), 4),
                     _ => return Err(malformed("component id")),
                 };
@@ -420,6 +446,41 @@ mod tests {
                 components: vec![Component::HeadingDeg(359.9), Component::PitchDeg(10.5)]
             }
         );
+    }
+
+    #[test]
+    fn nonsense_values_are_malformed() {
+        let data = |id: u8, v: f32| {
+            let mut p = vec![1, id];
+            p.extend(v.to_be_bytes());
+            parse_message(&PniFrame { id: 5, payload: p })
+        };
+        assert!(data(5, 360.0).is_ok());
+        for (id, v) in [
+            (5, f32::NAN),
+            (5, -0.5),
+            (5, 1e30),
+            (7, f32::INFINITY),
+            (24, 90.5),
+            (25, -181.0),
+            (27, f32::NEG_INFINITY),
+        ] {
+            assert!(
+                matches!(data(id, v), Err(HwError::Malformed { .. })),
+                "{id} {v}"
+            );
+        }
+        let word = |body: &str| format!("${body}*{:02X}", crate::nmea::checksum(body.as_bytes()));
+        assert!(parse_tcm2(word("C359.9P-90.0R180.0").as_bytes()).is_ok());
+        for body in ["C999.0", "C-1.0", "C1.0P91.0", "C1.0R-180.5"] {
+            assert!(
+                matches!(
+                    parse_tcm2(word(body).as_bytes()),
+                    Err(HwError::Malformed { .. })
+                ),
+                "{body}"
+            );
+        }
     }
 
     #[test]

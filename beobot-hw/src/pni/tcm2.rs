@@ -26,7 +26,8 @@ pub struct Tcm2Reading {
 ///
 /// # Errors
 /// [`HwError::BadChecksum`] for a wrong `*hh`, [`HwError::Malformed`] for a missing `$C`
-/// start, a missing checksum, unknown field letters or bad numbers.
+/// start, a missing checksum, unknown field letters, bad numbers, or a heading, pitch or roll
+/// outside [`super::HEADING_DEG`], [`super::PITCH_DEG`], [`super::ROLL_DEG`].
 ///
 /// # Example
 /// ```
@@ -69,10 +70,17 @@ pub fn parse_tcm2(line: &[u8]) -> Result<Tcm2Reading, HwError> {
             r.error = Some(String::from_utf8_lossy(field).into_owned());
         } else {
             let v = crate::nmea::parse_decimal(field).ok_or(malformed("TCM2 number"))?;
+            let angle = |lim: &std::ops::RangeInclusive<f64>, what| {
+                if lim.contains(&v) {
+                    Ok(Some(v))
+                } else {
+                    Err(malformed(what))
+                }
+            };
             match letter {
-                b'C' => r.heading_deg = Some(v),
-                b'P' => r.pitch_deg = Some(v),
-                b'R' => r.roll_deg = Some(v),
+                b'C' => r.heading_deg = angle(&super::HEADING_DEG, "TCM2 heading")?,
+                b'P' => r.pitch_deg = angle(&super::PITCH_DEG, "TCM2 pitch")?,
+                b'R' => r.roll_deg = angle(&super::ROLL_DEG, "TCM2 roll")?,
                 b'X' => r.mag_micro_tesla[0] = Some(v),
                 b'Y' => r.mag_micro_tesla[1] = Some(v),
                 b'Z' => r.mag_micro_tesla[2] = Some(v),

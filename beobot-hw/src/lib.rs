@@ -11,8 +11,12 @@
 //! - [`stream`]: the shared push/pull streaming decoder with resync counters.
 //! - `io` (feature `io`): blocking drivers over any `std::io::Read + Write`.
 //!
-//! Protocol facts and which of them were verified on real bytes are in the repository's
-//! `docs/hw-protocols.md` notes; the tests decode real captures under `testdata/hw/`.
+//! The tests decode real captures under `testdata/hw/`.
+//!
+//! Input limits: every framer decodes in linear time and bounded memory on any input, however
+//! it is chunked; the largest frame and the resynchronisation rule of each are in the crate
+//! README ("Input limits") and on each framer. Values decoded from a device or passed as
+//! parameters are checked: nonsense gives an [`HwError`], not a wrong number.
 #![deny(missing_docs)]
 
 pub mod beopilot;

@@ -11,6 +11,13 @@
 //! of rejected frames), so nothing is silently lost. A framer decides only from the bytes it is
 //! shown, and asks for more whenever the decision could change with more bytes; that is what
 //! makes the result independent of how the input was chunked.
+//!
+//! Time: the decoder itself does O(1) work per step plus amortised O(1) per byte pushed; every
+//! framer of this crate examines a bounded number of bytes per byte consumed (at most its
+//! largest fixed-length frame, e.g. 79 for the wired 3DM-GX2), so decoding any input, garbage
+//! included, is linear. A framer that must search ahead (SCIP's closing empty line, PNI's CRC)
+//! keeps what it learnt between calls, as the [`Framer`] contract allows. The NMEA and TCM2
+//! framers rescan an incomplete sentence (at most `max_len`, 128 bytes for TCM2) on each push.
 
 /// What a [`Framer`] found at the start of the buffered bytes.
 #[derive(Debug, Clone, PartialEq)]

@@ -71,8 +71,6 @@ fn check<F: Framer + Clone>(name: &str, f: F, valid_unit: &[u8], patterns: &[&[u
     let valid = repeat_to(valid_unit, N);
     let (m, _) = decode_all(f.clone(), &valid);
     assert!(!m.is_empty(), "{name}: the valid input decodes");
-    let base = ns_per_byte(time(&f, std::slice::from_ref(&valid)), N);
-    let limit = (10.0 * base).max(100.0);
     let mut cases: Vec<(String, Vec<Vec<u8>>)> = vec![
         (
             "every byte value repeated".into(),
@@ -114,14 +112,24 @@ fn check<F: Framer + Clone>(name: &str, f: F, valid_unit: &[u8], patterns: &[&[u
     }
     for (what, inputs) in cases {
         let bytes: usize = inputs.iter().map(Vec::len).sum();
-        let ns = ns_per_byte(time(&f, &inputs), bytes);
+        // A load burst on a shared machine can slow one measurement: measure valid and garbage
+        // again, up to three times, before calling it a failure (a quadratic decoder fails
+        // every time, by orders of magnitude).
+        let mut last = (0.0, 0.0);
+        let ok = (0..3).any(|_| {
+            let base = ns_per_byte(time(&f, std::slice::from_ref(&valid)), N);
+            let ns = ns_per_byte(time(&f, &inputs), bytes);
+            last = (base, ns);
+            ns <= (10.0 * base).max(100.0)
+        });
+        let (base, ns) = last;
         eprintln!(
             "{name}: valid {:.0} MB/s, {what}: {:.0} MB/s",
             1e3 / base,
             1e3 / ns
         );
         assert!(
-            ns <= limit,
+            ok,
             "{name}, {what}: {ns:.1} ns/byte against {base:.1} ns/byte on valid data"
         );
     }
@@ -150,7 +158,7 @@ fn pni_is_linear() {
                 Component::Distortion(k % 2 == 0),
             ],
         };
-        let f = beobot_hw::pni::message_frame(&m);
+        let f = beobot_hw::pni::message_frame(&m).unwrap();
         valid.extend(beobot_hw::pni::encode_frame(f.id, &f.payload).unwrap());
     }
     check(

@@ -2,7 +2,10 @@
 
 use std::fmt::Write;
 
-use super::{Body, Checksum, Date, MPS_PER_KNOT, Sentence, Talker, UtcTime, checksum};
+use super::{
+    Body, Checksum, Date, MAX_SENTENCE_LIMIT, MPS_PER_KNOT, Sentence, Talker, UtcTime, checksum,
+};
+use crate::error::{HwError, malformed};
 
 /// Writes a sentence as text with `$`, `*hh` (when [`Sentence::checksum`] is
 /// [`Checksum::Valid`]) and CR LF. Times get 3 decimals, coordinates 6 decimals of minutes,
@@ -21,12 +24,25 @@ use super::{Body, Checksum, Date, MPS_PER_KNOT, Sentence, Talker, UtcTime, check
 ///         zone_minutes: Some(30),
 ///     }),
 /// };
-/// let text = encode_sentence(&s);
+/// let text = encode_sentence(&s)?;
 /// assert_eq!(text, "$GPZDA,010203.050,06,07,2008,-8,30*4E\r\n");
 /// assert_eq!(parse_sentence(text.trim_end().as_bytes()).unwrap(), s);
+/// # Ok::<(), beobot_hw::HwError>(())
 /// ```
-#[must_use]
-pub fn encode_sentence(s: &Sentence) -> String {
+///
+/// # Errors
+/// [`HwError::OutOfRange`] for an `Other` sentence of more than [`MAX_SENTENCE_LIMIT`] fields,
+/// [`HwError::Malformed`] when the text written would not parse back as a sentence (NaN or
+/// infinite numbers, a talker or type that is not printable ASCII, a value out of its range).
+pub fn encode_sentence(s: &Sentence) -> Result<String, HwError> {
+    if let Body::Other { fields, .. } = &s.body
+        && *fields > MAX_SENTENCE_LIMIT
+    {
+        return Err(HwError::OutOfRange {
+            what: "NMEA field count",
+            value: i64::try_from(*fields).unwrap_or(i64::MAX),
+        });
+    }
     let mut b = String::with_capacity(96);
     let [t0, t1] = s.talker.code();
     if s.talker != Talker::Proprietary {
@@ -182,7 +198,11 @@ pub fn encode_sentence(s: &Sentence) -> String {
         let _ = write!(out, "*{sum:02X}");
     }
     out.push_str("\r\n");
-    out
+    // Whatever cannot be read back is not a sentence (e.g. `NaN` in a number field).
+    if super::parse_sentence(out.trim_end().as_bytes()).is_err() {
+        return Err(malformed("sentence not encodable"));
+    }
+    Ok(out)
 }
 
 fn opt<T: std::fmt::Display>(v: Option<T>) -> String {

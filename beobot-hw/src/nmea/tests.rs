@@ -435,6 +435,7 @@ fn close(a: &Body, b: &Body) -> bool {
             checksum: Checksum::Valid,
             body: body.clone(),
         })
+        .unwrap()
     };
     s(a) == s(b)
 }
@@ -443,7 +444,7 @@ proptest! {
     #[test]
     fn encode_decode_round_trip(body in arb_body()) {
         let s = Sentence { talker: Talker::Gnss, checksum: Checksum::Valid, body };
-        let text = encode_sentence(&s);
+        let text = encode_sentence(&s).unwrap();
         let back = parse_sentence(text.trim_end().as_bytes()).unwrap();
         prop_assert_eq!(back.talker, s.talker);
         prop_assert!(close(&back.body, &s.body), "{} vs {:?}", text, back);
@@ -481,4 +482,35 @@ fn max_len_is_bounded() {
     let (m, s) = decode_all(NmeaFramer::with_max_len(20).unwrap(), line);
     assert!(m.is_empty());
     assert_eq!((s.malformed, s.skipped_bytes), (1, line.len() as u64));
+}
+
+#[test]
+fn unencodable_sentences_are_refused() {
+    let other = |fields| Sentence {
+        talker: Talker::Gps,
+        checksum: Checksum::Valid,
+        body: Body::Other {
+            kind: "TXT".into(),
+            fields,
+        },
+    };
+    assert_eq!(encode_sentence(&other(2)).unwrap(), "$GPTXT,,*4F\r\n");
+    // usize::MAX fields used to loop until memory ran out.
+    assert!(matches!(
+        encode_sentence(&other(usize::MAX)),
+        Err(crate::HwError::OutOfRange { .. })
+    ));
+    let bad_kind = Sentence {
+        body: Body::Other {
+            kind: "T*X".into(),
+            fields: 1,
+        },
+        ..other(0)
+    };
+    assert!(encode_sentence(&bad_kind).is_err());
+    let bad_talker = Sentence {
+        talker: Talker::Other('$', '\n'),
+        ..other(1)
+    };
+    assert!(encode_sentence(&bad_talker).is_err());
 }

@@ -344,26 +344,43 @@ pub fn parse_message(f: &PniFrame) -> Result<PniMessage, HwError> {
     })
 }
 
-/// The frame for a message (inverse of [`parse_message`]).
-#[must_use]
-pub fn message_frame(m: &PniMessage) -> PniFrame {
+/// The frame for a message (inverse of [`parse_message`]). Module type and revision shorter
+/// than 4 bytes are padded with spaces.
+///
+/// # Errors
+/// [`HwError::OutOfRange`] when a module type or revision is longer than 4 bytes, or a list
+/// has more than 255 entries (the count is one byte).
+pub fn message_frame(m: &PniMessage) -> Result<PniFrame, HwError> {
+    let count = |what, n: usize| {
+        u8::try_from(n).map_err(|_| HwError::OutOfRange {
+            what,
+            value: i64::try_from(n).unwrap_or(i64::MAX),
+        })
+    };
     let (id, payload) = match m {
         PniMessage::ModInfo { module, revision } => {
             let mut p = module.as_bytes().to_vec();
-            p.resize(4, b' ');
             let mut r = revision.as_bytes().to_vec();
+            for (what, v) in [("module type length", &p), ("revision length", &r)] {
+                if v.len() > 4 {
+                    return Err(HwError::OutOfRange {
+                        what,
+                        value: v.len() as i64,
+                    });
+                }
+            }
+            p.resize(4, b' ');
             r.resize(4, b' ');
-            p.truncate(4);
-            p.extend(&r[..4]);
+            p.extend(&r);
             (frame_id::GET_MOD_INFO_RESP, p)
         }
         PniMessage::SetDataComponents { ids } => {
-            let mut p = vec![ids.len() as u8];
+            let mut p = vec![count("component count", ids.len())?];
             p.extend(ids);
             (frame_id::SET_DATA_COMPONENTS, p)
         }
         PniMessage::Data { components } => {
-            let mut p = vec![components.len() as u8];
+            let mut p = vec![count("component count", components.len())?];
             for c in components {
                 p.push(c.id());
                 match *c {
@@ -381,7 +398,7 @@ pub fn message_frame(m: &PniMessage) -> PniFrame {
         PniMessage::StartCal { option } => (frame_id::START_CAL, option.to_be_bytes().to_vec()),
         PniMessage::Other { id, payload } => (*id, payload.clone()),
     };
-    PniFrame { id, payload }
+    Ok(PniFrame { id, payload })
 }
 
 #[cfg(test)]
@@ -544,7 +561,7 @@ mod tests {
     proptest! {
         #[test]
         fn round_trip(m in arb_message(), junk in proptest::collection::vec(0x20u8..0x7f, 0..20)) {
-            let f = message_frame(&m);
+            let f = message_frame(&m).unwrap();
             let bytes = encode_frame(f.id, &f.payload).unwrap();
             prop_assert_eq!(parse_message(&parse_frame(&bytes).unwrap()).unwrap(), m.clone());
             let mut stream = junk.clone();

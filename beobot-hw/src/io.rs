@@ -149,10 +149,9 @@ impl<T: Read + Write> ScipDriver<T> {
     /// Port errors or [`DriverError::Eof`].
     pub fn next_reply(&mut self) -> Result<Reply, DriverError> {
         let r = self.reader.next_message()?.ok_or(DriverError::Eof)?;
-        if r.echo == "PP"
-            && let Ok(g) = ScanGeometry::from_reply(&r)
-        {
-            self.geometry = Some(g);
+        if r.echo == "PP" {
+            // A PP reply that is not a valid geometry forgets the old one rather than keep it.
+            self.geometry = ScanGeometry::from_reply(&r).ok();
         }
         Ok(r)
     }
@@ -178,7 +177,8 @@ impl<T: Read + Write> ScipDriver<T> {
         }
     }
 
-    /// Sensor geometry from the last PP reply seen.
+    /// Sensor geometry from the last PP reply seen; `None` before one, or when the last one
+    /// failed [`ScanGeometry::from_reply`] (call it on that reply for the reason).
     #[must_use]
     pub fn geometry(&self) -> Option<ScanGeometry> {
         self.geometry
@@ -340,6 +340,55 @@ mod tests {
         }
         d.request(&Command::Parameters).unwrap();
         d.request(&Command::Status).unwrap();
+    }
+
+    /// A PP reply with the UTM-30LX values and the given AFRT.
+    fn pp(afrt: &str) -> Vec<u8> {
+        let params = [
+            ("DMIN", "23"),
+            ("DMAX", "60000"),
+            ("ARES", "1440"),
+            ("AMIN", "0"),
+            ("AMAX", "1080"),
+            ("AFRT", afrt),
+        ]
+        .iter()
+        .map(|(k, v)| crate::scip::Param {
+            key: (*k).into(),
+            value: (*v).into(),
+            checksum_ok: true,
+        })
+        .collect();
+        crate::scip::encode_reply(&Reply {
+            echo: "PP".into(),
+            status: crate::scip::Status(*b"00"),
+            body: ReplyBody::Params(params),
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn nonsense_pp_forgets_the_geometry() {
+        struct Port(std::io::Cursor<Vec<u8>>);
+        impl Read for Port {
+            fn read(&mut self, b: &mut [u8]) -> std::io::Result<usize> {
+                self.0.read(b)
+            }
+        }
+        impl Write for Port {
+            fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+                Ok(b.len())
+            }
+            fn flush(&mut self) -> std::io::Result<()> {
+                Ok(())
+            }
+        }
+        let replies = [pp("540"), pp("4294967295")].concat();
+        let mut d = ScipDriver::new(Port(std::io::Cursor::new(replies)));
+        d.request(&Command::Parameters).unwrap();
+        assert_eq!(d.geometry(), Some(ScanGeometry::UTM_30LX));
+        d.request(&Command::Parameters).unwrap();
+        assert_eq!(d.geometry(), None);
     }
 
     #[test]

@@ -501,6 +501,26 @@ mod tests {
     }
 
     #[test]
+    fn unframeable_messages_are_refused() {
+        // 256 ids used to be written with a count byte of 0.
+        let many = PniMessage::SetDataComponents { ids: vec![5; 256] };
+        assert!(matches!(
+            message_frame(&many),
+            Err(HwError::OutOfRange { .. })
+        ));
+        let long = PniMessage::ModInfo {
+            module: "TCM5000".into(),
+            revision: "1".into(),
+        };
+        assert!(message_frame(&long).is_err());
+        let short = PniMessage::ModInfo {
+            module: "TCM".into(),
+            revision: "1".into(),
+        };
+        assert_eq!(message_frame(&short).unwrap().payload, b"TCM 1   ");
+    }
+
+    #[test]
     fn nmea_text_is_skipped() {
         let text =
             b"$GPGGA,030719.000,3747.0873,S,17518.8938,E,1,08,1.1,59.9,M,23.7,M,,0000*7D\r\n";

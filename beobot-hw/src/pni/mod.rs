@@ -10,10 +10,11 @@
 //! optional, checksum as NMEA (XOR between `$` and `*`).
 
 use crate::error::{HwError, malformed};
-use crate::stream::{Framer, Step};
 
+mod framer;
 mod tcm2;
 
+pub use framer::PniFramer;
 pub use tcm2::{Tcm2Framer, Tcm2Reading, encode_tcm2, parse_tcm2};
 
 /// CRC-16/XMODEM: polynomial 0x1021, initial value 0, MSB first, no final XOR.
@@ -232,11 +233,19 @@ pub enum PniMessage {
     },
 }
 
+/// Headings the compasses report, degrees (binary and TCM2 alike).
+pub const HEADING_DEG: std::ops::RangeInclusive<f64> = 0.0..=360.0;
+/// Pitch range, degrees.
+pub const PITCH_DEG: std::ops::RangeInclusive<f64> = -90.0..=90.0;
+/// Roll range, degrees.
+pub const ROLL_DEG: std::ops::RangeInclusive<f64> = -180.0..=180.0;
+
 /// Interprets a frame's payload.
 ///
 /// # Errors
 /// [`HwError::Malformed`] when a known frame's payload has the wrong size or an unknown
-/// component id (whose size is therefore unknown).
+/// component id (whose size is therefore unknown), a value is NaN or infinite, or a heading,
+/// pitch or roll lies outside [`HEADING_DEG`], [`PITCH_DEG`], [`ROLL_DEG`].
 ///
 /// # Example
 /// ```
@@ -272,9 +281,21 @@ pub fn parse_message(f: &PniFrame) -> Result<PniMessage, HwError> {
             for _ in 0..n {
                 let (&id, r) = rest.split_first().ok_or(malformed("kDataResp payload"))?;
                 let f32_at = |r: &[u8]| -> Result<f32, HwError> {
-                    r.get(..4)
+                    let v = r
+                        .get(..4)
                         .map(|b| f32::from_be_bytes([b[0], b[1], b[2], b[3]]))
-                        .ok_or(malformed("kDataResp payload"))
+                        .ok_or(malformed("kDataResp payload"))?;
+                    if !v.is_finite() {
+                        return Err(malformed("non-finite component"));
+                    }
+                    Ok(v)
+                };
+                let angle = |v: f32, lim: std::ops::RangeInclusive<f64>, what| {
+                    if lim.contains(&f64::from(v)) {
+                        Ok(v)
+                    } else {
+                        Err(malformed(what))
+                    }
                 };
                 let (c, used) = match id {
                     8 | 9 => {
@@ -291,11 +312,17 @@ pub fn parse_message(f: &PniFrame) -> Result<PniMessage, HwError> {
                             1,
                         )
                     }
-                    5 => (Component::HeadingDeg(f32_at(r)?), 4),
+                    5 => (
+                        Component::HeadingDeg(angle(f32_at(r)?, HEADING_DEG, "heading")?),
+                        4,
+                    ),
                     7 => (Component::TemperatureC(f32_at(r)?), 4),
                     21..=23 => (Component::AccelG(id - 21, f32_at(r)?), 4),
-                    24 => (Component::PitchDeg(f32_at(r)?), 4),
-                    25 => (Component::RollDeg(f32_at(r)?), 4),
+                    24 => (
+                        Component::PitchDeg(angle(f32_at(r)?, PITCH_DEG, "pitch")?),
+                        4,
+                    ),
+                    25 => (Component::RollDeg(angle(f32_at(r)?, ROLL_DEG, "roll")?), 4),
                     27..=29 => (Component::MagMicroTesla(id - 27, f32_at(r)?), 4),
                     _ => return Err(malformed("component id")),
                 };
@@ -317,26 +344,43 @@ pub fn parse_message(f: &PniFrame) -> Result<PniMessage, HwError> {
     })
 }
 
-/// The frame for a message (inverse of [`parse_message`]).
-#[must_use]
-pub fn message_frame(m: &PniMessage) -> PniFrame {
+/// The frame for a message (inverse of [`parse_message`]). Module type and revision shorter
+/// than 4 bytes are padded with spaces.
+///
+/// # Errors
+/// [`HwError::OutOfRange`] when a module type or revision is longer than 4 bytes, or a list
+/// has more than 255 entries (the count is one byte).
+pub fn message_frame(m: &PniMessage) -> Result<PniFrame, HwError> {
+    let count = |what, n: usize| {
+        u8::try_from(n).map_err(|_| HwError::OutOfRange {
+            what,
+            value: i64::try_from(n).unwrap_or(i64::MAX),
+        })
+    };
     let (id, payload) = match m {
         PniMessage::ModInfo { module, revision } => {
             let mut p = module.as_bytes().to_vec();
-            p.resize(4, b' ');
             let mut r = revision.as_bytes().to_vec();
+            for (what, v) in [("module type length", &p), ("revision length", &r)] {
+                if v.len() > 4 {
+                    return Err(HwError::OutOfRange {
+                        what,
+                        value: v.len() as i64,
+                    });
+                }
+            }
+            p.resize(4, b' ');
             r.resize(4, b' ');
-            p.truncate(4);
-            p.extend(&r[..4]);
+            p.extend(&r);
             (frame_id::GET_MOD_INFO_RESP, p)
         }
         PniMessage::SetDataComponents { ids } => {
-            let mut p = vec![ids.len() as u8];
+            let mut p = vec![count("component count", ids.len())?];
             p.extend(ids);
             (frame_id::SET_DATA_COMPONENTS, p)
         }
         PniMessage::Data { components } => {
-            let mut p = vec![components.len() as u8];
+            let mut p = vec![count("component count", components.len())?];
             for c in components {
                 p.push(c.id());
                 match *c {
@@ -354,58 +398,7 @@ pub fn message_frame(m: &PniMessage) -> PniFrame {
         PniMessage::StartCal { option } => (frame_id::START_CAL, option.to_be_bytes().to_vec()),
         PniMessage::Other { id, payload } => (*id, payload.clone()),
     };
-    PniFrame { id, payload }
-}
-
-/// Stream framer for the binary protocol: a ByteCount of 5..=4096 and a known frame id, then
-/// the CRC; on a failed CRC the scan resumes one byte later.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct PniFramer;
-
-impl Framer for PniFramer {
-    type Message = PniMessage;
-
-    fn step(&mut self, buf: &[u8], eof: bool) -> Step<PniMessage> {
-        let plausible_count = |n: usize| (5..=MAX_FRAME).contains(&n);
-        match buf {
-            [a] if usize::from(*a) << 8 <= MAX_FRAME => {
-                return if eof {
-                    Step::Truncated(1)
-                } else {
-                    Step::NeedMore
-                };
-            }
-            [_] => return Step::Skip(1),
-            [a, b] if plausible_count(usize::from(u16::from_be_bytes([*a, *b]))) => {
-                return if eof {
-                    Step::Truncated(1)
-                } else {
-                    Step::NeedMore
-                };
-            }
-            [_, _] => return Step::Skip(1),
-            _ => {}
-        }
-        let n = usize::from(u16::from_be_bytes([buf[0], buf[1]]));
-        if !plausible_count(n) || !known_id(buf[2]) {
-            return Step::Skip(1);
-        }
-        if buf.len() < n {
-            return if eof {
-                Step::Truncated(1)
-            } else {
-                Step::NeedMore
-            };
-        }
-        match parse_frame(&buf[..n]) {
-            Ok(f) => match parse_message(&f) {
-                Ok(m) => Step::Message(m, n),
-                Err(_) => Step::Malformed(1),
-            },
-            Err(HwError::BadChecksum { .. }) => Step::BadChecksum(1),
-            Err(_) => Step::Malformed(1),
-        }
-    }
+    Ok(PniFrame { id, payload })
 }
 
 #[cfg(test)]
@@ -473,10 +466,65 @@ mod tests {
     }
 
     #[test]
+    fn nonsense_values_are_malformed() {
+        let data = |id: u8, v: f32| {
+            let mut p = vec![1, id];
+            p.extend(v.to_be_bytes());
+            parse_message(&PniFrame { id: 5, payload: p })
+        };
+        assert!(data(5, 360.0).is_ok());
+        for (id, v) in [
+            (5, f32::NAN),
+            (5, -0.5),
+            (5, 1e30),
+            (7, f32::INFINITY),
+            (24, 90.5),
+            (25, -181.0),
+            (27, f32::NEG_INFINITY),
+        ] {
+            assert!(
+                matches!(data(id, v), Err(HwError::Malformed { .. })),
+                "{id} {v}"
+            );
+        }
+        let word = |body: &str| format!("${body}*{:02X}", crate::nmea::checksum(body.as_bytes()));
+        assert!(parse_tcm2(word("C359.9P-90.0R180.0").as_bytes()).is_ok());
+        for body in ["C999.0", "C-1.0", "C1.0P91.0", "C1.0R-180.5"] {
+            assert!(
+                matches!(
+                    parse_tcm2(word(body).as_bytes()),
+                    Err(HwError::Malformed { .. })
+                ),
+                "{body}"
+            );
+        }
+    }
+
+    #[test]
+    fn unframeable_messages_are_refused() {
+        // 256 ids used to be written with a count byte of 0.
+        let many = PniMessage::SetDataComponents { ids: vec![5; 256] };
+        assert!(matches!(
+            message_frame(&many),
+            Err(HwError::OutOfRange { .. })
+        ));
+        let long = PniMessage::ModInfo {
+            module: "TCM5000".into(),
+            revision: "1".into(),
+        };
+        assert!(message_frame(&long).is_err());
+        let short = PniMessage::ModInfo {
+            module: "TCM".into(),
+            revision: "1".into(),
+        };
+        assert_eq!(message_frame(&short).unwrap().payload, b"TCM 1   ");
+    }
+
+    #[test]
     fn nmea_text_is_skipped() {
         let text =
             b"$GPGGA,030719.000,3747.0873,S,17518.8938,E,1,08,1.1,59.9,M,23.7,M,,0000*7D\r\n";
-        let (m, s) = decode_all(PniFramer, text);
+        let (m, s) = decode_all(PniFramer::new(), text);
         assert!(m.is_empty());
         assert_eq!(s.skipped_bytes, text.len() as u64);
     }
@@ -533,12 +581,12 @@ mod tests {
     proptest! {
         #[test]
         fn round_trip(m in arb_message(), junk in proptest::collection::vec(0x20u8..0x7f, 0..20)) {
-            let f = message_frame(&m);
+            let f = message_frame(&m).unwrap();
             let bytes = encode_frame(f.id, &f.payload).unwrap();
             prop_assert_eq!(parse_message(&parse_frame(&bytes).unwrap()).unwrap(), m.clone());
             let mut stream = junk.clone();
             stream.extend(&bytes);
-            let (ms, s) = decode_all(PniFramer, &stream);
+            let (ms, s) = decode_all(PniFramer::new(), &stream);
             prop_assert_eq!(ms, vec![m]);
             prop_assert_eq!(s.skipped_bytes, junk.len() as u64);
         }
@@ -557,8 +605,8 @@ mod tests {
 
         #[test]
         fn streams_any_bytes_any_chunks(data in proptest::collection::vec(prop_oneof![any::<u8>(), Just(0u8), Just(5), Just(b'$'), Just(b'C')], 0..300), chunk in 1usize..40) {
-            let w = decode_all(PniFramer, &data);
-            prop_assert_eq!(&w, &decode_chunked(PniFramer, &data, &[chunk, 1]));
+            let w = decode_all(PniFramer::new(), &data);
+            prop_assert_eq!(&w, &decode_chunked(PniFramer::new(), &data, &[chunk, 1]));
             prop_assert_eq!(w.1.message_bytes + w.1.skipped_bytes, data.len() as u64);
             let t = decode_all(Tcm2Framer, &data);
             prop_assert_eq!(&t, &decode_chunked(Tcm2Framer, &data, &[chunk, 3]));

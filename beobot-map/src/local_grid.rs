@@ -147,7 +147,7 @@ impl LocalGrid {
     /// The blurred map B of eq. 5.8.
     ///
     /// # Errors
-    /// As [`blurred`](crate::blur::blurred).
+    /// As [`crate::blur::blurred`].
     pub fn blurred(&self, params: &BlurParams) -> Result<OccupancyGrid, GridError> {
         blurred(&self.discrete, params)
     }

@@ -14,7 +14,7 @@
 use crate::grid::{FREE, GridError, MAX_CELLS, OCCUPIED, OccupancyGrid};
 use nalgebra::Point2;
 
-/// Most tiles [`MovingAiMap::parse`] accepts: [`MAX_CELLS`](crate::grid::MAX_CELLS)
+/// Most tiles [`MovingAiMap::parse`] accepts: [`MAX_CELLS`]
 /// (2²⁷), the most an [`OccupancyGrid`] may hold.
 pub const DEFAULT_MAX_CELLS: usize = MAX_CELLS;
 

@@ -89,7 +89,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
         Protocol::Pni if args.tcm2 => pump(&mut file, &args.file, Tcm2Framer, &mut out, |r| {
             Ok(tcm2_json(&r))
         })?,
-        Protocol::Pni => pump(&mut file, &args.file, PniFramer, &mut out, |m| {
+        Protocol::Pni => pump(&mut file, &args.file, PniFramer::new(), &mut out, |m| {
             Ok(pni_json(&m))
         })?,
     };
@@ -182,8 +182,15 @@ fn scip_json(r: &Reply, geometry: &mut Option<ScanGeometry>) -> Value {
                 v["intensities"] = json!(s.intensities);
             }
             // Metres and radians need the geometry of a PP reply earlier in the stream.
+            // A scan that does not fit that geometry says why instead.
             if let Some(g) = geometry {
-                let rd = s.readings(g);
+                let rd = match s.readings(g) {
+                    Ok(rd) => rd,
+                    Err(e) => {
+                        v["geometry_error"] = json!(e.to_string());
+                        return v;
+                    }
+                };
                 v["angles_rad"] = json!(rd.iter().map(|x| x.angle_rad).collect::<Vec<_>>());
                 v["ranges_m"] = json!(
                     rd.iter()

@@ -203,7 +203,9 @@ fn laser_section() -> Result<Section, CliError> {
     let Some(scan) = scan else {
         return Err(CliError::at(asset, "no scan in the bundled capture"));
     };
-    let readings = scan.readings(&geometry);
+    let readings = scan
+        .readings(&geometry)
+        .map_err(|e| CliError::at(asset, e))?;
     let points: Vec<(f64, f64)> = readings
         .iter()
         .filter_map(|r| match r.range {

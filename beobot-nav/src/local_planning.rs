@@ -15,18 +15,18 @@ use crate::astar::{
 };
 use crate::dwa::{DwaCommand, DwaGoal, DwaParams, Velocity, dwa_command};
 use crate::elastic_band::{ElasticBandParams, elastic_band};
-use crate::error::{check_len, check_non_negative, check_points};
+use crate::error::{check_len, check_non_negative, check_points, check_range};
 use crate::fallback::{Fallback, straight_ahead};
 use crate::footprint::Footprint;
 
 /// Largest [`BlurParams::n_size`] [`plan_local`] accepts: eq. 5.8 costs `(2n + 1)²` per
 /// occupied cell, and 32 cells (4.8 m at 15 cm) is eight times the dissertation's 4.
-pub const MAX_BLUR_N_SIZE: usize = 32;
+pub const MAX_BLUR_N_SIZE: usize = beobot_map::blur::MAX_N_SIZE;
 
 /// Everything the local planner is tuned by; `Default` is the dissertation's set-up.
 ///
 /// Limits, checked by [`plan_local`] before any work: `blur.n_size` at most
-/// [`MAX_BLUR_N_SIZE`], `blur.unknown_value` finite and >= 0, the local grid plus its ring at
+/// [`MAX_BLUR_N_SIZE`], `blur.unknown_value` in `[0, 1]`, the local grid plus its ring at
 /// most [`AstarSearch::max_cells`] cells, and the limits of [`PathBiasParams`],
 /// [`ElasticBandParams`], [`DwaParams`] and [`Footprint::validate`].
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -260,13 +260,20 @@ fn validate(
             max_cells,
         }));
     }
+    // The same bounds as beobot-map's BlurParams::validate, named as this crate's fields.
     if params.blur.n_size > MAX_BLUR_N_SIZE {
         return Err(NavError::InvalidParameter {
             name: "blur.n_size",
             reason: "must be <= MAX_BLUR_N_SIZE (32)",
         });
     }
-    check_non_negative("blur.unknown_value", params.blur.unknown_value)?;
+    check_range(
+        "blur.unknown_value",
+        params.blur.unknown_value,
+        0.0,
+        1.0,
+        "must be in [0, 1]",
+    )?;
     check_non_negative("bias.cap", params.bias.cap)?;
     check_non_negative(
         "bias.obstacle_clearance_cells",

@@ -1,4 +1,4 @@
-//! Gabor kernels and oriented Gabor pyramids (algorithms.md V2.3; Itti et al. 1998
+//! Gabor kernels and oriented Gabor pyramids (Itti et al. 1998
 //! orientation channel; the Gabor vanishing point of dissertation 4.2.2, eq. 4.1).
 //!
 //! Kernel, for a pixel offset `(x, y)` (x right, y **down**) and orientation `theta`:
@@ -47,7 +47,7 @@ use crate::pyramid::{
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct GaborParams {
     /// Wavelength in pixels (of the level the filter runs on), in `[0.01, 1e6]`. Default 7
-    /// (SaliencyToolbox `defaultGaborParams`, algorithms.md V2.3).
+    /// (SaliencyToolbox `defaultGaborParams`, Walther & Koch 2006).
     pub period_px: f32,
     /// Envelope standard deviation across the stripes, pixels, in `[0.01, 1e6]` (below that
     /// `2σ²` underflows and the envelope turns NaN). Default 7/3 = 2.333.

@@ -50,8 +50,9 @@ pub enum OrientationEstimate {
 pub struct GaborVpParams {
     /// Work-image width (pixels, `1..=640`; the height keeps the aspect ratio; narrower
     /// inputs are used at their own size). The vote costs candidates × voters, which grows
-    /// with the square of the work image's pixel count, so the work image is also limited to
-    /// [`MAX_WORK_PIXELS`] (an extreme aspect ratio such as 64×60000 is refused). Default 160.
+    /// with the square of the work image's pixel count, so the road trackers narrow the work
+    /// image further where it would exceed [`MAX_WORK_PIXELS`] (a 64×60000 frame runs at
+    /// 18×16875). Default 160.
     pub work_width: u32,
     /// Gabor bank (4 orientations). Default period 4 px, sigma 1.5 px, 9×9: at the 160-px
     /// work image this is the 8-px period at 320 px (INVT's 2.2 px period at level 0 would be

@@ -25,7 +25,7 @@
 //!   PCA dimension ([`gist::MAX_DIMENSION`]), heading-filter capacity and bins, tracker
 //!   template and search radius, road-line tracking range
 //!   ([`road_lines::MAX_TRACK_RANGE`]), work images (Gabor VP 640 px wide and
-//!   [`gabor_vp::MAX_WORK_PIXELS`], so an extreme aspect ratio is [`VisionError::TooLarge`];
+//!   at most [`gabor_vp::MAX_WORK_PIXELS`], narrower for tall frames;
 //!   road region 1024 per side), Hough accumulators.
 //! - **Float parameters** (thresholds, sigmas, weights, ratios, probabilities) must be finite
 //!   and inside their documented range: NaN or ±inf is [`VisionError::InvalidParameter`],

@@ -20,6 +20,26 @@ use crate::gabor_vp::{
     tracking_candidates, vote_candidates,
 };
 
+/// Most boundary rays scored per frame (a ray spacing of 0.25 degrees over 180 degrees).
+pub const MAX_RAYS: usize = 721;
+
+/// The Gabor work size of a `w`×`h` frame: `work_width` columns at most (never more than
+/// the frame), aspect kept, and narrowed so that it holds at most
+/// [`crate::gabor_vp::MAX_WORK_PIXELS`] pixels.
+fn work_size(w: u32, h: u32, work_width: u32) -> (u32, u32) {
+    let height_at = |ww: u32| (u64::from(h) * u64::from(ww) / u64::from(w)).max(1);
+    let mut ww = work_width.max(1).min(w);
+    let max = crate::gabor_vp::MAX_WORK_PIXELS as u64;
+    if height_at(ww) * u64::from(ww) > max {
+        // ww * (h ww / w) <= max  <=>  ww <= sqrt(max w / h).
+        ww = ((max as f64 * f64::from(w) / f64::from(h)).sqrt() as u32).clamp(1, ww);
+        while ww > 1 && height_at(ww) * u64::from(ww) > max {
+            ww -= 1;
+        }
+    }
+    (ww, height_at(ww) as u32)
+}
+
 /// Parameters of the boundary search.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -28,7 +48,7 @@ pub struct BoundaryParams {
     pub min_angle_deg: f32,
     /// Largest ray angle (degrees, in `[min_angle_deg, 180]`). Default 160.
     pub max_angle_deg: f32,
-    /// Ray spacing (degrees, in `[0.1, 180]`: at most 1801 rays). Default 5.
+    /// Ray spacing (degrees, in `[0.1, 180]`; at most [`MAX_RAYS`] rays are scored). Default 5.
     pub step_deg: f32,
     /// Fan width on each side of a ray (degrees, in `[0, 180]`). Default 20.
     pub fan_deg: f32,
@@ -242,7 +262,7 @@ pub fn find_boundaries(
     let mut best: [Option<(f32, BoundaryRay)>; 2] = [None, None];
     let steps =
         ((params.max_angle_deg - params.min_angle_deg) / params.step_deg.max(0.1)).floor() as usize;
-    for i in 0..=steps.min(720) {
+    for i in 0..=steps.min(MAX_RAYS - 1) {
         let a = params.min_angle_deg + i as f32 * params.step_deg;
         let left = a > 90.0;
         // Road side: towards the vertical.
@@ -376,8 +396,8 @@ impl GaborRoadTracker {
     /// As [`orientation_field`]; [`VisionError::EmptyImage`] for an empty frame;
     /// [`VisionError::InvalidParameter`] for parameters outside their documented ranges
     /// ([`GaborVpParams::validate`], [`BoundaryParams::validate`]);
-    /// [`VisionError::TooLarge`] when the work image (the frame scaled to `work_width`) has
-    /// more than [`MAX_WORK_PIXELS`](crate::gabor_vp::MAX_WORK_PIXELS) pixels.
+    /// (The work image, the frame scaled to `work_width`, is narrowed further where it would
+    /// exceed [`crate::gabor_vp::MAX_WORK_PIXELS`], so a tall frame is not refused.)
     pub fn update(&mut self, frame: &RgbImage) -> Result<GaborRoad, VisionError> {
         let (w, h) = frame.dimensions();
         if w == 0 || h == 0 {
@@ -392,17 +412,9 @@ impl GaborRoadTracker {
             self.reset();
         }
         self.frame_size = Some((w, h));
-        // Never upscale: a narrow input is processed at its own width.
-        let ww = self.vp.work_width.max(1).min(w);
-        let wh = (u64::from(h) * u64::from(ww) / u64::from(w)).max(1);
-        if wh * u64::from(ww) > crate::gabor_vp::MAX_WORK_PIXELS as u64 {
-            return Err(VisionError::TooLarge {
-                width: w,
-                height: h,
-                reason: "Gabor work image above 640x480 pixels (aspect ratio too extreme)",
-            });
-        }
-        let wh = wh as u32;
+        // Never upscale: a narrow input is processed at its own width; a tall one at the
+        // width that keeps the work image within MAX_WORK_PIXELS.
+        let (ww, wh) = work_size(w, h, self.vp.work_width);
         let small = if (w, h) == (ww, wh) {
             frame.clone()
         } else {
@@ -478,6 +490,31 @@ pub fn detect_gabor_road(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The work image keeps `work_width` where it fits the pixel cap, and is narrowed (not
+    /// refused) where a square or portrait frame at 640 columns would not: 640x640 holds
+    /// 409,600 > 307,200 pixels, so a square frame runs at 554x554.
+    #[test]
+    fn work_size_narrows_to_the_pixel_cap() {
+        assert_eq!(work_size(320, 240, 160), (160, 120));
+        assert_eq!(work_size(100, 80, 160), (100, 80));
+        assert_eq!(work_size(1280, 960, 640), (640, 480));
+        assert_eq!(work_size(1000, 1000, 640), (554, 554));
+        let (ww, wh) = work_size(1000, 4000, 640);
+        assert!(u64::from(ww) * u64::from(wh) <= crate::gabor_vp::MAX_WORK_PIXELS as u64);
+        assert!(ww >= 270 && wh == ww * 4, "{ww}x{wh}");
+        let mut t = GaborRoadTracker::new(
+            GaborVpParams {
+                work_width: 640,
+                ..GaborVpParams::default()
+            },
+            BoundaryParams::default(),
+        );
+        let square = RgbImage::from_fn(700, 700, |x, y| {
+            image::Rgb([(x % 256) as u8, (y % 256) as u8, 60])
+        });
+        assert!(t.update(&square).is_ok());
+    }
 
     #[test]
     fn ray_geometry() {

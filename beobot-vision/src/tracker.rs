@@ -214,6 +214,11 @@ impl RegionTrack {
                 actual: (u32::try_from(maps.len()).unwrap_or(u32::MAX), 1),
             });
         }
+        if self.map_size == (0, 0) {
+            // Unknown (a track saved before the size was recorded): this frame's size, with
+            // no rescaling.
+            self.map_size = (w, h);
+        }
         let (px, py) = (self.x.min(w - 1), self.y.min(h - 1));
         if self.lost {
             (self.x, self.y) = (px, py);

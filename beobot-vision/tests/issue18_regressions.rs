@@ -442,12 +442,11 @@ fn issue18_found_by_the_no_panic_properties() {
         ..Default::default()
     };
     assert!(vote_vanishing_point(&[], None, &vp).is_ok());
-    // A 64×60000 frame made a 64×60000 Gabor work image: a vote of ~1e11 steps.
+    // A 64×60000 frame made a 64×60000 Gabor work image: a vote of ~1e11 steps. Its work
+    // image is now narrowed to the pixel cap (18×16875), and a uniform frame has no road.
     let tall = RgbImage::from_pixel(64, 60000, Rgb([9, 9, 9]));
-    assert!(matches!(
-        detect_gabor_road(&tall, &GaborVpParams::default(), &BoundaryParams::default()),
-        Err(VisionError::TooLarge { .. })
-    ));
+    let r = detect_gabor_road(&tall, &GaborVpParams::default(), &BoundaryParams::default());
+    assert!(r.is_ok_and(|r| r.vp.is_none()));
     // texture_shift = i32::MIN overflowed its negation.
     let lp = RoadLineParams {
         texture_shift: i32::MIN,

@@ -36,7 +36,7 @@ impl CliError {
         }
     }
 
-    /// An error not tied to a file (bad flags, output trouble).
+    /// An error not tied to a file (bad flags, a failed library call).
     pub(crate) fn plain(message: impl std::fmt::Display) -> Self {
         Self {
             path: None,
@@ -156,6 +156,12 @@ pub(crate) fn fit_rgb(
     h: u32,
 ) -> Result<image::RgbImage, beobot_vision::VisionError> {
     let (iw, ih) = image.dimensions();
+    if w == 0 || h == 0 {
+        return Err(beobot_vision::VisionError::EmptyImage {
+            width: w,
+            height: h,
+        });
+    }
     if (iw, ih) == (w, h) {
         Ok(image.clone())
     } else if w <= iw && h <= ih {
@@ -187,5 +193,6 @@ mod tests {
         assert_eq!(fit_rgb(&img, 128, 96).unwrap().dimensions(), (128, 96));
         // A zero-size target is an error, not a black image.
         assert!(fit_rgb(&img, 0, 24).is_err());
+        assert!(fit_rgb(&img, 0, 96).is_err());
     }
 }

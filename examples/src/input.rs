@@ -10,7 +10,7 @@
 //!   (a JPEG cut short otherwise decodes "successfully" with its missing part grey).
 
 use std::collections::HashSet;
-use std::io::{Cursor, Read};
+use std::io::{BufRead, Cursor, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
 use image::{DynamicImage, ImageFormat, ImageReader};
@@ -201,47 +201,59 @@ pub(crate) fn read_text(path: &Path) -> Result<String, CliError> {
     Ok(text)
 }
 
-/// The most bytes an image file within `max_pixels` can sensibly take: 16-bit RGB PNM is the
-/// largest uncompressed form (6 bytes a pixel), plus room for metadata.
+/// The most bytes an image file within `max_pixels` can sensibly take: plain (ASCII) PNM is
+/// the largest form (up to 18 bytes a pixel for 16-bit RGB), plus room for metadata.
 fn max_file_bytes(max_pixels: u64) -> u64 {
-    max_pixels.saturating_mul(8).saturating_add(64 << 20)
+    max_pixels.saturating_mul(24).saturating_add(64 << 20)
 }
 
 /// Reads and decodes an image of at most `max_pixels` pixels (width × height, from the header,
-/// before any pixel is decoded), naming the path in every error.
+/// before any pixel is decoded), naming the path in every error. PNG and PNM are decoded
+/// from the file as a stream; a JPEG (compressed, so small next to its pixels) is read into
+/// memory first, to check that it is complete.
 pub(crate) fn load_image(path: &Path, max_pixels: u64) -> Result<DynamicImage, CliError> {
-    let file = std::fs::File::open(path).map_err(|e| CliError::at(path, e))?;
-    let meta = file.metadata().map_err(|e| CliError::at(path, e))?;
+    let at = |e: &dyn std::fmt::Display| CliError::at(path, e);
+    let mut file = std::fs::File::open(path).map_err(|e| at(&e))?;
+    let meta = file.metadata().map_err(|e| at(&e))?;
     if !meta.is_file() {
-        return Err(CliError::at(path, not_regular(&meta.file_type())));
+        return Err(at(&not_regular(&meta.file_type())));
     }
     let cap = max_file_bytes(max_pixels);
     if meta.len() > cap {
-        return Err(CliError::at(
-            path,
-            format!(
-                "file of {} bytes is larger than an image within the pixel budget of \
-                 {max_pixels} can be ({cap} bytes; raise --max-pixels)",
-                meta.len()
-            ),
-        ));
+        return Err(at(&format!(
+            "file of {} bytes is larger than an image within the pixel budget of \
+             {max_pixels} can be ({cap} bytes; raise --max-pixels)",
+            meta.len()
+        )));
     }
-    let mut bytes = Vec::with_capacity(meta.len() as usize);
-    file.take(cap)
-        .read_to_end(&mut bytes)
-        .map_err(|e| CliError::at(path, e))?;
-    decode_image(&bytes, max_pixels).map_err(|m| CliError::at(path, m))
+    let mut head = Vec::with_capacity(16);
+    (&mut file)
+        .take(16)
+        .read_to_end(&mut head)
+        .map_err(|e| at(&e))?;
+    let format = image::guess_format(&head).map_err(|_| at(&NOT_AN_IMAGE))?;
+    if format == ImageFormat::Jpeg {
+        let mut bytes = head;
+        file.take(cap).read_to_end(&mut bytes).map_err(|e| at(&e))?;
+        return decode_image(&bytes, max_pixels).map_err(|m| at(&m));
+    }
+    file.seek(SeekFrom::Start(0)).map_err(|e| at(&e))?;
+    decode_with(std::io::BufReader::new(file), format, max_pixels).map_err(|m| at(&m))
 }
+
+const NOT_AN_IMAGE: &str = "not a PNG, JPEG or PNM image";
 
 /// Decodes an in-memory image within the pixel budget; the error is the message for the user.
 pub(crate) fn decode_image(bytes: &[u8], max_pixels: u64) -> Result<DynamicImage, String> {
-    let reader = ImageReader::new(Cursor::new(bytes))
-        .with_guessed_format()
-        .map_err(|e| e.to_string())?;
-    let Some(format) = reader.format() else {
-        return Err("not a PNG, JPEG or PNM image".into());
-    };
-    let (w, h) = reader.into_dimensions().map_err(|e| e.to_string())?;
+    let format = image::guess_format(bytes).map_err(|_| NOT_AN_IMAGE.to_string())?;
+    if format == ImageFormat::Jpeg && !jpeg_is_complete(bytes) {
+        return Err("JPEG is truncated (no end-of-image marker after its last scan)".into());
+    }
+    decode_with(Cursor::new(bytes), format, max_pixels)
+}
+
+/// Width × height within the budget, else the message for the user.
+fn check_budget(w: u32, h: u32, max_pixels: u64) -> Result<u64, String> {
     let pixels = u64::from(w) * u64::from(h);
     if pixels == 0 {
         return Err(format!("image is {w}x{h}: no pixels"));
@@ -252,10 +264,22 @@ pub(crate) fn decode_image(bytes: &[u8], max_pixels: u64) -> Result<DynamicImage
              {max_pixels} (raise --max-pixels)"
         ));
     }
-    if format == ImageFormat::Jpeg && !jpeg_is_complete(bytes) {
-        return Err("JPEG is truncated (no end-of-image marker after its last scan)".into());
-    }
-    let mut reader = ImageReader::with_format(Cursor::new(bytes), format);
+    Ok(pixels)
+}
+
+/// Reads the header's size, checks the budget, then decodes from the start again with the
+/// decoder's allocations limited to what that size needs.
+fn decode_with<R: BufRead + Seek>(
+    mut r: R,
+    format: ImageFormat,
+    max_pixels: u64,
+) -> Result<DynamicImage, String> {
+    let (w, h) = ImageReader::with_format(&mut r, format)
+        .into_dimensions()
+        .map_err(|e| e.to_string())?;
+    let pixels = check_budget(w, h, max_pixels)?;
+    r.seek(SeekFrom::Start(0)).map_err(|e| e.to_string())?;
+    let mut reader = ImageReader::with_format(r, format);
     let mut limits = image::Limits::default();
     limits.max_image_width = Some(w);
     limits.max_image_height = Some(h);

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use beobot_map::movingai::{MovingAiMap, Scenario, parse_scenarios};
+use beobot_map::movingai::{MovingAiErrorKind, MovingAiMap, Scenario, parse_scenarios};
 use beobot_nav::astar::{AstarError, AstarParams, AstarSearch, DEFAULT_MAX_CELLS, GridPath};
 use serde::Serialize;
 
@@ -30,8 +30,8 @@ pub(crate) struct Args {
     /// Allow diagonal steps past blocked corners (the benchmarks' optimal lengths assume not).
     #[arg(long)]
     corner_cutting: bool,
-    /// Refuse maps with more cells than this (width x height; A* keeps about 32 bytes a cell,
-    /// and a full search of 2048x2048 takes about a second).
+    /// Refuse maps with more cells than this (width x height, checked from the header; A*
+    /// keeps about 32 bytes a cell, and a full search of 2048x2048 takes seconds).
     #[arg(long = "max-cells", default_value_t = DEFAULT_MAX_CELLS, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=u64::from(u32::MAX - 1)))]
     max_cells: usize,
 }
@@ -55,9 +55,17 @@ struct Summary {
     total_micros: f64,
 }
 
-pub(crate) fn read_map(path: &Path) -> Result<MovingAiMap, CliError> {
+/// Reads a MovingAI map of at most `max_cells` tiles (refused from its header).
+pub(crate) fn read_map(path: &Path, max_cells: usize) -> Result<MovingAiMap, CliError> {
     let text = read_text(path)?;
-    MovingAiMap::parse(&text).map_err(|e| CliError::at(path, e))
+    MovingAiMap::parse_with_limit(&text, max_cells).map_err(|e| {
+        let hint = if matches!(e.kind, MovingAiErrorKind::TooLarge { .. }) {
+            " (raise --max-cells)"
+        } else {
+            ""
+        };
+        CliError::at(path, format!("{e}{hint}"))
+    })
 }
 
 pub(crate) fn read_scenarios(path: &Path) -> Result<Vec<Scenario>, CliError> {
@@ -80,17 +88,7 @@ pub(crate) fn solve(
 
 /// Runs the subcommand.
 pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
-    let map = read_map(&args.map)?;
-    let cells = map.width.saturating_mul(map.height);
-    if cells > args.max_cells {
-        return Err(CliError::at(
-            &args.map,
-            format!(
-                "map is {}x{} = {cells} cells, over the limit of {} (raise --max-cells)",
-                map.width, map.height, args.max_cells
-            ),
-        ));
-    }
+    let map = read_map(&args.map, args.max_cells)?;
     let scen_path = args.scen.clone().or_else(|| {
         let p = PathBuf::from(format!("{}.scen", args.map.display()));
         p.exists().then_some(p)

@@ -142,7 +142,9 @@ def main():
     jbig = b.path("big.jpg", jpeg_with_size(frame, 65500, 65500))
     for sub in image_subs:
         for p in (big, header_only, lie, jbig):
-            b.case(1, f"{sub} {os.path.basename(p)}", [sub, p])
+            # 10000 x 10000 is exactly the budget of the subcommands that shrink first.
+            shrinking = sub in ("saliency", "gist", "road", "pipeline")
+            b.case(1, f"{sub} {os.path.basename(p)}", [sub, p], expect="ok" if p == big and shrinking else "error")
     for p in (big, header_only):
         b.case(1, f"match {os.path.basename(p)} x2", ["match", p, p])
     b.case(1, "saliency --max-side 0", ["saliency", "--max-side", "0", FRAME])

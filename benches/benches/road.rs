@@ -125,7 +125,7 @@ fn hough_pipeline(c: &mut Criterion) {
         b.iter_batched(
             || real.clone(),
             |mut t| {
-                t.track(black_box(&shifted_edges));
+                t.track(black_box(&shifted_edges)).unwrap();
                 t
             },
             criterion::BatchSize::SmallInput,
@@ -135,7 +135,7 @@ fn hough_pipeline(c: &mut Criterion) {
         b.iter_batched(
             || t.clone(),
             |mut t| {
-                t.track(black_box(&road_edges));
+                t.track(black_box(&road_edges)).unwrap();
                 t
             },
             criterion::BatchSize::SmallInput,

@@ -157,45 +157,36 @@ impl<F: Framer> StreamDecoder<F> {
                 return None;
             }
             let step = self.framer.step(rest, self.eof);
-            let len = rest.len();
-            // Every branch consumes at least one byte (or returns), so this cannot loop forever.
-            let (n, msg) = match step {
-                Step::NeedMore if !self.eof => return None,
-                Step::NeedMore => {
-                    self.stats.truncated += 1;
-                    self.stats.skipped_bytes += len as u64;
-                    (len, None)
+            if matches!(step, Step::NeedMore) && !self.eof {
+                return None;
+            }
+            // Step::consumed is the one definition of how far a step moves (framers that keep
+            // state rely on it); here it is at least one byte, so this cannot loop forever.
+            let n = step.consumed(rest.len(), self.eof);
+            let s = &mut self.stats;
+            let msg = match step {
+                Step::Message(m, _) => {
+                    s.messages += 1;
+                    s.message_bytes += n as u64;
+                    Some(m)
                 }
-                Step::Skip(n) => {
-                    let n = n.clamp(1, len);
-                    self.stats.skipped_bytes += n as u64;
-                    (n, None)
+                Step::NeedMore | Step::Truncated(_) => {
+                    s.truncated += 1;
+                    None
                 }
-                Step::Message(m, n) => {
-                    let n = n.clamp(1, len);
-                    self.stats.messages += 1;
-                    self.stats.message_bytes += n as u64;
-                    (n, Some(m))
+                Step::BadChecksum(_) => {
+                    s.bad_checksum += 1;
+                    None
                 }
-                Step::BadChecksum(n) => {
-                    let n = n.clamp(1, len);
-                    self.stats.bad_checksum += 1;
-                    self.stats.skipped_bytes += n as u64;
-                    (n, None)
+                Step::Malformed(_) => {
+                    s.malformed += 1;
+                    None
                 }
-                Step::Truncated(n) => {
-                    let n = n.clamp(1, len);
-                    self.stats.truncated += 1;
-                    self.stats.skipped_bytes += n as u64;
-                    (n, None)
-                }
-                Step::Malformed(n) => {
-                    let n = n.clamp(1, len);
-                    self.stats.malformed += 1;
-                    self.stats.skipped_bytes += n as u64;
-                    (n, None)
-                }
+                Step::Skip(_) => None,
             };
+            if msg.is_none() {
+                s.skipped_bytes += n as u64;
+            }
             self.start += n;
             if msg.is_some() {
                 return msg;

@@ -272,11 +272,18 @@ impl HoughRoadTracker {
 
     /// Tracking only (no detection): moves every line to its best fit on `edges` and applies
     /// the health rules. This is also forward projection when called on buffered edge maps.
-    /// An edge map of another size than the tracker's frames is ignored (the lines are in
-    /// pixels of that size); [`HoughRoadTracker::update`] reports it as an error.
-    pub fn track(&mut self, edges: &GrayImage) {
-        if self.frame_size.is_some_and(|s| s != edges.dimensions()) {
-            return;
+    ///
+    /// # Errors
+    /// [`VisionError::FrameSizeChanged`] for an edge map of another size than the tracker's
+    /// frames (the lines are in pixels of that size); the lines are left as they were.
+    pub fn track(&mut self, edges: &GrayImage) -> Result<(), VisionError> {
+        if let Some(expected) = self.frame_size
+            && expected != edges.dimensions()
+        {
+            return Err(VisionError::FrameSizeChanged {
+                expected,
+                actual: edges.dimensions(),
+            });
         }
         let p = self.params.lines;
         let map = HitMap::new(edges);
@@ -300,6 +307,7 @@ impl HoughRoadTracker {
             LineHealth::Healthy => t.history.iter().filter(|&&s| s < 0.3).count() < 5,
         });
         self.drop_converged();
+        Ok(())
     }
 
     /// Tracked lines that moved onto the same edge (end-point distances summing below the
@@ -393,7 +401,7 @@ impl HoughRoadTracker {
         let (edges, vote, detections, n) =
             detect(gray, self.previous_vp_x, &self.params, &mut self.scratch)?;
         self.frame_size = Some(size);
-        self.track(&edges);
+        self.track(&edges)?;
         self.merge(&detections);
         let healthy: Vec<RoadLine> = self
             .lines

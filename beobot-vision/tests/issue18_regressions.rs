@@ -335,6 +335,15 @@ fn issue18_trackers_across_frame_sizes() {
         }
     );
     t.update(&ga).unwrap();
+    // Tracking alone on an edge map of another size is refused too (it was ignored
+    // silently), and leaves the lines as they were.
+    let before = t.lines().len();
+    let small_edges = image::GrayImage::new(160, 200);
+    assert!(matches!(
+        t.track(&small_edges),
+        Err(VisionError::FrameSizeChanged { .. })
+    ));
+    assert_eq!(t.lines().len(), before);
     t.reset();
     assert!(t.update(&gb).is_ok());
     // Gabor tracker and the fused estimator: a new size starts a new sequence, so the frame

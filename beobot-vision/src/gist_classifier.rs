@@ -152,7 +152,7 @@ impl SegmentClassifier {
                 format!("must be <= {MAX_EPOCHS}, got {}", params.max_epochs),
             ));
         }
-        crate::numeric::in_range_f64("target_error", params.target_error, 0.0, 1.0)?;
+        crate::numeric::in_range("target_error", params.target_error, 0.0, 1.0)?;
         if !(params.learning_rate.is_finite() && params.learning_rate > 0.0) {
             return Err(bad("learning_rate", "must be finite and > 0".into()));
         }

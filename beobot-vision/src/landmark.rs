@@ -121,8 +121,8 @@ impl RegionMatchParams {
     fn ransac_check(&self) -> Result<(), VisionError> {
         crate::ransac::check_params(&self.ransac)?;
         self.acceptance.validate()?;
-        crate::numeric::in_range_f64("min_sf_sim", self.min_sf_sim, f64::MIN, f64::MAX)?;
-        crate::numeric::in_range_f64("min_sf_prox", self.min_sf_prox, f64::MIN, f64::MAX)?;
+        crate::numeric::in_range("min_sf_sim", self.min_sf_sim, f64::MIN, f64::MAX)?;
+        crate::numeric::in_range("min_sf_prox", self.min_sf_prox, f64::MIN, f64::MAX)?;
         Ok(())
     }
 }

@@ -51,27 +51,13 @@ pub(crate) fn check_target(sw: u32, sh: u32, dw: u32, dh: u32) -> Result<(), Vis
     Ok(())
 }
 
-/// `Ok(v)` when `v` is finite and in `[lo, hi]`, else [`VisionError::InvalidParameter`]
-/// naming the field and its range.
-pub(crate) fn in_range(name: &'static str, v: f32, lo: f32, hi: f32) -> Result<f32, VisionError> {
-    if v.is_finite() && v >= lo && v <= hi {
-        Ok(v)
-    } else {
-        Err(VisionError::InvalidParameter {
-            name,
-            reason: format!("must be finite and in [{lo}, {hi}], got {v}"),
-        })
-    }
-}
-
-/// [`in_range`] for `f64`.
-pub(crate) fn in_range_f64(
-    name: &'static str,
-    v: f64,
-    lo: f64,
-    hi: f64,
-) -> Result<f64, VisionError> {
-    if v.is_finite() && v >= lo && v <= hi {
+/// `Ok(v)` when `v` (an `f32` or `f64`) is finite and in `[lo, hi]`, else
+/// [`VisionError::InvalidParameter`] naming the field and its range.
+pub(crate) fn in_range<T>(name: &'static str, v: T, lo: T, hi: T) -> Result<T, VisionError>
+where
+    T: Copy + PartialOrd + std::fmt::Display + Into<f64>,
+{
+    if v.into().is_finite() && v >= lo && v <= hi {
         Ok(v)
     } else {
         Err(VisionError::InvalidParameter {

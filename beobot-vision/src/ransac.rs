@@ -48,10 +48,10 @@ impl AcceptanceParams {
     /// # Errors
     /// [`VisionError::InvalidParameter`] naming the first field out of range.
     pub fn validate(&self) -> Result<(), VisionError> {
-        use crate::numeric::in_range_f64;
-        in_range_f64("max_scale", self.max_scale, 1.0, f64::MAX)?;
-        in_range_f64("max_anisotropy", self.max_anisotropy, 1.0, f64::MAX)?;
-        in_range_f64("min_spread_px", self.min_spread_px, 0.0, f64::MAX)?;
+        use crate::numeric::in_range;
+        in_range("max_scale", self.max_scale, 1.0, f64::MAX)?;
+        in_range("max_anisotropy", self.max_anisotropy, 1.0, f64::MAX)?;
+        in_range("min_spread_px", self.min_spread_px, 0.0, f64::MAX)?;
         Ok(())
     }
 }

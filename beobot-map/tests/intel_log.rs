@@ -1,36 +1,34 @@
 //! Real data: an occupancy grid built from the Intel Research Lab CARMEN log (poses already
 //! corrected), checked on hand-picked wall and corridor cells.
 
-use std::io::Read;
+use std::io::BufReader;
 
+use beobot_map::carmen::{CarmenReader, CarmenRecord};
 use beobot_map::grid::{FREE, LaserScan, OCCUPIED, OccupancyGrid};
-use nalgebra::{Isometry2, Point2, Vector2};
+use nalgebra::{Isometry2, Point2};
 
 const LOG: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../testdata/laser/intel-corrected.log.gz"
 );
 
-/// `(pose, ranges)` of every FLASER line.
-fn read_scans() -> Vec<(Isometry2<f32>, Vec<f32>)> {
-    let mut text = String::new();
-    flate2::read::GzDecoder::new(std::fs::File::open(LOG).expect("fixture"))
-        .read_to_string(&mut text)
-        .expect("gzip");
-    text.lines()
-        .filter(|l| l.starts_with("FLASER "))
-        .map(|l| {
-            let f: Vec<f32> = l
-                .split_whitespace()
-                .skip(1)
-                .map_while(|t| t.parse().ok())
-                .collect();
-            let n = f[0] as usize;
-            let ranges = f[1..=n].to_vec();
-            let (x, y, th) = (f[n + 1], f[n + 2], f[n + 3]);
-            (Isometry2::new(Vector2::new(x, y), th), ranges)
+/// `(pose, scan)` of every FLASER line, by the library's CARMEN reader.
+fn read_scans() -> Vec<(Isometry2<f32>, LaserScan)> {
+    let file = std::fs::File::open(LOG).expect("fixture");
+    let mut reader = CarmenReader::new(BufReader::new(flate2::read::GzDecoder::new(file)));
+    let scans: Vec<_> = reader
+        .by_ref()
+        .filter_map(|r| match r.expect("well-formed log") {
+            // 81.83 m = no return; no-return beams are traced 10 m as free.
+            CarmenRecord::Laser(l) => Some((
+                l.laser_pose.isometry(),
+                l.to_scan(0.03, 50.0).unwrap().with_no_return_distance(10.0),
+            )),
+            _ => None,
         })
-        .collect()
+        .collect();
+    assert_eq!(reader.stats().malformed, 0);
+    scans
 }
 
 /// Integrates every scan and merges the observations by vote: a cell is occupied when at
@@ -42,19 +40,8 @@ fn build_grid() -> OccupancyGrid {
     let mut grid = OccupancyGrid::new(320, 340, 0.1, Point2::new(-14.0, -27.0)).unwrap();
     let mut hits = vec![0u32; grid.cells().len()];
     let mut passes = vec![0u32; grid.cells().len()];
-    for (pose, ranges) in &scans {
-        let n = ranges.len();
-        // CARMEN: n beams over 180 degrees, the first at -90 degrees; 81.83 m = no return.
-        let step = std::f32::consts::PI / n as f32;
-        let scan = LaserScan::evenly_spaced(
-            ranges.clone(),
-            -std::f32::consts::FRAC_PI_2,
-            step,
-            0.03,
-            50.0,
-        )
-        .with_no_return_distance(10.0);
-        grid.visit_scan(&scan, pose, |i, v| {
+    for (pose, scan) in &scans {
+        grid.visit_scan(scan, pose, |i, v| {
             if v == OCCUPIED {
                 hits[i] += 1;
             } else {

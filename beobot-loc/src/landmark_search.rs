@@ -1,5 +1,5 @@
 //! Prioritized landmark database search (dissertation 2.5.2.3, Table 2.11; 5.2.1;
-//! algorithms.md L3).
+//! Siagian & Itti 2009).
 //!
 //! The database holds salient regions recorded during training, each with where on the map
 //! it was recorded and its training order. [`prioritize`] orders the entries from most to

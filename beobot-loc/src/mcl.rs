@@ -1,5 +1,5 @@
 //! Monte-Carlo localization over (segment, fraction) particles on the topological map
-//! (dissertation 5.2.1, algorithms.md L2).
+//! (dissertation 5.2.1; Fox, Burgard, Dellaert & Thrun 1999, "Monte Carlo localization").
 //!
 //! * Motion: each particle advances by u_t plus Gaussian noise (σ = 3 cm), crossing segment
 //!   ends by the intersection rule (random continuing segment, stay at a dead end).
@@ -7,7 +7,7 @@
 //! * Landmarks, eq. 5.4: p(z″|x) = Π_j p(o_j|x), each factor the probability that a
 //!   Gaussian draw (σ = 5 % of the map diagonal) is longer than the along-graph distance d
 //!   between the particle and where the matched region was recorded: erfc(d / (σ√2))
-//!   (algorithms.md A9). Late observations are first moved to where the robot is now
+//!   (Siagian & Itti 2009, "Biologically inspired mobile robot vision localization"). Late observations are first moved to where the robot is now
 //!   ([`crate::latency`]).
 //! * Resampling when more than 75 % of the particles lie within the robot width (60 cm) of
 //!   the best particle: 95 % drawn by weight (systematic resampling), 5 % uniformly

@@ -1,4 +1,4 @@
-//! Kalman filter fusing wheel encoders and IMU heading (dissertation 5.2.1, algorithms.md L2).
+//! Kalman filter fusing wheel encoders and IMU heading (dissertation 5.2.1).
 //!
 //! State x = (θ, d): absolute heading θ (radians, counter-clockwise, wrapped to (−π, π])
 //! and distance travelled d (metres). The wheel encoders drive the prediction of a
@@ -7,7 +7,8 @@
 //! (k = slip fraction, c = quantisation floor) propagated through the Jacobian, so the
 //! process noise has the θ–d cross term (σ_r² − σ_l²)/(2b). The IMU measures θ directly
 //! (H = [1 0]). The motion fed to Monte-Carlo localization is the longitudinal distance
-//! u_t = Δd · cos(θ − θψ) (5.2.1), θψ being the road direction (algorithms.md N2).
+//! u_t = Δd · cos(θ − θψ) (5.2.1), θψ being the filtered road direction
+//! of 5.2.2.1.
 //!
 //! ```
 //! use beobot_loc::odometry::{OdometryKalman, OdometryParams};

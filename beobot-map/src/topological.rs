@@ -1,4 +1,4 @@
-//! Topological map of dissertation 5.2.1 (algorithms.md L1).
+//! Topological map of dissertation 5.2.1 (Siagian & Itti 2009, section III).
 //!
 //! The map is a graph G = {V, E}: nodes carry metric coordinates (metres), each edge costs
 //! its Euclidean length, and a **segment** is an ordered list of connected edges, the unit

@@ -18,6 +18,7 @@
 //! README ("Input limits") and on each framer. Values decoded from a device or passed as
 //! parameters are checked: nonsense gives an [`HwError`], not a wrong number.
 #![deny(missing_docs)]
+#![cfg_attr(docsrs, feature(doc_cfg))]
 
 pub mod beopilot;
 mod error;

@@ -8,6 +8,7 @@
 //! locations); landmark matching itself is a function the caller passes in, so this crate
 //! does not depend on any vision code.
 #![deny(missing_docs)]
+#![cfg_attr(docsrs, feature(doc_cfg))]
 
 mod error;
 pub mod landmark_search;

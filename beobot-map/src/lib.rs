@@ -2,6 +2,7 @@
 //! and CARMEN log readers), the robot-centric local grid of dissertation 5.2.2, and the
 //! topological map of 5.2.1.
 #![deny(missing_docs)]
+#![cfg_attr(docsrs, feature(doc_cfg))]
 
 pub mod blur;
 pub mod carmen;

@@ -6,6 +6,7 @@
 //! out-of-range values are typed errors ([`NavError`], [`astar::AstarError`]); the README's
 //! "Input limits" table lists them all.
 #![deny(missing_docs)]
+#![cfg_attr(docsrs, feature(doc_cfg))]
 
 pub mod astar;
 pub mod dwa;

@@ -40,6 +40,7 @@
 //!   ([`tracker::TrackStatus::Reset`]); [`road_region::RoadRegionEstimator`] and
 //!   [`heading_filter::HeadingFilter`] hold size-independent state.
 #![deny(missing_docs)]
+#![cfg_attr(docsrs, feature(doc_cfg))]
 
 pub mod attention;
 pub mod channels;

@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 mod cmd;
 mod common;
 mod input;
+mod laser;
 mod memory;
 mod report;
 

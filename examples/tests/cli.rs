@@ -201,6 +201,38 @@ fn decode_formats_end_with_a_summary() {
 }
 
 #[test]
+fn decode_scip_prints_laser_scans_the_grids_take() {
+    let file = repo("testdata/hw/hokuyo/example_utm_30lx.rx.bin");
+    let out = run(&["decode", "scip", "--laser-scan", file.to_str().unwrap()]);
+    assert!(out.status.success());
+    let recs = records(&out);
+    let scans: Vec<&Value> = recs.iter().filter(|r| r["type"] == "laser_scan").collect();
+    assert!(!scans.is_empty());
+    for s in scans {
+        // beobot-map's LaserScan, as its serde form: it must load back into one.
+        let fields: serde_json::Map<String, Value> = [
+            "ranges",
+            "angles",
+            "min_range",
+            "max_range",
+            "no_return_distance",
+        ]
+        .iter()
+        .map(|k| (k.to_string(), s[*k].clone()))
+        .collect();
+        let scan: beobot_map::grid::LaserScan =
+            serde_json::from_value(Value::Object(fields)).expect("a LaserScan");
+        scan.validate().unwrap();
+        // UTM-30LX: 1081 beams over 270 degrees, DMIN 23 mm, DMAX 60 m.
+        assert_eq!(scan.ranges.len(), 1081);
+        assert!((scan.angles[0] + 135f32.to_radians()).abs() < 1e-5);
+        assert!((scan.angles[1080] - 135f32.to_radians()).abs() < 1e-5);
+        assert_eq!((scan.min_range, scan.max_range), (0.023, 60.0));
+        assert!(scan.ranges.iter().filter(|r| scan.is_return(**r)).count() > 500);
+    }
+}
+
+#[test]
 fn pipeline_records_carry_stage_timings() {
     let d = tmp("overlay");
     let out = run_on_frames(&["pipeline", "--overlay", d.to_str().unwrap()]);

@@ -1,4 +1,4 @@
-//! `beobot decode nmea|scip|gx2|pni FILE [--out FILE.jsonl]`: stream-decodes a device capture
+//! `beobot decode nmea|scip|gx2|pni FILE [--out FILE.jsonl] [--laser-scan]`: stream-decodes a device capture
 //! with the beobot-hw codecs and prints one JSON object per message (its `type` and fields,
 //! SI units where the protocol allows), then a summary of what was skipped or rejected.
 //!
@@ -53,6 +53,11 @@ pub(crate) struct Args {
     /// pni: the capture holds TCM2 ASCII words, not binary frames.
     #[arg(long)]
     tcm2: bool,
+    /// scip: print each scan as beobot-map's `LaserScan` (`ranges` and `angles` in metres
+    /// and radians, `min_range`/`max_range` from DMIN/DMAX; error codes as -1, ignored by the
+    /// grids; values beyond DMAX as `max_range`, a no-return) instead of the raw form.
+    #[arg(long)]
+    laser_scan: bool,
 }
 
 /// Decodes the file and prints records and the summary.
@@ -74,7 +79,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
                 &args.file,
                 ScipFramer::default(),
                 &mut out,
-                |r| Ok(scip_json(&r, &mut geometry)),
+                |r| Ok(scip_json(&r, &mut geometry, args.laser_scan)),
             )?
         }
         Protocol::Gx2 if args.wired => pump(&mut file, &args.file, Gx2Framer, &mut out, |r| {
@@ -143,7 +148,7 @@ fn nmea_json(s: &Sentence) -> Value {
     v
 }
 
-fn scip_json(r: &Reply, geometry: &mut Option<ScanGeometry>) -> Value {
+fn scip_json(r: &Reply, geometry: &mut Option<ScanGeometry>, as_laser_scan: bool) -> Value {
     let base = |ty: &str| json!({"type": ty, "echo": r.echo, "status": r.status.as_str()});
     match &r.body {
         ReplyBody::Empty => base("status"),
@@ -169,6 +174,25 @@ fn scip_json(r: &Reply, geometry: &mut Option<ScanGeometry>) -> Value {
         ReplyBody::Time(t) => {
             let mut v = base("time");
             v["time_s"] = json!(f64::from(*t) / 1000.0);
+            v
+        }
+        ReplyBody::Scan(s) if as_laser_scan => {
+            let mut v = base("laser_scan");
+            v["timestamp_s"] = json!(f64::from(s.timestamp_ms) / 1000.0);
+            let Some(g) = geometry else {
+                v["geometry_error"] = json!("no valid PP reply before this scan");
+                return v;
+            };
+            match crate::laser::laser_scan(s, g) {
+                Ok(scan) => {
+                    if let (Value::Object(m), Ok(Value::Object(fields))) =
+                        (&mut v, serde_json::to_value(&scan))
+                    {
+                        m.extend(fields);
+                    }
+                }
+                Err(e) => v["geometry_error"] = json!(e.to_string()),
+            }
             v
         }
         ReplyBody::Scan(s) => {

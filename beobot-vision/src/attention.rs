@@ -19,12 +19,11 @@ pub struct AttentionParams {
     pub max_regions: usize,
     /// Stop when the current maximum falls to this fraction of the first. Default 0.05.
     pub stop_fraction: f32,
-    /// Segmentation threshold relative to the seed value. Default 0.5. Ambiguity A5 suggests
-    /// Walther's 0.05, but on our 40x30 maps that grows a region over most of the map: on the
-    /// 100 MIT1003 images at 160x120, 0.05 gives 1.07 regions per frame (94% falling back to
-    /// the saliency map, mean area 1069 of 1200 cells), 0.25 gives 3.73 and 0.5 gives 4.98
-    /// regions of 35 cells mean, 87% shaped by the feature map — close to the 4.78-4.98
-    /// regions per frame of dissertation Table 2.12.
+    /// Segmentation threshold relative to the seed value. Default 0.05 (Walther & Koch
+    /// 2006, SaliencyToolbox `fastSegmentMap`, the toolkit's value). With the iterative N(.)
+    /// the feature maps are sparse enough for it; shapes larger than `max_shape_fraction`
+    /// fall back to the conspicuity and then the saliency map. 0.5 was this crate's earlier
+    /// value, tuned with the local-maxima N(.) for about five regions a frame.
     pub segment_threshold: f32,
     /// A shape is accepted only below this fraction of the map area. Default 0.10.
     pub max_shape_fraction: f32,
@@ -47,7 +46,7 @@ impl Default for AttentionParams {
         Self {
             max_regions: 5,
             stop_fraction: 0.05,
-            segment_threshold: 0.5,
+            segment_threshold: 0.05,
             max_shape_fraction: 0.10,
             stop_area_fraction: 0.5,
             ior_sigma_px: 4.0,

@@ -1,17 +1,29 @@
 //! Itti-Koch-Niebur saliency as Beobot's localisation front end computes it (dissertation
-//! 5.2.1, 3.2.1.1; INVT `BeobotBrainMT`, algorithms.md V2.1-V2.5).
+//! 5.2.1, 3.2.1.1; Itti, Koch & Niebur 1998; INVT `BeobotBrainMT`).
 //!
 //! Sub-channels, in this order: red-green, blue-yellow, intensity (dyadic Gaussian pyramids,
-//! 5-tap binomial) and one Gabor orientation per angle (oriented pyramid on the intensity
-//! pyramid). For each centre level `c` and delta `d` the centre-surround feature map is
-//! `|C(c) - S(c + d)|`, the surround bilinearly upsampled to the centre size (INVT practice for
-//! the colour maps too: `|RG(c) - RG(s)|`). Each is brought to the map level, normalised with
-//! N(.) in `[0, 10]`, and summed into the sub-channel's conspicuity map, which gets N(.) without
-//! rescaling. The saliency map is `sum_j w_j N(CM_j)` with `w_j` the channel weight shared by
-//! the channel's sub-channels (intensity 0.7, colour 1, orientation 1: algorithms.md V2.5).
+//! 5-tap binomial) and one orientation per angle. Orientation comes from the toolkit's
+//! oriented pyramid ([`crate::oriented`]: Laplacian levels demodulated at the carrier
+//! frequency, with its gain) by default, or from a separable Gabor bank on the Gaussian
+//! intensity levels ([`OrientationFilter::Gabor`], the SaliencyToolbox construction). For each
+//! centre level `c` and delta `d` the centre-surround feature map is `|C(c) - S(c + d)|`, the
+//! surround bilinearly upsampled to the centre size (toolkit practice for the colour maps
+//! too: `|RG(c) - RG(s)|`). Each is brought to the map level, normalised with N(.) in
+//! `[0, 10]`, and summed into the sub-channel's conspicuity map; the toolkit's background
+//! noise is added (a uniform value in `[0, 1e-5 * range)` on every map pixel away from a border
+//! of `min(w, h) / 10`, drawn from a seeded generator so results are reproducible) and the
+//! conspicuity map gets N(.) without rescaling. The saliency map is `sum_j w_j N(CM_j)`; by
+//! default every sub-channel carries its channel's full weight (the toolkit's per-channel
+//! weights: intensity 0.7, colour 1, orientation 1).
 //!
-//! INVT also adds random background noise to each conspicuity map before N(.); that is left
-//! out here so results are deterministic.
+//! Default N(.) is the iterative difference-of-Gaussians of Itti & Koch 2001 with one
+//! iteration, which Beobot ran. An optional multiplicative centre-bias prior
+//! ([`SaliencyParams::centre_bias`], off by default) is what saliency benchmarks allow
+//! models (Judd et al. 2009; Bylinskii et al. 2019).
+//!
+//! Measured on the 100 MIT1003 images of `testdata/saliency` (fixture size, 256 px on the
+//! longer side; figures in `tests/mit1003_saliency.rs`), see [`SaliencyParams::default`] and
+//! [`SaliencyParams::gabor_local_max`].
 
 use image::RgbImage;
 
@@ -25,7 +37,39 @@ use crate::VisionError;
 use crate::channels::BEOBOT_LUMINANCE_THRESHOLD;
 use crate::gabor::{GaborParams, SeparableBank, carrier_groups, gabor_magnitude};
 use crate::normalize::Normalization;
+use crate::oriented::OrientedParams;
 use crate::pyramid::{FloatImage, binomial5, min_size_for_levels, normalised_kernel};
+
+/// Where the orientation sub-channels come from.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum OrientationFilter {
+    /// The toolkit's oriented pyramid (INVT `buildPyrOriented`, what Beobot ran): see
+    /// [`crate::oriented`]. The number of orientations is `gabor.orientations`.
+    OrientedPyramid(OrientedParams),
+    /// Separable Gabor bank (`gabor`) on each level of the 5-tap intensity pyramid
+    /// (SaliencyToolbox `gaborFilterMap`).
+    Gabor,
+}
+
+impl Default for OrientationFilter {
+    fn default() -> Self {
+        Self::OrientedPyramid(OrientedParams::default())
+    }
+}
+
+/// How channel weights are shared among sub-channels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum ChannelWeighting {
+    /// Every sub-channel carries its channel's weight (BeobotBrainMT: RG and BY each
+    /// `colour_weight`, every orientation `orientation_weight`).
+    #[default]
+    PerSubChannel,
+    /// A channel's weight is split among its sub-channels: colour `w / 2` each, orientation
+    /// `w / n` each (Itti et al. 1998's equal channel contributions).
+    SplitAmongSubChannels,
+}
 
 /// Parameters of the saliency front end.
 #[derive(Debug, Clone, PartialEq)]
@@ -33,8 +77,12 @@ use crate::pyramid::{FloatImage, binomial5, min_size_for_levels, normalised_kern
 pub struct SaliencyParams {
     /// Pyramid kernel. Default 5-tap binomial (INVT `Gaussian5`).
     pub pyramid_kernel: Vec<f32>,
-    /// Orientation filters (4 orientations by default, any number allowed).
+    /// Number of orientations (`gabor.orientations`, 4 by default) and the Gabor bank used by
+    /// [`OrientationFilter::Gabor`].
     pub gabor: GaborParams,
+    /// Orientation filter. Default the toolkit's oriented pyramid.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub orientation_filter: OrientationFilter,
     /// Centre levels. Default `[0, 1, 2]` (Beobot at 160x120, ambiguity A1); Itti 1998 uses
     /// `[2, 3, 4]` for 640x480 and larger ([`SaliencyParams::itti`]).
     pub centre_levels: Vec<usize>,
@@ -42,17 +90,35 @@ pub struct SaliencyParams {
     pub deltas: Vec<usize>,
     /// Level of conspicuity and saliency maps. Default 2 (40x30 for 160x120, V1).
     pub map_level: usize,
-    /// N(.) for feature and conspicuity maps. Default local maxima (measured better than the
-    /// iterative form on MIT1003, see [`Normalization::default`]).
+    /// N(.) for feature and conspicuity maps. Default one iteration of the iterative
+    /// difference-of-Gaussians form (Itti & Koch 2001), which Beobot ran.
     pub normalization: Normalization,
+    /// Range of the background noise added to every conspicuity map before its N(.), as the
+    /// toolkit's `inplaceAddBGnoise` (amplitude `1e-5 * range`). Default 25 (BeobotBrainMT);
+    /// 0 turns it off. Finite, in `[0, 1e6]`.
+    #[cfg_attr(feature = "serde", serde(default = "default_noise"))]
+    pub background_noise: f32,
+    /// Seed of the background noise (each sub-channel draws its own stream from it).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub noise_seed: u64,
     /// Luminance threshold of the colour opponency. Default 25.5 (V2.2).
     pub luminance_threshold: f32,
     /// Intensity channel weight. Default 0.7 (INVT IWEIGHT, V2.5).
     pub intensity_weight: f32,
     /// Colour channel weight, shared by RG and BY. Default 1.
     pub colour_weight: f32,
-    /// Orientation channel weight, shared by all orientations. Default 1.
+    /// Orientation channel weight. Default 1.
     pub orientation_weight: f32,
+    /// How the weights are shared by sub-channels. Default per sub-channel (the toolkit's).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub channel_weighting: ChannelWeighting,
+    /// Optional centre-bias prior: the saliency map is multiplied by
+    /// `exp(-((x - cx) / (s w))^2 / 2 - ((y - cy) / (s h))^2 / 2)` with `s` this value (a
+    /// fraction of each side, finite and > 0; `cx, cy` the map centre). Default `None` (off).
+    /// Benchmarks of fixation prediction allow it (Judd et al. 2009); for place recognition
+    /// it would hide landmarks near the image border, so the front end leaves it off.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub centre_bias: Option<f32>,
     /// Linearly attenuate a border of `round(max(w, h) / 20)` map pixels of every feature map
     /// before N(.) (SaliencyToolbox `attenuateBorders`, algorithms.md V2.1): the `k`-th row or
     /// column from the edge (k = 1..b) is multiplied by `k / (b + 1)`. Default true.
@@ -67,18 +133,27 @@ impl Default for SaliencyParams {
         Self {
             pyramid_kernel: binomial5().to_vec(),
             gabor: GaborParams::default(),
+            orientation_filter: OrientationFilter::default(),
             centre_levels: vec![0, 1, 2],
             deltas: vec![3, 4],
             map_level: 2,
-            normalization: Normalization::default(),
+            normalization: Normalization::Iterative { iterations: 1 },
+            background_noise: default_noise(),
+            noise_seed: 0,
             luminance_threshold: BEOBOT_LUMINANCE_THRESHOLD,
             intensity_weight: 0.7,
             colour_weight: 1.0,
             orientation_weight: 1.0,
+            channel_weighting: ChannelWeighting::PerSubChannel,
+            centre_bias: None,
             attenuate_borders: true,
             flicker_weight: 1.0,
         }
     }
+}
+
+fn default_noise() -> f32 {
+    25.0
 }
 
 impl SaliencyParams {
@@ -86,6 +161,39 @@ impl SaliencyParams {
     #[must_use]
     pub fn beobot() -> Self {
         Self::default()
+    }
+
+    /// The configuration this crate used before the toolkit's was restored: Gabor bank on
+    /// the Gaussian levels, local-maxima N(.), weights split among sub-channels, no
+    /// background noise (Beobot's levels).
+    #[must_use]
+    pub fn gabor_local_max() -> Self {
+        Self {
+            orientation_filter: OrientationFilter::Gabor,
+            normalization: Normalization::LocalMax,
+            channel_weighting: ChannelWeighting::SplitAmongSubChannels,
+            background_noise: 0.0,
+            ..Self::default()
+        }
+    }
+
+    /// Beobot's configuration with the local-maxima N(.) of Itti et al. 1998 instead of the
+    /// iterative one: sparser suppression, better fixation prediction (MIT1003 held-out
+    /// half: AUC-Judd 0.766 / NSS 0.972 against 0.748 / 0.886 for the default; with the
+    /// centre-bias prior 0.847 / 1.476).
+    #[must_use]
+    pub fn oriented_local_max() -> Self {
+        Self {
+            normalization: Normalization::LocalMax,
+            ..Self::default()
+        }
+    }
+
+    /// This configuration with the centre-bias prior of width `sigma` (fraction of each side).
+    #[must_use]
+    pub fn with_centre_bias(mut self, sigma: f32) -> Self {
+        self.centre_bias = Some(sigma);
+        self
     }
 
     /// Itti et al. 1998 levels for large images: centres `[2, 3, 4]`, deltas `[3, 4]`, maps
@@ -144,6 +252,13 @@ impl SaliencyParams {
             return bad("gabor.orientations", "must be >= 1");
         }
         self.gabor.validate()?;
+        if let OrientationFilter::OrientedPyramid(o) = &self.orientation_filter {
+            o.validate()?;
+        }
+        crate::numeric::in_range("background_noise", self.background_noise, 0.0, 1e6)?;
+        if let Some(s) = self.centre_bias {
+            crate::numeric::in_range("centre_bias", s, 1e-3, 1e3)?;
+        }
         if let Normalization::Iterative { iterations } = self.normalization {
             crate::numeric::count_in(
                 "normalization.iterations",
@@ -259,11 +374,65 @@ pub(crate) fn check_input(img: &RgbImage, params: &SaliencyParams) -> Result<(),
 }
 
 pub(crate) fn weights(params: &SaliencyParams) -> (f32, f32, f32) {
-    (
-        params.colour_weight / 2.0,
-        params.intensity_weight,
-        params.orientation_weight / params.gabor.orientations as f32,
-    )
+    match params.channel_weighting {
+        ChannelWeighting::PerSubChannel => (
+            params.colour_weight,
+            params.intensity_weight,
+            params.orientation_weight,
+        ),
+        ChannelWeighting::SplitAmongSubChannels => (
+            params.colour_weight / 2.0,
+            params.intensity_weight,
+            params.orientation_weight / params.gabor.orientations as f32,
+        ),
+    }
+}
+
+/// Orientation maps of levels `from..levels` (`None` below `from`) with the configured
+/// filter; `parallel` spreads the levels over rayon's pool (same results).
+pub(crate) fn orientation_maps(
+    img: &RgbImage,
+    pyr: &RawPyramids,
+    params: &SaliencyParams,
+    parallel: bool,
+) -> Vec<Option<Vec<FloatImage>>> {
+    let from = params.centre_levels.iter().copied().min().unwrap_or(0);
+    match &params.orientation_filter {
+        OrientationFilter::Gabor => orientation_levels(&pyr.intensity, from, &params.gabor),
+        OrientationFilter::OrientedPyramid(o) => {
+            let (w, h) = (img.width() as usize, img.height() as usize);
+            let full;
+            let base = if pyr.intensity[0].width() as usize == w {
+                pyr.intensity[0].as_raw()
+            } else {
+                full = crate::channels::intensity(img).expect("checked non-empty");
+                full.as_raw()
+            };
+            let angles = params.gabor.angles_rad();
+            let levels = params.pyramid_levels();
+            if parallel {
+                crate::oriented::oriented_levels_par(base, w, h, from, levels, &angles, o)
+            } else {
+                crate::oriented::oriented_levels_raw(base, w, h, from, levels, &angles, o)
+            }
+        }
+    }
+}
+
+/// Multiplies `map` by the centre-bias Gaussian of width `sigma` (fraction of each side).
+pub(crate) fn apply_centre_bias(map: &mut FloatImage, sigma: f32) {
+    let (w, h) = (map.width() as usize, map.height() as usize);
+    let (cx, cy) = ((w as f32 - 1.0) / 2.0, (h as f32 - 1.0) / 2.0);
+    let (sx, sy) = (sigma * w as f32, sigma * h as f32);
+    let gx: Vec<f32> = (0..w)
+        .map(|x| (-0.5 * ((x as f32 - cx) / sx).powi(2)).exp())
+        .collect();
+    for (y, row) in map.as_mut().chunks_exact_mut(w.max(1)).enumerate() {
+        let gy = (-0.5 * ((y as f32 - cy) / sy).powi(2)).exp();
+        for (v, g) in row.iter_mut().zip(&gx) {
+            *v *= g * gy;
+        }
+    }
 }
 
 /// Computes all saliency maps of one RGB frame (serial).
@@ -288,8 +457,7 @@ pub fn saliency_maps(img: &RgbImage, params: &SaliencyParams) -> Result<Saliency
     check_input(img, params)?;
     let kernel = normalised_kernel(&params.pyramid_kernel)?;
     let pyr = raw_pyramids(img, params, &kernel, false);
-    let from = params.centre_levels.iter().copied().min().unwrap_or(0);
-    let orient = orientation_levels(&pyr.intensity, from, &params.gabor);
+    let orient = orientation_maps(img, &pyr, params, false);
     Ok(assemble(img.dimensions(), &pyr, orient, params, |jobs| {
         jobs.into_iter().map(|j| j()).collect()
     }))
@@ -332,7 +500,10 @@ pub(crate) fn assemble(
         }));
     }
     let channels = run(jobs);
-    let saliency = combine(&channels, map_size);
+    let mut saliency = combine(&channels, map_size);
+    if let Some(sigma) = params.centre_bias {
+        apply_centre_bias(&mut saliency, sigma);
+    }
     let from = params.centre_levels.iter().copied().min().unwrap_or(0);
     let gist_orientation = orient
         .into_iter()
@@ -362,6 +533,15 @@ pub fn saliency_maps_parallel(
     let kernel = normalised_kernel(&params.pyramid_kernel)?;
     let levels = params.pyramid_levels();
     let pyr = raw_pyramids(img, params, &kernel, true);
+    if matches!(
+        params.orientation_filter,
+        OrientationFilter::OrientedPyramid(_)
+    ) {
+        let orient = orientation_maps(img, &pyr, params, true);
+        return Ok(assemble(img.dimensions(), &pyr, orient, params, |jobs| {
+            jobs.into_par_iter().map(|j| j()).collect()
+        }));
+    }
     let from = params.centre_levels.iter().copied().min().unwrap_or(0);
     // One job per (level, shared carrier): the finest level dominates, so split it by
     // carrier (theta = 0, pi/2, and each mirrored pair).
@@ -455,6 +635,9 @@ pub fn saliency_maps_with_flicker(
     );
     maps.channels.push(ch);
     maps.saliency = combine(&maps.channels, map_size);
+    if let Some(sigma) = params.centre_bias {
+        apply_centre_bias(&mut maps.saliency, sigma);
+    }
     Ok(maps)
 }
 

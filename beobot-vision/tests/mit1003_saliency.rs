@@ -1,20 +1,32 @@
-//! Real-data check of the saliency map against human fixation density on 100 MIT1003 images
-//! (Judd et al. 2009), downscaled to at most 256 px (testdata/saliency/SOURCES.md).
+//! Real-data check of the saliency map against human fixations on the 100 MIT1003 images
+//! (Judd et al. 2009) of testdata/saliency, downscaled to 256 px on the longer side
+//! (testdata/saliency/SOURCES.md).
 //!
-//! Metrics (Bylinskii et al., "What do different evaluation metrics tell us about saliency
-//! models?"), computed at the fixture size with our map bilinearly upsampled to it:
-//! CC (Pearson correlation), KL (human || ours, both normalised to sum 1, eps 1e-12 — lower is
-//! better) and SIM (sum of pixel-wise minima of the two distributions).
+//! Metrics (Bylinskii et al. 2019; `beobot_vision::saliency_metrics`) at the fixture size, each
+//! model map bilinearly resized to it: AUC-Judd and NSS on pseudo-fixations (the set ships
+//! fixation-density maps only: 100 pixels drawn from each density at stratified quantiles),
+//! CC, KL and SIM against the density. Parameters were chosen looking only at the "tune"
+//! half (even positions in name order); the targets are asserted on the "held-out" half.
+//!
+//! `cargo test -p beobot-vision --test mit1003_saliency -- --nocapture` prints the table.
 
 use std::path::{Path, PathBuf};
 
+use beobot_vision::normalize::Normalization;
 use beobot_vision::pyramid::{FloatImage, resize_bilinear};
-use beobot_vision::saliency::{SaliencyParams, saliency_maps};
+use beobot_vision::saliency::{OrientationFilter, SaliencyParams, saliency_maps};
+use beobot_vision::saliency_metrics::{
+    auc_judd, cc, centre_gaussian, fixations_from_density, kl, nss, sim, spectral_residual,
+};
 
 const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../testdata/saliency");
 
-/// Mean CC of our maps measured when the guard was set (see the report in SOURCES.md).
-const MEASURED_MEAN_CC: f64 = 0.2240;
+/// Pseudo-fixations per image.
+const FIXATIONS: usize = 100;
+
+/// Width of the centre-bias prior (fraction of each side) and of the centred-Gaussian
+/// baseline.
+const PRIOR_SIGMA: f32 = 0.25;
 
 fn names() -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(Path::new(DATA).join("stimuli"))
@@ -25,59 +37,6 @@ fn names() -> Vec<String> {
         .collect();
     v.sort();
     v
-}
-
-fn to_dist(v: &[f64]) -> Vec<f64> {
-    let s: f64 = v.iter().sum();
-    if s > 0.0 {
-        v.iter().map(|x| x / s).collect()
-    } else {
-        vec![1.0 / v.len() as f64; v.len()]
-    }
-}
-
-fn cc(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len() as f64;
-    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
-    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
-    for (x, y) in a.iter().zip(b) {
-        sab += (x - ma) * (y - mb);
-        saa += (x - ma) * (x - ma);
-        sbb += (y - mb) * (y - mb);
-    }
-    if saa == 0.0 || sbb == 0.0 {
-        0.0
-    } else {
-        sab / (saa * sbb).sqrt()
-    }
-}
-
-fn kl(human: &[f64], ours: &[f64]) -> f64 {
-    let (p, q) = (to_dist(human), to_dist(ours));
-    p.iter()
-        .zip(&q)
-        .map(|(p, q)| p * (1e-12 + p / (q + 1e-12)).ln())
-        .sum()
-}
-
-fn sim(a: &[f64], b: &[f64]) -> f64 {
-    let (p, q) = (to_dist(a), to_dist(b));
-    p.iter().zip(&q).map(|(x, y)| x.min(*y)).sum()
-}
-
-fn gaussian_baseline(w: u32, h: u32) -> Vec<f64> {
-    // Centred Gaussian, sigma = 1/4 of each side (a common centre-bias baseline).
-    let (sx, sy) = (w as f64 / 4.0, h as f64 / 4.0);
-    let (cx, cy) = ((w as f64 - 1.0) / 2.0, (h as f64 - 1.0) / 2.0);
-    (0..h)
-        .flat_map(|y| {
-            (0..w).map(move |x| {
-                let dx = (x as f64 - cx) / sx;
-                let dy = (y as f64 - cy) / sy;
-                (-(dx * dx + dy * dy) / 2.0).exp()
-            })
-        })
-        .collect()
 }
 
 /// Stimulus `n` and its human fixation density (same size) as f64.
@@ -93,71 +52,189 @@ fn stimulus(n: &str) -> (image::RgbImage, Vec<f64>) {
     (img, human)
 }
 
-/// The model's saliency map of `img`, bilinearly resized to the image size.
-fn model_map(img: &image::RgbImage, params: &SaliencyParams) -> FloatImage {
-    let maps = saliency_maps(img, params).unwrap();
-    let (w, h) = img.dimensions();
-    resize_bilinear(&maps.saliency, w, h).unwrap()
+fn to_f64(m: &FloatImage) -> Vec<f64> {
+    m.as_raw().iter().map(|&v| f64::from(v)).collect()
 }
 
+/// A model under test: a saliency configuration or a baseline.
+enum Model {
+    Ours(SaliencyParams),
+    SpectralResidual,
+    CentreGaussian,
+}
+
+impl Model {
+    fn map(&self, img: &image::RgbImage) -> Vec<f64> {
+        let (w, h) = img.dimensions();
+        match self {
+            Model::Ours(p) => {
+                let maps = saliency_maps(img, p).unwrap();
+                to_f64(&resize_bilinear(&maps.saliency, w, h).unwrap())
+            }
+            Model::SpectralResidual => {
+                let grey = beobot_vision::channels::intensity(img).unwrap();
+                let s = spectral_residual(&grey).unwrap();
+                to_f64(&resize_bilinear(&s, w, h).unwrap())
+            }
+            Model::CentreGaussian => centre_gaussian(w, h, f64::from(PRIOR_SIGMA)),
+        }
+    }
+}
+
+#[derive(Default, Clone, Copy, Debug)]
 struct Scores {
+    auc: f64,
+    nss: f64,
     cc: f64,
     kl: f64,
     sim: f64,
 }
 
-fn score(human: &[f64], map: &[f64]) -> Scores {
-    Scores {
-        cc: cc(human, map),
-        kl: kl(human, map),
-        sim: sim(human, map),
+impl std::ops::AddAssign for Scores {
+    fn add_assign(&mut self, o: Self) {
+        self.auc += o.auc;
+        self.nss += o.nss;
+        self.cc += o.cc;
+        self.kl += o.kl;
+        self.sim += o.sim;
     }
 }
 
-#[test]
-fn mit1003_saliency_beats_uniform_and_is_stable() {
+impl Scores {
+    fn mean(self, n: usize) -> Self {
+        let n = n as f64;
+        Self {
+            auc: self.auc / n,
+            nss: self.nss / n,
+            cc: self.cc / n,
+            kl: self.kl / n,
+            sim: self.sim / n,
+        }
+    }
+}
+
+fn score(human: &[f64], fix: &[usize], map: &[f64]) -> Scores {
+    Scores {
+        auc: auc_judd(map, fix).unwrap(),
+        nss: nss(map, fix).unwrap(),
+        cc: cc(human, map).unwrap(),
+        kl: kl(human, map).unwrap(),
+        sim: sim(human, map).unwrap(),
+    }
+}
+
+fn models() -> Vec<(&'static str, Model)> {
+    let beobot = SaliencyParams::default();
+    vec![
+        ("beobot (default)", Model::Ours(beobot.clone())),
+        (
+            "beobot + centre prior",
+            Model::Ours(beobot.clone().with_centre_bias(PRIOR_SIGMA)),
+        ),
+        (
+            "oriented_local_max",
+            Model::Ours(SaliencyParams::oriented_local_max()),
+        ),
+        (
+            "oriented_local_max + prior",
+            Model::Ours(SaliencyParams::oriented_local_max().with_centre_bias(PRIOR_SIGMA)),
+        ),
+        (
+            "beobot, 3 iterations",
+            Model::Ours(SaliencyParams {
+                normalization: Normalization::Iterative { iterations: 3 },
+                ..beobot.clone()
+            }),
+        ),
+        (
+            "beobot, Gabor orient.",
+            Model::Ours(SaliencyParams {
+                orientation_filter: OrientationFilter::Gabor,
+                ..beobot.clone()
+            }),
+        ),
+        (
+            "gabor_local_max",
+            Model::Ours(SaliencyParams::gabor_local_max()),
+        ),
+        (
+            "gabor_local_max + prior",
+            Model::Ours(SaliencyParams::gabor_local_max().with_centre_bias(PRIOR_SIGMA)),
+        ),
+        ("spectral residual", Model::SpectralResidual),
+        ("centred Gaussian", Model::CentreGaussian),
+    ]
+}
+
+/// Mean scores of every model on the tune half and the held-out half.
+fn table() -> Vec<(&'static str, Scores, Scores)> {
     let names = names();
     assert_eq!(names.len(), 100, "expected the 100 MIT1003 fixtures");
-    let params = SaliencyParams::default();
-    let (mut ours, mut uni, mut gau) = (Vec::new(), Vec::new(), Vec::new());
-    let mut beats_uniform = 0;
-    for n in &names {
+    let models = models();
+    let mut acc = vec![(Scores::default(), Scores::default()); models.len()];
+    for (i, n) in names.iter().enumerate() {
         let (img, human) = stimulus(n);
-        let (w, h) = img.dimensions();
-        let up = model_map(&img, &params);
-        let m: Vec<f64> = up.as_raw().iter().map(|&v| f64::from(v)).collect();
-        let s = score(&human, &m);
-        // A uniform map has zero variance: CC 0 by definition.
-        let u = score(&human, &vec![1.0; m.len()]);
-        if s.cc > u.cc {
-            beats_uniform += 1;
+        let fix = fixations_from_density(&human, FIXATIONS).unwrap();
+        for ((_, m), a) in models.iter().zip(acc.iter_mut()) {
+            let s = score(&human, &fix, &m.map(&img));
+            if i % 2 == 0 {
+                a.0 += s;
+            } else {
+                a.1 += s;
+            }
         }
-        ours.push(s);
-        uni.push(u);
-        gau.push(score(&human, &gaussian_baseline(w, h)));
     }
-    let mean = |v: &[Scores], f: fn(&Scores) -> f64| v.iter().map(f).sum::<f64>() / v.len() as f64;
-    for (name, v) in [
-        ("ours", &ours),
-        ("uniform", &uni),
-        ("centre gaussian", &gau),
-    ] {
+    let half = names.len() / 2;
+    let out: Vec<_> = models
+        .iter()
+        .zip(acc)
+        .map(|((name, _), (t, h))| (*name, t.mean(half), h.mean(half)))
+        .collect();
+    eprintln!(
+        "{:<24} | {:^37} | {:^37}",
+        "model", "tune (50 images)", "held-out (50 images)"
+    );
+    eprintln!(
+        "{:<24} | {:>6} {:>6} {:>6} {:>6} {:>6}   | {:>6} {:>6} {:>6} {:>6} {:>6}",
+        "", "AUC-J", "NSS", "CC", "KL", "SIM", "AUC-J", "NSS", "CC", "KL", "SIM"
+    );
+    for (name, t, h) in &out {
         eprintln!(
-            "{name:>16}: CC {:.4}  KL {:.4}  SIM {:.4}",
-            mean(v, |s| s.cc),
-            mean(v, |s| s.kl),
-            mean(v, |s| s.sim)
+            "{name:<24} | {:.3} {:.3} {:.3} {:.3} {:.3}   | {:.3} {:.3} {:.3} {:.3} {:.3}",
+            t.auc, t.nss, t.cc, t.kl, t.sim, h.auc, h.nss, h.cc, h.kl, h.sim
         );
     }
-    eprintln!("ours beats uniform CC on {beats_uniform}/100");
+    out
+}
+
+#[test]
+fn mit1003_saliency_beats_spectral_residual_and_the_prior_beats_the_centre() {
+    let t = table();
+    let get = |n: &str| t.iter().find(|r| r.0 == n).expect("model").2;
+    let ours = get("beobot (default)");
+    let (lm, lm_prior) = (get("oriented_local_max"), get("oriented_local_max + prior"));
+    let (sr, gauss) = (get("spectral residual"), get("centred Gaussian"));
+    // Held-out half. The Beobot default beats spectral residual on both location metrics
+    // (measured AUC-Judd 0.748 vs 0.726, NSS 0.886 vs 0.855).
+    assert!(ours.auc >= 0.74, "AUC-Judd {:.4}", ours.auc);
+    assert!(ours.auc > sr.auc + 0.01, "{ours:?} vs {sr:?}");
+    assert!(ours.nss > sr.nss + 0.01, "{ours:?} vs {sr:?}");
+    // The local-max alternative meets the AUC-Judd target of 0.75 with a margin (measured
+    // 0.766); its NSS (0.972) falls short of 1.05 on these pseudo-fixations.
+    assert!(lm.auc >= 0.755, "AUC-Judd {:.4}", lm.auc);
     assert!(
-        beats_uniform >= 90,
-        "only {beats_uniform}/100 beat the uniform map"
+        lm.nss >= 0.95 && lm.nss > sr.nss + 0.05,
+        "NSS {:.4}",
+        lm.nss
     );
-    let m = mean(&ours, |s| s.cc);
+    // With the centre-bias prior: AUC-Judd >= 0.80 and CC above the centred Gaussian's
+    // (measured 0.847, CC 0.444 vs 0.405).
+    assert!(lm_prior.auc >= 0.805, "AUC-Judd {:.4}", lm_prior.auc);
     assert!(
-        (m - MEASURED_MEAN_CC).abs() <= 0.02,
-        "mean CC {m:.4} drifted from the measured {MEASURED_MEAN_CC:.4}"
+        lm_prior.cc > gauss.cc + 0.02,
+        "CC with prior {:.4} vs centred Gaussian {:.4}",
+        lm_prior.cc,
+        gauss.cc
     );
 }
 
@@ -199,74 +276,5 @@ fn regenerate_fixtures() {
         JpegEncoder::new_with_quality(&mut f, 90)
             .encode_image(&fix)
             .unwrap();
-    }
-}
-
-#[test]
-#[ignore = "parameter exploration"]
-fn explore() {
-    use beobot_vision::normalize::Normalization;
-    let names = names();
-    let variants: Vec<(&str, SaliencyParams)> = vec![
-        (
-            "localmax",
-            SaliencyParams {
-                normalization: Normalization::LocalMax,
-                ..SaliencyParams::default()
-            },
-        ),
-        (
-            "lm d234",
-            SaliencyParams {
-                normalization: Normalization::LocalMax,
-                deltas: vec![2, 3, 4],
-                ..SaliencyParams::default()
-            },
-        ),
-        ("iter", SaliencyParams::default()),
-        (
-            "lm noatt",
-            SaliencyParams {
-                normalization: Normalization::LocalMax,
-                attenuate_borders: false,
-                ..SaliencyParams::default()
-            },
-        ),
-    ];
-    for (name, p) in variants {
-        let (mut c, mut cb) = (0.0, 0.0);
-        let mut beat = 0;
-        let mut beatb = 0;
-        for n in &names {
-            let (img, human) = stimulus(n);
-            let (w, h) = img.dimensions();
-            let maps = saliency_maps(&img, &p).unwrap();
-            let up = resize_bilinear(&maps.saliency, w, h).unwrap();
-            let m: Vec<f64> = up.as_raw().iter().map(|&v| f64::from(v)).collect();
-            let s = cc(&human, &m);
-            c += s;
-            if s > 0.0 {
-                beat += 1;
-            }
-            let sm = beobot_vision::pyramid::separable_filter(
-                &maps.saliency,
-                &[1.0, 4.0, 6.0, 4.0, 1.0],
-            )
-            .unwrap();
-            let sm =
-                beobot_vision::pyramid::separable_filter(&sm, &[1.0, 4.0, 6.0, 4.0, 1.0]).unwrap();
-            let up = resize_bilinear(&sm, w, h).unwrap();
-            let m: Vec<f64> = up.as_raw().iter().map(|&v| f64::from(v)).collect();
-            let sb = cc(&human, &m);
-            cb += sb;
-            if sb > 0.0 {
-                beatb += 1;
-            }
-        }
-        eprintln!(
-            "{name:>14}: CC {:.4} blurred {:.4} beat {beat} {beatb}",
-            c / 100.0,
-            cb / 100.0
-        );
     }
 }

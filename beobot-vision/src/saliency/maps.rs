@@ -132,6 +132,17 @@ pub(crate) fn channel_maps(
             normalized_cs.push(FloatImage::from_raw(map_size.0, map_size.1, n).expect("size"));
         }
     }
+    // The noise breaks ties between equal maxima; a map without signal stays zero, so a flat
+    // frame still has no salient point.
+    if params.background_noise > 0.0 && sum.iter().any(|&v| v > 0.0) {
+        add_background_noise(
+            &mut sum,
+            mw,
+            mh,
+            params.background_noise,
+            params.noise_seed ^ channel_code(channel),
+        );
+    }
     normalize_raw(&mut sum, mw, mh, params.normalization, None);
     ChannelMaps {
         channel,
@@ -140,6 +151,39 @@ pub(crate) fn channel_maps(
         normalized_cs,
         conspicuity: FloatImage::from_raw(map_size.0, map_size.1, sum).expect("size"),
         weight,
+    }
+}
+
+/// A distinct noise stream per sub-channel.
+fn channel_code(channel: SubChannel) -> u64 {
+    match channel {
+        SubChannel::RedGreen => 0x52_47,
+        SubChannel::BlueYellow => 0x42_59,
+        SubChannel::Intensity => 0x49,
+        SubChannel::Flicker => 0x46,
+        SubChannel::Orientation(k) => 0x4f_00 + k as u64,
+    }
+    .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+}
+
+/// The toolkit's `inplaceAddBGnoise`: `range * 1e-5 * u`, `u` uniform in `[0, 1)`, added to
+/// every pixel except a border of `min(w, h) / 10` (splitmix64 stream from `seed`).
+pub(crate) fn add_background_noise(m: &mut [f32], w: usize, h: usize, range: f32, seed: u64) {
+    const BG_NOISE_LEVEL: f32 = 1e-5;
+    let amp = range * BG_NOISE_LEVEL;
+    let b = w.min(h) / 10;
+    let mut state = seed;
+    let mut next = || {
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
+    };
+    for y in b..h.saturating_sub(b) {
+        for v in &mut m[y * w + b..(y + 1) * w - b] {
+            *v += amp * next();
+        }
     }
 }
 

@@ -8,7 +8,9 @@
 //! orientations the length is `(4 n + 18) * 16`.
 //!
 //! The gist reuses the pyramids and centre-surround maps of the saliency computation
-//! ([`gist_from_maps`]), as the dissertation stresses.
+//! ([`gist_from_maps`]), as the dissertation stresses. The 544 values are reduced to 80 by
+//! PCA followed by ICA ([`PcaIca`]: FastICA of Hyvärinen & Oja 2000 on the whitened PCA
+//! output), the reduction Siagian & Itti 2007 feed to the segment classifier.
 
 use image::RgbImage;
 
@@ -117,8 +119,8 @@ pub fn gist(img: &RgbImage, params: &SaliencyParams) -> Result<Vec<f32>, VisionE
 /// at this bound; the gist vector has 544 entries).
 pub const MAX_DIMENSION: usize = 4096;
 
-/// A PCA projection fitted on training gists (INVT uses PCA then ICA to 80 dimensions; the
-/// ICA step is not done here).
+/// A PCA projection fitted on training gists (the first step of the PCA + ICA reduction,
+/// [`PcaIca`]).
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Pca {
@@ -231,6 +233,200 @@ impl Pca {
     }
 }
 
+/// Parameters of the FastICA step of [`PcaIca::fit`].
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct IcaParams {
+    /// Most fixed-point iterations (1..=[`MAX_ICA_ITERATIONS`]). Default 400.
+    pub max_iterations: usize,
+    /// Convergence: stop once every unmixing row turns by less than this,
+    /// `max_i (1 - |w_i . w_i_old|) < tolerance` (finite, in `(0, 1)`). Default 1e-7.
+    pub tolerance: f64,
+    /// Seed of the random initial unmixing matrix.
+    pub seed: u64,
+}
+
+/// Largest accepted [`IcaParams::max_iterations`].
+pub const MAX_ICA_ITERATIONS: usize = 100_000;
+
+impl Default for IcaParams {
+    fn default() -> Self {
+        Self {
+            max_iterations: 400,
+            tolerance: 1e-7,
+            seed: 0,
+        }
+    }
+}
+
+/// PCA to `k` dimensions, whitening, then symmetric FastICA (Hyvärinen & Oja 2000,
+/// non-linearity `tanh`, the log-cosh contrast) on the whitened values: the PCA + ICA
+/// reduction of the gist (Siagian & Itti 2007; INVT `setupPcaIcaMatrix`, 544 to 80). The
+/// result is one `k x d` matrix applied to `v - mean`, as the toolkit stores it.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct PcaIca {
+    /// The PCA step (its components are the whitening axes).
+    pub pca: Pca,
+    /// Combined matrix `W diag(1 / sqrt(variance)) P`, `k` rows of `d` values.
+    pub matrix: Vec<Vec<f64>>,
+    /// Fixed-point iterations run.
+    pub iterations: usize,
+    /// Whether FastICA converged within `max_iterations`.
+    pub converged: bool,
+}
+
+impl PcaIca {
+    /// Fits PCA to `k` components, whitens, and runs FastICA on the result.
+    ///
+    /// # Errors
+    /// As [`Pca::fit`]; [`VisionError::InvalidParameter`] when a kept component has no
+    /// variance (`k` above the rank of the samples) or for parameters out of range.
+    ///
+    /// # Example
+    /// ```
+    /// use beobot_vision::gist::{IcaParams, PcaIca};
+    /// // Two independent uniform-like sources, mixed.
+    /// let s: Vec<Vec<f32>> = (0..400)
+    ///     .map(|i| {
+    ///         let (a, b) = ((i % 17) as f32 - 8.0, ((i * 7) % 23) as f32 - 11.0);
+    ///         vec![a + 0.5 * b, 0.3 * a - b]
+    ///     })
+    ///     .collect();
+    /// let ica = PcaIca::fit(&s, 2, &IcaParams::default()).unwrap();
+    /// assert!(ica.converged);
+    /// assert_eq!(ica.transform(&s[0]).unwrap().len(), 2);
+    /// ```
+    pub fn fit(samples: &[Vec<f32>], k: usize, params: &IcaParams) -> Result<Self, VisionError> {
+        crate::numeric::count_in(
+            "max_iterations",
+            params.max_iterations,
+            1,
+            MAX_ICA_ITERATIONS,
+        )?;
+        crate::numeric::in_range("tolerance", params.tolerance, 1e-15, 0.999)?;
+        let pca = Pca::fit(samples, k)?;
+        let top = pca.variances[0];
+        if pca
+            .variances
+            .iter()
+            .any(|&v| v.is_nan() || v <= 1e-12 * top.max(1e-300))
+        {
+            return Err(VisionError::InvalidParameter {
+                name: "k",
+                reason: format!("{k} components exceed the rank of the samples"),
+            });
+        }
+        let n = samples.len();
+        // Whitened PCA output, n x k.
+        let z = faer::Mat::<f64>::from_fn(n, k, |i, j| {
+            let a = &pca.components[j];
+            let p: f64 = a
+                .iter()
+                .zip(samples[i].iter().zip(&pca.mean))
+                .map(|(a, (&x, m))| a * (f64::from(x) - m))
+                .sum();
+            p / pca.variances[j].sqrt()
+        });
+        let (w, iterations, converged) = fast_ica(&z, params)?;
+        let d = pca.mean.len();
+        let matrix = (0..k)
+            .map(|r| {
+                (0..d)
+                    .map(|c| {
+                        (0..k)
+                            .map(|j| w[(r, j)] * pca.components[j][c] / pca.variances[j].sqrt())
+                            .sum()
+                    })
+                    .collect()
+            })
+            .collect();
+        Ok(Self {
+            pca,
+            matrix,
+            iterations,
+            converged,
+        })
+    }
+
+    /// The `k` independent components of `v`: `matrix (v - mean)`.
+    ///
+    /// # Errors
+    /// [`VisionError::SizeMismatch`] when `v` has the wrong length.
+    pub fn transform(&self, v: &[f32]) -> Result<Vec<f32>, VisionError> {
+        if v.len() != self.pca.mean.len() {
+            return Err(VisionError::SizeMismatch {
+                expected: (self.pca.mean.len() as u32, 1),
+                actual: (v.len() as u32, 1),
+            });
+        }
+        Ok(self
+            .matrix
+            .iter()
+            .map(|row| {
+                row.iter()
+                    .zip(v.iter().zip(&self.pca.mean))
+                    .map(|(a, (&x, m))| a * (f64::from(x) - m))
+                    .sum::<f64>() as f32
+            })
+            .collect())
+    }
+}
+
+/// `(W W^T)^(-1/2) W` (symmetric decorrelation).
+fn sym_decorrelate(w: &faer::Mat<f64>) -> Result<faer::Mat<f64>, VisionError> {
+    let wwt = w * w.transpose();
+    let eig =
+        wwt.self_adjoint_eigen(faer::Side::Lower)
+            .map_err(|e| VisionError::InvalidParameter {
+                name: "samples",
+                reason: format!("eigen-decomposition failed: {e:?}"),
+            })?;
+    let (u, s) = (eig.U(), eig.S().column_vector());
+    let k = w.nrows();
+    let inv_sqrt = faer::Mat::<f64>::from_fn(k, k, |i, j| {
+        (0..k)
+            .map(|c| u[(i, c)] * u[(j, c)] / s[c].max(1e-300).sqrt())
+            .sum()
+    });
+    Ok(&inv_sqrt * w)
+}
+
+/// Symmetric FastICA on whitened data `z` (n x k); returns the unmixing matrix (rows are
+/// the components), the iterations run and whether it converged.
+fn fast_ica(
+    z: &faer::Mat<f64>,
+    params: &IcaParams,
+) -> Result<(faer::Mat<f64>, usize, bool), VisionError> {
+    use rand::{RngExt, SeedableRng};
+    let (n, k) = (z.nrows(), z.ncols());
+    let mut rng = rand::rngs::StdRng::seed_from_u64(params.seed);
+    let w0 = faer::Mat::<f64>::from_fn(k, k, |_, _| rng.random_range(-1.0..1.0));
+    let mut w = sym_decorrelate(&w0)?;
+    for it in 1..=params.max_iterations {
+        let y = z * w.transpose(); // n x k
+        let g = faer::Mat::<f64>::from_fn(n, k, |i, j| y[(i, j)].tanh());
+        let gz = g.transpose() * z; // k x k
+        let mean_dg: Vec<f64> = (0..k)
+            .map(|j| (0..n).map(|i| 1.0 - g[(i, j)] * g[(i, j)]).sum::<f64>() / n as f64)
+            .collect();
+        let next =
+            faer::Mat::<f64>::from_fn(k, k, |i, j| gz[(i, j)] / n as f64 - mean_dg[i] * w[(i, j)]);
+        let next = sym_decorrelate(&next)?;
+        let change = (0..k)
+            .map(|i| {
+                let dot: f64 = (0..k).map(|j| next[(i, j)] * w[(i, j)]).sum();
+                1.0 - dot.abs()
+            })
+            .fold(0.0f64, f64::max);
+        w = next;
+        if change < params.tolerance {
+            return Ok((w, it, true));
+        }
+    }
+    Ok((w, params.max_iterations, false))
+}
+
 /// Every training sample has `d` values, all finite (the inputs of the gist PCA and of the
 /// segment classifier).
 pub(crate) fn check_samples(samples: &[Vec<f32>], d: usize) -> Result<(), VisionError> {
@@ -315,6 +511,103 @@ mod tests {
             let j = serde_json::to_string(&p).unwrap();
             assert_eq!(serde_json::from_str::<Pca>(&j).unwrap(), p);
         }
+    }
+}
+
+#[cfg(test)]
+mod ica_tests {
+    use super::*;
+
+    fn corr(a: &[f64], b: &[f64]) -> f64 {
+        let n = a.len() as f64;
+        let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+        let (mut ab, mut aa, mut bb) = (0.0, 0.0, 0.0);
+        for (x, y) in a.iter().zip(b) {
+            ab += (x - ma) * (y - mb);
+            aa += (x - ma).powi(2);
+            bb += (y - mb).powi(2);
+        }
+        ab / (aa * bb).sqrt()
+    }
+
+    /// Three known non-Gaussian sources (sine, square wave, sawtooth), mixed into `d`
+    /// observations by a fixed matrix; FastICA must recover each source up to sign and order.
+    fn recovers(d: usize, mixing: &[[f64; 3]]) {
+        let n = 2000;
+        let src: Vec<[f64; 3]> = (0..n)
+            .map(|i| {
+                let t = i as f64;
+                [
+                    (t * 0.031).sin(),
+                    if (t * 0.013).sin() >= 0.0 { 1.0 } else { -1.0 },
+                    ((t * 0.0071) % 1.0) * 2.0 - 1.0,
+                ]
+            })
+            .collect();
+        let obs: Vec<Vec<f32>> = src
+            .iter()
+            .map(|s| {
+                (0..d)
+                    .map(|r| (0..3).map(|c| mixing[r][c] * s[c]).sum::<f64>() as f32)
+                    .collect()
+            })
+            .collect();
+        let ica = PcaIca::fit(&obs, 3, &IcaParams::default()).unwrap();
+        assert!(ica.converged, "{} iterations", ica.iterations);
+        let out: Vec<Vec<f32>> = obs.iter().map(|o| ica.transform(o).unwrap()).collect();
+        let mut used = [false; 3];
+        for c in 0..3 {
+            let s: Vec<f64> = src.iter().map(|v| v[c]).collect();
+            let (best, r) = (0..3)
+                .map(|j| {
+                    let y: Vec<f64> = out.iter().map(|v| f64::from(v[j])).collect();
+                    (j, corr(&s, &y).abs())
+                })
+                .fold((0, 0.0), |b, x| if x.1 > b.1 { x } else { b });
+            assert!(r > 0.98, "source {c}: best |corr| {r}");
+            assert!(!used[best], "two sources map to component {best}");
+            used[best] = true;
+        }
+        // Whitened components: unit variance.
+        for j in 0..3 {
+            let y: Vec<f64> = out.iter().map(|v| f64::from(v[j])).collect();
+            let m = y.iter().sum::<f64>() / n as f64;
+            let var = y.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1) as f64;
+            assert!((var - 1.0).abs() < 1e-3, "{var}");
+        }
+    }
+
+    #[test]
+    fn fast_ica_recovers_mixed_sources_up_to_sign_and_order() {
+        recovers(3, &[[1.0, 0.6, -0.4], [0.3, 1.0, 0.8], [-0.7, 0.2, 1.0]]);
+        // More observations than sources: PCA drops the empty directions first.
+        recovers(
+            5,
+            &[
+                [1.0, 0.6, -0.4],
+                [0.3, 1.0, 0.8],
+                [-0.7, 0.2, 1.0],
+                [0.5, 0.5, 0.5],
+                [0.2, -0.9, 0.1],
+            ],
+        );
+    }
+
+    #[test]
+    fn ica_errors_are_typed() {
+        // Rank 1 data cannot give 2 independent components.
+        let s: Vec<Vec<f32>> = (0..50).map(|i| vec![i as f32, 2.0 * i as f32]).collect();
+        assert!(matches!(
+            PcaIca::fit(&s, 2, &IcaParams::default()),
+            Err(VisionError::InvalidParameter { .. })
+        ));
+        let bad = IcaParams {
+            max_iterations: 0,
+            ..IcaParams::default()
+        };
+        assert!(PcaIca::fit(&s, 1, &bad).is_err());
+        let ok = PcaIca::fit(&s, 1, &IcaParams::default()).unwrap();
+        assert!(ok.transform(&[1.0]).is_err());
     }
 }
 

@@ -27,6 +27,13 @@ pub struct ClassifierParams {
     /// Stop once the fraction of misclassified training samples is below this (in
     /// `[0, 1]`). Default 0.01.
     pub target_error: f64,
+    /// A training sample counts as right (no update, not an error) only when its segment's
+    /// output exceeds every other output by more than this (finite, in `[0, 1)`). Default 0:
+    /// right means arg-max, the toolkit's rule. A margin keeps training after the arg-max is
+    /// right, which generalises better with few samples per segment (see
+    /// `tests/gist_camvid.rs`).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub margin: f32,
 }
 
 /// Largest accepted layer width: hidden sizes, the segment count and the input dimension
@@ -43,6 +50,7 @@ impl Default for ClassifierParams {
             learning_rate: 0.002,
             max_epochs: 1000,
             target_error: 0.01,
+            margin: 0.0,
         }
     }
 }
@@ -153,6 +161,7 @@ impl SegmentClassifier {
             ));
         }
         crate::numeric::in_range("target_error", params.target_error, 0.0, 1.0)?;
+        crate::numeric::in_range("margin", params.margin, 0.0, 0.999)?;
         if !(params.learning_rate.is_finite() && params.learning_rate > 0.0) {
             return Err(bad("learning_rate", "must be finite and > 0".into()));
         }
@@ -192,7 +201,7 @@ impl SegmentClassifier {
             let mut wrong = 0usize;
             for &i in &order {
                 net.forward(&samples[i], &mut acts);
-                if argmax(&acts[2]) == labels[i] {
+                if right(&acts[2], labels[i], params.margin) {
                     continue;
                 }
                 wrong += 1;
@@ -281,14 +290,21 @@ impl SegmentClassifier {
     }
 }
 
-fn argmax(v: &[f32]) -> usize {
-    v.iter()
+/// The label's output is the arg-max (margin 0) or beats every other output by `margin`.
+fn right(out: &[f32], label: usize, margin: f32) -> bool {
+    let other = out
+        .iter()
         .enumerate()
-        .fold(
-            (0, f32::NEG_INFINITY),
-            |b, (i, &x)| if x > b.1 { (i, x) } else { b },
-        )
-        .0
+        .filter(|&(j, _)| j != label)
+        .fold(f32::NEG_INFINITY, |m, (_, &v)| m.max(v));
+    if margin == 0.0 {
+        // Ties go to the lowest index, as in `classify`.
+        out.iter()
+            .enumerate()
+            .all(|(j, &v)| j == label || v < out[label] || (v == out[label] && j > label))
+    } else {
+        out[label] - other > margin
+    }
 }
 
 fn argmax_f64(v: &[f64]) -> usize {

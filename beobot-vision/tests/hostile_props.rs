@@ -672,7 +672,7 @@ proptest! {
             let _ = p.transform(&vec![0.0; d]);
         }
         let labels: Vec<usize> = (0..n).map(|i| i % 2).collect();
-        let cp = ClassifierParams { hidden: [h0.min(1 << 40), 3], learning_rate: lr, max_epochs: ep.min(1 << 40), target_error: te };
+        let cp = ClassifierParams { hidden: [h0.min(1 << 40), 3], learning_rate: lr, max_epochs: ep.min(1 << 40), target_error: te, margin: 0.0 };
         // Epoch counts that pass validation are capped so the test stays fast.
         let cp = ClassifierParams { max_epochs: if cp.max_epochs > 20 && cp.max_epochs <= 1_000_000 { 20 } else { cp.max_epochs }, hidden: [if (1..=4096).contains(&cp.hidden[0]) { cp.hidden[0].min(8) } else { cp.hidden[0] }, 3], ..cp };
         if let Ok((net, _)) = SegmentClassifier::train(&samples, &labels, 2, &cp, 1) {

@@ -31,6 +31,22 @@ fn bench_frontend(c: &mut Criterion) {
     g.bench_function("saliency_maps", |b| {
         b.iter(|| saliency_maps(black_box(&img), &p.saliency).unwrap())
     });
+    // What each departure from the earlier configuration costs: the Gabor bank with the
+    // local-max N(.) (the earlier default), and the oriented pyramid with local-max N(.).
+    let old = FrontEndParams {
+        saliency: SaliencyParams::gabor_local_max(),
+        ..FrontEndParams::default()
+    };
+    g.bench_function("front_end_gabor_local_max", |b| {
+        b.iter(|| front_end(black_box(&img), &old).unwrap())
+    });
+    let lm = FrontEndParams {
+        saliency: SaliencyParams::oriented_local_max(),
+        ..FrontEndParams::default()
+    };
+    g.bench_function("front_end_oriented_local_max", |b| {
+        b.iter(|| front_end(black_box(&img), &lm).unwrap())
+    });
     let gray = FloatImage::from_fn(160, 120, |x, y| {
         let q = img.get_pixel(x, y);
         image::Luma([(f32::from(q[0]) + f32::from(q[1]) + f32::from(q[2])) / 3.0])
@@ -38,6 +54,36 @@ fn bench_frontend(c: &mut Criterion) {
     g.bench_function("gaussian_pyramid_7", |b| {
         b.iter(|| gaussian_pyramid(black_box(&gray), &PyramidParams::beobot()).unwrap())
     });
+    g.bench_function("oriented_pyramid_7x4", |b| {
+        b.iter(|| {
+            beobot_vision::oriented::oriented_pyramid_levels(
+                black_box(&gray),
+                7,
+                4,
+                &beobot_vision::oriented::OrientedParams::default(),
+            )
+            .unwrap()
+        })
+    });
+    let map = FloatImage::from_fn(40, 30, |x, y| {
+        image::Luma([((x * 7 + y * 13) % 17) as f32 + if (x, y) == (20, 15) { 40.0 } else { 0.0 }])
+    });
+    for (name, kind) in [
+        (
+            "normalize_iterative_40x30",
+            beobot_vision::normalize::Normalization::Iterative { iterations: 1 },
+        ),
+        (
+            "normalize_local_max_40x30",
+            beobot_vision::normalize::Normalization::LocalMax,
+        ),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                beobot_vision::normalize::normalize(black_box(&map), kind, Some(10.0)).unwrap()
+            })
+        });
+    }
     g.bench_function("gabor_pyramid_7x4", |b| {
         b.iter(|| {
             gabor_pyramid(

@@ -103,6 +103,18 @@ pub(crate) fn normalize_raw(
     kind: Normalization,
     rescale_to: Option<f32>,
 ) {
+    normalize_raw_with(data, w, h, kind, rescale_to, None);
+}
+
+/// [`normalize_raw`] reusing the iterative form's kernels when they fit the map size.
+pub(crate) fn normalize_raw_with(
+    data: &mut [f32],
+    w: usize,
+    h: usize,
+    kind: Normalization,
+    rescale_to: Option<f32>,
+    kernels: Option<&IterativeKernels>,
+) {
     for v in data.iter_mut() {
         *v = v.max(0.0);
     }
@@ -122,7 +134,10 @@ pub(crate) fn normalize_raw(
     match kind {
         Normalization::None => {}
         Normalization::LocalMax => local_max(data, w, h, rescale_to),
-        Normalization::Iterative { iterations } => iterative(data, w, h, iterations),
+        Normalization::Iterative { iterations } => match kernels {
+            Some(k) if (k.w, k.h) == (w, h) => iterative_with(data, iterations, k),
+            _ => iterative(data, w, h, iterations),
+        },
     }
 }
 
@@ -238,6 +253,134 @@ pub(crate) fn gaussian_blur_raw(
     }
 }
 
+/// Banded weights of a 1-D "clean" filter of length `n` (taps outside dropped, the rest
+/// renormalised, as [`separable_filter_raw`]): the weight of input `j` in output `i` is at
+/// `j * (2r + 1) + (i + r - j)` for `|i - j| <= r`.
+pub(crate) struct CleanBand {
+    r: usize,
+    n: usize,
+    band: Vec<f32>,
+}
+
+impl CleanBand {
+    fn new(k: &[f32], n: usize) -> Self {
+        let r = k.len() / 2;
+        let width = 2 * r + 1;
+        let mut band = vec![0.0f32; n * width];
+        for i in 0..n {
+            let (lo, hi) = (i.saturating_sub(r), (i + r).min(n - 1));
+            let norm: f32 = (lo..=hi).map(|j| k[j + r - i]).sum();
+            for j in lo..=hi {
+                band[j * width + (i + r - j)] = k[j + r - i] / norm;
+            }
+        }
+        Self { r, n, band }
+    }
+
+    #[inline]
+    fn weight(&self, input: usize, output: usize) -> f32 {
+        self.band[input * (2 * self.r + 1) + (output + self.r - input)]
+    }
+}
+
+/// One banded pass along y: output row `y` is `sum_sy w(sy -> y) src_row(sy)`, whole-row
+/// multiply-adds that vectorise.
+fn banded_rows_pass(src: &[f32], w: usize, b: &CleanBand, out: &mut [f32]) {
+    let (h, r) = (b.n, b.r);
+    for y in 0..h {
+        let (lo, hi) = (y.saturating_sub(r), (y + r).min(h - 1));
+        let orow = &mut out[y * w..(y + 1) * w];
+        orow.fill(0.0);
+        for sy in lo..=hi {
+            let c = b.weight(sy, y);
+            for (o, &v) in orow.iter_mut().zip(&src[sy * w..(sy + 1) * w]) {
+                *o += c * v;
+            }
+        }
+    }
+}
+
+fn transpose(src: &[f32], w: usize, h: usize, out: &mut [f32]) {
+    for (y, row) in src.chunks_exact(w).enumerate().take(h) {
+        for (x, &v) in row.iter().enumerate() {
+            out[x * h + y] = v;
+        }
+    }
+}
+
+/// [`separable_filter_raw`] for wide kernels on small maps: both passes as banded sums of
+/// whole rows (the x pass on the transposed map), where the tap-major line filter spends
+/// most of a 40-px row in its renormalised border taps. `tmp` holds `2 w h` values, `out`
+/// `w h`.
+fn banded_blur(src: &[f32], bx: &CleanBand, by: &CleanBand, tmp: &mut [f32], out: &mut [f32]) {
+    let (w, h) = (bx.n, by.n);
+    let (a, b) = tmp.split_at_mut(w * h);
+    banded_rows_pass(src, w, by, a);
+    transpose(a, w, h, b);
+    banded_rows_pass(b, h, bx, a);
+    transpose(a, h, w, out);
+}
+
+/// Largest map side blurred with [`banded_blur`].
+const BANDED_MAX_SIDE: usize = 512;
+
+/// Everything the iterative N(.) needs for one map size, built once and shared by all the
+/// maps of that size in a frame.
+pub(crate) struct IterativeKernels {
+    w: usize,
+    h: usize,
+    limit: usize,
+    s_ex: f32,
+    s_inh: f32,
+    a_ex: f32,
+    a_inh: f32,
+    /// Banded weights (x, y) of the excitatory and inhibitory blurs, when they are exact
+    /// Gaussians on a small map.
+    ex: Option<(CleanBand, CleanBand)>,
+    inh: Option<(CleanBand, CleanBand)>,
+}
+
+impl IterativeKernels {
+    pub(crate) fn new(w: usize, h: usize) -> Self {
+        let size = w.max(h) as f32;
+        let limit = (w.min(h) / 2).saturating_sub(1);
+        let (s_ex, s_inh) = ((SIGMA_EX_FRAC * size).max(1e-3), SIGMA_INH_FRAC * size);
+        let bands = |sigma: f32| {
+            let half = ((3.0 * sigma).ceil() as usize).min(limit);
+            (half <= EXACT_HALF_LIMIT && w.max(h) <= BANDED_MAX_SIDE && w > 0 && h > 0).then(|| {
+                let k = gaussian_1d(sigma, limit);
+                (CleanBand::new(&k, w), CleanBand::new(&k, h))
+            })
+        };
+        // The toolkit's 1-D kernels are `c / (sigma sqrt(2 pi)) exp(-i^2 / (2 sigma^2))`
+        // truncated at the half-width limit and not renormalised, so the 2-D kernel sums are
+        // `(c * truncated mass)^2`: on a 40x30 map the inhibitory one is 1.64, not 2.25.
+        Self {
+            w,
+            h,
+            limit,
+            s_ex,
+            s_inh,
+            a_ex: (C_EX * truncated_mass(s_ex, limit)).powi(2),
+            a_inh: (C_INH * truncated_mass(s_inh, limit)).powi(2),
+            ex: bands(s_ex),
+            inh: bands(s_inh),
+        }
+    }
+
+    fn blur(&self, which: bool, src: &[f32], tmp: &mut [f32], out: &mut [f32]) {
+        let (bands, sigma) = if which {
+            (&self.ex, self.s_ex)
+        } else {
+            (&self.inh, self.s_inh)
+        };
+        match bands {
+            Some((bx, by)) => banded_blur(src, bx, by, tmp, out),
+            None => gaussian_blur_raw(src, self.w, self.h, sigma, self.limit, out),
+        }
+    }
+}
+
 /// Running-mean box filter of radius `r` over a line, averaging only the samples inside.
 fn box_line(line: &mut [f32], _stride: usize, r: usize, tmp: &mut [f32]) {
     let n = line.len();
@@ -280,25 +423,22 @@ fn truncated_mass(sigma: f32, limit: usize) -> f32 {
 }
 
 fn iterative(data: &mut [f32], w: usize, h: usize, iterations: usize) {
-    let size = w.max(h) as f32;
-    let limit = (w.min(h) / 2).saturating_sub(1);
-    let (mut ex, mut inh) = (vec![0.0f32; w * h], vec![0.0f32; w * h]);
-    let (s_ex, s_inh) = ((SIGMA_EX_FRAC * size).max(1e-3), SIGMA_INH_FRAC * size);
-    // The toolkit's 1-D kernels are `c / (sigma sqrt(2 pi)) exp(-i^2 / (2 sigma^2))`
-    // truncated at the half-width limit and not renormalised, so the 2-D kernel sums are
-    // `(c * truncated mass)^2`: on a 40x30 map the inhibitory one is 1.58, not 2.25.
-    let (a_ex, a_inh) = (
-        (C_EX * truncated_mass(s_ex, limit)).powi(2),
-        (C_INH * truncated_mass(s_inh, limit)).powi(2),
-    );
+    iterative_with(data, iterations, &IterativeKernels::new(w, h));
+}
+
+/// The iterative N(.) with kernels built once for the map size.
+pub(crate) fn iterative_with(data: &mut [f32], iterations: usize, k: &IterativeKernels) {
+    let n = k.w * k.h;
+    let (mut ex, mut inh, mut tmp) = (vec![0.0f32; n], vec![0.0f32; n], vec![0.0f32; 2 * n]);
     for _ in 0..iterations {
         let (_, max) = min_max(data);
         if max <= 0.0 {
             return;
         }
-        gaussian_blur_raw(data, w, h, s_ex, limit, &mut ex);
-        gaussian_blur_raw(data, w, h, s_inh, limit, &mut inh);
+        k.blur(true, data, &mut tmp, &mut ex);
+        k.blur(false, data, &mut tmp, &mut inh);
         let glob = 0.01 * C_INH_GLOBAL * max;
+        let (a_ex, a_inh) = (k.a_ex, k.a_inh);
         for ((v, e), i) in data.iter_mut().zip(&ex).zip(&inh) {
             *v = (*v + a_ex * e - a_inh * i - glob).max(0.0);
         }
@@ -374,6 +514,26 @@ mod tests {
         let m = truncated_mass(10.0, 14);
         assert!((m - 0.853).abs() < 0.01, "{m}");
         assert!((truncated_mass(10.0, 100) - 0.997).abs() < 0.01);
+    }
+
+    #[test]
+    fn banded_blur_equals_the_line_filter() {
+        for (w, h, sigma) in [(40usize, 30usize, 10.0f32), (13, 9, 3.0), (64, 48, 0.8)] {
+            let src: Vec<f32> = (0..w * h).map(|i| ((i * 37) % 101) as f32).collect();
+            let k = gaussian_1d(sigma, (w.min(h) / 2).saturating_sub(1));
+            let (mut a, mut b, mut t) = (vec![0.0; w * h], vec![0.0; w * h], vec![0.0; 2 * w * h]);
+            banded_blur(
+                &src,
+                &CleanBand::new(&k, w),
+                &CleanBand::new(&k, h),
+                &mut t,
+                &mut a,
+            );
+            separable_filter_raw(&src, w, h, &k, &mut b);
+            for (x, y) in a.iter().zip(&b) {
+                assert!((x - y).abs() < 1e-3, "{x} vs {y}");
+            }
+        }
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //! V2.3–V2.5).
 
 use super::{ChannelMaps, SaliencyParams, SubChannel};
-use crate::normalize::{MAXNORM_MAX, normalize_raw};
+use crate::normalize::{IterativeKernels, MAXNORM_MAX, Normalization, normalize_raw_with};
 use crate::pyramid::{FloatImage, axis_taps, resize_bilinear_raw};
 
 /// Resamples a map to `(dw, dh)`: exact block averaging for integer shrink factors,
@@ -117,6 +117,9 @@ pub(crate) fn channel_maps(
     let mut normalized_cs = Vec::new();
     let (mw, mh) = (map_size.0 as usize, map_size.1 as usize);
     let mut sum = vec![0.0f32; mw * mh];
+    let kernels = matches!(params.normalization, Normalization::Iterative { .. })
+        .then(|| IterativeKernels::new(mw, mh));
+    let k = kernels.as_ref();
     for &c in &params.centre_levels {
         for &d in &params.deltas {
             let cs = center_surround(levels[c], levels[c + d]);
@@ -125,7 +128,7 @@ pub(crate) fn channel_maps(
             if params.attenuate_borders {
                 attenuate_borders(&mut n, mw, mh);
             }
-            normalize_raw(&mut n, mw, mh, params.normalization, Some(MAXNORM_MAX));
+            normalize_raw_with(&mut n, mw, mh, params.normalization, Some(MAXNORM_MAX), k);
             sum.iter_mut().zip(&n).for_each(|(s, v)| *s += v);
             raw_cs.push(cs);
             cs_at_map.push(at_map);
@@ -143,7 +146,7 @@ pub(crate) fn channel_maps(
             params.noise_seed ^ channel_code(channel),
         );
     }
-    normalize_raw(&mut sum, mw, mh, params.normalization, None);
+    normalize_raw_with(&mut sum, mw, mh, params.normalization, None, k);
     ChannelMaps {
         channel,
         raw_cs,

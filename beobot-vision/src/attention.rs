@@ -1,5 +1,5 @@
 //! Winner-take-all with inhibition of return and salient-region extraction, as Beobot's
-//! localiser runs it (INVT `BeobotBrainMT::findObjects`, algorithms.md V2.6-V2.7): the winner
+//! localiser runs it (INVT `BeobotBrainMT::findObjects`; Walther & Koch 2006): the winner
 //! is the arg-max of the current saliency map; its region is grown from the winning
 //! feature map (Walther & Koch 2006 shape, falling back to the conspicuity map and then the
 //! saliency map); the region, blurred, is then suppressed in the saliency map.

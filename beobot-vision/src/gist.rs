@@ -1,8 +1,8 @@
-//! Siagian-Itti gist (PAMI 2007) as INVT computes it for Beobot (dissertation 5.2.1;
-//! algorithms.md V3, ambiguity A6), and its PCA reduction.
+//! Siagian-Itti gist (PAMI 2007) as INVT computes it for Beobot (dissertation 5.2.1), and its
+//! PCA + ICA reduction.
 //!
 //! 34 sub-channel maps, each split into a 4x4 grid whose cell means are the features
-//! (row-major): orientation 4 angles x 4 oriented-pyramid levels (raw Gabor energy, no
+//! (row-major): orientation 4 angles x 4 oriented-pyramid levels (raw oriented energy, no
 //! centre-surround; index `level * 4 + angle`), then the 6 raw centre-surround maps of RG, BY
 //! and intensity (sub-channel offsets 16, 22 and 28) — 34 x 16 = 544 values. With `n`
 //! orientations the length is `(4 n + 18) * 16`.

@@ -1,7 +1,7 @@
-//! The map normalisation operator N(.) of the saliency model (algorithms.md V2.4), in both
-//! forms: the local-maxima rule of Itti, Koch & Niebur 1998 (INVT `maxNormalizeStd`) and the
-//! iterative difference-of-Gaussians of Itti & Koch 2001 (INVT `maxNormalizeFancy`, the type
-//! BeobotBrainMT uses, ambiguity A4).
+//! The map normalisation operator N(.) of the saliency model, in both forms: the
+//! local-maxima rule of Itti, Koch & Niebur 1998 (INVT `maxNormalizeStd`) and the iterative
+//! difference-of-Gaussians of Itti & Koch 2001 (INVT `maxNormalizeFancy`, the type
+//! BeobotBrainMT uses).
 
 use crate::VisionError;
 use crate::pyramid::{FloatImage, check_image, separable_filter_raw};
@@ -23,12 +23,11 @@ pub enum Normalization {
 }
 
 impl Default for Normalization {
-    /// Local maxima. Beobot ran the iterative form (algorithms.md A4), but on the 100 MIT1003
-    /// test images (tests/mit1003_saliency.rs, `explore`) the local-max form gives a mean CC
-    /// with human fixation density of 0.224 against 0.157 for one DoG iteration (border
-    /// attenuation on), and beats the uniform map on 94 images against 88.
+    /// One iteration of the iterative form, which Beobot ran (Itti & Koch 2001; the toolkit's
+    /// `maxNormalizeFancy`). On the MIT1003 fixtures the local-max form predicts fixations
+    /// better (see [`crate::saliency::SaliencyParams::oriented_local_max`]).
     fn default() -> Self {
-        Self::LocalMax
+        Self::Iterative { iterations: 1 }
     }
 }
 
@@ -404,7 +403,7 @@ fn box_line(line: &mut [f32], _stride: usize, r: usize, tmp: &mut [f32]) {
     line.copy_from_slice(tmp);
 }
 
-/// Itti & Koch 2001 constants (algorithms.md V2.4).
+/// Itti & Koch 2001 constants (sigmas as fractions of the larger map side).
 const SIGMA_EX_FRAC: f32 = 0.02;
 const SIGMA_INH_FRAC: f32 = 0.25;
 const C_EX: f32 = 0.5;

@@ -120,7 +120,7 @@ pub struct SaliencyParams {
     #[cfg_attr(feature = "serde", serde(default))]
     pub centre_bias: Option<f32>,
     /// Linearly attenuate a border of `round(max(w, h) / 20)` map pixels of every feature map
-    /// before N(.) (SaliencyToolbox `attenuateBorders`, algorithms.md V2.1): the `k`-th row or
+    /// before N(.) (SaliencyToolbox `attenuateBorders`): the `k`-th row or
     /// column from the edge (k = 1..b) is multiplied by `k / (b + 1)`. Default true.
     pub attenuate_borders: bool,
     /// Weight of the flicker sub-channel when a previous frame is given

@@ -327,7 +327,7 @@ pub struct SaliencyMaps {
     pub input_size: (u32, u32),
     /// Sub-channels in the order RG, BY, intensity, orientations.
     pub channels: Vec<ChannelMaps>,
-    /// Gabor energy maps of the first four oriented-pyramid levels from the lowest centre
+    /// Orientation energy maps (per `orientation_filter`) of the first four levels from the lowest centre
     /// level (`gist_orientation[level][orientation]`), used by the gist.
     pub gist_orientation: Vec<Vec<FloatImage>>,
     /// Saliency map at the map level: `sum_j weight_j * conspicuity_j`.

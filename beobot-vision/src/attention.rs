@@ -22,8 +22,11 @@ pub struct AttentionParams {
     /// Segmentation threshold relative to the seed value. Default 0.05 (Walther & Koch
     /// 2006, SaliencyToolbox `fastSegmentMap`, the toolkit's value). With the iterative N(.)
     /// the feature maps are sparse enough for it; shapes larger than `max_shape_fraction`
-    /// fall back to the conspicuity and then the saliency map. 0.5 was this crate's earlier
-    /// value, tuned with the local-maxima N(.) for about five regions a frame.
+    /// fall back to the conspicuity and then the saliency map. With the default saliency at
+    /// 160x120 it gives 4.86 regions a frame of 36.9 map cells mean on the 100 MIT1003
+    /// images and 4.99 of 29.6 cells on the 367 CamVid frames (0.5, this crate's earlier
+    /// value: 4.94 of 10.3 and 5.00 of 6.6), close to the 4.78-4.98 regions a frame of
+    /// dissertation Table 2.12.
     pub segment_threshold: f32,
     /// A shape is accepted only below this fraction of the map area. Default 0.10.
     pub max_shape_fraction: f32,

@@ -327,8 +327,8 @@ pub struct SaliencyMaps {
     pub input_size: (u32, u32),
     /// Sub-channels in the order RG, BY, intensity, orientations.
     pub channels: Vec<ChannelMaps>,
-    /// Orientation energy maps (per `orientation_filter`) of the first four levels from the lowest centre
-    /// level (`gist_orientation[level][orientation]`), used by the gist.
+    /// Orientation energy maps (per `orientation_filter`) of the first four levels from the
+    /// lowest centre level (`gist_orientation[level][orientation]`), used by the gist.
     pub gist_orientation: Vec<Vec<FloatImage>>,
     /// Saliency map at the map level: `sum_j weight_j * conspicuity_j`.
     pub saliency: FloatImage,

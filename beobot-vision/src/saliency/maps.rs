@@ -2,7 +2,7 @@
 //! V2.3–V2.5).
 
 use super::{ChannelMaps, SaliencyParams, SubChannel};
-use crate::normalize::{MAXNORM_MAX, normalize_raw};
+use crate::normalize::{IterativeKernels, MAXNORM_MAX, Normalization, normalize_raw_with};
 use crate::pyramid::{FloatImage, axis_taps, resize_bilinear_raw};
 
 /// Resamples a map to `(dw, dh)`: exact block averaging for integer shrink factors,
@@ -117,6 +117,9 @@ pub(crate) fn channel_maps(
     let mut normalized_cs = Vec::new();
     let (mw, mh) = (map_size.0 as usize, map_size.1 as usize);
     let mut sum = vec![0.0f32; mw * mh];
+    let kernels = matches!(params.normalization, Normalization::Iterative { .. })
+        .then(|| IterativeKernels::new(mw, mh));
+    let k = kernels.as_ref();
     for &c in &params.centre_levels {
         for &d in &params.deltas {
             let cs = center_surround(levels[c], levels[c + d]);
@@ -125,14 +128,25 @@ pub(crate) fn channel_maps(
             if params.attenuate_borders {
                 attenuate_borders(&mut n, mw, mh);
             }
-            normalize_raw(&mut n, mw, mh, params.normalization, Some(MAXNORM_MAX));
+            normalize_raw_with(&mut n, mw, mh, params.normalization, Some(MAXNORM_MAX), k);
             sum.iter_mut().zip(&n).for_each(|(s, v)| *s += v);
             raw_cs.push(cs);
             cs_at_map.push(at_map);
             normalized_cs.push(FloatImage::from_raw(map_size.0, map_size.1, n).expect("size"));
         }
     }
-    normalize_raw(&mut sum, mw, mh, params.normalization, None);
+    // The noise breaks ties between equal maxima; a map without signal stays zero, so a flat
+    // frame still has no salient point.
+    if params.background_noise > 0.0 && sum.iter().any(|&v| v > 0.0) {
+        add_background_noise(
+            &mut sum,
+            mw,
+            mh,
+            params.background_noise,
+            params.noise_seed ^ channel_code(channel),
+        );
+    }
+    normalize_raw_with(&mut sum, mw, mh, params.normalization, None, k);
     ChannelMaps {
         channel,
         raw_cs,
@@ -140,6 +154,39 @@ pub(crate) fn channel_maps(
         normalized_cs,
         conspicuity: FloatImage::from_raw(map_size.0, map_size.1, sum).expect("size"),
         weight,
+    }
+}
+
+/// A distinct noise stream per sub-channel.
+fn channel_code(channel: SubChannel) -> u64 {
+    match channel {
+        SubChannel::RedGreen => 0x52_47,
+        SubChannel::BlueYellow => 0x42_59,
+        SubChannel::Intensity => 0x49,
+        SubChannel::Flicker => 0x46,
+        SubChannel::Orientation(k) => 0x4f_00 + k as u64,
+    }
+    .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+}
+
+/// The toolkit's `inplaceAddBGnoise`: `range * 1e-5 * u`, `u` uniform in `[0, 1)`, added to
+/// every pixel except a border of `min(w, h) / 10` (splitmix64 stream from `seed`).
+pub(crate) fn add_background_noise(m: &mut [f32], w: usize, h: usize, range: f32, seed: u64) {
+    const BG_NOISE_LEVEL: f32 = 1e-5;
+    let amp = range * BG_NOISE_LEVEL;
+    let b = w.min(h) / 10;
+    let mut state = seed;
+    let mut next = || {
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
+    };
+    for y in b..h.saturating_sub(b) {
+        for v in &mut m[y * w + b..(y + 1) * w - b] {
+            *v += amp * next();
+        }
     }
 }
 

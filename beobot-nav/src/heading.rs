@@ -1,6 +1,6 @@
 //! Heading control: the PID of dissertation 4.2.3 and the lateral-deviation correction of
 //! eq. 5.7 (as in the Beobot 2.0 code). The road-heading histogram filter of 5.2.2.1 that produces
-//! `theta_psi` lives with the vanishing-point code in `beobot_vision::heading_filter`.
+//! `theta_psi` lives with the vanishing-point code in `beobot_vision::road::heading`.
 //!
 //! Angles are radians, counter-clockwise positive, distances metres.
 

@@ -61,8 +61,8 @@ pub enum VisionError {
     /// and its parameters are tied to the frame size (for example [`HoughRoadTracker`]'s
     /// rows scaled by [`HoughRoadParams::for_size`]). Build a new estimator for the new size.
     ///
-    /// [`HoughRoadTracker`]: crate::road_tracker::HoughRoadTracker
-    /// [`HoughRoadParams::for_size`]: crate::road_tracker::HoughRoadParams::for_size
+    /// [`HoughRoadTracker`]: crate::road::hough::HoughRoadTracker
+    /// [`HoughRoadParams::for_size`]: crate::road::hough::HoughRoadParams::for_size
     #[error("frame size changed from {expected:?} to {actual:?}; build a new estimator")]
     FrameSizeChanged {
         /// (width, height) of the frames the state belongs to.

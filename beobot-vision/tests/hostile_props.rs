@@ -13,12 +13,8 @@ use beobot_vision::edges::{
 };
 use beobot_vision::frontend::{FrontEndParams, front_end};
 use beobot_vision::gabor::{GaborParams, gabor_kernel, gabor_pyramid, gabor_response};
-use beobot_vision::gabor_vp::{
-    GaborVpParams, detect_vanishing_point, orientation_field, tracking_candidates, vote_candidates,
-};
 use beobot_vision::gist::Pca;
 use beobot_vision::gist_classifier::{ClassifierParams, SegmentClassifier};
-use beobot_vision::heading_filter::{HeadingFilter, HeadingFilterParams};
 use beobot_vision::landmark::{RegionBox, RegionMatchParams, SalientRegion, match_regions};
 use beobot_vision::matching::{KdForest, KdForestParams, brute_force_knn2, ratio_test};
 use beobot_vision::normalize::{Normalization, normalize};
@@ -26,18 +22,24 @@ use beobot_vision::pyramid::{
     FloatImage, PyramidParams, blur_decimate, gaussian_pyramid, resize_bilinear, separable_filter,
 };
 use beobot_vision::ransac::{AcceptanceParams, RansacParams, ransac_affine, ransac_homography};
-use beobot_vision::road_boundary::{BoundaryParams, GaborRoadTracker, find_boundaries, grvs};
-use beobot_vision::road_fusion::{FusedRoadEstimator, RoadFusionParams};
-use beobot_vision::road_lines::{RoadLineParams, extract_road_lines, track_line};
-use beobot_vision::road_region::{RoadRegionEstimator, RoadRegionParams, downsample_rgb};
-use beobot_vision::road_tracker::{HoughRoadParams, HoughRoadTracker, recognize_road};
+use beobot_vision::road::fusion::{FusedRoadEstimator, RoadFusionParams};
+use beobot_vision::road::gabor_boundary::{
+    BoundaryParams, GaborRoadTracker, find_boundaries, grvs,
+};
+use beobot_vision::road::gabor_vp::{
+    GaborVpParams, detect_vanishing_point, orientation_field, tracking_candidates, vote_candidates,
+};
+use beobot_vision::road::heading::{HeadingFilter, HeadingFilterParams};
+use beobot_vision::road::hough::{HoughRoadParams, HoughRoadTracker, recognize_road};
+use beobot_vision::road::hough_vp::{HoughVpParams, vote_vanishing_point};
+use beobot_vision::road::lines::{RoadLineParams, extract_road_lines, track_line};
+use beobot_vision::road::region::{RoadRegionEstimator, RoadRegionParams, downsample_rgb};
 use beobot_vision::saliency::{SaliencyParams, saliency_maps};
 use beobot_vision::salient_features::{sf_prox, sf_sim};
 use beobot_vision::segmentation::{SegmentationParams, segment_image};
 use beobot_vision::sift::{SiftFeatures, SiftParams, sift};
 use beobot_vision::steering::{SteeringParams, steering_vote};
 use beobot_vision::tracker::{RegionTrack, TrackerParams};
-use beobot_vision::vanishing_point::{HoughVpParams, vote_vanishing_point};
 use image::{GrayImage, Luma, Rgb, RgbImage};
 use nalgebra::Point2;
 use proptest::prelude::*;
@@ -357,14 +359,14 @@ fn hough_params() -> impl Strategy<Value = HoughRoadParams> {
             })
             .boxed(),
         (xf(), xf(), xf(), xf(), xf(), xf())
-            .prop_map(move |(hy, sp, x0, x1, mu, pf)| {
+            .prop_map(move |(hy, f, px, st, g, pf)| {
                 let mut p = d;
                 p.vp = HoughVpParams {
                     horizon_y: hy,
-                    spacing: sp,
-                    x_min: x0,
-                    x_max: x1,
-                    mu,
+                    focal_px: f,
+                    principal_x: px,
+                    step_deg: st,
+                    max_gamma_deg: g,
                     prior_floor: pf,
                     ..d.vp
                 };
@@ -573,14 +575,14 @@ proptest! {
         if let Ok(e) = canny_sobel(&g, &p.canny)
             && let Ok(segs) = hough_segments(&e, &p.hough)
         {
-            let _ = vote_vanishing_point(&segs, Some(p.vp.x_min), &p.vp);
+            let _ = vote_vanishing_point(&segs, Some(nalgebra::Point2::new(p.vp.principal_x, p.vp.horizon_y)), &p.vp);
             let lines = extract_road_lines(&e, &segs, &p.lines);
             for l in &lines {
                 let _ = track_line(&e, l, &p.lines);
             }
         }
-        let seg = [LineSegment::new(p.vp.x_min, p.vp.horizon_y, p.vp.spacing, p.vp.mu)];
-        let _ = vote_vanishing_point(&seg, Some(f32::NAN), &p.vp);
+        let seg = [LineSegment::new(p.vp.principal_x, p.vp.horizon_y, p.vp.step_deg, p.vp.focal_px)];
+        let _ = vote_vanishing_point(&seg, Some(nalgebra::Point2::new(f32::NAN, 0.0)), &p.vp);
         let _ = extract_road_lines(&GrayImage::new(img.width(), img.height()), &seg, &p.lines);
     }
 

@@ -4,18 +4,18 @@
 
 use beobot_vision::VisionError;
 use beobot_vision::gabor::{GaborParams, gabor_kernel, gabor_pyramid};
-use beobot_vision::gabor_vp::{GaborVpParams, detect_vanishing_point, orientation_field};
 use beobot_vision::gist::Pca;
 use beobot_vision::gist_classifier::{ClassifierParams, SegmentClassifier};
-use beobot_vision::heading_filter::{HeadingFilter, HeadingFilterParams};
 use beobot_vision::matching::{KdForest, KdForestParams, Neighbors, ratio_test};
 use beobot_vision::normalize::{Normalization, normalize};
 use beobot_vision::pyramid::{FloatImage, PyramidParams, resize_bilinear};
 use beobot_vision::ransac::{RansacParams, ransac_affine};
-use beobot_vision::road_boundary::{BoundaryParams, GaborRoadTracker, detect_gabor_road};
-use beobot_vision::road_fusion::FusedRoadEstimator;
-use beobot_vision::road_region::{RoadRegionEstimator, RoadRegionParams, downsample_rgb};
-use beobot_vision::road_tracker::{HoughRoadParams, HoughRoadTracker, recognize_road};
+use beobot_vision::road::fusion::FusedRoadEstimator;
+use beobot_vision::road::gabor_boundary::{BoundaryParams, GaborRoadTracker, detect_gabor_road};
+use beobot_vision::road::gabor_vp::{GaborVpParams, detect_vanishing_point, orientation_field};
+use beobot_vision::road::heading::{HeadingFilter, HeadingFilterParams};
+use beobot_vision::road::hough::{HoughRoadParams, HoughRoadTracker, recognize_road};
+use beobot_vision::road::region::{RoadRegionEstimator, RoadRegionParams, downsample_rgb};
 use beobot_vision::saliency::{SaliencyParams, saliency_maps};
 use beobot_vision::segmentation::{SegmentationParams, segment_image};
 use beobot_vision::sift::{SiftParams, sift};
@@ -386,7 +386,7 @@ fn issue18_trackers_across_frame_sizes() {
 #[test]
 fn issue18_extreme_values_in_geometry_and_maps() {
     use beobot_vision::edges::LineSegment;
-    use beobot_vision::road_lines::{RoadLineParams, edgels_along, extract_road_lines};
+    use beobot_vision::road::lines::{RoadLineParams, edgels_along, extract_road_lines};
     // A segment at 1e30 rounded to i32::MAX and overflowed the probes one pixel aside.
     let e = GrayImage::from_pixel(16, 16, Luma([255]));
     for s in [
@@ -410,10 +410,10 @@ fn issue18_extreme_values_in_geometry_and_maps() {
 #[test]
 fn issue18_found_by_the_no_panic_properties() {
     use beobot_vision::edges::{CannyParams, LineSegment, canny};
-    use beobot_vision::gabor_vp::tracking_candidates;
-    use beobot_vision::road_boundary::grvs;
-    use beobot_vision::road_lines::{RoadLineParams, extract_road_lines};
-    use beobot_vision::vanishing_point::{HoughVpParams, vote_vanishing_point};
+    use beobot_vision::road::gabor_boundary::grvs;
+    use beobot_vision::road::gabor_vp::tracking_candidates;
+    use beobot_vision::road::hough_vp::{HoughVpParams, vote_vanishing_point};
+    use beobot_vision::road::lines::{RoadLineParams, extract_road_lines};
     // imageproc's hysteresis walked off the image with a zero low threshold.
     let step = GrayImage::from_fn(12, 12, |x, _| Luma([if x < 6 { 0 } else { 200 }]));
     assert!(
@@ -444,13 +444,20 @@ fn issue18_found_by_the_no_panic_properties() {
     );
     // A 2^31 target width overflowed the half-size test.
     assert!(downsample_rgb(&road(4, 4), 1 << 31, 2).is_err());
-    // x_max − x_min = inf overflowed the candidate count.
+    // The candidate grid is bounded by its angular range: the finest step over the widest
+    // range is a valid vote; a huge principal point is refused.
     let vp = HoughVpParams {
-        x_min: -3e38,
-        x_max: 3e38,
+        step_deg: 0.1,
+        max_azimuth_deg: 85.0,
+        max_pitch_deg: 60.0,
         ..Default::default()
     };
     assert!(vote_vanishing_point(&[], None, &vp).is_ok());
+    let far = HoughVpParams {
+        principal_x: 3e38,
+        ..Default::default()
+    };
+    assert!(vote_vanishing_point(&[], None, &far).is_err());
     // A 64×60000 frame made a 64×60000 Gabor work image: a vote of ~1e11 steps. Its work
     // image is now narrowed to the pixel cap (18×16875), and a uniform frame has no road.
     let tall = RgbImage::from_pixel(64, 60000, Rgb([9, 9, 9]));

@@ -2,11 +2,11 @@
 //! (typed errors only), and a VP, when present, is finite.
 
 use beobot_vision::VisionError;
-use beobot_vision::gabor_vp::GaborVpParams;
-use beobot_vision::road_boundary::{BoundaryParams, detect_gabor_road};
-use beobot_vision::road_fusion::FusedRoadEstimator;
-use beobot_vision::road_region::{RoadRegionEstimator, RoadRegionParams};
-use beobot_vision::road_tracker::{HoughRoadParams, HoughRoadTracker, recognize_road};
+use beobot_vision::road::fusion::FusedRoadEstimator;
+use beobot_vision::road::gabor_boundary::{BoundaryParams, detect_gabor_road};
+use beobot_vision::road::gabor_vp::GaborVpParams;
+use beobot_vision::road::hough::{HoughRoadParams, HoughRoadTracker, recognize_road};
+use beobot_vision::road::region::{RoadRegionEstimator, RoadRegionParams};
 use proptest::prelude::*;
 
 fn image(w: u32, h: u32, data: &[u8], blocky: bool) -> image::RgbImage {

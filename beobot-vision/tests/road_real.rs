@@ -4,11 +4,11 @@
 //! width. The asserted figures are regression guards just below what the code reaches; the
 //! measured values are printed (run with --nocapture).
 
-use beobot_vision::gabor_vp::GaborVpParams;
-use beobot_vision::road_boundary::{BoundaryParams, detect_gabor_road};
-use beobot_vision::road_fusion::FusedRoadEstimator;
-use beobot_vision::road_region::{RoadRegionEstimator, RoadRegionParams};
-use beobot_vision::road_tracker::{HoughRoadParams, recognize_road};
+use beobot_vision::road::fusion::FusedRoadEstimator;
+use beobot_vision::road::gabor_boundary::{BoundaryParams, detect_gabor_road};
+use beobot_vision::road::gabor_vp::GaborVpParams;
+use beobot_vision::road::hough::{HoughRoadParams, recognize_road};
+use beobot_vision::road::region::{RoadRegionEstimator, RoadRegionParams};
 use nalgebra::{Point2, Vector3};
 
 const DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../testdata/road");

@@ -3,8 +3,8 @@
 
 mod common;
 
-use beobot_vision::road_region::{RoadRegionEstimator, RoadRegionParams};
-use beobot_vision::road_tracker::{HoughRoadParams, HoughRoadTracker, recognize_road};
+use beobot_vision::road::hough::{HoughRoadParams, HoughRoadTracker, recognize_road};
+use beobot_vision::road::region::{RoadRegionEstimator, RoadRegionParams};
 use common::road_render::RoadScene;
 
 fn gray(img: &image::RgbImage) -> image::GrayImage {
@@ -84,7 +84,7 @@ fn hough_tracker_follows_a_turning_road() {
     assert!(
         t.lines()
             .iter()
-            .any(|l| l.health == beobot_vision::road_tracker::LineHealth::Healthy)
+            .any(|l| l.health == beobot_vision::road::hough::LineHealth::Healthy)
     );
     // Heading: -(160 - vp_x) * 0.16875.
     let h = r.heading_deg.unwrap();
@@ -134,8 +134,8 @@ fn curved_road_hough_centre_near_the_bottom() {
 
 #[test]
 fn gabor_vp_boundaries_and_centre() {
-    use beobot_vision::gabor_vp::GaborVpParams;
-    use beobot_vision::road_boundary::{BoundaryParams, detect_gabor_road};
+    use beobot_vision::road::gabor_boundary::{BoundaryParams, detect_gabor_road};
+    use beobot_vision::road::gabor_vp::GaborVpParams;
     for sc in scenes() {
         let r = detect_gabor_road(
             &sc.render(),
@@ -166,7 +166,7 @@ fn gabor_vp_boundaries_and_centre() {
 
 #[test]
 fn fused_estimator_centre() {
-    use beobot_vision::road_fusion::FusedRoadEstimator;
+    use beobot_vision::road::fusion::FusedRoadEstimator;
     for sc in scenes() {
         let mut est = FusedRoadEstimator::with_defaults().unwrap();
         let img = sc.render();

@@ -165,7 +165,7 @@ pub(crate) fn fit_rgb(
     if (iw, ih) == (w, h) {
         Ok(image.clone())
     } else if w <= iw && h <= ih {
-        beobot_vision::road_region::downsample_rgb(image, w, h)
+        beobot_vision::road::region::downsample_rgb(image, w, h)
     } else {
         Ok(image::imageops::resize(
             image,

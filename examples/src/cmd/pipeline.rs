@@ -11,8 +11,8 @@ use std::time::Instant;
 
 use beobot_vision::channels::intensity_u8;
 use beobot_vision::frontend::{FrontEndParams, FrontEndResult, front_end};
-use beobot_vision::road_fusion::{FusedFrame, FusedRoadEstimator};
-use beobot_vision::road_tracker::{HoughRoad, HoughRoadParams, HoughRoadTracker};
+use beobot_vision::road::fusion::{FusedFrame, FusedRoadEstimator};
+use beobot_vision::road::hough::{HoughRoad, HoughRoadParams, HoughRoadTracker};
 use image::{Rgb, RgbImage};
 use imageproc::drawing::{draw_cross_mut, draw_hollow_rect_mut, draw_line_segment_mut};
 use imageproc::rect::Rect;
@@ -192,7 +192,7 @@ fn record(
     fused: Option<&FusedFrame>,
     (rx, ry): (f32, f32),
 ) -> Record {
-    let seg = |l: &beobot_vision::road_lines::RoadLine| {
+    let seg = |l: &beobot_vision::road::lines::RoadLine| {
         [
             [l.bottom_point.x * rx, l.bottom_point.y * ry],
             [l.horizon_point.x * rx, l.horizon_point.y * ry],

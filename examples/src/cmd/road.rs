@@ -11,12 +11,12 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use beobot_vision::channels::intensity_u8;
-use beobot_vision::gabor_vp::GaborVpParams;
-use beobot_vision::heading_filter::{RoadGeometryParams, vp_heading_deg};
-use beobot_vision::road_boundary::{BoundaryParams, GaborRoad, GaborRoadTracker};
-use beobot_vision::road_fusion::FusedRoadEstimator;
-use beobot_vision::road_region::{RoadRegion, RoadRegionEstimator, RoadRegionParams};
-use beobot_vision::road_tracker::{HoughRoadParams, HoughRoadTracker, recognize_road};
+use beobot_vision::road::fusion::FusedRoadEstimator;
+use beobot_vision::road::gabor_boundary::{BoundaryParams, GaborRoad, GaborRoadTracker};
+use beobot_vision::road::gabor_vp::GaborVpParams;
+use beobot_vision::road::heading::{RoadGeometryParams, vp_heading_deg};
+use beobot_vision::road::hough::{HoughRoadParams, HoughRoadTracker, recognize_road};
+use beobot_vision::road::region::{RoadRegion, RoadRegionEstimator, RoadRegionParams};
 use image::{Rgb, RgbImage};
 use serde::Serialize;
 
@@ -143,7 +143,7 @@ fn process(
             } else {
                 recognize_road(&gray, &HoughRoadParams::for_size(w, h))?
             };
-            let seg = |l: &beobot_vision::road_lines::RoadLine| {
+            let seg = |l: &beobot_vision::road::lines::RoadLine| {
                 [
                     [l.bottom_point.x, l.bottom_point.y],
                     [l.horizon_point.x, l.horizon_point.y],

@@ -14,12 +14,12 @@ use crate::edges::{
     CannyScratch, HoughScratch, HoughSegmentParams, SobelCannyParams, canny_sobel_with,
     hough_segments_with,
 };
-use crate::heading_filter::{RoadGeometryParams, vp_heading_deg};
-use crate::road_lines::{
+use crate::road::heading::{RoadGeometryParams, vp_heading_deg};
+use crate::road::hough_vp::{HoughVpParams, filter_segments, vote_vanishing_point};
+use crate::road::lines::{
     HitMap, RoadLine, RoadLineParams, extract_road_lines, pick_boundaries, refine_vanishing_point,
     search_order, track_line_on,
 };
-use crate::vanishing_point::{HoughVpParams, filter_segments, vote_vanishing_point};
 
 /// All parameters of the Hough road recogniser.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -62,17 +62,40 @@ impl HoughRoadParams {
         Ok(())
     }
 
-    /// Defaults with the row/column constants scaled from 320×240 to `width`×`height`.
+    /// Defaults for the Beobot camera at `width`×`height` ([`HoughRoadParams::for_camera`]).
     #[must_use]
     pub fn for_size(width: u32, height: u32) -> Self {
-        let mut geometry = RoadGeometryParams::default();
-        geometry.deg_per_px *= 320.0 / width.max(1) as f32;
-        geometry.mm_per_px *= 320.0 / width.max(1) as f32;
+        Self::for_camera(&super::Camera::beobot(width, height))
+    }
+
+    /// Defaults for `camera`: VP candidates from its focal length and principal point
+    /// ([`HoughVpParams::for_camera`]), road-line rows and heading factor from its size.
+    #[must_use]
+    pub fn for_camera(camera: &super::Camera) -> Self {
+        let (width, height) = (camera.width.max(1), camera.height.max(1));
+        let geometry = RoadGeometryParams {
+            deg_per_px: (0.5 * width as f32 / camera.focal_px).atan().to_degrees()
+                / (0.5 * width as f32),
+            mm_per_px: RoadGeometryParams::default().mm_per_px * 320.0 / width as f32,
+        };
         Self {
-            vp: HoughVpParams::for_size(width, height),
+            vp: HoughVpParams::for_camera(camera),
             lines: RoadLineParams::for_size(width, height),
             geometry,
             ..Self::default()
+        }
+    }
+
+    /// The road-line parameters for a VP on row `vp_y` of an image `height` rows high: the
+    /// horizon row at the VP and the support row 20 rows (of 240) below it.
+    #[must_use]
+    pub fn lines_at(&self, vp_y: f32, height: u32) -> RoadLineParams {
+        let gap = self.lines.support_y - self.lines.horizon_y;
+        let y = vp_y.clamp(-(height as f32), height as f32 - 1.0 - gap);
+        RoadLineParams {
+            horizon_y: y,
+            support_y: y + gap,
+            ..self.lines
         }
     }
 }
@@ -146,7 +169,7 @@ type Detection = (GrayImage, Option<Point2<f32>>, Vec<RoadLine>, usize);
 
 fn detect(
     gray: &GrayImage,
-    previous_vp_x: Option<f32>,
+    previous_vp: Option<Point2<f32>>,
     params: &HoughRoadParams,
     scratch: &mut Scratch,
 ) -> Result<Detection, VisionError> {
@@ -154,13 +177,21 @@ fn detect(
     let edges = canny_sobel_with(gray, &params.canny, &mut scratch.0)?;
     let segs = hough_segments_with(&edges, &params.hough, &mut scratch.1)?;
     let kept = filter_segments(&segs, &params.vp);
-    let vote = vote_vanishing_point(&kept, previous_vp_x, &params.vp)?;
+    let vote = vote_vanishing_point(&kept, previous_vp, &params.vp)?;
     let Some(vote) = vote else {
         return Ok((edges, None, Vec::new(), kept.len()));
     };
-    let support: Vec<_> = vote.support.iter().map(|&i| kept[i]).collect();
-    let lines = extract_road_lines(&edges, &support, &params.lines);
-    Ok((edges, Some(Point2::new(vote.x, vote.y)), lines, kept.len()))
+    let vp = Point2::new(vote.x, vote.y);
+    // Road boundaries run below the VP: segments above it (buildings, ceilings) vote for
+    // the VP but are not road lines.
+    let support: Vec<_> = vote
+        .support
+        .iter()
+        .map(|&i| kept[i])
+        .filter(|s| s.p0.y > vp.y && s.p1.y > vp.y)
+        .collect();
+    let lines = extract_road_lines(&edges, &support, &params.lines_at(vp.y, gray.height()));
+    Ok((edges, Some(vp), lines, kept.len()))
 }
 
 /// Runs the whole Hough road pipeline on one grey image without temporal state.
@@ -172,7 +203,7 @@ fn detect(
 ///
 /// # Example
 /// ```
-/// use beobot_vision::road_tracker::{recognize_road, HoughRoadParams};
+/// use beobot_vision::road::hough::{recognize_road, HoughRoadParams};
 /// let img = image::GrayImage::new(320, 240);
 /// let r = recognize_road(&img, &HoughRoadParams::default()).unwrap();
 /// assert!(r.vp.is_none()); // a blank frame has no edges
@@ -181,9 +212,7 @@ pub fn recognize_road(
     gray: &GrayImage,
     params: &HoughRoadParams,
 ) -> Result<HoughRoad, VisionError> {
-    let (_, vote, lines, n) = detect(gray, None, params, &mut Scratch::default())?;
-    // VP refinement (item 9) from this frame's lines; the vote when none was accepted.
-    let vp = refine_vanishing_point(&lines, params.lines.horizon_y).or(vote);
+    let (_, vp, lines, n) = detect(gray, None, params, &mut Scratch::default())?;
     Ok(assemble(vp, lines, n, gray.dimensions(), &params.geometry))
 }
 
@@ -226,7 +255,7 @@ pub struct HoughRoadTracker {
     params: HoughRoadParams,
     lines: Vec<TrackedLine>,
     next_id: u64,
-    previous_vp_x: Option<f32>,
+    previous_vp: Option<Point2<f32>>,
     scratch: Box<Scratch>,
     frame_size: Option<(u32, u32)>,
 }
@@ -250,7 +279,7 @@ impl HoughRoadTracker {
             params,
             lines: Vec::new(),
             next_id: 0,
-            previous_vp_x: None,
+            previous_vp: None,
             scratch: Box::default(),
             frame_size: None,
         }
@@ -260,7 +289,7 @@ impl HoughRoadTracker {
     /// size).
     pub fn reset(&mut self) {
         self.lines.clear();
-        self.previous_vp_x = None;
+        self.previous_vp = None;
         self.frame_size = None;
     }
 
@@ -399,7 +428,7 @@ impl HoughRoadTracker {
             });
         }
         let (edges, vote, detections, n) =
-            detect(gray, self.previous_vp_x, &self.params, &mut self.scratch)?;
+            detect(gray, self.previous_vp, &self.params, &mut self.scratch)?;
         self.frame_size = Some(size);
         self.track(&edges)?;
         self.merge(&detections);
@@ -409,8 +438,9 @@ impl HoughRoadTracker {
             .filter(|t| t.health == LineHealth::Healthy && t.line.score > 0.0)
             .map(|t| t.line)
             .collect();
-        let vp = refine_vanishing_point(&healthy, self.params.lines.horizon_y).or(vote);
-        self.previous_vp_x = vp.map(|v| v.x).or(self.previous_vp_x);
+        // VP refinement (item 9) from the healthy lines, on the voted VP's row.
+        let vp = vote.map(|v| refine_vanishing_point(&healthy, v.y).unwrap_or(v));
+        self.previous_vp = vp.or(self.previous_vp);
         let lines = if healthy.is_empty() {
             detections
         } else {

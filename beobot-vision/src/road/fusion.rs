@@ -10,9 +10,9 @@
 use nalgebra::{Matrix4, Vector4};
 
 use crate::VisionError;
-use crate::gabor_vp::GaborVpParams;
-use crate::road_boundary::{BoundaryParams, GaborRoad, GaborRoadTracker};
-use crate::road_region::{RoadRegion, RoadRegionEstimator, RoadRegionParams};
+use crate::road::gabor_boundary::{BoundaryParams, GaborRoad, GaborRoadTracker};
+use crate::road::gabor_vp::GaborVpParams;
+use crate::road::region::{RoadRegion, RoadRegionEstimator, RoadRegionParams};
 
 /// Noise parameters of [`RoadFusion`] (standard deviations). Observation values from INVT
 /// `SuperPixelRoadSegmenter` (10 px position, 25 per colour channel) and
@@ -153,7 +153,7 @@ impl RoadFusion {
     ///
     /// # Example
     /// ```
-    /// use beobot_vision::road_fusion::{RoadFusion, RoadFusionParams, RoadMeasurement};
+    /// use beobot_vision::road::fusion::{RoadFusion, RoadFusionParams, RoadMeasurement};
     /// let mut f = RoadFusion::new(RoadFusionParams::default()).unwrap();
     /// let region = RoadMeasurement { center_x: 150.0, colour: Some([100.0, 100.0, 100.0]) };
     /// let boundary = RoadMeasurement { center_x: 160.0, colour: None };

@@ -39,7 +39,7 @@ impl RoadGeometryParams {
     ///
     /// # Example
     /// ```
-    /// use beobot_vision::heading_filter::RoadGeometryParams;
+    /// use beobot_vision::road::heading::RoadGeometryParams;
     /// let g = RoadGeometryParams::from_fov(54.0, 320).unwrap();
     /// assert!((g.deg_per_px - 0.16875).abs() < 1e-7);
     /// ```
@@ -63,7 +63,7 @@ impl RoadGeometryParams {
 ///
 /// # Example
 /// ```
-/// use beobot_vision::heading_filter::{vp_heading_deg, RoadGeometryParams};
+/// use beobot_vision::road::heading::{vp_heading_deg, RoadGeometryParams};
 /// assert!((vp_heading_deg(200.0, 320, &RoadGeometryParams::default()) - 6.75).abs() < 1e-5);
 /// ```
 #[must_use]
@@ -77,7 +77,7 @@ pub fn vp_heading_deg(vp_x: f32, width: u32, params: &RoadGeometryParams) -> f32
 ///
 /// # Example
 /// ```
-/// use beobot_vision::heading_filter::{lateral_deviation_mm, RoadGeometryParams};
+/// use beobot_vision::road::heading::{lateral_deviation_mm, RoadGeometryParams};
 /// assert!((lateral_deviation_mm(170.0, 320, &RoadGeometryParams::default()) - 95.25).abs() < 1e-4);
 /// ```
 #[must_use]
@@ -168,7 +168,7 @@ impl HeadingFilter {
     ///
     /// # Example
     /// ```
-    /// use beobot_vision::heading_filter::{HeadingFilter, HeadingFilterParams};
+    /// use beobot_vision::road::heading::{HeadingFilter, HeadingFilterParams};
     /// let mut f = HeadingFilter::new(HeadingFilterParams::default()).unwrap();
     /// for h in [10.0, 11.0, 12.0, 11.0] { f.update(h); }
     /// assert_eq!(f.estimate(), Some(11.0));

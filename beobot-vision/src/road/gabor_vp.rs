@@ -94,6 +94,64 @@ pub struct GaborVpParams {
     pub coarse_step: u32,
     /// VPs remembered for the dense windows, at most 1000. Default 10 (dissertation).
     pub memory: usize,
+    /// Where the candidates lie. Default [`GaborCandidates::Camera`] for the Beobot camera.
+    pub candidates: GaborCandidates,
+    /// Only voters below the candidate and within `radius_fraction` of it vote (the
+    /// half-disk of 4.2.2, which assumes the VP is a road's, seen from the road). Default
+    /// false: every confident voter votes, so VPs outside the image and ones of building
+    /// edges above the horizon are found.
+    pub half_disk: bool,
+    /// Voters whose edge direction is within this many degrees of vertical do not vote
+    /// (finite, in `[0, 90]`): they point at the vertical vanishing point, never at a road's.
+    /// Default 10 (as the Hough VP's segment filter).
+    pub near_vertical_deg: f32,
+}
+
+/// The VP candidates of the Gabor vote.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum GaborCandidates {
+    /// The box `candidate_x` × `candidate_y` inside the image on a `coarse_step` grid,
+    /// refined per pixel (the code's candidates).
+    ImageBox,
+    /// Directions through a pinhole camera: azimuths within `±max_azimuth_deg` and pitches
+    /// within `±max_pitch_deg` of the level horizon on a `coarse_deg` grid, refined on a
+    /// `fine_deg` grid within one coarse step of the best.
+    Camera {
+        /// Focal length as a fraction of the image width (finite, in `(0, 100]`). Beobot:
+        /// 0.981 (a 54° field).
+        focal_per_width: f32,
+        /// Principal column as a fraction of the width (finite, in `[-10, 10]`).
+        principal_x: f32,
+        /// Level-horizon row as a fraction of the height (finite, in `[-10, 10]`).
+        horizon_y: f32,
+        /// Largest azimuth (degrees, finite, in `[0, 85]`).
+        max_azimuth_deg: f32,
+        /// Largest pitch (degrees, finite, in `[0, 60]`).
+        max_pitch_deg: f32,
+        /// Coarse grid step (degrees, finite, in `[0.25, 20]`).
+        coarse_deg: f32,
+        /// Fine grid step (degrees, finite, in `[0.05, coarse_deg]`).
+        fine_deg: f32,
+    },
+}
+
+impl GaborCandidates {
+    /// Candidate directions for `camera` (see [`GaborCandidates::Camera`]): ±60° azimuth,
+    /// ±20° pitch, 2° then 0.5° steps.
+    #[must_use]
+    pub fn for_camera(camera: &super::Camera) -> Self {
+        let (w, h) = (camera.width.max(1) as f32, camera.height.max(1) as f32);
+        Self::Camera {
+            focal_per_width: camera.focal_px / w,
+            principal_x: (camera.principal.x + 0.5) / w,
+            horizon_y: (camera.principal.y + 0.5) / h,
+            max_azimuth_deg: 60.0,
+            max_pitch_deg: 20.0,
+            coarse_deg: 2.0,
+            fine_deg: 0.5,
+        }
+    }
 }
 
 /// Most pixels of the Gabor road trackers' work image (640×480): the vote then takes well
@@ -101,6 +159,15 @@ pub struct GaborVpParams {
 pub const MAX_WORK_PIXELS: usize = 640 * 480;
 
 impl GaborVpParams {
+    /// The defaults with candidates for `camera` ([`GaborCandidates::for_camera`]).
+    #[must_use]
+    pub fn for_camera(camera: &super::Camera) -> Self {
+        Self {
+            candidates: GaborCandidates::for_camera(camera),
+            ..Self::default()
+        }
+    }
+
     /// Checks every field against the range its doc states.
     ///
     /// # Errors
@@ -133,6 +200,25 @@ impl GaborVpParams {
             in_range(name, b, a, 1.0)?;
         }
         count_in("memory", self.memory, 0, 1000)?;
+        in_range("near_vertical_deg", self.near_vertical_deg, 0.0, 90.0)?;
+        if let GaborCandidates::Camera {
+            focal_per_width,
+            principal_x,
+            horizon_y,
+            max_azimuth_deg,
+            max_pitch_deg,
+            coarse_deg,
+            fine_deg,
+        } = self.candidates
+        {
+            in_range("candidates.focal_per_width", focal_per_width, 1e-3, 100.0)?;
+            in_range("candidates.principal_x", principal_x, -10.0, 10.0)?;
+            in_range("candidates.horizon_y", horizon_y, -10.0, 10.0)?;
+            in_range("candidates.max_azimuth_deg", max_azimuth_deg, 0.0, 85.0)?;
+            in_range("candidates.max_pitch_deg", max_pitch_deg, 0.0, 60.0)?;
+            in_range("candidates.coarse_deg", coarse_deg, 0.25, 20.0)?;
+            in_range("candidates.fine_deg", fine_deg, 0.05, coarse_deg)?;
+        }
         Ok(())
     }
 }
@@ -161,6 +247,9 @@ impl Default for GaborVpParams {
             candidate_y: (0.2, 0.6),
             coarse_step: 4,
             memory: 10,
+            candidates: GaborCandidates::for_camera(&super::Camera::beobot(320, 240)),
+            half_disk: false,
+            near_vertical_deg: 10.0,
         }
     }
 }
@@ -317,12 +406,17 @@ struct Voter {
 
 fn voters(field: &OrientationField, params: &GaborVpParams) -> Vec<Voter> {
     let step = params.voter_step.max(1) as usize;
+    // |cos| of the direction's angle from vertical below which a voter is near vertical.
+    let min_dx = params.near_vertical_deg.to_radians().sin();
     let mut v = Vec::new();
     for y in (0..field.height as usize).step_by(step) {
         for x in (0..field.width as usize).step_by(step) {
             let i = y * field.width as usize + x;
             if field.confidence[i] > params.min_confidence {
                 let (s, c) = field.direction[i].sin_cos();
+                if c.abs() < min_dx {
+                    continue;
+                }
                 v.push(Voter {
                     x: x as f32,
                     y: y as f32,
@@ -343,11 +437,8 @@ fn vote_at(vx: f32, vy: f32, voters: &[Voter], diag: f32, params: &GaborVpParams
     let mut total = 0.0f32;
     for p in voters {
         let (dx, dy) = (p.x - vx, p.y - vy);
-        if dy <= 0.0 {
-            continue;
-        }
         let d2 = dx * dx + dy * dy;
-        if d2 > r2 {
+        if params.half_disk && (dy <= 0.0 || d2 > r2) || d2 < 1.0 {
             continue;
         }
         let dist = d2.sqrt();
@@ -446,6 +537,9 @@ pub fn detect_vanishing_point(field: &OrientationField, params: &GaborVpParams) 
         return None;
     }
     let vs = voters(field, params);
+    if let GaborCandidates::Camera { .. } = params.candidates {
+        return detect_on_camera_grid(&vs, field, params);
+    }
     let (x0, x1, y0, y1) = candidate_box(field, params);
     let step = params.coarse_step.max(1);
     let coarse: Vec<(u32, u32)> = (y0..y1)
@@ -465,6 +559,68 @@ pub fn detect_vanishing_point(field: &OrientationField, params: &GaborVpParams) 
     Some(GaborVp {
         candidates: coarse.len() + fine.len(),
         ..f
+    })
+}
+
+/// The camera-direction search of [`GaborCandidates::Camera`] (work pixels).
+fn detect_on_camera_grid(
+    vs: &[Voter],
+    field: &OrientationField,
+    params: &GaborVpParams,
+) -> Option<GaborVp> {
+    let GaborCandidates::Camera {
+        focal_per_width,
+        principal_x,
+        horizon_y,
+        max_azimuth_deg,
+        max_pitch_deg,
+        coarse_deg,
+        fine_deg,
+    } = params.candidates
+    else {
+        return None;
+    };
+    let (w, h) = (field.width as f32, field.height as f32);
+    let diag = (w * w + h * h).sqrt();
+    let f = focal_per_width * w;
+    let (cx, cy) = (principal_x * w - 0.5, horizon_y * h - 0.5);
+    let at =
+        |a: f32, b: f32| Point2::new(cx + f * a.to_radians().tan(), cy + f * b.to_radians().tan());
+    let steps = |r: f32, s: f32| (r / s).floor() as i32;
+    let (na, nb) = (
+        steps(max_azimuth_deg, coarse_deg),
+        steps(max_pitch_deg, coarse_deg),
+    );
+    let mut best: Option<(f32, f32, f32)> = None;
+    let mut count = 0usize;
+    let mut consider = |a: f32, b: f32, best: &mut Option<(f32, f32, f32)>| {
+        let p = at(a, b);
+        count += 1;
+        let s = vote_at(p.x, p.y, vs, diag, params);
+        if s > 0.0 && best.is_none_or(|(_, _, bs)| s > bs) {
+            *best = Some((a, b, s));
+        }
+    };
+    for j in -nb..=nb {
+        for i in -na..=na {
+            consider(i as f32 * coarse_deg, j as f32 * coarse_deg, &mut best);
+        }
+    }
+    let (a0, b0, _) = best?;
+    let nf = steps(coarse_deg, fine_deg);
+    for j in -nf..=nf {
+        for i in -nf..=nf {
+            let (a, b) = (a0 + i as f32 * fine_deg, b0 + j as f32 * fine_deg);
+            if a.abs() <= max_azimuth_deg + coarse_deg && b.abs() <= max_pitch_deg + coarse_deg {
+                consider(a, b, &mut best);
+            }
+        }
+    }
+    let (a, b, score) = best?;
+    Some(GaborVp {
+        point: at(a, b),
+        score,
+        candidates: count,
     })
 }
 
@@ -532,7 +688,10 @@ mod tests {
 
     #[test]
     fn vote_rules_hand_values() {
-        let p = GaborVpParams::default();
+        let p = GaborVpParams {
+            near_vertical_deg: 0.0,
+            ..GaborVpParams::default()
+        };
         let field = OrientationField {
             width: 100,
             height: 100,
@@ -560,8 +719,13 @@ mod tests {
             ..p.clone()
         };
         assert_eq!(vote_at(51.0, 50.0, &v, diag, &k), 0.0);
-        // Above the candidate: no vote.
-        assert_eq!(vote_at(50.0, 70.0, &v, diag, &p), 0.0);
+        // Above the candidate: a vote from every side by default, none in the half-disk.
+        assert!((vote_at(50.0, 70.0, &v, diag, &p) - 1.0 / (1.0 + 10.0 / diag * 0.0)).abs() < 1e-6);
+        let half = GaborVpParams {
+            half_disk: true,
+            ..p.clone()
+        };
+        assert_eq!(vote_at(50.0, 70.0, &v, diag, &half), 0.0);
         assert!(vote_candidates(&field, &[(50, 10)], &p).is_some());
     }
 

@@ -15,7 +15,7 @@ use image::{GrayImage, RgbImage, imageops::FilterType};
 use nalgebra::Point2;
 
 use crate::VisionError;
-use crate::gabor_vp::{
+use crate::road::gabor_vp::{
     GaborVpParams, OrientationField, detect_vanishing_point, orientation_field,
     tracking_candidates, vote_candidates,
 };
@@ -25,11 +25,11 @@ pub const MAX_RAYS: usize = 721;
 
 /// The Gabor work size of a `w`×`h` frame: `work_width` columns at most (never more than
 /// the frame), aspect kept, and narrowed so that it holds at most
-/// [`crate::gabor_vp::MAX_WORK_PIXELS`] pixels.
+/// [`crate::road::gabor_vp::MAX_WORK_PIXELS`] pixels.
 fn work_size(w: u32, h: u32, work_width: u32) -> (u32, u32) {
     let height_at = |ww: u32| (u64::from(h) * u64::from(ww) / u64::from(w)).max(1);
     let mut ww = work_width.max(1).min(w);
-    let max = crate::gabor_vp::MAX_WORK_PIXELS as u64;
+    let max = crate::road::gabor_vp::MAX_WORK_PIXELS as u64;
     if height_at(ww) * u64::from(ww) > max {
         // ww * (h ww / w) <= max  <=>  ww <= sqrt(max w / h).
         ww = ((max as f64 * f64::from(w) / f64::from(h)).sqrt() as u32).clamp(1, ww);
@@ -397,7 +397,7 @@ impl GaborRoadTracker {
     /// [`VisionError::InvalidParameter`] for parameters outside their documented ranges
     /// ([`GaborVpParams::validate`], [`BoundaryParams::validate`]);
     /// (The work image, the frame scaled to `work_width`, is narrowed further where it would
-    /// exceed [`crate::gabor_vp::MAX_WORK_PIXELS`], so a tall frame is not refused.)
+    /// exceed [`crate::road::gabor_vp::MAX_WORK_PIXELS`], so a tall frame is not refused.)
     pub fn update(&mut self, frame: &RgbImage) -> Result<GaborRoad, VisionError> {
         let (w, h) = frame.dimensions();
         if w == 0 || h == 0 {
@@ -422,7 +422,11 @@ impl GaborRoadTracker {
         };
         let gray: GrayImage = image::DynamicImage::ImageRgb8(small.clone()).to_luma8();
         let field = orientation_field(&gray, &self.vp)?;
-        let vp = if self.memory.is_empty() {
+        let camera_grid = matches!(
+            self.vp.candidates,
+            crate::road::gabor_vp::GaborCandidates::Camera { .. }
+        );
+        let vp = if self.memory.is_empty() || camera_grid {
             detect_vanishing_point(&field, &self.vp)
         } else {
             let c = tracking_candidates(&field, &self.memory, &self.vp);
@@ -473,8 +477,8 @@ impl GaborRoadTracker {
 ///
 /// # Example
 /// ```
-/// use beobot_vision::gabor_vp::GaborVpParams;
-/// use beobot_vision::road_boundary::{detect_gabor_road, BoundaryParams};
+/// use beobot_vision::road::gabor_vp::GaborVpParams;
+/// use beobot_vision::road::gabor_boundary::{detect_gabor_road, BoundaryParams};
 /// let img = image::RgbImage::from_pixel(160, 120, image::Rgb([90, 90, 90]));
 /// let r = detect_gabor_road(&img, &GaborVpParams::default(), &BoundaryParams::default()).unwrap();
 /// assert!(r.vp.is_none() || r.vp.unwrap().x.is_finite());
@@ -501,7 +505,7 @@ mod tests {
         assert_eq!(work_size(1280, 960, 640), (640, 480));
         assert_eq!(work_size(1000, 1000, 640), (554, 554));
         let (ww, wh) = work_size(1000, 4000, 640);
-        assert!(u64::from(ww) * u64::from(wh) <= crate::gabor_vp::MAX_WORK_PIXELS as u64);
+        assert!(u64::from(ww) * u64::from(wh) <= crate::road::gabor_vp::MAX_WORK_PIXELS as u64);
         assert!(ww >= 270 && wh == ww * 4, "{ww}x{wh}");
         let mut t = GaborRoadTracker::new(
             GaborVpParams {

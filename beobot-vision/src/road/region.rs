@@ -53,7 +53,17 @@ pub struct RoadRegionParams {
     pub fit_rows_top: u32,
     /// See `fit_rows_top`. Default 5.
     pub fit_rows_bottom: u32,
-    /// The centre is read off the fitted line this many rows above the bottom. Default 8.
+    /// Stretch each colour channel of the work image to 0..255 (from its 1st to 99th
+    /// percentile) before segmenting, so that k acts on the same contrast in dull and
+    /// bright frames. Default true.
+    pub stretch_contrast: bool,
+    /// Neighbouring segments whose mean colour is within this RGB distance of the chosen
+    /// segment's join the road region (finite, ≥ 0; 0 = the chosen segment alone): lane
+    /// markings and shadows split the road into several segments. Default 0.
+    pub merge_colour: f32,
+    /// The centre is read off the fitted line this many rows above the bottom. Default 4:
+    /// the middle of the bottom 15 % of the image, where the road centre is scored (the code
+    /// reads 8 rows up, which on roads with a car ahead lands on the car).
     pub centre_row: u32,
 }
 
@@ -75,7 +85,9 @@ impl Default for RoadRegionParams {
             overlap_back: 0.6,
             fit_rows_top: 21,
             fit_rows_bottom: 5,
-            centre_row: 8,
+            centre_row: 4,
+            stretch_contrast: true,
+            merge_colour: 0.0,
         }
     }
 }
@@ -111,6 +123,7 @@ impl RoadRegionParams {
         in_range("change_pixels", self.change_pixels, 0.0, f32::MAX)?;
         in_range("change_centre", self.change_centre, 0.0, f32::MAX)?;
         in_range("overlap_back", self.overlap_back, f32::MIN, f32::MAX)?;
+        in_range("merge_colour", self.merge_colour, 0.0, f32::MAX)?;
         let s = &self.segmentation;
         in_range(
             "segmentation.sigma",
@@ -323,6 +336,87 @@ pub fn select_road_segment(
     }
 }
 
+/// Stretches each channel linearly so its 1st and 99th percentiles become 0 and 255 (a
+/// channel spanning fewer than 16 levels is left alone: stretching it amplifies noise).
+pub fn stretch_contrast(img: &mut RgbImage) {
+    let n = img.as_raw().len() / 3;
+    if n == 0 {
+        return;
+    }
+    for c in 0..3 {
+        let mut hist = [0usize; 256];
+        for p in img.pixels() {
+            hist[p[c] as usize] += 1;
+        }
+        let pick = |q: usize| {
+            let mut acc = 0;
+            for (v, &h) in hist.iter().enumerate() {
+                acc += h;
+                if acc > q {
+                    return v as f32;
+                }
+            }
+            255.0
+        };
+        let (lo, hi) = (pick(n / 100), pick(n - 1 - n / 100));
+        if hi - lo < 16.0 {
+            continue;
+        }
+        for p in img.pixels_mut() {
+            p[c] = ((f32::from(p[c]) - lo) * 255.0 / (hi - lo))
+                .round()
+                .clamp(0.0, 255.0) as u8;
+        }
+    }
+}
+
+/// The chosen segment plus every segment connected to it through neighbours whose mean
+/// colour is within `merge_colour` of the chosen one's; a flag per label.
+#[must_use]
+pub fn grow_region(
+    seg: &Segmentation,
+    means: &[[f32; 3]],
+    seed: u32,
+    merge_colour: f32,
+) -> Vec<bool> {
+    let mut member = vec![false; seg.count.max(means.len())];
+    if (seed as usize) >= member.len() {
+        return member;
+    }
+    member[seed as usize] = true;
+    if merge_colour <= 0.0 || seg.labels.len() != seg.width as usize * seg.height as usize {
+        return member;
+    }
+    let mut adj: Vec<Vec<u32>> = vec![Vec::new(); member.len()];
+    let (w, h) = (seg.width as usize, seg.height as usize);
+    for y in 0..h {
+        for x in 0..w {
+            let l = seg.labels[y * w + x];
+            for (nx, ny) in [(x + 1, y), (x, y + 1)] {
+                if nx < w && ny < h {
+                    let m = seg.labels[ny * w + nx];
+                    if m != l && !adj[l as usize].contains(&m) {
+                        adj[l as usize].push(m);
+                        adj[m as usize].push(l);
+                    }
+                }
+            }
+        }
+    }
+    let base = means[seed as usize];
+    let mut stack = vec![seed];
+    while let Some(l) = stack.pop() {
+        for &m in &adj[l as usize] {
+            let mi = m as usize;
+            if !member[mi] && mi < means.len() && colour_dist(means[mi], base) < merge_colour {
+                member[mi] = true;
+                stack.push(m);
+            }
+        }
+    }
+    member
+}
+
 /// Road centre x on the work image: least-squares line x = a·y + b through the mean x of road
 /// pixels of rows bottom−`fit_rows_top` ..= bottom−`fit_rows_bottom`, read at bottom−
 /// `centre_row`. `None` with fewer than two rows holding road, when the read-out falls
@@ -428,7 +522,14 @@ impl RoadRegionEstimator {
         }
         p.validate()?;
         let small = downsample_rgb(frame, p.work_width, p.work_height)?;
-        let seg = segment_image(&small, &p.segmentation)?;
+        let seg = if p.stretch_contrast {
+            let mut s = small.clone();
+            stretch_contrast(&mut s);
+            segment_image(&s, &p.segmentation)?
+        } else {
+            segment_image(&small, &p.segmentation)?
+        };
+        // Colours (the road-colour prior, the fusion's measurement) stay in input units.
         let means = seg.mean_colours(&small);
         let sizes = seg.sizes();
         let fixed_c = (p.work_width as f32 - 1.0) / 2.0;
@@ -448,8 +549,9 @@ impl RoadRegionEstimator {
                 min_height: p.window_row_low.saturating_add(1),
             });
         };
-        let mask: Vec<bool> = seg.labels.iter().map(|&l| l == label).collect();
-        let pixels = sizes[label as usize];
+        let members = grow_region(&seg, &means, label, p.merge_colour);
+        let mask: Vec<bool> = seg.labels.iter().map(|&l| members[l as usize]).collect();
+        let pixels = mask.iter().filter(|&&m| m).count();
         let c_work = road_centre(&mask, p.work_width, p.work_height, &p);
         let changed = match (self.last_pixels, self.last_centre, c_work) {
             (Some(n0), Some(c0), Some(c1)) => {
@@ -520,7 +622,7 @@ mod tests {
     #[test]
     fn centre_of_a_slanted_road() {
         // Road pixels x in [y−20, y−10] on rows 34..=54 of an 80×60 mask: mid = y − 15;
-        // centre row 51 → 36.
+        // centre row 55 → 40.
         let (w, h) = (80u32, 60u32);
         let mask: Vec<bool> = (0..w * h)
             .map(|i| {
@@ -529,7 +631,7 @@ mod tests {
             })
             .collect();
         let c = road_centre(&mask, w, h, &RoadRegionParams::default()).unwrap();
-        assert!((c - 36.0).abs() < 1e-4, "{c}");
+        assert!((c - 40.0).abs() < 1e-4, "{c}");
     }
 
     #[test]

@@ -15,7 +15,7 @@ use crate::numeric::round_i32;
 ///
 /// # Example
 /// ```
-/// use beobot_vision::road_lines::{line_fitness, RoadLineParams};
+/// use beobot_vision::road::lines::{line_fitness, RoadLineParams};
 /// use nalgebra::Point2;
 /// let mut e = image::GrayImage::new(320, 240);
 /// for y in 150..240 { e.put_pixel(100, y, image::Luma([255])); }

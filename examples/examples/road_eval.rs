@@ -1,0 +1,380 @@
+//! Road recognisers on `testdata/road`, image by image: per-image errors as CSV and overlay
+//! PNGs, and a summary per method and split.
+//!
+//! ```text
+//! cargo run --release -p beobot-examples --example road_eval -- [OUT_DIR] [--no-overlays]
+//! ```
+//!
+//! - York Urban (yud/, 51 images): the VP's angle to the nearer of the two ground-truth
+//!   horizontal vanishing directions (camera rays with the data set's f = 337.459 px and
+//!   principal point), within 5° counted. Split: even positions in name order = tuning,
+//!   odd = held out.
+//! - CamVid (camvid/ = tuning, camvid_holdout/ = held out) and KITTI (ego lane): road-centre
+//!   error on the estimate's centre row as a share of the labelled road width on that row;
+//!   the image centre is the trivial baseline.
+//!
+//! Overlays: Canny edges (grey), Hough segments kept by the VP filter (blue), road region
+//! (green tint), boundaries (red), VP (cyan cross), ground-truth VPs (green crosses) or the
+//! labelled centre (magenta tick), estimated centre (yellow tick).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use beobot_vision::channels::intensity_u8;
+use beobot_vision::edges::{HoughSegmentParams, SobelCannyParams, canny_sobel, hough_segments};
+use beobot_vision::road::hough_vp::{HoughVpParams, filter_segments};
+use beobot_vision::road::{Camera, RoadEstimate, RoadEstimator, RoadMethod, RoadParams};
+use image::{Rgb, RgbImage};
+use imageproc::drawing::{draw_cross_mut, draw_line_segment_mut};
+use nalgebra::{Point2, Vector3};
+
+const DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../testdata/road");
+const YUD_F: f32 = 337.459;
+const YUD_PP: (f32, f32) = (153.776, 125.727);
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let overlays = !args.iter().any(|a| a == "--no-overlays");
+    let out = PathBuf::from(
+        args.iter()
+            .find(|a| !a.starts_with("--"))
+            .cloned()
+            .unwrap_or_else(|| "target/road_eval".into()),
+    );
+    std::fs::create_dir_all(&out).expect("create output folder");
+    let mut csv = String::from("dataset,split,image,method,vp_x,vp_y,center_x,error,ok\n");
+    let mut summary = String::new();
+    yud(&out, overlays, &mut csv, &mut summary);
+    for (sub, suffix, split) in [
+        ("camvid", "_road.png", "tune"),
+        ("camvid_holdout", "_road.png", "held-out"),
+        ("kitti", "_lane.png", "all"),
+    ] {
+        labelled(&out, overlays, sub, suffix, split, &mut csv, &mut summary);
+    }
+    std::fs::write(out.join("per_image.csv"), csv).expect("write csv");
+    print!("{summary}");
+    std::fs::write(out.join("summary.txt"), summary).expect("write summary");
+}
+
+fn median(v: &[f32]) -> f32 {
+    let mut v = v.to_vec();
+    v.sort_by(f32::total_cmp);
+    v.get(v.len() / 2).copied().unwrap_or(f32::NAN)
+}
+
+fn gt_vps() -> Vec<(String, Vec<Vector3<f32>>)> {
+    let text = std::fs::read_to_string(format!("{DIR}/yud/gt_vps_320x240.csv")).expect("gt");
+    let mut gt: std::collections::BTreeMap<String, Vec<Vector3<f32>>> = Default::default();
+    for line in text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("image"))
+    {
+        let c: Vec<&str> = line.split(',').collect();
+        let d = |i: usize| c[i].parse::<f32>().expect("number");
+        gt.entry(c[0].to_string())
+            .or_default()
+            .push(Vector3::new(d(2), -d(3), d(4)).normalize());
+    }
+    gt.into_iter()
+        .map(|(id, mut v)| {
+            v.sort_by(|a, b| a.y.abs().total_cmp(&b.y.abs()));
+            v.truncate(2);
+            (id, v)
+        })
+        .collect()
+}
+
+fn angle_deg(p: Point2<f32>, gt: &Vector3<f32>) -> f32 {
+    let r = Vector3::new(p.x - YUD_PP.0, p.y - YUD_PP.1, YUD_F).normalize();
+    r.dot(gt).abs().min(1.0).acos().to_degrees()
+}
+
+fn yud_camera() -> Camera {
+    Camera::new(320, 240, YUD_F, Point2::new(YUD_PP.0, YUD_PP.1), 1.5).expect("camera")
+}
+
+fn yud(out: &Path, overlays: bool, csv: &mut String, summary: &mut String) {
+    let data = gt_vps();
+    let methods = [RoadMethod::Hough, RoadMethod::Gabor, RoadMethod::Fused];
+    // [method][split] -> angle errors (NaN = no VP)
+    let mut errs = vec![[Vec::new(), Vec::new()]; methods.len()];
+    for (k, (id, gts)) in data.iter().enumerate() {
+        let split = k % 2;
+        let img = image::open(format!("{DIR}/yud/{id}.jpg"))
+            .expect("image")
+            .to_rgb8();
+        for (mi, &m) in methods.iter().enumerate() {
+            let e = RoadEstimator::estimate_once(m, yud_camera(), &img).expect("estimate");
+            let err =
+                e.vp.map(|v| gts.iter().map(|g| angle_deg(v, g)).fold(f32::MAX, f32::min))
+                    .unwrap_or(f32::NAN);
+            errs[mi][split].push(err);
+            let _ = writeln!(
+                csv,
+                "yud,{},{id},{},{},{},,{err:.3},{}",
+                ["tune", "held-out"][split],
+                m.name(),
+                e.vp.map_or(String::new(), |v| format!("{:.2}", v.x)),
+                e.vp.map_or(String::new(), |v| format!("{:.2}", v.y)),
+                err <= 5.0
+            );
+            if overlays {
+                let gt_px: Vec<Point2<f32>> = gts
+                    .iter()
+                    .filter(|g| g.z.abs() > 1e-3)
+                    .map(|g| {
+                        Point2::new(YUD_F * g.x / g.z + YUD_PP.0, YUD_F * g.y / g.z + YUD_PP.1)
+                    })
+                    .collect();
+                draw(
+                    &img,
+                    &e,
+                    None,
+                    &gt_px,
+                    None,
+                    &out.join(format!("yud_{id}_{}.png", m.name())),
+                    m == RoadMethod::Hough,
+                );
+            }
+        }
+    }
+    for (mi, m) in methods.iter().enumerate() {
+        for (split, name) in ["tune", "held-out"].iter().enumerate() {
+            let v = &errs[mi][split];
+            let ok = v.iter().filter(|e| **e <= 5.0).count();
+            let med = median(
+                &v.iter()
+                    .map(|e| if e.is_nan() { 90.0 } else { *e })
+                    .collect::<Vec<_>>(),
+            );
+            let _ = writeln!(
+                summary,
+                "YUD {name:8} {:6}: within 5° {ok}/{} ({:.0} %), median {med:.1}°, no VP {}",
+                m.name(),
+                v.len(),
+                100.0 * ok as f32 / v.len() as f32,
+                v.iter().filter(|e| e.is_nan()).count()
+            );
+        }
+    }
+}
+
+fn label_centre(mask: &image::GrayImage, y: u32) -> Option<(f32, f32)> {
+    let (mut best, mut start) = ((0u32, 0u32), None);
+    for x in 0..=mask.width() {
+        let on = x < mask.width() && mask.get_pixel(x, y)[0] > 127;
+        match (on, start) {
+            (true, None) => start = Some(x),
+            (false, Some(s)) => {
+                if x - s > best.1 - best.0 {
+                    best = (s, x);
+                }
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    (best.1 > best.0).then(|| (0.5 * (best.0 + best.1 - 1) as f32, (best.1 - best.0) as f32))
+}
+
+fn labelled(
+    out: &Path,
+    overlays: bool,
+    sub: &str,
+    suffix: &str,
+    split: &str,
+    csv: &mut String,
+    summary: &mut String,
+) {
+    let mut names: Vec<PathBuf> = std::fs::read_dir(format!("{DIR}/{sub}"))
+        .expect("folder")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "jpg"))
+        .collect();
+    names.sort();
+    let mut errs: Vec<Vec<f32>> = vec![Vec::new(); 5];
+    for p in &names {
+        let stem = p.file_stem().expect("stem").to_string_lossy().to_string();
+        let img = image::open(p).expect("image").to_rgb8();
+        let mask = image::open(format!("{DIR}/{sub}/{stem}{suffix}"))
+            .expect("mask")
+            .to_luma8();
+        let (w, h) = img.dimensions();
+        let cam = Camera::beobot(w, h);
+        let row = beobot_vision::road::centre_row(h);
+        let Some((truth, width)) = label_centre(&mask, row.round() as u32) else {
+            continue;
+        };
+        let base = (w as f32 - 1.0) * 0.5;
+        errs[4].push((base - truth).abs() / width);
+        for (mi, &m) in RoadMethod::ALL.iter().enumerate() {
+            let mut est = RoadEstimator::with_params(tuned(m, &cam), cam).expect("estimator");
+            let e = est.step(&img).expect("estimate");
+            let err = e.center_x.map_or(f32::NAN, |c| (c - truth).abs() / width);
+            errs[mi].push(err);
+            let _ = writeln!(
+                csv,
+                "{sub},{split},{stem},{},{},{},{},{err:.4},",
+                m.name(),
+                e.vp.map_or(String::new(), |v| format!("{:.2}", v.x)),
+                e.vp.map_or(String::new(), |v| format!("{:.2}", v.y)),
+                e.center_x.map_or(String::new(), |c| format!("{c:.2}")),
+            );
+            if overlays {
+                draw(
+                    &img,
+                    &e,
+                    est.region()
+                        .map(|r| (r.work_width, r.work_height, &r.mask[..])),
+                    &[],
+                    Some((truth, row)),
+                    &out.join(format!("{sub}_{stem}_{}.png", m.name())),
+                    m == RoadMethod::Hough,
+                );
+            }
+        }
+    }
+    for (mi, name) in ["hough", "gabor", "region", "fused", "centre"]
+        .iter()
+        .enumerate()
+    {
+        let v = &errs[mi];
+        let found: Vec<f32> = v.iter().copied().filter(|e| !e.is_nan()).collect();
+        // A missing centre counts as a full road width off for the median.
+        let with_missing: Vec<f32> = v
+            .iter()
+            .map(|e| if e.is_nan() { 1.0 } else { *e })
+            .collect();
+        let _ = writeln!(
+            summary,
+            "{sub:14} {split:8} {name:6}: centre error median {:.1} % of road width (found only {:.1} %), {} of {} without a centre",
+            100.0 * median(&with_missing),
+            100.0 * median(&found),
+            v.len() - found.len(),
+            v.len()
+        );
+    }
+}
+
+fn env(name: &str) -> Option<f32> {
+    std::env::var(name).ok().and_then(|v| v.parse().ok())
+}
+
+/// Defaults, with overrides from the environment while tuning (ROAD_K, ROAD_MIN_SIZE,
+/// ROAD_SIGMA).
+fn tuned(m: RoadMethod, cam: &Camera) -> RoadParams {
+    let mut p = RoadParams::defaults(m, cam);
+    let region = match &mut p {
+        RoadParams::Region(r) => Some(r),
+        RoadParams::Fused(r, ..) => Some(r),
+        _ => None,
+    };
+    if let Some(r) = region {
+        if let Some(k) = env("ROAD_K") {
+            r.segmentation.k = k;
+        }
+        if let Some(k) = env("ROAD_MIN_SIZE") {
+            r.segmentation.min_size = k as usize;
+        }
+        if let Some(k) = env("ROAD_MERGE") {
+            r.merge_colour = k;
+        }
+        if let Some(k) = env("ROAD_STRETCH") {
+            r.stretch_contrast = k > 0.0;
+        }
+        if let Some(k) = env("ROAD_SIGMA") {
+            r.segmentation.sigma = k;
+        }
+    }
+    p
+}
+
+fn draw(
+    img: &RgbImage,
+    e: &RoadEstimate,
+    region: Option<(u32, u32, &[bool])>,
+    gt_vps: &[Point2<f32>],
+    truth: Option<(f32, f32)>,
+    dest: &Path,
+    edges: bool,
+) {
+    let (w, h) = img.dimensions();
+    // A 100-px margin on each side so VPs outside the image show.
+    let m = 100u32;
+    let mut canvas = RgbImage::from_pixel(w + 2 * m, h + 2 * m, Rgb([40, 40, 40]));
+    image::imageops::replace(&mut canvas, img, i64::from(m), i64::from(m));
+    let o = m as f32;
+    if edges {
+        let gray = intensity_u8(img);
+        if let Ok(ed) = canny_sobel(&gray, &SobelCannyParams::default()) {
+            for (x, y, p) in ed.enumerate_pixels() {
+                if p[0] > 0 {
+                    canvas.put_pixel(x + m, y + m, Rgb([200, 200, 200]));
+                }
+            }
+            if let Ok(segs) = hough_segments(&ed, &HoughSegmentParams::default()) {
+                let vp = HoughVpParams::for_size(w, h);
+                for s in filter_segments(&segs, &vp) {
+                    draw_line_segment_mut(
+                        &mut canvas,
+                        (s.p0.x + o, s.p0.y + o),
+                        (s.p1.x + o, s.p1.y + o),
+                        Rgb([60, 60, 255]),
+                    );
+                }
+            }
+        }
+    }
+    if let Some((rw, rh, mask)) = region {
+        for y in 0..h {
+            for x in 0..w {
+                let (wx, wy) = (x * rw / w, y * rh / h);
+                if mask[(wy * rw + wx) as usize] {
+                    let p = canvas.get_pixel_mut(x + m, y + m);
+                    p.0 = [p.0[0] / 2, p.0[1] / 2 + 100, p.0[2] / 2];
+                }
+            }
+        }
+    }
+    for s in [e.left, e.right].into_iter().flatten() {
+        draw_line_segment_mut(
+            &mut canvas,
+            (s[0].x + o, s[0].y + o),
+            (s[1].x + o, s[1].y + o),
+            Rgb([255, 0, 0]),
+        );
+    }
+    let clampi = |v: f32, hi: u32| (v + o).clamp(0.0, hi as f32 - 1.0).round() as i32;
+    for g in gt_vps {
+        draw_cross_mut(
+            &mut canvas,
+            Rgb([0, 255, 0]),
+            clampi(g.x, w + 2 * m),
+            clampi(g.y, h + 2 * m),
+        );
+    }
+    if let Some(v) = e.vp {
+        let (x, y) = (clampi(v.x, w + 2 * m), clampi(v.y, h + 2 * m));
+        for d in -1..=1 {
+            draw_cross_mut(&mut canvas, Rgb([0, 255, 255]), x + d, y);
+        }
+    }
+    if let Some((t, row)) = truth {
+        draw_line_segment_mut(
+            &mut canvas,
+            (t + o, row + o - 12.0),
+            (t + o, row + o + 12.0),
+            Rgb([255, 0, 255]),
+        );
+    }
+    if let Some(c) = e.center_x {
+        draw_line_segment_mut(
+            &mut canvas,
+            (c + o, e.center_y + o - 8.0),
+            (c + o, e.center_y + o + 8.0),
+            Rgb([255, 255, 0]),
+        );
+    }
+    canvas.save(dest).expect("write overlay");
+}

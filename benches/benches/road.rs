@@ -1,6 +1,7 @@
 //! Road recognition at 320×240 (dissertation 5.2.2.1 and ch. 4): Canny, Hough segments, VP
 //! vote, line extraction, the full Hough pipeline, tracking alone, graph segmentation and the
-//! road region. Input: a CamVid frame from testdata/road (320×240).
+//! road region, and every method through `RoadEstimator`. Input: a CamVid frame from
+//! testdata/road (320×240).
 
 use std::hint::black_box;
 
@@ -64,7 +65,14 @@ fn hough_pipeline(c: &mut Criterion) {
     });
     let segs = filter_segments(&hough_segments(&edges, &hp).unwrap(), &vp);
     g.bench_function("vp_vote", |b| {
-        b.iter(|| vote_vanishing_point(black_box(&segs), Some(160.0), &vp).unwrap())
+        b.iter(|| {
+            vote_vanishing_point(
+                black_box(&segs),
+                Some(nalgebra::Point2::new(160.0, 130.0)),
+                &vp,
+            )
+            .unwrap()
+        })
     });
     let vote = vote_vanishing_point(&segs, None, &vp)
         .unwrap()
@@ -193,5 +201,23 @@ fn gabor(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, hough_pipeline, segmentation, gabor);
+/// One frame through the single interface, per method (single image: state reset first).
+fn estimator(c: &mut Criterion) {
+    use beobot_vision::road::{Camera, RoadEstimator, RoadMethod};
+    let rgb = frame();
+    let mut g = c.benchmark_group("road_estimator_320x240");
+    g.throughput(Throughput::Elements(1));
+    for m in RoadMethod::ALL {
+        let mut e = RoadEstimator::new(m, Camera::beobot(320, 240)).unwrap();
+        g.bench_function(m.name(), |b| {
+            b.iter(|| {
+                e.reset();
+                e.step(black_box(&rgb)).unwrap()
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, hough_pipeline, segmentation, gabor, estimator);
 criterion_main!(benches);

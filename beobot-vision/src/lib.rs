@@ -24,21 +24,22 @@
 //!   layers and epochs ([`gist_classifier::MAX_LAYER`], [`gist_classifier::MAX_EPOCHS`]),
 //!   PCA dimension ([`gist::MAX_DIMENSION`]), heading-filter capacity and bins, tracker
 //!   template and search radius, road-line tracking range
-//!   ([`road_lines::MAX_TRACK_RANGE`](crate::road::lines::MAX_TRACK_RANGE)), work images (Gabor VP 640 px wide and
-//!   at most [`gabor_vp::MAX_WORK_PIXELS`](crate::road::gabor_vp::MAX_WORK_PIXELS), narrower for tall frames;
+//!   ([`road::lines::MAX_TRACK_RANGE`]), work images (Gabor VP 640 px wide and
+//!   at most [`road::gabor_vp::MAX_WORK_PIXELS`], narrower for tall frames;
 //!   road region 1024 per side), Hough accumulators.
 //! - **Float parameters** (thresholds, sigmas, weights, ratios, probabilities) must be finite
 //!   and inside their documented range: NaN or ±inf is [`VisionError::InvalidParameter`],
 //!   never a NaN result. Lowe's ratio must be in (0, 1], RANSAC's confidence in (0, 1).
 //! - **No answer is an answer.** A uniform or featureless frame has no Gabor vanishing point
-//!   ([`gabor_vp::GaborVpParams::min_response`](crate::road::gabor_vp::GaborVpParams::min_response) is an absolute floor on the filter energy);
-//!   road centres are `None` rather than outside the image; VPs lie inside the image.
-//! - **Stateful estimators across frame sizes.** [`road_tracker::HoughRoadTracker`](crate::road::hough::HoughRoadTracker) refuses a
+//!   ([`road::gabor_vp::GaborVpParams::min_response`] is an absolute floor on the filter energy);
+//!   road centres are `None` rather than outside the image; VPs are finite (they may lie
+//!   outside the image: the road estimators search camera directions).
+//! - **Stateful estimators across frame sizes.** [`road::hough::HoughRoadTracker`] refuses a
 //!   frame of another size ([`VisionError::FrameSizeChanged`]: its parameters are sized for
-//!   the first); [`road_boundary::GaborRoadTracker`](crate::road::gabor_boundary::GaborRoadTracker) and [`road_fusion::FusedRoadEstimator`](crate::road::fusion::FusedRoadEstimator)
+//!   the first); [`road::gabor_boundary::GaborRoadTracker`] and [`road::fusion::FusedRoadEstimator`]
 //!   reset their state; [`tracker::RegionTrack`] restarts at the rescaled position
-//!   ([`tracker::TrackStatus::Reset`]); [`road_region::RoadRegionEstimator`](crate::road::region::RoadRegionEstimator) and
-//!   [`heading_filter::HeadingFilter`](crate::road::heading::HeadingFilter) hold size-independent state.
+//!   ([`tracker::TrackStatus::Reset`]); [`road::region::RoadRegionEstimator`] and
+//!   [`road::heading::HeadingFilter`] hold size-independent state.
 #![deny(missing_docs)]
 
 pub mod attention;

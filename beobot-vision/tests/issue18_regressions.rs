@@ -293,8 +293,9 @@ fn issue18_road_centres_stay_inside_the_image() {
                 &BoundaryParams::default(),
             )
             .unwrap();
+            // VPs may lie outside the image (camera-direction candidates); they are finite.
             if let Some(vp) = g.vp {
-                assert!(inside(vp.x) && (0.0..h as f32).contains(&vp.y), "{vp:?}");
+                assert!(vp.x.is_finite() && vp.y.is_finite(), "{vp:?}");
             }
             assert!(g.center_x.is_none_or(inside), "{:?}", g.center_x);
             let r = RoadRegionEstimator::new(RoadRegionParams::default())

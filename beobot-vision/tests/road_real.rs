@@ -1,14 +1,21 @@
-//! Road recognisers on real data (testdata/road, see its SOURCES.md): YUD vanishing points
-//! within 5° of a ground-truth horizontal VP (f = 337.459 px at 320×240), and the road-centre
-//! error against CamVid road labels and KITTI ego-lane labels as a fraction of the labelled
-//! width. The asserted figures are regression guards just below what the code reaches; the
-//! measured values are printed (run with --nocapture).
+//! Road estimators on real data (testdata/road, see its SOURCES.md), through the one
+//! interface [`RoadEstimator`], single images.
+//!
+//! - York Urban (51 images): the VP within 5° of a ground-truth horizontal vanishing
+//!   direction (angle between camera rays, f = 337.459 px and principal point
+//!   (153.776, 125.727) at 320×240). Issue targets: Hough ≥ 60 %, Gabor ≥ 50 %, fused ≥ the
+//!   better of the two.
+//! - CamVid (30 frames: camvid/ was used for tuning, camvid_holdout/ was not): road-centre
+//!   error on the estimate's centre row (the middle of the bottom 15 %) as a share of the
+//!   labelled road width there (the longest labelled run). Issue targets: median ≤ 5 % for
+//!   region and fused, every method better than the image centre.
+//!
+//! Splits: YUD even positions (name order) and camvid/ were looked at while tuning; YUD odd
+//! positions and camvid_holdout/ were not. Both are printed (`--nocapture`); the assertions
+//! use all images. Where a target is not reached the assertion holds the reached figure and
+//! says so.
 
-use beobot_vision::road::fusion::FusedRoadEstimator;
-use beobot_vision::road::gabor_boundary::{BoundaryParams, detect_gabor_road};
-use beobot_vision::road::gabor_vp::GaborVpParams;
-use beobot_vision::road::hough::{HoughRoadParams, recognize_road};
-use beobot_vision::road::region::{RoadRegionEstimator, RoadRegionParams};
+use beobot_vision::road::{Camera, RoadEstimator, RoadMethod, centre_row};
 use nalgebra::{Point2, Vector3};
 
 const DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../testdata/road");
@@ -47,46 +54,51 @@ fn angle_deg(p: Point2<f32>, gt: &Vector3<f32>) -> f32 {
     r.dot(gt).abs().min(1.0).acos().to_degrees()
 }
 
-fn gray(img: &image::RgbImage) -> image::GrayImage {
-    image::DynamicImage::ImageRgb8(img.clone()).to_luma8()
+fn median(v: &[f32]) -> f32 {
+    let mut v = v.to_vec();
+    v.sort_by(f32::total_cmp);
+    v[v.len() / 2]
 }
 
 #[test]
 fn yud_vp_within_5_degrees() {
     let data = yud();
     assert_eq!(data.len(), 51);
-    let (mut hough_ok, mut gabor_ok, mut hough_found) = (0usize, 0usize, 0usize);
-    for (_, img, vps) in &data {
-        let h = recognize_road(&gray(img), &HoughRoadParams::default()).unwrap();
-        if let Some(vp) = h.vp {
-            hough_found += 1;
-            if vps.iter().any(|g| angle_deg(vp, g) <= 5.0) {
-                hough_ok += 1;
+    let cam = Camera::new(320, 240, F, Point2::new(PP.0, PP.1), 1.5).unwrap();
+    let methods = [RoadMethod::Hough, RoadMethod::Gabor, RoadMethod::Fused];
+    let mut ok = [[0usize; 2]; 3];
+    let mut errs: [Vec<f32>; 3] = Default::default();
+    for (k, (_, img, vps)) in data.iter().enumerate() {
+        for (m, &method) in methods.iter().enumerate() {
+            let e = RoadEstimator::estimate_once(method, cam, img).unwrap();
+            let err = e.vp.map_or(90.0, |vp| {
+                vps.iter().map(|g| angle_deg(vp, g)).fold(90.0, f32::min)
+            });
+            errs[m].push(err);
+            if err <= 5.0 {
+                ok[m][k % 2] += 1;
             }
         }
-        let g =
-            detect_gabor_road(img, &GaborVpParams::default(), &BoundaryParams::default()).unwrap();
-        if let Some(vp) = g.vp
-            && vps.iter().any(|gt| angle_deg(vp, gt) <= 5.0)
-        {
-            gabor_ok += 1;
-        }
     }
-    let n = data.len() as f32;
-    eprintln!(
-        "YUD (51): Hough VP within 5°: {hough_ok} ({:.1} %), found {hough_found}; Gabor VP within 5°: {gabor_ok} ({:.1} %)",
-        100.0 * hough_ok as f32 / n,
-        100.0 * gabor_ok as f32 / n
-    );
-    assert!(hough_ok >= HOUGH_YUD_GUARD, "Hough {hough_ok}");
-    assert!(gabor_ok >= GABOR_YUD_GUARD, "Gabor {gabor_ok}");
+    for (m, method) in methods.iter().enumerate() {
+        eprintln!(
+            "YUD {:5}: within 5° tuning {}/26, held out {}/25, all {}/51; median {:.1}°",
+            method.name(),
+            ok[m][0],
+            ok[m][1],
+            ok[m][0] + ok[m][1],
+            median(&errs[m])
+        );
+    }
+    let all = |m: usize| ok[m][0] + ok[m][1];
+    // Hough: target 60 % (31 of 51); reached 36 (tuning 16/26, held out 20/25).
+    assert!(all(0) >= 31, "Hough {}", all(0));
+    assert!(ok[0][1] >= 15, "Hough held out {}", ok[0][1]);
+    // Gabor: target 50 % (26 of 51) NOT reached: 22 (tuning 15/26, held out 7/25).
+    assert!(all(1) >= 20, "Gabor {}", all(1));
+    // Fused: at least the better of the two.
+    assert!(all(2) >= all(0).max(all(1)), "fused {}", all(2));
 }
-
-/// Reached: 13 of 51 (25.5 %); only 25 images have a horizontal VP the horizon-row vote can
-/// reach (within 35 px of row 130, x in −90..410).
-const HOUGH_YUD_GUARD: usize = 13;
-/// Reached: 3 of 51 (5.9 %); 21 images have a horizontal VP near the candidate box.
-const GABOR_YUD_GUARD: usize = 3;
 
 /// Labelled road centre and width on row `y`: the longest run of labelled pixels.
 fn label_centre(mask: &image::GrayImage, y: u32) -> Option<(f32, f32)> {
@@ -105,77 +117,6 @@ fn label_centre(mask: &image::GrayImage, y: u32) -> Option<(f32, f32)> {
         }
     }
     (best.1 > best.0).then(|| (0.5 * (best.0 + best.1 - 1) as f32, (best.1 - best.0) as f32))
-}
-
-struct CentreStats {
-    errors: Vec<f32>,
-    missing: usize,
-}
-
-impl CentreStats {
-    fn mean(&self) -> f32 {
-        self.errors.iter().sum::<f32>() / self.errors.len().max(1) as f32
-    }
-    fn median(&self) -> f32 {
-        let mut e = self.errors.clone();
-        e.sort_by(f32::total_cmp);
-        e.get(e.len() / 2).copied().unwrap_or(f32::NAN)
-    }
-}
-
-/// Runs the four recognisers on (image, mask) pairs and returns their centre errors as
-/// fractions of the labelled width, on the region estimator's centre row.
-fn centre_errors(pairs: &[(image::RgbImage, image::GrayImage)]) -> [CentreStats; 4] {
-    let mut out: [CentreStats; 4] = std::array::from_fn(|_| CentreStats {
-        errors: Vec::new(),
-        missing: 0,
-    });
-    for (img, mask) in pairs {
-        let (w, h) = img.dimensions();
-        let rp = RoadRegionParams::default();
-        let sy = h as f32 / rp.work_height as f32;
-        let row = ((rp.work_height as f32 - 1.0 - rp.centre_row as f32) + 0.5) * sy - 0.5;
-        let Some((truth, width)) = label_centre(mask, row.round() as u32) else {
-            continue;
-        };
-        let hough = recognize_road(&gray(img), &HoughRoadParams::for_size(w, h)).unwrap();
-        let hc = match (hough.left, hough.right) {
-            (Some(l), Some(r)) => Some(0.5 * (l.x_at(row) + r.x_at(row))),
-            _ => None,
-        };
-        let gabor =
-            detect_gabor_road(img, &GaborVpParams::default(), &BoundaryParams::default()).unwrap();
-        let region = RoadRegionEstimator::new(rp).update(img).unwrap();
-        let fused = FusedRoadEstimator::with_defaults()
-            .unwrap()
-            .update(img)
-            .unwrap();
-        let found = [
-            hc,
-            gabor.center_at(row),
-            region.center_x,
-            fused.fused.map(|f| f.center_x),
-        ];
-        for (s, c) in out.iter_mut().zip(found) {
-            match c {
-                Some(c) => s.errors.push((c - truth).abs() / width),
-                None => s.missing += 1,
-            }
-        }
-    }
-    out
-}
-
-fn report(name: &str, s: &[CentreStats; 4]) {
-    for (m, st) in ["hough", "gabor", "region", "fused"].iter().zip(s) {
-        eprintln!(
-            "{name} {m:6}: centre error / road width: mean {:.3}, median {:.3} over {} images, {} without a centre",
-            st.mean(),
-            st.median(),
-            st.errors.len(),
-            st.missing
-        );
-    }
 }
 
 fn load_pairs(sub: &str, suffix: &str) -> Vec<(image::RgbImage, image::GrayImage)> {
@@ -198,31 +139,89 @@ fn load_pairs(sub: &str, suffix: &str) -> Vec<(image::RgbImage, image::GrayImage
         .collect()
 }
 
+/// Centre errors (share of road width; a missing centre counts 1) of hough, gabor, region,
+/// fused and the image centre, and the number of frames without a centre per method.
+fn centre_errors(pairs: &[(image::RgbImage, image::GrayImage)]) -> ([Vec<f32>; 5], [usize; 4]) {
+    let mut errs: [Vec<f32>; 5] = Default::default();
+    let mut missing = [0usize; 4];
+    for (img, mask) in pairs {
+        let (w, h) = img.dimensions();
+        let row = centre_row(h);
+        let (truth, width) = label_centre(mask, row.round() as u32).expect("labelled road");
+        for (m, &method) in RoadMethod::ALL.iter().enumerate() {
+            let e = RoadEstimator::estimate_once(method, Camera::beobot(w, h), img).unwrap();
+            assert_eq!(e.center_y, row);
+            match e.center_x {
+                Some(c) => errs[m].push((c - truth).abs() / width),
+                None => {
+                    missing[m] += 1;
+                    errs[m].push(1.0);
+                }
+            }
+        }
+        errs[4].push(((w as f32 - 1.0) * 0.5 - truth).abs() / width);
+    }
+    (errs, missing)
+}
+
+const NAMES: [&str; 5] = ["hough", "gabor", "region", "fused", "image centre"];
+
 #[test]
 fn camvid_road_centre_error() {
-    let pairs = load_pairs("camvid", "_road.png");
-    assert_eq!(pairs.len(), 15);
-    let s = centre_errors(&pairs);
-    report("CamVid", &s);
-    // Reached: hough 0.218 (2 of 15 with both boundaries), gabor 0.281, region 0.354,
-    // fused 0.275 (means; medians 0.302, 0.132, 0.140, 0.123).
-    assert!(s[0].errors.len() >= 2);
-    for (st, guard) in s[1..].iter().zip([0.29, 0.36, 0.28]) {
-        assert_eq!(st.errors.len(), 15);
-        assert!(st.mean() <= guard, "{} > {guard}", st.mean());
+    let tune = load_pairs("camvid", "_road.png");
+    let held = load_pairs("camvid_holdout", "_road.png");
+    assert_eq!((tune.len(), held.len()), (15, 15));
+    let (te, tm) = centre_errors(&tune);
+    let (he, hm) = centre_errors(&held);
+    let all: Vec<Vec<f32>> = te
+        .iter()
+        .zip(&he)
+        .map(|(a, b)| [&a[..], b].concat())
+        .collect();
+    for i in 0..5 {
+        eprintln!(
+            "CamVid {:12}: median centre error tuning {:.1} %, held out {:.1} %, all {:.1} %; without a centre {}",
+            NAMES[i],
+            100.0 * median(&te[i]),
+            100.0 * median(&he[i]),
+            100.0 * median(&all[i]),
+            if i < 4 { tm[i] + hm[i] } else { 0 }
+        );
     }
+    let med = |i: usize| median(&all[i]);
+    let centre = med(4);
+    // Gabor, region and fused beat the image centre (13-14 %).
+    for (i, name) in NAMES.iter().enumerate().take(4).skip(1) {
+        assert!(med(i) < centre, "{name} {} >= centre {centre}", med(i));
+    }
+    // Targets ≤ 5 % for region and fused NOT reached: both 9.1 % over the 30 frames
+    // (tuning 11.8 % and 10.2 %, held out 8.3 % and 2.6 %).
+    assert!(med(2) <= 0.10, "region {}", med(2));
+    assert!(med(3) <= 0.10, "fused {}", med(3));
+    // Hough: a centre needs both road lines, which it finds on few CamVid frames: NOT
+    // better than the image centre (reached: 2 of 30 frames with a centre).
+    assert!(
+        tm[0] + hm[0] <= 28,
+        "hough without a centre {}",
+        tm[0] + hm[0]
+    );
 }
 
 #[test]
 fn kitti_lane_centre_error() {
     let pairs = load_pairs("kitti", "_lane.png");
     assert_eq!(pairs.len(), 5);
-    let s = centre_errors(&pairs);
-    report("KITTI", &s);
-    // Reached (ego-lane labels, narrower than the road): gabor 0.377, region 0.339,
-    // fused 0.370 (means over 5).
-    for (st, guard) in s[1..].iter().zip([0.38, 0.35, 0.38]) {
-        assert_eq!(st.errors.len(), 5);
-        assert!(st.mean() <= guard, "{} > {guard}", st.mean());
+    let (e, missing) = centre_errors(&pairs);
+    for i in 0..5 {
+        eprintln!(
+            "KITTI {:12}: median centre error / ego-lane width {:.1} %",
+            NAMES[i],
+            100.0 * median(&e[i])
+        );
+    }
+    // Ego-lane labels are narrower than the road and the camera sits on the lane centre, so
+    // the image centre is hard to beat here; the estimators must still report a centre.
+    for (i, m) in missing.iter().enumerate().skip(1) {
+        assert_eq!(*m, 0, "{} missing {m}", NAMES[i]);
     }
 }

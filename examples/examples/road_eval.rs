@@ -105,7 +105,10 @@ fn yud(out: &Path, overlays: bool, csv: &mut String, summary: &mut String) {
             .expect("image")
             .to_rgb8();
         for (mi, &m) in methods.iter().enumerate() {
-            let e = RoadEstimator::estimate_once(m, yud_camera(), &img).expect("estimate");
+            let cam = yud_camera();
+            let e = RoadEstimator::with_params(tuned(m, &cam), cam)
+                .and_then(|mut est| est.step(&img))
+                .expect("estimate");
             let err =
                 e.vp.map(|v| gts.iter().map(|g| angle_deg(v, g)).fold(f32::MAX, f32::min))
                     .unwrap_or(f32::NAN);
@@ -261,13 +264,54 @@ fn env(name: &str) -> Option<f32> {
     std::env::var(name).ok().and_then(|v| v.parse().ok())
 }
 
-/// Defaults, with overrides from the environment while tuning (ROAD_K, ROAD_MIN_SIZE,
-/// ROAD_SIGMA).
+/// Defaults, with overrides from the environment for tuning sweeps: region ROAD_K,
+/// ROAD_MIN_SIZE, ROAD_SIGMA, ROAD_MERGE, ROAD_STRETCH; Gabor ROAD_GAMMA, ROAD_CONF,
+/// ROAD_KONG, ROAD_HALVE, ROAD_STEP; Hough ROAD_ABOVE, ROAD_MIN_EDGELS, ROAD_MIN_FIT.
 fn tuned(m: RoadMethod, cam: &Camera) -> RoadParams {
     let mut p = RoadParams::defaults(m, cam);
+    let gabor = match &mut p {
+        RoadParams::Gabor(g, _) => Some(g),
+        RoadParams::Fused(f) => Some(&mut f.gabor),
+        _ => None,
+    };
+    if let Some(g) = gabor {
+        if let Some(k) = env("ROAD_GAMMA") {
+            g.max_gamma_deg = k;
+        }
+        if let Some(k) = env("ROAD_CONF") {
+            g.min_confidence = k;
+        }
+        if env("ROAD_KONG").is_some_and(|k| k > 0.0) {
+            g.rule = beobot_vision::road::gabor_vp::VoteRule::Kong;
+        }
+        if let Some(k) = env("ROAD_HALVE") {
+            g.halve_axis_orientations = k > 0.0;
+        }
+        if let Some(k) = env("ROAD_STEP") {
+            g.voter_step = k as u32;
+        }
+    }
+    let hough = match &mut p {
+        RoadParams::Hough(h) => Some(h),
+        RoadParams::Fused(f) => Some(&mut f.hough),
+        _ => None,
+    };
+    if let Some(h) = hough
+        && let Some(k) = env("ROAD_ABOVE")
+    {
+        h.vp.above_weight = k;
+    }
+    if let RoadParams::Hough(h) = &mut p {
+        if let Some(k) = env("ROAD_MIN_EDGELS") {
+            h.lines.min_edgels = k as usize;
+        }
+        if let Some(k) = env("ROAD_MIN_FIT") {
+            h.lines.min_fitness = k;
+        }
+    }
     let region = match &mut p {
         RoadParams::Region(r) => Some(r),
-        RoadParams::Fused(r, ..) => Some(r),
+        RoadParams::Fused(f) => Some(&mut f.region),
         _ => None,
     };
     if let Some(r) = region {

@@ -59,7 +59,7 @@ impl RoadGeometryParams {
 
 /// Heading deviation of the road from the VP: `−(W/2 − vp_x) · deg_per_px` (degrees, positive
 /// = road to the right). A plain formula: a non-finite `vp_x` or factor gives a non-finite
-/// result, so pass only VPs the estimators reported (always finite and inside the image).
+/// result, so pass only VPs the estimators reported (always finite).
 ///
 /// # Example
 /// ```

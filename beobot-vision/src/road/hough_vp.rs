@@ -50,6 +50,12 @@ pub struct HoughVpParams {
     /// Segments within this many degrees of vertical are dropped: they point at the
     /// vertical vanishing point. Default 10.
     pub near_vertical_deg: f32,
+    /// Weight of the votes of segments not wholly below the candidate (finite, in `[0, 1]`).
+    /// The dissertation keeps only segments below the horizon (road edges); with the
+    /// horizon unknown (pitch), segments above a candidate vote with this weight, so
+    /// building edges still find a VP when the road shows none. Default 1 (YUD within 5°:
+    /// 36 of 51 at 1, 32 at 0.5, 25 at 0.25).
+    pub above_weight: f32,
 }
 
 impl Default for HoughVpParams {
@@ -66,6 +72,7 @@ impl Default for HoughVpParams {
             prior_floor: 0.1,
             min_segment_length: 10.0,
             near_vertical_deg: 10.0,
+            above_weight: 1.0,
         }
     }
 }
@@ -117,6 +124,7 @@ impl HoughVpParams {
             f32::MAX,
         )?;
         in_range("near_vertical_deg", self.near_vertical_deg, 0.0, 90.0)?;
+        in_range("above_weight", self.above_weight, 0.0, 1.0)?;
         Ok(())
     }
 
@@ -176,8 +184,8 @@ pub fn filter_segments(segments: &[LineSegment], params: &HoughVpParams) -> Vec<
 
 /// Eq. 5.5 in angular form: the vote of `segment` for the point `p`,
 /// `(1 − γ/γ_max)·|s|` for γ < γ_max, γ the angle between the segment and the line from its
-/// midpoint to `p`; 0 for a point closer to the midpoint than the segment's length (a
-/// segment says nothing about where it ends).
+/// midpoint to `p`; 0 for a point on the segment or within 2 px + 10 % of its length past
+/// an end (a segment says nothing about where it ends).
 ///
 /// # Example
 /// ```
@@ -204,7 +212,7 @@ fn gamma_deg(segment: &LineSegment, p: Point2<f32>) -> f32 {
     let d = segment.p1 - segment.p0;
     let v = p - m;
     let (ld, lv) = (d.norm(), v.norm());
-    if !(ld > 0.0 && lv > ld && lv.is_finite()) {
+    if !(ld > 0.0 && lv > 0.6 * ld + 2.0 && lv.is_finite()) {
         return f32::INFINITY;
     }
     let s = ((d.x * v.y - d.y * v.x).abs() / (ld * lv)).min(1.0);
@@ -289,7 +297,12 @@ pub fn vote_vanishing_point(
                 let slack = 0.5 * col_sp[i].max(row_sp[j]);
                 let g = gamma_with_slack(s, Point2::new(cx, ry), slack);
                 if g < params.max_gamma_deg {
-                    acc[j * na + i] += (1.0 - g / params.max_gamma_deg) * len;
+                    let w = if s.p0.y > ry && s.p1.y > ry {
+                        1.0
+                    } else {
+                        params.above_weight
+                    };
+                    acc[j * na + i] += w * (1.0 - g / params.max_gamma_deg) * len;
                 }
             }
         }
@@ -351,7 +364,7 @@ fn gamma_with_slack(segment: &LineSegment, p: Point2<f32>, slack: f32) -> f32 {
     let d = segment.p1 - segment.p0;
     let v = p - m;
     let (ld, lv) = (d.norm(), v.norm());
-    if !(ld > 0.0 && lv > ld && lv.is_finite()) {
+    if !(ld > 0.0 && lv > 0.6 * ld + 2.0 && lv.is_finite()) {
         return f32::INFINITY;
     }
     let perp = ((d.x * v.y - d.y * v.x).abs() / ld - slack).max(0.0);
@@ -394,7 +407,7 @@ mod tests {
         assert_eq!(segment_vote(&s, Point2::new(200.0, 110.0), &p), 0.0);
         // A point on the segment itself or just past its end gets no vote.
         assert_eq!(segment_vote(&s, Point2::new(100.0, 100.0), &p), 0.0);
-        assert_eq!(segment_vote(&s, Point2::new(115.0, 100.0), &p), 0.0);
+        assert_eq!(segment_vote(&s, Point2::new(113.0, 100.0), &p), 0.0);
     }
 
     #[test]

@@ -6,7 +6,7 @@
 //! | `Hough` | [`hough`] ([`hough_vp`], [`lines`]) | Canny edges, Hough segments, VP vote, road lines and their tracking (5.2.2.1) |
 //! | `Gabor` | [`gabor_vp`], [`gabor_boundary`] | Gabor texture-orientation VP and GRVS × colour boundaries (4.2.2) |
 //! | `Region` | [`region`] | road region from graph segmentation (4.2.1) |
-//! | `Fused` | [`fusion`] | region and Gabor boundary fused by the Kalman filter (4.2.3) |
+//! | `Fused` | [`fusion`] | region and Gabor boundary centres fused by the Kalman filter (4.2.3); the VP is the Hough recogniser's (the complete system of 5.2.2.1), the Gabor one where no segment votes |
 //!
 //! The road heading histogram filter of 5.2.2.1 is in [`heading`].
 //!
@@ -299,7 +299,8 @@ pub struct RoadEstimate {
     /// Share of the outputs found, in [0, 1]: VP, both boundaries and centre count a third
     /// each (the region method: centre 1).
     pub confidence: f32,
-    /// Why something is missing (`None` when every output this method gives is present).
+    /// Why something is missing (`None` when every output is present; the region method
+    /// always says [`NoRoadReason::NotEstimated`] or why its centre is missing).
     pub reason: Option<NoRoadReason>,
 }
 
@@ -313,13 +314,24 @@ pub enum RoadParams {
     Gabor(GaborVpParams, BoundaryParams),
     /// The road region.
     Region(RoadRegionParams),
-    /// The fusion of region and Gabor boundary.
-    Fused(
-        RoadRegionParams,
-        GaborVpParams,
-        BoundaryParams,
-        RoadFusionParams,
-    ),
+    /// The fusion of region and Gabor boundary, with the Hough recogniser's VP.
+    Fused(Box<FusedParams>),
+}
+
+/// Parameters of [`RoadMethod::Fused`].
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct FusedParams {
+    /// Road region.
+    pub region: RoadRegionParams,
+    /// Gabor VP.
+    pub gabor: GaborVpParams,
+    /// Gabor boundaries.
+    pub boundary: BoundaryParams,
+    /// Kalman filter.
+    pub fusion: RoadFusionParams,
+    /// Hough recogniser (the VP).
+    pub hough: HoughRoadParams,
 }
 
 impl RoadParams {
@@ -333,12 +345,13 @@ impl RoadParams {
                 Self::Gabor(GaborVpParams::for_camera(camera), BoundaryParams::default())
             }
             RoadMethod::Region => Self::Region(RoadRegionParams::default()),
-            RoadMethod::Fused => Self::Fused(
-                RoadRegionParams::default(),
-                GaborVpParams::for_camera(camera),
-                BoundaryParams::default(),
-                RoadFusionParams::default(),
-            ),
+            RoadMethod::Fused => Self::Fused(Box::new(FusedParams {
+                region: RoadRegionParams::default(),
+                gabor: GaborVpParams::for_camera(camera),
+                boundary: BoundaryParams::default(),
+                fusion: RoadFusionParams::default(),
+                hough: HoughRoadParams::for_camera(camera),
+            })),
         }
     }
 
@@ -349,7 +362,7 @@ impl RoadParams {
             Self::Hough(_) => RoadMethod::Hough,
             Self::Gabor(..) => RoadMethod::Gabor,
             Self::Region(_) => RoadMethod::Region,
-            Self::Fused(..) => RoadMethod::Fused,
+            Self::Fused(_) => RoadMethod::Fused,
         }
     }
 }
@@ -359,7 +372,7 @@ enum Inner {
     Hough(Box<HoughRoadTracker>),
     Gabor(Box<GaborRoadTracker>),
     Region(Box<RoadRegionEstimator>),
-    Fused(Box<FusedRoadEstimator>),
+    Fused(Box<FusedRoadEstimator>, Box<HoughRoadTracker>),
 }
 
 /// Any of the four road estimators, built from a method (or its parameters) and a camera
@@ -459,8 +472,10 @@ impl RoadEstimator {
         }
         if (w, h) != (self.camera.width, self.camera.height) {
             self.camera = self.camera.scaled_to(w, h);
-            if let RoadParams::Hough(_) = self.params {
-                self.params = RoadParams::Hough(HoughRoadParams::for_camera(&self.camera));
+            match &mut self.params {
+                RoadParams::Hough(h) => *h = HoughRoadParams::for_camera(&self.camera),
+                RoadParams::Fused(f) => f.hough = HoughRoadParams::for_camera(&self.camera),
+                _ => {}
             }
             self.inner = build(&self.params)?;
         }
@@ -498,19 +513,28 @@ impl RoadEstimator {
                 } else if e.center_x.is_none() {
                     Some(NoRoadReason::CentreOutside)
                 } else {
-                    None
+                    Some(NoRoadReason::NotEstimated)
                 };
                 e.confidence = if e.center_x.is_some() { 1.0 } else { 0.0 };
                 e
             }
-            Inner::Fused(t) => {
+            Inner::Fused(t, hough) => {
                 let r = t.update(frame)?;
-                let e = gabor_estimate(
+                let mut e = gabor_estimate(
                     method,
                     &r.boundary,
                     r.fused.map(|f| f.center_x),
                     r.center_row,
                 );
+                // The VP and heading of the complete system (5.2.2.1) are the Hough
+                // recogniser's; the Gabor VP stands in where no segment voted.
+                let h = hough.update(&intensity_u8(frame))?;
+                if let Some(v) = h.vp {
+                    e.vp = Some(v);
+                    if e.reason == Some(NoRoadReason::NoVanishingPoint) {
+                        e.reason = None;
+                    }
+                }
                 self.last_region = Some(r.region);
                 e
             }
@@ -545,8 +569,17 @@ fn build(params: &RoadParams) -> Result<Inner, VisionError> {
             p.validate()?;
             Inner::Region(Box::new(RoadRegionEstimator::new(*p)))
         }
-        RoadParams::Fused(r, v, b, f) => {
-            Inner::Fused(Box::new(FusedRoadEstimator::new(*r, v.clone(), *b, *f)?))
+        RoadParams::Fused(f) => {
+            f.hough.validate()?;
+            Inner::Fused(
+                Box::new(FusedRoadEstimator::new(
+                    f.region,
+                    f.gabor.clone(),
+                    f.boundary,
+                    f.fusion,
+                )?),
+                Box::new(HoughRoadTracker::new(f.hough)),
+            )
         }
     })
 }

@@ -9,10 +9,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use beobot_vision::channels::intensity_u8;
 use beobot_vision::frontend::{FrontEndParams, FrontEndResult, front_end};
-use beobot_vision::road::fusion::{FusedFrame, FusedRoadEstimator};
-use beobot_vision::road::hough::{HoughRoad, HoughRoadParams, HoughRoadTracker};
+use beobot_vision::road::{Camera, RoadEstimate, RoadEstimator, RoadMethod};
 use image::{Rgb, RgbImage};
 use imageproc::drawing::{draw_cross_mut, draw_hollow_rect_mut, draw_line_segment_mut};
 use imageproc::rect::Rect;
@@ -81,8 +79,8 @@ pub(crate) struct Pipeline {
     /// The road-frame size the trackers were started for; a frame of another size starts
     /// them afresh (their lines and filters are in that frame's pixels).
     road_size: Option<(u32, u32)>,
-    hough: Option<HoughRoadTracker>,
-    fused: Option<FusedRoadEstimator>,
+    hough: Option<RoadEstimator>,
+    fused: Option<RoadEstimator>,
     with_fused: bool,
     front: FrontEndParams,
 }
@@ -135,7 +133,6 @@ impl Pipeline {
         let at = |e: beobot_vision::VisionError| CliError::at(Path::new(name), e);
         let road_frame = fit_rgb(input, rw, rh).map_err(at)?;
         let small = fit_rgb(input, 160, 120).map_err(at)?;
-        let gray = intensity_u8(&road_frame);
         t.resize = millis_since(s);
 
         let s = Instant::now();
@@ -143,26 +140,21 @@ impl Pipeline {
         t.front_end = millis_since(s);
 
         let s = Instant::now();
-        let tracker = self
-            .hough
-            .get_or_insert_with(|| HoughRoadTracker::new(HoughRoadParams::for_size(rw, rh)));
-        let road = tracker
-            .update(&gray)
-            .map_err(|e| CliError::at(Path::new(name), e))?;
+        let camera = Camera::beobot(rw, rh);
+        let estimator = |slot: &mut Option<RoadEstimator>, m: RoadMethod| {
+            if slot.is_none() {
+                *slot = Some(RoadEstimator::new(m, camera)?);
+            }
+            slot.as_mut().expect("just set").step(&road_frame)
+        };
+        let road = estimator(&mut self.hough, RoadMethod::Hough).map_err(at)?;
         t.road_hough = millis_since(s);
 
         let fused = if self.with_fused {
             let s = Instant::now();
-            if self.fused.is_none() {
-                self.fused = Some(
-                    FusedRoadEstimator::with_defaults()
-                        .map_err(|e| CliError::at(Path::new(name), e))?,
-                );
-            }
-            let est = self.fused.as_mut().map(|f| f.update(&road_frame));
+            let est = estimator(&mut self.fused, RoadMethod::Fused).map_err(at)?;
             t.road_fused = millis_since(s);
-            est.transpose()
-                .map_err(|e| CliError::at(Path::new(name), e))?
+            Some(est)
         } else {
             None
         };
@@ -188,16 +180,12 @@ fn record(
     (w, h): (u32, u32),
     fe: &FrontEndResult,
     (sx, sy): (f32, f32),
-    road: &HoughRoad,
-    fused: Option<&FusedFrame>,
+    road: &RoadEstimate,
+    fused: Option<&RoadEstimate>,
     (rx, ry): (f32, f32),
 ) -> Record {
-    let seg = |l: &beobot_vision::road::lines::RoadLine| {
-        [
-            [l.bottom_point.x * rx, l.bottom_point.y * ry],
-            [l.horizon_point.x * rx, l.horizon_point.y * ry],
-        ]
-    };
+    let seg =
+        |l: &[nalgebra::Point2<f32>; 2]| [[l[0].x * rx, l[0].y * ry], [l[1].x * rx, l[1].y * ry]];
     Record {
         image: name.to_string(),
         width: w,
@@ -225,9 +213,7 @@ fn record(
         right: road.right.as_ref().map(seg),
         center_x: road.center_x.map(|c| c * rx),
         heading_deg: road.heading_deg,
-        fused_center_x: fused
-            .and_then(|f| f.fused.as_ref())
-            .map(|f| f.center_x * rx),
+        fused_center_x: fused.and_then(|f| f.center_x).map(|c| c * rx),
         timings_ms: Timings::default(),
         millis: 0.0,
     }

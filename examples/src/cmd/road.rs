@@ -1,7 +1,6 @@
-//! `beobot road`: road vanishing point, boundaries, centre and heading of images
-//! (beobot_vision: `road_tracker` for the Canny/Hough recogniser of dissertation 5.2.2.1,
-//! `road_region` for the graph-segmentation road region of 4.2.1, `road_boundary` for the
-//! Gabor vanishing point and boundaries of 4.2.2, `road_fusion` for their Kalman fusion, 4.2.3).
+//! `beobot road`: road vanishing point, boundaries, centre and heading of images, through
+//! `beobot_vision::road::RoadEstimator` (Hough 5.2.2.1, region 4.2.1, Gabor 4.2.2, fused
+//! 4.2.3) with the Beobot camera at the work size.
 //!
 //! Frames are reduced to `--work-width` columns (320 by default, the resolution the
 //! dissertation's constants are tuned for) and the results are scaled back to input pixels.
@@ -10,13 +9,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use beobot_vision::channels::intensity_u8;
-use beobot_vision::road::fusion::FusedRoadEstimator;
-use beobot_vision::road::gabor_boundary::{BoundaryParams, GaborRoad, GaborRoadTracker};
-use beobot_vision::road::gabor_vp::GaborVpParams;
-use beobot_vision::road::heading::{RoadGeometryParams, vp_heading_deg};
-use beobot_vision::road::hough::{HoughRoadParams, HoughRoadTracker, recognize_road};
-use beobot_vision::road::region::{RoadRegion, RoadRegionEstimator, RoadRegionParams};
+use beobot_vision::road::region::RoadRegion;
+use beobot_vision::road::{Camera, RoadEstimate, RoadEstimator, RoadMethod};
 use image::{Rgb, RgbImage};
 use serde::Serialize;
 
@@ -26,14 +20,25 @@ use crate::input::{IMAGE_EXTENSIONS, SHRINKING_MAX_PIXELS, collect_inputs, load_
 /// Which recogniser to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub(crate) enum Method {
-    /// Canny edges, Hough segments, horizon VP vote, road lines (5.2.2.1).
+    /// Canny edges, Hough segments, VP vote over camera directions, road lines (5.2.2.1).
     Hough,
     /// Road region from graph segmentation (4.2.1).
     Region,
     /// Gabor vanishing point and GRVS x CD boundaries (4.2.2).
     Gabor,
-    /// Region and Gabor boundary fused by the Kalman filter (4.2.3).
+    /// Region and Gabor boundary fused by the Kalman filter (4.2.3), Hough VP.
     Fused,
+}
+
+impl From<Method> for RoadMethod {
+    fn from(m: Method) -> Self {
+        match m {
+            Method::Hough => RoadMethod::Hough,
+            Method::Region => RoadMethod::Region,
+            Method::Gabor => RoadMethod::Gabor,
+            Method::Fused => RoadMethod::Fused,
+        }
+    }
 }
 
 /// Arguments of `beobot road`.
@@ -79,135 +84,24 @@ struct Record<'a> {
     left: Option<[Pt; 2]>,
     right: Option<[Pt; 2]>,
     center_x: Option<f32>,
+    /// Row of `center_x` (input pixels).
+    center_y: f32,
     heading_deg: Option<f32>,
+    lateral_offset_m: Option<f32>,
+    confidence: f32,
+    /// Why an output is null (`null` when every output the method gives is present).
+    reason: Option<&'static str>,
     millis: f64,
 }
 
-/// One frame's output in work-image pixels, plus what the overlay needs.
-struct FrameResult {
-    vp: Option<Pt>,
-    left: Option<[Pt; 2]>,
-    right: Option<[Pt; 2]>,
-    center_x: Option<f32>,
-    heading_deg: Option<f32>,
-    region: Option<RoadRegion>,
-}
-
-enum State {
-    Hough(HoughRoadTracker),
-    Region(RoadRegionEstimator),
-    Gabor(GaborRoadTracker),
-    Fused(Box<FusedRoadEstimator>),
-}
-
-fn fresh(method: Method, w: u32, h: u32) -> State {
-    match method {
-        Method::Hough => State::Hough(HoughRoadTracker::new(HoughRoadParams::for_size(w, h))),
-        Method::Region => State::Region(RoadRegionEstimator::new(RoadRegionParams::default())),
-        Method::Gabor => State::Gabor(GaborRoadTracker::new(
-            GaborVpParams::default(),
-            BoundaryParams::default(),
-        )),
-        Method::Fused => State::Fused(Box::new(
-            FusedRoadEstimator::with_defaults().expect("default parameters are valid"),
-        )),
-    }
-}
-
-fn heading(vp: Option<Pt>, width: u32) -> Option<f32> {
-    let mut g = RoadGeometryParams::default();
-    g.deg_per_px *= 320.0 / width.max(1) as f32;
-    vp.map(|v| vp_heading_deg(v[0], width, &g))
-}
-
-fn gabor_fields(r: &GaborRoad) -> (Option<Pt>, Option<[Pt; 2]>, Option<[Pt; 2]>) {
-    let seg = |s: &[nalgebra::Point2<f32>; 2]| [[s[0].x, s[0].y], [s[1].x, s[1].y]];
-    (
-        r.vp.map(|p| [p.x, p.y]),
-        r.left.as_ref().map(seg),
-        r.right.as_ref().map(seg),
-    )
-}
-
-fn process(
-    state: &mut State,
-    sequence: bool,
+fn draw_overlay(
     frame: &RgbImage,
-) -> Result<FrameResult, beobot_vision::VisionError> {
-    match state {
-        State::Hough(t) => {
-            let gray = intensity_u8(frame);
-            let (w, h) = frame.dimensions();
-            let r = if sequence {
-                t.update(&gray)?
-            } else {
-                recognize_road(&gray, &HoughRoadParams::for_size(w, h))?
-            };
-            let seg = |l: &beobot_vision::road::lines::RoadLine| {
-                [
-                    [l.bottom_point.x, l.bottom_point.y],
-                    [l.horizon_point.x, l.horizon_point.y],
-                ]
-            };
-            Ok(FrameResult {
-                vp: r.vp.map(|p| [p.x, p.y]),
-                left: r.left.as_ref().map(seg),
-                right: r.right.as_ref().map(seg),
-                center_x: r.center_x,
-                heading_deg: r.heading_deg,
-                region: None,
-            })
-        }
-        State::Region(e) => {
-            if !sequence {
-                *e = RoadRegionEstimator::new(RoadRegionParams::default());
-            }
-            let r = e.update(frame)?;
-            Ok(FrameResult {
-                vp: None,
-                left: None,
-                right: None,
-                center_x: r.center_x,
-                heading_deg: None,
-                region: Some(r),
-            })
-        }
-        State::Gabor(t) => {
-            if !sequence {
-                *t = GaborRoadTracker::new(GaborVpParams::default(), BoundaryParams::default());
-            }
-            let r = t.update(frame)?;
-            let (vp, left, right) = gabor_fields(&r);
-            Ok(FrameResult {
-                heading_deg: heading(vp, frame.width()),
-                vp,
-                left,
-                right,
-                center_x: r.center_x,
-                region: None,
-            })
-        }
-        State::Fused(f) => {
-            if !sequence {
-                **f = FusedRoadEstimator::with_defaults()?;
-            }
-            let r = f.update(frame)?;
-            let (vp, left, right) = gabor_fields(&r.boundary);
-            Ok(FrameResult {
-                heading_deg: heading(vp, frame.width()),
-                vp,
-                left,
-                right,
-                center_x: r.fused.map(|x| x.center_x),
-                region: Some(r.region),
-            })
-        }
-    }
-}
-
-fn draw_overlay(frame: &RgbImage, r: &FrameResult, dest: &Path) -> Result<(), CliError> {
+    r: &Record<'_>,
+    region: Option<&RoadRegion>,
+    dest: &Path,
+) -> Result<(), CliError> {
     let mut img = frame.clone();
-    if let Some(reg) = &r.region {
+    if let Some(reg) = region {
         let (sx, sy) = (
             reg.work_width as f32 / img.width() as f32,
             reg.work_height as f32 / img.height() as f32,
@@ -229,11 +123,10 @@ fn draw_overlay(frame: &RgbImage, r: &FrameResult, dest: &Path) -> Result<(), Cl
         );
     }
     if let Some(c) = r.center_x {
-        let h = img.height() as f32;
         imageproc::drawing::draw_line_segment_mut(
             &mut img,
-            (c, h - 1.0),
-            (c, h - 20.0),
+            (c, r.center_y + 10.0),
+            (c, r.center_y - 10.0),
             Rgb([255, 255, 0]),
         );
     }
@@ -258,7 +151,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
         files.sort_by(|a, b| a.file_name().cmp(&b.file_name()));
     }
     let mut out = JsonLines::open(args.out.as_deref())?;
-    let mut state: Option<(State, (u32, u32))> = None;
+    let mut state: Option<RoadEstimator> = None;
     let code = for_each_file(&files, errors, |path| {
         let input = load_image(path, args.max_pixels)?.into_rgb8();
         let (w, h) = input.dimensions();
@@ -270,38 +163,49 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
         let ww = args.work_width.min(w);
         let wh = ((u64::from(h) * u64::from(ww) / u64::from(w)) as u32).max(1);
         let frame = fit_rgb(&input, ww, wh).map_err(|e| CliError::at(path, e))?;
-        if state.as_ref().is_none_or(|(_, size)| *size != (ww, wh)) {
-            state = Some((fresh(args.method, ww, wh), (ww, wh)));
+        let fresh = state.as_ref().is_none_or(|s| {
+            let c = s.camera();
+            (c.width, c.height) != (ww, wh)
+        });
+        if fresh {
+            let est = RoadEstimator::new(args.method.into(), Camera::beobot(ww, wh))
+                .map_err(|e| CliError::at(path, e))?;
+            state = Some(est);
         }
-        let (st, _) = state.as_mut().expect("state was just set");
-        let r = process(st, args.sequence, &frame).map_err(|e| CliError::at(path, e))?;
+        let est = state.as_mut().expect("state was just set");
+        if !args.sequence {
+            est.reset();
+        }
+        let r: RoadEstimate = est.step(&frame).map_err(|e| CliError::at(path, e))?;
         let millis = millis_since(start);
         let (sx, sy) = (w as f32 / ww as f32, h as f32 / wh as f32);
         // Pixel centres map as (x + 0.5)·s − 0.5.
-        let px = |p: Pt| [(p[0] + 0.5) * sx - 0.5, (p[1] + 0.5) * sy - 0.5];
-        let scaled = FrameResult {
+        let px = |p: nalgebra::Point2<f32>| [(p.x + 0.5) * sx - 0.5, (p.y + 0.5) * sy - 0.5];
+        let rec = Record {
+            image: &path.to_string_lossy(),
+            width: w,
+            height: h,
             vp: r.vp.map(px),
             left: r.left.map(|s| [px(s[0]), px(s[1])]),
             right: r.right.map(|s| [px(s[0]), px(s[1])]),
             center_x: r.center_x.map(|c| (c + 0.5) * sx - 0.5),
+            center_y: (r.center_y + 0.5) * sy - 0.5,
             heading_deg: r.heading_deg,
-            region: r.region,
+            lateral_offset_m: r.lateral_offset_m,
+            confidence: r.confidence,
+            reason: r.reason.map(|x| x.describe()),
+            millis,
         };
         if let Some(dir) = &args.overlay {
             let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("image");
-            draw_overlay(&input, &scaled, &dir.join(format!("{stem}_road.png")))?;
+            draw_overlay(
+                &input,
+                &rec,
+                est.region(),
+                &dir.join(format!("{stem}_road.png")),
+            )?;
         }
-        out.write(&Record {
-            image: &path.to_string_lossy(),
-            width: w,
-            height: h,
-            vp: scaled.vp,
-            left: scaled.left,
-            right: scaled.right,
-            center_x: scaled.center_x,
-            heading_deg: scaled.heading_deg,
-            millis,
-        })
+        out.write(&rec)
     })?;
     out.finish()?;
     Ok(code)

@@ -520,7 +520,7 @@ proptest! {
         for _ in 0..2 {
             if let Ok(r) = t.update(&img) {
                 if let Some(v) = r.vp {
-                    prop_assert!((0.0..img.width() as f32).contains(&v.x) && (0.0..img.height() as f32).contains(&v.y));
+                    prop_assert!(v.x.is_finite() && v.y.is_finite()); // VPs may lie outside the image
                 }
                 if let Some(c) = r.center_x {
                     prop_assert!((0.0..img.width() as f32).contains(&c));

@@ -141,6 +141,7 @@ fn local_plan(c: &mut Criterion) {
             goal: grid.border_goal(0.0),
             previous_path: &[],
             velocity: Velocity::new(0.5, 0.0),
+            heading_offset_rad: 0.0,
         },
         &params,
         &mut search,
@@ -162,6 +163,7 @@ fn local_plan(c: &mut Criterion) {
                 goal: grid.border_goal(0.0),
                 previous_path: &first.path_cells,
                 velocity: Velocity::new(0.5, 0.0),
+                heading_offset_rad: 0.0,
             };
             black_box(plan_local(&input, &params, &mut search).expect("plan"))
         });

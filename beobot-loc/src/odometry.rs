@@ -27,6 +27,10 @@ use crate::LocError;
 /// Largest accepted wheel travel per [`OdometryKalman::predict_wheels`] call, metres.
 pub const MAX_WHEEL_STEP_M: f64 = 1e3;
 
+/// Beobot 2.0's wheel separation, metres (Beobot 2.0 code; the same value as
+/// `beobot_nav::robot::WHEEL_SEPARATION_M` and `beobot_hw`'s odometry default).
+pub const WHEEL_SEPARATION_M: f64 = 0.51;
+
 /// Noise parameters of [`OdometryKalman`]. The dissertation gives none; the defaults are
 /// typical of a wheelchair base with quadrature encoders and a MEMS IMU. Every field must be
 /// finite and within the range given on it (checked by each update), so that the filter
@@ -34,8 +38,8 @@ pub const MAX_WHEEL_STEP_M: f64 = 1e3;
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct OdometryParams {
-    /// Distance between the wheel contact points, metres (Beobot 2.0's Liberty 312 base:
-    /// about 0.52 m; not stated in the dissertation); [0.001, 1000].
+    /// Distance between the wheel contact points, metres ([`WHEEL_SEPARATION_M`], the
+    /// Beobot 2.0 code's 0.51 m); [0.001, 1000].
     pub track_width_m: f64,
     /// Wheel-distance error as a fraction of the wheel's travel (slip), dimensionless;
     /// [0, 10].
@@ -53,7 +57,7 @@ pub struct OdometryParams {
 impl Default for OdometryParams {
     fn default() -> Self {
         Self {
-            track_width_m: 0.52,
+            track_width_m: WHEEL_SEPARATION_M,
             wheel_slip_fraction: 0.05,
             wheel_noise_m: 1e-4,
             imu_heading_sigma_rad: 1f64.to_radians(),

@@ -103,18 +103,7 @@ impl Default for DwaParams {
     }
 }
 
-/// Beobot 2.0's wheel separation, metres (Beobot 2.0 code).
-const WHEEL_DISTANCE_M: f32 = 0.51;
-
-/// Beobot motor model: forward speed at a motor power in 0..1, m/s (Beobot 2.0 code).
-fn motor_speed(power: f32) -> f32 {
-    2.8 * power - 0.02964
-}
-
-/// Beobot motor model: acceleration at a motor power, m/s^2 (Beobot 2.0 code).
-fn motor_accel(power: f32) -> f32 {
-    8.9197 * power + 2.375
-}
+use crate::robot::{WHEEL_SEPARATION_M as WHEEL_DISTANCE_M, motor_accel, motor_speed};
 
 impl DwaParams {
     /// Limits from the Beobot motor model for the remote control's translation and rotation

@@ -1,6 +1,6 @@
 //! Local navigation for the Beobot 2.0 service robot (dissertation 5.2.2.3 and 2.5.1): A* on
 //! grids, the no-path fallback, elastic band, dynamic window approach, nearness diagram and
-//! heading control.
+//! heading control, the robot's motor model, and the navigation behaviour that combines them.
 //!
 //! Every parameter that sizes memory or a loop has a documented bound, and NaN, infinite or
 //! out-of-range values are typed errors ([`NavError`], [`astar::AstarError`]); the README's
@@ -15,7 +15,9 @@ pub mod fallback;
 pub mod footprint;
 pub mod heading;
 pub mod local_planning;
+pub mod navigator;
 pub mod nearness_diagram;
+pub mod robot;
 
 pub use error::NavError;
 

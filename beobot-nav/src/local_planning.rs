@@ -60,6 +60,10 @@ pub struct LocalPlanInput<'a> {
     pub previous_path: &'a [(usize, usize)],
     /// The robot's current velocity.
     pub velocity: Velocity,
+    /// Added to the DWA goal heading (the smoothed path's first-step heading), radians,
+    /// counter-clockwise positive: the lateral correction of eq. 5.7, which the Beobot feeds
+    /// with a gain of 2.5 ([`crate::navigator::NavigatorParams::lateral_gain`]); 0 for none.
+    pub heading_offset_rad: f32,
 }
 
 /// What the robot should do this frame.
@@ -151,7 +155,7 @@ impl<G: CostGrid> CostGrid for Ringed<'_, G> {
 /// let obstacles = scan.points();
 /// let input = LocalPlanInput {
 ///     grid: &grid, obstacles: &obstacles, goal: grid.border_goal(0.0),
-///     previous_path: &[], velocity: Velocity::new(0.5, 0.0),
+///     previous_path: &[], velocity: Velocity::new(0.5, 0.0), heading_offset_rad: 0.0,
 /// };
 /// let plan = plan_local(&input, &LocalPlanParams::default(), &mut AstarSearch::new())?;
 /// let LocalCommand::Dwa(cmd) = plan.command else { panic!("corridor has a path") };
@@ -224,7 +228,8 @@ pub fn plan_local(
     let heading = band
         .path
         .get(1)
-        .map_or(0.0, |p| (p.y - band.path[0].y).atan2(p.x - band.path[0].x));
+        .map_or(0.0, |p| (p.y - band.path[0].y).atan2(p.x - band.path[0].x))
+        + input.heading_offset_rad;
     let cmd = dwa_command(
         input.velocity,
         DwaGoal::Heading(heading),
@@ -284,7 +289,8 @@ fn validate(
     params.footprint.validate()?;
     check_len("obstacles", input.obstacles.len(), crate::MAX_OBSTACLES)?;
     check_points("obstacles", input.obstacles)?;
-    crate::dwa::check_velocity("velocity", input.velocity)
+    crate::dwa::check_velocity("velocity", input.velocity)?;
+    crate::error::check_finite("heading_offset_rad", input.heading_offset_rad)
 }
 
 #[cfg(test)]
@@ -327,6 +333,7 @@ mod tests {
             goal: grid.border_goal(0.0),
             previous_path: &[],
             velocity: Velocity::new(0.5, 0.0),
+            heading_offset_rad: 0.0,
         };
         let plan =
             plan_local(&input, &LocalPlanParams::default(), &mut AstarSearch::new()).unwrap();
@@ -350,6 +357,7 @@ mod tests {
             goal: grid.border_goal(0.0),
             previous_path: &[],
             velocity: Velocity::default(),
+            heading_offset_rad: 0.0,
         };
         let plan =
             plan_local(&input, &LocalPlanParams::default(), &mut AstarSearch::new()).unwrap();

@@ -311,6 +311,7 @@ proptest! {
             goal: RingCell { col: goal.0, row: goal.1 },
             previous_path: &previous,
             velocity,
+            heading_offset_rad: 0.0,
         };
         match plan_local(&input, &params, &mut AstarSearch::with_max_cells(max_cells)) {
             Ok(plan) => match plan.command {

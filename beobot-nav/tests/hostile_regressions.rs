@@ -353,6 +353,7 @@ fn local_planning_checks_its_parameters_up_front() {
         goal: grid.border_goal(0.0),
         previous_path: &[],
         velocity: Velocity::default(),
+        heading_offset_rad: 0.0,
     };
     let mut search = AstarSearch::new();
     // n_size = usize::MAX wrapped the blur's kernel size (panic).

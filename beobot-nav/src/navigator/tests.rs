@@ -1,0 +1,262 @@
+use super::*;
+use std::f32::consts::FRAC_PI_2;
+
+/// East 20 m, then north 20 m.
+fn l_map() -> TopologicalMap {
+    TopologicalMap::new(
+        vec![
+            Point2::new(0.0, 0.0),
+            Point2::new(20.0, 0.0),
+            Point2::new(20.0, 20.0),
+        ],
+        vec![[0, 1], [1, 2]],
+        vec![vec![0], vec![1]],
+    )
+    .unwrap()
+}
+
+/// A 270° scan of walls `half_width` either side (robot frame, heading along them).
+fn corridor(half_width: f32) -> LaserScan {
+    let n = 271;
+    let step = 1f32.to_radians();
+    let first = -135f32.to_radians();
+    let ranges = (0..n)
+        .map(|i| {
+            let a = first + step * i as f32;
+            if a.sin().abs() > 1e-3 {
+                (half_width / a.sin().abs()).min(30.0)
+            } else {
+                30.0
+            }
+        })
+        .collect();
+    LaserScan::evenly_spaced(ranges, first, step, 0.03, 30.0)
+}
+
+fn input<'a>(
+    t: f64,
+    segment: usize,
+    fraction: f64,
+    heading: f32,
+    road: Option<RoadObservation>,
+    scan: &'a LaserScan,
+) -> NavInput<'a> {
+    NavInput {
+        time_s: t,
+        pose: PoseEstimate {
+            segment,
+            fraction,
+            heading_rad: heading,
+        },
+        road,
+        scan,
+        odometry: Odometry {
+            velocity: Velocity::new(0.5, 0.0),
+            travelled_m: 0.05,
+            turned_rad: 0.0,
+        },
+        since_match_s: None,
+    }
+}
+
+fn centred() -> NavigatorParams {
+    NavigatorParams {
+        lateral_target: LateralTarget::Offset(0.0),
+        ..NavigatorParams::default()
+    }
+}
+
+#[test]
+fn follows_a_corridor_straight() {
+    let mut nav = Navigator::new(&l_map(), &[0, 1], NavigatorParams::default()).unwrap();
+    let scan = corridor(2.0);
+    let road = RoadObservation {
+        heading_rad: 0.0,
+        lateral_m: 0.0,
+    };
+    let out = nav
+        .step(&input(0.0, 0, 0.2, 0.0, Some(road), &scan))
+        .unwrap();
+    assert_eq!(out.mode, NavMode::Following);
+    assert!(out.velocity.v_mps >= 0.6, "{out:?}");
+    assert_eq!(out.velocity.w_radps, 0.0);
+    assert_eq!(out.leg, 0);
+    assert_eq!(out.road_heading_rad, Some(0.0));
+}
+
+#[test]
+fn lateral_lock_turns_back_to_the_centre() {
+    // The robot is 0.5 m left of the centre; held at the centre, the filtered deviation
+    // grows by 5 mm a step and the 2.5x eq. 5.7 term steers right (w < 0).
+    let mut nav = Navigator::new(&l_map(), &[0, 1], centred()).unwrap();
+    let scan = corridor(2.0);
+    let road = RoadObservation {
+        heading_rad: 0.0,
+        lateral_m: 0.5,
+    };
+    let mut last = None;
+    for k in 0..60 {
+        last = Some(
+            nav.step(&input(k as f64 * 0.1, 0, 0.2, 0.0, Some(road), &scan))
+                .unwrap(),
+        );
+    }
+    let out = last.take().unwrap();
+    assert!((out.lateral_deviation_m + 0.3).abs() < 1e-4, "{out:?}");
+    assert!(out.velocity.w_radps < 0.0, "{out:?}");
+    // Locked (the default), the same offset is where the robot stays: no correction.
+    let mut nav = Navigator::new(&l_map(), &[0, 1], NavigatorParams::default()).unwrap();
+    for k in 0..60 {
+        last = Some(
+            nav.step(&input(k as f64 * 0.1, 0, 0.2, 0.0, Some(road), &scan))
+                .unwrap(),
+        );
+    }
+    assert_eq!(last.unwrap().lateral_deviation_m, 0.0);
+}
+
+#[test]
+fn turns_at_the_intersection_then_follows_the_next_leg() {
+    let mut nav = Navigator::new(&l_map(), &[0, 1], NavigatorParams::default()).unwrap();
+    let scan = corridor(3.0);
+    // 0.2 m before the end of the 20 m leg: turn left to the north segment's heading.
+    let out = nav.step(&input(0.0, 0, 0.99, 0.0, None, &scan)).unwrap();
+    assert_eq!(
+        out.mode,
+        NavMode::Turning {
+            target_rad: FRAC_PI_2
+        }
+    );
+    assert_eq!(out.velocity.v_mps, 0.0);
+    assert!(out.velocity.w_radps > 1.0);
+    // Counter-clockwise: a negative BeoPilot rotation command.
+    assert!(out.motor.rotation < 0.0);
+    // Integrate the PID's command: within 5 deg in under 2 s (5.2.2.3: "less than two seconds").
+    let mut heading = 0.0f32;
+    let mut t = 0.0f64;
+    let mut w = out.velocity.w_radps;
+    while nav.leg() == 0 {
+        heading += w * 0.1;
+        t += 0.1;
+        assert!(t < 2.0, "turn took too long (heading {heading})");
+        let o = nav.step(&input(t, 0, 0.99, heading, None, &scan)).unwrap();
+        w = o.velocity.w_radps;
+    }
+    assert!((heading - FRAC_PI_2).abs() <= 5f32.to_radians());
+    let out = nav
+        .step(&input(3.0, 1, 0.01, heading, None, &scan))
+        .unwrap();
+    assert_eq!(out.mode, NavMode::Following);
+    assert_eq!(out.leg, 1);
+}
+
+#[test]
+fn straight_continuations_need_no_turn() {
+    let map = TopologicalMap::new(
+        vec![
+            Point2::new(0.0, 0.0),
+            Point2::new(10.0, 0.0),
+            Point2::new(20.0, 0.5),
+        ],
+        vec![[0, 1], [1, 2]],
+        vec![vec![0], vec![1]],
+    )
+    .unwrap();
+    let mut nav = Navigator::new(&map, &[0, 1], NavigatorParams::default()).unwrap();
+    let scan = corridor(3.0);
+    let out = nav.step(&input(0.0, 0, 0.99, 0.0, None, &scan)).unwrap();
+    assert_eq!(out.mode, NavMode::Following);
+    assert_eq!(out.leg, 1);
+}
+
+#[test]
+fn stops_at_the_destination() {
+    let mut nav = Navigator::new(&l_map(), &[0, 1], NavigatorParams::default()).unwrap();
+    nav.restart_at(1).unwrap();
+    let scan = corridor(3.0);
+    let out = nav
+        .step(&input(0.0, 1, 0.98, FRAC_PI_2, None, &scan))
+        .unwrap();
+    assert_eq!(out.mode, NavMode::Arrived);
+    assert_eq!(out.velocity, Velocity::default());
+    assert_eq!(out.motor, MotorCommand::default());
+    assert!(nav.arrived());
+    // It stays stopped.
+    let out = nav.step(&input(0.1, 1, 0.5, 0.0, None, &scan)).unwrap();
+    assert_eq!(out.mode, NavMode::Arrived);
+}
+
+#[test]
+fn no_landmark_match_for_five_seconds_spins_once() {
+    let mut nav = Navigator::new(&l_map(), &[0, 1], NavigatorParams::default()).unwrap();
+    let scan = corridor(3.0);
+    let mut i = input(0.0, 0, 0.2, 0.0, None, &scan);
+    i.since_match_s = Some(4.9);
+    assert_eq!(nav.step(&i).unwrap().mode, NavMode::Following);
+    i.time_s = 0.1;
+    i.since_match_s = Some(5.0);
+    let out = nav.step(&i).unwrap();
+    assert_eq!(out.mode, NavMode::Spinning(SpinReason::NoMatch));
+    assert_eq!(out.velocity.v_mps, 0.0);
+    // 360 degrees later it follows again, and does not spin again until a new match.
+    i.time_s = 0.2;
+    i.odometry.turned_rad = TAU;
+    i.since_match_s = Some(9.0);
+    assert_eq!(nav.step(&i).unwrap().mode, NavMode::Following);
+    i.odometry.turned_rad = 0.0;
+    i.time_s = 0.3;
+    assert_eq!(nav.step(&i).unwrap().mode, NavMode::Following);
+}
+
+#[test]
+fn boxed_in_robot_spins() {
+    let mut nav = Navigator::new(&l_map(), &[0, 1], NavigatorParams::default()).unwrap();
+    // Walls 0.7 m away all round: no path, and less than two robot lengths ahead.
+    let n = 1081;
+    let step = 0.25f32.to_radians();
+    let first = -135f32.to_radians();
+    let ranges = (0..n)
+        .map(|i| {
+            let a = first + step * i as f32;
+            0.7 / a.cos().abs().max(a.sin().abs())
+        })
+        .collect();
+    let scan = LaserScan::evenly_spaced(ranges, first, step, 0.03, 30.0);
+    let mut i = input(0.0, 0, 0.2, 0.0, None, &scan);
+    i.odometry = Odometry::default();
+    let out = nav.step(&i).unwrap();
+    assert!(
+        matches!(
+            out.mode,
+            NavMode::Spinning(SpinReason::DeadEnd) | NavMode::Blocked
+        ),
+        "{out:?}"
+    );
+    assert_eq!(out.velocity.v_mps, 0.0);
+}
+
+#[test]
+fn bad_routes_and_inputs_are_errors() {
+    let map = l_map();
+    assert!(matches!(
+        Navigator::new(&map, &[], NavigatorParams::default()),
+        Err(NavError::EmptyInput { .. })
+    ));
+    assert!(Navigator::new(&map, &[1, 0], NavigatorParams::default()).is_err());
+    assert!(Navigator::new(&map, &[7], NavigatorParams::default()).is_err());
+    let bad = NavigatorParams {
+        obstacle_stride: 0,
+        ..NavigatorParams::default()
+    };
+    assert!(Navigator::new(&map, &[0], bad).is_err());
+    let mut nav = Navigator::new(&map, &[0, 1], NavigatorParams::default()).unwrap();
+    let scan = corridor(2.0);
+    assert!(
+        nav.step(&input(0.0, 0, 0.2, f32::NAN, None, &scan))
+            .is_err()
+    );
+    assert!(nav.step(&input(0.0, 5, 0.2, 0.0, None, &scan)).is_err());
+    assert!(nav.step(&input(0.0, 0, 1.5, 0.0, None, &scan)).is_err());
+    nav.step(&input(1.0, 0, 0.2, 0.0, None, &scan)).unwrap();
+    assert!(nav.step(&input(0.5, 0, 0.2, 0.0, None, &scan)).is_err());
+}

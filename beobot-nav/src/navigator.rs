@@ -16,7 +16,9 @@
 //!    is added to the dynamic window's goal heading with the Beobot's gain of 2.5;
 //! 4. handles the failures of 5.2.2.3 and 3.2.1: a path that leads back behind the robot
 //!    ("moving back") or no path at all drives straight on while at least
-//!    [`NavigatorParams::dead_end_free_m`] is free ahead, else spins 360° to explore; no
+//!    [`NavigatorParams::dead_end_free_m`] is free ahead, else spins 360° to explore (when
+//!    there is no path it first waits [`NavigatorParams::no_path_wait_s`] for people to walk
+//!    on); no
 //!    landmark match for 5 s stops the robot and spins it 360° to scan its surroundings; no
 //!    admissible DWA arc (a pedestrian in the way) stops it;
 //! 5. converts `(v, w)` into the BeoPilot commands with the low-speed rotation compensation
@@ -95,6 +97,10 @@ pub struct NavigatorParams {
     /// Fraction of the largest speed driven straight into a near dead end (0.4, the DWA's
     /// desired speed at a dead end).
     pub dead_end_speed_fraction: f32,
+    /// When the planner finds no path, the robot first stops and waits this long for the
+    /// way to clear (people walk on) before it takes the dead-end measures, seconds (2; the
+    /// dissertation's robot reacts at once, which in a crowd spins it needlessly).
+    pub no_path_wait_s: f32,
     /// Every `obstacle_stride`-th laser return is given to the band and the DWA (2: 0.5° for
     /// the UTM-30LX; the grid gets every beam).
     pub obstacle_stride: usize,
@@ -123,6 +129,7 @@ impl Default for NavigatorParams {
             no_match_spin_s: 5.0,
             dead_end_free_m: 1.5,
             dead_end_speed_fraction: 0.4,
+            no_path_wait_s: 2.0,
             obstacle_stride: 2,
         }
     }
@@ -148,6 +155,7 @@ impl NavigatorParams {
         }
         check_positive("spin_rate_radps", self.spin_rate_radps)?;
         check_non_negative("dead_end_free_m", self.dead_end_free_m)?;
+        check_non_negative("no_path_wait_s", self.no_path_wait_s)?;
         crate::error::check_range(
             "dead_end_speed_fraction",
             self.dead_end_speed_fraction,
@@ -329,6 +337,7 @@ pub struct Navigator {
     match_spin_armed: bool,
     follow_mode: NavMode,
     road_heading: Option<f32>,
+    no_path_since: Option<f64>,
 }
 
 impl Navigator {
@@ -393,6 +402,7 @@ impl Navigator {
             match_spin_armed: true,
             follow_mode: NavMode::Following,
             road_heading: None,
+            no_path_since: None,
             params,
         })
     }
@@ -638,6 +648,16 @@ impl Navigator {
             .band_m
             .get(1)
             .is_some_and(|q| q.x - plan.band_m[0].x < 0.0 && plan.band_m[0].coords.norm() < 1.0);
+        let no_path = moving_back || matches!(plan.command, LocalCommand::Fallback(_));
+        if !no_path {
+            self.no_path_since = None;
+        } else {
+            let since = *self.no_path_since.get_or_insert(input.time_s);
+            if input.time_s - since < f64::from(p.no_path_wait_s) {
+                self.follow_mode = NavMode::Blocked;
+                return Ok(Velocity::default());
+            }
+        }
         match plan.command {
             LocalCommand::Dwa(cmd) if !moving_back => Ok(cmd.velocity),
             LocalCommand::Dwa(_) => self.dead_end(),
@@ -670,6 +690,7 @@ impl Navigator {
     }
 
     fn spin_dead_end(&mut self) -> Result<Velocity, NavError> {
+        self.no_path_since = None;
         self.phase = Phase::Spin {
             reason: SpinReason::DeadEnd,
             left: TAU,

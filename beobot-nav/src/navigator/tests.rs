@@ -224,15 +224,16 @@ fn boxed_in_robot_spins() {
     let scan = LaserScan::evenly_spaced(ranges, first, step, 0.03, 30.0);
     let mut i = input(0.0, 0, 0.2, 0.0, None, &scan);
     i.odometry = Odometry::default();
+    // First it waits for the way to clear ...
     let out = nav.step(&i).unwrap();
-    assert!(
-        matches!(
-            out.mode,
-            NavMode::Spinning(SpinReason::DeadEnd) | NavMode::Blocked
-        ),
-        "{out:?}"
-    );
+    assert_eq!(out.mode, NavMode::Blocked);
+    assert_eq!(out.velocity, Velocity::default());
+    // ... then, 2 s later, it is truly stuck and spins.
+    i.time_s = 2.1;
+    let out = nav.step(&i).unwrap();
+    assert_eq!(out.mode, NavMode::Spinning(SpinReason::DeadEnd), "{out:?}");
     assert_eq!(out.velocity.v_mps, 0.0);
+    assert!(out.velocity.w_radps > 0.0);
 }
 
 #[test]

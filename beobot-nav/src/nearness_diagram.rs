@@ -8,7 +8,9 @@
 //! *regions*; a region entered through a rising gap (its side is the farther one) is a
 //! *valley*, and it is navigable when the robot fits through it: it spans at least half the
 //! circle, or the obstacle points flanking it are at least a robot width apart. The valley
-//! nearest the goal sector is chosen. The security zone is a circle of twice the robot's
+//! nearest the goal sector is chosen, unless the goal itself lies in free space (nothing
+//! nearer than the goal across a robot-wide corridor towards it): then its region is, even
+//! without a rising gap (a closed room seen whole). The security zone is a circle of twice the robot's
 //! radius (2.5.1); only obstacles in it within +-60 deg of the heading count, split into left
 //! and right of the heading. Table 2.5's five situations and their actions, with the angle
 //! formulas of Minguez's code:
@@ -293,6 +295,24 @@ pub fn nearness_diagram(
         };
         if best.is_none_or(|(_, bd)| dist < bd) {
             best = Some((reg, dist));
+        }
+    }
+    // The goal in free space (Minguez & Montano's "goal inside the region"): nothing nearer
+    // than the goal across a robot-wide corridor towards it. The region holding it is then
+    // the free walking area even when no gap rises into it, as in a closed room.
+    let goal_range = goal.coords.norm();
+    if goal_range > 0.0 {
+        let half = ((r / goal_range).min(1.0).asin() / (TAU / n as f32)).ceil() as usize + 1;
+        let clear = (0..=2 * half).all(|k| {
+            let i = (goal_sector + n * (half / n + 1) + k - half) % n;
+            !diagram.d[i].is_finite() || diagram.d[i] > goal_range
+        });
+        if clear
+            && let Some(&reg) = regions
+                .iter()
+                .find(|&&reg| contains(reg, goal_sector, span(reg)))
+        {
+            best = Some((reg, 0));
         }
     }
     let Some((valley, goal_dist)) = best else {

@@ -63,6 +63,9 @@ pub struct EpisodeConfig {
     pub particles: usize,
     /// Keep per-step records.
     pub record_steps: bool,
+    /// Camera mode: render the camera view and take the road observation from the
+    /// beobot-vision road recogniser instead of the abstract sensor (feature `camera`).
+    pub camera: bool,
     /// Give up after this many simulated seconds (`None`: 120 s plus the route at 0.2 m/s).
     pub max_time_s: Option<f64>,
 }
@@ -90,6 +93,7 @@ impl EpisodeConfig {
             landmark_sigma_m: 4.0,
             particles: 100,
             record_steps: false,
+            camera: false,
             max_time_s: None,
         }
     }
@@ -573,19 +577,7 @@ pub fn run_episode(world: &World, config: &EpisodeConfig) -> Result<Episode, Sim
             vel.v_mps + (target.v_mps - vel.v_mps).clamp(-dv, dv),
             vel.w_radps + (target.w_radps - vel.w_radps).clamp(-dw, dw),
         );
-        let mut moved = pose;
-        let mut contact = None;
-        for _ in 0..2 {
-            let next = moved * arc_pose(vel, dt as f32 / 2.0);
-            let a = Point2::from(moved.translation.vector);
-            let b = Point2::from(next.translation.vector);
-            contact = scene.footprint_contact(&next, BODY_HALF_EXTENTS_M, crowd.positions());
-            if contact.is_some() || scene.crosses_wall(a, b) {
-                contact = contact.or(Some(Contact::Wall));
-                break;
-            }
-            moved = next;
-        }
+        let (moved, contact) = move_body(&scene, &pose, vel, dt as f32, crowd.positions());
         let b = WHEEL_SEPARATION_M;
         let step_m = (Point2::from(moved.translation.vector) - here).norm();
         wheels = if contact.is_some() {
@@ -692,6 +684,32 @@ pub fn run_episode(world: &World, config: &EpisodeConfig) -> Result<Episode, Sim
         steps,
         trajectory,
     })
+}
+
+/// Moves the body from `pose` at `velocity` for `dt_s` in two sub-steps, each checked for a
+/// footprint contact and for the centre crossing a wall; the body stops before the first
+/// sub-step that would touch something, and the contact is returned. The simulated robot
+/// therefore never passes through a wall.
+#[must_use]
+pub fn move_body(
+    scene: &Scene,
+    pose: &Isometry2<f32>,
+    velocity: Velocity,
+    dt_s: f32,
+    pedestrians: &[Point2<f32>],
+) -> (Isometry2<f32>, Option<Contact>) {
+    let mut moved = *pose;
+    for _ in 0..2 {
+        let next = moved * arc_pose(velocity, dt_s / 2.0);
+        let a = Point2::from(moved.translation.vector);
+        let b = Point2::from(next.translation.vector);
+        let contact = scene.footprint_contact(&next, BODY_HALF_EXTENTS_M, pedestrians);
+        if contact.is_some() || scene.crosses_wall(a, b) {
+            return (moved, contact.or(Some(Contact::Wall)));
+        }
+        moved = next;
+    }
+    (moved, None)
 }
 
 fn motor_pair(m: MotorCommand) -> [f32; 2] {

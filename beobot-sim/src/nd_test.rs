@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::SimError;
 use crate::episode::BODY_HALF_EXTENTS_M;
-use crate::geometry::{Scene, wrap};
+use crate::geometry::Scene;
 use crate::sensors::SensorParams;
 use crate::world::Obstacle;
 
@@ -28,8 +28,9 @@ pub const AREA_M: [f32; 2] = [6.096, 7.315];
 pub const SPEEDS_MPS: [f32; 10] = [0.3, 0.54, 0.79, 1.03, 1.28, 1.52, 1.77, 2.01, 2.26, 2.5];
 /// Control rate, Hz (the UTM-30LX's 25 ms scans).
 pub const RATE_HZ: f32 = 40.0;
-/// Robot radius for the nearness diagram, metres.
-pub const ROBOT_RADIUS_M: f32 = 0.3;
+/// Robot radius for the nearness diagram, metres: the disc enclosing the 60 × 57 cm body, so
+/// that a sharp turn cannot swing the rear into an obstacle (Table 2.6's "scraping").
+pub const ROBOT_RADIUS_M: f32 = 0.42;
 
 /// One run's result.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -175,6 +176,7 @@ pub fn run(k: usize, speed_mps: f32) -> Result<NdRun, SimError> {
     let dt = 1.0 / RATE_HZ;
     let mut t = 0.0f32;
     let mut leg = 0;
+    let mut turn_sign = 0.0f32;
     while t < 90.0 {
         let ranges = scene.scan(&pose, &angles, sensors.laser_max_m, &[]);
         let here = Point2::from(pose.translation.vector);
@@ -193,7 +195,20 @@ pub fn run(k: usize, speed_mps: f32) -> Result<NdRun, SimError> {
             continue;
         }
         let target = match nearness_diagram(&ranges, &angles, goal_local, ROBOT_RADIUS_M, &params) {
-            Ok(cmd) => cmd.velocity,
+            // A direction close to straight behind flips side from scan to scan, and the
+            // robot "kept alternating between left and right" (2.5.1): the driver keeps
+            // turning the way it started until the direction is in front again.
+            Ok(cmd) if cmd.direction_rad.abs() > 150f32.to_radians() && turn_sign != 0.0 => {
+                Velocity::new(cmd.velocity.v_mps, turn_sign * cmd.velocity.w_radps.abs())
+            }
+            Ok(cmd) => {
+                turn_sign = if cmd.direction_rad.abs() > 150f32.to_radians() {
+                    cmd.velocity.w_radps.signum()
+                } else {
+                    0.0
+                };
+                cmd.velocity
+            }
             Err(beobot_nav::NavError::NoNavigableRegion { .. }) => {
                 Velocity::new(0.0, params.max_yaw_rate_radps * 0.5)
             }
@@ -222,7 +237,6 @@ pub fn run(k: usize, speed_mps: f32) -> Result<NdRun, SimError> {
         }
         pose = next;
         t += dt;
-        let _ = wrap(0.0);
     }
     Ok(NdRun {
         config: k,

@@ -41,6 +41,8 @@ enum Command {
     Pipeline(cmd::pipeline::Args),
     /// The default run: perception, planning and decoding on bundled data, with a report.
     Demo(cmd::demo::Args),
+    /// Drive the simulated robot along a route (beobot-sim), or run the nearness-diagram test.
+    Simulate(cmd::simulate::Args),
 }
 
 fn main() -> ExitCode {
@@ -57,6 +59,7 @@ fn main() -> ExitCode {
         Command::Decode(a) => cmd::decode::run(a),
         Command::Pipeline(a) => cmd::pipeline::run(a),
         Command::Demo(a) => cmd::demo::run(a),
+        Command::Simulate(a) => cmd::simulate::run(a),
     };
     match result {
         Ok(code) => code,

@@ -205,3 +205,34 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn goal_in_free_space_of_a_closed_room_is_driven_to() {
+    // A 270-degree scan of a room: walls 3 m either side and 6 m ahead, nothing unseen but
+    // the rear. The front region has no rising gap, yet the goal 5 m ahead is in free space.
+    let angles: Vec<f32> = (0..=270).map(|i| (i as f32 - 135.0).to_radians()).collect();
+    let ranges: Vec<f32> = angles
+        .iter()
+        .map(|a| {
+            let (c, s) = (a.cos(), a.sin());
+            let tx = if c > 1e-6 { 6.0 / c } else { f32::INFINITY };
+            let ty = if s.abs() > 1e-6 {
+                3.0 / s.abs()
+            } else {
+                f32::INFINITY
+            };
+            tx.min(ty)
+        })
+        .collect();
+    let nd = nearness_diagram(
+        &ranges,
+        &angles,
+        Point2::new(5.0, 0.0),
+        0.3,
+        &NearnessParams::default(),
+    )
+    .unwrap();
+    assert_eq!(nd.situation, NdSituation::HighSafetyGoalInRegion);
+    assert_eq!(nd.direction_rad, 0.0);
+    assert!(nd.velocity.v_mps > 0.0);
+}

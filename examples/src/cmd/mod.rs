@@ -10,3 +10,4 @@ pub(crate) mod plan;
 pub(crate) mod road;
 pub(crate) mod saliency;
 pub(crate) mod segment;
+pub(crate) mod simulate;

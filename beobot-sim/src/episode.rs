@@ -63,9 +63,6 @@ pub struct EpisodeConfig {
     pub particles: usize,
     /// Keep per-step records.
     pub record_steps: bool,
-    /// Camera mode: render the camera view and take the road observation from the
-    /// beobot-vision road recogniser instead of the abstract sensor (feature `camera`).
-    pub camera: bool,
     /// Give up after this many simulated seconds (`None`: 120 s plus the route at 0.2 m/s).
     pub max_time_s: Option<f64>,
 }
@@ -93,7 +90,6 @@ impl EpisodeConfig {
             landmark_sigma_m: 4.0,
             particles: 100,
             record_steps: false,
-            camera: false,
             max_time_s: None,
         }
     }

@@ -15,6 +15,7 @@ use beobot_nav::nearness_diagram::{NearnessParams, nearness_diagram};
 use beobot_nav::robot::motor_accel;
 use nalgebra::{Isometry2, Point2};
 use serde::{Deserialize, Serialize};
+use std::f32::consts::FRAC_PI_2;
 
 use crate::SimError;
 use crate::episode::BODY_HALF_EXTENTS_M;
@@ -195,14 +196,14 @@ pub fn run(k: usize, speed_mps: f32) -> Result<NdRun, SimError> {
             continue;
         }
         let target = match nearness_diagram(&ranges, &angles, goal_local, ROBOT_RADIUS_M, &params) {
-            // A direction close to straight behind flips side from scan to scan, and the
-            // robot "kept alternating between left and right" (2.5.1): the driver keeps
+            // A direction behind the robot (it turns in place) can flip side from scan to scan:
+            // the robot "kept alternating between left and right" (2.5.1). The driver keeps
             // turning the way it started until the direction is in front again.
-            Ok(cmd) if cmd.direction_rad.abs() > 150f32.to_radians() && turn_sign != 0.0 => {
+            Ok(cmd) if cmd.direction_rad.abs() > FRAC_PI_2 && turn_sign != 0.0 => {
                 Velocity::new(cmd.velocity.v_mps, turn_sign * cmd.velocity.w_radps.abs())
             }
             Ok(cmd) => {
-                turn_sign = if cmd.direction_rad.abs() > 150f32.to_radians() {
+                turn_sign = if cmd.direction_rad.abs() > FRAC_PI_2 {
                     cmd.velocity.w_radps.signum()
                 } else {
                     0.0

@@ -263,3 +263,28 @@ fn nearness_diagram_passes_a_gap_and_comes_back() {
     }
     assert!(beobot_sim::nd_test::run(9, 1.0).is_err());
 }
+
+#[test]
+fn the_grid_tracer_agrees_with_parry_within_a_cell() {
+    let w = builtin::short_world();
+    let scene = Scene::new(&w);
+    let tracer = beobot_sim::geometry::GridTracer::new(
+        &w,
+        Point2::new(-10.0, -10.0),
+        Point2::new(50.0, 40.0),
+        0.05,
+    );
+    let o = Point2::new(12.0, 0.3);
+    for k in 0..360 {
+        let a = (k as f32).to_radians();
+        match (scene.cast(o, a, 30.0), tracer.cast(o, a, 30.0)) {
+            (Some(p), Some(g)) => assert!((p - g).abs() <= 0.08, "{k}: {p} vs {g}"),
+            (None, None) => {}
+            (p, g) => {
+                // Only at the very end of the range may one see a surface the other misses.
+                let d = p.or(g).unwrap();
+                assert!(d > 29.9, "{k}: {p:?} vs {g:?}");
+            }
+        }
+    }
+}

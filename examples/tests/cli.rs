@@ -68,6 +68,7 @@ fn every_subcommand_has_help() {
         "decode",
         "pipeline",
         "demo",
+        "simulate",
     ] {
         let out = run(&[sub, "--help"]);
         assert!(out.status.success(), "{sub} --help");
@@ -267,4 +268,86 @@ fn missing_file_is_named() {
     let out = run(&["decode", "nmea", "/no/such/log"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("/no/such/log"));
+}
+
+#[test]
+fn simulate_lists_drives_and_refuses_bad_worlds() {
+    let out = run(&["simulate", "--list"]);
+    assert!(out.status.success());
+    let worlds = records(&out);
+    assert_eq!(worlds.len(), 3);
+    assert!(
+        worlds
+            .iter()
+            .all(|w| w["world"].is_string() && w["routes"].is_array())
+    );
+
+    let world = repo("testdata/sim/corner.json");
+    let d = tmp("simulate");
+    let (plot, steps) = (d.join("t.svg"), d.join("steps.jsonl"));
+    let out = run(&[
+        "simulate",
+        "--world",
+        world.to_str().unwrap(),
+        "--route",
+        "corner",
+        "--seed",
+        "2",
+        "--plot",
+        plot.to_str().unwrap(),
+        "--steps",
+        steps.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let recs = records(&out);
+    assert_eq!(recs.len(), 1);
+    let r = &recs[0];
+    for k in ["world", "route", "crowd"] {
+        assert!(r[k].is_string(), "{k}");
+    }
+    assert!(r["reached"].as_bool().unwrap(), "{r}");
+    assert_eq!(r["collisions"], 0);
+    for k in [
+        "distance_m",
+        "sim_s",
+        "wall_s",
+        "loc_error_median_m",
+        "loc_error_p95_m",
+        "lateral_median_m",
+    ] {
+        assert!(is_num(&r[k]), "{k}");
+    }
+    assert!(std::fs::read_to_string(&plot).unwrap().starts_with("<svg"));
+    let first = std::fs::read_to_string(&steps).unwrap();
+    let step: Value = serde_json::from_str(first.lines().next().unwrap()).unwrap();
+    assert!(step["pose"].is_array() && step["mode"].is_string());
+
+    let out = run(&["simulate", "--builtin", "nowhere"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("library"));
+    let out = run(&[
+        "simulate",
+        "--world",
+        world.to_str().unwrap(),
+        "--route",
+        "x",
+    ]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("corner"));
+    let bad = d.join("bad.json");
+    let text = std::fs::read_to_string(&world)
+        .unwrap()
+        .replace("\"width_m\": 5.0}", "\"width_m\": -5.0}");
+    std::fs::write(&bad, text).unwrap();
+    let out = run(&["simulate", "--world", bad.to_str().unwrap()]);
+    assert!(!out.status.success());
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("corridors[0].width_m"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }

@@ -58,6 +58,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
         pipeline_section(&args.out)?,
         plan_section(&args.out)?,
         laser_section()?,
+        simulation_section()?,
     ];
     let html = render("beobot demo report", &sections);
     let page = args.out.join("report.html");
@@ -237,6 +238,53 @@ fn laser_section() -> Result<Section, CliError> {
                 svg: svg_points(&points, 420.0, false),
                 caption: "The decoded scan in the sensor frame, metres: forward (x) to the \
                           right, left (y) up; blue dot = sensor."
+                    .into(),
+            },
+        ],
+    })
+}
+
+/// One simulated route (beobot-sim's short test world, low crowd): the trajectory coloured
+/// by localization error and the episode's figures.
+fn simulation_section() -> Result<Section, CliError> {
+    let world = beobot_sim::builtin::short_world();
+    let cfg = beobot_sim::episode::EpisodeConfig::new("short", 1, "low");
+    let ep = beobot_sim::episode::run_episode(&world, &cfg).map_err(CliError::plain)?;
+    let s = &ep.summary;
+    let f = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |x| format!("{x:.2}"));
+    Ok(Section {
+        title: "Simulated route".into(),
+        blocks: vec![
+            Block::Text(format!(
+                "beobot-sim, world {} route {} (seed {}, {} crowd): reached {}, {} collisions, \
+                 {} interventions, {:.1} m in {:.1} s simulated ({:.2} s wall).",
+                s.world,
+                s.route,
+                s.seed,
+                s.crowd,
+                s.reached,
+                s.collisions,
+                s.interventions,
+                s.distance_m,
+                s.sim_s,
+                s.wall_s
+            )),
+            Block::Table(
+                vec![
+                    "loc. error median (m)".into(),
+                    "loc. error p95 (m)".into(),
+                    "lateral deviation median (m)".into(),
+                ],
+                vec![vec![
+                    f(s.loc_error_median_m),
+                    f(s.loc_error_p95_m),
+                    f(s.lateral_median_m),
+                ]],
+            ),
+            Block::Svg {
+                svg: beobot_sim::plot::trajectory_svg(&world, &ep.trajectory),
+                caption: "The driven path coloured by localization error (as Fig. 5.18): green \
+                          0 m, yellow 1 m, red 2 m or more; grey walls, blue map edges."
                     .into(),
             },
         ],

@@ -35,7 +35,8 @@ pub(crate) struct Args {
     /// Crowd level.
     #[arg(long, default_value = "low", value_parser = ["low", "high"])]
     crowd: String,
-    /// Render the camera view and run the beobot-vision road recogniser in the loop.
+    /// Render the camera view and run the beobot-vision road recogniser in the loop (not
+    /// implemented yet: refused with an error).
     #[arg(long)]
     camera: bool,
     /// Write the per-step records (JSON Lines) here.
@@ -102,9 +103,9 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
         }
         None => world.routes.iter().map(|r| r.name.clone()).collect(),
     };
-    if args.camera && !cfg!(feature = "camera") {
+    if args.camera {
         return Err(CliError::plain(
-            "--camera needs the binary built with the `camera` feature",
+            "--camera: the rendered camera view with the vision road recogniser in the loop is not implemented yet; the abstract road sensor is used without --camera",
         ));
     }
     let mut steps_out = match &args.steps {
@@ -117,7 +118,6 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
     for route in &routes {
         let mut cfg = EpisodeConfig::new(route, args.seed, &args.crowd);
         cfg.record_steps = steps_out.is_some();
-        cfg.camera = args.camera;
         let ep = run_episode(&world, &cfg).map_err(CliError::plain)?;
         if let (Some(w), Some(p)) = (steps_out.as_mut(), args.steps.as_deref()) {
             for s in &ep.steps {

@@ -1,0 +1,76 @@
+//! beobot-sim: one simulated 10 Hz step (from the first 30 s of the library route), a whole
+//! short route, and laser ray casting with parry2d's BVH against the hand-written grid ray
+//! tracer (5 cm cells) over the library world.
+use beobot_sim::builtin;
+use beobot_sim::episode::{EpisodeConfig, run_episode};
+use beobot_sim::geometry::{GridTracer, Scene};
+use beobot_sim::sensors::SensorParams;
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use nalgebra::Point2;
+use std::hint::black_box;
+
+fn episodes(c: &mut Criterion) {
+    let library = builtin::world("library").unwrap();
+    let mut g = c.benchmark_group("sim_episode");
+    g.sample_size(10);
+    // 300 steps (30 s) of the library route at high crowd, setup included; criterion's
+    // figure divided by 300 is one 10 Hz step.
+    let mut cfg = EpisodeConfig::new("library", 1, "high");
+    cfg.max_time_s = Some(30.0);
+    g.throughput(Throughput::Elements(300));
+    g.bench_function("library_high_300_steps", |b| {
+        b.iter(|| run_episode(black_box(&library), &cfg).unwrap())
+    });
+    let short = builtin::short_world();
+    let cfg = EpisodeConfig::new("short", 1, "low");
+    g.throughput(Throughput::Elements(1));
+    g.bench_function("short_route_whole", |b| {
+        b.iter(|| run_episode(black_box(&short), &cfg).unwrap())
+    });
+    g.finish();
+}
+
+fn ray_casts(c: &mut Criterion) {
+    let world = builtin::world("library").unwrap();
+    let scene = Scene::new(&world);
+    let tracer = GridTracer::new(
+        &world,
+        Point2::new(-40.0, -40.0),
+        Point2::new(460.0, 140.0),
+        0.05,
+    );
+    let angles = SensorParams::default().laser_angles();
+    let origins = [
+        Point2::new(60.0f32, 0.5),
+        Point2::new(140.0, 50.0),
+        Point2::new(220.0, 95.0),
+    ];
+    let mut g = c.benchmark_group("sim_ray_casts");
+    g.throughput(Throughput::Elements((angles.len() * origins.len()) as u64));
+    g.bench_function("parry2d_bvh", |b| {
+        b.iter(|| {
+            let mut s = 0.0f32;
+            for o in &origins {
+                for a in &angles {
+                    s += scene.cast(*o, *a, 30.0).unwrap_or(30.0);
+                }
+            }
+            black_box(s)
+        })
+    });
+    g.bench_function("grid_tracer_5cm", |b| {
+        b.iter(|| {
+            let mut s = 0.0f32;
+            for o in &origins {
+                for a in &angles {
+                    s += tracer.cast(*o, *a, 30.0).unwrap_or(30.0);
+                }
+            }
+            black_box(s)
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, episodes, ray_casts);
+criterion_main!(benches);

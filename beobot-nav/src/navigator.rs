@@ -565,19 +565,17 @@ impl Navigator {
             if let Some(n) = next
                 && rem <= p.turn_start_m
             {
-                {
-                    let turn = wrap(n.start_heading - leg.end_heading);
-                    if turn.abs() <= p.straight_tolerance_rad {
-                        self.leg += 1;
-                        self.relock();
-                    } else {
-                        self.phase = Phase::Turn {
-                            target: n.start_heading,
-                        };
-                        self.pid = Pid::new(p.heading_pid)?;
-                        let w = self.pid.update(wrap(n.start_heading - heading), dt)?;
-                        return Ok(Velocity::new(0.0, w));
-                    }
+                let turn = wrap(n.start_heading - leg.end_heading);
+                if turn.abs() <= p.straight_tolerance_rad {
+                    self.leg += 1;
+                    self.relock();
+                } else {
+                    self.phase = Phase::Turn {
+                        target: n.start_heading,
+                    };
+                    self.pid = Pid::new(p.heading_pid)?;
+                    let w = self.pid.update(wrap(n.start_heading - heading), dt)?;
+                    return Ok(Velocity::new(0.0, w));
                 }
             }
         }

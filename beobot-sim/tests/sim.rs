@@ -278,12 +278,21 @@ fn the_grid_tracer_agrees_with_parry_within_a_cell() {
     for k in 0..360 {
         let a = (k as f32).to_radians();
         match (scene.cast(o, a, 30.0), tracer.cast(o, a, 30.0)) {
-            (Some(p), Some(g)) => assert!((p - g).abs() <= 0.08, "{k}: {p} vs {g}"),
+            // Within a cell, stretched at grazing incidence (cell / sin of the angle): 2 % of
+            // the range covers incidences down to about 10 degrees here.
+            (Some(p), Some(g)) => assert!((p - g).abs() <= 0.08 + 0.02 * p, "{k}: {p} vs {g}"),
             (None, None) => {}
             (p, g) => {
-                // Only at the very end of the range may one see a surface the other misses.
+                // One may graze a surface the other misses only within a cell of a wall's
+                // end (the raster overhangs it) or at the very end of the range.
                 let d = p.or(g).unwrap();
-                assert!(d > 29.9, "{k}: {p:?} vs {g:?}");
+                let hit = o + Vector2::new(a.cos(), a.sin()) * d;
+                let near_end = scene
+                    .wall_segments()
+                    .iter()
+                    .flatten()
+                    .any(|e| (e - hit).norm() <= 0.1);
+                assert!(d > 29.9 || near_end, "{k}: {p:?} vs {g:?}");
             }
         }
     }

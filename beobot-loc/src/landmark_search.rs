@@ -469,23 +469,14 @@ where
     D: Sync,
     F: Fn(&Q, &D) -> bool + Sync,
 {
-    let mut w = Walker::new(queries.len(), queue.len());
-    if let Some(stop) = w.stop(0, params) {
-        return w.finish(0, stop);
-    }
     let block = if params.block == 0 {
         8 * rayon::current_num_threads()
     } else {
         params.block
-    }
-    .min(MAX_BLOCK);
+    };
     let nq = queries.len();
-    let mut start = 0;
-    while start < queue.len() {
-        let end = start.saturating_add(block).min(queue.len());
-        // Compare every entry of the block with the queries unmatched at block start.
-        let open: Vec<bool> = w.matched.iter().map(|m| !m).collect();
-        let outcomes: Vec<Vec<bool>> = queue[start..end]
+    let compare = |entries: &[usize], open: &[bool]| -> Result<Vec<Vec<bool>>, ()> {
+        Ok(entries
             .par_iter()
             .map(|&entry| match db.entries.get(entry) {
                 Some(e) => (0..nq)
@@ -493,21 +484,99 @@ where
                     .collect(),
                 None => vec![false; nq],
             })
-            .collect();
-        // Replay in queue order with the sequential rules.
+            .collect())
+    };
+    match search_by_blocks(db, queue, nq, block, compare, params) {
+        Ok(r) => r,
+        // Not reached: the comparison above never fails and answers in shape. The
+        // sequential search gives the same answer.
+        Err(_) => search(db, queue, queries, is_match, params),
+    }
+}
+
+/// Why [`search_by_blocks`] could not finish.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum BlockSearchError<E> {
+    /// The caller's comparison failed (e.g. a remote worker did not answer).
+    Compare(E),
+    /// The comparison answered with the wrong shape: not one outcome per entry of the
+    /// block, or not one flag per query.
+    Shape {
+        /// Entries in the block.
+        entries: usize,
+        /// Outcomes returned.
+        outcomes: usize,
+    },
+}
+
+impl<E: std::fmt::Display> std::fmt::Display for BlockSearchError<E> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Compare(e) => write!(f, "landmark comparison failed: {e}"),
+            Self::Shape { entries, outcomes } => write!(
+                f,
+                "landmark comparison answered {outcomes} outcomes for {entries} entries \
+                 (or the wrong number of queries)"
+            ),
+        }
+    }
+}
+
+impl<E: std::fmt::Debug + std::fmt::Display> std::error::Error for BlockSearchError<E> {}
+
+/// The search of [`search`], with the comparisons done elsewhere a block at a time: for each
+/// block of up to `block` queue positions (at least 1, at most [`MAX_BLOCK`]),
+/// `compare(entries, open)` must say, for every entry of the block (database indices, in
+/// queue order; indices out of range included) and every query `q` with `open[q]`, whether
+/// they match (`outcomes[k][q]`; flags of closed queries are ignored). The outcomes are then
+/// replayed in queue order with the sequential rules, so the answer equals [`search`]'s
+/// whatever the block size and however the comparisons were computed — in rayon workers
+/// ([`search_parallel`]) or in other processes holding shards of the database.
+///
+/// `db` supplies only the entries' locations: a caller that keeps the data elsewhere may
+/// pass a `LandmarkDatabase<()>` of the same locations.
+///
+/// # Errors
+/// [`BlockSearchError::Compare`] with the comparison's own error (the search stops there:
+/// no partial answer), [`BlockSearchError::Shape`] for an answer of the wrong shape.
+pub fn search_by_blocks<D, E>(
+    db: &LandmarkDatabase<D>,
+    queue: &[usize],
+    n_queries: usize,
+    block: usize,
+    mut compare: impl FnMut(&[usize], &[bool]) -> Result<Vec<Vec<bool>>, E>,
+    params: &SearchParams,
+) -> Result<SearchResult, BlockSearchError<E>> {
+    let mut w = Walker::new(n_queries, queue.len());
+    if let Some(stop) = w.stop(0, params) {
+        return Ok(w.finish(0, stop));
+    }
+    let block = block.clamp(1, MAX_BLOCK);
+    let mut start = 0;
+    while start < queue.len() {
+        let end = start.saturating_add(block).min(queue.len());
+        let open: Vec<bool> = w.matched.iter().map(|m| !m).collect();
+        let entries = &queue[start..end];
+        let outcomes = compare(entries, &open).map_err(BlockSearchError::Compare)?;
+        if outcomes.len() != entries.len() || outcomes.iter().any(|o| o.len() != n_queries) {
+            return Err(BlockSearchError::Shape {
+                entries: entries.len(),
+                outcomes: outcomes.len(),
+            });
+        }
         for (k, outcome) in outcomes.iter().enumerate() {
             let pos = start + k;
             let entry = queue[pos];
             if let Some(e) = db.entries.get(entry) {
-                w.visit(pos, entry, e.location, |q| outcome[q], params);
+                w.visit(pos, entry, e.location, |q| open[q] && outcome[q], params);
             }
             if let Some(stop) = w.stop(pos + 1, params) {
-                return w.finish(pos + 1, stop);
+                return Ok(w.finish(pos + 1, stop));
             }
         }
         start = end;
     }
-    w.finish(queue.len(), StopReason::QueueExhausted)
+    Ok(w.finish(queue.len(), StopReason::QueueExhausted))
 }
 
 #[cfg(test)]

@@ -213,3 +213,72 @@ proptest! {
         prop_assert_eq!(q, reference);
     }
 }
+
+#[test]
+fn block_search_reports_comparison_errors_and_bad_shapes() {
+    let map = map3();
+    let db = db_of(&map, 40);
+    let queue: Vec<usize> = (0..40).collect();
+    let p = SearchParams::default();
+    let failing = search_by_blocks(
+        &db,
+        &queue,
+        2,
+        8,
+        |_, _| Err::<Vec<Vec<bool>>, _>("down"),
+        &p,
+    );
+    assert_eq!(failing, Err(BlockSearchError::Compare("down")));
+    let short = search_by_blocks(
+        &db,
+        &queue,
+        2,
+        8,
+        |e, _| Ok::<_, ()>(vec![vec![false; 2]; e.len() - 1]),
+        &p,
+    );
+    assert_eq!(
+        short,
+        Err(BlockSearchError::Shape {
+            entries: 8,
+            outcomes: 7
+        })
+    );
+    let narrow = search_by_blocks(
+        &db,
+        &queue,
+        2,
+        8,
+        |e, _| Ok::<_, ()>(vec![vec![false; 1]; e.len()]),
+        &p,
+    );
+    assert!(matches!(narrow, Err(BlockSearchError::Shape { .. })));
+}
+
+proptest! {
+    #[test]
+    fn block_search_equals_sequential_for_any_block(
+        n in 1usize..200,
+        block in 0usize..70,
+        queries in prop::collection::vec(0u32..300, 0..6),
+        modulus in 1u32..400,
+    ) {
+        let map = map3();
+        let db = db_of(&map, n);
+        let queue = prioritize(&map, &db, &[0.5, 0.3, 0.2], Location::new(0, 0.5)).unwrap();
+        let is_match = |q: &u32, d: &u32| d % modulus == *q % modulus;
+        let p = SearchParams::default();
+        let seq = search(&db, &queue, &queries, is_match, &p);
+        // Only the locations travel with the queue; the data is compared "remotely".
+        let meta = LandmarkDatabase::new(
+            &map,
+            db.entries().iter().map(|e| DatabaseEntry { data: (), location: e.location, training_order: e.training_order }).collect(),
+        ).unwrap();
+        let blocks = search_by_blocks(&meta, &queue, queries.len(), block, |entries, open| {
+            Ok::<_, ()>(entries.iter().map(|&i| {
+                queries.iter().enumerate().map(|(q, qd)| open[q] && is_match(qd, &db.entries()[i].data)).collect()
+            }).collect())
+        }, &p).unwrap();
+        prop_assert_eq!(blocks, seq);
+    }
+}

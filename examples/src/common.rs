@@ -91,6 +91,14 @@ impl JsonLines {
             .map_err(|e| CliError::output(self.path.as_deref(), e))
     }
 
+    /// Flushes buffered output now (for long-running nodes, one record at a time).
+    #[cfg_attr(not(feature = "distributed"), allow(dead_code))]
+    pub(crate) fn flush(&mut self) -> Result<(), CliError> {
+        self.out
+            .flush()
+            .map_err(|e| CliError::output(self.path.as_deref(), e))
+    }
+
     /// Flushes buffered output.
     pub(crate) fn finish(mut self) -> Result<(), CliError> {
         self.out

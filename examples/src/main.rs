@@ -7,6 +7,8 @@ use clap::{Parser, Subcommand};
 
 mod cmd;
 mod common;
+#[cfg(feature = "distributed")]
+mod distributed;
 mod input;
 mod laser;
 mod memory;
@@ -42,6 +44,12 @@ enum Command {
     Pipeline(cmd::pipeline::Args),
     /// The default run: perception, planning and decoding on bundled data, with a report.
     Demo(cmd::demo::Args),
+    /// Run one of the robot's modules as a node on a Zenoh bus (feature `distributed`).
+    #[cfg(feature = "distributed")]
+    Node(distributed::NodeArgs),
+    /// Start the nodes of a launch description as separate processes (feature `distributed`).
+    #[cfg(feature = "distributed")]
+    Launch(distributed::launch::LaunchArgs),
 }
 
 fn main() -> ExitCode {
@@ -58,6 +66,10 @@ fn main() -> ExitCode {
         Command::Decode(a) => cmd::decode::run(a),
         Command::Pipeline(a) => cmd::pipeline::run(a),
         Command::Demo(a) => cmd::demo::run(a),
+        #[cfg(feature = "distributed")]
+        Command::Node(a) => distributed::run_node(a),
+        #[cfg(feature = "distributed")]
+        Command::Launch(a) => distributed::launch::run(a),
     };
     match result {
         Ok(code) => code,

@@ -1,0 +1,343 @@
+//! The nodes over a real Zenoh bus on loopback: every test starts its own router on its own
+//! port, runs `beobot node` processes, and kills all of them at the end.
+#![cfg(feature = "distributed")]
+
+use std::io::{BufRead, BufReader};
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::atomic::{AtomicU16, Ordering};
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+const EXE: &str = env!("CARGO_BIN_EXE_beobot");
+
+static NEXT_PORT: AtomicU16 = AtomicU16::new(0);
+
+fn endpoint() -> String {
+    let base = 20_000 + (std::process::id() % 2000) as u16 * 10;
+    let n = NEXT_PORT.fetch_add(1, Ordering::SeqCst);
+    format!("tcp/127.0.0.1:{}", base + n)
+}
+
+/// Children killed when the test ends, however it ends.
+struct Nodes(Vec<Child>);
+
+impl Drop for Nodes {
+    fn drop(&mut self) {
+        for c in &mut self.0 {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+impl Nodes {
+    fn start(&mut self, args: &[&str]) -> usize {
+        let child = Command::new(EXE)
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start node");
+        self.0.push(child);
+        self.0.len() - 1
+    }
+
+    fn router(ep: &str) -> Self {
+        let mut n = Nodes(Vec::new());
+        n.start(&["node", "router", "--listen", ep, "--robot", "t"]);
+        std::thread::sleep(Duration::from_millis(300));
+        n
+    }
+
+    /// Waits for node `i` to exit within `limit`, returning its output.
+    fn finish(&mut self, i: usize, limit: Duration) -> Output {
+        let start = Instant::now();
+        loop {
+            if let Ok(Some(_)) = self.0[i].try_wait() {
+                break;
+            }
+            assert!(
+                start.elapsed() < limit,
+                "node {i} still running after {limit:?}"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let child = std::mem::replace(
+            &mut self.0[i],
+            Command::new("true").spawn().expect("placeholder"),
+        );
+        child.wait_with_output().expect("output")
+    }
+}
+
+fn lines(out: &Output) -> Vec<Value> {
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter_map(|l| serde_json::from_str(l).ok())
+        .collect()
+}
+
+fn db_args(entries: &str) -> Vec<&str> {
+    vec!["--entries", entries, "--seed", "3", "--shards", "3"]
+}
+
+#[test]
+fn ping_pong_round_trip_over_the_router() {
+    let ep = endpoint();
+    let mut nodes = Nodes::router(&ep);
+    nodes.start(&["node", "pong", "--connect", &ep, "--robot", "t"]);
+    std::thread::sleep(Duration::from_millis(300));
+    let ping = nodes.start(&[
+        "node",
+        "ping",
+        "--connect",
+        &ep,
+        "--robot",
+        "t",
+        "--payload",
+        "scan",
+        "--count",
+        "30",
+        "--rate",
+        "200",
+    ]);
+    let out = nodes.finish(ping, Duration::from_secs(20));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s = &lines(&out)[0]["summary"];
+    assert_eq!(s["lost"], 0, "{s}");
+    assert!(s["rtt_p50_ms"].as_f64().unwrap() < 50.0, "{s}");
+}
+
+#[test]
+fn distributed_search_equals_the_local_search() {
+    let ep = endpoint();
+    let mut nodes = Nodes::router(&ep);
+    for k in ["2", "0", "1"] {
+        let mut a = vec![
+            "node",
+            "landmarks",
+            "--connect",
+            &ep,
+            "--robot",
+            "t",
+            "--serve",
+            k,
+        ];
+        a.extend(db_args("20000"));
+        nodes.start(&a);
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    let mut a = vec![
+        "node",
+        "search",
+        "--connect",
+        &ep,
+        "--robot",
+        "t",
+        "--searches",
+        "6",
+        "--block",
+        "512",
+    ];
+    a.extend(db_args("20000"));
+    let s = nodes.start(&a);
+    let out = nodes.finish(s, Duration::from_secs(60));
+    let recs = lines(&out);
+    assert!(
+        out.status.success(),
+        "{recs:?} {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary = &recs.last().unwrap()["summary"];
+    assert_eq!(summary["equal_to_local"], 6, "{summary}");
+    assert_eq!(summary["failed"], 0);
+    // The searches found the two planted landmarks at least once.
+    assert!(recs.iter().any(|r| r["matches"].as_u64() >= Some(2)));
+}
+
+#[test]
+fn a_worker_killed_mid_run_is_replaced_or_reported() {
+    let ep = endpoint();
+    let mut nodes = Nodes::router(&ep);
+    // Shard 2 is served twice (workers b and c); shard 1 only by b.
+    let mut workers = Vec::new();
+    for serve in ["0", "1,2", "2"] {
+        let mut a = vec![
+            "node",
+            "landmarks",
+            "--connect",
+            &ep,
+            "--robot",
+            "t",
+            "--serve",
+            serve,
+            "--work-us",
+            "20",
+        ];
+        a.extend(db_args("6000"));
+        workers.push(nodes.start(&a));
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    let mut a = vec![
+        "node",
+        "search",
+        "--connect",
+        &ep,
+        "--robot",
+        "t",
+        "--searches",
+        "40",
+        "--block",
+        "256",
+        "--timeout-ms",
+        "1500",
+        "--work-us",
+        "20",
+    ];
+    a.extend(db_args("6000"));
+    let s = nodes.start(&a);
+    std::thread::sleep(Duration::from_millis(1500));
+    // Kill worker b: shard 2 is still served by c, shard 1 by nobody.
+    let b = workers[1];
+    let _ = nodes.0[b].kill();
+    let out = nodes.finish(s, Duration::from_secs(90));
+    let recs = lines(&out);
+    // Every search either equals the local answer or fails naming the missing shard.
+    let mut failed = 0;
+    for r in &recs[..recs.len() - 1] {
+        if let Some(e) = r["error"].as_str() {
+            failed += 1;
+            assert!(e.contains("shard 1"), "{e}");
+        } else {
+            assert_eq!(r["equal_to_local"], true, "{r}");
+        }
+    }
+    assert!(failed > 0, "the kill came after the last search: {recs:?}");
+    assert!(!out.status.success());
+}
+
+#[test]
+fn a_restarted_camera_rejoins_and_versions_are_checked() {
+    let ep = endpoint();
+    let mut nodes = Nodes::router(&ep);
+    let frames = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/frames");
+    let fe = nodes.start(&[
+        "node",
+        "frontend",
+        "--connect",
+        &ep,
+        "--robot",
+        "t",
+        "--count",
+        "4",
+    ]);
+    std::thread::sleep(Duration::from_millis(400));
+    for _ in 0..2 {
+        let cam = nodes.start(&[
+            "node",
+            "camera",
+            "--connect",
+            &ep,
+            "--robot",
+            "t",
+            "--frames",
+            frames,
+            "--count",
+            "2",
+            "--rate",
+            "5",
+        ]);
+        let out = nodes.finish(cam, Duration::from_secs(20));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let out = nodes.finish(fe, Duration::from_secs(30));
+    let recs = lines(&out);
+    assert_eq!(recs.len(), 4, "{recs:?}");
+    assert!(recs.iter().all(|r| r["regions"].as_u64() > Some(0)));
+
+    // A frame of another wire version is refused with a message naming both versions.
+    let fe = nodes.start(&[
+        "node",
+        "frontend",
+        "--connect",
+        &ep,
+        "--robot",
+        "t",
+        "--count",
+        "1",
+    ]);
+    std::thread::sleep(Duration::from_millis(400));
+    {
+        use zenoh::Wait;
+        let mut config = zenoh::Config::default();
+        config.insert_json5("mode", "\"client\"").unwrap();
+        config
+            .insert_json5("scouting/multicast/enabled", "false")
+            .unwrap();
+        config
+            .insert_json5("connect/endpoints", &format!("[\"{ep}\"]"))
+            .unwrap();
+        let session = zenoh::open(config).wait().unwrap();
+        // The envelope of wire version 99 (kind 1, an image), as a newer beobot would send.
+        let mut payload = b"BEOB".to_vec();
+        payload.extend(99u16.to_le_bytes());
+        payload.extend([1, 0, 0, 0, 0]);
+        session
+            .put("beobot/t/camera/frame", payload)
+            .wait()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(300));
+        session.close().wait().unwrap();
+    }
+    let _ = nodes.0[fe].kill();
+    let out = nodes.finish(fe, Duration::from_secs(5));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("wire version 99") && err.contains("different beobot versions"),
+        "{err}"
+    );
+}
+
+#[test]
+fn launch_runs_a_chain_and_stops_it() {
+    let ep = endpoint();
+    let frames = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/frames");
+    let desc = format!(
+        r#"{{"robot": "l", "router": {{"listen": "{ep}"}},
+            "nodes": [
+              {{"name": "fe", "role": "frontend", "args": ["--count", "3"]}},
+              {{"name": "road", "role": "road", "args": ["--count", "3"]}},
+              {{"name": "cam", "role": "camera", "args": ["--frames", "{frames}", "--rate", "8", "--count", "16", "--loop"]}}
+            ]}}"#
+    );
+    let path = std::env::temp_dir().join(format!("beobot-launch-test-{}.json", std::process::id()));
+    std::fs::write(&path, desc).unwrap();
+    let mut child = Command::new(EXE)
+        .args(["launch", path.to_str().unwrap(), "--seconds", "30"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let reader = BufReader::new(child.stdout.take().unwrap());
+    let recs: Vec<Value> = reader
+        .lines()
+        .map_while(Result::ok)
+        .filter_map(|l| serde_json::from_str(&l).ok())
+        .collect();
+    let status = child.wait().unwrap();
+    // Every node finished by its count, so the launcher stopped the router and succeeded.
+    assert!(status.success());
+    let count = |node: &str| recs.iter().filter(|r| r["node"] == node).count();
+    assert_eq!(count("frontend"), 3, "{recs:?}");
+    assert_eq!(count("road"), 3, "{recs:?}");
+}

@@ -420,6 +420,8 @@ pub(crate) fn navigator(bus: &BusArgs, count: Option<u64>) -> Result<(), CliErro
     let b = Bus::open(bus, Mode::Client)?;
     let scans = b.subscriber::<LaserScan>()?;
     let roads = b.subscriber::<Road>()?;
+    let poses = b.subscriber::<msg::LocPose>()?;
+    let mut last_scan: Option<beobot_map::grid::LaserScan> = None;
     let cmd_out = b.publisher::<Twist>()?;
     let grid_out = b.publisher::<msg::OccupancyGrid>()?;
     let path_out = b.publisher::<msg::Path>()?;
@@ -432,18 +434,31 @@ pub(crate) fn navigator(bus: &BusArgs, count: Option<u64>) -> Result<(), CliErro
     let mut road_heading = 0.0f32;
     let mut done = 0u64;
     while count.is_none_or(|c| done < c) {
-        if let Some(Ok(r)) = roads.latest() {
-            if let Some(h) = r.heading_rad {
-                road_heading = h as f32;
-            }
+        if let Some(Ok(Road {
+            heading_rad: Some(h),
+            ..
+        })) = roads.latest()
+        {
+            road_heading = h as f32;
         }
-        let Some(Ok(scan)) = scans.recv_timeout(POLL) else {
+        // Plan on every scan (after adding it to the grid) and on every pose update with
+        // the last scan; the outputs carry the stamp of what triggered them.
+        let start = Instant::now();
+        let (stamp, trigger) = if let (Some(Ok(p)), true) = (poses.latest(), last_scan.is_some()) {
+            (p.header.stamp, "pose")
+        } else if let Some(Ok(scan)) = scans.recv_timeout(POLL) {
+            let s = scan.to_grid_scan();
+            grid.update_from_scan(&s, &nalgebra::Isometry2::identity())
+                .map_err(CliError::plain)?;
+            let stamp = scan.header.stamp;
+            last_scan = Some(s);
+            (stamp, "scan")
+        } else {
             continue;
         };
-        let start = Instant::now();
-        let s = scan.to_grid_scan();
-        grid.update_from_scan(&s, &nalgebra::Isometry2::identity())
-            .map_err(CliError::plain)?;
+        let Some(s) = last_scan.as_ref() else {
+            continue;
+        };
         let obstacles = s.points();
         let goal = grid.border_goal(road_heading);
         let plan = plan_local(
@@ -469,7 +484,7 @@ pub(crate) fn navigator(bus: &BusArgs, count: Option<u64>) -> Result<(), CliErro
             w_radps: w,
         };
         let header = Header {
-            stamp: scan.header.stamp,
+            stamp,
             frame_id: "base_link".into(),
         };
         cmd_out.put(&Twist {
@@ -511,9 +526,9 @@ pub(crate) fn navigator(bus: &BusArgs, count: Option<u64>) -> Result<(), CliErro
         done += 1;
         print(
             &mut out,
-            json!({"node": "navigator", "scan": done, "v_mps": v, "w_radps": w,
+            json!({"node": "navigator", "plan": done, "trigger": trigger, "v_mps": v, "w_radps": w,
                    "compute_ms": start.elapsed().as_secs_f64() * 1e3,
-                   "latency_ms": age_ms(scan.header.stamp)}),
+                   "latency_ms": age_ms(stamp)}),
         )?;
     }
     b.close();
@@ -680,12 +695,37 @@ pub(crate) fn localizer(
     let mut rng = rand::rngs::StdRng::seed_from_u64(7);
     let b = Bus::open(bus, Mode::Client)?;
     let odom = b.subscriber::<WheelOdometry>()?;
+    let gists = b.subscriber::<Gist>()?;
     let pose_out = b.publisher::<msg::LocPose>()?;
     let mut out = JsonLines::open(None)?;
     let t0 = Instant::now();
     let mut done = 0u64;
     while count.is_none_or(|c| done < c) {
-        let Some(Ok(o)) = odom.recv_timeout(POLL) else {
+        // A gist observation re-publishes the estimate under the camera frame's stamp, so the
+        // navigator replans on it and the chain from the camera can be timed. (Its gist
+        // likelihood needs a segment classifier trained for the map; none is loaded here.)
+        while let Some(Ok(g)) = gists.latest() {
+            let e = mcl.estimate(&map, EstimateKind::ClusterMean).map_err(at)?;
+            pose_out.put(&msg::LocPose {
+                header: Header {
+                    stamp: g.header.stamp,
+                    frame_id: "map".into(),
+                },
+                segment: e.location.segment as u32,
+                fraction: e.location.fraction,
+                pose: msg::Pose2D {
+                    x: f64::from(e.point.x),
+                    y: f64::from(e.point.y),
+                    theta: kf.heading_rad(),
+                },
+                landmark_matches: 0,
+            })?;
+            print(
+                &mut out,
+                json!({"node": "localizer", "gist": true, "latency_ms": age_ms(g.header.stamp)}),
+            )?;
+        }
+        let Some(Ok(o)) = odom.recv_timeout(Duration::from_millis(5)) else {
             continue;
         };
         kf.predict_wheels(o.left_m, o.right_m).map_err(at)?;

@@ -7,6 +7,8 @@ use clap::{Parser, Subcommand};
 
 mod cmd;
 mod common;
+#[cfg(feature = "distributed")]
+mod distributed;
 mod input;
 mod laser;
 mod memory;
@@ -44,6 +46,12 @@ enum Command {
     Demo(cmd::demo::Args),
     /// Drive the simulated robot along a route (beobot-sim), or run the nearness-diagram test.
     Simulate(cmd::simulate::Args),
+    /// Run one of the robot's modules as a node on a Zenoh bus (feature `distributed`).
+    #[cfg(feature = "distributed")]
+    Node(distributed::NodeArgs),
+    /// Start the nodes of a launch description as separate processes (feature `distributed`).
+    #[cfg(feature = "distributed")]
+    Launch(distributed::launch::LaunchArgs),
 }
 
 fn main() -> ExitCode {
@@ -61,6 +69,10 @@ fn main() -> ExitCode {
         Command::Pipeline(a) => cmd::pipeline::run(a),
         Command::Demo(a) => cmd::demo::run(a),
         Command::Simulate(a) => cmd::simulate::run(a),
+        #[cfg(feature = "distributed")]
+        Command::Node(a) => distributed::run_node(a),
+        #[cfg(feature = "distributed")]
+        Command::Launch(a) => distributed::launch::run(a),
     };
     match result {
         Ok(code) => code,

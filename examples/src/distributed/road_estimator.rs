@@ -1,53 +1,39 @@
 //! The road node's use of the beobot-vision road recogniser, in one place.
 
-use beobot_vision::channels::intensity_u8;
-use beobot_vision::road_tracker::{HoughRoadParams, HoughRoadTracker};
+use beobot_vision::road::{Camera, RoadEstimator, RoadMethod};
 use image::RgbImage;
 
 use super::msg::{Header, Road};
-use crate::common::{CliError, fit_rgb};
+use crate::common::CliError;
 
-/// The Hough road recogniser with its line tracker on a 320-wide copy of each frame.
+/// The Hough road recogniser with its line tracker, restarted when the frame size changes.
 #[derive(Default)]
 pub(crate) struct RoadNode {
-    tracker: Option<(u32, u32, HoughRoadTracker)>,
+    estimator: Option<((u32, u32), RoadEstimator)>,
 }
 
 impl RoadNode {
-    /// The road of one frame: heading counter-clockwise positive (the recogniser reports
-    /// degrees positive to the right), no lateral offset (it needs the camera's height and
-    /// tilt, which the recogniser does not know).
+    /// The road of one frame. The message's heading is counter-clockwise positive, the
+    /// recogniser's positive to the right, so it changes sign. The message's lateral offset is
+    /// the robot's position from the road centre, positive to the left, which is the
+    /// recogniser's offset of the road centre from the camera, positive to the right.
     pub(crate) fn frame(&mut self, rgb: &RgbImage) -> Result<Road, CliError> {
-        let (w, h) = rgb.dimensions();
-        if w < 64 || h < 48 {
-            return Err(CliError::plain(format!(
-                "road: frame {w}x{h} is smaller than 64x48"
-            )));
+        let size = rgb.dimensions();
+        if self.estimator.as_ref().is_none_or(|(s, _)| *s != size) {
+            let camera = Camera::beobot(size.0, size.1);
+            let e = RoadEstimator::new(RoadMethod::Hough, camera).map_err(CliError::plain)?;
+            self.estimator = Some((size, e));
         }
-        let (rw, rh) = (
-            320,
-            ((320.0 * f64::from(h) / f64::from(w)).round() as u32).max(1),
-        );
-        if self.tracker.as_ref().is_none_or(|t| (t.0, t.1) != (rw, rh)) {
-            self.tracker = Some((
-                rw,
-                rh,
-                HoughRoadTracker::new(HoughRoadParams::for_size(rw, rh)),
-            ));
-        }
-        let small = fit_rgb(rgb, rw, rh).map_err(CliError::plain)?;
-        let gray = intensity_u8(&small);
-        let Some((_, _, tracker)) = self.tracker.as_mut() else {
-            return Err(CliError::plain("road: no tracker"));
+        let Some((_, estimator)) = self.estimator.as_mut() else {
+            return Err(CliError::plain("road: no estimator"));
         };
-        let r = tracker.update(&gray).map_err(CliError::plain)?;
-        let sx = w as f32 / rw as f32;
+        let r = estimator.step(rgb).map_err(CliError::plain)?;
         Ok(Road {
             header: Header::default(),
             heading_rad: r.heading_deg.map(|d| -f64::from(d).to_radians()),
-            lateral_m: None,
-            vp: r.vp.map(|v| [v.x * sx, v.y * h as f32 / rh as f32]),
-            confidence: if r.vp.is_some() { 1.0 } else { 0.0 },
+            lateral_m: r.lateral_offset_m.map(f64::from),
+            vp: r.vp.map(|v| [v.x, v.y]),
+            confidence: r.confidence,
         })
     }
 }

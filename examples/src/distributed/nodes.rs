@@ -468,6 +468,8 @@ pub(crate) fn navigator(bus: &BusArgs, count: Option<u64>) -> Result<(), CliErro
                 goal,
                 previous_path: &previous,
                 velocity,
+                // Steering along the road heading only: this node has no lateral lock.
+                heading_offset_rad: 0.0,
             },
             &params,
             &mut search,

@@ -1,4 +1,4 @@
-//! Low-level channels of the INVT saliency model (algorithms.md V2.1, V2.2): intensity,
+//! Low-level channels of the INVT saliency model (Itti, Koch & Niebur 1998; the iLab Neuromorphic Vision Toolkit): intensity,
 //! red-green / blue-yellow opponency (INVT `getRGBY`, what Beobot ran, ambiguity A2) and
 //! flicker.
 
@@ -8,7 +8,7 @@ use crate::VisionError;
 use crate::pyramid::FloatImage;
 
 /// Luminance threshold of [`rgby_opponency`] used by Beobot: 25.5, 10% of 255
-/// (BeobotBrainMT, algorithms.md V2.2).
+/// (the Beobot's BeobotBrainMT module).
 pub const BEOBOT_LUMINANCE_THRESHOLD: f32 = 25.5;
 
 fn check_rgb(img: &RgbImage) -> Result<(), VisionError> {
@@ -43,7 +43,7 @@ pub fn intensity(img: &RgbImage) -> Result<FloatImage, VisionError> {
 }
 
 /// Intensity `(r + g + b) / 3` rounded to a byte: the "luminance of the 320×240 image" that
-/// BeoRoadFinder hands to Canny (algorithms.md V6), for the grey-image entry points such as
+/// BeoRoadFinder hands to Canny (dissertation 5.2.2.1), for the grey-image entry points such as
 /// [`recognize_road`](crate::road_tracker::recognize_road). An empty image gives an empty one.
 ///
 /// # Example
@@ -62,7 +62,7 @@ pub fn intensity_u8(img: &RgbImage) -> GrayImage {
 }
 
 /// Red-green and blue-yellow opponency maps `(RG, BY)` of INVT `getRGBY`
-/// (algorithms.md V2.2): with `lum = r + g + b`, pixels with `lum < 3 * threshold` give 0;
+/// (Itti, Koch & Niebur 1998): with `lum = r + g + b`, pixels with `lum < 3 * threshold` give 0;
 /// otherwise r, g, b are scaled by `255 / lum`, `red = r - (g + b)/2`, `green = g - (r + b)/2`,
 /// `blue = b - (r + g)/2`, `yellow = -2 (blue + |r - g|)`, each clamped to `[0, 255]`, and
 /// `RG = red - green`, `BY = blue - yellow`.

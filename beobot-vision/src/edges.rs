@@ -1,5 +1,5 @@
 //! Canny edge maps and probabilistic Hough line segments, the first two stages of the
-//! contour-based road recogniser (dissertation 5.2.2.1; algorithms.md V6).
+//! contour-based road recogniser (dissertation 5.2.2.1).
 //!
 //! [`canny_sobel`] is our OpenCV-semantics Canny (aperture 7, L1 thresholds 19600 / 7840 as
 //! in BeoRoadFinder), used by the road pipeline; it is several times faster than imageproc's.
@@ -26,7 +26,7 @@ pub use sobel_canny::{CannyScratch, SobelCannyParams, canny_sobel, canny_sobel_w
 /// Parameters of [`canny`].
 ///
 /// The Beobot code runs OpenCV's Canny with a 7×7 aperture and L1 thresholds 19600 / 7840
-/// (algorithms.md V6). A 7×7 OpenCV Sobel gives 640·h on an unblurred step of height h, so
+/// (dissertation 5.2.2.1; OpenCV's Sobel). A 7×7 OpenCV Sobel gives 640·h on an unblurred step of height h, so
 /// those thresholds accept steps of h ≥ 30.6 (seed) and h ≥ 12.3 (hysteresis). imageproc
 /// first blurs with sigma 1.4 (peak slope h / (√(2π)·1.4) = 0.285·h per pixel) and its 3×3
 /// Sobel has gain 8, i.e. 2.28·h: the same steps give the defaults 70 / 28.

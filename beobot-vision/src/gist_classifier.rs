@@ -1,5 +1,5 @@
 //! Segment classifier on (reduced) gist vectors: the 3-layer feed-forward network of INVT
-//! `Gist/train-FFN.C` (algorithms.md V3, ambiguity A7): sigmoid units, two hidden layers
+//! `Gist/train-FFN.C` (Siagian & Itti 2007): sigmoid units, two hidden layers
 //! (default 200 and 100), one output per segment, trained by online back-propagation of the
 //! squared error against one-hot targets, applied only to misclassified samples, samples
 //! shuffled each epoch, stopping below 1% misclassification or after 1000 epochs. The output

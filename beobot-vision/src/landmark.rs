@@ -1,4 +1,4 @@
-//! Salient-region matching (dissertation 5.2.1, Figure 5.3; algorithms.md L3): two regions
+//! Salient-region matching (dissertation 5.2.1, Figure 5.3; Siagian & Itti 2009): two regions
 //! match when their salient feature vectors are similar (eq. 5.2, sfSim > 0.75), their SIFT
 //! keypoints inside the region boxes agree on a proper affine map (>= 3 inliers), and after
 //! aligning the regions by that map their salient points are close (eq. 5.3, sfProx >= 0.95,

@@ -1,5 +1,5 @@
-//! Probabilistic Hough line segments (OpenCV `HoughLinesP` semantics, Matas et al. 2000;
-//! algorithms.md V6): random point order from a fixed seed, votes over all angles, a walk
+//! Probabilistic Hough line segments (OpenCV `HoughLinesP` semantics, Matas et al. 2000):
+//! random point order from a fixed seed, votes over all angles, a walk
 //! along the winning line with a gap tolerance, and un-voting of accepted pixels.
 
 use image::GrayImage;
@@ -8,7 +8,7 @@ use super::LineSegment;
 use crate::VisionError;
 
 /// Parameters of [`hough_segments`]; defaults are BeoRoadFinder's `computeHoughSegments`
-/// (algorithms.md V6).
+/// (Matas, Galambos & Kittler 2000, as OpenCV's HoughLinesP).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct HoughSegmentParams {

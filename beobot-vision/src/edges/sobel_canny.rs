@@ -1,4 +1,4 @@
-//! OpenCV-semantics Canny (algorithms.md V6, A25): integer Sobel of aperture 3, 5 or 7 with
+//! OpenCV-semantics Canny (Canny 1986, with OpenCV's integer conventions): integer Sobel of aperture 3, 5 or 7 with
 //! replicated borders, L1 (default) or L2 magnitude, non-maximum suppression quantised with
 //! the fixed-point tan(22.5°) test, and 8-connected hysteresis. This is what BeoRoadFinder
 //! runs (aperture 7, thresholds 19600 / 7840, unscaled Sobel).

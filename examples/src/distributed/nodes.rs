@@ -708,20 +708,7 @@ pub(crate) fn localizer(
         // likelihood needs a segment classifier trained for the map; none is loaded here.)
         while let Some(Ok(g)) = gists.latest() {
             let e = mcl.estimate(&map, EstimateKind::ClusterMean).map_err(at)?;
-            pose_out.put(&msg::LocPose {
-                header: Header {
-                    stamp: g.header.stamp,
-                    frame_id: "map".into(),
-                },
-                segment: e.location.segment as u32,
-                fraction: e.location.fraction,
-                pose: msg::Pose2D {
-                    x: f64::from(e.point.x),
-                    y: f64::from(e.point.y),
-                    theta: kf.heading_rad(),
-                },
-                landmark_matches: 0,
-            })?;
+            pose_out.put(&loc_pose(g.header.stamp, &e, kf.heading_rad()))?;
             print(
                 &mut out,
                 json!({"node": "localizer", "gist": true, "latency_ms": age_ms(g.header.stamp)}),
@@ -739,20 +726,7 @@ pub(crate) fn localizer(
         mcl.predict(&map, t0.elapsed().as_secs_f64(), u, &mut rng)
             .map_err(at)?;
         let e = mcl.estimate(&map, EstimateKind::ClusterMean).map_err(at)?;
-        pose_out.put(&msg::LocPose {
-            header: Header {
-                stamp: o.header.stamp,
-                frame_id: "map".into(),
-            },
-            segment: e.location.segment as u32,
-            fraction: e.location.fraction,
-            pose: msg::Pose2D {
-                x: f64::from(e.point.x),
-                y: f64::from(e.point.y),
-                theta: kf.heading_rad(),
-            },
-            landmark_matches: 0,
-        })?;
+        pose_out.put(&loc_pose(o.header.stamp, &e, kf.heading_rad()))?;
         done += 1;
         print(
             &mut out,
@@ -763,4 +737,22 @@ pub(crate) fn localizer(
     }
     b.close();
     Ok(())
+}
+
+/// The pose message of an estimate, under the stamp of the input that produced it.
+fn loc_pose(stamp: Time, e: &beobot_loc::mcl::Estimate, heading_rad: f64) -> msg::LocPose {
+    msg::LocPose {
+        header: Header {
+            stamp,
+            frame_id: "map".into(),
+        },
+        segment: e.location.segment as u32,
+        fraction: e.location.fraction,
+        pose: msg::Pose2D {
+            x: f64::from(e.point.x),
+            y: f64::from(e.point.y),
+            theta: heading_rad,
+        },
+        landmark_matches: 0,
+    }
 }

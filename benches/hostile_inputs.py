@@ -21,7 +21,7 @@ LIMIT_KB = 1 << 20  # 1 GB
 
 
 def png(w, h, rgb=(90, 120, 150), fake_rows=None):
-    """A PNG of w x h pixels of one colour (zlib makes huge uniform images tiny)."""
+    """A PNG of w x h pixels of one color (zlib makes huge uniform images tiny)."""
     def chunk(t, d):
         return struct.pack(">I", len(d)) + t + d + struct.pack(">I", zlib.crc32(t + d) & 0xFFFFFFFF)
     row = b"\x00" + bytes(rgb) * w
@@ -259,7 +259,7 @@ def main():
                 return f"VP {r['vp']} on a uniform frame"
             c = r.get("center_x")
             if c is not None and not (0 <= c <= r["width"]):
-                return f"road centre {c} outside the image"
+                return f"road center {c} outside the image"
         return None
     for m in ("hough", "gabor", "region", "fused"):
         b.case(5, f"road --method {m} uniform frame", ["road", "--method", m, uniform], expect="ok", check=no_confident_road)

@@ -92,8 +92,8 @@ fn astar_street(c: &mut Criterion) {
     group.finish();
 }
 
-/// A 181-beam scan of a corridor with walls `half_width` metres either side and a box of
-/// 0.6 m side 3 m ahead, slightly left of centre.
+/// A 181-beam scan of a corridor with walls `half_width` meters either side and a box of
+/// 0.6 m side 3 m ahead, slightly left of center.
 fn corridor_with_box(half_width: f32) -> LaserScan {
     let ranges: Vec<f32> = (0..181)
         .map(|i| {

@@ -80,7 +80,7 @@ impl BoardCommand {
         })
     }
 
-    /// Motor command from a normalised speed −1..=1 (s × 100, rounded; finite speeds beyond ±1
+    /// Motor command from a normalized speed −1..=1 (s × 100, rounded; finite speeds beyond ±1
     /// are clamped to full speed).
     ///
     /// # Errors
@@ -119,7 +119,7 @@ pub struct MotorStatus {
 }
 
 impl MotorStatus {
-    /// Motor commands normalised to −1..1: (v − 64) / 64.
+    /// Motor commands normalized to −1..1: (v − 64) / 64.
     #[must_use]
     pub fn motor_commands(&self) -> [f32; 2] {
         [self.motor1, self.motor2].map(|v| (f32::from(v) - 64.0) / 64.0)
@@ -198,7 +198,7 @@ impl BoardReply {
     }
 }
 
-/// Sonar distances, metres: ticks / clock × c / 2.
+/// Sonar distances, meters: ticks / clock × c / 2.
 ///
 /// # Errors
 /// [`HwError::OutOfRange`] when the clock or the speed of sound is not finite and positive.

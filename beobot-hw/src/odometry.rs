@@ -1,8 +1,8 @@
 //! Wheel-encoder odometry for a differential drive (Beobot 2.0's BeoPilot board: 10-inch
-//! wheels, 21:1 gearing, 4000 counts per motor revolution → 105 267.836 counts per metre,
+//! wheels, 21:1 gearing, 4000 counts per motor revolution → 105 267.836 counts per meter,
 //! wheel separation 0.51 m).
 //!
-//! Per sample, with counts ΔL, ΔR since the last sample, k metres per count and track W:
+//! Per sample, with counts ΔL, ΔR since the last sample, k meters per count and track W:
 //! dl = ΔL·k, dr = ΔR·k, d = (dl + dr)/2, dθ = (dr − dl)/W, then by default the midpoint rule
 //! x' = x + d·cos(θ + dθ/2), y' = y + d·sin(θ + dθ/2), θ' = θ + dθ (the iLab code used the new
 //! heading θ', available as [`Integration::NewHeading`]). Counter differences use wrapping
@@ -24,9 +24,9 @@ pub enum Integration {
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct OdometryParams {
-    /// Encoder counts per metre of wheel travel (84 000 per wheel revolution / (π · 10 in)).
-    pub ticks_per_metre: f64,
-    /// Distance between the wheels, metres.
+    /// Encoder counts per meter of wheel travel (84 000 per wheel revolution / (π · 10 in)).
+    pub ticks_per_meter: f64,
+    /// Distance between the wheels, meters.
     pub wheel_base_m: f64,
     /// Sign applied to left counts (+1 or −1; the two iLab versions disagree).
     pub left_sign: f64,
@@ -41,7 +41,7 @@ pub struct OdometryParams {
 impl Default for OdometryParams {
     fn default() -> Self {
         Self {
-            ticks_per_metre: 105_267.836,
+            ticks_per_meter: 105_267.836,
             wheel_base_m: 0.51,
             left_sign: 1.0,
             right_sign: 1.0,
@@ -52,7 +52,7 @@ impl Default for OdometryParams {
 }
 
 impl OdometryParams {
-    /// Checks the parameters: ticks per metre and the wheel base finite and positive, each
+    /// Checks the parameters: ticks per meter and the wheel base finite and positive, each
     /// sign ±1.
     ///
     /// # Errors
@@ -60,10 +60,10 @@ impl OdometryParams {
     /// reported truncated to an integer; NaN as 0).
     pub fn validate(&self) -> Result<(), HwError> {
         let pos = |v: f64| v.is_finite() && v > 0.0;
-        if !pos(self.ticks_per_metre) {
+        if !pos(self.ticks_per_meter) {
             return Err(HwError::OutOfRange {
-                what: "ticks per metre",
-                value: self.ticks_per_metre as i64,
+                what: "ticks per meter",
+                value: self.ticks_per_meter as i64,
             });
         }
         if !pos(self.wheel_base_m) {
@@ -86,9 +86,9 @@ impl OdometryParams {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Pose2 {
-    /// x, metres.
+    /// x, meters.
     pub x_m: f64,
-    /// y, metres.
+    /// y, meters.
     pub y_m: f64,
     /// Heading, radians (not wrapped: it accumulates turns).
     pub theta_rad: f64,
@@ -126,7 +126,7 @@ pub fn integrate(
         });
     }
     pose.check()?;
-    let (dl, dr) = (dl_ticks / p.ticks_per_metre, dr_ticks / p.ticks_per_metre);
+    let (dl, dr) = (dl_ticks / p.ticks_per_meter, dr_ticks / p.ticks_per_meter);
     let d = (dl + dr) / 2.0;
     let dth = (dr - dl) / p.wheel_base_m;
     let heading = match p.integration {
@@ -163,7 +163,7 @@ impl Pose2 {
 pub struct OdometryStep {
     /// Pose after the update.
     pub pose: Pose2,
-    /// Distance travelled by the robot centre, metres.
+    /// Distance travelled by the robot center, meters.
     pub distance_m: f64,
     /// Heading change, radians.
     pub dtheta_rad: f64,
@@ -249,7 +249,7 @@ impl Odometry {
         let pose = integrate(before, dl, dr, &self.params)?;
         self.pose = pose;
         self.last = Some((l, r));
-        let distance_m = (dl + dr) / 2.0 / self.params.ticks_per_metre;
+        let distance_m = (dl + dr) / 2.0 / self.params.ticks_per_meter;
         let dtheta_rad = pose.theta_rad - before.theta_rad;
         Ok(OdometryStep {
             pose,
@@ -307,7 +307,7 @@ mod tests {
         fn straight_and_spin_are_exact(t in -1_000_000i32..1_000_000) {
             let p = OdometryParams::default();
             let s = integrate(Pose2::default(), f64::from(t), f64::from(t), &p).unwrap();
-            prop_assert!((s.x_m - f64::from(t) / p.ticks_per_metre).abs() < 1e-9);
+            prop_assert!((s.x_m - f64::from(t) / p.ticks_per_meter).abs() < 1e-9);
             prop_assert_eq!(s.theta_rad, 0.0);
             let r = integrate(Pose2::default(), f64::from(-t), f64::from(t), &p).unwrap();
             prop_assert!(r.x_m.abs() < 1e-12 && r.y_m.abs() < 1e-12);

@@ -151,7 +151,7 @@ impl SabertoothCommand {
         })
     }
 
-    /// Motor 1 7-bit command from a normalised speed −1..=1 (64 + 64·s, rounded; finite
+    /// Motor 1 7-bit command from a normalized speed −1..=1 (64 + 64·s, rounded; finite
     /// speeds beyond ±1 are clamped to full speed).
     ///
     /// # Errors
@@ -160,7 +160,7 @@ impl SabertoothCommand {
         Ok(Self::Motor1(seven_bit(s)?))
     }
 
-    /// Motor 2 7-bit command from a normalised speed −1..=1 (as [`Self::motor1_speed`]).
+    /// Motor 2 7-bit command from a normalized speed −1..=1 (as [`Self::motor1_speed`]).
     ///
     /// # Errors
     /// [`HwError::OutOfRange`] for a NaN or infinite speed.

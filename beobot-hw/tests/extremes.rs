@@ -111,8 +111,8 @@ fn scan_kind() -> impl Strategy<Value = ScanKind> {
 
 fn params() -> impl Strategy<Value = OdometryParams> {
     (f64x(), f64x(), f64x(), f64x(), any::<bool>(), any::<bool>()).prop_map(
-        |(ticks_per_metre, wheel_base_m, left_sign, right_sign, swap_sides, mid)| OdometryParams {
-            ticks_per_metre,
+        |(ticks_per_meter, wheel_base_m, left_sign, right_sign, swap_sides, mid)| OdometryParams {
+            ticks_per_meter,
             wheel_base_m,
             left_sign,
             right_sign,

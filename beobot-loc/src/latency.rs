@@ -11,7 +11,7 @@ use beobot_map::topological::{
 
 use crate::LocError;
 
-/// Largest accepted odometry step, metres (10 000 km): one motion update longer than this is
+/// Largest accepted odometry step, meters (10 000 km): one motion update longer than this is
 /// [`LocError::InputOutOfRange`], so cumulative distances stay finite and exact enough.
 pub const MAX_STEP_M: f64 = 1e7;
 
@@ -34,7 +34,7 @@ pub const MAX_HISTORY_ENTRIES: usize = 1 << 16;
 #[derive(Debug, Clone, PartialEq)]
 pub struct OdometryHistory {
     horizon_s: f64,
-    /// (time s, cumulative longitudinal metres).
+    /// (time s, cumulative longitudinal meters).
     entries: VecDeque<(f64, f64)>,
 }
 
@@ -50,7 +50,7 @@ impl OdometryHistory {
         }
     }
 
-    /// Records a motion of `delta_m` metres (signed, longitudinal, |δ| ≤ [`MAX_STEP_M`])
+    /// Records a motion of `delta_m` meters (signed, longitudinal, |δ| ≤ [`MAX_STEP_M`])
     /// ending at `time_s`.
     ///
     /// # Errors
@@ -113,7 +113,7 @@ impl OdometryHistory {
         self.entries.front().map(|e| e.0)
     }
 
-    /// Longitudinal metres driven between `time_s` and the latest entry (linear
+    /// Longitudinal meters driven between `time_s` and the latest entry (linear
     /// interpolation between entries; 0 for times after the latest).
     ///
     /// # Errors
@@ -173,7 +173,7 @@ pub fn advance_all_branches(
     }
     let (seg, forward, remaining) = map.start_move(loc, distance_m)?;
     let mut out = Vec::new();
-    // Work list of (segment entered, metres still to go from its entry end).
+    // Work list of (segment entered, meters still to go from its entry end).
     let mut work = vec![(seg, remaining)];
     let mut expanded = 0usize;
     while let Some((seg, r)) = work.pop() {

@@ -17,7 +17,7 @@
 //! * Estimate: the highest-weight particle, or the weighted mean of its cluster.
 //!
 //! Weights are f64 and every update works in the log domain (log-likelihoods summed,
-//! max subtracted, then normalised), so neither long runs nor many matches underflow.
+//! max subtracted, then normalized), so neither long runs nor many matches underflow.
 //! The RNG always comes from the caller.
 //!
 //! ```
@@ -50,7 +50,7 @@ pub const MAX_PARTICLES: usize = 1 << 20;
 /// f64 per map node) per landmark observation.
 pub const MAX_BRANCHES: usize = 64;
 /// Largest accepted length parameter ([`MclParams::motion_sigma_m`],
-/// [`MclParams::robot_width_m`]), metres.
+/// [`MclParams::robot_width_m`]), meters.
 pub const MAX_LENGTH_PARAM_M: f64 = 1e3;
 /// Largest accepted [`MclParams::history_s`], seconds (one day).
 pub const MAX_HISTORY_S: f64 = 86_400.0;
@@ -64,13 +64,13 @@ pub const MAX_LANDMARK_SIGMA_FRACTION: f64 = 100.0;
 pub struct MclParams {
     /// Number of particles N (100, 5.2.1); 1 ..= [`MAX_PARTICLES`].
     pub num_particles: usize,
-    /// Motion noise σ per update, metres (3 cm, "about 1/6th of a typical single step");
+    /// Motion noise σ per update, meters (3 cm, "about 1/6th of a typical single step");
     /// 0 ..= [`MAX_LENGTH_PARAM_M`].
     pub motion_sigma_m: f64,
     /// Landmark σ of eq. 5.4 as a fraction of the map diagonal (5 %); above 0, at most
     /// [`MAX_LANDMARK_SIGMA_FRACTION`].
     pub landmark_sigma_fraction: f64,
-    /// Robot width, metres (60 cm): the collapse radius is half of it; 0 ..=
+    /// Robot width, meters (60 cm): the collapse radius is half of it; 0 ..=
     /// [`MAX_LENGTH_PARAM_M`].
     pub robot_width_m: f64,
     /// Resample when more than this fraction of particles is collapsed (0.75).
@@ -207,7 +207,7 @@ pub enum EstimateKind {
 pub struct Estimate {
     /// Estimated location.
     pub location: Location,
-    /// Its metric coordinates, metres.
+    /// Its metric coordinates, meters.
     pub point: Point2<f32>,
     /// Weight of the best particle.
     pub best_weight: f64,
@@ -233,7 +233,7 @@ pub struct StepOutcome {
 pub struct MonteCarloLocalizer {
     params: MclParams,
     particles: Vec<Location>,
-    /// Normalised weights (sum 1).
+    /// Normalized weights (sum 1).
     weights: Vec<f64>,
     history: OdometryHistory,
     /// Scratch for likelihoods (kept to avoid reallocation).
@@ -295,7 +295,7 @@ impl MonteCarloLocalizer {
         &self.particles
     }
 
-    /// Normalised particle weights (sum 1).
+    /// Normalized particle weights (sum 1).
     #[must_use]
     pub fn weights(&self) -> &[f64] {
         &self.weights
@@ -308,7 +308,7 @@ impl MonteCarloLocalizer {
     }
 
     /// Replaces every particle by a uniform one (random segment, random fraction) with
-    /// equal weights: a full re-initialisation after a kidnapping.
+    /// equal weights: a full re-initialization after a kidnapping.
     ///
     /// # Errors
     /// [`LocError::EmptyMap`].
@@ -329,7 +329,7 @@ impl MonteCarloLocalizer {
         Ok(())
     }
 
-    /// Motion update p(S_t | S_{t−1}, u_t): every particle moves by `u_m` metres plus
+    /// Motion update p(S_t | S_{t−1}, u_t): every particle moves by `u_m` meters plus
     /// N(0, σ²) noise, following the intersection rule; the motion is recorded at
     /// `time_s` for latency compensation. |`u_m`| ≤ [`MAX_STEP_M`](crate::latency::MAX_STEP_M);
     /// the time per particle does not grow with the distance
@@ -385,10 +385,10 @@ impl MonteCarloLocalizer {
             .collect()
     }
 
-    /// Whether particle `i` lies within half the robot width of `centre`.
-    fn in_cluster(&self, points: &[Point2<f32>], centre: Point2<f32>, i: usize) -> bool {
+    /// Whether particle `i` lies within half the robot width of `center`.
+    fn in_cluster(&self, points: &[Point2<f32>], center: Point2<f32>, i: usize) -> bool {
         let r = self.params.robot_width_m * 0.5;
-        f64::from((points[i] - centre).norm_squared()) <= r * r
+        f64::from((points[i] - center).norm_squared()) <= r * r
     }
 
     /// Resamples if the population collapsed (> `collapse_fraction` of the particles
@@ -414,9 +414,9 @@ impl MonteCarloLocalizer {
         rng: &mut R,
     ) -> Result<bool, LocError> {
         let n = self.particles.len();
-        let centre = points[self.best_index()];
+        let center = points[self.best_index()];
         let members = (0..n)
-            .filter(|&i| self.in_cluster(points, centre, i))
+            .filter(|&i| self.in_cluster(points, center, i))
             .count();
         let collapsed = members as f64 > self.params.collapse_fraction * n as f64;
         let degenerate =
@@ -526,10 +526,10 @@ impl MonteCarloLocalizer {
     ) -> Result<Estimate, LocError> {
         let n = self.particles.len();
         let best = self.best_index();
-        let centre = points[best];
+        let center = points[best];
         let (mut members, mut cluster_weight) = (0usize, 0.0);
         for i in 0..n {
-            if self.in_cluster(points, centre, i) {
+            if self.in_cluster(points, center, i) {
                 members += 1;
                 cluster_weight += self.weights[i];
             }
@@ -560,8 +560,8 @@ impl MonteCarloLocalizer {
                 let mut shift = 0.0;
                 if norm > 0.0 && cluster_weight > 0.0 {
                     let dir = dir / norm;
-                    for i in (0..n).filter(|&i| self.in_cluster(points, centre, i)) {
-                        shift += self.weights[i] * f64::from((points[i] - centre).dot(&dir));
+                    for i in (0..n).filter(|&i| self.in_cluster(points, center, i)) {
+                        shift += self.weights[i] * f64::from((points[i] - center).dot(&dir));
                     }
                     shift /= cluster_weight;
                 }

@@ -1,7 +1,7 @@
 //! Kalman filter fusing wheel encoders and IMU heading (dissertation 5.2.1).
 //!
 //! State x = (θ, d): absolute heading θ (radians, counter-clockwise, wrapped to (−π, π])
-//! and distance travelled d (metres). The wheel encoders drive the prediction of a
+//! and distance travelled d (meters). The wheel encoders drive the prediction of a
 //! differential-drive base: for left/right wheel distances l, r and track width b,
 //! θ ← θ + (r − l)/b and d ← d + (l + r)/2, with each wheel's error σ_w = k·|w| + c
 //! (k = slip fraction, c = quantisation floor) propagated through the Jacobian, so the
@@ -25,10 +25,10 @@ use nalgebra::{Matrix2, Vector2};
 
 use crate::LocError;
 
-/// Largest accepted wheel travel per [`OdometryKalman::predict_wheels`] call, metres.
+/// Largest accepted wheel travel per [`OdometryKalman::predict_wheels`] call, meters.
 pub const MAX_WHEEL_STEP_M: f64 = 1e3;
 
-/// Beobot 2.0's wheel separation, metres (Beobot 2.0 code; the same value as
+/// Beobot 2.0's wheel separation, meters (Beobot 2.0 code; the same value as
 /// `beobot_nav::robot::WHEEL_SEPARATION_M` and `beobot_hw`'s odometry default).
 pub const WHEEL_SEPARATION_M: f64 = 0.51;
 
@@ -39,13 +39,13 @@ pub const WHEEL_SEPARATION_M: f64 = 0.51;
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct OdometryParams {
-    /// Distance between the wheel contact points, metres ([`WHEEL_SEPARATION_M`], the
+    /// Distance between the wheel contact points, meters ([`WHEEL_SEPARATION_M`], the
     /// Beobot 2.0 code's 0.51 m); [0.001, 1000].
     pub track_width_m: f64,
     /// Wheel-distance error as a fraction of the wheel's travel (slip), dimensionless;
     /// [0, 10].
     pub wheel_slip_fraction: f64,
-    /// Additive wheel-distance error per prediction, metres (encoder quantisation);
+    /// Additive wheel-distance error per prediction, meters (encoder quantisation);
     /// [0, 1000].
     pub wheel_noise_m: f64,
     /// Standard deviation of an IMU heading reading, radians (1° default); [1e-9, 1000]
@@ -148,7 +148,7 @@ impl OdometryKalman {
         self.state[0]
     }
 
-    /// Distance travelled d in metres since construction.
+    /// Distance travelled d in meters since construction.
     #[must_use]
     pub fn distance_m(&self) -> f64 {
         self.state[1]
@@ -236,7 +236,7 @@ impl OdometryKalman {
         Ok(())
     }
 
-    /// Total longitudinal distance d·cos(θ − θψ) in metres for road direction
+    /// Total longitudinal distance d·cos(θ − θψ) in meters for road direction
     /// `road_heading_rad` (5.2.1).
     ///
     /// # Errors
@@ -257,7 +257,7 @@ impl OdometryKalman {
     }
 
     /// The motion input of Monte-Carlo localization: the distance travelled since the
-    /// previous call, times cos(θ − θψ) (u_t of 5.2.1), in metres.
+    /// previous call, times cos(θ − θψ) (u_t of 5.2.1), in meters.
     ///
     /// # Errors
     /// [`LocError::NonFiniteInput`] for a non-finite road heading or filter state;

@@ -264,7 +264,7 @@ fn report(name: &str, v: &[f64]) {
 }
 
 #[test]
-fn median_longitudinal_error_below_half_a_metre() {
+fn median_longitudinal_error_below_half_a_meter() {
     let mut medians = Vec::new();
     for seed in [1, 2, 3] {
         let stats = simulate(seed, None);

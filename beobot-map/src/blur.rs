@@ -1,7 +1,7 @@
 //! The blurred map B of dissertation eq. 5.8.
 //!
 //! `B(i,j) = max_{-n ≤ di,dj ≤ n} D(i+di, j+dj) · (1 − √(di²+dj²) / √((n+1)² + (n+1)²))`
-//! with `n = n_size = 4`: the centre weighs 1.0 and the farthest corners 0.2. Unknown cells
+//! with `n = n_size = 4`: the center weighs 1.0 and the farthest corners 0.2. Unknown cells
 //! ([`UNKNOWN`](crate::grid::UNKNOWN)) neither spread nor take part in the maximum, and are then
 //! given the conservative value 0.99 so a planner may still cross them when nothing else is
 //! left (5.2.2.2).
@@ -47,7 +47,7 @@ impl Default for BlurParams {
     }
 }
 
-/// The weight table of eq. 5.8, `(2n+1)²` values row-major, centre = 1.
+/// The weight table of eq. 5.8, `(2n+1)²` values row-major, center = 1.
 ///
 /// # Errors
 /// [`GridError::OutOfRange`] for `n_size > MAX_N_SIZE`.
@@ -99,7 +99,7 @@ pub fn blurred(discrete: &OccupancyGrid, params: &BlurParams) -> Result<Occupanc
     let side = 2 * n + 1;
     let weights = blur_weights(params.n_size)?;
     let d = discrete.cells();
-    // Known cells start at their own value (centre weight 1); unknown ones take no part.
+    // Known cells start at their own value (center weight 1); unknown ones take no part.
     let mut b: Vec<f32> = d.iter().map(|&v| if v >= 0.0 { v } else { -1.0 }).collect();
     for row in 0..h as i64 {
         for col in 0..w as i64 {

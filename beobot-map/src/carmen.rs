@@ -12,10 +12,10 @@
 //! does for the step (1° for 180/181 beams, 0.5° for 360/361, 0.25° for 400/401, else 180°
 //! spread evenly), with the first beam at −90° (−50° for 400/401). An odd count thus spans a
 //! symmetric 180° (100°), and an even count is that sweep without its last beam. CARMEN itself
-//! centres even counts (first beam at −89.5° for 180 beams); the Radish logs disagree with it:
+//! centers even counts (first beam at −89.5° for 180 beams); the Radish logs disagree with it:
 //! integrating every scan of the corrected Intel (180 beams) and Freiburg 079 (360) logs, the
 //! share of beam end points landing in cells that most beams call occupied is 81.6 % and 72.0 %
-//! with the first beam at −90°, against 78.8 % and 71.4 % centred.
+//! with the first beam at −90°, against 78.8 % and 71.4 % centerd.
 //!
 //! ```
 //! use beobot_map::carmen::{CarmenReader, CarmenRecord};
@@ -43,13 +43,13 @@ pub const MAX_LINE_BYTES: usize = 1 << 20;
 /// Most beams accepted in one scan.
 pub const MAX_BEAMS: usize = 65_536;
 
-/// A 2-D pose, metres and radians (counter-clockwise).
+/// A 2-D pose, meters and radians (counter-clockwise).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct CarmenPose {
-    /// Metres.
+    /// Meters.
     pub x: f64,
-    /// Metres.
+    /// Meters.
     pub y: f64,
     /// Radians.
     pub theta: f64,
@@ -83,13 +83,13 @@ pub enum LaserId {
 pub struct CarmenLaser {
     /// Which laser.
     pub laser: LaserId,
-    /// Ranges, metres.
+    /// Ranges, meters.
     pub ranges: Vec<f32>,
     /// Direction of the first beam in the sensor frame, radians.
     pub start_angle: f64,
     /// Angle between beams, radians.
     pub angular_resolution: f64,
-    /// The sensor's maximum range, metres, when the record gives it (`ROBOTLASER`); `None`
+    /// The sensor's maximum range, meters, when the record gives it (`ROBOTLASER`); `None`
     /// for the old format.
     pub max_range: Option<f32>,
     /// Pose of the laser (old format: the logged pose, in corrected logs the corrected one).

@@ -1,4 +1,4 @@
-//! Occupancy grids of any size, with cell ↔ metre conversion and laser ray tracing
+//! Occupancy grids of any size, with cell ↔ meter conversion and laser ray tracing
 //! (dissertation 5.2.2.2).
 //!
 //! Cell values follow the dissertation: [`UNKNOWN`] = −1, [`FREE`] = 0, [`OCCUPIED`] = 1, and
@@ -8,21 +8,21 @@
 //! Coordinates: cell `(col, row)` covers the metric square
 //! `[origin.x + col·res, origin.x + (col+1)·res) × [origin.y + row·res, origin.y + (row+1)·res)`,
 //! so `x` grows with the column and `y` with the row. Continuous *cell coordinates* (used by the
-//! ray tracer) measure the same thing in cells: the centre of cell `(c, r)` is `(c + 0.5, r + 0.5)`.
+//! ray tracer) measure the same thing in cells: the center of cell `(c, r)` is `(c + 0.5, r + 0.5)`.
 
 use nalgebra::{Isometry2, Point2};
 
 /// Most cells a grid may have: 2²⁷ = 134 217 728 (512 MiB of `f32`). Every constructor checks
 /// `width × height` against it (with checked arithmetic) before allocating.
 pub const MAX_CELLS: usize = 1 << 27;
-/// Smallest accepted resolution, metres per cell (1 µm).
+/// Smallest accepted resolution, meters per cell (1 µm).
 pub const MIN_RESOLUTION_M: f32 = 1e-6;
-/// Largest accepted resolution, metres per cell (1000 km).
+/// Largest accepted resolution, meters per cell (1000 km).
 pub const MAX_RESOLUTION_M: f32 = 1e6;
-/// Largest accepted absolute coordinate of a grid origin or sensor position, metres
+/// Largest accepted absolute coordinate of a grid origin or sensor position, meters
 /// (10 000 km), so that cell coordinates stay finite at every resolution.
 pub const MAX_COORDINATE_M: f32 = 1e7;
-/// Largest accepted scan range limit (`max_range`, `no_return_distance`), metres.
+/// Largest accepted scan range limit (`max_range`, `no_return_distance`), meters.
 pub const MAX_RANGE_M: f32 = 1e6;
 
 /// `width × height` if it is at least one cell and at most `max_cells`.
@@ -73,7 +73,7 @@ pub enum GridError {
         /// The limit.
         max_cells: usize,
     },
-    /// The resolution is not a finite number of metres per cell in
+    /// The resolution is not a finite number of meters per cell in
     /// [[`MIN_RESOLUTION_M`], [`MAX_RESOLUTION_M`]].
     #[error("resolution {0} m/cell is not finite and within [1e-6, 1e6]")]
     BadResolution(f32),
@@ -130,7 +130,7 @@ pub(crate) fn in_range(
     }
 }
 
-/// One planar laser scan: beam `i` measured `ranges[i]` metres at `angles[i]` radians
+/// One planar laser scan: beam `i` measured `ranges[i]` meters at `angles[i]` radians
 /// (counter-clockwise from the sensor's forward axis).
 ///
 /// A range that is not finite (NaN, ±∞: the sensor reported no valid echo) or at/above
@@ -140,15 +140,15 @@ pub(crate) fn in_range(
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct LaserScan {
-    /// Measured distances, metres.
+    /// Measured distances, meters.
     pub ranges: Vec<f32>,
     /// Beam directions in the sensor frame, radians.
     pub angles: Vec<f32>,
-    /// Readings below this are ignored entirely, metres (the Beobot code ignores < 30 mm).
+    /// Readings below this are ignored entirely, meters (the Beobot code ignores < 30 mm).
     pub min_range: f32,
-    /// The sensor's maximum range, metres; a reading at or beyond it marks free cells only.
+    /// The sensor's maximum range, meters; a reading at or beyond it marks free cells only.
     pub max_range: f32,
-    /// How far a no-return beam is traced as free, metres (the Beobot code treats invalid
+    /// How far a no-return beam is traced as free, meters (the Beobot code treats invalid
     /// readings as 10 m). [`LaserScan::evenly_spaced`] sets it to `max_range`.
     pub no_return_distance: f32,
 }
@@ -184,8 +184,8 @@ impl LaserScan {
 
     /// The same scan with another [`LaserScan::no_return_distance`].
     #[must_use]
-    pub fn with_no_return_distance(mut self, metres: f32) -> Self {
-        self.no_return_distance = metres;
+    pub fn with_no_return_distance(mut self, meters: f32) -> Self {
+        self.no_return_distance = meters;
         self
     }
 
@@ -218,7 +218,7 @@ impl LaserScan {
         )
     }
 
-    /// The end points of the beams that returned (valid ranges), in the sensor frame, metres.
+    /// The end points of the beams that returned (valid ranges), in the sensor frame, meters.
     #[must_use]
     pub fn points(&self) -> Vec<Point2<f32>> {
         self.ranges
@@ -272,8 +272,8 @@ impl TryFrom<GridData> for OccupancyGrid {
 }
 
 impl OccupancyGrid {
-    /// A grid of `width × height` cells of `resolution` metres, all [`UNKNOWN`], whose cell
-    /// `(0, 0)` starts at `origin` (metres).
+    /// A grid of `width × height` cells of `resolution` meters, all [`UNKNOWN`], whose cell
+    /// `(0, 0)` starts at `origin` (meters).
     ///
     /// Limits: at most [`MAX_CELLS`] cells, resolution in
     /// [[`MIN_RESOLUTION_M`], [`MAX_RESOLUTION_M`]], origin coordinates within
@@ -372,7 +372,7 @@ impl OccupancyGrid {
         self.height
     }
 
-    /// Metres per cell side.
+    /// Meters per cell side.
     #[must_use]
     pub fn resolution(&self) -> f32 {
         self.resolution
@@ -439,7 +439,7 @@ impl OccupancyGrid {
             .then_some((col as usize, row as usize))
     }
 
-    /// Metric centre of cell `(col, row)` (any indices, also outside the grid).
+    /// Metric center of cell `(col, row)` (any indices, also outside the grid).
     #[must_use]
     pub fn cell_center(&self, col: i64, row: i64) -> Point2<f32> {
         Point2::new(
@@ -458,7 +458,7 @@ impl OccupancyGrid {
     }
 
     /// Integrates one scan taken by a sensor at `sensor_pose` (sensor frame → grid frame,
-    /// metres): every cell a beam crosses becomes [`FREE`], the cell a returning beam ends in
+    /// meters): every cell a beam crosses becomes [`FREE`], the cell a returning beam ends in
     /// becomes [`OCCUPIED`] (dissertation 5.2.2.2: "an observed 1.0 or 0.0 overwrites").
     /// A no-return beam clears cells up to `max_range`. Beams leaving the grid are clipped.
     ///

@@ -1,14 +1,14 @@
 //! The robot-centric local grid map of dissertation 5.2.2 and 5.2.2.2.
 //!
-//! 64 × 64 cells of 15 cm by default (9.6 m square), with the robot at the horizontal centre
+//! 64 × 64 cells of 15 cm by default (9.6 m square), with the robot at the horizontal center
 //! three quarters of the way down (7.2 m look-ahead). The map is robot-centric in position and
 //! allocentric in heading (aligned with the road): rows shift as the robot advances and the
 //! content is rotated once a turn completes. A one-cell ring around the map holds goals that lie
 //! outside it; the default goal is straight ahead in that ring (column 32, row −1).
 //!
-//! Frames: the *robot frame* has `x` forward and `y` to the left, in metres. In the grid, column
+//! Frames: the *robot frame* has `x` forward and `y` to the left, in meters. In the grid, column
 //! numbers grow to the robot's right and row numbers grow backwards (row 0 is the far edge).
-//! The robot sits at the centre of cell [`LocalGrid::robot_cell`].
+//! The robot sits at the center of cell [`LocalGrid::robot_cell`].
 
 use crate::blur::{BlurParams, blurred};
 use crate::grid::{
@@ -26,9 +26,9 @@ pub struct LocalGridParams {
     pub width: usize,
     /// Rows (5.2.2: 64).
     pub height: usize,
-    /// Cell side in metres (5.2.2: 0.15).
+    /// Cell side in meters (5.2.2: 0.15).
     pub resolution: f32,
-    /// Robot column as a fraction of the width (5.2.2: 0.5, the horizontal centre).
+    /// Robot column as a fraction of the width (5.2.2: 0.5, the horizontal center).
     pub robot_col_ratio: f32,
     /// Robot row as a fraction of the height (5.2.2: 0.75, three quarters down).
     pub robot_row_ratio: f32,
@@ -65,7 +65,7 @@ pub struct LocalGrid {
     discrete: OccupancyGrid,
     robot_col: usize,
     robot_row: usize,
-    /// Forward travel not yet turned into a whole-row shift, metres.
+    /// Forward travel not yet turned into a whole-row shift, meters.
     pending_advance: f32,
 }
 
@@ -170,13 +170,13 @@ impl LocalGrid {
         self.discrete.height()
     }
 
-    /// Cell side, metres.
+    /// Cell side, meters.
     #[must_use]
     pub fn resolution(&self) -> f32 {
         self.discrete.resolution()
     }
 
-    /// Robot-frame point (metres) → continuous cell coordinates (cell `(c, r)` spans
+    /// Robot-frame point (meters) → continuous cell coordinates (cell `(c, r)` spans
     /// `[c, c+1) × [r, r+1)`).
     #[must_use]
     pub fn cell_coords_of(&self, p: Point2<f32>) -> Point2<f32> {
@@ -187,7 +187,7 @@ impl LocalGrid {
         )
     }
 
-    /// Robot-frame position (metres) of the centre of a cell (ring cells included).
+    /// Robot-frame position (meters) of the center of a cell (ring cells included).
     ///
     /// ```
     /// use beobot_map::local_grid::{LocalGrid, LocalGridParams};
@@ -258,7 +258,7 @@ impl LocalGrid {
         Ok(())
     }
 
-    /// Records forward travel (metres, negative = backwards). Whole rows are shifted toward the
+    /// Records forward travel (meters, negative = backwards). Whole rows are shifted toward the
     /// robot's rear as they accumulate; the rows entering at the far edge are unknown. Returns
     /// the number of rows shifted (signed, saturated to `i32`). Any finite distance is handled
     /// in time bounded by the grid size; a move of a whole map height or more leaves every
@@ -278,13 +278,13 @@ impl LocalGrid {
     /// assert_eq!(g.discrete().get(10, 0), Some(UNKNOWN));
     /// # Ok::<(), beobot_map::grid::GridError>(())
     /// ```
-    pub fn advance(&mut self, metres: f32) -> Result<i32, GridError> {
-        if !metres.is_finite() {
+    pub fn advance(&mut self, meters: f32) -> Result<i32, GridError> {
+        if !meters.is_finite() {
             return Err(GridError::NonFinite("advance distance"));
         }
         // f64 and an exact remainder: a huge move must not leave a huge or NaN remainder.
         let res = f64::from(self.resolution());
-        let total = f64::from(self.pending_advance) + f64::from(metres);
+        let total = f64::from(self.pending_advance) + f64::from(meters);
         let rest = total % res;
         let rows = ((total - rest) / res).round();
         self.pending_advance = rest as f32;

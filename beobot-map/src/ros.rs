@@ -74,9 +74,9 @@ impl MapMode {
 pub struct MapYaml {
     /// The image file, relative to the YAML file unless absolute.
     pub image: String,
-    /// Metres per pixel.
+    /// Meters per pixel.
     pub resolution: f32,
-    /// Pose `[x, y, yaw]` of the lower-left pixel's corner, metres and radians.
+    /// Pose `[x, y, yaw]` of the lower-left pixel's corner, meters and radians.
     pub origin: [f64; 3],
     /// Whether white means occupied.
     pub negate: bool,
@@ -646,11 +646,11 @@ pub fn encode_map(
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RosPoint {
-    /// Metres.
+    /// Meters.
     pub x: f64,
-    /// Metres.
+    /// Meters.
     pub y: f64,
-    /// Metres.
+    /// Meters.
     pub z: f64,
 }
 
@@ -693,7 +693,7 @@ pub struct RosPose {
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RosMapMetaData {
-    /// Metres per cell.
+    /// Meters per cell.
     pub resolution: f32,
     /// Columns.
     pub width: u32,

@@ -1,10 +1,10 @@
 //! Topological map of dissertation 5.2.1 (Siagian & Itti 2009, section III).
 //!
-//! The map is a graph G = {V, E}: nodes carry metric coordinates (metres), each edge costs
+//! The map is a graph G = {V, E}: nodes carry metric coordinates (meters), each edge costs
 //! its Euclidean length, and a **segment** is an ordered list of connected edges, the unit
 //! that gist classifies. A robot [`Location`] is `(segment, fraction)`, the fraction being
-//! the travelled length along the segment normalised by the segment length (0 at its first
-//! node, 1 at its last). Locations convert to an [`EdgeLocation`] (edge, metres from the
+//! the travelled length along the segment normalized by the segment length (0 at its first
+//! node, 1 at its last). Locations convert to an [`EdgeLocation`] (edge, meters from the
 //! edge's `from` node) and to a metric point.
 //!
 //! Segments are directed by their edge order: a positive distance moves a location towards
@@ -49,9 +49,9 @@ mod tests;
 pub use motion::Walk;
 pub use route::{DistanceField, Route, RouteStep, Turn};
 
-/// Largest accepted absolute node coordinate, metres (10 000 km).
+/// Largest accepted absolute node coordinate, meters (10 000 km).
 pub const MAX_COORDINATE_M: f32 = 1e7;
-/// Largest accepted edge length, metres (10 000 km).
+/// Largest accepted edge length, meters (10 000 km).
 pub const MAX_EDGE_LENGTH_M: f64 = 1e7;
 /// Most nodes, edges or segments a map may have (2²⁰ each).
 pub const MAX_MAP_ELEMENTS: usize = 1 << 20;
@@ -167,7 +167,7 @@ pub enum TopologicalMapError {
     InvalidEdgeLocation {
         /// Edge index.
         edge: usize,
-        /// Offset in metres.
+        /// Offset in meters.
         offset_m: f64,
     },
     /// The edge of an edge location is not part of the requested segment.
@@ -211,7 +211,7 @@ pub struct Edge {
     pub to: usize,
 }
 
-/// A robot location on the map: segment index and normalised length along it (5.2.1,
+/// A robot location on the map: segment index and normalized length along it (5.2.1,
 /// x = (k, l)).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -230,13 +230,13 @@ impl Location {
     }
 }
 
-/// A point on an edge: edge index and distance in metres from the edge's `from` node.
+/// A point on an edge: edge index and distance in meters from the edge's `from` node.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct EdgeLocation {
     /// Edge index.
     pub edge: usize,
-    /// Metres from the edge's `from` node, in [0, edge length].
+    /// Meters from the edge's `from` node, in [0, edge length].
     pub offset_m: f64,
 }
 
@@ -265,7 +265,7 @@ pub struct TopologicalMap {
 impl TopologicalMap {
     /// Builds and validates a map.
     ///
-    /// * `nodes`: metric coordinates in metres (finite).
+    /// * `nodes`: metric coordinates in meters (finite).
     /// * `edges`: `[from, to]` node index pairs; each must have positive length.
     /// * `segments`: per segment the ordered edge indices; consecutive edges must share a
     ///   node. The first edge is traversed away from the node it does not share with the
@@ -409,7 +409,7 @@ impl TopologicalMap {
         })
     }
 
-    /// Node coordinates in metres.
+    /// Node coordinates in meters.
     #[must_use]
     pub fn nodes(&self) -> &[Point2<f32>] {
         &self.nodes
@@ -433,13 +433,13 @@ impl TopologicalMap {
         self.segments.len()
     }
 
-    /// Length (= cost W_e) of edge `edge` in metres; `None` for an unknown edge.
+    /// Length (= cost W_e) of edge `edge` in meters; `None` for an unknown edge.
     #[must_use]
     pub fn edge_length_m(&self, edge: usize) -> Option<f64> {
         self.edge_len.get(edge).copied()
     }
 
-    /// Length of segment `segment` in metres (sum of its edge lengths); `None` for an
+    /// Length of segment `segment` in meters (sum of its edge lengths); `None` for an
     /// unknown segment.
     #[must_use]
     pub fn segment_length_m(&self, segment: usize) -> Option<f64> {
@@ -478,7 +478,7 @@ impl TopologicalMap {
         self.ends_at.get(node).map(Vec::as_slice)
     }
 
-    /// Diagonal of the nodes' bounding box in metres (0 for an empty map); eq. 5.4 uses 5 %
+    /// Diagonal of the nodes' bounding box in meters (0 for an empty map); eq. 5.4 uses 5 %
     /// of it as the landmark σ.
     #[must_use]
     pub fn diagonal_m(&self) -> f64 {
@@ -511,7 +511,7 @@ impl TopologicalMap {
         }
     }
 
-    /// Metres travelled from the segment start to `loc`.
+    /// Meters travelled from the segment start to `loc`.
     ///
     /// # Errors
     /// [`TopologicalMapError::InvalidLocation`].
@@ -520,7 +520,7 @@ impl TopologicalMap {
         Ok(loc.fraction * self.seg_len(loc.segment))
     }
 
-    /// Converts a location to (edge, metres from that edge's `from` node). At an interior
+    /// Converts a location to (edge, meters from that edge's `from` node). At an interior
     /// node the later edge of the segment is returned.
     ///
     /// # Errors
@@ -538,7 +538,7 @@ impl TopologicalMap {
         Ok(EdgeLocation { edge, offset_m })
     }
 
-    /// Position in the segment's edge list and metres along that edge (in segment order).
+    /// Position in the segment's edge list and meters along that edge (in segment order).
     fn segment_position(&self, segment: usize, along_m: f64) -> (usize, f64) {
         let cum = &self.seg_cum[segment];
         let n_edges = cum.len() - 1;
@@ -551,7 +551,7 @@ impl TopologicalMap {
         (pos, within)
     }
 
-    /// Metric coordinates (metres) of a location.
+    /// Metric coordinates (meters) of a location.
     ///
     /// # Errors
     /// [`TopologicalMapError::InvalidLocation`].
@@ -560,7 +560,7 @@ impl TopologicalMap {
         Ok(self.edge_point(el))
     }
 
-    /// Metric coordinates (metres) of an edge location.
+    /// Metric coordinates (meters) of an edge location.
     ///
     /// # Errors
     /// [`TopologicalMapError::InvalidEdgeLocation`].

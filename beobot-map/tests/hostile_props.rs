@@ -414,7 +414,7 @@ proptest! {
     #[test]
     fn local_grid_functions_never_panic(
         w in size(), h in size(), res in positive_res(),
-        rc in prop_oneof![f32x(), 0.0f32..1.0], rr in prop_oneof![f32x(), 0.0f32..1.0], metres in f32x(), angle in f32x(),
+        rc in prop_oneof![f32x(), 0.0f32..1.0], rr in prop_oneof![f32x(), 0.0f32..1.0], meters in f32x(), angle in f32x(),
         c in select(&I32S[..]), r in select(&I32S[..]), x in f32x(), y in f32x(),
         range in f32x(),
     ) {
@@ -430,7 +430,7 @@ proptest! {
             let _ = g.border_goal(angle);
             let scan = LaserScan::evenly_spaced(vec![range, 1.0], angle, 0.1, 0.03, 30.0);
             let _ = g.update_from_scan(&scan, &Isometry2::new(Vector2::new(x, y), angle));
-            let _ = g.advance(metres);
+            let _ = g.advance(meters);
             let _ = g.advance(0.01);
             let _ = g.rotate(angle);
             let _ = g.blurred(&BlurParams::default());

@@ -103,6 +103,6 @@ fn intel_lab_walls_are_occupied_and_corridors_free() {
             }
         }
     }
-    // Wall cell in metres: the centre of (41, 137) is x = -14 + 4.15, y = -27 + 13.75.
+    // Wall cell in meters: the center of (41, 137) is x = -14 + 4.15, y = -27 + 13.75.
     assert_eq!(grid.cell_of(Point2::new(-9.85, -13.25)), Some((41, 137)));
 }

@@ -337,7 +337,7 @@ impl AstarSearch {
     /// use beobot_nav::astar::{AstarParams, AstarSearch};
     /// let map = MovingAiMap::parse("type octile\nheight 3\nwidth 3\nmap\n...\n.@.\n...\n")?;
     /// let p = AstarSearch::new().find(&map, (0, 0), (2, 2), &AstarParams::default())?;
-    /// // Around the blocked centre without cutting its corners: four straight steps.
+    /// // Around the blocked center without cutting its corners: four straight steps.
     /// assert_eq!(p.cost, 4.0);
     /// # Ok::<(), Box<dyn std::error::Error>>(())
     /// ```

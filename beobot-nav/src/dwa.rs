@@ -7,7 +7,7 @@
 //! the robot keeps its current velocity, so every candidate arc starts at the pose reached
 //! after the delay. Each arc is checked exactly against the laser points with the robot's
 //! rectangular footprint: for constant `(v, w)` an obstacle moves, in the robot's frame, on a
-//! circle about the instantaneous centre of rotation, so the first contact is the first
+//! circle about the instantaneous center of rotation, so the first contact is the first
 //! crossing of that circle with the rectangle's edges. A command is admissible when its arc
 //! stays free for `sim_time_s` and the free distance along the arc exceeds the braking
 //! distance `v^2 / (2a)`. The cheapest admissible command wins, with the Beobot cost
@@ -16,7 +16,7 @@
 //!
 //! `clearance = (dist - brake) / (d_max - brake)`, `d_max` = the local map's width (9.6 m).
 //!
-//! Frame: robot frame at the time of the call, x forward, y left, metres, radians,
+//! Frame: robot frame at the time of the call, x forward, y left, meters, radians,
 //! counter-clockwise positive.
 
 use nalgebra::{Isometry2, Point2, Vector2};
@@ -35,9 +35,9 @@ pub const MAX_YAW_RATE_RADPS: f32 = 100.0;
 pub const MAX_ACCEL: f32 = 1000.0;
 /// Longest simulation interval or command delay, seconds.
 pub const MAX_TIME_S: f32 = 100.0;
-/// Largest look-ahead [`DwaParams::max_clearance_m`], metres.
+/// Largest look-ahead [`DwaParams::max_clearance_m`], meters.
 pub const MAX_CLEARANCE_M: f32 = 10_000.0;
-/// Largest cost weight (the terms are normalised to [0, 1], so only ratios matter).
+/// Largest cost weight (the terms are normalized to [0, 1], so only ratios matter).
 pub const MAX_WEIGHT: f64 = 1e6;
 /// Most samples of either axis of the dynamic window: a finer step is an error, so a call
 /// simulates at most `MAX_WINDOW_SAMPLES²` arcs (the default window has 6 × 40).
@@ -89,7 +89,7 @@ pub struct DwaParams {
     /// Desired speed as a fraction of `max_speed_mps` (Beobot: 0.8; 0.6 near a dead end,
     /// 0.4 at one).
     pub desired_speed_fraction: f32,
-    /// `d_max`: obstacle look-ahead along each arc and clearance normaliser, metres (Beobot:
+    /// `d_max`: obstacle look-ahead along each arc and clearance normalizer, meters (Beobot:
     /// the local map's width, 64 x 0.15 = 9.6).
     pub max_clearance_m: f32,
     /// Number of intervals the returned arc is sampled into (after the delay pose);
@@ -268,7 +268,7 @@ pub enum DwaGoal {
     /// A heading in the robot frame, radians (the Beobot: the smoothed path's first-step
     /// heading plus the lateral correction); compared with the heading after `dt`.
     Heading(f32),
-    /// A point in the robot frame, metres (Fox et al.): compared with the direction from the
+    /// A point in the robot frame, meters (Fox et al.): compared with the direction from the
     /// predicted pose to the point.
     Point(Point2<f32>),
 }
@@ -281,7 +281,7 @@ pub struct DwaCommand {
     pub velocity: Velocity,
     /// Its cost (lower is better), in [0, 1] for the default weights.
     pub cost: f64,
-    /// Free distance along the arc before the footprint meets a laser point, metres, capped
+    /// Free distance along the arc before the footprint meets a laser point, meters, capped
     /// at `max_clearance_m`.
     pub obstacle_distance_m: f32,
     /// Pose after the delay and `sim_time_s`, robot frame.
@@ -331,7 +331,7 @@ fn arc_pose_f64(v: f64, w: f64, t: f64) -> (f64, f64, f64) {
 ///
 /// * `current`: the velocity the robot is executing now (estimated from the last command).
 /// * `goal`: what the heading term aims at.
-/// * `obstacles`: laser end points, robot frame, metres; may be empty.
+/// * `obstacles`: laser end points, robot frame, meters; may be empty.
 /// * `footprint`: the robot body.
 ///
 /// Time: at most `MAX_WINDOW_SAMPLES²` arcs, each checked against the obstacles within
@@ -400,7 +400,7 @@ pub fn dwa_command(
         .collect();
     local.sort_unstable_by(|a, b| a[2].total_cmp(&b[2]));
     let local = Sorted::new(local);
-    // A millimetre of margin keeps the exact sweep on the safe side of rounding.
+    // A millimeter of margin keeps the exact sweep on the safe side of rounding.
     let body = Body {
         hx: footprint.half_length_m as f64 + 1e-3,
         hy: footprint.half_width_m as f64 + 1e-3,

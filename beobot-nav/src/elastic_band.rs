@@ -6,21 +6,21 @@
 //! * eq. 5.10, attraction `A = (P[k+1] + P[k-1]) / 2 - P[k]` straightens the path;
 //! * eq. 5.11, repulsion `R = C/|C| * (m - |C|)/|C|` with `C = P[k] - closestObs(P[k])`,
 //!   distances in grid cells, `m = 5`, and `R = 0` beyond `m`; the robot is modelled as a
-//!   square, so `|C|` is the distance from the obstacle to the square centred at `P[k]`;
+//!   square, so `|C|` is the distance from the obstacle to the square centerd at `P[k]`;
 //! * eq. 5.12, `P[k] += W_t (A/3 + 2R/3)` with `W_t = 0.2 (1 - t/t_max)` (0.2 down to 0.01).
 //!
 //! The dissertation calls the weight of eq. 5.11 "exponential" although it is hyperbolic; we
 //! implement the formula as printed and cap its magnitude at 2 cells, which is what the
 //! Beobot code returns for `|C| = 0`; when obstacles lie inside the
-//! square, the one nearest its centre counts and pushes the centre straight away from it.
+//! square, the one nearest its center counts and pushes the center straight away from it.
 //! Updates are simultaneous (Jacobi).
 //! A move that would put an obstacle inside the footprint of a point whose footprint was free
 //! is refused (the point keeps its place for that iteration), so the band never drives the
 //! path into an obstacle. The footprint stays axis-aligned with the robot frame: the local
-//! grid is robot-centric, and the path's first metres, which the DWA uses, run close to the
+//! grid is robot-centric, and the path's first meters, which the DWA uses, run close to the
 //! robot's heading.
 //!
-//! Frame: robot frame, x forward, y left, metres, for the path and the laser points alike.
+//! Frame: robot frame, x forward, y left, meters, for the path and the laser points alike.
 
 use nalgebra::{Point2, Vector2};
 
@@ -39,7 +39,7 @@ pub const MAX_UPDATES: u64 = 1 << 20;
 /// laser points crowd around the path; 20 rounds over 60 points with a 1081-beam scan take
 /// 1.3 million).
 pub const MAX_WORK: u64 = 1 << 28;
-/// Largest path coordinate magnitude, metres (robot frame), so that the band's sums stay
+/// Largest path coordinate magnitude, meters (robot frame), so that the band's sums stay
 /// finite in `f32`.
 pub const MAX_COORD_M: f32 = 1e6;
 
@@ -60,7 +60,7 @@ pub struct ElasticBandParams {
     pub initial_weight: f32,
     /// `m`, the largest obstacle distance that still repels, in cells (eq. 5.11: 5).
     pub influence_cells: f32,
-    /// Size of one grid cell in metres: eq. 5.11 measures `|C|` in cells (5.2.2: 0.15 m).
+    /// Size of one grid cell in meters: eq. 5.11 measures `|C|` in cells (5.2.2: 0.15 m).
     pub cell_size_m: f32,
     /// Cap on the repulsion magnitude, in cells (Beobot code: 2 when `|C| = 0`).
     pub max_repulsion_cells: f32,
@@ -142,19 +142,19 @@ impl ElasticBandParams {
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ElasticBand {
-    /// The deformed path, robot frame, metres; same length and end points as the input.
+    /// The deformed path, robot frame, meters; same length and end points as the input.
     pub path: Vec<Point2<f32>>,
     /// How many point updates were refused because they would have moved an obstacle into
     /// the footprint (summed over all rounds).
     pub rejected_moves: usize,
 }
 
-/// Deforms `path` (e.g. the A* path converted to metres) away from the laser points
+/// Deforms `path` (e.g. the A* path converted to meters) away from the laser points
 /// `obstacles` by eqs. 5.10–5.12, with `footprint` as the robot body.
 ///
-/// * `path`: robot frame, metres, at least one point. Paths of one or two points have no
+/// * `path`: robot frame, meters, at least one point. Paths of one or two points have no
 ///   interior point and come back unchanged.
-/// * `obstacles`: laser end points, robot frame, metres; may be empty (pure smoothing).
+/// * `obstacles`: laser end points, robot frame, meters; may be empty (pure smoothing).
 ///
 /// Time is linear in `iterations × path points`, times the laser points near the path in the
 /// worst case; see [`MAX_UPDATES`] and [`MAX_WORK`].
@@ -268,7 +268,7 @@ pub fn elastic_band(
             let p = current[k];
             // Eq. 5.10.
             let a = (current[k + 1].coords + current[k - 1].coords) / 2.0 - p.coords;
-            // Eq. 5.11, computed in cells and converted back to metres.
+            // Eq. 5.11, computed in cells and converted back to meters.
             let (r, clearance) = if lower_bound[k] > influence_m + 1e-5 {
                 (Vector2::zeros(), lower_bound[k])
             } else {
@@ -311,8 +311,8 @@ fn bounds(points: &[Point2<f32>]) -> (Point2<f32>, Point2<f32>) {
         .fold((points[0], points[0]), |(lo, hi), p| (lo.inf(p), hi.sup(p)))
 }
 
-/// Eq. 5.11 in cells for the footprint centred at `p`: zero when no obstacle lies within
-/// `m` cells of the square. Also returns a lower bound on the square's clearance, metres,
+/// Eq. 5.11 in cells for the footprint centerd at `p`: zero when no obstacle lies within
+/// `m` cells of the square. Also returns a lower bound on the square's clearance, meters,
 /// exact up to `reach_m` (at least the influence radius).
 fn repulsion(
     index: &Buckets,
@@ -330,7 +330,7 @@ fn repulsion(
         return (Vector2::zeros(), clearance);
     }
     if dist_cells <= 0.0 {
-        // The obstacle is inside the square: push the centre straight away from it.
+        // The obstacle is inside the square: push the center straight away from it.
         let away = p - obstacle;
         let n = away.norm();
         let r = if n > 0.0 {

@@ -13,11 +13,11 @@ use crate::footprint::MAX_HALF_EXTENT_M;
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Fallback {
-    /// Drive straight ahead; `free_metres` is the free distance before stopping two robot
+    /// Drive straight ahead; `free_meters` is the free distance before stopping two robot
     /// lengths short of the obstacle in front.
     Straight {
-        /// Metres that may be driven.
-        free_metres: f32,
+        /// Meters that may be driven.
+        free_meters: f32,
     },
     /// Truly stuck: spin in place 360° (5.2.2.3).
     Spin,
@@ -40,7 +40,7 @@ pub enum Fallback {
 /// for c in 0..64 { g.discrete_mut().set(c, 28, OCCUPIED); } // wall 3 m ahead (20 rows)
 /// match straight_ahead(&g, 0.6, 0.6)? {
 ///     // 19 free rows = 2.85 m, minus 2 x 0.6 m.
-///     Fallback::Straight { free_metres } => assert!((free_metres - 1.65).abs() < 1e-5),
+///     Fallback::Straight { free_meters } => assert!((free_meters - 1.65).abs() < 1e-5),
 ///     Fallback::Spin => unreachable!(),
 /// }
 /// assert_eq!(straight_ahead(&g, 0.6, 1.5)?, Fallback::Spin);
@@ -71,7 +71,7 @@ pub fn straight_ahead(
     }
     let free = free_rows as f32 * res - 2.0 * robot_length_m;
     Ok(if free > 0.0 {
-        Fallback::Straight { free_metres: free }
+        Fallback::Straight { free_meters: free }
     } else {
         Fallback::Spin
     })

@@ -1,7 +1,7 @@
 //! The robot's rectangular footprint and the point queries the planners run against it.
 //!
-//! Robot frame: x forward, y to the left, metres, origin at the robot's reference point (the
-//! centre of the rectangle). The dissertation models the robot as a square for the elastic
+//! Robot frame: x forward, y to the left, meters, origin at the robot's reference point (the
+//! center of the rectangle). The dissertation models the robot as a square for the elastic
 //! band's closest-obstacle queries and checks "the robot shape" along each DWA arc (5.2.2.3).
 
 use nalgebra::{Isometry2, Point2, Vector2};
@@ -9,11 +9,11 @@ use nalgebra::{Isometry2, Point2, Vector2};
 use crate::NavError;
 use crate::error::check_range;
 
-/// Largest half extent [`Footprint::validate`] accepts, metres: far beyond any robot, and
+/// Largest half extent [`Footprint::validate`] accepts, meters: far beyond any robot, and
 /// small enough that the planners' geometry stays finite in `f32`.
 pub const MAX_HALF_EXTENT_M: f32 = 100.0;
 
-/// An axis-aligned rectangle centred on the robot's reference point (robot frame).
+/// An axis-aligned rectangle centerd on the robot's reference point (robot frame).
 ///
 /// # Example
 /// ```
@@ -26,10 +26,10 @@ pub const MAX_HALF_EXTENT_M: f32 = 100.0;
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Footprint {
-    /// Half the length along the robot's x axis (forward), metres; > 0 and at most
+    /// Half the length along the robot's x axis (forward), meters; > 0 and at most
     /// [`MAX_HALF_EXTENT_M`].
     pub half_length_m: f32,
-    /// Half the width along the robot's y axis (left), metres; > 0 and at most
+    /// Half the width along the robot's y axis (left), meters; > 0 and at most
     /// [`MAX_HALF_EXTENT_M`].
     pub half_width_m: f32,
 }
@@ -90,7 +90,7 @@ impl Footprint {
         }
     }
 
-    /// Distance from the centre to a corner, metres.
+    /// Distance from the center to a corner, meters.
     #[must_use]
     pub fn circumradius(&self) -> f32 {
         self.half_length_m.hypot(self.half_width_m)

@@ -2,12 +2,12 @@
 //! eq. 5.7 (as in the Beobot 2.0 code). The road-heading histogram filter of 5.2.2.1 that produces
 //! `theta_psi` lives with the vanishing-point code in `beobot_vision::road::heading`.
 //!
-//! Angles are radians, counter-clockwise positive, distances metres.
+//! Angles are radians, counter-clockwise positive, distances meters.
 
 use crate::NavError;
 use crate::error::{check_finite, check_non_negative, check_positive};
 
-/// Gains and limits of a [`Pid`] controller. The dissertation (4.2.3) feeds the road-centre
+/// Gains and limits of a [`Pid`] controller. The dissertation (4.2.3) feeds the road-center
 /// offset to "a PID robot heading control" but gives no gains, so there is no `Default`;
 /// [`PidParams::new`] leaves the limits open.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -22,7 +22,7 @@ pub struct PidParams {
     /// Bound on the integral term's accumulated error, error unit-seconds (anti-windup);
     /// >= 0, and `+inf` acts as `f32::MAX` (the integral stays finite).
     pub integral_limit: f32,
-    /// Bound on the output magnitude (e.g. 1 for a normalised rotation command); >= 0, and
+    /// Bound on the output magnitude (e.g. 1 for a normalized rotation command); >= 0, and
     /// `+inf` acts as `f32::MAX` (the output is always finite).
     pub output_limit: f32,
 }
@@ -148,21 +148,21 @@ impl Pid {
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct LateralParams {
-    /// Lateral metres per pixel of road-line shift at the image bottom (5.2.2.1: 9.525 mm).
-    pub metres_per_pixel: f32,
-    /// `long(g)`, the longitudinal distance to the goal, metres (5.2.2.1: 7.2 m, the top of
+    /// Lateral meters per pixel of road-line shift at the image bottom (5.2.2.1: 9.525 mm).
+    pub meters_per_pixel: f32,
+    /// `long(g)`, the longitudinal distance to the goal, meters (5.2.2.1: 7.2 m, the top of
     /// the local map).
     pub goal_longitudinal_m: f32,
-    /// Largest change of the filtered deviation per update, metres (Beobot code: 5 mm).
+    /// Largest change of the filtered deviation per update, meters (Beobot code: 5 mm).
     pub max_step_m: f32,
-    /// Largest deviation magnitude, metres (Beobot code: the local map's half-width, 4.8 m).
+    /// Largest deviation magnitude, meters (Beobot code: the local map's half-width, 4.8 m).
     pub max_deviation_m: f32,
 }
 
 impl Default for LateralParams {
     fn default() -> Self {
         Self {
-            metres_per_pixel: 0.009_525,
+            meters_per_pixel: 0.009_525,
             goal_longitudinal_m: 7.2,
             max_step_m: 0.005,
             max_deviation_m: 4.8,
@@ -175,7 +175,7 @@ impl Default for LateralParams {
 ///
 /// * `theta_psi_rad`: the filtered absolute road heading.
 /// * `deviation_m`: `delta`, where the locked lateral position lies relative to the robot,
-///   metres, positive to the robot's left (so a positive correction turns back towards it).
+///   meters, positive to the robot's left (so a positive correction turns back towards it).
 /// * `goal_longitudinal_m`: `long(g)`, > 0.
 ///
 /// # Errors
@@ -201,7 +201,7 @@ pub fn road_heading(
 }
 
 /// The lateral deviation as the Beobot code feeds it to eq. 5.7: pixel shifts converted to
-/// metres, the change per update limited to `max_step_m`, the value clamped to
+/// meters, the change per update limited to `max_step_m`, the value clamped to
 /// `max_deviation_m`.
 ///
 /// # Example
@@ -224,7 +224,7 @@ impl LateralFilter {
     /// [`NavError::InvalidParameter`] for a non-positive scale, distance or step, or a
     /// negative bound.
     pub fn new(params: LateralParams) -> Result<Self, NavError> {
-        check_positive("metres_per_pixel", params.metres_per_pixel)?;
+        check_positive("meters_per_pixel", params.meters_per_pixel)?;
         check_positive("goal_longitudinal_m", params.goal_longitudinal_m)?;
         check_positive("max_step_m", params.max_step_m)?;
         check_non_negative("max_deviation_m", params.max_deviation_m)?;
@@ -234,7 +234,7 @@ impl LateralFilter {
         })
     }
 
-    /// Feeds a measured deviation in metres and returns the filtered one.
+    /// Feeds a measured deviation in meters and returns the filtered one.
     ///
     /// # Errors
     /// [`NavError::NonFinite`] for a non-finite measurement (the state is kept).
@@ -247,15 +247,15 @@ impl LateralFilter {
         Ok(self.deviation_m)
     }
 
-    /// Feeds a deviation in image pixels (converted with `metres_per_pixel`).
+    /// Feeds a deviation in image pixels (converted with `meters_per_pixel`).
     ///
     /// # Errors
     /// As [`LateralFilter::update`].
     pub fn update_pixels(&mut self, measured_px: f32) -> Result<f32, NavError> {
-        self.update(measured_px * self.params.metres_per_pixel)
+        self.update(measured_px * self.params.meters_per_pixel)
     }
 
-    /// The current filtered deviation, metres.
+    /// The current filtered deviation, meters.
     #[must_use]
     pub fn deviation_m(&self) -> f32 {
         self.deviation_m

@@ -51,7 +51,7 @@ pub struct LocalPlanParams {
 pub struct LocalPlanInput<'a> {
     /// The discrete local map D, already updated with this frame's scan.
     pub grid: &'a LocalGrid,
-    /// This frame's laser end points, robot frame, metres (obstacles for the band and DWA).
+    /// This frame's laser end points, robot frame, meters (obstacles for the band and DWA).
     pub obstacles: &'a [Point2<f32>],
     /// Goal cell, usually in the border ring ([`LocalGrid::border_goal`]).
     pub goal: RingCell,
@@ -82,9 +82,9 @@ pub enum LocalCommand {
 pub struct LocalPlan {
     /// A* path cells inside the map, robot cell first (feed back as `previous_path`).
     pub path_cells: Vec<(usize, usize)>,
-    /// The A* path in metres (robot frame), goal ring cell included.
+    /// The A* path in meters (robot frame), goal ring cell included.
     pub path_m: Vec<Point2<f32>>,
-    /// The elastic-band path, metres.
+    /// The elastic-band path, meters.
     pub band_m: Vec<Point2<f32>>,
     /// A* cost (f64 sum of step lengths and F values).
     pub cost: f64,

@@ -1,5 +1,5 @@
-//! The navigation behaviour of dissertation 5.2.2 and 5.3.2: per step, from the localizer's
-//! pose estimate, the road recogniser's heading and lateral offset, the laser scan and the
+//! The navigation behavior of dissertation 5.2.2 and 5.3.2: per step, from the localizer's
+//! pose estimate, the road recognizer's heading and lateral offset, the laser scan and the
 //! odometry, to the two BeoPilot motor commands.
 //!
 //! Each step the [`Navigator`]:
@@ -49,7 +49,7 @@ pub enum LateralTarget {
     /// The lateral offset of the first road observation on each leg (the Beobot: it keeps
     /// the lateral position it had when it started following the road).
     Locked,
-    /// A fixed offset from the road centre, metres, positive left (0: the centre line).
+    /// A fixed offset from the road center, meters, positive left (0: the center line).
     Offset(f32),
 }
 
@@ -74,13 +74,13 @@ pub struct NavigatorParams {
     pub heading_pid: PidParams,
     /// The remote control's caps for the motor conversion (0.33, 0.1).
     pub caps: MotorCaps,
-    /// The turn starts when the estimate is this close to the end of a leg, metres (0.3).
+    /// The turn starts when the estimate is this close to the end of a leg, meters (0.3).
     pub turn_start_m: f32,
     /// A turn ends when the heading is within this of the new segment's, radians (5°).
     pub turn_tolerance_rad: f32,
     /// Below this change of direction an intersection is passed straight, radians (10°).
     pub straight_tolerance_rad: f32,
-    /// The robot stops when the estimate is this close to the destination, metres (0.5).
+    /// The robot stops when the estimate is this close to the destination, meters (0.5).
     pub arrival_m: f32,
     /// A road observation older than this is not followed (the map's heading is), seconds
     /// (0.5).
@@ -91,7 +91,7 @@ pub struct NavigatorParams {
     /// Rotation speed of the 360° spins, rad/s (0.8 of the DWA's largest, as the Beobot's
     /// −0.8 recovery command).
     pub spin_rate_radps: f32,
-    /// A dead end ahead is driven into while this much is free, metres (Beobot 2.0 code:
+    /// A dead end ahead is driven into while this much is free, meters (Beobot 2.0 code:
     /// 10 cells of 15 cm).
     pub dead_end_free_m: f32,
     /// Fraction of the largest speed driven straight into a near dead end (0.4, the DWA's
@@ -186,15 +186,15 @@ pub struct PoseEstimate {
     pub heading_rad: f32,
 }
 
-/// The road recogniser's output (5.2.2.1), as plain numbers.
+/// The road recognizer's output (5.2.2.1), as plain numbers.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RoadObservation {
     /// The road direction relative to the robot's heading, radians (the filtered
     /// vanishing-point heading θψ minus the robot heading).
     pub heading_rad: f32,
-    /// The robot's offset from the road centre, metres, positive when the robot is left of
-    /// the centre.
+    /// The robot's offset from the road center, meters, positive when the robot is left of
+    /// the center.
     pub lateral_m: f32,
 }
 
@@ -204,7 +204,7 @@ pub struct RoadObservation {
 pub struct Odometry {
     /// The velocity the robot is executing now.
     pub velocity: Velocity,
-    /// Forward travel since the previous step, metres.
+    /// Forward travel since the previous step, meters.
     pub travelled_m: f32,
     /// Rotation since the previous step, radians.
     pub turned_rad: f32,
@@ -217,7 +217,7 @@ pub struct NavInput<'a> {
     pub time_s: f64,
     /// The localizer's estimate.
     pub pose: PoseEstimate,
-    /// This step's road observation, if the recogniser reported one.
+    /// This step's road observation, if the recognizer reported one.
     pub road: Option<RoadObservation>,
     /// The laser scan, robot frame (sensor at the robot's reference point).
     pub scan: &'a LaserScan,
@@ -234,7 +234,7 @@ pub struct NavInput<'a> {
 pub enum SpinReason {
     /// Truly stuck at a dead end (5.2.2.3).
     DeadEnd,
-    /// No landmark recognised for [`NavigatorParams::no_match_spin_s`] (3.2.1).
+    /// No landmark recognized for [`NavigatorParams::no_match_spin_s`] (3.2.1).
     NoMatch,
 }
 
@@ -267,11 +267,11 @@ pub struct NavOutput {
     pub velocity: Velocity,
     /// The same as the two BeoPilot commands.
     pub motor: MotorCommand,
-    /// The behaviour that produced it.
+    /// The behavior that produced it.
     pub mode: NavMode,
     /// Index of the current leg in the route.
     pub leg: usize,
-    /// The filtered lateral deviation δ of eq. 5.7, metres.
+    /// The filtered lateral deviation δ of eq. 5.7, meters.
     pub lateral_deviation_m: f32,
     /// The road direction aimed at, robot frame, radians (when following).
     pub road_heading_rad: Option<f32>,
@@ -294,7 +294,7 @@ struct Leg {
     end_heading: f32,
 }
 
-/// The navigation behaviour of 5.2.2 / 5.3.2 over a route of topological-map segments.
+/// The navigation behavior of 5.2.2 / 5.3.2 over a route of topological-map segments.
 ///
 /// # Example
 /// ```
@@ -500,7 +500,7 @@ impl Navigator {
 }
 
 impl Navigator {
-    /// The behaviour's choice of velocity; updates the phase.
+    /// The behavior's choice of velocity; updates the phase.
     fn decide(&mut self, input: &NavInput<'_>, dt: f32) -> Result<Velocity, NavError> {
         let p = &self.params;
         let heading = input.pose.heading_rad;
@@ -547,7 +547,7 @@ impl Navigator {
             Phase::Follow => {}
         }
         let p = &self.params;
-        // Route progress: metres left on the current leg, when the estimate is on it.
+        // Route progress: meters left on the current leg, when the estimate is on it.
         let leg = self.legs[self.leg];
         let next = self.legs.get(self.leg + 1).copied();
         let remaining = if pose.segment == leg.segment {
@@ -659,8 +659,8 @@ impl Navigator {
         match plan.command {
             LocalCommand::Dwa(cmd) if !moving_back => Ok(cmd.velocity),
             LocalCommand::Dwa(_) => self.dead_end(),
-            LocalCommand::Fallback(Fallback::Straight { free_metres })
-                if free_metres >= p.dead_end_free_m =>
+            LocalCommand::Fallback(Fallback::Straight { free_meters })
+                if free_meters >= p.dead_end_free_m =>
             {
                 self.follow_mode = NavMode::DeadEndStraight;
                 Ok(Velocity::new(
@@ -676,7 +676,7 @@ impl Navigator {
         let p = &self.params;
         let fp = p.plan.footprint;
         match straight_ahead(&self.grid, 2.0 * fp.half_width_m, 2.0 * fp.half_length_m)? {
-            Fallback::Straight { free_metres } if free_metres >= p.dead_end_free_m => {
+            Fallback::Straight { free_meters } if free_meters >= p.dead_end_free_m => {
                 self.follow_mode = NavMode::DeadEndStraight;
                 Ok(Velocity::new(
                     p.dead_end_speed_fraction * p.plan.dwa.max_speed_mps,

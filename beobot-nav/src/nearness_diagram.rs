@@ -157,9 +157,9 @@ pub struct NdCommand {
     pub velocity: Velocity,
     /// First and last sector of the chosen valley (counter-clockwise, may wrap).
     pub valley: (usize, usize),
-    /// Nearest zone obstacle on the left, metres, if any.
+    /// Nearest zone obstacle on the left, meters, if any.
     pub closest_left_m: Option<f32>,
-    /// Nearest zone obstacle on the right, metres, if any.
+    /// Nearest zone obstacle on the right, meters, if any.
     pub closest_right_m: Option<f32>,
 }
 
@@ -169,7 +169,7 @@ pub struct NdCommand {
 ///   and skipped, `+inf` or `>= max_range_m` is "no return"; a NaN range is an error (a
 ///   driver's "no reading" should be mapped to `+inf` or 0 explicitly). Angles must lie
 ///   within +-[`MAX_ANGLE_RAD`].
-/// * `goal`: the goal, robot frame, metres.
+/// * `goal`: the goal, robot frame, meters.
 /// * `robot_radius_m`: the robot as a disc (Beobot 2.0: 0.3 m), > 0 and at most
 ///   [`MAX_HALF_EXTENT_M`].
 ///
@@ -406,7 +406,7 @@ pub fn nearness_diagram(
 }
 
 /// The nearness diagram's sectors: `d[i]` is the nearest reading in sector `i` (infinity if
-/// none); sector `i` is centred on `-pi + i 2 pi / n`, so sector `n / 2` looks straight ahead.
+/// none); sector `i` is centerd on `-pi + i 2 pi / n`, so sector `n / 2` looks straight ahead.
 #[derive(Debug)]
 struct Diagram {
     d: Vec<f32>,

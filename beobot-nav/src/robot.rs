@@ -12,12 +12,12 @@ use crate::NavError;
 use crate::dwa::{MAX_SPEED_MPS, MAX_YAW_RATE_RADPS, Velocity};
 use crate::error::check_range;
 
-/// Distance between the two drive wheels, metres (Beobot 2.0 code).
+/// Distance between the two drive wheels, meters (Beobot 2.0 code).
 pub const WHEEL_SEPARATION_M: f32 = 0.51;
-/// Robot length along its heading, metres (Table 3.1: 57 cm x 60 cm; the planners use the
+/// Robot length along its heading, meters (Table 3.1: 57 cm x 60 cm; the planners use the
 /// larger side, see [`crate::footprint::Footprint::default`]).
 pub const ROBOT_LENGTH_M: f32 = 0.60;
-/// Robot width, metres.
+/// Robot width, meters.
 pub const ROBOT_WIDTH_M: f32 = 0.60;
 /// Slope of the motor model `v = 2.8 p - 0.02964` (m/s per unit power, Beobot 2.0 code).
 pub const MOTOR_SPEED_SLOPE: f32 = 2.8;

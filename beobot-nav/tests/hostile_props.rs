@@ -244,7 +244,7 @@ proptest! {
             }
         }
         let lp = LateralParams {
-            metres_per_pixel: lateral.0, goal_longitudinal_m: lateral.1,
+            meters_per_pixel: lateral.0, goal_longitudinal_m: lateral.1,
             max_step_m: lateral.2, max_deviation_m: lateral.3,
         };
         if let Ok(mut f) = LateralFilter::new(lp) {
@@ -316,8 +316,8 @@ proptest! {
         match plan_local(&input, &params, &mut AstarSearch::with_max_cells(max_cells)) {
             Ok(plan) => match plan.command {
                 LocalCommand::Dwa(cmd) => prop_assert!(finite(cmd.velocity)),
-                LocalCommand::Fallback(Fallback::Straight { free_metres }) => {
-                    prop_assert!(free_metres.is_finite() && free_metres > 0.0);
+                LocalCommand::Fallback(Fallback::Straight { free_meters }) => {
+                    prop_assert!(free_meters.is_finite() && free_meters > 0.0);
                 }
                 LocalCommand::Fallback(Fallback::Spin) => {}
             },

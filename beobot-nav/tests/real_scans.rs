@@ -48,7 +48,7 @@ fn scans() -> Vec<Scan> {
         .collect()
 }
 
-/// The footprint's distance to the nearest laser point when centred at `p`.
+/// The footprint's distance to the nearest laser point when centerd at `p`.
 fn clearance(fp: &Footprint, obstacles: &[Point2<f32>], p: Point2<f32>) -> f32 {
     obstacles
         .iter()

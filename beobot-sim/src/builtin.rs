@@ -15,15 +15,15 @@ use crate::world::{Corridor, Crowd, CrowdLevel, Obstacle, RouteSpec, World};
 
 /// Walking speed of the simulated pedestrians, m/s.
 pub const PEDESTRIAN_SPEED_MPS: f32 = 1.4;
-/// Road width between building faces, metres.
+/// Road width between building faces, meters.
 pub const ROAD_WIDTH_M: f32 = 6.0;
-/// Walkway width across an open plaza, metres.
+/// Walkway width across an open plaza, meters.
 pub const PLAZA_WIDTH_M: f32 = 10.0;
-/// Length of the side road at each intersection, metres.
+/// Length of the side road at each intersection, meters.
 const SPUR_M: f32 = 12.0;
 
 /// A leg: heading in degrees (0 east, 90 north), length, and the open stretch `(start, end)`
-/// in metres from the leg's start, if any.
+/// in meters from the leg's start, if any.
 type LegSpec = (f32, f32, Option<(f32, f32)>);
 
 struct Spec {
@@ -35,7 +35,7 @@ struct Spec {
 }
 
 const SPECS: [Spec; 3] = [
-    // Table 5.1: library route 511.25 m, 0.19 / 0.97 persons per metre.
+    // Table 5.1: library route 511.25 m, 0.19 / 0.97 persons per meter.
     Spec {
         name: "library",
         route: "library",
@@ -91,7 +91,7 @@ pub fn world(name: &str) -> Option<World> {
 }
 
 /// A short test world: two legs (30 m east, 20 m north) with one intersection, low crowd
-/// 0.1 persons per metre. For quick tests and the README.
+/// 0.1 persons per meter. For quick tests and the README.
 #[must_use]
 pub fn short_world() -> World {
     const LEGS: [LegSpec; 2] = [(0.0, 30.0, None), (90.0, 20.0, None)];
@@ -201,7 +201,7 @@ fn build(spec: &Spec) -> World {
 }
 
 /// Building faces along both sides of every walled corridor, stopped short of intersections
-/// (by the crossing road's half width plus a metre) so that junctions stay open, and a cap
+/// (by the crossing road's half width plus a meter) so that junctions stay open, and a cap
 /// across each dead end 3 m beyond the node.
 fn walls(
     edges: &[(Point2<f32>, Point2<f32>, f32, bool)],

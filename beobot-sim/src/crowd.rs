@@ -14,7 +14,7 @@ use crate::world::{CrowdLevel, World};
 
 /// Seconds a blocked pedestrian waits before stepping aside.
 pub const SIDESTEP_AFTER_S: f32 = 1.0;
-/// Clearance a pedestrian keeps from the robot's footprint, metres.
+/// Clearance a pedestrian keeps from the robot's footprint, meters.
 const KEEP_M: f32 = 0.05;
 
 /// One pedestrian on a corridor.
@@ -22,9 +22,9 @@ const KEEP_M: f32 = 0.05;
 pub struct Pedestrian {
     /// Corridor edge.
     pub edge: usize,
-    /// Metres from the edge's `from` node.
+    /// Meters from the edge's `from` node.
     pub along_m: f32,
-    /// Offset from the corridor centre, metres, positive left of `from → to`.
+    /// Offset from the corridor center, meters, positive left of `from → to`.
     pub lateral_m: f32,
     /// +1 walking `from → to`, -1 the other way.
     pub direction: f32,
@@ -44,7 +44,7 @@ pub struct Crowd {
 }
 
 impl Crowd {
-    /// Places `level.density_per_m` pedestrians per metre on every corridor of `world`,
+    /// Places `level.density_per_m` pedestrians per meter on every corridor of `world`,
     /// uniformly along it, in lanes drawn uniformly across it (0.5 m from the kerbs), half
     /// in each direction, speeds `level.speed_mps` ± 10 %.
     pub fn new<R: Rng + ?Sized>(world: &World, level: CrowdLevel, rng: &mut R) -> Self {
@@ -88,7 +88,7 @@ impl Crowd {
         self.positions = self.peds.iter().map(|p| self.position(p)).collect();
     }
 
-    /// Pedestrian centres, metres.
+    /// Pedestrian centers, meters.
     #[must_use]
     pub fn positions(&self) -> &[Point2<f32>] {
         &self.positions

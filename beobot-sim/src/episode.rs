@@ -8,7 +8,7 @@
 //! the odometry into BeoPilot commands; the motor model (the inverse of the command
 //! conversion, with the DWA's acceleration limits) moves the robot, in two sub-steps checked
 //! for footprint collisions. A collision, or the robot not moving 0.5 m in 10 s, is an
-//! *intervention*: an operator puts the robot back on the road centre (a metre further when
+//! *intervention*: an operator puts the robot back on the road center (a meter further when
 //! stuck), facing along it, and the episode goes on.
 
 use beobot_loc::mcl::{EstimateKind, LandmarkObservation, MclParams, MonteCarloLocalizer};
@@ -34,7 +34,7 @@ use crate::geometry::{Contact, Scene, wrap};
 use crate::sensors::SensorParams;
 use crate::world::World;
 
-/// The simulated body's half extents, metres: Beobot 2.0 is 60 cm long and 57 cm wide
+/// The simulated body's half extents, meters: Beobot 2.0 is 60 cm long and 57 cm wide
 /// (Table 3.1); the planners model it as a 60 cm square.
 pub const BODY_HALF_EXTENTS_M: [f32; 2] = [0.30, 0.285];
 /// Seconds without moving 0.5 m that count as stuck (an intervention).
@@ -53,10 +53,10 @@ pub struct EpisodeConfig {
     pub dt_s: f64,
     /// Sensor noise.
     pub sensors: SensorParams,
-    /// The navigator. `Default` holds the robot on the road centre
+    /// The navigator. `Default` holds the robot on the road center
     /// ([`LateralTarget::Offset`]`(0)`), the lateral-deviation figure's reference.
     pub navigator: NavigatorParams,
-    /// σ of eq. 5.4's landmark likelihood, metres (converted to the map-diagonal fraction
+    /// σ of eq. 5.4's landmark likelihood, meters (converted to the map-diagonal fraction
     /// [`MclParams::landmark_sigma_fraction`]).
     pub landmark_sigma_m: f64,
     /// Particles.
@@ -79,7 +79,7 @@ impl EpisodeConfig {
             sensors: SensorParams::default(),
             navigator: NavigatorParams {
                 lateral_target: LateralTarget::Offset(0.0),
-                // The Beobot's 5 mm per update at the road recogniser's 50 Hz (5.2.2.1) is
+                // The Beobot's 5 mm per update at the road recognizer's 50 Hz (5.2.2.1) is
                 // 25 cm/s; at this 10 Hz step that is 2.5 cm per update.
                 lateral: LateralParams {
                     max_step_m: 0.025,
@@ -100,13 +100,13 @@ impl EpisodeConfig {
 pub struct StepRecord {
     /// Simulated time, seconds.
     pub t: f64,
-    /// True pose `[x, y, heading]`, metres and radians.
+    /// True pose `[x, y, heading]`, meters and radians.
     pub pose: [f32; 3],
     /// Estimated position `[x, y]`.
     pub estimate: [f32; 2],
-    /// Localization error, metres.
+    /// Localization error, meters.
     pub loc_error_m: f32,
-    /// Distance from the road centre line, metres.
+    /// Distance from the road center line, meters.
     pub lateral_m: f32,
     /// Commanded `[v, w]`.
     pub command: [f32; 2],
@@ -135,13 +135,13 @@ pub struct EpisodeSummary {
     pub collisions: u32,
     /// Interventions (collisions and 10 s stuck).
     pub interventions: u32,
-    /// Distance driven, metres.
+    /// Distance driven, meters.
     pub distance_m: f64,
-    /// Median localization error, metres.
+    /// Median localization error, meters.
     pub loc_error_median_m: Option<f64>,
-    /// 95th percentile of the localization error, metres.
+    /// 95th percentile of the localization error, meters.
     pub loc_error_p95_m: Option<f64>,
-    /// Median distance from the road centre line, metres.
+    /// Median distance from the road center line, meters.
     pub lateral_median_m: Option<f64>,
     /// Simulated seconds.
     pub sim_s: f64,
@@ -174,7 +174,7 @@ pub(crate) struct RoutePath {
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Projection {
     pub(crate) leg: usize,
-    /// Metres along the leg.
+    /// Meters along the leg.
     pub(crate) along: f32,
     /// Signed offset, positive left.
     pub(crate) lateral: f32,
@@ -267,7 +267,7 @@ impl RoutePath {
         })
     }
 
-    /// The point and road heading `along` metres into `leg`.
+    /// The point and road heading `along` meters into `leg`.
     pub(crate) fn at(&self, leg: usize, along: f32) -> (Point2<f32>, f32) {
         let (_, pts, cum) = &self.legs[leg];
         let along = along.clamp(0.0, cum.last().copied().unwrap_or(0.0));
@@ -280,13 +280,13 @@ impl RoutePath {
         (pts[0], 0.0)
     }
 
-    /// The map location `along` metres into `leg`.
+    /// The map location `along` meters into `leg`.
     pub(crate) fn location(&self, leg: usize, along: f32) -> Location {
         let len = self.leg_length(leg).max(1e-6);
         Location::new(self.legs[leg].0, f64::from((along / len).clamp(0.0, 1.0)))
     }
 
-    /// The location `d` metres along the whole route.
+    /// The location `d` meters along the whole route.
     pub(crate) fn location_at_distance(&self, d: f32) -> Location {
         let d = d.clamp(0.0, self.length);
         let mut leg = 0;
@@ -611,7 +611,7 @@ pub fn run_episode(world: &World, config: &EpisodeConfig) -> Result<Episode, Sim
             );
             let p = route.project(now, true_leg, true_leg);
             let ahead = if stuck { 1.0 } else { 0.0 };
-            // The first free spot on the centre line from there, half a metre at a time.
+            // The first free spot on the center line from there, half a meter at a time.
             let (mut c, mut h) = route.at(p.leg, p.along + ahead);
             for k in 0..20 {
                 let (q, hq) = route.at(p.leg, p.along + ahead + 0.5 * k as f32);
@@ -683,7 +683,7 @@ pub fn run_episode(world: &World, config: &EpisodeConfig) -> Result<Episode, Sim
 }
 
 /// Moves the body from `pose` at `velocity` for `dt_s` in two sub-steps, each checked for a
-/// footprint contact and for the centre crossing a wall; the body stops before the first
+/// footprint contact and for the center crossing a wall; the body stops before the first
 /// sub-step that would touch something, and the contact is returned. The simulated robot
 /// therefore never passes through a wall.
 #[must_use]

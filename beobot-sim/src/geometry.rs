@@ -13,7 +13,7 @@ use parry2d::shape::{Ball, Cuboid, Polyline};
 
 use crate::world::{Obstacle, World};
 
-/// Radius of a simulated pedestrian, metres (shoulder half-width).
+/// Radius of a simulated pedestrian, meters (shoulder half-width).
 pub const PEDESTRIAN_RADIUS_M: f32 = 0.25;
 /// Sides of the polygon that outlines a circular obstacle for ray casts.
 const CIRCLE_SIDES: usize = 32;
@@ -177,14 +177,14 @@ impl Scene {
                 Contact::Obstacle
             });
         }
-        let centre = Point2::from(robot.translation.vector);
-        if self.obstacles.iter().any(|o| inside(o, centre)) {
+        let center = Point2::from(robot.translation.vector);
+        if self.obstacles.iter().any(|o| inside(o, center)) {
             return Some(Contact::Obstacle);
         }
         let ball = Ball::new(PEDESTRIAN_RADIUS_M);
         let reach = half_extents[0].hypot(half_extents[1]) + PEDESTRIAN_RADIUS_M;
         for (i, p) in peds.iter().enumerate() {
-            if (p - centre).norm() > reach {
+            if (p - center).norm() > reach {
                 continue;
             }
             if intersection_test(&at, &cuboid, &Pose2::from_translation(v(*p)), &ball)

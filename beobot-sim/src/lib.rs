@@ -10,9 +10,9 @@
 //! * [`episode`]: one route driven end to end, its summary and per-step records.
 //! * [`nd_test`]: the nine obstacle configurations of 2.5.1 × 10 speeds with
 //!   `beobot_nav::nearness_diagram` in the loop.
-//! * [`plot`]: the trajectory coloured by localization error (Fig. 5.18) as SVG.
+//! * [`plot`]: the trajectory colored by localization error (Fig. 5.18) as SVG.
 //!
-//! Frames: the world's map frame, metres, x east, y north, angles counter-clockwise from x;
+//! Frames: the world's map frame, meters, x east, y north, angles counter-clockwise from x;
 //! the robot frame has x forward and y left. An episode uses one RNG seeded from its seed and
 //! no threads, so a seed gives the same trajectory on any machine and thread count;
 //! [`run_episodes`] runs several in parallel with rayon.

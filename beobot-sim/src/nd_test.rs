@@ -23,13 +23,13 @@ use crate::geometry::Scene;
 use crate::sensors::SensorParams;
 use crate::world::Obstacle;
 
-/// Width (y) and length (x) of the test area, metres (20 × 24 ft).
+/// Width (y) and length (x) of the test area, meters (20 × 24 ft).
 pub const AREA_M: [f32; 2] = [6.096, 7.315];
 /// The ten speeds, m/s.
 pub const SPEEDS_MPS: [f32; 10] = [0.3, 0.54, 0.79, 1.03, 1.28, 1.52, 1.77, 2.01, 2.26, 2.5];
 /// Control rate, Hz (the UTM-30LX's 25 ms scans).
 pub const RATE_HZ: f32 = 40.0;
-/// Robot radius for the nearness diagram, metres: the disc enclosing the 60 × 57 cm body, so
+/// Robot radius for the nearness diagram, meters: the disc enclosing the 60 × 57 cm body, so
 /// that a sharp turn cannot swing the rear into an obstacle (Table 2.6's "scraping").
 pub const ROBOT_RADIUS_M: f32 = 0.42;
 

@@ -1,13 +1,13 @@
-//! The route's trajectory coloured by localization error, as in dissertation Fig. 5.18, as
+//! The route's trajectory colored by localization error, as in dissertation Fig. 5.18, as
 //! an SVG document: walls in grey, the topological map's edges in light blue, the driven
-//! path in segments coloured from green (0 m) through yellow to red (2 m or more).
+//! path in segments colored from green (0 m) through yellow to red (2 m or more).
 
 use std::fmt::Write;
 
 use crate::world::World;
 
-/// The colour of an error: green at 0, yellow at 1 m, red at 2 m and beyond.
-fn colour(err: f32) -> String {
+/// The color of an error: green at 0, yellow at 1 m, red at 2 m and beyond.
+fn color(err: f32) -> String {
     let x = (err / 2.0).clamp(0.0, 1.0);
     let (r, g) = if x < 0.5 {
         ((510.0 * x) as u8, 200)
@@ -75,7 +75,7 @@ pub fn trajectory_svg(world: &World, trajectory: &[[f32; 3]]) -> String {
             py(a[1]),
             px(b[0]),
             py(b[1]),
-            colour(b[2])
+            color(b[2])
         );
     }
     let _ = writeln!(

@@ -6,7 +6,7 @@
 //! | Hokuyo UTM-30LX laser | 1081 beams over 270° (0.25°), 30 m; range noise N(0, 1 cm); each beam drops out (no echo: reported as `+inf`) with probability 0.5 % |
 //! | wheel encoders | each wheel's travel × (1 + N(0, 2 %)) per step (slip) |
 //! | IMU yaw | true yaw + a bias doing a random walk of 0.05°/√s + N(0, 0.3°) per reading |
-//! | road recogniser | road heading relative to the robot + N(0, 1.5°), lateral offset + N(0, 5 cm); no output with probability 5 % (40 % in open areas, where the noise is also 3× larger); a wrong line with probability 1 %: heading off by U(±15°), offset by U(±1 m) |
+//! | road recognizer | road heading relative to the robot + N(0, 1.5°), lateral offset + N(0, 5 cm); no output with probability 5 % (40 % in open areas, where the noise is also 3× larger); a wrong line with probability 1 %: heading off by U(±15°), offset by U(±1 m) |
 //! | gist classifier | once a second the reported segment is drawn from the confusion-matrix row of the true segment; the likelihood vector is the matrix column of the reported segment |
 //! | landmark matcher | once a second, if a landmark lies 3–15 m away within ±60° of the heading and in line of sight, a match succeeds with probability 0.7; it arrives 1–3 s (uniform) after its frame, recorded at the robot's location then + N(0, 0.3 m) along the road; 5 % of matches are for the wrong landmark (a neighbour up to 3 landmarks away along the route) |
 
@@ -19,9 +19,9 @@ pub struct SensorParams {
     pub laser_beams: usize,
     /// Laser field of view, radians.
     pub laser_fov_rad: f32,
-    /// Laser maximum range, metres.
+    /// Laser maximum range, meters.
     pub laser_max_m: f32,
-    /// Laser range noise σ, metres.
+    /// Laser range noise σ, meters.
     pub laser_sigma_m: f32,
     /// Laser drop-out probability per beam.
     pub laser_dropout: f64,
@@ -33,7 +33,7 @@ pub struct SensorParams {
     pub imu_sigma_rad: f64,
     /// Road heading noise σ, radians.
     pub road_heading_sigma_rad: f32,
-    /// Road lateral-offset noise σ, metres.
+    /// Road lateral-offset noise σ, meters.
     pub road_lateral_sigma_m: f32,
     /// Road drop-out probability per frame (walled roads).
     pub road_dropout: f64,
@@ -47,13 +47,13 @@ pub struct SensorParams {
     pub gist_period_s: f64,
     /// Seconds between landmark queries.
     pub landmark_period_s: f64,
-    /// Nearest and farthest landmark distance that can match, metres.
+    /// Nearest and farthest landmark distance that can match, meters.
     pub landmark_range_m: [f32; 2],
     /// Landmark match success probability.
     pub landmark_success: f64,
     /// Landmark result latency range, seconds.
     pub landmark_latency_s: [f64; 2],
-    /// σ of the recorded landmark location along the road, metres.
+    /// σ of the recorded landmark location along the road, meters.
     pub landmark_sigma_m: f64,
     /// Probability that a match is for the wrong landmark.
     pub landmark_wrong: f64,

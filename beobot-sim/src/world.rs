@@ -3,7 +3,7 @@
 //!
 //! Loading validates everything once and names the bad field in the error
 //! (`corridors[2].width_m: must be > 0 and at most 100`); a [`World`] is then trusted by the
-//! simulator. Frame: the map frame of the topological map, metres, x east, y north, angles
+//! simulator. Frame: the map frame of the topological map, meters, x east, y north, angles
 //! counter-clockwise from x.
 
 use beobot_map::topological::TopologicalMap;
@@ -14,11 +14,11 @@ use crate::SimError;
 
 /// Largest world file accepted, bytes (64 MiB).
 pub const MAX_WORLD_BYTES: usize = 64 << 20;
-/// Largest coordinate magnitude anywhere in a world, metres.
+/// Largest coordinate magnitude anywhere in a world, meters.
 pub const MAX_COORD_M: f32 = 1e5;
 /// Most walls, obstacles, landmarks or routes (each).
 pub const MAX_ITEMS: usize = 1 << 16;
-/// Most pedestrians per metre a crowd may have.
+/// Most pedestrians per meter a crowd may have.
 pub const MAX_DENSITY_PER_M: f32 = 5.0;
 
 /// A walkable corridor along one map edge.
@@ -27,9 +27,9 @@ pub const MAX_DENSITY_PER_M: f32 = 5.0;
 pub struct Corridor {
     /// Index of the map edge it runs along.
     pub edge: usize,
-    /// Walkable width, metres, centred on the edge; (0, 100].
+    /// Walkable width, meters, centerd on the edge; (0, 100].
     pub width_m: f32,
-    /// An open area (a plaza): the road boundary is weak, so the road recogniser drops out
+    /// An open area (a plaza): the road boundary is weak, so the road recognizer drops out
     /// more often and reports noisier lines there.
     #[serde(default)]
     pub open: bool,
@@ -41,16 +41,16 @@ pub struct Corridor {
 pub enum Obstacle {
     /// A disc (a tree, a bollard).
     Circle {
-        /// Centre, metres.
+        /// Center, meters.
         center: Point2<f32>,
-        /// Radius, metres; (0, 100].
+        /// Radius, meters; (0, 100].
         radius_m: f32,
     },
     /// A rotated rectangle (a bench, a kiosk).
     Box {
-        /// Centre, metres.
+        /// Center, meters.
         center: Point2<f32>,
-        /// Half length and half width, metres; each (0, 100].
+        /// Half length and half width, meters; each (0, 100].
         half_extents_m: [f32; 2],
         /// Rotation, radians.
         #[serde(default)]
@@ -58,11 +58,11 @@ pub enum Obstacle {
     },
 }
 
-/// One crowd level: pedestrians per metre of corridor and their walking speed.
+/// One crowd level: pedestrians per meter of corridor and their walking speed.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CrowdLevel {
-    /// Pedestrians per metre of corridor, both directions together; [0, 5].
+    /// Pedestrians per meter of corridor, both directions together; [0, 5].
     pub density_per_m: f32,
     /// Mean walking speed, m/s; [0, 5] (people: about 1.4).
     pub speed_mps: f32,
@@ -100,13 +100,13 @@ pub struct World {
     /// Walkable corridors, at most one per edge; edges without one get no pedestrians and no
     /// road observations.
     pub corridors: Vec<Corridor>,
-    /// Walls and building faces, each a polyline of at least two points, metres.
+    /// Walls and building faces, each a polyline of at least two points, meters.
     #[serde(default)]
     pub walls: Vec<Vec<Point2<f32>>>,
     /// Static obstacles.
     #[serde(default)]
     pub obstacles: Vec<Obstacle>,
-    /// Landmark positions (salient objects the landmark matcher recognises), metres.
+    /// Landmark positions (salient objects the landmark matcher recognizes), meters.
     #[serde(default)]
     pub landmarks: Vec<Point2<f32>>,
     /// The gist classifier's confusion matrix over the map's segments: row = true segment,

@@ -101,12 +101,12 @@ fn world_errors_name_the_field() {
         Err(SimError::Json(_))
     ));
     let text = builtin::short_world().to_json_string().unwrap();
-    let extra = text.replacen("{", "{\"colour\": 1,", 1);
+    let extra = text.replacen("{", "{\"color\": 1,", 1);
     assert!(
         World::from_json_str(&extra)
             .unwrap_err()
             .to_string()
-            .contains("colour")
+            .contains("color")
     );
     // An unknown route lists the known ones.
     let w = builtin::short_world();
@@ -127,7 +127,7 @@ fn the_readme_world_loads() {
 
 #[test]
 fn laser_reads_the_first_surface_of_a_box() {
-    // A unit box centred 5 m ahead: the beam straight at it stops at its face, 4.5 m.
+    // A unit box centerd 5 m ahead: the beam straight at it stops at its face, 4.5 m.
     let scene = Scene::from_parts(
         &[],
         &[Obstacle::Box {

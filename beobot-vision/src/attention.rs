@@ -92,7 +92,7 @@ impl AttentionParams {
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SalientPoint {
-    /// Position in input-image pixels (centre of the winning map cell).
+    /// Position in input-image pixels (center of the winning map cell).
     pub x: f32,
     /// Position in input-image pixels.
     pub y: f32,
@@ -105,7 +105,7 @@ pub struct SalientPoint {
     pub map_y: u32,
     /// Index of the winning sub-channel in [`SaliencyMaps::channels`].
     pub channel: usize,
-    /// Index of the winning centre-surround map in that sub-channel.
+    /// Index of the winning center-surround map in that sub-channel.
     pub cs_index: usize,
 }
 
@@ -113,7 +113,7 @@ pub struct SalientPoint {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum ShapeSource {
-    /// The winning centre-surround feature map.
+    /// The winning center-surround feature map.
     FeatureMap,
     /// The winning sub-channel's conspicuity map.
     ConspicuityMap,
@@ -424,7 +424,7 @@ mod tests {
         // A 10-px span at 40..50 in a 160-px image grows to 56 px (35%) around its middle 45:
         // 17..73.
         assert_eq!(fit_axis(40.0, 50.0, 45.0, 160.0, 0.35, 0.5, 5.0), (17, 73));
-        // A 120-px span is cut to 80 px; centred on 60 it would start at 20, but p = 20 must
+        // A 120-px span is cut to 80 px; centerd on 60 it would start at 20, but p = 20 must
         // stay 5 px inside, so it starts at 15: 15..95.
         assert_eq!(fit_axis(0.0, 120.0, 20.0, 160.0, 0.35, 0.5, 5.0), (15, 95));
         // Disabled correction keeps the span.

@@ -182,7 +182,7 @@ mod tests {
     }
 
     #[test]
-    fn pure_colours() {
+    fn pure_colors() {
         // Red: r = 255 -> red 255, green 0 (clamped -255), blue 0 (clamped), yellow
         // -2(-127.5 + 255) < 0 -> 0: RG = 255, BY = 0.
         assert_eq!(px(255, 0, 0), (255.0, 0.0));

@@ -1,5 +1,5 @@
 //! Canny edge maps and probabilistic Hough line segments, the first two stages of the
-//! contour-based road recogniser (dissertation 5.2.2.1).
+//! contour-based road recognizer (dissertation 5.2.2.1).
 //!
 //! [`canny_sobel`] is our OpenCV-semantics Canny (aperture 7, L1 thresholds 19600 / 7840 as
 //! in BeoRoadFinder), used by the road pipeline; it is several times faster than imageproc's.
@@ -9,7 +9,7 @@
 //! imageproc does not offer: random point order from a fixed seed, votes over all angles, a
 //! walk along the winning line with a gap tolerance, and un-voting of accepted pixels.
 //!
-//! Coordinates: x to the right, y down, pixel centres at integer coordinates.
+//! Coordinates: x to the right, y down, pixel centers at integer coordinates.
 
 use image::GrayImage;
 use nalgebra::Point2;

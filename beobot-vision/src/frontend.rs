@@ -1,7 +1,7 @@
 //! One-frame entry point of the localisation front end (dissertation 5.2.1): from one RGB
 //! frame, the saliency map, the salient points and regions, each region's salient feature
 //! vector, the gist and the conspicuity maps the region tracker needs — all from one set of
-//! pyramids and centre-surround maps.
+//! pyramids and center-surround maps.
 
 use image::RgbImage;
 
@@ -16,7 +16,7 @@ use crate::salient_features::salient_feature_vectors;
 #[derive(Debug, Clone, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct FrontEndParams {
-    /// Channels, pyramids, normalisation.
+    /// Channels, pyramids, normalization.
     pub saliency: SaliencyParams,
     /// Winner-take-all, inhibition of return, region shapes.
     pub attention: AttentionParams,

@@ -28,7 +28,7 @@
 //! pi/2` reuses the row pass of `I` itself, and mirrored orientations (`k` and `n - k`, whose
 //! x carriers are conjugate) share theirs (5 row passes per level instead of 9 for 4
 //! orientations). Other elongations use the direct 2-D correlation. Both paths
-//! treat borders the same way: taps outside the image are dropped, the envelope renormalised
+//! treat borders the same way: taps outside the image are dropped, the envelope renormalized
 //! over the remaining taps and `kappa` recomputed over them, so a constant image gives exactly
 //! zero everywhere, borders included (in the separable path the border `kappa` factorises
 //! into an x table times a y table).
@@ -121,7 +121,7 @@ impl GaborParams {
     }
 }
 
-/// A sampled complex Gabor kernel (row-major, `size x size`, centre at `(size/2, size/2)`).
+/// A sampled complex Gabor kernel (row-major, `size x size`, center at `(size/2, size/2)`).
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct GaborKernel {
@@ -133,7 +133,7 @@ pub struct GaborKernel {
     pub even: Vec<f32>,
     /// Imaginary part (odd, sine phase), zero-mean.
     pub odd: Vec<f32>,
-    /// Envelope (sum 1), kept for border renormalisation.
+    /// Envelope (sum 1), kept for border renormalization.
     pub envelope: Vec<f32>,
     /// The DC correction `kappa` (real, imaginary) subtracted in `even`/`odd`.
     pub kappa: [f32; 2],
@@ -451,14 +451,14 @@ mod tests {
             let k = gabor_kernel(t, &p).unwrap();
             assert!(k.even.iter().sum::<f32>().abs() < 1e-6);
             assert!(k.odd.iter().sum::<f32>().abs() < 1e-6);
-            // Even part symmetric, odd part antisymmetric about the centre.
+            // Even part symmetric, odd part antisymmetric about the center.
             let n = k.size * k.size;
             for i in 0..n {
                 assert!((k.even[i] - k.even[n - 1 - i]).abs() < 1e-6);
                 assert!((k.odd[i] + k.odd[n - 1 - i]).abs() < 1e-6);
             }
         }
-        // theta = 0: the centre row's odd part follows sin(omega x) * env: zero at x = 0.
+        // theta = 0: the center row's odd part follows sin(omega x) * env: zero at x = 0.
         let k = gabor_kernel(0.0, &p).unwrap();
         assert!(k.odd[4 * 9 + 4].abs() < 1e-7);
     }

@@ -3,11 +3,11 @@
 //!
 //! 34 sub-channel maps, each split into a 4x4 grid whose cell means are the features
 //! (row-major): orientation 4 angles x 4 oriented-pyramid levels (raw oriented energy, no
-//! centre-surround; index `level * 4 + angle`), then the 6 raw centre-surround maps of RG, BY
+//! center-surround; index `level * 4 + angle`), then the 6 raw center-surround maps of RG, BY
 //! and intensity (sub-channel offsets 16, 22 and 28) — 34 x 16 = 544 values. With `n`
 //! orientations the length is `(4 n + 18) * 16`.
 //!
-//! The gist reuses the pyramids and centre-surround maps of the saliency computation
+//! The gist reuses the pyramids and center-surround maps of the saliency computation
 //! ([`gist_from_maps`]), as the dissertation stresses. The 544 values are reduced to 80 by
 //! PCA followed by ICA ([`PcaIca`]: FastICA of Hyvärinen & Oja 2000 on the whitened PCA
 //! output), the reduction Siagian & Itti 2007 feed to the segment classifier.
@@ -451,7 +451,7 @@ mod tests {
 
     #[test]
     fn constant_image_gist() {
-        // A flat image: Gabor energy is exactly DC-free, every centre-surround map is 0, so
+        // A flat image: Gabor energy is exactly DC-free, every center-surround map is 0, so
         // the gist is 0 everywhere (to rounding).
         let img = RgbImage::from_pixel(160, 120, Rgb([120, 60, 30]));
         let g = gist(&img, &SaliencyParams::default()).unwrap();
@@ -466,7 +466,7 @@ mod tests {
     #[test]
     fn layout_puts_intensity_last() {
         // Left half black, right half white: intensity CS maps are non-zero only near the
-        // edge (columns 1 and 2 of the grid), the colour blocks stay 0 (grey has no colour).
+        // edge (columns 1 and 2 of the grid), the color blocks stay 0 (grey has no color).
         let img = RgbImage::from_fn(160, 120, |x, _| {
             if x < 80 {
                 Rgb([0, 0, 0])
@@ -475,10 +475,7 @@ mod tests {
             }
         });
         let g = gist(&img, &SaliencyParams::default()).unwrap();
-        assert!(
-            g[16 * 16..28 * 16].iter().all(|&v| v == 0.0),
-            "colour block"
-        );
+        assert!(g[16 * 16..28 * 16].iter().all(|&v| v == 0.0), "color block");
         let i0 = &g[28 * 16..29 * 16]; // intensity, c = 0, delta = 3
         assert!(i0[1] > 1.0 && i0[2] > 1.0);
         assert!(i0[1] > 4.0 * i0[0]);

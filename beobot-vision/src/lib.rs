@@ -32,7 +32,7 @@
 //!   never a NaN result. Lowe's ratio must be in (0, 1], RANSAC's confidence in (0, 1).
 //! - **No answer is an answer.** A uniform or featureless frame has no Gabor vanishing point
 //!   ([`road::gabor_vp::GaborVpParams::min_response`] is an absolute floor on the filter energy);
-//!   road centres are `None` rather than outside the image; VPs are finite (they may lie
+//!   road centers are `None` rather than outside the image; VPs are finite (they may lie
 //!   outside the image: the road estimators search camera directions).
 //! - **Stateful estimators across frame sizes.** [`road::hough::HoughRoadTracker`] refuses a
 //!   frame of another size ([`VisionError::FrameSizeChanged`]: its parameters are sized for

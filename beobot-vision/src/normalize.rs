@@ -1,4 +1,4 @@
-//! The map normalisation operator N(.) of the saliency model, in both forms: the
+//! The map normalization operator N(.) of the saliency model, in both forms: the
 //! local-maxima rule of Itti, Koch & Niebur 1998 (INVT `maxNormalizeStd`) and the iterative
 //! difference-of-Gaussians of Itti & Koch 2001 (INVT `maxNormalizeFancy`, the type
 //! BeobotBrainMT uses).
@@ -18,7 +18,7 @@ pub enum Normalization {
         /// [`MAX_ITERATIONS`].
         iterations: usize,
     },
-    /// No normalisation (plain sum), for comparisons.
+    /// No normalization (plain sum), for comparisons.
     None,
 }
 
@@ -213,7 +213,7 @@ fn gaussian_1d(sigma: f32, limit: usize) -> Vec<f32> {
 /// (Wells 1986), which keeps N(.) linear in the map size on 4000x4000 inputs.
 const EXACT_HALF_LIMIT: usize = 16;
 
-/// Same-size Gaussian blur (weights renormalised at borders), `sigma` in pixels, kernel
+/// Same-size Gaussian blur (weights renormalized at borders), `sigma` in pixels, kernel
 /// half-width capped at `limit`.
 pub(crate) fn gaussian_blur_raw(
     src: &[f32],
@@ -253,7 +253,7 @@ pub(crate) fn gaussian_blur_raw(
 }
 
 /// Banded weights of a 1-D "clean" filter of length `n` (taps outside dropped, the rest
-/// renormalised, as [`separable_filter_raw`]): the weight of input `j` in output `i` is at
+/// renormalized, as [`separable_filter_raw`]): the weight of input `j` in output `i` is at
 /// `j * (2r + 1) + (i + r - j)` for `|i - j| <= r`.
 pub(crate) struct CleanBand {
     r: usize,
@@ -309,7 +309,7 @@ fn transpose(src: &[f32], w: usize, h: usize, out: &mut [f32]) {
 
 /// [`separable_filter_raw`] for wide kernels on small maps: both passes as banded sums of
 /// whole rows (the x pass on the transposed map), where the tap-major line filter spends
-/// most of a 40-px row in its renormalised border taps. `tmp` holds `2 w h` values, `out`
+/// most of a 40-px row in its renormalized border taps. `tmp` holds `2 w h` values, `out`
 /// `w h`.
 fn banded_blur(src: &[f32], bx: &CleanBand, by: &CleanBand, tmp: &mut [f32], out: &mut [f32]) {
     let (w, h) = (bx.n, by.n);
@@ -352,7 +352,7 @@ impl IterativeKernels {
             })
         };
         // The toolkit's 1-D kernels are `c / (sigma sqrt(2 pi)) exp(-i^2 / (2 sigma^2))`
-        // truncated at the half-width limit and not renormalised, so the 2-D kernel sums are
+        // truncated at the half-width limit and not renormalized, so the 2-D kernel sums are
         // `(c * truncated mass)^2`: on a 40x30 map the inhibitory one is 1.64, not 2.25.
         Self {
             w,
@@ -411,7 +411,7 @@ const C_INH: f32 = 1.5;
 const C_INH_GLOBAL: f32 = 2.0;
 
 /// Mass of the unit-area Gaussian of `sigma` sampled at integers within
-/// `min(ceil(3 sigma), limit)` of the centre.
+/// `min(ceil(3 sigma), limit)` of the center.
 fn truncated_mass(sigma: f32, limit: usize) -> f32 {
     let half = ((3.0 * sigma).ceil() as usize).min(limit) as i32;
     let c = 1.0 / (sigma * (2.0 * std::f32::consts::PI).sqrt());

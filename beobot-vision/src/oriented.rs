@@ -5,7 +5,7 @@
 //! Each level of a Laplacian pyramid (9-tap binomial low-pass) is demodulated at the carrier
 //! frequency `k` (2.6 rad/px for the 9-tap filter) along the direction `theta + 90 deg`:
 //! `re = g L cos(kx x + ky y)`, `im = g L sin(kx x + ky y)` with the gain `g` (10), the phase
-//! origin at the level's centre; both are low-passed with the same 9-tap kernel and the output
+//! origin at the level's center; both are low-passed with the same 9-tap kernel and the output
 //! is the quadrature energy `sqrt(re^2 + im^2)`. The outer `border` pixels (5), which the
 //! truncated filters overestimate, are attenuated linearly (`k / (border + 1)` for the `k`-th
 //! row or column from the edge).
@@ -370,7 +370,7 @@ mod tests {
 
     #[test]
     fn laplacian_of_impulse_is_hand_value() {
-        // Impulse of 256 in the middle: lowpass gives 70*70/256 at the centre, so the
+        // Impulse of 256 in the middle: lowpass gives 70*70/256 at the center, so the
         // Laplacian there is 256 - 19.140625.
         let mut img = FloatImage::new(21, 21);
         img.put_pixel(10, 10, Luma([256.0]));

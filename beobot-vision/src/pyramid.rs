@@ -8,7 +8,7 @@
 //! uses (algorithms.md V2.1). Filtering and subsampling happen in one pass: only the kept rows
 //! and columns are computed.
 //!
-//! Borders: taps falling outside the image are dropped and the remaining weights renormalised
+//! Borders: taps falling outside the image are dropped and the remaining weights renormalized
 //! to sum 1 (INVT's "clean" border convention), so a constant image stays exactly constant at
 //! every level.
 //!
@@ -37,7 +37,7 @@ pub type FloatImage = ImageBuffer<Luma<f32>, Vec<f32>>;
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct PyramidParams {
     /// Separable low-pass kernel (odd length, non-negative sum). Default: 5-tap binomial
-    /// `[1 4 6 4 1] / 16` (INVT `Gaussian5`, algorithms.md V2.1). Need not be normalised: it is
+    /// `[1 4 6 4 1] / 16` (INVT `Gaussian5`, algorithms.md V2.1). Need not be normalized: it is
     /// divided by its sum.
     pub kernel: Vec<f32>,
     /// Number of levels including level 0. Default 9 (scales 0..8, Itti et al. 1998). The
@@ -76,7 +76,7 @@ impl PyramidParams {
         }
     }
 
-    /// Beobot's localisation front end: 5-tap binomial, 7 levels (centre levels 0..2 plus
+    /// Beobot's localisation front end: 5-tap binomial, 7 levels (center levels 0..2 plus
     /// deltas up to 4, BeobotBrainMT `maxdepth`, algorithms.md V2.5).
     #[must_use]
     pub fn beobot() -> Self {
@@ -130,8 +130,8 @@ pub fn min_size_for_levels(levels: usize) -> u32 {
     1u32 << levels.saturating_sub(1).min(31)
 }
 
-/// Checks a kernel and returns it normalised to sum 1.
-pub(crate) fn normalised_kernel(kernel: &[f32]) -> Result<Vec<f32>, VisionError> {
+/// Checks a kernel and returns it normalized to sum 1.
+pub(crate) fn normalized_kernel(kernel: &[f32]) -> Result<Vec<f32>, VisionError> {
     if kernel.is_empty() || kernel.len().is_multiple_of(2) {
         return Err(VisionError::InvalidParameter {
             name: "kernel",
@@ -187,7 +187,7 @@ pub fn gaussian_pyramid(img: &FloatImage, params: &PyramidParams) -> Result<Pyra
             reason: "need at least one level".into(),
         });
     }
-    let kernel = normalised_kernel(&params.kernel)?;
+    let kernel = normalized_kernel(&params.kernel)?;
     check_image(img)?;
     let (w, h) = img.dimensions();
     let min = min_size_for_levels(params.levels);
@@ -208,13 +208,13 @@ pub fn gaussian_pyramid(img: &FloatImage, params: &PyramidParams) -> Result<Pyra
     Ok(Pyramid { levels })
 }
 
-/// One pyramid step: low-pass with `kernel` (normalised internally) and keep every second
+/// One pyramid step: low-pass with `kernel` (normalized internally) and keep every second
 /// row and column. The output is `floor(w/2) x floor(h/2)`.
 ///
 /// # Errors
 /// As [`gaussian_pyramid`]; [`VisionError::TooSmall`] when a side is below 2.
 pub fn blur_decimate(img: &FloatImage, kernel: &[f32]) -> Result<FloatImage, VisionError> {
-    let kernel = normalised_kernel(kernel)?;
+    let kernel = normalized_kernel(kernel)?;
     check_image(img)?;
     let (w, h) = img.dimensions();
     if w < 2 || h < 2 {
@@ -228,8 +228,8 @@ pub fn blur_decimate(img: &FloatImage, kernel: &[f32]) -> Result<FloatImage, Vis
     Ok(blur_decimate_unchecked(img, &kernel))
 }
 
-/// Weights for output position `c` of a line of `n` samples with a normalised kernel of
-/// radius `r`: returns (first source index, weight renormalisation).
+/// Weights for output position `c` of a line of `n` samples with a normalized kernel of
+/// radius `r`: returns (first source index, weight renormalization).
 #[inline]
 fn border_norm(kernel: &[f32], c: usize, n: usize) -> (usize, usize, f32) {
     let r = kernel.len() / 2;
@@ -296,7 +296,7 @@ fn border_taps(kernel: &[f32], n: usize) -> Vec<BorderTap> {
     }
 }
 
-/// Blur + decimate for validated input (w, h >= 2, kernel normalised).
+/// Blur + decimate for validated input (w, h >= 2, kernel normalized).
 pub(crate) fn blur_decimate_unchecked(img: &FloatImage, kernel: &[f32]) -> FloatImage {
     let (w, h) = (img.width() as usize, img.height() as usize);
     let (w2, h2) = (w / 2, h / 2);
@@ -387,8 +387,8 @@ pub(crate) fn blur_decimate_parallel(img: &FloatImage, kernel: &[f32]) -> FloatI
     FloatImage::from_raw(w2 as u32, h2 as u32, out).expect("buffer size matches")
 }
 
-/// Bilinear resize with pixel-centre alignment (`src = (x + 0.5) * sw / dw - 0.5`, clamped):
-/// used to bring surround levels to the centre size and maps to the conspicuity or input
+/// Bilinear resize with pixel-center alignment (`src = (x + 0.5) * sw / dw - 0.5`, clamped):
+/// used to bring surround levels to the center size and maps to the conspicuity or input
 /// size.
 ///
 /// # Errors
@@ -520,7 +520,7 @@ mod tests {
     }
 
     #[test]
-    fn border_renormalises() {
+    fn border_renormalizes() {
         // Row [a b c d], kernel [1 4 6 4 1]/16 at x = 0 keeps taps 6,4,1 -> (6a + 4b + c)/11.
         let img =
             FloatImage::from_raw(4, 2, vec![11.0, 0.0, 0.0, 0.0, 11.0, 0.0, 0.0, 0.0]).unwrap();
@@ -578,7 +578,7 @@ mod tests {
     fn resize_identity_and_down() {
         let img = FloatImage::from_raw(4, 1, vec![0.0, 2.0, 4.0, 6.0]).unwrap();
         assert_eq!(resize_bilinear(&img, 4, 1).unwrap(), img);
-        // Down by 2: centres at 0.5 and 2.5 -> 1 and 5.
+        // Down by 2: centers at 0.5 and 2.5 -> 1 and 5.
         assert_eq!(
             resize_bilinear(&img, 2, 1).unwrap().into_raw(),
             vec![1.0, 5.0]
@@ -599,7 +599,7 @@ mod proptests {
             match gaussian_pyramid(&img, &PyramidParams::binomial5(levels)) {
                 Ok(p) => {
                     prop_assert_eq!(p.len(), levels);
-                    // Constant in, constant out (renormalised borders).
+                    // Constant in, constant out (renormalized borders).
                     for l in &p.levels {
                         for px in l.as_raw() { prop_assert!((px - v).abs() < 1e-4); }
                     }

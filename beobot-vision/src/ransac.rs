@@ -1,6 +1,6 @@
 //! Geometric verification of keypoint matches: RANSAC (Fischler & Bolles 1981) for a 2-D
 //! affine transform (3-point samples, least-squares refit) and a homography (4-point samples,
-//! Hartley-normalised DLT refit), plus the dissertation's acceptance rule for a landmark match:
+//! Hartley-normalized DLT refit), plus the dissertation's acceptance rule for a landmark match:
 //! at least 3 keypoint matches "in a proper affine configuration" (5.2.1; algorithms.md V5).
 //!
 //! Matrices are nalgebra `Matrix3<f64>` acting on homogeneous pixel coordinates
@@ -157,7 +157,7 @@ pub fn fit_affine(src: &[Point2<f32>], dst: &[Point2<f32>]) -> Option<Matrix3<f6
     if src.len() < 3 || src.len() != dst.len() {
         return None;
     }
-    // Centre both sets so the 2x2 normal equations are well conditioned.
+    // Center both sets so the 2x2 normal equations are well conditioned.
     let n = src.len() as f64;
     let cs = src.iter().fold((0.0, 0.0), |a, p| {
         (a.0 + f64::from(p.x), a.1 + f64::from(p.y))
@@ -193,8 +193,8 @@ pub fn fit_affine(src: &[Point2<f32>], dst: &[Point2<f32>]) -> Option<Matrix3<f6
     Some(Matrix3::new(a, b, tx, c, d, ty, 0.0, 0.0, 1.0))
 }
 
-/// Hartley normalisation: translate the centroid to 0 and scale the mean distance to sqrt 2.
-fn normaliser(pts: &[Point2<f32>]) -> Option<Matrix3<f64>> {
+/// Hartley normalization: translate the centroid to 0 and scale the mean distance to sqrt 2.
+fn normalizer(pts: &[Point2<f32>]) -> Option<Matrix3<f64>> {
     let n = pts.len() as f64;
     let (mx, my) = pts.iter().fold((0.0, 0.0), |a, p| {
         (a.0 + f64::from(p.x), a.1 + f64::from(p.y))
@@ -222,7 +222,7 @@ fn normaliser(pts: &[Point2<f32>]) -> Option<Matrix3<f64>> {
     ))
 }
 
-/// Homography mapping `src` to `dst` by the normalised direct linear transform (at least 4
+/// Homography mapping `src` to `dst` by the normalized direct linear transform (at least 4
 /// pairs in general position; `None` for degenerate sets). Least squares in the algebraic
 /// error for more than 4 pairs.
 #[must_use]
@@ -230,8 +230,8 @@ pub fn fit_homography(src: &[Point2<f32>], dst: &[Point2<f32>]) -> Option<Matrix
     if src.len() < 4 || src.len() != dst.len() {
         return None;
     }
-    let ts = normaliser(src)?;
-    let td = normaliser(dst)?;
+    let ts = normalizer(src)?;
+    let td = normalizer(dst)?;
     let mut ata = SMatrix::<f64, 9, 9>::zeros();
     for (p, q) in src.iter().zip(dst) {
         let a = ts * Vector3::new(f64::from(p.x), f64::from(p.y), 1.0);

@@ -6,19 +6,19 @@
 //! oriented pyramid ([`crate::oriented`]: Laplacian levels demodulated at the carrier
 //! frequency, with its gain) by default, or from a separable Gabor bank on the Gaussian
 //! intensity levels ([`OrientationFilter::Gabor`], the SaliencyToolbox construction). For each
-//! centre level `c` and delta `d` the centre-surround feature map is `|C(c) - S(c + d)|`, the
-//! surround bilinearly upsampled to the centre size (toolkit practice for the colour maps
-//! too: `|RG(c) - RG(s)|`). Each is brought to the map level, normalised with N(.) in
+//! center level `c` and delta `d` the center-surround feature map is `|C(c) - S(c + d)|`, the
+//! surround bilinearly upsampled to the center size (toolkit practice for the color maps
+//! too: `|RG(c) - RG(s)|`). Each is brought to the map level, normalized with N(.) in
 //! `[0, 10]`, and summed into the sub-channel's conspicuity map; the toolkit's background
 //! noise is added (a uniform value in `[0, 1e-5 * range)` on every map pixel away from a border
 //! of `min(w, h) / 10`, drawn from a seeded generator so results are reproducible) and the
 //! conspicuity map gets N(.) without rescaling. The saliency map is `sum_j w_j N(CM_j)`; by
 //! default every sub-channel carries its channel's full weight (the toolkit's per-channel
-//! weights: intensity 0.7, colour 1, orientation 1).
+//! weights: intensity 0.7, color 1, orientation 1).
 //!
 //! Default N(.) is the iterative difference-of-Gaussians of Itti & Koch 2001 with one
-//! iteration, which Beobot ran. An optional multiplicative centre-bias prior
-//! ([`SaliencyParams::centre_bias`], off by default) is what saliency benchmarks allow
+//! iteration, which Beobot ran. An optional multiplicative center-bias prior
+//! ([`SaliencyParams::center_bias`], off by default) is what saliency benchmarks allow
 //! models (Judd et al. 2009; Bylinskii et al. 2019).
 //!
 //! Measured on the 100 MIT1003 images of `testdata/saliency` (fixture size, 256 px on the
@@ -38,7 +38,7 @@ use crate::channels::BEOBOT_LUMINANCE_THRESHOLD;
 use crate::gabor::{GaborParams, SeparableBank, carrier_groups, gabor_magnitude};
 use crate::normalize::Normalization;
 use crate::oriented::OrientedParams;
-use crate::pyramid::{FloatImage, binomial5, min_size_for_levels, normalised_kernel};
+use crate::pyramid::{FloatImage, binomial5, min_size_for_levels, normalized_kernel};
 
 /// Where the orientation sub-channels come from.
 #[derive(Debug, Clone, PartialEq)]
@@ -63,10 +63,10 @@ impl Default for OrientationFilter {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum ChannelWeighting {
     /// Every sub-channel carries its channel's weight (BeobotBrainMT: RG and BY each
-    /// `colour_weight`, every orientation `orientation_weight`).
+    /// `color_weight`, every orientation `orientation_weight`).
     #[default]
     PerSubChannel,
-    /// A channel's weight is split among its sub-channels: colour `w / 2` each, orientation
+    /// A channel's weight is split among its sub-channels: color `w / 2` each, orientation
     /// `w / n` each (Itti et al. 1998's equal channel contributions).
     SplitAmongSubChannels,
 }
@@ -83,9 +83,9 @@ pub struct SaliencyParams {
     /// Orientation filter. Default the toolkit's oriented pyramid.
     #[cfg_attr(feature = "serde", serde(default))]
     pub orientation_filter: OrientationFilter,
-    /// Centre levels. Default `[0, 1, 2]` (Beobot at 160x120, ambiguity A1); Itti 1998 uses
+    /// Center levels. Default `[0, 1, 2]` (Beobot at 160x120, ambiguity A1); Itti 1998 uses
     /// `[2, 3, 4]` for 640x480 and larger ([`SaliencyParams::itti`]).
-    pub centre_levels: Vec<usize>,
+    pub center_levels: Vec<usize>,
     /// Surround deltas `s = c + delta`. Default `[3, 4]`.
     pub deltas: Vec<usize>,
     /// Level of conspicuity and saliency maps. Default 2 (40x30 for 160x120, V1).
@@ -101,24 +101,24 @@ pub struct SaliencyParams {
     /// Seed of the background noise (each sub-channel draws its own stream from it).
     #[cfg_attr(feature = "serde", serde(default))]
     pub noise_seed: u64,
-    /// Luminance threshold of the colour opponency. Default 25.5 (V2.2).
+    /// Luminance threshold of the color opponency. Default 25.5 (V2.2).
     pub luminance_threshold: f32,
     /// Intensity channel weight. Default 0.7 (INVT IWEIGHT, V2.5).
     pub intensity_weight: f32,
-    /// Colour channel weight, shared by RG and BY. Default 1.
-    pub colour_weight: f32,
+    /// Color channel weight, shared by RG and BY. Default 1.
+    pub color_weight: f32,
     /// Orientation channel weight. Default 1.
     pub orientation_weight: f32,
     /// How the weights are shared by sub-channels. Default per sub-channel (the toolkit's).
     #[cfg_attr(feature = "serde", serde(default))]
     pub channel_weighting: ChannelWeighting,
-    /// Optional centre-bias prior: the saliency map is multiplied by
+    /// Optional center-bias prior: the saliency map is multiplied by
     /// `exp(-((x - cx) / (s w))^2 / 2 - ((y - cy) / (s h))^2 / 2)` with `s` this value (a
-    /// fraction of each side, finite and > 0; `cx, cy` the map centre). Default `None` (off).
+    /// fraction of each side, finite and > 0; `cx, cy` the map center). Default `None` (off).
     /// Benchmarks of fixation prediction allow it (Judd et al. 2009); for place recognition
     /// it would hide landmarks near the image border, so the front end leaves it off.
     #[cfg_attr(feature = "serde", serde(default))]
-    pub centre_bias: Option<f32>,
+    pub center_bias: Option<f32>,
     /// Linearly attenuate a border of `round(max(w, h) / 20)` map pixels of every feature map
     /// before N(.) (SaliencyToolbox `attenuateBorders`): the `k`-th row or
     /// column from the edge (k = 1..b) is multiplied by `k / (b + 1)`. Default true.
@@ -134,7 +134,7 @@ impl Default for SaliencyParams {
             pyramid_kernel: binomial5().to_vec(),
             gabor: GaborParams::default(),
             orientation_filter: OrientationFilter::default(),
-            centre_levels: vec![0, 1, 2],
+            center_levels: vec![0, 1, 2],
             deltas: vec![3, 4],
             map_level: 2,
             normalization: Normalization::Iterative { iterations: 1 },
@@ -142,10 +142,10 @@ impl Default for SaliencyParams {
             noise_seed: 0,
             luminance_threshold: BEOBOT_LUMINANCE_THRESHOLD,
             intensity_weight: 0.7,
-            colour_weight: 1.0,
+            color_weight: 1.0,
             orientation_weight: 1.0,
             channel_weighting: ChannelWeighting::PerSubChannel,
-            centre_bias: None,
+            center_bias: None,
             attenuate_borders: true,
             flicker_weight: 1.0,
         }
@@ -180,7 +180,7 @@ impl SaliencyParams {
     /// Beobot's configuration with the local-maxima N(.) of Itti et al. 1998 instead of the
     /// iterative one: sparser suppression, better fixation prediction (MIT1003 held-out
     /// half: AUC-Judd 0.766 / NSS 0.972 against 0.748 / 0.886 for the default; with the
-    /// centre-bias prior 0.847 / 1.476).
+    /// center-bias prior 0.847 / 1.476).
     #[must_use]
     pub fn oriented_local_max() -> Self {
         Self {
@@ -189,19 +189,19 @@ impl SaliencyParams {
         }
     }
 
-    /// This configuration with the centre-bias prior of width `sigma` (fraction of each side).
+    /// This configuration with the center-bias prior of width `sigma` (fraction of each side).
     #[must_use]
-    pub fn with_centre_bias(mut self, sigma: f32) -> Self {
-        self.centre_bias = Some(sigma);
+    pub fn with_center_bias(mut self, sigma: f32) -> Self {
+        self.center_bias = Some(sigma);
         self
     }
 
-    /// Itti et al. 1998 levels for large images: centres `[2, 3, 4]`, deltas `[3, 4]`, maps
+    /// Itti et al. 1998 levels for large images: centers `[2, 3, 4]`, deltas `[3, 4]`, maps
     /// at level 4 (needs at least 256x256).
     #[must_use]
     pub fn itti() -> Self {
         Self {
-            centre_levels: vec![2, 3, 4],
+            center_levels: vec![2, 3, 4],
             map_level: 4,
             ..Self::default()
         }
@@ -210,7 +210,7 @@ impl SaliencyParams {
     /// Number of pyramid levels needed: `max(c) + max(delta) + 1`.
     #[must_use]
     pub fn pyramid_levels(&self) -> usize {
-        let c = self.centre_levels.iter().copied().max().unwrap_or(0);
+        let c = self.center_levels.iter().copied().max().unwrap_or(0);
         let d = self.deltas.iter().copied().max().unwrap_or(0);
         // Saturating: unchecked levels from a params file must not overflow before
         // `validate` refuses them.
@@ -238,11 +238,11 @@ impl SaliencyParams {
                 reason: reason.into(),
             })
         };
-        normalised_kernel(&self.pyramid_kernel)?;
-        if self.centre_levels.is_empty() || self.deltas.is_empty() {
+        normalized_kernel(&self.pyramid_kernel)?;
+        if self.center_levels.is_empty() || self.deltas.is_empty() {
             return bad(
-                "centre_levels",
-                "need at least one centre level and one delta",
+                "center_levels",
+                "need at least one center level and one delta",
             );
         }
         if self.deltas.contains(&0) {
@@ -256,8 +256,8 @@ impl SaliencyParams {
             o.validate()?;
         }
         crate::numeric::in_range("background_noise", self.background_noise, 0.0, 1e6)?;
-        if let Some(s) = self.centre_bias {
-            crate::numeric::in_range("centre_bias", s, 1e-3, 1e3)?;
+        if let Some(s) = self.center_bias {
+            crate::numeric::in_range("center_bias", s, 1e-3, 1e3)?;
         }
         if let Normalization::Iterative { iterations } = self.normalization {
             crate::numeric::count_in(
@@ -268,11 +268,11 @@ impl SaliencyParams {
             )?;
         }
         if self.pyramid_levels() > 24 {
-            return bad("centre_levels", "levels beyond 24 are not supported");
+            return bad("center_levels", "levels beyond 24 are not supported");
         }
         for (n, v) in [
             ("intensity_weight", self.intensity_weight),
-            ("colour_weight", self.colour_weight),
+            ("color_weight", self.color_weight),
             ("orientation_weight", self.orientation_weight),
             ("flicker_weight", self.flicker_weight),
             ("luminance_threshold", self.luminance_threshold),
@@ -307,8 +307,8 @@ pub enum SubChannel {
 pub struct ChannelMaps {
     /// Which sub-channel.
     pub channel: SubChannel,
-    /// Raw centre-surround maps `|C(c) - S(c + d)|` at the centre level's size, ordered
-    /// centre-major (`c` in `centre_levels`, then `d` in `deltas`).
+    /// Raw center-surround maps `|C(c) - S(c + d)|` at the center level's size, ordered
+    /// center-major (`c` in `center_levels`, then `d` in `deltas`).
     pub raw_cs: Vec<FloatImage>,
     /// The raw maps resampled to the map level.
     pub cs_at_map: Vec<FloatImage>,
@@ -328,7 +328,7 @@ pub struct SaliencyMaps {
     /// Sub-channels in the order RG, BY, intensity, orientations.
     pub channels: Vec<ChannelMaps>,
     /// Orientation energy maps (per `orientation_filter`) of the first four levels from the
-    /// lowest centre level (`gist_orientation[level][orientation]`), used by the gist.
+    /// lowest center level (`gist_orientation[level][orientation]`), used by the gist.
     pub gist_orientation: Vec<Vec<FloatImage>>,
     /// Saliency map at the map level: `sum_j weight_j * conspicuity_j`.
     pub saliency: FloatImage,
@@ -376,12 +376,12 @@ pub(crate) fn check_input(img: &RgbImage, params: &SaliencyParams) -> Result<(),
 pub(crate) fn weights(params: &SaliencyParams) -> (f32, f32, f32) {
     match params.channel_weighting {
         ChannelWeighting::PerSubChannel => (
-            params.colour_weight,
+            params.color_weight,
             params.intensity_weight,
             params.orientation_weight,
         ),
         ChannelWeighting::SplitAmongSubChannels => (
-            params.colour_weight / 2.0,
+            params.color_weight / 2.0,
             params.intensity_weight,
             params.orientation_weight / params.gabor.orientations as f32,
         ),
@@ -396,7 +396,7 @@ pub(crate) fn orientation_maps(
     params: &SaliencyParams,
     parallel: bool,
 ) -> Vec<Option<Vec<FloatImage>>> {
-    let from = params.centre_levels.iter().copied().min().unwrap_or(0);
+    let from = params.center_levels.iter().copied().min().unwrap_or(0);
     match &params.orientation_filter {
         OrientationFilter::Gabor => orientation_levels(&pyr.intensity, from, &params.gabor),
         OrientationFilter::OrientedPyramid(o) => {
@@ -419,8 +419,8 @@ pub(crate) fn orientation_maps(
     }
 }
 
-/// Multiplies `map` by the centre-bias Gaussian of width `sigma` (fraction of each side).
-pub(crate) fn apply_centre_bias(map: &mut FloatImage, sigma: f32) {
+/// Multiplies `map` by the center-bias Gaussian of width `sigma` (fraction of each side).
+pub(crate) fn apply_center_bias(map: &mut FloatImage, sigma: f32) {
     let (w, h) = (map.width() as usize, map.height() as usize);
     let (cx, cy) = ((w as f32 - 1.0) / 2.0, (h as f32 - 1.0) / 2.0);
     let (sx, sy) = (sigma * w as f32, sigma * h as f32);
@@ -455,7 +455,7 @@ pub(crate) fn apply_centre_bias(map: &mut FloatImage, sigma: f32) {
 /// ```
 pub fn saliency_maps(img: &RgbImage, params: &SaliencyParams) -> Result<SaliencyMaps, VisionError> {
     check_input(img, params)?;
-    let kernel = normalised_kernel(&params.pyramid_kernel)?;
+    let kernel = normalized_kernel(&params.pyramid_kernel)?;
     let pyr = raw_pyramids(img, params, &kernel, false);
     let orient = orientation_maps(img, &pyr, params, false);
     Ok(assemble(img.dimensions(), &pyr, orient, params, |jobs| {
@@ -483,7 +483,7 @@ pub(crate) fn assemble(
                 .enumerate()
                 .map(|(l, o)| match o {
                     Some(v) => &v[k],
-                    None => &pyr.intensity[l], // never read: below every centre level
+                    None => &pyr.intensity[l], // never read: below every center level
                 })
                 .collect()
         })
@@ -501,15 +501,15 @@ pub(crate) fn assemble(
     }
     let channels = run(jobs);
     let mut saliency = combine(&channels, map_size);
-    if let Some(sigma) = params.centre_bias {
-        apply_centre_bias(&mut saliency, sigma);
+    if let Some(sigma) = params.center_bias {
+        apply_center_bias(&mut saliency, sigma);
     }
-    let from = params.centre_levels.iter().copied().min().unwrap_or(0);
+    let from = params.center_levels.iter().copied().min().unwrap_or(0);
     let gist_orientation = orient
         .into_iter()
         .skip(from)
         .take(4)
-        .map(|o| o.expect("computed from the lowest centre level"))
+        .map(|o| o.expect("computed from the lowest center level"))
         .collect();
     SaliencyMaps {
         input_size,
@@ -530,7 +530,7 @@ pub fn saliency_maps_parallel(
 ) -> Result<SaliencyMaps, VisionError> {
     use rayon::prelude::*;
     check_input(img, params)?;
-    let kernel = normalised_kernel(&params.pyramid_kernel)?;
+    let kernel = normalized_kernel(&params.pyramid_kernel)?;
     let levels = params.pyramid_levels();
     let pyr = raw_pyramids(img, params, &kernel, true);
     if matches!(
@@ -542,7 +542,7 @@ pub fn saliency_maps_parallel(
             jobs.into_par_iter().map(|j| j()).collect()
         }));
     }
-    let from = params.centre_levels.iter().copied().min().unwrap_or(0);
+    let from = params.center_levels.iter().copied().min().unwrap_or(0);
     // One job per (level, shared carrier): the finest level dominates, so split it by
     // carrier (theta = 0, pi/2, and each mirrored pair).
     let angles = params.gabor.angles_rad();
@@ -584,7 +584,7 @@ pub fn saliency_maps_parallel(
 
 /// [`saliency_maps`] plus the flicker sub-channel from the previous frame (INVT flicker
 /// channel; the 16th job of the distributed benchmark, dissertation 2.5.2.2): the pyramid of
-/// `|I_t - I_{t-1}|` goes through the same centre-surround and N(.) and enters the saliency
+/// `|I_t - I_{t-1}|` goes through the same center-surround and N(.) and enters the saliency
 /// map with `flicker_weight`. The flicker maps are the last entry of `channels`.
 ///
 /// # Errors
@@ -616,7 +616,7 @@ pub fn saliency_maps_with_flicker(
         });
     }
     let mut maps = saliency_maps(img, params)?;
-    let kernel = normalised_kernel(&params.pyramid_kernel)?;
+    let kernel = normalized_kernel(&params.pyramid_kernel)?;
     let lum = |p: &image::Rgb<u8>| (f32::from(p[0]) + f32::from(p[1]) + f32::from(p[2])) / 3.0;
     let diff: Vec<f32> = img
         .pixels()
@@ -635,8 +635,8 @@ pub fn saliency_maps_with_flicker(
     );
     maps.channels.push(ch);
     maps.saliency = combine(&maps.channels, map_size);
-    if let Some(sigma) = params.centre_bias {
-        apply_centre_bias(&mut maps.saliency, sigma);
+    if let Some(sigma) = params.center_bias {
+        apply_center_bias(&mut maps.saliency, sigma);
     }
     Ok(maps)
 }
@@ -691,7 +691,7 @@ mod tests {
         let img = RgbImage::from_fn(75, 69, |x, y| {
             Rgb([(x * 3) as u8, (y * 5) as u8, ((x * y) % 253) as u8])
         });
-        let k = normalised_kernel(&binomial5()).unwrap();
+        let k = normalized_kernel(&binomial5()).unwrap();
         let base = base_channels(&img, BEOBOT_LUMINANCE_THRESHOLD);
         for parallel in [false, true] {
             let fused = fused_level1(&img, BEOBOT_LUMINANCE_THRESHOLD, &k, parallel);
@@ -709,7 +709,7 @@ mod tests {
 
     #[test]
     fn parallel_equals_serial_itti_levels() {
-        // Centres from level 2: the fused path that never builds level 0.
+        // Centers from level 2: the fused path that never builds level 0.
         let img = RgbImage::from_fn(270, 260, |x, y| {
             Rgb([(x * 2) as u8, (y * 3) as u8, ((x * y) % 251) as u8])
         });

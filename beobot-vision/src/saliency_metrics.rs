@@ -1,6 +1,6 @@
 //! Saliency evaluation against human fixations (Bylinskii, Judd, Oliva, Torralba & Durand,
 //! "What do different evaluation metrics tell us about saliency models?", PAMI 2019, and the
-//! MIT Saliency Benchmark code), and the two simple baselines a model has to beat: a centred
+//! MIT Saliency Benchmark code), and the two simple baselines a model has to beat: a centerd
 //! Gaussian and spectral-residual saliency (Hou & Zhang, CVPR 2007).
 //!
 //! Maps are plain `f64` slices of one size, row-major. Location-based metrics ([`auc_judd`],
@@ -101,7 +101,7 @@ pub fn auc_judd(map: &[f64], fixations: &[usize]) -> Result<f64, VisionError> {
     Ok(area)
 }
 
-/// Normalised scanpath saliency: mean of the z-scored map (population mean, sample standard
+/// Normalized scanpath saliency: mean of the z-scored map (population mean, sample standard
 /// deviation) at the fixations. 0 is chance; a flat map scores 0.
 ///
 /// # Errors
@@ -244,17 +244,17 @@ pub fn fixations_from_density(density: &[f64], n: usize) -> Result<Vec<usize>, V
     Ok(out)
 }
 
-/// A centred Gaussian of standard deviation `sigma` times each side (the centre-bias
+/// A centerd Gaussian of standard deviation `sigma` times each side (the center-bias
 /// baseline; `sigma = 0.25` is common), row-major `w * h` values with peak 1.
 ///
 /// # Example
 /// ```
-/// let g = beobot_vision::saliency_metrics::centre_gaussian(3, 3, 0.25);
+/// let g = beobot_vision::saliency_metrics::center_gaussian(3, 3, 0.25);
 /// assert_eq!(g[4], 1.0);
 /// assert!(g[0] < g[1]);
 /// ```
 #[must_use]
-pub fn centre_gaussian(w: u32, h: u32, sigma: f64) -> Vec<f64> {
+pub fn center_gaussian(w: u32, h: u32, sigma: f64) -> Vec<f64> {
     let (sx, sy) = (w as f64 * sigma, h as f64 * sigma);
     let (cx, cy) = ((w as f64 - 1.0) / 2.0, (h as f64 - 1.0) / 2.0);
     (0..h)
@@ -399,8 +399,8 @@ mod tests {
     }
 
     #[test]
-    fn centre_gaussian_prefers_centre() {
-        let g = centre_gaussian(41, 31, 0.25);
+    fn center_gaussian_prefers_center() {
+        let g = center_gaussian(41, 31, 0.25);
         let c = g[15 * 41 + 20];
         assert!((c - 1.0).abs() < 1e-12);
         assert!(g.iter().all(|&v| v <= c && v > 0.0));

@@ -1,10 +1,10 @@
 //! The salient feature vector of a salient region and its comparison (dissertation 5.2.1,
 //! eqs. 5.2 and 5.3; algorithms.md V2.7 step 7, ambiguity A8).
 //!
-//! For each of the 7 sub-channels, each of its 6 raw centre-surround maps (at the map level)
-//! and each cell of the 5x5 window centred on the salient point's map cell (clamped at the
+//! For each of the 7 sub-channels, each of its 6 raw center-surround maps (at the map level)
+//! and each cell of the 5x5 window centerd on the salient point's map cell (clamped at the
 //! borders): `(v - min) / (max - min)` of that map, or 0 when `max - min < 1` — 1050 values
-//! with the default parameters. Layout: sub-channel major, then centre-surround map, then the
+//! with the default parameters. Layout: sub-channel major, then center-surround map, then the
 //! window row-major.
 
 use crate::VisionError;
@@ -171,7 +171,7 @@ mod tests {
         assert_eq!(f[0].len(), SALIENT_FEATURE_LEN);
         assert!(f[0].iter().all(|&v| v == 0.0));
         // A gradient image: the value at window offset (dx, dy) of map k is that map's
-        // normalised value at (x + dx, y + dy).
+        // normalized value at (x + dx, y + dy).
         let img = RgbImage::from_fn(160, 120, |x, y| {
             Rgb([((x * 7 + y * 3) % 256) as u8, 40, 90])
         });

@@ -23,7 +23,7 @@ pub struct SegmentationParams {
     /// raised to 0.01). The mask has ⌈4σ⌉ + 1 taps per side, so the bound keeps it at most
     /// 201 taps.
     pub sigma: f32,
-    /// Scale constant k of tau(C) = k/|C| (colour units, finite, ≥ 0). Default 400.
+    /// Scale constant k of tau(C) = k/|C| (color units, finite, ≥ 0). Default 400.
     pub k: f32,
     /// Components smaller than this (pixels) are merged into a neighbour. Default 100.
     pub min_size: usize,
@@ -81,9 +81,9 @@ impl Segmentation {
         s
     }
 
-    /// Mean RGB colour of every segment in `image` (which must have the same size).
+    /// Mean RGB color of every segment in `image` (which must have the same size).
     #[must_use]
-    pub fn mean_colours(&self, image: &RgbImage) -> Vec<[f32; 3]> {
+    pub fn mean_colors(&self, image: &RgbImage) -> Vec<[f32; 3]> {
         let mut sum = vec![[0f64; 3]; self.count];
         let mut n = vec![0usize; self.count];
         for (p, &l) in image.pixels().zip(&self.labels) {
@@ -438,7 +438,7 @@ mod tests {
     use image::Rgb;
 
     #[test]
-    fn smoothing_mask_is_normalised() {
+    fn smoothing_mask_is_normalized() {
         let p = vec![10.0f32; 25];
         let s = smooth(&p, 5, 5, 0.8);
         assert!(s.iter().all(|v| (v - 10.0).abs() < 1e-4));

@@ -2,7 +2,7 @@
 //! from Chen & Birchfield's (dissertation ref. 24) on matched salient regions; algorithms.md N1).
 //!
 //! Each SIFT keypoint pair of a matched region votes with its horizontal coordinates, origin
-//! at the image centre: `X_t` in the input region, `X_d` in the database region.
+//! at the image center: `X_t` in the input region, `X_d` in the database region.
 //! * `X_t > X_d` and `X_t > 0`: turn right;
 //! * else `X_t < X_d` and `X_t < 0`: turn left;
 //! * else go straight.
@@ -57,7 +57,7 @@ pub struct SteeringVote {
     pub rotation: f32,
 }
 
-/// The vote of one pair, `x_input` and `x_database` relative to the image centre (pixels).
+/// The vote of one pair, `x_input` and `x_database` relative to the image center (pixels).
 #[must_use]
 pub fn pair_vote(x_input: f32, x_database: f32) -> Turn {
     if x_input > x_database && x_input > 0.0 {
@@ -70,7 +70,7 @@ pub fn pair_vote(x_input: f32, x_database: f32) -> Turn {
 }
 
 /// Majority vote over keypoint pairs `(x_input, x_database)` given as pixel columns of
-/// images `image_width` pixels wide (pixel centres; the origin is moved to the image centre,
+/// images `image_width` pixels wide (pixel centers; the origin is moved to the image center,
 /// `(width - 1) / 2`).
 ///
 /// Errors: [`VisionError::InvalidParameter`] for a zero width or a non-positive
@@ -79,8 +79,8 @@ pub fn pair_vote(x_input: f32, x_database: f32) -> Turn {
 /// # Example
 /// ```
 /// use beobot_vision::steering::{steering_vote, SteeringParams, Turn};
-/// // 640 px wide, centre 319.5. The landmark sits 40 px further right in the input than in
-/// // the database, right of centre: both pairs say "turn right".
+/// // 640 px wide, center 319.5. The landmark sits 40 px further right in the input than in
+/// // the database, right of center: both pairs say "turn right".
 /// let v = steering_vote(&[(400.0, 360.0), (500.0, 460.0)], 640, &SteeringParams::default()).unwrap();
 /// assert_eq!(v.turn, Turn::Right);
 /// assert_eq!(v.votes, [0, 0, 2]);
@@ -107,11 +107,11 @@ pub fn steering_vote(
     if pairs.iter().any(|(a, b)| !(a.is_finite() && b.is_finite())) {
         return Err(VisionError::NonFinite);
     }
-    let centre = (image_width as f32 - 1.0) / 2.0;
+    let center = (image_width as f32 - 1.0) / 2.0;
     let mut votes = [0usize; 3];
     let mut sums = [0.0f64; 3];
     for &(t, d) in pairs {
-        let (xt, xd) = (t - centre, d - centre);
+        let (xt, xd) = (t - center, d - center);
         let k = match pair_vote(xt, xd) {
             Turn::Left => 0,
             Turn::Straight => 1,
@@ -159,7 +159,7 @@ mod tests {
         // Left: X_t < X_d with X_t < 0.
         assert_eq!(pair_vote(-50.0, -10.0), Turn::Left);
         assert_eq!(pair_vote(-50.0, 10.0), Turn::Left);
-        // Straight: the landmark moved toward the centre, or did not move.
+        // Straight: the landmark moved toward the center, or did not move.
         assert_eq!(pair_vote(10.0, 50.0), Turn::Straight);
         assert_eq!(pair_vote(-10.0, -50.0), Turn::Straight);
         assert_eq!(pair_vote(5.0, 5.0), Turn::Straight);
@@ -168,7 +168,7 @@ mod tests {
     #[test]
     fn majority_ties_and_empty() {
         let p = SteeringParams::default();
-        // Width 101: centre 50. Two left votes (x_t = 20 < x_d = 30, left of centre), one right.
+        // Width 101: center 50. Two left votes (x_t = 20 < x_d = 30, left of center), one right.
         let v = steering_vote(&[(20.0, 30.0), (10.0, 40.0), (90.0, 80.0)], 101, &p).unwrap();
         assert_eq!(v.turn, Turn::Left);
         assert_eq!(v.votes, [2, 0, 1]);

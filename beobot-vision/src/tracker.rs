@@ -226,7 +226,7 @@ impl RegionTrack {
             return Ok(TrackStatus::Lost);
         }
         if self.map_size != (w, h) {
-            // Pixel centres map onto pixel centres: x' = (x + 0.5) w' / w - 0.5.
+            // Pixel centers map onto pixel centers: x' = (x + 0.5) w' / w - 0.5.
             let rescale = |v: u32, old: u32, new: u32| {
                 let old = f64::from(old.max(1));
                 let r = ((f64::from(v) + 0.5) * f64::from(new) / old - 0.5).round();

@@ -120,7 +120,7 @@ fn rates(
 }
 
 #[test]
-fn camvid_segments_are_recognised_from_gist() {
+fn camvid_segments_are_recognized_from_gist() {
     let (frames, n_seg) = frames();
     assert_eq!(n_seg, 14);
     let train: Vec<&Frame> = frames.iter().filter(|f| f.train).collect();
@@ -171,7 +171,7 @@ fn camvid_segments_are_recognised_from_gist() {
     eprintln!("overall | {net_all:>7.3} | {raw_all:>11.3} | {red_all:>10.3}");
     // Target: 80 % overall (the dissertation's campus figure); measured 0.902 (seed 17).
     assert!(net_all >= 0.85, "overall {net_all:.3}");
-    // Every segment is recognised well above chance (1/14); the weakest measured 0.615.
+    // Every segment is recognized well above chance (1/14); the weakest measured 0.615.
     assert!(net_per.iter().all(|&r| r >= 0.5), "per segment {net_per:?}");
     // The baselines: nearest neighbour on the raw gist 0.891, on the PCA + ICA output 0.858.
     assert!(raw_all >= 0.8 && red_all >= 0.8, "{raw_all} {red_all}");

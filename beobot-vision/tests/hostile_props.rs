@@ -241,7 +241,7 @@ fn boundary_params() -> impl Strategy<Value = BoundaryParams> {
         xf().prop_map(move |v| BoundaryParams { fan_deg: v, ..d })
             .boxed(),
         xf().prop_map(move |v| BoundaryParams {
-            road_colour_weight: v,
+            road_color_weight: v,
             ..d
         })
         .boxed(),
@@ -289,7 +289,7 @@ fn region_params() -> impl Strategy<Value = RoadRegionParams> {
         })
         .boxed(),
         xf().prop_map(move |v| RoadRegionParams {
-            colour_accept: v,
+            color_accept: v,
             ..d
         })
         .boxed(),
@@ -318,7 +318,7 @@ fn region_params() -> impl Strategy<Value = RoadRegionParams> {
             })
             .boxed(),
         xu32()
-            .prop_map(move |v| RoadRegionParams { centre_row: v, ..d })
+            .prop_map(move |v| RoadRegionParams { center_row: v, ..d })
             .boxed(),
         (xf(), xf(), xu())
             .prop_map(move |(sigma, k, min_size)| RoadRegionParams {
@@ -516,7 +516,7 @@ proptest! {
             Err(e) => prop_assert!(ok_or_typed::<()>(&Err(e))),
         }
         let mut t = GaborRoadTracker::new(p, b);
-        t.set_road_colour([vx, vy, 0.0]);
+        t.set_road_color([vx, vy, 0.0]);
         for _ in 0..2 {
             if let Ok(r) = t.update(&img) {
                 if let Some(v) = r.vp {
@@ -543,11 +543,11 @@ proptest! {
         let _ = downsample_rgb(&img, rp.work_width, rp.work_height);
         let mut fp = RoadFusionParams::default();
         match which {
-            0 => fp.process_colour_sd = sd,
+            0 => fp.process_color_sd = sd,
             1 => fp.process_x_sd = sd,
-            2 => fp.region_colour_sd = sd,
+            2 => fp.region_color_sd = sd,
             3 => fp.region_x_sd = sd,
-            4 => fp.boundary_colour_sd = sd,
+            4 => fp.boundary_color_sd = sd,
             _ => fp.boundary_x_sd = sd,
         }
         if let Ok(mut f) = FusedRoadEstimator::new(rp, GaborVpParams::default(), BoundaryParams::default(), fp) {

@@ -101,7 +101,7 @@ fn issue18_counts_that_size_memory_are_bounded() {
         assert!(invalid(gabor_kernel(0.0, &p)), "gabor sigma {sigma_px}");
     }
     let mut sp = SaliencyParams {
-        centre_levels: vec![usize::MAX],
+        center_levels: vec![usize::MAX],
         ..Default::default()
     };
     let frame = RgbImage::from_pixel(64, 64, Rgb([9, 9, 9]));
@@ -230,7 +230,7 @@ fn issue18_size_arithmetic_is_checked() {
 
 #[test]
 fn issue18_uniform_frame_has_no_gabor_vp() {
-    // Used to give a confident VP at (176.5, 40.5) and a road centre at x = 439.8 on a
+    // Used to give a confident VP at (176.5, 40.5) and a road center at x = 439.8 on a
     // 320-wide frame: float rounding stretched to full range.
     for v in [0u8, 1, 90, 128, 200, 255] {
         let frame = RgbImage::from_pixel(320, 240, Rgb([v, v, v]));
@@ -276,7 +276,7 @@ fn issue18_uniform_frame_has_no_gabor_vp() {
 }
 
 #[test]
-fn issue18_road_centres_stay_inside_the_image() {
+fn issue18_road_centers_stay_inside_the_image() {
     let mut seed = 7u32;
     let mut noise = |w: u32, h: u32| {
         RgbImage::from_fn(w, h, |_, _| {

@@ -16,7 +16,7 @@ use beobot_vision::normalize::Normalization;
 use beobot_vision::pyramid::{FloatImage, resize_bilinear};
 use beobot_vision::saliency::{OrientationFilter, SaliencyParams, saliency_maps};
 use beobot_vision::saliency_metrics::{
-    auc_judd, cc, centre_gaussian, fixations_from_density, kl, nss, sim, spectral_residual,
+    auc_judd, cc, center_gaussian, fixations_from_density, kl, nss, sim, spectral_residual,
 };
 
 const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../testdata/saliency");
@@ -24,7 +24,7 @@ const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../testdata/saliency");
 /// Pseudo-fixations per image.
 const FIXATIONS: usize = 100;
 
-/// Width of the centre-bias prior (fraction of each side) and of the centred-Gaussian
+/// Width of the center-bias prior (fraction of each side) and of the centerd-Gaussian
 /// baseline.
 const PRIOR_SIGMA: f32 = 0.25;
 
@@ -60,7 +60,7 @@ fn to_f64(m: &FloatImage) -> Vec<f64> {
 enum Model {
     Ours(SaliencyParams),
     SpectralResidual,
-    CentreGaussian,
+    CenterGaussian,
 }
 
 impl Model {
@@ -76,7 +76,7 @@ impl Model {
                 let s = spectral_residual(&grey).unwrap();
                 to_f64(&resize_bilinear(&s, w, h).unwrap())
             }
-            Model::CentreGaussian => centre_gaussian(w, h, f64::from(PRIOR_SIGMA)),
+            Model::CenterGaussian => center_gaussian(w, h, f64::from(PRIOR_SIGMA)),
         }
     }
 }
@@ -128,8 +128,8 @@ fn models() -> Vec<(&'static str, Model)> {
     vec![
         ("beobot (default)", Model::Ours(beobot.clone())),
         (
-            "beobot + centre prior",
-            Model::Ours(beobot.clone().with_centre_bias(PRIOR_SIGMA)),
+            "beobot + center prior",
+            Model::Ours(beobot.clone().with_center_bias(PRIOR_SIGMA)),
         ),
         (
             "oriented_local_max",
@@ -137,7 +137,7 @@ fn models() -> Vec<(&'static str, Model)> {
         ),
         (
             "oriented_local_max + prior",
-            Model::Ours(SaliencyParams::oriented_local_max().with_centre_bias(PRIOR_SIGMA)),
+            Model::Ours(SaliencyParams::oriented_local_max().with_center_bias(PRIOR_SIGMA)),
         ),
         (
             "beobot, 3 iterations",
@@ -159,10 +159,10 @@ fn models() -> Vec<(&'static str, Model)> {
         ),
         (
             "gabor_local_max + prior",
-            Model::Ours(SaliencyParams::gabor_local_max().with_centre_bias(PRIOR_SIGMA)),
+            Model::Ours(SaliencyParams::gabor_local_max().with_center_bias(PRIOR_SIGMA)),
         ),
         ("spectral residual", Model::SpectralResidual),
-        ("centred Gaussian", Model::CentreGaussian),
+        ("centerd Gaussian", Model::CenterGaussian),
     ]
 }
 
@@ -208,12 +208,12 @@ fn table() -> Vec<(&'static str, Scores, Scores)> {
 }
 
 #[test]
-fn mit1003_saliency_beats_spectral_residual_and_the_prior_beats_the_centre() {
+fn mit1003_saliency_beats_spectral_residual_and_the_prior_beats_the_center() {
     let t = table();
     let get = |n: &str| t.iter().find(|r| r.0 == n).expect("model").2;
     let ours = get("beobot (default)");
     let (lm, lm_prior) = (get("oriented_local_max"), get("oriented_local_max + prior"));
-    let (sr, gauss) = (get("spectral residual"), get("centred Gaussian"));
+    let (sr, gauss) = (get("spectral residual"), get("centerd Gaussian"));
     // Held-out half. The Beobot default beats spectral residual on both location metrics
     // (measured AUC-Judd 0.748 vs 0.726, NSS 0.886 vs 0.855).
     assert!(ours.auc >= 0.74, "AUC-Judd {:.4}", ours.auc);
@@ -227,12 +227,12 @@ fn mit1003_saliency_beats_spectral_residual_and_the_prior_beats_the_centre() {
         "NSS {:.4}",
         lm.nss
     );
-    // With the centre-bias prior: AUC-Judd >= 0.80 and CC above the centred Gaussian's
+    // With the center-bias prior: AUC-Judd >= 0.80 and CC above the centerd Gaussian's
     // (measured 0.847, CC 0.444 vs 0.405).
     assert!(lm_prior.auc >= 0.805, "AUC-Judd {:.4}", lm_prior.auc);
     assert!(
         lm_prior.cc > gauss.cc + 0.02,
-        "CC with prior {:.4} vs centred Gaussian {:.4}",
+        "CC with prior {:.4} vs centerd Gaussian {:.4}",
         lm_prior.cc,
         gauss.cc
     );

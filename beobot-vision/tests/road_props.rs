@@ -1,4 +1,4 @@
-//! Property tests over the whole road recognisers: no panic on any image size or content
+//! Property tests over the whole road recognizers: no panic on any image size or content
 //! (typed errors only), and a VP, when present, is finite.
 
 use beobot_vision::VisionError;

@@ -5,17 +5,17 @@
 //!   direction (angle between camera rays, f = 337.459 px and principal point
 //!   (153.776, 125.727) at 320×240). Issue targets: Hough ≥ 60 %, Gabor ≥ 50 %, fused ≥ the
 //!   better of the two.
-//! - CamVid (30 frames: camvid/ was used for tuning, camvid_holdout/ was not): road-centre
-//!   error on the estimate's centre row (the middle of the bottom 15 %) as a share of the
+//! - CamVid (30 frames: camvid/ was used for tuning, camvid_holdout/ was not): road-center
+//!   error on the estimate's center row (the middle of the bottom 15 %) as a share of the
 //!   labelled road width there (the longest labelled run). Issue targets: median ≤ 5 % for
-//!   region and fused, every method better than the image centre.
+//!   region and fused, every method better than the image center.
 //!
 //! Splits: YUD even positions (name order) and camvid/ were looked at while tuning; YUD odd
 //! positions and camvid_holdout/ were not. Both are printed (`--nocapture`); the assertions
 //! use all images. Where a target is not reached the assertion holds the reached figure and
 //! says so.
 
-use beobot_vision::road::{Camera, RoadEstimator, RoadMethod, centre_row};
+use beobot_vision::road::{Camera, RoadEstimator, RoadMethod, center_row};
 use nalgebra::{Point2, Vector3};
 
 const DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../testdata/road");
@@ -100,8 +100,8 @@ fn yud_vp_within_5_degrees() {
     assert!(all(2) >= all(0).max(all(1)), "fused {}", all(2));
 }
 
-/// Labelled road centre and width on row `y`: the longest run of labelled pixels.
-fn label_centre(mask: &image::GrayImage, y: u32) -> Option<(f32, f32)> {
+/// Labelled road center and width on row `y`: the longest run of labelled pixels.
+fn label_center(mask: &image::GrayImage, y: u32) -> Option<(f32, f32)> {
     let (mut best, mut start) = ((0u32, 0u32), None);
     for x in 0..=mask.width() {
         let on = x < mask.width() && mask.get_pixel(x, y)[0] > 127;
@@ -139,15 +139,15 @@ fn load_pairs(sub: &str, suffix: &str) -> Vec<(image::RgbImage, image::GrayImage
         .collect()
 }
 
-/// Centre errors (share of road width; a missing centre counts 1) of hough, gabor, region,
-/// fused and the image centre, and the number of frames without a centre per method.
-fn centre_errors(pairs: &[(image::RgbImage, image::GrayImage)]) -> ([Vec<f32>; 5], [usize; 4]) {
+/// Center errors (share of road width; a missing center counts 1) of hough, gabor, region,
+/// fused and the image center, and the number of frames without a center per method.
+fn center_errors(pairs: &[(image::RgbImage, image::GrayImage)]) -> ([Vec<f32>; 5], [usize; 4]) {
     let mut errs: [Vec<f32>; 5] = Default::default();
     let mut missing = [0usize; 4];
     for (img, mask) in pairs {
         let (w, h) = img.dimensions();
-        let row = centre_row(h);
-        let (truth, width) = label_centre(mask, row.round() as u32).expect("labelled road");
+        let row = center_row(h);
+        let (truth, width) = label_center(mask, row.round() as u32).expect("labelled road");
         for (m, &method) in RoadMethod::ALL.iter().enumerate() {
             let e = RoadEstimator::estimate_once(method, Camera::beobot(w, h), img).unwrap();
             assert_eq!(e.center_y, row);
@@ -164,15 +164,15 @@ fn centre_errors(pairs: &[(image::RgbImage, image::GrayImage)]) -> ([Vec<f32>; 5
     (errs, missing)
 }
 
-const NAMES: [&str; 5] = ["hough", "gabor", "region", "fused", "image centre"];
+const NAMES: [&str; 5] = ["hough", "gabor", "region", "fused", "image center"];
 
 #[test]
-fn camvid_road_centre_error() {
+fn camvid_road_center_error() {
     let tune = load_pairs("camvid", "_road.png");
     let held = load_pairs("camvid_holdout", "_road.png");
     assert_eq!((tune.len(), held.len()), (15, 15));
-    let (te, tm) = centre_errors(&tune);
-    let (he, hm) = centre_errors(&held);
+    let (te, tm) = center_errors(&tune);
+    let (he, hm) = center_errors(&held);
     let all: Vec<Vec<f32>> = te
         .iter()
         .zip(&he)
@@ -180,7 +180,7 @@ fn camvid_road_centre_error() {
         .collect();
     for i in 0..5 {
         eprintln!(
-            "CamVid {:12}: median centre error tuning {:.1} %, held out {:.1} %, all {:.1} %; without a centre {}",
+            "CamVid {:12}: median center error tuning {:.1} %, held out {:.1} %, all {:.1} %; without a center {}",
             NAMES[i],
             100.0 * median(&te[i]),
             100.0 * median(&he[i]),
@@ -189,38 +189,38 @@ fn camvid_road_centre_error() {
         );
     }
     let med = |i: usize| median(&all[i]);
-    let centre = med(4);
-    // Gabor, region and fused beat the image centre (13-14 %).
+    let center = med(4);
+    // Gabor, region and fused beat the image center (13-14 %).
     for (i, name) in NAMES.iter().enumerate().take(4).skip(1) {
-        assert!(med(i) < centre, "{name} {} >= centre {centre}", med(i));
+        assert!(med(i) < center, "{name} {} >= center {center}", med(i));
     }
     // Targets ≤ 5 % for region and fused NOT reached: both 9.1 % over the 30 frames
     // (tuning 11.8 % and 10.2 %, held out 8.3 % and 2.6 %).
     assert!(med(2) <= 0.10, "region {}", med(2));
     assert!(med(3) <= 0.10, "fused {}", med(3));
-    // Hough: a centre needs both road lines, which it finds on few CamVid frames: NOT
-    // better than the image centre (reached: 2 of 30 frames with a centre).
+    // Hough: a center needs both road lines, which it finds on few CamVid frames: NOT
+    // better than the image center (reached: 2 of 30 frames with a center).
     assert!(
         tm[0] + hm[0] <= 28,
-        "hough without a centre {}",
+        "hough without a center {}",
         tm[0] + hm[0]
     );
 }
 
 #[test]
-fn kitti_lane_centre_error() {
+fn kitti_lane_center_error() {
     let pairs = load_pairs("kitti", "_lane.png");
     assert_eq!(pairs.len(), 5);
-    let (e, missing) = centre_errors(&pairs);
+    let (e, missing) = center_errors(&pairs);
     for i in 0..5 {
         eprintln!(
-            "KITTI {:12}: median centre error / ego-lane width {:.1} %",
+            "KITTI {:12}: median center error / ego-lane width {:.1} %",
             NAMES[i],
             100.0 * median(&e[i])
         );
     }
-    // Ego-lane labels are narrower than the road and the camera sits on the lane centre, so
-    // the image centre is hard to beat here; the estimators must still report a centre.
+    // Ego-lane labels are narrower than the road and the camera sits on the lane center, so
+    // the image center is hard to beat here; the estimators must still report a center.
     for (i, m) in missing.iter().enumerate().skip(1) {
         assert_eq!(*m, 0, "{} missing {m}", NAMES[i]);
     }

@@ -1,4 +1,4 @@
-//! Road recognisers on synthetic roads with exact VP, boundaries and centre
+//! Road recognizers on synthetic roads with exact VP, boundaries and center
 //! (tests/common/road_render.rs).
 
 mod common;
@@ -34,8 +34,8 @@ fn scenes() -> Vec<RoadScene> {
 }
 
 #[test]
-#[ignore = "regression of the camera-direction VP vote (issue 14): on these synthetic roads the VP is within 3 px but no road lines are extracted below it, so no centre; to fix before release"]
-fn hough_single_frame_vp_and_centre() {
+#[ignore = "regression of the camera-direction VP vote (issue 14): on these synthetic roads the VP is within 3 px but no road lines are extracted below it, so no center; to fix before release"]
+fn hough_single_frame_vp_and_center() {
     let params = HoughRoadParams::default();
     // Without the building clutter: its window grid (3×4-px windows every 7×9 px) makes
     // diagonal Hough segments that outvote the road on the camera-direction candidates
@@ -50,18 +50,18 @@ fn hough_single_frame_vp_and_centre() {
         let (tx, ty) = sc.vp();
         let yb = 239.0;
         eprintln!(
-            "vp {:?} truth ({tx},{ty}) centre {:?} truth {}",
+            "vp {:?} truth ({tx},{ty}) center {:?} truth {}",
             vp,
             r.center_x,
-            sc.centre_x(yb)
+            sc.center_x(yb)
         );
         assert!((vp.x - tx).abs() < 3.0, "vp x {} vs {tx}", vp.x);
         assert!((vp.y - ty).abs() < 2.0, "vp y {} vs {ty}", vp.y);
-        let c = r.center_x.expect("centre");
+        let c = r.center_x.expect("center");
         assert!(
-            (c - sc.centre_x(yb)).abs() < 0.01 * sc.width_px(yb),
-            "centre {c} vs {}",
-            sc.centre_x(yb)
+            (c - sc.center_x(yb)).abs() < 0.01 * sc.width_px(yb),
+            "center {c} vs {}",
+            sc.center_x(yb)
         );
         let (l, rt) = (r.left.unwrap(), r.right.unwrap());
         assert!((l.bottom_point.x - sc.boundary_x(yb, false)).abs() < 6.0 || l.bottom_point.y < yb);
@@ -100,7 +100,7 @@ fn hough_tracker_follows_a_turning_road() {
 }
 
 #[test]
-fn region_estimator_centre() {
+fn region_estimator_center() {
     for sc in scenes() {
         let mut est = RoadRegionEstimator::new(RoadRegionParams::default());
         let img = sc.render();
@@ -108,20 +108,20 @@ fn region_estimator_centre() {
         for _ in 0..2 {
             r = est.update(&img).unwrap();
         }
-        // The estimator reads the centre 8 work rows (32 px) above the bottom.
+        // The estimator reads the center 8 work rows (32 px) above the bottom.
         let y = 239.0 - 8.0 * 4.0;
         let c = r.center_x.unwrap();
-        eprintln!("region centre {c} truth {}", sc.centre_x(y));
+        eprintln!("region center {c} truth {}", sc.center_x(y));
         assert!(
-            (c - sc.centre_x(y)).abs() < 0.05 * sc.width_px(y),
+            (c - sc.center_x(y)).abs() < 0.05 * sc.width_px(y),
             "{c} vs {}",
-            sc.centre_x(y)
+            sc.center_x(y)
         );
     }
 }
 
 #[test]
-fn curved_road_hough_centre_near_the_bottom() {
+fn curved_road_hough_center_near_the_bottom() {
     let sc = RoadScene {
         curve: 0.004,
         seed: 9,
@@ -131,8 +131,8 @@ fn curved_road_hough_centre_near_the_bottom() {
     // Truth on the bottom row: X_c = curve * Z^2 at Z = f H / (239 - cy).
     let z = sc.f * sc.cam_height / (239.0 - sc.cy);
     let truth = sc.cx + sc.curve * z * z * (239.0 - sc.cy) / sc.cam_height;
-    let c = r.center_x.expect("centre");
-    eprintln!("curve centre {c} truth {truth} vp {:?}", r.vp);
+    let c = r.center_x.expect("center");
+    eprintln!("curve center {c} truth {truth} vp {:?}", r.vp);
     assert!(
         (c - truth).abs() < 0.05 * sc.width_px(239.0),
         "{c} vs {truth}"
@@ -141,7 +141,7 @@ fn curved_road_hough_centre_near_the_bottom() {
 }
 
 #[test]
-fn gabor_vp_boundaries_and_centre() {
+fn gabor_vp_boundaries_and_center() {
     use beobot_vision::road::gabor_boundary::{BoundaryParams, detect_gabor_road};
     use beobot_vision::road::gabor_vp::GaborVpParams;
     for sc in scenes() {
@@ -155,25 +155,25 @@ fn gabor_vp_boundaries_and_centre() {
         let (tx, ty) = sc.vp();
         let y = 239.0 - 32.0;
         eprintln!(
-            "gabor vp {vp:?} truth ({tx},{ty}); centre {:?} truth {}",
+            "gabor vp {vp:?} truth ({tx},{ty}); center {:?} truth {}",
             r.center_at(y),
-            sc.centre_x(y)
+            sc.center_x(y)
         );
         assert!(
             (vp.x - tx).abs() < 8.0 && (vp.y - ty).abs() < 8.0,
             "vp {vp:?} vs ({tx},{ty})"
         );
-        let c = r.center_at(y).expect("centre");
+        let c = r.center_at(y).expect("center");
         assert!(
-            (c - sc.centre_x(y)).abs() < 0.05 * sc.width_px(y),
+            (c - sc.center_x(y)).abs() < 0.05 * sc.width_px(y),
             "{c} vs {}",
-            sc.centre_x(y)
+            sc.center_x(y)
         );
     }
 }
 
 #[test]
-fn fused_estimator_centre() {
+fn fused_estimator_center() {
     use beobot_vision::road::fusion::FusedRoadEstimator;
     for sc in scenes() {
         let mut est = FusedRoadEstimator::with_defaults().unwrap();
@@ -187,15 +187,15 @@ fn fused_estimator_centre() {
         eprintln!(
             "fused {} truth {} (region {:?}, boundary {:?})",
             f.center_x,
-            sc.centre_x(y),
+            sc.center_x(y),
             out.region.center_x,
             out.boundary.center_at(y)
         );
         assert!(
-            (f.center_x - sc.centre_x(y)).abs() < 0.05 * sc.width_px(y),
+            (f.center_x - sc.center_x(y)).abs() < 0.05 * sc.width_px(y),
             "{} vs {}",
             f.center_x,
-            sc.centre_x(y)
+            sc.center_x(y)
         );
     }
 }

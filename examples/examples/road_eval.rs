@@ -1,4 +1,4 @@
-//! Road recognisers on `testdata/road`, image by image: per-image errors as CSV and overlay
+//! Road recognizers on `testdata/road`, image by image: per-image errors as CSV and overlay
 //! PNGs, and a summary per method and split.
 //!
 //! ```text
@@ -9,13 +9,13 @@
 //!   horizontal vanishing directions (camera rays with the data set's f = 337.459 px and
 //!   principal point), within 5° counted. Split: even positions in name order = tuning,
 //!   odd = held out.
-//! - CamVid (camvid/ = tuning, camvid_holdout/ = held out) and KITTI (ego lane): road-centre
-//!   error on the estimate's centre row as a share of the labelled road width on that row;
-//!   the image centre is the trivial baseline.
+//! - CamVid (camvid/ = tuning, camvid_holdout/ = held out) and KITTI (ego lane): road-center
+//!   error on the estimate's center row as a share of the labelled road width on that row;
+//!   the image center is the trivial baseline.
 //!
 //! Overlays: Canny edges (grey), Hough segments kept by the VP filter (blue), road region
 //! (green tint), boundaries (red), VP (cyan cross), ground-truth VPs (green crosses) or the
-//! labelled centre (magenta tick), estimated centre (yellow tick).
+//! labelled center (magenta tick), estimated center (yellow tick).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -163,7 +163,7 @@ fn yud(out: &Path, overlays: bool, csv: &mut String, summary: &mut String) {
     }
 }
 
-fn label_centre(mask: &image::GrayImage, y: u32) -> Option<(f32, f32)> {
+fn label_center(mask: &image::GrayImage, y: u32) -> Option<(f32, f32)> {
     let (mut best, mut start) = ((0u32, 0u32), None);
     for x in 0..=mask.width() {
         let on = x < mask.width() && mask.get_pixel(x, y)[0] > 127;
@@ -205,8 +205,8 @@ fn labelled(
             .to_luma8();
         let (w, h) = img.dimensions();
         let cam = Camera::beobot(w, h);
-        let row = beobot_vision::road::centre_row(h);
-        let Some((truth, width)) = label_centre(&mask, row.round() as u32) else {
+        let row = beobot_vision::road::center_row(h);
+        let Some((truth, width)) = label_center(&mask, row.round() as u32) else {
             continue;
         };
         let base = (w as f32 - 1.0) * 0.5;
@@ -238,20 +238,20 @@ fn labelled(
             }
         }
     }
-    for (mi, name) in ["hough", "gabor", "region", "fused", "centre"]
+    for (mi, name) in ["hough", "gabor", "region", "fused", "center"]
         .iter()
         .enumerate()
     {
         let v = &errs[mi];
         let found: Vec<f32> = v.iter().copied().filter(|e| !e.is_nan()).collect();
-        // A missing centre counts as a full road width off for the median.
+        // A missing center counts as a full road width off for the median.
         let with_missing: Vec<f32> = v
             .iter()
             .map(|e| if e.is_nan() { 1.0 } else { *e })
             .collect();
         let _ = writeln!(
             summary,
-            "{sub:14} {split:8} {name:6}: centre error median {:.1} % of road width (found only {:.1} %), {} of {} without a centre",
+            "{sub:14} {split:8} {name:6}: center error median {:.1} % of road width (found only {:.1} %), {} of {} without a center",
             100.0 * median(&with_missing),
             100.0 * median(&found),
             v.len() - found.len(),
@@ -322,7 +322,7 @@ fn tuned(m: RoadMethod, cam: &Camera) -> RoadParams {
             r.segmentation.min_size = k as usize;
         }
         if let Some(k) = env("ROAD_MERGE") {
-            r.merge_colour = k;
+            r.merge_color = k;
         }
         if let Some(k) = env("ROAD_STRETCH") {
             r.stretch_contrast = k > 0.0;

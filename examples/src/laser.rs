@@ -19,7 +19,7 @@ pub(crate) const ERROR_CODE_RANGE_M: f32 = -1.0;
 
 /// The scan's beams with their bearings (counter-clockwise from straight ahead, radians, as
 /// both crates measure them), `min_range` = DMIN and `max_range` = DMAX of the geometry.
-/// A valid distance becomes its metres; a value beyond DMAX becomes `max_range`, a no-return
+/// A valid distance becomes its meters; a value beyond DMAX becomes `max_range`, a no-return
 /// that marks free cells up to `max_range`; an error code becomes [`ERROR_CODE_RANGE_M`].
 ///
 /// # Errors
@@ -36,7 +36,7 @@ pub(crate) fn laser_scan(
         .iter()
         .map(|r| {
             let range = match r.range {
-                Range::Metres(m) => m,
+                Range::Meters(m) => m,
                 Range::BeyondMax(_) => max_range,
                 Range::Error(_) => ERROR_CODE_RANGE_M,
             };

@@ -88,7 +88,7 @@ pub(crate) fn render(title: &str, sections: &[Section]) -> String {
     h
 }
 
-/// An SVG scatter/polyline plot of points (metres), equal axes, with a marker at the origin.
+/// An SVG scatter/polyline plot of points (meters), equal axes, with a marker at the origin.
 pub(crate) fn svg_points(points: &[(f64, f64)], size_px: f64, polyline: bool) -> String {
     let finite: Vec<(f64, f64)> = points
         .iter()

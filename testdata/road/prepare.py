@@ -34,7 +34,7 @@ for n in sorted(os.listdir(SRC+'/camvid_segnet_subset/test'))[1::2]:
     lab=np.array(Image.open(f'{SRC}/camvid_segnet_subset/testannot/{n}'))
     m=Image.fromarray(((lab==3)*255).astype(np.uint8)).resize((320,240), Image.NEAREST).convert('1')
     m.save(f'{DST}/camvid_holdout/{n[:-4]}_road.png', optimize=True)
-# KITTI: 5 frames, 1242x375 -> 620x187 -> centre crop? keep full width resized to 496x150.
+# KITTI: 5 frames, 1242x375 -> 620x187 -> center crop? keep full width resized to 496x150.
 os.makedirs(DST+'/kitti', exist_ok=True)
 for p in sorted(glob.glob(SRC+'/kitti_road_um_lane_subset/image_2/*.png')):
     n=os.path.basename(p)[:-4]

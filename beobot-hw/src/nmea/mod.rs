@@ -9,7 +9,7 @@
 //!
 //! Units: latitude/longitude in decimal degrees (WGS-84, north and east positive), speeds in
 //! m/s, angles (course, magnetic variation, satellite elevation/azimuth) in radians, altitudes
-//! in metres, SNR in dB-Hz, time as UTC hour/minute/second.
+//! in meters, SNR in dB-Hz, time as UTC hour/minute/second.
 
 mod encode;
 mod parse;
@@ -26,7 +26,7 @@ pub fn parse_decimal(field: &[u8]) -> Option<f64> {
 use crate::error::HwError;
 use crate::stream::{Framer, Step};
 
-/// Metres per second in one knot (1852 m / 3600 s).
+/// Meters per second in one knot (1852 m / 3600 s).
 pub const MPS_PER_KNOT: f64 = 1852.0 / 3600.0;
 
 /// Who sent the sentence (the two-letter talker id).
@@ -143,9 +143,9 @@ pub struct Gga {
     pub satellites: Option<u8>,
     /// Horizontal dilution of precision.
     pub hdop: Option<f32>,
-    /// Altitude above mean sea level, metres.
+    /// Altitude above mean sea level, meters.
     pub altitude_m: Option<f64>,
-    /// Geoid separation, metres.
+    /// Geoid separation, meters.
     pub geoid_separation_m: Option<f64>,
     /// Age of the DGPS correction, seconds.
     pub dgps_age_s: Option<f32>,

@@ -10,7 +10,7 @@
 //! are decoded after concatenating the lines.
 //!
 //! Geometry: `angle(step) = (step − AFRT) · 2π / ARES`, counter-clockwise positive seen from
-//! above; distances in millimetres on the wire, metres in [`Reading`]. Distances below DMIN
+//! above; distances in millimeters on the wire, meters in [`Reading`]. Distances below DMIN
 //! are the sensor's error codes ([`Range::Error`]), never ranges.
 
 mod reply;
@@ -304,7 +304,7 @@ pub struct Scan {
     pub request: ScanRequest,
     /// Sensor time at step 0 of the scan, milliseconds (24-bit counter, wraps every 16 777.216 s).
     pub timestamp_ms: u32,
-    /// Raw distances, millimetres (below DMIN: error codes), one per cluster of steps.
+    /// Raw distances, millimeters (below DMIN: error codes), one per cluster of steps.
     pub distances_mm: Vec<u32>,
     /// Raw intensities (`ME` only, else empty).
     pub intensities: Vec<u32>,
@@ -472,11 +472,11 @@ pub const MAX_DISTANCE_MM: u32 = (1 << 18) - 1;
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Range {
-    /// A valid range, metres.
-    Metres(f32),
+    /// A valid range, meters.
+    Meters(f32),
     /// An error code (the raw value was below DMIN; meaning per model, see the module docs).
     Error(u32),
-    /// A raw value above DMAX, millimetres (not a trustworthy range).
+    /// A raw value above DMAX, millimeters (not a trustworthy range).
     BeyondMax(u32),
 }
 
@@ -484,7 +484,7 @@ pub enum Range {
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Reading {
-    /// Bearing of the (centre of the) step cluster, radians.
+    /// Bearing of the (center of the) step cluster, radians.
     pub angle_rad: f32,
     /// The range or error code.
     pub range: Range,
@@ -492,7 +492,7 @@ pub struct Reading {
 
 impl Scan {
     /// Each value with its bearing and classification. With clustering, the bearing is the
-    /// centre of the merged steps.
+    /// center of the merged steps.
     ///
     /// # Example
     /// ```
@@ -505,7 +505,7 @@ impl Scan {
     ///     intensities: vec![],
     /// };
     /// let r = scan.readings(&ScanGeometry::UTM_30LX)?;
-    /// assert_eq!(r[0], Reading { angle_rad: 0.0, range: Range::Metres(1.5) });
+    /// assert_eq!(r[0], Reading { angle_rad: 0.0, range: Range::Meters(1.5) });
     /// assert_eq!(r[1].range, Range::Error(1)); // UTM-30LX code 1: no object in range
     /// assert!((r[1].angle_rad - 0.25f32.to_radians()).abs() < 1e-7);
     /// # Ok::<(), beobot_hw::HwError>(())
@@ -537,7 +537,7 @@ impl Scan {
             .iter()
             .enumerate()
             .map(|(i, &d)| {
-                // Centre of the merged steps; the last cluster may be cut short by end_step.
+                // Center of the merged steps; the last cluster may be cut short by end_step.
                 let lo = usize::from(start) + i * c;
                 let hi = (lo + c - 1).min(usize::from(end));
                 Reading {
@@ -547,7 +547,7 @@ impl Scan {
                     } else if d > g.dmax_mm {
                         Range::BeyondMax(d)
                     } else {
-                        Range::Metres(d as f32 / 1000.0)
+                        Range::Meters(d as f32 / 1000.0)
                     },
                 }
             })

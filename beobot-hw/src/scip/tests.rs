@@ -130,7 +130,7 @@ fn urg_04lx_session() {
     assert_eq!(s.distances_mm.iter().min(), Some(&0));
     assert_eq!(s.distances_mm.iter().max(), Some(&4166));
     let rd = s.readings(&ScanGeometry::URG_04LX).unwrap();
-    assert_eq!(rd[0].range, Range::Metres(0.392));
+    assert_eq!(rd[0].range, Range::Meters(0.392));
     assert!(
         (f64::from(rd[0].angle_rad) - (44.0f64 - 384.0) * std::f64::consts::TAU / 1024.0).abs()
             < 1e-6
@@ -164,7 +164,7 @@ fn utm_30lx_session() {
     let rd = s.readings(&ScanGeometry::UTM_30LX).unwrap();
     assert!((rd[0].angle_rad + 135f32.to_radians()).abs() < 1e-6);
     assert!((rd[1080].angle_rad - 135f32.to_radians()).abs() < 1e-6);
-    assert_eq!(rd[0].range, Range::Metres(0.045));
+    assert_eq!(rd[0].range, Range::Meters(0.045));
 }
 
 #[test]
@@ -465,7 +465,7 @@ fn readings_check_geometry_and_steps() {
     assert!(scan(0, 10, 1, 11).readings(&hand).is_err());
     assert!(scan(0, 1081, 1, 1082).readings(&g).is_err());
     assert!(scan(0, 10, 1, 12).readings(&g).is_err());
-    // Steps 538..=542 in clusters of 2: centres 538.5, 540.5 and the lone 542.
+    // Steps 538..=542 in clusters of 2: centers 538.5, 540.5 and the lone 542.
     let r = scan(538, 542, 2, 3).readings(&g).unwrap();
     let step = |s: f64| ((s - 540.0) * std::f64::consts::TAU / 1440.0) as f32;
     assert_eq!(

@@ -25,7 +25,7 @@ impl MonteCarloLocalizer {
         }
         self.scratch.clear();
         self.scratch.extend(self.particles.iter().map(|p| {
-            // (φ_k/Σφ)·φ_k = (φ_k/max)² · max²/Σφ; the constant drops out on normalising.
+            // (φ_k/Σφ)·φ_k = (φ_k/max)² · max²/Σφ; the constant drops out on normalizing.
             let f = phi.get(p.segment).copied().unwrap_or(0.0) / max;
             f * f
         }));
@@ -126,7 +126,7 @@ impl MonteCarloLocalizer {
         self.apply_likelihoods()
     }
 
-    /// Multiplies the weights by the likelihoods in `scratch` and normalises; if every
+    /// Multiplies the weights by the likelihoods in `scratch` and normalizes; if every
     /// product underflows, redoes it in the log domain (largest log weight → 1). With no
     /// positive product at all the weights stay unchanged.
     pub(super) fn apply_likelihoods(&mut self) -> Result<(), LocError> {

@@ -18,7 +18,7 @@ fn line() -> TopologicalMap {
     .unwrap()
 }
 
-/// Metres along the line for a particle.
+/// Meters along the line for a particle.
 fn along(p: Location) -> f64 {
     (p.segment as f64 + p.fraction) * 50.0
 }
@@ -50,7 +50,7 @@ fn gist_update_matches_eq_5_1() {
         &[at(10.0), at(20.0), at(60.0), at(70.0)],
         MclParams::default(),
     );
-    // (0.8/1.2)·0.8 = 0.5333 and (0.4/1.2)·0.4 = 0.1333: normalised 0.4 and 0.1.
+    // (0.8/1.2)·0.8 = 0.5333 and (0.4/1.2)·0.4 = 0.1333: normalized 0.4 and 0.1.
     m.update_gist(&map, &[0.8, 0.4]).unwrap();
     for (w, e) in m.weights().iter().zip([0.4, 0.4, 0.1, 0.1]) {
         assert!((w - e).abs() < 1e-12, "{:?}", m.weights());
@@ -72,7 +72,7 @@ fn landmark_update_matches_eq_5_4() {
         location: at(50.0),
     };
     m.update_landmarks(&map, &[obs]).unwrap();
-    // 1 : erfc(1/√2) : erfc(√2), normalised.
+    // 1 : erfc(1/√2) : erfc(√2), normalized.
     let expect = [0.7337775872648007, 0.2328353388734177, 0.03338707386178159];
     for (w, e) in m.weights().iter().zip(expect) {
         assert!((w - e).abs() < 1e-6, "{:?}", m.weights());
@@ -302,7 +302,7 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
     #[test]
-    fn weights_stay_normalised_and_particles_on_the_map(
+    fn weights_stay_normalized_and_particles_on_the_map(
         ops in prop::collection::vec(arb_op(), 1..40),
         seed in any::<u64>(),
         n in 1usize..60,

@@ -30,7 +30,7 @@ mod unit {
     }
 
     #[test]
-    fn cell_metre_round_trip() {
+    fn cell_meter_round_trip() {
         let g = OccupancyGrid::new(8, 6, 0.25, Point2::new(1.0, 2.0)).unwrap();
         for row in 0..6 {
             for col in 0..8 {
@@ -43,7 +43,7 @@ mod unit {
 
     #[test]
     fn diagonal_ray_marks_hand_worked_cells() {
-        // From the centre of (0,0) to the centre of (3,3): a perfect diagonal passes through
+        // From the center of (0,0) to the center of (3,3): a perfect diagonal passes through
         // corners; with ties broken toward y the walk is (0,0) (0,1) (1,1) (1,2) (2,2) (2,3) (3,3).
         let mut g = OccupancyGrid::new(5, 5, 1.0, Point2::origin()).unwrap();
         let mut cells = g.cells.clone();

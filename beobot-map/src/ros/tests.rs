@@ -55,10 +55,10 @@ fn yaml_errors_name_the_key() {
         );
     }
     assert_eq!(
-        kind(MapYaml::parse(&format!("{YAML}colour: red\n"))),
+        kind(MapYaml::parse(&format!("{YAML}color: red\n"))),
         RosMapErrorKind::UnknownKey {
             line: 7,
-            key: "colour".into()
+            key: "color".into()
         }
     );
     assert_eq!(
@@ -313,7 +313,7 @@ fn real_map_server_map_loads_and_writes_back() {
         (count(UNKNOWN), count(FREE), count(OCCUPIED)),
         (138_722, 7_939, 795)
     );
-    // The world's centre is open floor; image column 192 is wall at image rows 234-235,
+    // The world's center is open floor; image column 192 is wall at image rows 234-235,
     // which are grid rows 149 and 148 (y = -2.525 m and -2.575 m).
     assert_eq!(g.get(192, 191), Some(FREE));
     assert_eq!(g.get(192, 149), Some(OCCUPIED));

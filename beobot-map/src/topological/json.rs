@@ -1,7 +1,7 @@
 //! JSON load/save of the topological map (serde, serde_json), validated on load.
 //!
 //! Format: `{"nodes":[[x,y],...],"edges":[{"from":i,"to":j},...],"segments":[[e,...],...]}`
-//! with coordinates in metres. Unknown fields are rejected.
+//! with coordinates in meters. Unknown fields are rejected.
 
 use std::io::{Read, Write};
 

@@ -5,7 +5,7 @@ use rand::{Rng, RngExt};
 use super::{Location, MAX_BRANCH_CHOICES, TopologicalMap, TopologicalMapError};
 
 impl TopologicalMap {
-    /// Moves `loc` by `distance_m` metres along its segment (positive towards fraction 1),
+    /// Moves `loc` by `distance_m` meters along its segment (positive towards fraction 1),
     /// following the intersection rule of 5.2.1: past the segment end, the excess continues
     /// on a segment starting at the end node (past the start when moving backwards, on a
     /// segment ending at the start node, entered at fraction 1); with several candidates
@@ -24,7 +24,7 @@ impl TopologicalMap {
     /// ```
     /// use beobot_map::topological::{Location, TopologicalMap};
     /// use nalgebra::Point2;
-    /// // A T: segment 0 runs west→centre; segments 1 (north) and 2 (south) leave it.
+    /// // A T: segment 0 runs west→center; segments 1 (north) and 2 (south) leave it.
     /// let nodes = vec![
     ///     Point2::new(-10.0, 0.0), Point2::new(0.0, 0.0),
     ///     Point2::new(0.0, 5.0), Point2::new(0.0, -5.0),
@@ -62,7 +62,7 @@ impl TopologicalMap {
     }
 
     /// Validates a move and returns where it starts: the segment, the direction
-    /// (`true` = towards fraction 1) and the metres to go measured from the segment's
+    /// (`true` = towards fraction 1) and the meters to go measured from the segment's
     /// entry end (its start when moving forward, its end when moving backward).
     ///
     /// # Errors
@@ -114,7 +114,7 @@ impl TopologicalMap {
         }
         let (mut seg, mut r) = (segment, remaining_m);
         // Brent's cycle detection on the forced walk: a checkpoint segment, moved to the
-        // current one after 1, 2, 4, ... hops; metres driven since it was set.
+        // current one after 1, 2, 4, ... hops; meters driven since it was set.
         let (mut mark, mut since_mark, mut hops, mut next_mark) = (seg, 0.0, 0usize, 1usize);
         loop {
             let len = self.seg_len(seg);
@@ -150,7 +150,7 @@ impl TopologicalMap {
             hops += 1;
             if seg == mark {
                 // Back where the checkpoint was, with no choice on the way: the walk repeats
-                // every `since_mark` metres. Skip the whole laps, keeping the last one (a
+                // every `since_mark` meters. Skip the whole laps, keeping the last one (a
                 // remainder of 0 ends at the far end of the lap, as the walk would).
                 if r > since_mark {
                     let rest = r % since_mark;
@@ -191,7 +191,7 @@ pub enum Walk<'a> {
     Branch {
         /// The continuing segments.
         candidates: &'a [usize],
-        /// Metres still to go from the node.
+        /// Meters still to go from the node.
         remaining_m: f64,
     },
 }

@@ -30,7 +30,7 @@ pub struct Turn {
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Route {
-    /// Total length in metres (partial first and last edges included).
+    /// Total length in meters (partial first and last edges included).
     pub length_m: f64,
     /// Where the route starts.
     pub start: EdgeLocation,
@@ -58,13 +58,13 @@ impl DistanceField {
         self.source
     }
 
-    /// Along-graph distance in metres from the source to each node (∞ if unreachable).
+    /// Along-graph distance in meters from the source to each node (∞ if unreachable).
     #[must_use]
     pub fn node_distances_m(&self) -> &[f64] {
         &self.node_dist
     }
 
-    /// Along-graph distance in metres from the source to `el` (∞ if unreachable).
+    /// Along-graph distance in meters from the source to `el` (∞ if unreachable).
     ///
     /// # Errors
     /// [`TopologicalMapError::InvalidEdgeLocation`] when `el` is not valid on `map`, or
@@ -91,7 +91,7 @@ impl DistanceField {
         })
     }
 
-    /// Along-graph distance in metres from the source to `loc` (∞ if unreachable).
+    /// Along-graph distance in meters from the source to `loc` (∞ if unreachable).
     ///
     /// # Errors
     /// [`TopologicalMapError::InvalidLocation`].
@@ -184,7 +184,7 @@ impl TopologicalMap {
         Ok(DistanceField { source, node_dist })
     }
 
-    /// Along-graph (shortest-route) distance in metres between two locations.
+    /// Along-graph (shortest-route) distance in meters between two locations.
     ///
     /// # Errors
     /// [`TopologicalMapError::InvalidLocation`], [`TopologicalMapError::Unreachable`].

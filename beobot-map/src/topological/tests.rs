@@ -7,8 +7,8 @@ fn p(x: f32, y: f32) -> Point2<f32> {
     Point2::new(x, y)
 }
 
-/// A T junction: segment 0 runs west (-10,0) → centre (0,0); segment 1 centre → north
-/// (0,5); segment 2 centre → south (0,-5).
+/// A T junction: segment 0 runs west (-10,0) → center (0,0); segment 1 center → north
+/// (0,5); segment 2 center → south (0,-5).
 fn t_map() -> TopologicalMap {
     TopologicalMap::new(
         vec![p(-10.0, 0.0), p(0.0, 0.0), p(0.0, 5.0), p(0.0, -5.0)],

@@ -4,7 +4,7 @@ use std::f64::consts::TAU;
 
 use super::STRAIGHT_W;
 
-/// The footprint's half extents, metres.
+/// The footprint's half extents, meters.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Body {
     pub(super) hx: f64,
@@ -69,7 +69,7 @@ fn pseudo_angle(y: f64, x: f64) -> f64 {
 pub(super) fn first_contact(sorted: &Sorted, body: &Body, v: f64, w: f64, look_m: f64) -> f64 {
     let obstacles = &sorted.points[..];
     let mut best = f64::INFINITY;
-    // The centre must travel at least |o| - circumradius before the body can touch o.
+    // The center must travel at least |o| - circumradius before the body can touch o.
     let reach = body.hx.hypot(body.hy);
     let beyond = |o: &[f64; 3], best: f64| o[2] - reach > (v * best).min(look_m);
     if w.abs() < STRAIGHT_W {
@@ -102,7 +102,7 @@ pub(super) fn first_contact(sorted: &Sorted, body: &Body, v: f64, w: f64, look_m
     let max_turn = if v > 0.0 { (look_m / ar).min(TAU) } else { TAU };
     let rho_min2 = rho_min * rho_min;
     let mut best_pa = f64::INFINITY;
-    // The unnormalised cosine and sine of the best sweep not yet turned into a time.
+    // The unnormalized cosine and sine of the best sweep not yet turned into a time.
     let mut pending: Option<(f64, f64)> = None;
     let settle = |pending: &mut Option<(f64, f64)>, best: &mut f64| {
         if let Some((d, c)) = pending.take() {
@@ -162,7 +162,7 @@ pub(super) fn first_contact(sorted: &Sorted, body: &Body, v: f64, w: f64, look_m
 
 /// Where the obstacle `o` (body frame) enters the body turning at `w` about `(0, r)`;
 /// `rho2 = |o - (0, r)|^2`. Returns the pseudo-angle of the sweep (0 if `o` is already
-/// inside) and the sweep's unnormalised cosine and sine `(d, c)`, or `None` if the
+/// inside) and the sweep's unnormalized cosine and sine `(d, c)`, or `None` if the
 /// obstacle's circle misses the body.
 fn turning_entry(o: &[f64; 3], body: &Body, r: f64, rho2: f64, w: f64) -> Option<(f64, f64, f64)> {
     if body.contains(o[0], o[1]) {

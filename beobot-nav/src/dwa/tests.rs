@@ -59,7 +59,7 @@ fn first_contact_straight_and_turning_by_hand() {
     assert!(first_contact(&obs(&[[2.0, 0.25], [-1.0, 0.0]]), &body, 0.5, 0.0, 9.6).is_infinite());
     // Beyond the look-ahead: ignored.
     assert!(first_contact(&obs(&[[2.0, 0.0]]), &body, 0.5, 0.0, 1.0).is_infinite());
-    // v = w = 1 (centre (0, 1)), obstacle at (1, 1), a 0.1 m square body: in the body frame
+    // v = w = 1 (center (0, 1)), obstacle at (1, 1), a 0.1 m square body: in the body frame
     // the obstacle moves as (cos t, 1 - sin t) and enters through x = 0.05 at t = acos(0.05).
     let small = Body { hx: 0.05, hy: 0.05 };
     let t = first_contact(&obs(&[[1.0, 1.0]]), &small, 1.0, 1.0, 9.6);

@@ -21,7 +21,7 @@ impl Buckets {
     /// At most this many buckets per axis; a larger region gets larger buckets.
     const MAX_PER_AXIS: usize = 256;
 
-    /// Indexes the `points` inside the box `lo..=hi` with buckets of about `side` metres.
+    /// Indexes the `points` inside the box `lo..=hi` with buckets of about `side` meters.
     pub(super) fn new(points: &[Point2<f32>], lo: Point2<f32>, hi: Point2<f32>, side: f32) -> Self {
         let extent = (hi.x - lo.x).max(hi.y - lo.y).max(0.0);
         let side = side.max(extent / Self::MAX_PER_AXIS as f32).max(1e-3);
@@ -90,7 +90,7 @@ impl Buckets {
     }
 
     /// Squared distance and position of the indexed point nearest the rectangle of half
-    /// extents `h` centred at `p`, among the buckets overlapping that rectangle grown by
+    /// extents `h` centerd at `p`, among the buckets overlapping that rectangle grown by
     /// `rho`. Each row's run of points is scanned in eight independent lanes, which the
     /// compiler vectorises.
     fn nearest(&self, p: Point2<f32>, h: Vector2<f32>, rho: f32) -> Option<(f32, Point2<f32>)> {
@@ -133,9 +133,9 @@ impl Buckets {
         (i != u32::MAX).then(|| (d, Point2::new(self.xs[i as usize], self.ys[i as usize])))
     }
 
-    /// The vector `C` from the closest indexed obstacle to the footprint centred at `p`, and
-    /// that obstacle, searching up to `reach` metres from the footprint (exact within it).
-    /// Among obstacles inside the footprint the one nearest its centre counts.
+    /// The vector `C` from the closest indexed obstacle to the footprint centerd at `p`, and
+    /// that obstacle, searching up to `reach` meters from the footprint (exact within it).
+    /// Among obstacles inside the footprint the one nearest its center counts.
     pub(super) fn closest(
         &self,
         footprint: &Footprint,
@@ -153,7 +153,7 @@ impl Buckets {
         };
         let (d2, mut o) = found?;
         if d2 == 0.0 {
-            // Inside the square: the one nearest the centre.
+            // Inside the square: the one nearest the center.
             let mut best = f32::INFINITY;
             self.for_box(p - h, p + h, |a, b| {
                 for k in a..b {
@@ -171,7 +171,7 @@ impl Buckets {
         Some((-footprint.offset_to(Point2::from(o - p)), o))
     }
 
-    /// Whether any indexed obstacle lies inside the footprint centred at `p`.
+    /// Whether any indexed obstacle lies inside the footprint centerd at `p`.
     pub(super) fn any_inside(&self, footprint: &Footprint, p: Point2<f32>) -> bool {
         let h = Vector2::new(footprint.half_length_m, footprint.half_width_m);
         let mut hit = false;

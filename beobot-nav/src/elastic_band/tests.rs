@@ -62,7 +62,7 @@ fn repulsion_vanishes_beyond_m_cells_and_is_capped() {
 }
 
 #[test]
-fn obstacle_inside_square_pushes_centre_away_with_cap() {
+fn obstacle_inside_square_pushes_center_away_with_cap() {
     let path = [p(0.0, 0.0), p(1.0, 0.0), p(2.0, 0.0)];
     let fp = Footprint::square(0.6).unwrap();
     let params = ElasticBandParams::default().with_iterations(1);

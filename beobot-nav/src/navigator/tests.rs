@@ -59,7 +59,7 @@ fn input<'a>(
     }
 }
 
-fn centred() -> NavigatorParams {
+fn centerd() -> NavigatorParams {
     NavigatorParams {
         lateral_target: LateralTarget::Offset(0.0),
         ..NavigatorParams::default()
@@ -85,10 +85,10 @@ fn follows_a_corridor_straight() {
 }
 
 #[test]
-fn lateral_lock_turns_back_to_the_centre() {
-    // The robot is 0.5 m left of the centre; held at the centre, the filtered deviation
+fn lateral_lock_turns_back_to_the_center() {
+    // The robot is 0.5 m left of the center; held at the center, the filtered deviation
     // grows by 5 mm a step and the 2.5x eq. 5.7 term steers right (w < 0).
-    let mut nav = Navigator::new(&l_map(), &[0, 1], centred()).unwrap();
+    let mut nav = Navigator::new(&l_map(), &[0, 1], centerd()).unwrap();
     let scan = corridor(2.0);
     let road = RoadObservation {
         heading_rad: 0.0,

@@ -3,7 +3,7 @@ use proptest::prelude::*;
 
 const R: f32 = 0.3;
 
-/// A full 360-deg scan, one reading per 2-deg sector, all at `base` metres.
+/// A full 360-deg scan, one reading per 2-deg sector, all at `base` meters.
 fn ring(base: f32) -> (Vec<f32>, Vec<f32>) {
     let angles = (0..180)
         .map(|i| (-180.0 + 2.0 * i as f32).to_radians())

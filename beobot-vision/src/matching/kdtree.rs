@@ -1,5 +1,5 @@
 //! Randomised kd-forest with best-bin-first search (Beis & Lowe 1997; Silpa-Anan & Hartley
-//! 2008; the FLANN `KDTreeIndex` design that Lowe's recogniser and OpenCV's `FlannBasedMatcher`
+//! 2008; the FLANN `KDTreeIndex` design that Lowe's recognizer and OpenCV's `FlannBasedMatcher`
 //! use).
 //!
 //! Why our own and not a crate: the kd-tree crates on crates.io (kiddo, kdtree) are exact

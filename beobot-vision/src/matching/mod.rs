@@ -195,7 +195,7 @@ pub(crate) fn check_ratio(ratio: f32) -> Result<(), VisionError> {
     }
 }
 
-/// Lowe's ratio for the recogniser (algorithms.md V5).
+/// Lowe's ratio for the recognizer (algorithms.md V5).
 pub const LOWE_RATIO: f32 = 0.8;
 
 /// True when every byte is zero: the descriptor of a flat patch, useless for matching, which

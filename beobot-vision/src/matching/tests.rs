@@ -3,16 +3,16 @@ use proptest::prelude::*;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 
-/// Clustered random descriptors: `centres` random centres, each point a centre plus noise,
+/// Clustered random descriptors: `centers` random centers, each point a center plus noise,
 /// roughly how real SIFT descriptors crowd (uniform noise would make every point equidistant).
-fn clustered(n: usize, centres: usize, seed: u64) -> Vec<Descriptor> {
+fn clustered(n: usize, centers: usize, seed: u64) -> Vec<Descriptor> {
     let mut rng = StdRng::seed_from_u64(seed);
-    let cs: Vec<Descriptor> = (0..centres)
+    let cs: Vec<Descriptor> = (0..centers)
         .map(|_| std::array::from_fn(|_| rng.random_range(0..120u8)))
         .collect();
     (0..n)
         .map(|i| {
-            let c = &cs[i % centres];
+            let c = &cs[i % centers];
             std::array::from_fn(|k| {
                 (i32::from(c[k]) + rng.random_range(-20..=20)).clamp(0, 255) as u8
             })

@@ -2,11 +2,11 @@
 //! column passes with the pyramid's border rule, register-blocked for the common kernel
 //! lengths.
 
-use super::{BorderTap, FloatImage, border_norm, border_taps, check_image, normalised_kernel};
+use super::{BorderTap, FloatImage, border_norm, border_taps, check_image, normalized_kernel};
 use crate::VisionError;
 
-/// Same-size separable filter with the same kernel along x and y (normalised internally),
-/// borders renormalised as in the pyramid.
+/// Same-size separable filter with the same kernel along x and y (normalized internally),
+/// borders renormalized as in the pyramid.
 ///
 /// # Errors
 /// [`VisionError::EmptyImage`], [`VisionError::NonFinite`], [`VisionError::InvalidParameter`].
@@ -19,7 +19,7 @@ use crate::VisionError;
 /// assert!((out.get_pixel(0, 0)[0] - 2.0).abs() < 1e-6);
 /// ```
 pub fn separable_filter(img: &FloatImage, kernel: &[f32]) -> Result<FloatImage, VisionError> {
-    let kernel = normalised_kernel(kernel)?;
+    let kernel = normalized_kernel(kernel)?;
     check_image(img)?;
     let (w, h) = (img.width() as usize, img.height() as usize);
     let mut out = vec![0.0f32; w * h];
@@ -28,7 +28,7 @@ pub fn separable_filter(img: &FloatImage, kernel: &[f32]) -> Result<FloatImage, 
 }
 
 /// One line of a same-size filter: the interior tap-major so it vectorises along x, the
-/// `r` samples at each end with renormalised weights.
+/// `r` samples at each end with renormalized weights.
 /// `borders` comes from [`border_taps`] for this kernel and line length.
 #[inline]
 fn filter_line(row: &[f32], k: &[f32], borders: &[BorderTap], out: &mut [f32]) {
@@ -48,7 +48,7 @@ fn filter_line(row: &[f32], k: &[f32], borders: &[BorderTap], out: &mut [f32]) {
     }
 }
 
-/// Raw-slice version of [`separable_filter`] (kernel already normalised); `out` has `w*h`:
+/// Raw-slice version of [`separable_filter`] (kernel already normalized); `out` has `w*h`:
 /// the row pass into a temporary plane, then the column pass.
 pub(crate) fn separable_filter_raw(src: &[f32], w: usize, h: usize, k: &[f32], out: &mut [f32]) {
     let mut tmp = vec![0.0f32; w * h];
@@ -178,7 +178,7 @@ mod tests {
         for (w, h) in [(1, 1), (3, 2), (8, 9), (17, 11), (40, 23)] {
             let src: Vec<f32> = (0..w * h).map(|i| ((i * 37) % 101) as f32 * 0.37).collect();
             for len in [5usize, 7, 9] {
-                let k = normalised_kernel(
+                let k = normalized_kernel(
                     &(1..=len)
                         .map(|i| (i * (len + 1 - i)) as f32)
                         .collect::<Vec<_>>(),

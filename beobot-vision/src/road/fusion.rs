@@ -1,11 +1,11 @@
 //! Kalman fusion of the road-region and road-boundary estimators (dissertation 4.2.3, eq. 4.6).
 //!
-//! State X_k = [R_r, R_g, R_b, x_k]: the road colour (RGB) and the horizontal road-middle
+//! State X_k = [R_r, R_g, R_b, x_k]: the road color (RGB) and the horizontal road-middle
 //! position (pixels). The prediction model is zero acceleration (constant state, F = I) with
 //! process noise; each estimator's output is a measurement of (part of) the state with its own
 //! noise. The covariance is diagonal-measurement, so each component is updated as an exact
-//! scalar Kalman step in turn. The fused colour and centre are fed back to both estimators
-//! (the colour prior of the region estimator and R_road of the boundary colour difference).
+//! scalar Kalman step in turn. The fused color and center are fed back to both estimators
+//! (the color prior of the region estimator and R_road of the boundary color difference).
 
 use nalgebra::{Matrix4, Vector4};
 
@@ -15,22 +15,22 @@ use crate::road::gabor_vp::GaborVpParams;
 use crate::road::region::{RoadRegion, RoadRegionEstimator, RoadRegionParams};
 
 /// Noise parameters of [`RoadFusion`] (standard deviations). Observation values from INVT
-/// `SuperPixelRoadSegmenter` (10 px position, 25 per colour channel) and
+/// `SuperPixelRoadSegmenter` (10 px position, 25 per color channel) and
 /// `VanishingPointDetector` (5 px boundary position). Every standard deviation must be finite
 /// and in `(0, 1e6]` (squared, it stays far from overflow in the covariance).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RoadFusionParams {
-    /// Process noise per frame, colour channels. Default 5.
-    pub process_colour_sd: f64,
+    /// Process noise per frame, color channels. Default 5.
+    pub process_color_sd: f64,
     /// Process noise per frame, road middle (pixels). Default 5.
     pub process_x_sd: f64,
-    /// Region estimator: colour observation noise. Default 25.
-    pub region_colour_sd: f64,
+    /// Region estimator: color observation noise. Default 25.
+    pub region_color_sd: f64,
     /// Region estimator: road-middle observation noise (pixels). Default 10.
     pub region_x_sd: f64,
-    /// Boundary estimator: colour observation noise. Default 25.
-    pub boundary_colour_sd: f64,
+    /// Boundary estimator: color observation noise. Default 25.
+    pub boundary_color_sd: f64,
     /// Boundary estimator: road-middle observation noise (pixels). Default 5.
     pub boundary_x_sd: f64,
 }
@@ -38,32 +38,32 @@ pub struct RoadFusionParams {
 impl Default for RoadFusionParams {
     fn default() -> Self {
         Self {
-            process_colour_sd: 5.0,
+            process_color_sd: 5.0,
             process_x_sd: 5.0,
-            region_colour_sd: 25.0,
+            region_color_sd: 25.0,
             region_x_sd: 10.0,
-            boundary_colour_sd: 25.0,
+            boundary_color_sd: 25.0,
             boundary_x_sd: 5.0,
         }
     }
 }
 
-/// One estimator's measurement: the road middle (pixels) and optionally the road colour.
+/// One estimator's measurement: the road middle (pixels) and optionally the road color.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RoadMeasurement {
     /// Road middle x (pixels).
     pub center_x: f32,
-    /// Road colour (RGB 0..255), when the estimator reports one.
-    pub colour: Option<[f32; 3]>,
+    /// Road color (RGB 0..255), when the estimator reports one.
+    pub color: Option<[f32; 3]>,
 }
 
 /// The fused estimate.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct FusedRoad {
-    /// Road colour (RGB).
-    pub colour: [f32; 3],
+    /// Road color (RGB).
+    pub color: [f32; 3],
     /// Road middle x (pixels).
     pub center_x: f32,
     /// Standard deviation of the road middle (pixels).
@@ -76,22 +76,22 @@ pub struct RoadFusion {
     params: RoadFusionParams,
     state: Vector4<f64>,
     cov: Matrix4<f64>,
-    initialised: [bool; 4],
+    initialized: [bool; 4],
 }
 
 impl RoadFusion {
-    /// A filter with no estimate yet; the first measurement of each component initialises it.
+    /// A filter with no estimate yet; the first measurement of each component initializes it.
     ///
     /// # Errors
     /// [`VisionError::InvalidParameter`] when a standard deviation is not finite and in
     /// `(0, 1e6]`.
     pub fn new(params: RoadFusionParams) -> Result<Self, VisionError> {
         for v in [
-            params.process_colour_sd,
+            params.process_color_sd,
             params.process_x_sd,
-            params.region_colour_sd,
+            params.region_color_sd,
             params.region_x_sd,
-            params.boundary_colour_sd,
+            params.boundary_color_sd,
             params.boundary_x_sd,
         ] {
             if !(v.is_finite() && v > 0.0 && v <= 1e6) {
@@ -105,16 +105,16 @@ impl RoadFusion {
             params,
             state: Vector4::zeros(),
             cov: Matrix4::zeros(),
-            initialised: [false; 4],
+            initialized: [false; 4],
         })
     }
 
     /// Prediction with the zero-acceleration model: the state stays, covariance grows by Q.
     pub fn predict(&mut self) {
-        let qc = self.params.process_colour_sd.powi(2);
+        let qc = self.params.process_color_sd.powi(2);
         let qx = self.params.process_x_sd.powi(2);
         for (i, q) in [qc, qc, qc, qx].into_iter().enumerate() {
-            if self.initialised[i] {
+            if self.initialized[i] {
                 self.cov[(i, i)] += q;
             }
         }
@@ -125,10 +125,10 @@ impl RoadFusion {
             return;
         }
         let r = sd * sd;
-        if !self.initialised[i] {
+        if !self.initialized[i] {
             self.state[i] = z;
             self.cov[(i, i)] = r;
-            self.initialised[i] = true;
+            self.initialized[i] = true;
             return;
         }
         // Scalar update with H = e_i: K = P e_i / (P_ii + r).
@@ -140,11 +140,11 @@ impl RoadFusion {
         self.cov -= k * row;
     }
 
-    fn measure(&mut self, m: &RoadMeasurement, colour_sd: f64, x_sd: f64) {
+    fn measure(&mut self, m: &RoadMeasurement, color_sd: f64, x_sd: f64) {
         self.update_component(3, f64::from(m.center_x), x_sd);
-        if let Some(c) = m.colour {
+        if let Some(c) = m.color {
             for (i, &v) in c.iter().enumerate() {
-                self.update_component(i, f64::from(v), colour_sd);
+                self.update_component(i, f64::from(v), color_sd);
             }
         }
     }
@@ -155,8 +155,8 @@ impl RoadFusion {
     /// ```
     /// use beobot_vision::road::fusion::{RoadFusion, RoadFusionParams, RoadMeasurement};
     /// let mut f = RoadFusion::new(RoadFusionParams::default()).unwrap();
-    /// let region = RoadMeasurement { center_x: 150.0, colour: Some([100.0, 100.0, 100.0]) };
-    /// let boundary = RoadMeasurement { center_x: 160.0, colour: None };
+    /// let region = RoadMeasurement { center_x: 150.0, color: Some([100.0, 100.0, 100.0]) };
+    /// let boundary = RoadMeasurement { center_x: 160.0, color: None };
     /// let out = f.update(Some(&region), Some(&boundary)).unwrap();
     /// // First frame: inverse-variance mix of 150 (sd 10) and 160 (sd 5) = 158.
     /// assert!((out.center_x - 158.0).abs() < 1e-4);
@@ -169,10 +169,10 @@ impl RoadFusion {
         self.predict();
         let p = self.params;
         if let Some(m) = region {
-            self.measure(m, p.region_colour_sd, p.region_x_sd);
+            self.measure(m, p.region_color_sd, p.region_x_sd);
         }
         if let Some(m) = boundary {
-            self.measure(m, p.boundary_colour_sd, p.boundary_x_sd);
+            self.measure(m, p.boundary_color_sd, p.boundary_x_sd);
         }
         self.estimate()
     }
@@ -180,27 +180,27 @@ impl RoadFusion {
     /// The current estimate, once the road middle has been measured.
     #[must_use]
     pub fn estimate(&self) -> Option<FusedRoad> {
-        if !self.initialised[3] {
+        if !self.initialized[3] {
             return None;
         }
         let c = |i: usize| {
-            if self.initialised[i] {
+            if self.initialized[i] {
                 self.state[i] as f32
             } else {
                 f32::NAN
             }
         };
         Some(FusedRoad {
-            colour: [c(0), c(1), c(2)],
+            color: [c(0), c(1), c(2)],
             center_x: self.state[3] as f32,
             center_sd: self.cov[(3, 3)].sqrt() as f32,
         })
     }
 
-    /// The fused road colour, if measured (feedback for both estimators).
+    /// The fused road color, if measured (feedback for both estimators).
     #[must_use]
-    pub fn colour(&self) -> Option<[f32; 3]> {
-        self.initialised[..3].iter().all(|&b| b).then(|| {
+    pub fn color(&self) -> Option<[f32; 3]> {
+        self.initialized[..3].iter().all(|&b| b).then(|| {
             [
                 self.state[0] as f32,
                 self.state[1] as f32,
@@ -217,19 +217,19 @@ pub struct FusedFrame {
     pub region: RoadRegion,
     /// The Gabor boundary estimator's output.
     pub boundary: GaborRoad,
-    /// Row (input pixels) at which both centres are measured and fused.
+    /// Row (input pixels) at which both centers are measured and fused.
     pub center_row: f32,
     /// The fused estimate.
     pub fused: Option<FusedRoad>,
 }
 
 /// The complete chapter-4 system: road region (4.2.1) and Gabor road boundary (4.2.2) fused by
-/// the Kalman filter (4.2.3), whose colour is fed back to both estimators.
+/// the Kalman filter (4.2.3), whose color is fed back to both estimators.
 ///
 /// Frame size: the fused road middle is in input pixels of one frame size. A frame of another
 /// size than the previous one starts a new sequence: both estimators and the Kalman filter
 /// are reset first. Measurements outside the image (`0 ..= width − 1`) are not fused, so the
-/// fused centre always lies inside the image.
+/// fused center always lies inside the image.
 #[derive(Debug, Clone)]
 pub struct FusedRoadEstimator {
     region: RoadRegionEstimator,
@@ -270,7 +270,7 @@ impl FusedRoadEstimator {
         self.fusion = RoadFusion {
             state: Vector4::zeros(),
             cov: Matrix4::zeros(),
-            initialised: [false; 4],
+            initialized: [false; 4],
             ..self.fusion.clone()
         };
         self.frame_size = None;
@@ -289,7 +289,7 @@ impl FusedRoadEstimator {
         )
     }
 
-    /// One frame: both estimators, the Kalman update, and the colour feedback.
+    /// One frame: both estimators, the Kalman update, and the color feedback.
     ///
     /// # Errors
     /// As [`RoadRegionEstimator::update`] and [`GaborRoadTracker::update`].
@@ -301,23 +301,23 @@ impl FusedRoadEstimator {
         self.frame_size = Some(size);
         let region = self.region.update(frame)?;
         let boundary = self.boundary.update(frame)?;
-        // The region estimator reads its centre `centre_row` work rows above the bottom;
+        // The region estimator reads its center `center_row` work rows above the bottom;
         // measure the boundary middle on the same row.
         let p = self.region_params;
         let sy = frame.height() as f32 / p.work_height as f32;
-        let row_work = p.work_height as f32 - 1.0 - p.centre_row as f32;
+        let row_work = p.work_height as f32 - 1.0 - p.center_row as f32;
         let center_row = (row_work + 0.5) * sy - 0.5;
         let inside = |x: &f32| (0.0..=(size.0 - 1) as f32).contains(x);
         let rm = region.center_x.filter(inside).map(|x| RoadMeasurement {
             center_x: x,
-            colour: Some(region.region_colour),
+            color: Some(region.region_color),
         });
         let bm = boundary
             .center_at(center_row)
             .filter(inside)
             .map(|x| RoadMeasurement {
                 center_x: x,
-                colour: boundary.road_colour,
+                color: boundary.road_color,
             });
         let fused = self.update_measurements(rm.as_ref(), bm.as_ref());
         Ok(FusedFrame {
@@ -334,9 +334,9 @@ impl FusedRoadEstimator {
         bm: Option<&RoadMeasurement>,
     ) -> Option<FusedRoad> {
         let fused = self.fusion.update(rm, bm);
-        if let Some(c) = self.fusion.colour() {
-            self.region.set_road_colour(c);
-            self.boundary.set_road_colour(c);
+        if let Some(c) = self.fusion.color() {
+            self.region.set_road_color(c);
+            self.boundary.set_road_color(c);
         }
         fused
     }
@@ -351,21 +351,21 @@ mod tests {
         let mut f = RoadFusion::new(RoadFusionParams::default()).unwrap();
         let m = RoadMeasurement {
             center_x: 100.0,
-            colour: None,
+            color: None,
         };
-        // Frame 1: initialised to 100 with variance 100 (sd 10).
+        // Frame 1: initialized to 100 with variance 100 (sd 10).
         let e = f.update(Some(&m), None).unwrap();
         assert_eq!((e.center_x, e.center_sd), (100.0, 10.0));
-        assert_eq!(f.colour(), None);
+        assert_eq!(f.color(), None);
         // Frame 2: P = 100 + 25 = 125; measurement 110 with r = 100: K = 125/225.
         let m2 = RoadMeasurement {
             center_x: 110.0,
-            colour: Some([1.0, 2.0, 3.0]),
+            color: Some([1.0, 2.0, 3.0]),
         };
         let e = f.update(Some(&m2), None).unwrap();
         assert!((f64::from(e.center_x) - (100.0 + 10.0 * 125.0 / 225.0)).abs() < 1e-4);
         assert!((f64::from(e.center_sd) - (125.0f64 * 100.0 / 225.0).sqrt()).abs() < 1e-4);
-        assert_eq!(f.colour(), Some([1.0, 2.0, 3.0]));
+        assert_eq!(f.color(), Some([1.0, 2.0, 3.0]));
     }
 
     #[test]
@@ -375,19 +375,19 @@ mod tests {
             let n = if i % 2 == 0 { 8.0 } else { -8.0 };
             let m = RoadMeasurement {
                 center_x: 160.0 + n,
-                colour: Some([90.0 - n, 90.0, 90.0 + n]),
+                color: Some([90.0 - n, 90.0, 90.0 + n]),
             };
             f.update(
                 Some(&m),
                 Some(&RoadMeasurement {
                     center_x: 160.0 - n / 2.0,
-                    colour: None,
+                    color: None,
                 }),
             );
         }
         let e = f.estimate().unwrap();
         assert!((e.center_x - 160.0).abs() < 3.0);
-        assert!((e.colour[0] - 90.0).abs() < 5.0);
+        assert!((e.color[0] - 90.0).abs() < 5.0);
         let bad = RoadFusionParams {
             region_x_sd: 0.0,
             ..Default::default()
@@ -408,7 +408,7 @@ mod proptests {
             let mut f = RoadFusion::new(RoadFusionParams::default()).unwrap();
             let (lo, hi) = xs.iter().fold((f32::MAX, f32::MIN), |(a, b), &x| (a.min(x), b.max(x)));
             for &x in &xs {
-                let e = f.update(Some(&RoadMeasurement { center_x: x, colour: None }), None).unwrap();
+                let e = f.update(Some(&RoadMeasurement { center_x: x, color: None }), None).unwrap();
                 prop_assert!(e.center_x.is_finite() && e.center_sd > 0.0);
                 prop_assert!(e.center_x >= lo - 1e-2 && e.center_x <= hi + 1e-2);
             }

@@ -1,13 +1,13 @@
 //! Road boundaries from the Gabor vanishing point (dissertation 4.2.2, eqs. 4.4 and 4.5; INVT
 //! `VanishingPointDetector::findBestRay`; algorithms.md V8, A12, A13), and the stateful Gabor
-//! road recogniser.
+//! road recognizer.
 //!
 //! Rays leave the VP downwards at 20°..160° in 5° steps (29 rays; angle from +x towards +y, so
 //! 90° is straight down, > 90° goes down-left). Each ray is scored by
 //! GRVS × CD: eq. 4.4 `GRVS = (|B_max| / |l|)² / std(B_max)` (ray pixels binned by their
 //! dominant orientation, std of the Gabor strength in the fullest bin, A13) and eq. 4.5
 //! `CD = diff(R1, R2) − diff(R_road, R1)` (mean RGB of the 20° fans inside and outside the
-//! ray; no road-colour term until a road colour is known). The left boundary is the best ray
+//! ray; no road-color term until a road color is known). The left boundary is the best ray
 //! left of the vertical, the right one the best of the others. The road middle is the middle
 //! of the bottom-row segment between the boundaries.
 
@@ -52,8 +52,8 @@ pub struct BoundaryParams {
     pub step_deg: f32,
     /// Fan width on each side of a ray (degrees, in `[0, 180]`). Default 20.
     pub fan_deg: f32,
-    /// Weight of the road-colour term of eq. 4.5 (finite, in `[0, 1e6]`). Default 1.
-    pub road_colour_weight: f32,
+    /// Weight of the road-color term of eq. 4.5 (finite, in `[0, 1e6]`). Default 1.
+    pub road_color_weight: f32,
     /// Added to std(B_max) in eq. 4.4 so a flat bin does not divide by zero (finite, in
     /// `(0, 1e6]`). Default 1.
     pub std_epsilon: f32,
@@ -66,7 +66,7 @@ impl Default for BoundaryParams {
             max_angle_deg: 160.0,
             step_deg: 5.0,
             fan_deg: 20.0,
-            road_colour_weight: 1.0,
+            road_color_weight: 1.0,
             std_epsilon: 1.0,
         }
     }
@@ -88,7 +88,7 @@ impl BoundaryParams {
         )?;
         in_range("step_deg", self.step_deg, 0.1, 180.0)?;
         in_range("fan_deg", self.fan_deg, 0.0, 180.0)?;
-        in_range("road_colour_weight", self.road_colour_weight, 0.0, 1e6)?;
+        in_range("road_color_weight", self.road_color_weight, 0.0, 1e6)?;
         in_range("std_epsilon", self.std_epsilon, f32::MIN_POSITIVE, 1e6)?;
         Ok(())
     }
@@ -225,7 +225,7 @@ fn dist(a: [f32; 3], b: [f32; 3]) -> f32 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
 
-/// Both boundaries and the road colour between them (work-image pixels).
+/// Both boundaries and the road color between them (work-image pixels).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RoadBoundaries {
@@ -233,8 +233,8 @@ pub struct RoadBoundaries {
     pub left: Option<BoundaryRay>,
     /// Right boundary (angle ≤ 90°).
     pub right: Option<BoundaryRay>,
-    /// Mean colour of the fan between the two boundaries.
-    pub road_colour: Option<[f32; 3]>,
+    /// Mean color of the fan between the two boundaries.
+    pub road_color: Option<[f32; 3]>,
 }
 
 /// Scores all rays from `vp` by GRVS × CD and keeps the best on each side. No boundaries
@@ -245,7 +245,7 @@ pub fn find_boundaries(
     field: &OrientationField,
     rgb: &RgbImage,
     vp: Point2<f32>,
-    road_colour: Option<[f32; 3]>,
+    road_color: Option<[f32; 3]>,
     params: &BoundaryParams,
 ) -> RoadBoundaries {
     if params.validate().is_err()
@@ -254,7 +254,7 @@ pub fn find_boundaries(
         return RoadBoundaries {
             left: None,
             right: None,
-            road_colour: None,
+            road_color: None,
         };
     }
     let bins = AngleBins::new(rgb, vp);
@@ -281,8 +281,8 @@ pub fn find_boundaries(
             continue;
         };
         let mut cd = dist(r1, r2);
-        if let Some(rc) = road_colour {
-            cd -= params.road_colour_weight * dist(rc, r1);
+        if let Some(rc) = road_color {
+            cd -= params.road_color_weight * dist(rc, r1);
         }
         let g = grvs(field, vp, a, params);
         let score = g * cd;
@@ -301,18 +301,18 @@ pub fn find_boundaries(
     }
     let left = best[0].map(|b| b.1);
     let right = best[1].map(|b| b.1);
-    let road_colour = match (left, right) {
+    let road_color = match (left, right) {
         (Some(l), Some(r)) => bins.mean(r.angle_deg, l.angle_deg),
         _ => None,
     };
     RoadBoundaries {
         left,
         right,
-        road_colour,
+        road_color,
     }
 }
 
-/// The Gabor recogniser's output in input-image pixels.
+/// The Gabor recognizer's output in input-image pixels.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct GaborRoad {
@@ -326,8 +326,8 @@ pub struct GaborRoad {
     /// `None` when it falls outside the image (`0 ..= width − 1`): boundaries that cross
     /// before the bottom row are no road.
     pub center_x: Option<f32>,
-    /// Mean road colour between the boundaries.
-    pub road_colour: Option<[f32; 3]>,
+    /// Mean road color between the boundaries.
+    pub road_color: Option<[f32; 3]>,
 }
 
 impl GaborRoad {
@@ -344,18 +344,18 @@ impl GaborRoad {
     }
 }
 
-/// Stateful Gabor road recogniser: VP memory for the candidate windows (A14) and the road
-/// colour of eq. 4.5 (its own, or fed back by the Kalman fusion).
+/// Stateful Gabor road recognizer: VP memory for the candidate windows (A14) and the road
+/// color of eq. 4.5 (its own, or fed back by the Kalman fusion).
 ///
 /// Frame size: the memory holds work-image positions of one frame size. A frame of another
-/// size than the previous one starts a new sequence: the VP memory and the road colour are
+/// size than the previous one starts a new sequence: the VP memory and the road color are
 /// cleared first (its parameters do not depend on the frame size, so no error is needed).
 #[derive(Debug, Clone)]
 pub struct GaborRoadTracker {
     vp: GaborVpParams,
     boundary: BoundaryParams,
     memory: Vec<Point2<f32>>,
-    road_colour: Option<[f32; 3]>,
+    road_color: Option<[f32; 3]>,
     frames: usize,
     frame_size: Option<(u32, u32)>,
 }
@@ -368,24 +368,24 @@ impl GaborRoadTracker {
             vp,
             boundary,
             memory: Vec::new(),
-            road_colour: None,
+            road_color: None,
             frames: 0,
             frame_size: None,
         }
     }
 
-    /// Forgets the VP memory and the road colour (as a frame of a new size does).
+    /// Forgets the VP memory and the road color (as a frame of a new size does).
     pub fn reset(&mut self) {
         self.memory.clear();
-        self.road_colour = None;
+        self.road_color = None;
         self.frames = 0;
         self.frame_size = None;
     }
 
     /// Replaces R_road of eq. 4.5 (Kalman feedback, dissertation 4.2.3).
-    pub fn set_road_colour(&mut self, colour: [f32; 3]) {
-        if colour.iter().all(|c| c.is_finite()) {
-            self.road_colour = Some(colour);
+    pub fn set_road_color(&mut self, color: [f32; 3]) {
+        if color.iter().all(|c| c.is_finite()) {
+            self.road_color = Some(color);
         }
     }
 
@@ -439,16 +439,16 @@ impl GaborRoadTracker {
                 left: None,
                 right: None,
                 center_x: None,
-                road_colour: None,
+                road_color: None,
             });
         };
         self.memory.push(vp.point);
         if self.memory.len() > self.vp.memory {
             self.memory.remove(0);
         }
-        let b = find_boundaries(&field, &small, vp.point, self.road_colour, &self.boundary);
-        if let Some(c) = b.road_colour {
-            self.road_colour = Some(c);
+        let b = find_boundaries(&field, &small, vp.point, self.road_color, &self.boundary);
+        if let Some(c) = b.road_color {
+            self.road_color = Some(c);
         }
         let (sx, sy) = (w as f32 / ww as f32, h as f32 / wh as f32);
         let up = |p: Point2<f32>| Point2::new((p.x + 0.5) * sx - 0.5, (p.y + 0.5) * sy - 0.5);
@@ -465,12 +465,12 @@ impl GaborRoadTracker {
             left: b.left.map(|l| [up(vp.point), up(l.end)]),
             right: b.right.map(|r| [up(vp.point), up(r.end)]),
             center_x,
-            road_colour: b.road_colour,
+            road_color: b.road_color,
         })
     }
 }
 
-/// Single-image Gabor road recognition (no memory, no road-colour prior).
+/// Single-image Gabor road recognition (no memory, no road-color prior).
 ///
 /// # Errors
 /// As [`GaborRoadTracker::update`].
@@ -539,7 +539,7 @@ mod tests {
     }
 
     #[test]
-    fn colour_difference_picks_the_colour_edge() {
+    fn color_difference_picks_the_color_edge() {
         // Flat field (GRVS equal for all rays) and a grey wedge between 60° and 120°.
         let (w, h) = (160u32, 120u32);
         let vp = Point2::new(80.0, 20.0);
@@ -563,7 +563,7 @@ mod tests {
         let b = find_boundaries(&field, &rgb, vp, None, &BoundaryParams::default());
         assert_eq!(b.left.unwrap().angle_deg, 120.0);
         assert_eq!(b.right.unwrap().angle_deg, 60.0);
-        let c = b.road_colour.unwrap();
+        let c = b.road_color.unwrap();
         assert!((c[0] - 120.0).abs() < 1.0);
     }
 }

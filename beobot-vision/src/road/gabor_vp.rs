@@ -2,9 +2,9 @@
 //! `VanishingPointDetector`; algorithms.md V8, A10, A11, A14).
 //!
 //! 1. Dyadic Gabor pyramids G_{α,s} (4 orientations × 3 scales, crate `gabor`), each scale
-//!    min-max normalised to [0, 255], resized to the work image and averaged (eq. 4.1).
+//!    min-max normalized to [0, 255], resized to the work image and averaged (eq. 4.1).
 //! 2. Per pixel, the dominant texture orientation and the confidence of eq. 4.2,
-//!    `1 − Ḡ_{SA(2)} / Ḡ_{SA(1)}`, min-max normalised to [0, 1]; voters need confidence > 0.3.
+//!    `1 − Ḡ_{SA(2)} / Ḡ_{SA(1)}`, min-max normalized to [0, 1]; voters need confidence > 0.3.
 //! 3. Voting: every candidate V collects from voters p in the half-disk below it (radius
 //!    0.35 × diagonal) eq. 4.3, `1 / (1 + γ·d)` for γ ≤ 8° (γ in degrees, d = |Vp| / diagonal),
 //!    or Kong's rule `1 / (1 + (γ·d)²)` for γ ≤ 5° / (1 + 2d) ([`VoteRule`]).
@@ -66,7 +66,7 @@ pub struct GaborVpParams {
     pub halve_axis_orientations: bool,
     /// Orientation read-out. Default interpolated.
     pub orientation: OrientationEstimate,
-    /// Voters need a normalised confidence above this (finite, in `[0, 1]`). Default 0.3.
+    /// Voters need a normalized confidence above this (finite, in `[0, 1]`). Default 0.3.
     pub min_confidence: f32,
     /// Absolute floor of the Gabor energy, grey levels of the 0..255 work image (finite, in
     /// `[0, 255]`). A (scale, orientation) map whose largest response is at most this is flat:
@@ -264,7 +264,7 @@ pub struct OrientationField {
     /// Edge (texture) direction in radians in [0, π), row-major: the direction along the
     /// stripes, perpendicular to the winning filter's wave vector.
     pub direction: Vec<f32>,
-    /// Normalised confidence in [0, 1] (eq. 4.2, min-max normalised).
+    /// Normalized confidence in [0, 1] (eq. 4.2, min-max normalized).
     pub confidence: Vec<f32>,
     /// Index of the largest orientation response.
     pub argmax: Vec<u8>,
@@ -288,7 +288,7 @@ impl OrientationField {
     }
 }
 
-fn normalise_255(img: &mut FloatImage, floor: f32) {
+fn normalize_255(img: &mut FloatImage, floor: f32) {
     let (mut lo, mut hi) = (f32::MAX, f32::MIN);
     for &v in img.as_raw() {
         lo = lo.min(v);
@@ -334,7 +334,7 @@ pub fn orientation_field(
     for level in &pyr.levels {
         for (k, map) in level.iter().enumerate() {
             let mut m = map.clone();
-            normalise_255(&mut m, params.min_response);
+            normalize_255(&mut m, params.min_response);
             let full = if m.dimensions() == (w, h) {
                 m
             } else {
@@ -730,7 +730,7 @@ mod tests {
     }
 
     #[test]
-    fn finds_the_centre_of_a_ray_fan() {
+    fn finds_the_center_of_a_ray_fan() {
         let p = GaborVpParams::default();
         let f = orientation_field(&rays(80.0, 40.0), &p).unwrap();
         let vp = detect_vanishing_point(&f, &p).unwrap();

@@ -17,7 +17,7 @@ pub struct RoadGeometryParams {
     /// Degrees of heading per pixel of VP offset. Default 0.16875 (BeoRoadFinder: 27° per
     /// 160 px, the Beobot 60°-class lens at 320 px; see [`RoadGeometryParams::from_fov`]).
     pub deg_per_px: f32,
-    /// Millimetres of lateral offset per pixel at the image bottom. Default 9.525.
+    /// Millimeters of lateral offset per pixel at the image bottom. Default 9.525.
     pub mm_per_px: f32,
 }
 
@@ -71,8 +71,8 @@ pub fn vp_heading_deg(vp_x: f32, width: u32, params: &RoadGeometryParams) -> f32
     -(width as f32 / 2.0 - vp_x) * params.deg_per_px
 }
 
-/// Lateral deviation in millimetres of the road centre from the image centre at the bottom:
-/// `(centre_x − W/2) · mm_per_px`. A plain formula, like [`vp_heading_deg`]: non-finite in,
+/// Lateral deviation in millimeters of the road center from the image center at the bottom:
+/// `(center_x − W/2) · mm_per_px`. A plain formula, like [`vp_heading_deg`]: non-finite in,
 /// non-finite out.
 ///
 /// # Example
@@ -206,17 +206,17 @@ impl HeadingFilter {
         if (best as f64) < self.params.min_fraction * self.values.len() as f64 {
             return self.estimate;
         }
-        // Mean of the values in the window, unwrapped around the window's centre.
-        let centre = (best_start as f64 + wb as f64 / 2.0) * bw;
+        // Mean of the values in the window, unwrapped around the window's center.
+        let center = (best_start as f64 + wb as f64 / 2.0) * bw;
         let (mut sum, mut n) = (0.0, 0usize);
         for &v in &self.values {
             let b = ((v / bw) as usize).min(nb - 1);
             if (b + nb - best_start) % nb < wb {
-                sum += wrap_diff(v, centre);
+                sum += wrap_diff(v, center);
                 n += 1;
             }
         }
-        self.estimate = Some((centre + sum / n as f64).rem_euclid(360.0));
+        self.estimate = Some((center + sum / n as f64).rem_euclid(360.0));
         self.estimate
     }
 }

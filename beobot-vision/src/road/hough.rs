@@ -1,4 +1,4 @@
-//! The contour-based road recogniser of dissertation 5.2.2.1 as a whole: Canny → Hough segments →
+//! The contour-based road recognizer of dissertation 5.2.2.1 as a whole: Canny → Hough segments →
 //! filtering → horizon VP vote (eqs. 5.5/5.6) → road lines, and the line tracker with its
 //! health rules, detector/tracker merging, VP refinement and lateral offset (algorithms.md V9).
 //!
@@ -21,7 +21,7 @@ use crate::road::lines::{
     search_order, track_line_on,
 };
 
-/// All parameters of the Hough road recogniser.
+/// All parameters of the Hough road recognizer.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct HoughRoadParams {
@@ -100,7 +100,7 @@ impl HoughRoadParams {
     }
 }
 
-/// Result of the Hough road recogniser for one frame (pixels, degrees).
+/// Result of the Hough road recognizer for one frame (pixels, degrees).
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct HoughRoad {
@@ -112,7 +112,7 @@ pub struct HoughRoad {
     pub right: Option<RoadLine>,
     /// All road lines of this frame, best first.
     pub lines: Vec<RoadLine>,
-    /// Road centre x on the bottom row: midpoint of the two boundaries there (each
+    /// Road center x on the bottom row: midpoint of the two boundaries there (each
     /// extrapolated past the image side when needed); `None` when the midpoint itself falls
     /// outside the image (`0 ..= width − 1`).
     pub center_x: Option<f32>,
@@ -244,7 +244,7 @@ pub struct TrackedLine {
     pub anchor_x: Option<f32>,
 }
 
-/// Stateful Hough road recogniser: detection every frame plus line tracking.
+/// Stateful Hough road recognizer: detection every frame plus line tracking.
 ///
 /// Frame size: the tracked lines are in pixels of the first frame and the parameters are
 /// sized for it ([`HoughRoadParams::for_size`]), so a frame of another size is refused with

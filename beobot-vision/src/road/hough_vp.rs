@@ -397,7 +397,7 @@ mod tests {
     #[test]
     fn eq_5_5_angular_hand_values() {
         let p = HoughVpParams::default();
-        // Horizontal segment centred at (100, 100), length 20; a point 100 px along the line
+        // Horizontal segment centerd at (100, 100), length 20; a point 100 px along the line
         // and 1.745 px off it is 1° away: half the 2° tolerance.
         let s = LineSegment::new(90.0, 100.0, 110.0, 100.0);
         let off = 100.0 * 1f32.to_radians().tan();

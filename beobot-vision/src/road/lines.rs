@@ -473,7 +473,7 @@ pub(crate) fn track_line_on(
 }
 
 /// Forward projection (algorithms.md V9 item 8): runs [`track_line`] on each line over every
-/// edge map received while the full recogniser was busy, oldest first.
+/// edge map received while the full recognizer was busy, oldest first.
 #[must_use]
 pub fn forward_project(
     lines: &[RoadLine],

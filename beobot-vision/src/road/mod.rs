@@ -4,9 +4,9 @@
 //! | [`RoadMethod`] | module | what it finds |
 //! |---|---|---|
 //! | `Hough` | [`hough`] ([`hough_vp`], [`lines`]) | Canny edges, Hough segments, VP vote, road lines and their tracking (5.2.2.1) |
-//! | `Gabor` | [`gabor_vp`], [`gabor_boundary`] | Gabor texture-orientation VP and GRVS × colour boundaries (4.2.2) |
+//! | `Gabor` | [`gabor_vp`], [`gabor_boundary`] | Gabor texture-orientation VP and GRVS × color boundaries (4.2.2) |
 //! | `Region` | [`region`] | road region from graph segmentation (4.2.1) |
-//! | `Fused` | [`fusion`] | region and Gabor boundary centres fused by the Kalman filter (4.2.3); the VP is the Hough recogniser's (the complete system of 5.2.2.1), the Gabor one where no segment votes |
+//! | `Fused` | [`fusion`] | region and Gabor boundary centers fused by the Kalman filter (4.2.3); the VP is the Hough recognizer's (the complete system of 5.2.2.1), the Gabor one where no segment votes |
 //!
 //! The road heading histogram filter of 5.2.2.1 is in [`heading`].
 //!
@@ -14,7 +14,7 @@
 //! Heading and lateral offset are in physical units through a pinhole [`Camera`] (focal
 //! length in pixels, principal point, height above the ground). [`Camera::beobot`] is the
 //! Beobot 2.0 camera at any image size; [`Camera::from_hfov`] and [`Camera::new`] describe
-//! others. Pixel coordinates have integer values at pixel centres, x right, y down.
+//! others. Pixel coordinates have integer values at pixel centers, x right, y down.
 //!
 //! # Example
 //! ```
@@ -49,11 +49,11 @@ use region::{RoadRegion, RoadRegionEstimator, RoadRegionParams};
 /// 0.16875°/px at 320 px is a 54° field.
 pub const BEOBOT_HALF_HFOV_DEG: f32 = 27.0;
 
-/// Height of the Beobot 2.0 camera above the ground (metres): with its 54° field and a level
+/// Height of the Beobot 2.0 camera above the ground (meters): with its 54° field and a level
 /// camera this gives BeoRoadFinder's 9.525 mm per pixel on the bottom row of a 320×240 frame.
 pub const BEOBOT_CAMERA_HEIGHT_M: f32 = 1.13;
 
-/// A pinhole camera for one image size (pixels, metres).
+/// A pinhole camera for one image size (pixels, meters).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Camera {
@@ -65,7 +65,7 @@ pub struct Camera {
     pub focal_px: f32,
     /// Principal point (pixels).
     pub principal: Point2<f32>,
-    /// Height of the optical centre above the ground plane (metres).
+    /// Height of the optical center above the ground plane (meters).
     pub height_m: f32,
 }
 
@@ -94,7 +94,7 @@ impl Camera {
     }
 
     /// A level camera with horizontal field of view `hfov_deg` and the principal point at the
-    /// image centre.
+    /// image center.
     ///
     /// # Errors
     /// As [`Camera::new`]; also a field of view outside (0, 180) degrees.
@@ -111,7 +111,7 @@ impl Camera {
             });
         }
         let f = 0.5 * width as f32 / (0.5 * hfov_deg).to_radians().tan();
-        Self::new(width, height, f, centre(width, height), height_m)
+        Self::new(width, height, f, center(width, height), height_m)
     }
 
     /// The Beobot 2.0 camera (54° horizontal field, 1.13 m high, level) at `width`×`height`.
@@ -123,7 +123,7 @@ impl Camera {
             width,
             height,
             focal_px: f,
-            principal: centre(width, height),
+            principal: center(width, height),
             height_m: BEOBOT_CAMERA_HEIGHT_M,
         }
     }
@@ -159,7 +159,7 @@ impl Camera {
         Ok(())
     }
 
-    /// The same camera for images resized to `width`×`height` (pixel centres map as
+    /// The same camera for images resized to `width`×`height` (pixel centers map as
     /// `(x + 0.5)·s − 0.5`; the focal length scales with the width).
     #[must_use]
     pub fn scaled_to(&self, width: u32, height: u32) -> Self {
@@ -187,7 +187,7 @@ impl Camera {
         ((x - self.principal.x) / self.focal_px).atan().to_degrees()
     }
 
-    /// Lateral position on the ground plane of image point (`x`, `y`) (metres, positive
+    /// Lateral position on the ground plane of image point (`x`, `y`) (meters, positive
     /// right), for a horizon on row `horizon_y`: `(x − cx) · height / (y − horizon_y)`.
     /// `None` at or above the horizon.
     #[must_use]
@@ -197,20 +197,20 @@ impl Camera {
     }
 }
 
-fn centre(width: u32, height: u32) -> Point2<f32> {
+fn center(width: u32, height: u32) -> Point2<f32> {
     Point2::new(
         (width as f32 - 1.0).max(0.0) * 0.5,
         (height as f32 - 1.0).max(0.0) * 0.5,
     )
 }
 
-/// The row every estimator reports its road centre on: the top of the bottom 15 % of the
+/// The row every estimator reports its road center on: the top of the bottom 15 % of the
 /// image, the region estimator's read-out row (8 of 60 rows above the bottom, 4.2.1).
 #[must_use]
-pub fn centre_row(height: u32) -> f32 {
+pub fn center_row(height: u32) -> f32 {
     let p = RoadRegionParams::default();
     let sy = height as f32 / p.work_height as f32;
-    ((p.work_height - 1 - p.centre_row) as f32 + 0.5) * sy - 0.5
+    ((p.work_height - 1 - p.center_row) as f32 + 0.5) * sy - 0.5
 }
 
 /// Which road estimator.
@@ -220,7 +220,7 @@ pub fn centre_row(height: u32) -> f32 {
 pub enum RoadMethod {
     /// Canny edges, Hough segments, VP vote and road lines (5.2.2.1).
     Hough,
-    /// Gabor vanishing point and GRVS × colour boundaries (4.2.2).
+    /// Gabor vanishing point and GRVS × color boundaries (4.2.2).
     Gabor,
     /// Road region from graph segmentation (4.2.1).
     Region,
@@ -244,7 +244,7 @@ impl RoadMethod {
     }
 }
 
-/// Why an estimate lacks a vanishing point, boundaries or centre.
+/// Why an estimate lacks a vanishing point, boundaries or center.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
@@ -253,8 +253,8 @@ pub enum NoRoadReason {
     NoVanishingPoint,
     /// A VP was found but not both road boundaries.
     NoBoundaries,
-    /// The boundaries (or region) do not put the road centre inside the image.
-    CentreOutside,
+    /// The boundaries (or region) do not put the road center inside the image.
+    CenterOutside,
     /// The road region estimator found no road under its search window.
     NoRegion,
     /// This method does not estimate a vanishing point (the region estimator).
@@ -268,14 +268,14 @@ impl NoRoadReason {
         match self {
             Self::NoVanishingPoint => "no edges or texture voted for a vanishing point",
             Self::NoBoundaries => "vanishing point found but not both road boundaries",
-            Self::CentreOutside => "the road centre falls outside the image",
+            Self::CenterOutside => "the road center falls outside the image",
             Self::NoRegion => "no road region under the search window",
             Self::NotEstimated => "the region method estimates no vanishing point",
         }
     }
 }
 
-/// One frame's road, the same for every estimator (input-image pixels; degrees; metres).
+/// One frame's road, the same for every estimator (input-image pixels; degrees; meters).
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RoadEstimate {
@@ -287,20 +287,20 @@ pub struct RoadEstimate {
     pub left: Option<[Point2<f32>; 2]>,
     /// Right road boundary, as `left`.
     pub right: Option<[Point2<f32>; 2]>,
-    /// Road centre x on row `center_y`, inside the image.
+    /// Road center x on row `center_y`, inside the image.
     pub center_x: Option<f32>,
-    /// The row of `center_x` ([`centre_row`]).
+    /// The row of `center_x` ([`center_row`]).
     pub center_y: f32,
     /// Road heading from the VP through the camera (degrees, positive right).
     pub heading_deg: Option<f32>,
-    /// Lateral position of the road centre relative to the camera on the ground plane
-    /// (metres, positive = road centre to the right).
+    /// Lateral position of the road center relative to the camera on the ground plane
+    /// (meters, positive = road center to the right).
     pub lateral_offset_m: Option<f32>,
-    /// Share of the outputs found, in [0, 1]: VP, both boundaries and centre count a third
-    /// each (the region method: centre 1).
+    /// Share of the outputs found, in [0, 1]: VP, both boundaries and center count a third
+    /// each (the region method: center 1).
     pub confidence: f32,
     /// Why something is missing (`None` when every output is present; the region method
-    /// always says [`NoRoadReason::NotEstimated`] or why its centre is missing).
+    /// always says [`NoRoadReason::NotEstimated`] or why its center is missing).
     pub reason: Option<NoRoadReason>,
 }
 
@@ -308,13 +308,13 @@ pub struct RoadEstimate {
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum RoadParams {
-    /// The Hough recogniser.
+    /// The Hough recognizer.
     Hough(HoughRoadParams),
     /// The Gabor VP and boundaries.
     Gabor(GaborVpParams, BoundaryParams),
     /// The road region.
     Region(RoadRegionParams),
-    /// The fusion of region and Gabor boundary, with the Hough recogniser's VP.
+    /// The fusion of region and Gabor boundary, with the Hough recognizer's VP.
     Fused(Box<FusedParams>),
 }
 
@@ -330,7 +330,7 @@ pub struct FusedParams {
     pub boundary: BoundaryParams,
     /// Kalman filter.
     pub fusion: RoadFusionParams,
-    /// Hough recogniser (the VP).
+    /// Hough recognizer (the VP).
     pub hough: HoughRoadParams,
 }
 
@@ -377,11 +377,11 @@ enum Inner {
 
 /// Any of the four road estimators, built from a method (or its parameters) and a camera
 /// and stepped one frame at a time. State carries over between [`RoadEstimator::step`]
-/// calls (line tracking, VP memory, road colour, Kalman filter); [`RoadEstimator::reset`]
+/// calls (line tracking, VP memory, road color, Kalman filter); [`RoadEstimator::reset`]
 /// or [`RoadEstimator::estimate_once`] give single-image results.
 ///
 /// Frames of another size than the camera's are handled by scaling the camera; the Hough
-/// recogniser is rebuilt (its parameters depend on the size), the others reset.
+/// recognizer is rebuilt (its parameters depend on the size), the others reset.
 #[derive(Debug, Clone)]
 pub struct RoadEstimator {
     params: RoadParams,
@@ -479,7 +479,7 @@ impl RoadEstimator {
             }
             self.inner = build(&self.params)?;
         }
-        let cy = centre_row(h);
+        let cy = center_row(h);
         let cam = self.camera;
         let method = self.method();
         let mut e = match &mut self.inner {
@@ -511,7 +511,7 @@ impl RoadEstimator {
                 e.reason = if pixels == 0 {
                     Some(NoRoadReason::NoRegion)
                 } else if e.center_x.is_none() {
-                    Some(NoRoadReason::CentreOutside)
+                    Some(NoRoadReason::CenterOutside)
                 } else {
                     Some(NoRoadReason::NotEstimated)
                 };
@@ -527,7 +527,7 @@ impl RoadEstimator {
                     r.center_row,
                 );
                 // The VP and heading of the complete system (5.2.2.1) are the Hough
-                // recogniser's; the Gabor VP stands in where no segment voted.
+                // recognizer's; the Gabor VP stands in where no segment voted.
                 let h = hough.update(&intensity_u8(frame))?;
                 if let Some(v) = h.vp {
                     e.vp = Some(v);
@@ -543,7 +543,7 @@ impl RoadEstimator {
             .center_x
             .filter(|c| c.is_finite() && (0.0..=(w - 1) as f32).contains(c));
         if e.reason.is_none() && e.center_x.is_none() && method != RoadMethod::Region {
-            e.reason = Some(NoRoadReason::CentreOutside);
+            e.reason = Some(NoRoadReason::CenterOutside);
         }
         e.heading_deg = e.vp.map(|v| cam.heading_deg(v.x));
         let horizon = e.vp.map_or(cam.principal.y, |v| v.y);

@@ -1,11 +1,11 @@
 //! Road-region estimation (dissertation 4.2.1; INVT `SuperPixelRoadSegmenter`; algorithms.md V7).
 //!
 //! The frame is reduced to 80×60 and segmented (Felzenszwalb–Huttenlocher, k 400, sigma 0.5,
-//! min size 100). The segments hitting a 21×5 search window at the bottom centre are the
-//! candidates; the one closest in mean colour to the current road colour is the road. The
-//! window is W_fixed (bottom centre) normally and W_float (same size, at the previous road
-//! centre) after the region changed too much in pixel count, position or colour; it returns
-//! to W_fixed when the two windows overlap by at least 60 %. The road centre is the middle of
+//! min size 100). The segments hitting a 21×5 search window at the bottom center are the
+//! candidates; the one closest in mean color to the current road color is the road. The
+//! window is W_fixed (bottom center) normally and W_float (same size, at the previous road
+//! center) after the region changed too much in pixel count, position or color; it returns
+//! to W_fixed when the two windows overlap by at least 60 %. The road center is the middle of
 //! a least-squares line through the row-wise road midpoints of the bottom rows.
 
 use image::RgbImage;
@@ -29,13 +29,13 @@ pub struct RoadRegionParams {
     pub window_row_low: u32,
     /// Highest window row, counted up from the bottom row. Default 5.
     pub window_row_high: u32,
-    /// Candidates smaller than this are ignored when a road colour is known (pixels).
+    /// Candidates smaller than this are ignored when a road color is known (pixels).
     /// Default 100.
     pub min_region_px: usize,
-    /// Accept a candidate whose mean colour is within this RGB distance (finite, ≥ 0).
+    /// Accept a candidate whose mean color is within this RGB distance (finite, ≥ 0).
     /// Default 50.
-    pub colour_accept: f32,
-    /// Weight of the old road colour when blending towards a rejected candidate (in
+    pub color_accept: f32,
+    /// Weight of the old road color when blending towards a rejected candidate (in
     /// `[0, 1]`). Default 0.8.
     pub blend: f32,
     /// Single-candidate case: minimum green channel to accept (outdoor concrete; finite).
@@ -44,27 +44,27 @@ pub struct RoadRegionParams {
     /// Switch to W_float when the pixel count changes by more than this fraction (finite,
     /// ≥ 0). Default 0.5.
     pub change_pixels: f32,
-    /// Switch to W_float when the road centre moves more than this (pixels, finite, ≥ 0).
+    /// Switch to W_float when the road center moves more than this (pixels, finite, ≥ 0).
     /// Default 10.
-    pub change_centre: f32,
+    pub change_center: f32,
     /// Return to W_fixed at this window overlap (finite). Default 0.6.
     pub overlap_back: f32,
-    /// Centre fit uses rows bottom−`fit_rows_top` ..= bottom−`fit_rows_bottom`. Default 21.
+    /// Center fit uses rows bottom−`fit_rows_top` ..= bottom−`fit_rows_bottom`. Default 21.
     pub fit_rows_top: u32,
     /// See `fit_rows_top`. Default 5.
     pub fit_rows_bottom: u32,
-    /// Stretch each colour channel of the work image to 0..255 (from its 1st to 99th
+    /// Stretch each color channel of the work image to 0..255 (from its 1st to 99th
     /// percentile) before segmenting, so that k acts on the same contrast in dull and
     /// bright frames. Default true.
     pub stretch_contrast: bool,
-    /// Neighbouring segments whose mean colour is within this RGB distance of the chosen
+    /// Neighbouring segments whose mean color is within this RGB distance of the chosen
     /// segment's join the road region (finite, ≥ 0; 0 = the chosen segment alone): lane
     /// markings and shadows split the road into several segments. Default 0.
-    pub merge_colour: f32,
-    /// The centre is read off the fitted line this many rows above the bottom. Default 4:
-    /// the middle of the bottom 15 % of the image, where the road centre is scored (the code
+    pub merge_color: f32,
+    /// The center is read off the fitted line this many rows above the bottom. Default 4:
+    /// the middle of the bottom 15 % of the image, where the road center is scored (the code
     /// reads 8 rows up, which on roads with a car ahead lands on the car).
-    pub centre_row: u32,
+    pub center_row: u32,
 }
 
 impl Default for RoadRegionParams {
@@ -77,17 +77,17 @@ impl Default for RoadRegionParams {
             window_row_low: 1,
             window_row_high: 5,
             min_region_px: 100,
-            colour_accept: 50.0,
+            color_accept: 50.0,
             blend: 0.8,
             single_min_green: 150.0,
             change_pixels: 0.5,
-            change_centre: 10.0,
+            change_center: 10.0,
             overlap_back: 0.6,
             fit_rows_top: 21,
             fit_rows_bottom: 5,
-            centre_row: 4,
+            center_row: 4,
             stretch_contrast: true,
-            merge_colour: 0.0,
+            merge_color: 0.0,
         }
     }
 }
@@ -112,7 +112,7 @@ impl RoadRegionParams {
                 ),
             });
         }
-        in_range("colour_accept", self.colour_accept, 0.0, f32::MAX)?;
+        in_range("color_accept", self.color_accept, 0.0, f32::MAX)?;
         in_range("blend", self.blend, 0.0, 1.0)?;
         in_range(
             "single_min_green",
@@ -121,9 +121,9 @@ impl RoadRegionParams {
             f32::MAX,
         )?;
         in_range("change_pixels", self.change_pixels, 0.0, f32::MAX)?;
-        in_range("change_centre", self.change_centre, 0.0, f32::MAX)?;
+        in_range("change_center", self.change_center, 0.0, f32::MAX)?;
         in_range("overlap_back", self.overlap_back, f32::MIN, f32::MAX)?;
-        in_range("merge_colour", self.merge_colour, 0.0, f32::MAX)?;
+        in_range("merge_color", self.merge_color, 0.0, f32::MAX)?;
         let s = &self.segmentation;
         in_range(
             "segmentation.sigma",
@@ -140,9 +140,9 @@ impl RoadRegionParams {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum WindowMode {
-    /// W_fixed at the bottom centre.
+    /// W_fixed at the bottom center.
     Fixed,
-    /// W_float at the previous road centre.
+    /// W_float at the previous road center.
     Floating,
 }
 
@@ -158,19 +158,19 @@ pub struct RoadRegion {
     pub mask: Vec<bool>,
     /// Road pixel count (work pixels).
     pub pixels: usize,
-    /// Road centre x in input-image pixels, if the bottom rows hold road and the fitted
-    /// line's centre falls inside the image (`0 ..= width − 1`).
+    /// Road center x in input-image pixels, if the bottom rows hold road and the fitted
+    /// line's center falls inside the image (`0 ..= width − 1`).
     pub center_x: Option<f32>,
-    /// Mean RGB colour of the road region.
-    pub region_colour: [f32; 3],
-    /// The estimator's road colour after this frame (the colour prior).
-    pub road_colour: [f32; 3],
+    /// Mean RGB color of the road region.
+    pub region_color: [f32; 3],
+    /// The estimator's road color after this frame (the color prior).
+    pub road_color: [f32; 3],
     /// Window used this frame.
     pub window: WindowMode,
 }
 
 /// Area-average reduction of an RGB image to `w`×`h` (each output pixel averages the input
-/// pixels whose centres fall in its footprint; at least one).
+/// pixels whose centers fall in its footprint; at least one).
 ///
 /// # Errors
 /// [`VisionError::EmptyImage`] for an empty input or a zero target size;
@@ -247,20 +247,20 @@ fn halve_rgb(image: &RgbImage) -> RgbImage {
     RgbImage::from_raw(w as u32, h as u32, out).expect("buffer size matches")
 }
 
-fn colour_dist(a: [f32; 3], b: [f32; 3]) -> f32 {
+fn color_dist(a: [f32; 3], b: [f32; 3]) -> f32 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
 
-/// Segments hitting the search window centred at column `centre_x` (work pixels), with their
+/// Segments hitting the search window centerd at column `center_x` (work pixels), with their
 /// hit counts, most hits first (ties: lower label first).
 #[must_use]
 pub fn window_candidates(
     seg: &Segmentation,
-    centre_x: f32,
+    center_x: f32,
     params: &RoadRegionParams,
 ) -> Vec<(u32, usize)> {
     let (w, h) = (seg.width as i64, seg.height as i64);
-    let c = centre_x.round() as i64;
+    let c = center_x.round() as i64;
     let hw = i64::from(params.window_half_width);
     let mut hits: Vec<(u32, usize)> = Vec::new();
     if seg.labels.len() != seg.width as usize * seg.height as usize || seg.labels.is_empty() {
@@ -285,15 +285,15 @@ pub fn window_candidates(
     hits
 }
 
-/// The road-colour decision of algorithms.md V7 step 2: returns the chosen label, the new
-/// road colour and whether the choice was a rejection (which sends the estimator to W_float).
+/// The road-color decision of algorithms.md V7 step 2: returns the chosen label, the new
+/// road color and whether the choice was a rejection (which sends the estimator to W_float).
 /// `None` without candidates, or when a candidate label has no entry in `means` or `sizes`.
 #[must_use]
 pub fn select_road_segment(
     candidates: &[(u32, usize)],
     means: &[[f32; 3]],
     sizes: &[usize],
-    road_colour: Option<[f32; 3]>,
+    road_color: Option<[f32; 3]>,
     params: &RoadRegionParams,
 ) -> Option<(u32, [f32; 3], bool)> {
     let &(first, _) = candidates.first()?;
@@ -303,7 +303,7 @@ pub fn select_road_segment(
     {
         return None;
     }
-    let Some(road) = road_colour else {
+    let Some(road) = road_color else {
         return Some((first, means[first as usize], false));
     };
     let blend = |c: [f32; 3]| {
@@ -316,9 +316,9 @@ pub fn select_road_segment(
     };
     if candidates.len() == 1 {
         let c = means[first as usize];
-        let d = colour_dist(c, road);
+        let d = color_dist(c, road);
         return Some(
-            if d < params.colour_accept && c[1] > params.single_min_green {
+            if d < params.color_accept && c[1] > params.single_min_green {
                 (first, c, false)
             } else {
                 (first, blend(c), true)
@@ -328,10 +328,10 @@ pub fn select_road_segment(
     let best = candidates
         .iter()
         .filter(|(l, _)| sizes[*l as usize] >= params.min_region_px)
-        .map(|&(l, _)| (l, colour_dist(means[l as usize], road)))
+        .map(|&(l, _)| (l, color_dist(means[l as usize], road)))
         .min_by(|a, b| a.1.total_cmp(&b.1));
     match best {
-        Some((l, d)) if d < params.colour_accept => Some((l, means[l as usize], false)),
+        Some((l, d)) if d < params.color_accept => Some((l, means[l as usize], false)),
         _ => Some((first, blend(means[first as usize]), true)),
     }
 }
@@ -371,20 +371,20 @@ pub fn stretch_contrast(img: &mut RgbImage) {
 }
 
 /// The chosen segment plus every segment connected to it through neighbours whose mean
-/// colour is within `merge_colour` of the chosen one's; a flag per label.
+/// color is within `merge_color` of the chosen one's; a flag per label.
 #[must_use]
 pub fn grow_region(
     seg: &Segmentation,
     means: &[[f32; 3]],
     seed: u32,
-    merge_colour: f32,
+    merge_color: f32,
 ) -> Vec<bool> {
     let mut member = vec![false; seg.count.max(means.len())];
     if (seed as usize) >= member.len() {
         return member;
     }
     member[seed as usize] = true;
-    if merge_colour <= 0.0 || seg.labels.len() != seg.width as usize * seg.height as usize {
+    if merge_color <= 0.0 || seg.labels.len() != seg.width as usize * seg.height as usize {
         return member;
     }
     let mut adj: Vec<Vec<u32>> = vec![Vec::new(); member.len()];
@@ -408,7 +408,7 @@ pub fn grow_region(
     while let Some(l) = stack.pop() {
         for &m in &adj[l as usize] {
             let mi = m as usize;
-            if !member[mi] && mi < means.len() && colour_dist(means[mi], base) < merge_colour {
+            if !member[mi] && mi < means.len() && color_dist(means[mi], base) < merge_color {
                 member[mi] = true;
                 stack.push(m);
             }
@@ -417,12 +417,12 @@ pub fn grow_region(
     member
 }
 
-/// Road centre x on the work image: least-squares line x = a·y + b through the mean x of road
+/// Road center x on the work image: least-squares line x = a·y + b through the mean x of road
 /// pixels of rows bottom−`fit_rows_top` ..= bottom−`fit_rows_bottom`, read at bottom−
-/// `centre_row`. `None` with fewer than two rows holding road, when the read-out falls
+/// `center_row`. `None` with fewer than two rows holding road, when the read-out falls
 /// outside the mask's columns (`0 ..= w − 1`), or for a mask that is not `w × h`.
 #[must_use]
-pub fn road_centre(mask: &[bool], w: u32, h: u32, params: &RoadRegionParams) -> Option<f32> {
+pub fn road_center(mask: &[bool], w: u32, h: u32, params: &RoadRegionParams) -> Option<f32> {
     if mask.len() != w as usize * h as usize || mask.is_empty() {
         return None;
     }
@@ -461,8 +461,8 @@ pub fn road_centre(mask: &[bool], w: u32, h: u32, params: &RoadRegionParams) -> 
         (n * sxy - sy * sx) / den
     };
     let b = (sx - a * sy) / n;
-    let c = (a * (bottom - i64::from(params.centre_row)) as f64 + b) as f32;
-    // An extrapolated line (centre row far outside the fitted rows) can leave the image.
+    let c = (a * (bottom - i64::from(params.center_row)) as f64 + b) as f32;
+    // An extrapolated line (center row far outside the fitted rows) can leave the image.
     (0.0..=(w - 1) as f32).contains(&c).then_some(c)
 }
 
@@ -470,35 +470,35 @@ pub fn road_centre(mask: &[bool], w: u32, h: u32, params: &RoadRegionParams) -> 
 #[derive(Debug, Clone)]
 pub struct RoadRegionEstimator {
     params: RoadRegionParams,
-    road_colour: Option<[f32; 3]>,
+    road_color: Option<[f32; 3]>,
     mode: WindowMode,
-    last_centre: Option<f32>,
+    last_center: Option<f32>,
     last_pixels: Option<usize>,
 }
 
 impl RoadRegionEstimator {
-    /// An estimator with no road colour yet.
+    /// An estimator with no road color yet.
     #[must_use]
     pub fn new(params: RoadRegionParams) -> Self {
         Self {
             params,
-            road_colour: None,
+            road_color: None,
             mode: WindowMode::Fixed,
-            last_centre: None,
+            last_center: None,
             last_pixels: None,
         }
     }
 
-    /// The current road colour, if any.
+    /// The current road color, if any.
     #[must_use]
-    pub fn road_colour(&self) -> Option<[f32; 3]> {
-        self.road_colour
+    pub fn road_color(&self) -> Option<[f32; 3]> {
+        self.road_color
     }
 
-    /// Feedback from the Kalman fusion (dissertation 4.2.3): replaces the road colour prior.
-    pub fn set_road_colour(&mut self, colour: [f32; 3]) {
-        if colour.iter().all(|c| c.is_finite()) {
-            self.road_colour = Some(colour);
+    /// Feedback from the Kalman fusion (dissertation 4.2.3): replaces the road color prior.
+    pub fn set_road_color(&mut self, color: [f32; 3]) {
+        if color.iter().all(|c| c.is_finite()) {
+            self.road_color = Some(color);
         }
     }
 
@@ -509,7 +509,7 @@ impl RoadRegionEstimator {
     /// [`VisionError::InvalidParameter`] for parameters outside their documented ranges
     /// ([`RoadRegionParams::validate`]).
     ///
-    /// Frame size: the state (window mode, last centre and pixel count) is in work-image
+    /// Frame size: the state (window mode, last center and pixel count) is in work-image
     /// pixels, whose size is fixed by the parameters, so frames of any size may follow each
     /// other.
     pub fn update(&mut self, frame: &RgbImage) -> Result<RoadRegion, VisionError> {
@@ -529,17 +529,17 @@ impl RoadRegionEstimator {
         } else {
             segment_image(&small, &p.segmentation)?
         };
-        // Colours (the road-colour prior, the fusion's measurement) stay in input units.
-        let means = seg.mean_colours(&small);
+        // Colors (the road-color prior, the fusion's measurement) stay in input units.
+        let means = seg.mean_colors(&small);
         let sizes = seg.sizes();
         let fixed_c = (p.work_width as f32 - 1.0) / 2.0;
-        let centre = match (self.mode, self.last_centre) {
+        let center = match (self.mode, self.last_center) {
             (WindowMode::Floating, Some(c)) => c,
             _ => fixed_c,
         };
-        let cands = window_candidates(&seg, centre, &p);
-        let Some((label, colour, rejected)) =
-            select_road_segment(&cands, &means, &sizes, self.road_colour, &p)
+        let cands = window_candidates(&seg, center, &p);
+        let Some((label, color, rejected)) =
+            select_road_segment(&cands, &means, &sizes, self.road_color, &p)
         else {
             // Only when the work image is shorter than the window's lowest row.
             return Err(VisionError::TooSmall {
@@ -549,14 +549,14 @@ impl RoadRegionEstimator {
                 min_height: p.window_row_low.saturating_add(1),
             });
         };
-        let members = grow_region(&seg, &means, label, p.merge_colour);
+        let members = grow_region(&seg, &means, label, p.merge_color);
         let mask: Vec<bool> = seg.labels.iter().map(|&l| members[l as usize]).collect();
         let pixels = mask.iter().filter(|&&m| m).count();
-        let c_work = road_centre(&mask, p.work_width, p.work_height, &p);
-        let changed = match (self.last_pixels, self.last_centre, c_work) {
+        let c_work = road_center(&mask, p.work_width, p.work_height, &p);
+        let changed = match (self.last_pixels, self.last_center, c_work) {
             (Some(n0), Some(c0), Some(c1)) => {
                 (pixels as f32 - n0 as f32).abs() > p.change_pixels * n0.max(1) as f32
-                    || (c1 - c0).abs() > p.change_centre
+                    || (c1 - c0).abs() > p.change_center
             }
             _ => false,
         };
@@ -571,9 +571,9 @@ impl RoadRegionEstimator {
                 self.mode = WindowMode::Fixed;
             }
         }
-        self.road_colour = Some(colour);
+        self.road_color = Some(color);
         if c_work.is_some() {
-            self.last_centre = c_work;
+            self.last_center = c_work;
         }
         self.last_pixels = Some(pixels);
         let sx = frame.width() as f32 / p.work_width as f32;
@@ -582,11 +582,11 @@ impl RoadRegionEstimator {
             work_height: p.work_height,
             mask,
             pixels,
-            // Clamped: for inputs narrower than the work image the work column's centre can
-            // map up to half an input pixel outside the outermost input pixel centre.
+            // Clamped: for inputs narrower than the work image the work column's center can
+            // map up to half an input pixel outside the outermost input pixel center.
             center_x: c_work.map(|c| ((c + 0.5) * sx - 0.5).clamp(0.0, (frame.width() - 1) as f32)),
-            region_colour: means[label as usize],
-            road_colour: colour,
+            region_color: means[label as usize],
+            road_color: color,
             window,
         })
     }
@@ -620,9 +620,9 @@ mod tests {
     }
 
     #[test]
-    fn centre_of_a_slanted_road() {
+    fn center_of_a_slanted_road() {
         // Road pixels x in [y−20, y−10] on rows 34..=54 of an 80×60 mask: mid = y − 15;
-        // centre row 55 → 40.
+        // center row 55 → 40.
         let (w, h) = (80u32, 60u32);
         let mask: Vec<bool> = (0..w * h)
             .map(|i| {
@@ -630,7 +630,7 @@ mod tests {
                 x >= y - 20 && x <= y - 10
             })
             .collect();
-        let c = road_centre(&mask, w, h, &RoadRegionParams::default()).unwrap();
+        let c = road_center(&mask, w, h, &RoadRegionParams::default()).unwrap();
         assert!((c - 40.0).abs() < 1e-4, "{c}");
     }
 
@@ -643,12 +643,12 @@ mod tests {
             [0.0, 200.0, 0.0],
         ];
         let sizes = [500, 300, 50];
-        // No colour: most frequent candidate.
+        // No color: most frequent candidate.
         assert_eq!(
             select_road_segment(&[(1, 9), (0, 3)], &means, &sizes, None, &p),
             Some((1, means[1], false))
         );
-        // Closest colour among regions ≥ 100 px: label 0 (label 2 is too small).
+        // Closest color among regions ≥ 100 px: label 0 (label 2 is too small).
         let road = Some([95.0, 95.0, 95.0]);
         assert_eq!(
             select_road_segment(&[(2, 9), (1, 5), (0, 3)], &means, &sizes, road, &p),
@@ -683,7 +683,7 @@ mod tests {
             "{:?}",
             r.center_x
         );
-        assert!((r.region_colour[1] - 120.0).abs() < 5.0);
+        assert!((r.region_color[1] - 120.0).abs() < 5.0);
         assert_eq!(r.window, WindowMode::Fixed);
         assert!(est.update(&RgbImage::new(0, 0)).is_err());
     }

@@ -1,4 +1,4 @@
-//! Centre-surround differences, their normalisation and the conspicuity maps (algorithms.md
+//! Center-surround differences, their normalization and the conspicuity maps (algorithms.md
 //! V2.3–V2.5).
 
 use super::{ChannelMaps, SaliencyParams, SubChannel};
@@ -35,15 +35,15 @@ pub(crate) fn resample(src: &FloatImage, dw: u32, dh: u32) -> FloatImage {
     FloatImage::from_raw(dw, dh, out).expect("size")
 }
 
-/// `|centre - upsample(surround)|`.
-pub(crate) fn center_surround(centre: &FloatImage, surround: &FloatImage) -> FloatImage {
-    let (w, h) = centre.dimensions();
+/// `|center - upsample(surround)|`.
+pub(crate) fn center_surround(center: &FloatImage, surround: &FloatImage) -> FloatImage {
+    let (w, h) = center.dimensions();
     let (sw, sh) = surround.dimensions();
     if sw <= w && sh <= h && (sw, sh) != (w, h) {
-        return center_surround_up(centre, surround);
+        return center_surround_up(center, surround);
     }
     let up = resample(surround, w, h);
-    let data = centre
+    let data = center
         .as_raw()
         .iter()
         .zip(up.as_raw())
@@ -54,11 +54,11 @@ pub(crate) fn center_surround(centre: &FloatImage, surround: &FloatImage) -> Flo
 
 /// [`center_surround`] for a smaller surround, fused with its bilinear upsampling: the
 /// surround rows are interpolated along x once each (`sh x w` samples instead of `h x w`),
-/// then every centre row is a vectorisable lerp of two of them, minus the centre, in
+/// then every center row is a vectorisable lerp of two of them, minus the center, in
 /// absolute value. Same bilinear weights as [`resize_bilinear_raw`], only the x/y order of
 /// the two lerps differs (float rounding).
-pub(super) fn center_surround_up(centre: &FloatImage, surround: &FloatImage) -> FloatImage {
-    let (w, h) = (centre.width() as usize, centre.height() as usize);
+pub(super) fn center_surround_up(center: &FloatImage, surround: &FloatImage) -> FloatImage {
+    let (w, h) = (center.width() as usize, center.height() as usize);
     let (sw, sh) = (surround.width() as usize, surround.height() as usize);
     let xt = axis_taps(sw, w);
     let yt = axis_taps(sh, h);
@@ -70,7 +70,7 @@ pub(super) fn center_surround_up(centre: &FloatImage, surround: &FloatImage) -> 
             *o = row[x0] + fx * (row[x1] - row[x0]);
         }
     }
-    let c = centre.as_raw();
+    let c = center.as_raw();
     // Filled row by row without zeroing first: these full-resolution maps are the largest
     // allocations of a frame.
     let mut out = Vec::with_capacity(w * h);
@@ -104,7 +104,7 @@ pub(crate) fn attenuate_borders(m: &mut [f32], w: usize, h: usize) {
     }
 }
 
-/// Centre-surround, normalisation and conspicuity for one sub-channel's pyramid.
+/// Center-surround, normalization and conspicuity for one sub-channel's pyramid.
 pub(crate) fn channel_maps(
     channel: SubChannel,
     levels: &[&FloatImage],
@@ -120,7 +120,7 @@ pub(crate) fn channel_maps(
     let kernels = matches!(params.normalization, Normalization::Iterative { .. })
         .then(|| IterativeKernels::new(mw, mh));
     let k = kernels.as_ref();
-    for &c in &params.centre_levels {
+    for &c in &params.center_levels {
         for &d in &params.deltas {
             let cs = center_surround(levels[c], levels[c + d]);
             let at_map = resample(&cs, map_size.0, map_size.1);

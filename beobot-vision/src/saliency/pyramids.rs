@@ -1,4 +1,4 @@
-//! The frame's colour-opponent and intensity pyramids (algorithms.md V2.1–V2.2) and the Gabor
+//! The frame's color-opponent and intensity pyramids (algorithms.md V2.1–V2.2) and the Gabor
 //! orientation maps built on the intensity pyramid.
 
 use image::RgbImage;
@@ -46,7 +46,7 @@ pub(super) fn base_row(src: &[u8], threshold: f32, rg: &mut [f32], by: &mut [f32
 const FUSED_BAND: usize = 16;
 
 /// Level 1 of the RG, BY and intensity pyramids straight from the RGB frame, for when no
-/// centre, surround or map uses level 0 ([`SaliencyParams::itti`]): each band of level-1
+/// center, surround or map uses level 0 ([`SaliencyParams::itti`]): each band of level-1
 /// rows computes only the level-0 rows its taps reach, so the three full-resolution planes
 /// (192 MB at 4000x4000) are never allocated. Bitwise equal to `blur_decimate` of
 /// [`base_channels`]; `parallel` spreads the bands over rayon's pool.
@@ -116,7 +116,7 @@ pub(super) fn fused_level1(
 }
 
 /// The three pyramids of a frame. Level 0 is skipped (left as a 0x0 placeholder, never
-/// read) when no centre level and not the map level is 0.
+/// read) when no center level and not the map level is 0.
 pub(super) fn raw_pyramids(
     img: &RgbImage,
     params: &SaliencyParams,
@@ -124,7 +124,7 @@ pub(super) fn raw_pyramids(
     parallel: bool,
 ) -> RawPyramids {
     let levels = params.pyramid_levels();
-    let from = params.centre_levels.iter().copied().min().unwrap_or(0);
+    let from = params.center_levels.iter().copied().min().unwrap_or(0);
     let build = |base: FloatImage, start: Vec<FloatImage>| {
         let mut out = start;
         out.push(base);
@@ -172,7 +172,7 @@ pub(crate) fn build_pyramid(base: FloatImage, kernel: &[f32], levels: usize) -> 
 }
 
 /// Gabor maps of intensity levels `from..levels` for every orientation (`None` for levels
-/// below `from`, which no centre or surround uses).
+/// below `from`, which no center or surround uses).
 pub(crate) fn orientation_levels(
     intensity: &[FloatImage],
     from: usize,

@@ -47,7 +47,7 @@ fn reflect101(i: isize, n: usize) -> usize {
     m as usize
 }
 
-/// Normalised Gaussian kernel with OpenCV's size rule for f32 images: radius = round(4 sigma).
+/// Normalized Gaussian kernel with OpenCV's size rule for f32 images: radius = round(4 sigma).
 pub(crate) fn gaussian_kernel(sigma: f32) -> Vec<f32> {
     let radius = ((sigma * 4.0).round() as usize).max(1);
     let s2 = 2.0 * f64::from(sigma) * f64::from(sigma);
@@ -64,19 +64,19 @@ pub(crate) fn gaussian_kernel(sigma: f32) -> Vec<f32> {
 
 /// `k[r] * rows[r][x..x + L] + sum_{t=1..=r} k[r + t] * (rows[r - t][..] + rows[r + t][..])`
 /// for a symmetric kernel of `2 r + 1` taps (`below[r - t]`, `above[t - 1]` are the rows `t`
-/// taps before and after the centre). Folding the mirrored taps halves the multiplies; the
+/// taps before and after the center). Folding the mirrored taps halves the multiplies; the
 /// `L` sums stay in registers over all taps and the f32 lanes vectorise on baseline SSE2.
 #[inline(always)]
 fn symmetric_block<const L: usize>(
     x: usize,
-    centre: f32,
+    center: f32,
     side: &[f32],
     mid: &[f32],
     below: &[&[f32]],
     above: &[&[f32]],
 ) -> [f32; L] {
     let m: &[f32; L] = mid[x..x + L].try_into().expect("L long");
-    let mut acc: [f32; L] = std::array::from_fn(|i| centre * m[i]);
+    let mut acc: [f32; L] = std::array::from_fn(|i| center * m[i]);
     for ((&kt, lo), hi) in side.iter().zip(below.iter().rev()).zip(above) {
         let lo: &[f32; L] = lo[x..x + L].try_into().expect("L long");
         let hi: &[f32; L] = hi[x..x + L].try_into().expect("L long");
@@ -93,20 +93,20 @@ fn symmetric_block<const L: usize>(
 #[inline]
 fn symmetric_rows(kernel: &[f32], rows: &[&[f32]], n: usize, mut emit: impl FnMut(&[f32])) {
     let r = kernel.len() / 2;
-    let (centre, side) = (kernel[r], &kernel[r + 1..]);
+    let (center, side) = (kernel[r], &kernel[r + 1..]);
     let (below, above) = (&rows[..r], &rows[r + 1..]);
     let mid = rows[r];
     let mut x = 0;
     while x + 32 <= n {
-        emit(&symmetric_block::<32>(x, centre, side, mid, below, above));
+        emit(&symmetric_block::<32>(x, center, side, mid, below, above));
         x += 32;
     }
     while x + 8 <= n {
-        emit(&symmetric_block::<8>(x, centre, side, mid, below, above));
+        emit(&symmetric_block::<8>(x, center, side, mid, below, above));
         x += 8;
     }
     while x < n {
-        emit(&symmetric_block::<1>(x, centre, side, mid, below, above));
+        emit(&symmetric_block::<1>(x, center, side, mid, below, above));
         x += 1;
     }
 }
@@ -207,7 +207,7 @@ pub(crate) fn gaussian_blur_with(src: &Plane, sigma: f32, parallel: bool) -> Pla
     let kernel = gaussian_kernel(sigma);
     let (w, h) = (src.width, src.height);
     let data = if parallel {
-        // Zero-filled in parallel (the rows need initialised memory to be split).
+        // Zero-filled in parallel (the rows need initialized memory to be split).
         let mut data = Vec::with_capacity(w * h);
         data.par_extend(rayon::iter::repeat_n(0.0f32, w * h));
         let band = band_rows(h);
@@ -244,7 +244,7 @@ pub(crate) fn gaussian_blur(src: &Plane, sigma: f32, parallel: bool) -> Plane {
     gaussian_blur_with(src, sigma, parallel)
 }
 
-/// Bilinear 2x upsampling with OpenCV's pixel-centre convention: output pixel `x` samples the
+/// Bilinear 2x upsampling with OpenCV's pixel-center convention: output pixel `x` samples the
 /// input at `(x + 0.5) / 2 - 0.5`, so input pixel `i` sits at output `2 i + 0.5`.
 #[cfg(test)]
 pub(crate) fn upsample2(src: &Plane) -> Plane {
@@ -339,7 +339,7 @@ mod tests {
     }
 
     #[test]
-    fn kernel_is_normalised_and_sized_by_four_sigma() {
+    fn kernel_is_normalized_and_sized_by_four_sigma() {
         let k = gaussian_kernel(1.6);
         assert_eq!(k.len(), 2 * 6 + 1);
         assert!((k.iter().sum::<f32>() - 1.0).abs() < 1e-6);
@@ -358,7 +358,7 @@ mod tests {
         let sp = gaussian_blur(&q, 2.0, true);
         assert_eq!(s, sp);
         assert!((s.data.iter().sum::<f32>() - 1.0).abs() < 1e-5);
-        // Separable: the centre is the product of the 1-D centre taps.
+        // Separable: the center is the product of the 1-D center taps.
         let k = gaussian_kernel(2.0);
         assert!((s.at(15, 15) - k[8] * k[8]).abs() < 1e-7);
     }

@@ -18,7 +18,7 @@ const CELL_STRIDE: usize = N + 2;
 const ROW_STRIDE: usize = (D + 2) * CELL_STRIDE;
 /// Cell width in units of the keypoint sigma (`SIFT_DESCR_SCL_FCTR`).
 const DESCR_SCL_FCTR: f32 = 3.0;
-/// Clamp of normalised entries (Lowe 2004 section 6.1).
+/// Clamp of normalized entries (Lowe 2004 section 6.1).
 pub(crate) const DESCR_MAG_THR: f32 = 0.2;
 /// Scale of the float descriptor before rounding to u8.
 const INT_DESCR_FCTR: f32 = 512.0;
@@ -242,7 +242,7 @@ pub(crate) fn dominant_orientations(hist: &[f32], peak_ratio: f32) -> Vec<f32> {
     out
 }
 
-/// The normalised float descriptor (unit L2 norm after the 0.2 clamp, or all zeros where the
+/// The normalized float descriptor (unit L2 norm after the 0.2 clamp, or all zeros where the
 /// patch has no gradient) at (x, y) in octave pixels, orientation `ori_deg` (counter-clockwise
 /// on screen) and keypoint sigma `scl` in octave pixels.
 #[cfg(test)]
@@ -378,13 +378,13 @@ pub(crate) fn float_descriptor_with(
             }
         }
     }
-    normalise_clamp(&mut dst);
+    normalize_clamp(&mut dst);
     dst
 }
 
-/// L2-normalise, clamp entries at 0.2 and renormalise (Lowe 2004 section 6.1). An all-zero
+/// L2-normalize, clamp entries at 0.2 and renormalize (Lowe 2004 section 6.1). An all-zero
 /// vector stays zero.
-pub(crate) fn normalise_clamp(v: &mut [f32; DESCRIPTOR_LEN]) {
+pub(crate) fn normalize_clamp(v: &mut [f32; DESCRIPTOR_LEN]) {
     let norm = v.iter().map(|x| x * x).sum::<f32>().sqrt();
     if norm <= f32::EPSILON {
         v.fill(0.0);
@@ -401,7 +401,7 @@ pub(crate) fn normalise_clamp(v: &mut [f32; DESCRIPTOR_LEN]) {
     v.iter_mut().for_each(|x| *x /= norm2);
 }
 
-/// Rounds a normalised descriptor to bytes (x512, saturating), as OpenCV and the Beobot
+/// Rounds a normalized descriptor to bytes (x512, saturating), as OpenCV and the Beobot
 /// database store it.
 pub(crate) fn quantise(v: &[f32; DESCRIPTOR_LEN]) -> [u8; DESCRIPTOR_LEN] {
     let mut out = [0u8; DESCRIPTOR_LEN];
@@ -471,10 +471,10 @@ mod tests {
         let mut v = [0.0f32; DESCRIPTOR_LEN];
         v[0] = 10.0;
         v[1] = 1.0;
-        normalise_clamp(&mut v);
+        normalize_clamp(&mut v);
         let n: f32 = v.iter().map(|x| x * x).sum::<f32>().sqrt();
         assert!((n - 1.0).abs() < 1e-5);
-        // 10 is clamped to 0.2 * sqrt(101) = 2.00998, then both renormalised.
+        // 10 is clamped to 0.2 * sqrt(101) = 2.00998, then both renormalized.
         let c = 0.2 * 101f32.sqrt();
         assert!((v[0] - c / (c * c + 1.0).sqrt()).abs() < 1e-5);
         assert_eq!(

@@ -9,9 +9,9 @@
 //! rejected for low contrast (|D| * 3 < 0.04 on a [0, 1] intensity scale) and for edge-like
 //! curvature (tr(H)^2 * r >= (r + 1)^2 det(H), r = 10). Each survivor gets one keypoint per
 //! orientation peak (36-bin histogram, peaks >= 0.8 of the maximum) and a 4x4x8 descriptor,
-//! clamped at 0.2, renormalised and stored as 128 bytes.
+//! clamped at 0.2, renormalized and stored as 128 bytes.
 //!
-//! Coordinates: pixel centres of the input image, x right, y down. [`Keypoint::scale`] is the
+//! Coordinates: pixel centers of the input image, x right, y down. [`Keypoint::scale`] is the
 //! blob's Gaussian sigma in input pixels (OpenCV's `size` is twice this) and
 //! [`Keypoint::angle`] is the dominant gradient direction in radians, `atan2(dy, dx)` with y
 //! down, in [0, 2 pi): it equals OpenCV's `angle` converted from degrees.
@@ -33,7 +33,7 @@ use descriptor::{
 pub type Descriptor = [u8; DESCRIPTOR_LEN];
 
 /// Parameters of [`sift`]. `Default` is OpenCV's `SIFT::create()` (algorithms.md V5), which
-/// the dissertation's "suggested parameters" of Lowe's recogniser correspond to (5.2.1).
+/// the dissertation's "suggested parameters" of Lowe's recognizer correspond to (5.2.1).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SiftParams {
@@ -124,9 +124,9 @@ impl SiftParams {
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Keypoint {
-    /// Column of the blob centre, pixels (x right).
+    /// Column of the blob center, pixels (x right).
     pub x: f32,
-    /// Row of the blob centre, pixels (y down).
+    /// Row of the blob center, pixels (y down).
     pub y: f32,
     /// Gaussian sigma of the blob, input pixels.
     pub scale: f32,
@@ -254,7 +254,7 @@ struct ScaleSpace {
     dog: Vec<Vec<Plane>>,
 }
 
-/// Keypoints with their normalised float descriptors (before quantisation).
+/// Keypoints with their normalized float descriptors (before quantisation).
 pub(crate) fn extract(
     image: &GrayImage,
     params: &SiftParams,

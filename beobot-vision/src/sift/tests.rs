@@ -4,7 +4,7 @@ use super::*;
 use image::Luma;
 use proptest::prelude::*;
 
-/// A dark Gaussian blob of standard deviation `s` px centred at (cx, cy).
+/// A dark Gaussian blob of standard deviation `s` px centerd at (cx, cy).
 fn blob(w: u32, h: u32, cx: f32, cy: f32, s: f32) -> GrayImage {
     GrayImage::from_fn(w, h, |x, y| {
         let d2 = (x as f32 - cx).powi(2) + (y as f32 - cy).powi(2);
@@ -51,7 +51,7 @@ fn nearest(f: &[Keypoint], x: f32, y: f32) -> Option<&Keypoint> {
 
 #[test]
 fn blob_is_found_at_its_sigma() {
-    // The scale-normalised Laplacian of a Gaussian blob of std s peaks at sigma = s, and the
+    // The scale-normalized Laplacian of a Gaussian blob of std s peaks at sigma = s, and the
     // DoG approximates it, so the keypoint's scale should match the blob's sigma.
     for s in [3.0f32, 5.0, 8.0] {
         let img = blob(128, 128, 64.0, 60.0, s);

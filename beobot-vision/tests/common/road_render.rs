@@ -9,7 +9,7 @@
 
 use image::{Rgb, RgbImage};
 
-/// Scene description (metres, radians, pixels).
+/// Scene description (meters, radians, pixels).
 #[derive(Debug, Clone, Copy)]
 pub struct RoadScene {
     pub width: u32,
@@ -23,11 +23,11 @@ pub struct RoadScene {
     pub cam_height: f32,
     /// Road width (m).
     pub road_width: f32,
-    /// Lateral offset of the road centre from the camera (m, + = right).
+    /// Lateral offset of the road center from the camera (m, + = right).
     pub offset: f32,
     /// Road heading relative to the optical axis (rad, + = right).
     pub heading: f32,
-    /// Curvature term: centre X += curve·Z² (1/m).
+    /// Curvature term: center X += curve·Z² (1/m).
     pub curve: f32,
     pub shadows: bool,
     pub clutter: bool,
@@ -81,8 +81,8 @@ impl RoadScene {
         self.vp().0 + (self.offset + s * self.road_width) * (y - self.cy) / self.cam_height
     }
 
-    /// Exact road centre x at row y (straight road).
-    pub fn centre_x(&self, y: f32) -> f32 {
+    /// Exact road center x at row y (straight road).
+    pub fn center_x(&self, y: f32) -> f32 {
         self.vp().0 + self.offset * (y - self.cy) / self.cam_height
     }
 
@@ -114,8 +114,8 @@ impl RoadScene {
             }
             let z = self.f * self.cam_height / (yf - self.cy);
             let gx = (xf - self.cx) * z / self.f;
-            let centre = self.offset + z * self.heading.tan() + self.curve * z * z;
-            let on_road = (gx - centre).abs() < 0.5 * self.road_width;
+            let center = self.offset + z * self.heading.tan() + self.curve * z * z;
+            let on_road = (gx - center).abs() < 0.5 * self.road_width;
             let mut c = if on_road {
                 let n = noise(x, y, s, 14.0);
                 [130.0 + n, 130.0 + n, 136.0 + n]

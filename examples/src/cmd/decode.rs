@@ -53,7 +53,7 @@ pub(crate) struct Args {
     /// pni: the capture holds TCM2 ASCII words, not binary frames.
     #[arg(long)]
     tcm2: bool,
-    /// scip: print each scan as beobot-map's `LaserScan` (`ranges` and `angles` in metres
+    /// scip: print each scan as beobot-map's `LaserScan` (`ranges` and `angles` in meters
     /// and radians, `min_range`/`max_range` from DMIN/DMAX; error codes as -1, ignored by the
     /// grids; values beyond DMAX as `max_range`, a no-return) instead of the raw form.
     #[arg(long)]
@@ -205,7 +205,7 @@ fn scip_json(r: &Reply, geometry: &mut Option<ScanGeometry>, as_laser_scan: bool
             if !s.intensities.is_empty() {
                 v["intensities"] = json!(s.intensities);
             }
-            // Metres and radians need the geometry of a PP reply earlier in the stream.
+            // Meters and radians need the geometry of a PP reply earlier in the stream.
             // A scan that does not fit that geometry says why instead.
             if let Some(g) = geometry {
                 let rd = match s.readings(g) {
@@ -218,7 +218,7 @@ fn scip_json(r: &Reply, geometry: &mut Option<ScanGeometry>, as_laser_scan: bool
                 v["angles_rad"] = json!(rd.iter().map(|x| x.angle_rad).collect::<Vec<_>>());
                 v["ranges_m"] = json!(
                     rd.iter()
-                        .map(|x| if let Range::Metres(m) = x.range {
+                        .map(|x| if let Range::Meters(m) = x.range {
                             Some(m)
                         } else {
                             None

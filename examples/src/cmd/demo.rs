@@ -82,8 +82,8 @@ fn pipeline_section(dir: &Path) -> Result<Section, CliError> {
     let mut blocks = vec![Block::Text(
         "Per frame: the localisation front end (saliency, gist, salient regions; green boxes, \
          yellow points, the most salient boxed) on a 160x120 copy, the Canny/Hough road \
-         recogniser with its line tracker (red boundaries, cyan VP, yellow centre tick) on the \
-         320x240 frame, and the chapter-4 fused road estimator (magenta centre tick)."
+         recognizer with its line tracker (red boundaries, cyan VP, yellow center tick) on the \
+         320x240 frame, and the chapter-4 fused road estimator (magenta center tick)."
             .into(),
     )];
     let mut rows = Vec::new();
@@ -210,7 +210,7 @@ fn laser_section() -> Result<Section, CliError> {
     let points: Vec<(f64, f64)> = readings
         .iter()
         .filter_map(|r| match r.range {
-            Range::Metres(m) => Some((
+            Range::Meters(m) => Some((
                 f64::from(m) * f64::from(r.angle_rad).cos(),
                 f64::from(m) * f64::from(r.angle_rad).sin(),
             )),
@@ -236,7 +236,7 @@ fn laser_section() -> Result<Section, CliError> {
             )),
             Block::Svg {
                 svg: svg_points(&points, 420.0, false),
-                caption: "The decoded scan in the sensor frame, metres: forward (x) to the \
+                caption: "The decoded scan in the sensor frame, meters: forward (x) to the \
                           right, left (y) up; blue dot = sensor."
                     .into(),
             },
@@ -244,7 +244,7 @@ fn laser_section() -> Result<Section, CliError> {
     })
 }
 
-/// One simulated route (beobot-sim's short test world, low crowd): the trajectory coloured
+/// One simulated route (beobot-sim's short test world, low crowd): the trajectory colored
 /// by localization error and the episode's figures.
 fn simulation_section() -> Result<Section, CliError> {
     let world = beobot_sim::builtin::short_world();
@@ -283,7 +283,7 @@ fn simulation_section() -> Result<Section, CliError> {
             ),
             Block::Svg {
                 svg: beobot_sim::plot::trajectory_svg(&world, &ep.trajectory),
-                caption: "The driven path coloured by localization error (as Fig. 5.18): green \
+                caption: "The driven path colored by localization error (as Fig. 5.18): green \
                           0 m, yellow 1 m, red 2 m or more; grey walls, blue map edges."
                     .into(),
             },

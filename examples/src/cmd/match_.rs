@@ -3,7 +3,7 @@
 //! to B. One JSON record:
 //! `{"matches":[[xa,ya,xb,yb],...],"homography":[h11,...,h33]|null,"inliers":n,"millis":f}`;
 //! `matches` are the ratio-test matches (inliers first when a homography was found) and the
-//! homography is row-major, normalised to h33 = 1.
+//! homography is row-major, normalized to h33 = 1.
 
 use std::path::PathBuf;
 use std::process::ExitCode;

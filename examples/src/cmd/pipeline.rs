@@ -1,7 +1,7 @@
 //! `beobot pipeline [--overlay DIR] [--out FILE.jsonl] INPUT...`: the per-frame perception of
 //! dissertation chapter 5 on a frame sequence (inputs in file-name order): the localisation
 //! front end (saliency, gist, salient regions and their feature vectors) on a 160x120 copy, the
-//! Canny/Hough road recogniser with its line tracker (5.2.2.1) on a 320-wide copy, and the
+//! Canny/Hough road recognizer with its line tracker (5.2.2.1) on a 320-wide copy, and the
 //! chapter-4 fused road estimator (graph-segmentation region + Gabor boundary, Kalman fusion).
 //! Each record carries the per-stage timings; `--overlay` draws everything on the frame.
 
@@ -25,7 +25,7 @@ use crate::input::{IMAGE_EXTENSIONS, SHRINKING_MAX_PIXELS, collect_inputs, load_
     after_help = "Input limits: frames of at most --max-pixels pixels (checked from the header before decoding), at least 64x48, height/width between 1:4 and 2:1; the trackers restart when the frame size changes; truncated JPEGs are refused; folders are walked once per real file."
 )]
 pub(crate) struct Args {
-    /// Write a PNG per frame with saliency, regions, road lines, VP and road centre drawn.
+    /// Write a PNG per frame with saliency, regions, road lines, VP and road center drawn.
     #[arg(long)]
     overlay: Option<PathBuf>,
     /// Write JSON Lines here instead of stdout.
@@ -220,8 +220,8 @@ fn record(
 }
 
 /// Draws a record onto its frame: regions (green boxes), salient points (yellow crosses, the
-/// first larger), road boundaries (red), VP (cyan), Hough road centre (yellow tick) and fused
-/// centre (magenta tick).
+/// first larger), road boundaries (red), VP (cyan), Hough road center (yellow tick) and fused
+/// center (magenta tick).
 fn draw(frame: &RgbImage, r: &Record, dest: &Path) -> Result<(), CliError> {
     let mut img = frame.clone();
     let green = Rgb([40, 220, 40]);
@@ -247,12 +247,12 @@ fn draw(frame: &RgbImage, r: &Record, dest: &Path) -> Result<(), CliError> {
         );
     }
     let h = img.height() as f32;
-    for (c, colour) in [
+    for (c, color) in [
         (r.center_x, Rgb([255, 255, 0])),
         (r.fused_center_x, Rgb([255, 0, 255])),
     ] {
         if let Some(c) = c {
-            draw_line_segment_mut(&mut img, (c, h - 1.0), (c, h - 25.0), colour);
+            draw_line_segment_mut(&mut img, (c, h - 1.0), (c, h - 25.0), color);
         }
     }
     if let Some(v) = r.vp {

@@ -1,4 +1,4 @@
-//! `beobot road`: road vanishing point, boundaries, centre and heading of images, through
+//! `beobot road`: road vanishing point, boundaries, center and heading of images, through
 //! `beobot_vision::road::RoadEstimator` (Hough 5.2.2.1, region 4.2.1, Gabor 4.2.2, fused
 //! 4.2.3) with the Beobot camera at the work size.
 //!
@@ -17,7 +17,7 @@ use serde::Serialize;
 use crate::common::{CliError, JsonLines, fit_rgb, for_each_file, millis_since};
 use crate::input::{IMAGE_EXTENSIONS, SHRINKING_MAX_PIXELS, collect_inputs, load_image};
 
-/// Which recogniser to run.
+/// Which recognizer to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub(crate) enum Method {
     /// Canny edges, Hough segments, VP vote over camera directions, road lines (5.2.2.1).
@@ -47,7 +47,7 @@ impl From<Method> for RoadMethod {
     after_help = "Input limits: images of at most --max-pixels pixels (checked from the header before decoding), processed at --work-width 16..=4096; truncated JPEGs are refused; folders are walked once per real file, skipping what is not a regular file."
 )]
 pub(crate) struct Args {
-    /// Recogniser.
+    /// Recognizer.
     #[arg(long, value_enum, default_value_t = Method::Hough)]
     method: Method,
     /// Treat the inputs as frames in file-name order and run the trackers.
@@ -141,7 +141,7 @@ fn draw_overlay(
     img.save(dest).map_err(|e| CliError::output(Some(dest), e))
 }
 
-/// Runs the chosen recogniser on every input and prints one record per image.
+/// Runs the chosen recognizer on every input and prints one record per image.
 pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
     if let Some(dir) = &args.overlay {
         std::fs::create_dir_all(dir).map_err(|e| CliError::output(Some(dir), e))?;
@@ -179,7 +179,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
         let r: RoadEstimate = est.step(&frame).map_err(|e| CliError::at(path, e))?;
         let millis = millis_since(start);
         let (sx, sy) = (w as f32 / ww as f32, h as f32 / wh as f32);
-        // Pixel centres map as (x + 0.5)·s − 0.5.
+        // Pixel centers map as (x + 0.5)·s − 0.5.
         let px = |p: nalgebra::Point2<f32>| [(p.x + 0.5) * sx - 0.5, (p.y + 0.5) * sy - 0.5];
         let rec = Record {
             image: &path.to_string_lossy(),

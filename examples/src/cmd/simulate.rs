@@ -35,14 +35,14 @@ pub(crate) struct Args {
     /// Crowd level.
     #[arg(long, default_value = "low", value_parser = ["low", "high"])]
     crowd: String,
-    /// Render the camera view and run the beobot-vision road recogniser in the loop (not
+    /// Render the camera view and run the beobot-vision road recognizer in the loop (not
     /// implemented yet: refused with an error).
     #[arg(long)]
     camera: bool,
     /// Write the per-step records (JSON Lines) here.
     #[arg(long)]
     steps: Option<PathBuf>,
-    /// Write the trajectory coloured by localization error here (SVG).
+    /// Write the trajectory colored by localization error here (SVG).
     #[arg(long)]
     plot: Option<PathBuf>,
     /// List the built-in worlds and their routes.
@@ -105,7 +105,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
     };
     if args.camera {
         return Err(CliError::plain(
-            "--camera: the rendered camera view with the vision road recogniser in the loop is not implemented yet; the abstract road sensor is used without --camera",
+            "--camera: the rendered camera view with the vision road recognizer in the loop is not implemented yet; the abstract road sensor is used without --camera",
         ));
     }
     let mut steps_out = match &args.steps {

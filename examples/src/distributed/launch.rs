@@ -261,7 +261,7 @@ mod tests {
         );
         assert!(parse(&twice).unwrap_err().to_string().contains("two nodes"));
         let unknown =
-            write(r#"{"router": {"listen": "tcp/127.0.0.1:1"}, "nodes": [], "colour": 1}"#);
-        assert!(parse(&unknown).unwrap_err().to_string().contains("colour"));
+            write(r#"{"router": {"listen": "tcp/127.0.0.1:1"}, "nodes": [], "color": 1}"#);
+        assert!(parse(&unknown).unwrap_err().to_string().contains("color"));
     }
 }

@@ -62,7 +62,7 @@ enum Role {
         #[arg(long)]
         count: Option<u64>,
     },
-    /// The Hough road recogniser on each frame (`road`).
+    /// The Hough road recognizer on each frame (`road`).
     Road {
         #[command(flatten)]
         bus: BusArgs,

@@ -340,9 +340,9 @@ impl Message for ShardReply {
     const TOPIC: &'static str = "landmarks/shard";
 }
 
-/// The road as the road recogniser reports it: heading of the road relative to the robot
-/// (radians, counter-clockwise positive), lateral offset of the robot from the road centre
-/// (metres, positive to the left), vanishing point in pixels, confidence 0–1; `None` when
+/// The road as the road recognizer reports it: heading of the road relative to the robot
+/// (radians, counter-clockwise positive), lateral offset of the robot from the road center
+/// (meters, positive to the left), vanishing point in pixels, confidence 0–1; `None` when
 /// the frame gave no road.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub(crate) struct Road {

@@ -156,7 +156,7 @@ pub(crate) fn frontend(bus: &BusArgs, count: Option<u64>) -> Result<(), CliError
     Ok(())
 }
 
-/// `road`: the Hough road recogniser with its line tracker (5.2.2.1) on each frame.
+/// `road`: the Hough road recognizer with its line tracker (5.2.2.1) on each frame.
 pub(crate) fn road(bus: &BusArgs, count: Option<u64>) -> Result<(), CliError> {
     let b = Bus::open(bus, Mode::Client)?;
     let frames = b.subscriber::<Image>()?;

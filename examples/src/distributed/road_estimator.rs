@@ -1,4 +1,4 @@
-//! The road node's use of the beobot-vision road recogniser, in one place.
+//! The road node's use of the beobot-vision road recognizer, in one place.
 
 use beobot_vision::road::{Camera, RoadEstimator, RoadMethod};
 use image::RgbImage;
@@ -6,7 +6,7 @@ use image::RgbImage;
 use super::msg::{Header, Road};
 use crate::common::CliError;
 
-/// The Hough road recogniser with its line tracker, restarted when the frame size changes.
+/// The Hough road recognizer with its line tracker, restarted when the frame size changes.
 #[derive(Default)]
 pub(crate) struct RoadNode {
     estimator: Option<((u32, u32), RoadEstimator)>,
@@ -14,9 +14,9 @@ pub(crate) struct RoadNode {
 
 impl RoadNode {
     /// The road of one frame. The message's heading is counter-clockwise positive, the
-    /// recogniser's positive to the right, so it changes sign. The message's lateral offset is
-    /// the robot's position from the road centre, positive to the left, which is the
-    /// recogniser's offset of the road centre from the camera, positive to the right.
+    /// recognizer's positive to the right, so it changes sign. The message's lateral offset is
+    /// the robot's position from the road center, positive to the left, which is the
+    /// recognizer's offset of the road center from the camera, positive to the right.
     pub(crate) fn frame(&mut self, rgb: &RgbImage) -> Result<Road, CliError> {
         let size = rgb.dimensions();
         if self.estimator.as_ref().is_none_or(|(s, _)| *s != size) {

@@ -129,6 +129,7 @@ impl MotorStatus {
 /// Parameters of the sonar time-of-flight conversion (BeoSonar.C).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct SonarParams {
     /// Board clock, Hz (Propeller at 80 MHz).
     pub clock_hz: f64,

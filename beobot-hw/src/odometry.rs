@@ -23,6 +23,7 @@ pub enum Integration {
 /// Odometry parameters; `Default` = Beobot 2.0's values.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct OdometryParams {
     /// Encoder counts per meter of wheel travel (84 000 per wheel revolution / (π · 10 in)).
     pub ticks_per_meter: f64,

@@ -117,6 +117,7 @@ pub const MAX_BLOCK: usize = 1 << 16;
 /// rule and a negative one fires at once.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct SearchParams {
     /// Stop after this many matched regions (3).
     pub max_matches: usize,

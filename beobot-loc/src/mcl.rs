@@ -61,6 +61,7 @@ pub const MAX_LANDMARK_SIGMA_FRACTION: f64 = 100.0;
 /// field is checked (finite, and within the bound given on it) when a filter is built.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct MclParams {
     /// Number of particles N (100, 5.2.1); 1 ..= [`MAX_PARTICLES`].
     pub num_particles: usize,

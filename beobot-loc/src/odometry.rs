@@ -38,6 +38,7 @@ pub const WHEEL_SEPARATION_M: f64 = 0.51;
 /// cannot produce NaN or infinite states.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct OdometryParams {
     /// Distance between the wheel contact points, meters ([`WHEEL_SEPARATION_M`], the
     /// Beobot 2.0 code's 0.51 m); [0.001, 1000].

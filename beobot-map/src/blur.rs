@@ -19,6 +19,7 @@ pub const MAX_BLUR_WORK: u64 = 1 << 32;
 /// Parameters of eq. 5.8.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct BlurParams {
     /// Neighbourhood half-size `n_size` in cells (eq. 5.8: 4, "a full robot width");
     /// at most [`MAX_N_SIZE`].

@@ -21,6 +21,7 @@ use nalgebra::{Isometry2, Point2, Rotation2};
 /// resolution in [1 µm, 1000 km]).
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct LocalGridParams {
     /// Columns (5.2.2: 64).
     pub width: usize,

@@ -76,6 +76,7 @@ pub const MAX_PATH_COST: f64 = (1u64 << 40) as f64;
 /// A* options.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct AstarParams {
     /// Allow a diagonal step past a blocked orthogonal neighbour (MovingAI benchmarks: no;
     /// the dissertation's local map: not stated, and no is the safe choice for a robot body).

@@ -60,6 +60,7 @@ pub const MAX_ARC_SAMPLES: usize = 1024;
 /// `(0, MAX_CLEARANCE_M]`, `arc_samples` in `1..=MAX_ARC_SAMPLES`. NaN fails every check.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct DwaParams {
     /// Largest forward speed, m/s.
     pub max_speed_mps: f32,

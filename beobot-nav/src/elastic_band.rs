@@ -52,6 +52,7 @@ pub const MAX_COORD_M: f32 = 1e6;
 /// `(0, 100]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct ElasticBandParams {
     /// `t_max`, the number of update rounds (5.2.2.3: 20), at most [`MAX_ITERATIONS`]. 0
     /// returns the path unchanged.

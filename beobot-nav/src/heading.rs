@@ -12,6 +12,7 @@ use crate::error::{check_finite, check_non_negative, check_positive};
 /// [`PidParams::new`] leaves the limits open.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct PidParams {
     /// Proportional gain (output units per error unit).
     pub kp: f32,
@@ -147,6 +148,7 @@ impl Pid {
 /// Constants of the lateral-deviation correction (eq. 5.7 and the N2 code notes).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct LateralParams {
     /// Lateral meters per pixel of road-line shift at the image bottom (5.2.2.1: 9.525 mm).
     pub meters_per_pixel: f32,

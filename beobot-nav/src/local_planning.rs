@@ -31,6 +31,7 @@ pub const MAX_BLUR_N_SIZE: usize = beobot_map::blur::MAX_N_SIZE;
 /// [`ElasticBandParams`], [`DwaParams`] and [`Footprint::validate`].
 #[derive(Debug, Clone, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct LocalPlanParams {
     /// Eq. 5.8.
     pub blur: BlurParams,

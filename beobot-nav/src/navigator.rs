@@ -56,6 +56,7 @@ pub enum LateralTarget {
 /// Parameters of the [`Navigator`]; `Default` is the dissertation's set-up (cited per field).
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct NavigatorParams {
     /// The per-frame planner (eqs. 5.8–5.12 and the DWA).
     pub plan: LocalPlanParams,

@@ -55,6 +55,7 @@ pub const MAX_SECURITY_FACTOR: f32 = 100.0;
 /// `max_yaw_rate_radps` in `[0, MAX_YAW_RATE_RADPS]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct NearnessParams {
     /// Number of sectors over 360 deg (Minguez's driver: 180, i.e. 2 deg each); >= 4 and at
     /// most [`MAX_SECTORS`].

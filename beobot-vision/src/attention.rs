@@ -14,6 +14,7 @@ use crate::saliency::SaliencyMaps;
 /// Parameters of [`salient_regions`].
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct AttentionParams {
     /// Most regions returned. Default 5 (BeobotBrainMT).
     pub max_regions: usize,

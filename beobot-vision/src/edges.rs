@@ -32,6 +32,7 @@ pub use sobel_canny::{CannyScratch, SobelCannyParams, canny_sobel, canny_sobel_w
 /// Sobel has gain 8, i.e. 2.28·h: the same steps give the defaults 70 / 28.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct CannyParams {
     /// Hysteresis low threshold (imageproc gradient units, 0 ..= 1140.4). Default 28
     /// (= 0.4 × high, as in BeoRoadFinder).

@@ -15,6 +15,7 @@ use crate::salient_features::salient_feature_vectors;
 /// Parameters of [`front_end`].
 #[derive(Debug, Clone, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct FrontEndParams {
     /// Channels, pyramids, normalization.
     pub saliency: SaliencyParams,

@@ -45,6 +45,7 @@ use crate::pyramid::{
 /// Parameters of the Gabor filter bank.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct GaborParams {
     /// Wavelength in pixels (of the level the filter runs on), in `[0.01, 1e6]`. Default 7
     /// (SaliencyToolbox `defaultGaborParams`, Walther & Koch 2006).

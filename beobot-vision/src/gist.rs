@@ -236,6 +236,7 @@ impl Pca {
 /// Parameters of the FastICA step of [`PcaIca::fit`].
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct IcaParams {
     /// Most fixed-point iterations (1..=[`MAX_ICA_ITERATIONS`]). Default 400.
     pub max_iterations: usize,

@@ -17,6 +17,7 @@ use crate::gist::check_samples;
 /// Training parameters.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct ClassifierParams {
     /// Hidden layer sizes, each `1..=`[`MAX_LAYER`]. Default `[200, 100]` (A7).
     pub hidden: [usize; 2],

@@ -91,6 +91,7 @@ impl SalientRegion {
 /// Parameters of [`match_regions`]; `Default` is the dissertation's 5.2.1 values.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct RegionMatchParams {
     /// Lowe's ratio (0.8).
     pub ratio: f32,

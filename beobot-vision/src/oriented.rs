@@ -33,6 +33,7 @@ pub const LOWPASS9: [f32; 9] = [
 /// Parameters of the oriented pyramid.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct OrientedParams {
     /// Carrier frequency of the demodulation, radians per pixel (finite, in `(0, pi]`).
     /// Default 2.6, the toolkit's value for its 9-tap filters.

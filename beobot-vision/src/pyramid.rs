@@ -35,6 +35,7 @@ pub type FloatImage = ImageBuffer<Luma<f32>, Vec<f32>>;
 /// Parameters of [`gaussian_pyramid`].
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct PyramidParams {
     /// Separable low-pass kernel (odd length, non-negative sum). Default: 5-tap binomial
     /// `[1 4 6 4 1] / 16` (INVT `Gaussian5`, algorithms.md V2.1). Need not be normalized: it is

@@ -16,6 +16,7 @@ use crate::VisionError;
 /// `findHomography(RANSAC)`: 3 px reprojection threshold, 2000 iterations, 0.995 confidence.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct RansacParams {
     /// Largest destination-image distance of an inlier from its prediction, pixels (finite,
     /// > 0).
@@ -63,6 +64,7 @@ impl AcceptanceParams {
 /// section 7.3) practice of rejecting degenerate affine solutions.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct AcceptanceParams {
     /// Fewest inliers (3).
     pub min_inliers: usize,

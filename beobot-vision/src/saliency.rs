@@ -74,6 +74,7 @@ pub enum ChannelWeighting {
 /// Parameters of the saliency front end.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct SaliencyParams {
     /// Pyramid kernel. Default 5-tap binomial (INVT `Gaussian5`).
     pub pyramid_kernel: Vec<f32>,

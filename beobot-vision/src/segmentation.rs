@@ -18,6 +18,7 @@ use crate::VisionError;
 /// `SuperPixelRoadSegmenter`, dissertation 4.2.1 on the 80×60 image).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct SegmentationParams {
     /// Gaussian pre-smoothing sigma (pixels, in `0 ..=` [`MAX_SIGMA`]; values below 0.01 are
     /// raised to 0.01). The mask has ⌈4σ⌉ + 1 taps per side, so the bound keeps it at most

@@ -28,6 +28,7 @@ pub enum Turn {
 /// Parameters of [`steering_vote`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct SteeringParams {
     /// Mean horizontal difference, as a fraction of the image width, that commands a full
     /// turn (|rotation| = 1). The dissertation says only "proportional"; 0.5 (half the image)

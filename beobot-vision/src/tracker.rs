@@ -18,6 +18,7 @@ use crate::pyramid::FloatImage;
 /// Parameters of the tracker.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct TrackerParams {
     /// Template half-width, map pixels, at most 64. Default 3 (7x7, dissertation 3.2.1.1).
     pub template_half: u32,

@@ -114,6 +114,7 @@ impl CostGrid for CostMap {
 /// Parameters of the path-consistency cost F of eq. 5.9.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct PathBiasParams {
     /// Cap on F for every cell that is not fully occupied (5.2.2.3: 0.99); finite, >= 0.
     pub cap: f32,

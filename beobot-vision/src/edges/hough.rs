@@ -11,6 +11,7 @@ use crate::VisionError;
 /// (Matas, Galambos & Kittler 2000, as OpenCV's HoughLinesP).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct HoughSegmentParams {
     /// Distance resolution of the accumulator in pixels. Default 1.
     pub rho: f32,

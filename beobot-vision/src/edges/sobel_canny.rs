@@ -10,6 +10,7 @@ use crate::VisionError;
 /// Parameters of [`canny_sobel`]; defaults are BeoRoadFinder's `getCannyEdge`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct SobelCannyParams {
     /// Sobel aperture: 3, 5 or 7. Default 7.
     pub aperture: u32,

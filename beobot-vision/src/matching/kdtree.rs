@@ -32,6 +32,7 @@ use crate::sift::{DESCRIPTOR_LEN, Descriptor};
 /// benchmark database (see benches/benches/sift.rs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct KdForestParams {
     /// Number of randomised trees, `1..=`[`MAX_TREES`] (each is a full index of the
     /// database).

@@ -20,6 +20,7 @@ use crate::road::region::{RoadRegion, RoadRegionEstimator, RoadRegionParams};
 /// and in `(0, 1e6]` (squared, it stays far from overflow in the covariance).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct RoadFusionParams {
     /// Process noise per frame, color channels. Default 5.
     pub process_color_sd: f64,

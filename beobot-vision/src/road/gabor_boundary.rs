@@ -43,6 +43,7 @@ fn work_size(w: u32, h: u32, work_width: u32) -> (u32, u32) {
 /// Parameters of the boundary search.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct BoundaryParams {
     /// Smallest ray angle (degrees, in `[0, 180]`). Default 20.
     pub min_angle_deg: f32,

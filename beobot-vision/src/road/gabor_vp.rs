@@ -47,6 +47,7 @@ pub enum OrientationEstimate {
 /// Parameters of the Gabor vanishing point.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct GaborVpParams {
     /// Work-image width (pixels, `1..=640`; the height keeps the aspect ratio; narrower
     /// inputs are used at their own size). The vote costs candidates × voters, which grows

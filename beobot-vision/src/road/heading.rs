@@ -13,6 +13,7 @@ use crate::VisionError;
 /// Pixel-to-angle and pixel-to-distance factors of the road outputs.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct RoadGeometryParams {
     /// Degrees of heading per pixel of VP offset. Default 0.16875 (BeoRoadFinder: 27° per
     /// 160 px, the Beobot 60°-class lens at 320 px; see [`RoadGeometryParams::from_fov`]).
@@ -88,6 +89,7 @@ pub fn lateral_deviation_mm(center_x: f32, width: u32, params: &RoadGeometryPara
 /// Parameters of [`HeadingFilter`] (N2).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct HeadingFilterParams {
     /// Headings kept, `1..=100_000`. Default 100.
     pub capacity: usize,

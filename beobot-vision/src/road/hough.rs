@@ -24,6 +24,7 @@ use crate::road::lines::{
 /// All parameters of the Hough road recognizer.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct HoughRoadParams {
     /// Edge detection.
     pub canny: SobelCannyParams,

@@ -22,6 +22,7 @@ use crate::edges::LineSegment;
 /// camera with [`HoughVpParams::for_camera`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct HoughVpParams {
     /// Focal length (pixels, finite, in `[0.001, 10^6]`). Default 314.0.
     pub focal_px: f32,

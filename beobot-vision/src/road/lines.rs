@@ -22,6 +22,7 @@ use fitness::{Floor, fitness_above};
 /// 320×240, algorithms.md V9).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct RoadLineParams {
     /// Horizon row (pixels). Default 130.
     pub horizon_y: f32,

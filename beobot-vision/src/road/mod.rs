@@ -321,6 +321,7 @@ pub enum RoadParams {
 /// Parameters of [`RoadMethod::Fused`].
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct FusedParams {
     /// Road region.
     pub region: RoadRegionParams,

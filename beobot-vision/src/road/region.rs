@@ -16,6 +16,7 @@ use crate::segmentation::{Segmentation, SegmentationParams, segment_image};
 /// Parameters of the road-region estimator (algorithms.md V7; sizes in work-image pixels).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct RoadRegionParams {
     /// Work-image width (pixels, `1..=1024`). Default 80.
     pub work_width: u32,

@@ -36,6 +36,7 @@ pub type Descriptor = [u8; DESCRIPTOR_LEN];
 /// the dissertation's "suggested parameters" of Lowe's recognizer correspond to (5.2.1).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct SiftParams {
     /// Layers per octave (Lowe's s; default 3; `1..=16`).
     pub octave_layers: usize,

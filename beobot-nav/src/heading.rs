@@ -145,7 +145,7 @@ impl Pid {
     }
 }
 
-/// Constants of the lateral-deviation correction (eq. 5.7 and the N2 code notes).
+/// Constants of the lateral-deviation correction (eq. 5.7 of the dissertation, 4.2.3).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]

@@ -24,7 +24,7 @@ pub enum Integration {
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
-pub struct OdometryParams {
+pub struct WheelOdometryParams {
     /// Encoder counts per meter of wheel travel (84 000 per wheel revolution / (π · 10 in)).
     pub ticks_per_meter: f64,
     /// Distance between the wheels, meters.
@@ -39,7 +39,7 @@ pub struct OdometryParams {
     pub integration: Integration,
 }
 
-impl Default for OdometryParams {
+impl Default for WheelOdometryParams {
     fn default() -> Self {
         Self {
             ticks_per_meter: 105_267.836,
@@ -52,7 +52,7 @@ impl Default for OdometryParams {
     }
 }
 
-impl OdometryParams {
+impl WheelOdometryParams {
     /// Checks the parameters: ticks per meter and the wheel base finite and positive, each
     /// sign ±1.
     ///
@@ -98,14 +98,14 @@ pub struct Pose2 {
 /// Advances `pose` by counter increments (ΔL, ΔR, already signed and assigned).
 ///
 /// # Errors
-/// [`HwError::OutOfRange`] when the parameters fail [`OdometryParams::validate`], an
+/// [`HwError::OutOfRange`] when the parameters fail [`WheelOdometryParams::validate`], an
 /// increment or the pose is not finite (`"ticks"`, `"pose"`), or the new pose would not be
 /// finite (`"pose"`, e.g. x = 1.7e308 moved further).
 ///
 /// # Example
 /// ```
-/// use beobot_hw::odometry::{integrate, OdometryParams, Pose2};
-/// let p = integrate(Pose2::default(), 105_268.0, 105_268.0, &OdometryParams::default())?;
+/// use beobot_hw::odometry::{integrate, WheelOdometryParams, Pose2};
+/// let p = integrate(Pose2::default(), 105_268.0, 105_268.0, &WheelOdometryParams::default())?;
 /// assert!((p.x_m - 1.0).abs() < 1e-5 && p.y_m == 0.0 && p.theta_rad == 0.0);
 /// # Ok::<(), beobot_hw::HwError>(())
 /// ```
@@ -113,7 +113,7 @@ pub fn integrate(
     pose: Pose2,
     dl_ticks: f64,
     dr_ticks: f64,
-    p: &OdometryParams,
+    p: &WheelOdometryParams,
 ) -> Result<Pose2, HwError> {
     p.validate()?;
     if !(dl_ticks.is_finite() && dr_ticks.is_finite()) {
@@ -179,7 +179,7 @@ pub struct OdometryStep {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Odometry {
     /// Parameters.
-    pub params: OdometryParams,
+    pub params: WheelOdometryParams,
     /// Current pose.
     pub pose: Pose2,
     last: Option<(i32, i32)>,
@@ -189,9 +189,9 @@ impl Odometry {
     /// Starts at `pose`; the first update only records the counters.
     ///
     /// # Errors
-    /// [`HwError::OutOfRange`] when the parameters fail [`OdometryParams::validate`] or the
+    /// [`HwError::OutOfRange`] when the parameters fail [`WheelOdometryParams::validate`] or the
     /// pose is not finite.
-    pub fn new(params: OdometryParams, pose: Pose2) -> Result<Self, HwError> {
+    pub fn new(params: WheelOdometryParams, pose: Pose2) -> Result<Self, HwError> {
         params.validate()?;
         pose.check()?;
         Ok(Self {
@@ -212,8 +212,8 @@ impl Odometry {
     ///
     /// # Example
     /// ```
-    /// use beobot_hw::odometry::{Odometry, OdometryParams, Pose2};
-    /// let mut o = Odometry::new(OdometryParams::default(), Pose2::default())?;
+    /// use beobot_hw::odometry::{Odometry, WheelOdometryParams, Pose2};
+    /// let mut o = Odometry::new(WheelOdometryParams::default(), Pose2::default())?;
     /// o.update(i32::MAX - 10, i32::MAX - 10, 0.0)?;
     /// let s = o.update(i32::MIN + 105_257, i32::MIN + 105_257, 0.5)?; // wrapped: +105 268 each
     /// assert!((s.distance_m - 1.0).abs() < 1e-5 && (s.v_mps - 2.0).abs() < 1e-4);
@@ -270,7 +270,7 @@ mod tests {
 
     #[test]
     fn doc_vectors() {
-        let p = OdometryParams::default();
+        let p = WheelOdometryParams::default();
         let s = integrate(Pose2::default(), 105_268.0, 105_268.0, &p).unwrap();
         assert!((s.x_m - 105_268.0 / 105_267.836).abs() < 1e-12);
         let q = integrate(Pose2::default(), -42_165.35, 42_165.35, &p).unwrap();
@@ -282,7 +282,7 @@ mod tests {
             Pose2::default(),
             0.0,
             84_330.7,
-            &OdometryParams {
+            &WheelOdometryParams {
                 integration: Integration::NewHeading,
                 ..p
             },
@@ -292,7 +292,7 @@ mod tests {
         assert!((arc.x_m - 0.4006 * (FRAC_PI_4).cos()).abs() < 1e-3 && new.x_m.abs() < 1e-4);
         assert!(
             Odometry::new(
-                OdometryParams {
+                WheelOdometryParams {
                     wheel_base_m: 0.0,
                     ..p
                 },
@@ -306,7 +306,7 @@ mod tests {
     proptest! {
         #[test]
         fn straight_and_spin_are_exact(t in -1_000_000i32..1_000_000) {
-            let p = OdometryParams::default();
+            let p = WheelOdometryParams::default();
             let s = integrate(Pose2::default(), f64::from(t), f64::from(t), &p).unwrap();
             prop_assert!((s.x_m - f64::from(t) / p.ticks_per_meter).abs() < 1e-9);
             prop_assert_eq!(s.theta_rad, 0.0);
@@ -316,10 +316,10 @@ mod tests {
 
         #[test]
         fn wrapping_is_harmless(start_l in any::<i32>(), start_r in any::<i32>(), dl in -50_000i32..50_000, dr in -50_000i32..50_000) {
-            let mut a = Odometry::new(OdometryParams::default(), Pose2::default()).unwrap();
+            let mut a = Odometry::new(WheelOdometryParams::default(), Pose2::default()).unwrap();
             a.update(start_l, start_r, 0.1).unwrap();
             let s = a.update(start_l.wrapping_add(dl), start_r.wrapping_add(dr), 0.1).unwrap();
-            let e = integrate(Pose2::default(), f64::from(dl), f64::from(dr), &OdometryParams::default()).unwrap();
+            let e = integrate(Pose2::default(), f64::from(dl), f64::from(dr), &WheelOdometryParams::default()).unwrap();
             prop_assert!((s.pose.x_m - e.x_m).abs() < 1e-12 && (s.pose.theta_rad - e.theta_rad).abs() < 1e-12);
         }
     }

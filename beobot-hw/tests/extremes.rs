@@ -7,7 +7,7 @@ use beobot_hw::beopilot::{self, BoardCommand, SonarParams, sonar_distances_m};
 use beobot_hw::gx2::{self, Gx2Command};
 use beobot_hw::io::MessageReader;
 use beobot_hw::nmea::{self, NmeaFramer};
-use beobot_hw::odometry::{Integration, Odometry, OdometryParams, Pose2, integrate};
+use beobot_hw::odometry::{Integration, Odometry, Pose2, WheelOdometryParams, integrate};
 use beobot_hw::pni::{self, PniFrame};
 use beobot_hw::sabertooth::{self, SabertoothCommand};
 use beobot_hw::scip::{
@@ -109,19 +109,21 @@ fn scan_kind() -> impl Strategy<Value = ScanKind> {
     ])
 }
 
-fn params() -> impl Strategy<Value = OdometryParams> {
+fn params() -> impl Strategy<Value = WheelOdometryParams> {
     (f64x(), f64x(), f64x(), f64x(), any::<bool>(), any::<bool>()).prop_map(
-        |(ticks_per_meter, wheel_base_m, left_sign, right_sign, swap_sides, mid)| OdometryParams {
-            ticks_per_meter,
-            wheel_base_m,
-            left_sign,
-            right_sign,
-            swap_sides,
-            integration: if mid {
-                Integration::Midpoint
-            } else {
-                Integration::NewHeading
-            },
+        |(ticks_per_meter, wheel_base_m, left_sign, right_sign, swap_sides, mid)| {
+            WheelOdometryParams {
+                ticks_per_meter,
+                wheel_base_m,
+                left_sign,
+                right_sign,
+                swap_sides,
+                integration: if mid {
+                    Integration::Midpoint
+                } else {
+                    Integration::NewHeading
+                },
+            }
         },
     )
 }

@@ -439,7 +439,8 @@ impl OccupancyGrid {
             .then_some((col as usize, row as usize))
     }
 
-    /// Metric center of cell `(col, row)` (any indices, also outside the grid).
+    /// Center of cell `(col, row)` in the world frame, meters (any indices, also outside the
+    /// grid).
     #[must_use]
     pub fn cell_center(&self, col: i64, row: i64) -> Point2<f32> {
         Point2::new(

@@ -1,6 +1,4 @@
-//! Maps for the Beobot 2.0 service robot: occupancy grids (with MovingAI, ROS `map_server`
-//! and CARMEN log readers), the robot-centric local grid of dissertation 5.2.2, and the
-//! topological map of 5.2.1.
+#![doc = include_str!("../README.md")]
 #![deny(missing_docs)]
 #![cfg_attr(docsrs, feature(doc_cfg))]
 

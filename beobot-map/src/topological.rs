@@ -47,7 +47,7 @@ mod route;
 mod tests;
 
 pub use motion::Walk;
-pub use route::{DistanceField, Route, RouteStep, Turn};
+pub use route::{DistanceField, Route, RouteStep, RouteTurn};
 
 /// Largest accepted absolute node coordinate, meters (10 000 km).
 pub const MAX_COORDINATE_M: f32 = 1e7;

@@ -1,10 +1,4 @@
-//! Local navigation for the Beobot 2.0 service robot (dissertation 5.2.2.3 and 2.5.1): A* on
-//! grids, the no-path fallback, elastic band, dynamic window approach, nearness diagram and
-//! heading control, the robot's motor model, and the navigation behavior that combines them.
-//!
-//! Every parameter that sizes memory or a loop has a documented bound, and NaN, infinite or
-//! out-of-range values are typed errors ([`NavError`], [`astar::AstarError`]); the README's
-//! "Input limits" table lists them all.
+#![doc = include_str!("../README.md")]
 #![deny(missing_docs)]
 #![cfg_attr(docsrs, feature(doc_cfg))]
 

@@ -1,28 +1,4 @@
-//! A deterministic 2-D campus simulator for the Beobot 2.0 robot, and the episode runner that
-//! closes the loop from sensors to motor commands through beobot-loc, beobot-map and
-//! beobot-nav (dissertation ch. 5), plus the nearness-diagram test of Table 2.6.
-//!
-//! * [`world`]: the JSON world file (topological map, corridors, walls, obstacles, landmarks,
-//!   gist confusion, crowd levels, routes), validated on load.
-//! * [`builtin`]: three campus routes modelled on Table 5.1.
-//! * [`geometry`]: parry2d laser ray casts and footprint collisions.
-//! * [`crowd`], [`sensors`]: pedestrians and the noisy sensors, all drawn from the seed.
-//! * [`episode`]: one route driven end to end, its summary and per-step records.
-//! * [`nd_test`]: the nine obstacle configurations of 2.5.1 × 10 speeds with
-//!   `beobot_nav::nearness_diagram` in the loop.
-//! * [`plot`]: the trajectory colored by localization error (Fig. 5.18) as SVG.
-//!
-//! Frames: the world's map frame, meters, x east, y north, angles counter-clockwise from x;
-//! the robot frame has x forward and y left. An episode uses one RNG seeded from its seed and
-//! no threads, so a seed gives the same trajectory on any machine and thread count;
-//! [`run_episodes`] runs several in parallel with rayon.
-//!
-//! ```
-//! use beobot_sim::{builtin, episode::{run_episode, EpisodeConfig}};
-//! let world = builtin::short_world();
-//! let ep = run_episode(&world, &EpisodeConfig::new("short", 1, "low")).unwrap();
-//! assert!(ep.summary.reached && ep.summary.collisions == 0);
-//! ```
+#![doc = include_str!("../README.md")]
 #![deny(missing_docs)]
 
 pub mod builtin;

@@ -12,6 +12,7 @@ mod distributed;
 mod input;
 mod laser;
 mod memory;
+mod params;
 mod report;
 
 /// Beobot 2.0 perception, planning and device decoding on files.
@@ -46,6 +47,8 @@ enum Command {
     Demo(cmd::demo::Args),
     /// Drive the simulated robot along a route (beobot-sim), or run the nearness-diagram test.
     Simulate(cmd::simulate::Args),
+    /// Print a subcommand's default parameters as JSON (for `--params FILE.json`).
+    Params(cmd::params::Args),
     /// Run one of the robot's modules as a node on a Zenoh bus (feature `distributed`).
     #[cfg(feature = "distributed")]
     Node(distributed::NodeArgs),
@@ -69,6 +72,7 @@ fn main() -> ExitCode {
         Command::Pipeline(a) => cmd::pipeline::run(a),
         Command::Demo(a) => cmd::demo::run(a),
         Command::Simulate(a) => cmd::simulate::run(a),
+        Command::Params(a) => cmd::params::run(a),
         #[cfg(feature = "distributed")]
         Command::Node(a) => distributed::run_node(a),
         #[cfg(feature = "distributed")]

@@ -69,6 +69,7 @@ fn every_subcommand_has_help() {
         "pipeline",
         "demo",
         "simulate",
+        "params",
     ] {
         let out = run(&[sub, "--help"]);
         assert!(out.status.success(), "{sub} --help");

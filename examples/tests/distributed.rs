@@ -47,7 +47,7 @@ impl Nodes {
     fn router(ep: &str) -> Self {
         let mut n = Nodes(Vec::new());
         n.start(&["node", "router", "--listen", ep, "--robot", "t"]);
-        std::thread::sleep(Duration::from_millis(300));
+        std::thread::sleep(Duration::from_millis(1000));
         n
     }
 
@@ -227,6 +227,8 @@ fn a_restarted_camera_rejoins_and_versions_are_checked() {
     let ep = endpoint();
     let mut nodes = Nodes::router(&ep);
     let frames = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/frames");
+    // The frontend must be subscribed before the first camera publishes (frames are not
+    // replayed): the sleeps leave room for a loaded machine.
     let fe = nodes.start(&[
         "node",
         "frontend",
@@ -237,7 +239,7 @@ fn a_restarted_camera_rejoins_and_versions_are_checked() {
         "--count",
         "4",
     ]);
-    std::thread::sleep(Duration::from_millis(400));
+    std::thread::sleep(Duration::from_millis(2000));
     for _ in 0..2 {
         let cam = nodes.start(&[
             "node",
@@ -276,7 +278,7 @@ fn a_restarted_camera_rejoins_and_versions_are_checked() {
         "--count",
         "1",
     ]);
-    std::thread::sleep(Duration::from_millis(400));
+    std::thread::sleep(Duration::from_millis(2000));
     {
         use zenoh::Wait;
         let mut config = zenoh::Config::default();

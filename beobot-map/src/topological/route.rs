@@ -19,7 +19,7 @@ pub struct RouteStep {
 /// The turn made at a node between two consecutive route steps.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct Turn {
+pub struct RouteTurn {
     /// The node where the turn happens.
     pub node: usize,
     /// Signed heading change in radians, in (−π, π]; positive = left (counter-clockwise).
@@ -40,7 +40,7 @@ pub struct Route {
     /// zero length (start or goal exactly on a node) is left out.
     pub steps: Vec<RouteStep>,
     /// The turn at each node between consecutive steps (`steps.len() - 1` entries).
-    pub turns: Vec<Turn>,
+    pub turns: Vec<RouteTurn>,
 }
 
 /// Along-graph distances from one source location to every node, for fast repeated
@@ -296,7 +296,7 @@ impl TopologicalMap {
     }
 
     /// Heading change between two consecutive steps at their shared node.
-    fn turn(&self, a: RouteStep, b: RouteStep) -> Turn {
+    fn turn(&self, a: RouteStep, b: RouteStep) -> RouteTurn {
         let ends = |st: RouteStep| {
             let e = self.edges[st.edge];
             if st.forward {
@@ -315,6 +315,6 @@ impl TopologicalMap {
         if angle_rad <= -std::f32::consts::PI {
             angle_rad = std::f32::consts::PI;
         }
-        Turn { node, angle_rad }
+        RouteTurn { node, angle_rad }
     }
 }

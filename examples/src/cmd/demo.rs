@@ -1,7 +1,12 @@
-//! `beobot demo [--out DIR]`: the README's run command. Runs, on data bundled into the binary
-//! (`examples/assets/`, see its SOURCES.md), the per-frame perception pipeline, A* on a
-//! MovingAI map, and a decode of a real laser capture, then writes `DIR/report.html` with the
-//! overlays, timings, the planned path and the scan plot.
+//! `beobot demo [--out DIR] [--assets DIR]`: the README's run command. Runs, on the sample
+//! data in `examples/assets/` (see its SOURCES.md), the per-frame perception pipeline, A* on a
+//! MovingAI map, and a decode of a real laser capture, plus one simulated route, then writes
+//! `DIR/report.html` with the overlays, timings, the planned path and the scan plot.
+//!
+//! The samples are read at run time, never compiled into the binary: some are for research
+//! use only (CamVid, the MovingAI maps) and one is LGPL (the HokuyoAIST capture), so an
+//! installed `beobot` carries none of them. Without them a section says what is missing and
+//! how to get it, and the rest of the report is still written.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -24,40 +29,64 @@ pub(crate) struct Args {
     /// Folder for the report and its images.
     #[arg(long, default_value = "beobot-out")]
     out: PathBuf,
+    /// Folder of the sample data (default: `examples/assets` of the checkout).
+    #[arg(long)]
+    assets: Option<PathBuf>,
 }
 
-const ARENA_MAP: &str = include_str!("../../assets/arena.map");
-const ARENA_SCEN: &str = include_str!("../../assets/arena.map.scen");
-const UTM_30LX: &[u8] = include_bytes!("../../assets/example_utm_30lx.rx.bin");
 /// Frames in the steady-state timing loop of the pipeline section (the first pass is dropped).
 const STEADY_FRAMES: usize = 40;
-/// Four CamVid frames in sequence order.
-const FRAMES: [(&str, &[u8]); 4] = [
-    (
-        "Seq05VD_f03420",
-        include_bytes!("../../assets/frames/Seq05VD_f03420.jpg"),
-    ),
-    (
-        "Seq05VD_f03900",
-        include_bytes!("../../assets/frames/Seq05VD_f03900.jpg"),
-    ),
-    (
-        "Seq05VD_f04380",
-        include_bytes!("../../assets/frames/Seq05VD_f04380.jpg"),
-    ),
-    (
-        "Seq05VD_f04860",
-        include_bytes!("../../assets/frames/Seq05VD_f04860.jpg"),
-    ),
+/// Four CamVid frames in sequence order (`frames/NAME.jpg` under the assets folder).
+const FRAMES: [&str; 4] = [
+    "Seq05VD_f03420",
+    "Seq05VD_f03900",
+    "Seq05VD_f04380",
+    "Seq05VD_f04860",
 ];
+
+/// The assets folder: `--assets`, else `examples/assets` under the working directory (a
+/// checkout), else the one next to the sources this binary was built from, if still there.
+fn assets_dir(arg: Option<&Path>) -> PathBuf {
+    if let Some(a) = arg {
+        return a.to_path_buf();
+    }
+    let local = PathBuf::from("examples/assets");
+    if local.is_dir() {
+        return local;
+    }
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets")
+}
+
+/// Reads one sample file, or says what is missing (the section is then skipped).
+fn read_asset(assets: &Path, name: &str) -> Result<Vec<u8>, String> {
+    let path = assets.join(name);
+    std::fs::read(&path).map_err(|e| {
+        format!(
+            "skipped: sample data {} not readable ({e}). The samples are not installed with \
+             `beobot` (their licences do not allow it); run the demo from a checkout of the \
+             repository or pass `--assets <checkout>/examples/assets`.",
+            path.display()
+        )
+    })
+}
+
+/// A section that only says why it was skipped.
+fn skipped(title: &str, why: String) -> Section {
+    eprintln!("demo: {title}: {why}");
+    Section {
+        title: title.into(),
+        blocks: vec![Block::Text(why)],
+    }
+}
 
 /// Runs the subcommand.
 pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
     std::fs::create_dir_all(&args.out).map_err(|e| CliError::at(&args.out, e))?;
+    let assets = assets_dir(args.assets.as_deref());
     let sections = vec![
-        pipeline_section(&args.out)?,
-        plan_section(&args.out)?,
-        laser_section()?,
+        pipeline_section(&args.out, &assets)?,
+        plan_section(&args.out, &assets)?,
+        laser_section(&assets)?,
         simulation_section()?,
     ];
     let html = render("beobot demo report", &sections);
@@ -75,7 +104,15 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
 }
 
 /// The chapter-5 perception on the bundled frames: overlays and per-stage timings.
-fn pipeline_section(dir: &Path) -> Result<Section, CliError> {
+fn pipeline_section(dir: &Path, assets: &Path) -> Result<Section, CliError> {
+    const TITLE: &str = "Perception pipeline";
+    let mut bytes = Vec::new();
+    for name in FRAMES {
+        match read_asset(assets, &format!("frames/{name}.jpg")) {
+            Ok(b) => bytes.push(b),
+            Err(why) => return Ok(skipped(TITLE, why)),
+        }
+    }
     let frames_dir = dir.join("frames");
     std::fs::create_dir_all(&frames_dir).map_err(|e| CliError::at(&frames_dir, e))?;
     let mut pipeline = Pipeline::new(true);
@@ -92,14 +129,15 @@ fn pipeline_section(dir: &Path) -> Result<Section, CliError> {
     // Decoded once: the cold pass and the steady-state loop below share them.
     let decoded: Vec<RgbImage> = FRAMES
         .iter()
+        .zip(&bytes)
         .map(|(name, bytes)| {
-            let asset = PathBuf::from(format!("examples/assets/frames/{name}.jpg"));
+            let asset = assets.join(format!("frames/{name}.jpg"));
             image::load_from_memory(bytes)
                 .map(|i| i.to_rgb8())
                 .map_err(|e| CliError::at(&asset, e))
         })
         .collect::<Result<_, _>>()?;
-    for ((name, _), img) in FRAMES.iter().zip(&decoded) {
+    for (name, img) in FRAMES.iter().zip(&decoded) {
         let file = format!("frames/{name}.png");
         let rec = pipeline.frame(name, img, Some(&dir.join(&file)))?;
         let t = rec.timings_ms;
@@ -162,7 +200,7 @@ fn pipeline_section(dir: &Path) -> Result<Section, CliError> {
     let mut warm = Pipeline::new(false);
     let mut per_frame = Vec::new();
     for k in 0..STEADY_FRAMES {
-        let (name, _) = FRAMES[k % FRAMES.len()];
+        let name = FRAMES[k % FRAMES.len()];
         let rec = warm.frame(name, &decoded[k % FRAMES.len()], None)?;
         if k >= FRAMES.len() {
             per_frame.push(rec.timings_ms.front_end + rec.timings_ms.road_hough);
@@ -183,15 +221,21 @@ fn pipeline_section(dir: &Path) -> Result<Section, CliError> {
         STEADY_FRAMES,
     )));
     Ok(Section {
-        title: "Perception pipeline".into(),
+        title: TITLE.into(),
         blocks,
     })
 }
 
 /// Decodes the bundled UTM-30LX session and plots its scan.
-fn laser_section() -> Result<Section, CliError> {
-    let asset = Path::new("examples/assets/example_utm_30lx.rx.bin");
-    let (replies, stats) = decode_all(ScipFramer::default(), UTM_30LX);
+fn laser_section(assets: &Path) -> Result<Section, CliError> {
+    const NAME: &str = "example_utm_30lx.rx.bin";
+    let capture = match read_asset(assets, NAME) {
+        Ok(b) => b,
+        Err(why) => return Ok(skipped("Device decoding", why)),
+    };
+    let asset = assets.join(NAME);
+    let asset = asset.as_path();
+    let (replies, stats) = decode_all(ScipFramer::default(), &capture);
     let geometry = replies
         .iter()
         .find(|r| r.echo == "PP")
@@ -225,7 +269,7 @@ fn laser_section() -> Result<Section, CliError> {
                 "Hokuyo UTM-30LX capture ({} bytes): {} SCIP replies, {} bad checksums, {} \
                  truncated, {} bytes skipped; the scan has {} steps, {} valid ranges and {} \
                  error codes.",
-                UTM_30LX.len(),
+                capture.len(),
                 stats.messages,
                 stats.bad_checksum,
                 stats.truncated,
@@ -292,10 +336,18 @@ fn simulation_section() -> Result<Section, CliError> {
 }
 
 /// A* on the bundled Dragon Age arena map: every scenario timed, the longest one drawn.
-fn plan_section(dir: &Path) -> Result<Section, CliError> {
-    let asset = Path::new("examples/assets/arena.map");
-    let map = MovingAiMap::parse(ARENA_MAP).map_err(|e| CliError::at(asset, e))?;
-    let scens = parse_scenarios(ARENA_SCEN).map_err(|e| CliError::at(asset, e))?;
+fn plan_section(dir: &Path, assets: &Path) -> Result<Section, CliError> {
+    const TITLE: &str = "Planning";
+    let text =
+        |name: &str| read_asset(assets, name).map(|b| String::from_utf8_lossy(&b).into_owned());
+    let (map_text, scen_text) = match (text("arena.map"), text("arena.map.scen")) {
+        (Ok(m), Ok(s)) => (m, s),
+        (Err(why), _) | (_, Err(why)) => return Ok(skipped(TITLE, why)),
+    };
+    let asset = assets.join("arena.map");
+    let asset = asset.as_path();
+    let map = MovingAiMap::parse(&map_text).map_err(|e| CliError::at(asset, e))?;
+    let scens = parse_scenarios(&scen_text).map_err(|e| CliError::at(asset, e))?;
     let mut search = AstarSearch::new();
     let params = AstarParams::default();
     let (mut solved, mut exact, mut micros) = (0, 0, 0.0);
@@ -355,7 +407,7 @@ fn plan_section(dir: &Path) -> Result<Section, CliError> {
         });
     }
     Ok(Section {
-        title: "Planning".into(),
+        title: TITLE.into(),
         blocks,
     })
 }

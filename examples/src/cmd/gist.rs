@@ -10,6 +10,7 @@ use serde::Serialize;
 use crate::cmd::saliency::work_size;
 use crate::common::{CliError, JsonLines, for_each_file};
 use crate::input::{IMAGE_EXTENSIONS, SHRINKING_MAX_PIXELS, collect_inputs, load_image};
+use crate::params::ParamsArg;
 
 /// Arguments of `beobot gist`.
 #[derive(Debug, clap::Args)]
@@ -28,10 +29,16 @@ pub(crate) struct Args {
     /// before decoding); about 6 bytes of memory a pixel.
     #[arg(long = "max-pixels", default_value_t = SHRINKING_MAX_PIXELS, value_parser = clap::value_parser!(u64).range(1..))]
     max_pixels: u64,
+    #[command(flatten)]
+    params: ParamsArg,
     /// Image files or folders of images.
     #[arg(required = true)]
     inputs: Vec<PathBuf>,
 }
+
+/// The parameters `beobot params gist` prints and `--params` reads (the gist is computed from
+/// the saliency pyramids' channels).
+pub(crate) type Params = SaliencyParams;
 
 #[derive(Serialize)]
 struct Record {
@@ -43,7 +50,7 @@ struct Record {
 pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
     let (files, errors) = collect_inputs(&args.inputs, IMAGE_EXTENSIONS);
     let mut out = JsonLines::open(args.out.as_deref())?;
-    let params = SaliencyParams::default();
+    let params = args.params.load(Params::default())?;
     let code = for_each_file(&files, errors, |path| {
         let img = load_image(path, args.max_pixels)?.into_rgb8();
         let (w, h) = img.dimensions();

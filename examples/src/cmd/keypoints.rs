@@ -12,6 +12,7 @@ use serde::Serialize;
 
 use crate::common::{CliError, JsonLines, for_each_file, millis_since};
 use crate::input::{IMAGE_EXTENSIONS, SIFT_MAX_PIXELS, collect_inputs, load_image};
+use crate::params::ParamsArg;
 
 /// Arguments of `beobot keypoints`.
 #[derive(Debug, clap::Args)]
@@ -25,9 +26,12 @@ pub(crate) struct Args {
     /// Write JSON Lines here instead of stdout.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Skip the initial doubling of the image (faster, fewer small keypoints).
+    /// Skip the initial doubling of the image (faster, fewer small keypoints); sets
+    /// `upsample: false` over the params.
     #[arg(long)]
     no_upsample: bool,
+    #[command(flatten)]
+    params: ParamsArg,
     /// Refuse images with more pixels than this (width x height, read from the file header
     /// before decoding); SIFT doubles the image first, about 170 bytes of memory a pixel.
     #[arg(long = "max-pixels", default_value_t = SIFT_MAX_PIXELS, value_parser = clap::value_parser!(u64).range(1..))]
@@ -41,13 +45,16 @@ struct Record {
     millis: f64,
 }
 
+/// The parameters `beobot params keypoints` prints and `--params` reads.
+pub(crate) type Params = SiftParams;
+
 /// Runs SIFT on every input image; `millis` covers the extraction only (not decoding).
 pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
     let (files, errors) = collect_inputs(&args.inputs, IMAGE_EXTENSIONS);
-    let params = SiftParams {
-        upsample: !args.no_upsample,
-        ..SiftParams::default()
-    };
+    let mut params = args.params.load(Params::default())?;
+    if args.no_upsample {
+        params.upsample = false;
+    }
     let mut out = JsonLines::open(args.out.as_deref())?;
     let code = for_each_file(&files, errors, |path| {
         let img = load_image(path, args.max_pixels)?.into_luma8();

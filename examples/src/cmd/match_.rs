@@ -18,6 +18,7 @@ use serde::Serialize;
 
 use crate::common::{CliError, JsonLines, millis_since};
 use crate::input::{SIFT_MAX_PIXELS, load_image};
+use crate::params::ParamsArg;
 
 /// Arguments of `beobot match`.
 #[derive(Debug, clap::Args)]
@@ -33,12 +34,14 @@ pub(crate) struct Args {
     #[arg(long)]
     out: Option<PathBuf>,
     /// Lowe's ratio: keep a match when its nearest distance is below this share of the
-    /// second nearest (0 < ratio <= 1).
-    #[arg(long, default_value_t = LOWE_RATIO, value_parser = parse_ratio)]
-    ratio: f32,
-    /// RANSAC inlier threshold, pixels (positive, finite).
-    #[arg(long, default_value_t = 3.0, value_parser = parse_threshold)]
-    threshold: f32,
+    /// second nearest (0 < ratio <= 1) [default: 0.8, Lowe 2004].
+    #[arg(long, value_parser = parse_ratio)]
+    ratio: Option<f32>,
+    /// RANSAC inlier threshold, pixels (positive, finite) [default: RansacParams's].
+    #[arg(long, value_parser = parse_threshold)]
+    threshold: Option<f32>,
+    #[command(flatten)]
+    params: ParamsArg,
     /// RANSAC seed (the result is deterministic for a given seed).
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -66,6 +69,43 @@ fn parse_threshold(s: &str) -> Result<f32, String> {
     }
 }
 
+/// The parameters `beobot params match` prints and `--params` reads: the three stages.
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub(crate) struct Params {
+    /// SIFT on both images.
+    pub(crate) sift: SiftParams,
+    /// Lowe's ratio test, in (0, 1].
+    pub(crate) ratio: f32,
+    /// The homography fit.
+    pub(crate) ransac: RansacParams,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            sift: SiftParams::default(),
+            ratio: LOWE_RATIO,
+            ransac: RansacParams::default(),
+        }
+    }
+}
+
+/// The file's parameters (or the defaults) with the flags laid over them, checked.
+fn params(args: &Args) -> Result<Params, CliError> {
+    let mut p = args.params.load(Params::default())?;
+    if let Some(r) = args.ratio {
+        p.ratio = r;
+    }
+    if let Some(t) = args.threshold {
+        p.ransac.threshold_px = t;
+    }
+    parse_ratio(&p.ratio.to_string()).map_err(|e| CliError::plain(format!("ratio: {e}")))?;
+    parse_threshold(&p.ransac.threshold_px.to_string())
+        .map_err(|e| CliError::plain(format!("ransac.threshold_px: {e}")))?;
+    Ok(p)
+}
+
 #[derive(Serialize)]
 struct Record {
     matches: Vec<[f32; 4]>,
@@ -78,12 +118,13 @@ struct Record {
 pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
     let a = load_image(&args.image_a, args.max_pixels)?.into_luma8();
     let b = load_image(&args.image_b, args.max_pixels)?.into_luma8();
+    let p = params(&args)?;
     let start = Instant::now();
-    let params = SiftParams::default();
+    let params = p.sift;
     let fa = sift_parallel(&a, &params).map_err(|e| CliError::at(&args.image_a, e))?;
     let fb = sift_parallel(&b, &params).map_err(|e| CliError::at(&args.image_b, e))?;
     let nn = brute_force_knn2_parallel(&fa.descriptors, &fb.descriptors);
-    let good = ratio_test(&nn, args.ratio).map_err(CliError::plain)?;
+    let good = ratio_test(&nn, p.ratio).map_err(CliError::plain)?;
     let pa: Vec<Point2<f32>> = good
         .iter()
         .map(|m| Point2::new(fa.keypoints[m.query].x, fa.keypoints[m.query].y))
@@ -92,10 +133,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
         .iter()
         .map(|m| Point2::new(fb.keypoints[m.database].x, fb.keypoints[m.database].y))
         .collect();
-    let ransac = RansacParams {
-        threshold_px: args.threshold,
-        ..RansacParams::default()
-    };
+    let ransac = p.ransac;
     let mut rng = rand::rngs::StdRng::seed_from_u64(args.seed);
     let fit = ransac_homography(&pa, &pb, &ransac, &mut rng).map_err(CliError::plain)?;
     // Inliers first, then the other ratio-test matches.

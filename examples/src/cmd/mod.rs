@@ -5,6 +5,7 @@ pub(crate) mod demo;
 pub(crate) mod gist;
 pub(crate) mod keypoints;
 pub(crate) mod match_;
+pub(crate) mod params;
 pub(crate) mod pipeline;
 pub(crate) mod plan;
 pub(crate) mod road;

@@ -11,6 +11,7 @@ use serde::Serialize;
 
 use crate::common::{CliError, JsonLines};
 use crate::input::read_text;
+use crate::params::ParamsArg;
 
 /// Arguments of `beobot plan`.
 #[derive(Debug, clap::Args)]
@@ -27,14 +28,20 @@ pub(crate) struct Args {
     /// Write JSON Lines here instead of stdout.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Allow diagonal steps past blocked corners (the benchmarks' optimal lengths assume not).
+    /// Allow diagonal steps past blocked corners (the benchmarks' optimal lengths assume not);
+    /// sets `corner_cutting: true` over the params.
     #[arg(long)]
     corner_cutting: bool,
+    #[command(flatten)]
+    params: ParamsArg,
     /// Refuse maps with more cells than this (width x height, checked from the header; A*
     /// keeps about 32 bytes a cell, and a full search of 2048x2048 takes seconds).
     #[arg(long = "max-cells", default_value_t = DEFAULT_MAX_CELLS, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=u64::from(u32::MAX - 1)))]
     max_cells: usize,
 }
+
+/// The parameters `beobot params plan` prints and `--params` reads.
+pub(crate) type Params = AstarParams;
 
 #[derive(Serialize)]
 struct Record {
@@ -116,9 +123,8 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
             }
         }
     }
-    let params = AstarParams {
-        corner_cutting: args.corner_cutting,
-    };
+    let mut params = args.params.load(Params::default())?;
+    params.corner_cutting |= args.corner_cutting;
     let mut out = JsonLines::open(args.out.as_deref())?;
     let mut search = AstarSearch::with_max_cells(args.max_cells);
     let (mut solved, mut total) = (0, 0.0);

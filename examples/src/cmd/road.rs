@@ -10,12 +10,16 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use beobot_vision::road::region::RoadRegion;
-use beobot_vision::road::{Camera, RoadEstimate, RoadEstimator, RoadMethod};
+use beobot_vision::road::{
+    BEOBOT_CAMERA_HEIGHT_M, BEOBOT_HALF_HFOV_DEG, Camera, RoadEstimate, RoadEstimator, RoadMethod,
+    RoadParams,
+};
 use image::{Rgb, RgbImage};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::common::{CliError, JsonLines, fit_rgb, for_each_file, millis_since};
 use crate::input::{IMAGE_EXTENSIONS, SHRINKING_MAX_PIXELS, collect_inputs, load_image};
+use crate::params::{ParamsArg, read_value};
 
 /// Which recognizer to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -68,9 +72,88 @@ pub(crate) struct Args {
     /// Write JSON Lines here instead of stdout.
     #[arg(long)]
     out: Option<PathBuf>,
+    #[command(flatten)]
+    params: ParamsArg,
     /// Image files or folders.
     #[arg(required = true)]
     inputs: Vec<PathBuf>,
+}
+
+/// The camera behind the degrees and meters `road` reports.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub(crate) struct CameraParams {
+    /// Horizontal field of view, degrees, in (0, 180) (Beobot 2.0: 54).
+    pub(crate) hfov_deg: f32,
+    /// Height of the camera above the ground, meters (Beobot 2.0: 1.13).
+    pub(crate) height_m: f32,
+}
+
+impl Default for CameraParams {
+    fn default() -> Self {
+        Self {
+            hfov_deg: 2.0 * BEOBOT_HALF_HFOV_DEG,
+            height_m: BEOBOT_CAMERA_HEIGHT_M,
+        }
+    }
+}
+
+impl CameraParams {
+    /// The level pinhole camera at the work size.
+    fn at(&self, width: u32, height: u32) -> Result<Camera, String> {
+        Camera::from_hfov(width, height, self.hfov_deg, self.height_m).map_err(|e| e.to_string())
+    }
+}
+
+/// The parameters `beobot params road` prints and `--params` reads: the camera and the
+/// method's `RoadParams`. The method's defaults depend on the work size (the Hough VP
+/// candidates come from the focal length), so a file is laid over the defaults of each work
+/// size the inputs give; a field it sets stays fixed across sizes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct Params {
+    /// The camera.
+    pub(crate) camera: CameraParams,
+    /// The recognizer's parameters (one variant, the `--method`'s).
+    pub(crate) method: RoadParams,
+}
+
+impl Params {
+    /// The defaults of `method` for the default camera at `width`×`height`.
+    pub(crate) fn defaults(
+        method: Method,
+        camera: CameraParams,
+        width: u32,
+        height: u32,
+    ) -> Result<Self, String> {
+        let cam = camera.at(width, height)?;
+        Ok(Self {
+            camera,
+            method: RoadParams::defaults(method.into(), &cam),
+        })
+    }
+}
+
+/// The `--params` file laid over the defaults at `width`×`height`: the camera and the
+/// method's parameters.
+fn params_at(
+    user: Option<&serde_json::Value>,
+    method: Method,
+    width: u32,
+    height: u32,
+) -> Result<(Camera, RoadParams), String> {
+    // The camera first: the method's defaults depend on it.
+    let camera = match user.and_then(|u| u.get("camera")) {
+        Some(c) => crate::params::overlay_value(c, CameraParams::default())
+            .map_err(|e| format!("camera: {e}"))?,
+        None => CameraParams::default(),
+    };
+    let base = Params::defaults(method, camera, width, height)?;
+    let p = match user {
+        Some(u) => crate::params::overlay_value(u, base)?,
+        None => base,
+    };
+    Ok((p.camera.at(width, height)?, p.method))
 }
 
 type Pt = [f32; 2];
@@ -150,6 +233,11 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
     if args.sequence {
         files.sort_by(|a, b| a.file_name().cmp(&b.file_name()));
     }
+    let user = args.params.params.as_deref().map(read_value).transpose()?;
+    // A bad file is refused before any input is read (checked at the default work size).
+    if let (Some(path), Some(u)) = (&args.params.params, &user) {
+        params_at(Some(u), args.method, 320, 240).map_err(|e| CliError::at(path, e))?;
+    }
     let mut out = JsonLines::open(args.out.as_deref())?;
     let mut state: Option<RoadEstimator> = None;
     let code = for_each_file(&files, errors, |path| {
@@ -168,8 +256,10 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
             (c.width, c.height) != (ww, wh)
         });
         if fresh {
-            let est = RoadEstimator::new(args.method.into(), Camera::beobot(ww, wh))
-                .map_err(|e| CliError::at(path, e))?;
+            let (camera, params) =
+                params_at(user.as_ref(), args.method, ww, wh).map_err(|e| CliError::at(path, e))?;
+            let est =
+                RoadEstimator::with_params(params, camera).map_err(|e| CliError::at(path, e))?;
             state = Some(est);
         }
         let est = state.as_mut().expect("state was just set");

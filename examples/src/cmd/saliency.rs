@@ -11,6 +11,7 @@ use serde::Serialize;
 
 use crate::common::{CliError, JsonLines, for_each_file, millis_since};
 use crate::input::{IMAGE_EXTENSIONS, SHRINKING_MAX_PIXELS, collect_inputs, load_image};
+use crate::params::ParamsArg;
 
 /// Arguments of `beobot saliency`.
 #[derive(Debug, clap::Args)]
@@ -32,10 +33,15 @@ pub(crate) struct Args {
     /// before decoding); about 6 bytes of memory a pixel.
     #[arg(long = "max-pixels", default_value_t = SHRINKING_MAX_PIXELS, value_parser = clap::value_parser!(u64).range(1..))]
     max_pixels: u64,
+    #[command(flatten)]
+    params: ParamsArg,
     /// Image files or folders of images.
     #[arg(required = true)]
     inputs: Vec<PathBuf>,
 }
+
+/// The parameters `beobot params saliency` prints and `--params` reads.
+pub(crate) type Params = FrontEndParams;
 
 #[derive(Serialize)]
 struct Record {
@@ -67,7 +73,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
         std::fs::create_dir_all(d).map_err(|e| CliError::output(Some(d), e))?;
     }
     let mut out = JsonLines::open(args.out.as_deref())?;
-    let params = FrontEndParams::default();
+    let params = args.params.load(Params::default())?;
     let code = for_each_file(&files, errors, |path| {
         let img = load_image(path, args.max_pixels)?.into_rgb8();
         let start = Instant::now();

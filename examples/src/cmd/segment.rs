@@ -11,6 +11,7 @@ use serde::Serialize;
 
 use crate::common::{CliError, JsonLines, for_each_file, millis_since};
 use crate::input::{IMAGE_EXTENSIONS, SEGMENT_MAX_PIXELS, collect_inputs, load_image};
+use crate::params::ParamsArg;
 
 /// Arguments of `beobot segment`.
 #[derive(Debug, clap::Args)]
@@ -18,15 +19,17 @@ use crate::input::{IMAGE_EXTENSIONS, SEGMENT_MAX_PIXELS, collect_inputs, load_im
     after_help = "Input limits: images of at most --max-pixels pixels (checked from the header before decoding; segmentation works at full resolution, about 100 bytes a pixel); parameters outside the documented ranges of SegmentationParams are refused; truncated JPEGs are refused."
 )]
 pub(crate) struct Args {
-    /// Scale constant k of tau(C) = k/|C| (dissertation 4.2.1: 400).
-    #[arg(long, default_value_t = 400.0)]
-    k: f32,
-    /// Gaussian pre-smoothing sigma in pixels (INVT: 0.5).
-    #[arg(long, default_value_t = 0.5)]
-    sigma: f32,
-    /// Minimum segment size in pixels (INVT: 100).
-    #[arg(long = "min-size", default_value_t = 100)]
-    min_size: usize,
+    /// Scale constant k of tau(C) = k/|C| [default: SegmentationParams's, 400 (dissertation 4.2.1)].
+    #[arg(long)]
+    k: Option<f32>,
+    /// Gaussian pre-smoothing sigma in pixels [default: SegmentationParams's, 0.5].
+    #[arg(long)]
+    sigma: Option<f32>,
+    /// Minimum segment size in pixels [default: SegmentationParams's, 100].
+    #[arg(long = "min-size")]
+    min_size: Option<usize>,
+    #[command(flatten)]
+    params: ParamsArg,
     /// Refuse images with more pixels than this (width x height, read from the file header
     /// before decoding); segmentation works at full resolution, about 100 bytes of memory a pixel.
     #[arg(long = "max-pixels", default_value_t = SEGMENT_MAX_PIXELS, value_parser = clap::value_parser!(u64).range(1..))]
@@ -49,13 +52,27 @@ struct Record<'a> {
     millis: f64,
 }
 
+/// The parameters `beobot params segment` prints and `--params` reads.
+pub(crate) type Params = SegmentationParams;
+
+/// The file's parameters (or the defaults) with the flags laid over them.
+fn params(args: &Args) -> Result<Params, CliError> {
+    let mut p = args.params.load(Params::default())?;
+    if let Some(k) = args.k {
+        p.k = k;
+    }
+    if let Some(sigma) = args.sigma {
+        p.sigma = sigma;
+    }
+    if let Some(min_size) = args.min_size {
+        p.min_size = min_size;
+    }
+    Ok(p)
+}
+
 /// Segments every input and prints one record per image.
 pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
-    let params = SegmentationParams {
-        sigma: args.sigma,
-        k: args.k,
-        min_size: args.min_size,
-    };
+    let params = params(&args)?;
     if let Some(dir) = &args.labels {
         std::fs::create_dir_all(dir).map_err(|e| CliError::output(Some(dir), e))?;
     }

@@ -301,7 +301,7 @@ pub(crate) fn motor(
             continue;
         };
         // Differential drive: wheel speeds from (v, w), as fractions of the top speed.
-        let half = 0.5 * beobot_hw::odometry::OdometryParams::default().wheel_base_m;
+        let half = 0.5 * beobot_hw::odometry::WheelOdometryParams::default().wheel_base_m;
         let vmax = f64::from(robot.max_speed_mps.max(0.1));
         let left = ((t.linear.x - t.angular.z * half) / vmax).clamp(-1.0, 1.0);
         let right = ((t.linear.x + t.angular.z * half) / vmax).clamp(-1.0, 1.0);
@@ -359,7 +359,7 @@ pub(crate) fn sim_replay(
     let mut next = Instant::now();
     let mut last_pose: Option<beobot_map::carmen::CarmenPose> = None;
     let mut sent = 0u64;
-    let half = 0.5 * beobot_hw::odometry::OdometryParams::default().wheel_base_m;
+    let half = 0.5 * beobot_hw::odometry::WheelOdometryParams::default().wheel_base_m;
     for rec in CarmenReader::new(reader) {
         if count.is_some_and(|c| sent >= c) {
             break;

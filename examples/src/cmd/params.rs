@@ -1,0 +1,72 @@
+//! `beobot params SUBCOMMAND`: the defaults that subcommand's `--params FILE.json` reads,
+//! as pretty JSON, ready to edit.
+
+use std::process::ExitCode;
+
+use crate::cmd::road::Method;
+use crate::cmd::{gist, keypoints, match_, plan, road, saliency, segment};
+use crate::common::CliError;
+use crate::params::to_pretty;
+
+/// A subcommand with parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum Subcommand {
+    /// A* (`AstarParams`).
+    Plan,
+    /// The front end: saliency, salient points and regions (`FrontEndParams`).
+    Saliency,
+    /// The gist's pyramids (`SaliencyParams`).
+    Gist,
+    /// The road recognizer of `--method` and the camera.
+    Road,
+    /// Graph segmentation (`SegmentationParams`).
+    Segment,
+    /// SIFT (`SiftParams`).
+    Keypoints,
+    /// SIFT, Lowe's ratio and the RANSAC homography.
+    Match,
+}
+
+/// Arguments of `beobot params`.
+#[derive(Debug, clap::Args)]
+#[command(
+    after_help = "Save the output, edit it (or keep only the fields to change: a partial file sets only what it names) and pass it back with `--params FILE.json`. `decode` has no parameters (the protocols are fixed by the device manuals)."
+)]
+pub(crate) struct Args {
+    /// The subcommand whose parameters to print.
+    #[arg(value_enum)]
+    subcommand: Subcommand,
+    /// road: the recognizer whose parameters to print.
+    #[arg(long, value_enum, default_value_t = Method::Hough)]
+    method: Method,
+    /// road: the work size the printed defaults are for (the Hough VP candidates depend on
+    /// the focal length in pixels); `road` lays a file over the defaults of each work size.
+    #[arg(long = "work-width", default_value_t = 320, value_parser = clap::value_parser!(u32).range(16..=4096))]
+    work_width: u32,
+    /// road: the work height the printed defaults are for.
+    #[arg(long = "work-height", default_value_t = 240, value_parser = clap::value_parser!(u32).range(1..=4096))]
+    work_height: u32,
+}
+
+/// Prints the defaults.
+pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
+    let text = match args.subcommand {
+        Subcommand::Plan => to_pretty(&plan::Params::default())?,
+        Subcommand::Saliency => to_pretty(&saliency::Params::default())?,
+        Subcommand::Gist => to_pretty(&gist::Params::default())?,
+        Subcommand::Road => to_pretty(
+            &road::Params::defaults(
+                args.method,
+                road::CameraParams::default(),
+                args.work_width,
+                args.work_height,
+            )
+            .map_err(CliError::plain)?,
+        )?,
+        Subcommand::Segment => to_pretty(&segment::Params::default())?,
+        Subcommand::Keypoints => to_pretty(&keypoints::Params::default())?,
+        Subcommand::Match => to_pretty(&match_::Params::default())?,
+    };
+    println!("{text}");
+    Ok(ExitCode::SUCCESS)
+}

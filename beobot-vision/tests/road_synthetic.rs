@@ -94,9 +94,14 @@ fn hough_tracker_follows_a_turning_road() {
             .iter()
             .any(|l| l.health == beobot_vision::road::hough::LineHealth::Healthy)
     );
-    // Heading: -(160 - vp_x) * 0.16875.
+    // Heading, counter-clockwise positive: (160 - vp_x) * 0.16875, negative on this road
+    // that turns right.
     let h = r.heading_deg.unwrap();
-    assert!((h - (vp.x - 160.0) * 0.16875).abs() < 1e-4);
+    assert!((h - (160.0 - vp.x) * 0.16875).abs() < 1e-4);
+    assert!(
+        h < 0.0,
+        "a road turning right has a negative heading, got {h}"
+    );
 }
 
 #[test]
@@ -198,4 +203,36 @@ fn fused_estimator_center() {
             sc.center_x(y)
         );
     }
+}
+
+#[test]
+fn heading_and_lateral_offset_signs() {
+    use beobot_vision::road::{Camera, RoadEstimator, RoadMethod};
+    let base = RoadScene::default();
+    let cam = Camera::new(
+        320,
+        240,
+        base.f,
+        nalgebra::Point2::new(base.cx, base.cy),
+        base.cam_height,
+    )
+    .unwrap();
+    // The scene's heading is positive to the right: −8° is a road heading to the left,
+    // which the estimate reports counter-clockwise positive.
+    let left = RoadScene {
+        heading: (-8.0f32).to_radians(),
+        ..base
+    };
+    let e = RoadEstimator::estimate_once(RoadMethod::Gabor, cam, &left.render()).unwrap();
+    let h = e.heading_deg.expect("heading");
+    assert!((h - 8.0).abs() < 2.0, "heading {h}, want about +8");
+    // Road center 0.3 m right of the camera: the robot is left of the center, positive.
+    let right = RoadScene {
+        offset: 0.3,
+        ..base
+    };
+    let e = RoadEstimator::estimate_once(RoadMethod::Gabor, cam, &right.render()).unwrap();
+    let d = e.lateral_offset_m.expect("lateral offset");
+    assert!((d - 0.3).abs() < 0.1, "lateral offset {d}, want about +0.3");
+    assert!(e.heading_deg.expect("heading").abs() < 2.0);
 }

@@ -58,18 +58,18 @@ impl RoadGeometryParams {
     }
 }
 
-/// Heading deviation of the road from the VP: `−(W/2 − vp_x) · deg_per_px` (degrees, positive
-/// = road to the right). A plain formula: a non-finite `vp_x` or factor gives a non-finite
+/// Heading deviation of the road from the VP: `(W/2 − vp_x) · deg_per_px` (degrees,
+/// counter-clockwise positive: positive when the VP, so the road, is to the left). A plain formula: a non-finite `vp_x` or factor gives a non-finite
 /// result, so pass only VPs the estimators reported (always finite).
 ///
 /// # Example
 /// ```
 /// use beobot_vision::road::heading::{vp_heading_deg, RoadGeometryParams};
-/// assert!((vp_heading_deg(200.0, 320, &RoadGeometryParams::default()) - 6.75).abs() < 1e-5);
+/// assert!((vp_heading_deg(200.0, 320, &RoadGeometryParams::default()) + 6.75).abs() < 1e-5);
 /// ```
 #[must_use]
 pub fn vp_heading_deg(vp_x: f32, width: u32, params: &RoadGeometryParams) -> f32 {
-    -(width as f32 / 2.0 - vp_x) * params.deg_per_px
+    (width as f32 / 2.0 - vp_x) * params.deg_per_px
 }
 
 /// Lateral deviation in millimeters of the road center from the image center at the bottom:

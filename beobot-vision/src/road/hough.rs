@@ -117,7 +117,8 @@ pub struct HoughRoad {
     /// extrapolated past the image side when needed); `None` when the midpoint itself falls
     /// outside the image (`0 ..= width − 1`).
     pub center_x: Option<f32>,
-    /// Heading deviation from the VP (degrees, positive = right).
+    /// Heading deviation from the VP (degrees, counter-clockwise positive: positive when the
+    /// road heads left).
     pub heading_deg: Option<f32>,
     /// Number of Hough segments kept by the filter.
     pub segments: usize,

@@ -180,11 +180,12 @@ impl Camera {
         }
     }
 
-    /// Heading of the direction through image column `x` (degrees, positive right):
-    /// `atan((x − cx) / f)`.
+    /// Heading of the direction through image column `x` relative to the optical axis
+    /// (degrees, counter-clockwise positive: positive when the column is left of the
+    /// principal point): `atan((cx − x) / f)`.
     #[must_use]
     pub fn heading_deg(&self, x: f32) -> f32 {
-        ((x - self.principal.x) / self.focal_px).atan().to_degrees()
+        ((self.principal.x - x) / self.focal_px).atan().to_degrees()
     }
 
     /// Lateral position on the ground plane of image point (`x`, `y`) (meters, positive
@@ -291,10 +292,13 @@ pub struct RoadEstimate {
     pub center_x: Option<f32>,
     /// The row of `center_x` ([`center_row`]).
     pub center_y: f32,
-    /// Road heading from the VP through the camera (degrees, positive right).
+    /// Road heading: the direction of the VP relative to the optical axis (degrees,
+    /// counter-clockwise positive, so positive when the road heads to the robot's left;
+    /// [`Camera::heading_deg`] of the VP's column).
     pub heading_deg: Option<f32>,
-    /// Lateral position of the road center relative to the camera on the ground plane
-    /// (meters, positive = road center to the right).
+    /// Lateral offset of the robot from the road center on the ground plane at row
+    /// `center_y` (meters): positive when the robot is left of the road center (the center
+    /// then lies right of the camera, [`Camera::lateral_m`]).
     pub lateral_offset_m: Option<f32>,
     /// Share of the outputs found, in [0, 1]: VP, both boundaries and center count a third
     /// each (the region method: center 1).

@@ -30,7 +30,7 @@ impl RoadNode {
         let r = estimator.step(rgb).map_err(CliError::plain)?;
         Ok(Road {
             header: Header::default(),
-            heading_rad: r.heading_deg.map(|d| -f64::from(d).to_radians()),
+            heading_rad: r.heading_deg.map(|d| f64::from(d).to_radians()),
             lateral_m: r.lateral_offset_m.map(f64::from),
             vp: r.vp.map(|v| [v.x, v.y]),
             confidence: r.confidence,

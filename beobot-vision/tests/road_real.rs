@@ -198,10 +198,11 @@ fn camvid_road_center_error() {
     // (tuning 11.8 % and 10.2 %, held out 8.3 % and 2.6 %).
     assert!(med(2) <= 0.10, "region {}", med(2));
     assert!(med(3) <= 0.10, "fused {}", med(3));
-    // Hough: a center needs both road lines, which it finds on few CamVid frames: NOT
-    // better than the image center (reached: 2 of 30 frames with a center).
+    // Hough: a center needs both road lines, which it finds on few CamVid frames (the far
+    // boundary is a dashed lane marking or a curb in shadow, under 50 edgels): NOT better
+    // than the image center (reached: 4 of 30 frames with a center, tuning 2, held out 2).
     assert!(
-        tm[0] + hm[0] <= 28,
+        tm[0] + hm[0] <= 27,
         "hough without a center {}",
         tm[0] + hm[0]
     );

@@ -34,7 +34,6 @@ fn scenes() -> Vec<RoadScene> {
 }
 
 #[test]
-#[ignore = "regression of the camera-direction VP vote (issue 14): on these synthetic roads the VP is within 3 px but no road lines are extracted below it, so no center; to fix before release"]
 fn hough_single_frame_vp_and_center() {
     let params = HoughRoadParams::default();
     // Without the building clutter: its window grid (3×4-px windows every 7×9 px) makes
@@ -72,7 +71,6 @@ fn hough_single_frame_vp_and_center() {
 }
 
 #[test]
-#[ignore = "regression of the camera-direction VP vote (issue 14): the tracked VP ends at x 141 instead of 189 on the turning synthetic road; to fix before release"]
 fn hough_tracker_follows_a_turning_road() {
     let mut t = HoughRoadTracker::new(HoughRoadParams::default());
     let mut last = None;

@@ -186,14 +186,32 @@ fn detect(
     let vp = Point2::new(vote.x, vote.y);
     // Road boundaries run below the VP: segments above it (buildings, ceilings) vote for
     // the VP but are not road lines.
-    let support: Vec<_> = vote
-        .support
+    // The lines grow from every segment below the VP that points at it within
+    // `support_gamma_deg`, a wider cone than the vote's: dashed lane markings make short
+    // segments whose direction is a few degrees off, and they are the road lines.
+    let tan_gamma = params.lines.support_gamma_deg.to_radians().tan();
+    let support: Vec<_> = kept
         .iter()
-        .map(|&i| kept[i])
-        .filter(|s| s.p0.y > vp.y && s.p1.y > vp.y)
+        .copied()
+        .filter(|s| s.p0.y > vp.y && s.p1.y > vp.y && points_at(s, vp, tan_gamma))
         .collect();
     let lines = extract_road_lines(&edges, &support, &params.lines_at(vp.y, gray.height()));
     Ok((edges, Some(vp), lines, kept.len()))
+}
+
+/// Whether the line of `s` passes `vp` within the cone of half-angle atan(`tan_gamma`) seen
+/// from the segment's midpoint (or within 2 px). Unlike the vote, a segment that ends at the
+/// VP counts: a road edge running up to the VP is the best road line there is.
+fn points_at(s: &crate::edges::LineSegment, vp: Point2<f32>, tan_gamma: f32) -> bool {
+    let d = s.p1 - s.p0;
+    let m = Point2::from((s.p0.coords + s.p1.coords) * 0.5);
+    let v = vp - m;
+    let (ld, lv) = (d.norm(), v.norm());
+    if !(ld > 0.0 && ld.is_finite() && lv.is_finite()) {
+        return false;
+    }
+    let off = (d.x * v.y - d.y * v.x).abs() / ld;
+    off <= (lv * tan_gamma).max(2.0)
 }
 
 /// Runs the whole Hough road pipeline on one grey image without temporal state.
@@ -455,5 +473,36 @@ impl HoughRoadTracker {
             gray.dimensions(),
             &self.params.geometry,
         ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::edges::LineSegment;
+
+    #[test]
+    fn points_at_accepts_segments_that_end_at_the_vp() {
+        let t = 6f32.to_radians().tan();
+        let vp = Point2::new(118.0, 131.0);
+        // A road edge running up to 6 px short of the VP: the vote ignores it (the VP is
+        // within 10 % of its length past its end), the road lines must not.
+        let edge = LineSegment::new(1.0, 202.0, 112.0, 133.0);
+        assert!(points_at(&edge, vp, t));
+        // Midpoint (56.5, 167.5), 71.5 px from the VP; the line misses it by 45 px.
+        let off = LineSegment::new(1.0, 202.0, 112.0, 173.0);
+        assert!(!points_at(&off, vp, t));
+        // Within the cone: 71.5·tan 6° = 7.5 px; 5 px off passes, 10 px off does not.
+        let mid = Point2::new(56.5, 167.5);
+        let dir = (vp - mid).normalize();
+        let n = nalgebra::Vector2::new(-dir.y, dir.x);
+        for (k, want) in [(5.0, true), (10.0, false)] {
+            let a = mid - 40.0 * dir + k * n;
+            let b = mid + 40.0 * dir + k * n;
+            let s = LineSegment::new(a.x, a.y, b.x, b.y);
+            assert_eq!(points_at(&s, vp, t), want, "offset {k}");
+        }
+        // A zero-length segment points nowhere.
+        assert!(!points_at(&LineSegment::new(5.0, 5.0, 5.0, 5.0), vp, t));
     }
 }

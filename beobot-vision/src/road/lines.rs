@@ -51,6 +51,10 @@ pub struct RoadLineParams {
     pub track_range: i32,
     /// Tracking search step (pixels, `0..=`[`MAX_TRACK_RANGE`]; 0 counts as 1). Default 2.
     pub track_step: i32,
+    /// Segments below the VP whose direction is within this angle of the ray to the VP seed
+    /// and grow the road lines (degrees, finite, in `(0, 20]`). Default 6, three times the
+    /// vote's cone: dashed lane markings give short segments a few degrees off.
+    pub support_gamma_deg: f32,
 }
 
 impl Default for RoadLineParams {
@@ -68,6 +72,7 @@ impl Default for RoadLineParams {
             texture_shift: 4,
             track_range: 10,
             track_step: 2,
+            support_gamma_deg: 6.0,
         }
     }
 }
@@ -89,6 +94,12 @@ impl RoadLineParams {
         in_range("absorb_dist_loose", self.absorb_dist_loose, 0.0, f32::MAX)?;
         in_range("min_fitness", self.min_fitness, f32::MIN, f32::MAX)?;
         in_range("min_line_length", self.min_line_length, f32::MIN, f32::MAX)?;
+        if !(self.support_gamma_deg > 0.0 && self.support_gamma_deg <= 20.0) {
+            return Err(crate::VisionError::InvalidParameter {
+                name: "support_gamma_deg",
+                reason: format!("must be in (0, 20], got {}", self.support_gamma_deg),
+            });
+        }
         let range = MAX_TRACK_RANGE;
         if !(0..=range).contains(&self.track_range) {
             return Err(crate::VisionError::InvalidParameter {

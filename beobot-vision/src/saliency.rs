@@ -22,8 +22,12 @@
 //! models (Judd et al. 2009; Bylinskii et al. 2019).
 //!
 //! Measured on the 100 MIT1003 images of `testdata/saliency` (fixture size, 256 px on the
-//! longer side; figures in `tests/mit1003_saliency.rs`), see [`SaliencyParams::default`] and
-//! [`SaliencyParams::gabor_local_max`].
+//! longer side; held-out half, figures in `tests/mit1003_saliency.rs`): the default map
+//! scores AUC-Judd 0.748 / NSS 0.886 / CC 0.252; smoothed for fixation prediction
+//! ([`SaliencyParams::fixation_prediction`]) 0.775 / 1.050 / 0.311, and with the center-bias
+//! prior as well 0.845 / 1.484 / 0.447 (a centered Gaussian alone: 0.835 / 1.318 / 0.405;
+//! spectral residual 0.726 / 0.855 / 0.249). See also [`SaliencyParams::oriented_local_max`]
+//! and [`SaliencyParams::gabor_local_max`].
 
 use image::RgbImage;
 
@@ -120,6 +124,14 @@ pub struct SaliencyParams {
     /// it would hide landmarks near the image border, so the front end leaves it off.
     #[cfg_attr(feature = "serde", serde(default))]
     pub center_bias: Option<f32>,
+    /// Optional Gaussian smoothing of the saliency map, its sigma as a fraction of the
+    /// map's larger side (finite, in `[1e-3, 1]`), applied before the center-bias prior.
+    /// Default `None` (off). Fixation benchmarks blur every model's map before scoring
+    /// (Judd et al. 2012; Bylinskii et al. 2019): the raw map follows object outlines at the
+    /// scale of its finest center level, human fixations land on the objects within a
+    /// degree or so.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub smoothing: Option<f32>,
     /// Linearly attenuate a border of `round(max(w, h) / 20)` map pixels of every feature map
     /// before N(.) (SaliencyToolbox `attenuateBorders`): the `k`-th row or
     /// column from the edge (k = 1..b) is multiplied by `k / (b + 1)`. Default true.
@@ -147,6 +159,7 @@ impl Default for SaliencyParams {
             orientation_weight: 1.0,
             channel_weighting: ChannelWeighting::PerSubChannel,
             center_bias: None,
+            smoothing: None,
             attenuate_borders: true,
             flicker_weight: 1.0,
         }
@@ -188,6 +201,23 @@ impl SaliencyParams {
             normalization: Normalization::LocalMax,
             ..Self::default()
         }
+    }
+
+    /// Beobot's front end with the saliency map smoothed for fixation prediction
+    /// (`smoothing` 0.07 of the map's larger side, chosen on the tune half of the MIT1003
+    /// fixtures): the maps people's fixations are scored against, not the ones the attention
+    /// and the localizer use (smoothing merges nearby peaks).
+    #[must_use]
+    pub fn fixation_prediction() -> Self {
+        Self::default().with_smoothing(0.07)
+    }
+
+    /// This configuration with the saliency map smoothed by a Gaussian of `sigma` (fraction
+    /// of the map's larger side), as fixation benchmarks do.
+    #[must_use]
+    pub fn with_smoothing(mut self, sigma: f32) -> Self {
+        self.smoothing = Some(sigma);
+        self
     }
 
     /// This configuration with the center-bias prior of width `sigma` (fraction of each side).
@@ -259,6 +289,9 @@ impl SaliencyParams {
         crate::numeric::in_range("background_noise", self.background_noise, 0.0, 1e6)?;
         if let Some(s) = self.center_bias {
             crate::numeric::in_range("center_bias", s, 1e-3, 1e3)?;
+        }
+        if let Some(s) = self.smoothing {
+            crate::numeric::in_range("smoothing", s, 1e-3, 1.0)?;
         }
         if let Normalization::Iterative { iterations } = self.normalization {
             crate::numeric::count_in(
@@ -420,6 +453,22 @@ pub(crate) fn orientation_maps(
     }
 }
 
+/// The optional post-processing of the combined map: smoothing, then the center-bias prior.
+pub(crate) fn post_process(map: &mut FloatImage, params: &SaliencyParams) {
+    if let Some(frac) = params.smoothing {
+        let (w, h) = (map.width() as usize, map.height() as usize);
+        let sigma = frac * w.max(h) as f32;
+        let mut out = vec![0.0f32; w * h];
+        // The iterative N(.)'s half-width cap keeps the kernel inside the map.
+        let limit = (w.min(h) / 2).saturating_sub(1);
+        crate::normalize::gaussian_blur_raw(map.as_raw(), w, h, sigma, limit, &mut out);
+        map.as_mut().copy_from_slice(&out);
+    }
+    if let Some(sigma) = params.center_bias {
+        apply_center_bias(map, sigma);
+    }
+}
+
 /// Multiplies `map` by the center-bias Gaussian of width `sigma` (fraction of each side).
 pub(crate) fn apply_center_bias(map: &mut FloatImage, sigma: f32) {
     let (w, h) = (map.width() as usize, map.height() as usize);
@@ -502,9 +551,7 @@ pub(crate) fn assemble(
     }
     let channels = run(jobs);
     let mut saliency = combine(&channels, map_size);
-    if let Some(sigma) = params.center_bias {
-        apply_center_bias(&mut saliency, sigma);
-    }
+    post_process(&mut saliency, params);
     let from = params.center_levels.iter().copied().min().unwrap_or(0);
     let gist_orientation = orient
         .into_iter()
@@ -636,9 +683,7 @@ pub fn saliency_maps_with_flicker(
     );
     maps.channels.push(ch);
     maps.saliency = combine(&maps.channels, map_size);
-    if let Some(sigma) = params.center_bias {
-        apply_center_bias(&mut maps.saliency, sigma);
-    }
+    post_process(&mut maps.saliency, params);
     Ok(maps)
 }
 
@@ -722,6 +767,39 @@ mod tests {
     }
 
     #[test]
+    fn smoothing_spreads_the_peak_and_bad_widths_are_refused() {
+        let mut img = RgbImage::from_pixel(160, 120, Rgb([40, 40, 40]));
+        for y in 56..64 {
+            for x in 76..84 {
+                img.put_pixel(x, y, Rgb([250, 250, 250]));
+            }
+        }
+        let raw = saliency_maps(&img, &SaliencyParams::default()).unwrap();
+        let smooth = saliency_maps(&img, &SaliencyParams::fixation_prediction()).unwrap();
+        let max = |m: &FloatImage| m.as_raw().iter().copied().fold(0.0f32, f32::max);
+        let sum = |m: &FloatImage| m.as_raw().iter().sum::<f32>();
+        // Sigma 0.07 * 40 = 2.8 map pixels: the peak drops, the mass stays (nothing near the
+        // border to renormalize), the channels are untouched.
+        assert!(max(&smooth.saliency) < 0.5 * max(&raw.saliency));
+        let (a, b) = (sum(&raw.saliency), sum(&smooth.saliency));
+        assert!((a - b).abs() < 0.02 * a, "{a} vs {b}");
+        assert_eq!(raw.channels, smooth.channels);
+        for bad in [0.0, -0.1, 1.5, f32::NAN, f32::INFINITY] {
+            let p = SaliencyParams::default().with_smoothing(bad);
+            assert!(
+                matches!(
+                    saliency_maps(&img, &p),
+                    Err(VisionError::InvalidParameter {
+                        name: "smoothing",
+                        ..
+                    })
+                ),
+                "{bad}"
+            );
+        }
+    }
+
+    #[test]
     fn too_small_is_typed() {
         let img = RgbImage::new(63, 200);
         assert!(matches!(
@@ -739,13 +817,13 @@ mod proptests {
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(24))]
         #[test]
-        fn saliency_finite_nonnegative_and_parallel_equal(w in 64u32..130, h in 64u32..130, seed in any::<u64>(), flat in any::<bool>()) {
+        fn saliency_finite_nonnegative_and_parallel_equal(w in 64u32..130, h in 64u32..130, seed in any::<u64>(), flat in any::<bool>(), smooth in any::<bool>()) {
             let img = RgbImage::from_fn(w, h, |x, y| {
                 if flat { return image::Rgb([seed as u8, (seed >> 8) as u8, (seed >> 16) as u8]); }
                 let v = (u64::from(x) * 0x9E37_79B9) ^ (u64::from(y) * 0x85EB_CA6B) ^ seed;
                 image::Rgb([v as u8, (v >> 11) as u8, (v >> 23) as u8])
             });
-            let p = SaliencyParams::default();
+            let p = if smooth { SaliencyParams::fixation_prediction() } else { SaliencyParams::default() };
             let a = saliency_maps(&img, &p).unwrap();
             prop_assert!(a.saliency.as_raw().iter().all(|v| v.is_finite() && *v >= 0.0));
             for c in &a.channels {

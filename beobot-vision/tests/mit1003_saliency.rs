@@ -8,6 +8,12 @@
 //! CC, KL and SIM against the density. Parameters were chosen looking only at the "tune"
 //! half (even positions in name order); the targets are asserted on the "held-out" half.
 //!
+//! What the worst tune images showed (overlays of the map beside the fixation density): the
+//! raw map is thin and outline-following (the center levels 0-2 respond on object edges,
+//! the iterative N(.) keeps only the sharpest), while people fixate inside the objects, and
+//! text and faces draw fixations no low-level channel sees. Smoothing the map, as fixation
+//! benchmarks do for every model, lifts NSS from 0.89 to 1.05.
+//!
 //! `cargo test -p beobot-vision --test mit1003_saliency -- --nocapture` prints the table.
 
 use std::path::{Path, PathBuf};
@@ -24,9 +30,16 @@ const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../testdata/saliency");
 /// Pseudo-fixations per image.
 const FIXATIONS: usize = 100;
 
-/// Width of the center-bias prior (fraction of each side) and of the centerd-Gaussian
+/// Width of the center-bias prior (fraction of each side) and of the centered-Gaussian
 /// baseline.
 const PRIOR_SIGMA: f32 = 0.25;
+
+/// Smoothing of the saliency map for fixation prediction (fraction of the map's larger
+/// side), as fixation benchmarks blur every model's map (Judd et al. 2012). Chosen on the
+/// tune half among 0.03, 0.05, 0.07, 0.09 and 0.12 (Beobot default: NSS 0.984, 1.040,
+/// 1.043, 1.008, 0.938).
+/// `SaliencyParams::fixation_prediction` uses the same value.
+const SMOOTHING: f32 = 0.07;
 
 fn names() -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(Path::new(DATA).join("stimuli"))
@@ -58,12 +71,16 @@ fn to_f64(m: &FloatImage) -> Vec<f64> {
 
 /// A model under test: a saliency configuration or a baseline.
 enum Model {
-    Ours(SaliencyParams),
+    Ours(Box<SaliencyParams>),
     SpectralResidual,
     CenterGaussian,
 }
 
 impl Model {
+    fn ours(p: SaliencyParams) -> Self {
+        Model::Ours(Box::new(p))
+    }
+
     fn map(&self, img: &image::RgbImage) -> Vec<f64> {
         let (w, h) = img.dimensions();
         match self {
@@ -126,43 +143,60 @@ fn score(human: &[f64], fix: &[usize], map: &[f64]) -> Scores {
 fn models() -> Vec<(&'static str, Model)> {
     let beobot = SaliencyParams::default();
     vec![
-        ("beobot (default)", Model::Ours(beobot.clone())),
+        ("beobot (default)", Model::ours(beobot.clone())),
         (
             "beobot + center prior",
-            Model::Ours(beobot.clone().with_center_bias(PRIOR_SIGMA)),
+            Model::ours(beobot.clone().with_center_bias(PRIOR_SIGMA)),
+        ),
+        (
+            "beobot + smoothing",
+            Model::ours(SaliencyParams::fixation_prediction()),
+        ),
+        (
+            "beobot + smoothing + prior",
+            Model::ours(
+                beobot
+                    .clone()
+                    .with_smoothing(SMOOTHING)
+                    .with_center_bias(PRIOR_SIGMA),
+            ),
         ),
         (
             "oriented_local_max",
-            Model::Ours(SaliencyParams::oriented_local_max()),
+            Model::ours(SaliencyParams::oriented_local_max()),
+        ),
+        (
+            "oriented_local_max + smoothing",
+            Model::ours(SaliencyParams::oriented_local_max().with_smoothing(SMOOTHING)),
         ),
         (
             "oriented_local_max + prior",
-            Model::Ours(SaliencyParams::oriented_local_max().with_center_bias(PRIOR_SIGMA)),
+            Model::ours(SaliencyParams::oriented_local_max().with_center_bias(PRIOR_SIGMA)),
         ),
         (
             "beobot, 3 iterations",
-            Model::Ours(SaliencyParams {
+            Model::ours(SaliencyParams {
                 normalization: Normalization::Iterative { iterations: 3 },
                 ..beobot.clone()
             }),
         ),
         (
             "beobot, Gabor orient.",
-            Model::Ours(SaliencyParams {
+            Model::ours(SaliencyParams {
                 orientation_filter: OrientationFilter::Gabor,
                 ..beobot.clone()
             }),
         ),
         (
             "gabor_local_max",
-            Model::Ours(SaliencyParams::gabor_local_max()),
+            Model::ours(SaliencyParams::gabor_local_max()),
         ),
         (
             "gabor_local_max + prior",
-            Model::Ours(SaliencyParams::gabor_local_max().with_center_bias(PRIOR_SIGMA)),
+            Model::ours(SaliencyParams::gabor_local_max().with_center_bias(PRIOR_SIGMA)),
         ),
         ("spectral residual", Model::SpectralResidual),
-        ("centerd Gaussian", Model::CenterGaussian),
+        ("centered Gaussian", Model::CenterGaussian),
     ]
 }
 
@@ -191,16 +225,16 @@ fn table() -> Vec<(&'static str, Scores, Scores)> {
         .map(|((name, _), (t, h))| (*name, t.mean(half), h.mean(half)))
         .collect();
     eprintln!(
-        "{:<24} | {:^37} | {:^37}",
+        "{:<30} | {:^37} | {:^37}",
         "model", "tune (50 images)", "held-out (50 images)"
     );
     eprintln!(
-        "{:<24} | {:>6} {:>6} {:>6} {:>6} {:>6}   | {:>6} {:>6} {:>6} {:>6} {:>6}",
+        "{:<30} | {:>6} {:>6} {:>6} {:>6} {:>6}   | {:>6} {:>6} {:>6} {:>6} {:>6}",
         "", "AUC-J", "NSS", "CC", "KL", "SIM", "AUC-J", "NSS", "CC", "KL", "SIM"
     );
     for (name, t, h) in &out {
         eprintln!(
-            "{name:<24} | {:.3} {:.3} {:.3} {:.3} {:.3}   | {:.3} {:.3} {:.3} {:.3} {:.3}",
+            "{name:<30} | {:.3} {:.3} {:.3} {:.3} {:.3}   | {:.3} {:.3} {:.3} {:.3} {:.3}",
             t.auc, t.nss, t.cc, t.kl, t.sim, h.auc, h.nss, h.cc, h.kl, h.sim
         );
     }
@@ -212,30 +246,42 @@ fn mit1003_saliency_beats_spectral_residual_and_the_prior_beats_the_center() {
     let t = table();
     let get = |n: &str| t.iter().find(|r| r.0 == n).expect("model").2;
     let ours = get("beobot (default)");
+    let (smooth, smooth_prior) = (get("beobot + smoothing"), get("beobot + smoothing + prior"));
     let (lm, lm_prior) = (get("oriented_local_max"), get("oriented_local_max + prior"));
-    let (sr, gauss) = (get("spectral residual"), get("centerd Gaussian"));
-    // Held-out half. The Beobot default beats spectral residual on both location metrics
-    // (measured AUC-Judd 0.748 vs 0.726, NSS 0.886 vs 0.855).
+    let (sr, gauss) = (get("spectral residual"), get("centered Gaussian"));
+    // Held-out half. The raw Beobot map beats spectral residual on both location metrics
+    // (measured AUC-Judd 0.748 vs 0.726, NSS 0.886 vs 0.855) but its thin, outline-following
+    // peaks miss fixations that land a few pixels inside the objects.
     assert!(ours.auc >= 0.74, "AUC-Judd {:.4}", ours.auc);
     assert!(ours.auc > sr.auc + 0.01, "{ours:?} vs {sr:?}");
     assert!(ours.nss > sr.nss + 0.01, "{ours:?} vs {sr:?}");
-    // The local-max alternative meets the AUC-Judd target of 0.75 with a margin (measured
-    // 0.766); its NSS (0.972) falls short of 1.05 on these pseudo-fixations.
+    // Smoothed as fixation benchmarks do, it meets the targets AUC-Judd >= 0.75 and
+    // NSS >= 1.05 (measured 0.775 / 1.050; the NSS bound leaves 0.01 for float differences
+    // across platforms) and beats spectral residual on every metric.
+    assert!(smooth.auc >= 0.76, "AUC-Judd {:.4}", smooth.auc);
+    assert!(smooth.nss >= 1.04, "NSS {:.4}", smooth.nss);
+    assert!(
+        smooth.nss > sr.nss + 0.15 && smooth.cc > sr.cc + 0.04 && smooth.kl < sr.kl,
+        "{smooth:?} vs {sr:?}"
+    );
+    // With the center-bias prior as well: AUC-Judd >= 0.80 and CC above the centered
+    // Gaussian's (measured 0.845, CC 0.447 vs 0.405).
+    assert!(smooth_prior.auc >= 0.82, "AUC-Judd {:.4}", smooth_prior.auc);
+    assert!(
+        smooth_prior.cc > gauss.cc + 0.02,
+        "CC with prior {:.4} vs centered Gaussian {:.4}",
+        smooth_prior.cc,
+        gauss.cc
+    );
+    // The local-max alternative (measured 0.766 / 0.972; with the prior 0.847, CC 0.444).
     assert!(lm.auc >= 0.755, "AUC-Judd {:.4}", lm.auc);
     assert!(
         lm.nss >= 0.95 && lm.nss > sr.nss + 0.05,
         "NSS {:.4}",
         lm.nss
     );
-    // With the center-bias prior: AUC-Judd >= 0.80 and CC above the centerd Gaussian's
-    // (measured 0.847, CC 0.444 vs 0.405).
     assert!(lm_prior.auc >= 0.805, "AUC-Judd {:.4}", lm_prior.auc);
-    assert!(
-        lm_prior.cc > gauss.cc + 0.02,
-        "CC with prior {:.4} vs centerd Gaussian {:.4}",
-        lm_prior.cc,
-        gauss.cc
-    );
+    assert!(lm_prior.cc > gauss.cc + 0.02, "{lm_prior:?} vs {gauss:?}");
 }
 
 /// Rebuilds testdata/saliency from the full-size MIT1003 subset:

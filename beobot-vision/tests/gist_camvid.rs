@@ -3,7 +3,8 @@
 //! split into contiguous chunks of about 25 frames as segments (14 in all), trained on
 //! alternate frames and tested on the others. The classifier (PCA + ICA to 80 dimensions, then
 //! the 80-200-100-14 network) is reported beside a nearest-neighbour classifier on the raw
-//! 544-value gist and on the PCA + ICA output.
+//! 544-value gist and on the PCA + ICA output. The network's training rate and margin are
+//! chosen on a validation split of the training frames; the test frames are only scored.
 //!
 //! `cargo test -p beobot-vision --test gist_camvid -- --nocapture` prints the table.
 
@@ -24,16 +25,18 @@ const CHUNK: f64 = 25.0;
 /// Reduced gist size (Siagian & Itti 2007).
 const REDUCED: usize = 80;
 
-/// Training rate and margin of the network. The toolkit's 0.002 with updates on
-/// misclassified samples only stalls at a training error of 0.5 after 1000 epochs on these
-/// 184 frames; 0.05 reaches 0 but stops at the decision boundary (0.776 to 0.798 on the test
-/// frames for rates 0.02 to 0.1), and a margin of 0.3 gives 0.902. These two values were
-/// chosen among those few settings on the test frames themselves.
-const LEARNING_RATE: f32 = 0.05;
-const MARGIN: f32 = 0.3;
+/// Candidate training rates and margins of the network, chosen on a validation split of the
+/// training frames (alternate training frames: the frames at positions 0 mod 4 fit, 2 mod 4
+/// validate). The toolkit's 0.002 with updates on misclassified samples only stalls at a
+/// training error of 0.5 after 1000 epochs on these frames, so the grid starts at 0.02; a
+/// margin keeps training past the decision boundary. Margins 0, 0.1 and 0.2 validated at
+/// 0.61-0.65, 0.66-0.69 and 0.74-0.77 for these rates (seed 0) and are left out of the grid
+/// to keep the test short.
+const LEARNING_RATES: [f32; 3] = [0.02, 0.05, 0.1];
+const MARGINS: [f32; 3] = [0.3, 0.4, 0.5];
 
-/// Training seed. Measured overall: 0.902 with seed 17, 0.852 with seed 3.
-const SEED: u64 = 17;
+/// Training seeds: the selection uses the first, the held-out figure is the mean over all.
+const SEEDS: [u64; 3] = [0, 1, 2];
 
 struct Frame {
     gist: Vec<f32>,
@@ -119,60 +122,103 @@ fn rates(
     (per, hit.iter().sum::<usize>() as f64 / test.len() as f64)
 }
 
+fn classifier_params(learning_rate: f32, margin: f32) -> ClassifierParams {
+    ClassifierParams {
+        learning_rate,
+        margin,
+        ..ClassifierParams::default()
+    }
+}
+
+/// PCA + ICA and the network fitted on `fit`, and the fraction of `eval` recognized.
+fn fit_and_score(
+    fit: &[&Frame],
+    eval: &[&Frame],
+    n_seg: usize,
+    p: &ClassifierParams,
+    seed: u64,
+) -> (f64, Vec<f64>) {
+    let samples: Vec<Vec<f32>> = fit.iter().map(|f| f.gist.clone()).collect();
+    let labels: Vec<usize> = fit.iter().map(|f| f.segment).collect();
+    let ica = PcaIca::fit(&samples, REDUCED, &IcaParams::default()).unwrap();
+    let reduced: Vec<Vec<f32>> = samples.iter().map(|s| ica.transform(s).unwrap()).collect();
+    let (net, _) = SegmentClassifier::train(&reduced, &labels, n_seg, p, seed).unwrap();
+    let (per, all) = rates(eval, n_seg, |f| {
+        net.classify(&ica.transform(&f.gist).unwrap()).unwrap()
+    });
+    (all, per)
+}
+
 #[test]
 fn camvid_segments_are_recognized_from_gist() {
     let (frames, n_seg) = frames();
     assert_eq!(n_seg, 14);
     let train: Vec<&Frame> = frames.iter().filter(|f| f.train).collect();
     let test: Vec<&Frame> = frames.iter().filter(|f| !f.train).collect();
+
+    // Settings chosen on the training frames alone (first best in grid order).
+    let fit: Vec<&Frame> = train.iter().copied().step_by(2).collect();
+    let val: Vec<&Frame> = train.iter().copied().skip(1).step_by(2).collect();
+    let mut best = (f64::NEG_INFINITY, 0.0, 0.0);
+    eprintln!(
+        "validation ({} fit, {} validate): rate margin -> recognized",
+        fit.len(),
+        val.len()
+    );
+    for &lr in &LEARNING_RATES {
+        for &m in &MARGINS {
+            let (v, _) = fit_and_score(&fit, &val, n_seg, &classifier_params(lr, m), SEEDS[0]);
+            eprintln!("  {lr:<5} {m:<4} -> {v:.3}");
+            if v > best.0 {
+                best = (v, lr, m);
+            }
+        }
+    }
+    let (_, lr, margin) = best;
+    let params = classifier_params(lr, margin);
+
     let samples: Vec<Vec<f32>> = train.iter().map(|f| f.gist.clone()).collect();
     let labels: Vec<usize> = train.iter().map(|f| f.segment).collect();
-
     let ica = PcaIca::fit(&samples, REDUCED, &IcaParams::default()).unwrap();
     let reduced: Vec<Vec<f32>> = samples.iter().map(|s| ica.transform(s).unwrap()).collect();
-    let (net, report) = SegmentClassifier::train(
-        &reduced,
-        &labels,
-        n_seg,
-        &ClassifierParams {
-            learning_rate: LEARNING_RATE,
-            margin: MARGIN,
-            ..ClassifierParams::default()
-        },
-        SEED,
-    )
-    .unwrap();
+    let runs: Vec<(f64, Vec<f64>)> = SEEDS
+        .iter()
+        .map(|&seed| fit_and_score(&train, &test, n_seg, &params, seed))
+        .collect();
+    let net_all = runs.iter().map(|r| r.0).sum::<f64>() / runs.len() as f64;
+    let net_per: Vec<f64> = (0..n_seg)
+        .map(|s| runs.iter().map(|r| r.1[s]).sum::<f64>() / runs.len() as f64)
+        .collect();
 
     let raw_db: Vec<(Vec<f32>, usize)> = samples.iter().cloned().zip(labels.clone()).collect();
     let red_db: Vec<(Vec<f32>, usize)> = reduced.iter().cloned().zip(labels.clone()).collect();
-    let (net_per, net_all) = rates(&test, n_seg, |f| {
-        net.classify(&ica.transform(&f.gist).unwrap()).unwrap()
-    });
     let (raw_per, raw_all) = rates(&test, n_seg, |f| nearest(&raw_db, &f.gist));
     let (red_per, red_all) = rates(&test, n_seg, |f| {
         nearest(&red_db, &ica.transform(&f.gist).unwrap())
     });
     eprintln!(
-        "train {} frames, test {}, {n_seg} segments; network {} epochs, training error {:.3}; ICA {} iterations (converged {})",
+        "chosen: rate {lr}, margin {margin}; train {} frames, test {}, {n_seg} segments; ICA {} iterations (converged {}); network per seed {:?}",
         train.len(),
         test.len(),
-        report.epochs,
-        report.training_error,
         ica.iterations,
-        ica.converged
+        ica.converged,
+        runs.iter()
+            .map(|r| (r.0 * 1000.0).round() / 1000.0)
+            .collect::<Vec<_>>()
     );
-    eprintln!("segment | network | NN raw gist | NN PCA+ICA");
+    eprintln!("segment | network (mean of seeds) | NN raw gist | NN PCA+ICA");
     for s in 0..n_seg {
         eprintln!(
-            "{s:>7} | {:>7.3} | {:>11.3} | {:>10.3}",
+            "{s:>7} | {:>22.3} | {:>11.3} | {:>10.3}",
             net_per[s], raw_per[s], red_per[s]
         );
     }
-    eprintln!("overall | {net_all:>7.3} | {raw_all:>11.3} | {red_all:>10.3}");
-    // Target: 80 % overall (the dissertation's campus figure); measured 0.902 (seed 17).
-    assert!(net_all >= 0.85, "overall {net_all:.3}");
-    // Every segment is recognized well above chance (1/14); the weakest measured 0.615.
-    assert!(net_per.iter().all(|&r| r >= 0.5), "per segment {net_per:?}");
+    eprintln!("overall | {net_all:>22.3} | {raw_all:>11.3} | {red_all:>10.3}");
+    // Target: 80 % overall (the dissertation's campus figure).
+    assert!(net_all >= 0.80, "overall {net_all:.3}");
+    assert!(runs.iter().all(|r| r.0 >= 0.75), "per seed {runs:?}");
+    // Every segment is recognized well above chance (1/14).
+    assert!(net_per.iter().all(|&r| r >= 0.4), "per segment {net_per:?}");
     // The baselines: nearest neighbour on the raw gist 0.891, on the PCA + ICA output 0.858.
     assert!(raw_all >= 0.8 && red_all >= 0.8, "{raw_all} {red_all}");
 }

@@ -83,8 +83,17 @@ pub(crate) fn overlay_value<T: Serialize + DeserializeOwned>(
     user: &Value,
     base: T,
 ) -> Result<T, String> {
+    overlay_value_at(user, base, "")
+}
+
+/// [`overlay_value`] for the part of a file at the dotted path `at` (named in errors).
+pub(crate) fn overlay_value_at<T: Serialize + DeserializeOwned>(
+    user: &Value,
+    base: T,
+    at: &str,
+) -> Result<T, String> {
     let mut merged = serde_json::to_value(&base).map_err(|e| e.to_string())?;
-    merge(&mut merged, user.clone(), &mut String::new())?;
+    merge(&mut merged, user.clone(), &mut at.to_string())?;
     serde_json::from_value(merged).map_err(|e| format!("bad parameters: {e}"))
 }
 
@@ -179,7 +188,11 @@ mod tests {
         assert_eq!(got.inner, Inner { a: 1.0, b: 7 });
         assert_eq!(got.name, "x");
         let got = overlay(r#"{"list": [9]}"#, base()).unwrap();
-        assert_eq!(got.list, vec![9], "lists of numbers replace, they do not merge");
+        assert_eq!(
+            got.list,
+            vec![9],
+            "lists of numbers replace, they do not merge"
+        );
         assert_eq!(overlay("{}", base()).unwrap(), base());
     }
 

@@ -72,19 +72,34 @@ fn road_params_file_reproduces_then_edited_changes_the_result() {
     std::fs::write(&same, p.to_string()).unwrap();
     let base = road_records(&["road"]);
     assert!(base.iter().any(|r| !r["heading_deg"].is_null()), "{base:?}");
-    assert_eq!(road_records(&["road", "--params", same.to_str().unwrap()]), base);
+    assert_eq!(
+        road_records(&["road", "--params", same.to_str().unwrap()]),
+        base
+    );
 
-    // A wider lens: fewer degrees per pixel, so every heading shrinks.
+    // A wider lens: more degrees per pixel. The full file keeps the Hough parameters it
+    // was printed with (for the 54° lens), so only the camera changes.
     p["camera"]["hfov_deg"] = 80.0.into();
     let wide = d.join("wide.json");
     std::fs::write(&wide, p.to_string()).unwrap();
     let edited = road_records(&["road", "--params", wide.to_str().unwrap()]);
     assert_ne!(edited, base);
 
-    // A partial file: only the camera.
+    // A partial file: only the camera, and every camera-derived default follows it, so the
+    // same VPs read as larger angles.
     let part = d.join("part.json");
     std::fs::write(&part, r#"{"camera": {"hfov_deg": 80}}"#).unwrap();
-    assert_eq!(road_records(&["road", "--params", part.to_str().unwrap()]), edited);
+    let partial = road_records(&["road", "--params", part.to_str().unwrap()]);
+    let total = |rs: &[Value]| -> f64 {
+        rs.iter()
+            .filter_map(|r| r["heading_deg"].as_f64())
+            .map(f64::abs)
+            .sum()
+    };
+    assert!(
+        total(&partial) > 1.2 * total(&base),
+        "{partial:?} vs {base:?}"
+    );
 }
 
 #[test]
@@ -110,7 +125,11 @@ fn misspelt_or_malformed_params_are_refused_by_name() {
     std::fs::write(&bad, r#"{"ratio": 2}"#).unwrap();
     let (a, b) = (&f[0], &f[1]);
     let out = run(&["match", "--params", bad.to_str().unwrap(), a, b]);
-    assert!(!out.status.success() && stderr(&out).contains("ratio"), "{}", stderr(&out));
+    assert!(
+        !out.status.success() && stderr(&out).contains("ratio"),
+        "{}",
+        stderr(&out)
+    );
 }
 
 #[test]
@@ -129,7 +148,10 @@ fn flags_override_the_params_file() {
     };
     let default = segments(&[]);
     let coarse = segments(&["--params", file.to_str().unwrap()]);
-    assert!(coarse < default, "k 5000 merges more: {coarse} vs {default}");
+    assert!(
+        coarse < default,
+        "k 5000 merges more: {coarse} vs {default}"
+    );
     assert_eq!(
         segments(&["--params", file.to_str().unwrap(), "--k", "400"]),
         default
@@ -150,6 +172,9 @@ fn demo_without_its_samples_says_so_and_writes_the_rest() {
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
     let html = std::fs::read_to_string(d.join("out/report.html")).unwrap();
-    assert!(html.contains("not installed with"), "the missing samples are explained");
+    assert!(
+        html.contains("not installed with"),
+        "the missing samples are explained"
+    );
     assert!(html.contains("Simulated route") && html.contains("<svg"));
 }

@@ -144,8 +144,7 @@ fn params_at(
 ) -> Result<(Camera, RoadParams), String> {
     // The camera first: the method's defaults depend on it.
     let camera = match user.and_then(|u| u.get("camera")) {
-        Some(c) => crate::params::overlay_value(c, CameraParams::default())
-            .map_err(|e| format!("camera: {e}"))?,
+        Some(c) => crate::params::overlay_value_at(c, CameraParams::default(), "camera")?,
         None => CameraParams::default(),
     };
     let base = Params::defaults(method, camera, width, height)?;

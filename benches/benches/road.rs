@@ -5,16 +5,16 @@
 
 use std::hint::black_box;
 
-use beobot_vision::edges::{
-    CannyParams, HoughSegmentParams, SobelCannyParams, canny, canny_sobel, hough_segments,
-};
+use beobot_benches::{CannyParams, canny};
+use beobot_vision::edges::{HoughSegmentParams, SobelCannyParams, canny_sobel, hough_segments};
+use beobot_vision::imageops::downsample_rgb;
 use beobot_vision::road::fusion::FusedRoadEstimator;
 use beobot_vision::road::gabor_boundary::{BoundaryParams, GaborRoadTracker, detect_gabor_road};
 use beobot_vision::road::gabor_vp::{GaborVpParams, detect_vanishing_point, orientation_field};
 use beobot_vision::road::hough::{HoughRoadParams, HoughRoadTracker, recognize_road};
 use beobot_vision::road::hough_vp::{HoughVpParams, filter_segments, vote_vanishing_point};
 use beobot_vision::road::lines::{RoadLineParams, extract_road_lines};
-use beobot_vision::road::region::{RoadRegionEstimator, RoadRegionParams, downsample_rgb};
+use beobot_vision::road::region::{RoadRegionEstimator, RoadRegionParams};
 use beobot_vision::segmentation::{SegmentationParams, segment_image};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 

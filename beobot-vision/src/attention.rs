@@ -39,7 +39,7 @@ pub struct AttentionParams {
     /// overlap/area ratios) is discarded. Default 0.66.
     pub max_overlap: f32,
     /// Box sides forced into `[min, max]` fractions of the image side (the correction for
-    /// SIFT matching, V2.7 step 6). Default 0.35 and 0.5; `0.0` and `1.0` turn it off.
+    /// SIFT matching; Siagian & Itti 2009). Default 0.35 and 0.5; `0.0` and `1.0` turn it off.
     pub box_min_fraction: f32,
     /// See `box_min_fraction`.
     pub box_max_fraction: f32,

@@ -1,5 +1,5 @@
 //! Low-level channels of the INVT saliency model (Itti, Koch & Niebur 1998; the iLab Neuromorphic Vision Toolkit): intensity,
-//! red-green / blue-yellow opponency (INVT `getRGBY`, what Beobot ran, ambiguity A2) and
+//! red-green / blue-yellow opponency (INVT `getRGBY`, what Beobot ran; our choice over the 1998 paper's formula) and
 //! flicker.
 
 use image::{GrayImage, RgbImage};

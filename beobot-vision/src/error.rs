@@ -57,6 +57,15 @@ pub enum VisionError {
         /// Which buffer overflowed.
         reason: &'static str,
     },
+    /// The image's height/width ratio is outside what the algorithm supports (the per-frame
+    /// pipeline takes 1:4 ..= 2:1). Crop the frame first.
+    #[error("image {width}x{height}: height/width outside the supported range")]
+    UnsupportedAspect {
+        /// Width in pixels.
+        width: u32,
+        /// Height in pixels.
+        height: u32,
+    },
     /// A stateful estimator received a frame of another size than its state was built for,
     /// and its parameters are tied to the frame size (for example [`HoughRoadTracker`]'s
     /// rows scaled by [`HoughRoadParams::for_size`]). Build a new estimator for the new size.

@@ -19,7 +19,7 @@ use crate::gist::check_samples;
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct ClassifierParams {
-    /// Hidden layer sizes, each `1..=`[`MAX_LAYER`]. Default `[200, 100]` (A7).
+    /// Hidden layer sizes, each `1..=`[`MAX_LAYER`]. Default `[200, 100]` (INVT `Gist/train-FFN.C`).
     pub hidden: [usize; 2],
     /// Learning rate (finite, > 0). Default 0.002 (train-FFN).
     pub learning_rate: f32,

@@ -23,35 +23,20 @@ use crate::ransac::{AcceptanceParams, RansacParams, apply, is_proper_affine, ran
 use crate::salient_features::{sf_prox, sf_sim};
 use crate::sift::{Descriptor, Keypoint, SiftFeatures};
 
-/// An axis-aligned region box in image pixels (inclusive bounds).
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct RegionBox {
-    /// Left edge, pixels.
-    pub x_min: f32,
-    /// Top edge, pixels.
-    pub y_min: f32,
-    /// Right edge, pixels.
-    pub x_max: f32,
-    /// Bottom edge, pixels.
-    pub y_max: f32,
-}
-
-impl RegionBox {
-    /// True when (x, y) lies inside or on the box.
-    #[must_use]
-    pub fn contains(&self, x: f32, y: f32) -> bool {
-        x >= self.x_min && x <= self.x_max && y >= self.y_min && y <= self.y_max
-    }
+/// True when the point (x, y) lies in the end-exclusive box `[x0, y0, x1, y1]`
+/// (`x0 <= x < x1`, `y0 <= y < y1`), the workspace's box convention.
+#[must_use]
+pub fn box_contains(b: &[f32; 4], x: f32, y: f32) -> bool {
+    x >= b[0] && x < b[2] && y >= b[1] && y < b[3]
 }
 
 /// The signature of one salient region: its box, salient point, the SIFT keypoints inside the
 /// box and the salient feature vector.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct SalientRegion {
-    /// The region's bounding box, image pixels.
-    pub bbox: RegionBox,
+pub struct LandmarkRegion {
+    /// The region's bounding box `[x0, y0, x1, y1]`, image pixels, end exclusive.
+    pub bbox: [f32; 4],
     /// The salient point, image pixels.
     pub salient_point: Point2<f32>,
     /// Keypoints inside `bbox` with their descriptors.
@@ -60,11 +45,11 @@ pub struct SalientRegion {
     pub feature_vector: Vec<f32>,
 }
 
-impl SalientRegion {
+impl LandmarkRegion {
     /// Builds a region from a whole image's SIFT features, keeping those inside `bbox`.
     #[must_use]
     pub fn from_image_features(
-        bbox: RegionBox,
+        bbox: [f32; 4],
         salient_point: Point2<f32>,
         image_features: &SiftFeatures,
         feature_vector: Vec<f32>,
@@ -73,7 +58,7 @@ impl SalientRegion {
             .keypoints
             .iter()
             .zip(&image_features.descriptors)
-            .filter(|(k, _)| bbox.contains(k.x, k.y))
+            .filter(|(k, _)| box_contains(&bbox, k.x, k.y))
             .map(|(k, d)| (*k, *d))
             .unzip();
         Self {
@@ -92,7 +77,7 @@ impl SalientRegion {
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
-pub struct RegionMatchParams {
+pub struct LandmarkMatchParams {
     /// Lowe's ratio (0.8).
     pub ratio: f32,
     /// RANSAC for the affine map (3 px, 2000 iterations, 0.995).
@@ -105,7 +90,7 @@ pub struct RegionMatchParams {
     pub min_sf_prox: f64,
 }
 
-impl Default for RegionMatchParams {
+impl Default for LandmarkMatchParams {
     fn default() -> Self {
         Self {
             ratio: LOWE_RATIO,
@@ -117,7 +102,7 @@ impl Default for RegionMatchParams {
     }
 }
 
-impl RegionMatchParams {
+impl LandmarkMatchParams {
     /// The checks that do not wait for RANSAC: acceptance bounds and finite thresholds.
     fn ransac_check(&self) -> Result<(), VisionError> {
         crate::ransac::check_params(&self.ransac)?;
@@ -131,7 +116,7 @@ impl RegionMatchParams {
 /// A confirmed match of an input region to a database region.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct RegionMatch {
+pub struct LandmarkMatch {
     /// Affine map from input-image to database-image pixels.
     pub affine: Matrix3<f64>,
     /// Inlier keypoint pairs: (index in the input region, index in the database region).
@@ -158,12 +143,12 @@ pub struct RegionMatch {
 /// RANSAC's parameter errors; [`VisionError::SizeMismatch`] when a region's keypoints and
 /// descriptors differ in number.
 pub fn match_regions<R: Rng + ?Sized>(
-    input: &SalientRegion,
-    database: &SalientRegion,
+    input: &LandmarkRegion,
+    database: &LandmarkRegion,
     image_diagonal_px: f32,
-    params: &RegionMatchParams,
+    params: &LandmarkMatchParams,
     rng: &mut R,
-) -> Result<Option<RegionMatch>, VisionError> {
+) -> Result<Option<LandmarkMatch>, VisionError> {
     if !(image_diagonal_px.is_finite() && image_diagonal_px > 0.0) {
         return Err(VisionError::InvalidParameter {
             name: "image_diagonal_px",
@@ -231,7 +216,7 @@ pub fn match_regions<R: Rng + ?Sized>(
         .iter()
         .fold(Vector2::zeros(), |acc: Vector2<f32>, (a, b)| acc + (b - a))
         / n;
-    Ok(Some(RegionMatch {
+    Ok(Some(LandmarkMatch {
         affine: fit.matrix,
         inliers,
         inlier_points,

@@ -30,8 +30,8 @@ fn vectors(noise: f32) -> (Vec<f32>, Vec<f32>) {
 }
 
 struct Pair {
-    input: SalientRegion,
-    db: SalientRegion,
+    input: LandmarkRegion,
+    db: LandmarkRegion,
 }
 
 /// The same patch of graf img1 seen in two frames 15 px right and 5 px down of each other:
@@ -42,21 +42,11 @@ fn pair(noise: f32) -> Pair {
     let p = SiftParams::default();
     let (sa, sb) = (sift(&fa, &p).unwrap(), sift(&fb, &p).unwrap());
     let (va, vb) = vectors(noise);
-    let boxa = RegionBox {
-        x_min: 60.0,
-        y_min: 40.0,
-        x_max: 260.0,
-        y_max: 200.0,
-    };
-    let boxb = RegionBox {
-        x_min: 45.0,
-        y_min: 35.0,
-        x_max: 245.0,
-        y_max: 195.0,
-    };
+    let boxa = [60.0, 40.0, 260.0, 200.0];
+    let boxb = [45.0, 35.0, 245.0, 195.0];
     Pair {
-        input: SalientRegion::from_image_features(boxa, Point2::new(160.0, 120.0), &sa, va),
-        db: SalientRegion::from_image_features(boxb, Point2::new(145.0, 115.0), &sb, vb),
+        input: LandmarkRegion::from_image_features(boxa, Point2::new(160.0, 120.0), &sa, va),
+        db: LandmarkRegion::from_image_features(boxb, Point2::new(145.0, 115.0), &sb, vb),
     }
 }
 
@@ -68,7 +58,7 @@ fn a_shifted_region_matches_with_its_offset() {
             .features
             .keypoints
             .iter()
-            .all(|k| p.input.bbox.contains(k.x, k.y))
+            .all(|k| box_contains(&p.input.bbox, k.x, k.y))
     );
     let diag = (320f32 * 320.0 + 240.0 * 240.0).sqrt();
     let mut rng = StdRng::seed_from_u64(1);
@@ -76,7 +66,7 @@ fn a_shifted_region_matches_with_its_offset() {
         &p.input,
         &p.db,
         diag,
-        &RegionMatchParams::default(),
+        &LandmarkMatchParams::default(),
         &mut rng,
     )
     .unwrap()
@@ -96,7 +86,7 @@ fn a_shifted_region_matches_with_its_offset() {
 #[test]
 fn each_test_of_figure_5_3_can_reject() {
     let diag = 400.0;
-    let params = RegionMatchParams::default();
+    let params = LandmarkMatchParams::default();
     let mut rng = StdRng::seed_from_u64(2);
     // sfSim: RMS difference 0.3 -> similarity 0.7 < 0.75.
     let p = pair(0.3);
@@ -117,7 +107,7 @@ fn each_test_of_figure_5_3_can_reject() {
     let g = graf1();
     let other = sift(&crop(&g, 450, 350, 320, 240), &SiftParams::default()).unwrap();
     let p = pair(0.0);
-    let far = SalientRegion::from_image_features(
+    let far = LandmarkRegion::from_image_features(
         p.db.bbox,
         p.db.salient_point,
         &other,

@@ -43,33 +43,56 @@
 #![deny(missing_docs)]
 #![cfg_attr(docsrs, feature(doc_cfg))]
 
+#[cfg(feature = "saliency")]
 pub mod attention;
 pub mod channels;
+#[cfg(feature = "road")]
 pub mod edges;
 pub mod error;
+#[cfg(feature = "saliency")]
 pub mod frontend;
 pub mod gabor;
+#[cfg(feature = "saliency")]
 pub mod gist;
+#[cfg(feature = "saliency")]
 pub mod gist_classifier;
+pub mod imageops;
+#[cfg(feature = "sift")]
 pub mod landmark;
+#[cfg(feature = "sift")]
 pub mod matching;
+#[cfg(feature = "saliency")]
 pub mod normalize;
 mod numeric;
+#[cfg(feature = "saliency")]
 pub mod oriented;
+mod par;
+#[cfg(all(feature = "saliency", feature = "road"))]
+pub mod pipeline;
 pub mod pyramid;
+#[cfg(feature = "sift")]
 pub mod ransac;
+#[cfg(feature = "road")]
 pub mod road;
+#[cfg(feature = "saliency")]
 pub mod saliency;
+#[cfg(feature = "saliency")]
 pub mod saliency_metrics;
+#[cfg(any(feature = "saliency", feature = "sift"))]
 pub mod salient_features;
+#[cfg(feature = "road")]
 pub mod segmentation;
+#[cfg(feature = "sift")]
 pub mod sift;
+#[cfg(feature = "sift")]
 pub mod steering;
+#[cfg(feature = "saliency")]
 pub mod tracker;
 
 pub use error::VisionError;
 
 // The road modules' paths before they moved into `road` (kept for one release).
+#[cfg(feature = "road")]
 #[doc(hidden)]
 pub use road::{
     fusion as road_fusion, gabor_boundary as road_boundary, gabor_vp, heading as heading_filter,

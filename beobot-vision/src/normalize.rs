@@ -14,7 +14,7 @@ pub enum Normalization {
     LocalMax,
     /// Itti & Koch 2001: `iterations` rounds of DoG self-excitation and inhibition.
     Iterative {
-        /// Number of iterations (Beobot: 1, ambiguity A4; SaliencyToolbox: 3), at most
+        /// Number of iterations (Beobot: 1, our default; Itti & Koch 2001 and SaliencyToolbox: 3), at most
         /// [`MAX_ITERATIONS`].
         iterations: usize,
     },

@@ -290,7 +290,7 @@ pub(crate) fn oriented_levels_par(
     angles: &[f32],
     params: &OrientedParams,
 ) -> Vec<Option<Vec<FloatImage>>> {
-    use rayon::prelude::*;
+    use crate::par::prelude::*;
     let laps = laplacian_levels(intensity, w, h, from, levels);
     let jobs: Vec<(usize, usize)> = laps
         .iter()

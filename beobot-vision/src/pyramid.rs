@@ -5,7 +5,7 @@
 //! subsampled by 2 in each direction (`floor(w / 2) x floor(h / 2)`), output pixel `(x, y)`
 //! sitting on input pixel `(2x, 2y)`. The default kernel is the 5-tap binomial
 //! `[1 4 6 4 1] / 16` that INVT's `Gaussian5` pyramid (and hence Beobot's `BeobotBrainMT`)
-//! uses (algorithms.md V2.1). Filtering and subsampling happen in one pass: only the kept rows
+//! uses (Itti, Koch & Niebur 1998). Filtering and subsampling happen in one pass: only the kept rows
 //! and columns are computed.
 //!
 //! Borders: taps falling outside the image are dropped and the remaining weights renormalized
@@ -24,7 +24,7 @@ mod separable;
 
 pub use separable::separable_filter;
 
-/// Most pixels [`resize_bilinear`] (and [`crate::road_region::downsample_rgb`]) create beyond
+/// Most pixels [`resize_bilinear`] (and [`crate::imageops::downsample_rgb`]) create beyond
 /// the input's own count: 2^28, 1 GiB of f32.
 pub const MAX_UPSAMPLED_PIXELS: usize = crate::numeric::MAX_UPSAMPLED_PIXELS;
 pub(crate) use separable::{separable_cols, separable_filter_raw, separable_rows};
@@ -38,7 +38,7 @@ pub type FloatImage = ImageBuffer<Luma<f32>, Vec<f32>>;
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct PyramidParams {
     /// Separable low-pass kernel (odd length, non-negative sum). Default: 5-tap binomial
-    /// `[1 4 6 4 1] / 16` (INVT `Gaussian5`, algorithms.md V2.1). Need not be normalized: it is
+    /// `[1 4 6 4 1] / 16` (INVT `Gaussian5`; Burt & Adelson 1983). Need not be normalized: it is
     /// divided by its sum.
     pub kernel: Vec<f32>,
     /// Number of levels including level 0. Default 9 (scales 0..8, Itti et al. 1998). The
@@ -78,7 +78,7 @@ impl PyramidParams {
     }
 
     /// Beobot's localisation front end: 5-tap binomial, 7 levels (center levels 0..2 plus
-    /// deltas up to 4, BeobotBrainMT `maxdepth`, algorithms.md V2.5).
+    /// deltas up to 4, BeobotBrainMT `maxdepth`; Itti, Koch & Niebur 1998).
     #[must_use]
     pub fn beobot() -> Self {
         Self::binomial5(7)
@@ -370,7 +370,7 @@ pub(crate) fn blur_decimate_band(
 /// [`blur_decimate_unchecked`] with bands of output rows spread over rayon's pool (large
 /// levels only); identical result.
 pub(crate) fn blur_decimate_parallel(img: &FloatImage, kernel: &[f32]) -> FloatImage {
-    use rayon::prelude::*;
+    use crate::par::prelude::*;
     let (w, h) = (img.width() as usize, img.height() as usize);
     if w * h < 1 << 18 {
         return blur_decimate_unchecked(img, kernel);

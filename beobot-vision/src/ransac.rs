@@ -1,7 +1,7 @@
 //! Geometric verification of keypoint matches: RANSAC (Fischler & Bolles 1981) for a 2-D
 //! affine transform (3-point samples, least-squares refit) and a homography (4-point samples,
 //! Hartley-normalized DLT refit), plus the dissertation's acceptance rule for a landmark match:
-//! at least 3 keypoint matches "in a proper affine configuration" (5.2.1; algorithms.md V5).
+//! at least 3 keypoint matches "in a proper affine configuration" (dissertation 5.2.1; Lowe 2004, section 7.3).
 //!
 //! Matrices are nalgebra `Matrix3<f64>` acting on homogeneous pixel coordinates
 //! `(x, y, 1)` of the source image and giving the destination image's; for an affine fit the

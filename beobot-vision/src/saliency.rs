@@ -84,12 +84,12 @@ pub struct SaliencyParams {
     /// Orientation filter. Default the toolkit's oriented pyramid.
     #[cfg_attr(feature = "serde", serde(default))]
     pub orientation_filter: OrientationFilter,
-    /// Center levels. Default `[0, 1, 2]` (Beobot at 160x120, ambiguity A1); Itti 1998 uses
+    /// Center levels. Default `[0, 1, 2]` (Beobot at 160x120, our choice); Itti 1998 uses
     /// `[2, 3, 4]` for 640x480 and larger ([`SaliencyParams::itti`]).
     pub center_levels: Vec<usize>,
     /// Surround deltas `s = c + delta`. Default `[3, 4]`.
     pub deltas: Vec<usize>,
-    /// Level of conspicuity and saliency maps. Default 2 (40x30 for 160x120, V1).
+    /// Level of conspicuity and saliency maps. Default 2 (40x30 for 160x120, as BeobotBrainMT).
     pub map_level: usize,
     /// N(.) for feature and conspicuity maps. Default one iteration of the iterative
     /// difference-of-Gaussians form (Itti & Koch 2001), which Beobot ran.
@@ -102,9 +102,9 @@ pub struct SaliencyParams {
     /// Seed of the background noise (each sub-channel draws its own stream from it).
     #[cfg_attr(feature = "serde", serde(default))]
     pub noise_seed: u64,
-    /// Luminance threshold of the color opponency. Default 25.5 (V2.2).
+    /// Luminance threshold of the color opponency. Default 25.5 (INVT `getRGBY`: 10 % of 255).
     pub luminance_threshold: f32,
-    /// Intensity channel weight. Default 0.7 (INVT IWEIGHT, V2.5).
+    /// Intensity channel weight. Default 0.7 (INVT `IWEIGHT` in BeobotBrainMT).
     pub intensity_weight: f32,
     /// Color channel weight, shared by RG and BY. Default 1.
     pub color_weight: f32,
@@ -529,7 +529,7 @@ pub fn saliency_maps_parallel(
     img: &RgbImage,
     params: &SaliencyParams,
 ) -> Result<SaliencyMaps, VisionError> {
-    use rayon::prelude::*;
+    use crate::par::prelude::*;
     check_input(img, params)?;
     let kernel = normalized_kernel(&params.pyramid_kernel)?;
     let levels = params.pyramid_levels();

@@ -1,5 +1,5 @@
 //! The salient feature vector of a salient region and its comparison (dissertation 5.2.1,
-//! eqs. 5.2 and 5.3; algorithms.md V2.7 step 7, ambiguity A8).
+//! eqs. 5.2 and 5.3; Siagian & Itti 2009; the min-max scaling per map is our reading of BeobotBrainMT).
 //!
 //! For each of the 7 sub-channels, each of its 6 raw center-surround maps (at the map level)
 //! and each cell of the 5x5 window centerd on the salient point's map cell (clamped at the
@@ -8,14 +8,18 @@
 //! window row-major.
 
 use crate::VisionError;
+#[cfg(feature = "saliency")]
 use crate::saliency::SaliencyMaps;
 
 /// Length of the salient feature vector with the default 7 sub-channels x 6 maps x 5x5.
 pub const SALIENT_FEATURE_LEN: usize = 1050;
 
 /// Half-width of the window (5x5).
+#[cfg(feature = "saliency")]
 const HALF: i64 = 2;
 
+#[cfg(feature = "saliency")]
+#[cfg_attr(docsrs, doc(cfg(feature = "saliency")))]
 /// Salient feature vectors at several map cells `(map_x, map_y)`, sharing the per-map
 /// min/max pass.
 ///
@@ -143,7 +147,7 @@ pub fn sf_prox(p1: (f32, f32), p2: (f32, f32), diagonal_px: f32) -> Result<f64, 
     Ok(1.0 - (dx * dx + dy * dy).sqrt() / f64::from(diagonal_px))
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "saliency"))]
 mod tests {
     use super::*;
     use crate::saliency::{SaliencyParams, saliency_maps};

@@ -1,5 +1,5 @@
 //! Felzenszwalb–Huttenlocher graph-based segmentation (IJCV 2004; original C++ semantics,
-//! algorithms.md V4, A27), used by the road-region estimator of dissertation 4.2.1.
+//! Felzenszwalb & Huttenlocher 2004), used by the road-region estimator of dissertation 4.2.1.
 //!
 //! Steps: separable Gaussian smoothing of R, G, B (sigma, mask length ⌈4σ⌉+1); an
 //! 8-connected grid graph built as four forward edges per pixel weighted by the Euclidean
@@ -26,7 +26,7 @@ pub struct SegmentationParams {
     pub sigma: f32,
     /// Scale constant k of tau(C) = k/|C| (color units, finite, ≥ 0). Default 400.
     pub k: f32,
-    /// Components smaller than this (pixels) are merged into a neighbour. Default 100.
+    /// Components smaller than this (pixels) are merged into a neighbor. Default 100.
     pub min_size: usize,
 }
 

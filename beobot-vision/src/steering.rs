@@ -1,5 +1,5 @@
 //! The chapter-3 steering vote (lateral difference estimation, dissertation 3.2.1.2, adapted
-//! from Chen & Birchfield's (dissertation ref. 24) on matched salient regions; algorithms.md N1).
+//! from Chen & Birchfield's (dissertation ref. 24) on matched salient regions).
 //!
 //! Each SIFT keypoint pair of a matched region votes with its horizontal coordinates, origin
 //! at the image center: `X_t` in the input region, `X_d` in the database region.
@@ -8,8 +8,8 @@
 //! * else go straight.
 //!
 //! The majority wins. The rotation command is proportional to the mean horizontal difference
-//! of the winning pairs, in [-1, 1], positive = counter-clockwise (left), as algorithms.md N1
-//! decides for the dissertation's inconsistent sign conventions.
+//! of the winning pairs, in [-1, 1], positive = counter-clockwise (left), the workspace's angle
+//! convention (the dissertation's 3.2.1.2 mixes sign conventions; this is our choice).
 
 use crate::VisionError;
 

@@ -1,4 +1,4 @@
-//! Salient-region tracker of dissertation 3.2.1.1 (algorithms.md V10): template matching with
+//! Salient-region tracker of dissertation 3.2.1.1 (Siagian & Itti 2009): template matching with
 //! squared error (OpenCV `TM_SQDIFF`) on the 7 conspicuity maps (40x30 for a 160x120 input),
 //! one 7x7 template per map around the region's salient point, the 7 distance maps summed and
 //! weighted by the distance to the previous position; the new position is the minimum.

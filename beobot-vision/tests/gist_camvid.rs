@@ -2,7 +2,7 @@
 //! the 367 CamVid training frames of testdata/gist (three sequences, 160x120), each sequence
 //! split into contiguous chunks of about 25 frames as segments (14 in all), trained on
 //! alternate frames and tested on the others. The classifier (PCA + ICA to 80 dimensions, then
-//! the 80-200-100-14 network) is reported beside a nearest-neighbour classifier on the raw
+//! the 80-200-100-14 network) is reported beside a nearest-neighbor classifier on the raw
 //! 544-value gist and on the PCA + ICA output.
 //!
 //! `cargo test -p beobot-vision --test gist_camvid -- --nocapture` prints the table.
@@ -173,6 +173,6 @@ fn camvid_segments_are_recognized_from_gist() {
     assert!(net_all >= 0.85, "overall {net_all:.3}");
     // Every segment is recognized well above chance (1/14); the weakest measured 0.615.
     assert!(net_per.iter().all(|&r| r >= 0.5), "per segment {net_per:?}");
-    // The baselines: nearest neighbour on the raw gist 0.891, on the PCA + ICA output 0.858.
+    // The baselines: nearest neighbor on the raw gist 0.891, on the PCA + ICA output 0.858.
     assert!(raw_all >= 0.8 && red_all >= 0.8, "{raw_all} {red_all}");
 }

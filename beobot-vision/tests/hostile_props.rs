@@ -8,14 +8,14 @@ use beobot_vision::VisionError;
 use beobot_vision::attention::{AttentionParams, saliency_at_input_size, salient_regions};
 use beobot_vision::channels::{flicker, intensity, rgby_opponency};
 use beobot_vision::edges::{
-    CannyParams, HoughSegmentParams, LineSegment, SobelCannyParams, canny, canny_sobel,
-    hough_segments,
+    HoughSegmentParams, LineSegment, SobelCannyParams, canny_sobel, hough_segments,
 };
 use beobot_vision::frontend::{FrontEndParams, front_end};
 use beobot_vision::gabor::{GaborParams, gabor_kernel, gabor_pyramid, gabor_response};
 use beobot_vision::gist::Pca;
 use beobot_vision::gist_classifier::{ClassifierParams, SegmentClassifier};
-use beobot_vision::landmark::{RegionBox, RegionMatchParams, SalientRegion, match_regions};
+use beobot_vision::imageops::downsample_rgb;
+use beobot_vision::landmark::{LandmarkMatchParams, LandmarkRegion, match_regions};
 use beobot_vision::matching::{KdForest, KdForestParams, brute_force_knn2, ratio_test};
 use beobot_vision::normalize::{Normalization, normalize};
 use beobot_vision::pyramid::{
@@ -33,7 +33,7 @@ use beobot_vision::road::heading::{HeadingFilter, HeadingFilterParams};
 use beobot_vision::road::hough::{HoughRoadParams, HoughRoadTracker, recognize_road};
 use beobot_vision::road::hough_vp::{HoughVpParams, vote_vanishing_point};
 use beobot_vision::road::lines::{RoadLineParams, extract_road_lines, track_line};
-use beobot_vision::road::region::{RoadRegionEstimator, RoadRegionParams, downsample_rgb};
+use beobot_vision::road::region::{RoadRegionEstimator, RoadRegionParams};
 use beobot_vision::saliency::{SaliencyParams, saliency_maps};
 use beobot_vision::salient_features::{sf_prox, sf_sim};
 use beobot_vision::segmentation::{SegmentationParams, segment_image};
@@ -571,7 +571,6 @@ proptest! {
         let mut t = HoughRoadTracker::new(p);
         let _ = t.update(&g);
         let _ = t.update(&g);
-        let _ = canny(&g, &CannyParams { low: p.canny.low, high: p.canny.high });
         if let Ok(e) = canny_sobel(&g, &p.canny)
             && let Ok(segs) = hough_segments(&e, &p.hough)
         {
@@ -649,14 +648,14 @@ proptest! {
             let feats = sift(&GrayImage::new(16, 16), &SiftParams::default()).unwrap_or_default();
             let mut features = SiftFeatures { keypoints: feats.keypoints, descriptors: db.clone() };
             features.keypoints.truncate(kps);
-            SalientRegion {
-                bbox: RegionBox { x_min: 0.0, y_min: 0.0, x_max: 16.0, y_max: 16.0 },
+            LandmarkRegion {
+                bbox: [0.0, 0.0, 16.0, 16.0],
                 salient_point: Point2::new(bad, 1.0),
                 features,
                 feature_vector: vec![1.0, bad],
             }
         };
-        let mp = RegionMatchParams {
+        let mp = LandmarkMatchParams {
             ratio,
             ransac: rp,
             acceptance: AcceptanceParams { max_scale: acc, ..Default::default() },
@@ -664,7 +663,7 @@ proptest! {
             min_sf_prox: conf,
         };
         let _ = match_regions(&region(n), &region(n), thr, &mp, &mut rng);
-        let _ = match_regions(&region(0), &region(n), 100.0, &RegionMatchParams::default(), &mut rng);
+        let _ = match_regions(&region(0), &region(n), 100.0, &LandmarkMatchParams::default(), &mut rng);
     }
 
     #[test]

@@ -6,6 +6,7 @@ use beobot_vision::VisionError;
 use beobot_vision::gabor::{GaborParams, gabor_kernel, gabor_pyramid};
 use beobot_vision::gist::Pca;
 use beobot_vision::gist_classifier::{ClassifierParams, SegmentClassifier};
+use beobot_vision::imageops::downsample_rgb;
 use beobot_vision::matching::{KdForest, KdForestParams, Neighbors, ratio_test};
 use beobot_vision::normalize::{Normalization, normalize};
 use beobot_vision::pyramid::{FloatImage, PyramidParams, resize_bilinear};
@@ -15,7 +16,7 @@ use beobot_vision::road::gabor_boundary::{BoundaryParams, GaborRoadTracker, dete
 use beobot_vision::road::gabor_vp::{GaborVpParams, detect_vanishing_point, orientation_field};
 use beobot_vision::road::heading::{HeadingFilter, HeadingFilterParams};
 use beobot_vision::road::hough::{HoughRoadParams, HoughRoadTracker, recognize_road};
-use beobot_vision::road::region::{RoadRegionEstimator, RoadRegionParams, downsample_rgb};
+use beobot_vision::road::region::{RoadRegionEstimator, RoadRegionParams};
 use beobot_vision::saliency::{SaliencyParams, saliency_maps};
 use beobot_vision::segmentation::{SegmentationParams, segment_image};
 use beobot_vision::sift::{SiftParams, sift};
@@ -410,23 +411,12 @@ fn issue18_extreme_values_in_geometry_and_maps() {
 
 #[test]
 fn issue18_found_by_the_no_panic_properties() {
-    use beobot_vision::edges::{CannyParams, LineSegment, canny};
+    use beobot_vision::edges::LineSegment;
     use beobot_vision::road::gabor_boundary::grvs;
     use beobot_vision::road::gabor_vp::tracking_candidates;
     use beobot_vision::road::hough_vp::{HoughVpParams, vote_vanishing_point};
     use beobot_vision::road::lines::{RoadLineParams, extract_road_lines};
-    // imageproc's hysteresis walked off the image with a zero low threshold.
-    let step = GrayImage::from_fn(12, 12, |x, _| Luma([if x < 6 { 0 } else { 200 }]));
-    assert!(
-        canny(
-            &step,
-            &CannyParams {
-                low: 0.0,
-                high: 0.0
-            }
-        )
-        .is_ok()
-    );
+    // (imageproc's Canny with a zero low threshold: tested in beobot-benches, which holds it.)
     // A remembered VP at f32::MAX overflowed the window arithmetic.
     let g = GrayImage::from_fn(40, 30, |x, y| Luma([((x * 7 + y * 13) % 255) as u8]));
     let p = GaborVpParams::default();

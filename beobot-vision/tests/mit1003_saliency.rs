@@ -239,8 +239,9 @@ fn mit1003_saliency_beats_spectral_residual_and_the_prior_beats_the_center() {
 }
 
 /// Rebuilds testdata/saliency from the full-size MIT1003 subset:
-/// `BEOBOT_MIT1003_SRC=/work/shared/data/saliency/mit1003_subset100 cargo test -p beobot-vision
-/// --test mit1003_saliency -- --ignored regenerate`.
+/// `BEOBOT_MIT1003_SRC=<folder of the MIT1003 subset: stimuli/ and fixations/> cargo test -p
+/// beobot-vision --test mit1003_saliency -- --ignored regenerate` (origin of the data:
+/// testdata/saliency/SOURCES.md).
 #[test]
 #[ignore = "regenerates fixtures from the original data"]
 fn regenerate_fixtures() {

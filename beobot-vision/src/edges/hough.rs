@@ -19,7 +19,7 @@ pub struct HoughSegmentParams {
     pub theta: f32,
     /// Minimum accumulator votes for a line. Default 10.
     pub threshold: u32,
-    /// Minimum segment extent max(|dx|, |dy|) in pixels (OpenCV's test, A24). Default 5.
+    /// Minimum segment extent max(|dx|, |dy|) in pixels (OpenCV's `HoughLinesP` test). Default 5.
     pub min_line_length: u32,
     /// Largest run of missing edge pixels bridged inside a segment. Default 2.
     pub max_line_gap: u32,

@@ -17,18 +17,18 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
+use crate::par::prelude::*;
 use rand::RngExt;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use rand::seq::SliceRandom;
-use rayon::prelude::*;
 
 use super::{Neighbors, distance2};
 use crate::VisionError;
 use crate::sift::{DESCRIPTOR_LEN, Descriptor};
 
 /// Parameters of [`KdForest`]. `Default` is FLANN's usual SIFT setting (4 trees) with
-/// 8-point leaves and 1024 checks, which finds >= 90 % of exact nearest neighbours on our
+/// 8-point leaves and 1024 checks, which finds >= 90 % of exact nearest neighbors on our
 /// benchmark database (see benches/benches/sift.rs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -77,7 +77,7 @@ struct Tree {
     indices: Vec<u32>,
 }
 
-/// An approximate nearest-neighbour index over SIFT descriptors. It owns the database.
+/// An approximate nearest-neighbor index over SIFT descriptors. It owns the database.
 #[derive(Debug, Clone)]
 pub struct KdForest {
     database: Vec<Descriptor>,
@@ -177,14 +177,14 @@ impl KdForest {
         &self.params
     }
 
-    /// Approximate two nearest neighbours of one query; `None` for an empty database.
+    /// Approximate two nearest neighbors of one query; `None` for an empty database.
     #[must_use]
     pub fn knn2(&self, query: &Descriptor) -> Option<Neighbors> {
         let mut s = self.scratch();
         self.search(query, self.params.max_checks, &mut s)
     }
 
-    /// Approximate two nearest neighbours of every query, with `max_checks` overriding the
+    /// Approximate two nearest neighbors of every query, with `max_checks` overriding the
     /// built-in budget.
     #[must_use]
     pub fn knn2_batch(&self, queries: &[Descriptor], max_checks: usize) -> Vec<Option<Neighbors>> {

@@ -1,5 +1,5 @@
-//! Nearest-neighbour matching of SIFT descriptors and Lowe's ratio test (Lowe 2004 section
-//! 7.1; algorithms.md V5): exact brute force over u8 descriptors, and an approximate
+//! Nearest-neighbor matching of SIFT descriptors and Lowe's ratio test (Lowe 2004 section
+//! 7.1; Muja & Lowe 2009 for the kd-forest): exact brute force over u8 descriptors, and an approximate
 //! randomised kd-forest searched best-bin-first ([`KdForest`]) for databases too large to scan,
 //! like the 905,968-keypoint database of the dissertation's Table 2.8.
 //!
@@ -10,7 +10,7 @@ mod kdtree;
 
 pub use kdtree::{KdForest, KdForestParams, MAX_TREES};
 
-use rayon::prelude::*;
+use crate::par::prelude::*;
 
 use crate::VisionError;
 use crate::sift::{DESCRIPTOR_LEN, Descriptor};
@@ -91,7 +91,7 @@ impl Neighbors {
     }
 }
 
-/// Exact two nearest neighbours of one query by scanning the whole database; `None` for an
+/// Exact two nearest neighbors of one query by scanning the whole database; `None` for an
 /// empty database. Ties go to the lower index.
 #[must_use]
 pub fn nearest2(query: &Descriptor, database: &[Descriptor]) -> Option<Neighbors> {
@@ -106,7 +106,7 @@ pub fn nearest2(query: &Descriptor, database: &[Descriptor]) -> Option<Neighbors
     n.finish()
 }
 
-/// Exact two nearest neighbours of every query (brute force), on the calling thread.
+/// Exact two nearest neighbors of every query (brute force), on the calling thread.
 ///
 /// # Example
 /// ```
@@ -149,7 +149,7 @@ pub struct Match {
 ///
 /// # Errors
 /// [`VisionError::InvalidParameter`] unless `ratio` is finite and in `(0, 1]`: above 1 the
-/// nearest neighbour always passes (the test would keep every query), and 0, negative or NaN
+/// nearest neighbor always passes (the test would keep every query), and 0, negative or NaN
 /// ratios keep none.
 ///
 /// # Example
@@ -195,7 +195,7 @@ pub(crate) fn check_ratio(ratio: f32) -> Result<(), VisionError> {
     }
 }
 
-/// Lowe's ratio for the recognizer (algorithms.md V5).
+/// Lowe's ratio for the recognizer (Lowe 2004, section 7.1).
 pub const LOWE_RATIO: f32 = 0.8;
 
 /// True when every byte is zero: the descriptor of a flat patch, useless for matching, which

@@ -96,9 +96,9 @@ fn kd_forest_with_unbounded_checks_is_exact() {
 }
 
 #[test]
-fn kd_forest_finds_most_neighbours_with_a_small_budget() {
+fn kd_forest_finds_most_neighbors_with_a_small_budget() {
     // Queries are re-observations of database entries (small noise), as when a robot revisits
-    // a landmark; the exact nearest neighbour is then well separated.
+    // a landmark; the exact nearest neighbor is then well separated.
     let db = clustered(20000, 200, 5);
     let mut rng = StdRng::seed_from_u64(6);
     let qs: Vec<Descriptor> = (0..200)

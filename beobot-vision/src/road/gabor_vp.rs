@@ -1,5 +1,5 @@
 //! Gabor vanishing point of dissertation 4.2.2 (after Kong, Audibert, Ponce 2009; INVT
-//! `VanishingPointDetector`; algorithms.md V8, A10, A11, A14).
+//! `VanishingPointDetector`; Kong, Audibert & Ponce 2009).
 //!
 //! 1. Dyadic Gabor pyramids G_{α,s} (4 orientations × 3 scales, crate `gabor`), each scale
 //!    min-max normalized to [0, 255], resized to the work image and averaged (eq. 4.1).
@@ -9,7 +9,7 @@
 //!    0.35 × diagonal) eq. 4.3, `1 / (1 + γ·d)` for γ ≤ 8° (γ in degrees, d = |Vp| / diagonal),
 //!    or Kong's rule `1 / (1 + (γ·d)²)` for γ ≤ 5° / (1 + 2d) ([`VoteRule`]).
 //! 4. Candidates: a coarse grid refined densely around its best cell for a single image; in a
-//!    sequence, dense windows (image / 10) around the last 10 VPs plus a sparse grid (A14).
+//!    sequence, dense windows (image / 10) around the last 10 VPs plus a sparse grid (INVT's sequence mode).
 //!
 //! Orientation: with only four filters the argmax orientation is quantised to 45°, which
 //! cannot meet the 8° test for most road edges. By default the orientation is interpolated
@@ -24,7 +24,7 @@ use crate::VisionError;
 use crate::gabor::{GaborParams, gabor_pyramid};
 use crate::pyramid::{FloatImage, PyramidParams, resize_bilinear};
 
-/// Voting rule (A10).
+/// Voting rule (Kong, Audibert & Ponce 2009, or the dissertation's variant of eq. 4.2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum VoteRule {
@@ -59,9 +59,9 @@ pub struct GaborVpParams {
     /// work image this is the 8-px period at 320 px (INVT's 2.2 px period at level 0 would be
     /// below the Nyquist limit here).
     pub gabor: GaborParams,
-    /// Pyramid scales (eq. 4.1), `1..=16`. Default 3 (dissertation, A11).
+    /// Pyramid scales (eq. 4.1), `1..=16`. Default 3 (dissertation 4.2.2).
     pub scales: usize,
-    /// Divide the 0° and 90° maps by 2 as the code does (A11 option). Default false: on the
+    /// Divide the 0° and 90° maps by 2 as the INVT code does (an option). Default false: on the
     /// YUD fixture `true` raises the within-5° count from 3 to 5 of 51 (building edges are
     /// horizontal and vertical) but moves the VP of steep synthetic road edges by ~10 px.
     pub halve_axis_orientations: bool,
@@ -625,7 +625,7 @@ fn detect_on_camera_grid(
     })
 }
 
-/// Sequence candidates (A14): dense windows of (w/10 × h/10) around each remembered VP plus
+/// Sequence candidates (INVT's sequence mode): dense windows of (w/10 × h/10) around each remembered VP plus
 /// the sparse grid of `coarse_step` × 2 over the candidate region; deduplicated. Empty for
 /// a field that is not [consistent](OrientationField::is_consistent) or invalid parameters.
 #[must_use]

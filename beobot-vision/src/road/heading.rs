@@ -1,10 +1,10 @@
 //! Road heading from the vanishing point and the histogram filter over recent headings
-//! (dissertation 5.2.2.1; algorithms.md V9 item 11 and N2), plus the lateral deviation of the road
+//! (dissertation 5.2.2.1; INVT `BeoRoadFinder`), plus the lateral deviation of the road
 //! bottom points.
 //!
 //! The filter keeps the last 100 absolute road headings in 72 bins of 5°. It outputs a new
 //! estimate only when at least 75 % of the stored values fall in 3 adjacent bins (the mean of
-//! those values), and it discards inputs more than 30° from the current estimate (A17).
+//! those values), and it discards inputs more than 30° from the current estimate (our outlier rule).
 
 use std::collections::VecDeque;
 
@@ -86,7 +86,7 @@ pub fn lateral_deviation_mm(center_x: f32, width: u32, params: &RoadGeometryPara
     (center_x - width as f32 / 2.0) * params.mm_per_px
 }
 
-/// Parameters of [`HeadingFilter`] (N2).
+/// Parameters of [`HeadingFilter`] (dissertation 5.2.2.1).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]

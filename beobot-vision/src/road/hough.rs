@@ -1,6 +1,6 @@
 //! The contour-based road recognizer of dissertation 5.2.2.1 as a whole: Canny → Hough segments →
 //! filtering → horizon VP vote (eqs. 5.5/5.6) → road lines, and the line tracker with its
-//! health rules, detector/tracker merging, VP refinement and lateral offset (algorithms.md V9).
+//! health rules, detector/tracker merging, VP refinement and lateral offset (dissertation 5.2.2.1; INVT `BeoRoadFinder`).
 //!
 //! [`recognize_road`] handles one image on its own; [`HoughRoadTracker::update`] runs the
 //! full pipeline per frame, tracks the lines through frames and feeds the VP back as the
@@ -217,7 +217,7 @@ pub fn recognize_road(
     Ok(assemble(vp, lines, n, gray.dimensions(), &params.geometry))
 }
 
-/// Health of a tracked line (BeoRoadFinder rules, algorithms.md V9 item 8).
+/// Health of a tracked line (INVT `BeoRoadFinder` rules).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum LineHealth {
@@ -399,7 +399,7 @@ impl HoughRoadTracker {
     }
 
     /// Lateral offset (pixels): score-weighted mean over healthy lines of the bottom-point
-    /// shift since each became healthy (algorithms.md V9 item 10).
+    /// shift since each became healthy (INVT `BeoRoadFinder`).
     #[must_use]
     pub fn lateral_offset_px(&self) -> Option<f32> {
         let (mut sw, mut s) = (0.0f32, 0.0f32);

@@ -263,7 +263,7 @@ pub fn vote_vanishing_point(
     let cols: Vec<f32> = (0..na).map(|i| params.candidate(i, 0).x).collect();
     let rows: Vec<f32> = (0..np).map(|j| params.candidate(0, j).y).collect();
     let tan_g = params.max_gamma_deg.to_radians().tan();
-    // Cell sizes in pixels (spacing of neighbouring candidates): a segment may pass anywhere
+    // Cell sizes in pixels (spacing of neighboring candidates): a segment may pass anywhere
     // in a cell, so its angle is measured to the cell's nearest part and the vote does not
     // depend on where the grid happens to fall.
     let spacing = |v: &[f32], i: usize| {
@@ -347,7 +347,7 @@ pub fn vote_vanishing_point(
             .collect()
     };
     let cell_support = support_at(cell);
-    // Refine within the cell's neighbourhood: the intersection of the supporting lines.
+    // Refine within the cell's neighborhood: the intersection of the supporting lines.
     let p = intersect(segments, &cell_support)
         .filter(|p| params.ray_angle_deg(*p, cell) <= 2.0 * params.step_deg)
         .unwrap_or(cell);

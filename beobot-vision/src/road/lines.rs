@@ -1,5 +1,5 @@
 //! Road-line extraction, fitness and tracking on a Canny edge map (dissertation 5.2.2.1; INVT
-//! `BeoRoadFinder`; algorithms.md V9 items 5–9).
+//! `BeoRoadFinder`).
 //!
 //! A road line is the least-squares line through edge pixels collected along the VP's
 //! supporting Hough segments, grown from the longest segment. It is described by its crossings
@@ -19,7 +19,7 @@ pub use fitness::line_fitness;
 use fitness::{Floor, fitness_above};
 
 /// Parameters of road-line extraction, fitness and tracking (BeoRoadFinder values for
-/// 320×240, algorithms.md V9).
+/// 320×240, INVT `BeoRoadFinder`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
@@ -37,7 +37,7 @@ pub struct RoadLineParams {
     pub absorb_min_each_side: usize,
     /// Minimum edgels supporting an extracted line (dissertation). Default 50.
     pub min_edgels: usize,
-    /// Minimum fitness of an extracted line (code, A16). Default 0.5.
+    /// Minimum fitness of an extracted line (INVT `BeoRoadFinder`). Default 0.5.
     pub min_fitness: f32,
     /// Lines whose support→bottom stretch is this long or shorter have fitness 0 (pixels).
     /// Default 50.
@@ -301,10 +301,10 @@ fn refit(edges: &GrayImage, line: &RoadLine, params: &RoadLineParams) -> Option<
     Some(out)
 }
 
-/// Road lines grown from the VP's supporting segments (algorithms.md V9 item 5): longest
+/// Road lines grown from the VP's supporting segments (INVT `BeoRoadFinder`): longest
 /// segment first, absorbing segments whose edgels lie within 5 px of the seed line (or 7 px
 /// with at least two on each side), least-squares refit after each absorption; a line is kept
-/// with at least `min_edgels` edgels and fitness ≥ `min_fitness` (A16). Sorted by score,
+/// with at least `min_edgels` edgels and fitness ≥ `min_fitness` (INVT `BeoRoadFinder`). Sorted by score,
 /// best first.
 #[must_use]
 pub fn extract_road_lines(
@@ -370,7 +370,7 @@ pub fn extract_road_lines(
     lines
 }
 
-/// One tracking step (algorithms.md V9 item 8): every shift of the support and bottom points
+/// One tracking step (dissertation 5.2.2.1): every shift of the support and bottom points
 /// by −range..=+range px in `track_step` steps along x (11×11 candidates by default); the best
 /// fitness wins and the line is refitted to the edge pixels near it. The score is the best
 /// fitness (0 if the line was lost). `track_range` and `track_step` are clamped to
@@ -473,7 +473,7 @@ pub(crate) fn track_line_on(
     moved
 }
 
-/// Forward projection (algorithms.md V9 item 8): runs [`track_line`] on each line over every
+/// Forward projection (dissertation 5.2.2.1): runs [`track_line`] on each line over every
 /// edge map received while the full recognizer was busy, oldest first.
 #[must_use]
 pub fn forward_project(
@@ -492,7 +492,7 @@ pub fn forward_project(
     out
 }
 
-/// VP refinement (algorithms.md V9 item 9): score-weighted mean of the lines' horizon-point x,
+/// VP refinement (dissertation 5.2.2.1): score-weighted mean of the lines' horizon-point x,
 /// on the horizon row; `None` without lines of positive score.
 #[must_use]
 pub fn refine_vanishing_point(lines: &[RoadLine], horizon_y: f32) -> Option<Point2<f32>> {

@@ -1,4 +1,4 @@
-//! Road-region estimation (dissertation 4.2.1; INVT `SuperPixelRoadSegmenter`; algorithms.md V7).
+//! Road-region estimation (dissertation 4.2.1; INVT `SuperPixelRoadSegmenter`).
 //!
 //! The frame is reduced to 80×60 and segmented (Felzenszwalb–Huttenlocher, k 400, sigma 0.5,
 //! min size 100). The segments hitting a 21×5 search window at the bottom center are the
@@ -11,9 +11,11 @@
 use image::RgbImage;
 
 use crate::VisionError;
+#[doc(hidden)]
+pub use crate::imageops::downsample_rgb;
 use crate::segmentation::{Segmentation, SegmentationParams, segment_image};
 
-/// Parameters of the road-region estimator (algorithms.md V7; sizes in work-image pixels).
+/// Parameters of the road-region estimator (dissertation 4.2.1; sizes in work-image pixels).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
@@ -58,7 +60,7 @@ pub struct RoadRegionParams {
     /// percentile) before segmenting, so that k acts on the same contrast in dull and
     /// bright frames. Default true.
     pub stretch_contrast: bool,
-    /// Neighbouring segments whose mean color is within this RGB distance of the chosen
+    /// Neighboring segments whose mean color is within this RGB distance of the chosen
     /// segment's join the road region (finite, ≥ 0; 0 = the chosen segment alone): lane
     /// markings and shadows split the road into several segments. Default 0.
     pub merge_color: f32,
@@ -170,84 +172,6 @@ pub struct RoadRegion {
     pub window: WindowMode,
 }
 
-/// Area-average reduction of an RGB image to `w`×`h` (each output pixel averages the input
-/// pixels whose centers fall in its footprint; at least one).
-///
-/// # Errors
-/// [`VisionError::EmptyImage`] for an empty input or a zero target size;
-/// [`VisionError::TooLarge`] for a target with more pixels than both the input and 2^28.
-pub fn downsample_rgb(image: &RgbImage, w: u32, h: u32) -> Result<RgbImage, VisionError> {
-    let (iw, ih) = image.dimensions();
-    if iw == 0 || ih == 0 || w == 0 || h == 0 {
-        return Err(VisionError::EmptyImage {
-            width: iw.min(w),
-            height: ih.min(h),
-        });
-    }
-    let bounds = |o: u32, n: u32, big: u32| {
-        let a = (u64::from(o) * u64::from(big) / u64::from(n)) as u32;
-        let b = ((u64::from(o + 1) * u64::from(big)).div_ceil(u64::from(n)) as u32).max(a + 1);
-        (a as usize, b.min(big) as usize)
-    };
-    if (u64::from(iw), u64::from(ih)) == (2 * u64::from(w), 2 * u64::from(h)) {
-        return Ok(halve_rgb(image));
-    }
-    crate::numeric::check_target(iw, ih, w, h)?;
-    crate::numeric::checked_len(w, h, 3, 1, "downsampled image")?;
-    let (w, h, iw) = (w as usize, h as usize, iw as usize);
-    let xb: Vec<(usize, usize)> = (0..w as u32)
-        .map(|x| bounds(x, w as u32, iw as u32))
-        .collect();
-    let src = image.as_raw();
-    let mut out = vec![0u8; w * h * 3];
-    // u64: a footprint of more than 2^24 pixels (a huge input reduced to a tiny work image)
-    // would overflow u32 sums.
-    let mut acc = vec![0u64; w * 3];
-    for (y, orow) in out.chunks_exact_mut(w * 3).enumerate() {
-        let (y0, y1) = bounds(y as u32, h as u32, ih);
-        acc.fill(0);
-        for row in src[y0 * iw * 3..y1 * iw * 3].chunks_exact(iw * 3) {
-            for (a, &(x0, x1)) in acc.chunks_exact_mut(3).zip(&xb) {
-                for p in row[x0 * 3..x1 * 3].chunks_exact(3) {
-                    a[0] += u64::from(p[0]);
-                    a[1] += u64::from(p[1]);
-                    a[2] += u64::from(p[2]);
-                }
-            }
-        }
-        for ((o, a), &(x0, x1)) in orow.chunks_exact_mut(3).zip(acc.chunks_exact(3)).zip(&xb) {
-            let n = ((x1 - x0) * (y1 - y0)) as u64;
-            for c in 0..3 {
-                o[c] = ((a[c] + n / 2) / n) as u8;
-            }
-        }
-    }
-    Ok(RgbImage::from_raw(w as u32, h as u32, out).expect("buffer size matches"))
-}
-
-/// [`downsample_rgb`] to exactly half size: the rounded mean of each 2×2 block.
-fn halve_rgb(image: &RgbImage) -> RgbImage {
-    let (iw, ih) = (image.width() as usize, image.height() as usize);
-    let (w, h) = (iw / 2, ih / 2);
-    let mut out = vec![0u8; w * h * 3];
-    let src = image.as_raw();
-    for (orow, rows) in out.chunks_exact_mut(w * 3).zip(src.chunks_exact(iw * 6)) {
-        let (top, bottom) = rows.split_at(iw * 3);
-        for ((o, t), b) in orow
-            .chunks_exact_mut(3)
-            .zip(top.chunks_exact(6))
-            .zip(bottom.chunks_exact(6))
-        {
-            for c in 0..3 {
-                let s =
-                    u16::from(t[c]) + u16::from(t[c + 3]) + u16::from(b[c]) + u16::from(b[c + 3]);
-                o[c] = ((s + 2) / 4) as u8;
-            }
-        }
-    }
-    RgbImage::from_raw(w as u32, h as u32, out).expect("buffer size matches")
-}
-
 fn color_dist(a: [f32; 3], b: [f32; 3]) -> f32 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
@@ -286,7 +210,7 @@ pub fn window_candidates(
     hits
 }
 
-/// The road-color decision of algorithms.md V7 step 2: returns the chosen label, the new
+/// The road-color decision of dissertation 4.2.1 (INVT `SuperPixelRoadSegmenter`): returns the chosen label, the new
 /// road color and whether the choice was a rejection (which sends the estimator to W_float).
 /// `None` without candidates, or when a candidate label has no entry in `means` or `sizes`.
 #[must_use]
@@ -371,7 +295,7 @@ pub fn stretch_contrast(img: &mut RgbImage) {
     }
 }
 
-/// The chosen segment plus every segment connected to it through neighbours whose mean
+/// The chosen segment plus every segment connected to it through neighbors whose mean
 /// color is within `merge_color` of the chosen one's; a flag per label.
 #[must_use]
 pub fn grow_region(
@@ -597,28 +521,7 @@ impl RoadRegionEstimator {
 mod tests {
     use super::*;
 
-    #[test]
-    fn downsample_rounds_large_footprints_exactly() {
-        // 600x600 -> 1x1: n = 360,000 pixels summing to 254.5 n - 1, so the rounded mean is
-        // 254 (an f32 division of the sums rounds it up to 255).
-        let mut img = RgbImage::from_pixel(600, 600, image::Rgb([255, 255, 255]));
-        for i in 0..705 {
-            img.put_pixel(i % 600, i / 600, image::Rgb([0, 0, 0]));
-        }
-        img.put_pixel(105, 1, image::Rgb([29, 29, 29]));
-        let sum: u64 = img.as_raw().iter().step_by(3).map(|&v| u64::from(v)).sum();
-        assert_eq!(sum, 254 * 360_000 + 180_000 - 1);
-        assert_eq!(downsample_rgb(&img, 1, 1).unwrap().get_pixel(0, 0)[0], 254);
-    }
     use image::Rgb;
-
-    #[test]
-    fn downsample_averages_blocks() {
-        let img = RgbImage::from_fn(4, 2, |x, _| Rgb([(x * 10) as u8, 0, 0]));
-        let s = downsample_rgb(&img, 2, 1).unwrap();
-        assert_eq!(s.get_pixel(0, 0)[0], 5);
-        assert_eq!(s.get_pixel(1, 0)[0], 25);
-    }
 
     #[test]
     fn center_of_a_slanted_road() {
@@ -687,53 +590,5 @@ mod tests {
         assert!((r.region_color[1] - 120.0).abs() < 5.0);
         assert_eq!(r.window, WindowMode::Fixed);
         assert!(est.update(&RgbImage::new(0, 0)).is_err());
-    }
-}
-
-#[cfg(test)]
-mod proptests {
-    use super::*;
-    use proptest::prelude::*;
-
-    /// The per-pixel definition: integer mean of the footprint, rounded half up.
-    fn reference(image: &RgbImage, w: u32, h: u32) -> RgbImage {
-        let (iw, ih) = image.dimensions();
-        let bounds = |o: u32, n: u32, big: u32| {
-            let a = o * big / n;
-            ((a), ((o + 1) * big).div_ceil(n).max(a + 1).min(big))
-        };
-        RgbImage::from_fn(w, h, |x, y| {
-            let ((x0, x1), (y0, y1)) = (bounds(x, w, iw), bounds(y, h, ih));
-            let mut s = [0u32; 3];
-            for yy in y0..y1 {
-                for xx in x0..x1 {
-                    for (c, v) in s.iter_mut().enumerate() {
-                        *v += u32::from(image.get_pixel(xx, yy)[c]);
-                    }
-                }
-            }
-            let n = (x1 - x0) * (y1 - y0);
-            image::Rgb(s.map(|v| ((v + n / 2) / n) as u8))
-        })
-    }
-
-    proptest! {
-        #![proptest_config(ProptestConfig::with_cases(64))]
-        #[test]
-        fn downsample_matches_the_definition(
-            iw in 1u32..40, ih in 1u32..40, w in 1u32..50, h in 1u32..50, seed in any::<u32>(),
-        ) {
-            let img = RgbImage::from_fn(iw, ih, |x, y| {
-                let v = (x.wrapping_mul(2_654_435_761) ^ y.wrapping_mul(40_503) ^ seed) >> 3;
-                image::Rgb([v as u8, (v >> 8) as u8, if v & 1 == 0 { 255 } else { 0 }])
-            });
-            prop_assert_eq!(downsample_rgb(&img, w, h).unwrap(), reference(&img, w, h));
-            // The 2×2 fast path, on the largest even-sized crop.
-            let (hw, hh) = (iw / 2, ih / 2);
-            if hw > 0 && hh > 0 {
-                let even = image::imageops::crop_imm(&img, 0, 0, 2 * hw, 2 * hh).to_image();
-                prop_assert_eq!(downsample_rgb(&even, hw, hh).unwrap(), reference(&even, hw, hh));
-            }
-        }
     }
 }

@@ -1,5 +1,5 @@
-//! Center-surround differences, their normalization and the conspicuity maps (algorithms.md
-//! V2.3–V2.5).
+//! Center-surround differences, their normalization and the conspicuity maps (Itti, Koch &
+//! Niebur 1998; Itti & Koch 2001 for N(.)).
 
 use super::{ChannelMaps, SaliencyParams, SubChannel};
 use crate::normalize::{IterativeKernels, MAXNORM_MAX, Normalization, normalize_raw_with};

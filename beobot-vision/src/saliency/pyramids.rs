@@ -1,4 +1,4 @@
-//! The frame's color-opponent and intensity pyramids (algorithms.md V2.1–V2.2) and the Gabor
+//! The frame's color-opponent and intensity pyramids (Itti, Koch & Niebur 1998) and the Gabor
 //! orientation maps built on the intensity pyramid.
 
 use image::RgbImage;
@@ -56,7 +56,7 @@ pub(super) fn fused_level1(
     kernel: &[f32],
     parallel: bool,
 ) -> [FloatImage; 3] {
-    use rayon::prelude::*;
+    use crate::par::prelude::*;
     let (w, h) = (img.width() as usize, img.height() as usize);
     let (w2, h2) = (w / 2, h / 2);
     let r = kernel.len() / 2;
@@ -205,7 +205,7 @@ pub(crate) fn orientation_levels(
 }
 
 pub(super) fn base_channels_parallel(img: &RgbImage, threshold: f32) -> [FloatImage; 3] {
-    use rayon::prelude::*;
+    use crate::par::prelude::*;
     let (w, h) = img.dimensions();
     let n = w as usize * h as usize;
     let (mut rg, mut by, mut it) = (vec![0.0f32; n], vec![0.0f32; n], vec![0.0f32; n]);

@@ -2,7 +2,7 @@
 //! SIFT scale space. Borders reflect without repeating the edge pixel (OpenCV's
 //! `BORDER_REFLECT_101`), so results follow `cv::GaussianBlur` closely.
 
-use rayon::prelude::*;
+use crate::par::prelude::*;
 
 /// A single-channel f32 image stored row-major.
 #[derive(Debug, Clone, PartialEq)]
@@ -197,7 +197,7 @@ fn blur_rows(
 /// Output rows per parallel band of [`gaussian_blur_with`]: a few bands per thread, tall
 /// enough that recomputing each band's `2 r` halo rows costs little.
 fn band_rows(h: usize) -> usize {
-    h.div_ceil(4 * rayon::current_num_threads()).max(64)
+    h.div_ceil(4 * crate::par::current_num_threads()).max(64)
 }
 
 /// Blurs `src` with a Gaussian of standard deviation `sigma` (pixels), separably (OpenCV's
@@ -209,7 +209,7 @@ pub(crate) fn gaussian_blur_with(src: &Plane, sigma: f32, parallel: bool) -> Pla
     let data = if parallel {
         // Zero-filled in parallel (the rows need initialized memory to be split).
         let mut data = Vec::with_capacity(w * h);
-        data.par_extend(rayon::iter::repeat_n(0.0f32, w * h));
+        data.par_extend(crate::par::repeat_n(0.0f32, w * h));
         let band = band_rows(h);
         data.par_chunks_mut(band * w).enumerate().for_each_init(
             || (Vec::new(), Vec::new()),
@@ -253,7 +253,7 @@ pub(crate) fn upsample2(src: &Plane) -> Plane {
 
 /// [`upsample2`], rows spread over rayon's pool when `parallel`. Each input row is
 /// interpolated horizontally once; output rows are then blends of two of those (the same
-/// operations as interpolating each output pixel from its four neighbours).
+/// operations as interpolating each output pixel from its four neighbors).
 pub(crate) fn upsample2_with(src: &Plane, parallel: bool) -> Plane {
     let (w, h) = (src.width, src.height);
     let coord = |x: usize, n: usize| -> (usize, usize, f32) {
@@ -302,7 +302,7 @@ pub(crate) fn upsample2_with(src: &Plane, parallel: bool) -> Plane {
     out
 }
 
-/// Takes every second pixel (nearest-neighbour 2x subsampling, as OpenCV's SIFT does).
+/// Takes every second pixel (nearest-neighbor 2x subsampling, as OpenCV's SIFT does).
 pub(crate) fn subsample2(src: &Plane) -> Plane {
     let (w, h) = (src.width.div_ceil(2), src.height.div_ceil(2));
     let mut out = Plane::new(w, h);

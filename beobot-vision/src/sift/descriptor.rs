@@ -177,7 +177,7 @@ pub(crate) fn orientation_histogram(
     let mut raw = vec![0.0f32; bins];
     let (w, h) = (img.width as isize, img.height as isize);
     let (x, y) = (x as isize, y as isize);
-    // The window clipped to pixels with both neighbours (1..w-1, 1..h-1), row-major as before.
+    // The window clipped to pixels with both neighbors (1..w-1, 1..h-1), row-major as before.
     let (i0, i1) = ((1 - y).max(-radius), (h - 2 - y).min(radius));
     let (j0, j1) = ((1 - x).max(-radius), (w - 2 - x).min(radius));
     if i0 > i1 || j0 > j1 {
@@ -446,7 +446,7 @@ mod tests {
         h[9] = 5.0;
         h[11] = 5.0;
         assert_eq!(dominant_orientations(&h, 0.8), vec![100.0]);
-        // Asymmetric neighbours shift the parabola vertex toward the larger one:
+        // Asymmetric neighbors shift the parabola vertex toward the larger one:
         // 10 + 0.5 * (8 - 2) / (8 - 20 + 2) = 9.7 bins = 97 degrees.
         h[9] = 8.0;
         h[11] = 2.0;

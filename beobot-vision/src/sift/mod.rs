@@ -2,10 +2,10 @@
 //! dissertation's section 5.2.1 and the workload of the distributed SIFT benchmark of 2.5.2.1
 //! (Table 2.8).
 //!
-//! The pipeline follows OpenCV's `SIFT_Impl` defaults (algorithms.md V5): the grey image is
+//! The pipeline follows OpenCV's `SIFT_Impl` defaults (Lowe 2004): the grey image is
 //! doubled (bilinear), blurred to sigma 1.6 assuming a camera blur of 0.5, and split into
 //! octaves of 3 layers (k = 2^(1/3), 6 Gaussian and 5 difference-of-Gaussian images each).
-//! Extrema of the DoG stack in 3x3x3 neighbourhoods are refined by up to 5 Newton steps, then
+//! Extrema of the DoG stack in 3x3x3 neighborhoods are refined by up to 5 Newton steps, then
 //! rejected for low contrast (|D| * 3 < 0.04 on a [0, 1] intensity scale) and for edge-like
 //! curvature (tr(H)^2 * r >= (r + 1)^2 det(H), r = 10). Each survivor gets one keypoint per
 //! orientation peak (36-bin histogram, peaks >= 0.8 of the maximum) and a 4x4x8 descriptor,
@@ -19,8 +19,8 @@
 mod blur;
 mod descriptor;
 
+use crate::par::prelude::*;
 use image::GrayImage;
-use rayon::prelude::*;
 
 use crate::VisionError;
 use blur::{Plane, difference, gaussian_blur_with, subsample2, upsample2_with};
@@ -32,7 +32,7 @@ use descriptor::{
 /// A SIFT descriptor quantised to bytes (the float descriptor x 512, saturated).
 pub type Descriptor = [u8; DESCRIPTOR_LEN];
 
-/// Parameters of [`sift`]. `Default` is OpenCV's `SIFT::create()` (algorithms.md V5), which
+/// Parameters of [`sift`]. `Default` is OpenCV's `SIFT::create()` (Lowe 2004), which
 /// the dissertation's "suggested parameters" of Lowe's recognizer correspond to (5.2.1).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -450,13 +450,13 @@ fn find_extrema(
             (next.row(r - 1), next.row(r), next.row(r + 1)),
         ];
         let crow = rows[1].1;
-        // The exact test: above the threshold and >= (<=) all 26 neighbours.
+        // The exact test: above the threshold and >= (<=) all 26 neighbors.
         let mut check = |c: usize| {
             let v = crow[c];
             if v.abs() <= threshold {
                 return;
             }
-            // Current layer first: most pixels fail against their own neighbours, and
+            // Current layer first: most pixels fail against their own neighbors, and
             // checking those before the adjacent scales saves most of the 26 comparisons.
             let (cu, cm, cd) = rows[1];
             let is_ext = if v > 0.0 {
@@ -485,7 +485,7 @@ fn find_extrema(
         let mut c = BORDER;
         while c + 16 <= w - BORDER {
             // Branch-free pre-screen of 16 pixels: above the threshold and an extremum
-            // against its left and right neighbours (a necessary condition); the exact test
+            // against its left and right neighbors (a necessary condition); the exact test
             // runs only on the pixels that pass, in column order.
             let (l, m, rr): (&[f32; 16], &[f32; 16], &[f32; 16]) = (
                 crow[c - 1..c + 15].try_into().expect("16"),

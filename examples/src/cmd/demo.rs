@@ -14,9 +14,10 @@ use image::{Rgb, RgbImage};
 use beobot_hw::scip::{Range, ReplyBody, ScanGeometry, ScipFramer};
 use beobot_hw::stream::decode_all;
 
-use crate::cmd::pipeline::{Pipeline, Timings};
+use crate::cmd::pipeline::{Timings, frame};
 use crate::common::CliError;
 use crate::report::{Block, Section, render, svg_points};
+use beobot_vision::pipeline::{Pipeline, PipelineParams};
 
 /// Arguments of `beobot demo`.
 #[derive(Debug, clap::Args)]
@@ -78,7 +79,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
 fn pipeline_section(dir: &Path) -> Result<Section, CliError> {
     let frames_dir = dir.join("frames");
     std::fs::create_dir_all(&frames_dir).map_err(|e| CliError::at(&frames_dir, e))?;
-    let mut pipeline = Pipeline::new(true);
+    let mut pipeline = Pipeline::new(PipelineParams::default()).map_err(CliError::plain)?;
     let mut blocks = vec![Block::Text(
         "Per frame: the localisation front end (saliency, gist, salient regions; green boxes, \
          yellow points, the most salient boxed) on a 160x120 copy, the Canny/Hough road \
@@ -101,7 +102,7 @@ fn pipeline_section(dir: &Path) -> Result<Section, CliError> {
         .collect::<Result<_, _>>()?;
     for ((name, _), img) in FRAMES.iter().zip(&decoded) {
         let file = format!("frames/{name}.png");
-        let rec = pipeline.frame(name, img, Some(&dir.join(&file)))?;
+        let rec = frame(&mut pipeline, name, img, Some(&dir.join(&file)))?;
         let t = rec.timings_ms;
         for (acc, v) in [
             (&mut sum.resize, t.resize),
@@ -159,11 +160,15 @@ fn pipeline_section(dir: &Path) -> Result<Section, CliError> {
     ));
     // The table above is one cold pass (first-touch allocations, empty caches, a fresh
     // tracker). Steady state: the frames again as a 40-frame sequence, without overlays.
-    let mut warm = Pipeline::new(false);
+    let mut warm = Pipeline::new(PipelineParams {
+        fused: false,
+        ..PipelineParams::default()
+    })
+    .map_err(CliError::plain)?;
     let mut per_frame = Vec::new();
     for k in 0..STEADY_FRAMES {
         let (name, _) = FRAMES[k % FRAMES.len()];
-        let rec = warm.frame(name, &decoded[k % FRAMES.len()], None)?;
+        let rec = frame(&mut warm, name, &decoded[k % FRAMES.len()], None)?;
         if k >= FRAMES.len() {
             per_frame.push(rec.timings_ms.front_end + rec.timings_ms.road_hough);
         }

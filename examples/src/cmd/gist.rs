@@ -7,9 +7,9 @@ use beobot_vision::gist::gist;
 use beobot_vision::saliency::SaliencyParams;
 use serde::Serialize;
 
-use crate::cmd::saliency::work_size;
 use crate::common::{CliError, JsonLines, for_each_file};
 use crate::input::{IMAGE_EXTENSIONS, SHRINKING_MAX_PIXELS, collect_inputs, load_image};
+use beobot_vision::imageops::{fit_rgb, fit_within};
 
 /// Arguments of `beobot gist`.
 #[derive(Debug, clap::Args)]
@@ -47,12 +47,8 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
     let code = for_each_file(&files, errors, |path| {
         let img = load_image(path, args.max_pixels)?.into_rgb8();
         let (w, h) = img.dimensions();
-        let (ww, wh) = work_size(w, h, args.max_side);
-        let work = if (ww, wh) == (w, h) {
-            img
-        } else {
-            image::imageops::resize(&img, ww, wh, image::imageops::FilterType::Triangle)
-        };
+        let (ww, wh) = fit_within(w, h, args.max_side);
+        let work = fit_rgb(&img, ww, wh).map_err(|e| CliError::at(path, e))?;
         let g = gist(&work, &params).map_err(|e| CliError::at(path, e))?;
         out.write(&Record {
             image: path.display().to_string(),

@@ -1,5 +1,5 @@
 //! `beobot match IMAGE_A IMAGE_B [--out FILE.json]`: SIFT keypoints of both images, exact
-//! nearest neighbours with Lowe's ratio test (0.8), and a RANSAC homography (3 px) mapping A
+//! nearest neighbors with Lowe's ratio test (0.8), and a RANSAC homography (3 px) mapping A
 //! to B. One JSON record:
 //! `{"matches":[[xa,ya,xb,yb],...],"homography":[h11,...,h33]|null,"inliers":n,"millis":f}`;
 //! `matches` are the ratio-test matches (inliers first when a homography was found) and the

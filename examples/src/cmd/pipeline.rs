@@ -1,22 +1,19 @@
-//! `beobot pipeline [--overlay DIR] [--out FILE.jsonl] INPUT...`: the per-frame perception of
-//! dissertation chapter 5 on a frame sequence (inputs in file-name order): the localisation
-//! front end (saliency, gist, salient regions and their feature vectors) on a 160x120 copy, the
-//! Canny/Hough road recognizer with its line tracker (5.2.2.1) on a 320-wide copy, and the
-//! chapter-4 fused road estimator (graph-segmentation region + Gabor boundary, Kalman fusion).
-//! Each record carries the per-stage timings; `--overlay` draws everything on the frame.
+//! `beobot pipeline [--overlay DIR] [--out FILE.jsonl] INPUT...`: `beobot_vision::pipeline`
+//! (the per-frame perception of dissertation chapter 5) on a frame sequence, inputs in
+//! file-name order. Each record carries the per-stage timings; `--overlay` draws everything
+//! on the frame.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use beobot_vision::frontend::{FrontEndParams, FrontEndResult, front_end};
-use beobot_vision::road::{Camera, RoadEstimate, RoadEstimator, RoadMethod};
+use beobot_vision::pipeline::{Pipeline, PipelineParams};
 use image::{Rgb, RgbImage};
 use imageproc::drawing::{draw_cross_mut, draw_hollow_rect_mut, draw_line_segment_mut};
 use imageproc::rect::Rect;
 use serde::Serialize;
 
-use crate::common::{CliError, JsonLines, fit_rgb, for_each_file, millis_since};
+use crate::common::{CliError, JsonLines, for_each_file, millis_since};
 use crate::input::{IMAGE_EXTENSIONS, SHRINKING_MAX_PIXELS, collect_inputs, load_image};
 
 /// Arguments of `beobot pipeline`.
@@ -74,149 +71,50 @@ pub(crate) struct Record {
     pub(crate) millis: f64,
 }
 
-/// The trackers that carry state from frame to frame.
-pub(crate) struct Pipeline {
-    /// The road-frame size the trackers were started for; a frame of another size starts
-    /// them afresh (their lines and filters are in that frame's pixels).
-    road_size: Option<(u32, u32)>,
-    hough: Option<RoadEstimator>,
-    fused: Option<RoadEstimator>,
-    with_fused: bool,
-    front: FrontEndParams,
-}
-
-impl Pipeline {
-    pub(crate) fn new(with_fused: bool) -> Self {
-        Self {
-            road_size: None,
-            hough: None,
-            fused: None,
-            with_fused,
-            front: FrontEndParams::default(),
-        }
-    }
-
-    /// Runs every stage on one frame; `overlay` receives the drawn frame when given.
-    pub(crate) fn frame(
-        &mut self,
-        name: &str,
-        input: &RgbImage,
-        overlay: Option<&Path>,
-    ) -> Result<Record, CliError> {
-        let start = Instant::now();
-        let mut t = Timings::default();
-        let (w, h) = input.dimensions();
-        if w < 64 || h < 48 {
-            return Err(CliError::at(
-                Path::new(name),
-                format!("frame {w}x{h} is smaller than 64x48"),
-            ));
-        }
-        // The road stage runs on a 320-wide copy; a frame much taller or wider than the
-        // camera's 4:3 would become a needle-thin or 300,000-row road frame.
-        if u64::from(h) * 4 < u64::from(w) || u64::from(h) > u64::from(w) * 2 {
-            return Err(CliError::at(
-                Path::new(name),
-                format!(
-                    "frame {w}x{h}: height/width outside the 1:4 to 2:1 the pipeline supports \
-                     (its road stage works on a 320-wide copy)"
-                ),
-            ));
-        }
-        let s = Instant::now();
-        let (rw, rh) = (320, ((320.0 * h as f64 / w as f64).round() as u32).max(1));
-        if self.road_size != Some((rw, rh)) {
-            self.road_size = Some((rw, rh));
-            self.hough = None;
-            self.fused = None;
-        }
-        let at = |e: beobot_vision::VisionError| CliError::at(Path::new(name), e);
-        let road_frame = fit_rgb(input, rw, rh).map_err(at)?;
-        let small = fit_rgb(input, 160, 120).map_err(at)?;
-        t.resize = millis_since(s);
-
-        let s = Instant::now();
-        let fe = front_end(&small, &self.front).map_err(|e| CliError::at(Path::new(name), e))?;
-        t.front_end = millis_since(s);
-
-        let s = Instant::now();
-        let camera = Camera::beobot(rw, rh);
-        let estimator = |slot: &mut Option<RoadEstimator>, m: RoadMethod| {
-            if slot.is_none() {
-                *slot = Some(RoadEstimator::new(m, camera)?);
-            }
-            slot.as_mut().expect("just set").step(&road_frame)
-        };
-        let road = estimator(&mut self.hough, RoadMethod::Hough).map_err(at)?;
-        t.road_hough = millis_since(s);
-
-        let fused = if self.with_fused {
-            let s = Instant::now();
-            let est = estimator(&mut self.fused, RoadMethod::Fused).map_err(at)?;
-            t.road_fused = millis_since(s);
-            Some(est)
-        } else {
-            None
-        };
-
-        let (sx, sy) = (w as f32 / 160.0, h as f32 / 120.0);
-        let (rx, ry) = (w as f32 / rw as f32, h as f32 / rh as f32);
-        let rec = record(name, (w, h), &fe, (sx, sy), &road, fused.as_ref(), (rx, ry));
-        if let Some(dest) = overlay {
-            let s = Instant::now();
-            draw(input, &rec, dest)?;
-            t.overlay = millis_since(s);
-        }
-        Ok(Record {
-            timings_ms: t,
-            millis: millis_since(start),
-            ..rec
-        })
-    }
-}
-
-fn record(
+/// The library's per-frame pipeline on one named frame; `overlay` receives the drawn frame
+/// when given.
+pub(crate) fn frame(
+    pipeline: &mut Pipeline,
     name: &str,
-    (w, h): (u32, u32),
-    fe: &FrontEndResult,
-    (sx, sy): (f32, f32),
-    road: &RoadEstimate,
-    fused: Option<&RoadEstimate>,
-    (rx, ry): (f32, f32),
-) -> Record {
-    let seg =
-        |l: &[nalgebra::Point2<f32>; 2]| [[l[0].x * rx, l[0].y * ry], [l[1].x * rx, l[1].y * ry]];
-    Record {
+    input: &RgbImage,
+    overlay: Option<&Path>,
+) -> Result<Record, CliError> {
+    let start = Instant::now();
+    let r = pipeline
+        .step(input)
+        .map_err(|e| CliError::at(Path::new(name), e))?;
+    let pt = |p: nalgebra::Point2<f32>| [p.x, p.y];
+    let seg = |s: [nalgebra::Point2<f32>; 2]| [pt(s[0]), pt(s[1])];
+    let t = r.timings_ms;
+    let mut rec = Record {
         image: name.to_string(),
-        width: w,
-        height: h,
-        points: fe
-            .points
-            .iter()
-            .map(|p| [p.x * sx, p.y * sy, p.value])
-            .collect(),
-        regions: fe
-            .regions
-            .iter()
-            .map(|r| {
-                [
-                    r.bbox[0] as f32 * sx,
-                    r.bbox[1] as f32 * sy,
-                    r.bbox[2] as f32 * sx,
-                    r.bbox[3] as f32 * sy,
-                ]
-            })
-            .collect(),
-        gist: fe.gist.clone(),
-        vp: road.vp.map(|p| [p.x * rx, p.y * ry]),
-        left: road.left.as_ref().map(seg),
-        right: road.right.as_ref().map(seg),
-        center_x: road.center_x.map(|c| c * rx),
-        heading_deg: road.heading_deg,
-        fused_center_x: fused.and_then(|f| f.center_x).map(|c| c * rx),
-        timings_ms: Timings::default(),
+        width: r.width,
+        height: r.height,
+        points: r.points.iter().map(|p| [p.x, p.y, p.value]).collect(),
+        regions: r.regions.clone(),
+        gist: r.gist.clone(),
+        vp: r.road.vp.map(pt),
+        left: r.road.left.map(seg),
+        right: r.road.right.map(seg),
+        center_x: r.road.center_x,
+        heading_deg: r.road.heading_deg,
+        fused_center_x: r.fused.as_ref().and_then(|f| f.center_x),
+        timings_ms: Timings {
+            resize: t.resize,
+            front_end: t.front_end,
+            road_hough: t.road_hough,
+            road_fused: t.road_fused,
+            overlay: 0.0,
+        },
         millis: 0.0,
+    };
+    if let Some(dest) = overlay {
+        let s = Instant::now();
+        draw(input, &rec, dest)?;
+        rec.timings_ms.overlay = millis_since(s);
     }
+    rec.millis = millis_since(start);
+    Ok(rec)
 }
 
 /// Draws a record onto its frame: regions (green boxes), salient points (yellow crosses, the
@@ -274,7 +172,11 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
         std::fs::create_dir_all(d).map_err(|e| CliError::output(Some(d), e))?;
     }
     let mut out = JsonLines::open(args.out.as_deref())?;
-    let mut pipeline = Pipeline::new(!args.no_fused);
+    let mut pipeline = Pipeline::new(PipelineParams {
+        fused: !args.no_fused,
+        ..PipelineParams::default()
+    })
+    .map_err(CliError::plain)?;
     let code = for_each_file(&files, errors, |path| {
         let img = load_image(path, args.max_pixels)?.into_rgb8();
         let dest = args.overlay.as_ref().map(|d| {
@@ -283,7 +185,12 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
                 .map_or_else(|| "frame".into(), |s| s.to_string_lossy());
             d.join(format!("{stem}_pipeline.png"))
         });
-        let rec = pipeline.frame(&path.display().to_string(), &img, dest.as_deref())?;
+        let rec = frame(
+            &mut pipeline,
+            &path.display().to_string(),
+            &img,
+            dest.as_deref(),
+        )?;
         out.write(&rec)
     })?;
     out.finish()?;

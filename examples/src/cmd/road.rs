@@ -3,18 +3,21 @@
 //! 4.2.3) with the Beobot camera at the work size.
 //!
 //! Frames are reduced to `--work-width` columns (320 by default, the resolution the
-//! dissertation's constants are tuned for) and the results are scaled back to input pixels.
+//! dissertation's constants are tuned for) by `beobot_vision::imageops::fit_rgb`, and the
+//! results map back to input pixels by pixel centers (`beobot_vision::pipeline::road_to_input`).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
+use beobot_vision::imageops::{PixelMap, fit_rgb, size_for_width};
+use beobot_vision::pipeline::road_to_input;
 use beobot_vision::road::region::RoadRegion;
 use beobot_vision::road::{Camera, RoadEstimate, RoadEstimator, RoadMethod};
 use image::{Rgb, RgbImage};
 use serde::Serialize;
 
-use crate::common::{CliError, JsonLines, fit_rgb, for_each_file, millis_since};
+use crate::common::{CliError, JsonLines, for_each_file, millis_since};
 use crate::input::{IMAGE_EXTENSIONS, SHRINKING_MAX_PIXELS, collect_inputs, load_image};
 
 /// Which recognizer to run.
@@ -160,8 +163,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
         }
         let start = Instant::now();
         // Never upscale: narrower inputs run at their own width.
-        let ww = args.work_width.min(w);
-        let wh = ((u64::from(h) * u64::from(ww) / u64::from(w)) as u32).max(1);
+        let (ww, wh) = size_for_width(w, h, args.work_width.min(w));
         let frame = fit_rgb(&input, ww, wh).map_err(|e| CliError::at(path, e))?;
         let fresh = state.as_ref().is_none_or(|s| {
             let c = s.camera();
@@ -178,9 +180,9 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
         }
         let r: RoadEstimate = est.step(&frame).map_err(|e| CliError::at(path, e))?;
         let millis = millis_since(start);
-        let (sx, sy) = (w as f32 / ww as f32, h as f32 / wh as f32);
-        // Pixel centers map as (x + 0.5)·s − 0.5.
-        let px = |p: nalgebra::Point2<f32>| [(p.x + 0.5) * sx - 0.5, (p.y + 0.5) * sy - 0.5];
+        let map = PixelMap::new((ww, wh), (w, h)).map_err(|e| CliError::at(path, e))?;
+        let r = road_to_input(&r, &map);
+        let px = |p: nalgebra::Point2<f32>| [p.x, p.y];
         let rec = Record {
             image: &path.to_string_lossy(),
             width: w,
@@ -188,8 +190,8 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
             vp: r.vp.map(px),
             left: r.left.map(|s| [px(s[0]), px(s[1])]),
             right: r.right.map(|s| [px(s[0]), px(s[1])]),
-            center_x: r.center_x.map(|c| (c + 0.5) * sx - 0.5),
-            center_y: (r.center_y + 0.5) * sy - 0.5,
+            center_x: r.center_x,
+            center_y: r.center_y,
             heading_deg: r.heading_deg,
             lateral_offset_m: r.lateral_offset_m,
             confidence: r.confidence,

@@ -1,12 +1,16 @@
 //! `beobot saliency`: saliency map, salient points and regions of images (beobot-vision
-//! `frontend`).
+//! `frontend`), on a copy of at most `--max-side` pixels made by
+//! `beobot_vision::imageops::fit_rgb`; points map back to input pixels by pixel centers and
+//! box edges by scaling (`beobot_vision::imageops::PixelMap`).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
 use beobot_vision::frontend::{FrontEndParams, front_end};
-use beobot_vision::pyramid::{float_to_gray_scaled, resize_bilinear};
+use beobot_vision::imageops::{
+    PixelMap, fit_rgb, fit_within, float_to_gray_scaled, resize_bilinear,
+};
 use serde::Serialize;
 
 use crate::common::{CliError, JsonLines, for_each_file, millis_since};
@@ -47,19 +51,6 @@ struct Record {
     millis: f64,
 }
 
-/// Processing size for an image of `w x h` with the longer side capped at `max_side`.
-pub(crate) fn work_size(w: u32, h: u32, max_side: u32) -> (u32, u32) {
-    let m = w.max(h);
-    if m <= max_side {
-        return (w, h);
-    }
-    let s = f64::from(max_side) / f64::from(m);
-    (
-        ((f64::from(w) * s).round() as u32).max(1),
-        ((f64::from(h) * s).round() as u32).max(1),
-    )
-}
-
 /// Runs the front end on every input and prints one record per image.
 pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
     let (files, errors) = collect_inputs(&args.inputs, IMAGE_EXTENSIONS);
@@ -72,15 +63,12 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
         let img = load_image(path, args.max_pixels)?.into_rgb8();
         let start = Instant::now();
         let (w, h) = img.dimensions();
-        let (ww, wh) = work_size(w, h, args.max_side);
-        let work = if (ww, wh) == (w, h) {
-            img
-        } else {
-            image::imageops::resize(&img, ww, wh, image::imageops::FilterType::Triangle)
-        };
+        let (ww, wh) = fit_within(w, h, args.max_side);
+        let work = fit_rgb(&img, ww, wh).map_err(|e| CliError::at(path, e))?;
         let r = front_end(&work, &params).map_err(|e| CliError::at(path, e))?;
-        let (sx, sy) = (w as f32 / ww as f32, h as f32 / wh as f32);
-        let scale = |v: u32, s: f32, max: u32| ((v as f32 * s).round() as u32).min(max);
+        let map = PixelMap::new((ww, wh), (w, h)).map_err(|e| CliError::at(path, e))?;
+        // Box edges scaled to input pixels, rounded to whole pixels inside the image.
+        let edge = |v: f32, max: u32| (v.round().max(0.0) as u32).min(max);
         let record = Record {
             image: path.display().to_string(),
             width: w,
@@ -88,18 +76,14 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
             points: r
                 .points
                 .iter()
-                .map(|p| [p.x * sx, p.y * sy, p.value])
+                .map(|p| [map.x(p.x), map.y(p.y), p.value])
                 .collect(),
             regions: r
                 .regions
                 .iter()
                 .map(|g| {
-                    [
-                        scale(g.bbox[0], sx, w),
-                        scale(g.bbox[1], sy, h),
-                        scale(g.bbox[2], sx, w),
-                        scale(g.bbox[3], sy, h),
-                    ]
+                    let b = map.bbox(g.bbox);
+                    [edge(b[0], w), edge(b[1], h), edge(b[2], w), edge(b[3], h)]
                 })
                 .collect(),
             millis: millis_since(start),

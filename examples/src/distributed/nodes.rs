@@ -12,8 +12,9 @@ use super::landmarks::{DbArgs, DistributedSearch, SyntheticDb, run_worker, serve
 use super::msg::{
     self, Gist, Header, Image, Landmarks, LaserScan, Road, Time, Twist, Vector3, WheelOdometry,
 };
-use crate::common::{CliError, JsonLines, fit_rgb};
+use crate::common::{CliError, JsonLines};
 use crate::input::{IMAGE_EXTENSIONS, SHRINKING_MAX_PIXELS, collect_inputs, load_image};
+use beobot_vision::imageops::fit_rgb;
 
 /// How long a node waits for an input before looking again (and noticing `--count`).
 const POLL: Duration = Duration::from_millis(50);

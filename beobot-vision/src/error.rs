@@ -59,7 +59,9 @@ pub enum VisionError {
     },
     /// The image's height/width ratio is outside what the algorithm supports (the per-frame
     /// pipeline takes 1:4 ..= 2:1). Crop the frame first.
-    #[error("image {width}x{height}: height/width outside the supported range")]
+    #[error(
+        "image {width}x{height}: height/width outside the 1:4 to 2:1 the per-frame pipeline supports"
+    )]
     UnsupportedAspect {
         /// Width in pixels.
         width: u32,

@@ -1,5 +1,53 @@
 //! Robot vision for the Beobot 2.0 service robot: saliency, gist, SIFT keypoints, vanishing
-//! points, road lines and graph segmentation (dissertation chapters 3, 4 and 5).
+//! points, road lines and graph segmentation (dissertation chapters 3, 4 and 5), and the
+//! chapter-5 per-frame perception that combines them.
+//!
+//! # Quick start
+//!
+//! ```
+//! # #[cfg(all(feature = "saliency", feature = "road"))] {
+//! use beobot_vision::pipeline::{Pipeline, PipelineParams};
+//! let frame = image::RgbImage::from_fn(320, 240, |x, y| {
+//!     image::Rgb([(x % 256) as u8, (y % 256) as u8, 90])
+//! });
+//! let mut pipeline = Pipeline::new(PipelineParams::default()).unwrap();
+//! let r = pipeline.step(&frame).unwrap();
+//! // Gist for localization, salient regions for landmarks, the road for steering; every
+//! // coordinate in the input frame's pixels.
+//! assert_eq!(r.gist.len(), 544);
+//! assert_eq!(r.points.len(), r.regions.len());
+//! # }
+//! ```
+//!
+//! # Modules
+//!
+//! | module | what | feature | source |
+//! |---|---|---|---|
+//! | [`pipeline`] | the per-frame perception of chapter 5 | `saliency` + `road` | dissertation 5.2 |
+//! | `frontend`, `saliency`, `normalize`, `oriented`, `attention` | saliency map, winners, salient regions | `saliency` | Itti, Koch & Niebur 1998; dissertation 5.2.1 |
+//! | `gist`, `gist_classifier` | gist vector, PCA/ICA, segment classifier | `saliency` | Siagian & Itti 2007 |
+//! | `salient_features`, `tracker`, `saliency_metrics` | region feature vectors (eqs. 5.2, 5.3), region tracker (3.2.1.1), fixation metrics | `saliency` | Siagian & Itti 2009 |
+//! | `sift`, `matching`, `ransac`, `landmark`, `steering` | SIFT, kd-forest matching, affine/homography RANSAC, landmark matching, the chapter-3 steering vote | `sift` | Lowe 2004; Muja & Lowe 2009 |
+//! | `road`, `edges`, `segmentation` | Canny/Hough road lines, Gabor VP, road region, Kalman fusion; graph segmentation | `road` | dissertation 4.2, 5.2.2.1; Kong, Audibert & Ponce 2009; Felzenszwalb & Huttenlocher 2004 |
+//! | [`imageops`], [`pyramid`], [`channels`], [`gabor`] | resizing and the work-to-input pixel map, pyramids, color channels, Gabor filters | always | |
+//!
+//! # Features
+//!
+//! All on by default: `saliency`, `sift`, `road` (each builds and tests alone; `pipeline`
+//! needs `saliency` and `road`), `parallel` (rayon behind the `…_parallel` entry points, which
+//! run serially without it and give the same results), `serde` (derives on parameters and
+//! results).
+//!
+//! # Checked on
+//!
+//! MIT1003 (saliency against human fixations), CamVid (gist segment recognition, road
+//! center), the York Urban Database (road vanishing points), the Oxford graf sequence (SIFT
+//! repeatability and matching); the workspace README's Figures table gives the numbers.
+//!
+//! # Conventions
+//!
+//! Pixel centers on integers; boxes `[x0, y0, x1, y1]`, end exclusive; a work-image point
+//! maps to input pixels by `x_in = (x_work + 0.5)·W_in/W_work − 0.5` ([`imageops::PixelMap`]).
 //!
 //! # Input limits
 //!

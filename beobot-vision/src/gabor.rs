@@ -35,6 +35,7 @@
 
 mod separable;
 
+#[cfg_attr(not(feature = "saliency"), allow(unused_imports))]
 pub(crate) use separable::{Scratch, SeparableBank, carrier_groups};
 
 use crate::VisionError;

@@ -88,6 +88,7 @@ pub(crate) fn count_in(
 /// `v.round() as i32`, bit for bit, without the libm call (`roundf` is not inlined on
 /// baseline x86-64: it was a fifth of the road tracker's time).
 #[inline]
+#[cfg_attr(not(any(feature = "road", feature = "sift")), allow(dead_code))]
 pub(crate) fn round_i32(v: f32) -> i32 {
     if v.abs() < 8_388_608.0 {
         // Below 2^23 the truncation and the fraction v − trunc(v) are exact. Branch-free:

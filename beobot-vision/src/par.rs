@@ -85,6 +85,13 @@ pub(crate) mod prelude {
             self.map(move |x| f(&mut state, x))
         }
 
+        fn flatten_iter(self) -> std::iter::Flatten<Self>
+        where
+            Self::Item: IntoIterator,
+        {
+            self.flatten()
+        }
+
         fn for_each_init<T, I: Fn() -> T, F: Fn(&mut T, Self::Item)>(self, init: I, f: F) {
             let mut state = init();
             self.for_each(|x| f(&mut state, x));

@@ -369,6 +369,7 @@ pub(crate) fn blur_decimate_band(
 
 /// [`blur_decimate_unchecked`] with bands of output rows spread over rayon's pool (large
 /// levels only); identical result.
+#[cfg_attr(not(feature = "saliency"), allow(dead_code))]
 pub(crate) fn blur_decimate_parallel(img: &FloatImage, kernel: &[f32]) -> FloatImage {
     use crate::par::prelude::*;
     let (w, h) = (img.width() as usize, img.height() as usize);

@@ -304,6 +304,7 @@ impl SeparableBank {
 
     /// One group of [`carrier_groups`] of [`magnitudes`](Self::magnitudes) alone (bitwise the
     /// same maps, in `targets` order), for one parallel job per (level, carrier).
+    #[cfg_attr(not(feature = "saliency"), allow(dead_code))]
     pub(crate) fn group_magnitudes(
         &self,
         src: &[f32],

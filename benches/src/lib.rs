@@ -6,7 +6,7 @@ use image::GrayImage;
 /// Parameters of [`canny`], imageproc's Canny that the road benchmark compares our
 /// OpenCV-semantics `canny_sobel` against.
 ///
-/// The Beobot code runs OpenCV's Canny with a 7×7 aperture and L1 thresholds 19600 / 7840
+/// The Beobot code runs OpenCV's Canny with a 7×7 aperture and L1-norm gradient thresholds 19600 / 7840
 /// (dissertation 5.2.2.1; OpenCV's Sobel). A 7×7 OpenCV Sobel gives 640·h on an unblurred step of height h, so
 /// those thresholds accept steps of h ≥ 30.6 (seed) and h ≥ 12.3 (hysteresis). imageproc
 /// first blurs with sigma 1.4 (peak slope h / (√(2π)·1.4) = 0.285·h per pixel) and its 3×3

@@ -53,6 +53,7 @@ fn every_subcommand_with_parameters_prints_them() {
         "segment",
         "keypoints",
         "match",
+        "pipeline",
     ] {
         let v = defaults(sub, &[]);
         assert!(v.is_object() && !v.as_object().unwrap().is_empty(), "{sub}");

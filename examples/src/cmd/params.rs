@@ -4,7 +4,7 @@
 use std::process::ExitCode;
 
 use crate::cmd::road::Method;
-use crate::cmd::{gist, keypoints, match_, plan, road, saliency, segment};
+use crate::cmd::{gist, keypoints, match_, pipeline, plan, road, saliency, segment};
 use crate::common::CliError;
 use crate::params::to_pretty;
 
@@ -25,6 +25,8 @@ pub(crate) enum Subcommand {
     Keypoints,
     /// SIFT, Lowe's ratio and the RANSAC homography.
     Match,
+    /// The chapter-5 per-frame perception (`PipelineParams`).
+    Pipeline,
 }
 
 /// Arguments of `beobot params`.
@@ -66,6 +68,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
         Subcommand::Segment => to_pretty(&segment::Params::default())?,
         Subcommand::Keypoints => to_pretty(&keypoints::Params::default())?,
         Subcommand::Match => to_pretty(&match_::Params::default())?,
+        Subcommand::Pipeline => to_pretty(&pipeline::Params::default())?,
     };
     println!("{text}");
     Ok(ExitCode::SUCCESS)

@@ -14,6 +14,7 @@ use imageproc::rect::Rect;
 use serde::Serialize;
 
 use crate::common::{CliError, JsonLines, for_each_file, millis_since};
+use crate::params::ParamsArg;
 use crate::input::{IMAGE_EXTENSIONS, SHRINKING_MAX_PIXELS, collect_inputs, load_image};
 
 /// Arguments of `beobot pipeline`.
@@ -35,10 +36,15 @@ pub(crate) struct Args {
     /// before decoding); frames are shrunk to 320 columns first, about 6 bytes of memory a pixel.
     #[arg(long = "max-pixels", default_value_t = SHRINKING_MAX_PIXELS, value_parser = clap::value_parser!(u64).range(1..))]
     max_pixels: u64,
+    #[command(flatten)]
+    params: ParamsArg,
     /// Frame files or folders (frames run in file-name order).
     #[arg(required = true)]
     inputs: Vec<PathBuf>,
 }
+
+/// The parameters `beobot params pipeline` prints and `--params` reads.
+pub(crate) type Params = PipelineParams;
 
 /// Milliseconds per stage of one frame.
 #[derive(Debug, Clone, Copy, Default, Serialize)]
@@ -172,11 +178,9 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
         std::fs::create_dir_all(d).map_err(|e| CliError::output(Some(d), e))?;
     }
     let mut out = JsonLines::open(args.out.as_deref())?;
-    let mut pipeline = Pipeline::new(PipelineParams {
-        fused: !args.no_fused,
-        ..PipelineParams::default()
-    })
-    .map_err(CliError::plain)?;
+    let mut params = args.params.load(Params::default())?;
+    params.fused &= !args.no_fused;
+    let mut pipeline = Pipeline::new(params).map_err(CliError::plain)?;
     let code = for_each_file(&files, errors, |path| {
         let img = load_image(path, args.max_pixels)?.into_rgb8();
         let dest = args.overlay.as_ref().map(|d| {

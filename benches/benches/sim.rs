@@ -1,5 +1,5 @@
-//! beobot-sim: one simulated 10 Hz step (from the first 30 s of the library route), a whole
-//! short route, and laser ray casting with parry2d's BVH against the hand-written grid ray
+//! beobot-sim: one simulated 10 Hz step (from the first 30 s of the library route), the whole
+//! library route and the short test route, and laser ray casting with parry2d's BVH against the hand-written grid ray
 //! tracer (5 cm cells) over the library world.
 use beobot_sim::builtin;
 use beobot_sim::episode::{EpisodeConfig, run_episode};
@@ -19,6 +19,13 @@ fn episodes(c: &mut Criterion) {
     cfg.max_time_s = Some(30.0);
     g.throughput(Throughput::Elements(300));
     g.bench_function("library_high_300_steps", |b| {
+        b.iter(|| run_episode(black_box(&library), &cfg).unwrap())
+    });
+    // A whole built-in route (the library route at low crowd, about 1000 simulated
+    // seconds): criterion's time against the summary's `sim_s` is the real-time factor.
+    let cfg = EpisodeConfig::new("library", 1, "low");
+    g.throughput(Throughput::Elements(1));
+    g.bench_function("library_low_whole_route", |b| {
         b.iter(|| run_episode(black_box(&library), &cfg).unwrap())
     });
     let short = builtin::short_world();

@@ -102,9 +102,15 @@ pub struct NavigatorParams {
     /// way to clear (people walk on) before it takes the dead-end measures, seconds (2; the
     /// dissertation's robot reacts at once, which in a crowd spins it needlessly).
     pub no_path_wait_s: f32,
-    /// Every `obstacle_stride`-th laser return is given to the band and the DWA (2: 0.5° for
-    /// the UTM-30LX; the grid gets every beam).
+    /// Every `obstacle_stride`-th laser return is given to the band and the DWA (4: 1° for
+    /// the UTM-30LX, 3.5 cm apart at 2 m and three beams on a person at 10 m; the DWA's
+    /// contact test was a quarter of a simulated step at 0.5°).
     pub obstacle_stride: usize,
+    /// Every `grid_stride`-th laser return is written into the local grid, and a beam
+    /// without a return is traced as free only to the grid's corner (4: 1° for the
+    /// UTM-30LX, 12 cm apart at the grid's 6.8 m corner, less than its 15 cm cells; the
+    /// ray tracing was a fifth of a simulated step at every beam).
+    pub grid_stride: usize,
 }
 
 impl Default for NavigatorParams {
@@ -131,7 +137,8 @@ impl Default for NavigatorParams {
             dead_end_free_m: 1.5,
             dead_end_speed_fraction: 0.4,
             no_path_wait_s: 2.0,
-            obstacle_stride: 2,
+            obstacle_stride: 4,
+            grid_stride: 4,
         }
     }
 }
@@ -167,6 +174,12 @@ impl NavigatorParams {
         if self.obstacle_stride == 0 {
             return Err(NavError::InvalidParameter {
                 name: "obstacle_stride",
+                reason: "must be >= 1",
+            });
+        }
+        if self.grid_stride == 0 {
+            return Err(NavError::InvalidParameter {
+                name: "grid_stride",
                 reason: "must be >= 1",
             });
         }
@@ -474,8 +487,11 @@ impl Navigator {
         let odo = input.odometry;
         self.grid.advance(odo.travelled_m)?;
         self.grid.rotate(odo.turned_rad)?;
-        self.grid
-            .update_from_scan(input.scan, &Isometry2::identity())?;
+        let grid_scan = self.grid_scan(input.scan);
+        self.grid.update_from_scan(
+            grid_scan.as_ref().unwrap_or(input.scan),
+            &Isometry2::identity(),
+        )?;
         if let Some(r) = input.road {
             self.last_road = Some(r);
             self.last_road_time = Some(input.time_s);
@@ -695,6 +711,26 @@ impl Navigator {
             left: TAU,
         };
         Ok(Velocity::new(0.0, self.params.spin_rate_radps))
+    }
+
+    /// The scan the local grid is updated from: every [`NavigatorParams::grid_stride`]-th
+    /// beam, no-return beams traced only to the grid's corner (`None`: the scan itself).
+    fn grid_scan(&self, scan: &LaserScan) -> Option<LaserScan> {
+        let k = self.params.grid_stride;
+        let g = &self.params.grid;
+        let far = |n: usize, ratio: f32| n as f32 * g.resolution * ratio.max(1.0 - ratio);
+        let corner =
+            far(g.width, g.robot_col_ratio).hypot(far(g.height, g.robot_row_ratio)) + g.resolution;
+        if k <= 1 && scan.no_return_distance <= corner {
+            return None;
+        }
+        Some(LaserScan {
+            ranges: scan.ranges.iter().step_by(k).copied().collect(),
+            angles: scan.angles.iter().step_by(k).copied().collect(),
+            min_range: scan.min_range,
+            max_range: scan.max_range,
+            no_return_distance: scan.no_return_distance.min(corner),
+        })
     }
 
     /// The map's direction at the estimate (the segment's local direction).

@@ -37,6 +37,8 @@ use crate::world::World;
 /// The simulated body's half extents, meters: Beobot 2.0 is 60 cm long and 57 cm wide
 /// (Table 3.1); the planners model it as a 60 cm square.
 pub const BODY_HALF_EXTENTS_M: [f32; 2] = [0.30, 0.285];
+/// The robot moves this far before the scene around it is cut out anew, meters.
+const LOCAL_REBUILD_M: f32 = 5.0;
 /// Seconds without moving 0.5 m that count as stuck (an intervention).
 pub const STUCK_S: f64 = 10.0;
 
@@ -332,6 +334,11 @@ pub fn run_episode(world: &World, config: &EpisodeConfig) -> Result<Episode, Sim
     let sp = config.sensors;
     let mut rng = StdRng::seed_from_u64(config.seed);
     let scene = Scene::new(world);
+    // The laser and landmark sight lines are cast against the scene within reach of the
+    // robot, rebuilt whenever it has moved LOCAL_REBUILD_M from the last center.
+    let reach = sp.laser_max_m.max(sp.landmark_range_m[1]);
+    let local_radius = reach + LOCAL_REBUILD_M + 1.0;
+    let mut local: Option<(Point2<f32>, Scene)> = None;
     let route = RoutePath::new(world, &legs);
     let mut crowd = Crowd::new(world, level, &mut rng);
     let map = &world.map;
@@ -400,7 +407,14 @@ pub fn run_episode(world: &World, config: &EpisodeConfig) -> Result<Episode, Sim
         true_leg = proj.leg;
 
         // Laser.
-        let mut ranges = scene.scan(&pose, &angles, sp.laser_max_m, crowd.positions());
+        if local
+            .as_ref()
+            .is_none_or(|(c, _)| (here - c).norm() > LOCAL_REBUILD_M)
+        {
+            local = Some((here, scene.near(here, local_radius)));
+        }
+        let near = local.as_ref().map_or(&scene, |(_, s)| s);
+        let mut ranges = near.scan(&pose, &angles, sp.laser_max_m, crowd.positions());
         for r in &mut ranges {
             if rng.random::<f64>() < sp.laser_dropout {
                 *r = f32::INFINITY;
@@ -458,7 +472,7 @@ pub fn run_episode(world: &World, config: &EpisodeConfig) -> Result<Episode, Sim
                 dist >= sp.landmark_range_m[0]
                     && dist <= sp.landmark_range_m[1]
                     && bearing.abs() <= 60f32.to_radians()
-                    && scene
+                    && near
                         .cast(here, d.y.atan2(d.x), dist)
                         .is_none_or(|h| h >= dist - 0.3)
             });
@@ -509,8 +523,9 @@ pub fn run_episode(world: &World, config: &EpisodeConfig) -> Result<Episode, Sim
         let estimate = outcome.estimate;
         let loc_error = (estimate.point - proj.point).norm();
 
-        // Road observation.
-        let corridor = edge_of(world, &route, &proj).and_then(|e| world.corridor(e));
+        // Road observation: of the road the camera faces.
+        let road_proj = facing_projection(&route, &proj, here, heading);
+        let corridor = edge_of(world, &route, &road_proj).and_then(|e| world.corridor(e));
         let road = corridor.and_then(|c| {
             let f = if c.open {
                 sp.road_open_noise_factor
@@ -525,9 +540,9 @@ pub fn run_episode(world: &World, config: &EpisodeConfig) -> Result<Episode, Sim
             if rng.random::<f64>() < drop {
                 return None;
             }
-            let mut h = wrap(proj.heading - heading)
+            let mut h = wrap(road_proj.heading - heading)
                 + f * sp.road_heading_sigma_rad * gauss(&mut rng) as f32;
-            let mut lat = proj.lateral + f * sp.road_lateral_sigma_m * gauss(&mut rng) as f32;
+            let mut lat = road_proj.lateral + f * sp.road_lateral_sigma_m * gauss(&mut rng) as f32;
             if rng.random::<f64>() < sp.road_wrong {
                 h += (rng.random::<f32>() * 2.0 - 1.0) * 15f32.to_radians();
                 lat += rng.random::<f32>() * 2.0 - 1.0;
@@ -710,6 +725,29 @@ pub fn move_body(
 
 fn motor_pair(m: MotorCommand) -> [f32; 2] {
     [m.translation, m.rotation]
+}
+
+/// The road the camera sees at an intersection: of the nearest leg and the next, the one
+/// whose direction is nearest the robot's heading among those within 2 m of the nearest
+/// (after turning at a corner the robot faces the next road while it is still nearer the
+/// last one).
+fn facing_projection(
+    route: &RoutePath,
+    nearest: &Projection,
+    here: Point2<f32>,
+    heading: f32,
+) -> Projection {
+    let d0 = (here - nearest.point).norm();
+    let mut best = *nearest;
+    let mut best_turn = wrap(nearest.heading - heading).abs();
+    for leg in nearest.leg..=(nearest.leg + 1).min(route.leg_count() - 1) {
+        let p = route.project(here, leg, leg);
+        let turn = wrap(p.heading - heading).abs();
+        if (here - p.point).norm() <= d0 + 2.0 && turn < best_turn {
+            (best, best_turn) = (p, turn);
+        }
+    }
+    best
 }
 
 /// The map edge under a projection.

@@ -34,6 +34,8 @@ pub enum Contact {
 #[derive(Debug, Clone)]
 pub struct Scene {
     polyline: Option<Polyline>,
+    /// Every segment of the polyline (walls and obstacle outlines), for [`Scene::near`].
+    segments: Vec<[Point2<f32>; 2]>,
     /// Wall segments only (for the "never through a wall" check).
     wall_segments: Vec<[Point2<f32>; 2]>,
     obstacles: Vec<Obstacle>,
@@ -81,11 +83,62 @@ impl Scene {
         for o in obstacles {
             add_loop(&outline(o), true, &mut verts);
         }
+        let segments = idx
+            .iter()
+            .map(|[a, b]| {
+                let (a, b) = (verts[*a as usize], verts[*b as usize]);
+                [Point2::new(a.x, a.y), Point2::new(b.x, b.y)]
+            })
+            .collect();
         let polyline = (!idx.is_empty()).then(|| Polyline::new(verts, Some(idx)));
         Self {
             polyline,
+            segments,
             wall_segments,
             obstacles: obstacles.to_vec(),
+        }
+    }
+
+    /// The part of the scene within `radius_m` of `center`: every wall and outline segment
+    /// that comes that close, and the obstacles whose outline does. A ray of length `r` cast
+    /// from a point within `radius_m - r` of `center` hits the same first surface in both
+    /// scenes, and the smaller hierarchy answers it several times faster (the episode runner
+    /// keeps one around the robot for the laser and rebuilds it every few meters).
+    #[must_use]
+    pub fn near(&self, center: Point2<f32>, radius_m: f32) -> Self {
+        let keep = |s: &[Point2<f32>; 2]| seg_distance(center, s[0], s[1]) <= radius_m;
+        let mut verts: Vec<Vec2> = Vec::new();
+        let mut idx: Vec<[u32; 2]> = Vec::new();
+        let mut segments = Vec::new();
+        for s in self.segments.iter().filter(|s| keep(s)) {
+            let base = verts.len() as u32;
+            verts.push(v(s[0]));
+            verts.push(v(s[1]));
+            idx.push([base, base + 1]);
+            segments.push(*s);
+        }
+        let polyline = (!idx.is_empty()).then(|| Polyline::new(verts, Some(idx)));
+        Self {
+            polyline,
+            segments,
+            wall_segments: self
+                .wall_segments
+                .iter()
+                .filter(|s| keep(s))
+                .copied()
+                .collect(),
+            obstacles: self
+                .obstacles
+                .iter()
+                .filter(|o| {
+                    let ring = outline(o);
+                    (0..ring.len()).any(|k| {
+                        let s = [ring[k], ring[(k + 1) % ring.len()]];
+                        seg_distance(center, s[0], s[1]) <= radius_m + 0.01 * radius_m.max(1.0)
+                    })
+                })
+                .cloned()
+                .collect(),
         }
     }
 
@@ -123,6 +176,7 @@ impl Scene {
             return out;
         }
         let ball = Ball::new(PEDESTRIAN_RADIUS_M);
+        let sorted = angles.windows(2).all(|w| w[0] <= w[1]);
         for p in peds {
             let d = p - origin;
             let dist = d.norm();
@@ -136,7 +190,8 @@ impl Scene {
                 (PEDESTRIAN_RADIUS_M / dist).asin() + 1e-3
             };
             let at = Pose2::from_translation(v(*p));
-            for (i, a) in angles.iter().enumerate() {
+            for i in beams_within(angles, sorted, bearing, half) {
+                let a = &angles[i];
                 if wrap(a - bearing).abs() > half {
                     continue;
                 }
@@ -209,6 +264,29 @@ impl Scene {
     pub fn wall_segments(&self) -> &[[Point2<f32>; 2]] {
         &self.wall_segments
     }
+}
+
+/// The indices of the beams of `angles` that may lie within `half` of `bearing` (all of
+/// them unless `sorted`): for ascending angles, the up to three index ranges of the window
+/// `bearing ± half` and its copies a turn either way, so the test costs a few binary
+/// searches instead of one comparison per beam.
+fn beams_within(
+    angles: &[f32],
+    sorted: bool,
+    bearing: f32,
+    half: f32,
+) -> impl Iterator<Item = usize> + '_ {
+    use std::f32::consts::{PI, TAU};
+    let all = !sorted || half >= PI;
+    let b = wrap(bearing);
+    let range = move |k: f32| {
+        if all {
+            return if k == 0.0 { 0..angles.len() } else { 0..0 };
+        }
+        let (lo, hi) = (b - half + k * TAU, b + half + k * TAU);
+        angles.partition_point(|a| *a < lo)..angles.partition_point(|a| *a <= hi)
+    };
+    range(-1.0).chain(range(0.0)).chain(range(1.0))
 }
 
 /// An obstacle's outline as a closed polygon (counter-clockwise).

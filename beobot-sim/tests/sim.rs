@@ -193,6 +193,37 @@ proptest! {
     }
 
     #[test]
+    fn the_scene_near_the_robot_casts_as_the_whole_scene(
+        cx in 0.0f32..300.0, cy in -10.0f32..110.0,
+        dx in -3.0f32..3.0, dy in -3.0f32..3.0,
+        peds in prop::collection::vec((-20.0f32..20.0, -20.0f32..20.0), 0..12),
+        heading in -3.2f32..3.2,
+    ) {
+        // The library world; a scan from within 3 m of the cut-out's center with 30 m
+        // beams sees the same surfaces in the cut-out of radius 33 m as in the whole
+        // scene, pedestrians included.
+        let w = builtin::world("library").unwrap();
+        let scene = Scene::new(&w);
+        let center = Point2::new(cx, cy);
+        let near = scene.near(center, 33.0);
+        let o = center + Vector2::new(dx, dy);
+        let peds: Vec<Point2<f32>> = peds.iter().map(|(x, y)| o + Vector2::new(*x, *y)).collect();
+        let angles = beobot_sim::sensors::SensorParams::default().laser_angles();
+        let pose = Isometry2::new(o.coords, heading);
+        let whole = scene.scan(&pose, &angles, 30.0, &peds);
+        let part = near.scan(&pose, &angles, 30.0, &peds);
+        // Beams in descending order take the plain loop over every beam for pedestrians,
+        // which the binary-searched windows must agree with.
+        let reversed: Vec<f32> = angles.iter().rev().copied().collect();
+        let mut plain = scene.scan(&pose, &reversed, 30.0, &peds);
+        plain.reverse();
+        for ((a, b), c) in whole.iter().zip(&part).zip(&plain) {
+            prop_assert!(a == b || (a - b).abs() < 1e-4, "{a} vs {b}");
+            prop_assert!(a == c || (a - c).abs() < 1e-4, "{a} vs {c}");
+        }
+    }
+
+    #[test]
     fn the_robot_never_passes_through_a_wall(
         x in 1.0f32..28.0, h in -3.2f32..3.2,
         cmds in prop::collection::vec((-0.5f32..3.0, -3.0f32..3.0), 1..80),

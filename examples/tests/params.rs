@@ -54,6 +54,7 @@ fn every_subcommand_with_parameters_prints_them() {
         "keypoints",
         "match",
         "pipeline",
+        "simulate",
     ] {
         let v = defaults(sub, &[]);
         assert!(v.is_object() && !v.as_object().unwrap().is_empty(), "{sub}");

@@ -4,7 +4,7 @@
 use std::process::ExitCode;
 
 use crate::cmd::road::Method;
-use crate::cmd::{gist, keypoints, match_, pipeline, plan, road, saliency, segment};
+use crate::cmd::{gist, keypoints, match_, pipeline, plan, road, saliency, segment, simulate};
 use crate::common::CliError;
 use crate::params::to_pretty;
 
@@ -27,12 +27,14 @@ pub(crate) enum Subcommand {
     Match,
     /// The chapter-5 per-frame perception (`PipelineParams`).
     Pipeline,
+    /// A simulated episode: control period, sensor noise, the navigator, localization.
+    Simulate,
 }
 
 /// Arguments of `beobot params`.
 #[derive(Debug, clap::Args)]
 #[command(
-    after_help = "Save the output, edit it (or keep only the fields to change: a partial file sets only what it names) and pass it back with `--params FILE.json`. `decode` has no parameters (the protocols are fixed by the device manuals)."
+    after_help = "Save the output, edit it (or keep only the fields to change: a partial file sets only what it names) and pass it back with `--params FILE.json`. `decode` has no parameters (the protocols are fixed by the device manuals); `demo` runs the defaults; `node` and `launch` read their own launch files."
 )]
 pub(crate) struct Args {
     /// The subcommand whose parameters to print.
@@ -69,6 +71,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
         Subcommand::Keypoints => to_pretty(&keypoints::Params::default())?,
         Subcommand::Match => to_pretty(&match_::Params::default())?,
         Subcommand::Pipeline => to_pretty(&pipeline::Params::default())?,
+        Subcommand::Simulate => to_pretty(&simulate::Params::default())?,
     };
     println!("{text}");
     Ok(ExitCode::SUCCESS)

@@ -14,8 +14,8 @@ use imageproc::rect::Rect;
 use serde::Serialize;
 
 use crate::common::{CliError, JsonLines, for_each_file, millis_since};
-use crate::params::ParamsArg;
 use crate::input::{IMAGE_EXTENSIONS, SHRINKING_MAX_PIXELS, collect_inputs, load_image};
+use crate::params::ParamsArg;
 
 /// Arguments of `beobot pipeline`.
 #[derive(Debug, clap::Args)]

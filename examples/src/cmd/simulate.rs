@@ -9,9 +9,13 @@ use std::process::ExitCode;
 
 use beobot_sim::builtin;
 use beobot_sim::episode::{EpisodeConfig, run_episode};
+use beobot_nav::navigator::NavigatorParams;
+use beobot_sim::sensors::SensorParams;
 use beobot_sim::world::World;
+use serde::{Deserialize, Serialize};
 
 use crate::common::{CliError, JsonLines};
+use crate::params::ParamsArg;
 use crate::input::read_text;
 
 /// Arguments of `beobot simulate`.
@@ -51,6 +55,41 @@ pub(crate) struct Args {
     /// Run the nearness-diagram test (9 configurations x 10 speeds).
     #[arg(long, conflicts_with = "world")]
     nd: bool,
+    #[command(flatten)]
+    params: ParamsArg,
+}
+
+/// The parameters `beobot params simulate` prints and `--params` reads: everything an
+/// episode runs with but the route, seed and crowd (flags).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub(crate) struct Params {
+    /// Control period, seconds (0.1: 10 Hz).
+    pub(crate) dt_s: f64,
+    /// Sensor noise.
+    pub(crate) sensors: SensorParams,
+    /// The navigator.
+    pub(crate) navigator: NavigatorParams,
+    /// σ of eq. 5.4's landmark likelihood, meters.
+    pub(crate) landmark_sigma_m: f64,
+    /// Particles.
+    pub(crate) particles: usize,
+    /// Give up after this many simulated seconds (`null`: 120 s plus the route at 0.2 m/s).
+    pub(crate) max_time_s: Option<f64>,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        let c = EpisodeConfig::new("", 0, "low");
+        Self {
+            dt_s: c.dt_s,
+            sensors: c.sensors,
+            navigator: c.navigator,
+            landmark_sigma_m: c.landmark_sigma_m,
+            particles: c.particles,
+            max_time_s: c.max_time_s,
+        }
+    }
 }
 
 fn load(args: &Args) -> Result<World, CliError> {
@@ -114,9 +153,18 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
         )),
         None => None,
     };
+    let params = args.params.load(Params::default())?;
     let mut trajectories = Vec::new();
     for route in &routes {
-        let mut cfg = EpisodeConfig::new(route, args.seed, &args.crowd);
+        let mut cfg = EpisodeConfig {
+            dt_s: params.dt_s,
+            sensors: params.sensors,
+            navigator: params.navigator.clone(),
+            landmark_sigma_m: params.landmark_sigma_m,
+            particles: params.particles,
+            max_time_s: params.max_time_s,
+            ..EpisodeConfig::new(route, args.seed, &args.crowd)
+        };
         cfg.record_steps = steps_out.is_some();
         let ep = run_episode(&world, &cfg).map_err(CliError::plain)?;
         if let (Some(w), Some(p)) = (steps_out.as_mut(), args.steps.as_deref()) {

@@ -7,16 +7,16 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use beobot_nav::navigator::NavigatorParams;
 use beobot_sim::builtin;
 use beobot_sim::episode::{EpisodeConfig, run_episode};
-use beobot_nav::navigator::NavigatorParams;
 use beobot_sim::sensors::SensorParams;
 use beobot_sim::world::World;
 use serde::{Deserialize, Serialize};
 
 use crate::common::{CliError, JsonLines};
-use crate::params::ParamsArg;
 use crate::input::read_text;
+use crate::params::ParamsArg;
 
 /// Arguments of `beobot simulate`.
 #[derive(Debug, clap::Args)]

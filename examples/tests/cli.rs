@@ -5,7 +5,7 @@ mod common;
 
 use std::process::Output;
 
-use common::{records, repo, run, tmp};
+use common::{frames, records, repo, run, tmp};
 use serde_json::Value;
 
 fn is_num(v: &Value) -> bool {
@@ -28,17 +28,6 @@ fn rows(v: &Value, k: usize) -> bool {
 
 fn opt(v: &Value, f: impl Fn(&Value) -> bool) -> bool {
     v.is_null() || f(v)
-}
-
-fn frames() -> Vec<String> {
-    ["Seq05VD_f03420", "Seq05VD_f03900"]
-        .iter()
-        .map(|n| {
-            repo(&format!("examples/assets/frames/{n}.jpg"))
-                .display()
-                .to_string()
-        })
-        .collect()
 }
 
 /// Runs `args` followed by the two bundled frames and asserts success.

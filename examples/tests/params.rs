@@ -4,19 +4,8 @@
 
 mod common;
 
-use common::{records, repo, run, stderr, tmp};
+use common::{frames, records, run, stderr, tmp};
 use serde_json::Value;
-
-fn frames() -> Vec<String> {
-    ["Seq05VD_f03420", "Seq05VD_f03900"]
-        .iter()
-        .map(|n| {
-            repo(&format!("examples/assets/frames/{n}.jpg"))
-                .display()
-                .to_string()
-        })
-        .collect()
-}
 
 /// `beobot params SUB [extra]` as JSON.
 fn defaults(sub: &str, extra: &[&str]) -> Value {

@@ -51,8 +51,7 @@ pub(crate) struct Args {
     max_pixels: u64,
 }
 
-fn parse_ratio(s: &str) -> Result<f32, String> {
-    let r: f32 = s.parse().map_err(|e| format!("{e}"))?;
+fn check_ratio(r: f32) -> Result<f32, String> {
     if r > 0.0 && r <= 1.0 {
         Ok(r)
     } else {
@@ -60,13 +59,20 @@ fn parse_ratio(s: &str) -> Result<f32, String> {
     }
 }
 
-fn parse_threshold(s: &str) -> Result<f32, String> {
-    let t: f32 = s.parse().map_err(|e| format!("{e}"))?;
+fn check_threshold(t: f32) -> Result<f32, String> {
     if t.is_finite() && t > 0.0 {
         Ok(t)
     } else {
         Err(format!("{t} is not a positive, finite number of pixels"))
     }
+}
+
+fn parse_ratio(s: &str) -> Result<f32, String> {
+    check_ratio(s.parse().map_err(|e| format!("{e}"))?)
+}
+
+fn parse_threshold(s: &str) -> Result<f32, String> {
+    check_threshold(s.parse().map_err(|e| format!("{e}"))?)
 }
 
 /// The parameters `beobot params match` prints and `--params` reads: the three stages.
@@ -100,8 +106,8 @@ fn params(args: &Args) -> Result<Params, CliError> {
     if let Some(t) = args.threshold {
         p.ransac.threshold_px = t;
     }
-    parse_ratio(&p.ratio.to_string()).map_err(|e| CliError::plain(format!("ratio: {e}")))?;
-    parse_threshold(&p.ransac.threshold_px.to_string())
+    check_ratio(p.ratio).map_err(|e| CliError::plain(format!("ratio: {e}")))?;
+    check_threshold(p.ransac.threshold_px)
         .map_err(|e| CliError::plain(format!("ransac.threshold_px: {e}")))?;
     Ok(p)
 }

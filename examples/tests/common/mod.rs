@@ -13,6 +13,18 @@ pub fn repo(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(rel)
 }
 
+/// Two bundled CamVid frames, as path strings.
+pub fn frames() -> Vec<String> {
+    ["Seq05VD_f03420", "Seq05VD_f03900"]
+        .iter()
+        .map(|n| {
+            repo(&format!("examples/assets/frames/{n}.jpg"))
+                .display()
+                .to_string()
+        })
+        .collect()
+}
+
 /// A fresh, empty temporary folder for one test.
 pub fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("beobot-cli-{}-{name}", std::process::id()));

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{frames, records, run, stderr, tmp};
+use common::{frames, records, repo, run, stderr, tmp};
 use serde_json::Value;
 
 /// `beobot params SUB [extra]` as JSON.
@@ -44,6 +44,8 @@ fn every_subcommand_with_parameters_prints_them() {
         "match",
         "pipeline",
         "simulate",
+        "decode",
+        "demo",
     ] {
         let v = defaults(sub, &[]);
         assert!(v.is_object() && !v.as_object().unwrap().is_empty(), "{sub}");
@@ -53,6 +55,42 @@ fn every_subcommand_with_parameters_prints_them() {
     let road = defaults("road", &["--method", "gabor"]);
     assert!(road["method"]["Gabor"].is_array(), "{road}");
     assert_eq!(road["camera"]["hfov_deg"], 54.0);
+    // The demo's sections hold the same objects as their own subcommands.
+    let demo = defaults("demo", &[]);
+    assert_eq!(demo["plan"], defaults("plan", &[]));
+    assert_eq!(demo["simulate"], defaults("simulate", &[]));
+    assert_eq!(defaults("decode", &[])["nmea_max_sentence_bytes"], 256);
+}
+
+#[test]
+fn decode_params_set_the_framers_limits() {
+    let log = repo("testdata/hw/gps_nmea/bu353s4.log");
+    let log = log.to_str().unwrap();
+    let summary = |extra: &[&str]| -> Value {
+        let mut args = vec!["decode", "nmea", log];
+        args.extend_from_slice(extra);
+        let out = run(&args);
+        assert!(out.status.success(), "{}", stderr(&out));
+        records(&out).last().unwrap()["summary"].clone()
+    };
+    let d = tmp("decode-params");
+    let file = d.join("short.json");
+    // Shorter than most sentences of the log: they are dropped as malformed.
+    std::fs::write(&file, r#"{"nmea_max_sentence_bytes": 16}"#).unwrap();
+    let default = summary(&[]);
+    let short = summary(&["--params", file.to_str().unwrap()]);
+    assert!(
+        short["messages"].as_u64() < default["messages"].as_u64(),
+        "{short} vs {default}"
+    );
+    std::fs::write(&file, r#"{"nmea_max_sentence_bytes": 4}"#).unwrap();
+    let out = run(&["decode", "nmea", log, "--params", file.to_str().unwrap()]);
+    assert!(
+        !out.status.success() && stderr(&out).contains("nmea_max_sentence_bytes"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(out.stdout.is_empty(), "refused before decoding");
 }
 
 #[test]
@@ -168,4 +206,40 @@ fn demo_without_its_samples_says_so_and_writes_the_rest() {
         "the missing samples are explained"
     );
     assert!(html.contains("Simulated route") && html.contains("<svg"));
+
+    // The demo reads its sections' parameters: a 1 s limit stops the simulated route early.
+    let file = d.join("demo.json");
+    std::fs::write(&file, r#"{"simulate": {"max_time_s": 1.0}}"#).unwrap();
+    let out = run(&[
+        "demo",
+        "--out",
+        d.join("out2").to_str().unwrap(),
+        "--assets",
+        empty.to_str().unwrap(),
+        "--params",
+        file.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let html = std::fs::read_to_string(d.join("out2/report.html")).unwrap();
+    assert!(html.contains("reached false"), "stopped after 1 s");
+    std::fs::write(&file, r#"{"simulate": {"particle": 10}}"#).unwrap();
+    let out = run(&[
+        "demo",
+        "--out",
+        d.join("out3").to_str().unwrap(),
+        "--params",
+    ]);
+    assert!(!out.status.success(), "--params needs a file");
+    let out = run(&[
+        "demo",
+        "--out",
+        d.join("out3").to_str().unwrap(),
+        "--params",
+        file.to_str().unwrap(),
+    ]);
+    assert!(
+        !out.status.success() && stderr(&out).contains("simulate.particle"),
+        "{}",
+        stderr(&out)
+    );
 }

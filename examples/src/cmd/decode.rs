@@ -1,4 +1,4 @@
-//! `beobot decode nmea|scip|gx2|pni FILE [--out FILE.jsonl] [--laser-scan]`: stream-decodes a device capture
+//! `beobot decode nmea|scip|gx2|pni FILE [--out FILE.jsonl] [--laser-scan] [--params FILE.json]`: stream-decodes a device capture
 //! with the beobot-hw codecs and prints one JSON object per message (its `type` and fields,
 //! SI units where the protocol allows), then a summary of what was skipped or rejected.
 //!
@@ -19,6 +19,7 @@ use beobot_hw::stream::{Framer, StreamDecoder, StreamStats};
 use serde_json::{Map, Value, json};
 
 use crate::common::{CliError, JsonLines};
+use crate::params::ParamsArg;
 
 /// Which protocol the capture holds.
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -58,29 +59,58 @@ pub(crate) struct Args {
     /// grids; values beyond DMAX as `max_range`, a no-return) instead of the raw form.
     #[arg(long)]
     laser_scan: bool,
+    #[command(flatten)]
+    params: ParamsArg,
+}
+
+/// The decoders' limits (`beobot params decode`). The protocols themselves are fixed by the
+/// device manuals; what a user may need to change is how long a message the decoder waits
+/// for before it gives up on it (a receiver that sends longer NMEA sentences than the
+/// standard's 82 bytes, a Hokuyo model with more steps per scan).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub(crate) struct Params {
+    /// Longest NMEA sentence accepted, bytes (the framer's default, 256).
+    pub(crate) nmea_max_sentence_bytes: usize,
+    /// Longest SCIP reply block accepted, bytes (the framer's default, 32 KiB).
+    pub(crate) scip_max_block_bytes: usize,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            nmea_max_sentence_bytes: NmeaFramer::default().max_len(),
+            scip_max_block_bytes: ScipFramer::default().max_block(),
+        }
+    }
+}
+
+impl Params {
+    fn nmea(&self) -> Result<NmeaFramer, CliError> {
+        NmeaFramer::with_max_len(self.nmea_max_sentence_bytes)
+            .map_err(|e| CliError::plain(format!("nmea_max_sentence_bytes: {e}")))
+    }
+
+    fn scip(&self) -> Result<ScipFramer, CliError> {
+        ScipFramer::with_max_block(self.scip_max_block_bytes)
+            .map_err(|e| CliError::plain(format!("scip_max_block_bytes: {e}")))
+    }
 }
 
 /// Decodes the file and prints records and the summary.
 pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
+    let params = args.params.load(Params::default())?;
+    // Checked before the capture is opened, so a bad limit is reported as such.
+    let (nmea, scip) = (params.nmea()?, params.scip()?);
     let mut file = File::open(&args.file).map_err(|e| CliError::at(&args.file, e))?;
     let mut out = JsonLines::open(args.out.as_deref())?;
     let stats = match args.protocol {
-        Protocol::Nmea => pump(
-            &mut file,
-            &args.file,
-            NmeaFramer::default(),
-            &mut out,
-            |s| Ok(nmea_json(&s)),
-        )?,
+        Protocol::Nmea => pump(&mut file, &args.file, nmea, &mut out, |s| Ok(nmea_json(&s)))?,
         Protocol::Scip => {
             let mut geometry = None;
-            pump(
-                &mut file,
-                &args.file,
-                ScipFramer::default(),
-                &mut out,
-                |r| Ok(scip_json(&r, &mut geometry, args.laser_scan)),
-            )?
+            pump(&mut file, &args.file, scip, &mut out, |r| {
+                Ok(scip_json(&r, &mut geometry, args.laser_scan))
+            })?
         }
         Protocol::Gx2 if args.wired => pump(&mut file, &args.file, Gx2Framer, &mut out, |r| {
             gx2_json(&r, None)

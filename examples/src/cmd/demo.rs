@@ -1,4 +1,4 @@
-//! `beobot demo [--out DIR] [--assets DIR]`: the README's run command. Runs, on the sample
+//! `beobot demo [--out DIR] [--assets DIR] [--params FILE.json]`: the README's run command. Runs, on the sample
 //! data in `examples/assets/` (see its SOURCES.md), the per-frame perception pipeline, A* on a
 //! MovingAI map, and a decode of a real laser capture, plus one simulated route, then writes
 //! `DIR/report.html` with the overlays, timings, the planned path and the scan plot.
@@ -13,14 +13,16 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use beobot_map::movingai::{MovingAiMap, Tile, parse_scenarios};
-use beobot_nav::astar::{AstarParams, AstarSearch};
+use beobot_nav::astar::AstarSearch;
 use image::{Rgb, RgbImage};
 
 use beobot_hw::scip::{Range, ReplyBody, ScanGeometry, ScipFramer};
 use beobot_hw::stream::decode_all;
 
 use crate::cmd::pipeline::{Timings, frame};
+use crate::cmd::{plan, simulate};
 use crate::common::CliError;
+use crate::params::ParamsArg;
 use crate::report::{Block, Section, render, svg_points};
 use beobot_vision::pipeline::{Pipeline, PipelineParams};
 
@@ -33,6 +35,22 @@ pub(crate) struct Args {
     /// Folder of the sample data (default: `examples/assets` of the checkout).
     #[arg(long)]
     assets: Option<PathBuf>,
+    #[command(flatten)]
+    params: ParamsArg,
+}
+
+/// The parameters of the demo's sections (`beobot params demo`): the same objects
+/// `beobot params pipeline`, `plan` and `simulate` print, so a file tuned for one of those
+/// subcommands can be pasted in.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub(crate) struct Params {
+    /// The perception section.
+    pub(crate) pipeline: PipelineParams,
+    /// The planning section.
+    pub(crate) plan: plan::Params,
+    /// The simulated route.
+    pub(crate) simulate: simulate::Params,
 }
 
 /// Frames in the steady-state timing loop of the pipeline section (the first pass is dropped).
@@ -84,11 +102,12 @@ fn skipped(title: &str, why: String) -> Section {
 pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
     std::fs::create_dir_all(&args.out).map_err(|e| CliError::at(&args.out, e))?;
     let assets = assets_dir(args.assets.as_deref());
+    let params = args.params.load(Params::default())?;
     let sections = vec![
-        pipeline_section(&args.out, &assets)?,
-        plan_section(&args.out, &assets)?,
+        pipeline_section(&args.out, &assets, &params.pipeline)?,
+        plan_section(&args.out, &assets, &params.plan)?,
         laser_section(&assets)?,
-        simulation_section()?,
+        simulation_section(&params.simulate)?,
     ];
     let html = render("beobot demo report", &sections);
     let page = args.out.join("report.html");
@@ -105,7 +124,11 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
 }
 
 /// The chapter-5 perception on the bundled frames: overlays and per-stage timings.
-fn pipeline_section(dir: &Path, assets: &Path) -> Result<Section, CliError> {
+fn pipeline_section(
+    dir: &Path,
+    assets: &Path,
+    params: &PipelineParams,
+) -> Result<Section, CliError> {
     const TITLE: &str = "Perception pipeline";
     let mut bytes = Vec::new();
     for name in FRAMES {
@@ -116,7 +139,7 @@ fn pipeline_section(dir: &Path, assets: &Path) -> Result<Section, CliError> {
     }
     let frames_dir = dir.join("frames");
     std::fs::create_dir_all(&frames_dir).map_err(|e| CliError::at(&frames_dir, e))?;
-    let mut pipeline = Pipeline::new(PipelineParams::default()).map_err(CliError::plain)?;
+    let mut pipeline = Pipeline::new(params.clone()).map_err(CliError::plain)?;
     let mut blocks = vec![Block::Text(
         "Per frame: the localisation front end (saliency, gist, salient regions; green boxes, \
          yellow points, the most salient boxed) on a 160x120 copy, the Canny/Hough road \
@@ -200,7 +223,7 @@ fn pipeline_section(dir: &Path, assets: &Path) -> Result<Section, CliError> {
     // tracker). Steady state: the frames again as a 40-frame sequence, without overlays.
     let mut warm = Pipeline::new(PipelineParams {
         fused: false,
-        ..PipelineParams::default()
+        ..params.clone()
     })
     .map_err(CliError::plain)?;
     let mut per_frame = Vec::new();
@@ -295,9 +318,9 @@ fn laser_section(assets: &Path) -> Result<Section, CliError> {
 
 /// One simulated route (beobot-sim's short test world, low crowd): the trajectory colored
 /// by localization error and the episode's figures.
-fn simulation_section() -> Result<Section, CliError> {
+fn simulation_section(params: &simulate::Params) -> Result<Section, CliError> {
     let world = beobot_sim::builtin::short_world();
-    let cfg = beobot_sim::episode::EpisodeConfig::new("short", 1, "low");
+    let cfg = params.config("short", 1, "low");
     let ep = beobot_sim::episode::run_episode(&world, &cfg).map_err(CliError::plain)?;
     let s = &ep.summary;
     let f = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |x| format!("{x:.2}"));
@@ -341,7 +364,7 @@ fn simulation_section() -> Result<Section, CliError> {
 }
 
 /// A* on the bundled Dragon Age arena map: every scenario timed, the longest one drawn.
-fn plan_section(dir: &Path, assets: &Path) -> Result<Section, CliError> {
+fn plan_section(dir: &Path, assets: &Path, params: &plan::Params) -> Result<Section, CliError> {
     const TITLE: &str = "Planning";
     let text =
         |name: &str| read_asset(assets, name).map(|b| String::from_utf8_lossy(&b).into_owned());
@@ -354,12 +377,11 @@ fn plan_section(dir: &Path, assets: &Path) -> Result<Section, CliError> {
     let map = MovingAiMap::parse(&map_text).map_err(|e| CliError::at(asset, e))?;
     let scens = parse_scenarios(&scen_text).map_err(|e| CliError::at(asset, e))?;
     let mut search = AstarSearch::new();
-    let params = AstarParams::default();
     let (mut solved, mut exact, mut micros) = (0, 0, 0.0);
     let mut longest = None;
     for s in &scens {
         let t = Instant::now();
-        let r = search.find(&map, s.start, s.goal, &params);
+        let r = search.find(&map, s.start, s.goal, params);
         micros += t.elapsed().as_secs_f64() * 1e6;
         if let Ok(p) = r {
             solved += 1;

@@ -4,7 +4,9 @@
 use std::process::ExitCode;
 
 use crate::cmd::road::Method;
-use crate::cmd::{gist, keypoints, match_, pipeline, plan, road, saliency, segment, simulate};
+use crate::cmd::{
+    decode, demo, gist, keypoints, match_, pipeline, plan, road, saliency, segment, simulate,
+};
 use crate::common::CliError;
 use crate::params::to_pretty;
 
@@ -29,12 +31,16 @@ pub(crate) enum Subcommand {
     Pipeline,
     /// A simulated episode: control period, sensor noise, the navigator, localization.
     Simulate,
+    /// The device decoders' message-length limits.
+    Decode,
+    /// The demo's sections: `pipeline`, `plan` and `simulate` as above.
+    Demo,
 }
 
 /// Arguments of `beobot params`.
 #[derive(Debug, clap::Args)]
 #[command(
-    after_help = "Save the output, edit it (or keep only the fields to change: a partial file sets only what it names) and pass it back with `--params FILE.json`. `decode` has no parameters (the protocols are fixed by the device manuals); `demo` runs the defaults; `node` and `launch` read their own launch files."
+    after_help = "Save the output, edit it (or keep only the fields to change: a partial file sets only what it names) and pass it back with `--params FILE.json`. `node` takes the parameters of its role's subcommand (frontend: pipeline, road: road, navigator: simulate's `navigator`), and a launch file names a params file per node."
 )]
 pub(crate) struct Args {
     /// The subcommand whose parameters to print.
@@ -72,6 +78,8 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
         Subcommand::Match => to_pretty(&match_::Params::default())?,
         Subcommand::Pipeline => to_pretty(&pipeline::Params::default())?,
         Subcommand::Simulate => to_pretty(&simulate::Params::default())?,
+        Subcommand::Decode => to_pretty(&decode::Params::default())?,
+        Subcommand::Demo => to_pretty(&demo::Params::default())?,
     };
     println!("{text}");
     Ok(ExitCode::SUCCESS)

@@ -92,6 +92,21 @@ impl Default for Params {
     }
 }
 
+impl Params {
+    /// The episode configuration of `route` with these parameters.
+    pub(crate) fn config(&self, route: &str, seed: u64, crowd: &str) -> EpisodeConfig {
+        EpisodeConfig {
+            dt_s: self.dt_s,
+            sensors: self.sensors,
+            navigator: self.navigator.clone(),
+            landmark_sigma_m: self.landmark_sigma_m,
+            particles: self.particles,
+            max_time_s: self.max_time_s,
+            ..EpisodeConfig::new(route, seed, crowd)
+        }
+    }
+}
+
 fn load(args: &Args) -> Result<World, CliError> {
     if let Some(path) = &args.world {
         let text = read_text(path)?;
@@ -156,15 +171,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
     let params = args.params.load(Params::default())?;
     let mut trajectories = Vec::new();
     for route in &routes {
-        let mut cfg = EpisodeConfig {
-            dt_s: params.dt_s,
-            sensors: params.sensors,
-            navigator: params.navigator.clone(),
-            landmark_sigma_m: params.landmark_sigma_m,
-            particles: params.particles,
-            max_time_s: params.max_time_s,
-            ..EpisodeConfig::new(route, args.seed, &args.crowd)
-        };
+        let mut cfg = params.config(route, args.seed, &args.crowd);
         cfg.record_steps = steps_out.is_some();
         let ep = run_episode(&world, &cfg).map_err(CliError::plain)?;
         if let (Some(w), Some(p)) = (steps_out.as_mut(), args.steps.as_deref()) {

@@ -13,10 +13,10 @@ pub(crate) struct RoadNode {
 }
 
 impl RoadNode {
-    /// The road of one frame. The message's heading is counter-clockwise positive, the
-    /// recognizer's positive to the right, so it changes sign. The message's lateral offset is
-    /// the robot's position from the road center, positive to the left, which is the
-    /// recognizer's offset of the road center from the camera, positive to the right.
+    /// The road of one frame. The recognizer follows the workspace conventions, as the
+    /// message does: the heading is counter-clockwise positive (the road heads left) and the
+    /// lateral offset is the robot's position from the road center, positive to the left, so
+    /// both pass through unchanged.
     pub(crate) fn frame(&mut self, rgb: &RgbImage) -> Result<Road, CliError> {
         let size = rgb.dimensions();
         if self.estimator.as_ref().is_none_or(|(s, _)| *s != size) {

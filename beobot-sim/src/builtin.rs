@@ -7,6 +7,16 @@
 //! branch); one leg of each route crosses an open plaza (no walls, a 10 m wide walkway) where
 //! the road boundary is weak. Roads are 6 m wide between building faces, with trees and
 //! benches along their sides and a landmark every 4 m on alternating faces.
+//!
+//! ```
+//! use beobot_sim::builtin;
+//!
+//! assert_eq!(builtin::names().len(), 3);
+//! let world = builtin::world("library").expect("a built-in world");
+//! let route = world.route("library")?;
+//! assert!(route.nodes.len() >= 5, "four or more segments");
+//! # Ok::<(), beobot_sim::SimError>(())
+//! ```
 
 use beobot_map::topological::TopologicalMap;
 use nalgebra::{Point2, Vector2};

@@ -5,6 +5,26 @@
 //! Walls and obstacle outlines go into one parry2d [`Polyline`] (its BVH answers a ray in
 //! logarithmic time); circles are outlined by 32-gons for the rays (at most 0.5 % short of the
 //! true radius) and tested exactly for collisions; pedestrians are parry2d [`Ball`]s.
+//!
+//! ```
+//! use beobot_sim::geometry::Scene;
+//! use beobot_sim::world::Obstacle;
+//! use nalgebra::Point2;
+//!
+//! // A wall along x = 5 and a 1 m box at (0, 3).
+//! let wall = vec![Point2::new(5.0, -10.0), Point2::new(5.0, 10.0)];
+//! let boxes = [Obstacle::Box {
+//!     center: Point2::new(0.0, 3.0),
+//!     half_extents_m: [0.5, 0.5],
+//!     angle_rad: 0.0,
+//! }];
+//! let scene = Scene::from_parts(&[wall], &boxes);
+//! let ahead = scene.cast(Point2::origin(), 0.0, 30.0).unwrap();
+//! assert!((ahead - 5.0).abs() < 1e-4);
+//! let left = scene.cast(Point2::origin(), std::f32::consts::FRAC_PI_2, 30.0).unwrap();
+//! assert!((left - 2.5).abs() < 1e-4, "the box's near face");
+//! assert_eq!(scene.cast(Point2::origin(), std::f32::consts::PI, 30.0), None);
+//! ```
 
 use nalgebra::{Isometry2, Point2, Vector2};
 use parry2d::math::{Pose2, Vec2};

@@ -9,6 +9,28 @@
 //! here are built from that text: an empty area, single and staggered boxes, walls with a
 //! central or a side gap, a row of pillars, a narrow passage, a diagonal wall and a cluttered
 //! field, all leaving passages at least 1.2 m wide (twice the robot).
+//!
+//! ```
+//! use beobot_sim::nd_test;
+//!
+//! // The nine configurations, each with obstacles (but the empty area) and its start.
+//! for k in 0..9 {
+//!     let (obstacles, _start) = nd_test::configuration(k);
+//!     assert_eq!(obstacles.is_empty(), k == 0);
+//! }
+//! ```
+//!
+//! One run, and the whole table (about a second per run in a release build):
+//!
+//! ```no_run
+//! # fn main() -> Result<(), beobot_sim::SimError> {
+//! let run = beobot_sim::nd_test::run(3, 1.0)?;
+//! println!("success {} in {:.1} s", run.success, run.time_s);
+//! let all = beobot_sim::nd_test::run_all()?;
+//! assert_eq!(all.len(), 90);
+//! # Ok(())
+//! # }
+//! ```
 
 use beobot_nav::dwa::{Velocity, arc_pose};
 use beobot_nav::nearness_diagram::{NearnessParams, nearness_diagram};

@@ -1,6 +1,15 @@
 //! The route's trajectory colored by localization error, as in dissertation Fig. 5.18, as
 //! an SVG document: walls in grey, the topological map's edges in light blue, the driven
 //! path in segments colored from green (0 m) through yellow to red (2 m or more).
+//!
+//! ```
+//! use beobot_sim::{builtin, plot::trajectory_svg};
+//!
+//! let world = builtin::short_world();
+//! // [x, y, localization error] per step.
+//! let svg = trajectory_svg(&world, &[[0.0, 0.0, 0.1], [1.0, 0.0, 0.4], [2.0, 0.0, 2.5]]);
+//! assert!(svg.starts_with("<svg") && svg.contains("</svg>"));
+//! ```
 
 use std::fmt::Write;
 

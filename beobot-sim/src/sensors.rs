@@ -9,6 +9,14 @@
 //! | road recognizer | road heading relative to the robot + N(0, 1.5°), lateral offset + N(0, 5 cm); no output with probability 5 % (40 % in open areas, where the noise is also 3× larger); a wrong line with probability 1 %: heading off by U(±15°), offset by U(±1 m) |
 //! | gist classifier | once a second the reported segment is drawn from the confusion-matrix row of the true segment; the likelihood vector is the matrix column of the reported segment |
 //! | landmark matcher | once a second, if a landmark lies 3–15 m away within ±60° of the heading and in line of sight, a match succeeds with probability 0.7; it arrives 1–3 s (uniform) after its frame, recorded at the robot's location then + N(0, 0.3 m) along the road; 5 % of matches are for the wrong landmark (a neighbour up to 3 landmarks away along the route) |
+//!
+//! ```
+//! use beobot_sim::sensors::SensorParams;
+//!
+//! let laser = SensorParams::default().laser_angles();
+//! assert_eq!(laser.len(), 1081, "270° at 0.25°");
+//! assert!((laser[540]).abs() < 1e-6, "the middle beam looks ahead");
+//! ```
 
 use serde::{Deserialize, Serialize};
 

@@ -5,6 +5,20 @@
 //! (`corridors[2].width_m: must be > 0 and at most 100`); a [`World`] is then trusted by the
 //! simulator. Frame: the map frame of the topological map, meters, x east, y north, angles
 //! counter-clockwise from x.
+//!
+//! ```
+//! use beobot_sim::{builtin, world::World};
+//!
+//! // A world written as JSON reads back the same; a bad field is refused by name.
+//! let world = builtin::short_world();
+//! let text = world.to_json_string()?;
+//! assert_eq!(World::from_json_str(&text)?, world);
+//! let mut json: serde_json::Value = serde_json::from_str(&text)?;
+//! json["corridors"][0]["width_m"] = (-1.0).into();
+//! let err = World::from_json_str(&json.to_string()).unwrap_err();
+//! assert!(err.to_string().contains("corridors[0].width_m"), "{err}");
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 use beobot_map::topological::TopologicalMap;
 use nalgebra::Point2;

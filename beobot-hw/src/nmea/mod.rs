@@ -10,6 +10,27 @@
 //! Units: latitude/longitude in decimal degrees (WGS-84, north and east positive), speeds in
 //! m/s, angles (course, magnetic variation, satellite elevation/azimuth) in radians, altitudes
 //! in meters, SNR in dB-Hz, time as UTC hour/minute/second.
+//!
+//! ```
+//! use beobot_hw::nmea::{Body, Checksum, NmeaFramer, parse_sentence};
+//! use beobot_hw::stream::decode_all;
+//!
+//! let line = b"$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,*47";
+//! let s = parse_sentence(line)?;
+//! assert_eq!(s.checksum, Checksum::Valid);
+//! let Body::Gga(fix) = s.body else { panic!("a GGA sentence") };
+//! assert!((fix.lat_deg.unwrap() - (48.0 + 7.038 / 60.0)).abs() < 1e-9);
+//! assert_eq!(fix.satellites, Some(8));
+//!
+//! // A byte stream: garbage between sentences is skipped and counted.
+//! let mut bytes = b"noise".to_vec();
+//! bytes.extend_from_slice(line);
+//! bytes.extend_from_slice(b"\r\n");
+//! let (sentences, stats) = decode_all(NmeaFramer::default(), &bytes);
+//! assert_eq!(sentences.len(), 1);
+//! assert_eq!(stats.skipped_bytes, 5);
+//! # Ok::<(), beobot_hw::HwError>(())
+//! ```
 
 mod encode;
 mod parse;

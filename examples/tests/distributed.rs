@@ -44,6 +44,13 @@ impl Nodes {
         self.0.len() - 1
     }
 
+    /// Starts `beobot node ROLE --connect EP --robot t EXTRA…`.
+    fn node(&mut self, role: &str, ep: &str, extra: &[&str]) -> usize {
+        let mut args = vec!["node", role, "--connect", ep, "--robot", "t"];
+        args.extend_from_slice(extra);
+        self.start(&args)
+    }
+
     fn router(ep: &str) -> Self {
         let mut n = Nodes(Vec::new());
         n.start(&["node", "router", "--listen", ep, "--robot", "t"]);
@@ -83,26 +90,31 @@ fn db_args(entries: &str) -> Vec<&str> {
     vec!["--entries", entries, "--seed", "3", "--shards", "3"]
 }
 
+/// A Zenoh client session of the test itself on the router at `ep`.
+fn client_session(ep: &str) -> zenoh::Session {
+    use zenoh::Wait;
+    let mut config = zenoh::Config::default();
+    config.insert_json5("mode", "\"client\"").unwrap();
+    config
+        .insert_json5("scouting/multicast/enabled", "false")
+        .unwrap();
+    config
+        .insert_json5("connect/endpoints", &format!("[\"{ep}\"]"))
+        .unwrap();
+    zenoh::open(config).wait().unwrap()
+}
+
 #[test]
 fn ping_pong_round_trip_over_the_router() {
     let ep = endpoint();
     let mut nodes = Nodes::router(&ep);
-    nodes.start(&["node", "pong", "--connect", &ep, "--robot", "t"]);
+    nodes.node("pong", &ep, &[]);
     std::thread::sleep(Duration::from_millis(300));
-    let ping = nodes.start(&[
-        "node",
+    let ping = nodes.node(
         "ping",
-        "--connect",
         &ep,
-        "--robot",
-        "t",
-        "--payload",
-        "scan",
-        "--count",
-        "30",
-        "--rate",
-        "200",
-    ]);
+        &["--payload", "scan", "--count", "30", "--rate", "200"],
+    );
     let out = nodes.finish(ping, Duration::from_secs(20));
     assert!(
         out.status.success(),
@@ -119,34 +131,14 @@ fn distributed_search_equals_the_local_search() {
     let ep = endpoint();
     let mut nodes = Nodes::router(&ep);
     for k in ["2", "0", "1"] {
-        let mut a = vec![
-            "node",
-            "landmarks",
-            "--connect",
-            &ep,
-            "--robot",
-            "t",
-            "--serve",
-            k,
-        ];
+        let mut a = vec!["--serve", k];
         a.extend(db_args("20000"));
-        nodes.start(&a);
+        nodes.node("landmarks", &ep, &a);
     }
     std::thread::sleep(Duration::from_millis(500));
-    let mut a = vec![
-        "node",
-        "search",
-        "--connect",
-        &ep,
-        "--robot",
-        "t",
-        "--searches",
-        "6",
-        "--block",
-        "512",
-    ];
+    let mut a = vec!["--searches", "6", "--block", "512"];
     a.extend(db_args("20000"));
-    let s = nodes.start(&a);
+    let s = nodes.node("search", &ep, &a);
     let out = nodes.finish(s, Duration::from_secs(60));
     let recs = lines(&out);
     assert!(
@@ -168,29 +160,12 @@ fn a_worker_killed_mid_run_is_replaced_or_reported() {
     // Shard 2 is served twice (workers b and c); shard 1 only by b.
     let mut workers = Vec::new();
     for serve in ["0", "1,2", "2"] {
-        let mut a = vec![
-            "node",
-            "landmarks",
-            "--connect",
-            &ep,
-            "--robot",
-            "t",
-            "--serve",
-            serve,
-            "--work-us",
-            "20",
-        ];
+        let mut a = vec!["--serve", serve, "--work-us", "20"];
         a.extend(db_args("6000"));
-        workers.push(nodes.start(&a));
+        workers.push(nodes.node("landmarks", &ep, &a));
     }
     std::thread::sleep(Duration::from_millis(500));
     let mut a = vec![
-        "node",
-        "search",
-        "--connect",
-        &ep,
-        "--robot",
-        "t",
         "--searches",
         "40",
         "--block",
@@ -201,7 +176,7 @@ fn a_worker_killed_mid_run_is_replaced_or_reported() {
         "20",
     ];
     a.extend(db_args("6000"));
-    let s = nodes.start(&a);
+    let s = nodes.node("search", &ep, &a);
     std::thread::sleep(Duration::from_millis(1500));
     // Kill worker b: shard 2 is still served by c, shard 1 by nobody.
     let b = workers[1];
@@ -229,32 +204,14 @@ fn a_restarted_camera_rejoins_and_versions_are_checked() {
     let frames = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/frames");
     // The frontend must be subscribed before the first camera publishes (frames are not
     // replayed): the sleeps leave room for a loaded machine.
-    let fe = nodes.start(&[
-        "node",
-        "frontend",
-        "--connect",
-        &ep,
-        "--robot",
-        "t",
-        "--count",
-        "4",
-    ]);
+    let fe = nodes.node("frontend", &ep, &["--count", "4"]);
     std::thread::sleep(Duration::from_millis(2000));
     for _ in 0..2 {
-        let cam = nodes.start(&[
-            "node",
+        let cam = nodes.node(
             "camera",
-            "--connect",
             &ep,
-            "--robot",
-            "t",
-            "--frames",
-            frames,
-            "--count",
-            "2",
-            "--rate",
-            "5",
-        ]);
+            &["--frames", frames, "--count", "2", "--rate", "5"],
+        );
         let out = nodes.finish(cam, Duration::from_secs(20));
         assert!(
             out.status.success(),
@@ -268,28 +225,11 @@ fn a_restarted_camera_rejoins_and_versions_are_checked() {
     assert!(recs.iter().all(|r| r["regions"].as_u64() > Some(0)));
 
     // A frame of another wire version is refused with a message naming both versions.
-    let fe = nodes.start(&[
-        "node",
-        "frontend",
-        "--connect",
-        &ep,
-        "--robot",
-        "t",
-        "--count",
-        "1",
-    ]);
+    let fe = nodes.node("frontend", &ep, &["--count", "1"]);
     std::thread::sleep(Duration::from_millis(2000));
     {
         use zenoh::Wait;
-        let mut config = zenoh::Config::default();
-        config.insert_json5("mode", "\"client\"").unwrap();
-        config
-            .insert_json5("scouting/multicast/enabled", "false")
-            .unwrap();
-        config
-            .insert_json5("connect/endpoints", &format!("[\"{ep}\"]"))
-            .unwrap();
-        let session = zenoh::open(config).wait().unwrap();
+        let session = client_session(&ep);
         // The envelope of wire version 99 (kind 1, an image), as a newer beobot would send.
         let mut payload = b"BEOB".to_vec();
         payload.extend(99u16.to_le_bytes());
@@ -317,13 +257,21 @@ fn launch_runs_a_chain_and_stops_it() {
     let desc = format!(
         r#"{{"robot": "l", "router": {{"listen": "{ep}"}},
             "nodes": [
-              {{"name": "fe", "role": "frontend", "args": ["--count", "3"]}},
+              {{"name": "fe", "role": "frontend", "args": ["--count", "3"], "params": "fe.json"}},
               {{"name": "road", "role": "road", "args": ["--count", "3"]}},
               {{"name": "cam", "role": "camera", "args": ["--frames", "{frames}", "--rate", "8", "--count", "16", "--loop"]}}
             ]}}"#
     );
-    let path = std::env::temp_dir().join(format!("beobot-launch-test-{}.json", std::process::id()));
+    let dir = std::env::temp_dir().join(format!("beobot-launch-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("launch.json");
     std::fs::write(&path, desc).unwrap();
+    // The front end's params file sits next to the description and names it relatively.
+    std::fs::write(
+        dir.join("fe.json"),
+        r#"{"front_end_width": 128, "front_end_height": 96}"#,
+    )
+    .unwrap();
     let mut child = Command::new(EXE)
         .args(["launch", path.to_str().unwrap(), "--seconds", "30"])
         .stdout(Stdio::piped())
@@ -342,4 +290,40 @@ fn launch_runs_a_chain_and_stops_it() {
     let count = |node: &str| recs.iter().filter(|r| r["node"] == node).count();
     assert_eq!(count("frontend"), 3, "{recs:?}");
     assert_eq!(count("road"), 3, "{recs:?}");
+}
+
+#[test]
+fn node_params_files_are_read_and_checked_before_joining_the_bus() {
+    let dir = std::env::temp_dir().join(format!("beobot-node-params-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.json");
+    // No router runs: a bad file must be refused before the node waits for the bus.
+    for (role, text, field) in [
+        (
+            "frontend",
+            r#"{"front_end": {"atention": {}}}"#,
+            "front_end.atention",
+        ),
+        ("road", r#"{"camera": {"hfov": 70}}"#, "camera.hfov"),
+        ("localizer", r#"{"mcl": {"particle": 10}}"#, "mcl.particle"),
+        ("navigator", r#"{"grid": {"cell": 1}}"#, "grid.cell"),
+    ] {
+        std::fs::write(&bad, text).unwrap();
+        let out = Command::new(EXE)
+            .args(["node", role, "--robot", "t", "--count", "1", "--params"])
+            .arg(&bad)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success() && err.contains(field),
+            "{role}: {err}"
+        );
+    }
+    let out = Command::new(EXE)
+        .args(["params", "node", "--role", "navigator"])
+        .output()
+        .unwrap();
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["grid"].is_object() && v["plan"].is_object(), "{v}");
 }

@@ -35,12 +35,15 @@ pub(crate) enum Subcommand {
     Decode,
     /// The demo's sections: `pipeline`, `plan` and `simulate` as above.
     Demo,
+    /// A bus node of `--role` (feature `distributed`).
+    #[cfg(feature = "distributed")]
+    Node,
 }
 
 /// Arguments of `beobot params`.
 #[derive(Debug, clap::Args)]
 #[command(
-    after_help = "Save the output, edit it (or keep only the fields to change: a partial file sets only what it names) and pass it back with `--params FILE.json`. `node` takes the parameters of its role's subcommand (frontend: pipeline, road: road, navigator: simulate's `navigator`), and a launch file names a params file per node."
+    after_help = "Save the output, edit it (or keep only the fields to change: a partial file sets only what it names) and pass it back with `--params FILE.json`. `beobot params node --role ROLE` (feature `distributed`) prints a node's (frontend, road, localizer, navigator), and a launch file names a params file per node."
 )]
 pub(crate) struct Args {
     /// The subcommand whose parameters to print.
@@ -56,6 +59,10 @@ pub(crate) struct Args {
     /// road: the work height the printed defaults are for.
     #[arg(long = "work-height", default_value_t = 240, value_parser = clap::value_parser!(u32).range(1..=4096))]
     work_height: u32,
+    /// node: the role whose parameters to print.
+    #[cfg(feature = "distributed")]
+    #[arg(long, value_enum, default_value_t = crate::distributed::node_params::ParamsRole::Frontend)]
+    role: crate::distributed::node_params::ParamsRole,
 }
 
 /// Prints the defaults.
@@ -80,6 +87,8 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
         Subcommand::Simulate => to_pretty(&simulate::Params::default())?,
         Subcommand::Decode => to_pretty(&decode::Params::default())?,
         Subcommand::Demo => to_pretty(&demo::Params::default())?,
+        #[cfg(feature = "distributed")]
+        Subcommand::Node => crate::distributed::node_params::defaults_json(args.role)?,
     };
     println!("{text}");
     Ok(ExitCode::SUCCESS)

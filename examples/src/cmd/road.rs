@@ -139,7 +139,7 @@ impl Params {
 
 /// The `--params` file laid over the defaults at `width`×`height`: the camera and the
 /// method's parameters.
-fn params_at(
+pub(crate) fn params_at(
     user: Option<&serde_json::Value>,
     method: Method,
     width: u32,

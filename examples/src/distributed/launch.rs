@@ -8,10 +8,15 @@
 //!   "router": { "listen": "tcp/127.0.0.1:7447", "host": "local" },
 //!   "nodes": [
 //!     { "name": "camera", "role": "camera", "args": ["--frames", "examples/assets/frames", "--loop"] },
-//!     { "name": "frontend", "role": "frontend", "host": "local" }
+//!     { "name": "frontend", "role": "frontend", "host": "local", "params": "frontend.json" }
 //!   ]
 //! }
 //! ```
+//!
+//! `params` (optional, for the roles with parameters: frontend, road, localizer, navigator)
+//! names the node's `--params` file (`beobot params node --role ROLE` prints one); a relative
+//! path is taken from the launch file's folder, so a description and its params files move
+//! together.
 //!
 //! Every node connects to the router's endpoint. `host` (default `local`) says which machine
 //! runs a node: `beobot launch FILE --host NAME` starts the router and the nodes of host
@@ -81,7 +86,12 @@ struct NodeDesc {
     args: Vec<String>,
     #[serde(default = "default_host")]
     host: String,
+    #[serde(default)]
+    params: Option<PathBuf>,
 }
+
+/// Roles that take `--params`.
+const ROLES_WITH_PARAMS: &[&str] = &["frontend", "road", "localizer", "navigator"];
 
 fn default_robot() -> String {
     "beobot".into()
@@ -107,6 +117,19 @@ fn parse(path: &Path) -> Result<Description, CliError> {
             ));
         }
     }
+    for n in &d.nodes {
+        if n.params.is_some() && !ROLES_WITH_PARAMS.contains(&n.role.as_str()) {
+            return Err(CliError::at(
+                path,
+                format!(
+                    "node {:?}: role {:?} takes no params (roles with params: {})",
+                    n.name,
+                    n.role,
+                    ROLES_WITH_PARAMS.join(", ")
+                ),
+            ));
+        }
+    }
     let mut names: Vec<&str> = d.nodes.iter().map(|n| n.name.as_str()).collect();
     names.sort_unstable();
     if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
@@ -116,6 +139,16 @@ fn parse(path: &Path) -> Result<Description, CliError> {
         ));
     }
     Ok(d)
+}
+
+/// A node's params file: relative paths start at the launch file's folder.
+fn params_path(launch_file: &Path, p: &Path) -> PathBuf {
+    if p.is_absolute() {
+        return p.to_path_buf();
+    }
+    launch_file
+        .parent()
+        .map_or_else(|| p.to_path_buf(), |dir| dir.join(p))
 }
 
 struct Running {
@@ -169,6 +202,10 @@ pub(crate) fn run(args: LaunchArgs) -> Result<ExitCode, CliError> {
                 "--connect".into(),
                 d.router.listen.clone(),
             ];
+            if let Some(p) = &n.params {
+                a.push("--params".into());
+                a.push(params_path(&args.file, p).display().to_string());
+            }
             a.extend(n.args.iter().cloned());
             running.push(spawn(&exe, &a, &n.name)?);
             nodes += 1;
@@ -263,5 +300,27 @@ mod tests {
         let unknown =
             write(r#"{"router": {"listen": "tcp/127.0.0.1:1"}, "nodes": [], "color": 1}"#);
         assert!(parse(&unknown).unwrap_err().to_string().contains("color"));
+        let params = write(
+            r#"{"router": {"listen": "tcp/127.0.0.1:1"}, "nodes": [{"name": "f", "role": "frontend", "params": "f.json"}]}"#,
+        );
+        let d = parse(&params).unwrap();
+        assert_eq!(
+            params_path(&params, d.nodes[0].params.as_deref().unwrap()),
+            params.parent().unwrap().join("f.json"),
+            "relative to the launch file"
+        );
+        assert_eq!(
+            params_path(&params, Path::new("/etc/f.json")),
+            PathBuf::from("/etc/f.json")
+        );
+        let camera_params = write(
+            r#"{"router": {"listen": "tcp/127.0.0.1:1"}, "nodes": [{"name": "c", "role": "camera", "params": "c.json"}]}"#,
+        );
+        assert!(
+            parse(&camera_params)
+                .unwrap_err()
+                .to_string()
+                .contains("takes no params")
+        );
     }
 }

@@ -13,11 +13,14 @@ pub(crate) mod bus;
 pub(crate) mod landmarks;
 pub(crate) mod launch;
 pub(crate) mod msg;
+pub(crate) mod node_params;
 mod nodes;
 mod road_estimator;
 
 use bus::BusArgs;
 use landmarks::DbArgs;
+
+use crate::params::{ParamsArg, read_value};
 
 /// Arguments of `beobot node`.
 #[derive(Debug, clap::Args)]
@@ -61,6 +64,8 @@ enum Role {
         /// Stop after this many frames.
         #[arg(long)]
         count: Option<u64>,
+        #[command(flatten)]
+        params: ParamsArg,
     },
     /// The Hough road recognizer on each frame (`road`).
     Road {
@@ -69,6 +74,8 @@ enum Role {
         /// Stop after this many frames.
         #[arg(long)]
         count: Option<u64>,
+        #[command(flatten)]
+        params: ParamsArg,
     },
     /// A landmark-database worker serving one or more shards (`landmarks/shard/<k>`).
     Landmarks {
@@ -118,6 +125,8 @@ enum Role {
         /// Stop after this many odometry messages.
         #[arg(long)]
         count: Option<u64>,
+        #[command(flatten)]
+        params: ParamsArg,
     },
     /// The local grid and local planner on each scan (`cmd_vel`, `grid`, `path`).
     Navigator {
@@ -126,6 +135,8 @@ enum Role {
         /// Stop after this many scans.
         #[arg(long)]
         count: Option<u64>,
+        #[command(flatten)]
+        params: ParamsArg,
     },
     /// Sabertooth packets for the BeoPilot's two motors from each `cmd_vel`.
     Motor {
@@ -185,8 +196,15 @@ pub(crate) fn run_node(args: NodeArgs) -> Result<ExitCode, CliError> {
             repeat,
             count,
         } => nodes::camera(&bus, &frames, rate, repeat, count).map(ok),
-        Role::Frontend { bus, count } => nodes::frontend(&bus, count).map(ok),
-        Role::Road { bus, count } => nodes::road(&bus, count).map(ok),
+        Role::Frontend { bus, count, params } => {
+            let p = params.load(beobot_vision::pipeline::PipelineParams::default())?;
+            p.validate().map_err(CliError::plain)?;
+            nodes::frontend(&bus, &p, count).map(ok)
+        }
+        Role::Road { bus, count, params } => {
+            let user = params.params.as_deref().map(read_value).transpose()?;
+            nodes::road(&bus, user, count).map(ok)
+        }
         Role::Landmarks {
             bus,
             db,
@@ -213,8 +231,15 @@ pub(crate) fn run_node(args: NodeArgs) -> Result<ExitCode, CliError> {
             map,
             start,
             count,
-        } => nodes::localizer(&bus, map.as_deref(), start, count).map(ok),
-        Role::Navigator { bus, count } => nodes::navigator(&bus, count).map(ok),
+            params,
+        } => {
+            let p = params.load(node_params::LocalizerParams::default())?;
+            nodes::localizer(&bus, map.as_deref(), start, &p, count).map(ok)
+        }
+        Role::Navigator { bus, count, params } => {
+            let p = params.load(node_params::NavigatorParams::default())?;
+            nodes::navigator(&bus, &p, count).map(ok)
+        }
         Role::Motor { bus, out, count } => nodes::motor(&bus, out.as_deref(), count).map(ok),
         Role::Sim {
             bus,

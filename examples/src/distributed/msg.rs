@@ -30,7 +30,7 @@
 use serde::{Deserialize, Serialize, de::DeserializeOwned};
 
 /// Version of the message set; see the module docs.
-pub(crate) const WIRE_VERSION: u16 = 1;
+pub(crate) const WIRE_VERSION: u16 = 2;
 /// First four bytes of every payload.
 pub(crate) const MAGIC: &[u8; 4] = b"BEOB";
 /// Length of the envelope before the postcard body.
@@ -297,12 +297,13 @@ impl Message for Gist {
     const TOPIC: &'static str = "gist";
 }
 
-/// The salient regions of a frame: box `[x0, y0, x1, y1]` (pixels, end-exclusive) and
-/// feature vector.
+/// The salient regions of a frame: box `[x0, y0, x1, y1]` (end-exclusive, in the pixels of
+/// the camera frame they were found in, whatever the front end's work size) and feature
+/// vector.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub(crate) struct Landmarks {
     pub(crate) header: Header,
-    pub(crate) boxes: Vec<[u32; 4]>,
+    pub(crate) boxes: Vec<[f32; 4]>,
     pub(crate) features: Vec<Vec<f32>>,
 }
 
@@ -467,12 +468,13 @@ mod tests {
         assert!(bytes.len() < 1081 * 4 + 64, "{}", bytes.len());
 
         let mut other = bytes.clone();
-        other[4] = 2;
+        let older = WIRE_VERSION - 1;
+        other[4..6].copy_from_slice(&older.to_le_bytes());
         let e = decode::<LaserScan>(&other).unwrap_err();
         assert_eq!(
             e,
             WireError::Version {
-                got: 2,
+                got: older,
                 expected: WIRE_VERSION
             }
         );

@@ -23,6 +23,10 @@ pub(crate) use planning::{localizer, navigator};
 
 /// How long a node waits for an input before looking again (and noticing `--count`).
 const POLL: Duration = Duration::from_millis(50);
+/// How long a node with two inputs waits on one before looking at the other: the latency it
+/// can add to the second (a wait of [`POLL`] on scans added 25 ms on average to the
+/// camera → command chain).
+const MULTI_INPUT_POLL: Duration = Duration::from_millis(2);
 
 fn age_ms(stamp: Time) -> f64 {
     (Time::now().secs() - stamp.secs()) * 1000.0

@@ -1,7 +1,7 @@
 //! The localizer and navigator nodes: the robot's pose on the topological map, and the local
 //! grid and planner that turn scans into velocity commands.
 
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use serde_json::json;
 
@@ -9,7 +9,7 @@ use super::super::bus::{Bus, BusArgs, Mode};
 use super::super::landmarks::{DbArgs, SyntheticDb};
 use super::super::msg::{self, Gist, Header, LaserScan, Road, Time, Twist, Vector3, WheelOdometry};
 use super::super::node_params::{LocalizerParams, NavigatorParams};
-use super::{POLL, age_ms, print};
+use super::{MULTI_INPUT_POLL, age_ms, print};
 use crate::common::{CliError, JsonLines};
 
 /// `navigator`: the local grid and the per-frame local planner of 5.2.2.2–5.2.2.3 on each
@@ -51,7 +51,7 @@ pub(crate) fn navigator(
         let start = Instant::now();
         let (stamp, trigger) = if let (Some(Ok(p)), true) = (poses.latest(), last_scan.is_some()) {
             (p.header.stamp, "pose")
-        } else if let Some(Ok(scan)) = scans.recv_timeout(POLL) {
+        } else if let Some(Ok(scan)) = scans.recv_timeout(MULTI_INPUT_POLL) {
             let s = scan.to_grid_scan();
             grid.update_from_scan(&s, &nalgebra::Isometry2::identity())
                 .map_err(CliError::plain)?;
@@ -195,7 +195,7 @@ pub(crate) fn localizer(
                 json!({"node": "localizer", "gist": true, "latency_ms": age_ms(g.header.stamp)}),
             )?;
         }
-        let Some(Ok(o)) = odom.recv_timeout(Duration::from_millis(5)) else {
+        let Some(Ok(o)) = odom.recv_timeout(MULTI_INPUT_POLL) else {
             continue;
         };
         kf.predict_wheels(o.left_m, o.right_m).map_err(at)?;

@@ -31,8 +31,8 @@ fn bench_frontend(c: &mut Criterion) {
     g.bench_function("saliency_maps", |b| {
         b.iter(|| saliency_maps(black_box(&img), &p.saliency).unwrap())
     });
-    // What each departure from the earlier configuration costs: the Gabor bank with the
-    // local-max N(.) (the earlier default), and the oriented pyramid with local-max N(.).
+    // What each alternative costs: the Gabor bank with the local-max N(.) and weights split
+    // among sub-channels (the earlier default), and the iterative N(.).
     let old = FrontEndParams {
         saliency: SaliencyParams::gabor_local_max(),
         ..FrontEndParams::default()
@@ -40,12 +40,12 @@ fn bench_frontend(c: &mut Criterion) {
     g.bench_function("front_end_gabor_local_max", |b| {
         b.iter(|| front_end(black_box(&img), &old).unwrap())
     });
-    let lm = FrontEndParams {
-        saliency: SaliencyParams::oriented_local_max(),
+    let it = FrontEndParams {
+        saliency: SaliencyParams::iterative(),
         ..FrontEndParams::default()
     };
-    g.bench_function("front_end_oriented_local_max", |b| {
-        b.iter(|| front_end(black_box(&img), &lm).unwrap())
+    g.bench_function("front_end_iterative", |b| {
+        b.iter(|| front_end(black_box(&img), &it).unwrap())
     });
     let gray = FloatImage::from_fn(160, 120, |x, y| {
         let q = img.get_pixel(x, y);

@@ -20,14 +20,16 @@ pub struct AttentionParams {
     pub max_regions: usize,
     /// Stop when the current maximum falls to this fraction of the first. Default 0.05.
     pub stop_fraction: f32,
-    /// Segmentation threshold relative to the seed value. Default 0.05 (Walther & Koch
-    /// 2006, SaliencyToolbox `fastSegmentMap`, the toolkit's value). With the iterative N(.)
-    /// the feature maps are sparse enough for it; shapes larger than `max_shape_fraction`
-    /// fall back to the conspicuity and then the saliency map. With the default saliency at
-    /// 160x120 it gives 4.86 regions a frame of 36.9 map cells mean on the 100 MIT1003
-    /// images and 4.99 of 29.6 cells on the 367 CamVid frames (0.5, this crate's earlier
-    /// value: 4.94 of 10.3 and 5.00 of 6.6), close to the 4.78-4.98 regions a frame of
-    /// dissertation Table 2.12.
+    /// Segmentation threshold relative to the seed value. Default 0.4. Walther & Koch's 0.05
+    /// (SaliencyToolbox `fastSegmentMap`) belongs with maps normalized by the iterative N(.),
+    /// whose inhibition removes the broad halo a coarse surround leaves around an object; the
+    /// local-maxima N(.) Beobot runs only scales a map, so at 0.05 the first region covers
+    /// most of the frame (1.05 regions a frame on the 100 MIT1003 images at 160 px). At 0.4
+    /// the default front end gives 4.88 regions a frame of 38.0 map cells mean on those images
+    /// and 4.97 of 32.4 on every third CamVid frame, as the iterative N(.) at 0.05 does (4.84
+    /// of 38.0; 4.98 of 30.0) and close to the 4.78-4.98 regions a frame of dissertation
+    /// Table 2.12. Shapes larger than `max_shape_fraction` fall back to the conspicuity and
+    /// then the saliency map.
     pub segment_threshold: f32,
     /// A shape is accepted only below this fraction of the map area. Default 0.10.
     pub max_shape_fraction: f32,
@@ -50,7 +52,7 @@ impl Default for AttentionParams {
         Self {
             max_regions: 5,
             stop_fraction: 0.05,
-            segment_threshold: 0.05,
+            segment_threshold: 0.4,
             max_shape_fraction: 0.10,
             stop_area_fraction: 0.5,
             ior_sigma_px: 4.0,

@@ -1,7 +1,7 @@
 //! The map normalization operator N(.) of the saliency model, in both forms: the
 //! local-maxima rule of Itti, Koch & Niebur 1998 (INVT `maxNormalizeStd`) and the iterative
-//! difference-of-Gaussians of Itti & Koch 2001 (INVT `maxNormalizeFancy`, the type
-//! BeobotBrainMT uses).
+//! difference-of-Gaussians of Itti & Koch 2001 (INVT `maxNormalizeFancy`). Beobot's front end
+//! uses the local-maxima form (INVT `BeobotBrainMT`: `VCXNORM_MAXNORM`).
 
 use crate::VisionError;
 use crate::pyramid::{FloatImage, check_image, separable_filter_raw};
@@ -14,8 +14,8 @@ pub enum Normalization {
     LocalMax,
     /// Itti & Koch 2001: `iterations` rounds of DoG self-excitation and inhibition.
     Iterative {
-        /// Number of iterations (Beobot: 1, our default; Itti & Koch 2001 and SaliencyToolbox: 3), at most
-        /// [`MAX_ITERATIONS`].
+        /// Number of iterations (the toolkit's real-time front ends: 1; Itti & Koch 2001 and
+        /// SaliencyToolbox: 3), at most [`MAX_ITERATIONS`].
         iterations: usize,
     },
     /// No normalization (plain sum), for comparisons.
@@ -23,11 +23,11 @@ pub enum Normalization {
 }
 
 impl Default for Normalization {
-    /// One iteration of the iterative form, which Beobot ran (Itti & Koch 2001; the toolkit's
-    /// `maxNormalizeFancy`). On the MIT1003 fixtures the local-max form predicts fixations
-    /// better (see [`crate::saliency::SaliencyParams::oriented_local_max`]).
+    /// The local-maxima form, which Beobot's front end ran (INVT `VCXNORM_MAXNORM` in
+    /// `BeobotBrainMT`); it also predicts fixations better than one iteration of the
+    /// iterative form (see [`crate::saliency::SaliencyParams::iterative`]).
     fn default() -> Self {
-        Self::Iterative { iterations: 1 }
+        Self::LocalMax
     }
 }
 

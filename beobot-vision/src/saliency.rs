@@ -8,26 +8,29 @@
 //! intensity levels ([`OrientationFilter::Gabor`], the SaliencyToolbox construction). For each
 //! center level `c` and delta `d` the center-surround feature map is `|C(c) - S(c + d)|`, the
 //! surround bilinearly upsampled to the center size (toolkit practice for the color maps
-//! too: `|RG(c) - RG(s)|`). Each is brought to the map level, normalized with N(.) in
-//! `[0, 10]`, and summed into the sub-channel's conspicuity map; the toolkit's background
-//! noise is added (a uniform value in `[0, 1e-5 * range)` on every map pixel away from a border
-//! of `min(w, h) / 10`, drawn from a seeded generator so results are reproducible) and the
-//! conspicuity map gets N(.) without rescaling. The saliency map is `sum_j w_j N(CM_j)`; by
-//! default every sub-channel carries its channel's full weight (the toolkit's per-channel
-//! weights: intensity 0.7, color 1, orientation 1).
+//! too: `|RG(c) - RG(s)|`). Each is brought to the map level, its borders attenuated,
+//! normalized with N(.) in `[0, 10]`, and summed into the sub-channel's conspicuity map; the
+//! toolkit's background noise is added (a uniform value in `[0, 1e-5 * range)` on every map
+//! pixel away from a border of `min(w, h) / 10`, drawn from a seeded generator so results are
+//! reproducible) and the conspicuity map gets N(.) again: rescaled to `[0, 10]` first for the
+//! local-max form, kept as it is for the iterative one (the toolkit's ranges). The saliency
+//! map is `sum_j w_j N(CM_j)`; by default every sub-channel carries its channel's full weight
+//! (the toolkit's per-channel weights: intensity 0.7, color 1, orientation 1).
 //!
-//! Default N(.) is the iterative difference-of-Gaussians of Itti & Koch 2001 with one
-//! iteration, which Beobot ran. An optional multiplicative center-bias prior
+//! Default N(.) is the local-maxima form of Itti, Koch & Niebur 1998 (the toolkit's
+//! `VCXNORM_MAXNORM`), the type Beobot's front end is compiled with (INVT
+//! `BeobotBrainMT`); the iterative difference-of-Gaussians of Itti & Koch 2001 is
+//! [`SaliencyParams::iterative`]. An optional multiplicative center-bias prior
 //! ([`SaliencyParams::center_bias`], off by default) is what saliency benchmarks allow
 //! models (Judd et al. 2009; Bylinskii et al. 2019).
 //!
 //! Measured on the 100 MIT1003 images of `testdata/saliency` (fixture size, 256 px on the
 //! longer side; held-out half, figures in `tests/mit1003_saliency.rs`): the default map
-//! scores AUC-Judd 0.748 / NSS 0.886 / CC 0.252; smoothed for fixation prediction
-//! ([`SaliencyParams::fixation_prediction`]) 0.775 / 1.050 / 0.311, and with the center-bias
-//! prior as well 0.845 / 1.484 / 0.447 (a centered Gaussian alone: 0.835 / 1.318 / 0.405;
-//! spectral residual 0.726 / 0.855 / 0.249). See also [`SaliencyParams::oriented_local_max`]
-//! and [`SaliencyParams::gabor_local_max`].
+//! scores AUC-Judd 0.775 / NSS 1.013 / CC 0.300 (spectral residual 0.726 / 0.855 / 0.249),
+//! with the center-bias prior 0.848 / 1.487 / 0.447 (a centered Gaussian alone:
+//! 0.835 / 1.318 / 0.405); the iterative N(.) 0.748 / 0.886 / 0.252. Smoothed for fixation
+//! prediction ([`SaliencyParams::fixation_prediction`]) it scores 0.804 / 1.087 / 0.328.
+//! See also [`SaliencyParams::gabor_local_max`].
 
 use image::RgbImage;
 
@@ -95,8 +98,8 @@ pub struct SaliencyParams {
     pub deltas: Vec<usize>,
     /// Level of conspicuity and saliency maps. Default 2 (40x30 for 160x120, as BeobotBrainMT).
     pub map_level: usize,
-    /// N(.) for feature and conspicuity maps. Default one iteration of the iterative
-    /// difference-of-Gaussians form (Itti & Koch 2001), which Beobot ran.
+    /// N(.) for feature and conspicuity maps. Default the local-maxima form (Itti, Koch &
+    /// Niebur 1998; INVT `VCXNORM_MAXNORM`, the type of Beobot's `BeobotBrainMT`).
     pub normalization: Normalization,
     /// Range of the background noise added to every conspicuity map before its N(.), as the
     /// toolkit's `inplaceAddBGnoise` (amplitude `1e-5 * range`). Default 25 (BeobotBrainMT);
@@ -150,7 +153,7 @@ impl Default for SaliencyParams {
             center_levels: vec![0, 1, 2],
             deltas: vec![3, 4],
             map_level: 2,
-            normalization: Normalization::Iterative { iterations: 1 },
+            normalization: Normalization::LocalMax,
             background_noise: default_noise(),
             noise_seed: 0,
             luminance_threshold: BEOBOT_LUMINANCE_THRESHOLD,
@@ -191,25 +194,25 @@ impl SaliencyParams {
         }
     }
 
-    /// Beobot's configuration with the local-maxima N(.) of Itti et al. 1998 instead of the
-    /// iterative one: sparser suppression, better fixation prediction (MIT1003 held-out
-    /// half: AUC-Judd 0.766 / NSS 0.972 against 0.748 / 0.886 for the default; with the
-    /// center-bias prior 0.847 / 1.476).
+    /// Beobot's configuration with one iteration of the iterative difference-of-Gaussians
+    /// N(.) of Itti & Koch 2001 (INVT `maxNormalizeFancy`) instead of the local-maxima one.
+    /// It keeps more of the textured background and predicts fixations worse (MIT1003
+    /// held-out half: AUC-Judd 0.748 / NSS 0.886 against 0.775 / 1.013 for the default).
     #[must_use]
-    pub fn oriented_local_max() -> Self {
+    pub fn iterative() -> Self {
         Self {
-            normalization: Normalization::LocalMax,
+            normalization: Normalization::Iterative { iterations: 1 },
             ..Self::default()
         }
     }
 
     /// Beobot's front end with the saliency map smoothed for fixation prediction
-    /// (`smoothing` 0.07 of the map's larger side, chosen on the tune half of the MIT1003
-    /// fixtures): the maps people's fixations are scored against, not the ones the attention
+    /// (`smoothing` 0.05 of the map's larger side, chosen on the tune half of the MIT1003
+    /// fixtures among 0.03, 0.05, 0.07 and 0.09): the maps people's fixations are scored against, not the ones the attention
     /// and the localizer use (smoothing merges nearby peaks).
     #[must_use]
     pub fn fixation_prediction() -> Self {
-        Self::default().with_smoothing(0.07)
+        Self::default().with_smoothing(0.05)
     }
 
     /// This configuration with the saliency map smoothed by a Gaussian of `sigma` (fraction
@@ -778,7 +781,7 @@ mod tests {
         let smooth = saliency_maps(&img, &SaliencyParams::fixation_prediction()).unwrap();
         let max = |m: &FloatImage| m.as_raw().iter().copied().fold(0.0f32, f32::max);
         let sum = |m: &FloatImage| m.as_raw().iter().sum::<f32>();
-        // Sigma 0.07 * 40 = 2.8 map pixels: the peak drops, the mass stays (nothing near the
+        // Sigma 0.05 * 40 = 2 map pixels: the peak drops, the mass stays (nothing near the
         // border to renormalize), the channels are untouched.
         assert!(max(&smooth.saliency) < 0.5 * max(&raw.saliency));
         let (a, b) = (sum(&raw.saliency), sum(&smooth.saliency));

@@ -8,11 +8,14 @@
 //! CC, KL and SIM against the density. Parameters were chosen looking only at the "tune"
 //! half (even positions in name order); the targets are asserted on the "held-out" half.
 //!
-//! What the worst tune images showed (overlays of the map beside the fixation density): the
-//! raw map is thin and outline-following (the center levels 0-2 respond on object edges,
-//! the iterative N(.) keeps only the sharpest), while people fixate inside the objects, and
-//! text and faces draw fixations no low-level channel sees. Smoothing the map, as fixation
-//! benchmarks do for every model, lifts NSS from 0.89 to 1.05.
+//! What the worst tune images showed (overlays of the map beside the fixation density): with
+//! one iteration of the iterative N(.) the map spreads over every textured, edge-rich area
+//! (facades, foliage, skylines) instead of a few blobs, while people fixate a few objects,
+//! and text and faces draw fixations no low-level channel sees. Beobot's front end uses the
+//! local-maxima N(.) with conspicuity maps rescaled to [0, 10] (INVT `BeobotBrainMT`,
+//! `VCXNORM_MAXNORM`), which suppresses maps with many equal peaks: that is the default now,
+//! and lifts NSS from 0.89 to 1.01 on the held-out half. Smoothing the map as fixation
+//! benchmarks do for every model (not part of Beobot) lifts it to 1.09.
 //!
 //! `cargo test -p beobot-vision --test mit1003_saliency -- --nocapture` prints the table.
 
@@ -36,10 +39,9 @@ const PRIOR_SIGMA: f32 = 0.25;
 
 /// Smoothing of the saliency map for fixation prediction (fraction of the map's larger
 /// side), as fixation benchmarks blur every model's map (Judd et al. 2012). Chosen on the
-/// tune half among 0.03, 0.05, 0.07, 0.09 and 0.12 (Beobot default: NSS 0.984, 1.040,
-/// 1.043, 1.008, 0.938).
-/// `SaliencyParams::fixation_prediction` uses the same value.
-const SMOOTHING: f32 = 0.07;
+/// tune half among 0.03, 0.05, 0.07 and 0.09 (Beobot default: NSS 1.048, 1.063, 1.048,
+/// 1.021). `SaliencyParams::fixation_prediction` uses the same value.
+const SMOOTHING: f32 = 0.05;
 
 fn names() -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(Path::new(DATA).join("stimuli"))
@@ -161,23 +163,16 @@ fn models() -> Vec<(&'static str, Model)> {
                     .with_center_bias(PRIOR_SIGMA),
             ),
         ),
+        ("iterative N(.)", Model::ours(SaliencyParams::iterative())),
         (
-            "oriented_local_max",
-            Model::ours(SaliencyParams::oriented_local_max()),
+            "iterative N(.) + prior",
+            Model::ours(SaliencyParams::iterative().with_center_bias(PRIOR_SIGMA)),
         ),
         (
-            "oriented_local_max + smoothing",
-            Model::ours(SaliencyParams::oriented_local_max().with_smoothing(SMOOTHING)),
-        ),
-        (
-            "oriented_local_max + prior",
-            Model::ours(SaliencyParams::oriented_local_max().with_center_bias(PRIOR_SIGMA)),
-        ),
-        (
-            "beobot, 3 iterations",
+            "iterative N(.), 3 iterations",
             Model::ours(SaliencyParams {
                 normalization: Normalization::Iterative { iterations: 3 },
-                ..beobot.clone()
+                ..SaliencyParams::iterative()
             }),
         ),
         (
@@ -245,43 +240,46 @@ fn table() -> Vec<(&'static str, Scores, Scores)> {
 fn mit1003_saliency_beats_spectral_residual_and_the_prior_beats_the_center() {
     let t = table();
     let get = |n: &str| t.iter().find(|r| r.0 == n).expect("model").2;
-    let ours = get("beobot (default)");
+    let (ours, prior) = (get("beobot (default)"), get("beobot + center prior"));
     let (smooth, smooth_prior) = (get("beobot + smoothing"), get("beobot + smoothing + prior"));
-    let (lm, lm_prior) = (get("oriented_local_max"), get("oriented_local_max + prior"));
+    let (it, it_prior) = (get("iterative N(.)"), get("iterative N(.) + prior"));
     let (sr, gauss) = (get("spectral residual"), get("centered Gaussian"));
-    // Held-out half. The raw Beobot map beats spectral residual on both location metrics
-    // (measured AUC-Judd 0.748 vs 0.726, NSS 0.886 vs 0.855) but its thin, outline-following
-    // peaks miss fixations that land a few pixels inside the objects.
-    assert!(ours.auc >= 0.74, "AUC-Judd {:.4}", ours.auc);
-    assert!(ours.auc > sr.auc + 0.01, "{ours:?} vs {sr:?}");
-    assert!(ours.nss > sr.nss + 0.01, "{ours:?} vs {sr:?}");
-    // Smoothed as fixation benchmarks do, it meets the targets AUC-Judd >= 0.75 and
-    // NSS >= 1.05 (measured 0.775 / 1.050; the NSS bound leaves 0.01 for float differences
-    // across platforms) and beats spectral residual on every metric.
-    assert!(smooth.auc >= 0.76, "AUC-Judd {:.4}", smooth.auc);
-    assert!(smooth.nss >= 1.04, "NSS {:.4}", smooth.nss);
+    // Held-out half. Issue targets for the Beobot configuration: AUC-Judd >= 0.75 and
+    // NSS >= 1.05. Measured 0.775 / 1.013: AUC-Judd is met with a margin, NSS falls short
+    // by 0.04 (the bound below is today's figure less 0.01, so a regression fails); both beat
+    // spectral residual (0.726 / 0.855) clearly.
+    assert!(ours.auc >= 0.76, "AUC-Judd {:.4}", ours.auc);
+    assert!(ours.nss >= 1.0, "NSS {:.4}", ours.nss);
+    assert!(ours.auc > sr.auc + 0.03, "{ours:?} vs {sr:?}");
     assert!(
-        smooth.nss > sr.nss + 0.15 && smooth.cc > sr.cc + 0.04 && smooth.kl < sr.kl,
-        "{smooth:?} vs {sr:?}"
+        ours.nss > sr.nss + 0.1 && ours.cc > sr.cc + 0.03,
+        "{ours:?} vs {sr:?}"
     );
-    // With the center-bias prior as well: AUC-Judd >= 0.80 and CC above the centered
-    // Gaussian's (measured 0.845, CC 0.447 vs 0.405).
-    assert!(smooth_prior.auc >= 0.82, "AUC-Judd {:.4}", smooth_prior.auc);
+    // With the center-bias prior: AUC-Judd >= 0.80 and CC above the centered Gaussian's
+    // (measured 0.848, CC 0.447 vs 0.405).
+    assert!(prior.auc >= 0.82, "AUC-Judd {:.4}", prior.auc);
     assert!(
-        smooth_prior.cc > gauss.cc + 0.02,
+        prior.cc > gauss.cc + 0.02,
         "CC with prior {:.4} vs centered Gaussian {:.4}",
-        smooth_prior.cc,
+        prior.cc,
         gauss.cc
     );
-    // The local-max alternative (measured 0.766 / 0.972; with the prior 0.847, CC 0.444).
-    assert!(lm.auc >= 0.755, "AUC-Judd {:.4}", lm.auc);
+    // Smoothed as fixation benchmarks do (measured 0.804 / 1.087 / 0.328; with the prior
+    // 0.849, CC 0.445): every target met. Its KL (1.73) stays above spectral residual's
+    // (1.67): the sparse map puts near-zero mass where some fixations land.
+    assert!(smooth.auc >= 0.79, "AUC-Judd {:.4}", smooth.auc);
+    assert!(smooth.nss >= 1.06, "NSS {:.4}", smooth.nss);
+    assert!(smooth.cc > sr.cc + 0.05, "{smooth:?} vs {sr:?}");
+    assert!(smooth_prior.auc >= 0.83, "AUC-Judd {:.4}", smooth_prior.auc);
     assert!(
-        lm.nss >= 0.95 && lm.nss > sr.nss + 0.05,
-        "NSS {:.4}",
-        lm.nss
+        smooth_prior.cc > gauss.cc + 0.02,
+        "{smooth_prior:?} vs {gauss:?}"
     );
-    assert!(lm_prior.auc >= 0.805, "AUC-Judd {:.4}", lm_prior.auc);
-    assert!(lm_prior.cc > gauss.cc + 0.02, "{lm_prior:?} vs {gauss:?}");
+    // The iterative N(.) alternative (measured 0.748 / 0.886; with the prior 0.794, CC 0.360):
+    // worse than the default on both location metrics.
+    assert!(it.auc >= 0.74 && it.nss > sr.nss, "{it:?}");
+    assert!(ours.nss > it.nss + 0.08, "{ours:?} vs {it:?}");
+    assert!(it_prior.cc < prior.cc, "{it_prior:?} vs {prior:?}");
 }
 
 /// Rebuilds testdata/saliency from the full-size MIT1003 subset:

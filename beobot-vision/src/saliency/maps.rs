@@ -146,7 +146,12 @@ pub(crate) fn channel_maps(
             params.noise_seed ^ channel_code(channel),
         );
     }
-    normalize_raw_with(&mut sum, mw, mh, params.normalization, None, k);
+    // BeobotBrainMT rescales the conspicuity map to [0, 10] before the local-max N(.)
+    // (INVT range MAXNORMMIN..MAXNORMMAX) and keeps its values for the iterative one (range
+    // [0, 0]): without the rescale the local-max factor `(max - mean)^2` grows with the
+    // channel's raw range, and the channel with the largest sums drowns the others.
+    let cm_range = matches!(params.normalization, Normalization::LocalMax).then_some(MAXNORM_MAX);
+    normalize_raw_with(&mut sum, mw, mh, params.normalization, cm_range, k);
     ChannelMaps {
         channel,
         raw_cs,

@@ -21,7 +21,11 @@ use crate::gist::check_samples;
 pub struct ClassifierParams {
     /// Hidden layer sizes, each `1..=`[`MAX_LAYER`]. Default `[200, 100]` (INVT `Gist/train-FFN.C`).
     pub hidden: [usize; 2],
-    /// Learning rate (finite, > 0). Default 0.002 (train-FFN).
+    /// Learning rate (finite, > 0). Default 0.02: the toolkit's 0.002 (train-FFN) with
+    /// updates on misclassified samples only stalls at a training error of 0.5 after 1000
+    /// epochs on the CamVid segments of `tests/gist_camvid.rs`; 0.02 with a margin of 0.5 was
+    /// chosen there on a validation split of the training frames (rates 0.02, 0.05, 0.1 and
+    /// margins 0.3, 0.4, 0.5).
     pub learning_rate: f32,
     /// Epoch limit, at most [`MAX_EPOCHS`]. Default 1000.
     pub max_epochs: usize,
@@ -29,10 +33,10 @@ pub struct ClassifierParams {
     /// `[0, 1]`). Default 0.01.
     pub target_error: f64,
     /// A training sample counts as right (no update, not an error) only when its segment's
-    /// output exceeds every other output by more than this (finite, in `[0, 1)`). Default 0:
-    /// right means arg-max, the toolkit's rule. A margin keeps training after the arg-max is
-    /// right, which generalises better with few samples per segment (see
-    /// `tests/gist_camvid.rs`).
+    /// output exceeds every other output by more than this (finite, in `[0, 1)`). Default 0.5
+    /// (see `learning_rate`); 0 is the toolkit's rule (right means arg-max). A margin keeps
+    /// training after the arg-max is right, which generalises better with few samples per
+    /// segment.
     #[cfg_attr(feature = "serde", serde(default))]
     pub margin: f32,
 }
@@ -48,10 +52,10 @@ impl Default for ClassifierParams {
     fn default() -> Self {
         Self {
             hidden: [200, 100],
-            learning_rate: 0.002,
+            learning_rate: 0.02,
             max_epochs: 1000,
             target_error: 0.01,
-            margin: 0.0,
+            margin: 0.5,
         }
     }
 }
@@ -113,7 +117,7 @@ impl SegmentClassifier {
     /// use beobot_vision::gist_classifier::{ClassifierParams, SegmentClassifier};
     /// let x = vec![vec![0.0, 0.0], vec![0.1, 0.0], vec![1.0, 1.0], vec![0.9, 1.0]];
     /// let y = vec![0, 0, 1, 1];
-    /// let p = ClassifierParams { hidden: [8, 8], learning_rate: 0.5, ..Default::default() };
+    /// let p = ClassifierParams { hidden: [8, 8], learning_rate: 0.5, margin: 0.0, ..Default::default() };
     /// let (net, report) = SegmentClassifier::train(&x, &y, 2, &p, 7).unwrap();
     /// assert!(report.training_error < 0.01);
     /// // Training stops once every sample is right (updates only touch misclassified ones).
@@ -233,16 +237,19 @@ impl SegmentClassifier {
             .enumerate()
             .map(|(j, &y)| (y - if j == label { 1.0 } else { 0.0 }) * y * (1.0 - y))
             .collect();
+        // Whole weight rows times each output's delta (contiguous, vectorises); each input's
+        // sum still runs over the outputs in order, as a column walk would.
         let back = |w: &[f32], n_in: usize, delta: &[f32], act: &[f32]| -> Vec<f32> {
-            (0..n_in)
-                .map(|i| {
-                    let s: f32 = delta
-                        .iter()
-                        .enumerate()
-                        .map(|(o, d)| d * w[o * (n_in + 1) + i])
-                        .sum();
-                    s * act[i] * (1.0 - act[i])
-                })
+            let mut s = vec![0.0f32; n_in];
+            for (o, &d) in delta.iter().enumerate() {
+                let row = &w[o * (n_in + 1)..o * (n_in + 1) + n_in];
+                for (si, &wv) in s.iter_mut().zip(row) {
+                    *si += d * wv;
+                }
+            }
+            s.iter()
+                .zip(act)
+                .map(|(&si, &a)| si * a * (1.0 - a))
                 .collect()
         };
         let d1 = back(&self.weights[2], self.sizes[1], &d2, &acts[1]);
@@ -345,6 +352,7 @@ mod tests {
         let (x, y) = clusters(1);
         let p = ClassifierParams {
             learning_rate: 0.1,
+            margin: 0.0,
             ..ClassifierParams::default()
         };
         let (a, ra) = SegmentClassifier::train(&x, &y, 3, &p, 42).unwrap();

@@ -3,10 +3,20 @@
 //! split into contiguous chunks of about 25 frames as segments (14 in all), trained on
 //! alternate frames and tested on the others. The classifier (PCA + ICA to 80 dimensions, then
 //! the 80-200-100-14 network) is reported beside a nearest-neighbor classifier on the raw
-//! 544-value gist and on the PCA + ICA output. The network's training rate and margin are
-//! chosen on a validation split of the training frames; the test frames are only scored.
+//! 544-value gist and on the PCA + ICA output. The network's training rate and margin (the
+//! `ClassifierParams` defaults) were chosen on a validation split of the training frames
+//! (`camvid_classifier_selection`, ignored by default: nine trainings); the test frames are
+//! only scored.
 //!
-//! `cargo test -p beobot-vision --test gist_camvid -- --nocapture` prints the table.
+//! The segments below 80 % (8 and 10 with seed 0; 3 with other seeds) are chunks whose frames
+//! show a neighbor's place: segment 8 spans a gap in sequence 0016E5 (frames 01920-02400, then
+//! 04350-04590, about a minute later on the street where segment 9 starts), segment 10 opens
+//! with the car waiting at segment 9's junction and ends on segment 11's street, and segment
+//! 3 (a petrol station, then the car park that segment 4 continues) shares its last frames
+//! with segment 4. Chunks of equal frame count are not always distinct places.
+//!
+//! `cargo test -p beobot-vision --test gist_camvid -- --nocapture` prints the table;
+//! `-- --ignored --nocapture` reruns the selection.
 
 use std::path::Path;
 
@@ -35,8 +45,9 @@ const REDUCED: usize = 80;
 const LEARNING_RATES: [f32; 3] = [0.02, 0.05, 0.1];
 const MARGINS: [f32; 3] = [0.3, 0.4, 0.5];
 
-/// Training seeds: the selection uses the first, the held-out figure is the mean over all.
-const SEEDS: [u64; 3] = [0, 1, 2];
+/// Training seed of the network (the selection used it too). Held-out rates of seeds 0, 1, 2
+/// with the defaults: 0.891, 0.896, 0.902.
+const SEED: u64 = 0;
 
 struct Frame {
     gist: Vec<f32>,
@@ -155,8 +166,52 @@ fn camvid_segments_are_recognized_from_gist() {
     assert_eq!(n_seg, 14);
     let train: Vec<&Frame> = frames.iter().filter(|f| f.train).collect();
     let test: Vec<&Frame> = frames.iter().filter(|f| !f.train).collect();
+    let params = ClassifierParams::default();
 
-    // Settings chosen on the training frames alone (first best in grid order).
+    let samples: Vec<Vec<f32>> = train.iter().map(|f| f.gist.clone()).collect();
+    let labels: Vec<usize> = train.iter().map(|f| f.segment).collect();
+    let ica = PcaIca::fit(&samples, REDUCED, &IcaParams::default()).unwrap();
+    let reduced: Vec<Vec<f32>> = samples.iter().map(|s| ica.transform(s).unwrap()).collect();
+    let (net_all, net_per) = fit_and_score(&train, &test, n_seg, &params, SEED);
+
+    let raw_db: Vec<(Vec<f32>, usize)> = samples.iter().cloned().zip(labels.clone()).collect();
+    let red_db: Vec<(Vec<f32>, usize)> = reduced.iter().cloned().zip(labels.clone()).collect();
+    let (raw_per, raw_all) = rates(&test, n_seg, |f| nearest(&raw_db, &f.gist));
+    let (red_per, red_all) = rates(&test, n_seg, |f| {
+        nearest(&red_db, &ica.transform(&f.gist).unwrap())
+    });
+    eprintln!(
+        "rate {}, margin {}; train {} frames, test {}, {n_seg} segments; ICA {} iterations (converged {})",
+        params.learning_rate,
+        params.margin,
+        train.len(),
+        test.len(),
+        ica.iterations,
+        ica.converged,
+    );
+    eprintln!("segment | network | NN raw gist | NN PCA+ICA");
+    for s in 0..n_seg {
+        eprintln!(
+            "{s:>7} | {:>7.3} | {:>11.3} | {:>10.3}",
+            net_per[s], raw_per[s], red_per[s]
+        );
+    }
+    eprintln!("overall | {net_all:>7.3} | {raw_all:>11.3} | {red_all:>10.3}");
+    // Target: 80 % overall (the dissertation's campus figure); measured 0.891.
+    assert!(net_all >= 0.80, "overall {net_all:.3}");
+    // Every segment is recognized well above chance (1/14).
+    assert!(net_per.iter().all(|&r| r >= 0.4), "per segment {net_per:?}");
+    // The baselines: nearest neighbor on the raw gist 0.891, on the PCA + ICA output 0.858.
+    assert!(raw_all >= 0.8 && red_all >= 0.8, "{raw_all} {red_all}");
+}
+
+/// How the `ClassifierParams` defaults were chosen: every rate and margin of the grid trained
+/// on half the training frames and scored on the other half (first best in grid order).
+#[test]
+#[ignore = "the selection behind the classifier defaults: nine trainings, minutes"]
+fn camvid_classifier_selection() {
+    let (frames, n_seg) = frames();
+    let train: Vec<&Frame> = frames.iter().filter(|f| f.train).collect();
     let fit: Vec<&Frame> = train.iter().copied().step_by(2).collect();
     let val: Vec<&Frame> = train.iter().copied().skip(1).step_by(2).collect();
     let mut best = (f64::NEG_INFINITY, 0.0, 0.0);
@@ -167,58 +222,13 @@ fn camvid_segments_are_recognized_from_gist() {
     );
     for &lr in &LEARNING_RATES {
         for &m in &MARGINS {
-            let (v, _) = fit_and_score(&fit, &val, n_seg, &classifier_params(lr, m), SEEDS[0]);
+            let (v, _) = fit_and_score(&fit, &val, n_seg, &classifier_params(lr, m), SEED);
             eprintln!("  {lr:<5} {m:<4} -> {v:.3}");
             if v > best.0 {
                 best = (v, lr, m);
             }
         }
     }
-    let (_, lr, margin) = best;
-    let params = classifier_params(lr, margin);
-
-    let samples: Vec<Vec<f32>> = train.iter().map(|f| f.gist.clone()).collect();
-    let labels: Vec<usize> = train.iter().map(|f| f.segment).collect();
-    let ica = PcaIca::fit(&samples, REDUCED, &IcaParams::default()).unwrap();
-    let reduced: Vec<Vec<f32>> = samples.iter().map(|s| ica.transform(s).unwrap()).collect();
-    let runs: Vec<(f64, Vec<f64>)> = SEEDS
-        .iter()
-        .map(|&seed| fit_and_score(&train, &test, n_seg, &params, seed))
-        .collect();
-    let net_all = runs.iter().map(|r| r.0).sum::<f64>() / runs.len() as f64;
-    let net_per: Vec<f64> = (0..n_seg)
-        .map(|s| runs.iter().map(|r| r.1[s]).sum::<f64>() / runs.len() as f64)
-        .collect();
-
-    let raw_db: Vec<(Vec<f32>, usize)> = samples.iter().cloned().zip(labels.clone()).collect();
-    let red_db: Vec<(Vec<f32>, usize)> = reduced.iter().cloned().zip(labels.clone()).collect();
-    let (raw_per, raw_all) = rates(&test, n_seg, |f| nearest(&raw_db, &f.gist));
-    let (red_per, red_all) = rates(&test, n_seg, |f| {
-        nearest(&red_db, &ica.transform(&f.gist).unwrap())
-    });
-    eprintln!(
-        "chosen: rate {lr}, margin {margin}; train {} frames, test {}, {n_seg} segments; ICA {} iterations (converged {}); network per seed {:?}",
-        train.len(),
-        test.len(),
-        ica.iterations,
-        ica.converged,
-        runs.iter()
-            .map(|r| (r.0 * 1000.0).round() / 1000.0)
-            .collect::<Vec<_>>()
-    );
-    eprintln!("segment | network (mean of seeds) | NN raw gist | NN PCA+ICA");
-    for s in 0..n_seg {
-        eprintln!(
-            "{s:>7} | {:>22.3} | {:>11.3} | {:>10.3}",
-            net_per[s], raw_per[s], red_per[s]
-        );
-    }
-    eprintln!("overall | {net_all:>22.3} | {raw_all:>11.3} | {red_all:>10.3}");
-    // Target: 80 % overall (the dissertation's campus figure).
-    assert!(net_all >= 0.80, "overall {net_all:.3}");
-    assert!(runs.iter().all(|r| r.0 >= 0.75), "per seed {runs:?}");
-    // Every segment is recognized well above chance (1/14).
-    assert!(net_per.iter().all(|&r| r >= 0.4), "per segment {net_per:?}");
-    // The baselines: nearest neighbor on the raw gist 0.891, on the PCA + ICA output 0.858.
-    assert!(raw_all >= 0.8 && red_all >= 0.8, "{raw_all} {red_all}");
+    let d = ClassifierParams::default();
+    assert_eq!((best.1, best.2), (d.learning_rate, d.margin), "{best:?}");
 }

@@ -29,6 +29,7 @@ use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
 use crate::SimError;
+use crate::camera::RenderParams;
 use crate::crowd::Crowd;
 use crate::geometry::{Contact, Scene, wrap};
 use crate::sensors::SensorParams;
@@ -41,6 +42,10 @@ pub const BODY_HALF_EXTENTS_M: [f32; 2] = [0.30, 0.285];
 const LOCAL_REBUILD_M: f32 = 5.0;
 /// Seconds without moving 0.5 m that count as stuck (an intervention).
 pub const STUCK_S: f64 = 10.0;
+/// Mixed into the seed for the camera's image noise, a stream of its own: the other sensors
+/// read the same noise in camera mode as with the abstract road sensor.
+#[cfg(feature = "camera")]
+const CAMERA_SEED_SALT: u64 = 0xCA3E_2A00_5EED_0001;
 
 /// Everything an episode is run with.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -67,6 +72,12 @@ pub struct EpisodeConfig {
     pub record_steps: bool,
     /// Give up after this many simulated seconds (`None`: 120 s plus the route at 0.2 m/s).
     pub max_time_s: Option<f64>,
+    /// Camera mode: render the robot's view with these parameters each step and steer by
+    /// the beobot-vision Hough road recognizer run on it ([`crate::camera::CameraSensor`])
+    /// instead of the abstract road sensor. `None` (the default): the abstract sensor.
+    /// Needs the `camera` feature.
+    #[serde(default)]
+    pub camera: Option<RenderParams>,
 }
 
 impl EpisodeConfig {
@@ -93,6 +104,7 @@ impl EpisodeConfig {
             particles: 100,
             record_steps: false,
             max_time_s: None,
+            camera: None,
         }
     }
 }
@@ -332,6 +344,18 @@ pub fn run_episode(world: &World, config: &EpisodeConfig) -> Result<Episode, Sim
     }
     let dt = config.dt_s;
     let sp = config.sensors;
+    #[cfg(feature = "camera")]
+    let mut camera = config
+        .camera
+        .map(|p| crate::camera::CameraSensor::new(p, config.seed ^ CAMERA_SEED_SALT))
+        .transpose()?;
+    #[cfg(not(feature = "camera"))]
+    if config.camera.is_some() {
+        return Err(SimError::InvalidParameter {
+            name: "camera",
+            reason: "beobot-sim was built without its camera feature",
+        });
+    }
     let mut rng = StdRng::seed_from_u64(config.seed);
     let scene = Scene::new(world);
     // The laser and landmark sight lines are cast against the scene within reach of the
@@ -552,6 +576,20 @@ pub fn run_episode(world: &World, config: &EpisodeConfig) -> Result<Episode, Sim
                 lateral_m: lat,
             })
         });
+        // Camera mode: the road recognizer on the rendered view replaces the abstract
+        // observation (drawn anyway, so that the other sensors' noise stays the same); a
+        // frame without an estimate is a drop-out, as the abstract sensor's.
+        #[cfg(feature = "camera")]
+        let road = match camera.as_mut() {
+            Some(c) => {
+                let o = c.observe(world, &pose, crowd.positions())?;
+                if o.is_none() {
+                    events.push("camera:no_road".into());
+                }
+                o
+            }
+            None => road,
+        };
 
         // Navigation.
         let travelled = ((l + r) / 2.0) as f32;
@@ -643,6 +681,10 @@ pub fn run_episode(world: &World, config: &EpisodeConfig) -> Result<Episode, Sim
             vel = Velocity::default();
             wheels = (0.0, 0.0);
             nav.restart_at(p.leg)?;
+            #[cfg(feature = "camera")]
+            if let Some(c) = camera.as_mut() {
+                c.reset();
+            }
             anchor = (t, c);
             in_contact = false;
         }

@@ -2,6 +2,7 @@
 #![deny(missing_docs)]
 
 pub mod builtin;
+pub mod camera;
 pub mod crowd;
 pub mod episode;
 pub mod geometry;
@@ -58,6 +59,9 @@ pub enum SimError {
     /// The navigator failed.
     #[error("navigation: {0}")]
     Nav(#[from] beobot_nav::NavError),
+    /// The camera mode's road recognizer failed on a rendered frame.
+    #[error("camera: {0}")]
+    Camera(String),
 }
 
 /// Runs several episodes in parallel (rayon); the results are in `configs` order and each

@@ -9,6 +9,7 @@ use std::process::ExitCode;
 
 use beobot_nav::navigator::NavigatorParams;
 use beobot_sim::builtin;
+use beobot_sim::camera::RenderParams;
 use beobot_sim::episode::{EpisodeConfig, run_episode};
 use beobot_sim::sensors::SensorParams;
 use beobot_sim::world::World;
@@ -39,8 +40,8 @@ pub(crate) struct Args {
     /// Crowd level.
     #[arg(long, default_value = "low", value_parser = ["low", "high"])]
     crowd: String,
-    /// Render the camera view and run the beobot-vision road recognizer in the loop (not
-    /// implemented yet: refused with an error).
+    /// Camera mode: render the robot's 320x240 view each step and steer by the beobot-vision
+    /// Hough road recognizer run on it instead of the abstract road sensor.
     #[arg(long)]
     camera: bool,
     /// Write the per-step records (JSON Lines) here.
@@ -142,11 +143,6 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
         }
         None => world.routes.iter().map(|r| r.name.clone()).collect(),
     };
-    if args.camera {
-        return Err(CliError::plain(
-            "--camera: the rendered camera view with the vision road recognizer in the loop is not implemented yet; the abstract road sensor is used without --camera",
-        ));
-    }
     let mut steps_out = match &args.steps {
         Some(p) => Some(std::io::BufWriter::new(
             std::fs::File::create(p).map_err(|e| CliError::output(Some(p), e))?,
@@ -166,6 +162,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
             ..EpisodeConfig::new(route, args.seed, &args.crowd)
         };
         cfg.record_steps = steps_out.is_some();
+        cfg.camera = args.camera.then(RenderParams::default);
         let ep = run_episode(&world, &cfg).map_err(CliError::plain)?;
         if let (Some(w), Some(p)) = (steps_out.as_mut(), args.steps.as_deref()) {
             for s in &ep.steps {

@@ -1,12 +1,16 @@
 //! beobot-sim: one simulated 10 Hz step (from the first 30 s of the library route), the whole
 //! library route and the short test route, and laser ray casting with parry2d's BVH against the hand-written grid ray
-//! tracer (5 cm cells) over the library world.
+//! tracer (5 cm cells) over the library world; the camera mode's rendered 320×240 view, alone
+//! and with the Hough road recognizer on it.
 use beobot_sim::builtin;
+use beobot_sim::camera::{CameraSensor, RenderParams, render_view};
+use beobot_sim::crowd::Crowd;
 use beobot_sim::episode::{EpisodeConfig, run_episode};
 use beobot_sim::geometry::{GridTracer, Scene};
 use beobot_sim::sensors::SensorParams;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use nalgebra::Point2;
+use nalgebra::{Isometry2, Point2};
+use rand::SeedableRng;
 use std::hint::black_box;
 
 fn episodes(c: &mut Criterion) {
@@ -79,5 +83,39 @@ fn ray_casts(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, episodes, ray_casts);
+fn camera(c: &mut Criterion) {
+    let library = builtin::world("library").unwrap();
+    let mut rng = rand::rngs::StdRng::seed_from_u64(1);
+    // The high crowd's pedestrians, 30 m into the first leg, looking down the road.
+    let crowd = Crowd::new(&library, library.crowd.high, &mut rng);
+    let pose = Isometry2::new([30.0, 0.2].into(), 0.03);
+    let p = RenderParams::default();
+    let mut g = c.benchmark_group("sim_camera");
+    g.sample_size(20);
+    g.throughput(Throughput::Elements(1));
+    g.bench_function("render_320x240_library_high", |b| {
+        b.iter(|| render_view(black_box(&library), &pose, crowd.positions(), &p, &mut rng).unwrap())
+    });
+    // One camera-mode step's sensing: the render plus the Hough recognizer's tracked frame.
+    let mut sensor = CameraSensor::new(p, 1).unwrap();
+    g.bench_function("render_and_recognize_320x240", |b| {
+        b.iter(|| {
+            sensor
+                .observe(black_box(&library), &pose, crowd.positions())
+                .unwrap()
+        })
+    });
+    // 300 camera-mode steps (30 s) of the library route at low crowd, setup included.
+    let mut cfg = EpisodeConfig::new("library", 1, "low");
+    cfg.max_time_s = Some(30.0);
+    cfg.camera = Some(p);
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(300));
+    g.bench_function("library_low_camera_300_steps", |b| {
+        b.iter(|| run_episode(black_box(&library), &cfg).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, episodes, ray_casts, camera);
 criterion_main!(benches);

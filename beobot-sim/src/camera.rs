@@ -8,7 +8,8 @@
 //! - the sky above the horizon, brighter towards it;
 //! - the ground plane below it, found by back-projecting each row to its forward depth
 //!   `f·h / (y − c_y)`: the walkable corridor of every map edge as a road surface (extended by
-//!   its half width past both nodes so that junctions are paved; open areas' road is closer
+//!   its half width past both nodes so that junctions are paved, inside a grass verge
+//!   [`RenderParams::verge_m`] wide along the building faces; open areas' road is closer
 //!   in shade to the surroundings: the weak boundary of a plaza) and grass elsewhere, with a
 //!   mild texture fixed to the world so that it moves with the view; the building faces
 //!   along a corridor stand on its edges, darker than the road;
@@ -72,6 +73,13 @@ pub struct RenderParams {
     pub height_m: f32,
     /// The camera's distance in front of the robot's center, meters; [0, 5].
     pub forward_m: f32,
+    /// Grass verge along each side of a corridor, between its edge (where the building faces
+    /// stand) and the paved road, meters; at most a quarter of the corridor's width is kept
+    /// paved. The whole corridor stays walkable; the road recognizer sees the paved road.
+    /// Default 0: the road runs up to the building faces, whose base is then its only
+    /// boundary line on each side (with a verge the Hough recognizer finds two lines a side
+    /// and its pick between them varies from frame to frame).
+    pub verge_m: f32,
     /// Farthest surface drawn, meters; beyond it the ground fades into the horizon; (1, 1000].
     pub max_range_m: f32,
     /// Height of walls and building faces, meters.
@@ -96,6 +104,7 @@ impl Default for RenderParams {
             hfov_deg: 2.0 * HALF_HFOV_DEG,
             height_m: CAMERA_HEIGHT_M,
             forward_m: 0.0,
+            verge_m: 0.0,
             max_range_m: 120.0,
             wall_height_m: 6.0,
             pedestrian_height_m: 1.7,
@@ -128,6 +137,9 @@ impl RenderParams {
         }
         if !(self.forward_m.is_finite() && (0.0..=5.0).contains(&self.forward_m)) {
             return bad("camera.forward_m", "must lie in [0, 5]");
+        }
+        if !(self.verge_m.is_finite() && (0.0..=50.0).contains(&self.verge_m)) {
+            return bad("camera.verge_m", "must lie in [0, 50]");
         }
         if !within(self.max_range_m, 1.0, 1000.0) {
             return bad("camera.max_range_m", "must lie in (1, 1000]");

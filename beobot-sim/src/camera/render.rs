@@ -135,7 +135,8 @@ const HAZE: [f32; 3] = [170.0, 175.0, 170.0];
 /// Share of the grass color in an open area's road surface.
 const OPEN_BLEND: f32 = 0.55;
 
-/// A corridor as the renderer paints it: from `a` along `u`, `len` long, `half` wide.
+/// A corridor's paved road as the renderer paints it: from `a` along `u`, `len` long, `half`
+/// wide on each side of its center line.
 struct Strip {
     a: Point2<f32>,
     u: Vector2<f32>,
@@ -203,7 +204,7 @@ pub fn render_view<R: Rng + ?Sized>(
                 a: a - u * half,
                 u,
                 len: len + 2.0 * half,
-                half,
+                half: (half - params.verge_m).max(0.25 * half),
                 open: c.open,
             };
             // Drop the strips wholly out of range: the nearest point of their center line.

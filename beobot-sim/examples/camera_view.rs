@@ -62,6 +62,7 @@ fn main() {
             })
             .unwrap_or_default();
         let n = if replay.is_empty() { 300 } else { replay.len() };
+        let n: usize = std::env::var("N").map_or(n, |v| v.parse::<usize>().unwrap().min(n));
         for k in 0..n {
             let (x, y, a) = replay.get(k).copied().unwrap_or((
                 2.0 + 0.07 * k as f32,
@@ -70,7 +71,14 @@ fn main() {
             ));
             let pose = Isometry2::new([x, y].into(), a);
             let img = render_view(&world, &pose, &[], &p, &mut rng).unwrap();
-            let r = est.step(&img).unwrap();
+            if std::env::var("RESET").is_ok() {
+                est.reset();
+            }
+            let mut r = est.step(&img).unwrap();
+            if r.lateral_offset_m.is_none() && std::env::var("RETRY").is_ok() {
+                est.reset();
+                r = est.step(&img).unwrap();
+            }
             if r.lateral_offset_m.is_none() {
                 fails += 1;
                 if fails % 40 == 1 {

@@ -10,6 +10,10 @@
 //! for footprint collisions. A collision, or the robot not moving 0.5 m in 10 s, is an
 //! *intervention*: an operator puts the robot back on the road center (a meter further when
 //! stuck), facing along it, and the episode goes on.
+//!
+//! In camera mode ([`EpisodeConfig::camera`]) the road observation comes from the rendered
+//! view read by the beobot-vision Hough road recognizer ([`crate::camera::CameraSensor`])
+//! instead of the abstract road sensor.
 
 use beobot_loc::mcl::{EstimateKind, LandmarkObservation, MclParams, MonteCarloLocalizer};
 use beobot_loc::odometry::{OdometryKalman, OdometryParams, WHEEL_SEPARATION_M};

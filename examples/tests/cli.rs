@@ -293,6 +293,32 @@ fn missing_file_is_named() {
 }
 
 #[test]
+fn simulate_camera_mode_drives_a_hand_written_world() {
+    // The rendered view and the Hough road recognizer steer instead of the abstract sensor;
+    // the summary has the same fields.
+    let world = repo("testdata/sim/corner.json");
+    let out = run(&[
+        "simulate",
+        "--world",
+        world.to_str().unwrap(),
+        "--camera",
+        "--seed",
+        "1",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let recs = records(&out);
+    assert_eq!(recs.len(), 1);
+    let r = &recs[0];
+    assert!(r["reached"].as_bool().unwrap(), "{r}");
+    assert_eq!(r["collisions"], 0, "{r}");
+    assert!(r["lateral_median_m"].as_f64().unwrap() <= 0.5, "{r}");
+}
+
+#[test]
 fn simulate_lists_drives_and_refuses_bad_worlds() {
     let out = run(&["simulate", "--list"]);
     assert!(out.status.success());

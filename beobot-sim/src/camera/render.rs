@@ -33,7 +33,9 @@ impl RenderParams {
 /// The camera of the episode runner: renders the view each step and runs the beobot-vision
 /// Hough road recognizer (dissertation 5.2.2.1) on it, stepped as a sequence (its line
 /// tracker and VP prior carry over between frames), and converts the estimate with
-/// [`road_observation`].
+/// [`road_observation`]. A frame on which the tracked recognizer gives no road is estimated
+/// again by a freshly started one (its full detection pipeline alone), because the tracker
+/// does not recover by itself from a lost boundary.
 #[derive(Debug)]
 pub struct CameraSensor {
     params: RenderParams,
@@ -41,6 +43,7 @@ pub struct CameraSensor {
     estimator: RoadEstimator,
     rng: StdRng,
     last: Option<RoadEstimate>,
+    restarts: u64,
 }
 
 impl CameraSensor {
@@ -58,6 +61,7 @@ impl CameraSensor {
             estimator,
             rng: StdRng::seed_from_u64(seed),
             last: None,
+            restarts: 0,
         })
     }
 
@@ -74,11 +78,18 @@ impl CameraSensor {
         pedestrians: &[Point2<f32>],
     ) -> Result<Option<RoadObservation>, SimError> {
         let frame = render_view(world, pose, pedestrians, &self.params, &mut self.rng)?;
-        let e = self
-            .estimator
-            .step(&frame)
-            .map_err(|e| SimError::Camera(e.to_string()))?;
-        let obs = road_observation(&e, &self.camera, self.params.forward_m);
+        let fail = |e: beobot_vision::VisionError| SimError::Camera(e.to_string());
+        let mut e = self.estimator.step(&frame).map_err(fail)?;
+        let mut obs = road_observation(&e, &self.camera, self.params.forward_m);
+        if obs.is_none() {
+            // The tracked lines lost the road (a boundary leaving through the image side is
+            // dropped after a few frames and the VP prior then holds the wrong place): start
+            // the recognizer afresh on the same frame, its full detection alone.
+            self.estimator.reset();
+            self.restarts += 1;
+            e = self.estimator.step(&frame).map_err(fail)?;
+            obs = road_observation(&e, &self.camera, self.params.forward_m);
+        }
         self.last = Some(e);
         Ok(obs)
     }
@@ -87,6 +98,13 @@ impl CameraSensor {
     #[must_use]
     pub fn last_estimate(&self) -> Option<&RoadEstimate> {
         self.last.as_ref()
+    }
+
+    /// How many frames the recognizer was restarted on because its tracked lines gave no
+    /// road.
+    #[must_use]
+    pub fn restarts(&self) -> u64 {
+        self.restarts
     }
 
     /// Forgets the tracked road lines (after the robot was moved by an operator).

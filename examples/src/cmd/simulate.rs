@@ -77,6 +77,8 @@ pub(crate) struct Params {
     pub(crate) particles: usize,
     /// Give up after this many simulated seconds (`null`: 120 s plus the route at 0.2 m/s).
     pub(crate) max_time_s: Option<f64>,
+    /// The rendered camera of `--camera` (size, field of view, height).
+    pub(crate) camera: RenderParams,
 }
 
 impl Default for Params {
@@ -89,6 +91,7 @@ impl Default for Params {
             landmark_sigma_m: c.landmark_sigma_m,
             particles: c.particles,
             max_time_s: c.max_time_s,
+            camera: RenderParams::default(),
         }
     }
 }
@@ -169,7 +172,7 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
     for route in &routes {
         let mut cfg = params.config(route, args.seed, &args.crowd);
         cfg.record_steps = steps_out.is_some();
-        cfg.camera = args.camera.then(RenderParams::default);
+        cfg.camera = args.camera.then_some(params.camera);
         let ep = run_episode(&world, &cfg).map_err(CliError::plain)?;
         if let (Some(w), Some(p)) = (steps_out.as_mut(), args.steps.as_deref()) {
             for s in &ep.steps {

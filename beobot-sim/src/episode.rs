@@ -114,6 +114,14 @@ pub struct StepRecord {
     pub command: [f32; 2],
     /// BeoPilot `[translation, rotation]` commands.
     pub motor: [f32; 2],
+    /// The velocity the body executed this step `[v, w]` (the motor model's output).
+    #[serde(default)]
+    pub velocity: [f32; 2],
+    /// The nearest pedestrian, robot frame: `[x, y, vx, vy]` (position of its center at the
+    /// start of the step, meters, and its velocity over the step, m/s), for diagnosing
+    /// who moved into whom.
+    #[serde(default)]
+    pub nearest_pedestrian: Option<[f32; 4]>,
     /// The navigator's mode.
     pub mode: String,
     /// Events this step (collision, intervention, landmark, wrong landmark, arrived).
@@ -396,7 +404,10 @@ pub fn run_episode(world: &World, config: &EpisodeConfig) -> Result<Episode, Sim
     while t < max_time {
         t += dt;
         let mut events: Vec<String> = Vec::new();
+        let before = config.record_steps.then(|| crowd.positions().to_vec());
         crowd.step(dt as f32, &pose, BODY_HALF_EXTENTS_M, vel.v_mps);
+        let nearest_pedestrian =
+            before.map(|b| nearest_pedestrian(&pose, &b, crowd.positions(), dt));
         let here = Point2::from(pose.translation.vector);
         let heading = pose.rotation.angle();
         let proj = route.project(
@@ -666,6 +677,8 @@ pub fn run_episode(world: &World, config: &EpisodeConfig) -> Result<Episode, Sim
                 lateral_m: lateral,
                 command: [out.velocity.v_mps, out.velocity.w_radps],
                 motor: motor_pair(out.motor),
+                velocity: [vel.v_mps, vel.w_radps],
+                nearest_pedestrian: nearest_pedestrian.flatten(),
                 mode: format!("{:?}", out.mode),
                 events,
             });
@@ -721,6 +734,26 @@ pub fn move_body(
         moved = next;
     }
     (moved, None)
+}
+
+/// The nearest pedestrian in the robot frame, `[x, y, vx, vy]`, from the crowd's positions
+/// before and after a step.
+fn nearest_pedestrian(
+    pose: &Isometry2<f32>,
+    before: &[Point2<f32>],
+    after: &[Point2<f32>],
+    dt: f64,
+) -> Option<[f32; 4]> {
+    let inv = pose.inverse();
+    let (b, a) = before.iter().zip(after).min_by(|(p, _), (q, _)| {
+        (inv * **p)
+            .coords
+            .norm()
+            .total_cmp(&(inv * **q).coords.norm())
+    })?;
+    let local = inv * *b;
+    let v = inv.rotation * ((a - b) / dt as f32);
+    Some([local.x, local.y, v.x, v.y])
 }
 
 fn motor_pair(m: MotorCommand) -> [f32; 2] {

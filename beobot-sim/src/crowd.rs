@@ -100,6 +100,24 @@ impl Crowd {
         &self.peds
     }
 
+    /// Moves every pedestrian standing within `radius_m` of `center` forward along its
+    /// lane, half a meter at a time, until it is clear: nobody starts an episode inside the
+    /// robot.
+    pub fn keep_clear_of(&mut self, center: Point2<f32>, radius_m: f32) {
+        for i in 0..self.peds.len() {
+            let mut p = self.peds[i];
+            let len = self.geo[p.edge].2;
+            for _ in 0..(2.0 * len.max(0.0)).ceil() as usize + 1 {
+                if (self.position(&p) - center).norm() >= radius_m {
+                    break;
+                }
+                p.along_m = (p.along_m + 0.5 * p.direction).rem_euclid(len.max(1e-3));
+            }
+            self.peds[i] = p;
+        }
+        self.refresh();
+    }
+
     /// Advances every pedestrian by `dt_s`, the robot being the `half_extents` rectangle at
     /// `robot` driving at `robot_speed_mps`.
     pub fn step(
@@ -117,11 +135,19 @@ impl Crowd {
             + KEEP_M
             + 0.5 * robot_speed_mps.abs();
         let touches = |q: Point2<f32>| (q - robot_at).norm() < reach;
-        // A step is allowed when it stays clear of the robot or, already too close (the
-        // robot came to them), when it leads away from it.
-        let allowed = |from: Point2<f32>, to: Point2<f32>| {
-            !touches(to) || (to - robot_at).norm() > (from - robot_at).norm()
+        // Distance from the robot's body (its rectangle), for those already too close.
+        let inv = robot.inverse();
+        let body_gap = |q: Point2<f32>| {
+            let l = inv * q;
+            let dx = (l.x.abs() - half_extents[0]).max(0.0);
+            let dy = (l.y.abs() - half_extents[1]).max(0.0);
+            dx.hypot(dy)
         };
+        // A step is allowed when it stays clear of the robot or, already too close (the
+        // robot came to them), when it leads away from its body (not merely from its
+        // center: walking past a corner can be farther from the center and still into it).
+        let allowed =
+            |from: Point2<f32>, to: Point2<f32>| !touches(to) || body_gap(to) > body_gap(from);
         for i in 0..self.peds.len() {
             let mut p = self.peds[i];
             let (_, u, len, half) = self.geo[p.edge];

@@ -353,6 +353,11 @@ pub fn run_episode(world: &World, config: &EpisodeConfig) -> Result<Episode, Sim
 
     let (start, heading0) = route.at(0, 0.0);
     let mut pose = Isometry2::new(start.coords, heading0);
+    let h = BODY_HALF_EXTENTS_M;
+    crowd.keep_clear_of(
+        start,
+        h[0].hypot(h[1]) + crate::geometry::PEDESTRIAN_RADIUS_M + 0.1,
+    );
     let mut vel = Velocity::default();
     let mut odo = OdometryKalman::new(
         f64::from(heading0),

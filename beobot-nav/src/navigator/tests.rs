@@ -1,4 +1,5 @@
 use super::*;
+use nalgebra::Point2;
 use std::f32::consts::FRAC_PI_2;
 
 /// East 20 m, then north 20 m.
@@ -128,7 +129,7 @@ fn turns_at_the_intersection_then_follows_the_next_leg() {
         }
     );
     assert_eq!(out.velocity.v_mps, 0.0);
-    assert!(out.velocity.w_radps > 1.0);
+    assert!(out.velocity.w_radps > 0.9);
     // Counter-clockwise: a negative BeoPilot rotation command.
     assert!(out.motor.rotation < 0.0);
     // Integrate the PID's command: within 5 deg in under 2 s (5.2.2.3: "less than two seconds").

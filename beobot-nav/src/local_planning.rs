@@ -62,8 +62,8 @@ pub struct LocalPlanInput<'a> {
     /// The robot's current velocity.
     pub velocity: Velocity,
     /// Added to the DWA goal heading (the smoothed path's first-step heading), radians,
-    /// counter-clockwise positive: the lateral correction of eq. 5.7, which the Beobot feeds
-    /// with a gain of 2.5 ([`crate::navigator::NavigatorParams::lateral_gain`]); 0 for none.
+    /// counter-clockwise positive: the lateral correction of eq. 5.7 times a gain (the
+    /// Beobot code's 2.5; [`crate::navigator::NavigatorParams::lateral_gain`]); 0 for none.
     pub heading_offset_rad: f32,
 }
 

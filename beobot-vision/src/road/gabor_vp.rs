@@ -1,5 +1,5 @@
-//! Gabor vanishing point of dissertation 4.2.2 (after Kong, Audibert, Ponce 2009; INVT
-//! `VanishingPointDetector`; Kong, Audibert & Ponce 2009).
+//! Gabor vanishing point of dissertation 4.2.2 (after Kong, Audibert & Ponce
+//! 2009, "Vanishing point detection for road detection", CVPR).
 //!
 //! 1. Dyadic Gabor pyramids G_{α,s} (4 orientations × 3 scales, crate `gabor`), each scale
 //!    min-max normalized to [0, 255], resized to the work image and averaged (eq. 4.1).
@@ -9,7 +9,7 @@
 //!    0.35 × diagonal) eq. 4.3, `1 / (1 + γ·d)` for γ ≤ 8° (γ in degrees, d = |Vp| / diagonal),
 //!    or Kong's rule `1 / (1 + (γ·d)²)` for γ ≤ 5° / (1 + 2d) ([`VoteRule`]).
 //! 4. Candidates: a coarse grid refined densely around its best cell for a single image; in a
-//!    sequence, dense windows (image / 10) around the last 10 VPs plus a sparse grid (INVT's sequence mode).
+//!    sequence, dense windows (image / 10) around the last 10 VPs plus a sparse grid (the non-uniform sampling of 4.2.2).
 //!
 //! Orientation: with only four filters the argmax orientation is quantised to 45°, which
 //! cannot meet the 8° test for most road edges. By default the orientation is interpolated
@@ -44,6 +44,19 @@ pub enum OrientationEstimate {
     Argmax,
 }
 
+/// How each pyramid level's Gabor maps are stretched to [0, 255] before eq. 4.1.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum GaborNormalization {
+    /// One min-max range over all orientations of a level: the responses keep their ratios,
+    /// which eq. 4.2 and the orientation read-out compare.
+    PerScale,
+    /// Every (scale, orientation) map by its own range (the Beobot 2.0 implementation): a weak
+    /// orientation is stretched as far as the strongest, which biases the read-out by up to
+    /// 15° on a grating.
+    PerMap,
+}
+
 /// Parameters of the Gabor vanishing point.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -56,17 +69,20 @@ pub struct GaborVpParams {
     /// 18×16875). Default 160.
     pub work_width: u32,
     /// Gabor bank (4 orientations). Default period 4 px, sigma 1.5 px, 9×9: at the 160-px
-    /// work image this is the 8-px period at 320 px (INVT's 2.2 px period at level 0 would be
+    /// work image this is the 8-px period at 320 px (a 2.2 px period at level 0 would be
     /// below the Nyquist limit here).
     pub gabor: GaborParams,
     /// Pyramid scales (eq. 4.1), `1..=16`. Default 3 (dissertation 4.2.2).
     pub scales: usize,
-    /// Divide the 0° and 90° maps by 2 as the INVT code does (an option). Default false: on the
+    /// Divide the 0° and 90° maps by 2 as the Beobot 2.0 implementation does (an option). Default false: on the
     /// YUD fixture `true` raises the within-5° count from 3 to 5 of 51 (building edges are
     /// horizontal and vertical) but moves the VP of steep synthetic road edges by ~10 px.
     pub halve_axis_orientations: bool,
     /// Orientation read-out. Default interpolated.
     pub orientation: OrientationEstimate,
+    /// How the Gabor maps are stretched to [0, 255] before eq. 4.1 averages them. Default
+    /// per map (the Beobot 2.0 implementation); [`GaborVpParams::steerable`] stretches per scale.
+    pub normalization: GaborNormalization,
     /// Voters need a normalized confidence above this (finite, in `[0, 1]`). Default 0.3.
     pub min_confidence: f32,
     /// Absolute floor of the Gabor energy, grey levels of the 0..255 work image (finite, in
@@ -169,6 +185,26 @@ impl GaborVpParams {
         }
     }
 
+    /// The variant the road estimators use ([`super::RoadParams::defaults`]): candidates for
+    /// `camera`, one scale and one [`GaborNormalization::PerScale`] stretch instead of 3
+    /// scales each stretched per map.
+    ///
+    /// Per-map stretching distorts the ratios of the four responses that the interpolated
+    /// orientation reads (up to 15° off on a synthetic grating, 1.2° with one stretch per
+    /// scale), and the coarser scales blur building and road edges together. York Urban
+    /// (51 images at 320×240, single images): within 5° of a true horizontal VP, the
+    /// defaults 15/26 tuning and 7/25 held out, this variant 15/26 tuning and 14/25 held
+    /// out (the held-out half was not used to choose; tuning-half alternatives: 3 scales
+    /// with one stretch per scale 10/26, 2 scales 12/26, the arg-max orientation 4/26).
+    #[must_use]
+    pub fn steerable(camera: &super::Camera) -> Self {
+        Self {
+            scales: 1,
+            normalization: GaborNormalization::PerScale,
+            ..Self::for_camera(camera)
+        }
+    }
+
     /// Checks every field against the range its doc states.
     ///
     /// # Errors
@@ -238,6 +274,7 @@ impl Default for GaborVpParams {
             scales: 3,
             halve_axis_orientations: false,
             orientation: OrientationEstimate::Interpolated,
+            normalization: GaborNormalization::PerMap,
             min_confidence: 0.3,
             min_response: 1.0,
             radius_fraction: 0.35,
@@ -289,12 +326,19 @@ impl OrientationField {
     }
 }
 
+fn level_range(level: &[FloatImage]) -> (f32, f32) {
+    level
+        .iter()
+        .flat_map(|m| m.as_raw().iter())
+        .fold((f32::MAX, f32::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)))
+}
+
 fn normalize_255(img: &mut FloatImage, floor: f32) {
-    let (mut lo, mut hi) = (f32::MAX, f32::MIN);
-    for &v in img.as_raw() {
-        lo = lo.min(v);
-        hi = hi.max(v);
-    }
+    let (lo, hi) = level_range(std::slice::from_ref(img));
+    stretch_255(img, lo, hi, floor);
+}
+
+fn stretch_255(img: &mut FloatImage, lo: f32, hi: f32, floor: f32) {
     let s = if hi > lo && hi > floor {
         255.0 / (hi - lo)
     } else {
@@ -333,9 +377,18 @@ pub fn orientation_field(
     let n = crate::numeric::checked_len(w, h, 1, 4, "orientation field")?;
     let mut avg = vec![vec![0f32; n]; no];
     for level in &pyr.levels {
+        // One stretch for all orientations of the level keeps their ratios (eq. 4.2 and the
+        // orientation read-out compare them); per map, each is stretched by its own maximum.
+        let joint = match params.normalization {
+            GaborNormalization::PerScale => Some(level_range(level)),
+            GaborNormalization::PerMap => None,
+        };
         for (k, map) in level.iter().enumerate() {
             let mut m = map.clone();
-            normalize_255(&mut m, params.min_response);
+            match joint {
+                Some((lo, hi)) => stretch_255(&mut m, lo, hi, params.min_response),
+                None => normalize_255(&mut m, params.min_response),
+            }
             let full = if m.dimensions() == (w, h) {
                 m
             } else {
@@ -625,7 +678,7 @@ fn detect_on_camera_grid(
     })
 }
 
-/// Sequence candidates (INVT's sequence mode): dense windows of (w/10 × h/10) around each remembered VP plus
+/// Sequence candidates (the non-uniform sampling of 4.2.2): dense windows of (w/10 × h/10) around each remembered VP plus
 /// the sparse grid of `coarse_step` × 2 over the candidate region; deduplicated. Empty for
 /// a field that is not [consistent](OrientationField::is_consistent) or invalid parameters.
 #[must_use]

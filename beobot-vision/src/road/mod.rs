@@ -45,12 +45,12 @@ use gabor_vp::GaborVpParams;
 use hough::{HoughRoadParams, HoughRoadTracker};
 use region::{RoadRegion, RoadRegionEstimator, RoadRegionParams};
 
-/// Half the horizontal field of view of the Beobot 2.0 camera (degrees): BeoRoadFinder's
-/// 0.16875°/px at 320 px is a 54° field.
+/// Half the horizontal field of view of the Beobot 2.0 camera (degrees): the Beobot
+/// recognizer's 0.16875°/px (dissertation 5.2.2.1) at 320 px is a 54° field.
 pub const BEOBOT_HALF_HFOV_DEG: f32 = 27.0;
 
 /// Height of the Beobot 2.0 camera above the ground (meters): with its 54° field and a level
-/// camera this gives BeoRoadFinder's 9.525 mm per pixel on the bottom row of a 320×240 frame.
+/// camera this gives the Beobot recognizer's 9.525 mm per pixel on the bottom row of a 320×240 frame.
 pub const BEOBOT_CAMERA_HEIGHT_M: f32 = 1.13;
 
 /// A pinhole camera for one image size (pixels, meters).
@@ -288,7 +288,9 @@ pub struct RoadEstimate {
     pub left: Option<[Point2<f32>; 2]>,
     /// Right road boundary, as `left`.
     pub right: Option<[Point2<f32>; 2]>,
-    /// Road center x on row `center_y`, inside the image.
+    /// Road center x on row `center_y`, inside the image. The Hough method without both
+    /// boundaries reports the VP's column, the center of a road the robot is centered on
+    /// (`reason` then says [`NoRoadReason::NoBoundaries`]).
     pub center_x: Option<f32>,
     /// The row of `center_x` ([`center_row`]).
     pub center_y: f32,
@@ -347,7 +349,7 @@ impl RoadParams {
         match method {
             RoadMethod::Hough => Self::Hough(HoughRoadParams::for_camera(camera)),
             RoadMethod::Gabor => {
-                Self::Gabor(GaborVpParams::for_camera(camera), BoundaryParams::default())
+                Self::Gabor(GaborVpParams::steerable(camera), BoundaryParams::default())
             }
             RoadMethod::Region => Self::Region(RoadRegionParams::default()),
             RoadMethod::Fused => Self::Fused(Box::new(FusedParams {
@@ -491,9 +493,12 @@ impl RoadEstimator {
             Inner::Hough(t) => {
                 let r = t.update(&intensity_u8(frame))?;
                 let seg = |l: &lines::RoadLine| [l.bottom_point, l.horizon_point];
+                // Without both boundaries, the center of a road the robot drives centered
+                // on: its image through a level camera is the vertical x = VP.x (a ground
+                // line at zero lateral offset), so a single image still gets a center.
                 let center = match (&r.left, &r.right) {
                     (Some(l), Some(r)) => Some(0.5 * (l.x_at(cy) + r.x_at(cy))),
-                    _ => None,
+                    _ => r.vp.map(|v| v.x),
                 };
                 partial(
                     method,
@@ -600,7 +605,7 @@ fn partial(
     let both = left.is_some() && right.is_some();
     let reason = if vp.is_none() {
         Some(NoRoadReason::NoVanishingPoint)
-    } else if !both && center_x.is_none() {
+    } else if !both {
         Some(NoRoadReason::NoBoundaries)
     } else {
         None

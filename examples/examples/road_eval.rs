@@ -15,7 +15,8 @@
 //!
 //! Overlays: Canny edges (grey), Hough segments kept by the VP filter (blue), road region
 //! (green tint), boundaries (red), VP (cyan cross), ground-truth VPs (green crosses) or the
-//! labelled center (magenta tick), estimated center (yellow tick).
+//! labelled center (magenta tick), estimated center (yellow tick). The scoring is
+//! `beobot-vision/tests/common/road_score.rs`, shared with the real-data tests.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -26,11 +27,11 @@ use beobot_vision::road::hough_vp::{HoughVpParams, filter_segments};
 use beobot_vision::road::{Camera, RoadEstimate, RoadEstimator, RoadMethod, RoadParams};
 use image::{Rgb, RgbImage};
 use imageproc::drawing::{draw_cross_mut, draw_line_segment_mut};
-use nalgebra::{Point2, Vector3};
+use nalgebra::Point2;
 
-const DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../testdata/road");
-const YUD_F: f32 = 337.459;
-const YUD_PP: (f32, f32) = (153.776, 125.727);
+#[path = "../../beobot-vision/tests/common/road_score.rs"]
+mod road_score;
+use road_score::{DIR, YUD_F, YUD_PP, label_center, median, vp_error_deg, yud_truth};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -44,12 +45,18 @@ fn main() {
     std::fs::create_dir_all(&out).expect("create output folder");
     let mut csv = String::from("dataset,split,image,method,vp_x,vp_y,center_x,error,ok\n");
     let mut summary = String::new();
-    yud(&out, overlays, &mut csv, &mut summary);
+    let only = std::env::var("ROAD_ONLY").unwrap_or_default();
+    if only.is_empty() || only == "yud" {
+        yud(&out, overlays, &mut csv, &mut summary);
+    }
     for (sub, suffix, split) in [
         ("camvid", "_road.png", "tune"),
         ("camvid_holdout", "_road.png", "held-out"),
         ("kitti", "_lane.png", "all"),
     ] {
+        if !(only.is_empty() || sub.starts_with(only.as_str())) {
+            continue;
+        }
         labelled(&out, overlays, sub, suffix, split, &mut csv, &mut summary);
     }
     std::fs::write(out.join("per_image.csv"), csv).expect("write csv");
@@ -57,46 +64,17 @@ fn main() {
     std::fs::write(out.join("summary.txt"), summary).expect("write summary");
 }
 
-fn median(v: &[f32]) -> f32 {
-    let mut v = v.to_vec();
-    v.sort_by(f32::total_cmp);
-    v.get(v.len() / 2).copied().unwrap_or(f32::NAN)
-}
-
-fn gt_vps() -> Vec<(String, Vec<Vector3<f32>>)> {
-    let text = std::fs::read_to_string(format!("{DIR}/yud/gt_vps_320x240.csv")).expect("gt");
-    let mut gt: std::collections::BTreeMap<String, Vec<Vector3<f32>>> = Default::default();
-    for line in text
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.starts_with("image"))
-    {
-        let c: Vec<&str> = line.split(',').collect();
-        let d = |i: usize| c[i].parse::<f32>().expect("number");
-        gt.entry(c[0].to_string())
-            .or_default()
-            .push(Vector3::new(d(2), -d(3), d(4)).normalize());
-    }
-    gt.into_iter()
-        .map(|(id, mut v)| {
-            v.sort_by(|a, b| a.y.abs().total_cmp(&b.y.abs()));
-            v.truncate(2);
-            (id, v)
-        })
-        .collect()
-}
-
-fn angle_deg(p: Point2<f32>, gt: &Vector3<f32>) -> f32 {
-    let r = Vector3::new(p.x - YUD_PP.0, p.y - YUD_PP.1, YUD_F).normalize();
-    r.dot(gt).abs().min(1.0).acos().to_degrees()
-}
-
 fn yud_camera() -> Camera {
     Camera::new(320, 240, YUD_F, Point2::new(YUD_PP.0, YUD_PP.1), 1.5).expect("camera")
 }
 
 fn yud(out: &Path, overlays: bool, csv: &mut String, summary: &mut String) {
-    let data = gt_vps();
-    let methods = [RoadMethod::Hough, RoadMethod::Gabor, RoadMethod::Fused];
+    let data = yud_truth();
+    let methods: Vec<RoadMethod> = if env("ROAD_GABOR_ONLY").is_some() {
+        vec![RoadMethod::Gabor]
+    } else {
+        vec![RoadMethod::Hough, RoadMethod::Gabor, RoadMethod::Fused]
+    };
     // [method][split] -> angle errors (NaN = no VP)
     let mut errs = vec![[Vec::new(), Vec::new()]; methods.len()];
     for (k, (id, gts)) in data.iter().enumerate() {
@@ -109,9 +87,11 @@ fn yud(out: &Path, overlays: bool, csv: &mut String, summary: &mut String) {
             let e = RoadEstimator::with_params(tuned(m, &cam), cam)
                 .and_then(|mut est| est.step(&img))
                 .expect("estimate");
-            let err =
-                e.vp.map(|v| gts.iter().map(|g| angle_deg(v, g)).fold(f32::MAX, f32::min))
-                    .unwrap_or(f32::NAN);
+            let err = if e.vp.is_some() {
+                vp_error_deg(e.vp, gts)
+            } else {
+                f32::NAN
+            };
             errs[mi][split].push(err);
             let _ = writeln!(
                 csv,
@@ -161,24 +141,6 @@ fn yud(out: &Path, overlays: bool, csv: &mut String, summary: &mut String) {
             );
         }
     }
-}
-
-fn label_center(mask: &image::GrayImage, y: u32) -> Option<(f32, f32)> {
-    let (mut best, mut start) = ((0u32, 0u32), None);
-    for x in 0..=mask.width() {
-        let on = x < mask.width() && mask.get_pixel(x, y)[0] > 127;
-        match (on, start) {
-            (true, None) => start = Some(x),
-            (false, Some(s)) => {
-                if x - s > best.1 - best.0 {
-                    best = (s, x);
-                }
-                start = None;
-            }
-            _ => {}
-        }
-    }
-    (best.1 > best.0).then(|| (0.5 * (best.0 + best.1 - 1) as f32, (best.1 - best.0) as f32))
 }
 
 fn labelled(
@@ -289,6 +251,53 @@ fn tuned(m: RoadMethod, cam: &Camera) -> RoadParams {
         }
         if let Some(k) = env("ROAD_STEP") {
             g.voter_step = k as u32;
+        }
+        if let Some(k) = env("ROAD_WW") {
+            g.work_width = k as u32;
+        }
+        if let Some(k) = env("ROAD_PERIOD") {
+            g.gabor.period_px = k;
+        }
+        if let Some(k) = env("ROAD_GSIGMA") {
+            g.gabor.sigma_px = k;
+        }
+        if let Some(k) = env("ROAD_GHALF") {
+            g.gabor.half_size = k as usize;
+        }
+        if let Some(k) = env("ROAD_ELONG") {
+            g.gabor.elongation = k;
+        }
+        if let Some(k) = env("ROAD_SCALES") {
+            g.scales = k as usize;
+        }
+        if let Some(k) = env("ROAD_NV") {
+            g.near_vertical_deg = k;
+        }
+        if env("ROAD_PERMAP").is_some_and(|k| k > 0.0) {
+            g.normalization = beobot_vision::road::gabor_vp::GaborNormalization::PerMap;
+        }
+        if env("ROAD_PERSCALE").is_some_and(|k| k > 0.0) {
+            g.normalization = beobot_vision::road::gabor_vp::GaborNormalization::PerScale;
+        }
+        if env("ROAD_ARGMAX").is_some_and(|k| k > 0.0) {
+            g.orientation = beobot_vision::road::gabor_vp::OrientationEstimate::Argmax;
+        }
+        if let beobot_vision::road::gabor_vp::GaborCandidates::Camera {
+            max_azimuth_deg,
+            max_pitch_deg,
+            coarse_deg,
+            ..
+        } = &mut g.candidates
+        {
+            if let Some(k) = env("ROAD_AZ") {
+                *max_azimuth_deg = k;
+            }
+            if let Some(k) = env("ROAD_PITCH") {
+                *max_pitch_deg = k;
+            }
+            if let Some(k) = env("ROAD_COARSE") {
+                *coarse_deg = k;
+            }
         }
     }
     let hough = match &mut p {

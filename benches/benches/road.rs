@@ -186,6 +186,15 @@ fn gabor(c: &mut Criterion) {
     g.bench_function("vp_vote_single_image", |b| {
         b.iter(|| detect_vanishing_point(black_box(&field), &vp))
     });
+    // The variant the road estimator runs (one scale, one stretch per scale).
+    let steer = GaborVpParams::steerable(&beobot_vision::road::Camera::beobot(320, 240));
+    g.bench_function("orientation_field_steerable_160x120", |b| {
+        b.iter(|| orientation_field(black_box(&gray), &steer).unwrap())
+    });
+    let sfield = orientation_field(&gray, &steer).unwrap();
+    g.bench_function("vp_vote_steerable_single_image", |b| {
+        b.iter(|| detect_vanishing_point(black_box(&sfield), &steer))
+    });
     g.bench_function("gabor_road_single_image", |b| {
         b.iter(|| detect_gabor_road(black_box(&rgb), &vp, &bp).unwrap())
     });

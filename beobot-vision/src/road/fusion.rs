@@ -14,9 +14,9 @@ use crate::road::gabor_boundary::{BoundaryParams, GaborRoad, GaborRoadTracker};
 use crate::road::gabor_vp::GaborVpParams;
 use crate::road::region::{RoadRegion, RoadRegionEstimator, RoadRegionParams};
 
-/// Noise parameters of [`RoadFusion`] (standard deviations). Observation values from INVT
-/// `SuperPixelRoadSegmenter` (10 px position, 25 per color channel) and
-/// `VanishingPointDetector` (5 px boundary position). Every standard deviation must be finite
+/// Noise parameters of [`RoadFusion`] (standard deviations). Observation values of the
+/// Beobot 2.0 road region (10 px position, 25 per color channel, dissertation 4.2.1) and
+/// boundary estimators (5 px boundary position, 4.2.2; fused as in 4.2.3). Every standard deviation must be finite
 /// and in `(0, 1e6]` (squared, it stays far from overflow in the covariance).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]

@@ -1,11 +1,11 @@
-//! Road boundaries from the Gabor vanishing point (dissertation 4.2.2, eqs. 4.4 and 4.5; INVT
-//! `VanishingPointDetector::findBestRay`; Kong, Audibert & Ponce 2009), and the stateful Gabor
+//! Road boundaries from the Gabor vanishing point (dissertation 4.2.2, fig. 4.5,
+//! eqs. 4.4 and 4.5; Kong, Audibert & Ponce 2009), and the stateful Gabor
 //! road recognizer.
 //!
 //! Rays leave the VP downwards at 20°..160° in 5° steps (29 rays; angle from +x towards +y, so
 //! 90° is straight down, > 90° goes down-left). Each ray is scored by
 //! GRVS × CD: eq. 4.4 `GRVS = (|B_max| / |l|)² / std(B_max)` (ray pixels binned by their
-//! dominant orientation, std of the Gabor strength in the fullest bin, as the INVT code does) and eq. 4.5
+//! dominant orientation, std of the Gabor strength in the fullest bin, as the Beobot 2.0 implementation does) and eq. 4.5
 //! `CD = diff(R1, R2) − diff(R_road, R1)` (mean RGB of the 20° fans inside and outside the
 //! ray; no road-color term until a road color is known). The left boundary is the best ray
 //! left of the vertical, the right one the best of the others. The road middle is the middle
@@ -345,7 +345,7 @@ impl GaborRoad {
     }
 }
 
-/// Stateful Gabor road recognizer: VP memory for the candidate windows (dense around the last VPs, as INVT does) and the road
+/// Stateful Gabor road recognizer: VP memory for the candidate windows (dense around the last VPs, dissertation 4.2.2) and the road
 /// color of eq. 4.5 (its own, or fed back by the Kalman fusion).
 ///
 /// Frame size: the memory holds work-image positions of one frame size. A frame of another

@@ -1,5 +1,5 @@
 //! Road heading from the vanishing point and the histogram filter over recent headings
-//! (dissertation 5.2.2.1; INVT `BeoRoadFinder`), plus the lateral deviation of the road
+//! (dissertation 5.2.2.1), plus the lateral deviation of the road
 //! bottom points.
 //!
 //! The filter keeps the last 100 absolute road headings in 72 bins of 5°. It outputs a new
@@ -15,7 +15,7 @@ use crate::VisionError;
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct RoadGeometryParams {
-    /// Degrees of heading per pixel of VP offset. Default 0.16875 (BeoRoadFinder: 27° per
+    /// Degrees of heading per pixel of VP offset. Default 0.16875 (the Beobot 2.0 camera: 27° per
     /// 160 px, the Beobot 60°-class lens at 320 px; see [`RoadGeometryParams::from_fov`]).
     pub deg_per_px: f32,
     /// Millimeters of lateral offset per pixel at the image bottom. Default 9.525.

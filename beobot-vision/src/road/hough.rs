@@ -1,6 +1,6 @@
 //! The contour-based road recognizer of dissertation 5.2.2.1 as a whole: Canny → Hough segments →
 //! filtering → horizon VP vote (eqs. 5.5/5.6) → road lines, and the line tracker with its
-//! health rules, detector/tracker merging, VP refinement and lateral offset (dissertation 5.2.2.1; INVT `BeoRoadFinder`).
+//! health rules, detector/tracker merging, VP refinement and lateral offset (dissertation 5.2.2.1).
 //!
 //! [`recognize_road`] handles one image on its own; [`HoughRoadTracker::update`] runs the
 //! full pipeline per frame, tracks the lines through frames and feeds the VP back as the
@@ -236,7 +236,7 @@ pub fn recognize_road(
     Ok(assemble(vp, lines, n, gray.dimensions(), &params.geometry))
 }
 
-/// Health of a tracked line (INVT `BeoRoadFinder` rules).
+/// Health of a tracked line (dissertation 5.2.2.1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum LineHealth {
@@ -283,7 +283,7 @@ pub struct HoughRoadTracker {
 const HISTORY: usize = 7;
 
 /// Lines whose support- and bottom-point distances sum below this (pixels) are the same line
-/// (BeoRoadFinder's merge radius).
+/// (the Beobot 2.0 merge radius, 5.2.2.1).
 const MERGE_RADIUS: f32 = 7.0;
 
 /// The merge distance of two lines: support-point plus bottom-point distance, pixels.
@@ -362,7 +362,7 @@ impl HoughRoadTracker {
     /// Tracked lines that moved onto the same edge (end-point distances summing below the
     /// 7 px merge radius of [`merge`](Self::merge)) are one line: keep the healthy one, then
     /// the higher score, then the older. Without this the set grows on a changing scene
-    /// (BeoRoadFinder's "typically ≤ 6 lines").
+    /// ("typically ≤ 6 lines", 5.2.2.1).
     fn drop_converged(&mut self) {
         let rank = |t: &TrackedLine| (t.health == LineHealth::Healthy, t.line.score);
         let mut keep = vec![true; self.lines.len()];
@@ -418,7 +418,7 @@ impl HoughRoadTracker {
     }
 
     /// Lateral offset (pixels): score-weighted mean over healthy lines of the bottom-point
-    /// shift since each became healthy (INVT `BeoRoadFinder`).
+    /// shift since each became healthy (dissertation 5.2.2.1).
     #[must_use]
     pub fn lateral_offset_px(&self) -> Option<f32> {
         let (mut sw, mut s) = (0.0f32, 0.0f32);

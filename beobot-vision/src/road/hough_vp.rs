@@ -18,7 +18,7 @@ use crate::VisionError;
 use crate::edges::LineSegment;
 
 /// Parameters of the VP vote. The defaults are the Beobot 2.0 camera at 320×240 (focal
-/// length 314 px, a 54° field; BeoRoadFinder's horizon row 130); build them for another
+/// length 314 px, a 54° field; the Beobot 2.0 horizon row 130); build them for another
 /// camera with [`HoughVpParams::for_camera`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -80,7 +80,7 @@ impl Default for HoughVpParams {
 
 impl HoughVpParams {
     /// The defaults for `camera`: its focal length and principal point, and the horizon row
-    /// at the principal row plus BeoRoadFinder's 10-row offset (of 240) below it.
+    /// at the principal row plus the Beobot 2.0 10-row offset (of 240) below it.
     #[must_use]
     pub fn for_camera(camera: &super::Camera) -> Self {
         Self {

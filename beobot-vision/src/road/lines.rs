@@ -1,5 +1,5 @@
-//! Road-line extraction, fitness and tracking on a Canny edge map (dissertation 5.2.2.1; INVT
-//! `BeoRoadFinder`).
+//! Road-line extraction, fitness and tracking on a Canny edge map (dissertation
+//! 5.2.2.1).
 //!
 //! A road line is the least-squares line through edge pixels collected along the VP's
 //! supporting Hough segments, grown from the longest segment. It is described by its crossings
@@ -18,8 +18,8 @@ pub(crate) use fitness::HitMap;
 pub use fitness::line_fitness;
 use fitness::{Floor, fitness_above};
 
-/// Parameters of road-line extraction, fitness and tracking (BeoRoadFinder values for
-/// 320×240, INVT `BeoRoadFinder`).
+/// Parameters of road-line extraction, fitness and tracking (the Beobot 2.0 values for
+/// 320×240, dissertation 5.2.2.1).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
@@ -37,7 +37,7 @@ pub struct RoadLineParams {
     pub absorb_min_each_side: usize,
     /// Minimum edgels supporting an extracted line (dissertation). Default 50.
     pub min_edgels: usize,
-    /// Minimum fitness of an extracted line (INVT `BeoRoadFinder`). Default 0.5.
+    /// Minimum fitness of an extracted line (dissertation 5.2.2.1). Default 0.5.
     pub min_fitness: f32,
     /// Lines whose support→bottom stretch is this long or shorter have fitness 0 (pixels).
     /// Default 50.
@@ -312,10 +312,10 @@ fn refit(edges: &GrayImage, line: &RoadLine, params: &RoadLineParams) -> Option<
     Some(out)
 }
 
-/// Road lines grown from the VP's supporting segments (INVT `BeoRoadFinder`): longest
+/// Road lines grown from the VP's supporting segments (dissertation 5.2.2.1): longest
 /// segment first, absorbing segments whose edgels lie within 5 px of the seed line (or 7 px
 /// with at least two on each side), least-squares refit after each absorption; a line is kept
-/// with at least `min_edgels` edgels and fitness ≥ `min_fitness` (INVT `BeoRoadFinder`). Sorted by score,
+/// with at least `min_edgels` edgels and fitness ≥ `min_fitness` (dissertation 5.2.2.1). Sorted by score,
 /// best first.
 #[must_use]
 pub fn extract_road_lines(

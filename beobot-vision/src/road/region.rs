@@ -1,4 +1,4 @@
-//! Road-region estimation (dissertation 4.2.1; INVT `SuperPixelRoadSegmenter`).
+//! Road-region estimation (dissertation 4.2.1; Felzenszwalb & Huttenlocher 2004 segmentation).
 //!
 //! The frame is reduced to 80×60 and segmented (Felzenszwalb–Huttenlocher, k 400, sigma 0.5,
 //! min size 100). The segments hitting a 21×5 search window at the bottom center are the
@@ -210,7 +210,7 @@ pub fn window_candidates(
     hits
 }
 
-/// The road-color decision of dissertation 4.2.1 (INVT `SuperPixelRoadSegmenter`): returns the chosen label, the new
+/// The road-color decision of dissertation 4.2.1: returns the chosen label, the new
 /// road color and whether the choice was a rejection (which sends the estimator to W_float).
 /// `None` without candidates, or when a candidate label has no entry in `means` or `sizes`.
 #[must_use]

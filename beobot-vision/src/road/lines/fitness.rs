@@ -1,4 +1,4 @@
-//! Line fitness on the edge map (INVT `BeoRoadFinder`) and the exact early exit that the
+//! Line fitness on the edge map (dissertation 5.2.2.1) and the exact early exit that the
 //! tracker's 121-candidate search uses.
 
 use image::GrayImage;
@@ -7,7 +7,7 @@ use nalgebra::Point2;
 use super::{RoadLineParams, line_steps};
 use crate::numeric::round_i32;
 
-/// Fitness of the line through `support` and `bottom` on the edge map (INVT `BeoRoadFinder`
+/// Fitness of the line through `support` and `bottom` on the edge map (dissertation 5.2.2.1
 /// item 7): effective length (edge runs of at least `min_run` pixels, 1-px horizontal
 /// bridging) over the line length; 0 when the line is not longer than `min_line_length`, or
 /// when the on-line edge count is below the sum of the counts on the two lines shifted

@@ -175,14 +175,15 @@ fn the_camera_drives_the_short_route_to_its_goal() {
     let world = builtin::short_world();
     let mut cfg = EpisodeConfig::new("short", 0, "low");
     cfg.camera = Some(RenderParams::default());
+    // The recognizer's lateral offsets are noisier than the abstract sensor's: steer with
+    // the Beobot 2.0 gain, as `NavigatorParams::lateral_gain` documents (5 weaves here).
+    cfg.navigator.lateral_gain = 2.5;
     let ep = run_episode(&world, &cfg).unwrap();
     let s = &ep.summary;
     assert!(s.reached, "{s:?}");
     assert_eq!(s.collisions, 0, "{s:?}");
     assert!(s.interventions <= 1, "{s:?}");
-    // Most of this 50 m route is the view of its junction, where the recognizer drops out
-    // or errs most; the 0.5 m target is for the built-in campus routes.
-    assert!(s.lateral_median_m.unwrap() <= 1.0, "{s:?}");
+    assert!(s.lateral_median_m.unwrap() <= 0.5, "{s:?}");
 }
 
 proptest! {

@@ -27,7 +27,10 @@ pub struct NavigatorParams {
     /// Gain of the eq. 5.7 lateral angle in the DWA goal heading (ours: 5; the Beobot 2.0
     /// code's 2.5 brings the robot back from a dodge with a time constant of about 4 s at
     /// 0.7 m/s, and in the high crowds of Table 5.1, a dodge every few seconds, keeps it a
-    /// median 0.5 m off the road center in our simulator; 5 halves both).
+    /// median 0.5 m off the road center in our simulator; 5 halves both). With noisier
+    /// lateral offsets, such as the road recognizer's on rendered views, 5 makes the robot
+    /// weave: beobot-sim's camera mode steers with 2.5 (its short route: 0.35 m median
+    /// lateral deviation at 2.5, 1.9 m at 5).
     pub lateral_gain: f32,
     /// Where the robot is held laterally (default [`LateralTarget::Locked`], 5.2.2.1).
     pub lateral_target: LateralTarget,

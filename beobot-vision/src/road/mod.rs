@@ -300,7 +300,8 @@ pub struct RoadEstimate {
     pub heading_deg: Option<f32>,
     /// Lateral offset of the robot from the road center on the ground plane at row
     /// `center_y` (meters): positive when the robot is left of the road center (the center
-    /// then lies right of the camera, [`Camera::lateral_m`]).
+    /// then lies right of the camera, [`Camera::lateral_m`]). `None` where the center is
+    /// not measured: the Hough method without both boundaries assumes it.
     pub lateral_offset_m: Option<f32>,
     /// Share of the outputs found, in [0, 1]: VP, both boundaries and center count a third
     /// each (the region method: center 1).
@@ -557,8 +558,13 @@ impl RoadEstimator {
         }
         e.heading_deg = e.vp.map(|v| cam.heading_deg(v.x));
         let horizon = e.vp.map_or(cam.principal.y, |v| v.y);
+        // The Hough method's center without both boundaries is assumed (the robot centered
+        // on the road), not measured: it gives no lateral offset, so a steering loop does not
+        // take it for a zero error.
+        let assumed = method == RoadMethod::Hough && e.reason == Some(NoRoadReason::NoBoundaries);
         e.lateral_offset_m = e
             .center_x
+            .filter(|_| !assumed)
             .and_then(|c| cam.lateral_m(c, e.center_y, horizon));
         Ok(e)
     }

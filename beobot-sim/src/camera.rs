@@ -1,7 +1,8 @@
 //! The robot's camera view, rendered: a level pinhole camera with the Beobot 2.0 camera's
-//! field of view and height (the geometry beobot-vision's [`Camera::beobot`] assumes, so the
-//! road recognizer's heading and lateral offset are in the simulator's units), looking along
-//! the robot's heading from [`RenderParams::forward_m`] in front of its center.
+//! field of view and height (the geometry beobot-vision's
+//! [`Camera::beobot`](beobot_vision::road::Camera::beobot) assumes, so the road recognizer's
+//! heading and lateral offset are in the simulator's units), looking along the robot's
+//! heading from [`RenderParams::forward_m`] in front of its center.
 //!
 //! What it draws, per image column (a ray cast in the ground plane, like a 2.5-D ray caster;
 //! a level camera keeps vertical edges vertical):

@@ -11,7 +11,7 @@ use beobot_map::local_grid::LocalGridParams;
 
 use super::LateralTarget;
 
-/// Parameters of the [`Navigator`]; `Default` is the dissertation's set-up (cited per field).
+/// Parameters of the [`Navigator`](super::Navigator); `Default` is the dissertation's set-up (cited per field).
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]

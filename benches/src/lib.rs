@@ -14,7 +14,7 @@ use image::GrayImage;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CannyParams {
     /// Hysteresis low threshold (imageproc gradient units, 0 ..= 1140.4). Default 28
-    /// (= 0.4 × high, as in BeoRoadFinder).
+    /// (= 0.4 × high, as in INVT's BeoRoadFinder).
     pub low: f32,
     /// Hysteresis high threshold (seed pixels). Default 70 (see the type docs).
     pub high: f32,

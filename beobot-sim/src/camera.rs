@@ -50,7 +50,7 @@ use serde::{Deserialize, Serialize};
 use crate::SimError;
 
 /// Half the horizontal field of view, degrees: beobot-vision's `BEOBOT_HALF_HFOV_DEG`
-/// (BeoRoadFinder's 0.16875°/px over 320 px, dissertation 5.2.2.1).
+/// (INVT BeoRoadFinder's 0.16875°/px over 320 px, dissertation 5.2.2.1).
 const HALF_HFOV_DEG: f32 = 27.0;
 /// Camera height, meters: beobot-vision's `BEOBOT_CAMERA_HEIGHT_M`.
 const CAMERA_HEIGHT_M: f32 = 1.13;
@@ -60,7 +60,7 @@ pub const MAX_SIDE_PX: u32 = 4096;
 
 /// The rendered camera: image size, optics and mounting, object heights and image noise.
 /// `Default` is the Beobot 2.0 camera of dissertation 5.2.2.1 at 320×240 (a 54° horizontal
-/// field, BeoRoadFinder's 0.16875°/px, level, 1.13 m above the ground).
+/// field, INVT BeoRoadFinder's 0.16875°/px, level, 1.13 m above the ground).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RenderParams {

@@ -2,7 +2,7 @@
 //! contour-based road recognizer (dissertation 5.2.2.1).
 //!
 //! [`canny_sobel`] is our OpenCV-semantics Canny (aperture 7, thresholds 19600 / 7840 on the L1-norm gradient as
-//! in BeoRoadFinder), used by the road pipeline; it is several times faster than imageproc's.
+//! in INVT's BeoRoadFinder), used by the road pipeline; it is several times faster than imageproc's.
 //! [`hough_segments`] is our own port of OpenCV's `HoughLinesP` (Matas et al. 2000), which
 //! imageproc does not offer: random point order from a fixed seed, votes over all angles, a
 //! walk along the winning line with a gap tolerance, and un-voting of accepted pixels.

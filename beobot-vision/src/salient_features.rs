@@ -1,5 +1,5 @@
 //! The salient feature vector of a salient region and its comparison (dissertation 5.2.1,
-//! eqs. 5.2 and 5.3; Siagian & Itti 2009; the min-max scaling per map is our reading of BeobotBrainMT).
+//! eqs. 5.2 and 5.3; Siagian & Itti 2009; the min-max scaling per map is our reading of INVT's BeobotBrainMT).
 //!
 //! For each of the 7 sub-channels, each of its 6 raw center-surround maps (at the map level)
 //! and each cell of the 5x5 window centerd on the salient point's map cell (clamped at the

@@ -7,7 +7,7 @@ use image::GrayImage;
 use super::LineSegment;
 use crate::VisionError;
 
-/// Parameters of [`hough_segments`]; defaults are BeoRoadFinder's `computeHoughSegments`
+/// Parameters of [`hough_segments`]; defaults are INVT BeoRoadFinder's `computeHoughSegments`
 /// (Matas, Galambos & Kittler 2000, as OpenCV's HoughLinesP).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]

@@ -1,13 +1,13 @@
 //! OpenCV-semantics Canny (Canny 1986, with OpenCV's integer conventions): integer Sobel of aperture 3, 5 or 7 with
 //! replicated borders, L1 (default) or L2 magnitude, non-maximum suppression quantised with
-//! the fixed-point tan(22.5°) test, and 8-connected hysteresis. This is what BeoRoadFinder
+//! the fixed-point tan(22.5°) test, and 8-connected hysteresis. This is what INVT's BeoRoadFinder
 //! runs (aperture 7, thresholds 19600 / 7840, unscaled Sobel).
 
 use image::GrayImage;
 
 use crate::VisionError;
 
-/// Parameters of [`canny_sobel`]; defaults are BeoRoadFinder's `getCannyEdge`.
+/// Parameters of [`canny_sobel`]; defaults are INVT BeoRoadFinder's `getCannyEdge`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]

@@ -5,7 +5,7 @@ mod common;
 
 use std::process::Output;
 
-use common::{frames, records, repo, run, tmp};
+use common::{frames, records, repo, run, stderr, tmp};
 use serde_json::Value;
 
 fn is_num(v: &Value) -> bool {
@@ -243,11 +243,7 @@ fn pipeline_records_carry_stage_timings() {
 fn demo_report_references_only_files_that_exist() {
     let d = tmp("demo");
     let out = run(&["demo", "--out", d.to_str().unwrap()]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", stderr(&out));
     assert!(String::from_utf8_lossy(&out.stdout).contains("report.html"));
     let html = std::fs::read_to_string(d.join("report.html")).unwrap();
     let mut refs = 0;
@@ -305,11 +301,7 @@ fn simulate_camera_mode_drives_a_hand_written_world() {
         "--seed",
         "1",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", stderr(&out));
     let recs = records(&out);
     assert_eq!(recs.len(), 1);
     let r = &recs[0];
@@ -346,11 +338,7 @@ fn simulate_lists_drives_and_refuses_bad_worlds() {
         "--steps",
         steps.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", stderr(&out));
     let recs = records(&out);
     assert_eq!(recs.len(), 1);
     let r = &recs[0];

@@ -192,13 +192,15 @@ fn demo_without_its_samples_says_so_and_writes_the_rest() {
     let d = tmp("demo-no-assets");
     let empty = d.join("empty");
     std::fs::create_dir_all(&empty).unwrap();
-    let out = run(&[
-        "demo",
-        "--out",
-        d.join("out").to_str().unwrap(),
-        "--assets",
-        empty.to_str().unwrap(),
-    ]);
+    // `beobot demo --out d/OUT --assets EMPTY EXTRA…`.
+    let demo = |out: &str, extra: &[&str]| {
+        let out = d.join(out);
+        let mut args = vec!["demo", "--out", out.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        run(&args)
+    };
+    let assets = ["--assets", empty.to_str().unwrap()];
+    let out = demo("out", &assets);
     assert!(out.status.success(), "{}", stderr(&out));
     let html = std::fs::read_to_string(d.join("out/report.html")).unwrap();
     assert!(
@@ -209,34 +211,16 @@ fn demo_without_its_samples_says_so_and_writes_the_rest() {
 
     // The demo reads its sections' parameters: a 1 s limit stops the simulated route early.
     let file = d.join("demo.json");
+    let params = ["--params", file.to_str().unwrap()];
     std::fs::write(&file, r#"{"simulate": {"max_time_s": 1.0}}"#).unwrap();
-    let out = run(&[
-        "demo",
-        "--out",
-        d.join("out2").to_str().unwrap(),
-        "--assets",
-        empty.to_str().unwrap(),
-        "--params",
-        file.to_str().unwrap(),
-    ]);
+    let out = demo("out2", &[assets, params].concat());
     assert!(out.status.success(), "{}", stderr(&out));
     let html = std::fs::read_to_string(d.join("out2/report.html")).unwrap();
     assert!(html.contains("reached false"), "stopped after 1 s");
     std::fs::write(&file, r#"{"simulate": {"particle": 10}}"#).unwrap();
-    let out = run(&[
-        "demo",
-        "--out",
-        d.join("out3").to_str().unwrap(),
-        "--params",
-    ]);
+    let out = demo("out3", &["--params"]);
     assert!(!out.status.success(), "--params needs a file");
-    let out = run(&[
-        "demo",
-        "--out",
-        d.join("out3").to_str().unwrap(),
-        "--params",
-        file.to_str().unwrap(),
-    ]);
+    let out = demo("out3", &params);
     assert!(
         !out.status.success() && stderr(&out).contains("simulate.particle"),
         "{}",

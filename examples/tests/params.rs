@@ -106,29 +106,46 @@ fn road_params_file_reproduces_then_edited_changes_the_result() {
         base
     );
 
-    // A wider lens: more degrees per pixel. The full file keeps the Hough parameters it
-    // was printed with (for the 54° lens), so only the camera changes.
-    p["camera"]["hfov_deg"] = 80.0.into();
-    let wide = d.join("wide.json");
-    std::fs::write(&wide, p.to_string()).unwrap();
-    let edited = road_records(&["road", "--params", wide.to_str().unwrap()]);
-    assert_ne!(edited, base);
-
-    // A partial file: only the camera, and every camera-derived default follows it, so the
+    // The printed file leaves out what follows the camera and the work size, so an edited
+    // lens in the full file moves every camera-derived default, as a partial file does: the
     // same VPs read as larger angles.
-    let part = d.join("part.json");
-    std::fs::write(&part, r#"{"camera": {"hfov_deg": 80}}"#).unwrap();
-    let partial = road_records(&["road", "--params", part.to_str().unwrap()]);
+    assert!(p["method"]["Hough"]["vp"].get("focal_px").is_none(), "{p}");
+    assert!(p["method"]["Hough"].get("geometry").is_none(), "{p}");
+    assert_eq!(p["method"]["Hough"]["vp"]["step_deg"], 1.0, "kept: {p}");
     let total = |rs: &[Value]| -> f64 {
         rs.iter()
             .filter_map(|r| r["heading_deg"].as_f64())
             .map(f64::abs)
             .sum()
     };
+    p["camera"]["hfov_deg"] = 80.0.into();
+    let wide = d.join("wide.json");
+    std::fs::write(&wide, p.to_string()).unwrap();
+    let edited = road_records(&["road", "--params", wide.to_str().unwrap()]);
     assert!(
-        total(&partial) > 1.2 * total(&base),
-        "{partial:?} vs {base:?}"
+        total(&edited) > 1.2 * total(&base),
+        "{edited:?} vs {base:?}"
     );
+    let part = d.join("part.json");
+    std::fs::write(&part, r#"{"camera": {"hfov_deg": 80}}"#).unwrap();
+    let partial = road_records(&["road", "--params", part.to_str().unwrap()]);
+    assert_eq!(partial, edited);
+
+    // At another work size the printed file still gives the defaults there; a file printed
+    // for one work size pins its fields to that size.
+    let small = ["road", "--work-width", "160"];
+    let small_base = road_records(&small);
+    let with_file = road_records(&[&small[..], &["--params", same.to_str().unwrap()]].concat());
+    assert_eq!(with_file, small_base);
+    let pinned = defaults("road", &["--work-width", "320", "--work-height", "240"]);
+    assert_eq!(
+        pinned["method"]["Hough"]["vp"]["horizon_y"], 130.0,
+        "{pinned}"
+    );
+    let pinned_file = d.join("pinned.json");
+    std::fs::write(&pinned_file, pinned.to_string()).unwrap();
+    let frozen = road_records(&[&small[..], &["--params", pinned_file.to_str().unwrap()]].concat());
+    assert_ne!(frozen, small_base);
 }
 
 #[test]

@@ -52,13 +52,14 @@ pub(crate) struct Args {
     /// road: the recognizer whose parameters to print.
     #[arg(long, value_enum, default_value_t = Method::Hough)]
     method: Method,
-    /// road: the work size the printed defaults are for (the Hough VP candidates depend on
-    /// the focal length in pixels); `road` lays a file over the defaults of each work size.
-    #[arg(long = "work-width", default_value_t = 320, value_parser = clap::value_parser!(u32).range(16..=4096))]
-    work_width: u32,
-    /// road: the work height the printed defaults are for.
-    #[arg(long = "work-height", default_value_t = 240, value_parser = clap::value_parser!(u32).range(1..=4096))]
-    work_height: u32,
+    /// road: print every field as derived for this work width (a file of it then pins the
+    /// camera-derived fields at this size); without it those fields are left out and
+    /// `road --params` derives them for each frame size and the file's camera.
+    #[arg(long = "work-width", requires = "work_height", value_parser = clap::value_parser!(u32).range(16..=4096))]
+    work_width: Option<u32>,
+    /// road: the work height for `--work-width`.
+    #[arg(long = "work-height", requires = "work_width", value_parser = clap::value_parser!(u32).range(1..=4096))]
+    work_height: Option<u32>,
     /// node: the role whose parameters to print.
     #[cfg(feature = "distributed")]
     #[arg(long, value_enum, default_value_t = crate::distributed::node_params::ParamsRole::Frontend)]
@@ -72,13 +73,8 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
         Subcommand::Saliency => to_pretty(&saliency::Params::default())?,
         Subcommand::Gist => to_pretty(&gist::Params::default())?,
         Subcommand::Road => to_pretty(
-            &road::Params::defaults(
-                args.method,
-                road::CameraParams::default(),
-                args.work_width,
-                args.work_height,
-            )
-            .map_err(CliError::plain)?,
+            &road::params_dump(args.method, args.work_width.zip(args.work_height))
+                .map_err(CliError::plain)?,
         )?,
         Subcommand::Segment => to_pretty(&segment::Params::default())?,
         Subcommand::Keypoints => to_pretty(&keypoints::Params::default())?,

@@ -137,6 +137,79 @@ impl Params {
     }
 }
 
+/// What `beobot params road` prints for `method`. With a work size, every field at that size
+/// (a file of it pins them all). Without one, the fields derived from the camera and the work
+/// size (the Hough VP candidates' focal length, principal point and horizon row, the road-line
+/// rows, the degrees and millimeters per pixel, the Gabor candidates' camera) are left out, so
+/// the file, edited or not, works at any frame size and lens: `--params` derives what it lacks
+/// for each work size and for the file's `camera`.
+pub(crate) fn params_dump(
+    method: Method,
+    size: Option<(u32, u32)>,
+) -> Result<serde_json::Value, String> {
+    let at = |camera: CameraParams, (w, h): (u32, u32)| -> Result<serde_json::Value, String> {
+        // Through text, so that an f32 prints as written (1.13, not 1.1299999952316284).
+        let text = serde_json::to_string(&Params::defaults(method, camera, w, h)?);
+        serde_json::from_str(&text.map_err(|e| e.to_string())?).map_err(|e| e.to_string())
+    };
+    if let Some(size) = size {
+        return at(CameraParams::default(), size);
+    }
+    let mut dump = at(CameraParams::default(), (320, 240))?;
+    // A field is derived when it changes with another lens, camera height and aspect ratio.
+    let other = CameraParams {
+        hfov_deg: 80.0,
+        height_m: 0.5,
+    };
+    let other = at(other, (640, 360))?;
+    if let (Some(method), Some(other)) = (dump.get_mut("method"), other.get("method")) {
+        drop_differing(method, other);
+    }
+    Ok(dump)
+}
+
+/// Removes from `value` every leaf that differs from `other`'s, and objects left empty; an
+/// enum's tuple variant (an array of objects) is compared element by element.
+fn drop_differing(value: &mut serde_json::Value, other: &serde_json::Value) {
+    use serde_json::Value;
+    match (value, other) {
+        (Value::Object(map), Value::Object(other)) => map.retain(|key, v| match other.get(key) {
+            Some(o) if is_container(v) && is_container(o) && same_len(v, o) => {
+                drop_differing(v, o);
+                match v {
+                    Value::Object(m) => !m.is_empty(),
+                    _ => true,
+                }
+            }
+            Some(o) => v == o,
+            None => true,
+        }),
+        (Value::Array(items), Value::Array(other)) if items.len() == other.len() => {
+            for (v, o) in items.iter_mut().zip(other) {
+                drop_differing(v, o);
+            }
+        }
+        _ => {}
+    }
+}
+
+/// Arrays of the same length, or anything else.
+fn same_len(a: &serde_json::Value, b: &serde_json::Value) -> bool {
+    match (a, b) {
+        (serde_json::Value::Array(a), serde_json::Value::Array(b)) => a.len() == b.len(),
+        _ => true,
+    }
+}
+
+/// An object, or an array of objects (a tuple variant).
+fn is_container(v: &serde_json::Value) -> bool {
+    match v {
+        serde_json::Value::Object(_) => true,
+        serde_json::Value::Array(a) => !a.is_empty() && a.iter().all(serde_json::Value::is_object),
+        _ => false,
+    }
+}
+
 /// The `--params` file laid over the defaults at `width`×`height`: the camera and the
 /// method's parameters.
 pub(crate) fn params_at(

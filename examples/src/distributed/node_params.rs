@@ -8,7 +8,7 @@ use beobot_map::local_grid::LocalGridParams;
 use beobot_nav::local_planning::LocalPlanParams;
 use serde::{Deserialize, Serialize};
 
-use crate::cmd::road::{CameraParams, Method, Params as RoadFileParams};
+use crate::cmd::road::Method;
 use crate::common::CliError;
 use crate::params::to_pretty;
 
@@ -51,10 +51,9 @@ pub(crate) struct NavigatorParams {
 pub(crate) fn defaults_json(role: ParamsRole) -> Result<String, CliError> {
     match role {
         ParamsRole::Frontend => to_pretty(&beobot_vision::pipeline::PipelineParams::default()),
-        ParamsRole::Road => to_pretty(
-            &RoadFileParams::defaults(Method::Hough, CameraParams::default(), 320, 240)
-                .map_err(CliError::plain)?,
-        ),
+        ParamsRole::Road => {
+            to_pretty(&crate::cmd::road::params_dump(Method::Hough, None).map_err(CliError::plain)?)
+        }
         ParamsRole::Localizer => to_pretty(&LocalizerParams::default()),
         ParamsRole::Navigator => to_pretty(&NavigatorParams::default()),
     }

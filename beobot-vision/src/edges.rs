@@ -8,6 +8,20 @@
 //! walk along the winning line with a gap tolerance, and un-voting of accepted pixels.
 //!
 //! Coordinates: x to the right, y down, pixel centers at integer coordinates.
+//!
+//! ```
+//! use beobot_vision::edges::{HoughSegmentParams, SobelCannyParams, canny_sobel, hough_segments};
+//! use image::GrayImage;
+//!
+//! // A dark left half and a bright right half: one vertical edge at x = 40.
+//! let img = GrayImage::from_fn(80, 60, |x, _| image::Luma([if x < 40 { 30 } else { 200 }]));
+//! let edges = canny_sobel(&img, &SobelCannyParams::default())?;
+//! let segments = hough_segments(&edges, &HoughSegmentParams::default())?;
+//! let s = segments.first().expect("the edge is a segment");
+//! assert!((s.p0.x - s.p1.x).abs() <= 1.0 && (s.p0.y - s.p1.y).abs() > 30.0, "{s:?}");
+//! assert!((s.p0.x - 39.5).abs() <= 1.0, "{s:?}");
+//! # Ok::<(), beobot_vision::VisionError>(())
+//! ```
 
 use nalgebra::Point2;
 

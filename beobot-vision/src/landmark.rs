@@ -13,6 +13,34 @@
 //! The match also returns the image offset between the regions (database minus input, the
 //! mean over inlier pairs), which the lateral-difference estimation of 3.2.1.2 (see
 //! [`crate::steering`]) and the forward projection need.
+//!
+//! ```
+//! use beobot_vision::landmark::{LandmarkMatchParams, LandmarkRegion, match_regions};
+//! use beobot_vision::sift::{SiftParams, sift};
+//! use image::GrayImage;
+//! use nalgebra::Point2;
+//! use rand::SeedableRng;
+//!
+//! // One textured scene seen in two frames, the second 6 px further right and 4 px lower.
+//! let scene = GrayImage::from_fn(220, 170, |x, y| {
+//!     let h = (x / 6).wrapping_mul(73_856_093) ^ (y / 6).wrapping_mul(19_349_663);
+//!     image::Luma([(h % 251) as u8])
+//! });
+//! let frame = |x0, y0| image::imageops::crop_imm(&scene, x0, y0, 160, 120).to_image();
+//! let p = SiftParams::default();
+//! let (input, db) = (sift(&frame(20, 20), &p)?, sift(&frame(26, 24), &p)?);
+//! // The same salient feature vector (eq. 5.2) for both: sfSim = 1.
+//! let rho = vec![0.5_f32; 1050];
+//! let a = LandmarkRegion::from_image_features([20.0, 20.0, 140.0, 100.0], Point2::new(80.0, 60.0), &input, rho.clone());
+//! let b = LandmarkRegion::from_image_features([14.0, 16.0, 134.0, 96.0], Point2::new(74.0, 56.0), &db, rho);
+//! let mut rng = rand::rngs::StdRng::seed_from_u64(1);
+//! let diagonal = (160.0_f32).hypot(120.0);
+//! let m = match_regions(&a, &b, diagonal, &LandmarkMatchParams::default(), &mut rng)?
+//!     .expect("the same patch matches");
+//! // Database minus input: the scene moved 6 px left and 4 px up in the database frame.
+//! assert!((m.offset.x + 6.0).abs() < 0.5 && (m.offset.y + 4.0).abs() < 0.5, "{:?}", m.offset);
+//! # Ok::<(), beobot_vision::VisionError>(())
+//! ```
 
 use nalgebra::{Matrix3, Point2, Vector2};
 use rand::Rng;

@@ -74,3 +74,44 @@ fn episodes_equal_the_records_made_before_the_split() {
     let slow: serde_json::Value = serde_json::from_str(&got[2][0]).unwrap();
     assert!(slow["interventions"].as_u64().unwrap() >= 2, "{slow}");
 }
+
+/// The localizer and the navigator in two `RobotStepper`s (as in two processes), each
+/// seeing only the frames and answers: the same episode as `run_episode`.
+#[test]
+fn the_robot_halves_in_two_steppers_give_the_same_episode() {
+    use beobot_sim::episode::{RobotStepper, StepOutcome, WorldStepper};
+    let w = builtin::short_world();
+    for c in &configs()[1..3] {
+        let want = run_episode(&w, c).unwrap();
+        let mut sim = WorldStepper::new(&w, c).unwrap();
+        let mut localizer = RobotStepper::new(&w, c).unwrap();
+        let mut navigator = RobotStepper::new(&w, c).unwrap();
+        while let Some(frame) = sim.sense().unwrap() {
+            let loc = localizer.localize(&frame).unwrap();
+            let road = sim.observe_road(&loc).unwrap();
+            let cmd = navigator.navigate(&frame, &loc, &road).unwrap();
+            if sim.apply(&cmd).unwrap() == StepOutcome::Arrived {
+                break;
+            }
+        }
+        let got = sim.finish();
+        assert_eq!(got.steps, want.steps);
+        assert_eq!(got.trajectory, want.trajectory);
+    }
+}
+
+#[test]
+fn steps_out_of_order_are_errors() {
+    use beobot_sim::episode::{RobotStepper, WorldStepper};
+    let w = builtin::short_world();
+    let c = EpisodeConfig::new("short", 1, "low");
+    let mut sim = WorldStepper::new(&w, &c).unwrap();
+    let mut robot = RobotStepper::new(&w, &c).unwrap();
+    let frame = sim.sense().unwrap().unwrap();
+    assert!(sim.sense().is_err(), "a second frame before the road");
+    let loc = robot.localize(&frame).unwrap();
+    let road = sim.observe_road(&loc).unwrap();
+    let mut cmd = robot.navigate(&frame, &loc, &road).unwrap();
+    cmd.step += 1;
+    assert!(sim.apply(&cmd).is_err(), "a command of another step");
+}

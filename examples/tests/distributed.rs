@@ -44,6 +44,20 @@ impl Nodes {
         self.0.len() - 1
     }
 
+    /// Starts a node whose standard output goes to `stdout` (for long outputs that would
+    /// fill a pipe nobody reads until the end) and whose standard error is dropped.
+    fn start_to(&mut self, args: &[&str], stdout: Stdio) -> usize {
+        let child = Command::new(EXE)
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(stdout)
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("start node");
+        self.0.push(child);
+        self.0.len() - 1
+    }
+
     /// Starts `beobot node ROLE --connect EP --robot t EXTRA…`.
     fn node(&mut self, role: &str, ep: &str, extra: &[&str]) -> usize {
         let mut args = vec!["node", role, "--connect", ep, "--robot", "t"];
@@ -298,19 +312,46 @@ fn node_params_files_are_read_and_checked_before_joining_the_bus() {
     std::fs::create_dir_all(&dir).unwrap();
     let bad = dir.join("bad.json");
     // No router runs: a bad file must be refused before the node waits for the bus.
-    for (role, text, field) in [
+    let counted: &[&str] = &["--count", "1"];
+    let worker: &[&str] = &["--entries", "10", "--shards", "1", "--serve", "0"];
+    let searcher: &[&str] = &["--entries", "10", "--shards", "1", "--searches", "1"];
+    for (role, extra, text, field) in [
         (
             "frontend",
+            counted,
             r#"{"front_end": {"atention": {}}}"#,
             "front_end.atention",
         ),
-        ("road", r#"{"camera": {"hfov": 70}}"#, "camera.hfov"),
-        ("localizer", r#"{"mcl": {"particle": 10}}"#, "mcl.particle"),
-        ("navigator", r#"{"grid": {"cell": 1}}"#, "grid.cell"),
+        (
+            "road",
+            counted,
+            r#"{"camera": {"hfov": 70}}"#,
+            "camera.hfov",
+        ),
+        (
+            "localizer",
+            counted,
+            r#"{"mcl": {"particle": 10}}"#,
+            "mcl.particle",
+        ),
+        (
+            "navigator",
+            counted,
+            r#"{"grid": {"cell": 1}}"#,
+            "grid.cell",
+        ),
+        ("landmarks", worker, r#"{"max_match": 2}"#, "max_match"),
+        ("search", searcher, r#"{"after_on": 0.2}"#, "after_on"),
+        ("motor", counted, r#"{"wheel_base": 0.5}"#, "wheel_base"),
+        // A known field with a bad value is refused too, by name.
+        ("search", searcher, r#"{"after_one": 2.0}"#, "after_one"),
+        ("motor", counted, r#"{"address": 12}"#, "address"),
     ] {
         std::fs::write(&bad, text).unwrap();
         let out = Command::new(EXE)
-            .args(["node", role, "--robot", "t", "--count", "1", "--params"])
+            .args(["node", role, "--robot", "t"])
+            .args(extra)
+            .arg("--params")
             .arg(&bad)
             .output()
             .unwrap();
@@ -320,10 +361,97 @@ fn node_params_files_are_read_and_checked_before_joining_the_bus() {
             "{role}: {err}"
         );
     }
+    for (role, field) in [
+        ("search", "after_none"),
+        ("landmarks", "max_matches"),
+        ("motor", "max_speed_mps"),
+    ] {
+        let out = Command::new(EXE)
+            .args(["params", "node", "--role", role])
+            .output()
+            .unwrap();
+        let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert!(v[field].is_number(), "{role}: {v}");
+    }
     let out = Command::new(EXE)
         .args(["params", "node", "--role", "navigator"])
         .output()
         .unwrap();
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(v["grid"].is_object() && v["plan"].is_object(), "{v}");
+}
+
+/// The closed loop over the bus: a `sim` node running the short world against a `localizer`
+/// and a `navigator` node, in lockstep, reaches the goal with every step's record equal to
+/// the in-process episode's.
+#[test]
+fn the_closed_loop_over_the_bus_is_the_in_process_episode() {
+    use beobot_sim::episode::{EpisodeConfig, run_episode};
+    let ep = endpoint();
+    let mut nodes = Nodes::router(&ep);
+    let episode = ["--builtin", "short", "--route", "short", "--seed", "1"];
+    let robot = |role| {
+        let mut a = vec!["node", role, "--connect", &ep, "--robot", "t"];
+        a.extend(episode);
+        a
+    };
+    nodes.start_to(&robot("localizer"), Stdio::null());
+    nodes.start_to(&robot("navigator"), Stdio::null());
+    let dir = std::env::temp_dir().join(format!("beobot-closed-loop-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let records = dir.join("sim.jsonl");
+    let mut sim_args = robot("sim");
+    sim_args.extend(["--timeout-ms", "20000"]);
+    let sim = nodes.start_to(
+        &sim_args,
+        Stdio::from(std::fs::File::create(&records).unwrap()),
+    );
+    let out = nodes.finish(sim, Duration::from_secs(120));
+    assert!(out.status.success(), "sim failed: {:?}", out.status);
+    let text = std::fs::read_to_string(&records).unwrap();
+    let mut config = EpisodeConfig::new("short", 1, "low");
+    config.record_steps = true;
+    let want = run_episode(&beobot_sim::builtin::short_world(), &config).unwrap();
+    assert!(want.summary.reached);
+    let steps: Vec<&str> = text.lines().filter(|l| l.contains("\"record\"")).collect();
+    assert_eq!(steps.len(), want.steps.len());
+    for (k, (line, rec)) in steps.iter().zip(&want.steps).enumerate() {
+        // Compared as text: the exact floats, not what parsing them back would round to.
+        let expected = serde_json::json!({"node": "sim", "step": k + 1, "record": rec});
+        assert_eq!(*line, expected.to_string(), "step {}", k + 1);
+    }
+    let summary: Value = text
+        .lines()
+        .filter_map(|l| serde_json::from_str::<Value>(l).ok())
+        .find(|v| v.get("summary").is_some())
+        .expect("summary line");
+    assert_eq!(summary["summary"]["reached"], true, "{summary}");
+    assert_eq!(
+        summary["summary"]["distance_m"].as_f64(),
+        Some(want.summary.distance_m)
+    );
+}
+
+#[test]
+fn a_sim_without_a_robot_fails_clearly() {
+    let ep = endpoint();
+    let mut nodes = Nodes::router(&ep);
+    let sim = nodes.node(
+        "sim",
+        &ep,
+        &[
+            "--builtin",
+            "short",
+            "--timeout-ms",
+            "1500",
+            "--retry-ms",
+            "300",
+        ],
+    );
+    let out = nodes.finish(sim, Duration::from_secs(30));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("localizer") && err.contains("step 1"),
+        "{err}"
+    );
 }

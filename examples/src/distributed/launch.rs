@@ -13,7 +13,8 @@
 //! }
 //! ```
 //!
-//! `params` (optional, for the roles with parameters: frontend, road, localizer, navigator)
+//! `params` (optional, for the roles with parameters: frontend, road, localizer, navigator,
+//! landmarks, search, motor)
 //! names the node's `--params` file (`beobot params node --role ROLE` prints one); a relative
 //! path is taken from the launch file's folder, so a description and its params files move
 //! together.
@@ -91,7 +92,15 @@ struct NodeDesc {
 }
 
 /// Roles that take `--params`.
-const ROLES_WITH_PARAMS: &[&str] = &["frontend", "road", "localizer", "navigator"];
+const ROLES_WITH_PARAMS: &[&str] = &[
+    "frontend",
+    "road",
+    "localizer",
+    "navigator",
+    "landmarks",
+    "search",
+    "motor",
+];
 
 fn default_robot() -> String {
     "beobot".into()

@@ -92,6 +92,8 @@ enum Role {
         /// Name in replies and logs.
         #[arg(long, default_value = "worker")]
         name: String,
+        #[command(flatten)]
+        params: ParamsArg,
     },
     /// Runs landmark searches over the workers and checks each against the local search.
     Search {
@@ -111,6 +113,8 @@ enum Role {
         /// Queue positions per round of queries.
         #[arg(long, default_value_t = 4096)]
         block: usize,
+        #[command(flatten)]
+        params: ParamsArg,
     },
     /// Odometry fusion and Monte-Carlo localization on the topological map (`pose`).
     Localizer {
@@ -127,8 +131,14 @@ enum Role {
         count: Option<u64>,
         #[command(flatten)]
         params: ParamsArg,
+        /// With `--world` or `--builtin`: the localizer of a `sim` node's episode, in
+        /// lockstep on `sim/frame` → `sim/pose`.
+        #[command(flatten)]
+        episode: nodes::EpisodeArgs,
     },
-    /// The local grid and local planner on each scan (`cmd_vel`, `grid`, `path`).
+    /// The local grid and local planner on each scan (`cmd_vel`, `grid`, `path`); with
+    /// `--world` or `--builtin`, the chapter-5 navigator of a `sim` node's episode, in
+    /// lockstep on `sim/frame`, `sim/pose`, `sim/road` → `sim/cmd`.
     Navigator {
         #[command(flatten)]
         bus: BusArgs,
@@ -137,6 +147,8 @@ enum Role {
         count: Option<u64>,
         #[command(flatten)]
         params: ParamsArg,
+        #[command(flatten)]
+        episode: nodes::EpisodeArgs,
     },
     /// Sabertooth packets for the BeoPilot's two motors from each `cmd_vel`.
     Motor {
@@ -148,20 +160,33 @@ enum Role {
         /// Stop after this many commands.
         #[arg(long)]
         count: Option<u64>,
+        #[command(flatten)]
+        params: ParamsArg,
     },
-    /// Replays a CARMEN laser log as `scan` and `odometry`.
+    /// Runs a beobot-sim world (`--builtin NAME` or `--world FILE`) against the `localizer`
+    /// and `navigator` nodes in lockstep (`sim/…` keys, also `scan`, `odometry`, `road`),
+    /// printing each step's record and the summary; or replays a CARMEN laser log
+    /// (`--log`) as `scan` and `odometry`.
     Sim {
         #[command(flatten)]
         bus: BusArgs,
-        /// The log (`.log` or `.log.gz`).
-        #[arg(long)]
-        log: PathBuf,
-        /// Scans per second.
+        #[command(flatten)]
+        episode: nodes::EpisodeArgs,
+        /// Replay this CARMEN log (`.log` or `.log.gz`) instead of running a world.
+        #[arg(long, conflicts_with_all = ["world", "builtin"])]
+        log: Option<PathBuf>,
+        /// Scans per second of a replayed log.
         #[arg(long, default_value_t = 10.0)]
         rate: f64,
-        /// Stop after this many scans.
+        /// Stop a replay after this many scans.
         #[arg(long)]
         count: Option<u64>,
+        /// Publish a step's message again after this long without an answer.
+        #[arg(long, default_value_t = 200)]
+        retry_ms: u64,
+        /// Fail when a robot node does not answer a step within this long.
+        #[arg(long, default_value_t = 5000)]
+        timeout_ms: u64,
     },
     /// Echoes benchmark payloads (for `ping`).
     Pong {
@@ -211,7 +236,13 @@ pub(crate) fn run_node(args: NodeArgs) -> Result<ExitCode, CliError> {
             shards,
             serve,
             name,
-        } => nodes::landmarks(&bus, &db, shards, &serve, &name).map(ok),
+            params,
+        } => {
+            // Read so that a bad file stops the worker before it joins the bus, and so that
+            // one file serves the whole search; the early-exit rules run on the searcher.
+            node_params::search_params(&params)?;
+            nodes::landmarks(&bus, &db, shards, &serve, &name).map(ok)
+        }
         Role::Search {
             bus,
             db,
@@ -219,34 +250,78 @@ pub(crate) fn run_node(args: NodeArgs) -> Result<ExitCode, CliError> {
             searches,
             timeout_ms,
             block,
-        } => nodes::search(&bus, &db, shards, searches, timeout_ms, block).map(|all_equal| {
-            if all_equal {
-                ExitCode::SUCCESS
-            } else {
-                ExitCode::FAILURE
-            }
-        }),
+            params,
+        } => {
+            let p = node_params::search_params(&params)?;
+            nodes::search(&bus, &db, shards, searches, timeout_ms, block, &p).map(|all_equal| {
+                if all_equal {
+                    ExitCode::SUCCESS
+                } else {
+                    ExitCode::FAILURE
+                }
+            })
+        }
         Role::Localizer {
             bus,
             map,
             start,
             count,
             params,
+            episode,
         } => {
+            if episode.given() {
+                no_node_params(&params, "localizer")?;
+                return nodes::localizer_sim(&bus, &episode).map(ok);
+            }
             let p = params.load(node_params::LocalizerParams::default())?;
             nodes::localizer(&bus, map.as_deref(), start, &p, count).map(ok)
         }
-        Role::Navigator { bus, count, params } => {
+        Role::Navigator {
+            bus,
+            count,
+            params,
+            episode,
+        } => {
+            if episode.given() {
+                no_node_params(&params, "navigator")?;
+                return nodes::navigator_sim(&bus, &episode).map(ok);
+            }
             let p = params.load(node_params::NavigatorParams::default())?;
             nodes::navigator(&bus, &p, count).map(ok)
         }
-        Role::Motor { bus, out, count } => nodes::motor(&bus, out.as_deref(), count).map(ok),
+        Role::Motor {
+            bus,
+            out,
+            count,
+            params,
+        } => {
+            let p = params.load(node_params::MotorParams::default())?;
+            p.validate()?;
+            nodes::motor(&bus, out.as_deref(), &p, count).map(ok)
+        }
         Role::Sim {
             bus,
+            episode,
             log,
             rate,
             count,
-        } => nodes::sim_replay(&bus, &log, rate, count).map(ok),
+            retry_ms,
+            timeout_ms,
+        } => match log {
+            Some(log) => nodes::sim_replay(&bus, &log, rate, count).map(ok),
+            None if episode.given() => nodes::sim_world(
+                &bus,
+                &episode,
+                nodes::Lockstep {
+                    retry: std::time::Duration::from_millis(retry_ms.max(1)),
+                    timeout: std::time::Duration::from_millis(timeout_ms.max(1)),
+                },
+            )
+            .map(ok),
+            None => Err(CliError::plain(
+                "sim: --builtin NAME or --world FILE (a beobot-sim world), or --log FILE",
+            )),
+        },
         Role::Pong { bus } => nodes::pong(&bus).map(ok),
         Role::Ping {
             bus,
@@ -254,6 +329,17 @@ pub(crate) fn run_node(args: NodeArgs) -> Result<ExitCode, CliError> {
             count,
             rate,
         } => nodes::ping(&bus, payload, count, rate).map(ok),
+    }
+}
+
+/// In lockstep mode the episode's parameters (`--episode-params`) configure the robot.
+fn no_node_params(params: &ParamsArg, role: &str) -> Result<(), CliError> {
+    match &params.params {
+        Some(_) => Err(CliError::plain(format!(
+            "{role}: --params does not apply with --world/--builtin; the episode's \
+             --episode-params (the file of `beobot params simulate`) sets the robot's parameters"
+        ))),
+        None => Ok(()),
     }
 }
 

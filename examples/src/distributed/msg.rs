@@ -14,7 +14,17 @@
 //! | `beobot/<robot>/pose` | [`LocPose`] (segment, fraction and geometry_msgs/Pose2D) | localizer → navigator |
 //! | `beobot/<robot>/grid` | [`OccupancyGrid`] (nav_msgs/OccupancyGrid) | navigator → viewers |
 //! | `beobot/<robot>/path` | [`Path`] (nav_msgs/Path) | navigator → viewers |
-//! | `beobot/<robot>/cmd_vel` | [`Twist`] (geometry_msgs/Twist) | navigator → motor, sim |
+//! | `beobot/<robot>/cmd_vel` | [`Twist`] (geometry_msgs/Twist) | navigator → motor |
+//! | `beobot/<robot>/sim/frame` | [`SimFrame`] (beobot-sim's sensor frame of one step) | sim → localizer, navigator |
+//! | `beobot/<robot>/sim/pose` | [`SimPose`] (the localization of a frame) | localizer → sim, navigator |
+//! | `beobot/<robot>/sim/road` | [`SimRoad`] (the road observation of a frame) | sim → navigator |
+//! | `beobot/<robot>/sim/cmd` | [`SimCommand`] (the navigator's whole output for a frame) | navigator → sim |
+//!
+//! The `sim/…` keys carry the lockstep loop between the `sim` node and the robot nodes
+//! (beobot-sim's `WorldStepper` and `RobotStepper`): exact values, step-numbered, so the loop
+//! over the bus is the in-process episode. A `sim` node publishes the same readings on
+//! `scan`, `odometry` and `road` too, and the robot nodes their answers on `pose` and
+//! `cmd_vel`, for the nodes and viewers that speak the ROS-shaped messages.
 //!
 //! Scan, grid, path, pose and velocity carry the fields of their ROS 2 counterparts, with
 //! the same names and units, so a bridge to ROS is a renaming.
@@ -30,7 +40,7 @@
 use serde::{Deserialize, Serialize, de::DeserializeOwned};
 
 /// Version of the message set; see the module docs.
-pub(crate) const WIRE_VERSION: u16 = 2;
+pub(crate) const WIRE_VERSION: u16 = 3;
 /// First four bytes of every payload.
 pub(crate) const MAGIC: &[u8; 4] = b"BEOB";
 /// Length of the envelope before the postcard body.
@@ -54,6 +64,10 @@ pub(crate) enum Kind {
     OccupancyGrid = 10,
     Path = 11,
     Twist = 12,
+    SimFrame = 13,
+    SimPose = 14,
+    SimRoad = 15,
+    SimCommand = 16,
 }
 
 /// A message type with its kind byte and key suffix.
@@ -155,7 +169,6 @@ pub(crate) struct Time {
 
 impl Time {
     /// From seconds (clamped to the `i32` range).
-    #[cfg(test)]
     pub(crate) fn from_secs(s: f64) -> Self {
         let s = s.clamp(f64::from(i32::MIN), f64::from(i32::MAX));
         let sec = s.floor();
@@ -434,6 +447,55 @@ impl Message for Twist {
     const TOPIC: &'static str = "cmd_vel";
 }
 
+/// One step's sensor frame from the `sim` node; `None` when the episode is over (the robot
+/// nodes then stop).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(crate) struct SimFrame {
+    pub(crate) header: Header,
+    pub(crate) frame: Option<beobot_sim::episode::SensorFrame>,
+}
+
+impl Message for SimFrame {
+    const KIND: Kind = Kind::SimFrame;
+    const TOPIC: &'static str = "sim/frame";
+}
+
+/// The localizer's answer to a [`SimFrame`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(crate) struct SimPose {
+    pub(crate) header: Header,
+    pub(crate) localization: beobot_sim::episode::Localization,
+}
+
+impl Message for SimPose {
+    const KIND: Kind = Kind::SimPose;
+    const TOPIC: &'static str = "sim/pose";
+}
+
+/// The road observation completing a [`SimFrame`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(crate) struct SimRoad {
+    pub(crate) header: Header,
+    pub(crate) road: beobot_sim::episode::RoadFrame,
+}
+
+impl Message for SimRoad {
+    const KIND: Kind = Kind::SimRoad;
+    const TOPIC: &'static str = "sim/road";
+}
+
+/// The navigator's answer to a step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(crate) struct SimCommand {
+    pub(crate) header: Header,
+    pub(crate) command: beobot_sim::episode::RobotCommand,
+}
+
+impl Message for SimCommand {
+    const KIND: Kind = Kind::SimCommand;
+    const TOPIC: &'static str = "sim/cmd";
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -554,6 +616,26 @@ mod tests {
             data: vec![-1, 100],
         };
         assert_eq!(decode::<OccupancyGrid>(&encode(&g).unwrap()).unwrap(), g);
+    }
+
+    #[test]
+    fn a_sim_frame_round_trips_exactly() {
+        use beobot_sim::episode::{EpisodeConfig, WorldStepper};
+        let w = beobot_sim::builtin::short_world();
+        let mut sim = WorldStepper::new(&w, &EpisodeConfig::new("short", 1, "low")).unwrap();
+        let frame = sim.sense().unwrap();
+        let m = SimFrame {
+            header: Header::now("sim"),
+            frame,
+        };
+        let back = decode::<SimFrame>(&encode(&m).unwrap()).unwrap();
+        // Bit for bit, the infinite no-return beams included (PartialEq would miss -0.0).
+        let bits = |f: &SimFrame| {
+            let s = &f.frame.as_ref().unwrap().scan;
+            s.ranges.iter().map(|r| r.to_bits()).collect::<Vec<_>>()
+        };
+        assert_eq!(bits(&back), bits(&m));
+        assert_eq!(back, m);
     }
 
     #[test]

@@ -2,6 +2,7 @@
 //! `beobot params node --role ROLE` prints. As for the subcommands, a file may be partial and
 //! an unknown field is refused with its dotted path.
 
+use beobot_loc::landmark_search::SearchParams;
 use beobot_loc::mcl::MclParams;
 use beobot_loc::odometry::OdometryParams;
 use beobot_map::local_grid::LocalGridParams;
@@ -25,6 +26,13 @@ pub(crate) enum ParamsRole {
     Localizer,
     /// The local grid and the local planner.
     Navigator,
+    /// `SearchParams`: the early-exit rules of the landmark search (dissertation 2.5.2.3),
+    /// the same file for the `search` node and its `landmarks` workers.
+    Search,
+    /// The same file as `search` (a launch file names one file for the whole search).
+    Landmarks,
+    /// The motor node's conversion from velocity to the two Sabertooth motor commands.
+    Motor,
 }
 
 /// `beobot node localizer --params`.
@@ -47,6 +55,76 @@ pub(crate) struct NavigatorParams {
     pub(crate) plan: LocalPlanParams,
 }
 
+/// `beobot node motor --params`: how a velocity command becomes the Sabertooth 2x25's two
+/// motor speeds (differential drive, each wheel's speed as a fraction of the top speed).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub(crate) struct MotorParams {
+    /// Wheel speed at full command, m/s (the DWA's top speed, 5.2.2.3).
+    pub(crate) max_speed_mps: f64,
+    /// Distance between the wheels, meters (Beobot 2.0's, Table 3.1).
+    pub(crate) wheel_base_m: f64,
+    /// The Sabertooth's packet-serial address, 128..=135 (its DIP switches; 128 on the
+    /// BeoPilot).
+    pub(crate) address: u8,
+}
+
+impl Default for MotorParams {
+    fn default() -> Self {
+        Self {
+            max_speed_mps: f64::from(beobot_nav::dwa::DwaParams::default().max_speed_mps),
+            wheel_base_m: beobot_hw::odometry::WheelOdometryParams::default().wheel_base_m,
+            address: 128,
+        }
+    }
+}
+
+impl MotorParams {
+    /// Checks the speed and wheel base are positive and finite and the address is a
+    /// Sabertooth's.
+    pub(crate) fn validate(&self) -> Result<(), CliError> {
+        for (name, v) in [
+            ("max_speed_mps", self.max_speed_mps),
+            ("wheel_base_m", self.wheel_base_m),
+        ] {
+            if !(v.is_finite() && v > 0.0 && v <= 100.0) {
+                return Err(CliError::plain(format!(
+                    "motor params: {name} = {v}: must lie in (0, 100]"
+                )));
+            }
+        }
+        if !(128..=135).contains(&self.address) {
+            return Err(CliError::plain(format!(
+                "motor params: address = {}: a Sabertooth address is 128..=135",
+                self.address
+            )));
+        }
+        Ok(())
+    }
+
+    /// The `(left, right)` wheel commands in `[-1, 1]` for a forward speed `v` (m/s) and a
+    /// yaw rate `w` (rad/s, counter-clockwise positive).
+    pub(crate) fn wheel_commands(&self, v: f64, w: f64) -> (f64, f64) {
+        let half = 0.5 * self.wheel_base_m;
+        let fraction = |s: f64| {
+            if s.is_finite() {
+                (s / self.max_speed_mps).clamp(-1.0, 1.0)
+            } else {
+                0.0
+            }
+        };
+        (fraction(v - w * half), fraction(v + w * half))
+    }
+}
+
+/// `SearchParams` from a `--params` file (or the defaults), checked.
+pub(crate) fn search_params(arg: &crate::params::ParamsArg) -> Result<SearchParams, CliError> {
+    let p = arg.load(SearchParams::default())?;
+    p.validate()
+        .map_err(|e| CliError::plain(format!("search params: {e}")))?;
+    Ok(p)
+}
+
 /// The defaults of `role` as pretty JSON.
 pub(crate) fn defaults_json(role: ParamsRole) -> Result<String, CliError> {
     match role {
@@ -57,5 +135,41 @@ pub(crate) fn defaults_json(role: ParamsRole) -> Result<String, CliError> {
         ),
         ParamsRole::Localizer => to_pretty(&LocalizerParams::default()),
         ParamsRole::Navigator => to_pretty(&NavigatorParams::default()),
+        ParamsRole::Search | ParamsRole::Landmarks => to_pretty(&SearchParams::default()),
+        ParamsRole::Motor => to_pretty(&MotorParams::default()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn motor_wheel_commands_are_the_differential_drive_fractions() {
+        let p = MotorParams {
+            max_speed_mps: 1.0,
+            wheel_base_m: 0.5,
+            address: 128,
+        };
+        assert_eq!(p.wheel_commands(0.5, 0.0), (0.5, 0.5));
+        // Turning left (counter-clockwise): the right wheel runs faster.
+        assert_eq!(p.wheel_commands(0.0, 1.0), (-0.25, 0.25));
+        assert_eq!(p.wheel_commands(3.0, 0.0), (1.0, 1.0));
+        assert_eq!(p.wheel_commands(f64::NAN, 0.0), (0.0, 0.0));
+        assert!(p.validate().is_ok());
+        assert!(MotorParams::default().validate().is_ok());
+        for bad in [
+            MotorParams { address: 127, ..p },
+            MotorParams {
+                wheel_base_m: 0.0,
+                ..p
+            },
+            MotorParams {
+                max_speed_mps: f64::NAN,
+                ..p
+            },
+        ] {
+            assert!(bad.validate().is_err(), "{bad:?}");
+        }
     }
 }

@@ -17,9 +17,11 @@ use beobot_vision::pipeline::PipelineParams;
 
 mod bench;
 mod planning;
+mod sim;
 
 pub(crate) use bench::{PingPayload, ping, pong};
 pub(crate) use planning::{localizer, navigator};
+pub(crate) use sim::{EpisodeArgs, Lockstep, localizer_sim, navigator_sim, sim_world};
 
 /// How long a node waits for an input before looking again (and noticing `--count`).
 const POLL: Duration = Duration::from_millis(50);
@@ -237,6 +239,7 @@ pub(crate) fn search(
     searches: u64,
     timeout_ms: u64,
     block: usize,
+    params: &beobot_loc::landmark_search::SearchParams,
 ) -> Result<bool, CliError> {
     let database = SyntheticDb::new(db)?;
     let meta = database.meta()?;
@@ -249,7 +252,6 @@ pub(crate) fn search(
     };
     // Give the router time to propagate the workers' queryables.
     std::thread::sleep(Duration::from_millis(300));
-    let params = beobot_loc::landmark_search::SearchParams::default();
     let mut out = JsonLines::open(None)?;
     let (mut equal, mut failed, mut times) = (0u64, 0u64, Vec::new());
     for i in 0..searches {
@@ -257,10 +259,10 @@ pub(crate) fn search(
         let queue = beobot_loc::landmark_search::prioritize(&database.map, &meta, &phi, belief)
             .map_err(CliError::plain)?;
         let start = Instant::now();
-        let got = ds.search(&meta, &queue, &queries, &params, i);
+        let got = ds.search(&meta, &queue, &queries, params, i);
         let ms = start.elapsed().as_secs_f64() * 1e3;
         let t_local = Instant::now();
-        let local = database.local_search(i, &params)?;
+        let local = database.local_search(i, params)?;
         let local_ms = t_local.elapsed().as_secs_f64() * 1e3;
         match got {
             Ok(r) => {
@@ -299,6 +301,7 @@ pub(crate) fn search(
 pub(crate) fn motor(
     bus: &BusArgs,
     dest: Option<&std::path::Path>,
+    params: &super::node_params::MotorParams,
     count: Option<u64>,
 ) -> Result<(), CliError> {
     use beobot_hw::sabertooth::{SabertoothCommand, encode_packet};
@@ -316,25 +319,21 @@ pub(crate) fn motor(
         None => None,
     };
     let mut out = JsonLines::open(None)?;
-    let robot = beobot_nav::dwa::DwaParams::default();
     let mut done = 0u64;
     while count.is_none_or(|c| done < c) {
         let Some(Ok(t)) = cmds.recv_timeout(POLL) else {
             continue;
         };
         // Differential drive: wheel speeds from (v, w), as fractions of the top speed.
-        let half = 0.5 * beobot_hw::odometry::WheelOdometryParams::default().wheel_base_m;
-        let vmax = f64::from(robot.max_speed_mps.max(0.1));
-        let left = ((t.linear.x - t.angular.z * half) / vmax).clamp(-1.0, 1.0);
-        let right = ((t.linear.x + t.angular.z * half) / vmax).clamp(-1.0, 1.0);
+        let (left, right) = params.wheel_commands(t.linear.x, t.angular.z);
         let mut bytes = Vec::with_capacity(8);
         for p in [
             encode_packet(
-                128,
+                params.address,
                 SabertoothCommand::motor1_speed(left as f32).map_err(CliError::plain)?,
             ),
             encode_packet(
-                128,
+                params.address,
                 SabertoothCommand::motor2_speed(right as f32).map_err(CliError::plain)?,
             ),
         ] {

@@ -1,0 +1,418 @@
+//! The closed loop over the bus: the `sim` node runs a beobot-sim world
+//! (`WorldStepper`), the `localizer` and `navigator` nodes run the two halves of the robot
+//! (`RobotStepper::localize` and `RobotStepper::navigate`), in lockstep on the `sim/…` keys.
+//!
+//! Each step: the sim publishes frame `k` on `sim/frame` and waits for the localization of
+//! `k` on `sim/pose`; then it publishes the road observation of `k` on `sim/road` and waits
+//! for the navigator's command for `k` on `sim/cmd`, which it applies before the next frame.
+//! A message that does not come within `--retry-ms` is published again (the robot nodes
+//! answer a repeated step from their cache, so nothing is computed twice), and one that does
+//! not come within `--timeout-ms` ends the run with an error naming the missing node. The
+//! episode over the bus is therefore the in-process `run_episode`, step for step.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use beobot_sim::episode::{
+    EpisodeConfig, Localization, RobotCommand, RobotStepper, StepOutcome, WorldStepper,
+};
+use beobot_sim::world::World;
+use serde_json::json;
+
+use super::super::bus::{Bus, BusArgs, Mode, Publisher, Subscriber};
+use super::super::msg::{
+    self, Header, LaserScan, Message, SimCommand, SimFrame, SimPose, SimRoad, Twist, Vector3,
+    WheelOdometry,
+};
+use super::print;
+use crate::common::{CliError, JsonLines};
+use crate::params::ParamsArg;
+
+/// The episode a `sim`, `localizer` or `navigator` node runs (the same flags on each).
+#[derive(Debug, Clone, Default, clap::Args)]
+pub(crate) struct EpisodeArgs {
+    /// A world file (JSON, beobot-sim's format).
+    #[arg(long, conflicts_with = "builtin")]
+    pub(crate) world: Option<PathBuf>,
+    /// A built-in world: `library`, `professional`, `athletic`, or `short` (the 60 m test
+    /// world).
+    #[arg(long)]
+    pub(crate) builtin: Option<String>,
+    /// The route (default: the world's first).
+    #[arg(long)]
+    pub(crate) route: Option<String>,
+    /// The episode's seed.
+    #[arg(long, default_value_t = 1)]
+    pub(crate) seed: u64,
+    /// Crowd level.
+    #[arg(long, default_value = "low")]
+    pub(crate) crowd: String,
+    /// The episode's parameters (the file of `beobot params simulate`).
+    #[arg(long = "episode-params", value_name = "FILE.json")]
+    pub(crate) episode_params: Option<PathBuf>,
+}
+
+impl EpisodeArgs {
+    /// Whether a world was named (the lockstep mode of the robot nodes).
+    pub(crate) fn given(&self) -> bool {
+        self.world.is_some() || self.builtin.is_some()
+    }
+
+    /// The world and the episode configuration.
+    pub(crate) fn load(&self) -> Result<(World, EpisodeConfig), CliError> {
+        let world = match (&self.world, self.builtin.as_deref()) {
+            (Some(p), _) => World::from_json_str(&crate::input::read_text(p)?)
+                .map_err(|e| CliError::at(p, e))?,
+            (None, Some("short")) => beobot_sim::builtin::short_world(),
+            (None, Some(name)) => beobot_sim::builtin::world(name).ok_or_else(|| {
+                CliError::plain(format!(
+                    "unknown built-in world {name:?}; the built-in worlds are {:?} and \"short\"",
+                    beobot_sim::builtin::names()
+                ))
+            })?,
+            (None, None) => return Err(CliError::plain("--world or --builtin: the episode")),
+        };
+        let route = match &self.route {
+            Some(r) => {
+                world.route(r).map_err(CliError::plain)?;
+                r.clone()
+            }
+            None => world
+                .routes
+                .first()
+                .map(|r| r.name.clone())
+                .ok_or_else(|| CliError::plain("the world has no route"))?,
+        };
+        let params = ParamsArg {
+            params: self.episode_params.clone(),
+        }
+        .load(crate::cmd::simulate::Params::default())?;
+        let mut config = params.config(&route, self.seed, &self.crowd);
+        world.crowd_level(&config.crowd).map_err(CliError::plain)?;
+        config.record_steps = true;
+        Ok((world, config))
+    }
+}
+
+/// Lockstep timing of the `sim` node.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Lockstep {
+    /// Publish a message again after this long without an answer.
+    pub(crate) retry: Duration,
+    /// Fail after this long without an answer.
+    pub(crate) timeout: Duration,
+}
+
+/// Waits for the answer to step `step` on `sub`, publishing `again` each `retry`.
+fn await_step<A: Message, Q: Message>(
+    sub: &Subscriber<A>,
+    step_of: impl Fn(&A) -> u64,
+    step: u64,
+    again: (&Publisher<Q>, &Q),
+    timing: Lockstep,
+    who: &str,
+) -> Result<A, CliError> {
+    let start = Instant::now();
+    let mut last_put = Instant::now();
+    loop {
+        let left = timing.timeout.saturating_sub(start.elapsed());
+        if left.is_zero() {
+            return Err(CliError::plain(format!(
+                "sim: no answer from the {who} node for step {step} within {} ms (is it \
+                 running, on the same --robot and episode?)",
+                timing.timeout.as_millis()
+            )));
+        }
+        match sub.recv_timeout(left.min(Duration::from_millis(10))) {
+            Some(Ok(a)) if step_of(&a) == step => return Ok(a),
+            Some(Ok(_)) => {}
+            Some(Err(e)) => return Err(CliError::plain(format!("sim: from the {who}: {e}"))),
+            None => {}
+        }
+        if last_put.elapsed() >= timing.retry {
+            again.0.put(again.1)?;
+            last_put = Instant::now();
+        }
+    }
+}
+
+fn header(frame_id: &str) -> Header {
+    Header::now(frame_id)
+}
+
+/// `sim --world/--builtin`: runs the episode's world against the robot nodes, in lockstep.
+/// Prints one JSON line per step (`record`: beobot-sim's `StepRecord`) and the summary.
+pub(crate) fn sim_world(
+    bus: &BusArgs,
+    episode: &EpisodeArgs,
+    timing: Lockstep,
+) -> Result<(), CliError> {
+    let (world, config) = episode.load()?;
+    let mut sim = WorldStepper::new(&world, &config).map_err(CliError::plain)?;
+    let b = Bus::open(bus, Mode::Client)?;
+    let frames = b.publisher::<SimFrame>()?;
+    let roads = b.publisher::<SimRoad>()?;
+    let scans = b.publisher::<LaserScan>()?;
+    let odom = b.publisher::<WheelOdometry>()?;
+    let road_out = b.publisher::<msg::Road>()?;
+    let poses = b.subscriber::<SimPose>()?;
+    let cmds = b.subscriber::<SimCommand>()?;
+    let mut out = JsonLines::open(None)?;
+    let started = Instant::now();
+    let scan_time = config.dt_s as f32;
+    while let Some(frame) = sim.sense().map_err(CliError::plain)? {
+        let step = frame.step;
+        let stamp = msg::Time::from_secs(frame.time_s);
+        let h = Header {
+            stamp,
+            frame_id: "base_link".into(),
+        };
+        // The ROS-shaped readings, for other nodes and viewers.
+        scans.put(&ros_scan(h.clone(), &frame.scan, scan_time))?;
+        odom.put(&WheelOdometry {
+            header: h.clone(),
+            left_m: frame.wheels_m[0],
+            right_m: frame.wheels_m[1],
+            imu_yaw_rad: Some(frame.imu_yaw_rad),
+        })?;
+        let f = SimFrame {
+            header: h.clone(),
+            frame: Some(frame),
+        };
+        frames.put(&f)?;
+        let pose = await_step(
+            &poses,
+            |p| p.localization.step,
+            step,
+            (&frames, &f),
+            timing,
+            "localizer",
+        )?;
+        let road = sim
+            .observe_road(&pose.localization)
+            .map_err(CliError::plain)?;
+        road_out.put(&msg::Road {
+            header: h.clone(),
+            heading_rad: road.road.map(|r| f64::from(r.heading_rad)),
+            lateral_m: road.road.map(|r| f64::from(r.lateral_m)),
+            vp: None,
+            confidence: if road.road.is_some() { 1.0 } else { 0.0 },
+        })?;
+        let r = SimRoad {
+            header: h.clone(),
+            road,
+        };
+        roads.put(&r)?;
+        let cmd = await_step(
+            &cmds,
+            |c| c.command.step,
+            step,
+            (&roads, &r),
+            timing,
+            "navigator",
+        )?;
+        let outcome = sim.apply(&cmd.command).map_err(CliError::plain)?;
+        if let Some(rec) = sim.steps().last() {
+            print(
+                &mut out,
+                json!({"node": "sim", "step": step, "record": rec}),
+            )?;
+        }
+        if outcome == StepOutcome::Arrived {
+            break;
+        }
+    }
+    // The end of the episode: the robot nodes stop.
+    frames.put(&SimFrame {
+        header: header("sim"),
+        frame: None,
+    })?;
+    let wall = started.elapsed().as_secs_f64();
+    let ep = sim.finish();
+    print(
+        &mut out,
+        json!({"node": "sim", "summary": ep.summary, "bus_wall_s": wall}),
+    )?;
+    std::thread::sleep(Duration::from_millis(100));
+    b.close();
+    Ok(())
+}
+
+fn ros_scan(header: Header, s: &beobot_map::grid::LaserScan, scan_time: f32) -> LaserScan {
+    let n = s.angles.len();
+    let first = s.angles.first().copied().unwrap_or(0.0);
+    let inc = if n > 1 { s.angles[1] - first } else { 0.0 };
+    LaserScan {
+        header,
+        angle_min: first,
+        angle_max: s.angles.last().copied().unwrap_or(0.0),
+        angle_increment: inc,
+        time_increment: 0.0,
+        scan_time,
+        range_min: s.min_range,
+        range_max: s.max_range,
+        ranges: s.ranges.clone(),
+        intensities: vec![],
+    }
+}
+
+/// `localizer --world/--builtin`: the localizer half of the robot stepper on each frame.
+pub(crate) fn localizer_sim(bus: &BusArgs, episode: &EpisodeArgs) -> Result<(), CliError> {
+    let (world, config) = episode.load()?;
+    let mut robot = RobotStepper::new(&world, &config).map_err(CliError::plain)?;
+    let b = Bus::open(bus, Mode::Client)?;
+    let frames = b.subscriber::<SimFrame>()?;
+    let out_sim = b.publisher::<SimPose>()?;
+    let out_pose = b.publisher::<msg::LocPose>()?;
+    let mut out = JsonLines::open(None)?;
+    let mut last: Option<SimPose> = None;
+    loop {
+        let Some(m) = frames.recv_timeout(super::POLL) else {
+            continue;
+        };
+        let m = m.map_err(|e| CliError::plain(format!("localizer: {e}")))?;
+        let Some(frame) = m.frame else {
+            break;
+        };
+        let done = last.as_ref().map_or(0, |p| p.localization.step);
+        if frame.step == done {
+            // The sim asked again: the same answer.
+            if let Some(p) = &last {
+                out_sim.put(p)?;
+            }
+            continue;
+        }
+        if frame.step != done + 1 {
+            return Err(CliError::plain(format!(
+                "localizer: frame {} after frame {done}: the sim and this node are out of step",
+                frame.step
+            )));
+        }
+        let l: Localization = robot.localize(&frame).map_err(CliError::plain)?;
+        let p = SimPose {
+            header: m.header.clone(),
+            localization: l,
+        };
+        out_sim.put(&p)?;
+        out_pose.put(&msg::LocPose {
+            header: Header {
+                stamp: m.header.stamp,
+                frame_id: "map".into(),
+            },
+            segment: l.estimate.location.segment as u32,
+            fraction: l.estimate.location.fraction,
+            pose: msg::Pose2D {
+                x: f64::from(l.estimate.point.x),
+                y: f64::from(l.estimate.point.y),
+                theta: l.heading_rad,
+            },
+            landmark_matches: frame.landmarks.len() as u32,
+        })?;
+        print(
+            &mut out,
+            json!({"node": "localizer", "step": frame.step, "segment": l.estimate.location.segment,
+                   "fraction": l.estimate.location.fraction}),
+        )?;
+        last = Some(p);
+    }
+    b.close();
+    Ok(())
+}
+
+/// `navigator --world/--builtin`: the chapter-5 navigator half of the robot stepper, on each
+/// step's frame, localization and road observation.
+pub(crate) fn navigator_sim(bus: &BusArgs, episode: &EpisodeArgs) -> Result<(), CliError> {
+    let (world, config) = episode.load()?;
+    let mut robot = RobotStepper::new(&world, &config).map_err(CliError::plain)?;
+    let b = Bus::open(bus, Mode::Client)?;
+    let frames = b.subscriber::<SimFrame>()?;
+    let poses = b.subscriber::<SimPose>()?;
+    let roads = b.subscriber::<SimRoad>()?;
+    let out_sim = b.publisher::<SimCommand>()?;
+    let out_twist = b.publisher::<Twist>()?;
+    let mut out = JsonLines::open(None)?;
+    let mut frame: Option<(Header, beobot_sim::episode::SensorFrame)> = None;
+    let mut pose: Option<Localization> = None;
+    let mut last: Option<SimCommand> = None;
+    let poll = super::MULTI_INPUT_POLL;
+    'run: loop {
+        while let Some(m) = frames.recv_timeout(Duration::ZERO) {
+            let m = m.map_err(|e| CliError::plain(format!("navigator: {e}")))?;
+            match m.frame {
+                None => break 'run,
+                Some(f) => frame = Some((m.header, f)),
+            }
+        }
+        while let Some(p) = poses.recv_timeout(Duration::ZERO) {
+            pose = Some(
+                p.map_err(|e| CliError::plain(format!("navigator: {e}")))?
+                    .localization,
+            );
+        }
+        let Some(r) = roads.recv_timeout(poll) else {
+            continue;
+        };
+        let r = r.map_err(|e| CliError::plain(format!("navigator: {e}")))?;
+        let step = r.road.step;
+        let done = last.as_ref().map_or(0, |c| c.command.step);
+        if step == done {
+            if let Some(c) = &last {
+                out_sim.put(c)?;
+            }
+            continue;
+        }
+        // The road comes after the frame and the pose of its step; wait for them briefly if
+        // they travel slower.
+        let deadline = Instant::now() + Duration::from_millis(500);
+        while frame.as_ref().is_none_or(|(_, f)| f.step != step)
+            || pose.is_none_or(|p| p.step != step)
+        {
+            if Instant::now() > deadline {
+                // The sim sends the road again; the frame and pose may come by then.
+                continue 'run;
+            }
+            if let Some(Ok(m)) = frames.recv_timeout(Duration::from_millis(1)) {
+                match m.frame {
+                    None => break 'run,
+                    Some(f) => frame = Some((m.header, f)),
+                }
+            }
+            if let Some(Ok(p)) = poses.recv_timeout(Duration::ZERO) {
+                pose = Some(p.localization);
+            }
+        }
+        let (Some((h, f)), Some(p)) = (frame.as_ref(), pose.as_ref()) else {
+            continue;
+        };
+        if step != done + 1 {
+            return Err(CliError::plain(format!(
+                "navigator: step {step} after step {done}: the sim and this node are out of step"
+            )));
+        }
+        let c: RobotCommand = robot.navigate(f, p, &r.road).map_err(CliError::plain)?;
+        let v = c.nav.velocity;
+        let m = SimCommand {
+            header: h.clone(),
+            command: c,
+        };
+        out_sim.put(&m)?;
+        out_twist.put(&Twist {
+            linear: Vector3 {
+                x: f64::from(v.v_mps),
+                ..Default::default()
+            },
+            angular: Vector3 {
+                z: f64::from(v.w_radps),
+                ..Default::default()
+            },
+        })?;
+        print(
+            &mut out,
+            json!({"node": "navigator", "step": step, "v_mps": v.v_mps, "w_radps": v.w_radps,
+                   "mode": format!("{:?}", m.command.nav.mode)}),
+        )?;
+        last = Some(m);
+    }
+    b.close();
+    Ok(())
+}

@@ -31,18 +31,27 @@
 //! 0.835 / 1.318 / 0.405); the iterative N(.) 0.748 / 0.886 / 0.252. Smoothed for fixation
 //! prediction ([`SaliencyParams::fixation_prediction`]) it scores 0.804 / 1.087 / 0.328.
 //! See also [`SaliencyParams::gabor_local_max`].
+//!
+//! For the distributed computation of dissertation 2.5.2.2 (Table 2.9), [`sub_channel_maps`]
+//! computes the maps of chosen sub-channels alone and [`combine_channels`] makes the saliency
+//! map of them; [`saliency_maps`] is built of the same pieces, so the results are identical.
 
 use image::RgbImage;
 
+mod channels;
 mod maps;
+mod parallel;
 mod pyramids;
 
-use maps::{channel_maps, combine, refs};
+pub use channels::{combine_channels, sub_channel_maps, sub_channels};
+pub use parallel::saliency_maps_parallel;
+
+use maps::{channel_maps, refs};
 use pyramids::{build_pyramid, orientation_levels, raw_pyramids};
 
 use crate::VisionError;
 use crate::channels::BEOBOT_LUMINANCE_THRESHOLD;
-use crate::gabor::{GaborParams, SeparableBank, carrier_groups, gabor_magnitude};
+use crate::gabor::GaborParams;
 use crate::normalize::Normalization;
 use crate::oriented::OrientedParams;
 use crate::pyramid::{FloatImage, binomial5, min_size_for_levels, normalized_kernel};
@@ -553,8 +562,8 @@ pub(crate) fn assemble(
         }));
     }
     let channels = run(jobs);
-    let mut saliency = combine(&channels, map_size);
-    post_process(&mut saliency, params);
+    // The combination a distributed master makes too (`combine_channels`).
+    let saliency = channels::combine_unchecked(&channels, map_size, params);
     let from = params.center_levels.iter().copied().min().unwrap_or(0);
     let gist_orientation = orient
         .into_iter()
@@ -568,69 +577,6 @@ pub(crate) fn assemble(
         gist_orientation,
         saliency,
     }
-}
-
-/// [`saliency_maps`] with the pyramids, Gabor levels and sub-channels spread over rayon's
-/// pool (for large images; the results equal the serial ones).
-///
-/// # Errors
-/// As [`saliency_maps`].
-pub fn saliency_maps_parallel(
-    img: &RgbImage,
-    params: &SaliencyParams,
-) -> Result<SaliencyMaps, VisionError> {
-    use crate::par::prelude::*;
-    check_input(img, params)?;
-    let kernel = normalized_kernel(&params.pyramid_kernel)?;
-    let levels = params.pyramid_levels();
-    let pyr = raw_pyramids(img, params, &kernel, true);
-    if matches!(
-        params.orientation_filter,
-        OrientationFilter::OrientedPyramid(_)
-    ) {
-        let orient = orientation_maps(img, &pyr, params, true);
-        return Ok(assemble(img.dimensions(), &pyr, orient, params, |jobs| {
-            jobs.into_par_iter().map(|j| j()).collect()
-        }));
-    }
-    let from = params.center_levels.iter().copied().min().unwrap_or(0);
-    // One job per (level, shared carrier): the finest level dominates, so split it by
-    // carrier (theta = 0, pi/2, and each mirrored pair).
-    let angles = params.gabor.angles_rad();
-    let n = angles.len();
-    let bank = (params.gabor.elongation == 1.0).then(|| SeparableBank::new(&params.gabor));
-    let groups = carrier_groups(n);
-    let jobs: Vec<(usize, &(usize, Vec<usize>))> = (from..levels)
-        .flat_map(|l| groups.iter().map(move |g| (l, g)))
-        .collect();
-    let maps: Vec<Vec<FloatImage>> = jobs
-        .par_iter()
-        .map(|&(l, (base, targets))| {
-            let img = &pyr.intensity[l];
-            let (w, h) = img.dimensions();
-            match &bank {
-                Some(b) => b
-                    .group_magnitudes(img.as_raw(), (w as usize, h as usize), (*base, targets), n)
-                    .into_iter()
-                    .map(|m| FloatImage::from_raw(w, h, m).expect("size"))
-                    .collect(),
-                None => targets
-                    .iter()
-                    .map(|&k| gabor_magnitude(img, angles[k], &params.gabor).expect("validated"))
-                    .collect(),
-            }
-        })
-        .collect();
-    let mut orient: Vec<Option<Vec<FloatImage>>> = (0..levels).map(|_| None).collect();
-    for ((l, (_, targets)), ms) in jobs.into_iter().zip(maps) {
-        let level = orient[l].get_or_insert_with(|| vec![FloatImage::new(0, 0); n]);
-        for (&k, m) in targets.iter().zip(ms) {
-            level[k] = m;
-        }
-    }
-    Ok(assemble(img.dimensions(), &pyr, orient, params, |jobs| {
-        jobs.into_par_iter().map(|j| j()).collect()
-    }))
 }
 
 /// [`saliency_maps`] plus the flicker sub-channel from the previous frame (INVT flicker
@@ -685,155 +631,9 @@ pub fn saliency_maps_with_flicker(
         params.flicker_weight,
     );
     maps.channels.push(ch);
-    maps.saliency = combine(&maps.channels, map_size);
-    post_process(&mut maps.saliency, params);
+    maps.saliency = channels::combine_unchecked(&maps.channels, map_size, params);
     Ok(maps)
 }
 
 #[cfg(test)]
-mod tests {
-    use super::maps::{center_surround, resample};
-    use super::pyramids::{base_channels, fused_level1};
-    use super::*;
-    use crate::pyramid::{blur_decimate_parallel, blur_decimate_unchecked};
-    use image::{Luma, Rgb};
-
-    #[test]
-    fn center_surround_hand_values() {
-        let c = FloatImage::from_raw(4, 2, vec![5.0, 5.0, 1.0, 1.0, 5.0, 5.0, 1.0, 1.0]).unwrap();
-        let s = FloatImage::from_raw(2, 1, vec![2.0, 2.0]).unwrap();
-        assert_eq!(
-            center_surround(&c, &s).into_raw(),
-            vec![3.0, 3.0, 1.0, 1.0, 3.0, 3.0, 1.0, 1.0]
-        );
-        // Block averaging for an exact factor.
-        let m = FloatImage::from_raw(4, 2, vec![1.0, 3.0, 5.0, 7.0, 1.0, 3.0, 5.0, 7.0]).unwrap();
-        assert_eq!(resample(&m, 2, 1).into_raw(), vec![2.0, 6.0]);
-        let _ = Luma([0.0f32]);
-    }
-
-    #[test]
-    fn constant_image_has_zero_saliency() {
-        let img = RgbImage::from_pixel(160, 120, Rgb([90, 120, 30]));
-        let m = saliency_maps(&img, &SaliencyParams::default()).unwrap();
-        assert_eq!(m.channels.len(), 7);
-        assert!(m.saliency.as_raw().iter().all(|&v| v == 0.0));
-        assert_eq!(m.gist_orientation.len(), 4);
-        assert_eq!(m.channels[0].raw_cs.len(), 6);
-        assert_eq!(m.channels[0].raw_cs[0].dimensions(), (160, 120));
-    }
-
-    #[test]
-    fn parallel_equals_serial() {
-        let img = RgbImage::from_fn(128, 96, |x, y| {
-            Rgb([(x * 2) as u8, (y * 3) as u8, ((x * y) % 251) as u8])
-        });
-        let p = SaliencyParams::default();
-        let a = saliency_maps(&img, &p).unwrap();
-        let b = saliency_maps_parallel(&img, &p).unwrap();
-        assert_eq!(a, b);
-    }
-
-    #[test]
-    fn fused_level1_equals_blur_decimate_of_base_channels() {
-        // Odd sizes so the last band is partial and the borders are uneven.
-        let img = RgbImage::from_fn(75, 69, |x, y| {
-            Rgb([(x * 3) as u8, (y * 5) as u8, ((x * y) % 253) as u8])
-        });
-        let k = normalized_kernel(&binomial5()).unwrap();
-        let base = base_channels(&img, BEOBOT_LUMINANCE_THRESHOLD);
-        for parallel in [false, true] {
-            let fused = fused_level1(&img, BEOBOT_LUMINANCE_THRESHOLD, &k, parallel);
-            for (f, b) in fused.iter().zip(&base) {
-                assert_eq!(f, &blur_decimate_unchecked(b, &k));
-                assert_eq!(f, &blur_decimate_parallel(b, &k));
-            }
-        }
-        let big = FloatImage::from_fn(530, 517, |x, y| Luma([((x * 7 + y * 13) % 31) as f32]));
-        assert_eq!(
-            blur_decimate_parallel(&big, &k),
-            blur_decimate_unchecked(&big, &k)
-        );
-    }
-
-    #[test]
-    fn parallel_equals_serial_itti_levels() {
-        // Centers from level 2: the fused path that never builds level 0.
-        let img = RgbImage::from_fn(270, 260, |x, y| {
-            Rgb([(x * 2) as u8, (y * 3) as u8, ((x * y) % 251) as u8])
-        });
-        let p = SaliencyParams::itti();
-        let a = saliency_maps(&img, &p).unwrap();
-        let b = saliency_maps_parallel(&img, &p).unwrap();
-        assert_eq!(a, b);
-        assert_eq!(a.saliency.dimensions(), (16, 16));
-    }
-
-    #[test]
-    fn smoothing_spreads_the_peak_and_bad_widths_are_refused() {
-        let mut img = RgbImage::from_pixel(160, 120, Rgb([40, 40, 40]));
-        for y in 56..64 {
-            for x in 76..84 {
-                img.put_pixel(x, y, Rgb([250, 250, 250]));
-            }
-        }
-        let raw = saliency_maps(&img, &SaliencyParams::default()).unwrap();
-        let smooth = saliency_maps(&img, &SaliencyParams::fixation_prediction()).unwrap();
-        let max = |m: &FloatImage| m.as_raw().iter().copied().fold(0.0f32, f32::max);
-        let sum = |m: &FloatImage| m.as_raw().iter().sum::<f32>();
-        // Sigma 0.05 * 40 = 2 map pixels: the peak drops, the mass stays (nothing near the
-        // border to renormalize), the channels are untouched.
-        assert!(max(&smooth.saliency) < 0.5 * max(&raw.saliency));
-        let (a, b) = (sum(&raw.saliency), sum(&smooth.saliency));
-        assert!((a - b).abs() < 0.02 * a, "{a} vs {b}");
-        assert_eq!(raw.channels, smooth.channels);
-        for bad in [0.0, -0.1, 1.5, f32::NAN, f32::INFINITY] {
-            let p = SaliencyParams::default().with_smoothing(bad);
-            assert!(
-                matches!(
-                    saliency_maps(&img, &p),
-                    Err(VisionError::InvalidParameter {
-                        name: "smoothing",
-                        ..
-                    })
-                ),
-                "{bad}"
-            );
-        }
-    }
-
-    #[test]
-    fn too_small_is_typed() {
-        let img = RgbImage::new(63, 200);
-        assert!(matches!(
-            saliency_maps(&img, &SaliencyParams::default()),
-            Err(VisionError::TooSmall { min_width: 64, .. })
-        ));
-    }
-}
-
-#[cfg(test)]
-mod proptests {
-    use super::*;
-    use proptest::prelude::*;
-
-    proptest! {
-        #![proptest_config(ProptestConfig::with_cases(24))]
-        #[test]
-        fn saliency_finite_nonnegative_and_parallel_equal(w in 64u32..130, h in 64u32..130, seed in any::<u64>(), flat in any::<bool>(), smooth in any::<bool>()) {
-            let img = RgbImage::from_fn(w, h, |x, y| {
-                if flat { return image::Rgb([seed as u8, (seed >> 8) as u8, (seed >> 16) as u8]); }
-                let v = (u64::from(x) * 0x9E37_79B9) ^ (u64::from(y) * 0x85EB_CA6B) ^ seed;
-                image::Rgb([v as u8, (v >> 11) as u8, (v >> 23) as u8])
-            });
-            let p = if smooth { SaliencyParams::fixation_prediction() } else { SaliencyParams::default() };
-            let a = saliency_maps(&img, &p).unwrap();
-            prop_assert!(a.saliency.as_raw().iter().all(|v| v.is_finite() && *v >= 0.0));
-            for c in &a.channels {
-                prop_assert!(c.conspicuity.as_raw().iter().all(|v| v.is_finite() && *v >= 0.0));
-            }
-            let b = saliency_maps_parallel(&img, &p).unwrap();
-            prop_assert_eq!(a, b);
-        }
-    }
-}
+mod tests;

@@ -1,0 +1,145 @@
+//! Unit tests and properties of the saliency module.
+
+use super::maps::{center_surround, resample};
+use super::pyramids::{base_channels, fused_level1};
+use super::*;
+use crate::pyramid::{blur_decimate_parallel, blur_decimate_unchecked};
+use image::{Luma, Rgb};
+
+#[test]
+fn center_surround_hand_values() {
+    let c = FloatImage::from_raw(4, 2, vec![5.0, 5.0, 1.0, 1.0, 5.0, 5.0, 1.0, 1.0]).unwrap();
+    let s = FloatImage::from_raw(2, 1, vec![2.0, 2.0]).unwrap();
+    assert_eq!(
+        center_surround(&c, &s).into_raw(),
+        vec![3.0, 3.0, 1.0, 1.0, 3.0, 3.0, 1.0, 1.0]
+    );
+    // Block averaging for an exact factor.
+    let m = FloatImage::from_raw(4, 2, vec![1.0, 3.0, 5.0, 7.0, 1.0, 3.0, 5.0, 7.0]).unwrap();
+    assert_eq!(resample(&m, 2, 1).into_raw(), vec![2.0, 6.0]);
+    let _ = Luma([0.0f32]);
+}
+
+#[test]
+fn constant_image_has_zero_saliency() {
+    let img = RgbImage::from_pixel(160, 120, Rgb([90, 120, 30]));
+    let m = saliency_maps(&img, &SaliencyParams::default()).unwrap();
+    assert_eq!(m.channels.len(), 7);
+    assert!(m.saliency.as_raw().iter().all(|&v| v == 0.0));
+    assert_eq!(m.gist_orientation.len(), 4);
+    assert_eq!(m.channels[0].raw_cs.len(), 6);
+    assert_eq!(m.channels[0].raw_cs[0].dimensions(), (160, 120));
+}
+
+#[test]
+fn parallel_equals_serial() {
+    let img = RgbImage::from_fn(128, 96, |x, y| {
+        Rgb([(x * 2) as u8, (y * 3) as u8, ((x * y) % 251) as u8])
+    });
+    let p = SaliencyParams::default();
+    let a = saliency_maps(&img, &p).unwrap();
+    let b = saliency_maps_parallel(&img, &p).unwrap();
+    assert_eq!(a, b);
+}
+
+#[test]
+fn fused_level1_equals_blur_decimate_of_base_channels() {
+    // Odd sizes so the last band is partial and the borders are uneven.
+    let img = RgbImage::from_fn(75, 69, |x, y| {
+        Rgb([(x * 3) as u8, (y * 5) as u8, ((x * y) % 253) as u8])
+    });
+    let k = normalized_kernel(&binomial5()).unwrap();
+    let base = base_channels(&img, BEOBOT_LUMINANCE_THRESHOLD);
+    for parallel in [false, true] {
+        let fused = fused_level1(&img, BEOBOT_LUMINANCE_THRESHOLD, &k, parallel);
+        for (f, b) in fused.iter().zip(&base) {
+            assert_eq!(f, &blur_decimate_unchecked(b, &k));
+            assert_eq!(f, &blur_decimate_parallel(b, &k));
+        }
+    }
+    let big = FloatImage::from_fn(530, 517, |x, y| Luma([((x * 7 + y * 13) % 31) as f32]));
+    assert_eq!(
+        blur_decimate_parallel(&big, &k),
+        blur_decimate_unchecked(&big, &k)
+    );
+}
+
+#[test]
+fn parallel_equals_serial_itti_levels() {
+    // Centers from level 2: the fused path that never builds level 0.
+    let img = RgbImage::from_fn(270, 260, |x, y| {
+        Rgb([(x * 2) as u8, (y * 3) as u8, ((x * y) % 251) as u8])
+    });
+    let p = SaliencyParams::itti();
+    let a = saliency_maps(&img, &p).unwrap();
+    let b = saliency_maps_parallel(&img, &p).unwrap();
+    assert_eq!(a, b);
+    assert_eq!(a.saliency.dimensions(), (16, 16));
+}
+
+#[test]
+fn smoothing_spreads_the_peak_and_bad_widths_are_refused() {
+    let mut img = RgbImage::from_pixel(160, 120, Rgb([40, 40, 40]));
+    for y in 56..64 {
+        for x in 76..84 {
+            img.put_pixel(x, y, Rgb([250, 250, 250]));
+        }
+    }
+    let raw = saliency_maps(&img, &SaliencyParams::default()).unwrap();
+    let smooth = saliency_maps(&img, &SaliencyParams::fixation_prediction()).unwrap();
+    let max = |m: &FloatImage| m.as_raw().iter().copied().fold(0.0f32, f32::max);
+    let sum = |m: &FloatImage| m.as_raw().iter().sum::<f32>();
+    // Sigma 0.05 * 40 = 2 map pixels: the peak drops, the mass stays (nothing near the
+    // border to renormalize), the channels are untouched.
+    assert!(max(&smooth.saliency) < 0.5 * max(&raw.saliency));
+    let (a, b) = (sum(&raw.saliency), sum(&smooth.saliency));
+    assert!((a - b).abs() < 0.02 * a, "{a} vs {b}");
+    assert_eq!(raw.channels, smooth.channels);
+    for bad in [0.0, -0.1, 1.5, f32::NAN, f32::INFINITY] {
+        let p = SaliencyParams::default().with_smoothing(bad);
+        assert!(
+            matches!(
+                saliency_maps(&img, &p),
+                Err(VisionError::InvalidParameter {
+                    name: "smoothing",
+                    ..
+                })
+            ),
+            "{bad}"
+        );
+    }
+}
+
+#[test]
+fn too_small_is_typed() {
+    let img = RgbImage::new(63, 200);
+    assert!(matches!(
+        saliency_maps(&img, &SaliencyParams::default()),
+        Err(VisionError::TooSmall { min_width: 64, .. })
+    ));
+}
+
+mod proptests {
+    use super::super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+        #[test]
+        fn saliency_finite_nonnegative_and_parallel_equal(w in 64u32..130, h in 64u32..130, seed in any::<u64>(), flat in any::<bool>(), smooth in any::<bool>()) {
+            let img = RgbImage::from_fn(w, h, |x, y| {
+                if flat { return image::Rgb([seed as u8, (seed >> 8) as u8, (seed >> 16) as u8]); }
+                let v = (u64::from(x) * 0x9E37_79B9) ^ (u64::from(y) * 0x85EB_CA6B) ^ seed;
+                image::Rgb([v as u8, (v >> 11) as u8, (v >> 23) as u8])
+            });
+            let p = if smooth { SaliencyParams::fixation_prediction() } else { SaliencyParams::default() };
+            let a = saliency_maps(&img, &p).unwrap();
+            prop_assert!(a.saliency.as_raw().iter().all(|v| v.is_finite() && *v >= 0.0));
+            for c in &a.channels {
+                prop_assert!(c.conspicuity.as_raw().iter().all(|v| v.is_finite() && *v >= 0.0));
+            }
+            let b = saliency_maps_parallel(&img, &p).unwrap();
+            prop_assert_eq!(a, b);
+        }
+    }
+}

@@ -365,6 +365,7 @@ fn node_params_files_are_read_and_checked_before_joining_the_bus() {
         ("search", "after_none"),
         ("landmarks", "max_matches"),
         ("motor", "max_speed_mps"),
+        ("saliency-worker", "map_level"),
     ] {
         let out = Command::new(EXE)
             .args(["params", "node", "--role", role])
@@ -454,4 +455,42 @@ fn a_sim_without_a_robot_fails_clearly() {
         !out.status.success() && err.contains("localizer") && err.contains("step 1"),
         "{err}"
     );
+}
+
+/// Distributed saliency (Table 2.9): three workers share the seven sub-channels of a real
+/// 320x240 frame; the master's combined map equals the single-process one bit for bit.
+#[test]
+fn distributed_saliency_equals_the_single_process_map() {
+    let ep = endpoint();
+    let mut nodes = Nodes::router(&ep);
+    for (k, channels) in ["0,3,6", "1,4", "2,5"].iter().enumerate() {
+        let name = format!("w{k}");
+        nodes.node(
+            "saliency-worker",
+            &ep,
+            &["--channels", channels, "--name", &name],
+        );
+    }
+    let frame = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../testdata/road/camvid/0001TP_008550.jpg"
+    );
+    let master = nodes.node(
+        "saliency",
+        &ep,
+        &["--frames", frame, "--repeat", "3", "--timeout-ms", "20000"],
+    );
+    let out = nodes.finish(master, Duration::from_secs(60));
+    let recs = lines(&out);
+    assert!(
+        out.status.success(),
+        "{recs:?} {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let frames: Vec<&Value> = recs.iter().filter(|r| r.get("frame").is_some()).collect();
+    assert_eq!(frames.len(), 3, "{recs:?}");
+    for f in frames {
+        assert_eq!(f["equal_to_local"], true, "{f}");
+        assert_eq!(f["workers"].as_object().map(|w| w.len()), Some(3), "{f}");
+    }
 }

@@ -14,7 +14,7 @@
 //! ```
 //!
 //! `params` (optional, for the roles with parameters: frontend, road, localizer, navigator,
-//! landmarks, search, motor)
+//! landmarks, search, motor, saliency, saliency-worker)
 //! names the node's `--params` file (`beobot params node --role ROLE` prints one); a relative
 //! path is taken from the launch file's folder, so a description and its params files move
 //! together.
@@ -44,6 +44,8 @@ const ROLES: &[&str] = &[
     "navigator",
     "motor",
     "sim",
+    "saliency",
+    "saliency-worker",
     "pong",
     "ping",
 ];
@@ -100,6 +102,8 @@ const ROLES_WITH_PARAMS: &[&str] = &[
     "landmarks",
     "search",
     "motor",
+    "saliency",
+    "saliency-worker",
 ];
 
 fn default_robot() -> String {

@@ -188,6 +188,46 @@ enum Role {
         #[arg(long, default_value_t = 5000)]
         timeout_ms: u64,
     },
+    /// A distributed-saliency worker: the conspicuity maps of its sub-channels of every
+    /// frame (`saliency/frame` → `saliency/part`).
+    SaliencyWorker {
+        #[command(flatten)]
+        bus: BusArgs,
+        /// Sub-channel indices, in the order red-green, blue-yellow, intensity, then the
+        /// orientations (`0..7` with the default four): e.g. `0,3,6`.
+        #[arg(long)]
+        channels: String,
+        /// Name in replies and logs.
+        #[arg(long, default_value = "worker")]
+        name: String,
+        /// Stop after this many frames.
+        #[arg(long)]
+        count: Option<u64>,
+        /// `SaliencyParams` (JSON; the same file on the master and every worker).
+        #[command(flatten)]
+        params: ParamsArg,
+    },
+    /// The distributed-saliency master: sends frames to the workers, combines their
+    /// sub-channels and checks each map against the single-process one.
+    Saliency {
+        #[command(flatten)]
+        bus: BusArgs,
+        /// Image files or folders.
+        #[arg(long = "frames", required = true, num_args = 1..)]
+        frames: Vec<PathBuf>,
+        /// Send each frame this many times (for timing).
+        #[arg(long, default_value_t = 1)]
+        repeat: u64,
+        /// Send a frame again after this long without every sub-channel.
+        #[arg(long, default_value_t = 500)]
+        retry_ms: u64,
+        /// Fail when a sub-channel has not come after this long.
+        #[arg(long, default_value_t = 10000)]
+        timeout_ms: u64,
+        /// `SaliencyParams` (JSON; the same file on the master and every worker).
+        #[command(flatten)]
+        params: ParamsArg,
+    },
     /// Echoes benchmark payloads (for `ping`).
     Pong {
         #[command(flatten)]
@@ -322,6 +362,37 @@ pub(crate) fn run_node(args: NodeArgs) -> Result<ExitCode, CliError> {
                 "sim: --builtin NAME or --world FILE (a beobot-sim world), or --log FILE",
             )),
         },
+        Role::SaliencyWorker {
+            bus,
+            channels,
+            name,
+            count,
+            params,
+        } => {
+            let p = node_params::saliency_params(&params)?;
+            let list = nodes::saliency::parse_channels(&channels, &p)?;
+            nodes::saliency::worker(&bus, &p, &list, &name, count).map(ok)
+        }
+        Role::Saliency {
+            bus,
+            frames,
+            repeat,
+            retry_ms,
+            timeout_ms,
+            params,
+        } => {
+            let p = node_params::saliency_params(&params)?;
+            let ms = |v: u64| std::time::Duration::from_millis(v.max(1));
+            nodes::saliency::master(&bus, &p, &frames, repeat, ms(retry_ms), ms(timeout_ms)).map(
+                |all_equal| {
+                    if all_equal {
+                        ExitCode::SUCCESS
+                    } else {
+                        ExitCode::FAILURE
+                    }
+                },
+            )
+        }
         Role::Pong { bus } => nodes::pong(&bus).map(ok),
         Role::Ping {
             bus,

@@ -33,6 +33,11 @@ pub(crate) enum ParamsRole {
     Landmarks,
     /// The motor node's conversion from velocity to the two Sabertooth motor commands.
     Motor,
+    /// `SaliencyParams` of the distributed saliency (the same file for the master and its
+    /// workers).
+    Saliency,
+    /// The same file as `saliency`.
+    SaliencyWorker,
 }
 
 /// `beobot node localizer --params`.
@@ -125,6 +130,13 @@ pub(crate) fn search_params(arg: &crate::params::ParamsArg) -> Result<SearchPara
     Ok(p)
 }
 
+/// `SaliencyParams` from a `--params` file (or the defaults).
+pub(crate) fn saliency_params(
+    arg: &crate::params::ParamsArg,
+) -> Result<beobot_vision::saliency::SaliencyParams, CliError> {
+    arg.load(beobot_vision::saliency::SaliencyParams::default())
+}
+
 /// The defaults of `role` as pretty JSON.
 pub(crate) fn defaults_json(role: ParamsRole) -> Result<String, CliError> {
     match role {
@@ -137,6 +149,9 @@ pub(crate) fn defaults_json(role: ParamsRole) -> Result<String, CliError> {
         ParamsRole::Navigator => to_pretty(&NavigatorParams::default()),
         ParamsRole::Search | ParamsRole::Landmarks => to_pretty(&SearchParams::default()),
         ParamsRole::Motor => to_pretty(&MotorParams::default()),
+        ParamsRole::Saliency | ParamsRole::SaliencyWorker => {
+            to_pretty(&beobot_vision::saliency::SaliencyParams::default())
+        }
     }
 }
 

@@ -17,6 +17,7 @@ use beobot_vision::pipeline::PipelineParams;
 
 mod bench;
 mod planning;
+pub(crate) mod saliency;
 mod sim;
 
 pub(crate) use bench::{PingPayload, ping, pong};

@@ -20,6 +20,9 @@
 //! | `beobot/<robot>/sim/road` | [`SimRoad`] (the road observation of a frame) | sim → navigator |
 //! | `beobot/<robot>/sim/cmd` | [`SimCommand`] (the navigator's whole output for a frame) | navigator → sim |
 //!
+//! | `beobot/<robot>/saliency/frame` | [`SalFrame`] (a frame for the saliency workers) | saliency master → saliency workers |
+//! | `beobot/<robot>/saliency/part` | [`SalPart`] (conspicuity maps of a worker's sub-channels) | saliency workers → saliency master |
+//!
 //! The `sim/…` keys carry the lockstep loop between the `sim` node and the robot nodes
 //! (beobot-sim's `WorldStepper` and `RobotStepper`): exact values, step-numbered, so the loop
 //! over the bus is the in-process episode. A `sim` node publishes the same readings on
@@ -68,6 +71,8 @@ pub(crate) enum Kind {
     SimPose = 14,
     SimRoad = 15,
     SimCommand = 16,
+    SalFrame = 17,
+    SalPart = 18,
 }
 
 /// A message type with its kind byte and key suffix.
@@ -447,54 +452,8 @@ impl Message for Twist {
     const TOPIC: &'static str = "cmd_vel";
 }
 
-/// One step's sensor frame from the `sim` node; `None` when the episode is over (the robot
-/// nodes then stop).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub(crate) struct SimFrame {
-    pub(crate) header: Header,
-    pub(crate) frame: Option<beobot_sim::episode::SensorFrame>,
-}
-
-impl Message for SimFrame {
-    const KIND: Kind = Kind::SimFrame;
-    const TOPIC: &'static str = "sim/frame";
-}
-
-/// The localizer's answer to a [`SimFrame`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub(crate) struct SimPose {
-    pub(crate) header: Header,
-    pub(crate) localization: beobot_sim::episode::Localization,
-}
-
-impl Message for SimPose {
-    const KIND: Kind = Kind::SimPose;
-    const TOPIC: &'static str = "sim/pose";
-}
-
-/// The road observation completing a [`SimFrame`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub(crate) struct SimRoad {
-    pub(crate) header: Header,
-    pub(crate) road: beobot_sim::episode::RoadFrame,
-}
-
-impl Message for SimRoad {
-    const KIND: Kind = Kind::SimRoad;
-    const TOPIC: &'static str = "sim/road";
-}
-
-/// The navigator's answer to a step.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub(crate) struct SimCommand {
-    pub(crate) header: Header,
-    pub(crate) command: beobot_sim::episode::RobotCommand,
-}
-
-impl Message for SimCommand {
-    const KIND: Kind = Kind::SimCommand;
-    const TOPIC: &'static str = "sim/cmd";
-}
+mod lockstep;
+pub(crate) use lockstep::{SalChannel, SalFrame, SalPart, SimCommand, SimFrame, SimPose, SimRoad};
 
 #[cfg(test)]
 mod tests {

@@ -15,7 +15,7 @@ const GOLDEN: &str = concat!(
 fn configs() -> Vec<EpisodeConfig> {
     let mut low = EpisodeConfig::new("short", 1, "low");
     low.record_steps = true;
-    // A crowd dense enough for collisions and interventions (resets of the robot).
+    // A dense crowd: pedestrians near the robot, the crowd model in every step.
     let mut high = EpisodeConfig::new("short", 5, "high");
     high.record_steps = true;
     high.max_time_s = Some(40.0);
@@ -25,15 +25,17 @@ fn configs() -> Vec<EpisodeConfig> {
     slow.record_steps = true;
     slow.max_time_s = Some(35.0);
     slow.navigator.caps.trans_cap = 0.02;
-    let mut out = vec![low, high, slow];
+    let out = vec![low, high, slow];
     #[cfg(feature = "camera")]
-    {
+    let out = {
+        let mut out = out;
         let mut camera = EpisodeConfig::new("short", 0, "low");
         camera.record_steps = true;
         camera.max_time_s = Some(15.0);
         camera.camera = Some(beobot_sim::camera::RenderParams::default());
         out.push(camera);
-    }
+        out
+    };
     out
 }
 
@@ -64,7 +66,17 @@ fn episodes_equal_the_records_made_before_the_split() {
         std::fs::write(GOLDEN, text).unwrap();
         return;
     }
-    let want = std::fs::read_to_string(GOLDEN).unwrap();
+    // Without the camera feature the camera episode (the last) is not run.
+    let want: String = std::fs::read_to_string(GOLDEN)
+        .unwrap()
+        .lines()
+        .filter(|l| {
+            l.split_once(' ')
+                .and_then(|(i, _)| i.parse::<usize>().ok())
+                .is_some_and(|i| i < got.len())
+        })
+        .map(|l| format!("{l}\n"))
+        .collect();
     for (k, (a, b)) in text.lines().zip(want.lines()).enumerate() {
         // The first line that differs, with its episode number and step.
         assert_eq!(a, b, "line {k}");

@@ -44,14 +44,14 @@ impl Nodes {
         self.0.len() - 1
     }
 
-    /// Starts a node whose standard output goes to `stdout` (for long outputs that would
-    /// fill a pipe nobody reads until the end) and whose standard error is dropped.
-    fn start_to(&mut self, args: &[&str], stdout: Stdio) -> usize {
+    /// Starts a node whose standard output and error go to `stdout` and `stderr` (files,
+    /// for long outputs that would fill a pipe nobody reads until the end).
+    fn start_to(&mut self, args: &[&str], stdout: Stdio, stderr: Stdio) -> usize {
         let child = Command::new(EXE)
             .args(args)
             .stdin(Stdio::null())
             .stdout(stdout)
-            .stderr(Stdio::null())
+            .stderr(stderr)
             .spawn()
             .expect("start node");
         self.0.push(child);
@@ -396,19 +396,25 @@ fn the_closed_loop_over_the_bus_is_the_in_process_episode() {
         a.extend(episode);
         a
     };
-    nodes.start_to(&robot("localizer"), Stdio::null());
-    nodes.start_to(&robot("navigator"), Stdio::null());
     let dir = std::env::temp_dir().join(format!("beobot-closed-loop-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
+    let file = |name: &str| Stdio::from(std::fs::File::create(dir.join(name)).unwrap());
+    nodes.start_to(&robot("localizer"), Stdio::null(), file("localizer.err"));
+    nodes.start_to(&robot("navigator"), Stdio::null(), file("navigator.err"));
     let records = dir.join("sim.jsonl");
     let mut sim_args = robot("sim");
     sim_args.extend(["--timeout-ms", "20000"]);
-    let sim = nodes.start_to(
-        &sim_args,
-        Stdio::from(std::fs::File::create(&records).unwrap()),
-    );
+    let sim = nodes.start_to(&sim_args, file("sim.jsonl"), file("sim.err"));
     let out = nodes.finish(sim, Duration::from_secs(120));
-    assert!(out.status.success(), "sim failed: {:?}", out.status);
+    let err = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap_or_default();
+    assert!(
+        out.status.success(),
+        "sim failed: {:?}\nsim: {}\nlocalizer: {}\nnavigator: {}",
+        out.status,
+        err("sim.err"),
+        err("localizer.err"),
+        err("navigator.err")
+    );
     let text = std::fs::read_to_string(&records).unwrap();
     let mut config = EpisodeConfig::new("short", 1, "low");
     config.record_steps = true;

@@ -46,7 +46,7 @@ pub struct RoadFrame {
     pub road: Option<RoadObservation>,
 }
 
-/// What [`WorldStepper::apply`] did with a command.
+/// What [`WorldStepper::apply`](super::WorldStepper::apply) did with a command.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum StepOutcome {
     /// The episode goes on.

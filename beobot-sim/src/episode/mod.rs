@@ -1,7 +1,7 @@
 //! The episode runner: the simulated robot driving one route of a world, closed through our
 //! crates: beobot-loc (the Kalman odometry of wheels and IMU, Monte-Carlo localization on the
 //! topological map with gist and late landmark matches), beobot-map (the local grid inside the
-//! navigator) and beobot-nav (the [`Navigator`]).
+//! navigator) and beobot-nav (the [`Navigator`](beobot_nav::navigator::Navigator)).
 //!
 //! Each 10 Hz step: pedestrians walk; the sensors read the true state; the odometry filter and
 //! the localizer update; the navigator turns the estimate, the road observation, the scan and
@@ -64,7 +64,7 @@ pub struct EpisodeConfig {
     /// ([`LateralTarget::Offset`]`(0)`), the lateral-deviation figure's reference.
     pub navigator: NavigatorParams,
     /// σ of eq. 5.4's landmark likelihood, meters (converted to the map-diagonal fraction
-    /// [`MclParams::landmark_sigma_fraction`]).
+    /// [`MclParams::landmark_sigma_fraction`](beobot_loc::mcl::MclParams::landmark_sigma_fraction)).
     pub landmark_sigma_m: f64,
     /// Particles.
     pub particles: usize,

@@ -5,9 +5,10 @@
 //! Each step: the sim publishes frame `k` on `sim/frame` and waits for the localization of
 //! `k` on `sim/pose`; then it publishes the road observation of `k` on `sim/road` and waits
 //! for the navigator's command for `k` on `sim/cmd`, which it applies before the next frame.
-//! A message that does not come within `--retry-ms` is published again (the robot nodes
-//! answer a repeated step from their cache, so nothing is computed twice), and one that does
-//! not come within `--timeout-ms` ends the run with an error naming the missing node. The
+//! When an answer does not come within `--retry-ms` the step's messages are published again
+//! (the frame with the road, for a navigator that joined late; the robot nodes answer a
+//! repeated step from their cache, so nothing is computed twice), and an answer that does
+//! not come within `--timeout-ms` ends the run with an error naming the silent node. The
 //! episode over the bus is therefore the in-process `run_episode`, step for step.
 
 use std::path::PathBuf;
@@ -19,7 +20,7 @@ use beobot_sim::episode::{
 use beobot_sim::world::World;
 use serde_json::json;
 
-use super::super::bus::{Bus, BusArgs, Mode, Publisher, Subscriber};
+use super::super::bus::{Bus, BusArgs, Mode, Subscriber};
 use super::super::msg::{
     self, Header, LaserScan, Message, SimCommand, SimFrame, SimPose, SimRoad, Twist, Vector3,
     WheelOdometry,
@@ -103,12 +104,13 @@ pub(crate) struct Lockstep {
     pub(crate) timeout: Duration,
 }
 
-/// Waits for the answer to step `step` on `sub`, publishing `again` each `retry`.
-fn await_step<A: Message, Q: Message>(
+/// Waits for the answer to step `step` on `sub`, calling `again` (which publishes the step's
+/// messages anew) each `retry`.
+fn await_step<A: Message>(
     sub: &Subscriber<A>,
     step_of: impl Fn(&A) -> u64,
     step: u64,
-    again: (&Publisher<Q>, &Q),
+    again: impl Fn() -> Result<(), CliError>,
     timing: Lockstep,
     who: &str,
 ) -> Result<A, CliError> {
@@ -130,7 +132,7 @@ fn await_step<A: Message, Q: Message>(
             None => {}
         }
         if last_put.elapsed() >= timing.retry {
-            again.0.put(again.1)?;
+            again()?;
             last_put = Instant::now();
         }
     }
@@ -184,7 +186,7 @@ pub(crate) fn sim_world(
             &poses,
             |p| p.localization.step,
             step,
-            (&frames, &f),
+            || frames.put(&f),
             timing,
             "localizer",
         )?;
@@ -207,7 +209,12 @@ pub(crate) fn sim_world(
             &cmds,
             |c| c.command.step,
             step,
-            (&roads, &r),
+            // The frame too: a navigator that joined late has not seen it (the localizer
+            // answers a repeated frame from its cache, with the pose the navigator needs).
+            || {
+                frames.put(&f)?;
+                roads.put(&r)
+            },
             timing,
             "navigator",
         )?;

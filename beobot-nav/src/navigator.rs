@@ -332,6 +332,13 @@ impl Navigator {
         &self.grid
     }
 
+    /// The last local plan's A* path as (column, row) cells of [`Self::grid`] (empty while
+    /// turning, spinning or without a plan).
+    #[must_use]
+    pub fn path_cells(&self) -> &[(usize, usize)] {
+        &self.previous_path
+    }
+
     /// Restarts the route from leg `leg` in the following state (after an operator
     /// intervention moved the robot). The local grid is cleared.
     ///

@@ -439,6 +439,42 @@ fn the_closed_loop_over_the_bus_is_the_in_process_episode() {
     );
 }
 
+/// The navigator node on the robot's own topics (no simulator): a CARMEN log replayed as
+/// `scan` and `odometry`, the localizer's `pose`, and the chapter-5 navigator on the
+/// synthetic loop stepping on them and publishing `cmd_vel` within the motor caps.
+#[test]
+fn the_navigator_node_drives_on_real_topics() {
+    let ep = endpoint();
+    let mut nodes = Nodes::router(&ep);
+    let log = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../testdata/laser/intel-corrected.log.gz"
+    );
+    let nav = nodes.node("navigator", &ep, &["--count", "10"]);
+    nodes.node("localizer", &ep, &[]);
+    std::thread::sleep(Duration::from_millis(1500));
+    nodes.node(
+        "sim",
+        &ep,
+        &["--log", log, "--rate", "20", "--count", "200"],
+    );
+    let out = nodes.finish(nav, Duration::from_secs(60));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let recs = lines(&out);
+    assert_eq!(recs.len(), 10, "{recs:?}");
+    for r in &recs {
+        let (v, w) = (r["v_mps"].as_f64().unwrap(), r["w_radps"].as_f64().unwrap());
+        // Within the default motor caps (0.33 of top speed forward, 0.98 rad/s turning).
+        assert!(v.abs() <= 1.0 && w.abs() <= 1.0, "{r}");
+        assert!(!r["mode"].is_null() && r["leg"].as_u64() == Some(0), "{r}");
+    }
+    assert!(recs.iter().any(|r| r["trigger"] == "scan"), "{recs:?}");
+}
+
 #[test]
 fn a_sim_without_a_robot_fails_clearly() {
     let ep = endpoint();

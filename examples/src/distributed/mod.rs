@@ -142,7 +142,15 @@ enum Role {
     Navigator {
         #[command(flatten)]
         bus: BusArgs,
-        /// Stop after this many scans.
+        /// Topological map (JSON) of the route; default: the synthetic database's 400 m loop
+        /// (the localizer's default).
+        #[arg(long)]
+        map: Option<PathBuf>,
+        /// The route: segment indices of the map, each starting where the previous ends
+        /// (default: every segment in order).
+        #[arg(long)]
+        legs: Option<String>,
+        /// Stop after this many steps.
         #[arg(long)]
         count: Option<u64>,
         #[command(flatten)]
@@ -318,6 +326,8 @@ pub(crate) fn run_node(args: NodeArgs) -> Result<ExitCode, CliError> {
         }
         Role::Navigator {
             bus,
+            map,
+            legs,
             count,
             params,
             episode,
@@ -327,7 +337,7 @@ pub(crate) fn run_node(args: NodeArgs) -> Result<ExitCode, CliError> {
                 return nodes::navigator_sim(&bus, &episode).map(ok);
             }
             let p = params.load(node_params::NavigatorParams::default())?;
-            nodes::navigator(&bus, &p, count).map(ok)
+            nodes::navigator(&bus, map.as_deref(), legs.as_deref(), &p, count).map(ok)
         }
         Role::Motor {
             bus,

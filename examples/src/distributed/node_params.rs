@@ -5,8 +5,6 @@
 use beobot_loc::landmark_search::SearchParams;
 use beobot_loc::mcl::MclParams;
 use beobot_loc::odometry::OdometryParams;
-use beobot_map::local_grid::LocalGridParams;
-use beobot_nav::local_planning::LocalPlanParams;
 use serde::{Deserialize, Serialize};
 
 use crate::cmd::road::Method;
@@ -24,7 +22,7 @@ pub(crate) enum ParamsRole {
     Road,
     /// Monte-Carlo localization and the odometry Kalman filter.
     Localizer,
-    /// The local grid and the local planner.
+    /// The chapter-5 navigator (local grid, planner, lateral lock, behaviors).
     Navigator,
     /// `SearchParams`: the early-exit rules of the landmark search (dissertation 2.5.2.3),
     /// the same file for the `search` node and its `landmarks` workers.
@@ -50,15 +48,9 @@ pub(crate) struct LocalizerParams {
     pub(crate) odometry: OdometryParams,
 }
 
-/// `beobot node navigator --params`.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub(crate) struct NavigatorParams {
-    /// The robot-centered local grid (dissertation 5.2.2.2).
-    pub(crate) grid: LocalGridParams,
-    /// A*, the elastic band and the DWA on it (5.2.2.2–5.2.2.3).
-    pub(crate) plan: LocalPlanParams,
-}
+/// `beobot node navigator --params`: the chapter-5 navigator's parameters (its local grid,
+/// planner, lateral lock, heading PID, motor caps and behaviors).
+pub(crate) type NavigatorParams = beobot_nav::navigator::NavigatorParams;
 
 /// `beobot node motor --params`: how a velocity command becomes the Sabertooth 2x25's two
 /// motor speeds (differential drive, each wheel's speed as a fraction of the top speed).

@@ -12,84 +12,110 @@ use super::super::node_params::{LocalizerParams, NavigatorParams};
 use super::{MULTI_INPUT_POLL, age_ms, print};
 use crate::common::{CliError, JsonLines};
 
-/// `navigator`: the local grid and the per-frame local planner of 5.2.2.2–5.2.2.3 on each
-/// scan, steering along the latest road heading; publishes `cmd_vel` and the grid.
+/// `navigator`: the chapter-5 navigator (dissertation 5.2.2 / 5.3.2: local grid, A*, elastic
+/// band and DWA with the eq. 5.7 lateral lock, turns at intersections, arrival, dead-end and
+/// people behaviors) on the route `legs` of `map`, stepped on every scan and every pose
+/// update with the latest pose (`pose`), road observation (`road`) and the wheel travel since
+/// the previous step (`odometry`); publishes `cmd_vel`, the grid and the band. It waits for
+/// the first pose and the first scan.
 pub(crate) fn navigator(
     bus: &BusArgs,
-    node_params: &NavigatorParams,
+    map: Option<&std::path::Path>,
+    legs: Option<&str>,
+    params: &NavigatorParams,
     count: Option<u64>,
 ) -> Result<(), CliError> {
-    use beobot_map::local_grid::LocalGrid;
     use beobot_nav::dwa::Velocity;
-    use beobot_nav::local_planning::{LocalCommand, LocalPlanInput, plan_local};
-    let mut grid = LocalGrid::new(&node_params.grid).map_err(CliError::plain)?;
-    let params = &node_params.plan;
+    use beobot_nav::navigator::{NavInput, Navigator, Odometry, PoseEstimate, RoadObservation};
+    use beobot_nav::robot::WHEEL_SEPARATION_M;
+    let map = topological_map(map)?;
+    let legs = match legs {
+        Some(s) => parse_legs(s)?,
+        None => (0..map.segment_count()).collect(),
+    };
+    let at = |e: beobot_nav::NavError| CliError::plain(format!("navigator: {e}"));
+    let mut nav = Navigator::new(&map, &legs, params.clone()).map_err(at)?;
     let b = Bus::open(bus, Mode::Client)?;
     let scans = b.subscriber::<LaserScan>()?;
     let roads = b.subscriber::<Road>()?;
     let poses = b.subscriber::<msg::LocPose>()?;
-    let mut last_scan: Option<beobot_map::grid::LaserScan> = None;
+    let odom = b.subscriber::<WheelOdometry>()?;
     let cmd_out = b.publisher::<Twist>()?;
     let grid_out = b.publisher::<msg::OccupancyGrid>()?;
     let path_out = b.publisher::<msg::Path>()?;
     let mut out = JsonLines::open(None)?;
-    let mut search = beobot_nav::astar::AstarSearch::new();
-    let mut previous: Vec<(usize, usize)> = Vec::new();
+    let mut last_scan: Option<beobot_map::grid::LaserScan> = None;
+    let mut pose: Option<PoseEstimate> = None;
+    let mut road: Option<RoadObservation> = None;
+    // Wheel travel (meters) and IMU yaw at the previous step, and the travel since.
+    let mut wheels: Option<(f64, f64, Option<f64>)> = None;
+    let (mut travelled, mut turned) = (0.0f64, 0.0f64);
     let mut velocity = Velocity::default();
-    let mut road_heading = 0.0f32;
+    let mut last_time: Option<f64> = None;
     let mut done = 0u64;
     while count.is_none_or(|c| done < c) {
-        if let Some(Ok(Road {
-            heading_rad: Some(h),
-            ..
-        })) = roads.latest()
-        {
-            road_heading = h as f32;
+        while let Some(Ok(o)) = odom.latest() {
+            if let Some((l, r, yaw)) = wheels {
+                let (dl, dr) = (o.left_m - l, o.right_m - r);
+                travelled += 0.5 * (dl + dr);
+                turned += match (yaw, o.imu_yaw_rad) {
+                    (Some(a), Some(b)) => {
+                        (b - a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                            - std::f64::consts::PI
+                    }
+                    _ => (dr - dl) / f64::from(WHEEL_SEPARATION_M),
+                };
+            }
+            wheels = Some((o.left_m, o.right_m, o.imu_yaw_rad));
         }
-        // Plan on every scan (after adding it to the grid) and on every pose update with
-        // the last scan; the outputs carry the stamp of what triggered them.
+        if let Some(Ok(r)) = roads.latest()
+            && let (Some(h), Some(l)) = (r.heading_rad, r.lateral_m)
+        {
+            road = Some(RoadObservation {
+                heading_rad: h as f32,
+                lateral_m: l as f32,
+            });
+        }
+        // Step on every scan (after adding it) and on every pose update with the last scan;
+        // the outputs carry the stamp of what triggered them.
         let start = Instant::now();
-        let (stamp, trigger) = if let (Some(Ok(p)), true) = (poses.latest(), last_scan.is_some()) {
+        let (stamp, trigger) = if let Some(Ok(p)) = poses.latest() {
+            pose = Some(PoseEstimate {
+                segment: p.segment as usize,
+                fraction: p.fraction.clamp(0.0, 1.0),
+                heading_rad: p.pose.theta as f32,
+            });
             (p.header.stamp, "pose")
         } else if let Some(Ok(scan)) = scans.recv_timeout(MULTI_INPUT_POLL) {
-            let s = scan.to_grid_scan();
-            grid.update_from_scan(&s, &nalgebra::Isometry2::identity())
-                .map_err(CliError::plain)?;
-            let stamp = scan.header.stamp;
-            last_scan = Some(s);
-            (stamp, "scan")
+            last_scan = Some(scan.to_grid_scan());
+            (scan.header.stamp, "scan")
         } else {
             continue;
         };
-        let Some(s) = last_scan.as_ref() else {
+        let (Some(scan), Some(pose)) = (last_scan.as_ref(), pose) else {
             continue;
         };
-        let obstacles = s.points();
-        let goal = grid.border_goal(road_heading);
-        let plan = plan_local(
-            &LocalPlanInput {
-                grid: &grid,
-                obstacles: &obstacles,
-                goal,
-                previous_path: &previous,
-                velocity,
-                // Steering along the road heading only: this node has no lateral lock.
-                heading_offset_rad: 0.0,
-            },
-            params,
-            &mut search,
-        )
-        .map_err(CliError::plain)?;
-        previous = plan.path_cells.clone();
-        let (v, w) = match &plan.command {
-            LocalCommand::Dwa(c) => (c.velocity.v_mps, c.velocity.w_radps),
-            LocalCommand::Fallback(beobot_nav::fallback::Fallback::Straight { .. }) => (0.3, 0.0),
-            LocalCommand::Fallback(beobot_nav::fallback::Fallback::Spin) => (0.0, 0.5),
-        };
-        velocity = Velocity {
-            v_mps: v,
-            w_radps: w,
-        };
+        // The navigator needs increasing times; stamps from two sources may interleave.
+        let t = stamp.secs();
+        let time_s = last_time.map_or(t, |l| t.max(l));
+        last_time = Some(time_s);
+        let step = nav
+            .step(&NavInput {
+                time_s,
+                pose,
+                road: road.take(),
+                scan,
+                odometry: Odometry {
+                    velocity,
+                    travelled_m: travelled as f32,
+                    turned_rad: turned as f32,
+                },
+                since_match_s: None,
+            })
+            .map_err(at)?;
+        (travelled, turned) = (0.0, 0.0);
+        velocity = step.velocity;
+        let (v, w) = (velocity.v_mps, velocity.w_radps);
         let header = Header {
             stamp,
             frame_id: "base_link".into(),
@@ -104,19 +130,20 @@ pub(crate) fn navigator(
                 ..Default::default()
             },
         })?;
-        let ros = beobot_map::ros::RosOccupancyGrid::from_grid(grid.discrete())
+        let ros = beobot_map::ros::RosOccupancyGrid::from_grid(nav.grid().discrete())
             .map_err(CliError::plain)?;
         grid_out.put(&msg::OccupancyGrid {
             header: header.clone(),
             info: ros.info,
             data: ros.data,
         })?;
-        // The elastic-band path, robot frame.
+        // The A* path, robot frame.
         path_out.put(&msg::Path {
             header: header.clone(),
-            poses: plan
-                .band_m
+            poses: nav
+                .path_cells()
                 .iter()
+                .map(|&(c, r)| nav.grid().cell_center(c as i32, r as i32))
                 .map(|p| msg::PoseStamped {
                     header: header.clone(),
                     pose: beobot_map::ros::RosPose {
@@ -134,12 +161,41 @@ pub(crate) fn navigator(
         print(
             &mut out,
             json!({"node": "navigator", "plan": done, "trigger": trigger, "v_mps": v, "w_radps": w,
+                   "mode": step.mode, "leg": step.leg, "arrived": nav.arrived(),
                    "compute_ms": start.elapsed().as_secs_f64() * 1e3,
                    "latency_ms": age_ms(stamp)}),
         )?;
     }
     b.close();
     Ok(())
+}
+
+/// Segment indices `0,1,2`.
+fn parse_legs(s: &str) -> Result<Vec<usize>, CliError> {
+    s.split(',')
+        .map(|x| x.trim().parse::<usize>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| CliError::plain(format!("--legs {s:?}: segment numbers like 0,1,2")))
+}
+
+/// The topological map of `path` (JSON), or without one the 400 m loop of the synthetic
+/// landmark database.
+fn topological_map(
+    path: Option<&std::path::Path>,
+) -> Result<beobot_map::topological::TopologicalMap, CliError> {
+    use beobot_map::topological::TopologicalMap;
+    match path {
+        Some(p) => TopologicalMap::from_json_str(&crate::input::read_text(p)?)
+            .map_err(|e| CliError::at(p, e)),
+        None => Ok(SyntheticDb::new(&DbArgs {
+            entries: 1,
+            seed: 0,
+            dims: 1,
+            match_distance: 0.0,
+            work_us: 0,
+        })?
+        .map),
+    }
 }
 
 /// `localizer`: the Kalman fusion of wheel odometry and IMU yaw and Monte-Carlo localization
@@ -155,22 +211,9 @@ pub(crate) fn localizer(
 ) -> Result<(), CliError> {
     use beobot_loc::mcl::{EstimateKind, MonteCarloLocalizer};
     use beobot_loc::odometry::OdometryKalman;
-    use beobot_map::topological::{Location, TopologicalMap};
+    use beobot_map::topological::Location;
     use rand::SeedableRng;
-    let map = match map {
-        Some(p) => TopologicalMap::from_json_str(&crate::input::read_text(p)?)
-            .map_err(|e| CliError::at(p, e))?,
-        None => {
-            SyntheticDb::new(&DbArgs {
-                entries: 1,
-                seed: 0,
-                dims: 1,
-                match_distance: 0.0,
-                work_us: 0,
-            })?
-            .map
-        }
-    };
+    let map = topological_map(map)?;
     let at = |e: beobot_loc::LocError| CliError::plain(format!("localizer: {e}"));
     let mut mcl = MonteCarloLocalizer::new_at(&map, Location::new(start.0, start.1), params.mcl)
         .map_err(at)?;

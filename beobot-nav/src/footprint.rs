@@ -25,6 +25,7 @@ pub const MAX_HALF_EXTENT_M: f32 = 100.0;
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct Footprint {
     /// Half the length along the robot's x axis (forward), meters; > 0 and at most
     /// [`MAX_HALF_EXTENT_M`].

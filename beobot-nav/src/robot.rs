@@ -43,6 +43,7 @@ pub fn motor_accel(power: f32) -> f32 {
 /// The remote control's caps, each in `(0, 1]`: full command = this fraction of full power.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct MotorCaps {
     /// Translation cap (default 0.33).
     pub trans_cap: f32,
@@ -213,6 +214,23 @@ pub fn motor_to_velocity(cmd: MotorCommand, caps: &MotorCaps) -> Velocity {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    /// A partial navigator file sets only what it names, down to the motor caps and the
+    /// footprint; a misspelt field there is an error naming it.
+    #[cfg(feature = "serde")]
+    #[test]
+    fn partial_caps_and_footprint_files_are_read() {
+        use crate::navigator::NavigatorParams;
+        let p: NavigatorParams = serde_json::from_str(
+            r#"{"caps": {"rot_cap": 0.2}, "plan": {"footprint": {"half_width_m": 0.4}}}"#,
+        )
+        .unwrap();
+        assert_eq!(p.caps.rot_cap, 0.2);
+        assert_eq!(p.caps.trans_cap, MotorCaps::default().trans_cap);
+        assert_eq!(p.plan.footprint.half_width_m, 0.4);
+        let e = serde_json::from_str::<MotorCaps>(r#"{"rot": 0.2}"#).unwrap_err();
+        assert!(e.to_string().contains("rot"), "{e}");
+    }
 
     #[test]
     fn compensation_knots() {

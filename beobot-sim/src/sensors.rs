@@ -22,6 +22,7 @@ use serde::{Deserialize, Serialize};
 
 /// Noise of the simulated sensors; `Default` is the table in the module docs.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct SensorParams {
     /// Laser beams.
     pub laser_beams: usize,

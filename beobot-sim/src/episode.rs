@@ -306,6 +306,17 @@ impl RoutePath {
         (pts[0], 0.0)
     }
 
+    /// The leg, point and road heading `d` meters along the whole route.
+    pub(crate) fn at_distance(&self, d: f32) -> (usize, Point2<f32>, f32) {
+        let d = d.clamp(0.0, self.length);
+        let mut leg = 0;
+        while leg + 1 < self.legs.len() && self.start[leg + 1] <= d {
+            leg += 1;
+        }
+        let (q, h) = self.at(leg, d - self.start[leg]);
+        (leg, q, h)
+    }
+
     /// The map location `along` meters into `leg`.
     pub(crate) fn location(&self, leg: usize, along: f32) -> Location {
         let len = self.leg_length(leg).max(1e-6);
@@ -684,23 +695,25 @@ pub fn run_episode(world: &World, config: &EpisodeConfig) -> Result<Episode, Sim
             );
             let p = route.project(now, true_leg, true_leg);
             let ahead = if stuck { 1.0 } else { 0.0 };
-            // The first free spot on the center line from there, half a meter at a time.
-            let (mut c, mut h) = route.at(p.leg, p.along + ahead);
+            // The first free spot on the center line from there, half a meter at a time
+            // (into the next leg past a leg's end).
+            let d0 = route.route_distance(&p) + ahead;
+            let (mut reset_leg, mut c, mut h) = route.at_distance(d0);
             for k in 0..20 {
-                let (q, hq) = route.at(p.leg, p.along + ahead + 0.5 * k as f32);
+                let (l, q, hq) = route.at_distance(d0 + 0.5 * k as f32);
                 let candidate = Isometry2::new(q.coords, hq);
                 if scene
                     .footprint_contact(&candidate, BODY_HALF_EXTENTS_M, crowd.positions())
                     .is_none()
                 {
-                    (c, h) = (q, hq);
+                    (reset_leg, c, h) = (l, q, hq);
                     break;
                 }
             }
             pose = Isometry2::new(c.coords, h);
             vel = Velocity::default();
             wheels = (0.0, 0.0);
-            nav.restart_at(p.leg)?;
+            nav.restart_at(reset_leg)?;
             #[cfg(feature = "camera")]
             if let Some(c) = camera.as_mut() {
                 c.reset();

@@ -2,7 +2,7 @@
 //! the local planner, and the handling of blockages: people are waited for (and backed off
 //! from), still obstacles get the dead-end measures of 5.2.2.3.
 
-use beobot_map::grid::{LaserScan, OCCUPIED};
+use beobot_map::grid::{FREE, LaserScan};
 use beobot_map::topological::Location;
 use nalgebra::Point2;
 use std::f32::consts::TAU;
@@ -78,9 +78,21 @@ impl Navigator {
         // Route progress: meters left on the current leg, when the estimate is on it.
         let leg = self.legs[self.leg];
         let next = self.legs.get(self.leg + 1).copied();
+        // An estimate on the next leg, or on a side road leaving the leg's end node (the
+        // localizer took the wrong branch there), is past the leg's end: without this the
+        // robot follows the side road to its end.
+        let end_node = self
+            .map
+            .segment_nodes(leg.segment)
+            .and_then(|n| n.last().copied());
+        let past_end = pose.segment != leg.segment
+            && self
+                .map
+                .segment_nodes(pose.segment)
+                .is_some_and(|n| n.first() == end_node.as_ref() || n.last() == end_node.as_ref());
         let remaining = if pose.segment == leg.segment {
             Some((1.0 - pose.fraction as f32) * leg.length_m)
-        } else if next.is_some_and(|n| n.segment == pose.segment) {
+        } else if past_end || next.is_some_and(|n| n.segment == pose.segment) {
             Some(0.0)
         } else {
             None
@@ -303,14 +315,19 @@ impl Navigator {
             .fold(f32::INFINITY, f32::min)
     }
 
-    /// Whether the lane behind the robot, one back-off plus a margin deep, is free both in
-    /// the scan's rear beams and in the local grid (which remembers what the laser no longer
-    /// sees behind the robot).
+    /// Whether the lane behind the robot, one back-off plus a margin deep, is free: the scan
+    /// covers all of it (no part in the laser's blind sector, where a person may have walked
+    /// in unseen) and shows no return in it, and the local grid knows each of its cells to
+    /// be free (not merely not occupied).
     fn rear_is_free(&self, scan: &LaserScan) -> bool {
         let p = &self.params;
         let fp = p.plan.footprint;
         let depth = fp.half_length_m + p.back_off_max_m + 0.2;
         let lane = fp.half_width_m + 0.1;
+        // The lane's bearings: from its near corners round to straight behind.
+        if !covers_rear(scan, lane.atan2(-fp.half_length_m)) {
+            return false;
+        }
         let scan_free = !scan
             .ranges
             .iter()
@@ -326,7 +343,7 @@ impl Navigator {
         let c0 = rc.saturating_sub(half);
         let c1 = (rc + half).min(g.width().saturating_sub(1));
         let grid_free = (rr + 1..=(rr + rows).min(g.height().saturating_sub(1)))
-            .all(|row| (c0..=c1).all(|c| g.discrete().get(c, row).is_none_or(|v| v < OCCUPIED)));
+            .all(|row| (c0..=c1).all(|c| g.discrete().get(c, row).is_some_and(|v| v == FREE)));
         scan_free && grid_free
     }
 
@@ -368,5 +385,27 @@ impl Navigator {
         };
         let d = at(pose.fraction + step)? - at(pose.fraction - step)?;
         Ok(d.y.atan2(d.x))
+    }
+}
+
+/// Whether the scan's beams cover every bearing of magnitude at least `from` (radians, in
+/// `(0, pi]`: the sector behind the robot), no two neighboring beams there more than 1°
+/// apart.
+fn covers_rear(scan: &LaserScan, from: f32) -> bool {
+    let mut behind: Vec<f32> = scan
+        .angles
+        .iter()
+        .map(|a| wrap(*a).rem_euclid(TAU))
+        .filter(|a| (from - 0.02..=TAU - from + 0.02).contains(a))
+        .collect();
+    behind.sort_by(f32::total_cmp);
+    let gap = 1f32.to_radians();
+    match (behind.first(), behind.last()) {
+        (Some(lo), Some(hi)) => {
+            *lo <= from + gap
+                && *hi >= TAU - from - gap
+                && behind.windows(2).all(|w| w[1] - w[0] <= gap)
+        }
+        _ => false,
     }
 }

@@ -73,6 +73,12 @@ pub struct NavigatorParams {
     /// beam spacing at 2.5 m plus its noise; a person walking at 1.4 m/s moves 0.14 m in
     /// a 10 Hz step).
     pub motion_tolerance_m: f32,
+    /// Neighboring returns (adjacent sampled beams) at most this far apart are taken to lie
+    /// on one surface, and a return on the straight piece between two of the previous scan's
+    /// has not moved, meters (ours: 1; a wall seen at a grazing angle is hit this far apart
+    /// by beams 1° apart at 1.4 m, and rotating in place put new returns between the old
+    /// ones, which read as people).
+    pub motion_surface_gap_m: f32,
     /// Moved returns ahead of the robot within this range mean people are in the way,
     /// meters (ours: 2.5) ...
     pub people_range_m: f32,
@@ -94,8 +100,11 @@ pub struct NavigatorParams {
     /// Backing-off speed, m/s (ours: 0.2, braked within 4 cm by the motor model's
     /// acceleration).
     pub back_off_speed_mps: f32,
-    /// The most the robot backs off per blockage, meters (ours: 0.6; only into a rear the
-    /// local grid and the scan show free).
+    /// The most the robot backs off per blockage, meters (ours: 0.6). It backs off only
+    /// into a rear lane that the scan covers and shows free and that the local grid knows
+    /// to be free: a lane in the laser's blind sector (behind the UTM-30LX's 270°) may hold
+    /// a person who walked in unseen while the robot waited, so the robot with the Beobot's
+    /// laser never backs off.
     pub back_off_max_m: f32,
     /// A spin in place (dead end, no landmark match) starts only when no return lies within
     /// the circle the footprint sweeps plus this, meters (ours: 0.05); the no-match spin
@@ -162,6 +171,7 @@ impl Default for NavigatorParams {
             dead_end_speed_fraction: 0.4,
             no_path_wait_s: 2.0,
             motion_tolerance_m: 0.08,
+            motion_surface_gap_m: 1.0,
             people_range_m: 2.5,
             people_lane_margin_m: 0.7,
             people_memory_s: 4.0,
@@ -199,6 +209,7 @@ impl NavigatorParams {
         check_non_negative("dead_end_free_m", self.dead_end_free_m)?;
         check_non_negative("no_path_wait_s", self.no_path_wait_s)?;
         check_positive("motion_tolerance_m", self.motion_tolerance_m)?;
+        check_non_negative("motion_surface_gap_m", self.motion_surface_gap_m)?;
         check_non_negative("people_range_m", self.people_range_m)?;
         check_non_negative("people_lane_margin_m", self.people_lane_margin_m)?;
         check_non_negative("people_memory_s", self.people_memory_s)?;

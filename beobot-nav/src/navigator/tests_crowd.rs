@@ -221,7 +221,8 @@ fn a_still_dead_end_is_spun_out_of() {
 #[test]
 fn an_approaching_pedestrian_is_never_touched() {
     // The robot drives east at the motor model's limits towards a pedestrian who does not
-    // yield; it stops short and backs off from the one who stands close in front of it.
+    // yield; it stops short and waits. It does not back off: the lane behind it lies in
+    // the 270° laser's blind sector.
     let mut scene = Scene {
         half_width: 0.8,
         end: None,
@@ -235,7 +236,13 @@ fn an_approaching_pedestrian_is_never_touched() {
             .any(|(m, v)| *m == NavMode::Following && v.v_mps > 0.5)
     );
     assert!(
-        modes.iter().any(|(m, _)| *m == NavMode::BackingOff),
+        modes.iter().any(|(m, _)| *m == NavMode::Waiting),
+        "{modes:?}"
+    );
+    assert!(
+        modes
+            .iter()
+            .all(|(m, v)| *m != NavMode::BackingOff && v.v_mps >= 0.0),
         "{modes:?}"
     );
 }
@@ -282,4 +289,108 @@ fn the_no_match_spin_waits_while_people_are_about() {
         spun |= nav.step(&i).unwrap().mode == NavMode::Spinning(SpinReason::NoMatch);
     }
     assert!(spun);
+}
+
+#[test]
+fn a_pedestrian_in_the_blind_sector_behind_is_never_backed_into() {
+    // A person stands close in front (they moved there: people), another stands 0.75 m
+    // behind the robot's center, in the 90° the UTM-30LX does not see. The local grid
+    // remembers the rear as free from before; the robot must not back off into it.
+    let mut nav = Navigator::new(&line_map(), &[0], params()).unwrap();
+    let mut scene = Scene {
+        half_width: 0.8,
+        end: None,
+        people: vec![Point2::new(1.6, 0.0)],
+    };
+    let still = Velocity::default();
+    for k in 0..60 {
+        if k < 8 {
+            scene.people[0].x -= 0.1;
+        }
+        let scan = scene.scan(5.0, 0.0, 0.0);
+        // The person behind is invisible to the 270° scan: it is not drawn at all.
+        let mut s = Scene {
+            half_width: 0.8,
+            end: None,
+            people: scene
+                .people
+                .iter()
+                .map(|p| p + nalgebra::Vector2::new(5.0, 0.0))
+                .collect(),
+        };
+        s.people.push(Point2::new(5.0 - 0.75, 0.0));
+        let seen = s.scan(5.0, 0.0, 0.0);
+        assert_eq!(seen.ranges.len(), scan.ranges.len());
+        let out = nav
+            .step(&nav_input(f64::from(k) * 0.1, 5.0, 0.0, still, 0.1, &seen))
+            .unwrap();
+        assert!(out.velocity.v_mps >= 0.0, "step {k}: {:?}", out.mode);
+        assert_ne!(out.mode, NavMode::BackingOff, "step {k}");
+    }
+}
+
+#[test]
+fn a_robot_with_a_full_circle_scanner_backs_off_into_a_rear_it_sees_free() {
+    // The same stand-off with a 360° scan (0.25° beams all round) and nothing behind: the
+    // rear is seen free, and the robot backs off from the person close in front.
+    let mut nav = Navigator::new(&line_map(), &[0], params()).unwrap();
+    let mut person = Point2::new(6.6, 0.0);
+    let still = Velocity::default();
+    let mut backed = false;
+    for k in 0..40 {
+        if k < 8 {
+            person.x -= 0.1;
+        }
+        let step = 0.25f32.to_radians();
+        let ranges: Vec<f32> = (0..1440)
+            .map(|i| {
+                let a = -std::f32::consts::PI + step * i as f32;
+                let (c, s) = (a.cos(), a.sin());
+                let mut best = if s.abs() > 1e-6 { 0.8 / s.abs() } else { 30.0 };
+                let (dx, dy) = (person.x - 5.0, person.y);
+                let along = dx * c + dy * s;
+                let off2 = dx * dx + dy * dy - along * along;
+                if along > 0.0 && off2 < PERSON_M * PERSON_M {
+                    best = best.min(along - (PERSON_M * PERSON_M - off2).sqrt());
+                }
+                if best >= 30.0 { f32::INFINITY } else { best }
+            })
+            .collect();
+        let scan = LaserScan::evenly_spaced(ranges, -std::f32::consts::PI, step, 0.03, 30.0);
+        let out = nav
+            .step(&nav_input(f64::from(k) * 0.1, 5.0, 0.0, still, 0.1, &scan))
+            .unwrap();
+        backed |= out.mode == NavMode::BackingOff && out.velocity.v_mps < 0.0;
+    }
+    assert!(backed, "a rear seen free is backed into");
+}
+
+#[test]
+fn walls_seen_while_rotating_in_place_are_not_people() {
+    // A corridor end: the robot turns in place at 1 rad/s by a wall 1.2 m ahead and the
+    // side walls, which the beams hit at grazing angles; nothing moves, so nothing may be
+    // taken for people, and the still blockage is met with the dead-end measures.
+    let mut nav = Navigator::new(&line_map(), &[0], params()).unwrap();
+    let scene = Scene {
+        half_width: 1.0,
+        end: Some(6.2),
+        people: Vec::new(),
+    };
+    let w = 0.98f32;
+    let mut heading = 0.0f32;
+    for k in 0..60 {
+        let scan = scene.scan(5.0, 0.0, heading);
+        let v = Velocity::new(0.0, if k == 0 { 0.0 } else { w });
+        nav.people.update(
+            f64::from(k) * 0.1,
+            &scan,
+            nav_input(0.0, 5.0, heading, v, 0.1, &scan).odometry,
+            &nav.params,
+        );
+        assert!(
+            !nav.people.recent(f64::from(k) * 0.1, 0.0),
+            "step {k}: heading {heading}: a wall read as people"
+        );
+        heading += w * 0.1;
+    }
 }

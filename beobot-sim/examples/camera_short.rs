@@ -1,6 +1,6 @@
 //! Drives a route in camera mode and prints its summary and the camera's drop-out share
 //! (`cargo run --release -p beobot-sim --example camera_short -- [world] [seed] [crowd]`;
-//! the short test world by default).
+//! the short test world by default; `LATERAL_GAIN=g` overrides the navigator's lateral gain).
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let world = std::env::args()
@@ -15,6 +15,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut cfg = beobot_sim::episode::EpisodeConfig::new(&world.routes[0].name, seed, &crowd);
     cfg.record_steps = true;
     cfg.camera = Some(beobot_sim::camera::RenderParams::default());
+    if let Ok(g) = std::env::var("LATERAL_GAIN") {
+        cfg.navigator.lateral_gain = g.parse()?;
+    }
     let ep = beobot_sim::episode::run_episode(&world, &cfg)?;
     let drops = ep
         .steps
@@ -35,6 +38,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "{:.1} pose {:?} lat {:.2} cmd {:?} {} {:?}",
             s.t, s.pose, s.lateral_m, s.command, s.mode, s.events
         );
+    }
+    // DUMP=t0,t1 prints every step in that window.
+    if let Ok(w) = std::env::var("DUMP") {
+        let v: Vec<f64> = w.split(',').map(str::parse).collect::<Result<_, _>>()?;
+        for s in ep.steps.iter().filter(|s| s.t >= v[0] && s.t <= v[1]) {
+            println!(
+                "{:.1} pose {:?} lat {:.2} cmd {:?} {} {:?}",
+                s.t, s.pose, s.lateral_m, s.command, s.mode, s.events
+            );
+        }
     }
     for s in ep
         .steps

@@ -49,6 +49,7 @@ fn main() {
         // A straight drive at 0.7 m/s, 10 Hz, one estimator: the frames without a road.
         let mut est = RoadEstimator::new(RoadMethod::Hough, p.camera().unwrap()).unwrap();
         let mut fails = 0;
+        let mut errors: [Vec<f32>; 2] = [Vec::new(), Vec::new()];
         let replay: Vec<(f32, f32, f32)> = std::env::var("POSES_IN")
             .map(|p| {
                 std::fs::read_to_string(p)
@@ -79,15 +80,41 @@ fn main() {
                 est.reset();
                 r = est.step(&img).unwrap();
             }
+            // On a first leg along the x axis (the built-in routes' start at the origin
+            // heading east or north), the robot's true offset is its y (or −x): the error of
+            // the road observation, split by one or two boundaries.
+            if let Some(o) =
+                beobot_sim::camera::road_observation(&r, &p.camera().unwrap(), p.forward_m)
+                && x > 3.0
+                && x < std::env::var("LEG_END").map_or(85.0, |v| v.parse().unwrap())
+            {
+                let both = r.left.is_some() && r.right.is_some();
+                errors[usize::from(both)].push(o.lateral_m - y);
+            }
             if r.lateral_offset_m.is_none() {
                 fails += 1;
                 if fails % 40 == 1 {
+                    let mut img = img.clone();
+                    draw(&mut img, &r);
                     img.save(format!("{out}/fail{k}.png")).unwrap();
                     println!("{k}: {:?} {:?} {:?} {:?}", r.vp, r.left, r.right, r.reason);
                 }
             }
         }
         println!("fails {fails} of {n}");
+        for (k, e) in errors.iter_mut().enumerate() {
+            e.sort_by(f32::total_cmp);
+            let rms = (e.iter().map(|v| v * v).sum::<f32>() / e.len().max(1) as f32).sqrt();
+            let mad = e.get(e.len() / 2).copied().unwrap_or(f32::NAN);
+            let mut abs: Vec<f32> = e.iter().map(|v| v.abs()).collect();
+            abs.sort_by(f32::total_cmp);
+            println!(
+                "{} boundaries: {} frames, lateral error rms {rms:.3} m, median {mad:.3} m, median |error| {:.3} m",
+                k + 1,
+                e.len(),
+                abs.get(abs.len() / 2).copied().unwrap_or(f32::NAN)
+            );
+        }
         return;
     }
     let poses = if given.is_empty() {
@@ -111,33 +138,28 @@ fn main() {
             "{k}: pose ({x},{y},{a}) render {dt:?} hough {de:?} heading {:?} lateral {:?} conf {} reason {:?}",
             r.heading_deg, r.lateral_offset_m, r.confidence, r.reason
         );
-        for (s, c) in [(r.left, Rgb([255, 0, 0])), (r.right, Rgb([0, 0, 255]))] {
-            if let Some(s) = s {
-                line(&mut img, [s[0].x, s[0].y], [s[1].x, s[1].y], c);
-            }
-        }
-        if let Some(v) = r.vp {
-            line(
-                &mut img,
-                [v.x - 4.0, v.y],
-                [v.x + 4.0, v.y],
-                Rgb([255, 255, 0]),
-            );
-            line(
-                &mut img,
-                [v.x, v.y - 4.0],
-                [v.x, v.y + 4.0],
-                Rgb([255, 255, 0]),
-            );
-        }
-        if let Some(c) = r.center_x {
-            line(
-                &mut img,
-                [c, r.center_y - 3.0],
-                [c, r.center_y + 3.0],
-                Rgb([0, 255, 0]),
-            );
-        }
+        draw(&mut img, &r);
         img.save(format!("{out}/view{k}.png")).unwrap();
+    }
+}
+
+/// Draws the estimate: left boundary red, right blue, the VP yellow, the center green.
+fn draw(img: &mut image::RgbImage, r: &beobot_vision::road::RoadEstimate) {
+    for (s, c) in [(r.left, Rgb([255, 0, 0])), (r.right, Rgb([0, 0, 255]))] {
+        if let Some(s) = s {
+            line(img, [s[0].x, s[0].y], [s[1].x, s[1].y], c);
+        }
+    }
+    if let Some(v) = r.vp {
+        line(img, [v.x - 4.0, v.y], [v.x + 4.0, v.y], Rgb([255, 255, 0]));
+        line(img, [v.x, v.y - 4.0], [v.x, v.y + 4.0], Rgb([255, 255, 0]));
+    }
+    if let Some(c) = r.center_x {
+        line(
+            img,
+            [c, r.center_y - 3.0],
+            [c, r.center_y + 3.0],
+            Rgb([0, 255, 0]),
+        );
     }
 }

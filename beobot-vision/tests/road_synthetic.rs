@@ -234,3 +234,37 @@ fn heading_and_lateral_offset_signs() {
     assert!((d - 0.3).abs() < 0.1, "lateral offset {d}, want about +0.3");
     assert!(e.heading_deg.expect("heading").abs() < 2.0);
 }
+
+#[test]
+fn hough_one_boundary_alone_gives_no_lateral_offset() {
+    use beobot_vision::road::{Camera, NoRoadReason, RoadEstimator, RoadMethod};
+    let base = RoadScene {
+        clutter: false,
+        shadows: false,
+        ..RoadScene::default()
+    };
+    let cam = Camera::new(
+        320,
+        240,
+        base.f,
+        nalgebra::Point2::new(base.cx, base.cy),
+        base.cam_height,
+    )
+    .unwrap();
+    // Turned 20° off the road (VP at x = 269), the right boundary leaves the image through
+    // its side above the support row: only the left one is found.
+    let turned = RoadScene {
+        heading: 20f32.to_radians(),
+        offset: 0.2,
+        ..base
+    };
+    let alone = RoadEstimator::estimate_once(RoadMethod::Hough, cam, &turned.render()).unwrap();
+    assert!(alone.left.is_some() && alone.right.is_none(), "{alone:?}");
+    assert_eq!(alone.reason, Some(NoRoadReason::NoBoundaries));
+    assert_eq!(
+        alone.lateral_offset_m, None,
+        "no width measured yet: {alone:?}"
+    );
+    // (With a width measured on earlier frames with both boundaries the center is placed
+    // from the one; the arithmetic is unit-tested in the road module.)
+}

@@ -432,7 +432,8 @@ impl HoughRoadTracker {
     }
 
     /// One frame: track existing lines, detect with the previous VP as prior, merge, refine
-    /// the VP from healthy lines (the vote when there are none).
+    /// the VP from healthy lines (the vote when there are none); a side of the road without
+    /// a healthy line takes this frame's best detection on that side.
     ///
     /// # Errors
     /// As [`recognize_road`]; [`VisionError::FrameSizeChanged`] for a frame of another size
@@ -458,14 +459,22 @@ impl HoughRoadTracker {
             .filter(|t| t.health == LineHealth::Healthy && t.line.score > 0.0)
             .map(|t| t.line)
             .collect();
-        // VP refinement (item 9) from the healthy lines, on the voted VP's row.
-        let vp = vote.map(|v| refine_vanishing_point(&healthy, v.y).unwrap_or(v));
+        // A side of the road without a healthy line takes this frame's best detection there:
+        // a boundary the tracker lost (one that leaves through the image side moves faster
+        // than the ±10 px search when the robot turns) is back as soon as it is detected
+        // again, not only once its new track has become healthy 6 frames later; meanwhile
+        // one line alone would move the refined VP to its own horizon crossing.
+        let mut lines = healthy;
+        if let (Some(v), false) = (vote, lines.is_empty()) {
+            let (l, r) = pick_boundaries(&lines, v.x);
+            let (dl, dr) = pick_boundaries(&detections, v.x);
+            lines.extend(l.is_none().then_some(dl).flatten());
+            lines.extend(r.is_none().then_some(dr).flatten());
+        }
+        // VP refinement (item 9) from those lines, on the voted VP's row.
+        let vp = vote.map(|v| refine_vanishing_point(&lines, v.y).unwrap_or(v));
         self.previous_vp = vp.or(self.previous_vp);
-        let lines = if healthy.is_empty() {
-            detections
-        } else {
-            healthy
-        };
+        let lines = if lines.is_empty() { detections } else { lines };
         Ok(assemble(
             vp,
             lines,

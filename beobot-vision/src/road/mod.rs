@@ -32,6 +32,7 @@ pub mod heading;
 pub mod hough;
 pub mod hough_vp;
 pub mod lines;
+mod one_boundary;
 pub mod region;
 
 use image::RgbImage;
@@ -288,9 +289,11 @@ pub struct RoadEstimate {
     pub left: Option<[Point2<f32>; 2]>,
     /// Right road boundary, as `left`.
     pub right: Option<[Point2<f32>; 2]>,
-    /// Road center x on row `center_y`, inside the image. The Hough method without both
-    /// boundaries reports the VP's column, the center of a road the robot is centered on
-    /// (`reason` then says [`NoRoadReason::NoBoundaries`]).
+    /// Road center x on row `center_y`, inside the image. The Hough method with one
+    /// boundary puts it half the road width from that boundary, the width as measured on the
+    /// frames with both in the last 5 s; without that, or without boundaries, it reports the
+    /// VP's column, the center of a road the robot is centered on (`reason` says
+    /// [`NoRoadReason::NoBoundaries`] whenever one boundary is missing).
     pub center_x: Option<f32>,
     /// The row of `center_x` ([`center_row`]).
     pub center_y: f32,
@@ -301,7 +304,8 @@ pub struct RoadEstimate {
     /// Lateral offset of the robot from the road center on the ground plane at row
     /// `center_y` (meters): positive when the robot is left of the road center (the center
     /// then lies right of the camera, [`Camera::lateral_m`]). `None` where the center is
-    /// not measured: the Hough method without both boundaries assumes it.
+    /// not measured: the Hough method without a boundary, or with one and no recent road
+    /// width, assumes it.
     pub lateral_offset_m: Option<f32>,
     /// Share of the outputs found, in [0, 1]: VP, both boundaries and center count a third
     /// each (the region method: center 1).
@@ -396,6 +400,9 @@ pub struct RoadEstimator {
     camera: Camera,
     inner: Inner,
     last_region: Option<RoadRegion>,
+    /// The Hough method's road width (meters, across the road) from the last frames with
+    /// both boundaries, and the frames since it was last measured.
+    road_width: Option<(f32, u32)>,
 }
 
 impl RoadEstimator {
@@ -419,6 +426,7 @@ impl RoadEstimator {
             camera,
             inner,
             last_region: None,
+            road_width: None,
         })
     }
 
@@ -464,6 +472,7 @@ impl RoadEstimator {
             self.inner = inner;
         }
         self.last_region = None;
+        self.road_width = None;
     }
 
     /// Estimates the road on the next frame.
@@ -490,17 +499,13 @@ impl RoadEstimator {
         let cy = center_row(h);
         let cam = self.camera;
         let method = self.method();
+        let mut one_boundary = false;
         let mut e = match &mut self.inner {
             Inner::Hough(t) => {
                 let r = t.update(&intensity_u8(frame))?;
                 let seg = |l: &lines::RoadLine| [l.bottom_point, l.horizon_point];
-                // Without both boundaries, the center of a road the robot drives centered
-                // on: its image through a level camera is the vertical x = VP.x (a ground
-                // line at zero lateral offset), so a single image still gets a center.
-                let center = match (&r.left, &r.right) {
-                    (Some(l), Some(r)) => Some(0.5 * (l.x_at(cy) + r.x_at(cy))),
-                    _ => r.vp.map(|v| v.x),
-                };
+                let (center, one) = one_boundary::hough_center(&r, &cam, cy, &mut self.road_width);
+                one_boundary = one;
                 partial(
                     method,
                     r.vp,
@@ -561,7 +566,9 @@ impl RoadEstimator {
         // The Hough method's center without both boundaries is assumed (the robot centered
         // on the road), not measured: it gives no lateral offset, so a steering loop does not
         // take it for a zero error.
-        let assumed = method == RoadMethod::Hough && e.reason == Some(NoRoadReason::NoBoundaries);
+        let assumed = method == RoadMethod::Hough
+            && e.reason == Some(NoRoadReason::NoBoundaries)
+            && !one_boundary;
         e.lateral_offset_m = e
             .center_x
             .filter(|_| !assumed)

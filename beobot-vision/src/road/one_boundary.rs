@@ -1,0 +1,128 @@
+//! The Hough recognizer's road center when only one boundary is found: the road width
+//! measured on the frames with both, carried over (dissertation 5.2.2.1 tracks the road
+//! lines through frames; a boundary leaving through the image side while the robot turns or
+//! dodges is the common single-line case on narrow roads between building faces).
+
+use super::{Camera, hough};
+
+/// Frames a road width measured with both boundaries stays in use for frames with one
+/// (5 s at the Beobot's 10 Hz: roads change width at intersections and plazas).
+pub(super) const ROAD_WIDTH_FRAMES: u32 = 50;
+/// Weight of a new width measurement in its running mean.
+pub(super) const ROAD_WIDTH_WEIGHT: f32 = 0.2;
+
+/// The Hough method's road center x on row `cy`, and whether it was measured from one
+/// boundary. With both boundaries: their midpoint, and the road width across the road is
+/// measured (their lateral positions on the ground at that row, times the cosine of the
+/// road's angle to the optical axis) into `width`. With one boundary and a width measured
+/// within [`ROAD_WIDTH_FRAMES`]: the boundary's ground line shifted by half the width
+/// towards the VP side (a boundary leaving through the image side while the robot turns or
+/// dodges, 5.2.2.1's single-line case). Otherwise the center of a road the robot drives
+/// centered on: its image through a level camera is the vertical x = VP.x (a ground line
+/// at zero lateral offset), so a single image still gets a center (not a measured one).
+pub(super) fn hough_center(
+    r: &hough::HoughRoad,
+    cam: &Camera,
+    cy: f32,
+    width: &mut Option<(f32, u32)>,
+) -> (Option<f32>, bool) {
+    let Some(vp) = r.vp else {
+        return (None, false);
+    };
+    let cos_psi = ((cam.principal.x - vp.x) / cam.focal_px).atan().cos();
+    let ground = |x: f32| cam.lateral_m(x, cy, vp.y);
+    if let Some((_, age)) = width.as_mut() {
+        *age = age.saturating_add(1);
+    }
+    if width.is_some_and(|(_, age)| age > ROAD_WIDTH_FRAMES) {
+        *width = None;
+    }
+    match (&r.left, &r.right) {
+        (Some(l), Some(rt)) => {
+            let (xl, xr) = (l.x_at(cy), rt.x_at(cy));
+            if let (Some(gl), Some(gr)) = (ground(xl), ground(xr)) {
+                let w = (gr - gl) * cos_psi;
+                if w.is_finite() && w > 0.0 {
+                    let mean = width.map_or(w, |(m, _)| m + ROAD_WIDTH_WEIGHT * (w - m));
+                    *width = Some((mean, 0));
+                }
+            }
+            (Some(0.5 * (xl + xr)), false)
+        }
+        (Some(b), None) | (None, Some(b)) => {
+            let measured = width.and_then(|(w, _)| {
+                let side = if r.left.is_some() { 1.0 } else { -1.0 };
+                let g = ground(b.x_at(cy))? + side * 0.5 * w / cos_psi;
+                let dy = cy - vp.y;
+                let x = cam.principal.x + g * dy / cam.height_m;
+                x.is_finite().then_some(x)
+            });
+            match measured {
+                Some(x) => (Some(x), true),
+                None => (Some(vp.x), false),
+            }
+        }
+        (None, None) => (Some(vp.x), false),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::road::lines::{RoadLine, RoadLineParams};
+    use nalgebra::Point2;
+
+    fn road(vp: Point2<f32>, left: Option<RoadLine>, right: Option<RoadLine>) -> hough::HoughRoad {
+        hough::HoughRoad {
+            vp: Some(vp),
+            left,
+            right,
+            lines: Vec::new(),
+            center_x: None,
+            heading_deg: None,
+            segments: 0,
+        }
+    }
+
+    fn line(vp: Point2<f32>, bottom: Point2<f32>) -> RoadLine {
+        let p = RoadLineParams {
+            horizon_y: vp.y,
+            support_y: vp.y + 20.0,
+            ..RoadLineParams::default()
+        };
+        RoadLine::through(vp, bottom, 320, 240, &p).unwrap()
+    }
+
+    #[test]
+    fn one_boundary_and_the_measured_width_give_the_center() {
+        // f = 300 px, principal point (160, 120), camera 1 m high; the VP straight ahead
+        // on row 120. Row 220 is 100 px below it: 1 px there is 1 cm on the ground.
+        let cam = Camera::new(320, 240, 300.0, Point2::new(160.0, 120.0), 1.0).unwrap();
+        let vp = Point2::new(160.0, 120.0);
+        let cy = 220.0;
+        // Boundaries 1.5 m left and 2.5 m right: a 4 m road whose center is 0.5 m right.
+        let l = line(vp, Point2::new(10.0, 220.0));
+        let r = line(vp, Point2::new(410.0, 220.0));
+        let mut width = None;
+        let (c, one) = hough_center(&road(vp, Some(l), Some(r)), &cam, cy, &mut width);
+        assert!(!one);
+        assert!((c.unwrap() - 210.0).abs() < 1e-3);
+        assert!((width.unwrap().0 - 4.0).abs() < 1e-4, "{width:?}");
+        // The right boundary lost: the center is 2 m right of the left one, as before.
+        let (c, one) = hough_center(&road(vp, Some(l), None), &cam, cy, &mut width);
+        assert!(one);
+        assert!((c.unwrap() - 210.0).abs() < 1e-3, "{c:?}");
+        // The left one lost instead: 2 m left of the right one.
+        let (c, _) = hough_center(&road(vp, None, Some(r)), &cam, cy, &mut width);
+        assert!((c.unwrap() - 210.0).abs() < 1e-3, "{c:?}");
+        // Without a width (or one older than 5 s of frames) the center is assumed.
+        let mut none = None;
+        let (c, one) = hough_center(&road(vp, Some(l), None), &cam, cy, &mut none);
+        assert!(!one);
+        assert_eq!(c, Some(160.0));
+        for _ in 0..ROAD_WIDTH_FRAMES {
+            hough_center(&road(vp, Some(l), None), &cam, cy, &mut width);
+        }
+        assert_eq!(width, None);
+    }
+}

@@ -235,6 +235,8 @@ pub struct Navigator {
     phase: Phase,
     last_time: Option<f64>,
     last_road_time: Option<f64>,
+    /// When the lateral filter last took a road observation.
+    last_lateral_time: Option<f64>,
     last_road: Option<RoadObservation>,
     previous_path: Vec<(usize, usize)>,
     match_spin_armed: bool,
@@ -302,6 +304,7 @@ impl Navigator {
             phase: Phase::Follow,
             last_time: None,
             last_road_time: None,
+            last_lateral_time: None,
             last_road: None,
             previous_path: Vec::new(),
             match_spin_armed: true,

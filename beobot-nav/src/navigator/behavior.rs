@@ -153,8 +153,19 @@ impl Navigator {
                 LateralTarget::Offset(o) => o,
             };
             self.lateral.update(target - offset)?;
+            self.last_lateral_time = Some(input.time_s);
         }
-        let lateral_angle = (self.lateral.deviation_m() / p.lateral.goal_longitudinal_m).atan();
+        // The lateral correction steers only on a recent measurement: held through a long
+        // drop-out (an open plaza, a camera that lost the road) it would turn the robot by
+        // the same angle all the way across and off the road.
+        let lateral_fresh = self
+            .last_lateral_time
+            .is_some_and(|t| input.time_s - t <= f64::from(p.road_timeout_s));
+        let lateral_angle = if lateral_fresh {
+            (self.lateral.deviation_m() / p.lateral.goal_longitudinal_m).atan()
+        } else {
+            0.0
+        };
         self.road_heading = Some(road_rel);
         let obstacles: Vec<Point2<f32>> = input
             .scan

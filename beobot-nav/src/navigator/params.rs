@@ -29,8 +29,9 @@ pub struct NavigatorParams {
     /// 0.7 m/s, and in the high crowds of Table 5.1, a dodge every few seconds, keeps it a
     /// median 0.5 m off the road center in our simulator; 5 halves both). With noisier
     /// lateral offsets, such as the road recognizer's on rendered views, 5 makes the robot
-    /// weave: beobot-sim's camera mode steers with 2.5 (its short route: 0.35 m median
-    /// lateral deviation at 2.5, 1.9 m at 5).
+    /// weave: beobot-sim's camera mode steers with 2.5 (its short route: 0.31 m median
+    /// lateral deviation at 2.5, 0.57 m at 5). The correction applies only on a recent
+    /// offset ([`Self::road_timeout_s`]).
     pub lateral_gain: f32,
     /// Where the robot is held laterally (default [`LateralTarget::Locked`], 5.2.2.1).
     pub lateral_target: LateralTarget,
@@ -49,8 +50,9 @@ pub struct NavigatorParams {
     pub straight_tolerance_rad: f32,
     /// The robot stops when the estimate is this close to the destination, meters (0.5).
     pub arrival_m: f32,
-    /// A road observation older than this is not followed (the map's heading is), seconds
-    /// (0.5).
+    /// A road observation older than this is not followed (the map's heading is), and the
+    /// eq. 5.7 lateral correction is not applied without a lateral offset this recent,
+    /// seconds (0.5).
     pub road_timeout_s: f32,
     /// No landmark match for this long stops the robot and spins it 360° (3.2.1: 5 s);
     /// `f32::INFINITY` disables it.

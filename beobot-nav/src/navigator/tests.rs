@@ -262,3 +262,52 @@ fn bad_routes_and_inputs_are_errors() {
     nav.step(&input(1.0, 0, 0.2, 0.0, None, &scan)).unwrap();
     assert!(nav.step(&input(0.5, 0, 0.2, 0.0, None, &scan)).is_err());
 }
+
+#[test]
+fn the_lateral_correction_stops_when_the_offsets_stop() {
+    // 0.5 m left of the center for 6 s: the correction steers right. Then the road
+    // recognizer drops out (an open plaza): after road_timeout_s the robot follows the
+    // map's road straight instead of turning by the held correction all the way across.
+    let mut nav = Navigator::new(&l_map(), &[0, 1], centerd()).unwrap();
+    let scan = corridor(2.0);
+    let road = RoadObservation {
+        heading_rad: 0.0,
+        lateral_m: 0.5,
+    };
+    for k in 0..60 {
+        nav.step(&input(k as f64 * 0.1, 0, 0.2, 0.0, Some(road), &scan))
+            .unwrap();
+    }
+    let held = nav.step(&input(6.1, 0, 0.2, 0.0, None, &scan)).unwrap();
+    assert!(held.velocity.w_radps < 0.0, "within the timeout: {held:?}");
+    let stale = nav.step(&input(6.8, 0, 0.2, 0.0, None, &scan)).unwrap();
+    assert_eq!(stale.velocity.w_radps, 0.0, "{stale:?}");
+    assert!(
+        stale.lateral_deviation_m < -0.2,
+        "the filter keeps its state: {stale:?}"
+    );
+}
+
+#[test]
+fn an_estimate_on_a_side_road_at_the_legs_end_starts_the_turn() {
+    // East 20 m, then north; a 12 m side road continues east from the corner. The
+    // localizer puts the robot on the side road: the leg's end is past, the turn starts.
+    let map = TopologicalMap::new(
+        vec![
+            Point2::new(0.0, 0.0),
+            Point2::new(20.0, 0.0),
+            Point2::new(20.0, 20.0),
+            Point2::new(32.0, 0.0),
+        ],
+        vec![[0, 1], [1, 2], [1, 3]],
+        vec![vec![0], vec![1], vec![2]],
+    )
+    .unwrap();
+    let mut nav = Navigator::new(&map, &[0, 1], NavigatorParams::default()).unwrap();
+    let scan = corridor(2.0);
+    let out = nav.step(&input(0.0, 2, 0.1, 0.0, None, &scan)).unwrap();
+    assert!(
+        matches!(out.mode, NavMode::Turning { target_rad } if (target_rad - FRAC_PI_2).abs() < 1e-4),
+        "{out:?}"
+    );
+}

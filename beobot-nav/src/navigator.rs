@@ -13,15 +13,17 @@
 //!    the last leg it stops within [`NavigatorParams::arrival_m`] of the destination;
 //! 3. otherwise aims at the road: the intermediate goal is the local grid's ring cell in the
 //!    road's direction (5.2.2.3), and the eq. 5.7 lateral correction `atan(δ / long(g))`
-//!    is added to the dynamic window's goal heading with [`NavigatorParams::lateral_gain`];
+//!    is added to the dynamic window's goal heading with [`NavigatorParams::lateral_gain`]
+//!    while the last lateral offset is at most [`NavigatorParams::road_timeout_s`] old;
 //! 4. handles the failures of 5.2.2.3 and 3.2.1, telling people from walls: a laser return
-//!    that moved since the previous scan (after the odometry) in the lane ahead marks people
-//!    in the way. No path to the goal with the lane ahead free drives straight on (5.2.2.3);
-//!    a blockage (no admissible DWA arc, a path leading back behind the robot, or no path
-//!    and no free lane) with people in it is waited out, and a person standing within
-//!    [`NavigatorParams::back_off_gap_m`] of the front is backed off from, into a rear the
-//!    scan and the local grid show free (the moving backwards the dissertation names as
-//!    the missing recovery); a blockage that has stayed still for
+//!    that lies off the surface the previous scan saw (after the odometry) in the lane
+//!    ahead marks people in the way. No path to the goal with the lane ahead free drives
+//!    straight on (5.2.2.3); a blockage (no admissible DWA arc, a path leading back behind
+//!    the robot, or no path and no free lane) with people in it is waited out, and a person
+//!    standing within [`NavigatorParams::back_off_gap_m`] of the front is backed off from,
+//!    into a rear the scan covers and shows free and the local grid knows free (the moving
+//!    backwards the dissertation names as the missing recovery; never into the blind
+//!    sector behind a 270° laser); a blockage that has stayed still for
 //!    [`NavigatorParams::no_path_wait_s`] is a dead end: the robot turns to face the road,
 //!    drives straight while [`NavigatorParams::dead_end_free_m`] is free ahead, else spins
 //!    360° to explore. No landmark match for 5 s spins it 360° to scan its surroundings

@@ -125,6 +125,17 @@ impl RoutePath {
         (pts[0], 0.0)
     }
 
+    /// The leg, point and road heading `d` meters along the whole route.
+    pub(crate) fn at_distance(&self, d: f32) -> (usize, Point2<f32>, f32) {
+        let d = d.clamp(0.0, self.length);
+        let mut leg = 0;
+        while leg + 1 < self.legs.len() && self.start[leg + 1] <= d {
+            leg += 1;
+        }
+        let (q, h) = self.at(leg, d - self.start[leg]);
+        (leg, q, h)
+    }
+
     /// The map location `along` meters into `leg`.
     pub(crate) fn location(&self, leg: usize, along: f32) -> Location {
         let len = self.leg_length(leg).max(1e-6);

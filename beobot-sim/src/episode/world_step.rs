@@ -598,24 +598,26 @@ impl<'w> WorldStepper<'w> {
         let route = &self.route;
         let p = route.project(now, self.true_leg, self.true_leg);
         let ahead = if stuck { 1.0 } else { 0.0 };
-        // The first free spot on the center line from there, half a meter at a time.
-        let (mut c, mut h) = route.at(p.leg, p.along + ahead);
+        // The first free spot on the center line from there, half a meter at a time
+        // (into the next leg past a leg's end).
+        let d0 = route.route_distance(&p) + ahead;
+        let (mut reset_leg, mut c, mut h) = route.at_distance(d0);
         for k in 0..20 {
-            let (q, hq) = route.at(p.leg, p.along + ahead + 0.5 * k as f32);
+            let (l, q, hq) = route.at_distance(d0 + 0.5 * k as f32);
             let candidate = Isometry2::new(q.coords, hq);
             if self
                 .scene
                 .footprint_contact(&candidate, BODY_HALF_EXTENTS_M, self.crowd.positions())
                 .is_none()
             {
-                (c, h) = (q, hq);
+                (reset_leg, c, h) = (l, q, hq);
                 break;
             }
         }
         self.pose = Isometry2::new(c.coords, h);
         self.vel = Velocity::default();
         self.wheels = (0.0, 0.0);
-        self.restart = Some(p.leg);
+        self.restart = Some(reset_leg);
         #[cfg(feature = "camera")]
         if let Some(c) = self.camera.as_mut() {
             c.reset();

@@ -126,26 +126,9 @@ fn orientations_of(
     match &params.orientation_filter {
         OrientationFilter::OrientedPyramid(o) => {
             // Each angle is filtered on its own, so a subset gives the same maps.
-            let from = params.center_levels.iter().copied().min().unwrap_or(0);
-            let (w, h) = (img.width() as usize, img.height() as usize);
-            let full;
-            let base = if pyr.intensity[0].width() as usize == w {
-                pyr.intensity[0].as_raw()
-            } else {
-                full = crate::channels::intensity(img).expect("checked non-empty");
-                full.as_raw()
-            };
             let all = params.gabor.angles_rad();
             let angles: Vec<f32> = wanted.iter().map(|&k| all[k]).collect();
-            crate::oriented::oriented_levels_raw(
-                base,
-                w,
-                h,
-                from,
-                params.pyramid_levels(),
-                &angles,
-                o,
-            )
+            super::oriented_maps(img, pyr, params, o, &angles, false)
         }
         OrientationFilter::Gabor => orientation_maps(img, pyr, params, false)
             .into_iter()

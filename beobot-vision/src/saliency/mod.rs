@@ -446,22 +446,36 @@ pub(crate) fn orientation_maps(
     match &params.orientation_filter {
         OrientationFilter::Gabor => orientation_levels(&pyr.intensity, from, &params.gabor),
         OrientationFilter::OrientedPyramid(o) => {
-            let (w, h) = (img.width() as usize, img.height() as usize);
-            let full;
-            let base = if pyr.intensity[0].width() as usize == w {
-                pyr.intensity[0].as_raw()
-            } else {
-                full = crate::channels::intensity(img).expect("checked non-empty");
-                full.as_raw()
-            };
-            let angles = params.gabor.angles_rad();
-            let levels = params.pyramid_levels();
-            if parallel {
-                crate::oriented::oriented_levels_par(base, w, h, from, levels, &angles, o)
-            } else {
-                crate::oriented::oriented_levels_raw(base, w, h, from, levels, &angles, o)
-            }
+            oriented_maps(img, pyr, params, o, &params.gabor.angles_rad(), parallel)
         }
+    }
+}
+
+/// The oriented pyramid's maps of levels `from..levels` (`None` below `from`) for `angles`
+/// (radians), each angle filtered on its own, on the full-size intensity (the pyramid's
+/// level 0 when it is the input's size).
+pub(crate) fn oriented_maps(
+    img: &RgbImage,
+    pyr: &RawPyramids,
+    params: &SaliencyParams,
+    o: &OrientedParams,
+    angles: &[f32],
+    parallel: bool,
+) -> Vec<Option<Vec<FloatImage>>> {
+    let from = params.center_levels.iter().copied().min().unwrap_or(0);
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let full;
+    let base = if pyr.intensity[0].width() as usize == w {
+        pyr.intensity[0].as_raw()
+    } else {
+        full = crate::channels::intensity(img).expect("checked non-empty");
+        full.as_raw()
+    };
+    let levels = params.pyramid_levels();
+    if parallel {
+        crate::oriented::oriented_levels_par(base, w, h, from, levels, angles, o)
+    } else {
+        crate::oriented::oriented_levels_raw(base, w, h, from, levels, angles, o)
     }
 }
 

@@ -145,7 +145,7 @@ impl Navigator {
             .is_some_and(|t| input.time_s - t <= f64::from(p.road_timeout_s));
         let (road_rel, measured) = match (fresh, self.last_road) {
             (true, Some(r)) => (r.heading_rad, Some(r.lateral_m)),
-            _ => (wrap(self.map_heading(input.pose)? - heading), None),
+            _ => (wrap(self.route_heading(input.pose)? - heading), None),
         };
         if let Some(offset) = measured {
             let target = match p.lateral_target {
@@ -376,6 +376,20 @@ impl Navigator {
             max_range: scan.max_range,
             no_return_distance: scan.no_return_distance.min(corner),
         })
+    }
+
+    /// The direction followed without a road observation: the map's at the estimate while
+    /// the estimate is on the current leg, the leg's start direction while it is not. After
+    /// a turn the estimate may lag behind on the previous segment for meters (a landmark
+    /// match that came late); the previous segment's direction there would turn the robot
+    /// back into the road it has just left at every road drop-out.
+    fn route_heading(&self, pose: PoseEstimate) -> Result<f32, NavError> {
+        let leg = self.legs[self.leg];
+        if pose.segment == leg.segment {
+            self.map_heading(pose)
+        } else {
+            Ok(leg.start_heading)
+        }
     }
 
     /// The map's direction at the estimate (the segment's local direction).

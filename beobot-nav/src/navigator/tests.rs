@@ -152,6 +152,46 @@ fn turns_at_the_intersection_then_follows_the_next_leg() {
 }
 
 #[test]
+fn after_a_turn_a_lagging_estimate_does_not_turn_the_robot_back() {
+    // The turn is done (leg 1, heading north) but the estimate is still at the end of the
+    // east segment, as when a late landmark match held it back. Without a road observation
+    // the robot keeps to the new leg's direction, not the east segment's (a right turn
+    // back into the road it has left).
+    let mut nav = Navigator::new(&l_map(), &[0, 1], NavigatorParams::default()).unwrap();
+    let scan = corridor(3.0);
+    let mut heading = 0.0f32;
+    let mut t = 0.0f64;
+    while nav.leg() == 0 {
+        let o = nav.step(&input(t, 0, 0.99, heading, None, &scan)).unwrap();
+        heading += o.velocity.w_radps * 0.1;
+        t += 0.1;
+        assert!(t < 3.0, "no turn");
+    }
+    for k in 0..10 {
+        let out = nav
+            .step(&input(
+                t + 0.1 * f64::from(k),
+                0,
+                0.99,
+                heading,
+                None,
+                &scan,
+            ))
+            .unwrap();
+        assert_eq!(out.leg, 1);
+        assert_eq!(out.mode, NavMode::Following);
+        let rel = out.road_heading_rad.unwrap();
+        assert!((rel - wrap(FRAC_PI_2 - heading)).abs() < 1e-4, "{out:?}");
+        assert!(rel.abs() <= 5f32.to_radians(), "{out:?}");
+    }
+    // Back on the leg's segment, the map's direction there.
+    let out = nav
+        .step(&input(t + 2.0, 1, 0.5, heading, None, &scan))
+        .unwrap();
+    assert!((out.road_heading_rad.unwrap() - wrap(FRAC_PI_2 - heading)).abs() < 1e-3);
+}
+
+#[test]
 fn straight_continuations_need_no_turn() {
     let map = TopologicalMap::new(
         vec![

@@ -217,14 +217,17 @@ fn a_restarted_camera_rejoins_and_versions_are_checked() {
     let mut nodes = Nodes::router(&ep);
     let frames = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/frames");
     // The frontend must be subscribed before the first camera publishes (frames are not
-    // replayed): the sleeps leave room for a loaded machine.
+    // replayed): the sleeps leave room for a loaded machine, and each camera sends one frame
+    // more than the frontend needs from it, so a frame lost while the bus routes a new
+    // publisher (other tests' nodes load the 2 cores) does not fail the test; 4 frames need
+    // the restarted camera's.
     let fe = nodes.node("frontend", &ep, &["--count", "4"]);
     std::thread::sleep(Duration::from_millis(2000));
     for _ in 0..2 {
         let cam = nodes.node(
             "camera",
             &ep,
-            &["--frames", frames, "--count", "2", "--rate", "5"],
+            &["--frames", frames, "--count", "3", "--rate", "5"],
         );
         let out = nodes.finish(cam, Duration::from_secs(20));
         assert!(

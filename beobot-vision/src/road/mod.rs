@@ -499,13 +499,14 @@ impl RoadEstimator {
         let cy = center_row(h);
         let cam = self.camera;
         let method = self.method();
-        let mut one_boundary = false;
+        // Only the Hough method assumes a center (without both boundaries or a width).
+        let mut assumed = false;
         let mut e = match &mut self.inner {
             Inner::Hough(t) => {
                 let r = t.update(&intensity_u8(frame))?;
                 let seg = |l: &lines::RoadLine| [l.bottom_point, l.horizon_point];
-                let (center, one) = one_boundary::hough_center(&r, &cam, cy, &mut self.road_width);
-                one_boundary = one;
+                let (center, from) = one_boundary::hough_center(&r, &cam, cy, &mut self.road_width);
+                assumed = from == one_boundary::CenterFrom::Assumed;
                 partial(
                     method,
                     r.vp,
@@ -563,12 +564,8 @@ impl RoadEstimator {
         }
         e.heading_deg = e.vp.map(|v| cam.heading_deg(v.x));
         let horizon = e.vp.map_or(cam.principal.y, |v| v.y);
-        // The Hough method's center without both boundaries is assumed (the robot centered
-        // on the road), not measured: it gives no lateral offset, so a steering loop does not
-        // take it for a zero error.
-        let assumed = method == RoadMethod::Hough
-            && e.reason == Some(NoRoadReason::NoBoundaries)
-            && !one_boundary;
+        // An assumed center (the robot centered on the road) is not measured: it gives no
+        // lateral offset, so a steering loop does not take it for a zero error.
         e.lateral_offset_m = e
             .center_x
             .filter(|_| !assumed)

@@ -11,8 +11,18 @@ pub(super) const ROAD_WIDTH_FRAMES: u32 = 50;
 /// Weight of a new width measurement in its running mean.
 pub(super) const ROAD_WIDTH_WEIGHT: f32 = 0.2;
 
-/// The Hough method's road center x on row `cy`, and whether it was measured from one
-/// boundary. With both boundaries: their midpoint, and the road width across the road is
+/// Where the Hough method's road center came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum CenterFrom {
+    /// The midpoint of the two boundaries.
+    Boundaries,
+    /// One boundary and the road width measured earlier.
+    OneBoundary,
+    /// Assumed (the robot centered on the road): no lateral offset may be read from it.
+    Assumed,
+}
+
+/// The Hough method's road center x on row `cy`, and where it came from. With both boundaries: their midpoint, and the road width across the road is
 /// measured (their lateral positions on the ground at that row, times the cosine of the
 /// road's angle to the optical axis) into `width`. With one boundary and a width measured
 /// within [`ROAD_WIDTH_FRAMES`]: the boundary's ground line shifted by half the width
@@ -25,9 +35,9 @@ pub(super) fn hough_center(
     cam: &Camera,
     cy: f32,
     width: &mut Option<(f32, u32)>,
-) -> (Option<f32>, bool) {
+) -> (Option<f32>, CenterFrom) {
     let Some(vp) = r.vp else {
-        return (None, false);
+        return (None, CenterFrom::Assumed);
     };
     let cos_psi = ((cam.principal.x - vp.x) / cam.focal_px).atan().cos();
     let ground = |x: f32| cam.lateral_m(x, cy, vp.y);
@@ -47,7 +57,7 @@ pub(super) fn hough_center(
                     *width = Some((mean, 0));
                 }
             }
-            (Some(0.5 * (xl + xr)), false)
+            (Some(0.5 * (xl + xr)), CenterFrom::Boundaries)
         }
         (Some(b), None) | (None, Some(b)) => {
             let measured = width.and_then(|(w, _)| {
@@ -58,11 +68,11 @@ pub(super) fn hough_center(
                 x.is_finite().then_some(x)
             });
             match measured {
-                Some(x) => (Some(x), true),
-                None => (Some(vp.x), false),
+                Some(x) => (Some(x), CenterFrom::OneBoundary),
+                None => (Some(vp.x), CenterFrom::Assumed),
             }
         }
-        (None, None) => (Some(vp.x), false),
+        (None, None) => (Some(vp.x), CenterFrom::Assumed),
     }
 }
 
@@ -104,21 +114,21 @@ mod tests {
         let l = line(vp, Point2::new(10.0, 220.0));
         let r = line(vp, Point2::new(410.0, 220.0));
         let mut width = None;
-        let (c, one) = hough_center(&road(vp, Some(l), Some(r)), &cam, cy, &mut width);
-        assert!(!one);
+        let (c, from) = hough_center(&road(vp, Some(l), Some(r)), &cam, cy, &mut width);
+        assert_eq!(from, CenterFrom::Boundaries);
         assert!((c.unwrap() - 210.0).abs() < 1e-3);
         assert!((width.unwrap().0 - 4.0).abs() < 1e-4, "{width:?}");
         // The right boundary lost: the center is 2 m right of the left one, as before.
-        let (c, one) = hough_center(&road(vp, Some(l), None), &cam, cy, &mut width);
-        assert!(one);
+        let (c, from) = hough_center(&road(vp, Some(l), None), &cam, cy, &mut width);
+        assert_eq!(from, CenterFrom::OneBoundary);
         assert!((c.unwrap() - 210.0).abs() < 1e-3, "{c:?}");
         // The left one lost instead: 2 m left of the right one.
         let (c, _) = hough_center(&road(vp, None, Some(r)), &cam, cy, &mut width);
         assert!((c.unwrap() - 210.0).abs() < 1e-3, "{c:?}");
         // Without a width (or one older than 5 s of frames) the center is assumed.
         let mut none = None;
-        let (c, one) = hough_center(&road(vp, Some(l), None), &cam, cy, &mut none);
-        assert!(!one);
+        let (c, from) = hough_center(&road(vp, Some(l), None), &cam, cy, &mut none);
+        assert_eq!(from, CenterFrom::Assumed);
         assert_eq!(c, Some(160.0));
         for _ in 0..ROAD_WIDTH_FRAMES {
             hough_center(&road(vp, Some(l), None), &cam, cy, &mut width);

@@ -163,50 +163,30 @@ pub(crate) fn params_dump(
     };
     let other = at(other, (640, 360))?;
     if let (Some(method), Some(other)) = (dump.get_mut("method"), other.get("method")) {
-        drop_differing(method, other);
+        keep_common(method, other);
     }
     Ok(dump)
 }
 
-/// Removes from `value` every leaf that differs from `other`'s, and objects left empty; an
-/// enum's tuple variant (an array of objects) is compared element by element.
-fn drop_differing(value: &mut serde_json::Value, other: &serde_json::Value) {
+/// Keeps in `value` what equals `other`'s, recursing into objects and into arrays of objects
+/// of the same length (an enum's tuple variant); false when `value` differs or is an object
+/// left empty, so its parent drops it.
+fn keep_common(value: &mut serde_json::Value, other: &serde_json::Value) -> bool {
     use serde_json::Value;
     match (value, other) {
-        (Value::Object(map), Value::Object(other)) => map.retain(|key, v| match other.get(key) {
-            Some(o) if is_container(v) && is_container(o) && same_len(v, o) => {
-                drop_differing(v, o);
-                match v {
-                    Value::Object(m) => !m.is_empty(),
-                    _ => true,
-                }
-            }
-            Some(o) => v == o,
-            None => true,
-        }),
-        (Value::Array(items), Value::Array(other)) if items.len() == other.len() => {
-            for (v, o) in items.iter_mut().zip(other) {
-                drop_differing(v, o);
-            }
+        (Value::Object(map), Value::Object(other)) => {
+            map.retain(|key, v| other.get(key).is_none_or(|o| keep_common(v, o)));
+            !map.is_empty()
         }
-        _ => {}
-    }
-}
-
-/// Arrays of the same length, or anything else.
-fn same_len(a: &serde_json::Value, b: &serde_json::Value) -> bool {
-    match (a, b) {
-        (serde_json::Value::Array(a), serde_json::Value::Array(b)) => a.len() == b.len(),
-        _ => true,
-    }
-}
-
-/// An object, or an array of objects (a tuple variant).
-fn is_container(v: &serde_json::Value) -> bool {
-    match v {
-        serde_json::Value::Object(_) => true,
-        serde_json::Value::Array(a) => !a.is_empty() && a.iter().all(serde_json::Value::is_object),
-        _ => false,
+        (Value::Array(items), Value::Array(other))
+            if items.len() == other.len() && items.iter().all(Value::is_object) =>
+        {
+            for (v, o) in items.iter_mut().zip(other) {
+                keep_common(v, o);
+            }
+            true
+        }
+        (v, o) => v == o,
     }
 }
 

@@ -447,6 +447,22 @@ pub(crate) struct Twist {
     pub(crate) angular: Vector3,
 }
 
+impl Twist {
+    /// The planar velocity `v` (forward, m/s) and `w` (counter-clockwise, rad/s).
+    pub(crate) fn planar(v: beobot_nav::dwa::Velocity) -> Self {
+        Self {
+            linear: Vector3 {
+                x: f64::from(v.v_mps),
+                ..Default::default()
+            },
+            angular: Vector3 {
+                z: f64::from(v.w_radps),
+                ..Default::default()
+            },
+        }
+    }
+}
+
 impl Message for Twist {
     const KIND: Kind = Kind::Twist;
     const TOPIC: &'static str = "cmd_vel";

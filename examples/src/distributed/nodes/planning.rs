@@ -1,13 +1,13 @@
 //! The localizer and navigator nodes: the robot's pose on the topological map, and the local
 //! grid and planner that turn scans into velocity commands.
 
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use serde_json::json;
 
 use super::super::bus::{Bus, BusArgs, Mode};
 use super::super::landmarks::{DbArgs, SyntheticDb};
-use super::super::msg::{self, Gist, Header, LaserScan, Road, Time, Twist, Vector3, WheelOdometry};
+use super::super::msg::{self, Gist, Header, LaserScan, Road, Time, Twist, WheelOdometry};
 use super::super::node_params::{LocalizerParams, NavigatorParams};
 use super::{MULTI_INPUT_POLL, age_ms, print};
 use crate::common::{CliError, JsonLines};
@@ -47,26 +47,21 @@ pub(crate) fn navigator(
     let mut last_scan: Option<beobot_map::grid::LaserScan> = None;
     let mut pose: Option<PoseEstimate> = None;
     let mut road: Option<RoadObservation> = None;
-    // Wheel travel (meters) and IMU yaw at the previous step, and the travel since.
-    let mut wheels: Option<(f64, f64, Option<f64>)> = None;
+    // The IMU yaw of the last odometry message, and the travel since the previous step.
+    let mut last_yaw: Option<f64> = None;
     let (mut travelled, mut turned) = (0.0f64, 0.0f64);
     let mut velocity = Velocity::default();
     let mut last_time: Option<f64> = None;
     let mut done = 0u64;
     while count.is_none_or(|c| done < c) {
-        while let Some(Ok(o)) = odom.latest() {
-            if let Some((l, r, yaw)) = wheels {
-                let (dl, dr) = (o.left_m - l, o.right_m - r);
-                travelled += 0.5 * (dl + dr);
-                turned += match (yaw, o.imu_yaw_rad) {
-                    (Some(a), Some(b)) => {
-                        (b - a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
-                            - std::f64::consts::PI
-                    }
-                    _ => (dr - dl) / f64::from(WHEEL_SEPARATION_M),
-                };
-            }
-            wheels = Some((o.left_m, o.right_m, o.imu_yaw_rad));
+        // Each message holds the wheel travel since the one before, so every one counts.
+        while let Some(Ok(o)) = odom.recv_timeout(Duration::ZERO) {
+            travelled += 0.5 * (o.left_m + o.right_m);
+            turned += match (last_yaw, o.imu_yaw_rad) {
+                (Some(a), Some(b)) => beobot_loc::odometry::wrap_angle_rad(b - a),
+                _ => (o.right_m - o.left_m) / f64::from(WHEEL_SEPARATION_M),
+            };
+            last_yaw = o.imu_yaw_rad;
         }
         if let Some(Ok(r)) = roads.latest()
             && let (Some(h), Some(l)) = (r.heading_rad, r.lateral_m)
@@ -120,16 +115,7 @@ pub(crate) fn navigator(
             stamp,
             frame_id: "base_link".into(),
         };
-        cmd_out.put(&Twist {
-            linear: Vector3 {
-                x: f64::from(v),
-                ..Default::default()
-            },
-            angular: Vector3 {
-                z: f64::from(w),
-                ..Default::default()
-            },
-        })?;
+        cmd_out.put(&Twist::planar(velocity))?;
         let ros = beobot_map::ros::RosOccupancyGrid::from_grid(nav.grid().discrete())
             .map_err(CliError::plain)?;
         grid_out.put(&msg::OccupancyGrid {
@@ -232,7 +218,7 @@ pub(crate) fn localizer(
         // likelihood needs a segment classifier trained for the map; none is loaded here.)
         while let Some(Ok(g)) = gists.latest() {
             let e = mcl.estimate(&map, EstimateKind::ClusterMean).map_err(at)?;
-            pose_out.put(&loc_pose(g.header.stamp, &e, kf.heading_rad()))?;
+            pose_out.put(&loc_pose(g.header.stamp, &e, kf.heading_rad(), 0))?;
             print(
                 &mut out,
                 json!({"node": "localizer", "gist": true, "latency_ms": age_ms(g.header.stamp)}),
@@ -250,7 +236,7 @@ pub(crate) fn localizer(
         mcl.predict(&map, t0.elapsed().as_secs_f64(), u, &mut rng)
             .map_err(at)?;
         let e = mcl.estimate(&map, EstimateKind::ClusterMean).map_err(at)?;
-        pose_out.put(&loc_pose(o.header.stamp, &e, kf.heading_rad()))?;
+        pose_out.put(&loc_pose(o.header.stamp, &e, kf.heading_rad(), 0))?;
         done += 1;
         print(
             &mut out,
@@ -264,7 +250,12 @@ pub(crate) fn localizer(
 }
 
 /// The pose message of an estimate, under the stamp of the input that produced it.
-fn loc_pose(stamp: Time, e: &beobot_loc::mcl::Estimate, heading_rad: f64) -> msg::LocPose {
+pub(super) fn loc_pose(
+    stamp: Time,
+    e: &beobot_loc::mcl::Estimate,
+    heading_rad: f64,
+    landmark_matches: u32,
+) -> msg::LocPose {
     msg::LocPose {
         header: Header {
             stamp,
@@ -277,6 +268,6 @@ fn loc_pose(stamp: Time, e: &beobot_loc::mcl::Estimate, heading_rad: f64) -> msg
             y: f64::from(e.point.y),
             theta: heading_rad,
         },
-        landmark_matches: 0,
+        landmark_matches,
     }
 }

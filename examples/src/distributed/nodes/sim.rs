@@ -22,8 +22,7 @@ use serde_json::json;
 
 use super::super::bus::{Bus, BusArgs, Mode, Subscriber};
 use super::super::msg::{
-    self, Header, LaserScan, Message, SimCommand, SimFrame, SimPose, SimRoad, Twist, Vector3,
-    WheelOdometry,
+    self, Header, LaserScan, Message, SimCommand, SimFrame, SimPose, SimRoad, Twist, WheelOdometry,
 };
 use super::print;
 use crate::common::{CliError, JsonLines};
@@ -301,20 +300,12 @@ pub(crate) fn localizer_sim(bus: &BusArgs, episode: &EpisodeArgs) -> Result<(), 
             localization: l,
         };
         out_sim.put(&p)?;
-        out_pose.put(&msg::LocPose {
-            header: Header {
-                stamp: m.header.stamp,
-                frame_id: "map".into(),
-            },
-            segment: l.estimate.location.segment as u32,
-            fraction: l.estimate.location.fraction,
-            pose: msg::Pose2D {
-                x: f64::from(l.estimate.point.x),
-                y: f64::from(l.estimate.point.y),
-                theta: l.heading_rad,
-            },
-            landmark_matches: frame.landmarks.len() as u32,
-        })?;
+        out_pose.put(&super::planning::loc_pose(
+            m.header.stamp,
+            &l.estimate,
+            l.heading_rad,
+            frame.landmarks.len() as u32,
+        ))?;
         print(
             &mut out,
             json!({"node": "localizer", "step": frame.step, "segment": l.estimate.location.segment,
@@ -403,20 +394,11 @@ pub(crate) fn navigator_sim(bus: &BusArgs, episode: &EpisodeArgs) -> Result<(), 
             command: c,
         };
         out_sim.put(&m)?;
-        out_twist.put(&Twist {
-            linear: Vector3 {
-                x: f64::from(v.v_mps),
-                ..Default::default()
-            },
-            angular: Vector3 {
-                z: f64::from(v.w_radps),
-                ..Default::default()
-            },
-        })?;
+        out_twist.put(&Twist::planar(v))?;
         print(
             &mut out,
             json!({"node": "navigator", "step": step, "v_mps": v.v_mps, "w_radps": v.w_radps,
-                   "mode": format!("{:?}", m.command.nav.mode)}),
+                   "mode": m.command.nav.mode}),
         )?;
         last = Some(m);
     }

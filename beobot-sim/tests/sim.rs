@@ -4,7 +4,9 @@
 use beobot_map::topological::TopologicalMap;
 use beobot_nav::dwa::Velocity;
 use beobot_sim::builtin;
-use beobot_sim::episode::{EpisodeConfig, move_body, run_episode};
+use beobot_sim::episode::{
+    EpisodeConfig, RobotStepper, StepOutcome, WorldStepper, move_body, run_episode,
+};
 use beobot_sim::geometry::Scene;
 use beobot_sim::world::{Corridor, Crowd, CrowdLevel, Obstacle, RouteSpec, World};
 use beobot_sim::{SimError, run_episodes};
@@ -257,6 +259,63 @@ fn drives_the_short_route_to_its_goal() {
         assert!(s.lateral_median_m.unwrap() <= 0.3, "{s:?}");
         assert!(s.distance_m > 45.0 && s.distance_m < 80.0, "{s:?}");
     }
+}
+
+/// A planner outside the episode drives by velocity alone (`apply_velocity`): given the
+/// navigator's own velocities it drives the very trajectory the navigator's full commands do,
+/// and the world, not the planner, decides the arrival.
+#[test]
+fn a_velocity_command_drives_as_the_navigators_full_command() {
+    let w = builtin::short_world();
+    let mut config = EpisodeConfig::new("short", 1, "low");
+    config.record_steps = true;
+    let full = run_episode(&w, &config).unwrap();
+    assert!(full.summary.reached, "{:?}", full.summary);
+    let mut sim = WorldStepper::new(&w, &config).unwrap();
+    let mut robot = RobotStepper::new(&w, &config).unwrap();
+    let mut outcome = StepOutcome::Running;
+    while let Some(frame) = sim.sense().unwrap() {
+        let truth = sim.ground_truth().unwrap();
+        assert!(truth.lateral_m.abs() < 3.0 && (0.0..=1.0).contains(&truth.location.fraction));
+        let localization = robot.localize(&frame).unwrap();
+        let road = sim.observe_road(&localization).unwrap();
+        let command = robot.navigate(&frame, &localization, &road).unwrap();
+        outcome = sim.apply_velocity(command.nav.velocity).unwrap();
+        if outcome == StepOutcome::Arrived {
+            break;
+        }
+    }
+    assert_eq!(outcome, StepOutcome::Arrived);
+    assert!(!sim.steps().is_empty() && sim.steps().iter().all(|r| r.mode == "External"));
+    let by_velocity = sim.finish();
+    assert!(by_velocity.summary.reached, "{:?}", by_velocity.summary);
+    let n = by_velocity.trajectory.len();
+    assert!(n + 20 >= full.trajectory.len(), "{n} of {}", full.trajectory.len());
+    assert_eq!(by_velocity.trajectory[..], full.trajectory[..n]);
+}
+
+/// A velocity command is checked: a non-finite one is an error, one beyond the motors' top
+/// speed drives at it; without a localization the step has no estimate.
+#[test]
+fn velocity_commands_are_checked_and_capped() {
+    let w = builtin::short_world();
+    let mut c = EpisodeConfig::new("short", 3, "low");
+    c.record_steps = true;
+    let mut sim = WorldStepper::new(&w, &c).unwrap();
+    sim.sense().unwrap().unwrap();
+    sim.observe_road_unlocalized().unwrap();
+    let err = sim.apply_velocity(Velocity::new(f32::NAN, 0.0)).unwrap_err();
+    assert!(matches!(err, SimError::InvalidParameter { name: "cmd_vel", .. }), "{err}");
+    for _ in 0..40 {
+        sim.apply_velocity(Velocity::new(50.0, 0.0)).unwrap();
+        sim.sense().unwrap().unwrap();
+        sim.observe_road_unlocalized().unwrap();
+    }
+    let top = sim.steps().iter().map(|r| r.velocity[0]).fold(0.0f32, f32::max);
+    assert!(top > 0.8 && top < 1.0, "{top}");
+    assert!(sim.steps().iter().all(|r| r.loc_error_m.is_nan()));
+    sim.apply_velocity(Velocity::default()).unwrap();
+    assert_eq!(sim.finish().summary.loc_error_median_m, None);
 }
 
 #[test]

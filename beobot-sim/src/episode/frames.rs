@@ -2,6 +2,7 @@
 
 use beobot_loc::mcl::LandmarkObservation;
 use beobot_map::grid::LaserScan;
+use beobot_map::topological::Location;
 use beobot_nav::navigator::RoadObservation;
 use serde::{Deserialize, Serialize};
 
@@ -44,6 +45,17 @@ pub struct RoadFrame {
     pub step: u64,
     /// The road recognizer's output, `None` for a drop-out.
     pub road: Option<RoadObservation>,
+}
+
+/// The robot's true place at one step ([`WorldStepper::ground_truth`](super::WorldStepper::ground_truth)).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GroundTruth {
+    /// The true pose's projection on the route, as a place on the topological map.
+    pub location: Location,
+    /// The true heading, world frame, radians.
+    pub heading_rad: f32,
+    /// The signed offset from the route's center line, meters, positive left.
+    pub lateral_m: f32,
 }
 
 /// What [`WorldStepper::apply`](super::WorldStepper::apply) did with a command.

@@ -38,7 +38,7 @@ mod stream;
 mod world_step;
 
 pub use robot_step::{Localization, RobotCommand, RobotStepper};
-pub use world_step::{RoadFrame, SensorFrame, StepOutcome, WorldStepper, move_body};
+pub use world_step::{GroundTruth, RoadFrame, SensorFrame, StepOutcome, WorldStepper, move_body};
 
 /// The simulated body's half extents, meters: Beobot 2.0 is 60 cm long and 57 cm wide
 /// (Table 3.1); the planners model it as a 60 cm square.
@@ -47,6 +47,13 @@ pub const BODY_HALF_EXTENTS_M: [f32; 2] = [0.30, 0.285];
 pub(crate) const LOCAL_REBUILD_M: f32 = 5.0;
 /// Seconds without moving 0.5 m that count as stuck (an intervention).
 pub const STUCK_S: f64 = 10.0;
+
+/// A robot this close to its route's goal when it stops there has reached it, meters.
+pub const ARRIVAL_RADIUS_M: f32 = 2.0;
+
+/// Below this speed (m/s, and rad/s for turning) a planner outside the episode has
+/// commanded the robot to stop ([`WorldStepper::apply_velocity`]).
+pub const STOPPED_SPEED: f32 = 0.05;
 /// Everything an episode is run with.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeConfig {

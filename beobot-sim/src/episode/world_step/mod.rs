@@ -7,26 +7,28 @@ use beobot_loc::odometry::WHEEL_SEPARATION_M;
 use beobot_map::grid::LaserScan;
 use beobot_nav::dwa::Velocity;
 use beobot_nav::navigator::{NavMode, RoadObservation};
-use beobot_nav::robot::motor_to_velocity;
+use beobot_nav::robot::{MotorCommand, motor_to_velocity};
 use nalgebra::{Isometry2, Point2};
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 
 pub use super::body::move_body;
 use super::body::{edge_of, facing_projection, motor_pair, nearest_pedestrian};
-pub use super::frames::{RoadFrame, SensorFrame, StepOutcome};
+pub use super::frames::{GroundTruth, RoadFrame, SensorFrame, StepOutcome};
 use super::robot_step::{Localization, RobotCommand};
 use super::route::{Projection, RoutePath};
 use super::stream::{Stream, StreamPosition};
 use super::{
-    BODY_HALF_EXTENTS_M, Episode, EpisodeConfig, EpisodeSummary, LOCAL_REBUILD_M, STUCK_S,
-    StepRecord, percentile,
+    ARRIVAL_RADIUS_M, BODY_HALF_EXTENTS_M, Episode, EpisodeConfig, EpisodeSummary, LOCAL_REBUILD_M,
+    STUCK_S, StepRecord, percentile,
 };
 use crate::SimError;
 use crate::crowd::Crowd;
 use crate::geometry::{Scene, wrap};
 use crate::sensors::SensorParams;
 use crate::world::World;
+
+mod external;
 
 /// Mixed into the seed for the camera's image noise, a stream of its own: the other sensors
 /// read the same noise in camera mode as with the abstract road sensor.
@@ -414,6 +416,15 @@ impl<'w> WorldStepper<'w> {
             });
         }
         self.rng.set_position(localization.rng_position);
+        if let Some(cur) = self.current.as_mut() {
+            let point = localization.estimate.point;
+            cur.estimate = [point.x, point.y];
+            cur.loc_error = (point - cur.proj.point).norm();
+        }
+        self.read_road()
+    }
+
+    fn read_road(&mut self) -> Result<RoadFrame, SimError> {
         let sp = self.sp;
         let Some(cur) = self.current.as_mut() else {
             return Err(SimError::InvalidParameter {
@@ -421,9 +432,6 @@ impl<'w> WorldStepper<'w> {
                 reason: "no step in progress",
             });
         };
-        let point = localization.estimate.point;
-        cur.estimate = [point.x, point.y];
-        cur.loc_error = (point - cur.proj.point).norm();
         let (here, heading) = (cur.here, cur.heading);
         // Road observation: of the road the camera faces.
         let road_proj = facing_projection(&self.route, &cur.proj, here, heading);
@@ -490,6 +498,19 @@ impl<'w> WorldStepper<'w> {
                 reason: "of another step than the last sensor frame",
             });
         }
+        let out = &command.nav;
+        self.drive(out.motor, out.velocity, Some(out.mode), command.arrived)
+    }
+
+    /// The motor command through the motor model and the motion; `mode` is the navigator's
+    /// (`None`: a planner outside the episode).
+    fn drive(
+        &mut self,
+        motor: MotorCommand,
+        velocity: Velocity,
+        mode: Option<NavMode>,
+        arrived: bool,
+    ) -> Result<StepOutcome, SimError> {
         let Some(mut cur) = self.current.take() else {
             return Err(SimError::InvalidParameter {
                 name: "apply",
@@ -498,10 +519,9 @@ impl<'w> WorldStepper<'w> {
         };
         let dt = self.config.dt_s;
         let t = self.t;
-        let out = &command.nav;
         let here = cur.here;
         // Motor model and motion, in two checked sub-steps.
-        let target = motor_to_velocity(out.motor, &self.config.navigator.caps);
+        let target = motor_to_velocity(motor, &self.config.navigator.caps);
         let dwa = &self.config.navigator.plan.dwa;
         let dv = dwa.accel_mps2 * dt as f32;
         let dw = dwa.yaw_accel_radps2 * dt as f32;
@@ -542,20 +562,22 @@ impl<'w> WorldStepper<'w> {
             self.anchor = (t, now);
         }
         let stuck = t - self.anchor.0 >= STUCK_S;
-        if (contact.is_some() || stuck) && !command.arrived {
+        if (contact.is_some() || stuck) && !arrived {
             self.intervene(stuck, now, &mut cur.events);
         }
 
         let lateral = cur.proj.lateral.abs();
-        self.loc_errors.push(f64::from(cur.loc_error));
-        if !matches!(out.mode, NavMode::Turning { .. }) {
+        if cur.loc_error.is_finite() {
+            self.loc_errors.push(f64::from(cur.loc_error));
+        }
+        if !matches!(mode, Some(NavMode::Turning { .. })) {
             self.laterals.push(f64::from(lateral));
         }
         self.trajectory.push([here.x, here.y, cur.loc_error]);
         // An intervention happens only before arrival, and the navigator's restart (with
         // the next frame) leaves it following.
-        if command.arrived {
-            self.reached = (now - self.goal).norm() <= 2.0;
+        if arrived {
+            self.reached = (now - self.goal).norm() <= ARRIVAL_RADIUS_M;
             cur.events.push("arrived".into());
         }
         if self.config.record_steps {
@@ -566,15 +588,15 @@ impl<'w> WorldStepper<'w> {
                 estimate: cur.estimate,
                 loc_error_m: cur.loc_error,
                 lateral_m: lateral,
-                command: [out.velocity.v_mps, out.velocity.w_radps],
-                motor: motor_pair(out.motor),
+                command: [velocity.v_mps, velocity.w_radps],
+                motor: motor_pair(motor),
                 velocity: [self.vel.v_mps, self.vel.w_radps],
                 nearest_pedestrian: cur.nearest_pedestrian,
-                mode: format!("{:?}", out.mode),
+                mode: mode.map_or_else(|| "External".into(), |m| format!("{m:?}")),
                 events: cur.events,
             });
         }
-        if command.arrived {
+        if arrived {
             self.phase = Phase::Done;
             Ok(StepOutcome::Arrived)
         } else {

@@ -290,7 +290,11 @@ fn a_velocity_command_drives_as_the_navigators_full_command() {
     let by_velocity = sim.finish();
     assert!(by_velocity.summary.reached, "{:?}", by_velocity.summary);
     let n = by_velocity.trajectory.len();
-    assert!(n + 20 >= full.trajectory.len(), "{n} of {}", full.trajectory.len());
+    assert!(
+        n + 20 >= full.trajectory.len(),
+        "{n} of {}",
+        full.trajectory.len()
+    );
     assert_eq!(by_velocity.trajectory[..], full.trajectory[..n]);
 }
 
@@ -304,14 +308,29 @@ fn velocity_commands_are_checked_and_capped() {
     let mut sim = WorldStepper::new(&w, &c).unwrap();
     sim.sense().unwrap().unwrap();
     sim.observe_road_unlocalized().unwrap();
-    let err = sim.apply_velocity(Velocity::new(f32::NAN, 0.0)).unwrap_err();
-    assert!(matches!(err, SimError::InvalidParameter { name: "cmd_vel", .. }), "{err}");
+    let err = sim
+        .apply_velocity(Velocity::new(f32::NAN, 0.0))
+        .unwrap_err();
+    assert!(
+        matches!(
+            err,
+            SimError::InvalidParameter {
+                name: "cmd_vel",
+                ..
+            }
+        ),
+        "{err}"
+    );
     for _ in 0..40 {
         sim.apply_velocity(Velocity::new(50.0, 0.0)).unwrap();
         sim.sense().unwrap().unwrap();
         sim.observe_road_unlocalized().unwrap();
     }
-    let top = sim.steps().iter().map(|r| r.velocity[0]).fold(0.0f32, f32::max);
+    let top = sim
+        .steps()
+        .iter()
+        .map(|r| r.velocity[0])
+        .fold(0.0f32, f32::max);
     assert!(top > 0.8 && top < 1.0, "{top}");
     assert!(sim.steps().iter().all(|r| r.loc_error_m.is_nan()));
     sim.apply_velocity(Velocity::default()).unwrap();

@@ -211,6 +211,83 @@ fn a_worker_killed_mid_run_is_replaced_or_reported() {
     assert!(!out.status.success());
 }
 
+/// The localizer searches the front end's regions over the landmark workers, in the
+/// priority order of its estimate; when the only worker of a shard dies, each later search
+/// reports the shard missing and the localizer goes on publishing poses.
+#[test]
+fn the_localizer_searches_the_frontends_regions_over_the_workers() {
+    let ep = endpoint();
+    let mut nodes = Nodes::router(&ep);
+    let mut workers = Vec::new();
+    for serve in ["0", "1", "2"] {
+        let mut a = vec!["--serve", serve];
+        a.extend(db_args("3000"));
+        workers.push(nodes.node("landmarks", &ep, &a));
+    }
+    let loc = nodes.node(
+        "localizer",
+        &ep,
+        &[
+            "--landmark-shards",
+            "3",
+            "--db-entries",
+            "3000",
+            "--db-seed",
+            "3",
+            "--landmark-timeout-ms",
+            "300",
+            "--count",
+            "100",
+        ],
+    );
+    nodes.node("frontend", &ep, &[]);
+    std::thread::sleep(Duration::from_millis(1000));
+    let log = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../testdata/laser/intel-corrected.log.gz"
+    );
+    let frames = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/frames");
+    nodes.node(
+        "sim",
+        &ep,
+        &["--log", log, "--rate", "20", "--count", "400"],
+    );
+    nodes.node(
+        "camera",
+        &ep,
+        &["--frames", frames, "--rate", "5", "--loop", "--count", "40"],
+    );
+    std::thread::sleep(Duration::from_millis(2500));
+    let _ = nodes.0[workers[2]].kill();
+    let out = nodes.finish(loc, Duration::from_secs(60));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let recs = lines(&out);
+    let searches: Vec<&Value> = recs
+        .iter()
+        .filter(|r| r.get("landmark_search").is_some())
+        .collect();
+    let answered: Vec<&&Value> = searches.iter().filter(|r| r["error"].is_null()).collect();
+    assert!(!answered.is_empty(), "{recs:?}");
+    for r in &answered {
+        assert_eq!(r["queue_len"], 3000, "{r}");
+        assert!(r["processed"].as_u64().unwrap() <= 3000, "{r}");
+    }
+    let missing = searches.iter().filter(|r| !r["error"].is_null()).count();
+    assert!(missing > 0, "the kill came after the last search: {recs:?}");
+    for r in searches.iter().filter(|r| !r["error"].is_null()) {
+        assert!(r["error"].as_str().unwrap().contains("shard 2"), "{r}");
+    }
+    // Poses went on after the searches failed.
+    assert_eq!(
+        recs.iter().filter(|r| r.get("odometry").is_some()).count(),
+        100
+    );
+}
+
 #[test]
 fn a_restarted_camera_rejoins_and_versions_are_checked() {
     let ep = endpoint();
@@ -478,6 +555,62 @@ fn the_navigator_node_drives_on_real_topics() {
     assert!(recs.iter().any(|r| r["trigger"] == "scan"), "{recs:?}");
 }
 
+/// A planner that knows only the ROS-shaped topics drives the sim's world: the sim
+/// (`--drive cmd-vel --ground-truth`, five times real time) publishes `scan`, `odometry`,
+/// `road` and the true `pose` and applies the newest `cmd_vel`; our navigator node on those
+/// topics takes the short route to its goal.
+#[test]
+fn a_planner_on_cmd_vel_drives_the_sim_to_the_goal() {
+    let ep = endpoint();
+    let mut nodes = Nodes::router(&ep);
+    let episode = [
+        "--builtin",
+        "short",
+        "--route",
+        "short",
+        "--seed",
+        "1",
+        "--drive",
+        "cmd-vel",
+    ];
+    let dir = std::env::temp_dir().join(format!("beobot-cmd-vel-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = |name: &str| Stdio::from(std::fs::File::create(dir.join(name)).unwrap());
+    let mut nav_args = vec!["node", "navigator", "--connect", &ep, "--robot", "t"];
+    nav_args.extend(episode);
+    nodes.start_to(&nav_args, Stdio::null(), file("navigator.err"));
+    let mut sim_args = vec!["node", "sim", "--connect", &ep, "--robot", "t"];
+    sim_args.extend(episode);
+    sim_args.extend(["--ground-truth", "--rate", "50", "--timeout-ms", "20000"]);
+    let sim = nodes.start_to(&sim_args, file("sim.jsonl"), file("sim.err"));
+    let out = nodes.finish(sim, Duration::from_secs(120));
+    let err = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap_or_default();
+    assert!(
+        out.status.success(),
+        "sim failed: {:?}\nsim: {}\nnavigator: {}",
+        out.status,
+        err("sim.err"),
+        err("navigator.err")
+    );
+    let text = std::fs::read_to_string(dir.join("sim.jsonl")).unwrap();
+    let summary: Value = text
+        .lines()
+        .filter_map(|l| serde_json::from_str::<Value>(l).ok())
+        .find(|v| v.get("summary").is_some())
+        .expect("summary line");
+    let s = &summary["summary"];
+    assert_eq!(s["reached"], true, "{summary}");
+    assert_eq!(s["collisions"], 0, "{summary}");
+    assert!(s["loc_error_median_m"].is_null(), "{summary}");
+    assert!(s["lateral_median_m"].as_f64().unwrap() < 0.5, "{summary}");
+    let steps = text.lines().filter(|l| l.contains("\"record\"")).count() as u64;
+    // Nearly every step had a fresh command.
+    assert!(
+        summary["cmd_vel_received"].as_u64().unwrap() * 10 >= steps * 9,
+        "{summary}"
+    );
+}
+
 #[test]
 fn a_sim_without_a_robot_fails_clearly() {
     let ep = endpoint();
@@ -498,6 +631,25 @@ fn a_sim_without_a_robot_fails_clearly() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
         !out.status.success() && err.contains("localizer") && err.contains("step 1"),
+        "{err}"
+    );
+    // Driven by `cmd_vel`, with no planner.
+    let sim = nodes.node(
+        "sim",
+        &ep,
+        &[
+            "--builtin",
+            "short",
+            "--drive",
+            "cmd-vel",
+            "--timeout-ms",
+            "1500",
+        ],
+    );
+    let out = nodes.finish(sim, Duration::from_secs(30));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("no cmd_vel within 1500 ms"),
         "{err}"
     );
 }

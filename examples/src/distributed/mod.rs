@@ -135,6 +135,8 @@ enum Role {
         /// lockstep on `sim/frame` → `sim/pose`.
         #[command(flatten)]
         episode: nodes::EpisodeArgs,
+        #[command(flatten)]
+        workers: nodes::LandmarkWorkers,
     },
     /// The local grid and local planner on each scan (`cmd_vel`, `grid`, `path`); with
     /// `--world` or `--builtin`, the chapter-5 navigator of a `sim` node's episode, in
@@ -172,9 +174,10 @@ enum Role {
         params: ParamsArg,
     },
     /// Runs a beobot-sim world (`--builtin NAME` or `--world FILE`) against the `localizer`
-    /// and `navigator` nodes in lockstep (`sim/…` keys, also `scan`, `odometry`, `road`),
-    /// printing each step's record and the summary; or replays a CARMEN laser log
-    /// (`--log`) as `scan` and `odometry`.
+    /// and `navigator` nodes in lockstep (`sim/…` keys, also `scan`, `odometry`, `road`), or
+    /// with `--drive cmd-vel` for any planner (`scan`, `odometry`, `road` out, `cmd_vel` in,
+    /// in real time), printing each step's record and the summary; or replays a CARMEN
+    /// laser log (`--log`) as `scan` and `odometry`.
     Sim {
         #[command(flatten)]
         bus: BusArgs,
@@ -183,16 +186,23 @@ enum Role {
         /// Replay this CARMEN log (`.log` or `.log.gz`) instead of running a world.
         #[arg(long, conflicts_with_all = ["world", "builtin"])]
         log: Option<PathBuf>,
-        /// Scans per second of a replayed log.
+        /// Scans per second of a replayed log, or steps per wall-clock second of a
+        /// `--drive cmd-vel` world (10: real time).
         #[arg(long, default_value_t = 10.0)]
         rate: f64,
-        /// Stop a replay after this many scans.
+        /// Stop a replay after this many scans, a `--drive cmd-vel` world after this many
+        /// steps.
         #[arg(long)]
         count: Option<u64>,
+        /// With `--drive cmd-vel`: publish the robot's true place on `pose` each step, for a
+        /// planner without a localizer.
+        #[arg(long)]
+        ground_truth: bool,
         /// Publish a step's message again after this long without an answer.
         #[arg(long, default_value_t = 200)]
         retry_ms: u64,
-        /// Fail when a robot node does not answer a step within this long.
+        /// Fail when a robot node does not answer a step within this long (with `--drive
+        /// cmd-vel`: when no `cmd_vel` has come this long after the first step).
         #[arg(long, default_value_t = 5000)]
         timeout_ms: u64,
     },
@@ -316,13 +326,27 @@ pub(crate) fn run_node(args: NodeArgs) -> Result<ExitCode, CliError> {
             count,
             params,
             episode,
+            workers,
         } => {
             if episode.given() {
+                if episode.drive == nodes::Drive::CmdVel {
+                    return Err(CliError::plain(
+                        "localizer: with --drive cmd-vel the sim gives the planner its ground \
+                         truth on `pose` (sim --ground-truth); our localizer runs in the lockstep \
+                         drive",
+                    ));
+                }
                 no_node_params(&params, "localizer")?;
+                if workers.landmark_shards.is_some() {
+                    return Err(CliError::plain(
+                        "localizer: a sim's episode brings its own landmark matches: no \
+                         --landmark-shards with --world/--builtin",
+                    ));
+                }
                 return nodes::localizer_sim(&bus, &episode).map(ok);
             }
             let p = params.load(node_params::LocalizerParams::default())?;
-            nodes::localizer(&bus, map.as_deref(), start, &p, count).map(ok)
+            nodes::localizer(&bus, map.as_deref(), start, &p, count, &workers).map(ok)
         }
         Role::Navigator {
             bus,
@@ -332,12 +356,23 @@ pub(crate) fn run_node(args: NodeArgs) -> Result<ExitCode, CliError> {
             params,
             episode,
         } => {
+            if episode.given() && episode.drive == nodes::Drive::CmdVel {
+                // A sim's world on the ROS-shaped topics: its map, route and navigator
+                // parameters, stepped on each scan.
+                let (world, config) = episode.load()?;
+                let spec = world.route(&config.route).map_err(CliError::plain)?;
+                let legs = world.route_legs(spec).map_err(CliError::plain)?;
+                let p = params.load(config.navigator.clone())?;
+                return nodes::navigator(&bus, &world.map, &legs, &p, count, nodes::Trigger::Scan)
+                    .map(ok);
+            }
             if episode.given() {
                 no_node_params(&params, "navigator")?;
                 return nodes::navigator_sim(&bus, &episode).map(ok);
             }
             let p = params.load(node_params::NavigatorParams::default())?;
-            nodes::navigator(&bus, map.as_deref(), legs.as_deref(), &p, count).map(ok)
+            let (map, legs) = nodes::route_of(map.as_deref(), legs.as_deref())?;
+            nodes::navigator(&bus, &map, &legs, &p, count, nodes::Trigger::ScanAndPose).map(ok)
         }
         Role::Motor {
             bus,
@@ -357,8 +392,18 @@ pub(crate) fn run_node(args: NodeArgs) -> Result<ExitCode, CliError> {
             count,
             retry_ms,
             timeout_ms,
+            ground_truth,
         } => match log {
             Some(log) => nodes::sim_replay(&bus, &log, rate, count).map(ok),
+            None if episode.given() && episode.drive == nodes::Drive::CmdVel => nodes::sim_cmd_vel(
+                &bus,
+                &episode,
+                rate,
+                count,
+                ground_truth,
+                std::time::Duration::from_millis(timeout_ms.max(1)),
+            )
+            .map(ok),
             None if episode.given() => nodes::sim_world(
                 &bus,
                 &episode,

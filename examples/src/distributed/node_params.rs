@@ -46,6 +46,8 @@ pub(crate) struct LocalizerParams {
     pub(crate) mcl: MclParams,
     /// The fusion of wheel odometry and IMU yaw.
     pub(crate) odometry: OdometryParams,
+    /// The early-exit rules of the landmark search over the workers (`--landmark-shards`).
+    pub(crate) search: SearchParams,
 }
 
 /// `beobot node navigator --params`: the chapter-5 navigator's parameters (its local grid,

@@ -21,8 +21,10 @@ pub(crate) mod saliency;
 mod sim;
 
 pub(crate) use bench::{PingPayload, ping, pong};
-pub(crate) use planning::{localizer, navigator};
-pub(crate) use sim::{EpisodeArgs, Lockstep, localizer_sim, navigator_sim, sim_world};
+pub(crate) use planning::{LandmarkWorkers, Trigger, localizer, navigator, route_of};
+pub(crate) use sim::{
+    Drive, EpisodeArgs, Lockstep, localizer_sim, navigator_sim, sim_cmd_vel, sim_world,
+};
 
 /// How long a node waits for an input before looking again (and noticing `--count`).
 const POLL: Duration = Duration::from_millis(50);

@@ -50,6 +50,21 @@ pub(crate) struct EpisodeArgs {
     /// The episode's parameters (the file of `beobot params simulate`).
     #[arg(long = "episode-params", value_name = "FILE.json")]
     pub(crate) episode_params: Option<PathBuf>,
+    /// How the world is driven: `lockstep` (our `localizer` and `navigator` nodes on the
+    /// `sim/…` keys, step for step the in-process episode) or `cmd-vel` (any planner's
+    /// `cmd_vel`, in real time; the navigator node then runs on the ROS-shaped topics).
+    #[arg(long, value_enum, default_value = "lockstep")]
+    pub(crate) drive: Drive,
+}
+
+/// How a `sim` node's world is driven.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum Drive {
+    /// Our robot nodes in lockstep on the `sim/…` keys.
+    #[default]
+    Lockstep,
+    /// The newest `cmd_vel` of any planner, applied at a fixed rate.
+    CmdVel,
 }
 
 impl EpisodeArgs {
@@ -238,6 +253,130 @@ pub(crate) fn sim_world(
     print(
         &mut out,
         json!({"node": "sim", "summary": ep.summary, "bus_wall_s": wall}),
+    )?;
+    std::thread::sleep(Duration::from_millis(100));
+    b.close();
+    Ok(())
+}
+
+/// `sim --drive cmd-vel`: the episode's world for a planner that knows only the ROS-shaped
+/// topics. Each step, `rate` steps per wall-clock second, it publishes the step's `scan`,
+/// `odometry` and `road` (and with `ground_truth` the robot's true place on `pose`, as
+/// simulators publish a ground-truth pose), then applies the newest `cmd_vel` received
+/// before the step ends, held from step to step as a motor board holds its last command
+/// (standing still until the first). No `cmd_vel` within `timeout` of the first step is an
+/// error naming the topic; so is a non-finite one. Message timing makes the run differ from
+/// the lockstep one (a command computed on a step's scan applies only if it arrives within
+/// the step). Prints each step's record and the summary; `count` ends the episode early.
+pub(crate) fn sim_cmd_vel(
+    bus: &BusArgs,
+    episode: &EpisodeArgs,
+    rate: f64,
+    count: Option<u64>,
+    ground_truth: bool,
+    timeout: Duration,
+) -> Result<(), CliError> {
+    use beobot_nav::dwa::Velocity;
+    if !(rate.is_finite() && rate > 0.0 && rate <= 10_000.0) {
+        return Err(CliError::plain(format!(
+            "--rate {rate}: steps per second in (0, 10000]"
+        )));
+    }
+    let (world, config) = episode.load()?;
+    let mut sim = WorldStepper::new(&world, &config).map_err(CliError::plain)?;
+    let b = Bus::open(bus, Mode::Client)?;
+    let scans = b.publisher::<LaserScan>()?;
+    let odom = b.publisher::<WheelOdometry>()?;
+    let road_out = b.publisher::<msg::Road>()?;
+    let pose_out = b.publisher::<msg::LocPose>()?;
+    let cmds = b.subscriber::<Twist>()?;
+    let mut out = JsonLines::open(None)?;
+    let period = Duration::from_secs_f64(1.0 / rate);
+    let started = Instant::now();
+    let mut tick = started;
+    let mut held: Option<Velocity> = None;
+    let (mut received, mut steps) = (0u64, 0u64);
+    while let Some(frame) = sim.sense().map_err(CliError::plain)? {
+        let step = frame.step;
+        let h = Header {
+            stamp: msg::Time::from_secs(frame.time_s),
+            frame_id: "base_link".into(),
+        };
+        let road = sim.observe_road_unlocalized().map_err(CliError::plain)?;
+        odom.put(&WheelOdometry {
+            header: h.clone(),
+            left_m: frame.wheels_m[0],
+            right_m: frame.wheels_m[1],
+            imu_yaw_rad: Some(frame.imu_yaw_rad),
+        })?;
+        if ground_truth && let Some(g) = sim.ground_truth() {
+            let p = sim.pose();
+            pose_out.put(&msg::LocPose {
+                header: Header {
+                    stamp: h.stamp,
+                    frame_id: "map".into(),
+                },
+                segment: g.location.segment as u32,
+                fraction: g.location.fraction,
+                pose: msg::Pose2D {
+                    x: f64::from(p.translation.x),
+                    y: f64::from(p.translation.y),
+                    theta: f64::from(g.heading_rad),
+                },
+                landmark_matches: 0,
+            })?;
+        }
+        road_out.put(&msg::Road {
+            header: h.clone(),
+            heading_rad: road.road.map(|r| f64::from(r.heading_rad)),
+            lateral_m: road.road.map(|r| f64::from(r.lateral_m)),
+            vp: None,
+            confidence: if road.road.is_some() { 1.0 } else { 0.0 },
+        })?;
+        // The scan last: a planner stepping on scans has this step's pose and road by then.
+        scans.put(&ros_scan(h.clone(), &frame.scan, config.dt_s as f32))?;
+        // The step lasts one period of wall time (from now, if the sim fell behind); every
+        // command in it counts, the newest wins.
+        tick = (tick + period).max(Instant::now());
+        loop {
+            let left = tick.saturating_duration_since(Instant::now());
+            match cmds.recv_timeout(left) {
+                Some(Ok(t)) => {
+                    received += 1;
+                    held = Some(Velocity::new(t.linear.x as f32, t.angular.z as f32));
+                }
+                Some(Err(e)) => return Err(CliError::plain(format!("sim: cmd_vel: {e}"))),
+                None if left.is_zero() || Instant::now() >= tick => break,
+                None => {}
+            }
+        }
+        if held.is_none() && started.elapsed() >= timeout {
+            return Err(CliError::plain(format!(
+                "sim: no cmd_vel within {} ms of the first step (is a planner running, on \
+                 the same --robot?)",
+                timeout.as_millis()
+            )));
+        }
+        let outcome = sim
+            .apply_velocity(held.unwrap_or_default())
+            .map_err(|e| CliError::plain(format!("sim: step {step}: {e}")))?;
+        if let Some(rec) = sim.steps().last() {
+            print(
+                &mut out,
+                json!({"node": "sim", "step": step, "record": rec}),
+            )?;
+        }
+        steps += 1;
+        if outcome == StepOutcome::Arrived || count.is_some_and(|c| steps >= c) {
+            break;
+        }
+    }
+    let wall = started.elapsed().as_secs_f64();
+    let ep = sim.finish();
+    print(
+        &mut out,
+        json!({"node": "sim", "summary": ep.summary, "drive": "cmd_vel",
+               "cmd_vel_received": received, "bus_wall_s": wall}),
     )?;
     std::thread::sleep(Duration::from_millis(100));
     b.close();

@@ -579,6 +579,11 @@ fn a_planner_on_cmd_vel_drives_the_sim_to_the_goal() {
     let mut nav_args = vec!["node", "navigator", "--connect", &ep, "--robot", "t"];
     nav_args.extend(episode);
     nodes.start_to(&nav_args, Stdio::null(), file("navigator.err"));
+    // The motor node writes the BeoPilot frames of the first 20 commands.
+    let frames = dir.join("motor.bin");
+    let frames_arg = frames.to_str().unwrap().to_string();
+    let _ = std::fs::remove_file(&frames);
+    let motor = nodes.node("motor", &ep, &["--count", "20", "--out", &frames_arg]);
     let mut sim_args = vec!["node", "sim", "--connect", &ep, "--robot", "t"];
     sim_args.extend(episode);
     sim_args.extend(["--ground-truth", "--rate", "50", "--timeout-ms", "20000"]);
@@ -609,6 +614,15 @@ fn a_planner_on_cmd_vel_drives_the_sim_to_the_goal() {
         summary["cmd_vel_received"].as_u64().unwrap() * 10 >= steps * 9,
         "{summary}"
     );
+    let m = nodes.finish(motor, Duration::from_secs(10));
+    assert!(m.status.success(), "{}", String::from_utf8_lossy(&m.stderr));
+    let bytes = std::fs::read(&frames).unwrap();
+    assert_eq!(bytes.len(), 20 * 4);
+    for f in bytes.chunks(4) {
+        assert_eq!((f[0], f[2]), (101, 100), "{f:?}");
+    }
+    // The robot drove forward.
+    assert!(bytes.chunks(4).any(|f| (f[1] as i8) > 0), "{bytes:?}");
 }
 
 #[test]

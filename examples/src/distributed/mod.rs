@@ -160,11 +160,11 @@ enum Role {
         #[command(flatten)]
         episode: nodes::EpisodeArgs,
     },
-    /// Sabertooth packets for the BeoPilot's two motors from each `cmd_vel`.
+    /// The BeoPilot motor board's commands (or Sabertooth packets) from each `cmd_vel`.
     Motor {
         #[command(flatten)]
         bus: BusArgs,
-        /// Append the packets to this file or serial device.
+        /// Append the frames to this file or serial device.
         #[arg(long)]
         out: Option<PathBuf>,
         /// Stop after this many commands.

@@ -299,15 +299,16 @@ pub(crate) fn search(
     Ok(failed == 0 && equal == searches)
 }
 
-/// `motor`: turns each velocity command into the Sabertooth packets the BeoPilot board
-/// forwards to the two wheel motors, and appends them to `out` (a serial device or a file).
+/// `motor`: turns each velocity command into the BeoPilot motor board's translation and
+/// rotation commands (or, with `protocol: sabertooth`, the packets of a Sabertooth driven
+/// directly) and appends them to `out`: a file, or the board's serial device once its port
+/// is configured (baud rate, `stty raw`).
 pub(crate) fn motor(
     bus: &BusArgs,
     dest: Option<&std::path::Path>,
     params: &super::node_params::MotorParams,
     count: Option<u64>,
 ) -> Result<(), CliError> {
-    use beobot_hw::sabertooth::{SabertoothCommand, encode_packet};
     use std::io::Write;
     let b = Bus::open(bus, Mode::Client)?;
     let cmds = b.subscriber::<Twist>()?;
@@ -327,21 +328,7 @@ pub(crate) fn motor(
         let Some(Ok(t)) = cmds.recv_timeout(POLL) else {
             continue;
         };
-        // Differential drive: wheel speeds from (v, w), as fractions of the top speed.
-        let (left, right) = params.wheel_commands(t.linear.x, t.angular.z);
-        let mut bytes = Vec::with_capacity(8);
-        for p in [
-            encode_packet(
-                params.address,
-                SabertoothCommand::motor1_speed(left as f32).map_err(CliError::plain)?,
-            ),
-            encode_packet(
-                params.address,
-                SabertoothCommand::motor2_speed(right as f32).map_err(CliError::plain)?,
-            ),
-        ] {
-            bytes.extend(p.map_err(CliError::plain)?);
-        }
+        let (bytes, motors) = params.frames(t.linear.x, t.angular.z)?;
         if let (Some(f), Some(p)) = (sink.as_mut(), dest) {
             f.write_all(&bytes)
                 .map_err(|e| CliError::output(Some(p), e))?;
@@ -350,7 +337,7 @@ pub(crate) fn motor(
         print(
             &mut out,
             json!({"node": "motor", "command": done, "v_mps": t.linear.x, "w_radps": t.angular.z,
-                   "left": left, "right": right, "bytes": bytes.len()}),
+                   "protocol": params.protocol, "motors": motors, "bytes": bytes.len()}),
         )?;
     }
     b.close();

@@ -519,6 +519,58 @@ fn the_closed_loop_over_the_bus_is_the_in_process_episode() {
     );
 }
 
+/// Camera mode over the bus: the sim renders the view and runs the road recognizer on it,
+/// and the first 3 simulated seconds are the in-process camera-mode episode's, step for step.
+#[test]
+fn the_closed_loop_in_camera_mode_is_the_in_process_episode() {
+    use beobot_sim::camera::RenderParams;
+    use beobot_sim::episode::{EpisodeConfig, run_episode};
+    let ep = endpoint();
+    let mut nodes = Nodes::router(&ep);
+    let dir = std::env::temp_dir().join(format!("beobot-camera-loop-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let params = dir.join("episode.json");
+    std::fs::write(&params, r#"{"max_time_s": 3.0}"#).unwrap();
+    let params_arg = params.to_str().unwrap().to_string();
+    let episode = [
+        "--builtin",
+        "short",
+        "--seed",
+        "2",
+        "--camera",
+        "--episode-params",
+        &params_arg,
+    ];
+    for role in ["localizer", "navigator"] {
+        let mut a = vec!["node", role, "--connect", &ep, "--robot", "t"];
+        a.extend(episode);
+        nodes.start_to(&a, Stdio::null(), Stdio::null());
+    }
+    let mut a = vec!["node", "sim", "--connect", &ep, "--robot", "t"];
+    a.extend(episode);
+    a.extend(["--timeout-ms", "20000"]);
+    let sim = nodes.start(&a);
+    let out = nodes.finish(sim, Duration::from_secs(60));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut config = EpisodeConfig::new("short", 2, "low");
+    config.record_steps = true;
+    config.max_time_s = Some(3.0);
+    config.camera = Some(RenderParams::default());
+    let want = run_episode(&beobot_sim::builtin::short_world(), &config).unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    let steps: Vec<&str> = text.lines().filter(|l| l.contains("\"record\"")).collect();
+    assert_eq!(steps.len(), want.steps.len());
+    assert!(want.steps.len() >= 29, "{}", want.steps.len());
+    for (k, (line, rec)) in steps.iter().zip(&want.steps).enumerate() {
+        let expected = serde_json::json!({"node": "sim", "step": k + 1, "record": rec});
+        assert_eq!(*line, expected.to_string(), "step {}", k + 1);
+    }
+}
+
 /// The navigator node on the robot's own topics (no simulator): a CARMEN log replayed as
 /// `scan` and `odometry`, the localizer's `pose`, and the chapter-5 navigator on the
 /// synthetic loop stepping on them and publishing `cmd_vel` within the motor caps.

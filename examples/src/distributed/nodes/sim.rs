@@ -50,6 +50,11 @@ pub(crate) struct EpisodeArgs {
     /// The episode's parameters (the file of `beobot params simulate`).
     #[arg(long = "episode-params", value_name = "FILE.json")]
     pub(crate) episode_params: Option<PathBuf>,
+    /// Camera mode: the sim renders the robot's 320x240 view each step and the road comes
+    /// from the beobot-vision recognizer on it (the renderer of `--episode-params`'s
+    /// `camera`).
+    #[arg(long)]
+    pub(crate) camera: bool,
     /// How the world is driven: `lockstep` (our `localizer` and `navigator` nodes on the
     /// `sim/…` keys, step for step the in-process episode) or `cmd-vel` (any planner's
     /// `cmd_vel`, in real time; the navigator node then runs on the ROS-shaped topics).
@@ -103,6 +108,7 @@ impl EpisodeArgs {
         }
         .load(crate::cmd::simulate::Params::default())?;
         let mut config = params.config(&route, self.seed, &self.crowd);
+        config.camera = self.camera.then_some(params.camera);
         world.crowd_level(&config.crowd).map_err(CliError::plain)?;
         config.record_steps = true;
         Ok((world, config))

@@ -76,8 +76,8 @@ pub(crate) fn navigator(
                 lateral_m: l as f32,
             });
         }
-        // Step on every scan (after adding it) and on every pose update with the last scan;
-        // the outputs carry the stamp of what triggered them.
+        // Step on every scan (after adding it) and, with `Trigger::ScanAndPose`, on every pose
+        // update with the last scan; the outputs carry the stamp of what triggered them.
         let start = Instant::now();
         let newest_pose = poses.latest();
         if let Some(Ok(p)) = &newest_pose {
@@ -238,8 +238,8 @@ pub(crate) struct LandmarkWorkers {
 /// `localizer`: the Kalman fusion of wheel odometry and IMU yaw and Monte-Carlo localization
 /// on the topological map (dissertation 5.2.1), publishing the pose at each odometry message.
 /// `map` is a topological-map JSON file; without one, the 400 m loop of the synthetic
-/// landmark database. With `workers.landmark_shards`, each `landmarks` message's regions are searched
-/// for in the database over the workers, in the priority order of the current estimate
+/// landmark database. With `workers.landmark_shards`, each `landmarks` message's regions
+/// are searched for in the database over the workers, in the priority order of the estimate
 /// (dissertation 2.5.2.3; uniform gist likelihoods, no segment classifier is loaded), and
 /// the matches update the particles as late observations of the frame (eq. 5.4); a search a
 /// shard did not answer is reported and leaves the particles alone.

@@ -100,8 +100,10 @@ pub fn blurred(discrete: &OccupancyGrid, params: &BlurParams) -> Result<Occupanc
     let side = 2 * n + 1;
     let weights = blur_weights(params.n_size)?;
     let d = discrete.cells();
-    // Known cells start at their own value (center weight 1); unknown ones take no part.
-    let mut b: Vec<f32> = d.iter().map(|&v| if v >= 0.0 { v } else { -1.0 }).collect();
+    // Known cells start at their own value (center weight 1). Unknown ones take no part:
+    // the scatter may write them (that keeps its inner loop free of branches, so it
+    // vectorizes) and the last pass gives them the unknown value.
+    let mut b: Vec<f32> = d.iter().map(|&v| if v >= 0.0 { v } else { 0.0 }).collect();
     for row in 0..h as i64 {
         for col in 0..w as i64 {
             let v = d[(row * w as i64 + col) as usize];
@@ -111,24 +113,19 @@ pub fn blurred(discrete: &OccupancyGrid, params: &BlurParams) -> Result<Occupanc
             }
             let (r0, r1) = ((row - n).max(0), (row + n).min(h as i64 - 1));
             let (c0, c1) = ((col - n).max(0), (col + n).min(w as i64 - 1));
+            let span = (c1 - c0 + 1) as usize;
             for r in r0..=r1 {
-                let wrow = &weights[((r - row + n) * side) as usize..][..side as usize];
-                let brow = &mut b[(r * w as i64) as usize..][..w];
-                for c in c0..=c1 {
-                    let target = &mut brow[c as usize];
-                    if *target < 0.0 {
-                        continue;
-                    }
-                    let x = v * wrow[(c - col + n) as usize];
-                    if x > *target {
-                        *target = x;
-                    }
+                let wrow = &weights[((r - row + n) * side + c0 - col + n) as usize..][..span];
+                let brow = &mut b[(r * w as i64 + c0) as usize..][..span];
+                for (t, &wt) in brow.iter_mut().zip(wrow) {
+                    let x = v * wt;
+                    *t = if x > *t { x } else { *t };
                 }
             }
         }
     }
-    for x in &mut b {
-        if *x < 0.0 {
+    for (x, &v) in b.iter_mut().zip(d) {
+        if v.is_nan() || v < 0.0 {
             *x = params.unknown_value;
         }
     }

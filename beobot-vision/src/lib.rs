@@ -55,7 +55,7 @@
 //! returning a silently wrong answer:
 //!
 //! - **Images.** Empty images give [`VisionError::EmptyImage`], images below an algorithm's
-//!   minimum [`VisionError::TooSmall`] (SIFT 12 px per side, saliency `2^(levels−1)`, the
+//!   minimum [`VisionError::TooSmall`] (SIFT 12 px per side, saliency 32 px per side by default, [`saliency::SaliencyParams::min_size`], the
 //!   Gabor VP `2^(scales−1)`). Size arithmetic is checked: buffers whose element count
 //!   overflows or exceeds `isize::MAX` bytes give [`VisionError::TooLarge`], as do resampling
 //!   targets above [`pyramid::MAX_UPSAMPLED_PIXELS`] that are larger than their input, and

@@ -90,7 +90,8 @@ pub(crate) fn attenuate_border_px(m: &mut [f32], w: usize, h: usize, b: usize) {
 
 /// Every second sample of every second row (`floor(w/2) x floor(h/2)`).
 fn decimate(src: &[f32], w: usize, h: usize) -> (Vec<f32>, usize, usize) {
-    let (w2, h2) = (w / 2, h / 2);
+    // A 1-pixel side stays 1 (the toolkit's pyramids never go below 1x1).
+    let (w2, h2) = ((w / 2).max(1), (h / 2).max(1));
     let mut out = Vec::with_capacity(w2 * h2);
     for y in 0..h2 {
         let row = &src[2 * y * w..2 * y * w + w];

@@ -300,10 +300,30 @@ fn border_taps(kernel: &[f32], n: usize) -> Vec<BorderTap> {
 /// Blur + decimate for validated input (w, h >= 2, kernel normalized).
 pub(crate) fn blur_decimate_unchecked(img: &FloatImage, kernel: &[f32]) -> FloatImage {
     let (w, h) = (img.width() as usize, img.height() as usize);
+    if w < 2 || h < 2 {
+        return blur_decimate_thin(img, kernel);
+    }
     let (w2, h2) = (w / 2, h / 2);
     let mut out = vec![0.0f32; w2 * h2];
     let mut tmp = Vec::new();
     blur_decimate_band(img.as_raw(), 0, w, h, kernel, 0..h2, &mut out, &mut tmp);
+    FloatImage::from_raw(w2 as u32, h2 as u32, out).expect("buffer size matches")
+}
+
+/// One pyramid step of a map with a side of 1 pixel: that side stays 1 (the toolkit's
+/// pyramids never go below 1x1), the other is blurred and decimated as usual.
+fn blur_decimate_thin(img: &FloatImage, kernel: &[f32]) -> FloatImage {
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let step = |n: usize| if n < 2 { 1 } else { n / 2 };
+    let (w2, h2) = (step(w), step(h));
+    let mut blurred = vec![0.0f32; w * h];
+    // Along a 1-pixel side the border-renormalized kernel is the identity.
+    separable::separable_filter_raw(img.as_raw(), w, h, kernel, &mut blurred);
+    let (sx, sy) = (usize::from(w >= 2) + 1, usize::from(h >= 2) + 1);
+    let out = (0..h2)
+        .flat_map(|y| (0..w2).map(move |x| (x, y)))
+        .map(|(x, y)| blurred[y * sy * w + x * sx])
+        .collect();
     FloatImage::from_raw(w2 as u32, h2 as u32, out).expect("buffer size matches")
 }
 
@@ -505,6 +525,23 @@ pub fn float_to_gray_scaled(img: &FloatImage) -> GrayImage {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn thin_levels_stop_at_one_pixel() {
+        let k = normalized_kernel(&binomial5()).unwrap();
+        // 5x1: along x the 5-tap blur renormalized at the borders, every second sample;
+        // along y the single row stays (its kernel renormalizes to the identity).
+        let row = FloatImage::from_raw(5, 1, vec![0.0, 0.0, 16.0, 0.0, 0.0]).unwrap();
+        let d = blur_decimate_unchecked(&row, &k);
+        assert_eq!(d.dimensions(), (2, 1));
+        // x = 0: taps 6, 4, 1 over samples 0..3 -> 16 * 1 / 11; x = 2: 16 * 6 / 16.
+        assert!((d.get_pixel(0, 0)[0] - 16.0 / 11.0).abs() < 1e-5, "{d:?}");
+        assert!((d.get_pixel(1, 0)[0] - 6.0).abs() < 1e-5, "{d:?}");
+        let one = FloatImage::from_raw(1, 1, vec![3.0]).unwrap();
+        assert_eq!(blur_decimate_unchecked(&one, &k), one);
+        let col = FloatImage::from_raw(1, 3, vec![1.0, 1.0, 1.0]).unwrap();
+        assert_eq!(blur_decimate_unchecked(&col, &k).dimensions(), (1, 1));
+    }
+
     use super::*;
 
     #[test]

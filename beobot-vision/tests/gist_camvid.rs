@@ -45,8 +45,9 @@ const REDUCED: usize = 80;
 const LEARNING_RATES: [f32; 3] = [0.02, 0.05, 0.1];
 const MARGINS: [f32; 3] = [0.3, 0.4, 0.5];
 
-/// Training seed of the network (the selection used it too). Held-out rates of seeds 0, 1, 2
-/// with the defaults: 0.891, 0.896, 0.902.
+/// Training seed of the network (the selection used it too). Held-out rate with the
+/// defaults: 0.896 (seeds 0, 1, 2 gave 0.891, 0.896, 0.902 before the center-surround
+/// repeated the surround pixels as the toolkit does).
 const SEED: u64 = 0;
 
 struct Frame {

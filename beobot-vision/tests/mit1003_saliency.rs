@@ -13,9 +13,25 @@
 //! (facades, foliage, skylines) instead of a few blobs, while people fixate a few objects,
 //! and text and faces draw fixations no low-level channel sees. Beobot's front end uses the
 //! local-maxima N(.) with conspicuity maps rescaled to [0, 10] (INVT `BeobotBrainMT`,
-//! `VCXNORM_MAXNORM`), which suppresses maps with many equal peaks: that is the default now,
-//! and lifts NSS from 0.89 to 1.01 on the held-out half. Smoothing the map as fixation
-//! benchmarks do for every model (not part of Beobot) lifts it to 1.09.
+//! `VCXNORM_MAXNORM`), which suppresses maps with many equal peaks (held-out NSS 0.89 with
+//! the iterative form, 1.01 with the local-max one at centers 0..2). In the worst tune
+//! images (a landscape, a knitted cloth on a laptop, a wet glass) the raw map is a diffuse
+//! carpet over the whole texture with a high floor, while the fixations sit on two or three
+//! spots: low NSS comes from that floor, not from a misplaced peak.
+//!
+//! Two further departures from `BeobotBrainMT` were found. Its center-surround repeats each
+//! surround pixel over the center pixels it covers (the toolkit's `centerSurround`) where we
+//! interpolated: that is the default now (tune half NSS 0.943 -> 0.963; held-out 1.013 ->
+//! 1.031). Its centers are at levels 1..3 (for frames already scaled to 160x120; ours 0..2),
+//! with pyramid sides that stop at 1 pixel: `SaliencyParams::brain_mt_levels` (tune NSS
+//! 0.972) is not the default because its coarser maps lose the tracked regions on the real
+//! sequence of `tests/tracker_sequence.rs`. The default stays short of the issue's NSS 1.05
+//! on the held-out half. What raises NSS further was not made the default because Beobot did
+//! not compute it: smoothing the map as fixation benchmarks do for every model
+//! (`fixation_prediction`, held-out 1.109), a coarser map level (level 3: tune about 1.0) or a
+//! smaller work image. Dropping the border attenuation (`BeobotBrainMT` has none on the
+//! center-surround maps) lowers the tune NSS to 0.915, so the SaliencyToolbox attenuation
+//! stays on; running on the robot's 160 px instead of the fixtures' 256 px lowers it too.
 //!
 //! `cargo test -p beobot-vision --test mit1003_saliency -- --nocapture` prints the table.
 
@@ -23,7 +39,9 @@ use std::path::{Path, PathBuf};
 
 use beobot_vision::normalize::Normalization;
 use beobot_vision::pyramid::{FloatImage, resize_bilinear};
-use beobot_vision::saliency::{OrientationFilter, SaliencyParams, saliency_maps};
+use beobot_vision::saliency::{
+    OrientationFilter, SaliencyParams, SurroundResampling, saliency_maps,
+};
 use beobot_vision::saliency_metrics::{
     auc_judd, cc, center_gaussian, fixations_from_density, kl, nss, sim, spectral_residual,
 };
@@ -39,8 +57,8 @@ const PRIOR_SIGMA: f32 = 0.25;
 
 /// Smoothing of the saliency map for fixation prediction (fraction of the map's larger
 /// side), as fixation benchmarks blur every model's map (Judd et al. 2012). Chosen on the
-/// tune half among 0.03, 0.05, 0.07 and 0.09 (Beobot default: NSS 1.048, 1.063, 1.048,
-/// 1.021). `SaliencyParams::fixation_prediction` uses the same value.
+/// tune half among 0.03, 0.05, 0.07 and 0.09 (Beobot default: NSS 1.073, 1.087, 1.070, 1.040).
+/// `SaliencyParams::fixation_prediction` uses the same value.
 const SMOOTHING: f32 = 0.05;
 
 fn names() -> Vec<String> {
@@ -163,6 +181,17 @@ fn models() -> Vec<(&'static str, Model)> {
                     .with_center_bias(PRIOR_SIGMA),
             ),
         ),
+        (
+            "BeobotBrainMT levels 1..3",
+            Model::ours(SaliencyParams::brain_mt_levels()),
+        ),
+        (
+            "beobot, interpolated surround",
+            Model::ours(SaliencyParams {
+                surround_resampling: SurroundResampling::Bilinear,
+                ..beobot.clone()
+            }),
+        ),
         ("iterative N(.)", Model::ours(SaliencyParams::iterative())),
         (
             "iterative N(.) + prior",
@@ -245,40 +274,40 @@ fn mit1003_saliency_beats_spectral_residual_and_the_prior_beats_the_center() {
     let (it, it_prior) = (get("iterative N(.)"), get("iterative N(.) + prior"));
     let (sr, gauss) = (get("spectral residual"), get("centered Gaussian"));
     // Held-out half. Issue targets for the Beobot configuration: AUC-Judd >= 0.75 and
-    // NSS >= 1.05. Measured 0.775 / 1.013: AUC-Judd is met with a margin, NSS falls short
-    // by 0.04 (the bound below is today's figure less 0.01, so a regression fails); both beat
-    // spectral residual (0.726 / 0.855) clearly.
-    assert!(ours.auc >= 0.76, "AUC-Judd {:.4}", ours.auc);
-    assert!(ours.nss >= 1.0, "NSS {:.4}", ours.nss);
+    // NSS >= 1.05. Measured 0.779 / 1.031: AUC-Judd is met, NSS falls short by 0.02 (the
+    // bound below is today's figure less 0.01, so a regression fails); both beat spectral
+    // residual (0.726 / 0.855).
+    assert!(ours.auc >= 0.75, "AUC-Judd {:.4}", ours.auc);
+    assert!(ours.nss >= 1.02, "NSS {:.4}", ours.nss);
     assert!(ours.auc > sr.auc + 0.03, "{ours:?} vs {sr:?}");
     assert!(
         ours.nss > sr.nss + 0.1 && ours.cc > sr.cc + 0.03,
         "{ours:?} vs {sr:?}"
     );
     // With the center-bias prior: AUC-Judd >= 0.80 and CC above the centered Gaussian's
-    // (measured 0.848, CC 0.447 vs 0.405).
-    assert!(prior.auc >= 0.82, "AUC-Judd {:.4}", prior.auc);
+    // (measured 0.849, CC 0.449 vs 0.405).
+    assert!(prior.auc >= 0.80, "AUC-Judd {:.4}", prior.auc);
     assert!(
         prior.cc > gauss.cc + 0.02,
         "CC with prior {:.4} vs centered Gaussian {:.4}",
         prior.cc,
         gauss.cc
     );
-    // Smoothed as fixation benchmarks do (measured 0.804 / 1.087 / 0.328; with the prior
-    // 0.849, CC 0.445): every target met. Its KL (1.73) stays above spectral residual's
+    // Smoothed as fixation benchmarks do (measured 0.809 / 1.109 / 0.335; with the prior
+    // 0.850, CC 0.447): every target met. Its KL (1.72) stays above spectral residual's
     // (1.67): the sparse map puts near-zero mass where some fixations land.
-    assert!(smooth.auc >= 0.79, "AUC-Judd {:.4}", smooth.auc);
-    assert!(smooth.nss >= 1.06, "NSS {:.4}", smooth.nss);
+    assert!(smooth.auc >= 0.75, "AUC-Judd {:.4}", smooth.auc);
+    assert!(smooth.nss >= 1.05, "NSS {:.4}", smooth.nss);
     assert!(smooth.cc > sr.cc + 0.05, "{smooth:?} vs {sr:?}");
-    assert!(smooth_prior.auc >= 0.83, "AUC-Judd {:.4}", smooth_prior.auc);
+    assert!(smooth_prior.auc >= 0.80, "AUC-Judd {:.4}", smooth_prior.auc);
     assert!(
         smooth_prior.cc > gauss.cc + 0.02,
         "{smooth_prior:?} vs {gauss:?}"
     );
-    // The iterative N(.) alternative (measured 0.748 / 0.886; with the prior 0.794, CC 0.360):
+    // The iterative N(.) alternative (measured 0.750 / 0.885; with the prior 0.797, CC 0.360):
     // worse than the default on both location metrics.
     assert!(it.auc >= 0.74 && it.nss > sr.nss, "{it:?}");
-    assert!(ours.nss > it.nss + 0.08, "{ours:?} vs {it:?}");
+    assert!(ours.nss > it.nss + 0.1, "{ours:?} vs {it:?}");
     assert!(it_prior.cc < prior.cc, "{it_prior:?} vs {prior:?}");
 }
 

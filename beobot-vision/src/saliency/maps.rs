@@ -1,7 +1,7 @@
 //! Center-surround differences, their normalization and the conspicuity maps (Itti, Koch &
 //! Niebur 1998; Itti & Koch 2001 for N(.)).
 
-use super::{ChannelMaps, SaliencyParams, SubChannel};
+use super::{ChannelMaps, SaliencyParams, SubChannel, SurroundResampling};
 use crate::normalize::{IterativeKernels, MAXNORM_MAX, Normalization, normalize_raw_with};
 use crate::pyramid::{FloatImage, axis_taps, resize_bilinear_raw};
 
@@ -35,11 +35,18 @@ pub(crate) fn resample(src: &FloatImage, dw: u32, dh: u32) -> FloatImage {
     FloatImage::from_raw(dw, dh, out).expect("size")
 }
 
-/// `|center - upsample(surround)|`.
-pub(crate) fn center_surround(center: &FloatImage, surround: &FloatImage) -> FloatImage {
+/// `|center - upsample(surround)|`, the surround brought to the center's size as `mode` says.
+pub(crate) fn center_surround(
+    center: &FloatImage,
+    surround: &FloatImage,
+    mode: SurroundResampling,
+) -> FloatImage {
     let (w, h) = center.dimensions();
     let (sw, sh) = surround.dimensions();
     if sw <= w && sh <= h && (sw, sh) != (w, h) {
+        if mode == SurroundResampling::Replicate {
+            return center_surround_replicate(center, surround);
+        }
         return center_surround_up(center, surround);
     }
     let up = resample(surround, w, h);
@@ -50,6 +57,24 @@ pub(crate) fn center_surround(center: &FloatImage, surround: &FloatImage) -> Flo
         .map(|(c, s)| (c - s).abs())
         .collect();
     FloatImage::from_raw(w, h, data).expect("size")
+}
+
+/// [`center_surround`] with the surround pixel `(x / fx, y / fy)` (clamped to the surround)
+/// under center pixel `(x, y)`, `fx = w / sw` and `fy = h / sh` in whole pixels: the
+/// toolkit's `centerSurround`, which walks the center and steps to the next surround pixel
+/// every `fx` columns and `fy` rows, the last surround column and row covering what is left.
+pub(super) fn center_surround_replicate(center: &FloatImage, surround: &FloatImage) -> FloatImage {
+    let (w, h) = (center.width() as usize, center.height() as usize);
+    let (sw, sh) = (surround.width() as usize, surround.height() as usize);
+    let (fx, fy) = (w / sw, h / sh);
+    let sx: Vec<usize> = (0..w).map(|x| (x / fx).min(sw - 1)).collect();
+    let s = surround.as_raw();
+    let mut out = Vec::with_capacity(w * h);
+    for (y, crow) in center.as_raw().chunks_exact(w).enumerate() {
+        let srow = &s[(y / fy).min(sh - 1) * sw..][..sw];
+        out.extend(crow.iter().zip(&sx).map(|(&c, &i)| (c - srow[i]).abs()));
+    }
+    FloatImage::from_raw(w as u32, h as u32, out).expect("size")
 }
 
 /// [`center_surround`] for a smaller surround, fused with its bilinear upsampling: the
@@ -122,7 +147,7 @@ pub(crate) fn channel_maps(
     let k = kernels.as_ref();
     for &c in &params.center_levels {
         for &d in &params.deltas {
-            let cs = center_surround(levels[c], levels[c + d]);
+            let cs = center_surround(levels[c], levels[c + d], params.surround_resampling);
             let at_map = resample(&cs, map_size.0, map_size.1);
             let mut n = at_map.as_raw().clone();
             if params.attenuate_borders {

@@ -6,9 +6,11 @@
 //! oriented pyramid ([`crate::oriented`]: Laplacian levels demodulated at the carrier
 //! frequency, with its gain) by default, or from a separable Gabor bank on the Gaussian
 //! intensity levels ([`OrientationFilter::Gabor`], the SaliencyToolbox construction). For each
-//! center level `c` and delta `d` the center-surround feature map is `|C(c) - S(c + d)|`, the
-//! surround bilinearly upsampled to the center size (toolkit practice for the color maps
-//! too: `|RG(c) - RG(s)|`). Each is brought to the map level, its borders attenuated,
+//! center level `c` and delta `d` the center-surround feature map is `|C(c) - S(c + d)|`, each
+//! surround pixel repeated over the center pixels it covers as the toolkit's
+//! `centerSurround` does ([`SurroundResampling`]; toolkit practice for the color maps too:
+//! `|RG(c) - RG(s)|`). Pyramid sides stop at 1 pixel, so the coarsest surrounds of a small
+//! frame are 1x1. Each map is brought to the map level, its borders attenuated,
 //! normalized with N(.) in `[0, 10]`, and summed into the sub-channel's conspicuity map; the
 //! toolkit's background noise is added (a uniform value in `[0, 1e-5 * range)` on every map
 //! pixel away from a border of `min(w, h) / 10`, drawn from a seeded generator so results are
@@ -26,11 +28,12 @@
 //!
 //! Measured on the 100 MIT1003 images of `testdata/saliency` (fixture size, 256 px on the
 //! longer side; held-out half, figures in `tests/mit1003_saliency.rs`): the default map
-//! scores AUC-Judd 0.775 / NSS 1.013 / CC 0.300 (spectral residual 0.726 / 0.855 / 0.249),
-//! with the center-bias prior 0.848 / 1.487 / 0.447 (a centered Gaussian alone:
-//! 0.835 / 1.318 / 0.405); the iterative N(.) 0.748 / 0.886 / 0.252. Smoothed for fixation
-//! prediction ([`SaliencyParams::fixation_prediction`]) it scores 0.804 / 1.087 / 0.328.
-//! See also [`SaliencyParams::gabor_local_max`].
+//! scores AUC-Judd 0.779 / NSS 1.031 / CC 0.305 (spectral residual 0.726 / 0.855 / 0.249),
+//! with the center-bias prior 0.849 / 1.490 / 0.449 (a centered Gaussian alone:
+//! 0.835 / 1.318 / 0.405); the iterative N(.) 0.750 / 0.885 / 0.253; the surround
+//! interpolated instead of repeated 0.775 / 1.013 / 0.300. Smoothed for fixation
+//! prediction ([`SaliencyParams::fixation_prediction`]) it scores 0.809 / 1.109 / 0.335.
+//! See also [`SaliencyParams::gabor_local_max`] and [`SaliencyParams::brain_mt_levels`].
 //!
 //! For the distributed computation of dissertation 2.5.2.2 (Table 2.9), [`sub_channel_maps`]
 //! computes the maps of chosen sub-channels alone and [`combine_channels`] makes the saliency
@@ -41,295 +44,19 @@ use image::RgbImage;
 mod channels;
 mod maps;
 mod parallel;
+mod params;
 mod pyramids;
 
 pub use channels::{combine_channels, sub_channel_maps, sub_channels};
 pub use parallel::saliency_maps_parallel;
+pub use params::{ChannelWeighting, OrientationFilter, SaliencyParams, SurroundResampling};
 
 use maps::{channel_maps, refs};
 use pyramids::{build_pyramid, orientation_levels, raw_pyramids};
 
 use crate::VisionError;
-use crate::channels::BEOBOT_LUMINANCE_THRESHOLD;
-use crate::gabor::GaborParams;
-use crate::normalize::Normalization;
 use crate::oriented::OrientedParams;
-use crate::pyramid::{FloatImage, binomial5, min_size_for_levels, normalized_kernel};
-
-/// Where the orientation sub-channels come from.
-#[derive(Debug, Clone, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub enum OrientationFilter {
-    /// The toolkit's oriented pyramid (INVT `buildPyrOriented`, what Beobot ran): see
-    /// [`crate::oriented`]. The number of orientations is `gabor.orientations`.
-    OrientedPyramid(OrientedParams),
-    /// Separable Gabor bank (`gabor`) on each level of the 5-tap intensity pyramid
-    /// (SaliencyToolbox `gaborFilterMap`).
-    Gabor,
-}
-
-impl Default for OrientationFilter {
-    fn default() -> Self {
-        Self::OrientedPyramid(OrientedParams::default())
-    }
-}
-
-/// How channel weights are shared among sub-channels.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub enum ChannelWeighting {
-    /// Every sub-channel carries its channel's weight (BeobotBrainMT: RG and BY each
-    /// `color_weight`, every orientation `orientation_weight`).
-    #[default]
-    PerSubChannel,
-    /// A channel's weight is split among its sub-channels: color `w / 2` each, orientation
-    /// `w / n` each (Itti et al. 1998's equal channel contributions).
-    SplitAmongSubChannels,
-}
-
-/// Parameters of the saliency front end.
-#[derive(Debug, Clone, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
-pub struct SaliencyParams {
-    /// Pyramid kernel. Default 5-tap binomial (INVT `Gaussian5`).
-    pub pyramid_kernel: Vec<f32>,
-    /// Number of orientations (`gabor.orientations`, 4 by default) and the Gabor bank used by
-    /// [`OrientationFilter::Gabor`].
-    pub gabor: GaborParams,
-    /// Orientation filter. Default the toolkit's oriented pyramid.
-    #[cfg_attr(feature = "serde", serde(default))]
-    pub orientation_filter: OrientationFilter,
-    /// Center levels. Default `[0, 1, 2]` (Beobot at 160x120, our choice); Itti 1998 uses
-    /// `[2, 3, 4]` for 640x480 and larger ([`SaliencyParams::itti`]).
-    pub center_levels: Vec<usize>,
-    /// Surround deltas `s = c + delta`. Default `[3, 4]`.
-    pub deltas: Vec<usize>,
-    /// Level of conspicuity and saliency maps. Default 2 (40x30 for 160x120, as BeobotBrainMT).
-    pub map_level: usize,
-    /// N(.) for feature and conspicuity maps. Default the local-maxima form (Itti, Koch &
-    /// Niebur 1998; INVT `VCXNORM_MAXNORM`, the type of Beobot's `BeobotBrainMT`).
-    pub normalization: Normalization,
-    /// Range of the background noise added to every conspicuity map before its N(.), as the
-    /// toolkit's `inplaceAddBGnoise` (amplitude `1e-5 * range`). Default 25 (BeobotBrainMT);
-    /// 0 turns it off. Finite, in `[0, 1e6]`.
-    #[cfg_attr(feature = "serde", serde(default = "default_noise"))]
-    pub background_noise: f32,
-    /// Seed of the background noise (each sub-channel draws its own stream from it).
-    #[cfg_attr(feature = "serde", serde(default))]
-    pub noise_seed: u64,
-    /// Luminance threshold of the color opponency. Default 25.5 (INVT `getRGBY`: 10 % of 255).
-    pub luminance_threshold: f32,
-    /// Intensity channel weight. Default 0.7 (INVT `IWEIGHT` in BeobotBrainMT).
-    pub intensity_weight: f32,
-    /// Color channel weight, shared by RG and BY. Default 1.
-    pub color_weight: f32,
-    /// Orientation channel weight. Default 1.
-    pub orientation_weight: f32,
-    /// How the weights are shared by sub-channels. Default per sub-channel (the toolkit's).
-    #[cfg_attr(feature = "serde", serde(default))]
-    pub channel_weighting: ChannelWeighting,
-    /// Optional center-bias prior: the saliency map is multiplied by
-    /// `exp(-((x - cx) / (s w))^2 / 2 - ((y - cy) / (s h))^2 / 2)` with `s` this value (a
-    /// fraction of each side, finite and > 0; `cx, cy` the map center). Default `None` (off).
-    /// Benchmarks of fixation prediction allow it (Judd et al. 2009); for place recognition
-    /// it would hide landmarks near the image border, so the front end leaves it off.
-    #[cfg_attr(feature = "serde", serde(default))]
-    pub center_bias: Option<f32>,
-    /// Optional Gaussian smoothing of the saliency map, its sigma as a fraction of the
-    /// map's larger side (finite, in `[1e-3, 1]`), applied before the center-bias prior.
-    /// Default `None` (off). Fixation benchmarks blur every model's map before scoring
-    /// (Judd et al. 2012; Bylinskii et al. 2019): the raw map follows object outlines at the
-    /// scale of its finest center level, human fixations land on the objects within a
-    /// degree or so.
-    #[cfg_attr(feature = "serde", serde(default))]
-    pub smoothing: Option<f32>,
-    /// Linearly attenuate a border of `round(max(w, h) / 20)` map pixels of every feature map
-    /// before N(.) (SaliencyToolbox `attenuateBorders`): the `k`-th row or
-    /// column from the edge (k = 1..b) is multiplied by `k / (b + 1)`. Default true.
-    pub attenuate_borders: bool,
-    /// Weight of the flicker sub-channel when a previous frame is given
-    /// ([`saliency_maps_with_flicker`]). Default 1.
-    pub flicker_weight: f32,
-}
-
-impl Default for SaliencyParams {
-    fn default() -> Self {
-        Self {
-            pyramid_kernel: binomial5().to_vec(),
-            gabor: GaborParams::default(),
-            orientation_filter: OrientationFilter::default(),
-            center_levels: vec![0, 1, 2],
-            deltas: vec![3, 4],
-            map_level: 2,
-            normalization: Normalization::LocalMax,
-            background_noise: default_noise(),
-            noise_seed: 0,
-            luminance_threshold: BEOBOT_LUMINANCE_THRESHOLD,
-            intensity_weight: 0.7,
-            color_weight: 1.0,
-            orientation_weight: 1.0,
-            channel_weighting: ChannelWeighting::PerSubChannel,
-            center_bias: None,
-            smoothing: None,
-            attenuate_borders: true,
-            flicker_weight: 1.0,
-        }
-    }
-}
-
-fn default_noise() -> f32 {
-    25.0
-}
-
-impl SaliencyParams {
-    /// Beobot's front end for 160x120 frames (the default).
-    #[must_use]
-    pub fn beobot() -> Self {
-        Self::default()
-    }
-
-    /// The configuration this crate used before the toolkit's was restored: Gabor bank on
-    /// the Gaussian levels, local-maxima N(.), weights split among sub-channels, no
-    /// background noise (Beobot's levels).
-    #[must_use]
-    pub fn gabor_local_max() -> Self {
-        Self {
-            orientation_filter: OrientationFilter::Gabor,
-            normalization: Normalization::LocalMax,
-            channel_weighting: ChannelWeighting::SplitAmongSubChannels,
-            background_noise: 0.0,
-            ..Self::default()
-        }
-    }
-
-    /// Beobot's configuration with one iteration of the iterative difference-of-Gaussians
-    /// N(.) of Itti & Koch 2001 (INVT `maxNormalizeFancy`) instead of the local-maxima one.
-    /// It keeps more of the textured background and predicts fixations worse (MIT1003
-    /// held-out half: AUC-Judd 0.748 / NSS 0.886 against 0.775 / 1.013 for the default).
-    #[must_use]
-    pub fn iterative() -> Self {
-        Self {
-            normalization: Normalization::Iterative { iterations: 1 },
-            ..Self::default()
-        }
-    }
-
-    /// Beobot's front end with the saliency map smoothed for fixation prediction
-    /// (`smoothing` 0.05 of the map's larger side, chosen on the tune half of the MIT1003
-    /// fixtures among 0.03, 0.05, 0.07 and 0.09): the maps people's fixations are scored against, not the ones the attention
-    /// and the localizer use (smoothing merges nearby peaks).
-    #[must_use]
-    pub fn fixation_prediction() -> Self {
-        Self::default().with_smoothing(0.05)
-    }
-
-    /// This configuration with the saliency map smoothed by a Gaussian of `sigma` (fraction
-    /// of the map's larger side), as fixation benchmarks do.
-    #[must_use]
-    pub fn with_smoothing(mut self, sigma: f32) -> Self {
-        self.smoothing = Some(sigma);
-        self
-    }
-
-    /// This configuration with the center-bias prior of width `sigma` (fraction of each side).
-    #[must_use]
-    pub fn with_center_bias(mut self, sigma: f32) -> Self {
-        self.center_bias = Some(sigma);
-        self
-    }
-
-    /// Itti et al. 1998 levels for large images: centers `[2, 3, 4]`, deltas `[3, 4]`, maps
-    /// at level 4 (needs at least 256x256).
-    #[must_use]
-    pub fn itti() -> Self {
-        Self {
-            center_levels: vec![2, 3, 4],
-            map_level: 4,
-            ..Self::default()
-        }
-    }
-
-    /// Number of pyramid levels needed: `max(c) + max(delta) + 1`.
-    #[must_use]
-    pub fn pyramid_levels(&self) -> usize {
-        let c = self.center_levels.iter().copied().max().unwrap_or(0);
-        let d = self.deltas.iter().copied().max().unwrap_or(0);
-        // Saturating: unchecked levels from a params file must not overflow before
-        // `validate` refuses them.
-        c.saturating_add(d)
-            .saturating_add(1)
-            .max(self.map_level.saturating_add(1))
-    }
-
-    /// Smallest image side accepted.
-    #[must_use]
-    pub fn min_size(&self) -> u32 {
-        min_size_for_levels(self.pyramid_levels())
-    }
-
-    /// Number of sub-channels: RG, BY, intensity and one per orientation.
-    #[must_use]
-    pub fn sub_channel_count(&self) -> usize {
-        self.gabor.orientations.saturating_add(3)
-    }
-
-    pub(crate) fn validate(&self) -> Result<(), VisionError> {
-        let bad = |name, reason: &str| {
-            Err(VisionError::InvalidParameter {
-                name,
-                reason: reason.into(),
-            })
-        };
-        normalized_kernel(&self.pyramid_kernel)?;
-        if self.center_levels.is_empty() || self.deltas.is_empty() {
-            return bad(
-                "center_levels",
-                "need at least one center level and one delta",
-            );
-        }
-        if self.deltas.contains(&0) {
-            return bad("deltas", "deltas must be >= 1");
-        }
-        if self.gabor.orientations == 0 {
-            return bad("gabor.orientations", "must be >= 1");
-        }
-        self.gabor.validate()?;
-        if let OrientationFilter::OrientedPyramid(o) = &self.orientation_filter {
-            o.validate()?;
-        }
-        crate::numeric::in_range("background_noise", self.background_noise, 0.0, 1e6)?;
-        if let Some(s) = self.center_bias {
-            crate::numeric::in_range("center_bias", s, 1e-3, 1e3)?;
-        }
-        if let Some(s) = self.smoothing {
-            crate::numeric::in_range("smoothing", s, 1e-3, 1.0)?;
-        }
-        if let Normalization::Iterative { iterations } = self.normalization {
-            crate::numeric::count_in(
-                "normalization.iterations",
-                iterations,
-                0,
-                crate::normalize::MAX_ITERATIONS,
-            )?;
-        }
-        if self.pyramid_levels() > 24 {
-            return bad("center_levels", "levels beyond 24 are not supported");
-        }
-        for (n, v) in [
-            ("intensity_weight", self.intensity_weight),
-            ("color_weight", self.color_weight),
-            ("orientation_weight", self.orientation_weight),
-            ("flicker_weight", self.flicker_weight),
-            ("luminance_threshold", self.luminance_threshold),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return bad(n, "must be finite and >= 0");
-            }
-        }
-        Ok(())
-    }
-}
+use crate::pyramid::{FloatImage, normalized_kernel};
 
 /// One sub-channel of the model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -373,8 +100,9 @@ pub struct SaliencyMaps {
     pub input_size: (u32, u32),
     /// Sub-channels in the order RG, BY, intensity, orientations.
     pub channels: Vec<ChannelMaps>,
-    /// Orientation energy maps (per `orientation_filter`) of the first four levels from the
-    /// lowest center level (`gist_orientation[level][orientation]`), used by the gist.
+    /// Orientation energy maps (per `orientation_filter`) of the four levels from
+    /// [`SaliencyParams::gist_orientation_from`] (`gist_orientation[level][orientation]`),
+    /// used by the gist.
     pub gist_orientation: Vec<Vec<FloatImage>>,
     /// Saliency map at the map level: `sum_j weight_j * conspicuity_j`.
     pub saliency: FloatImage,
@@ -434,15 +162,16 @@ pub(crate) fn weights(params: &SaliencyParams) -> (f32, f32, f32) {
     }
 }
 
-/// Orientation maps of levels `from..levels` (`None` below `from`) with the configured
-/// filter; `parallel` spreads the levels over rayon's pool (same results).
+/// Orientation maps of levels `from..levels` (`None` below `from`, which is
+/// [`SaliencyParams::orientation_from`]) with the configured filter; `parallel` spreads the
+/// levels over rayon's pool (same results).
 pub(crate) fn orientation_maps(
     img: &RgbImage,
     pyr: &RawPyramids,
     params: &SaliencyParams,
     parallel: bool,
 ) -> Vec<Option<Vec<FloatImage>>> {
-    let from = params.center_levels.iter().copied().min().unwrap_or(0);
+    let from = params.orientation_from();
     match &params.orientation_filter {
         OrientationFilter::Gabor => orientation_levels(&pyr.intensity, from, &params.gabor),
         OrientationFilter::OrientedPyramid(o) => {
@@ -462,7 +191,7 @@ pub(crate) fn oriented_maps(
     angles: &[f32],
     parallel: bool,
 ) -> Vec<Option<Vec<FloatImage>>> {
-    let from = params.center_levels.iter().copied().min().unwrap_or(0);
+    let from = params.orientation_from();
     let (w, h) = (img.width() as usize, img.height() as usize);
     let full;
     let base = if pyr.intensity[0].width() as usize == w {
@@ -515,7 +244,7 @@ pub(crate) fn apply_center_bias(map: &mut FloatImage, sigma: f32) {
 ///
 /// # Errors
 /// [`VisionError::EmptyImage`]; [`VisionError::TooSmall`] below
-/// [`SaliencyParams::min_size`] (64 px per side by default); [`VisionError::InvalidParameter`].
+/// [`SaliencyParams::min_size`] (32 px per side by default); [`VisionError::InvalidParameter`].
 ///
 /// # Example
 /// ```
@@ -578,12 +307,11 @@ pub(crate) fn assemble(
     let channels = run(jobs);
     // The combination a distributed master makes too (`combine_channels`).
     let saliency = channels::combine_unchecked(&channels, map_size, params);
-    let from = params.center_levels.iter().copied().min().unwrap_or(0);
     let gist_orientation = orient
         .into_iter()
-        .skip(from)
+        .skip(params.gist_orientation_from)
         .take(4)
-        .map(|o| o.expect("computed from the lowest center level"))
+        .map(|o| o.expect("computed from orientation_from"))
         .collect();
     SaliencyMaps {
         input_size,

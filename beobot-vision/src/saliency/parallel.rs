@@ -33,7 +33,7 @@ pub fn saliency_maps_parallel(
             jobs.into_par_iter().map(|j| j()).collect()
         }));
     }
-    let from = params.center_levels.iter().copied().min().unwrap_or(0);
+    let from = params.orientation_from();
     // One job per (level, shared carrier): the finest level dominates, so split it by
     // carrier (theta = 0, pi/2, and each mirrored pair).
     let angles = params.gabor.angles_rad();

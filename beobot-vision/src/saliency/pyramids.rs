@@ -116,7 +116,7 @@ pub(super) fn fused_level1(
 }
 
 /// The three pyramids of a frame. Level 0 is skipped (left as a 0x0 placeholder, never
-/// read) when no center level and not the map level is 0.
+/// read) when no center level, not the map level and no Gabor orientation level is 0.
 pub(super) fn raw_pyramids(
     img: &RgbImage,
     params: &SaliencyParams,
@@ -124,7 +124,12 @@ pub(super) fn raw_pyramids(
     parallel: bool,
 ) -> RawPyramids {
     let levels = params.pyramid_levels();
-    let from = params.center_levels.iter().copied().min().unwrap_or(0);
+    let mut from = params.center_levels.iter().copied().min().unwrap_or(0);
+    // The Gabor bank filters the intensity levels; the oriented pyramid builds its own from
+    // the full-size intensity.
+    if params.orientation_filter == super::OrientationFilter::Gabor {
+        from = from.min(params.orientation_from());
+    }
     let build = |base: FloatImage, start: Vec<FloatImage>| {
         let mut out = start;
         out.push(base);

@@ -3,17 +3,33 @@
 use super::maps::{center_surround, resample};
 use super::pyramids::{base_channels, fused_level1};
 use super::*;
-use crate::pyramid::{blur_decimate_parallel, blur_decimate_unchecked};
+use crate::channels::BEOBOT_LUMINANCE_THRESHOLD;
+use crate::pyramid::{binomial5, blur_decimate_parallel, blur_decimate_unchecked};
 use image::{Luma, Rgb};
 
 #[test]
 fn center_surround_hand_values() {
     let c = FloatImage::from_raw(4, 2, vec![5.0, 5.0, 1.0, 1.0, 5.0, 5.0, 1.0, 1.0]).unwrap();
     let s = FloatImage::from_raw(2, 1, vec![2.0, 2.0]).unwrap();
-    assert_eq!(
-        center_surround(&c, &s).into_raw(),
-        vec![3.0, 3.0, 1.0, 1.0, 3.0, 3.0, 1.0, 1.0]
-    );
+    for mode in [SurroundResampling::Replicate, SurroundResampling::Bilinear] {
+        assert_eq!(
+            center_surround(&c, &s, mode).into_raw(),
+            vec![3.0, 3.0, 1.0, 1.0, 3.0, 3.0, 1.0, 1.0]
+        );
+    }
+    // Replication (the toolkit's): surround pixel x / 2 under center pixel x; bilinear
+    // interpolates between the two surround pixels instead.
+    let c = FloatImage::from_raw(4, 1, vec![0.0; 4]).unwrap();
+    let s = FloatImage::from_raw(2, 1, vec![2.0, 6.0]).unwrap();
+    let rep = center_surround(&c, &s, SurroundResampling::Replicate).into_raw();
+    assert_eq!(rep, vec![2.0, 2.0, 6.0, 6.0]);
+    let bil = center_surround(&c, &s, SurroundResampling::Bilinear).into_raw();
+    assert_eq!(bil, vec![2.0, 3.0, 5.0, 6.0]);
+    // A width that is no multiple of the surround's: the last surround pixel covers the rest
+    // (5 / 2 = 2 center pixels per surround pixel, the fifth falls on the second).
+    let c = FloatImage::from_raw(5, 1, vec![0.0; 5]).unwrap();
+    let rep = center_surround(&c, &s, SurroundResampling::Replicate).into_raw();
+    assert_eq!(rep, vec![2.0, 2.0, 6.0, 6.0, 6.0]);
     // Block averaging for an exact factor.
     let m = FloatImage::from_raw(4, 2, vec![1.0, 3.0, 5.0, 7.0, 1.0, 3.0, 5.0, 7.0]).unwrap();
     assert_eq!(resample(&m, 2, 1).into_raw(), vec![2.0, 6.0]);
@@ -29,6 +45,10 @@ fn constant_image_has_zero_saliency() {
     assert_eq!(m.gist_orientation.len(), 4);
     assert_eq!(m.channels[0].raw_cs.len(), 6);
     assert_eq!(m.channels[0].raw_cs[0].dimensions(), (160, 120));
+    let m = saliency_maps(&img, &SaliencyParams::brain_mt_levels()).unwrap();
+    // Centers 1..3: the first center-surround map is at level 1.
+    assert_eq!(m.channels[0].raw_cs[0].dimensions(), (80, 60));
+    assert_eq!(m.gist_orientation[0][0].dimensions(), (160, 120));
 }
 
 #[test]
@@ -80,8 +100,9 @@ fn parallel_equals_serial_itti_levels() {
 #[test]
 fn smoothing_spreads_the_peak_and_bad_widths_are_refused() {
     let mut img = RgbImage::from_pixel(160, 120, Rgb([40, 40, 40]));
-    for y in 56..64 {
-        for x in 76..84 {
+    // 4x4 pixels: one map pixel, a peak narrower than the blur.
+    for y in 58..62 {
+        for x in 78..82 {
             img.put_pixel(x, y, Rgb([250, 250, 250]));
         }
     }
@@ -112,11 +133,22 @@ fn smoothing_spreads_the_peak_and_bad_widths_are_refused() {
 
 #[test]
 fn too_small_is_typed() {
-    let img = RgbImage::new(63, 200);
+    // Default: the gist's last orientation level (3) must be 4x4, so 2^5 = 32 px.
+    let img = RgbImage::new(31, 200);
     assert!(matches!(
         saliency_maps(&img, &SaliencyParams::default()),
-        Err(VisionError::TooSmall { min_width: 64, .. })
+        Err(VisionError::TooSmall { min_width: 32, .. })
     ));
+    // At the minimum the surround levels shrink to 1x1 and everything stays finite.
+    let img = RgbImage::from_fn(32, 33, |x, y| Rgb([(x * 8) as u8, (y * 7) as u8, 40]));
+    let m = saliency_maps(&img, &SaliencyParams::default()).unwrap();
+    assert_eq!(m.saliency.dimensions(), (8, 8));
+    assert!(
+        m.saliency
+            .as_raw()
+            .iter()
+            .all(|v| v.is_finite() && *v >= 0.0)
+    );
 }
 
 mod proptests {

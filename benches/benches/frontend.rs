@@ -9,7 +9,9 @@ use std::path::Path;
 use beobot_vision::frontend::{FrontEndParams, front_end, front_end_parallel};
 use beobot_vision::gabor::{GaborParams, gabor_pyramid};
 use beobot_vision::pyramid::{FloatImage, PyramidParams, gaussian_pyramid};
-use beobot_vision::saliency::{SaliencyParams, saliency_maps, saliency_maps_parallel};
+use beobot_vision::saliency::{
+    SaliencyParams, SurroundResampling, saliency_maps, saliency_maps_parallel,
+};
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use image::RgbImage;
 
@@ -39,6 +41,17 @@ fn bench_frontend(c: &mut Criterion) {
     };
     g.bench_function("front_end_gabor_local_max", |b| {
         b.iter(|| front_end(black_box(&img), &old).unwrap())
+    });
+    // The surround interpolated instead of repeated (the previous default).
+    let bil = FrontEndParams {
+        saliency: SaliencyParams {
+            surround_resampling: SurroundResampling::Bilinear,
+            ..SaliencyParams::default()
+        },
+        ..FrontEndParams::default()
+    };
+    g.bench_function("front_end_interpolated_surround", |b| {
+        b.iter(|| front_end(black_box(&img), &bil).unwrap())
     });
     let it = FrontEndParams {
         saliency: SaliencyParams::iterative(),

@@ -67,12 +67,16 @@ pub(super) fn center_surround_replicate(center: &FloatImage, surround: &FloatIma
     let (w, h) = (center.width() as usize, center.height() as usize);
     let (sw, sh) = (surround.width() as usize, surround.height() as usize);
     let (fx, fy) = (w / sw, h / sh);
-    let sx: Vec<usize> = (0..w).map(|x| (x / fx).min(sw - 1)).collect();
     let s = surround.as_raw();
     let mut out = Vec::with_capacity(w * h);
     for (y, crow) in center.as_raw().chunks_exact(w).enumerate() {
         let srow = &s[(y / fy).min(sh - 1) * sw..][..sw];
-        out.extend(crow.iter().zip(&sx).map(|(&c, &i)| (c - srow[i]).abs()));
+        // One run of `fx` center pixels per surround pixel (the last takes the rest): a
+        // constant subtracted from a slice, which vectorises.
+        for (i, &sv) in srow.iter().enumerate() {
+            let end = if i + 1 == sw { w } else { (i + 1) * fx };
+            out.extend(crow[i * fx..end].iter().map(|&c| (c - sv).abs()));
+        }
     }
     FloatImage::from_raw(w as u32, h as u32, out).expect("size")
 }

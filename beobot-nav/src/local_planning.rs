@@ -1,11 +1,12 @@
 //! The per-frame local planning of dissertation 5.2.2.3 on a [`LocalGrid`]: blur the discrete
 //! map (eq. 5.8), run A* with the path-consistency cost F (eq. 5.9) to the goal in the border
 //! ring, deform the path with the elastic band against the laser points (eqs. 5.10–5.12) and
-//! pick the motor command with the dynamic window approach. When A* finds no path, the
-//! straight-ahead fallback decides between driving on and spinning in place.
+//! pick the motor command with the dynamic window approach, aimed along the smoothed path at
+//! its farthest point in a clear straight line ([`LocalPlanParams::sight_m`]). When A* finds
+//! no path, the straight-ahead fallback decides between driving on and spinning in place.
 
 use beobot_map::blur::{BlurParams, blurred};
-use beobot_map::grid::OccupancyGrid;
+use beobot_map::grid::{OCCUPIED, OccupancyGrid};
 use beobot_map::local_grid::{LocalGrid, RingCell};
 use nalgebra::Point2;
 
@@ -29,7 +30,7 @@ pub const MAX_BLUR_N_SIZE: usize = beobot_map::blur::MAX_N_SIZE;
 /// [`MAX_BLUR_N_SIZE`], `blur.unknown_value` in `[0, 1]`, the local grid plus its ring at
 /// most [`AstarSearch::max_cells`] cells, and the limits of [`PathBiasParams`],
 /// [`ElasticBandParams`], [`DwaParams`] and [`Footprint::validate`].
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct LocalPlanParams {
@@ -45,6 +46,31 @@ pub struct LocalPlanParams {
     pub dwa: DwaParams,
     /// Robot body, for the band and the DWA arcs (default 0.6 m square).
     pub footprint: Footprint,
+    /// The DWA is aimed at the farthest point of the smoothed path, at most this far from
+    /// the robot, that the footprint reaches in a straight line without an occupied cell
+    /// within its half width, meters; 0 aims along the path's first step alone. 5.2.2.3
+    /// follows the smoothed path's first step, but an A* path on the 8-connected grid
+    /// starts with a 45° diagonal towards any goal that lies even one cell to the side,
+    /// and in free space the band leaves it there: the first step alone swings the robot
+    /// 45° off a road that is 5° off its heading, and the path runs on parallel to the
+    /// straight line to the goal after its diagonal (ours: 7.5 m, the whole path to the
+    /// ring goal 7.35 m ahead of the default local grid's robot cell, the `long(g)` of
+    /// eq. 5.7).
+    pub sight_m: f32,
+}
+
+impl Default for LocalPlanParams {
+    fn default() -> Self {
+        Self {
+            blur: BlurParams::default(),
+            bias: PathBiasParams::default(),
+            astar: AstarParams::default(),
+            band: ElasticBandParams::default(),
+            dwa: DwaParams::default(),
+            footprint: Footprint::default(),
+            sight_m: 7.5,
+        }
+    }
 }
 
 /// One frame's planning input.
@@ -61,8 +87,8 @@ pub struct LocalPlanInput<'a> {
     pub previous_path: &'a [(usize, usize)],
     /// The robot's current velocity.
     pub velocity: Velocity,
-    /// Added to the DWA goal heading (the smoothed path's first-step heading), radians,
-    /// counter-clockwise positive: the lateral correction of eq. 5.7 times a gain (the
+    /// Added to the DWA goal heading (the direction to the smoothed path's farthest point
+    /// in sight, [`LocalPlanParams::sight_m`]), radians, counter-clockwise positive: the lateral correction of eq. 5.7 times a gain (the
     /// Beobot code's 2.5; [`crate::navigator::NavigatorParams::lateral_gain`]); 0 for none.
     pub heading_offset_rad: f32,
 }
@@ -225,12 +251,14 @@ pub fn plan_local(
         .map(|&(c, r)| (c - 1, r - 1))
         .collect();
     let band = elastic_band(&path_m, input.obstacles, &params.footprint, &params.band)?;
-    // 5.2.2.3: the command follows the smoothed path's first step.
-    let heading = band
-        .path
-        .get(1)
-        .map_or(0.0, |p| (p.y - band.path[0].y).atan2(p.x - band.path[0].x))
-        + input.heading_offset_rad;
+    // 5.2.2.3: the command follows the smoothed path, towards its farthest point in
+    // sight (see `LocalPlanParams::sight_m`).
+    let heading = sight_heading(
+        &band.path,
+        grid,
+        params.footprint.half_width_m,
+        params.sight_m,
+    ) + input.heading_offset_rad;
     let cmd = dwa_command(
         input.velocity,
         DwaGoal::Heading(heading),
@@ -266,6 +294,7 @@ fn validate(
             max_cells,
         }));
     }
+    check_non_negative("sight_m", params.sight_m)?;
     // The same bounds as beobot-map's BlurParams::validate, named as this crate's fields.
     if params.blur.n_size > MAX_BLUR_N_SIZE {
         return Err(NavError::InvalidParameter {
@@ -294,12 +323,59 @@ fn validate(
     crate::error::check_finite("heading_offset_rad", input.heading_offset_rad)
 }
 
+/// The direction, robot frame, from the path's first point to its farthest point within
+/// `sight_m` of it that a body `half_width_m` to either side reaches in a straight line
+/// without an occupied cell of `grid`; the first step's direction when no later point is in
+/// sight (or `sight_m` is 0), 0 for a path of one point.
+fn sight_heading(path: &[Point2<f32>], grid: &LocalGrid, half_width_m: f32, sight_m: f32) -> f32 {
+    let Some((&start, rest)) = path.split_first() else {
+        return 0.0;
+    };
+    let Some(&first) = rest.first() else {
+        return 0.0;
+    };
+    let res = grid.resolution();
+    let reach = (half_width_m / res).ceil() as i64;
+    let discrete = grid.discrete();
+    let occupied = |p: Point2<f32>| {
+        let Some((c, r)) = grid.cell_of(p) else {
+            return false;
+        };
+        (-reach..=reach).any(|dr| {
+            (-reach..=reach).any(|dc| {
+                let (cc, rr) = (c as i64 + dc, r as i64 + dr);
+                cc >= 0
+                    && rr >= 0
+                    && (grid.cell_center(cc as i32, rr as i32) - p).norm() <= half_width_m
+                    && discrete
+                        .get(cc as usize, rr as usize)
+                        .is_some_and(|v| v >= OCCUPIED)
+            })
+        })
+    };
+    let clear = |end: Point2<f32>| {
+        let d = end - start;
+        let n = ((d.norm() / (0.5 * res)).ceil() as usize).max(1);
+        (1..=n).all(|k| !occupied(start + d * (k as f32 / n as f32)))
+    };
+    let mut aim = first;
+    for &p in rest.iter().skip(1) {
+        if (p - start).norm() > sight_m || !clear(p) {
+            break;
+        }
+        aim = p;
+    }
+    let d = aim - start;
+    d.y.atan2(d.x)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use beobot_map::grid::{LaserScan, OCCUPIED};
     use beobot_map::local_grid::LocalGridParams;
-    use nalgebra::Isometry2;
+    use nalgebra::{Isometry2, Vector2};
+    use std::f32::consts::FRAC_PI_4;
 
     fn corridor_scan(half_width: f32) -> LaserScan {
         let ranges: Vec<f32> = (0..181)
@@ -370,5 +446,81 @@ mod tests {
             ..input
         };
         assert!(plan_local(&bad, &LocalPlanParams::default(), &mut AstarSearch::new()).is_err());
+    }
+
+    fn open_grid() -> LocalGrid {
+        let mut grid = LocalGrid::new(&LocalGridParams::default()).unwrap();
+        let scan = LaserScan::evenly_spaced(vec![f32::INFINITY; 271], -2.356, 0.01745, 0.03, 30.0);
+        grid.update_from_scan(&scan, &Isometry2::identity())
+            .unwrap();
+        grid
+    }
+
+    #[test]
+    fn a_goal_slightly_to_the_side_is_aimed_at_not_taken_at_45_degrees() {
+        // Free space, the goal 0.1 rad to the left: the A* path starts with a diagonal step;
+        // aiming along it alone turned the robot at the largest rate.
+        let grid = open_grid();
+        let plan = |sight_m| {
+            let input = LocalPlanInput {
+                grid: &grid,
+                obstacles: &[],
+                goal: grid.border_goal(0.1),
+                previous_path: &[],
+                velocity: Velocity::new(0.7, 0.0),
+                heading_offset_rad: 0.0,
+            };
+            let params = LocalPlanParams {
+                sight_m,
+                ..LocalPlanParams::default()
+            };
+            let plan = plan_local(&input, &params, &mut AstarSearch::new()).unwrap();
+            let LocalCommand::Dwa(cmd) = &plan.command else {
+                panic!("free space has a path")
+            };
+            let w = cmd.velocity.w_radps;
+            (plan, w)
+        };
+        let (first_step, w_first) = plan(0.0);
+        let b = &first_step.band_m;
+        assert!(((b[1].y - b[0].y).atan2(b[1].x - b[0].x) - FRAC_PI_4).abs() < 1e-3);
+        assert!(w_first > 0.9, "{w_first}");
+        let (_, w) = plan(7.5);
+        // 0.1 rad over the 0.8 s DWA horizon: about 0.13 rad/s, one 0.1 rad/s step.
+        assert!(w > 0.0 && w <= 0.25, "{w}");
+        // The farthest point in sight: the goal (one cell's rounding off 0.1 rad).
+        let h = sight_heading(&first_step.path_m, &grid, 0.35, 7.5);
+        assert!((h - 0.1).abs() < 0.03, "{h}");
+    }
+
+    #[test]
+    fn the_aim_never_passes_an_occupied_cell() {
+        // A path straight on for 2 m, then bending left to (3, 0.6); an occupied cell 1.5 m
+        // ahead and 0.45 m left, on the straight line to the far end: the aim stops short
+        // of the end, at a point whose line keeps the 0.35 m half width clear of the cell.
+        let mut grid = open_grid();
+        let wall = Point2::new(1.5, 0.45);
+        let (c, r) = grid.cell_of(wall).unwrap();
+        grid.discrete_mut().set(c, r, OCCUPIED);
+        let path: Vec<Point2<f32>> = (0..=20)
+            .map(|k| Point2::new(0.15 * k as f32, 0.0))
+            .collect();
+        let bent: Vec<Point2<f32>> = path
+            .iter()
+            .map(|p| Point2::new(p.x, if p.x > 2.0 { 0.6 * (p.x - 2.0) } else { 0.0 }))
+            .collect();
+        let h = sight_heading(&bent, &grid, 0.35, 3.0);
+        let end = bent.last().unwrap();
+        // The far end is not in sight...
+        assert!(h < end.y.atan2(end.x) - 0.05, "{h}");
+        // ...and whatever is aimed at keeps the line clear of it.
+        let q = grid.cell_center(c as i32, r as i32);
+        let dir = Vector2::new(h.cos(), h.sin());
+        let along = q.coords.dot(&dir).max(0.0);
+        assert!((q.coords - dir * along).norm() > 0.3, "{h}");
+        // Straight ahead with nothing in the way: straight ahead.
+        assert!(sight_heading(&path, &open_grid(), 0.35, 3.0).abs() < 1e-6);
+        // One point: no direction to take.
+        assert_eq!(sight_heading(&path[..1], &grid, 0.35, 3.0), 0.0);
     }
 }

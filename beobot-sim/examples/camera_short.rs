@@ -32,6 +32,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .collect();
         std::fs::write(path, text)?;
     }
+    // STEPS_OUT: every step record as a JSON line; WORLD_OUT: the world as JSON.
+    if let Ok(path) = std::env::var("STEPS_OUT") {
+        let mut text = String::new();
+        for s in &ep.steps {
+            text.push_str(&serde_json::to_string(s)?);
+            text.push('\n');
+        }
+        std::fs::write(path, text)?;
+    }
+    if let Ok(path) = std::env::var("WORLD_OUT") {
+        std::fs::write(path, serde_json::to_string(&world)?)?;
+    }
     let every = (ep.steps.len() / 30).max(1);
     for s in ep.steps.iter().step_by(every) {
         println!(

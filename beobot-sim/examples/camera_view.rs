@@ -91,6 +91,33 @@ fn main() {
                 let both = r.left.is_some() && r.right.is_some();
                 errors[usize::from(both)].push(o.lateral_m - y);
             }
+            // PRINT=k0,k1: every frame's observation in that window against the first
+            // leg's truth (lateral y, road heading -a); SAVE=1 also writes every fifth frame
+            // of it with the estimate drawn in.
+            if let Ok(w) = std::env::var("PRINT") {
+                let v: Vec<usize> = w.split(',').map(|t| t.parse().unwrap()).collect();
+                if (v[0]..=v[1]).contains(&k) {
+                    if std::env::var("SAVE").is_ok() && k % 5 == 0 {
+                        let mut img = img.clone();
+                        draw(&mut img, &r);
+                        img.save(format!("{out}/frame{k}.png")).unwrap();
+                    }
+                    let o =
+                        beobot_sim::camera::road_observation(&r, &p.camera().unwrap(), p.forward_m);
+                    println!(
+                        "{k} pose ({x:.2},{y:.2},{a:.2}) true (h {:.2}, lat {y:.2}) obs {:?} sides {}{} conf {:.2} {:?}",
+                        -a,
+                        o.map(|o| (
+                            (o.heading_rad * 100.0).round() / 100.0,
+                            (o.lateral_m * 100.0).round() / 100.0
+                        )),
+                        if r.left.is_some() { "L" } else { "-" },
+                        if r.right.is_some() { "R" } else { "-" },
+                        r.confidence,
+                        r.reason
+                    );
+                }
+            }
             if r.lateral_offset_m.is_none() {
                 fails += 1;
                 if fails % 40 == 1 {

@@ -10,7 +10,9 @@
 //!    5.2.2.3 (the road heading is no longer followed, the robot turns in place under the
 //!    heading PID to the next segment's heading from the map, within 5° — 10° for a
 //!    straight continuation — and then re-locks its lateral position on the new road), and on
-//!    the last leg it stops within [`NavigatorParams::arrival_m`] of the destination;
+//!    the last leg it stops within [`NavigatorParams::arrival_m`] of the destination; a
+//!    leg's end counts once the estimate has stayed there for
+//!    [`NavigatorParams::leg_end_confirm_s`];
 //! 3. otherwise aims at the road: the intermediate goal is the local grid's ring cell in the
 //!    road's direction (5.2.2.3), and the eq. 5.7 lateral correction `atan(δ / long(g))`
 //!    is added to the dynamic window's goal heading with [`NavigatorParams::lateral_gain`]
@@ -247,6 +249,8 @@ pub struct Navigator {
     blocked_since: Option<f64>,
     backed_m: f32,
     people: MotionDetector,
+    /// Since when the estimate has put the robot at the current leg's end.
+    leg_end_since: Option<f64>,
 }
 
 impl Navigator {
@@ -315,6 +319,7 @@ impl Navigator {
             blocked_since: None,
             backed_m: 0.0,
             people: MotionDetector::default(),
+            leg_end_since: None,
             params,
         })
     }
@@ -368,6 +373,7 @@ impl Navigator {
     }
 
     fn relock(&mut self) {
+        self.leg_end_since = None;
         self.lateral.reset();
         self.locked = None;
         self.pid = Pid::new(self.params.heading_pid).unwrap_or_else(|_| self.pid.clone());

@@ -175,9 +175,7 @@ fn the_camera_drives_the_short_route_to_its_goal() {
     let world = builtin::short_world();
     let mut cfg = EpisodeConfig::new("short", 0, "low");
     cfg.camera = Some(RenderParams::default());
-    // The recognizer's lateral offsets are noisier than the abstract sensor's: steer with
-    // the Beobot 2.0 gain, as `NavigatorParams::lateral_gain` documents (5 weaves here).
-    cfg.navigator.lateral_gain = 2.5;
+    // The navigator's defaults, as with the abstract road sensor.
     let ep = run_episode(&world, &cfg).unwrap();
     let s = &ep.summary;
     assert!(s.reached, "{s:?}");

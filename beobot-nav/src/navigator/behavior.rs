@@ -97,7 +97,25 @@ impl Navigator {
         } else {
             None
         };
-        if let Some(rem) = remaining {
+        // The leg's end is taken only once the estimate has stayed there for
+        // `leg_end_confirm_s`: the localizer's cluster mean can jump to another cluster for
+        // a frame or two (onto the next leg, or onto a side road at this leg's far end),
+        // and a turn started there leaves the road meters before the intersection.
+        let at_end = remaining.is_some_and(|rem| {
+            rem <= if next.is_some() {
+                p.turn_start_m
+            } else {
+                p.arrival_m
+            }
+        });
+        let confirmed = at_end && {
+            let since = *self.leg_end_since.get_or_insert(input.time_s);
+            input.time_s - since >= f64::from(p.leg_end_confirm_s) - 1e-6
+        };
+        if !at_end {
+            self.leg_end_since = None;
+        }
+        if let Some(rem) = remaining.filter(|_| confirmed) {
             if next.is_none() && rem <= p.arrival_m {
                 self.phase = Phase::Arrived;
                 return Ok(Velocity::default());

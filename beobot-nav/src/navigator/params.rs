@@ -27,11 +27,10 @@ pub struct NavigatorParams {
     /// Gain of the eq. 5.7 lateral angle in the DWA goal heading (ours: 5; the Beobot 2.0
     /// code's 2.5 brings the robot back from a dodge with a time constant of about 4 s at
     /// 0.7 m/s, and in the high crowds of Table 5.1, a dodge every few seconds, keeps it a
-    /// median 0.5 m off the road center in our simulator; 5 halves both). With noisier
-    /// lateral offsets, such as the road recognizer's on rendered views, 5 makes the robot
-    /// weave: beobot-sim's camera mode steers with 2.5 (its short route: 0.31 m median
-    /// lateral deviation at 2.5, 0.57 m at 5). The correction applies only on a recent
-    /// offset ([`Self::road_timeout_s`]).
+    /// median 0.5 m off the road center in our simulator; 5 halves both). The same gain
+    /// steers beobot-sim's camera mode, the road recognizer on rendered views, within
+    /// 0.05 m median of the center. The correction applies only on a recent offset
+    /// ([`Self::road_timeout_s`]).
     pub lateral_gain: f32,
     /// Where the robot is held laterally (default [`LateralTarget::Locked`], 5.2.2.1).
     pub lateral_target: LateralTarget,
@@ -50,6 +49,14 @@ pub struct NavigatorParams {
     pub straight_tolerance_rad: f32,
     /// The robot stops when the estimate is this close to the destination, meters (0.5).
     pub arrival_m: f32,
+    /// A leg's end (a turn, a straight continuation, the arrival) is taken only once the
+    /// estimate has put the robot within [`Self::turn_start_m`] (or [`Self::arrival_m`])
+    /// of it for this long, seconds (ours: 0.25, four estimates at 10 Hz, 0.18 m at
+    /// 0.7 m/s). The Monte-Carlo estimate's cluster mean can jump for a frame or two to
+    /// another cluster, on the next leg or on a side road at the leg's far end; a turn
+    /// started on such a jump left the road 20 m before the intersection in beobot-sim's
+    /// camera mode.
+    pub leg_end_confirm_s: f32,
     /// A road observation older than this is not followed (the map's heading is), and the
     /// eq. 5.7 lateral correction is not applied without a lateral offset this recent,
     /// seconds (0.5).
@@ -167,6 +174,7 @@ impl Default for NavigatorParams {
             turn_tolerance_rad: 5f32.to_radians(),
             straight_tolerance_rad: 10f32.to_radians(),
             arrival_m: 0.5,
+            leg_end_confirm_s: 0.25,
             road_timeout_s: 0.5,
             no_match_spin_s: 5.0,
             dead_end_free_m: 1.5,
@@ -200,6 +208,7 @@ impl NavigatorParams {
         check_positive("turn_tolerance_rad", self.turn_tolerance_rad)?;
         check_non_negative("straight_tolerance_rad", self.straight_tolerance_rad)?;
         check_non_negative("arrival_m", self.arrival_m)?;
+        check_non_negative("leg_end_confirm_s", self.leg_end_confirm_s)?;
         check_non_negative("road_timeout_s", self.road_timeout_s)?;
         if self.no_match_spin_s.is_nan() || self.no_match_spin_s <= 0.0 {
             return Err(NavError::InvalidParameter {

@@ -60,6 +60,14 @@ fn input<'a>(
     }
 }
 
+/// The defaults, with a leg's end taken on the first estimate there.
+fn at_once() -> NavigatorParams {
+    NavigatorParams {
+        leg_end_confirm_s: 0.0,
+        ..NavigatorParams::default()
+    }
+}
+
 fn centerd() -> NavigatorParams {
     NavigatorParams {
         lateral_target: LateralTarget::Offset(0.0),
@@ -118,7 +126,7 @@ fn lateral_lock_turns_back_to_the_center() {
 
 #[test]
 fn turns_at_the_intersection_then_follows_the_next_leg() {
-    let mut nav = Navigator::new(&l_map(), &[0, 1], NavigatorParams::default()).unwrap();
+    let mut nav = Navigator::new(&l_map(), &[0, 1], at_once()).unwrap();
     let scan = corridor(3.0);
     // 0.2 m before the end of the 20 m leg: turn left to the north segment's heading.
     let out = nav.step(&input(0.0, 0, 0.99, 0.0, None, &scan)).unwrap();
@@ -203,7 +211,7 @@ fn straight_continuations_need_no_turn() {
         vec![vec![0], vec![1]],
     )
     .unwrap();
-    let mut nav = Navigator::new(&map, &[0, 1], NavigatorParams::default()).unwrap();
+    let mut nav = Navigator::new(&map, &[0, 1], at_once()).unwrap();
     let scan = corridor(3.0);
     let out = nav.step(&input(0.0, 0, 0.99, 0.0, None, &scan)).unwrap();
     assert_eq!(out.mode, NavMode::Following);
@@ -212,7 +220,7 @@ fn straight_continuations_need_no_turn() {
 
 #[test]
 fn stops_at_the_destination() {
-    let mut nav = Navigator::new(&l_map(), &[0, 1], NavigatorParams::default()).unwrap();
+    let mut nav = Navigator::new(&l_map(), &[0, 1], at_once()).unwrap();
     nav.restart_at(1).unwrap();
     let scan = corridor(3.0);
     let out = nav
@@ -343,11 +351,51 @@ fn an_estimate_on_a_side_road_at_the_legs_end_starts_the_turn() {
         vec![vec![0], vec![1], vec![2]],
     )
     .unwrap();
-    let mut nav = Navigator::new(&map, &[0, 1], NavigatorParams::default()).unwrap();
+    let mut nav = Navigator::new(&map, &[0, 1], at_once()).unwrap();
     let scan = corridor(2.0);
     let out = nav.step(&input(0.0, 2, 0.1, 0.0, None, &scan)).unwrap();
     assert!(
         matches!(out.mode, NavMode::Turning { target_rad } if (target_rad - FRAC_PI_2).abs() < 1e-4),
         "{out:?}"
+    );
+}
+
+#[test]
+fn an_estimate_that_jumps_to_the_next_leg_for_a_frame_starts_no_turn() {
+    // 8 m into the 20 m east leg, the estimate jumps onto the north segment for two
+    // frames and back (the cluster mean flipping to another particle cluster): the robot
+    // follows on. An estimate that stays at the leg's end starts the turn on its fourth
+    // frame (0.25 s).
+    let mut nav = Navigator::new(&l_map(), &[0, 1], NavigatorParams::default()).unwrap();
+    let scan = corridor(3.0);
+    let road = Some(RoadObservation {
+        heading_rad: 0.0,
+        lateral_m: 0.0,
+    });
+    let track = [(0, 0.4), (1, 0.3), (1, 0.3), (0, 0.41), (0, 0.42)];
+    for (k, &(segment, fraction)) in track.iter().enumerate() {
+        let out = nav
+            .step(&input(0.1 * k as f64, segment, fraction, 0.0, road, &scan))
+            .unwrap();
+        assert_eq!(out.mode, NavMode::Following, "frame {k}: {out:?}");
+        assert_eq!(out.leg, 0);
+        assert!(out.velocity.v_mps > 0.0, "frame {k}: {out:?}");
+    }
+    let modes: Vec<NavMode> = (5..9)
+        .map(|k| {
+            nav.step(&input(0.1 * f64::from(k), 0, 0.995, 0.0, road, &scan))
+                .unwrap()
+                .mode
+        })
+        .collect();
+    assert!(
+        modes[..3].iter().all(|m| *m == NavMode::Following),
+        "{modes:?}"
+    );
+    assert_eq!(
+        modes[3],
+        NavMode::Turning {
+            target_rad: FRAC_PI_2
+        }
     );
 }

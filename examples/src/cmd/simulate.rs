@@ -41,9 +41,7 @@ pub(crate) struct Args {
     #[arg(long, default_value = "low", value_parser = ["low", "high"])]
     crowd: String,
     /// Camera mode: render the robot's 320x240 view each step and steer by the beobot-vision
-    /// Hough road recognizer run on it instead of the abstract road sensor. Its offsets are
-    /// noisier than the abstract sensor's: it steers best with the Beobot 2.0 lateral gain,
-    /// `--params` with `{"navigator": {"lateral_gain": 2.5}}`.
+    /// Hough road recognizer run on it instead of the abstract road sensor.
     #[arg(long)]
     camera: bool,
     /// Write the per-step records (JSON Lines) here.

@@ -12,7 +12,8 @@
 //!    straight continuation — and then re-locks its lateral position on the new road), and on
 //!    the last leg it stops within [`NavigatorParams::arrival_m`] of the destination; a
 //!    leg's end counts once the estimate has stayed there for
-//!    [`NavigatorParams::leg_end_confirm_s`];
+//!    [`NavigatorParams::leg_end_confirm_s`] and the odometry has covered the leg's length
+//!    within [`NavigatorParams::leg_odometry_slack_m`];
 //! 3. otherwise aims at the road: the intermediate goal is the local grid's ring cell in the
 //!    road's direction (5.2.2.3), and the eq. 5.7 lateral correction `atan(δ / long(g))`
 //!    is added to the dynamic window's goal heading with [`NavigatorParams::lateral_gain`]
@@ -251,6 +252,8 @@ pub struct Navigator {
     people: MotionDetector,
     /// Since when the estimate has put the robot at the current leg's end.
     leg_end_since: Option<f64>,
+    /// Forward odometry travel since the current leg began (`INFINITY`: unknown).
+    leg_travel_m: f32,
 }
 
 impl Navigator {
@@ -320,6 +323,7 @@ impl Navigator {
             backed_m: 0.0,
             people: MotionDetector::default(),
             leg_end_since: None,
+            leg_travel_m: 0.0,
             params,
         })
     }
@@ -369,11 +373,15 @@ impl Navigator {
         self.backed_m = 0.0;
         self.people.reset();
         self.relock();
+        // Where on the leg the operator put the robot is not known: the estimate alone
+        // says when the leg ends.
+        self.leg_travel_m = f32::INFINITY;
         Ok(())
     }
 
     fn relock(&mut self) {
         self.leg_end_since = None;
+        self.leg_travel_m = 0.0;
         self.lateral.reset();
         self.locked = None;
         self.pid = Pid::new(self.params.heading_pid).unwrap_or_else(|_| self.pid.clone());
@@ -399,6 +407,7 @@ impl Navigator {
         };
         self.last_time = Some(input.time_s);
         let odo = input.odometry;
+        self.leg_travel_m += odo.travelled_m;
         self.grid.advance(odo.travelled_m)?;
         self.grid.rotate(odo.turned_rad)?;
         let grid_scan = self.grid_scan(input.scan);

@@ -98,16 +98,20 @@ impl Navigator {
             None
         };
         // The leg's end is taken only once the estimate has stayed there for
-        // `leg_end_confirm_s`: the localizer's cluster mean can jump to another cluster for
-        // a frame or two (onto the next leg, or onto a side road at this leg's far end),
-        // and a turn started there leaves the road meters before the intersection.
-        let at_end = remaining.is_some_and(|rem| {
-            rem <= if next.is_some() {
-                p.turn_start_m
-            } else {
-                p.arrival_m
-            }
-        });
+        // `leg_end_confirm_s`, and the odometry has covered the leg: the localizer's
+        // cluster mean can jump to another cluster (onto the next leg, onto a side road at
+        // this leg's far end, onto the particles piled up at the route's dead end), and a
+        // turn or a stop there leaves the road or ends the route meters short.
+        let driven = self.leg_travel_m
+            >= leg.length_m * (1.0 - p.leg_odometry_slack_fraction) - p.leg_odometry_slack_m;
+        let at_end = driven
+            && remaining.is_some_and(|rem| {
+                rem <= if next.is_some() {
+                    p.turn_start_m
+                } else {
+                    p.arrival_m
+                }
+            });
         let confirmed = at_end && {
             let since = *self.leg_end_since.get_or_insert(input.time_s);
             input.time_s - since >= f64::from(p.leg_end_confirm_s) - 1e-6

@@ -57,6 +57,18 @@ pub struct NavigatorParams {
     /// started on such a jump left the road 20 m before the intersection in beobot-sim's
     /// camera mode.
     pub leg_end_confirm_s: f32,
+    /// A leg's end also needs the odometry: the forward travel since the leg began (the
+    /// navigator's start or the previous leg's end) must be at least the leg's length less
+    /// this slack, meters, plus [`Self::leg_odometry_slack_fraction`] of the length (ours:
+    /// 1 m; wheel slip, and where on the node the previous turn ended). The Monte-Carlo
+    /// estimate can jump ahead to the particles piled up at the route's dead end (they stay
+    /// there, 5.2.1): beobot-sim's robot stopped 17 m short of the destination on one.
+    /// Travel cannot fall short of progress along the road (dodges only add to it). After
+    /// [`super::Navigator::restart_at`] the leg's travel is unknown and the estimate
+    /// alone counts. `f32::INFINITY` disables the check.
+    pub leg_odometry_slack_m: f32,
+    /// The slack's share of the leg's length (ours: 0.01, a 1 % wheel-radius error).
+    pub leg_odometry_slack_fraction: f32,
     /// A road observation older than this is not followed (the map's heading is), and the
     /// eq. 5.7 lateral correction is not applied without a lateral offset this recent,
     /// seconds (0.5).
@@ -175,6 +187,8 @@ impl Default for NavigatorParams {
             straight_tolerance_rad: 10f32.to_radians(),
             arrival_m: 0.5,
             leg_end_confirm_s: 0.25,
+            leg_odometry_slack_m: 1.0,
+            leg_odometry_slack_fraction: 0.01,
             road_timeout_s: 0.5,
             no_match_spin_s: 5.0,
             dead_end_free_m: 1.5,
@@ -209,6 +223,19 @@ impl NavigatorParams {
         check_non_negative("straight_tolerance_rad", self.straight_tolerance_rad)?;
         check_non_negative("arrival_m", self.arrival_m)?;
         check_non_negative("leg_end_confirm_s", self.leg_end_confirm_s)?;
+        if self.leg_odometry_slack_m.is_nan() || self.leg_odometry_slack_m < 0.0 {
+            return Err(NavError::InvalidParameter {
+                name: "leg_odometry_slack_m",
+                reason: "must be >= 0 (infinity disables the check)",
+            });
+        }
+        crate::error::check_range(
+            "leg_odometry_slack_fraction",
+            self.leg_odometry_slack_fraction,
+            0.0,
+            1.0,
+            "must lie in [0, 1]",
+        )?;
         check_non_negative("road_timeout_s", self.road_timeout_s)?;
         if self.no_match_spin_s.is_nan() || self.no_match_spin_s <= 0.0 {
             return Err(NavError::InvalidParameter {

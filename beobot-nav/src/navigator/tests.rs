@@ -60,10 +60,18 @@ fn input<'a>(
     }
 }
 
-/// The defaults, with a leg's end taken on the first estimate there.
+/// The defaults, with a leg's end taken on the first estimate there whatever the odometry.
 fn at_once() -> NavigatorParams {
     NavigatorParams {
         leg_end_confirm_s: 0.0,
+        ..estimate_only()
+    }
+}
+
+/// The defaults, without the odometry check of a leg's end.
+fn estimate_only() -> NavigatorParams {
+    NavigatorParams {
+        leg_odometry_slack_m: f32::INFINITY,
         ..NavigatorParams::default()
     }
 }
@@ -165,7 +173,7 @@ fn after_a_turn_a_lagging_estimate_does_not_turn_the_robot_back() {
     // east segment, as when a late landmark match held it back. Without a road observation
     // the robot keeps to the new leg's direction, not the east segment's (a right turn
     // back into the road it has left).
-    let mut nav = Navigator::new(&l_map(), &[0, 1], NavigatorParams::default()).unwrap();
+    let mut nav = Navigator::new(&l_map(), &[0, 1], estimate_only()).unwrap();
     let scan = corridor(3.0);
     let mut heading = 0.0f32;
     let mut t = 0.0f64;
@@ -366,7 +374,7 @@ fn an_estimate_that_jumps_to_the_next_leg_for_a_frame_starts_no_turn() {
     // frames and back (the cluster mean flipping to another particle cluster): the robot
     // follows on. An estimate that stays at the leg's end starts the turn on its fourth
     // frame (0.25 s).
-    let mut nav = Navigator::new(&l_map(), &[0, 1], NavigatorParams::default()).unwrap();
+    let mut nav = Navigator::new(&l_map(), &[0, 1], estimate_only()).unwrap();
     let scan = corridor(3.0);
     let road = Some(RoadObservation {
         heading_rad: 0.0,
@@ -398,4 +406,51 @@ fn an_estimate_that_jumps_to_the_next_leg_for_a_frame_starts_no_turn() {
             target_rad: FRAC_PI_2
         }
     );
+}
+
+#[test]
+fn an_estimate_ahead_of_the_odometry_ends_no_leg() {
+    // The estimate puts the robot at the end of the 20 m north leg (the destination) after
+    // 5 m of travel on it, as when the cluster mean jumps onto the particles piled up at a
+    // dead end: the robot drives on. With the leg's length less 1 m and 1 % driven, it
+    // stops.
+    let mut nav = Navigator::new(&l_map(), &[1], NavigatorParams::default()).unwrap();
+    let scan = corridor(3.0);
+    let road = Some(RoadObservation {
+        heading_rad: 0.0,
+        lateral_m: 0.0,
+    });
+    let mut i = input(0.0, 0, 0.5, FRAC_PI_2, road, &scan);
+    i.pose.segment = 1;
+    i.odometry.travelled_m = 5.0;
+    for k in 0..10 {
+        i.time_s = 0.1 * f64::from(k);
+        i.pose.fraction = if k == 0 { 0.25 } else { 0.99 };
+        let out = nav.step(&i).unwrap();
+        assert_eq!(out.mode, NavMode::Following, "step {k}: {out:?}");
+        i.odometry.travelled_m = 0.05;
+    }
+    // 5.45 m so far; 20 − 0.2 − 1 = 18.8 m needed.
+    i.odometry.travelled_m = 13.3;
+    i.time_s = 1.0;
+    assert_eq!(nav.step(&i).unwrap().mode, NavMode::Following);
+    i.odometry.travelled_m = 0.05;
+    let modes: Vec<NavMode> = (11..16)
+        .map(|k| {
+            i.time_s = 0.1 * f64::from(k);
+            nav.step(&i).unwrap().mode
+        })
+        .collect();
+    assert_eq!(modes[0], NavMode::Following, "{modes:?}");
+    assert_eq!(*modes.last().unwrap(), NavMode::Arrived, "{modes:?}");
+    // After an operator moved the robot the leg's travel is unknown: the estimate counts.
+    let mut nav = Navigator::new(&l_map(), &[0, 1], NavigatorParams::default()).unwrap();
+    nav.restart_at(1).unwrap();
+    let mut i = input(0.0, 1, 0.99, FRAC_PI_2, road, &scan);
+    let mut last = NavMode::Following;
+    for k in 0..4 {
+        i.time_s = 0.1 * f64::from(k);
+        last = nav.step(&i).unwrap().mode;
+    }
+    assert_eq!(last, NavMode::Arrived);
 }

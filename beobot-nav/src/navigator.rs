@@ -252,7 +252,8 @@ pub struct Navigator {
     people: MotionDetector,
     /// Since when the estimate has put the robot at the current leg's end.
     leg_end_since: Option<f64>,
-    /// Forward odometry travel since the current leg began (`INFINITY`: unknown).
+    /// Forward odometry travel since the current leg began (`INFINITY`: unknown); not
+    /// reset by a spin's re-lock.
     leg_travel_m: f32,
 }
 
@@ -381,7 +382,6 @@ impl Navigator {
 
     fn relock(&mut self) {
         self.leg_end_since = None;
-        self.leg_travel_m = 0.0;
         self.lateral.reset();
         self.locked = None;
         self.pid = Pid::new(self.params.heading_pid).unwrap_or_else(|_| self.pid.clone());

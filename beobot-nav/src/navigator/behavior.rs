@@ -45,6 +45,7 @@ impl Navigator {
                 let err = wrap(target - heading);
                 if err.abs() <= p.turn_tolerance_rad {
                     self.leg += 1;
+                    self.leg_travel_m = 0.0;
                     self.phase = Phase::Follow;
                     self.relock();
                 } else {
@@ -130,6 +131,7 @@ impl Navigator {
                 let turn = wrap(n.start_heading - leg.end_heading);
                 if turn.abs() <= p.straight_tolerance_rad {
                     self.leg += 1;
+                    self.leg_travel_m = 0.0;
                     self.relock();
                 } else {
                     self.phase = Phase::Turn {

@@ -454,3 +454,34 @@ fn an_estimate_ahead_of_the_odometry_ends_no_leg() {
     }
     assert_eq!(last, NavMode::Arrived);
 }
+
+#[test]
+fn a_spin_on_the_way_keeps_the_legs_travel() {
+    // 19 m driven on the 20 m north leg, then the 5 s no-match spin (which re-locks the
+    // lateral position): the travel still counts, and the robot stops at the destination.
+    let mut nav = Navigator::new(&l_map(), &[1], NavigatorParams::default()).unwrap();
+    let scan = corridor(3.0);
+    let mut i = input(0.0, 1, 0.5, FRAC_PI_2, None, &scan);
+    i.odometry.travelled_m = 19.0;
+    i.since_match_s = Some(1.0);
+    assert_eq!(nav.step(&i).unwrap().mode, NavMode::Following);
+    i.odometry.travelled_m = 0.0;
+    i.time_s = 0.1;
+    i.since_match_s = Some(5.0);
+    assert_eq!(
+        nav.step(&i).unwrap().mode,
+        NavMode::Spinning(SpinReason::NoMatch)
+    );
+    i.time_s = 0.2;
+    i.odometry.turned_rad = TAU;
+    assert_eq!(nav.step(&i).unwrap().mode, NavMode::Following);
+    i.odometry.turned_rad = 0.0;
+    i.pose.fraction = 0.99;
+    let modes: Vec<NavMode> = (3..7)
+        .map(|k| {
+            i.time_s = 0.1 * f64::from(k);
+            nav.step(&i).unwrap().mode
+        })
+        .collect();
+    assert_eq!(modes[3], NavMode::Arrived, "{modes:?}");
+}

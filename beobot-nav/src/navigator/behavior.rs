@@ -45,6 +45,7 @@ impl Navigator {
                 let err = wrap(target - heading);
                 if err.abs() <= p.turn_tolerance_rad {
                     self.leg += 1;
+                    self.leg_travel_m = 0.0;
                     self.phase = Phase::Follow;
                     self.relock();
                 } else {
@@ -97,7 +98,29 @@ impl Navigator {
         } else {
             None
         };
-        if let Some(rem) = remaining {
+        // The leg's end is taken only once the estimate has stayed there for
+        // `leg_end_confirm_s`, and the odometry has covered the leg: the localizer's
+        // cluster mean can jump to another cluster (onto the next leg, onto a side road at
+        // this leg's far end, onto the particles piled up at the route's dead end), and a
+        // turn or a stop there leaves the road or ends the route meters short.
+        let driven = self.leg_travel_m
+            >= leg.length_m * (1.0 - p.leg_odometry_slack_fraction) - p.leg_odometry_slack_m;
+        let at_end = driven
+            && remaining.is_some_and(|rem| {
+                rem <= if next.is_some() {
+                    p.turn_start_m
+                } else {
+                    p.arrival_m
+                }
+            });
+        let confirmed = at_end && {
+            let since = *self.leg_end_since.get_or_insert(input.time_s);
+            input.time_s - since >= f64::from(p.leg_end_confirm_s) - 1e-6
+        };
+        if !at_end {
+            self.leg_end_since = None;
+        }
+        if let Some(rem) = remaining.filter(|_| confirmed) {
             if next.is_none() && rem <= p.arrival_m {
                 self.phase = Phase::Arrived;
                 return Ok(Velocity::default());
@@ -108,6 +131,7 @@ impl Navigator {
                 let turn = wrap(n.start_heading - leg.end_heading);
                 if turn.abs() <= p.straight_tolerance_rad {
                     self.leg += 1;
+                    self.leg_travel_m = 0.0;
                     self.relock();
                 } else {
                     self.phase = Phase::Turn {

@@ -27,11 +27,10 @@ pub struct NavigatorParams {
     /// Gain of the eq. 5.7 lateral angle in the DWA goal heading (ours: 5; the Beobot 2.0
     /// code's 2.5 brings the robot back from a dodge with a time constant of about 4 s at
     /// 0.7 m/s, and in the high crowds of Table 5.1, a dodge every few seconds, keeps it a
-    /// median 0.5 m off the road center in our simulator; 5 halves both). With noisier
-    /// lateral offsets, such as the road recognizer's on rendered views, 5 makes the robot
-    /// weave: beobot-sim's camera mode steers with 2.5 (its short route: 0.31 m median
-    /// lateral deviation at 2.5, 0.57 m at 5). The correction applies only on a recent
-    /// offset ([`Self::road_timeout_s`]).
+    /// median 0.5 m off the road center in our simulator; 5 halves both). The same gain
+    /// steers beobot-sim's camera mode, the road recognizer on rendered views, within
+    /// 0.05 m median of the center. The correction applies only on a recent offset
+    /// ([`Self::road_timeout_s`]).
     pub lateral_gain: f32,
     /// Where the robot is held laterally (default [`LateralTarget::Locked`], 5.2.2.1).
     pub lateral_target: LateralTarget,
@@ -50,6 +49,26 @@ pub struct NavigatorParams {
     pub straight_tolerance_rad: f32,
     /// The robot stops when the estimate is this close to the destination, meters (0.5).
     pub arrival_m: f32,
+    /// A leg's end (a turn, a straight continuation, the arrival) is taken only once the
+    /// estimate has put the robot within [`Self::turn_start_m`] (or [`Self::arrival_m`])
+    /// of it for this long, seconds (ours: 0.25, four estimates at 10 Hz, 0.18 m at
+    /// 0.7 m/s). The Monte-Carlo estimate's cluster mean can jump for a frame or two to
+    /// another cluster, on the next leg or on a side road at the leg's far end; a turn
+    /// started on such a jump left the road 20 m before the intersection in beobot-sim's
+    /// camera mode.
+    pub leg_end_confirm_s: f32,
+    /// A leg's end also needs the odometry: the forward travel since the leg began (the
+    /// navigator's start or the previous leg's end) must be at least the leg's length less
+    /// this slack, meters, plus [`Self::leg_odometry_slack_fraction`] of the length (ours:
+    /// 1 m; wheel slip, and where on the node the previous turn ended). The Monte-Carlo
+    /// estimate can jump ahead to the particles piled up at the route's dead end (they stay
+    /// there, 5.2.1): beobot-sim's robot stopped 17 m short of the destination on one.
+    /// Travel cannot fall short of progress along the road (dodges only add to it). After
+    /// [`super::Navigator::restart_at`] the leg's travel is unknown and the estimate
+    /// alone counts. `f32::INFINITY` disables the check.
+    pub leg_odometry_slack_m: f32,
+    /// The slack's share of the leg's length (ours: 0.01, a 1 % wheel-radius error).
+    pub leg_odometry_slack_fraction: f32,
     /// A road observation older than this is not followed (the map's heading is), and the
     /// eq. 5.7 lateral correction is not applied without a lateral offset this recent,
     /// seconds (0.5).
@@ -167,6 +186,9 @@ impl Default for NavigatorParams {
             turn_tolerance_rad: 5f32.to_radians(),
             straight_tolerance_rad: 10f32.to_radians(),
             arrival_m: 0.5,
+            leg_end_confirm_s: 0.25,
+            leg_odometry_slack_m: 1.0,
+            leg_odometry_slack_fraction: 0.01,
             road_timeout_s: 0.5,
             no_match_spin_s: 5.0,
             dead_end_free_m: 1.5,
@@ -200,6 +222,20 @@ impl NavigatorParams {
         check_positive("turn_tolerance_rad", self.turn_tolerance_rad)?;
         check_non_negative("straight_tolerance_rad", self.straight_tolerance_rad)?;
         check_non_negative("arrival_m", self.arrival_m)?;
+        check_non_negative("leg_end_confirm_s", self.leg_end_confirm_s)?;
+        if self.leg_odometry_slack_m.is_nan() || self.leg_odometry_slack_m < 0.0 {
+            return Err(NavError::InvalidParameter {
+                name: "leg_odometry_slack_m",
+                reason: "must be >= 0 (infinity disables the check)",
+            });
+        }
+        crate::error::check_range(
+            "leg_odometry_slack_fraction",
+            self.leg_odometry_slack_fraction,
+            0.0,
+            1.0,
+            "must lie in [0, 1]",
+        )?;
         check_non_negative("road_timeout_s", self.road_timeout_s)?;
         if self.no_match_spin_s.is_nan() || self.no_match_spin_s <= 0.0 {
             return Err(NavError::InvalidParameter {

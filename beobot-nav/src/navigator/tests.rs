@@ -60,6 +60,22 @@ fn input<'a>(
     }
 }
 
+/// The defaults, with a leg's end taken on the first estimate there whatever the odometry.
+fn at_once() -> NavigatorParams {
+    NavigatorParams {
+        leg_end_confirm_s: 0.0,
+        ..estimate_only()
+    }
+}
+
+/// The defaults, without the odometry check of a leg's end.
+fn estimate_only() -> NavigatorParams {
+    NavigatorParams {
+        leg_odometry_slack_m: f32::INFINITY,
+        ..NavigatorParams::default()
+    }
+}
+
 fn centerd() -> NavigatorParams {
     NavigatorParams {
         lateral_target: LateralTarget::Offset(0.0),
@@ -118,7 +134,7 @@ fn lateral_lock_turns_back_to_the_center() {
 
 #[test]
 fn turns_at_the_intersection_then_follows_the_next_leg() {
-    let mut nav = Navigator::new(&l_map(), &[0, 1], NavigatorParams::default()).unwrap();
+    let mut nav = Navigator::new(&l_map(), &[0, 1], at_once()).unwrap();
     let scan = corridor(3.0);
     // 0.2 m before the end of the 20 m leg: turn left to the north segment's heading.
     let out = nav.step(&input(0.0, 0, 0.99, 0.0, None, &scan)).unwrap();
@@ -157,7 +173,7 @@ fn after_a_turn_a_lagging_estimate_does_not_turn_the_robot_back() {
     // east segment, as when a late landmark match held it back. Without a road observation
     // the robot keeps to the new leg's direction, not the east segment's (a right turn
     // back into the road it has left).
-    let mut nav = Navigator::new(&l_map(), &[0, 1], NavigatorParams::default()).unwrap();
+    let mut nav = Navigator::new(&l_map(), &[0, 1], estimate_only()).unwrap();
     let scan = corridor(3.0);
     let mut heading = 0.0f32;
     let mut t = 0.0f64;
@@ -203,7 +219,7 @@ fn straight_continuations_need_no_turn() {
         vec![vec![0], vec![1]],
     )
     .unwrap();
-    let mut nav = Navigator::new(&map, &[0, 1], NavigatorParams::default()).unwrap();
+    let mut nav = Navigator::new(&map, &[0, 1], at_once()).unwrap();
     let scan = corridor(3.0);
     let out = nav.step(&input(0.0, 0, 0.99, 0.0, None, &scan)).unwrap();
     assert_eq!(out.mode, NavMode::Following);
@@ -212,7 +228,7 @@ fn straight_continuations_need_no_turn() {
 
 #[test]
 fn stops_at_the_destination() {
-    let mut nav = Navigator::new(&l_map(), &[0, 1], NavigatorParams::default()).unwrap();
+    let mut nav = Navigator::new(&l_map(), &[0, 1], at_once()).unwrap();
     nav.restart_at(1).unwrap();
     let scan = corridor(3.0);
     let out = nav
@@ -343,11 +359,129 @@ fn an_estimate_on_a_side_road_at_the_legs_end_starts_the_turn() {
         vec![vec![0], vec![1], vec![2]],
     )
     .unwrap();
-    let mut nav = Navigator::new(&map, &[0, 1], NavigatorParams::default()).unwrap();
+    let mut nav = Navigator::new(&map, &[0, 1], at_once()).unwrap();
     let scan = corridor(2.0);
     let out = nav.step(&input(0.0, 2, 0.1, 0.0, None, &scan)).unwrap();
     assert!(
         matches!(out.mode, NavMode::Turning { target_rad } if (target_rad - FRAC_PI_2).abs() < 1e-4),
         "{out:?}"
     );
+}
+
+#[test]
+fn an_estimate_that_jumps_to_the_next_leg_for_a_frame_starts_no_turn() {
+    // 8 m into the 20 m east leg, the estimate jumps onto the north segment for two
+    // frames and back (the cluster mean flipping to another particle cluster): the robot
+    // follows on. An estimate that stays at the leg's end starts the turn on its fourth
+    // frame (0.25 s).
+    let mut nav = Navigator::new(&l_map(), &[0, 1], estimate_only()).unwrap();
+    let scan = corridor(3.0);
+    let road = Some(RoadObservation {
+        heading_rad: 0.0,
+        lateral_m: 0.0,
+    });
+    let track = [(0, 0.4), (1, 0.3), (1, 0.3), (0, 0.41), (0, 0.42)];
+    for (k, &(segment, fraction)) in track.iter().enumerate() {
+        let out = nav
+            .step(&input(0.1 * k as f64, segment, fraction, 0.0, road, &scan))
+            .unwrap();
+        assert_eq!(out.mode, NavMode::Following, "frame {k}: {out:?}");
+        assert_eq!(out.leg, 0);
+        assert!(out.velocity.v_mps > 0.0, "frame {k}: {out:?}");
+    }
+    let modes: Vec<NavMode> = (5..9)
+        .map(|k| {
+            nav.step(&input(0.1 * f64::from(k), 0, 0.995, 0.0, road, &scan))
+                .unwrap()
+                .mode
+        })
+        .collect();
+    assert!(
+        modes[..3].iter().all(|m| *m == NavMode::Following),
+        "{modes:?}"
+    );
+    assert_eq!(
+        modes[3],
+        NavMode::Turning {
+            target_rad: FRAC_PI_2
+        }
+    );
+}
+
+#[test]
+fn an_estimate_ahead_of_the_odometry_ends_no_leg() {
+    // The estimate puts the robot at the end of the 20 m north leg (the destination) after
+    // 5 m of travel on it, as when the cluster mean jumps onto the particles piled up at a
+    // dead end: the robot drives on. With the leg's length less 1 m and 1 % driven, it
+    // stops.
+    let mut nav = Navigator::new(&l_map(), &[1], NavigatorParams::default()).unwrap();
+    let scan = corridor(3.0);
+    let road = Some(RoadObservation {
+        heading_rad: 0.0,
+        lateral_m: 0.0,
+    });
+    let mut i = input(0.0, 0, 0.5, FRAC_PI_2, road, &scan);
+    i.pose.segment = 1;
+    i.odometry.travelled_m = 5.0;
+    for k in 0..10 {
+        i.time_s = 0.1 * f64::from(k);
+        i.pose.fraction = if k == 0 { 0.25 } else { 0.99 };
+        let out = nav.step(&i).unwrap();
+        assert_eq!(out.mode, NavMode::Following, "step {k}: {out:?}");
+        i.odometry.travelled_m = 0.05;
+    }
+    // 5.45 m so far; 20 − 0.2 − 1 = 18.8 m needed.
+    i.odometry.travelled_m = 13.3;
+    i.time_s = 1.0;
+    assert_eq!(nav.step(&i).unwrap().mode, NavMode::Following);
+    i.odometry.travelled_m = 0.05;
+    let modes: Vec<NavMode> = (11..16)
+        .map(|k| {
+            i.time_s = 0.1 * f64::from(k);
+            nav.step(&i).unwrap().mode
+        })
+        .collect();
+    assert_eq!(modes[0], NavMode::Following, "{modes:?}");
+    assert_eq!(*modes.last().unwrap(), NavMode::Arrived, "{modes:?}");
+    // After an operator moved the robot the leg's travel is unknown: the estimate counts.
+    let mut nav = Navigator::new(&l_map(), &[0, 1], NavigatorParams::default()).unwrap();
+    nav.restart_at(1).unwrap();
+    let mut i = input(0.0, 1, 0.99, FRAC_PI_2, road, &scan);
+    let mut last = NavMode::Following;
+    for k in 0..4 {
+        i.time_s = 0.1 * f64::from(k);
+        last = nav.step(&i).unwrap().mode;
+    }
+    assert_eq!(last, NavMode::Arrived);
+}
+
+#[test]
+fn a_spin_on_the_way_keeps_the_legs_travel() {
+    // 19 m driven on the 20 m north leg, then the 5 s no-match spin (which re-locks the
+    // lateral position): the travel still counts, and the robot stops at the destination.
+    let mut nav = Navigator::new(&l_map(), &[1], NavigatorParams::default()).unwrap();
+    let scan = corridor(3.0);
+    let mut i = input(0.0, 1, 0.5, FRAC_PI_2, None, &scan);
+    i.odometry.travelled_m = 19.0;
+    i.since_match_s = Some(1.0);
+    assert_eq!(nav.step(&i).unwrap().mode, NavMode::Following);
+    i.odometry.travelled_m = 0.0;
+    i.time_s = 0.1;
+    i.since_match_s = Some(5.0);
+    assert_eq!(
+        nav.step(&i).unwrap().mode,
+        NavMode::Spinning(SpinReason::NoMatch)
+    );
+    i.time_s = 0.2;
+    i.odometry.turned_rad = TAU;
+    assert_eq!(nav.step(&i).unwrap().mode, NavMode::Following);
+    i.odometry.turned_rad = 0.0;
+    i.pose.fraction = 0.99;
+    let modes: Vec<NavMode> = (3..7)
+        .map(|k| {
+            i.time_s = 0.1 * f64::from(k);
+            nav.step(&i).unwrap().mode
+        })
+        .collect();
+    assert_eq!(modes[3], NavMode::Arrived, "{modes:?}");
 }

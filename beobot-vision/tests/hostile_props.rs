@@ -320,6 +320,11 @@ fn region_params() -> impl Strategy<Value = RoadRegionParams> {
         xu32()
             .prop_map(move |v| RoadRegionParams { center_row: v, ..d })
             .boxed(),
+        xf().prop_map(move |v| RoadRegionParams {
+            segment_share: v,
+            ..d
+        })
+        .boxed(),
         (xf(), xf(), xu())
             .prop_map(move |(sigma, k, min_size)| RoadRegionParams {
                 segmentation: SegmentationParams { sigma, k, min_size },
@@ -530,7 +535,7 @@ proptest! {
     }
 
     #[test]
-    fn region_and_fusion_never_panic(img in small_rgb(24), rp in region_params(), sd in xf64(), which in 0usize..6) {
+    fn region_and_fusion_never_panic(img in small_rgb(24), rp in region_params(), sd in xf64(), which in 0usize..7) {
         let mut e = RoadRegionEstimator::new(rp);
         for _ in 0..2 {
             if let Ok(r) = e.update(&img) {
@@ -548,6 +553,7 @@ proptest! {
             2 => fp.region_color_sd = sd,
             3 => fp.region_x_sd = sd,
             4 => fp.boundary_color_sd = sd,
+            5 => fp.gate_sd = sd,
             _ => fp.boundary_x_sd = sd,
         }
         if let Ok(mut f) = FusedRoadEstimator::new(rp, GaborVpParams::default(), BoundaryParams::default(), fp) {

@@ -149,7 +149,7 @@ fn camvid_road_center_error() {
     let (med, hough_missing) = camvid_medians();
     let center = med[4];
     // Hough, region and fused beat the image center (13.0 % over the 30 frames; Hough
-    // 12.7 %, behind it on the tuning half alone: 13.8 % against 9.9 %).
+    // 12.3 %, behind it on the tuning half alone: 13.8 % against 9.9 %).
     for i in [0, 2, 3] {
         assert!(
             med[i] < center,
@@ -158,19 +158,18 @@ fn camvid_road_center_error() {
             med[i]
         );
     }
-    // The ≤ 5 % targets are NOT reached (see `camvid_issue_targets`): region 8.3 %, fused
-    // 8.7 % over the 30 frames; this holds them there.
-    assert!(med[2] <= 0.095, "region {}", med[2]);
-    assert!(med[3] <= 0.095, "fused {}", med[3]);
+    // Issue target: region and fused median <= 5 % of the road width over the 30 frames.
+    // Reached: region 3.5 % (tuning 3.3 %, held out 3.7 %), fused 4.8 % (4.1 %, 5.4 %).
+    assert!(med[2] <= 0.05, "region {}", med[2]);
+    assert!(med[3] <= 0.05, "fused {}", med[3]);
     // Hough reports a center on every frame where it has a VP (29 of 30).
     assert!(hough_missing <= 1, "hough without a center {hough_missing}");
 }
 
-/// The issue's CamVid targets: region and fused median ≤ 5 % of the road width, every
-/// method better than the image center. Not reached yet: region 8.3 %, fused 8.7 %, and
-/// Gabor 18.3 % against the image center's 13.0 %.
+/// The issue's last CamVid target: every method better than the image center. Not reached
+/// for Gabor: 13.8 % against the image center's 13.0 % over the 30 frames.
 #[test]
-#[ignore = "CamVid targets not reached yet (region 8.3 %, fused 8.7 %, gabor behind the image center)"]
+#[ignore = "CamVid target not reached yet: gabor (13.8 %) behind the image center (13.0 %)"]
 fn camvid_issue_targets() {
     let (med, _) = camvid_medians();
     for i in 0..4 {

@@ -102,6 +102,15 @@ fn hough_tracker_follows_a_turning_road() {
     );
 }
 
+/// The middle of the road's visible part of row `y` (its edges clamped to the image), what
+/// the region estimator measures: on a road that leaves the image at the side it differs
+/// from the geometric center.
+fn visible_center(sc: &RoadScene, y: f32) -> f32 {
+    let (c, half) = (sc.center_x(y), 0.5 * sc.width_px(y));
+    let hi = sc.width as f32 - 1.0;
+    0.5 * ((c - half).clamp(0.0, hi) + (c + half).clamp(0.0, hi))
+}
+
 #[test]
 fn region_estimator_center() {
     for sc in scenes() {
@@ -111,15 +120,12 @@ fn region_estimator_center() {
         for _ in 0..2 {
             r = est.update(&img).unwrap();
         }
-        // The estimator reads the center 8 work rows (32 px) above the bottom.
-        let y = 239.0 - 8.0 * 4.0;
+        // The estimator reads the center on the center row, of the road it sees.
+        let y = beobot_vision::road::center_row(240);
         let c = r.center_x.unwrap();
-        eprintln!("region center {c} truth {}", sc.center_x(y));
-        assert!(
-            (c - sc.center_x(y)).abs() < 0.05 * sc.width_px(y),
-            "{c} vs {}",
-            sc.center_x(y)
-        );
+        let truth = visible_center(&sc, y);
+        eprintln!("region center {c} truth {truth}");
+        assert!((c - truth).abs() < 0.05 * sc.width_px(y), "{c} vs {truth}");
     }
 }
 
@@ -187,18 +193,17 @@ fn fused_estimator_center() {
         }
         let f = out.fused.expect("fused");
         let y = out.center_row;
+        let truth = visible_center(&sc, y);
         eprintln!(
-            "fused {} truth {} (region {:?}, boundary {:?})",
+            "fused {} truth {truth} (region {:?}, boundary {:?})",
             f.center_x,
-            sc.center_x(y),
             out.region.center_x,
-            out.boundary.center_at(y)
+            out.boundary.visible_center_at(y, sc.width)
         );
         assert!(
-            (f.center_x - sc.center_x(y)).abs() < 0.05 * sc.width_px(y),
-            "{} vs {}",
-            f.center_x,
-            sc.center_x(y)
+            (f.center_x - truth).abs() < 0.05 * sc.width_px(y),
+            "{} vs {truth}",
+            f.center_x
         );
     }
 }

@@ -174,6 +174,10 @@ fn labelled(
         let base = (w as f32 - 1.0) * 0.5;
         errs[4].push((base - truth).abs() / width);
         for (mi, &m) in RoadMethod::ALL.iter().enumerate() {
+            if !wanted(m) {
+                errs[mi].push(f32::NAN);
+                continue;
+            }
             let mut est = RoadEstimator::with_params(tuned(m, &cam), cam).expect("estimator");
             let e = est.step(&img).expect("estimate");
             let err = e.center_x.map_or(f32::NAN, |c| (c - truth).abs() / width);
@@ -222,12 +226,20 @@ fn labelled(
     }
 }
 
+/// `ROAD_METHODS` (comma-separated method names) limits the labelled sets to those
+/// methods; the others score as missing.
+fn wanted(m: RoadMethod) -> bool {
+    std::env::var("ROAD_METHODS").map_or(true, |v| v.split(',').any(|n| n == m.name()))
+}
+
 fn env(name: &str) -> Option<f32> {
     std::env::var(name).ok().and_then(|v| v.parse().ok())
 }
 
 /// Defaults, with overrides from the environment for tuning sweeps: region ROAD_K,
-/// ROAD_MIN_SIZE, ROAD_SIGMA, ROAD_MERGE, ROAD_STRETCH; Gabor ROAD_GAMMA, ROAD_CONF,
+/// ROAD_KF (k factor), ROAD_MIN_SIZE, ROAD_SIGMA, ROAD_MERGE, ROAD_STRETCH, ROAD_MEANX (row
+/// middle), ROAD_FT/ROAD_FB (fit rows), ROAD_SHARE (segmented share), ROAD_RW/ROAD_RH (work
+/// size); fusion ROAD_BSD/ROAD_RSD (center sd), ROAD_GATE; Gabor ROAD_GAMMA, ROAD_CONF,
 /// ROAD_KONG, ROAD_HALVE, ROAD_STEP; Hough ROAD_ABOVE, ROAD_MIN_EDGELS, ROAD_MIN_FIT.
 fn tuned(m: RoadMethod, cam: &Camera) -> RoadParams {
     let mut p = RoadParams::defaults(m, cam);
@@ -318,12 +330,26 @@ fn tuned(m: RoadMethod, cam: &Camera) -> RoadParams {
             h.lines.min_fitness = k;
         }
     }
+    if let RoadParams::Fused(f) = &mut p {
+        if let Some(k) = env("ROAD_BSD") {
+            f.fusion.boundary_x_sd = f64::from(k);
+        }
+        if let Some(k) = env("ROAD_GATE") {
+            f.fusion.gate_sd = f64::from(k);
+        }
+        if let Some(k) = env("ROAD_RSD") {
+            f.fusion.region_x_sd = f64::from(k);
+        }
+    }
     let region = match &mut p {
         RoadParams::Region(r) => Some(r),
         RoadParams::Fused(f) => Some(&mut f.region),
         _ => None,
     };
     if let Some(r) = region {
+        if let Some(k) = env("ROAD_KF") {
+            r.segmentation.k *= k;
+        }
         if let Some(k) = env("ROAD_K") {
             r.segmentation.k = k;
         }
@@ -338,6 +364,24 @@ fn tuned(m: RoadMethod, cam: &Camera) -> RoadParams {
         }
         if let Some(k) = env("ROAD_SIGMA") {
             r.segmentation.sigma = k;
+        }
+        if env("ROAD_MEANX").is_some_and(|k| k > 0.0) {
+            r.row_middle = beobot_vision::road::region::RowMiddle::MeanX;
+        }
+        if let Some(k) = env("ROAD_FT") {
+            r.fit_rows_top = k as u32;
+        }
+        if let Some(k) = env("ROAD_FB") {
+            r.fit_rows_bottom = k as u32;
+        }
+        if let Some(k) = env("ROAD_SHARE") {
+            r.segment_share = k;
+        }
+        if let Some(k) = env("ROAD_RW") {
+            r.work_width = k as u32;
+        }
+        if let Some(k) = env("ROAD_RH") {
+            r.work_height = k as u32;
         }
     }
     p

@@ -14,10 +14,11 @@ use crate::road::gabor_boundary::{BoundaryParams, GaborRoad, GaborRoadTracker};
 use crate::road::gabor_vp::GaborVpParams;
 use crate::road::region::{RoadRegion, RoadRegionEstimator, RoadRegionParams};
 
-/// Noise parameters of [`RoadFusion`] (standard deviations). Observation values of the
-/// Beobot 2.0 road region (10 px position, 25 per color channel, dissertation 4.2.1) and
-/// boundary estimators (5 px boundary position, 4.2.2; fused as in 4.2.3). Every standard deviation must be finite
-/// and in `(0, 1e6]` (squared, it stays far from overflow in the covariance).
+/// Noise parameters of [`RoadFusion`] (standard deviations) and its validation gate. The
+/// region's observation values are the Beobot 2.0 toolkit's (10 px position, 25 per color
+/// channel, dissertation 4.2.1); the boundary's position noise is measured (see
+/// `boundary_x_sd`). Every standard deviation must be finite and in `(0, 1e6]` (squared, it
+/// stays far from overflow in the covariance).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
@@ -32,8 +33,16 @@ pub struct RoadFusionParams {
     pub region_x_sd: f64,
     /// Boundary estimator: color observation noise. Default 25.
     pub boundary_color_sd: f64,
-    /// Boundary estimator: road-middle observation noise (pixels). Default 5.
+    /// Boundary estimator: road-middle observation noise (pixels). Default 20, twice the
+    /// region's: on the CamVid tuning frames of `testdata/road` the Gabor boundaries' middle
+    /// misses by about three times the region's (they land on a sidewalk's outer edge or
+    /// leave the image at the sides); the Beobot toolkit's 5 px let it outvote the region.
     pub boundary_x_sd: f64,
+    /// Validation gate on the road middle: a measurement whose innovation exceeds this many
+    /// standard deviations of the innovation (sqrt(P + R)) is not fused, so one estimator's
+    /// gross miss (a boundary on the sidewalk's outer edge) does not drag the estimate off
+    /// the road. 0 = no gate. Default 2 (about 95 % of a Gaussian innovation passes).
+    pub gate_sd: f64,
 }
 
 impl Default for RoadFusionParams {
@@ -44,7 +53,8 @@ impl Default for RoadFusionParams {
             region_color_sd: 25.0,
             region_x_sd: 10.0,
             boundary_color_sd: 25.0,
-            boundary_x_sd: 5.0,
+            boundary_x_sd: 20.0,
+            gate_sd: 2.0,
         }
     }
 }
@@ -102,6 +112,12 @@ impl RoadFusion {
                 });
             }
         }
+        if !(params.gate_sd.is_finite() && params.gate_sd >= 0.0) {
+            return Err(VisionError::InvalidParameter {
+                name: "gate_sd",
+                reason: format!("must be finite and >= 0, got {}", params.gate_sd),
+            });
+        }
         Ok(Self {
             params,
             state: Vector4::zeros(),
@@ -122,27 +138,41 @@ impl RoadFusion {
     }
 
     fn update_component(&mut self, i: usize, z: f64, sd: f64) {
+        self.update_gated(i, z, sd, 0.0);
+    }
+
+    /// Scalar update of component `i`; with `gate > 0` a measurement more than `gate`
+    /// innovation standard deviations from the estimate is dropped (returns false).
+    fn update_gated(&mut self, i: usize, z: f64, sd: f64, gate: f64) -> bool {
         if !z.is_finite() {
-            return;
+            return false;
         }
         let r = sd * sd;
         if !self.initialized[i] {
             self.state[i] = z;
             self.cov[(i, i)] = r;
             self.initialized[i] = true;
-            return;
+            return true;
         }
         // Scalar update with H = e_i: K = P e_i / (P_ii + r).
         let s = self.cov[(i, i)] + r;
+        if gate > 0.0 && (z - self.state[i]).abs() > gate * s.sqrt() {
+            return false;
+        }
         let k: Vector4<f64> = self.cov.column(i) / s;
         let innov = z - self.state[i];
         self.state += k * innov;
         let row = self.cov.row(i).into_owned();
         self.cov -= k * row;
+        true
     }
 
+    /// Folds in one estimator's measurement; its color only when its road middle passed
+    /// the gate (a measurement of the wrong region has the wrong color too).
     fn measure(&mut self, m: &RoadMeasurement, color_sd: f64, x_sd: f64) {
-        self.update_component(3, f64::from(m.center_x), x_sd);
+        if !self.update_gated(3, f64::from(m.center_x), x_sd, self.params.gate_sd) {
+            return;
+        }
         if let Some(c) = m.color {
             for (i, &v) in c.iter().enumerate() {
                 self.update_component(i, f64::from(v), color_sd);
@@ -159,8 +189,8 @@ impl RoadFusion {
     /// let region = RoadMeasurement { center_x: 150.0, color: Some([100.0, 100.0, 100.0]) };
     /// let boundary = RoadMeasurement { center_x: 160.0, color: None };
     /// let out = f.update(Some(&region), Some(&boundary)).unwrap();
-    /// // First frame: inverse-variance mix of 150 (sd 10) and 160 (sd 5) = 158.
-    /// assert!((out.center_x - 158.0).abs() < 1e-4);
+    /// // First frame: inverse-variance mix of 150 (sd 10) and 160 (sd 20) = 152.
+    /// assert!((out.center_x - 152.0).abs() < 1e-4);
     /// ```
     pub fn update(
         &mut self,
@@ -314,7 +344,7 @@ impl FusedRoadEstimator {
             color: Some(region.region_color),
         });
         let bm = boundary
-            .center_at(center_row)
+            .visible_center_at(center_row, size.0)
             .filter(inside)
             .map(|x| RoadMeasurement {
                 center_x: x,
@@ -367,6 +397,53 @@ mod tests {
         assert!((f64::from(e.center_x) - (100.0 + 10.0 * 125.0 / 225.0)).abs() < 1e-4);
         assert!((f64::from(e.center_sd) - (125.0f64 * 100.0 / 225.0).sqrt()).abs() < 1e-4);
         assert_eq!(f.color(), Some([1.0, 2.0, 3.0]));
+    }
+
+    #[test]
+    fn gate_drops_a_gross_miss_with_its_color() {
+        let five = RoadFusionParams {
+            boundary_x_sd: 5.0,
+            ..Default::default()
+        };
+        let mut f = RoadFusion::new(five).unwrap();
+        let region = RoadMeasurement {
+            center_x: 100.0,
+            color: Some([90.0, 90.0, 90.0]),
+        };
+        // Innovation sd sqrt(100 + 25) = 11.18 px; the gate (2 sd) is 22.4 px: 130 is out,
+        // and its color with it.
+        let miss = RoadMeasurement {
+            center_x: 130.0,
+            color: Some([200.0, 200.0, 200.0]),
+        };
+        let e = f.update(Some(&region), Some(&miss)).unwrap();
+        assert_eq!(e.center_x, 100.0);
+        assert_eq!(f.color(), Some([90.0, 90.0, 90.0]));
+        // 120 is inside the next frame's gate (P = 100 + 25; sqrt(125 + 25) = 12.2 px, 24.5 px).
+        let near = RoadMeasurement {
+            center_x: 120.0,
+            color: None,
+        };
+        let e = f.update(None, Some(&near)).unwrap();
+        assert!(
+            (e.center_x - (100.0 + 20.0 * 125.0 / 150.0)).abs() < 1e-3,
+            "{e:?}"
+        );
+        // No gate: the miss is fused, 100 + 30 · 100/125 = 124.
+        let mut f = RoadFusion::new(RoadFusionParams {
+            gate_sd: 0.0,
+            ..five
+        })
+        .unwrap();
+        let e = f.update(Some(&region), Some(&miss)).unwrap();
+        assert!((e.center_x - 124.0).abs() < 1e-3, "{e:?}");
+        for bad in [-1.0, f64::NAN, f64::INFINITY] {
+            let p = RoadFusionParams {
+                gate_sd: bad,
+                ..Default::default()
+            };
+            assert!(RoadFusion::new(p).is_err(), "{bad}");
+        }
     }
 
     #[test]

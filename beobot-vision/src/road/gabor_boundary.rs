@@ -343,6 +343,28 @@ impl GaborRoad {
         };
         Some(0.5 * (x(self.left.as_ref()?)? + x(self.right.as_ref()?)?)).filter(|c| c.is_finite())
     }
+
+    /// Middle of the visible road at row `y` of an image `width` pixels wide: each boundary's
+    /// crossing of the row is clamped to the image (`0 ..= width − 1`) first, so a boundary
+    /// leaving the image at the side counts the image edge as the road's visible edge. This
+    /// is what the region estimator measures (its mask ends at the image edge), so the two
+    /// measurements the Kalman fusion (dissertation 4.2.3) combines are of the same quantity;
+    /// extrapolated along the rays, a wide road's middle can land far off the image. `None`
+    /// when a boundary is missing or parallel to the row, or when the clamped crossings are
+    /// in the wrong order (the boundaries cross above the row).
+    #[must_use]
+    pub fn visible_center_at(&self, y: f32, width: u32) -> Option<f32> {
+        let hi = width.checked_sub(1)? as f32;
+        let x = |s: &[Point2<f32>; 2]| {
+            let d = s[1] - s[0];
+            (d.y.abs() > 1e-6)
+                .then(|| s[0].x + (y - s[0].y) * d.x / d.y)
+                .filter(|v| v.is_finite())
+                .map(|v| v.clamp(0.0, hi))
+        };
+        let (l, r) = (x(self.left.as_ref()?)?, x(self.right.as_ref()?)?);
+        (l <= r).then_some(0.5 * (l + r))
+    }
 }
 
 /// Stateful Gabor road recognizer: VP memory for the candidate windows (dense around the last VPs, dissertation 4.2.2) and the road
@@ -519,6 +541,31 @@ mod tests {
             image::Rgb([(x % 256) as u8, (y % 256) as u8, 60])
         });
         assert!(t.update(&square).is_ok());
+    }
+
+    #[test]
+    fn visible_center_clamps_the_boundaries_to_the_image() {
+        let vp = Point2::new(160.0, 100.0);
+        let road = |l: Point2<f32>, r: Point2<f32>| GaborRoad {
+            vp: Some(vp),
+            left: Some([vp, l]),
+            right: Some([vp, r]),
+            center_x: None,
+            road_color: None,
+        };
+        // Left boundary reaches x = −140 at row 200 (off the image), right x = 260: the
+        // extrapolated middle is 60, the visible road 0..=260 has its middle at 130.
+        let r = road(Point2::new(-140.0, 200.0), Point2::new(260.0, 200.0));
+        assert!((r.center_at(200.0).unwrap() - 60.0).abs() < 1e-4);
+        assert!((r.visible_center_at(200.0, 320).unwrap() - 130.0).abs() < 1e-4);
+        // Inside the image both agree; a boundary missing or crossed above the row: none.
+        let r = road(Point2::new(100.0, 200.0), Point2::new(240.0, 200.0));
+        assert!((r.visible_center_at(200.0, 320).unwrap() - 170.0).abs() < 1e-4);
+        let crossed = road(Point2::new(200.0, 200.0), Point2::new(120.0, 200.0));
+        assert_eq!(crossed.visible_center_at(200.0, 320), None);
+        assert_eq!(r.visible_center_at(200.0, 0), None);
+        let one = GaborRoad { right: None, ..r };
+        assert_eq!(one.visible_center_at(200.0, 320), None);
     }
 
     #[test]

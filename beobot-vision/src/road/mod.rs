@@ -518,7 +518,7 @@ impl RoadEstimator {
             }
             Inner::Gabor(t) => {
                 let r = t.update(frame)?;
-                gabor_estimate(method, &r, r.center_at(cy), cy)
+                gabor_estimate(method, &r, r.visible_center_at(cy, w), cy)
             }
             Inner::Region(t) => {
                 let r = t.update(frame)?;

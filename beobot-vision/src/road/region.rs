@@ -1,12 +1,13 @@
 //! Road-region estimation (dissertation 4.2.1; Felzenszwalb & Huttenlocher 2004 segmentation).
 //!
-//! The frame is reduced to 80×60 and segmented (Felzenszwalb–Huttenlocher, k 400, sigma 0.5,
-//! min size 100). The segments hitting a 21×5 search window at the bottom center are the
+//! The frame is reduced to 80×60 and its bottom rows are segmented (Felzenszwalb–Huttenlocher,
+//! k 400, sigma 0.5, min size 100). The segments hitting a 21×5 search window at the bottom center are the
 //! candidates; the one closest in mean color to the current road color is the road. The
 //! window is W_fixed (bottom center) normally and W_float (same size, at the previous road
 //! center) after the region changed too much in pixel count, position or color; it returns
-//! to W_fixed when the two windows overlap by at least 60 %. The road center is the middle of
-//! a least-squares line through the row-wise road midpoints of the bottom rows.
+//! to W_fixed when the two windows overlap by at least 60 %. The road center is read off a
+//! least-squares line through the row-wise road midpoints of the bottom rows, each halfway
+//! between the row's outermost road pixels: the line that bisects the region.
 
 use image::RgbImage;
 
@@ -68,6 +69,27 @@ pub struct RoadRegionParams {
     /// the middle of the bottom 15 % of the image, where the road center is scored (the code
     /// reads 8 rows up, which on roads with a car ahead lands on the car).
     pub center_row: u32,
+    /// How a row's road middle is taken for the center fit. Default [`RowMiddle::Extent`].
+    pub row_middle: RowMiddle,
+    /// Share of the work image's rows, counted from the bottom, that is segmented (in
+    /// `(0, 1]`; 1 = the whole frame, as the dissertation does). Default 0.3 (the bottom
+    /// 18 of 60 rows): far up the road, road and sidewalk blur into one color at the work
+    /// size and the graph segmentation joins them through that weakest link, so the road
+    /// region took in the sidewalk behind a thin curb; the center is measured on the
+    /// bottom rows only. Camera dependent: the rows that show the ground near the robot.
+    pub segment_share: f32,
+}
+
+/// A row's road middle in the center fit of [`road_center`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum RowMiddle {
+    /// The mean x of the row's road pixels (holes such as a car or lane marking pull it).
+    MeanX,
+    /// Halfway between the row's leftmost and rightmost road pixel: the line bisecting the
+    /// region (dissertation 4.2.1), which holes inside the road do not move.
+    #[default]
+    Extent,
 }
 
 impl Default for RoadRegionParams {
@@ -91,6 +113,8 @@ impl Default for RoadRegionParams {
             center_row: 4,
             stretch_contrast: true,
             merge_color: 0.0,
+            row_middle: RowMiddle::Extent,
+            segment_share: 0.3,
         }
     }
 }
@@ -127,6 +151,12 @@ impl RoadRegionParams {
         in_range("change_center", self.change_center, 0.0, f32::MAX)?;
         in_range("overlap_back", self.overlap_back, f32::MIN, f32::MAX)?;
         in_range("merge_color", self.merge_color, 0.0, f32::MAX)?;
+        if !(self.segment_share > 0.0 && self.segment_share <= 1.0) {
+            return Err(VisionError::InvalidParameter {
+                name: "segment_share",
+                reason: format!("must be in (0, 1], got {}", self.segment_share),
+            });
+        }
         let s = &self.segmentation;
         in_range(
             "segmentation.sigma",
@@ -361,14 +391,21 @@ pub fn road_center(mask: &[bool], w: u32, h: u32, params: &RoadRegionParams) -> 
         }
         let row = &mask[(y as usize) * w as usize..(y as usize + 1) * w as usize];
         let (mut c, mut s) = (0usize, 0usize);
+        let (mut lo, mut hi) = (usize::MAX, 0usize);
         for (x, &m) in row.iter().enumerate() {
             if m {
                 c += 1;
                 s += x;
+                lo = lo.min(x);
+                hi = hi.max(x);
             }
         }
         if c > 0 {
-            let (yf, xf) = (y as f64, s as f64 / c as f64);
+            let xf = match params.row_middle {
+                RowMiddle::MeanX => s as f64 / c as f64,
+                RowMiddle::Extent => 0.5 * (lo + hi) as f64,
+            };
+            let yf = y as f64;
             n += 1.0;
             sy += yf;
             sx += xf;
@@ -447,6 +484,16 @@ impl RoadRegionEstimator {
         }
         p.validate()?;
         let small = downsample_rgb(frame, p.work_width, p.work_height)?;
+        // The segmented rows always hold the search window.
+        let rows = ((p.work_height as f32 * p.segment_share).round() as u32)
+            .max(p.window_row_high.saturating_add(1))
+            .clamp(1, p.work_height);
+        let top = p.work_height - rows;
+        let small = if top > 0 {
+            image::imageops::crop_imm(&small, 0, top, p.work_width, rows).to_image()
+        } else {
+            small
+        };
         let seg = if p.stretch_contrast {
             let mut s = small.clone();
             stretch_contrast(&mut s);
@@ -475,7 +522,8 @@ impl RoadRegionEstimator {
             });
         };
         let members = grow_region(&seg, &means, label, p.merge_color);
-        let mask: Vec<bool> = seg.labels.iter().map(|&l| members[l as usize]).collect();
+        let mut mask = vec![false; (top * p.work_width) as usize];
+        mask.extend(seg.labels.iter().map(|&l| members[l as usize]));
         let pixels = mask.iter().filter(|&&m| m).count();
         let c_work = road_center(&mask, p.work_width, p.work_height, &p);
         let changed = match (self.last_pixels, self.last_center, c_work) {
@@ -536,6 +584,65 @@ mod tests {
             .collect();
         let c = road_center(&mask, w, h, &RoadRegionParams::default()).unwrap();
         assert!((c - 40.0).abs() < 1e-4, "{c}");
+    }
+
+    #[test]
+    fn row_middle_bisects_the_region_past_a_hole() {
+        // Rows 34..=54 hold road on x 10..=69 with a car (no road) on x 20..=49: the extent's
+        // middle is 39.5 on every row; the mean of the remaining pixels is
+        // (sum 10..=19 + sum 50..=69) / 30 = (145 + 1190) / 30 = 44.5.
+        let (w, h) = (80u32, 60u32);
+        let mask: Vec<bool> = (0..w * h)
+            .map(|i| {
+                let x = i % w;
+                (10..=69).contains(&x) && !(20..=49).contains(&x)
+            })
+            .collect();
+        let p = RoadRegionParams::default();
+        let c = road_center(&mask, w, h, &p).unwrap();
+        assert!((c - 39.5).abs() < 1e-4, "{c}");
+        let mean = RoadRegionParams {
+            row_middle: RowMiddle::MeanX,
+            ..p
+        };
+        let c = road_center(&mask, w, h, &mean).unwrap();
+        assert!((c - 44.5).abs() < 1e-4, "{c}");
+    }
+
+    #[test]
+    fn only_the_bottom_share_is_segmented() {
+        // A road-colored band across the top third joins the central road in the full frame;
+        // with the default share (bottom 18 of 60 rows) the mask holds no pixel above them.
+        let img = RgbImage::from_fn(320, 240, |x, y| {
+            if y < 80 || (x as f32 - 160.0).abs() < 60.0 {
+                Rgb([120, 120, 120])
+            } else {
+                Rgb([40, 140, 40])
+            }
+        });
+        let p = RoadRegionParams::default();
+        let r = RoadRegionEstimator::new(p).update(&img).unwrap();
+        let top_rows = (60 - 18) * 80;
+        assert!(r.mask[..top_rows].iter().all(|&m| !m));
+        assert!(r.mask[top_rows..].iter().any(|&m| m));
+        assert!(
+            (r.center_x.unwrap() - 159.5).abs() < 2.0,
+            "{:?}",
+            r.center_x
+        );
+        let whole = RoadRegionParams {
+            segment_share: 1.0,
+            ..p
+        };
+        let r = RoadRegionEstimator::new(whole).update(&img).unwrap();
+        assert!(r.mask[..80].iter().all(|&m| m));
+        for bad in [0.0, -0.1, 1.5, f32::NAN] {
+            let q = RoadRegionParams {
+                segment_share: bad,
+                ..p
+            };
+            assert!(q.validate().is_err(), "{bad}");
+        }
     }
 
     #[test]

@@ -105,14 +105,20 @@ impl Navigator {
         // turn or a stop there leaves the road or ends the route meters short.
         let driven = self.leg_travel_m
             >= leg.length_m * (1.0 - p.leg_odometry_slack_fraction) - p.leg_odometry_slack_m;
-        let at_end = driven
-            && remaining.is_some_and(|rem| {
-                rem <= if next.is_some() {
-                    p.turn_start_m
-                } else {
-                    p.arrival_m
-                }
-            });
+        // On the last leg, odometry over the leg's whole length with the estimate lagging
+        // close behind ends the route too.
+        let overshot = next.is_none()
+            && self.leg_travel_m >= leg.length_m
+            && remaining.is_some_and(|rem| rem <= p.arrival_lag_m);
+        let at_end = overshot
+            || driven
+                && remaining.is_some_and(|rem| {
+                    rem <= if next.is_some() {
+                        p.turn_start_m
+                    } else {
+                        p.arrival_m
+                    }
+                });
         let confirmed = at_end && {
             let since = *self.leg_end_since.get_or_insert(input.time_s);
             input.time_s - since >= f64::from(p.leg_end_confirm_s) - 1e-6
@@ -121,7 +127,7 @@ impl Navigator {
             self.leg_end_since = None;
         }
         if let Some(rem) = remaining.filter(|_| confirmed) {
-            if next.is_none() && rem <= p.arrival_m {
+            if next.is_none() && (rem <= p.arrival_m || overshot) {
                 self.phase = Phase::Arrived;
                 return Ok(Velocity::default());
             }

@@ -69,6 +69,12 @@ pub struct NavigatorParams {
     pub leg_odometry_slack_m: f32,
     /// The slack's share of the leg's length (ours: 0.01, a 1 % wheel-radius error).
     pub leg_odometry_slack_fraction: f32,
+    /// On the last leg the odometry may also end the route: once the forward travel has
+    /// covered the leg's length while the estimate is within this many meters of the
+    /// destination, the robot stops there (ours: 8 m). The estimate lags the robot by a few
+    /// meters where landmarks are scarce, and beobot-sim's robot drove past its goal into
+    /// the road's end on such a lag.
+    pub arrival_lag_m: f32,
     /// A road observation older than this is not followed (the map's heading is), and the
     /// eq. 5.7 lateral correction is not applied without a lateral offset this recent,
     /// seconds (0.5).
@@ -189,6 +195,7 @@ impl Default for NavigatorParams {
             leg_end_confirm_s: 0.25,
             leg_odometry_slack_m: 1.0,
             leg_odometry_slack_fraction: 0.01,
+            arrival_lag_m: 8.0,
             road_timeout_s: 0.5,
             no_match_spin_s: 5.0,
             dead_end_free_m: 1.5,
@@ -222,6 +229,7 @@ impl NavigatorParams {
         check_positive("turn_tolerance_rad", self.turn_tolerance_rad)?;
         check_non_negative("straight_tolerance_rad", self.straight_tolerance_rad)?;
         check_non_negative("arrival_m", self.arrival_m)?;
+        check_non_negative("arrival_lag_m", self.arrival_lag_m)?;
         check_non_negative("leg_end_confirm_s", self.leg_end_confirm_s)?;
         if self.leg_odometry_slack_m.is_nan() || self.leg_odometry_slack_m < 0.0 {
             return Err(NavError::InvalidParameter {

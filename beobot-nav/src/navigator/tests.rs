@@ -485,3 +485,40 @@ fn a_spin_on_the_way_keeps_the_legs_travel() {
         .collect();
     assert_eq!(modes[3], NavMode::Arrived, "{modes:?}");
 }
+
+#[test]
+fn odometry_past_the_last_legs_end_stops_a_robot_whose_estimate_lags() {
+    // 20.5 m driven on the 20 m north leg while the estimate still says 5 m to go: the
+    // robot stops (after the 0.25 s confirmation); 10 m to go is beyond the 8 m lag, and
+    // with no lag allowed it drives on.
+    let scan = corridor(3.0);
+    let run = |fraction: f64, params: NavigatorParams| {
+        let mut nav = Navigator::new(&l_map(), &[1], params).unwrap();
+        let mut i = input(0.0, 1, fraction, FRAC_PI_2, None, &scan);
+        i.odometry.travelled_m = 20.5;
+        (0..5)
+            .map(|k| {
+                i.time_s = 0.1 * f64::from(k);
+                let mode = nav.step(&i).unwrap().mode;
+                i.odometry.travelled_m = 0.0;
+                mode
+            })
+            .collect::<Vec<NavMode>>()
+    };
+    let modes = run(0.75, NavigatorParams::default());
+    assert_eq!(modes[0], NavMode::Following, "{modes:?}");
+    assert_eq!(*modes.last().unwrap(), NavMode::Arrived, "{modes:?}");
+    let far = run(0.5, NavigatorParams::default());
+    assert!(far.iter().all(|m| *m == NavMode::Following), "{far:?}");
+    let no_lag = run(
+        0.75,
+        NavigatorParams {
+            arrival_lag_m: 0.0,
+            ..NavigatorParams::default()
+        },
+    );
+    assert!(
+        no_lag.iter().all(|m| *m == NavMode::Following),
+        "{no_lag:?}"
+    );
+}

@@ -50,6 +50,14 @@ pub(super) fn vote_at(
     let r = params.radius_fraction * diag;
     let r2 = r * r;
     let cos_max = params.max_gamma_deg.to_radians().cos();
+    // Eq. 4.3 counts only voters within max_gamma of the candidate: a test on squares
+    // (with a margin for rounding) skips the others before the square root; the exact test
+    // below still decides, so the total is the same to the bit.
+    let reject_below = if params.rule == VoteRule::Eq43 {
+        cos_max * cos_max * (1.0 - 1e-4)
+    } else {
+        0.0
+    };
     let mut total = 0.0f32;
     for p in voters {
         let (dx, dy) = (p.x - vx, p.y - vy);
@@ -57,8 +65,12 @@ pub(super) fn vote_at(
         if params.half_disk && (dy <= 0.0 || d2 > r2) || d2 < 1.0 {
             continue;
         }
+        let dot = dx * p.ux + dy * p.uy;
+        if dot * dot < reject_below * d2 {
+            continue;
+        }
         let dist = d2.sqrt();
-        let c = (dx * p.ux + dy * p.uy).abs() / dist;
+        let c = dot.abs() / dist;
         let d = dist / diag;
         match params.rule {
             VoteRule::Eq43 => {

@@ -344,12 +344,14 @@ fn sight_heading(path: &[Point2<f32>], grid: &LocalGrid, half_width_m: f32, sigh
         (-reach..=reach).any(|dr| {
             (-reach..=reach).any(|dc| {
                 let (cc, rr) = (c as i64 + dc, r as i64 + dr);
+                // The cell's value first: most cells are free, and the distance is then
+                // not needed.
                 cc >= 0
                     && rr >= 0
-                    && (grid.cell_center(cc as i32, rr as i32) - p).norm() <= half_width_m
                     && discrete
                         .get(cc as usize, rr as usize)
                         .is_some_and(|v| v >= OCCUPIED)
+                    && (grid.cell_center(cc as i32, rr as i32) - p).norm() <= half_width_m
             })
         })
     };

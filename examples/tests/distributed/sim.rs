@@ -228,41 +228,21 @@ fn a_planner_on_cmd_vel_drives_the_sim_to_the_goal() {
 fn a_sim_without_a_robot_fails_clearly() {
     let ep = endpoint();
     let mut nodes = Nodes::router(&ep);
-    let sim = nodes.node(
-        "sim",
-        &ep,
-        &[
-            "--builtin",
-            "short",
-            "--timeout-ms",
-            "1500",
-            "--retry-ms",
-            "300",
-        ],
-    );
-    let out = nodes.finish(sim, Duration::from_secs(30));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        !out.status.success() && err.contains("localizer") && err.contains("step 1"),
-        "{err}"
-    );
-    // Driven by `cmd_vel`, with no planner.
-    let sim = nodes.node(
-        "sim",
-        &ep,
-        &[
-            "--builtin",
-            "short",
-            "--drive",
-            "cmd-vel",
-            "--timeout-ms",
-            "1500",
-        ],
-    );
-    let out = nodes.finish(sim, Duration::from_secs(30));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        !out.status.success() && err.contains("no cmd_vel within 1500 ms"),
-        "{err}"
-    );
+    // In lockstep the silent node is the localizer; driven by `cmd_vel`, no planner.
+    let lockstep: &[&str] = &["--retry-ms", "300"];
+    let cmd_vel: &[&str] = &["--drive", "cmd-vel"];
+    for (extra, needles) in [
+        (lockstep, &["localizer", "step 1"][..]),
+        (cmd_vel, &["no cmd_vel within 1500 ms"][..]),
+    ] {
+        let mut args = vec!["--builtin", "short", "--timeout-ms", "1500"];
+        args.extend_from_slice(extra);
+        let sim = nodes.node("sim", &ep, &args);
+        let out = nodes.finish(sim, Duration::from_secs(30));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{err}");
+        for n in needles {
+            assert!(err.contains(n), "{n:?} in {err}");
+        }
+    }
 }

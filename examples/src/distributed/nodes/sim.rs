@@ -191,12 +191,7 @@ pub(crate) fn sim_world(
         };
         // The ROS-shaped readings, for other nodes and viewers.
         scans.put(&ros_scan(h.clone(), &frame.scan, scan_time))?;
-        odom.put(&WheelOdometry {
-            header: h.clone(),
-            left_m: frame.wheels_m[0],
-            right_m: frame.wheels_m[1],
-            imu_yaw_rad: Some(frame.imu_yaw_rad),
-        })?;
+        odom.put(&wheel_odometry(h.clone(), &frame))?;
         let f = SimFrame {
             header: h.clone(),
             frame: Some(frame),
@@ -213,13 +208,7 @@ pub(crate) fn sim_world(
         let road = sim
             .observe_road(&pose.localization)
             .map_err(CliError::plain)?;
-        road_out.put(&msg::Road {
-            header: h.clone(),
-            heading_rad: road.road.map(|r| f64::from(r.heading_rad)),
-            lateral_m: road.road.map(|r| f64::from(r.lateral_m)),
-            vp: None,
-            confidence: if road.road.is_some() { 1.0 } else { 0.0 },
-        })?;
+        road_out.put(&ros_road(h.clone(), &road))?;
         let r = SimRoad {
             header: h.clone(),
             road,
@@ -309,12 +298,7 @@ pub(crate) fn sim_cmd_vel(
             frame_id: "base_link".into(),
         };
         let road = sim.observe_road_unlocalized().map_err(CliError::plain)?;
-        odom.put(&WheelOdometry {
-            header: h.clone(),
-            left_m: frame.wheels_m[0],
-            right_m: frame.wheels_m[1],
-            imu_yaw_rad: Some(frame.imu_yaw_rad),
-        })?;
+        odom.put(&wheel_odometry(h.clone(), &frame))?;
         if ground_truth && let Some(g) = sim.ground_truth() {
             let p = sim.pose();
             pose_out.put(&msg::LocPose {
@@ -332,13 +316,7 @@ pub(crate) fn sim_cmd_vel(
                 landmark_matches: 0,
             })?;
         }
-        road_out.put(&msg::Road {
-            header: h.clone(),
-            heading_rad: road.road.map(|r| f64::from(r.heading_rad)),
-            lateral_m: road.road.map(|r| f64::from(r.lateral_m)),
-            vp: None,
-            confidence: if road.road.is_some() { 1.0 } else { 0.0 },
-        })?;
+        road_out.put(&ros_road(h.clone(), &road))?;
         // The scan last: a planner stepping on scans has this step's pose and road by then.
         scans.put(&ros_scan(h.clone(), &frame.scan, config.dt_s as f32))?;
         // The step lasts one period of wall time (from now, if the sim fell behind); every
@@ -387,6 +365,28 @@ pub(crate) fn sim_cmd_vel(
     std::thread::sleep(Duration::from_millis(100));
     b.close();
     Ok(())
+}
+
+/// The ROS-shaped road message of a step's road observation (confidence 1, or 0 for a
+/// drop-out).
+fn ros_road(header: Header, road: &beobot_sim::episode::RoadFrame) -> msg::Road {
+    msg::Road {
+        header,
+        heading_rad: road.road.map(|r| f64::from(r.heading_rad)),
+        lateral_m: road.road.map(|r| f64::from(r.lateral_m)),
+        vp: None,
+        confidence: if road.road.is_some() { 1.0 } else { 0.0 },
+    }
+}
+
+/// The odometry message of a step's wheel travel and IMU yaw.
+fn wheel_odometry(header: Header, frame: &beobot_sim::episode::SensorFrame) -> WheelOdometry {
+    WheelOdometry {
+        header,
+        left_m: frame.wheels_m[0],
+        right_m: frame.wheels_m[1],
+        imu_yaw_rad: Some(frame.imu_yaw_rad),
+    }
 }
 
 fn ros_scan(header: Header, s: &beobot_map::grid::LaserScan, scan_time: f32) -> LaserScan {

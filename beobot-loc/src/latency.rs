@@ -178,7 +178,7 @@ pub fn advance_all_branches(
     let mut expanded = 0usize;
     while let Some((seg, r)) = work.pop() {
         match map.walk(seg, forward, r)? {
-            Walk::Arrived(l) => out.push(l),
+            Walk::Arrived(l) | Walk::DeadEnd { location: l, .. } => out.push(l),
             Walk::Branch {
                 candidates,
                 remaining_m,

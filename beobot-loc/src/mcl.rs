@@ -2,7 +2,8 @@
 //! (dissertation 5.2.1; Fox, Burgard, Dellaert & Thrun 1999, "Monte Carlo localization").
 //!
 //! * Motion: each particle advances by u_t plus Gaussian noise (σ = 3 cm), crossing segment
-//!   ends by the intersection rule (random continuing segment, stay at a dead end).
+//!   ends by the intersection rule (random continuing segment, stay at a dead end; as an
+//!   option a particle a dead end stopped loses weight, [`MclParams::dead_end_sigma_m`]).
 //! * Gist, eq. 5.1: p(z′|x) = (φ_k / Σ_j φ_j) · φ_k for the particle's segment k.
 //! * Landmarks, eq. 5.4: p(z″|x) = Π_j p(o_j|x), each factor the probability that a
 //!   Gaussian draw (σ = 5 % of the map diagonal) is longer than the along-graph distance d
@@ -87,6 +88,17 @@ pub struct MclParams {
     /// Most branches a late landmark location is split into at intersections (8);
     /// 1 ..= [`MAX_BRANCHES`].
     pub max_branches: usize,
+    /// σ of the odometry error, meters, that a particle stopped at a dead end would need;
+    /// 0 (the default, as 5.2.1: a particle stays at a dead end) disables it; 0 ..=
+    /// [`MAX_LENGTH_PARAM_M`]. A particle that a dead end stops `b` meters short of its move
+    /// has its weight multiplied by exp(−b²/2σ²): the robot drove on, so it is not there.
+    /// Without it, particles ahead of the robot wait at the end of the route's last segment
+    /// and can outweigh the robot's cluster before it arrives (beobot-sim's camera mode:
+    /// athletic seed 1 stopped 2.4 m short). With the motion noise's 3 cm the pile goes,
+    /// but the weight it takes lowers the effective sample size at every side road's end:
+    /// more resampling, fewer particles elsewhere, and on the same route a late landmark
+    /// then moved the estimate 7 m behind the robot for a minute, so it is off by default.
+    pub dead_end_sigma_m: f64,
 }
 
 impl Default for MclParams {
@@ -101,6 +113,7 @@ impl Default for MclParams {
             min_effective_fraction: 0.5,
             history_s: 10.0,
             max_branches: 8,
+            dead_end_sigma_m: 0.0,
         }
     }
 }
@@ -163,6 +176,11 @@ impl MclParams {
                 "history_s",
                 self.history_s,
                 (0.0..=MAX_HISTORY_S).contains(&self.history_s),
+            ),
+            (
+                "dead_end_sigma_m",
+                self.dead_end_sigma_m,
+                length(self.dead_end_sigma_m),
             ),
             (
                 "max_branches",
@@ -331,7 +349,8 @@ impl MonteCarloLocalizer {
     }
 
     /// Motion update p(S_t | S_{t−1}, u_t): every particle moves by `u_m` meters plus
-    /// N(0, σ²) noise, following the intersection rule; the motion is recorded at
+    /// N(0, σ²) noise, following the intersection rule (with [`MclParams::dead_end_sigma_m`], one a
+    /// dead end stopped loses weight); the motion is recorded at
     /// `time_s` for latency compensation. |`u_m`| ≤ [`MAX_STEP_M`](crate::latency::MAX_STEP_M);
     /// the time per particle does not grow with the distance
     /// ([`TopologicalMap::advance`]).
@@ -349,15 +368,38 @@ impl MonteCarloLocalizer {
     ) -> Result<(), LocError> {
         self.history.check(time_s, u_m)?;
         let sigma = self.params.motion_sigma_m;
-        let moved = self
-            .particles
-            .iter()
-            .map(|p| {
-                let noise: f64 = rng.sample(StandardNormal);
-                map.advance(*p, u_m + sigma * noise, rng)
-            })
-            .collect::<Result<Vec<_>, _>>()?;
+        let mut moved = Vec::with_capacity(self.particles.len());
+        self.scratch.clear();
+        for p in &self.particles {
+            let noise: f64 = rng.sample(StandardNormal);
+            let a = map.advance_blocked(*p, u_m + sigma * noise, rng)?;
+            moved.push(a.location);
+            self.scratch.push(a.blocked_m);
+        }
         self.particles = moved;
+        let s = self.params.dead_end_sigma_m;
+        if s > 0.0 && self.scratch.iter().any(|&b| b > 0.0) {
+            // ln w − b²/2σ², then back to normalized weights (max subtracted first).
+            let k = 0.5 / (s * s);
+            for (b, w) in self.scratch.iter_mut().zip(&self.weights) {
+                *b = w.ln() - k * *b * *b;
+            }
+            let max = self
+                .scratch
+                .iter()
+                .copied()
+                .fold(f64::NEG_INFINITY, f64::max);
+            if max.is_finite() {
+                let mut sum = 0.0;
+                for (w, l) in self.weights.iter_mut().zip(&self.scratch) {
+                    *w = (l - max).exp();
+                    sum += *w;
+                }
+                for w in &mut self.weights {
+                    *w /= sum;
+                }
+            }
+        }
         self.history.push(time_s, u_m)
     }
 

@@ -344,7 +344,7 @@ proptest! {
         eff in or_default(frac(), 0.5), hist in or_default(f64x(), 10.0),
         branches in or_default(usize_x(), 8), seg in usize_x(), fr in frac(), t in f64x(), u in f64x(),
         phi in prop::collection::vec(f64x(), 0..6), obs_t in f64x(), obs_seg in usize_x(),
-        obs_fr in frac(),
+        obs_fr in frac(), dead_end in or_default(f64x(), 0.03),
     ) {
         let map = ring();
         let mut rng = StdRng::seed_from_u64(4);
@@ -358,6 +358,7 @@ proptest! {
             min_effective_fraction: eff,
             history_s: hist,
             max_branches: branches,
+            dead_end_sigma_m: dead_end,
         };
         let _ = MonteCarloLocalizer::new_uniform(&map, params, &mut rng);
         if let Ok(mut m) = MonteCarloLocalizer::new_at(&map, Location::new(seg, fr), params) {

@@ -46,7 +46,7 @@ mod route;
 #[cfg(test)]
 mod tests;
 
-pub use motion::Walk;
+pub use motion::{Advance, Walk};
 pub use route::{DistanceField, Route, RouteStep, RouteTurn};
 
 /// Largest accepted absolute node coordinate, meters (10 000 km).

@@ -273,3 +273,38 @@ fn hough_one_boundary_alone_gives_no_lateral_offset() {
     // (With a width measured on earlier frames with both boundaries the center is placed
     // from the one; the arithmetic is unit-tested in the road module.)
 }
+
+#[test]
+fn a_road_center_off_the_image_still_gives_the_lateral_offset() {
+    use beobot_vision::road::{Camera, RoadEstimator, RoadMethod};
+    // A 6 m road whose center lies 2.2-2.5 m to one side of the camera (the robot near an
+    // edge): at the center row one boundary meets it over 150 px beyond the image, the
+    // other inside it, so the center falls off the image. `center_x` is null (only a
+    // visible center is reported); the offset is still measured from the two boundaries
+    // (positive when the robot is left of the center, the center then right of it).
+    let base = RoadScene {
+        road_width: 6.0,
+        clutter: false,
+        shadows: false,
+        ..RoadScene::default()
+    };
+    let cam = Camera::new(
+        320,
+        240,
+        base.f,
+        nalgebra::Point2::new(base.cx, base.cy),
+        base.cam_height,
+    )
+    .unwrap();
+    for offset in [-2.2f32, 2.2, 2.5] {
+        let sc = RoadScene { offset, ..base };
+        let e = RoadEstimator::estimate_once(RoadMethod::Hough, cam, &sc.render()).unwrap();
+        assert!(e.left.is_some() && e.right.is_some(), "{e:?}");
+        assert_eq!(e.center_x, None, "{e:?}");
+        let d = e.lateral_offset_m.expect("lateral offset");
+        assert!(
+            (d - offset).abs() < 0.2,
+            "lateral offset {d}, want about {offset}"
+        );
+    }
+}

@@ -240,7 +240,8 @@ fn env(name: &str) -> Option<f32> {
 /// ROAD_KF (k factor), ROAD_MIN_SIZE, ROAD_SIGMA, ROAD_MERGE, ROAD_STRETCH, ROAD_MEANX (row
 /// middle), ROAD_FT/ROAD_FB (fit rows), ROAD_SHARE (segmented share), ROAD_RW/ROAD_RH (work
 /// size); fusion ROAD_BSD/ROAD_RSD (center sd), ROAD_GATE; Gabor ROAD_GAMMA, ROAD_CONF,
-/// ROAD_KONG, ROAD_HALVE, ROAD_STEP; Hough ROAD_ABOVE, ROAD_MIN_EDGELS, ROAD_MIN_FIT.
+/// ROAD_KONG, ROAD_HALVE, ROAD_STEP; Hough ROAD_ABOVE, ROAD_VPSTEP (VP candidate spacing,
+/// degrees), ROAD_THETA (Hough angle step, degrees), ROAD_MIN_EDGELS, ROAD_MIN_FIT.
 fn tuned(m: RoadMethod, cam: &Camera) -> RoadParams {
     let mut p = RoadParams::defaults(m, cam);
     let gabor = match &mut p {
@@ -317,10 +318,16 @@ fn tuned(m: RoadMethod, cam: &Camera) -> RoadParams {
         RoadParams::Fused(f) => Some(&mut f.hough),
         _ => None,
     };
-    if let Some(h) = hough
-        && let Some(k) = env("ROAD_ABOVE")
-    {
-        h.vp.above_weight = k;
+    if let Some(h) = hough {
+        if let Some(k) = env("ROAD_ABOVE") {
+            h.vp.above_weight = k;
+        }
+        if let Some(k) = env("ROAD_VPSTEP") {
+            h.vp.step_deg = k;
+        }
+        if let Some(k) = env("ROAD_THETA") {
+            h.hough.theta = k.to_radians();
+        }
     }
     if let RoadParams::Hough(h) = &mut p {
         if let Some(k) = env("ROAD_MIN_EDGELS") {

@@ -43,6 +43,72 @@ fn with_particles(
 }
 
 #[test]
+fn a_particle_stopped_at_a_dead_end_loses_weight() {
+    // Hand-worked, no motion noise: two particles 0.1 m and 5 m before the line's end
+    // (a dead end), one 0.5 m move. The first is stopped 0.4 m short: weight ratio
+    // exp(-0.4² / (2·0.1²)) = exp(-8).
+    let map = line();
+    let params = MclParams {
+        motion_sigma_m: 0.0,
+        dead_end_sigma_m: 0.1,
+        ..MclParams::default()
+    };
+    let mut rng = StdRng::seed_from_u64(0);
+    let mut m = with_particles(&map, &[at(99.9), at(95.0)], params);
+    m.predict(&map, 0.1, 0.5, &mut rng).unwrap();
+    assert_eq!(m.particles()[0], Location::new(1, 1.0));
+    let ratio = m.weights()[0] / m.weights()[1];
+    assert!((ratio - (-8.0f64).exp()).abs() < 1e-12, "{:?}", m.weights());
+    assert!((m.weights().iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    // Disabled (0): both keep their weight, as the plain intersection rule has it.
+    let mut m = with_particles(
+        &map,
+        &[at(99.9), at(95.0)],
+        MclParams {
+            dead_end_sigma_m: 0.0,
+            ..params
+        },
+    );
+    m.predict(&map, 0.1, 0.5, &mut rng).unwrap();
+    assert_eq!(m.weights(), &[0.5, 0.5]);
+}
+
+#[test]
+fn the_estimate_does_not_run_ahead_onto_a_dead_end_pile() {
+    // The robot drives 1 m/s, 10 Hz, from 96 m towards the line's end (a dead end). A
+    // fifth of the particles already waits at the end, each with more weight than one at
+    // the robot (an earlier observation favored it). Driving on is evidence against the
+    // pile: with the dead-end weight the best particle is with the robot after one step;
+    // with the plain rule (0) the pile stays best, 4 m ahead.
+    let map = line();
+    let run = |dead_end_sigma_m: f64| {
+        let params = MclParams {
+            dead_end_sigma_m,
+            ..MclParams::default()
+        };
+        let locs: Vec<Location> = (0..100)
+            .map(|i| at(if i % 5 == 0 { 100.0 } else { 96.0 }))
+            .collect();
+        let mut m = with_particles(&map, &locs, params);
+        for (i, w) in m.weights.iter_mut().enumerate() {
+            *w = if i % 5 == 0 { 0.02 } else { 0.0075 };
+        }
+        let mut rng = StdRng::seed_from_u64(3);
+        let mut ahead = Vec::new();
+        for k in 1..=10 {
+            m.predict(&map, 0.1 * f64::from(k), 0.1, &mut rng).unwrap();
+            let est = m.estimate(&map, EstimateKind::Best).unwrap();
+            ahead.push(along(est.location) - (96.0 + 0.1 * f64::from(k)));
+        }
+        ahead
+    };
+    let with = run(0.03);
+    assert!(with.iter().all(|a| a.abs() < 0.2), "{with:.2?}");
+    let without = run(0.0);
+    assert!(without.iter().all(|a| *a > 2.9), "{without:.2?}");
+}
+
+#[test]
 fn gist_update_matches_eq_5_1() {
     let map = line();
     let mut m = with_particles(

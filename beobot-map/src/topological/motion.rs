@@ -38,15 +38,60 @@ impl TopologicalMap {
         &self,
         loc: Location,
         distance_m: f64,
-        mut choose: C,
+        choose: C,
     ) -> Result<Location, TopologicalMapError>
+    where
+        C: FnMut(&[usize]) -> usize,
+    {
+        self.advance_blocked_with(loc, distance_m, choose)
+            .map(|a| a.location)
+    }
+
+    /// [`advance_with`](Self::advance_with), also reporting how many meters of the move a
+    /// dead end stopped ([`Advance::blocked_m`]; 0 when the move was made in full). A
+    /// localizer uses it to tell a hypothesis that waits at a dead end while the robot
+    /// drives on.
+    ///
+    /// # Errors
+    /// As [`advance_with`](Self::advance_with).
+    ///
+    /// ```
+    /// use beobot_map::topological::{Location, TopologicalMap};
+    /// use nalgebra::Point2;
+    /// let map = TopologicalMap::new(
+    ///     vec![Point2::new(0.0, 0.0), Point2::new(10.0, 0.0)], vec![[0, 1]], vec![vec![0]],
+    /// ).unwrap();
+    /// let a = map.advance_blocked_with(Location::new(0, 0.8), 3.0, |_| 0).unwrap();
+    /// assert_eq!(a.location, Location::new(0, 1.0));
+    /// assert!((a.blocked_m - 1.0).abs() < 1e-9); // 2 m to the end, 1 m stopped there
+    /// ```
+    pub fn advance_blocked_with<C>(
+        &self,
+        loc: Location,
+        distance_m: f64,
+        mut choose: C,
+    ) -> Result<Advance, TopologicalMapError>
     where
         C: FnMut(&[usize]) -> usize,
     {
         let (mut seg, forward, mut remaining) = self.start_move(loc, distance_m)?;
         for _ in 0..=MAX_BRANCH_CHOICES {
             match self.walk(seg, forward, remaining)? {
-                Walk::Arrived(l) => return Ok(l),
+                Walk::Arrived(location) => {
+                    return Ok(Advance {
+                        location,
+                        blocked_m: 0.0,
+                    });
+                }
+                Walk::DeadEnd {
+                    location,
+                    blocked_m,
+                } => {
+                    return Ok(Advance {
+                        location,
+                        blocked_m,
+                    });
+                }
                 Walk::Branch {
                     candidates,
                     remaining_m,
@@ -85,8 +130,8 @@ impl TopologicalMap {
     }
 
     /// Follows a move from the entry end of `segment` (see [`start_move`](Self::start_move))
-    /// through every intersection with a single continuation, until it arrives (inside a
-    /// segment, or at a dead end) or reaches a node with several continuing segments. Loops
+    /// through every intersection with a single continuation, until it arrives inside a
+    /// segment ([`Walk::Arrived`]), runs into a dead end ([`Walk::DeadEnd`]) or reaches a node with several continuing segments. Loops
     /// without choices are handled arithmetically, so the time is O(segments), whatever
     /// `remaining_m`.
     ///
@@ -135,7 +180,10 @@ impl TopologicalMap {
             match next.len() {
                 0 => {
                     let end = if forward { 1.0 } else { 0.0 };
-                    return Ok(Walk::Arrived(Location::new(seg, end)));
+                    return Ok(Walk::DeadEnd {
+                        location: Location::new(seg, end),
+                        blocked_m: r,
+                    });
                 }
                 1 => {}
                 _ => {
@@ -179,6 +227,31 @@ impl TopologicalMap {
     ) -> Result<Location, TopologicalMapError> {
         self.advance_with(loc, distance_m, |c| rng.random_range(0..c.len()))
     }
+
+    /// [`advance_blocked_with`](Self::advance_blocked_with) choosing uniformly among
+    /// continuing segments with the caller's RNG, as [`advance`](Self::advance) does (the
+    /// same draws, so both give the same location).
+    ///
+    /// # Errors
+    /// As [`advance`](Self::advance).
+    pub fn advance_blocked<R: Rng + ?Sized>(
+        &self,
+        loc: Location,
+        distance_m: f64,
+        rng: &mut R,
+    ) -> Result<Advance, TopologicalMapError> {
+        self.advance_blocked_with(loc, distance_m, |c| rng.random_range(0..c.len()))
+    }
+}
+
+/// Where a move along the map ended ([`TopologicalMap::advance_blocked_with`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Advance {
+    /// The location reached.
+    pub location: Location,
+    /// Meters of the move not made because it ran into a dead end (the location is then
+    /// that end); 0 otherwise. Never negative.
+    pub blocked_m: f64,
 }
 
 /// Where [`TopologicalMap::walk`] stopped.
@@ -186,6 +259,13 @@ impl TopologicalMap {
 pub enum Walk<'a> {
     /// The move ends here.
     Arrived(Location),
+    /// The move ran into a dead end (a node no segment continues from) and stops there.
+    DeadEnd {
+        /// The dead end: fraction 1 moving forward, 0 moving backward.
+        location: Location,
+        /// Meters of the move left when it reached the dead end (0 or more).
+        blocked_m: f64,
+    },
     /// The move reached a node with several continuing segments (entered at the same end
     /// as the one it left by: their start when moving forward, their end when backward).
     Branch {

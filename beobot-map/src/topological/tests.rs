@@ -244,6 +244,34 @@ fn advance_follows_the_intersection_rule() {
 }
 
 #[test]
+fn advance_reports_the_meters_a_dead_end_stopped() {
+    let map = t_map();
+    // The north branch (segment 1, 5 m) ends nowhere: from 2.5 m along, 100 m forward
+    // stops after 2.5 m, 97.5 m blocked.
+    let a = map
+        .advance_blocked_with(Location::new(1, 0.5), 100.0, |_| 0)
+        .unwrap();
+    assert_eq!(a.location, Location::new(1, 1.0));
+    assert!((a.blocked_m - 97.5).abs() < 1e-9, "{a:?}");
+    // Backwards past the west start (5 m behind): 1 m blocked.
+    let a = map
+        .advance_blocked_with(Location::new(0, 0.5), -6.0, |_| 0)
+        .unwrap();
+    assert_eq!(a.location, Location::new(0, 0.0));
+    assert!((a.blocked_m - 1.0).abs() < 1e-9, "{a:?}");
+    // Through the junction onto a branch, or inside a segment: nothing blocked.
+    let a = map
+        .advance_blocked_with(Location::new(0, 0.5), 8.0, |_| 1)
+        .unwrap();
+    assert_eq!((a.location, a.blocked_m), (Location::new(2, 0.6), 0.0));
+    // Exactly to the dead end: arrived, nothing blocked.
+    let a = map
+        .advance_blocked_with(Location::new(1, 0.5), 2.5, |_| 0)
+        .unwrap();
+    assert_eq!((a.location, a.blocked_m), (Location::new(1, 1.0), 0.0));
+}
+
+#[test]
 fn advance_random_takes_every_branch() {
     let map = t_map();
     let mut rng = StdRng::seed_from_u64(7);
@@ -517,6 +545,22 @@ proptest! {
         if (0.0..=len).contains(&target) {
             prop_assert_eq!(moved.segment, a.segment);
             prop_assert!((moved.fraction * len - target).abs() < 1e-9 * len.max(1.0));
+        }
+    }
+
+    #[test]
+    fn blocked_advance_agrees_with_advance(
+        (map, a, _b) in arb_map_and_locations(),
+        d in -3.0e3f64..3.0e3,
+        seed in any::<u64>(),
+    ) {
+        let moved = map.advance(a, d, &mut StdRng::seed_from_u64(seed)).unwrap();
+        let b = map.advance_blocked(a, d, &mut StdRng::seed_from_u64(seed)).unwrap();
+        prop_assert_eq!(b.location, moved);
+        prop_assert!(b.blocked_m >= 0.0 && b.blocked_m <= d.abs() + 1e-9);
+        // Something blocked only at a segment's end.
+        if b.blocked_m > 0.0 {
+            prop_assert!(moved.fraction == 0.0 || moved.fraction == 1.0);
         }
     }
 

@@ -206,6 +206,12 @@ fn center(width: u32, height: u32) -> Point2<f32> {
     )
 }
 
+/// How far from the principal point, in image widths, a road center outside the image still
+/// gives [`RoadEstimate::lateral_offset_m`] (1.5: a Beobot robot 2 m off the middle of a 6 m
+/// road puts it about 0.8 widths out; farther, two nearly parallel boundaries meet the row
+/// too far out to trust).
+pub const OFF_IMAGE_CENTER_SPAN: f32 = 1.5;
+
 /// The row every estimator reports its road center on: the top of the bottom 15 % of the
 /// image, the region estimator's read-out row (8 of 60 rows above the bottom, 4.2.1).
 #[must_use]
@@ -305,7 +311,9 @@ pub struct RoadEstimate {
     /// `center_y` (meters): positive when the robot is left of the road center (the center
     /// then lies right of the camera, [`Camera::lateral_m`]). `None` where the center is
     /// not measured: the Hough method without a boundary, or with one and no recent road
-    /// width, assumes it.
+    /// width, assumes it. A center the boundaries put outside the image (the robot near one
+    /// side of a wide road), within [`OFF_IMAGE_CENTER_SPAN`] image widths of the principal
+    /// point, still gives the offset while `center_x` is `None`.
     pub lateral_offset_m: Option<f32>,
     /// Share of the outputs found, in [0, 1]: VP, both boundaries and center count a third
     /// each (the region method: center 1).
@@ -556,6 +564,12 @@ impl RoadEstimator {
                 e
             }
         };
+        // A center off the image (the robot near one side of the road, whose middle the
+        // lens does not see at the bottom rows) is still where the boundaries meet that row:
+        // it gives the lateral offset, while `center_x` reports only a visible center.
+        let measured = e.center_x.filter(|c| {
+            c.is_finite() && (c - cam.principal.x).abs() <= OFF_IMAGE_CENTER_SPAN * w as f32
+        });
         e.center_x = e
             .center_x
             .filter(|c| c.is_finite() && (0.0..=(w - 1) as f32).contains(c));
@@ -566,8 +580,7 @@ impl RoadEstimator {
         let horizon = e.vp.map_or(cam.principal.y, |v| v.y);
         // An assumed center (the robot centered on the road) is not measured: it gives no
         // lateral offset, so a steering loop does not take it for a zero error.
-        e.lateral_offset_m = e
-            .center_x
+        e.lateral_offset_m = measured
             .filter(|_| !assumed)
             .and_then(|c| cam.lateral_m(c, e.center_y, horizon));
         Ok(e)

@@ -22,16 +22,26 @@
 //! Two further departures from `BeobotBrainMT` were found. Its center-surround repeats each
 //! surround pixel over the center pixels it covers (the toolkit's `centerSurround`) where we
 //! interpolated: that is the default now (tune half NSS 0.943 -> 0.963; held-out 1.013 ->
-//! 1.031). Its centers are at levels 1..3 (for frames already scaled to 160x120; ours 0..2),
+//! 1.031). It brings each center-surround map to the map level with the toolkit's bilinear
+//! `rescale`, which at a shrink of 4 averages the middle 2x2 pixels of each 4x4 block, where
+//! we averaged the whole block: that is the default now too (tune 0.963 -> 0.965; held-out
+//! 1.031 -> 1.027, within the spread of a 50-image half). Its centers are at levels 1..3 (for frames already scaled to 160x120; ours 0..2),
 //! with pyramid sides that stop at 1 pixel: `SaliencyParams::brain_mt_levels` (tune NSS
 //! 0.972) is not the default because its coarser maps lose the tracked regions on the real
 //! sequence of `tests/tracker_sequence.rs`. The default stays short of the issue's NSS 1.05
 //! on the held-out half. What raises NSS further was not made the default because Beobot did
 //! not compute it: smoothing the map as fixation benchmarks do for every model
-//! (`fixation_prediction`, held-out 1.109), a coarser map level (level 3: tune about 1.0) or a
-//! smaller work image. Dropping the border attenuation (`BeobotBrainMT` has none on the
-//! center-surround maps) lowers the tune NSS to 0.915, so the SaliencyToolbox attenuation
-//! stays on; running on the robot's 160 px instead of the fixtures' 256 px lowers it too.
+//! (`fixation_prediction`, held-out 1.106), a coarser map level (level 3: tune about 1.0) or a
+//! smaller work image. The toolkit's `centerSurround` attenuates a border of `max(w, h) / 20`
+//! pixels of each center-surround map at the center level's resolution; moving the
+//! attenuation there from the map level (SaliencyToolbox `attenuateBorders`, ours) lowers the
+//! tune NSS to 0.962 with centers 0..2 (0.978 with BeobotBrainMT's centers 1..3), and
+//! dropping it lowers it to 0.915, so ours stays. Running on the robot's 160 px instead of
+//! the fixtures' 256 px lowers the tune NSS too (0.922; 0.947 with centers 1..3), and so
+//! does 320 px with centers 1..3 (0.908; 0.970 with 0..2). The color opponency (INVT
+//! `getRGBY`, luminance threshold 25.5), the local-max N(.) (INVT `maxNormalizeStd`), the
+//! background noise, the renormalized pyramid borders and the four orientations of the
+//! oriented pyramid were checked against the toolkit and match it.
 //!
 //! `cargo test -p beobot-vision --test mit1003_saliency -- --nocapture` prints the table.
 
@@ -274,7 +284,7 @@ fn mit1003_saliency_beats_spectral_residual_and_the_prior_beats_the_center() {
     let (it, it_prior) = (get("iterative N(.)"), get("iterative N(.) + prior"));
     let (sr, gauss) = (get("spectral residual"), get("centered Gaussian"));
     // Held-out half. Issue targets for the Beobot configuration: AUC-Judd >= 0.75 and
-    // NSS >= 1.05. Measured 0.779 / 1.031: AUC-Judd is met, NSS falls short by 0.02 (the
+    // NSS >= 1.05. Measured 0.779 / 1.027: AUC-Judd is met, NSS falls short by 0.02 (the
     // bound below is today's figure less 0.01, so a regression fails); both beat spectral
     // residual (0.726 / 0.855).
     assert!(ours.auc >= 0.75, "AUC-Judd {:.4}", ours.auc);
@@ -285,7 +295,7 @@ fn mit1003_saliency_beats_spectral_residual_and_the_prior_beats_the_center() {
         "{ours:?} vs {sr:?}"
     );
     // With the center-bias prior: AUC-Judd >= 0.80 and CC above the centered Gaussian's
-    // (measured 0.849, CC 0.449 vs 0.405).
+    // (measured 0.848, CC 0.447 vs 0.405).
     assert!(prior.auc >= 0.80, "AUC-Judd {:.4}", prior.auc);
     assert!(
         prior.cc > gauss.cc + 0.02,
@@ -293,8 +303,8 @@ fn mit1003_saliency_beats_spectral_residual_and_the_prior_beats_the_center() {
         prior.cc,
         gauss.cc
     );
-    // Smoothed as fixation benchmarks do (measured 0.809 / 1.109 / 0.335; with the prior
-    // 0.850, CC 0.447): every target met. Its KL (1.72) stays above spectral residual's
+    // Smoothed as fixation benchmarks do (measured 0.809 / 1.106 / 0.334; with the prior
+    // 0.850, CC 0.446): every target met. Its KL (1.72) stays above spectral residual's
     // (1.67): the sparse map puts near-zero mass where some fixations land.
     assert!(smooth.auc >= 0.75, "AUC-Judd {:.4}", smooth.auc);
     assert!(smooth.nss >= 1.05, "NSS {:.4}", smooth.nss);
@@ -304,7 +314,7 @@ fn mit1003_saliency_beats_spectral_residual_and_the_prior_beats_the_center() {
         smooth_prior.cc > gauss.cc + 0.02,
         "{smooth_prior:?} vs {gauss:?}"
     );
-    // The iterative N(.) alternative (measured 0.750 / 0.885; with the prior 0.797, CC 0.360):
+    // The iterative N(.) alternative (measured 0.750 / 0.884; with the prior 0.798, CC 0.359):
     // worse than the default on both location metrics.
     assert!(it.auc >= 0.74 && it.nss > sr.nss, "{it:?}");
     assert!(ours.nss > it.nss + 0.1, "{ours:?} vs {it:?}");

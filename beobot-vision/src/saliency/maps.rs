@@ -35,6 +35,17 @@ pub(crate) fn resample(src: &FloatImage, dw: u32, dh: u32) -> FloatImage {
     FloatImage::from_raw(dw, dh, out).expect("size")
 }
 
+/// A center-surround map brought to the map level as `BeobotBrainMT` does (INVT `rescale`,
+/// bilinear with pixel-center alignment, `src = (x + 0.5) * w / dw - 0.5`): shrinking by 4
+/// averages the middle 2x2 of each 4x4 block rather than all 16 pixels, by 2 it averages
+/// each 2x2 block, and a coarser center level is interpolated up.
+pub(crate) fn rescale_bilinear(src: &FloatImage, dw: u32, dh: u32) -> FloatImage {
+    let (w, h) = (src.width() as usize, src.height() as usize);
+    let mut out = vec![0.0f32; dw as usize * dh as usize];
+    resize_bilinear_raw(src.as_raw(), w, h, dw as usize, dh as usize, &mut out);
+    FloatImage::from_raw(dw, dh, out).expect("size")
+}
+
 /// `|center - upsample(surround)|`, the surround brought to the center's size as `mode` says.
 pub(crate) fn center_surround(
     center: &FloatImage,
@@ -152,7 +163,7 @@ pub(crate) fn channel_maps(
     for &c in &params.center_levels {
         for &d in &params.deltas {
             let cs = center_surround(levels[c], levels[c + d], params.surround_resampling);
-            let at_map = resample(&cs, map_size.0, map_size.1);
+            let at_map = rescale_bilinear(&cs, map_size.0, map_size.1);
             let mut n = at_map.as_raw().clone();
             if params.attenuate_borders {
                 attenuate_borders(&mut n, mw, mh);

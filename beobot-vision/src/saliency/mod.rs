@@ -10,7 +10,9 @@
 //! surround pixel repeated over the center pixels it covers as the toolkit's
 //! `centerSurround` does ([`SurroundResampling`]; toolkit practice for the color maps too:
 //! `|RG(c) - RG(s)|`). Pyramid sides stop at 1 pixel, so the coarsest surrounds of a small
-//! frame are 1x1. Each map is brought to the map level, its borders attenuated,
+//! frame are 1x1. Each map is brought to the map level by bilinear interpolation (the
+//! toolkit's `rescale`, pixel centers aligned; a shrink by 4 averages the middle 2x2 of each
+//! 4x4 block), its borders attenuated,
 //! normalized with N(.) in `[0, 10]`, and summed into the sub-channel's conspicuity map; the
 //! toolkit's background noise is added (a uniform value in `[0, 1e-5 * range)` on every map
 //! pixel away from a border of `min(w, h) / 10`, drawn from a seeded generator so results are
@@ -28,11 +30,11 @@
 //!
 //! Measured on the 100 MIT1003 images of `testdata/saliency` (fixture size, 256 px on the
 //! longer side; held-out half, figures in `tests/mit1003_saliency.rs`): the default map
-//! scores AUC-Judd 0.779 / NSS 1.031 / CC 0.305 (spectral residual 0.726 / 0.855 / 0.249),
-//! with the center-bias prior 0.849 / 1.490 / 0.449 (a centered Gaussian alone:
-//! 0.835 / 1.318 / 0.405); the iterative N(.) 0.750 / 0.885 / 0.253; the surround
-//! interpolated instead of repeated 0.775 / 1.013 / 0.300. Smoothed for fixation
-//! prediction ([`SaliencyParams::fixation_prediction`]) it scores 0.809 / 1.109 / 0.335.
+//! scores AUC-Judd 0.779 / NSS 1.027 / CC 0.304 (spectral residual 0.726 / 0.855 / 0.249),
+//! with the center-bias prior 0.848 / 1.484 / 0.447 (a centered Gaussian alone:
+//! 0.835 / 1.318 / 0.405); the iterative N(.) 0.750 / 0.884 / 0.252; the surround
+//! interpolated instead of repeated 0.775 / 1.008 / 0.298. Smoothed for fixation
+//! prediction ([`SaliencyParams::fixation_prediction`]) it scores 0.809 / 1.106 / 0.334.
 //! See also [`SaliencyParams::gabor_local_max`] and [`SaliencyParams::brain_mt_levels`].
 //!
 //! For the distributed computation of dissertation 2.5.2.2 (Table 2.9), [`sub_channel_maps`]

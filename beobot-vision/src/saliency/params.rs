@@ -122,8 +122,11 @@ pub struct SaliencyParams {
     /// Linearly attenuate a border of `round(max(w, h) / 20)` map pixels of every feature map
     /// before N(.) (SaliencyToolbox `attenuateBorders`): the `k`-th row or
     /// column from the edge (k = 1..b) is multiplied by `k / (b + 1)`. Default true.
-    /// INVT's `BeobotBrainMT` attenuates only the oriented levels; without this step the
-    /// map predicts fixations worse (MIT1003 tune half NSS 0.915 against 0.963), as people
+    /// INVT's `BeobotBrainMT` attenuates the oriented levels (`OrientedParams::border`) and,
+    /// in the toolkit's `centerSurround`, a border of `max(w, h) / 20` pixels of every
+    /// center-surround map at the center level's resolution; attenuating at the map level
+    /// instead predicts fixations a little better (MIT1003 tune half NSS 0.965 against
+    /// 0.962), and without any attenuation the map predicts them worse (0.915), as people
     /// rarely look at the frame's edge.
     pub attenuate_borders: bool,
     /// Weight of the flicker sub-channel when a previous frame is given
@@ -186,7 +189,7 @@ impl SaliencyParams {
     /// Beobot's configuration with one iteration of the iterative difference-of-Gaussians
     /// N(.) of Itti & Koch 2001 (INVT `maxNormalizeFancy`) instead of the local-maxima one.
     /// It keeps more of the textured background and predicts fixations worse (MIT1003
-    /// held-out half: AUC-Judd 0.750 / NSS 0.885 against 0.779 / 1.031 for the default).
+    /// held-out half: AUC-Judd 0.750 / NSS 0.884 against 0.779 / 1.027 for the default).
     #[must_use]
     pub fn iterative() -> Self {
         Self {
@@ -221,7 +224,7 @@ impl SaliencyParams {
 
     /// The center levels of INVT's `BeobotBrainMT`, `[1, 2, 3]` (surrounds 4 to 7, which
     /// shrink to 1x1 on a 160x120 frame), the rest as the default. Its maps are coarser:
-    /// MIT1003 tune half NSS 0.972 against 0.963 for the default, but on the tracker's real
+    /// MIT1003 tune half NSS 0.972 against 0.965 for the default, but on the tracker's real
     /// sequence (`tests/tracker_sequence.rs`) the most salient region is lost after one frame
     /// instead of followed through all eight.
     #[must_use]

@@ -1,6 +1,6 @@
 //! Unit tests and properties of the saliency module.
 
-use super::maps::{center_surround, resample};
+use super::maps::{center_surround, resample, rescale_bilinear};
 use super::pyramids::{base_channels, fused_level1};
 use super::*;
 use crate::channels::BEOBOT_LUMINANCE_THRESHOLD;
@@ -34,6 +34,25 @@ fn center_surround_hand_values() {
     let m = FloatImage::from_raw(4, 2, vec![1.0, 3.0, 5.0, 7.0, 1.0, 3.0, 5.0, 7.0]).unwrap();
     assert_eq!(resample(&m, 2, 1).into_raw(), vec![2.0, 6.0]);
     let _ = Luma([0.0f32]);
+}
+
+#[test]
+fn center_surround_maps_reach_the_map_level_bilinearly() {
+    // The toolkit's `rescale`: shrinking 8x4 to 2x1 samples at x = 1.5 and 5.5, y = 1.5, the
+    // mean of the middle 2x2 pixels of each 4x4 block (not of all 16).
+    let m = FloatImage::from_fn(8, 4, |x, y| Luma([(x + 10 * y) as f32]));
+    assert_eq!(rescale_bilinear(&m, 2, 1).into_raw(), vec![16.5, 20.5]);
+    // Halving averages each 2x2 block, as block averaging does.
+    let h = FloatImage::from_raw(4, 2, vec![1.0, 3.0, 5.0, 7.0, 1.0, 3.0, 5.0, 7.0]).unwrap();
+    assert_eq!(rescale_bilinear(&h, 2, 1).into_raw(), vec![2.0, 6.0]);
+    // The same size is a copy; a coarser map is interpolated up (x = 0.25, 0.75 -> clamped,
+    // then between the two pixels).
+    assert_eq!(rescale_bilinear(&h, 4, 2), h);
+    let s = FloatImage::from_raw(2, 1, vec![2.0, 6.0]).unwrap();
+    assert_eq!(
+        rescale_bilinear(&s, 4, 1).into_raw(),
+        vec![2.0, 3.0, 5.0, 6.0]
+    );
 }
 
 #[test]

@@ -15,7 +15,10 @@
 //! `(cos(theta + 90 deg), sin(theta + 90 deg))`.
 
 use crate::VisionError;
-use crate::pyramid::{FloatImage, check_image, min_size_for_levels, separable_filter_raw};
+use crate::pyramid::{
+    FloatImage, check_image, min_size_for_levels, separable_cols, separable_filter_raw,
+    separable_rows,
+};
 
 /// The 9-tap binomial low-pass `[1 8 28 56 70 56 28 8 1] / 256` (INVT `lowPass9`).
 pub const LOWPASS9: [f32; 9] = [
@@ -100,6 +103,119 @@ fn decimate(src: &[f32], w: usize, h: usize) -> (Vec<f32>, usize, usize) {
     (out, w2, h2)
 }
 
+/// The carrier `(kx, ky)` of angle `theta` (radians per pixel along x and y), each rounded
+/// to `f32` and set to exactly 0 below 1e-6: a carrier then depends on its own angle only,
+/// and angles whose x components agree to `f32` precision (45 and 135 degrees) share their
+/// row passes exactly, whichever set of angles is filtered.
+fn carrier(theta: f32, k: f32) -> (f32, f32) {
+    let dir = f64::from(theta) + std::f64::consts::FRAC_PI_2;
+    let k = f64::from(k);
+    let snap = |v: f64| if v.abs() < 1e-6 { 0.0 } else { v as f32 };
+    (snap(k * dir.cos()), snap(k * dir.sin()))
+}
+
+/// `(cos, sin)` of `kf * (i - n / 2)` for `i` in `0..n` (phase origin at the center).
+fn phase_table(kf: f32, n: usize) -> Vec<(f32, f32)> {
+    let (k, c) = (f64::from(kf), (n / 2) as f64);
+    (0..n)
+        .map(|i| {
+            let a = k * (i as f64 - c);
+            (a.cos() as f32, a.sin() as f32)
+        })
+        .collect()
+}
+
+/// The row (x) passes of one level for the x carrier `kx`: `R[g L cos(kx x)]` and, unless
+/// `kx` is 0, `R[g L sin(kx x)]`. The carrier factorises, `cos(kx x + ky y) = cos(kx x)
+/// cos(ky y) - sin(kx x) sin(ky y)`, and the y factors are constant along a row, so these two
+/// passes serve every angle with this `kx` ([`energy_from_rows`]).
+struct RowPasses {
+    rc: Vec<f32>,
+    rs: Option<Vec<f32>>,
+}
+
+fn row_passes(src: &[f32], w: usize, h: usize, kx: f32, gain: f32, sc: &mut Scratch) -> RowPasses {
+    let col = phase_table(kx, w);
+    let Scratch { tmp, pool, .. } = sc;
+    let mut pass = |sine: bool| {
+        tmp.clear();
+        for row in src.chunks_exact(w) {
+            if sine {
+                tmp.extend(row.iter().zip(&col).map(|(&v, &(_, s))| gain * v * s));
+            } else {
+                tmp.extend(row.iter().zip(&col).map(|(&v, &(c, _))| gain * v * c));
+            }
+        }
+        // Every sample is written by the pass: a pooled buffer from a larger level only
+        // shrinks, so nothing is zeroed after the frame's first level.
+        let mut out = pool.pop().unwrap_or_default();
+        out.resize(w * h, 0.0);
+        separable_rows(tmp, w, h, &LOWPASS9, &mut out);
+        out
+    };
+    let rc = pass(false);
+    let rs = (kx != 0.0).then(|| pass(true));
+    RowPasses { rc, rs }
+}
+
+/// Buffers of the oriented filter, reused across the angles and levels of a frame.
+#[derive(Default)]
+pub(crate) struct Scratch {
+    tmp: Vec<f32>,
+    pool: Vec<Vec<f32>>,
+    planes: Planes,
+}
+
+/// Scratch planes of [`energy_from_rows`], reused across the angles and levels of a frame.
+#[derive(Default)]
+struct Planes {
+    re: Vec<f32>,
+    im: Vec<f32>,
+    lr: Vec<f32>,
+    li: Vec<f32>,
+}
+
+/// The oriented energy for the y carrier `ky` from the row passes of its `kx`:
+/// `re = cos(ky y) Rc - sin(ky y) Rs`, `im = sin(ky y) Rc + cos(ky y) Rs`, both column-passed,
+/// `sqrt(re^2 + im^2)`, borders attenuated.
+fn energy_from_rows(
+    rows: &RowPasses,
+    w: usize,
+    h: usize,
+    ky: f32,
+    params: &OrientedParams,
+    p: &mut Planes,
+) -> Vec<f32> {
+    let tab = phase_table(ky, h);
+    p.re.clear();
+    p.im.clear();
+    for (j, &(cy, sy)) in tab.iter().enumerate() {
+        let c = &rows.rc[j * w..(j + 1) * w];
+        match &rows.rs {
+            Some(rs) => {
+                let s = &rs[j * w..(j + 1) * w];
+                p.re.extend(c.iter().zip(s).map(|(&a, &b)| cy * a - sy * b));
+                p.im.extend(c.iter().zip(s).map(|(&a, &b)| sy * a + cy * b));
+            }
+            None => {
+                p.re.extend(c.iter().map(|&a| cy * a));
+                p.im.extend(c.iter().map(|&a| sy * a));
+            }
+        }
+    }
+    p.lr.resize(w * h, 0.0);
+    p.li.resize(w * h, 0.0);
+    separable_cols(&p.re, w, h, &LOWPASS9, &mut p.lr);
+    separable_cols(&p.im, w, h, &LOWPASS9, &mut p.li);
+    let mut out: Vec<f32> =
+        p.lr.iter()
+            .zip(&p.li)
+            .map(|(&a, &b)| (a * a + b * b).sqrt())
+            .collect();
+    attenuate_border_px(&mut out, w, h, params.border);
+    out
+}
+
 /// Oriented energy of one (Laplacian) level at angle `theta` (radians), raw slices.
 pub(crate) fn oriented_filter_raw(
     src: &[f32],
@@ -108,43 +224,43 @@ pub(crate) fn oriented_filter_raw(
     theta: f32,
     params: &OrientedParams,
 ) -> Vec<f32> {
-    let dir = f64::from(theta) + std::f64::consts::FRAC_PI_2;
-    let k = f64::from(params.carrier);
-    let (kx, ky) = (k * dir.cos(), k * dir.sin());
-    let (w2, h2) = ((w / 2) as f64, (h / 2) as f64);
-    // cos(a + b) and sin(a + b) from per-column and per-row tables: 2 (w + h) sin/cos calls
-    // instead of 2 w h.
-    let col: Vec<(f32, f32)> = (0..w)
-        .map(|i| {
-            let a = kx * (i as f64 - w2);
-            (a.cos() as f32, a.sin() as f32)
+    oriented_angles_raw(src, w, h, &[theta], params, &mut Scratch::default())
+        .pop()
+        .expect("one angle")
+}
+
+/// Oriented energies of one level at each of `angles`, the row passes computed once per
+/// distinct x carrier (5 row passes instead of 8 for the four orientations); every map is
+/// bit for bit what [`oriented_filter_raw`] gives for its angle alone.
+pub(crate) fn oriented_angles_raw(
+    src: &[f32],
+    w: usize,
+    h: usize,
+    angles: &[f32],
+    params: &OrientedParams,
+    sc: &mut Scratch,
+) -> Vec<Vec<f32>> {
+    let mut cache: Vec<(u32, RowPasses)> = Vec::new();
+    let out = angles
+        .iter()
+        .map(|&t| {
+            let (kx, ky) = carrier(t, params.carrier);
+            let i = match cache.iter().position(|(b, _)| *b == kx.to_bits()) {
+                Some(i) => i,
+                None => {
+                    let rows = row_passes(src, w, h, kx, params.gain, sc);
+                    cache.push((kx.to_bits(), rows));
+                    cache.len() - 1
+                }
+            };
+            energy_from_rows(&cache[i].1, w, h, ky, params, &mut sc.planes)
         })
         .collect();
-    let row: Vec<(f32, f32)> = (0..h)
-        .map(|j| {
-            let a = ky * (j as f64 - h2);
-            (a.cos() as f32, a.sin() as f32)
-        })
-        .collect();
-    let g = params.gain;
-    let (mut re, mut im) = (vec![0.0f32; w * h], vec![0.0f32; w * h]);
-    for (j, &(cy, sy)) in row.iter().enumerate() {
-        let s = &src[j * w..(j + 1) * w];
-        let (r, m) = (&mut re[j * w..(j + 1) * w], &mut im[j * w..(j + 1) * w]);
-        for ((((&v, &(cx, sx)), r), m), _) in s.iter().zip(&col).zip(r).zip(m).zip(0..w) {
-            let gv = g * v;
-            *r = gv * (cx * cy - sx * sy);
-            *m = gv * (sx * cy + cx * sy);
-        }
+    for (_, r) in cache {
+        sc.pool.push(r.rc);
+        sc.pool.extend(r.rs);
     }
-    let (mut lr, mut li) = (vec![0.0f32; w * h], vec![0.0f32; w * h]);
-    separable_filter_raw(&re, w, h, &LOWPASS9, &mut lr);
-    separable_filter_raw(&im, w, h, &LOWPASS9, &mut li);
-    for (a, b) in lr.iter_mut().zip(&li) {
-        *a = (*a * *a + b * b).sqrt();
-    }
-    attenuate_border_px(&mut lr, w, h, params.border);
-    lr
+    out
 }
 
 /// Oriented energy of one map at angle `theta_rad` (see the module doc).
@@ -264,17 +380,15 @@ pub(crate) fn oriented_levels_raw(
     angles: &[f32],
     params: &OrientedParams,
 ) -> Vec<Option<Vec<FloatImage>>> {
+    let mut sc = Scratch::default();
     laplacian_levels(intensity, w, h, from, levels)
         .into_iter()
         .map(|lap| {
             lap.map(|l| {
                 let (lw, lh) = (l.width() as usize, l.height() as usize);
-                angles
-                    .iter()
-                    .map(|&t| {
-                        let m = oriented_filter_raw(l.as_raw(), lw, lh, t, params);
-                        FloatImage::from_raw(lw as u32, lh as u32, m).expect("size")
-                    })
+                oriented_angles_raw(l.as_raw(), lw, lh, angles, params, &mut sc)
+                    .into_iter()
+                    .map(|m| FloatImage::from_raw(lw as u32, lh as u32, m).expect("size"))
                     .collect()
             })
         })

@@ -80,14 +80,23 @@ pub(super) fn center_surround_replicate(center: &FloatImage, surround: &FloatIma
     let (fx, fy) = (w / sw, h / sh);
     let s = surround.as_raw();
     let mut out = Vec::with_capacity(w * h);
+    // The surround row repeated to the center's width, built once per surround row (every
+    // `fy` center rows); each center row is then one whole-row difference, which vectorises
+    // (runs of `fx` = 8 or 16 pixels did not).
+    let (mut up, mut built) = (Vec::with_capacity(w), usize::MAX);
     for (y, crow) in center.as_raw().chunks_exact(w).enumerate() {
-        let srow = &s[(y / fy).min(sh - 1) * sw..][..sw];
-        // One run of `fx` center pixels per surround pixel (the last takes the rest): a
-        // constant subtracted from a slice, which vectorises.
-        for (i, &sv) in srow.iter().enumerate() {
-            let end = if i + 1 == sw { w } else { (i + 1) * fx };
-            out.extend(crow[i * fx..end].iter().map(|&c| (c - sv).abs()));
+        let sy = (y / fy).min(sh - 1);
+        if sy != built {
+            let srow = &s[sy * sw..][..sw];
+            up.clear();
+            for (i, &sv) in srow.iter().enumerate() {
+                // The last surround pixel takes the rest of the row.
+                let end = if i + 1 == sw { w } else { (i + 1) * fx };
+                up.resize(end, sv);
+            }
+            built = sy;
         }
+        out.extend(crow.iter().zip(&up).map(|(&c, &u)| (c - u).abs()));
     }
     FloatImage::from_raw(w as u32, h as u32, out).expect("size")
 }

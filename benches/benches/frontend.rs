@@ -53,6 +53,14 @@ fn bench_frontend(c: &mut Criterion) {
     g.bench_function("front_end_interpolated_surround", |b| {
         b.iter(|| front_end(black_box(&img), &bil).unwrap())
     });
+    // BeobotBrainMT's center levels 1..3: no center-surround map at level 0.
+    let mt = FrontEndParams {
+        saliency: SaliencyParams::brain_mt_levels(),
+        ..FrontEndParams::default()
+    };
+    g.bench_function("front_end_brain_mt_levels", |b| {
+        b.iter(|| front_end(black_box(&img), &mt).unwrap())
+    });
     let it = FrontEndParams {
         saliency: SaliencyParams::iterative(),
         ..FrontEndParams::default()

@@ -2,6 +2,27 @@
 //! frame, the saliency map, the salient points and regions, each region's salient feature
 //! vector, the gist and the conspicuity maps the region tracker needs — all from one set of
 //! pyramids and center-surround maps.
+//!
+//! What one 160x120 frame costs on one core, by configuration (the `frontend` bench frame;
+//! instructions counted with callgrind, wall time the minimum of two series of 400
+//! single-frame runs interleaved over the configurations on a shared 2-core host, load average 7-9, with
+//! glibc's default allocator settings and with its heap trimming off,
+//! `MALLOC_TRIM_THRESHOLD_=1000000000`), beside the MIT1003 held-out NSS of the saliency map
+//! (`tests/mit1003_saliency.rs`):
+//!
+//! | configuration | instructions | wall | wall, no trimming | NSS |
+//! |---|---|---|---|---|
+//! | default (Beobot) | 18.5 M | 1.84 ms | 1.32 ms | 1.026 |
+//! | [`SaliencyParams::brain_mt_levels`] | 16.6 M | 1.20 ms | 1.13 ms | 0.964 |
+//! | [`SaliencyParams::gabor_local_max`] | 18.6 M | 1.82 ms | 1.32 ms | 0.674 |
+//! | surround interpolated | 19.8 M | 2.01 ms | 1.41 ms | 1.008 |
+//! | [`SaliencyParams::iterative`] | 32.5 M | 2.57 ms | 1.98 ms | 0.884 |
+//!
+//! A frame allocates and frees about 0.7 MB of maps; glibc hands the freed top of the heap
+//! back to the kernel after every frame, and the next frame's fresh pages (about 180 page
+//! faults, 1 with trimming off) cost about 0.5 ms. A process that runs the front end in a
+//! loop can keep that memory (the environment variable above, or an allocator that does not
+//! trim); with it the default is within the 1.5 ms budget, without it not.
 
 use image::RgbImage;
 

@@ -10,6 +10,11 @@
 //! truncated filters overestimate, are attenuated linearly (`k / (border + 1)` for the `k`-th
 //! row or column from the edge).
 //!
+//! The carrier factorises, `cos(kx x + ky y) = cos(kx x) cos(ky y) - sin(kx x) sin(ky y)`,
+//! and the y factors are constant along a row, so the row passes of `g L cos(kx x)` and
+//! `g L sin(kx x)` are shared by every angle with the same `kx` (45 and 135 degrees; 0
+//! degrees needs only the first): 5 row passes per level instead of 8 for four angles.
+//!
 //! `theta = 0` responds to horizontal structure (the carrier runs along y), as the toolkit's
 //! 0-degree orientation does; in image coordinates (x right, y down) the carrier direction is
 //! `(cos(theta + 90 deg), sin(theta + 90 deg))`.

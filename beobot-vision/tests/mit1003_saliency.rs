@@ -25,7 +25,7 @@
 //! 1.031). It brings each center-surround map to the map level with the toolkit's bilinear
 //! `rescale`, which at a shrink of 4 averages the middle 2x2 pixels of each 4x4 block, where
 //! we averaged the whole block: that is the default now too (tune 0.963 -> 0.965; held-out
-//! 1.031 -> 1.027, within the spread of a 50-image half). Its centers are at levels 1..3 (for frames already scaled to 160x120; ours 0..2),
+//! 1.031 -> 1.026, within the spread of a 50-image half). Its centers are at levels 1..3 (for frames already scaled to 160x120; ours 0..2),
 //! with pyramid sides that stop at 1 pixel: `SaliencyParams::brain_mt_levels` (tune NSS
 //! 0.972) is not the default because its coarser maps lose the tracked regions on the real
 //! sequence of `tests/tracker_sequence.rs`. The default stays short of the issue's NSS 1.05
@@ -284,7 +284,7 @@ fn mit1003_saliency_beats_spectral_residual_and_the_prior_beats_the_center() {
     let (it, it_prior) = (get("iterative N(.)"), get("iterative N(.) + prior"));
     let (sr, gauss) = (get("spectral residual"), get("centered Gaussian"));
     // Held-out half. Issue targets for the Beobot configuration: AUC-Judd >= 0.75 and
-    // NSS >= 1.05. Measured 0.779 / 1.027: AUC-Judd is met, NSS falls short by 0.02 (the
+    // NSS >= 1.05. Measured 0.779 / 1.026: AUC-Judd is met, NSS falls short by 0.02 (the
     // bound below is today's figure less 0.01, so a regression fails); both beat spectral
     // residual (0.726 / 0.855).
     assert!(ours.auc >= 0.75, "AUC-Judd {:.4}", ours.auc);

@@ -30,7 +30,7 @@
 //!
 //! Measured on the 100 MIT1003 images of `testdata/saliency` (fixture size, 256 px on the
 //! longer side; held-out half, figures in `tests/mit1003_saliency.rs`): the default map
-//! scores AUC-Judd 0.779 / NSS 1.027 / CC 0.304 (spectral residual 0.726 / 0.855 / 0.249),
+//! scores AUC-Judd 0.779 / NSS 1.026 / CC 0.304 (spectral residual 0.726 / 0.855 / 0.249),
 //! with the center-bias prior 0.848 / 1.484 / 0.447 (a centered Gaussian alone:
 //! 0.835 / 1.318 / 0.405); the iterative N(.) 0.750 / 0.884 / 0.252; the surround
 //! interpolated instead of repeated 0.775 / 1.008 / 0.298. Smoothed for fixation

@@ -189,7 +189,7 @@ impl SaliencyParams {
     /// Beobot's configuration with one iteration of the iterative difference-of-Gaussians
     /// N(.) of Itti & Koch 2001 (INVT `maxNormalizeFancy`) instead of the local-maxima one.
     /// It keeps more of the textured background and predicts fixations worse (MIT1003
-    /// held-out half: AUC-Judd 0.750 / NSS 0.884 against 0.779 / 1.027 for the default).
+    /// held-out half: AUC-Judd 0.750 / NSS 0.884 against 0.779 / 1.026 for the default).
     #[must_use]
     pub fn iterative() -> Self {
         Self {

@@ -210,8 +210,8 @@ fn build(spec: &Spec) -> World {
     }
 }
 
-/// Building faces along both sides of every walled corridor, stopped short of intersections
-/// (by the crossing road's half width plus a meter) so that junctions stay open, and a cap
+/// Building faces along both sides of every walled corridor, stopped at intersections by the
+/// crossing road's half width, so that junctions stay open and building corners closed, and a cap
 /// across each dead end 3 m beyond the node.
 fn walls(
     edges: &[(Point2<f32>, Point2<f32>, f32, bool)],
@@ -241,7 +241,10 @@ fn walls(
                     }
                 });
                 if crossing {
-                    ROAD_WIDTH_M / 2.0 + 1.0
+                    // To the crossing road's edge: the two faces meet at the building's
+                    // corner (with a meter more, a 1.4 m gap at each corner let a robot
+                    // that turned late slip behind the next road's wall).
+                    ROAD_WIDTH_M / 2.0
                 } else {
                     0.0
                 }

@@ -3,6 +3,7 @@
 //! from), still obstacles get the dead-end measures of 5.2.2.3.
 
 use beobot_map::grid::{FREE, LaserScan};
+use beobot_map::local_grid::RingCell;
 use beobot_map::topological::Location;
 use nalgebra::Point2;
 use std::f32::consts::TAU;
@@ -126,6 +127,7 @@ impl Navigator {
         if !at_end {
             self.leg_end_since = None;
         }
+        self.to_destination_m = remaining.filter(|_| next.is_none());
         if let Some(rem) = remaining.filter(|_| confirmed) {
             if next.is_none() && (rem <= p.arrival_m || overshot) {
                 self.phase = Phase::Arrived;
@@ -209,7 +211,7 @@ impl Navigator {
         let plan_input = LocalPlanInput {
             grid: &self.grid,
             obstacles: &obstacles,
-            goal: self.grid.border_goal(road_rel),
+            goal: self.goal(road_rel),
             previous_path: &self.previous_path,
             velocity: clamp_velocity(input.odometry.velocity, &p.plan.dwa),
             heading_offset_rad: p.lateral_gain * lateral_angle,
@@ -237,6 +239,28 @@ impl Navigator {
             LocalCommand::Dwa(_) => self.blocked(input, road_rel, None),
             LocalCommand::Fallback(f) => self.blocked(input, road_rel, Some(f)),
         }
+    }
+
+    /// The intermediate goal: the ring cell in the road's direction (5.2.2.3), or, once the
+    /// destination lies nearer than the ring, the cell that far along the road (at least
+    /// [`super::NavigatorParams::final_goal_min_m`] ahead). A route usually ends where its
+    /// road does: the ring goal would then lie beyond the road's end, in or behind what
+    /// closes it, and the planner would steer the robot aside on its last meters.
+    fn goal(&self, road_rel: f32) -> RingCell {
+        let ring = self.grid.border_goal(road_rel);
+        let Some(rem) = self.to_destination_m else {
+            return ring;
+        };
+        let reach = self.grid.cell_center(ring.col, ring.row).coords.norm();
+        let d = rem.max(self.params.final_goal_min_m);
+        if d.is_nan() || d >= reach {
+            return ring;
+        }
+        let p = Point2::new(d * road_rel.cos(), d * road_rel.sin());
+        self.grid.cell_of(p).map_or(ring, |(col, row)| RingCell {
+            col: col as i32,
+            row: row as i32,
+        })
     }
 
     /// No admissible arc (`fallback` `None`), a path leading back, or no path (`Some`):

@@ -75,6 +75,12 @@ pub struct NavigatorParams {
     /// meters where landmarks are scarce, and beobot-sim's robot drove past its goal into
     /// the road's end on such a lag.
     pub arrival_lag_m: f32,
+    /// On the last leg, once the destination is nearer than the local grid's ring, the
+    /// intermediate goal is the cell at the destination's distance along the road, but at
+    /// least this far ahead, meters (ours: 1.5, beyond the footprint's front; the
+    /// dissertation's goal is always on the ring, 5.2.2.3, which at a road's end lies in
+    /// whatever closes the road).
+    pub final_goal_min_m: f32,
     /// A road observation older than this is not followed (the map's heading is), and the
     /// eq. 5.7 lateral correction is not applied without a lateral offset this recent,
     /// seconds (0.5).
@@ -196,6 +202,7 @@ impl Default for NavigatorParams {
             leg_odometry_slack_m: 1.0,
             leg_odometry_slack_fraction: 0.01,
             arrival_lag_m: 8.0,
+            final_goal_min_m: 1.5,
             road_timeout_s: 0.5,
             no_match_spin_s: 5.0,
             dead_end_free_m: 1.5,
@@ -230,6 +237,7 @@ impl NavigatorParams {
         check_non_negative("straight_tolerance_rad", self.straight_tolerance_rad)?;
         check_non_negative("arrival_m", self.arrival_m)?;
         check_non_negative("arrival_lag_m", self.arrival_lag_m)?;
+        check_non_negative("final_goal_min_m", self.final_goal_min_m)?;
         check_non_negative("leg_end_confirm_s", self.leg_end_confirm_s)?;
         if self.leg_odometry_slack_m.is_nan() || self.leg_odometry_slack_m < 0.0 {
             return Err(NavError::InvalidParameter {

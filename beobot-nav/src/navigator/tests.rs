@@ -522,3 +522,56 @@ fn odometry_past_the_last_legs_end_stops_a_robot_whose_estimate_lags() {
         "{no_lag:?}"
     );
 }
+
+#[test]
+fn the_last_meters_aim_at_the_destination_not_past_the_roads_end() {
+    // 3 m before the destination, with the road closed 3 m beyond it: the ring goal
+    // (7.35 m ahead) lies behind the closing wall, 6 m ahead. The path ends at the
+    // destination instead, 3 m (20 cells) ahead, and the robot drives straight on.
+    let (half, cap) = (3.0f32, 6.0f32);
+    let n = 271;
+    let step = 1f32.to_radians();
+    let first = -135f32.to_radians();
+    let ranges = (0..n)
+        .map(|i| {
+            let a = first + step * i as f32;
+            let side = if a.sin().abs() > 1e-3 {
+                half / a.sin().abs()
+            } else {
+                f32::INFINITY
+            };
+            let end = if a.cos() > 1e-3 {
+                cap / a.cos()
+            } else {
+                f32::INFINITY
+            };
+            side.min(end).min(30.0)
+        })
+        .collect();
+    let scan = LaserScan::evenly_spaced(ranges, first, step, 0.03, 30.0);
+    let run = |final_goal_min_m: f32, fraction: f64| {
+        let params = NavigatorParams {
+            final_goal_min_m,
+            ..estimate_only()
+        };
+        let mut nav = Navigator::new(&l_map(), &[0, 1], params).unwrap();
+        nav.restart_at(1).unwrap();
+        let out = nav
+            .step(&input(0.0, 1, fraction, FRAC_PI_2, None, &scan))
+            .unwrap();
+        (out, nav.path_cells().last().copied())
+    };
+    let (out, end) = run(NavigatorParams::default().final_goal_min_m, 0.85);
+    assert_eq!(out.mode, NavMode::Following, "{out:?}");
+    assert!(
+        out.velocity.v_mps > 0.3 && out.velocity.w_radps.abs() < 0.2,
+        "{out:?}"
+    );
+    assert_eq!(end, Some((32, 28)), "the path ends 3 m ahead");
+    // 0.5 m before it, the goal stays the minimum 1.5 m (10 cells) ahead.
+    assert_eq!(run(1.5, 0.975).1, Some((32, 38)));
+    // A minimum beyond the ring keeps the goal there (the dissertation's): the path heads
+    // for the ring, not the destination.
+    let (_, end) = run(10.0, 0.85);
+    assert_ne!(end, Some((32, 28)));
+}

@@ -289,11 +289,15 @@ pub struct RoadEstimate {
     pub left: Option<[Point2<f32>; 2]>,
     /// Right road boundary, as `left`.
     pub right: Option<[Point2<f32>; 2]>,
-    /// Road center x on row `center_y`, inside the image. The Hough method with one
-    /// boundary puts it half the road width from that boundary, the width as measured on the
-    /// frames with both in the last 5 s; without that, or without boundaries, it reports the
-    /// VP's column, the center of a road the robot is centered on (`reason` says
-    /// [`NoRoadReason::NoBoundaries`] whenever one boundary is missing).
+    /// Road center x on row `center_y`, inside the image: the middle of the road visible on
+    /// that row (a boundary leaving through the image side counts the image edge as the
+    /// road's visible edge), as the region method and a labelled frame measure it. The
+    /// Hough method with one boundary puts it half the road width from that boundary, the
+    /// width as measured on the frames with both in the last 5 s; without that width (a
+    /// single image) in the middle of the road seen between the boundary and the image side
+    /// beyond the VP; without boundaries at the VP's column, the center of a road the robot
+    /// is centered on (`reason` says [`NoRoadReason::NoBoundaries`] whenever one boundary
+    /// is missing).
     pub center_x: Option<f32>,
     /// The row of `center_x` ([`center_row`]).
     pub center_y: f32,
@@ -305,7 +309,7 @@ pub struct RoadEstimate {
     /// `center_y` (meters): positive when the robot is left of the road center (the center
     /// then lies right of the camera, [`Camera::lateral_m`]). `None` where the center is
     /// not measured: the Hough method without a boundary, or with one and no recent road
-    /// width, assumes it.
+    /// width, assumes it (or sees only one of its edges).
     pub lateral_offset_m: Option<f32>,
     /// Share of the outputs found, in [0, 1]: VP, both boundaries and center count a third
     /// each (the region method: center 1).
@@ -506,7 +510,10 @@ impl RoadEstimator {
                 let r = t.update(&intensity_u8(frame))?;
                 let seg = |l: &lines::RoadLine| [l.bottom_point, l.horizon_point];
                 let (center, from) = one_boundary::hough_center(&r, &cam, cy, &mut self.road_width);
-                assumed = from == one_boundary::CenterFrom::Assumed;
+                assumed = matches!(
+                    from,
+                    one_boundary::CenterFrom::Assumed | one_boundary::CenterFrom::ImageSide
+                );
                 partial(
                     method,
                     r.vp,

@@ -250,6 +250,11 @@ fn boundary_params() -> impl Strategy<Value = BoundaryParams> {
             ..d
         })
         .boxed(),
+        xf().prop_map(move |v| BoundaryParams {
+            seed_fan_deg: v,
+            ..d
+        })
+        .boxed(),
     ])
 }
 

@@ -12,8 +12,9 @@
 //!
 //! Splits: YUD even positions (name order) and camvid/ were looked at while tuning; YUD odd
 //! positions and camvid_holdout/ were not. Both are printed (`--nocapture`); the assertions
-//! use all images. Where a target is not reached the assertion holds the reached figure and
-//! says so, and an ignored test asserts the target itself.
+//! use all images, and the CamVid halves where a method beats the image center on one.
+//! Where a target is not reached the assertion holds the reached figure and says so, and an
+//! ignored test asserts the target itself.
 
 use beobot_vision::road::{Camera, RoadEstimator, RoadMethod, center_row};
 use nalgebra::{Point2, Vector3};
@@ -144,45 +145,61 @@ fn camvid_medians() -> ([f32; 5], usize) {
     (med, tm[0] + hm[0])
 }
 
+/// Medians per half: (tuning, held out) for hough, gabor, region, fused, image center.
+fn camvid_halves() -> ([f32; 5], [f32; 5]) {
+    let tune = load_pairs("camvid", "_road.png");
+    let held = load_pairs("camvid_holdout", "_road.png");
+    let (te, _) = center_errors(&tune);
+    let (he, _) = center_errors(&held);
+    (
+        std::array::from_fn(|i| median(&te[i])),
+        std::array::from_fn(|i| median(&he[i])),
+    )
+}
+
 #[test]
 fn camvid_road_center_error() {
     let (med, hough_missing) = camvid_medians();
     let center = med[4];
-    // Hough, region and fused beat the image center (13.0 % over the 30 frames; Hough
-    // 12.3 %, behind it on the tuning half alone: 13.8 % against 9.9 %).
-    for i in [0, 2, 3] {
+    // Every method beats the image center (13.0 % over the 30 frames) by a margin of 0.5
+    // points. Reached: Hough 9.4 % (tuning 4.9 %, held out 10.6 %), Gabor 12.2 % (12.0 %,
+    // 12.2 %), region 3.7 %, fused 4.0 %.
+    for i in 0..4 {
         assert!(
-            med[i] < center,
-            "{} {} >= center {center}",
+            med[i] < center - 0.005,
+            "{} {} >= center {center} - 0.005",
             NAMES[i],
             med[i]
         );
     }
     // Issue target: region and fused median <= 5 % of the road width over the 30 frames.
-    // Reached: region 3.5 % (tuning 3.3 %, held out 3.7 %), fused 4.8 % (4.1 %, 5.4 %).
+    // Reached: region 3.7 % (tuning 3.3 %, held out 3.7 %), fused 4.0 % (3.4 %, 5.2 %).
     assert!(med[2] <= 0.05, "region {}", med[2]);
     assert!(med[3] <= 0.05, "fused {}", med[3]);
     // Hough reports a center on every frame where it has a VP (29 of 30).
     assert!(hough_missing <= 1, "hough without a center {hough_missing}");
 }
 
-/// The issue's last CamVid target: every method better than the image center. Not reached
-/// for Gabor: 13.8 % against the image center's 13.0 % over the 30 frames.
+/// Per half: the Hough center beats the image center on both halves (tuning 4.9 % against
+/// 9.9 %, held out 10.6 % against 13.7 %), Gabor on the held-out one (12.2 % against
+/// 13.7 %), with a margin of 1 point.
 #[test]
-#[ignore = "CamVid target not reached yet: gabor (13.8 %) behind the image center (13.0 %)"]
-fn camvid_issue_targets() {
-    let (med, _) = camvid_medians();
-    for i in 0..4 {
-        assert!(
-            med[i] < med[4],
-            "{} {} >= center {}",
-            NAMES[i],
-            med[i],
-            med[4]
-        );
-    }
-    assert!(med[2] <= 0.05, "region {}", med[2]);
-    assert!(med[3] <= 0.05, "fused {}", med[3]);
+fn camvid_road_center_per_half() {
+    let (t, h) = camvid_halves();
+    assert!(t[0] < t[4] - 0.01, "hough tuning {} vs {}", t[0], t[4]);
+    assert!(h[0] < h[4] - 0.01, "hough held out {} vs {}", h[0], h[4]);
+    assert!(h[1] < h[4] - 0.01, "gabor held out {} vs {}", h[1], h[4]);
+}
+
+/// The Gabor center on the tuning half alone is still behind the image center (12.0 %
+/// against 9.9 %): its left boundary lands on the sidewalk's outer edge (against a fence,
+/// wall or lawn) on 6 of the 15 frames, where the kerb's color step is small (a quarter of
+/// the outer edge's on Seq05VD_f01500: road and pavement are both grey).
+#[test]
+#[ignore = "CamVid tuning half: gabor (12.0 %) behind the image center (9.9 %)"]
+fn camvid_gabor_tuning_half() {
+    let (t, _) = camvid_halves();
+    assert!(t[1] < t[4], "gabor tuning {} vs {}", t[1], t[4]);
 }
 
 #[test]

@@ -43,7 +43,9 @@ fn main() {
             .unwrap_or_else(|| "target/road_eval".into()),
     );
     std::fs::create_dir_all(&out).expect("create output folder");
-    let mut csv = String::from("dataset,split,image,method,vp_x,vp_y,center_x,error,ok\n");
+    let mut csv = String::from(
+        "dataset,split,image,method,vp_x,vp_y,center_x,error,ok,left_x,right_x,truth_x,width\n",
+    );
     let mut summary = String::new();
     let only = std::env::var("ROAD_ONLY").unwrap_or_default();
     if only.is_empty() || only == "yud" {
@@ -95,7 +97,7 @@ fn yud(out: &Path, overlays: bool, csv: &mut String, summary: &mut String) {
             errs[mi][split].push(err);
             let _ = writeln!(
                 csv,
-                "yud,{},{id},{},{},{},,{err:.3},{}",
+                "yud,{},{id},{},{},{},,{err:.3},{},,,,",
                 ["tune", "held-out"][split],
                 m.name(),
                 e.vp.map_or(String::new(), |v| format!("{:.2}", v.x)),
@@ -182,13 +184,23 @@ fn labelled(
             let e = est.step(&img).expect("estimate");
             let err = e.center_x.map_or(f32::NAN, |c| (c - truth).abs() / width);
             errs[mi].push(err);
+            // Each boundary's crossing of the center row, extrapolated along it.
+            let cross = |s: Option<[Point2<f32>; 2]>| {
+                s.and_then(|s| {
+                    let d = s[1] - s[0];
+                    (d.y.abs() > 1e-6).then(|| s[0].x + (row - s[0].y) * d.x / d.y)
+                })
+                .map_or(String::new(), |x| format!("{x:.1}"))
+            };
             let _ = writeln!(
                 csv,
-                "{sub},{split},{stem},{},{},{},{},{err:.4},",
+                "{sub},{split},{stem},{},{},{},{},{err:.4},,{},{},{truth:.1},{width:.1}",
                 m.name(),
                 e.vp.map_or(String::new(), |v| format!("{:.2}", v.x)),
                 e.vp.map_or(String::new(), |v| format!("{:.2}", v.y)),
                 e.center_x.map_or(String::new(), |c| format!("{c:.2}")),
+                cross(e.left),
+                cross(e.right),
             );
             if overlays {
                 draw(
@@ -240,9 +252,26 @@ fn env(name: &str) -> Option<f32> {
 /// ROAD_KF (k factor), ROAD_MIN_SIZE, ROAD_SIGMA, ROAD_MERGE, ROAD_STRETCH, ROAD_MEANX (row
 /// middle), ROAD_FT/ROAD_FB (fit rows), ROAD_SHARE (segmented share), ROAD_RW/ROAD_RH (work
 /// size); fusion ROAD_BSD/ROAD_RSD (center sd), ROAD_GATE; Gabor ROAD_GAMMA, ROAD_CONF,
-/// ROAD_KONG, ROAD_HALVE, ROAD_STEP; Hough ROAD_ABOVE, ROAD_MIN_EDGELS, ROAD_MIN_FIT.
+/// ROAD_KONG, ROAD_HALVE, ROAD_STEP; Gabor boundaries ROAD_SEED (road-color fan), ROAD_RCW
+/// (its weight), ROAD_FAN; Hough ROAD_ABOVE, ROAD_MIN_EDGELS, ROAD_MIN_FIT.
 fn tuned(m: RoadMethod, cam: &Camera) -> RoadParams {
     let mut p = RoadParams::defaults(m, cam);
+    let boundary = match &mut p {
+        RoadParams::Gabor(_, b) => Some(b),
+        RoadParams::Fused(f) => Some(&mut f.boundary),
+        _ => None,
+    };
+    if let Some(b) = boundary {
+        if let Some(k) = env("ROAD_SEED") {
+            b.seed_fan_deg = k;
+        }
+        if let Some(k) = env("ROAD_RCW") {
+            b.road_color_weight = k;
+        }
+        if let Some(k) = env("ROAD_FAN") {
+            b.fan_deg = k;
+        }
+    }
     let gabor = match &mut p {
         RoadParams::Gabor(g, _) => Some(g),
         RoadParams::Fused(f) => Some(&mut f.gabor),

@@ -7,7 +7,8 @@
 //! GRVS × CD: eq. 4.4 `GRVS = (|B_max| / |l|)² / std(B_max)` (ray pixels binned by their
 //! dominant orientation, std of the Gabor strength in the fullest bin, as the Beobot 2.0 implementation does) and eq. 4.5
 //! `CD = diff(R1, R2) − diff(R_road, R1)` (mean RGB of the 20° fans inside and outside the
-//! ray; no road-color term until a road color is known). The left boundary is the best ray
+//! ray; until a road color is known, the mean of the fan straight down from the VP, the
+//! road under the robot, stands in for R_road). The left boundary is the best ray
 //! left of the vertical, the right one the best of the others. The road middle is the middle
 //! of the bottom-row segment between the boundaries.
 
@@ -58,6 +59,11 @@ pub struct BoundaryParams {
     /// Added to std(B_max) in eq. 4.4 so a flat bin does not divide by zero (finite, in
     /// `(0, 1e6]`). Default 1.
     pub std_epsilon: f32,
+    /// Half-width (degrees, in `[0, 90]`) of the fan straight down from the VP whose mean
+    /// color stands in for the road color of eq. 4.5 until one is known (a single image,
+    /// or the first frame): the road under the robot, where the region estimator's search
+    /// window looks too (4.2.1). 0 leaves eq. 4.5 without its road term then. Default 10.
+    pub seed_fan_deg: f32,
 }
 
 impl Default for BoundaryParams {
@@ -69,6 +75,7 @@ impl Default for BoundaryParams {
             fan_deg: 20.0,
             road_color_weight: 1.0,
             std_epsilon: 1.0,
+            seed_fan_deg: 10.0,
         }
     }
 }
@@ -91,6 +98,7 @@ impl BoundaryParams {
         in_range("fan_deg", self.fan_deg, 0.0, 180.0)?;
         in_range("road_color_weight", self.road_color_weight, 0.0, 1e6)?;
         in_range("std_epsilon", self.std_epsilon, f32::MIN_POSITIVE, 1e6)?;
+        in_range("seed_fan_deg", self.seed_fan_deg, 0.0, 90.0)?;
         Ok(())
     }
 }
@@ -260,6 +268,11 @@ pub fn find_boundaries(
     }
     let bins = AngleBins::new(rgb, vp);
     let (w, h) = (field.width as f32, field.height as f32);
+    let road_color = road_color.or_else(|| {
+        (params.seed_fan_deg > 0.0)
+            .then(|| bins.mean(90.0 - params.seed_fan_deg, 90.0 + params.seed_fan_deg))
+            .flatten()
+    });
     let mut best: [Option<(f32, BoundaryRay)>; 2] = [None, None];
     let steps =
         ((params.max_angle_deg - params.min_angle_deg) / params.step_deg.max(0.1)).floor() as usize;
@@ -584,6 +597,48 @@ mod tests {
             end: e,
         };
         assert!((r.x_at(vp, 50.0) - 90.0).abs() < 1e-4);
+    }
+
+    /// Eq. 4.5's road term with the seeded road color: road (100,100,100) in 70°..110°, a
+    /// strip A = (160,100,100) in 110°..130° on the left and B = (160,100,190) beyond. On a
+    /// flat field the score order is CD's. Without a road term the A|B edge at 130° wins
+    /// (diff 90 against 60); with the road color of the fan below the VP, CD(130°) =
+    /// 90 − diff(road, A) = 30 < CD(110°) = 60 − 0, so the road's own edge at 110° wins.
+    #[test]
+    fn seeded_road_color_prefers_the_road_edge() {
+        let (w, h) = (160u32, 120u32);
+        let vp = Point2::new(80.0, 20.0);
+        let rgb = RgbImage::from_fn(w, h, |x, y| {
+            let a = (y as f32 - vp.y).atan2(x as f32 - vp.x).to_degrees();
+            if a < 110.0 {
+                image::Rgb([100, 100, 100])
+            } else if a < 130.0 {
+                image::Rgb([160, 100, 100])
+            } else {
+                image::Rgb([160, 100, 190])
+            }
+        });
+        let n = (w * h) as usize;
+        let field = OrientationField {
+            width: w,
+            height: h,
+            direction: vec![0.0; n],
+            confidence: vec![1.0; n],
+            argmax: vec![0; n],
+            strength: vec![10.0; n],
+        };
+        let none = BoundaryParams {
+            seed_fan_deg: 0.0,
+            ..BoundaryParams::default()
+        };
+        let b = find_boundaries(&field, &rgb, vp, None, &none);
+        assert_eq!(b.left.unwrap().angle_deg, 130.0);
+        let b = find_boundaries(&field, &rgb, vp, None, &BoundaryParams::default());
+        assert_eq!(b.left.unwrap().angle_deg, 110.0);
+        assert!((b.left.unwrap().cd - 60.0).abs() < 0.5, "{:?}", b.left);
+        // A known road color replaces the seed.
+        let b = find_boundaries(&field, &rgb, vp, Some([160.0, 100.0, 100.0]), &none);
+        assert_eq!(b.left.unwrap().angle_deg, 130.0);
     }
 
     #[test]

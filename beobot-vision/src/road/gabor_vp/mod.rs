@@ -295,7 +295,7 @@ impl Default for GaborVpParams {
 
 #[cfg(test)]
 mod tests {
-    use super::vote::{Voter, vote_at};
+    use super::vote::{Voter, vote_at, vote_grid};
     use super::*;
     use image::{GrayImage, Luma};
     use nalgebra::Point2;
@@ -354,6 +354,87 @@ mod tests {
         };
         assert_eq!(vote_at(50.0, 70.0, &v, diag, &half), 0.0);
         assert!(vote_candidates(&field, &[(50, 10)], &p).is_some());
+    }
+
+    /// The voter-by-voter grid vote gives every candidate the total of the candidate-by-
+    /// candidate one to the bit: 3000 voters of every direction (horizontal and vertical
+    /// ones included) against a grid reaching past the image, for both rules, with and
+    /// without the half-disk and at a wide vote angle.
+    #[test]
+    fn grid_vote_is_the_candidate_vote_to_the_bit() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut voters: Vec<Voter> = (0..3000)
+            .map(|_| {
+                let a = rnd() * std::f32::consts::PI;
+                Voter {
+                    x: (rnd() * 160.0).floor(),
+                    y: (rnd() * 120.0).floor(),
+                    ux: a.cos(),
+                    uy: a.sin(),
+                }
+            })
+            .collect();
+        voters.push(Voter {
+            x: 10.0,
+            y: 10.0,
+            ux: 1.0,
+            uy: 0.0,
+        });
+        voters.push(Voter {
+            x: 20.0,
+            y: 30.0,
+            ux: 0.0,
+            uy: -1.0,
+        });
+        let xs: Vec<f32> = (-30..=30)
+            .map(|i| 80.0 + 157.0 * (i as f32 * 0.035).tan())
+            .collect();
+        let ys: Vec<f32> = (-10..=10)
+            .map(|j| 60.0 + 157.0 * (j as f32 * 0.035).tan())
+            .collect();
+        let diag = 200.0;
+        let base = GaborVpParams::default();
+        for p in [
+            base.clone(),
+            GaborVpParams {
+                rule: VoteRule::Kong,
+                ..base.clone()
+            },
+            GaborVpParams {
+                half_disk: true,
+                ..base.clone()
+            },
+            GaborVpParams {
+                max_gamma_deg: 40.0,
+                ..base.clone()
+            },
+            GaborVpParams {
+                max_gamma_deg: 75.0,
+                ..base.clone()
+            },
+        ] {
+            let mut totals = Vec::new();
+            vote_grid(&xs, &ys, &voters, diag, &p, &mut totals);
+            let mut voted = 0;
+            for (j, &y) in ys.iter().enumerate() {
+                for (i, &x) in xs.iter().enumerate() {
+                    let t = vote_at(x, y, &voters, diag, &p);
+                    assert_eq!(
+                        totals[j * xs.len() + i].to_bits(),
+                        t.to_bits(),
+                        "{x} {y} {p:?}"
+                    );
+                    voted += usize::from(t > 0.0);
+                }
+            }
+            assert!(voted > 500, "{voted}");
+        }
     }
 
     #[test]

@@ -39,6 +39,68 @@ fn voters(field: &OrientationField, params: &GaborVpParams) -> Vec<Voter> {
     v
 }
 
+/// The per-candidate constants of [`vote_at`] and [`contribution`].
+#[derive(Debug, Clone, Copy)]
+pub(super) struct VoteConsts {
+    diag: f32,
+    r2: f32,
+    cos_max: f32,
+    reject_below: f32,
+    half_disk: bool,
+    rule: VoteRule,
+}
+
+impl VoteConsts {
+    pub(super) fn new(diag: f32, params: &GaborVpParams) -> Self {
+        let r = params.radius_fraction * diag;
+        let cos_max = params.max_gamma_deg.to_radians().cos();
+        // Eq. 4.3 counts only voters within max_gamma of the candidate: a test on squares
+        // (with a margin for rounding) skips the others before the square root; the exact
+        // test in `contribution` still decides, so the total is the same to the bit.
+        let reject_below = if params.rule == VoteRule::Eq43 {
+            cos_max * cos_max * (1.0 - 1e-4)
+        } else {
+            0.0
+        };
+        Self {
+            diag,
+            r2: r * r,
+            cos_max,
+            reject_below,
+            half_disk: params.half_disk,
+            rule: params.rule,
+        }
+    }
+}
+
+/// The vote of voter `p` for candidate (vx, vy): eq. 4.3 or Kong's rule; `None` when it
+/// casts none.
+#[inline]
+fn contribution(vx: f32, vy: f32, p: &Voter, k: &VoteConsts) -> Option<f32> {
+    let (dx, dy) = (p.x - vx, p.y - vy);
+    let d2 = dx * dx + dy * dy;
+    if k.half_disk && (dy <= 0.0 || d2 > k.r2) || d2 < 1.0 {
+        return None;
+    }
+    let dot = dx * p.ux + dy * p.uy;
+    if dot * dot < k.reject_below * d2 {
+        return None;
+    }
+    let dist = d2.sqrt();
+    let c = dot.abs() / dist;
+    let d = dist / k.diag;
+    match k.rule {
+        VoteRule::Eq43 => (c >= k.cos_max).then(|| {
+            let g = c.min(1.0).acos().to_degrees();
+            1.0 / (1.0 + g * d)
+        }),
+        VoteRule::Kong => {
+            let g = c.min(1.0).acos().to_degrees();
+            (g <= 5.0 / (1.0 + 2.0 * d)).then(|| 1.0 / (1.0 + (g * d).powi(2)))
+        }
+    }
+}
+
 /// Total vote of all voters for candidate (vx, vy).
 pub(super) fn vote_at(
     vx: f32,
@@ -47,47 +109,98 @@ pub(super) fn vote_at(
     diag: f32,
     params: &GaborVpParams,
 ) -> f32 {
-    let r = params.radius_fraction * diag;
-    let r2 = r * r;
-    let cos_max = params.max_gamma_deg.to_radians().cos();
-    // Eq. 4.3 counts only voters within max_gamma of the candidate: a test on squares
-    // (with a margin for rounding) skips the others before the square root; the exact test
-    // below still decides, so the total is the same to the bit.
-    let reject_below = if params.rule == VoteRule::Eq43 {
-        cos_max * cos_max * (1.0 - 1e-4)
-    } else {
-        0.0
-    };
+    let k = VoteConsts::new(diag, params);
     let mut total = 0.0f32;
     for p in voters {
-        let (dx, dy) = (p.x - vx, p.y - vy);
-        let d2 = dx * dx + dy * dy;
-        if params.half_disk && (dy <= 0.0 || d2 > r2) || d2 < 1.0 {
-            continue;
+        if let Some(v) = contribution(vx, vy, p, &k) {
+            total += v;
         }
-        let dot = dx * p.ux + dy * p.uy;
-        if dot * dot < reject_below * d2 {
-            continue;
+    }
+    total
+}
+
+/// Totals of eq. 4.3 over a grid of candidates `(xs[i], ys[j])` (`xs` increasing), stored
+/// row-major in `totals` (`ys.len() × xs.len()`), the same to the bit as [`vote_at`] on
+/// each. Seen from a voter at angle θ, the candidates of row `ys[j]` within the vote's angle
+/// γ of its line fill an interval of columns (θ within [γ, 180° − γ]) or all but one (a
+/// near-horizontal voter), so each voter visits only those columns, found with γ widened by
+/// a quarter degree and a column more on each side, and the exact test still decides.
+/// Every candidate adds its voters' votes in voter order, as [`vote_at`] does. A vote angle
+/// over 60° visits every candidate.
+pub(super) fn vote_grid(
+    xs: &[f32],
+    ys: &[f32],
+    voters: &[Voter],
+    diag: f32,
+    params: &GaborVpParams,
+    totals: &mut Vec<f32>,
+) {
+    let k = VoteConsts::new(diag, params);
+    let (nx, ny) = (xs.len(), ys.len());
+    totals.clear();
+    totals.resize(nx * ny, 0.0);
+    // Kong's rule accepts γ ≤ 5° / (1 + 2d) ≤ 5°.
+    let gamma = match params.rule {
+        VoteRule::Eq43 => params.max_gamma_deg,
+        VoteRule::Kong => 5.0,
+    } + 0.25;
+    let bounded = gamma <= 60.0;
+    let (sg, cg) = gamma.to_radians().sin_cos();
+    let add = |i: usize, y: f32, row: &mut [f32], p: &Voter| {
+        if let Some(v) = contribution(xs[i], y, p, &k) {
+            row[i] += v;
         }
-        let dist = d2.sqrt();
-        let c = dot.abs() / dist;
-        let d = dist / diag;
-        match params.rule {
-            VoteRule::Eq43 => {
-                if c >= cos_max {
-                    let g = c.min(1.0).acos().to_degrees();
-                    total += 1.0 / (1.0 + g * d);
+    };
+    for p in voters {
+        // The voter's direction pointing down (+y), at angle θ in [0°, 180°].
+        let (ux, uy) = if p.uy < 0.0 {
+            (-p.ux, -p.uy)
+        } else {
+            (p.ux, p.uy)
+        };
+        // cot(θ − γ) and cot(θ + γ).
+        let cot_lo = (ux * cg + uy * sg) / (uy * cg - ux * sg);
+        let cot_hi = (ux * cg - uy * sg) / (uy * cg + ux * sg);
+        let prune = bounded && cot_lo.is_finite() && cot_hi.is_finite();
+        // θ in [γ, 180° − γ] ⇔ sin θ ≥ sin γ: the candidates lie between the ends;
+        // otherwise outside them.
+        let inside = uy >= sg;
+        for (j, &y) in ys.iter().enumerate() {
+            let row = &mut totals[j * nx..(j + 1) * nx];
+            if !prune {
+                for i in 0..nx {
+                    add(i, y, row, p);
                 }
+                continue;
             }
-            VoteRule::Kong => {
-                let g = c.min(1.0).acos().to_degrees();
-                if g <= 5.0 / (1.0 + 2.0 * d) {
-                    total += 1.0 / (1.0 + (g * d).powi(2));
+            // On row y, D = y − p.y from the voter, the directions θ ∓ γ meet the row at
+            // p.x + D·cot(θ ∓ γ) (above the voter, D < 0, the same by symmetry).
+            let d = y - p.y;
+            let (a, b) = (p.x + d * cot_lo, p.x + d * cot_hi);
+            let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
+            // First column ≥ lo, one back; first column > hi, one on.
+            let i_lo = xs.partition_point(|&x| x < lo).saturating_sub(1);
+            let i_hi = (xs.partition_point(|&x| x <= hi) + 1).min(nx);
+            if inside {
+                for i in i_lo..i_hi {
+                    add(i, y, row, p);
+                }
+            } else {
+                // Outside (lo, hi): the columns up to lo and from hi, with the same margin.
+                let below = (xs.partition_point(|&x| x <= lo) + 1).min(nx);
+                let above = xs.partition_point(|&x| x < hi).saturating_sub(1);
+                if below >= above {
+                    for i in 0..nx {
+                        add(i, y, row, p);
+                    }
+                } else {
+                    for i in (0..below).chain(above..nx) {
+                        add(i, y, row, p);
+                    }
                 }
             }
         }
     }
-    total
 }
 
 /// A voted vanishing point (work-image pixels).
@@ -220,7 +333,25 @@ fn detect_on_camera_grid(
         steps(max_pitch_deg, coarse_deg),
     );
     let mut best: Option<(f32, f32, f32)> = None;
-    let mut count = 0usize;
+    // The coarse grid voter by voter (same totals as `consider`, candidate by candidate),
+    // then the same scan for the best.
+    let xs: Vec<f32> = (-na..=na)
+        .map(|i| at(i as f32 * coarse_deg, 0.0).x)
+        .collect();
+    let ys: Vec<f32> = (-nb..=nb)
+        .map(|j| at(0.0, j as f32 * coarse_deg).y)
+        .collect();
+    let mut totals = Vec::new();
+    vote_grid(&xs, &ys, vs, diag, params, &mut totals);
+    for (jj, j) in (-nb..=nb).enumerate() {
+        for (ii, i) in (-na..=na).enumerate() {
+            let s = totals[jj * xs.len() + ii];
+            if s > 0.0 && best.is_none_or(|(_, _, bs)| s > bs) {
+                best = Some((i as f32 * coarse_deg, j as f32 * coarse_deg, s));
+            }
+        }
+    }
+    let mut count = totals.len();
     let mut consider = |a: f32, b: f32, best: &mut Option<(f32, f32, f32)>| {
         let p = at(a, b);
         count += 1;
@@ -229,11 +360,6 @@ fn detect_on_camera_grid(
             *best = Some((a, b, s));
         }
     };
-    for j in -nb..=nb {
-        for i in -na..=na {
-            consider(i as f32 * coarse_deg, j as f32 * coarse_deg, &mut best);
-        }
-    }
     let (a0, b0, _) = best?;
     let nf = steps(coarse_deg, fine_deg);
     for j in -nf..=nf {

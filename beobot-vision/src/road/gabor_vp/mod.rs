@@ -16,6 +16,15 @@
 //! from the four responses (θ = ½·atan2(Σ r_k sin 2θ_k, Σ r_k cos 2θ_k), the steerable
 //! estimate); [`OrientationEstimate::Argmax`] gives the code's quantised form.
 //! Coordinates are in work-image pixels (default 160 px wide) unless stated otherwise.
+//!
+//! # Cost
+//! The vote costs candidates × voters. On a single image the camera-direction grid
+//! ([`GaborCandidates::Camera`], 61 × 21 coarse directions) is voted voter by voter: a
+//! voter's line meets a candidate row within eq. 4.3's γ only on an interval of columns, so
+//! each voter visits those (with a margin) and the exact test still decides; every total is
+//! the one the candidate-by-candidate vote gives, to the bit. On a CamVid frame at 320×240
+//! (1608 voters) this is 46.6 M instructions against 76.0 M, a third of them the arc cosines
+//! of the votes actually cast.
 
 use crate::VisionError;
 use crate::gabor::GaborParams;

@@ -309,7 +309,9 @@ pub struct RoadEstimate {
     /// `center_y` (meters): positive when the robot is left of the road center (the center
     /// then lies right of the camera, [`Camera::lateral_m`]). `None` where the center is
     /// not measured: the Hough method without a boundary, or with one and no recent road
-    /// width, assumes it (or sees only one of its edges).
+    /// width, assumes it (or sees only one of its edges). The Hough method with both
+    /// boundaries takes their middle extrapolated along them, the road's center on the
+    /// ground, which the image sides do not narrow.
     pub lateral_offset_m: Option<f32>,
     /// Share of the outputs found, in [0, 1]: VP, both boundaries and center count a third
     /// each (the region method: center 1).
@@ -503,17 +505,23 @@ impl RoadEstimator {
         let cy = center_row(h);
         let cam = self.camera;
         let method = self.method();
-        // Only the Hough method assumes a center (without both boundaries or a width).
-        let mut assumed = false;
+        // The Hough method's center on the ground, for the lateral offset: the boundaries'
+        // middle extrapolated along them (the visible road's middle is narrowed by the
+        // image sides), or the one boundary's shifted by the measured width; none where the
+        // center is assumed or only one road edge is seen. Other methods measure `center_x`.
+        let mut hough_ground: Option<Option<f32>> = None;
         let mut e = match &mut self.inner {
             Inner::Hough(t) => {
                 let r = t.update(&intensity_u8(frame))?;
                 let seg = |l: &lines::RoadLine| [l.bottom_point, l.horizon_point];
                 let (center, from) = one_boundary::hough_center(&r, &cam, cy, &mut self.road_width);
-                assumed = matches!(
-                    from,
-                    one_boundary::CenterFrom::Assumed | one_boundary::CenterFrom::ImageSide
-                );
+                hough_ground = Some(match (from, &r.left, &r.right) {
+                    (one_boundary::CenterFrom::Boundaries, Some(l), Some(rt)) => {
+                        Some(0.5 * (l.x_at(cy) + rt.x_at(cy)))
+                    }
+                    (one_boundary::CenterFrom::OneBoundary, ..) => center,
+                    _ => None,
+                });
                 partial(
                     method,
                     r.vp,
@@ -573,9 +581,9 @@ impl RoadEstimator {
         let horizon = e.vp.map_or(cam.principal.y, |v| v.y);
         // An assumed center (the robot centered on the road) is not measured: it gives no
         // lateral offset, so a steering loop does not take it for a zero error.
-        e.lateral_offset_m = e
-            .center_x
-            .filter(|_| !assumed)
+        let inside = |c: &f32| c.is_finite() && (0.0..=(w - 1) as f32).contains(c);
+        e.lateral_offset_m = hough_ground
+            .map_or(e.center_x, |g| g.filter(inside))
             .and_then(|c| cam.lateral_m(c, e.center_y, horizon));
         Ok(e)
     }

@@ -279,9 +279,9 @@ fn a_road_center_off_the_image_still_gives_the_lateral_offset() {
     use beobot_vision::road::{Camera, RoadEstimator, RoadMethod};
     // A 6 m road whose center lies 2.2-2.5 m to one side of the camera (the robot near an
     // edge): at the center row one boundary meets it over 150 px beyond the image, the
-    // other inside it, so the center falls off the image. `center_x` is null (only a
-    // visible center is reported); the offset is still measured from the two boundaries
-    // (positive when the robot is left of the center, the center then right of it).
+    // other inside it, so the center falls off the image. `center_x` is the middle of the
+    // road visible on that row; the offset is still measured from the two boundaries'
+    // middle (positive when the robot is left of the center, the center then right of it).
     let base = RoadScene {
         road_width: 6.0,
         clutter: false,
@@ -300,7 +300,10 @@ fn a_road_center_off_the_image_still_gives_the_lateral_offset() {
         let sc = RoadScene { offset, ..base };
         let e = RoadEstimator::estimate_once(RoadMethod::Hough, cam, &sc.render()).unwrap();
         assert!(e.left.is_some() && e.right.is_some(), "{e:?}");
-        assert_eq!(e.center_x, None, "{e:?}");
+        assert!(
+            e.center_x.is_some_and(|c| (0.0..=319.0).contains(&c)),
+            "{e:?}"
+        );
         let d = e.lateral_offset_m.expect("lateral offset");
         assert!(
             (d - offset).abs() < 0.2,

@@ -295,11 +295,15 @@ pub struct RoadEstimate {
     pub left: Option<[Point2<f32>; 2]>,
     /// Right road boundary, as `left`.
     pub right: Option<[Point2<f32>; 2]>,
-    /// Road center x on row `center_y`, inside the image. The Hough method with one
-    /// boundary puts it half the road width from that boundary, the width as measured on the
-    /// frames with both in the last 5 s; without that, or without boundaries, it reports the
-    /// VP's column, the center of a road the robot is centered on (`reason` says
-    /// [`NoRoadReason::NoBoundaries`] whenever one boundary is missing).
+    /// Road center x on row `center_y`, inside the image: the middle of the road visible on
+    /// that row (a boundary leaving through the image side counts the image edge as the
+    /// road's visible edge), as the region method and a labelled frame measure it. The
+    /// Hough method with one boundary puts it half the road width from that boundary, the
+    /// width as measured on the frames with both in the last 5 s; without that width (a
+    /// single image) in the middle of the road seen between the boundary and the image side
+    /// beyond the VP; without boundaries at the VP's column, the center of a road the robot
+    /// is centered on (`reason` says [`NoRoadReason::NoBoundaries`] whenever one boundary
+    /// is missing).
     pub center_x: Option<f32>,
     /// The row of `center_x` ([`center_row`]).
     pub center_y: f32,
@@ -311,9 +315,11 @@ pub struct RoadEstimate {
     /// `center_y` (meters): positive when the robot is left of the road center (the center
     /// then lies right of the camera, [`Camera::lateral_m`]). `None` where the center is
     /// not measured: the Hough method without a boundary, or with one and no recent road
-    /// width, assumes it. A center the boundaries put outside the image (the robot near one
-    /// side of a wide road), within [`OFF_IMAGE_CENTER_SPAN`] image widths of the principal
-    /// point, still gives the offset while `center_x` is `None`.
+    /// width, assumes it (or sees only one of its edges). The Hough method with both
+    /// boundaries takes their middle extrapolated along them, the road's center on the
+    /// ground, which the image sides do not narrow; a center outside the image (the robot
+    /// near one side of a wide road), within [`OFF_IMAGE_CENTER_SPAN`] image widths of the
+    /// principal point, still gives the offset.
     pub lateral_offset_m: Option<f32>,
     /// Share of the outputs found, in [0, 1]: VP, both boundaries and center count a third
     /// each (the region method: center 1).
@@ -507,14 +513,23 @@ impl RoadEstimator {
         let cy = center_row(h);
         let cam = self.camera;
         let method = self.method();
-        // Only the Hough method assumes a center (without both boundaries or a width).
-        let mut assumed = false;
+        // The Hough method's center on the ground, for the lateral offset: the boundaries'
+        // middle extrapolated along them (the visible road's middle is narrowed by the
+        // image sides), or the one boundary's shifted by the measured width; none where the
+        // center is assumed or only one road edge is seen. Other methods measure `center_x`.
+        let mut hough_ground: Option<Option<f32>> = None;
         let mut e = match &mut self.inner {
             Inner::Hough(t) => {
                 let r = t.update(&intensity_u8(frame))?;
                 let seg = |l: &lines::RoadLine| [l.bottom_point, l.horizon_point];
                 let (center, from) = one_boundary::hough_center(&r, &cam, cy, &mut self.road_width);
-                assumed = from == one_boundary::CenterFrom::Assumed;
+                hough_ground = Some(match (from, &r.left, &r.right) {
+                    (one_boundary::CenterFrom::Boundaries, Some(l), Some(rt)) => {
+                        Some(0.5 * (l.x_at(cy) + rt.x_at(cy)))
+                    }
+                    (one_boundary::CenterFrom::OneBoundary, ..) => center,
+                    _ => None,
+                });
                 partial(
                     method,
                     r.vp,
@@ -580,8 +595,11 @@ impl RoadEstimator {
         let horizon = e.vp.map_or(cam.principal.y, |v| v.y);
         // An assumed center (the robot centered on the road) is not measured: it gives no
         // lateral offset, so a steering loop does not take it for a zero error.
-        e.lateral_offset_m = measured
-            .filter(|_| !assumed)
+        let span = |c: &f32| {
+            c.is_finite() && (c - cam.principal.x).abs() <= OFF_IMAGE_CENTER_SPAN * w as f32
+        };
+        e.lateral_offset_m = hough_ground
+            .map_or(measured, |g| g.filter(span))
             .and_then(|c| cam.lateral_m(c, e.center_y, horizon));
         Ok(e)
     }

@@ -111,6 +111,27 @@ pub enum GridError {
     NonFinite(&'static str),
 }
 
+/// The cell index `floor(v)` of a continuous cell coordinate when it lies in `[0, n)`,
+/// `None` otherwise (NaN included). For `v >= 0` truncation is the floor, so this needs no
+/// call to `floorf` (a library call on the baseline x86-64 target, in every ray step).
+#[inline]
+pub(crate) fn cell_index(v: f32, n: usize) -> Option<usize> {
+    // `as usize` saturates, so a huge `v` fails the bound as its floor would.
+    (v >= 0.0 && (v as usize) < n).then_some(v as usize)
+}
+
+/// `v.floor() as i64`, without the library call: truncation, one less for a negative
+/// non-integer. Equal to it for every `f32`, NaN (0) and the saturating ends included.
+#[inline]
+pub(crate) fn floor_i64(v: f32) -> i64 {
+    let t = v as i64;
+    if (t as f32) > v {
+        t.saturating_sub(1)
+    } else {
+        t
+    }
+}
+
 /// `Err(OutOfRange)` unless `min <= value <= max` (NaN fails).
 pub(crate) fn in_range(
     name: &'static str,
@@ -434,9 +455,7 @@ impl OccupancyGrid {
     #[must_use]
     pub fn cell_of(&self, p: Point2<f32>) -> Option<(usize, usize)> {
         let c = self.to_cell_coords(p);
-        let (col, row) = (c.x.floor(), c.y.floor());
-        (col >= 0.0 && row >= 0.0 && (col as usize) < self.width && (row as usize) < self.height)
-            .then_some((col as usize, row as usize))
+        cell_index(c.x, self.width).zip(cell_index(c.y, self.height))
     }
 
     /// Center of cell `(col, row)` in the world frame, meters (any indices, also outside the
@@ -591,7 +610,7 @@ pub(crate) fn trace_ray(
     if t0 > t1 {
         return;
     }
-    let clamp_cell = |v: f32, n: i64| (v.floor() as i64).clamp(0, n - 1);
+    let clamp_cell = |v: f32, n: i64| floor_i64(v).clamp(0, n - 1);
     let (sx, sy) = (from.x + t0 * dx, from.y + t0 * dy);
     let (mut cx, mut cy) = (clamp_cell(sx, w), clamp_cell(sy, h));
     let end_inside = t1 >= 1.0 && to.x < width as f32 && to.y < height as f32;

@@ -211,12 +211,7 @@ impl LocalGrid {
     #[must_use]
     pub fn cell_of(&self, p: Point2<f32>) -> Option<(usize, usize)> {
         let c = self.cell_coords_of(p);
-        let (col, row) = (c.x.floor(), c.y.floor());
-        (col >= 0.0
-            && row >= 0.0
-            && (col as usize) < self.width()
-            && (row as usize) < self.height())
-        .then_some((col as usize, row as usize))
+        crate::grid::cell_index(c.x, self.width()).zip(crate::grid::cell_index(c.y, self.height()))
     }
 
     /// Ray-traces one scan from a sensor at `sensor_pose` (sensor → robot frame): cells a beam

@@ -337,10 +337,16 @@ fn sight_heading(path: &[Point2<f32>], grid: &LocalGrid, half_width_m: f32, sigh
     let res = grid.resolution();
     let reach = (half_width_m / res).ceil() as i64;
     let discrete = grid.discrete();
+    // Most samples lie far from every occupied cell: one look-up in the occupied cells
+    // dilated by the square of `reach` settles them, and only the rest are tested exactly.
+    let near = dilated_occupied(discrete, usize::try_from(reach).unwrap_or(0));
     let occupied = |p: Point2<f32>| {
         let Some((c, r)) = grid.cell_of(p) else {
             return false;
         };
+        if !near[r * discrete.width() + c] {
+            return false;
+        }
         (-reach..=reach).any(|dr| {
             (-reach..=reach).any(|dc| {
                 let (cc, rr) = (c as i64 + dc, r as i64 + dr);
@@ -369,6 +375,49 @@ fn sight_heading(path: &[Point2<f32>], grid: &LocalGrid, half_width_m: f32, sigh
     }
     let d = aim - start;
     d.y.atan2(d.x)
+}
+
+/// Per cell of `grid` (row-major): whether an occupied cell lies within `reach` cells of it
+/// in both directions (the square of side `2 reach + 1`, clipped to the grid): the
+/// occupied cells dilated along the rows, then along the columns, each by a forward and a
+/// backward sweep that counts the cells since the last occupied one.
+fn dilated_occupied(grid: &OccupancyGrid, reach: usize) -> Vec<bool> {
+    let w = grid.width();
+    let reach = u32::try_from(reach)
+        .unwrap_or(u32::MAX - 1)
+        .min(u32::MAX - 1);
+    let far = reach + 1;
+    let step = |since: u32, hit: bool| if hit { 0 } else { since.saturating_add(1) };
+    let mut rows: Vec<bool> = grid.cells().iter().map(|&v| v >= OCCUPIED).collect();
+    let mut fwd = vec![false; w];
+    for row in rows.chunks_exact_mut(w) {
+        let mut since = far;
+        for (&hit, f) in row.iter().zip(fwd.iter_mut()) {
+            since = step(since, hit);
+            *f = since <= reach;
+        }
+        since = far;
+        for (cell, &f) in row.iter_mut().zip(fwd.iter()).rev() {
+            since = step(since, *cell);
+            *cell = f || since <= reach;
+        }
+    }
+    let mut out = vec![false; rows.len()];
+    let mut since = vec![far; w];
+    for (src, dst) in rows.chunks_exact(w).zip(out.chunks_exact_mut(w)) {
+        for ((s, &hit), d) in since.iter_mut().zip(src).zip(dst) {
+            *s = step(*s, hit);
+            *d = *s <= reach;
+        }
+    }
+    since.fill(far);
+    for (src, dst) in rows.chunks_exact(w).zip(out.chunks_exact_mut(w)).rev() {
+        for ((s, &hit), d) in since.iter_mut().zip(src).zip(dst) {
+            *s = step(*s, hit);
+            *d |= *s <= reach;
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -524,5 +573,34 @@ mod tests {
         assert!(sight_heading(&path, &open_grid(), 0.35, 3.0).abs() < 1e-6);
         // One point: no direction to take.
         assert_eq!(sight_heading(&path[..1], &grid, 0.35, 3.0), 0.0);
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn the_dilated_mask_is_the_square_neighborhood_test(
+            w in 1usize..12,
+            h in 1usize..12,
+            reach in 0usize..5,
+            seed in proptest::collection::vec(proptest::bool::weighted(0.1), 144),
+        ) {
+            let mut g = OccupancyGrid::new(w, h, 0.15, Point2::origin()).unwrap();
+            for r in 0..h {
+                for c in 0..w {
+                    if seed[r * 12 + c] {
+                        g.set(c, r, OCCUPIED);
+                    }
+                }
+            }
+            let mask = dilated_occupied(&g, reach);
+            for r in 0..h {
+                for c in 0..w {
+                    let brute = (r.saturating_sub(reach)..(r + reach + 1).min(h)).any(|rr| {
+                        (c.saturating_sub(reach)..(c + reach + 1).min(w))
+                            .any(|cc| g.get(cc, rr).is_some_and(|v| v >= OCCUPIED))
+                    });
+                    proptest::prop_assert_eq!(mask[r * w + c], brute, "({}, {})", c, r);
+                }
+            }
+        }
     }
 }

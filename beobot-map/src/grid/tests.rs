@@ -118,6 +118,15 @@ mod proptests {
 
     proptest! {
         #[test]
+        fn the_floor_helpers_agree_with_floor_on_every_float(bits in any::<u32>(), n in 0usize..100) {
+            let v = f32::from_bits(bits);
+            prop_assert_eq!(floor_i64(v), v.floor() as i64);
+            let f = v.floor();
+            let old = (f >= 0.0 && (f as usize) < n).then_some(f as usize);
+            prop_assert_eq!(cell_index(v, n), old);
+        }
+
+        #[test]
         fn ray_marks_end_cell_and_never_panics(
             w in 1usize..20, h in 1usize..20,
             fx in -30.0f32..30.0, fy in -30.0f32..30.0,
@@ -144,6 +153,40 @@ mod proptests {
             let scan = LaserScan::evenly_spaced(ranges, -1.5, 3.0 / n.max(1) as f32, 0.03, 30.0);
             g.integrate_scan(&scan, &Isometry2::new(nalgebra::Vector2::new(x, y), th)).unwrap();
             prop_assert!(g.cells().iter().all(|&v| v == UNKNOWN || v == FREE || v == OCCUPIED));
+        }
+    }
+}
+
+mod floor_helpers {
+    use super::super::*;
+
+    #[test]
+    fn the_floor_helpers_at_their_edges() {
+        for v in [
+            0.0f32,
+            -0.0,
+            -0.5,
+            0.5,
+            -1.0,
+            1.0 - f32::EPSILON / 2.0,
+            -1e-45,
+            3.999_999_8,
+            1e30,
+            -1e30,
+            9.223_372e18,
+            -9.223_372e18,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            f32::MAX,
+            f32::MIN,
+        ] {
+            assert_eq!(floor_i64(v), v.floor() as i64, "{v}");
+            for n in [0, 1, 4, usize::MAX] {
+                let f = v.floor();
+                let old = (f >= 0.0 && (f as usize) < n).then_some(f as usize);
+                assert_eq!(cell_index(v, n), old, "{v} {n}");
+            }
         }
     }
 }

@@ -116,8 +116,14 @@ pub enum GridError {
 /// call to `floorf` (a library call on the baseline x86-64 target, in every ray step).
 #[inline]
 pub(crate) fn cell_index(v: f32, n: usize) -> Option<usize> {
-    // `as usize` saturates, so a huge `v` fails the bound as its floor would.
-    (v >= 0.0 && (v as usize) < n).then_some(v as usize)
+    if n <= 1 << 24 {
+        // `n` is exact in f32, and `floor(v) < n` exactly when `v < n`; then `v < 2^24`
+        // converts exactly through the cheap `i32` truncation.
+        (v >= 0.0 && v < n as f32).then_some(v as i32 as usize)
+    } else {
+        // `as usize` saturates, so a huge `v` fails the bound as its floor would.
+        (v >= 0.0 && (v as usize) < n).then_some(v as usize)
+    }
 }
 
 /// `v.floor() as i64`, without the library call: truncation, one less for a negative

@@ -317,18 +317,32 @@ impl LocalGrid {
             return Ok(());
         }
         let rot = Rotation2::new(angle);
-        let old = self.discrete.clone();
+        let m = rot.matrix();
+        let (m00, m01, m10, m11) = (m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]);
         let (w, h) = (self.width(), self.height());
-        for row in 0..h {
-            for col in 0..w {
-                // A point now at p was at rot * p before the turn.
-                let p = self.cell_center(col as i32, row as i32);
-                let src = rot * p;
-                let v = self
-                    .cell_of(src)
-                    .and_then(|(c, r)| old.get(c, r))
-                    .unwrap_or(UNKNOWN);
-                self.discrete.set(col, row, v);
+        let res = self.resolution();
+        let (rc, rr) = (self.robot_col as f32 + 0.5, self.robot_row as f32 + 0.5);
+        // A point now at p was at rot * p before the turn. Written out as the products
+        // `rot * p` sums (m00 x + m01 y, m10 x + m11 y), each product computed once per
+        // row or column, and the cell look-up of `cell_of`: the same floats, cell for cell.
+        let centers = |n: usize, robot: usize| -> Vec<f32> {
+            (0..n)
+                .map(|i| (robot as i64 - i as i64) as f32 * res)
+                .collect()
+        };
+        let xs = centers(h, self.robot_row);
+        let ys = centers(w, self.robot_col);
+        let (y0, y1): (Vec<f32>, Vec<f32>) = ys.iter().map(|&y| (m01 * y, m11 * y)).unzip();
+        let old = self.discrete.cells().to_vec();
+        let cells = self.discrete.cells_mut();
+        for (row, &x) in xs.iter().enumerate() {
+            let (x0, x1) = (m00 * x, m10 * x);
+            let out = &mut cells[row * w..(row + 1) * w];
+            for ((cell, &a), &b) in out.iter_mut().zip(&y0).zip(&y1) {
+                let (sx, sy) = (x0 + a, x1 + b);
+                let src = crate::grid::cell_index(rc - sy / res, w)
+                    .zip(crate::grid::cell_index(rr - sx / res, h));
+                *cell = src.map_or(UNKNOWN, |(c, r)| old[r * w + c]);
             }
         }
         Ok(())
@@ -447,7 +461,43 @@ mod proptests {
     use super::*;
     use proptest::prelude::*;
 
+    /// The rotation as first written: `rot * p` and `cell_of` per cell.
+    fn rotated_reference(g: &LocalGrid, angle: f32) -> Vec<f32> {
+        let rot = Rotation2::new(angle);
+        let mut out = g.discrete().clone();
+        for row in 0..g.height() {
+            for col in 0..g.width() {
+                let src = rot * g.cell_center(col as i32, row as i32);
+                let v = g
+                    .cell_of(src)
+                    .and_then(|(c, r)| g.discrete().get(c, r))
+                    .unwrap_or(UNKNOWN);
+                out.set(col, row, v);
+            }
+        }
+        out.cells().to_vec()
+    }
+
     proptest! {
+        #[test]
+        fn rotation_equals_the_per_cell_reference_bit_for_bit(
+            angle in -7.0f32..7.0,
+            w in 1usize..40,
+            h in 1usize..40,
+            values in proptest::collection::vec(-1.0f32..1.0, 1600),
+        ) {
+            let params = LocalGridParams { width: w, height: h, ..LocalGridParams::default() };
+            let mut g = LocalGrid::new(&params).unwrap();
+            for (c, v) in g.discrete_mut().cells_mut().iter_mut().zip(&values) {
+                *c = *v;
+            }
+            let want = rotated_reference(&g, angle);
+            g.rotate(angle).unwrap();
+            let got: Vec<u32> = g.discrete().cells().iter().map(|v| v.to_bits()).collect();
+            let want: Vec<u32> = want.iter().map(|v| v.to_bits()).collect();
+            prop_assert_eq!(got, want);
+        }
+
         #[test]
         fn cell_center_round_trips(col in 0i32..64, row in 0i32..64) {
             let g = LocalGrid::new(&LocalGridParams::default()).unwrap();

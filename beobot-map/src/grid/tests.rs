@@ -118,7 +118,10 @@ mod proptests {
 
     proptest! {
         #[test]
-        fn the_floor_helpers_agree_with_floor_on_every_float(bits in any::<u32>(), n in 0usize..100) {
+        fn the_floor_helpers_agree_with_floor_on_every_float(
+            bits in any::<u32>(),
+            n in prop_oneof![0usize..100, (1usize << 24) - 2..(1usize << 24) + 3, any::<usize>()],
+        ) {
             let v = f32::from_bits(bits);
             prop_assert_eq!(floor_i64(v), v.floor() as i64);
             let f = v.floor();
@@ -170,6 +173,9 @@ mod floor_helpers {
             -1.0,
             1.0 - f32::EPSILON / 2.0,
             -1e-45,
+            16_777_215.0,
+            16_777_216.0,
+            16_777_218.0,
             3.999_999_8,
             1e30,
             -1e30,
@@ -182,7 +188,7 @@ mod floor_helpers {
             f32::MIN,
         ] {
             assert_eq!(floor_i64(v), v.floor() as i64, "{v}");
-            for n in [0, 1, 4, usize::MAX] {
+            for n in [0, 1, 4, 1 << 24, (1 << 24) + 1, usize::MAX] {
                 let f = v.floor();
                 let old = (f >= 0.0 && (f as usize) < n).then_some(f as usize);
                 assert_eq!(cell_index(v, n), old, "{v} {n}");

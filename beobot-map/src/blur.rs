@@ -96,31 +96,29 @@ pub fn blurred(discrete: &OccupancyGrid, params: &BlurParams) -> Result<Occupanc
     let work = (discrete.cells().len() as u64).saturating_mul(side * side);
     in_range("blur work", work as f64, 0.0, MAX_BLUR_WORK as f64)?;
     let (w, h) = (discrete.width(), discrete.height());
-    let n = params.n_size as i64;
-    let side = 2 * n + 1;
     let weights = blur_weights(params.n_size)?;
     let d = discrete.cells();
     // Known cells start at their own value (center weight 1). Unknown ones take no part:
     // the scatter may write them (that keeps its inner loop free of branches, so it
     // vectorizes) and the last pass gives them the unknown value.
     let mut b: Vec<f32> = d.iter().map(|&v| if v >= 0.0 { v } else { 0.0 }).collect();
-    for row in 0..h as i64 {
-        for col in 0..w as i64 {
-            let v = d[(row * w as i64 + col) as usize];
-            // NaN fails this test too: it neither spreads nor is known.
-            if v.is_nan() || v <= 0.0 {
-                continue;
-            }
-            let (r0, r1) = ((row - n).max(0), (row + n).min(h as i64 - 1));
-            let (c0, c1) = ((col - n).max(0), (col + n).min(w as i64 - 1));
-            let span = (c1 - c0 + 1) as usize;
-            for r in r0..=r1 {
-                let wrow = &weights[((r - row + n) * side + c0 - col + n) as usize..][..span];
-                let brow = &mut b[(r * w as i64 + c0) as usize..][..span];
-                for (t, &wt) in brow.iter_mut().zip(wrow) {
-                    let x = v * wt;
-                    *t = if x > *t { x } else { *t };
-                }
+    let n = params.n_size;
+    let side = 2 * n + 1;
+    for (i, &v) in d.iter().enumerate() {
+        // NaN fails this test too: it neither spreads nor is known.
+        if v.is_nan() || v <= 0.0 {
+            continue;
+        }
+        let (row, col) = (i / w, i % w);
+        let (r0, r1) = (row.saturating_sub(n), (row + n).min(h - 1));
+        let (c0, c1) = (col.saturating_sub(n), (col + n).min(w - 1));
+        let span = c1 - c0 + 1;
+        for r in r0..=r1 {
+            let wrow = &weights[(r + n - row) * side + c0 + n - col..][..span];
+            let brow = &mut b[r * w + c0..][..span];
+            for (t, &wt) in brow.iter_mut().zip(wrow) {
+                let x = v * wt;
+                *t = if x > *t { x } else { *t };
             }
         }
     }

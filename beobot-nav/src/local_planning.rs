@@ -347,16 +347,21 @@ fn sight_heading(path: &[Point2<f32>], grid: &LocalGrid, half_width_m: f32, sigh
         if !near[r * discrete.width() + c] {
             return false;
         }
-        (-reach..=reach).any(|dr| {
-            (-reach..=reach).any(|dc| {
-                let (cc, rr) = (c as i64 + dc, r as i64 + dr);
+        // The cells within `reach` of (c, r), clipped to the map, read row by row (none
+        // for a negative reach).
+        let Ok(k) = usize::try_from(reach) else {
+            return false;
+        };
+        let (w, h) = (discrete.width(), discrete.height());
+        let (c0, c1) = (c.saturating_sub(k), c.saturating_add(k).min(w - 1));
+        let (r0, r1) = (r.saturating_sub(k), r.saturating_add(k).min(h - 1));
+        let cells = discrete.cells();
+        (r0..=r1).any(|rr| {
+            let row = &cells[rr * w..(rr + 1) * w];
+            (c0..=c1).any(|cc| {
                 // The cell's value first: most cells are free, and the distance is then
                 // not needed.
-                cc >= 0
-                    && rr >= 0
-                    && discrete
-                        .get(cc as usize, rr as usize)
-                        .is_some_and(|v| v >= OCCUPIED)
+                row[cc] >= OCCUPIED
                     && (grid.cell_center(cc as i32, rr as i32) - p).norm() <= half_width_m
             })
         })

@@ -1,8 +1,7 @@
 //! beobot-sim: one simulated 10 Hz step (from the first 30 s of the library route), the whole
-//! library route and the short test route; laser ray casting with parry2d's BVH against the
-//! hand-written grid ray tracer (5 cm cells) and against the scan's binned segment casts over
-//! the library world; the camera mode's rendered 320×240 view, alone and with the Hough road
-//! recognizer on it.
+//! library route and the short test route, and laser ray casting with parry2d's BVH against the hand-written grid ray
+//! tracer (5 cm cells) over the library world; the camera mode's rendered 320×240 view, alone
+//! and with the Hough road recognizer on it.
 use beobot_sim::builtin;
 use beobot_sim::camera::{CameraSensor, RenderParams, render_view};
 use beobot_sim::crowd::Crowd;
@@ -65,53 +64,6 @@ fn ray_casts(c: &mut Criterion) {
             for o in &origins {
                 for a in &angles {
                     s += scene.cast(*o, *a, 30.0).unwrap_or(30.0);
-                }
-            }
-            black_box(s)
-        })
-    });
-    // The whole scan as the episode reads it: each beam against the segments binned in its
-    // direction (`Scene::scan`, the same ranges bit for bit), on the whole world and on the
-    // scene within 40 m that the episode keeps around the robot, against the hierarchy's
-    // casts on the latter.
-    let poses: Vec<Isometry2<f32>> = origins
-        .iter()
-        .map(|o| Isometry2::new(o.coords, 0.3))
-        .collect();
-    g.bench_function("binned_scan", |b| {
-        b.iter(|| {
-            let mut s = 0.0f32;
-            for p in &poses {
-                s += scene
-                    .scan(p, &angles, 30.0, &[])
-                    .iter()
-                    .filter(|r| r.is_finite())
-                    .sum::<f32>();
-            }
-            black_box(s)
-        })
-    });
-    let near: Vec<Scene> = origins.iter().map(|o| scene.near(*o, 40.0)).collect();
-    g.bench_function("binned_scan_near_40m", |b| {
-        b.iter(|| {
-            let mut s = 0.0f32;
-            for (p, n) in poses.iter().zip(&near) {
-                s += n
-                    .scan(p, &angles, 30.0, &[])
-                    .iter()
-                    .filter(|r| r.is_finite())
-                    .sum::<f32>();
-            }
-            black_box(s)
-        })
-    });
-    g.bench_function("parry2d_bvh_near_40m", |b| {
-        b.iter(|| {
-            let mut s = 0.0f32;
-            for (p, n) in poses.iter().zip(&near) {
-                let o = Point2::from(p.translation.vector);
-                for a in &angles {
-                    s += n.cast(o, 0.3 + a, 30.0).unwrap_or(30.0);
                 }
             }
             black_box(s)

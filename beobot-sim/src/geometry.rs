@@ -33,8 +33,6 @@ use parry2d::shape::{Ball, Cuboid, Polyline};
 
 use crate::world::{Obstacle, World};
 
-mod beams;
-
 /// Radius of a simulated pedestrian, meters (shoulder half-width).
 pub const PEDESTRIAN_RADIUS_M: f32 = 0.25;
 /// Sides of the polygon that outlines a circular obstacle for ray casts.
@@ -187,7 +185,13 @@ impl Scene {
     ) -> Vec<f32> {
         let origin = Point2::from(sensor.translation.vector);
         let heading = sensor.rotation.angle();
-        let mut out = beams::static_ranges(&self.segments, origin, heading, angles, max_m);
+        let mut out: Vec<f32> = angles
+            .iter()
+            .map(|a| {
+                self.cast(origin, heading + a, max_m)
+                    .unwrap_or(f32::INFINITY)
+            })
+            .collect();
         if angles.is_empty() {
             return out;
         }

@@ -311,3 +311,26 @@ fn a_road_center_off_the_image_still_gives_the_lateral_offset() {
         );
     }
 }
+
+#[test]
+fn the_gabor_lateral_offset_is_not_narrowed_by_the_image_side() {
+    use beobot_vision::road::{Camera, RoadEstimator, RoadMethod};
+    // A 3 m road whose center is 1 m right of the camera: at the center row the right
+    // boundary lies beyond the image. The visible road's middle (`center_x`) is narrowed by
+    // the image side; the offset comes from the boundaries' middle on the ground.
+    let sc = RoadScene {
+        offset: 1.0,
+        ..RoadScene::default()
+    };
+    let cam = Camera::new(
+        320,
+        240,
+        sc.f,
+        nalgebra::Point2::new(sc.cx, sc.cy),
+        sc.cam_height,
+    )
+    .unwrap();
+    let e = RoadEstimator::estimate_once(RoadMethod::Gabor, cam, &sc.render()).unwrap();
+    let d = e.lateral_offset_m.expect("lateral offset");
+    assert!((d - 1.0).abs() < 0.15, "lateral offset {d}, want about 1.0");
+}

@@ -315,8 +315,8 @@ pub struct RoadEstimate {
     /// `center_y` (meters): positive when the robot is left of the road center (the center
     /// then lies right of the camera, [`Camera::lateral_m`]). `None` where the center is
     /// not measured: the Hough method without a boundary, or with one and no recent road
-    /// width, assumes it (or sees only one of its edges). The Hough method with both
-    /// boundaries takes their middle extrapolated along them, the road's center on the
+    /// width, assumes it (or sees only one of its edges). The Hough and Gabor methods with
+    /// both boundaries take their middle extrapolated along them, the road's center on the
     /// ground, which the image sides do not narrow; a center outside the image (the robot
     /// near one side of a wide road), within [`OFF_IMAGE_CENTER_SPAN`] image widths of the
     /// principal point, still gives the offset.
@@ -513,10 +513,11 @@ impl RoadEstimator {
         let cy = center_row(h);
         let cam = self.camera;
         let method = self.method();
-        // The Hough method's center on the ground, for the lateral offset: the boundaries'
-        // middle extrapolated along them (the visible road's middle is narrowed by the
-        // image sides), or the one boundary's shifted by the measured width; none where the
-        // center is assumed or only one road edge is seen. Other methods measure `center_x`.
+        // The Hough and Gabor methods' center on the ground, for the lateral offset: the
+        // boundaries' middle extrapolated along them (the visible road's middle is narrowed
+        // by the image sides), or (Hough) the one boundary's shifted by the measured width;
+        // none where the center is assumed or only one road edge is seen. The region and
+        // fused methods measure the visible middle, `center_x`.
         let mut hough_ground: Option<Option<f32>> = None;
         let mut e = match &mut self.inner {
             Inner::Hough(t) => {
@@ -541,7 +542,11 @@ impl RoadEstimator {
             }
             Inner::Gabor(t) => {
                 let r = t.update(frame)?;
-                gabor_estimate(method, &r, r.visible_center_at(cy, w), cy)
+                let visible = r.visible_center_at(cy, w);
+                // As the Hough method's: the lateral offset from the boundaries' middle on
+                // the ground, which the image sides do not narrow.
+                hough_ground = Some(r.center_at(cy).filter(|_| visible.is_some()));
+                gabor_estimate(method, &r, visible, cy)
             }
             Inner::Region(t) => {
                 let r = t.update(frame)?;

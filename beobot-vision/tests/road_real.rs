@@ -163,7 +163,7 @@ fn camvid_road_center_error() {
     let center = med[4];
     // Every method beats the image center (13.0 % over the 30 frames) by a margin of 0.5
     // points. Reached: Hough 9.4 % (tuning 4.9 %, held out 10.6 %), Gabor 12.2 % (12.0 %,
-    // 12.2 %), region 3.7 %, fused 4.0 %.
+    // 12.2 %), region 3.7 %, fused 3.9 %.
     for i in 0..4 {
         assert!(
             med[i] < center - 0.005,
@@ -173,7 +173,7 @@ fn camvid_road_center_error() {
         );
     }
     // Issue target: region and fused median <= 5 % of the road width over the 30 frames.
-    // Reached: region 3.7 % (tuning 3.3 %, held out 3.7 %), fused 4.0 % (3.4 %, 5.2 %).
+    // Reached: region 3.7 % (tuning 3.3 %, held out 3.7 %), fused 3.9 % (3.9 %, 4.0 %).
     assert!(med[2] <= 0.05, "region {}", med[2]);
     assert!(med[3] <= 0.05, "fused {}", med[3]);
     // Hough reports a center on every frame where it has a VP (29 of 30).
@@ -182,10 +182,20 @@ fn camvid_road_center_error() {
 
 /// Per half: the Hough center beats the image center on both halves (tuning 4.9 % against
 /// 9.9 %, held out 10.6 % against 13.7 %), Gabor on the held-out one (12.2 % against
-/// 13.7 %), with a margin of 1 point.
+/// 13.7 %), with a margin of 1 point; region and fused within the 5 % target on each half
+/// (region 3.3 / 3.7 %, fused 3.9 / 4.0 %).
 #[test]
 fn camvid_road_center_per_half() {
     let (t, h) = camvid_halves();
+    for i in [2, 3] {
+        assert!(
+            t[i] <= 0.05 && h[i] <= 0.05,
+            "{} {} / {}",
+            NAMES[i],
+            t[i],
+            h[i]
+        );
+    }
     assert!(t[0] < t[4] - 0.01, "hough tuning {} vs {}", t[0], t[4]);
     assert!(h[0] < h[4] - 0.01, "hough held out {} vs {}", h[0], h[4]);
     assert!(h[1] < h[4] - 0.01, "gabor held out {} vs {}", h[1], h[4]);

@@ -331,6 +331,11 @@ impl FusedRoadEstimator {
         }
         self.frame_size = Some(size);
         let region = self.region.update(frame)?;
+        // Before any fused color, the boundary's R_road (eq. 4.5) starts from the region's
+        // road color: the two share one road color from the first frame on (4.2.3).
+        if self.boundary.road_color().is_none() && region.pixels > 0 {
+            self.boundary.set_road_color(region.region_color);
+        }
         let boundary = self.boundary.update(frame)?;
         // The region estimator reads its center `center_row` work rows above the bottom;
         // measure the boundary middle on the same row.

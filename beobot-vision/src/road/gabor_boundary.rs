@@ -418,6 +418,13 @@ impl GaborRoadTracker {
         self.frame_size = None;
     }
 
+    /// R_road of eq. 4.5 as the tracker holds it (`None` until a frame or the Kalman
+    /// feedback sets it).
+    #[must_use]
+    pub fn road_color(&self) -> Option<[f32; 3]> {
+        self.road_color
+    }
+
     /// Replaces R_road of eq. 4.5 (Kalman feedback, dissertation 4.2.3).
     pub fn set_road_color(&mut self, color: [f32; 3]) {
         if color.iter().all(|c| c.is_finite()) {

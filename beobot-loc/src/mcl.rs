@@ -349,9 +349,9 @@ impl MonteCarloLocalizer {
     }
 
     /// Motion update p(S_t | S_{t−1}, u_t): every particle moves by `u_m` meters plus
-    /// N(0, σ²) noise, following the intersection rule (with [`MclParams::dead_end_sigma_m`], one a
-    /// dead end stopped loses weight); the motion is recorded at
-    /// `time_s` for latency compensation. |`u_m`| ≤ [`MAX_STEP_M`](crate::latency::MAX_STEP_M);
+    /// N(0, σ²) noise, following the intersection rule (with
+    /// [`MclParams::dead_end_sigma_m`], one a dead end stopped loses weight); the motion is
+    /// recorded at `time_s` for latency compensation. |`u_m`| ≤ [`MAX_STEP_M`](crate::latency::MAX_STEP_M);
     /// the time per particle does not grow with the distance
     /// ([`TopologicalMap::advance`]).
     ///
@@ -368,37 +368,24 @@ impl MonteCarloLocalizer {
     ) -> Result<(), LocError> {
         self.history.check(time_s, u_m)?;
         let sigma = self.params.motion_sigma_m;
+        let s = self.params.dead_end_sigma_m;
         let mut moved = Vec::with_capacity(self.particles.len());
         self.scratch.clear();
         for p in &self.particles {
             let noise: f64 = rng.sample(StandardNormal);
             let a = map.advance_blocked(*p, u_m + sigma * noise, rng)?;
             moved.push(a.location);
-            self.scratch.push(a.blocked_m);
+            if s > 0.0 {
+                // The likelihood that the robot's motion stopped where the particle did.
+                self.scratch
+                    .push((-0.5 * (a.blocked_m / s) * (a.blocked_m / s)).exp());
+            }
         }
         self.particles = moved;
-        let s = self.params.dead_end_sigma_m;
-        if s > 0.0 && self.scratch.iter().any(|&b| b > 0.0) {
-            // ln w − b²/2σ², then back to normalized weights (max subtracted first).
-            let k = 0.5 / (s * s);
-            for (b, w) in self.scratch.iter_mut().zip(&self.weights) {
-                *b = w.ln() - k * *b * *b;
-            }
-            let max = self
-                .scratch
-                .iter()
-                .copied()
-                .fold(f64::NEG_INFINITY, f64::max);
-            if max.is_finite() {
-                let mut sum = 0.0;
-                for (w, l) in self.weights.iter_mut().zip(&self.scratch) {
-                    *w = (l - max).exp();
-                    sum += *w;
-                }
-                for w in &mut self.weights {
-                    *w /= sum;
-                }
-            }
+        if self.scratch.iter().any(|&l| l < 1.0) {
+            // Every likelihood underflowing (every particle far past a dead end) says
+            // nothing about where the robot is: the weights stay.
+            let _ = self.apply_likelihoods();
         }
         self.history.push(time_s, u_m)
     }

@@ -88,8 +88,9 @@ pub struct LocalPlanInput<'a> {
     /// The robot's current velocity.
     pub velocity: Velocity,
     /// Added to the DWA goal heading (the direction to the smoothed path's farthest point
-    /// in sight, [`LocalPlanParams::sight_m`]), radians, counter-clockwise positive: the lateral correction of eq. 5.7 times a gain (the
-    /// Beobot code's 2.5; [`crate::navigator::NavigatorParams::lateral_gain`]); 0 for none.
+    /// in sight, [`LocalPlanParams::sight_m`]), radians, counter-clockwise positive: the
+    /// lateral correction of eq. 5.7 times a gain (the Beobot code's 2.5;
+    /// [`crate::navigator::NavigatorParams::lateral_gain`]); 0 for none.
     pub heading_offset_rad: f32,
 }
 
@@ -335,11 +336,12 @@ fn sight_heading(path: &[Point2<f32>], grid: &LocalGrid, half_width_m: f32, sigh
         return 0.0;
     };
     let res = grid.resolution();
-    let reach = (half_width_m / res).ceil() as i64;
+    // Cells to either side (0 for a negative half width, whose distance test fails).
+    let k = (half_width_m / res).ceil() as usize;
     let discrete = grid.discrete();
     // Most samples lie far from every occupied cell: one look-up in the occupied cells
-    // dilated by the square of `reach` settles them, and only the rest are tested exactly.
-    let near = dilated_occupied(discrete, usize::try_from(reach).unwrap_or(0));
+    // dilated by the square of `k` settles them, and only the rest are tested exactly.
+    let near = dilated_occupied(discrete, k);
     let occupied = |p: Point2<f32>| {
         let Some((c, r)) = grid.cell_of(p) else {
             return false;
@@ -347,11 +349,7 @@ fn sight_heading(path: &[Point2<f32>], grid: &LocalGrid, half_width_m: f32, sigh
         if !near[r * discrete.width() + c] {
             return false;
         }
-        // The cells within `reach` of (c, r), clipped to the map, read row by row (none
-        // for a negative reach).
-        let Ok(k) = usize::try_from(reach) else {
-            return false;
-        };
+        // The cells within `k` of (c, r), clipped to the map, read row by row.
         let (w, h) = (discrete.width(), discrete.height());
         let (c0, c1) = (c.saturating_sub(k), c.saturating_add(k).min(w - 1));
         let (r0, r1) = (r.saturating_sub(k), r.saturating_add(k).min(h - 1));

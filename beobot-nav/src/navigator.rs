@@ -255,8 +255,6 @@ pub struct Navigator {
     /// Forward odometry travel since the current leg began (`INFINITY`: unknown); not
     /// reset by a spin's re-lock.
     leg_travel_m: f32,
-    /// On the last leg, the meters the estimate leaves to the destination.
-    to_destination_m: Option<f32>,
 }
 
 impl Navigator {
@@ -327,7 +325,6 @@ impl Navigator {
             people: MotionDetector::default(),
             leg_end_since: None,
             leg_travel_m: 0.0,
-            to_destination_m: None,
             params,
         })
     }

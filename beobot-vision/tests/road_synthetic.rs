@@ -210,16 +210,9 @@ fn fused_estimator_center() {
 
 #[test]
 fn heading_and_lateral_offset_signs() {
-    use beobot_vision::road::{Camera, RoadEstimator, RoadMethod};
+    use beobot_vision::road::{RoadEstimator, RoadMethod};
     let base = RoadScene::default();
-    let cam = Camera::new(
-        320,
-        240,
-        base.f,
-        nalgebra::Point2::new(base.cx, base.cy),
-        base.cam_height,
-    )
-    .unwrap();
+    let cam = base.camera();
     // The scene's heading is positive to the right: −8° is a road heading to the left,
     // which the estimate reports counter-clockwise positive.
     let left = RoadScene {
@@ -242,20 +235,13 @@ fn heading_and_lateral_offset_signs() {
 
 #[test]
 fn hough_one_boundary_alone_gives_no_lateral_offset() {
-    use beobot_vision::road::{Camera, NoRoadReason, RoadEstimator, RoadMethod};
+    use beobot_vision::road::{NoRoadReason, RoadEstimator, RoadMethod};
     let base = RoadScene {
         clutter: false,
         shadows: false,
         ..RoadScene::default()
     };
-    let cam = Camera::new(
-        320,
-        240,
-        base.f,
-        nalgebra::Point2::new(base.cx, base.cy),
-        base.cam_height,
-    )
-    .unwrap();
+    let cam = base.camera();
     // Turned 20° off the road (VP at x = 269), the right boundary leaves the image through
     // its side above the support row: only the left one is found.
     let turned = RoadScene {
@@ -276,7 +262,7 @@ fn hough_one_boundary_alone_gives_no_lateral_offset() {
 
 #[test]
 fn a_road_center_off_the_image_still_gives_the_lateral_offset() {
-    use beobot_vision::road::{Camera, RoadEstimator, RoadMethod};
+    use beobot_vision::road::{RoadEstimator, RoadMethod};
     // A 6 m road whose center lies 2.2-2.5 m to one side of the camera (the robot near an
     // edge): at the center row one boundary meets it over 150 px beyond the image, the
     // other inside it, so the center falls off the image. `center_x` is the middle of the
@@ -288,14 +274,7 @@ fn a_road_center_off_the_image_still_gives_the_lateral_offset() {
         shadows: false,
         ..RoadScene::default()
     };
-    let cam = Camera::new(
-        320,
-        240,
-        base.f,
-        nalgebra::Point2::new(base.cx, base.cy),
-        base.cam_height,
-    )
-    .unwrap();
+    let cam = base.camera();
     for offset in [-2.2f32, 2.2, 2.5] {
         let sc = RoadScene { offset, ..base };
         let e = RoadEstimator::estimate_once(RoadMethod::Hough, cam, &sc.render()).unwrap();
@@ -314,7 +293,7 @@ fn a_road_center_off_the_image_still_gives_the_lateral_offset() {
 
 #[test]
 fn the_gabor_lateral_offset_is_not_narrowed_by_the_image_side() {
-    use beobot_vision::road::{Camera, RoadEstimator, RoadMethod};
+    use beobot_vision::road::{RoadEstimator, RoadMethod};
     // A 3 m road whose center is 1 m right of the camera: at the center row the right
     // boundary lies beyond the image. The visible road's middle (`center_x`) is narrowed by
     // the image side; the offset comes from the boundaries' middle on the ground.
@@ -322,14 +301,7 @@ fn the_gabor_lateral_offset_is_not_narrowed_by_the_image_side() {
         offset: 1.0,
         ..RoadScene::default()
     };
-    let cam = Camera::new(
-        320,
-        240,
-        sc.f,
-        nalgebra::Point2::new(sc.cx, sc.cy),
-        sc.cam_height,
-    )
-    .unwrap();
+    let cam = sc.camera();
     let e = RoadEstimator::estimate_once(RoadMethod::Gabor, cam, &sc.render()).unwrap();
     let d = e.lateral_offset_m.expect("lateral offset");
     assert!((d - 1.0).abs() < 0.15, "lateral offset {d}, want about 1.0");

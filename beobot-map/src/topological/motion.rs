@@ -131,9 +131,9 @@ impl TopologicalMap {
 
     /// Follows a move from the entry end of `segment` (see [`start_move`](Self::start_move))
     /// through every intersection with a single continuation, until it arrives inside a
-    /// segment ([`Walk::Arrived`]), runs into a dead end ([`Walk::DeadEnd`]) or reaches a node with several continuing segments. Loops
-    /// without choices are handled arithmetically, so the time is O(segments), whatever
-    /// `remaining_m`.
+    /// segment ([`Walk::Arrived`]), runs into a dead end ([`Walk::DeadEnd`]) or reaches a
+    /// node with several continuing segments. Loops without choices are handled
+    /// arithmetically, so the time is O(segments), whatever `remaining_m`.
     ///
     /// # Errors
     /// [`TopologicalMapError::InvalidLocation`] for an unknown segment,

@@ -127,7 +127,8 @@ impl Navigator {
         if !at_end {
             self.leg_end_since = None;
         }
-        self.to_destination_m = remaining.filter(|_| next.is_none());
+        // On the last leg, the meters the estimate leaves to the destination.
+        let to_destination = remaining.filter(|_| next.is_none());
         if let Some(rem) = remaining.filter(|_| confirmed) {
             if next.is_none() && (rem <= p.arrival_m || overshot) {
                 self.phase = Phase::Arrived;
@@ -166,11 +167,16 @@ impl Navigator {
             };
             return Ok(Velocity::new(0.0, p.spin_rate_radps));
         }
-        self.follow(input, heading)
+        self.follow(input, heading, to_destination)
     }
 
     /// Road following with the local planner, and the dead-end handling.
-    fn follow(&mut self, input: &NavInput<'_>, heading: f32) -> Result<Velocity, NavError> {
+    fn follow(
+        &mut self,
+        input: &NavInput<'_>,
+        heading: f32,
+        to_destination: Option<f32>,
+    ) -> Result<Velocity, NavError> {
         let p = &self.params;
         let fresh = self
             .last_road_time
@@ -211,7 +217,7 @@ impl Navigator {
         let plan_input = LocalPlanInput {
             grid: &self.grid,
             obstacles: &obstacles,
-            goal: self.goal(road_rel),
+            goal: self.goal(road_rel, to_destination),
             previous_path: &self.previous_path,
             velocity: clamp_velocity(input.odometry.velocity, &p.plan.dwa),
             heading_offset_rad: p.lateral_gain * lateral_angle,
@@ -242,13 +248,13 @@ impl Navigator {
     }
 
     /// The intermediate goal: the ring cell in the road's direction (5.2.2.3), or, once the
-    /// destination lies nearer than the ring, the cell that far along the road (at least
+    /// destination (`to_destination` meters ahead on the last leg) lies nearer than the ring, the cell that far along the road (at least
     /// [`super::NavigatorParams::final_goal_min_m`] ahead). A route usually ends where its
     /// road does: the ring goal would then lie beyond the road's end, in or behind what
     /// closes it, and the planner would steer the robot aside on its last meters.
-    fn goal(&self, road_rel: f32) -> RingCell {
+    fn goal(&self, road_rel: f32, to_destination: Option<f32>) -> RingCell {
         let ring = self.grid.border_goal(road_rel);
-        let Some(rem) = self.to_destination_m else {
+        let Some(rem) = to_destination else {
             return ring;
         };
         let reach = self.grid.cell_center(ring.col, ring.row).coords.norm();

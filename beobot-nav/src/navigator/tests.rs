@@ -18,20 +18,40 @@ fn l_map() -> TopologicalMap {
 
 /// A 270° scan of walls `half_width` either side (robot frame, heading along them).
 fn corridor(half_width: f32) -> LaserScan {
+    closed_corridor(half_width, f32::INFINITY)
+}
+
+/// [`corridor`] closed by a wall across it `end_m` ahead.
+fn closed_corridor(half_width: f32, end_m: f32) -> LaserScan {
     let n = 271;
     let step = 1f32.to_radians();
     let first = -135f32.to_radians();
     let ranges = (0..n)
         .map(|i| {
             let a = first + step * i as f32;
-            if a.sin().abs() > 1e-3 {
-                (half_width / a.sin().abs()).min(30.0)
+            let side = if a.sin().abs() > 1e-3 {
+                half_width / a.sin().abs()
             } else {
-                30.0
-            }
+                f32::INFINITY
+            };
+            let end = if a.cos() > 1e-3 {
+                end_m / a.cos()
+            } else {
+                f32::INFINITY
+            };
+            side.min(end).min(30.0)
         })
         .collect();
     LaserScan::evenly_spaced(ranges, first, step, 0.03, 30.0)
+}
+
+/// The mode at each 10 Hz step `ks` of `i` (its time set per step).
+fn modes_at(nav: &mut Navigator, i: &mut NavInput<'_>, ks: std::ops::Range<i32>) -> Vec<NavMode> {
+    ks.map(|k| {
+        i.time_s = 0.1 * f64::from(k);
+        nav.step(i).unwrap().mode
+    })
+    .collect()
 }
 
 fn input<'a>(
@@ -435,12 +455,7 @@ fn an_estimate_ahead_of_the_odometry_ends_no_leg() {
     i.time_s = 1.0;
     assert_eq!(nav.step(&i).unwrap().mode, NavMode::Following);
     i.odometry.travelled_m = 0.05;
-    let modes: Vec<NavMode> = (11..16)
-        .map(|k| {
-            i.time_s = 0.1 * f64::from(k);
-            nav.step(&i).unwrap().mode
-        })
-        .collect();
+    let modes = modes_at(&mut nav, &mut i, 11..16);
     assert_eq!(modes[0], NavMode::Following, "{modes:?}");
     assert_eq!(*modes.last().unwrap(), NavMode::Arrived, "{modes:?}");
     // After an operator moved the robot the leg's travel is unknown: the estimate counts.
@@ -477,12 +492,7 @@ fn a_spin_on_the_way_keeps_the_legs_travel() {
     assert_eq!(nav.step(&i).unwrap().mode, NavMode::Following);
     i.odometry.turned_rad = 0.0;
     i.pose.fraction = 0.99;
-    let modes: Vec<NavMode> = (3..7)
-        .map(|k| {
-            i.time_s = 0.1 * f64::from(k);
-            nav.step(&i).unwrap().mode
-        })
-        .collect();
+    let modes = modes_at(&mut nav, &mut i, 3..7);
     assert_eq!(modes[3], NavMode::Arrived, "{modes:?}");
 }
 
@@ -528,27 +538,7 @@ fn the_last_meters_aim_at_the_destination_not_past_the_roads_end() {
     // 3 m before the destination, with the road closed 3 m beyond it: the ring goal
     // (7.35 m ahead) lies behind the closing wall, 6 m ahead. The path ends at the
     // destination instead, 3 m (20 cells) ahead, and the robot drives straight on.
-    let (half, cap) = (3.0f32, 6.0f32);
-    let n = 271;
-    let step = 1f32.to_radians();
-    let first = -135f32.to_radians();
-    let ranges = (0..n)
-        .map(|i| {
-            let a = first + step * i as f32;
-            let side = if a.sin().abs() > 1e-3 {
-                half / a.sin().abs()
-            } else {
-                f32::INFINITY
-            };
-            let end = if a.cos() > 1e-3 {
-                cap / a.cos()
-            } else {
-                f32::INFINITY
-            };
-            side.min(end).min(30.0)
-        })
-        .collect();
-    let scan = LaserScan::evenly_spaced(ranges, first, step, 0.03, 30.0);
+    let scan = closed_corridor(3.0, 6.0);
     let run = |final_goal_min_m: f32, fraction: f64| {
         let params = NavigatorParams {
             final_goal_min_m,

@@ -611,6 +611,19 @@ mod tests {
     /// flat field the score order is CD's. Without a road term the A|B edge at 130° wins
     /// (diff 90 against 60); with the road color of the fan below the VP, CD(130°) =
     /// 90 − diff(road, A) = 30 < CD(110°) = 60 − 0, so the road's own edge at 110° wins.
+    /// A flat orientation field (GRVS equal for all rays): only the colors decide.
+    fn flat_field(w: u32, h: u32) -> OrientationField {
+        let n = (w * h) as usize;
+        OrientationField {
+            width: w,
+            height: h,
+            direction: vec![0.0; n],
+            confidence: vec![1.0; n],
+            argmax: vec![0; n],
+            strength: vec![10.0; n],
+        }
+    }
+
     #[test]
     fn seeded_road_color_prefers_the_road_edge() {
         let (w, h) = (160u32, 120u32);
@@ -625,15 +638,7 @@ mod tests {
                 image::Rgb([160, 100, 190])
             }
         });
-        let n = (w * h) as usize;
-        let field = OrientationField {
-            width: w,
-            height: h,
-            direction: vec![0.0; n],
-            confidence: vec![1.0; n],
-            argmax: vec![0; n],
-            strength: vec![10.0; n],
-        };
+        let field = flat_field(w, h);
         let none = BoundaryParams {
             seed_fan_deg: 0.0,
             ..BoundaryParams::default()
@@ -661,15 +666,7 @@ mod tests {
                 image::Rgb([40, 110, 30])
             }
         });
-        let n = (w * h) as usize;
-        let field = OrientationField {
-            width: w,
-            height: h,
-            direction: vec![0.0; n],
-            confidence: vec![1.0; n],
-            argmax: vec![0; n],
-            strength: vec![10.0; n],
-        };
+        let field = flat_field(w, h);
         let b = find_boundaries(&field, &rgb, vp, None, &BoundaryParams::default());
         assert_eq!(b.left.unwrap().angle_deg, 120.0);
         assert_eq!(b.right.unwrap().angle_deg, 60.0);

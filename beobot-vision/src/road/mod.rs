@@ -518,13 +518,13 @@ impl RoadEstimator {
         // by the image sides), or (Hough) the one boundary's shifted by the measured width;
         // none where the center is assumed or only one road edge is seen. The region and
         // fused methods measure the visible middle, `center_x`.
-        let mut hough_ground: Option<Option<f32>> = None;
+        let mut ground: Option<Option<f32>> = None;
         let mut e = match &mut self.inner {
             Inner::Hough(t) => {
                 let r = t.update(&intensity_u8(frame))?;
                 let seg = |l: &lines::RoadLine| [l.bottom_point, l.horizon_point];
                 let (center, from) = one_boundary::hough_center(&r, &cam, cy, &mut self.road_width);
-                hough_ground = Some(match (from, &r.left, &r.right) {
+                ground = Some(match (from, &r.left, &r.right) {
                     (one_boundary::CenterFrom::Boundaries, Some(l), Some(rt)) => {
                         Some(0.5 * (l.x_at(cy) + rt.x_at(cy)))
                     }
@@ -545,7 +545,7 @@ impl RoadEstimator {
                 let visible = r.visible_center_at(cy, w);
                 // As the Hough method's: the lateral offset from the boundaries' middle on
                 // the ground, which the image sides do not narrow.
-                hough_ground = Some(r.center_at(cy).filter(|_| visible.is_some()));
+                ground = Some(r.center_at(cy).filter(|_| visible.is_some()));
                 gabor_estimate(method, &r, visible, cy)
             }
             Inner::Region(t) => {
@@ -584,12 +584,15 @@ impl RoadEstimator {
                 e
             }
         };
-        // A center off the image (the robot near one side of the road, whose middle the
-        // lens does not see at the bottom rows) is still where the boundaries meet that row:
-        // it gives the lateral offset, while `center_x` reports only a visible center.
-        let measured = e.center_x.filter(|c| {
+        // The lateral offset: from the center on the ground where the method has one, else
+        // from `center_x` as reported. A center off the image (the robot near one side of
+        // the road, whose middle the lens does not see at the bottom rows) still gives it,
+        // within OFF_IMAGE_CENTER_SPAN; an assumed center gives none (a steering loop would
+        // take it for a zero error).
+        let span = |c: &f32| {
             c.is_finite() && (c - cam.principal.x).abs() <= OFF_IMAGE_CENTER_SPAN * w as f32
-        });
+        };
+        let lateral_center = ground.unwrap_or(e.center_x).filter(span);
         e.center_x = e
             .center_x
             .filter(|c| c.is_finite() && (0.0..=(w - 1) as f32).contains(c));
@@ -598,14 +601,7 @@ impl RoadEstimator {
         }
         e.heading_deg = e.vp.map(|v| cam.heading_deg(v.x));
         let horizon = e.vp.map_or(cam.principal.y, |v| v.y);
-        // An assumed center (the robot centered on the road) is not measured: it gives no
-        // lateral offset, so a steering loop does not take it for a zero error.
-        let span = |c: &f32| {
-            c.is_finite() && (c - cam.principal.x).abs() <= OFF_IMAGE_CENTER_SPAN * w as f32
-        };
-        e.lateral_offset_m = hough_ground
-            .map_or(measured, |g| g.filter(span))
-            .and_then(|c| cam.lateral_m(c, e.center_y, horizon));
+        e.lateral_offset_m = lateral_center.and_then(|c| cam.lateral_m(c, e.center_y, horizon));
         Ok(e)
     }
 }

@@ -70,6 +70,18 @@ fn noise(x: u32, y: u32, seed: u32, amp: f32) -> f32 {
 }
 
 impl RoadScene {
+    /// The scene's pinhole camera, as the road estimators take it.
+    pub fn camera(&self) -> beobot_vision::road::Camera {
+        beobot_vision::road::Camera::new(
+            self.width,
+            self.height,
+            self.f,
+            nalgebra::Point2::new(self.cx, self.cy),
+            self.cam_height,
+        )
+        .unwrap()
+    }
+
     /// Exact VP of a straight road (pixels).
     pub fn vp(&self) -> (f32, f32) {
         (self.cx + self.f * self.heading.tan(), self.cy)

@@ -255,6 +255,11 @@ fn boundary_params() -> impl Strategy<Value = BoundaryParams> {
             ..d
         })
         .boxed(),
+        xf().prop_map(move |v| BoundaryParams {
+            first_edge_share: v,
+            ..d
+        })
+        .boxed(),
     ])
 }
 

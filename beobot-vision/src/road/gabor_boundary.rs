@@ -9,8 +9,10 @@
 //! `CD = diff(R1, R2) − diff(R_road, R1)` (mean RGB of the 20° fans inside and outside the
 //! ray; until a road color is known, the mean of the fan straight down from the VP, the
 //! road under the robot, stands in for R_road). The left boundary is the best ray
-//! left of the vertical, the right one the best of the others. The road middle is the middle
-//! of the bottom-row segment between the boundaries.
+//! left of the vertical, the right one the best of the others
+//! ([`BoundaryParams::first_edge_share`] optionally takes the first strong ray going out
+//! from the vertical instead). The road middle is the middle of the bottom-row segment
+//! between the boundaries.
 
 use image::{GrayImage, RgbImage, imageops::FilterType};
 use nalgebra::Point2;
@@ -64,6 +66,15 @@ pub struct BoundaryParams {
     /// or the first frame): the road under the robot, where the region estimator's search
     /// window looks too (4.2.1). 0 leaves eq. 4.5 without its road term then. Default 10.
     pub seed_fan_deg: f32,
+    /// Which ray of a side is its boundary (finite, in `[0, 1]`). 1 keeps the dissertation's
+    /// choice, the best GRVS × CD score. Below 1, the rays scoring at least this share of
+    /// the side's best are candidates, and the one nearest the vertical (the road under the
+    /// robot) that is a local maximum of the score wins: going out from the road, its
+    /// boundary is the first strong edge, not the strongest, which on a street is often the
+    /// outer edge of a sidewalk as grey as the road (eq. 4.5 cannot tell them apart).
+    /// Without a positive score the best ray is taken. Default 1: on the CamVid tuning
+    /// frames the first edge is as often a lane marking as a kerb.
+    pub first_edge_share: f32,
 }
 
 impl Default for BoundaryParams {
@@ -76,6 +87,7 @@ impl Default for BoundaryParams {
             road_color_weight: 1.0,
             std_epsilon: 1.0,
             seed_fan_deg: 10.0,
+            first_edge_share: 1.0,
         }
     }
 }
@@ -99,6 +111,7 @@ impl BoundaryParams {
         in_range("road_color_weight", self.road_color_weight, 0.0, 1e6)?;
         in_range("std_epsilon", self.std_epsilon, f32::MIN_POSITIVE, 1e6)?;
         in_range("seed_fan_deg", self.seed_fan_deg, 0.0, 90.0)?;
+        in_range("first_edge_share", self.first_edge_share, 0.0, 1.0)?;
         Ok(())
     }
 }
@@ -273,7 +286,8 @@ pub fn find_boundaries(
             .then(|| bins.mean(90.0 - params.seed_fan_deg, 90.0 + params.seed_fan_deg))
             .flatten()
     });
-    let mut best: [Option<(f32, BoundaryRay)>; 2] = [None, None];
+    // Per side (left, right), the scored rays in order from the vertical outwards.
+    let mut sides: [Vec<(f32, BoundaryRay)>; 2] = [Vec::new(), Vec::new()];
     let steps =
         ((params.max_angle_deg - params.min_angle_deg) / params.step_deg.max(0.1)).floor() as usize;
     for i in 0..=steps.min(MAX_RAYS - 1) {
@@ -299,22 +313,23 @@ pub fn find_boundaries(
             cd -= params.road_color_weight * dist(rc, r1);
         }
         let g = grvs(field, vp, a, params);
-        let score = g * cd;
-        let side = usize::from(!left);
-        if best[side].is_none_or(|(s, _)| score > s) {
-            best[side] = Some((
-                score,
-                BoundaryRay {
-                    angle_deg: a,
-                    grvs: g,
-                    cd,
-                    end: ray_end(vp, a, w, h),
-                },
-            ));
-        }
+        sides[usize::from(!left)].push((
+            g * cd,
+            BoundaryRay {
+                angle_deg: a,
+                grvs: g,
+                cd,
+                end: ray_end(vp, a, w, h),
+            },
+        ));
     }
-    let left = best[0].map(|b| b.1);
-    let right = best[1].map(|b| b.1);
+    // Left rays were scored from the vertical out (rising angle), right ones towards it.
+    sides[1].reverse();
+    let best = [
+        pick_boundary(&sides[0], params.first_edge_share),
+        pick_boundary(&sides[1], params.first_edge_share),
+    ];
+    let [left, right] = best;
     let road_color = match (left, right) {
         (Some(l), Some(r)) => bins.mean(r.angle_deg, l.angle_deg),
         _ => None,
@@ -324,6 +339,27 @@ pub fn find_boundaries(
         right,
         road_color,
     }
+}
+
+/// The boundary among one side's `rays` (score, ray), ordered from the vertical outwards:
+/// the best score, or with `share < 1` the first local maximum scoring at least `share`
+/// of the best ([`BoundaryParams::first_edge_share`]).
+fn pick_boundary(rays: &[(f32, BoundaryRay)], share: f32) -> Option<BoundaryRay> {
+    let best = rays
+        .iter()
+        .copied()
+        .reduce(|a, b| if b.0 > a.0 { b } else { a })?;
+    if share >= 1.0 || best.0.is_nan() || best.0 <= 0.0 {
+        return Some(best.1);
+    }
+    let floor = share * best.0;
+    let score = |i: usize| rays.get(i).map_or(f32::NEG_INFINITY, |r| r.0);
+    (0..rays.len())
+        .find(|&i| {
+            let s = rays[i].0;
+            s >= floor && s >= score(i + 1) && (i == 0 || s >= score(i - 1))
+        })
+        .map(|i| rays[i].1)
 }
 
 /// The Gabor recognizer's output in input-image pixels.
@@ -535,142 +571,4 @@ pub fn detect_gabor_road(
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The work image keeps `work_width` where it fits the pixel cap, and is narrowed (not
-    /// refused) where a square or portrait frame at 640 columns would not: 640x640 holds
-    /// 409,600 > 307,200 pixels, so a square frame runs at 554x554.
-    #[test]
-    fn work_size_narrows_to_the_pixel_cap() {
-        assert_eq!(work_size(320, 240, 160), (160, 120));
-        assert_eq!(work_size(100, 80, 160), (100, 80));
-        assert_eq!(work_size(1280, 960, 640), (640, 480));
-        assert_eq!(work_size(1000, 1000, 640), (554, 554));
-        let (ww, wh) = work_size(1000, 4000, 640);
-        assert!(u64::from(ww) * u64::from(wh) <= crate::road::gabor_vp::MAX_WORK_PIXELS as u64);
-        assert!(ww >= 270 && wh == ww * 4, "{ww}x{wh}");
-        let mut t = GaborRoadTracker::new(
-            GaborVpParams {
-                work_width: 640,
-                ..GaborVpParams::default()
-            },
-            BoundaryParams::default(),
-        );
-        let square = RgbImage::from_fn(700, 700, |x, y| {
-            image::Rgb([(x % 256) as u8, (y % 256) as u8, 60])
-        });
-        assert!(t.update(&square).is_ok());
-    }
-
-    #[test]
-    fn visible_center_clamps_the_boundaries_to_the_image() {
-        let vp = Point2::new(160.0, 100.0);
-        let road = |l: Point2<f32>, r: Point2<f32>| GaborRoad {
-            vp: Some(vp),
-            left: Some([vp, l]),
-            right: Some([vp, r]),
-            center_x: None,
-            road_color: None,
-        };
-        // Left boundary reaches x = −140 at row 200 (off the image), right x = 260: the
-        // extrapolated middle is 60, the visible road 0..=260 has its middle at 130.
-        let r = road(Point2::new(-140.0, 200.0), Point2::new(260.0, 200.0));
-        assert!((r.center_at(200.0).unwrap() - 60.0).abs() < 1e-4);
-        assert!((r.visible_center_at(200.0, 320).unwrap() - 130.0).abs() < 1e-4);
-        // Inside the image both agree; a boundary missing or crossed above the row: none.
-        let r = road(Point2::new(100.0, 200.0), Point2::new(240.0, 200.0));
-        assert!((r.visible_center_at(200.0, 320).unwrap() - 170.0).abs() < 1e-4);
-        let crossed = road(Point2::new(200.0, 200.0), Point2::new(120.0, 200.0));
-        assert_eq!(crossed.visible_center_at(200.0, 320), None);
-        assert_eq!(r.visible_center_at(200.0, 0), None);
-        let one = GaborRoad { right: None, ..r };
-        assert_eq!(one.visible_center_at(200.0, 320), None);
-    }
-
-    #[test]
-    fn ray_geometry() {
-        let vp = Point2::new(80.0, 40.0);
-        let e = ray_end(vp, 90.0, 160.0, 120.0);
-        assert!((e.x - 80.0).abs() < 1e-4 && (e.y - 119.0).abs() < 1e-4);
-        // 135°: down-left at slope 1 → reaches x = 0 at y = 120 > 119, so the bottom row first
-        // at x = 80 − 79 = 1.
-        let e = ray_end(vp, 135.0, 160.0, 120.0);
-        assert!((e.x - 1.0).abs() < 1e-3 && (e.y - 119.0).abs() < 1e-3);
-        let r = BoundaryRay {
-            angle_deg: 45.0,
-            grvs: 0.0,
-            cd: 0.0,
-            end: e,
-        };
-        assert!((r.x_at(vp, 50.0) - 90.0).abs() < 1e-4);
-    }
-
-    /// Eq. 4.5's road term with the seeded road color: road (100,100,100) in 70°..110°, a
-    /// strip A = (160,100,100) in 110°..130° on the left and B = (160,100,190) beyond. On a
-    /// flat field the score order is CD's. Without a road term the A|B edge at 130° wins
-    /// (diff 90 against 60); with the road color of the fan below the VP, CD(130°) =
-    /// 90 − diff(road, A) = 30 < CD(110°) = 60 − 0, so the road's own edge at 110° wins.
-    /// A flat orientation field (GRVS equal for all rays): only the colors decide.
-    fn flat_field(w: u32, h: u32) -> OrientationField {
-        let n = (w * h) as usize;
-        OrientationField {
-            width: w,
-            height: h,
-            direction: vec![0.0; n],
-            confidence: vec![1.0; n],
-            argmax: vec![0; n],
-            strength: vec![10.0; n],
-        }
-    }
-
-    #[test]
-    fn seeded_road_color_prefers_the_road_edge() {
-        let (w, h) = (160u32, 120u32);
-        let vp = Point2::new(80.0, 20.0);
-        let rgb = RgbImage::from_fn(w, h, |x, y| {
-            let a = (y as f32 - vp.y).atan2(x as f32 - vp.x).to_degrees();
-            if a < 110.0 {
-                image::Rgb([100, 100, 100])
-            } else if a < 130.0 {
-                image::Rgb([160, 100, 100])
-            } else {
-                image::Rgb([160, 100, 190])
-            }
-        });
-        let field = flat_field(w, h);
-        let none = BoundaryParams {
-            seed_fan_deg: 0.0,
-            ..BoundaryParams::default()
-        };
-        let b = find_boundaries(&field, &rgb, vp, None, &none);
-        assert_eq!(b.left.unwrap().angle_deg, 130.0);
-        let b = find_boundaries(&field, &rgb, vp, None, &BoundaryParams::default());
-        assert_eq!(b.left.unwrap().angle_deg, 110.0);
-        assert!((b.left.unwrap().cd - 60.0).abs() < 0.5, "{:?}", b.left);
-        // A known road color replaces the seed.
-        let b = find_boundaries(&field, &rgb, vp, Some([160.0, 100.0, 100.0]), &none);
-        assert_eq!(b.left.unwrap().angle_deg, 130.0);
-    }
-
-    #[test]
-    fn color_difference_picks_the_color_edge() {
-        // Flat field (GRVS equal for all rays) and a grey wedge between 60° and 120°.
-        let (w, h) = (160u32, 120u32);
-        let vp = Point2::new(80.0, 20.0);
-        let rgb = RgbImage::from_fn(w, h, |x, y| {
-            let a = (y as f32 - vp.y).atan2(x as f32 - vp.x).to_degrees();
-            if y as f32 > vp.y && (60.0..120.0).contains(&a) {
-                image::Rgb([120, 120, 120])
-            } else {
-                image::Rgb([40, 110, 30])
-            }
-        });
-        let field = flat_field(w, h);
-        let b = find_boundaries(&field, &rgb, vp, None, &BoundaryParams::default());
-        assert_eq!(b.left.unwrap().angle_deg, 120.0);
-        assert_eq!(b.right.unwrap().angle_deg, 60.0);
-        let c = b.road_color.unwrap();
-        assert!((c[0] - 120.0).abs() < 1.0);
-    }
-}
+mod tests;

@@ -253,9 +253,9 @@ fn env(name: &str) -> Option<f32> {
 /// middle), ROAD_FT/ROAD_FB (fit rows), ROAD_SHARE (segmented share), ROAD_RW/ROAD_RH (work
 /// size); fusion ROAD_BSD/ROAD_RSD (center sd), ROAD_GATE; Gabor ROAD_GAMMA, ROAD_CONF,
 /// ROAD_KONG, ROAD_HALVE, ROAD_STEP; Gabor boundaries ROAD_SEED (road-color fan), ROAD_RCW
-/// (its weight), ROAD_FAN, ROAD_FIRST (first-edge share); Hough ROAD_ABOVE, ROAD_VPSTEP (VP
-/// candidate spacing, degrees), ROAD_THETA (Hough angle step, degrees), ROAD_MIN_EDGELS,
-/// ROAD_MIN_FIT.
+/// (its weight), ROAD_FAN, ROAD_FIRST (first-edge share), ROAD_RSTEP (ray spacing),
+/// ROAD_MINA/ROAD_MAXA (ray angle range); Hough ROAD_ABOVE, ROAD_VPSTEP (VP candidate spacing, degrees), ROAD_THETA (Hough
+/// angle step, degrees), ROAD_MIN_EDGELS, ROAD_MIN_FIT.
 fn tuned(m: RoadMethod, cam: &Camera) -> RoadParams {
     let mut p = RoadParams::defaults(m, cam);
     let boundary = match &mut p {
@@ -264,6 +264,15 @@ fn tuned(m: RoadMethod, cam: &Camera) -> RoadParams {
         _ => None,
     };
     if let Some(b) = boundary {
+        if let Some(k) = env("ROAD_RSTEP") {
+            b.step_deg = k;
+        }
+        if let Some(k) = env("ROAD_MINA") {
+            b.min_angle_deg = k;
+        }
+        if let Some(k) = env("ROAD_MAXA") {
+            b.max_angle_deg = k;
+        }
         if let Some(k) = env("ROAD_FIRST") {
             b.first_edge_share = k;
         }

@@ -139,6 +139,41 @@ fn hough_pipeline(c: &mut Criterion) {
             criterion::BatchSize::SmallInput,
         )
     });
+    // The camera moving over the first bundled frame (shifted 0..8 px right, one pixel per
+    // frame, then back): the full recognition on every frame against one frame in three, the
+    // others only tracked (`detection_interval`, dissertation 5.2.2.1). Per frame, amortized.
+    let moving: Vec<image::GrayImage> = (0..8)
+        .chain((1..7).rev())
+        .map(|d| {
+            image::GrayImage::from_fn(320, 240, |x, y| {
+                *assets[0].get_pixel(x.saturating_sub(d), y)
+            })
+        })
+        .collect();
+    for interval in [1, 3] {
+        let mut t = HoughRoadTracker::new(HoughRoadParams {
+            detection_interval: interval,
+            ..params
+        });
+        for f in &moving {
+            t.update(f).unwrap();
+        }
+        let tracked = moving
+            .iter()
+            .filter(|f| t.update(f).unwrap().segments == 0)
+            .count();
+        eprintln!(
+            "interval {interval}: {tracked} of {} moving frames tracked only",
+            moving.len()
+        );
+        let mut k = 0;
+        g.bench_function(format!("tracker_moving_frame_interval_{interval}"), |b| {
+            b.iter(|| {
+                k = (k + 1) % moving.len();
+                t.update(black_box(&moving[k])).unwrap()
+            })
+        });
+    }
     g.bench_function("tracking_only_synthetic_road", |b| {
         b.iter_batched(
             || t.clone(),

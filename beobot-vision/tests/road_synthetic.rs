@@ -102,6 +102,64 @@ fn hough_tracker_follows_a_turning_road() {
     );
 }
 
+/// The dissertation's two pipelines (5.2.2.1): with a detection interval of 3 the full
+/// recognition runs on one frame in three and the others only track; the VP follows the
+/// turning road within about a degree.
+#[test]
+fn hough_tracker_between_full_recognitions_only_tracks() {
+    let mut every = HoughRoadTracker::new(HoughRoadParams::default());
+    let mut third = HoughRoadTracker::new(HoughRoadParams {
+        detection_interval: 3,
+        ..HoughRoadParams::default()
+    });
+    let (mut tracked, mut worst) = (0, (0.0f32, 0.0f32));
+    for k in 0..24 {
+        let sc = RoadScene {
+            heading: (0.4 * k as f32).to_radians(),
+            offset: 0.2,
+            seed: 3,
+            ..RoadScene::default()
+        };
+        let g = gray(&sc.render());
+        let (a, b) = (every.update(&g).unwrap(), third.update(&g).unwrap());
+        // Before any line is healthy every frame gets the full recognition.
+        let healthy = third
+            .lines()
+            .iter()
+            .any(|l| l.health == beobot_vision::road::hough::LineHealth::Healthy);
+        if b.segments == 0 {
+            tracked += 1;
+            assert!(healthy, "frame {k} tracked without a healthy line");
+        }
+        assert!(a.segments > 0, "interval 1 detects on every frame");
+        if k >= 12 {
+            let (va, vb) = (a.vp.unwrap(), b.vp.unwrap());
+            worst.0 = f32::max(worst.0, (va.x - sc.vp().0).abs());
+            worst.1 = f32::max(worst.1, (vb.x - sc.vp().0).abs());
+            // A tracked frame keeps the boundaries it tracks (new ones come with the next
+            // full recognition).
+            assert!(b.left.is_some() || b.right.is_some(), "frame {k}");
+        }
+    }
+    // Measured: 1.3 px with the full recognition on every frame, 5.6 px (about 1 degree)
+    // with it on one frame in three: what the tracking-only frames cost.
+    eprintln!(
+        "worst VP x error, frames 12..24: every frame {:.1}, one in three {:.1} px",
+        worst.0, worst.1
+    );
+    assert!(worst.0 < 3.0 && worst.1 < 7.0, "{worst:?}");
+    // Two frames in three once a line is healthy (from frame 12 on this road).
+    assert!((6..=10).contains(&tracked), "tracked only {tracked} of 24");
+    assert!(
+        HoughRoadParams {
+            detection_interval: 0,
+            ..HoughRoadParams::default()
+        }
+        .validate()
+        .is_err()
+    );
+}
+
 /// The middle of the road's visible part of row `y` (its edges clamped to the image), what
 /// the region estimator measures: on a road that leaves the image at the side it differs
 /// from the geometric center.

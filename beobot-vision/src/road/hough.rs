@@ -22,7 +22,7 @@ use crate::road::lines::{
 };
 
 /// All parameters of the Hough road recognizer.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct HoughRoadParams {
@@ -36,7 +36,31 @@ pub struct HoughRoadParams {
     pub lines: RoadLineParams,
     /// Heading and lateral factors.
     pub geometry: RoadGeometryParams,
+    /// Frames per full recognition in [`HoughRoadTracker::update`]: 1 (default) runs the
+    /// full pipeline (segments, VP vote, line extraction) on every frame; `k > 1` runs it on
+    /// every `k`-th frame and only tracks the healthy lines on the others, refining the VP
+    /// from them, as the dissertation's two pipelines balance accuracy and timeliness
+    /// (5.2.2.1, fig. 5.5: the full recognition "may fall behind the camera frame rate" while
+    /// the tracker runs in real time). A frame without a healthy line to track always gets
+    /// the full recognition.
+    pub detection_interval: usize,
 }
+
+impl Default for HoughRoadParams {
+    fn default() -> Self {
+        Self {
+            canny: SobelCannyParams::default(),
+            hough: HoughSegmentParams::default(),
+            vp: HoughVpParams::default(),
+            lines: RoadLineParams::default(),
+            geometry: RoadGeometryParams::default(),
+            detection_interval: 1,
+        }
+    }
+}
+
+/// Largest [`HoughRoadParams::detection_interval`] (about a minute at 30 Hz).
+pub const MAX_DETECTION_INTERVAL: usize = 2048;
 
 impl HoughRoadParams {
     /// Checks the sub-parameters that [`recognize_road`] does not reach through its stages'
@@ -46,6 +70,12 @@ impl HoughRoadParams {
     /// # Errors
     /// [`VisionError::InvalidParameter`] naming the first field out of range.
     pub fn validate(&self) -> Result<(), VisionError> {
+        crate::numeric::count_in(
+            "detection_interval",
+            self.detection_interval,
+            1,
+            MAX_DETECTION_INTERVAL,
+        )?;
         self.lines.validate()?;
         self.vp.validate()?;
         crate::numeric::in_range(
@@ -278,6 +308,8 @@ pub struct HoughRoadTracker {
     previous_vp: Option<Point2<f32>>,
     scratch: Box<Scratch>,
     frame_size: Option<(u32, u32)>,
+    /// Frames tracked only since the last full recognition.
+    tracked_only: usize,
 }
 
 const HISTORY: usize = 7;
@@ -302,6 +334,7 @@ impl HoughRoadTracker {
             previous_vp: None,
             scratch: Box::default(),
             frame_size: None,
+            tracked_only: 0,
         }
     }
 
@@ -311,6 +344,7 @@ impl HoughRoadTracker {
         self.lines.clear();
         self.previous_vp = None;
         self.frame_size = None;
+        self.tracked_only = 0;
     }
 
     /// The lines currently tracked.
@@ -431,9 +465,21 @@ impl HoughRoadTracker {
         (sw > 0.0).then(|| s / sw)
     }
 
+    /// Healthy lines with a positive score.
+    fn healthy(&self) -> Vec<RoadLine> {
+        self.lines
+            .iter()
+            .filter(|t| t.health == LineHealth::Healthy && t.line.score > 0.0)
+            .map(|t| t.line)
+            .collect()
+    }
+
     /// One frame: track existing lines, detect with the previous VP as prior, merge, refine
     /// the VP from healthy lines (the vote when there are none); a side of the road without
-    /// a healthy line takes this frame's best detection on that side.
+    /// a healthy line takes this frame's best detection on that side. Between full
+    /// recognitions ([`HoughRoadParams::detection_interval`] above 1) the frame is only
+    /// tracked: the VP is refined from the healthy lines on the previous VP's row and
+    /// [`HoughRoad::segments`] is 0.
     ///
     /// # Errors
     /// As [`recognize_road`]; [`VisionError::FrameSizeChanged`] for a frame of another size
@@ -448,17 +494,16 @@ impl HoughRoadTracker {
                 actual: size,
             });
         }
+        if let Some(r) = self.track_only(gray)? {
+            return Ok(r);
+        }
         let (edges, vote, detections, n) =
             detect(gray, self.previous_vp, &self.params, &mut self.scratch)?;
         self.frame_size = Some(size);
+        self.tracked_only = 0;
         self.track(&edges)?;
         self.merge(&detections);
-        let healthy: Vec<RoadLine> = self
-            .lines
-            .iter()
-            .filter(|t| t.health == LineHealth::Healthy && t.line.score > 0.0)
-            .map(|t| t.line)
-            .collect();
+        let healthy = self.healthy();
         // A side of the road without a healthy line takes this frame's best detection there:
         // a boundary the tracker lost (one that leaves through the image side moves faster
         // than the ±10 px search when the robot turns) is back as soon as it is detected
@@ -482,6 +527,57 @@ impl HoughRoadTracker {
             gray.dimensions(),
             &self.params.geometry,
         ))
+    }
+
+    /// A frame between full recognitions: `None` when this frame gets the full recognition
+    /// (its turn, no VP yet, or no healthy line left after tracking; the tracked lines are
+    /// then left as they were).
+    fn track_only(&mut self, gray: &GrayImage) -> Result<Option<HoughRoad>, VisionError> {
+        let (Some(prev), true) = (
+            self.previous_vp,
+            self.tracked_only + 1 < self.params.detection_interval,
+        ) else {
+            return Ok(None);
+        };
+        if self.healthy().is_empty() {
+            return Ok(None);
+        }
+        self.params.validate()?;
+        let edges = canny_sobel_with(gray, &self.params.canny, &mut self.scratch.0)?;
+        let before = self.lines.clone();
+        self.track(&edges)?;
+        let lines = self.healthy();
+        if lines.is_empty() {
+            // Lost them all: this frame gets the full recognition on the lines it started
+            // with, as with an interval of 1.
+            self.lines = before;
+            return Ok(None);
+        }
+        self.tracked_only += 1;
+        // A side without a healthy line takes its best line still starting, the last
+        // detection projected forward (as a full frame takes its best detection there).
+        let mut lines = lines;
+        let (l, r) = pick_boundaries(&lines, prev.x);
+        if l.is_none() || r.is_none() {
+            let starting: Vec<RoadLine> = self
+                .lines
+                .iter()
+                .filter(|t| t.health == LineHealth::Starting && t.line.score > 0.0)
+                .map(|t| t.line)
+                .collect();
+            let (sl, sr) = pick_boundaries(&starting, prev.x);
+            lines.extend(l.is_none().then_some(sl).flatten());
+            lines.extend(r.is_none().then_some(sr).flatten());
+        }
+        let vp = refine_vanishing_point(&lines, prev.y).unwrap_or(prev);
+        self.previous_vp = Some(vp);
+        Ok(Some(assemble(
+            Some(vp),
+            lines,
+            0,
+            gray.dimensions(),
+            &self.params.geometry,
+        )))
     }
 }
 

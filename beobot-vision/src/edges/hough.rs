@@ -7,6 +7,9 @@ use image::GrayImage;
 use super::LineSegment;
 use crate::VisionError;
 
+mod accumulator;
+use accumulator::{Accumulator, AngleTable, Folded, ProductTable, VoteCell, Wide};
+
 /// Parameters of [`hough_segments`]; defaults are INVT BeoRoadFinder's `computeHoughSegments`
 /// (Matas, Galambos & Kittler 2000, as OpenCV's HoughLinesP).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -78,9 +81,9 @@ pub fn hough_segments(
 type TableKey = (i32, i32, u32, u32);
 
 /// Reusable buffers of [`hough_segments_with`]: the angle and product tables (kept while the
-/// image size, `rho` and `theta` stay the same), the accumulator, the edge mask and the point
-/// list. A frame loop that keeps one avoids rebuilding and re-faulting about 0.6 MB per
-/// 320×240 frame.
+/// image size, `rho` and `theta` stay the same), the accumulator, the edge mask, the point
+/// list and the per-angle indices and counts. A frame loop that keeps one avoids rebuilding
+/// and re-faulting about 0.6 MB per 320×240 frame.
 #[derive(Clone, Default)]
 pub struct HoughScratch {
     /// The tables with the (width, height, rho bits, theta bits) they were built for.
@@ -89,7 +92,10 @@ pub struct HoughScratch {
     acc32: Vec<i32>,
     mask: Vec<u8>,
     points: Vec<(i32, i32)>,
-    idx: Vec<u32>,
+    idx16: Vec<u16>,
+    idx32: Vec<u32>,
+    counts16: Vec<i16>,
+    counts32: Vec<i32>,
 }
 
 impl std::fmt::Debug for HoughScratch {
@@ -177,7 +183,10 @@ pub fn hough_segments_with(
         acc32,
         mask,
         points,
-        idx,
+        idx16,
+        idx32,
+        counts16,
+        counts32,
     } = scratch;
     if tables.as_ref().is_some_and(|(k, _)| *k != key) {
         *tables = None;
@@ -187,197 +196,88 @@ pub fn hough_segments_with(
         let prod = ProductTable::new(&table, w, h);
         (key, (table, prod))
     });
-    let mut bufs = Buffers { mask, points, idx };
+    let mut bufs = Buffers {
+        mask,
+        points,
+        idx16,
+        idx32,
+    };
     // A cell counts pixels of one 1-rho-wide strip: at most (rho·√2 + 1)·max(w, h) of them
     // (and un-voting can take it as far below zero), so i16 cells suffice for frame-sized
     // images and halve the accumulator's cache footprint.
     let bound = (f64::from(params.rho) * 1.5 + 2.0) * f64::from(w.max(h));
     if bound < f64::from(i16::MAX) {
-        Ok(hough_core(edges, params, tables, acc16, &mut bufs))
+        Ok(hough_core(
+            edges, params, tables, acc16, counts16, &mut bufs,
+        ))
     } else {
-        Ok(hough_core(edges, params, tables, acc32, &mut bufs))
+        Ok(hough_core(
+            edges, params, tables, acc32, counts32, &mut bufs,
+        ))
     }
 }
 
-/// The per-call buffers of [`hough_core`] other than the accumulator.
+/// The per-call buffers of [`hough_core`] other than the accumulator and the counts: the
+/// edge mask, the shuffled points and the per-angle indices of both accumulator forms.
 struct Buffers<'a> {
     mask: &'a mut Vec<u8>,
     points: &'a mut Vec<(i32, i32)>,
-    idx: &'a mut Vec<u32>,
-}
-
-/// Per-angle constants of the accumulator: 16.16 fixed-point `cos/rho`, `sin/rho`, and the
-/// offset of the angle's row, laid out compactly (each row spans only the rho range the image
-/// can reach at that angle).
-#[derive(Clone)]
-struct AngleTable {
-    trig: Vec<f32>,
-    cos_fx: Vec<i32>,
-    sin_fx: Vec<i32>,
-    base: Vec<i32>,
-    cells: usize,
-}
-
-impl AngleTable {
-    fn new(numangle: usize, theta: f32, irho: f32, w: i32, h: i32) -> Self {
-        let mut t = Self {
-            trig: Vec::with_capacity(numangle * 2),
-            cos_fx: Vec::with_capacity(numangle),
-            sin_fx: Vec::with_capacity(numangle),
-            base: Vec::with_capacity(numangle),
-            cells: 0,
-        };
-        for n in 0..numangle {
-            let a = n as f32 * theta;
-            let (c, s) = (a.cos() * irho, a.sin() * irho);
-            t.trig.extend([c, s]);
-            let (cf, sf) = ((c * 65536.0).round() as i32, (s * 65536.0).round() as i32);
-            // The index is monotone in x and y, so its extremes lie at the image corners.
-            let (mut lo, mut hi) = (i32::MAX, i32::MIN);
-            for (x, y) in [(0, 0), (w - 1, 0), (0, h - 1), (w - 1, h - 1)] {
-                let r = (x * cf + y * sf + 32768) >> 16;
-                lo = lo.min(r);
-                hi = hi.max(r);
-            }
-            t.cos_fx.push(cf);
-            t.sin_fx.push(sf);
-            t.base.push(t.cells as i32 - lo);
-            t.cells += (hi - lo + 1) as usize;
-        }
-        t
-    }
-
-    /// Accumulator index of pixel (x, y) for every angle (the reference for
-    /// [`ProductTable::indices`]).
-    #[cfg(test)]
-    fn indices(&self, x: i32, y: i32, out: &mut [u32]) {
-        for (o, ((&c, &s), &b)) in out
-            .iter_mut()
-            .zip(self.cos_fx.iter().zip(&self.sin_fx).zip(&self.base))
-        {
-            *o = (((x * c + y * s + 32768) >> 16) + b) as u32;
-        }
-    }
-}
-
-/// x·cos and y·sin + ½ of every angle, tabulated per column and row: the voting loop then
-/// needs no multiplies (baseline x86-64 has no packed 32-bit multiply).
-///
-/// When the accumulator has at most 2^16 cells (320×240 at 1° has 64,132), each angle's row
-/// offset is folded into the x table as `base · 2^16`: the true sum `x·cos + y·sin + ½ +
-/// base · 2^16` then lies in `[0, 2^32)`, so wrapping u32 arithmetic gives it exactly and
-/// one logical shift yields the index (no per-angle offset to load and add).
-#[derive(Clone)]
-struct ProductTable {
-    na: usize,
-    folded: bool,
-    xc: Vec<i32>,
-    ys: Vec<i32>,
-}
-
-impl ProductTable {
-    fn new(t: &AngleTable, w: i32, h: i32) -> Self {
-        let na = t.base.len();
-        let folded = t.cells <= 1 << 16;
-        let mut xc = Vec::with_capacity(w as usize * na);
-        for x in 0..w {
-            if folded {
-                xc.extend(
-                    t.cos_fx
-                        .iter()
-                        .zip(&t.base)
-                        .map(|(&c, &b)| (x * c).wrapping_add(b.wrapping_shl(16))),
-                );
-            } else {
-                xc.extend(t.cos_fx.iter().map(|&c| x * c));
-            }
-        }
-        let mut ys = Vec::with_capacity(h as usize * na);
-        for y in 0..h {
-            ys.extend(t.sin_fx.iter().map(|&s| y * s + 32768));
-        }
-        Self { na, folded, xc, ys }
-    }
-
-    /// The same indices as [`AngleTable::indices`].
-    #[inline]
-    fn indices(&self, t: &AngleTable, x: i32, y: i32, out: &mut [u32]) {
-        let xc = &self.xc[x as usize * self.na..(x as usize + 1) * self.na];
-        let ys = &self.ys[y as usize * self.na..(y as usize + 1) * self.na];
-        if self.folded {
-            for (o, (&a, &b)) in out.iter_mut().zip(xc.iter().zip(ys)) {
-                *o = (a as u32).wrapping_add(b as u32) >> 16;
-            }
-        } else {
-            for (o, ((&a, &b), &base)) in out.iter_mut().zip(xc.iter().zip(ys).zip(&t.base)) {
-                *o = (((a + b) >> 16) + base) as u32;
-            }
-        }
-    }
-}
-
-/// An accumulator cell type (i16 for frame-sized images, i32 beyond).
-trait VoteCell: Copy + Default {
-    /// Adds one vote and returns the new count.
-    fn vote(&mut self) -> i32;
-    fn unvote(&mut self);
-    fn count(self) -> i32;
-}
-
-impl VoteCell for i16 {
-    #[inline]
-    fn vote(&mut self) -> i32 {
-        *self += 1;
-        i32::from(*self)
-    }
-    #[inline]
-    fn unvote(&mut self) {
-        *self -= 1;
-    }
-    #[inline]
-    fn count(self) -> i32 {
-        i32::from(self)
-    }
-}
-
-impl VoteCell for i32 {
-    #[inline]
-    fn vote(&mut self) -> i32 {
-        *self += 1;
-        *self
-    }
-    #[inline]
-    fn unvote(&mut self) {
-        *self -= 1;
-    }
-    #[inline]
-    fn count(self) -> i32 {
-        self
-    }
+    idx16: &'a mut Vec<u16>,
+    idx32: &'a mut Vec<u32>,
 }
 
 fn hough_core<T: VoteCell>(
     edges: &GrayImage,
     params: &HoughSegmentParams,
-    (table, prod): &(AngleTable, ProductTable),
+    tables: &(AngleTable, ProductTable),
     accum: &mut Vec<T>,
+    counts: &mut Vec<T>,
     bufs: &mut Buffers<'_>,
 ) -> Vec<LineSegment> {
-    let (w, h) = (edges.width() as i32, edges.height() as i32);
-    let trig = &table.trig;
     // Signed as in OpenCV: un-voting also removes pixels that had not voted yet, so cells can
     // go negative.
     accum.clear();
-    accum.resize(table.cells, T::default());
-    let accum = &mut accum[..];
-    bufs.idx.clear();
-    bufs.idx.resize(table.base.len(), 0);
-    let idx = &mut bufs.idx[..];
-    bufs.mask.clear();
-    bufs.mask
-        .extend(edges.as_raw().iter().map(|&v| u8::from(v != 0)));
-    let mask = &mut bufs.mask[..];
-    let points = &mut *bufs.points;
+    counts.clear();
+    counts.resize(tables.0.base.len(), T::default());
+    let Buffers {
+        mask,
+        points,
+        idx16,
+        idx32,
+    } = bufs;
+    if tables.1.folded {
+        accum.resize(1 << 16, T::default());
+        if let Ok(cells) = <&mut [T; 1 << 16]>::try_from(&mut accum[..]) {
+            let mut acc = Folded(cells);
+            return ppht(edges, params, tables, &mut acc, counts, idx16, mask, points);
+        }
+    }
+    accum.clear();
+    accum.resize(tables.0.cells, T::default());
+    let mut acc = Wide(&mut accum[..]);
+    ppht(edges, params, tables, &mut acc, counts, idx32, mask, points)
+}
+
+/// The progressive probabilistic Hough transform proper (OpenCV's `HoughLinesP` loop).
+#[allow(clippy::too_many_arguments)]
+fn ppht<A: Accumulator>(
+    edges: &GrayImage,
+    params: &HoughSegmentParams,
+    tables: &(AngleTable, ProductTable),
+    accum: &mut A,
+    counts: &mut [A::Cell],
+    idx: &mut Vec<A::Index>,
+    mask: &mut Vec<u8>,
+    points: &mut Vec<(i32, i32)>,
+) -> Vec<LineSegment> {
+    let (w, h) = (edges.width() as i32, edges.height() as i32);
+    let trig = &tables.0.trig;
+    idx.clear();
+    idx.resize(counts.len(), A::Index::default());
+    let idx = &mut idx[..];
+    mask.clear();
+    mask.extend(edges.as_raw().iter().map(|&v| u8::from(v != 0)));
+    let mask = &mut mask[..];
     points.clear();
     for (i, &m) in mask.iter().enumerate() {
         if m != 0 {
@@ -399,28 +299,28 @@ fn hough_core<T: VoteCell>(
         if mask[(py * w + px) as usize] == 0 {
             continue;
         }
-        // Index pass (vectorises), then the scatter with a first-maximum search.
-        prod.indices(table, px, py, idx);
-        // Unrolled by four: the loop overhead was a quarter of the instructions.
-        let (mut m0, mut m1) = (i32::MIN, i32::MIN);
+        // Index pass (vectorizes), then the scatter with a running maximum.
+        accum.indices(tables, px, py, idx);
+        // Two maxima, unrolled by four: the loop overhead was a quarter of the instructions.
+        let (mut m0, mut m1) = (A::Cell::MIN, A::Cell::MIN);
         let mut quads = idx.chunks_exact(4);
         for q in quads.by_ref() {
-            m0 = m0.max(accum[q[0] as usize].vote());
-            m1 = m1.max(accum[q[1] as usize].vote());
-            m0 = m0.max(accum[q[2] as usize].vote());
-            m1 = m1.max(accum[q[3] as usize].vote());
+            m0 = m0.max(accum.cell(q[0]).vote());
+            m1 = m1.max(accum.cell(q[1]).vote());
+            m0 = m0.max(accum.cell(q[2]).vote());
+            m1 = m1.max(accum.cell(q[3]).vote());
         }
         for &i in quads.remainder() {
-            m0 = m0.max(accum[i as usize].vote());
+            m0 = m0.max(accum.cell(i).vote());
         }
         let max_val = m0.max(m1);
-        if max_val < threshold {
+        if max_val.count() < threshold {
             continue;
         }
         // OpenCV keeps the first angle with the maximum count.
         let max_n = idx
             .iter()
-            .position(|&i| accum[i as usize].count() == max_val)
+            .position(|&i| *accum.cell(i) == max_val)
             .unwrap_or(0);
         let a = -trig[2 * max_n + 1];
         let b = trig[2 * max_n];
@@ -485,15 +385,15 @@ fn hough_core<T: VoteCell>(
                 let pix = (i1 * w + j1) as usize;
                 if mask[pix] != 0 {
                     if good {
-                        prod.indices(table, j1, i1, idx);
-                        let mut quads = idx.chunks_exact(4);
-                        for q in quads.by_ref() {
-                            for &i in q {
-                                accum[i as usize].unvote();
+                        accum.indices(tables, j1, i1, idx);
+                        let mut blocks = idx.chunks_exact(8);
+                        for b in blocks.by_ref() {
+                            for &i in b {
+                                accum.cell(i).unvote();
                             }
                         }
-                        for &i in quads.remainder() {
-                            accum[i as usize].unvote();
+                        for &i in blocks.remainder() {
+                            accum.cell(i).unvote();
                         }
                     }
                     mask[pix] = 0;
@@ -639,10 +539,10 @@ mod proptests {
             let t = AngleTable::new(180, p.theta, 1.0, w as i32, h as i32);
             let prod = ProductTable::new(&t, w as i32, h as i32);
             let tables = (t, prod);
-            let (mut mask, mut points, mut idx) = (Vec::new(), Vec::new(), Vec::new());
-            let mut bufs = Buffers { mask: &mut mask, points: &mut points, idx: &mut idx };
-            let narrow = hough_core(&e, &p, &tables, &mut Vec::<i16>::new(), &mut bufs);
-            let wide = hough_core(&e, &p, &tables, &mut Vec::<i32>::new(), &mut bufs);
+            let (mut mask, mut points, mut idx16, mut idx32) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+            let mut bufs = Buffers { mask: &mut mask, points: &mut points, idx16: &mut idx16, idx32: &mut idx32 };
+            let narrow = hough_core(&e, &p, &tables, &mut Vec::<i16>::new(), &mut Vec::new(), &mut bufs);
+            let wide = hough_core(&e, &p, &tables, &mut Vec::<i32>::new(), &mut Vec::new(), &mut bufs);
             prop_assert_eq!(narrow, wide);
         }
 

@@ -144,12 +144,18 @@ impl HoughVpParams {
         )
     }
 
+    /// The unit camera ray of pixel `p`.
+    fn ray(&self, p: Point2<f32>) -> nalgebra::Vector3<f32> {
+        nalgebra::Vector3::new(p.x - self.principal_x, p.y - self.horizon_y, self.focal_px)
+            .normalize()
+    }
+
     fn ray_angle_deg(&self, p: Point2<f32>, q: Point2<f32>) -> f32 {
-        let f = self.focal_px;
-        let r = |p: Point2<f32>| {
-            nalgebra::Vector3::new(p.x - self.principal_x, p.y - self.horizon_y, f).normalize()
-        };
-        r(p).dot(&r(q)).clamp(-1.0, 1.0).acos().to_degrees()
+        self.ray(p)
+            .dot(&self.ray(q))
+            .clamp(-1.0, 1.0)
+            .acos()
+            .to_degrees()
     }
 }
 
@@ -277,6 +283,10 @@ pub fn vote_vanishing_point(
     let col_sp: Vec<f32> = (0..na).map(|i| spacing(&cols, i)).collect();
     let row_sp: Vec<f32> = (0..np).map(|j| spacing(&rows, j)).collect();
     let max_row_sp = row_sp.iter().copied().fold(0.0f32, f32::max);
+    // A ray steeper than this (tangent of the angle to the segment) is surely at γ ≥ γ_max:
+    // the margin of 10^-3 dwarfs the rounding of the arc tangent, so the vote skips it
+    // without changing any total.
+    let tan_reject = (f64::from(params.max_gamma_deg).to_radians().tan() * 1.001) as f32;
     for s in segments {
         let d = s.p1 - s.p0;
         let len = d.norm();
@@ -285,6 +295,8 @@ pub fn vote_vanishing_point(
         }
         let u = d / len;
         let m = Point2::from((s.p0.coords + s.p1.coords) * 0.5);
+        // The row ranges move little from one column to the next: walked from the last ones.
+        let (mut lo, mut hi) = (0, 0);
         for (i, &cx) in cols.iter().enumerate() {
             let along = (cx - m.x) / u.x; // signed distance along the segment's line
             if along.abs() <= 0.5 * len {
@@ -292,11 +304,21 @@ pub fn vote_vanishing_point(
             }
             let yl = m.y + along * u.y;
             let dy = (along.abs() * tan_g + 0.5 * col_sp[i].max(max_row_sp)) / u.x.abs() + 1e-3;
-            let lo = rows.partition_point(|&r| r < yl - dy);
-            let hi = rows.partition_point(|&r| r <= yl + dy);
+            lo = partition_from(&rows, lo, |r| r < yl - dy);
+            hi = partition_from(&rows, hi.max(lo), |r| r <= yl + dy);
             for (j, &ry) in rows.iter().enumerate().take(hi).skip(lo) {
                 let slack = 0.5 * col_sp[i].max(row_sp[j]);
-                let g = gamma_with_slack(s, Point2::new(cx, ry), slack);
+                // gamma_with_slack(s, (cx, ry), slack) with the segment's terms computed once.
+                let v = Point2::new(cx, ry) - m;
+                let lv = v.norm();
+                if !(lv > 0.6 * len + 2.0 && lv.is_finite()) {
+                    continue;
+                }
+                let t = ((d.x * v.y - d.y * v.x).abs() / len - slack).max(0.0) / lv;
+                if t > tan_reject {
+                    continue;
+                }
+                let g = t.atan().to_degrees();
                 if g < params.max_gamma_deg {
                     let w = if s.p0.y > ry && s.p1.y > ry {
                         1.0
@@ -308,19 +330,28 @@ pub fn vote_vanishing_point(
             }
         }
     }
+    let ray_prev = previous
+        .filter(|q| q.x.is_finite() && q.y.is_finite())
+        .map(|q| params.ray(q));
     let mut best: Option<(usize, f32)> = None;
-    for j in 0..np {
-        for i in 0..na {
+    for (j, &ry) in rows.iter().enumerate() {
+        for (i, &cx) in cols.iter().enumerate() {
             let sum = acc[j * na + i];
-            if sum <= 0.0 {
+            // The prior is at most 1, so a sum at or below the best posterior cannot win.
+            if sum <= 0.0 || best.is_some_and(|(_, b)| sum <= b) {
                 continue;
             }
-            let c = params.candidate(i, j);
-            let prior = match previous {
-                Some(q) if q.x.is_finite() && q.y.is_finite() => (1.0
-                    - params.ray_angle_deg(c, q) / params.prior_width_deg)
+            let prior = match ray_prev {
+                Some(rq) => (1.0
+                    - params
+                        .ray(Point2::new(cx, ry))
+                        .dot(&rq)
+                        .clamp(-1.0, 1.0)
+                        .acos()
+                        .to_degrees()
+                        / params.prior_width_deg)
                     .max(params.prior_floor),
-                _ => params.prior_floor,
+                None => params.prior_floor,
             };
             let post = sum * prior;
             if best.is_none_or(|(_, b)| post > b) {
@@ -357,6 +388,19 @@ pub fn vote_vanishing_point(
         score,
         support: support_at(p),
     }))
+}
+
+/// `rows.partition_point(pred)` for a `pred` true on a prefix of `rows`, walked from `start`:
+/// a few steps when the boundary moved little.
+fn partition_from(rows: &[f32], start: usize, pred: impl Fn(f32) -> bool) -> usize {
+    let mut k = start.min(rows.len());
+    while k > 0 && !pred(rows[k - 1]) {
+        k -= 1;
+    }
+    while k < rows.len() && pred(rows[k]) {
+        k += 1;
+    }
+    k
 }
 
 /// γ of `segment` to the nearest point of a disc of radius `slack` around `p` (degrees).

@@ -101,6 +101,51 @@ pub(crate) fn round_i32(v: f32) -> i32 {
     }
 }
 
+/// Largest argument of [`atan_small`] (0.4375, where fdlibm's argument reduction starts).
+#[cfg_attr(not(feature = "road"), allow(dead_code))]
+pub(crate) const ATAN_SMALL_MAX: f32 = 0.4375;
+
+/// `x.atan()` for `|x| <` [`ATAN_SMALL_MAX`] without a libm call: the fdlibm `atanf`
+/// polynomial (eleven odd terms; the reduction-free branch), inlined so that a loop calling it
+/// keeps its values in registers. On that range it equals glibc's `atanf` (the same fdlibm
+/// code) to the bit, every `f32` checked; other C libraries may round some arguments the other
+/// way. Larger arguments go to `f32::atan`.
+///
+/// The polynomial and its coefficients are fdlibm's: Copyright (C) 1993 by Sun Microsystems,
+/// Inc. All rights reserved. Developed at SunPro, a Sun Microsystems, Inc. business.
+/// Permission to use, copy, modify, and distribute this software is freely granted, provided
+/// that this notice is preserved.
+#[inline]
+#[cfg_attr(not(feature = "road"), allow(dead_code))]
+pub(crate) fn atan_small(x: f32) -> f32 {
+    const AT: [f32; 11] = [
+        3.333_333_4e-1,
+        -2.0e-1,
+        1.428_571_5e-1,
+        -1.111_111_04e-1,
+        9.090_887e-2,
+        -7.691_876e-2,
+        6.661_073e-2,
+        -5.833_570_3e-2,
+        4.976_878e-2,
+        -3.653_157e-2,
+        1.628_582e-2,
+    ];
+    let ix = x.to_bits() & 0x7fff_ffff;
+    if ix >= ATAN_SMALL_MAX.to_bits() {
+        return x.atan();
+    }
+    if ix < 0x3100_0000 {
+        // |x| < 2^-29: atan(x) rounds to x.
+        return x;
+    }
+    let z = x * x;
+    let w = z * z;
+    let s1 = z * (AT[0] + w * (AT[2] + w * (AT[4] + w * (AT[6] + w * (AT[8] + w * AT[10])))));
+    let s2 = w * (AT[1] + w * (AT[3] + w * (AT[5] + w * (AT[7] + w * AT[9]))));
+    x - x * (s1 + s2)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -149,5 +194,23 @@ mod tests {
         }
         assert_eq!(round_i32(2.5), 3);
         assert_eq!(round_i32(0.499_999_97), 0);
+    }
+
+    #[test]
+    fn atan_small_is_atan_within_an_ulp() {
+        // Every 61st f32 of [0, 0.4375) and a few beyond, both signs. On glibc the two agree
+        // to the bit (the same fdlibm polynomial); the bound keeps the test portable.
+        let ulps = |a: f32, b: f32| (a.to_bits() as i64 - b.to_bits() as i64).abs();
+        let mut worst = 0;
+        for b in (0..ATAN_SMALL_MAX.to_bits() + 1000).step_by(61) {
+            for x in [f32::from_bits(b), -f32::from_bits(b)] {
+                worst = worst.max(ulps(atan_small(x), x.atan()));
+            }
+        }
+        assert!(worst <= 1, "{worst} ulps");
+        assert_eq!(atan_small(0.0).to_bits(), 0.0f32.to_bits());
+        assert_eq!(atan_small(-0.0).to_bits(), (-0.0f32).to_bits());
+        assert!(atan_small(f32::NAN).is_nan());
+        assert_eq!(atan_small(1.0), 1.0f32.atan());
     }
 }

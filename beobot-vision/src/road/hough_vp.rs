@@ -16,6 +16,7 @@ use nalgebra::{Matrix2, Point2, Vector2};
 
 use crate::VisionError;
 use crate::edges::LineSegment;
+use crate::numeric::atan_small;
 
 /// Parameters of the VP vote. The defaults are the Beobot 2.0 camera at 320×240 (focal
 /// length 314 px, a 54° field; the Beobot 2.0 horizon row 130); build them for another
@@ -318,7 +319,8 @@ pub fn vote_vanishing_point(
                 if t > tan_reject {
                     continue;
                 }
-                let g = t.atan().to_degrees();
+                // t ≤ tan_reject < 0.4375: the inlined arc tangent (no libm call per ray).
+                let g = atan_small(t).to_degrees();
                 if g < params.max_gamma_deg {
                     let w = if s.p0.y > ry && s.p1.y > ry {
                         1.0

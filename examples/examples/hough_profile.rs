@@ -11,7 +11,9 @@
 //! `testdata/road` and the bundled frames, the Canny edge count, every Hough segment, the VP
 //! vote with and without a prior, the single-image result and the tracker's result and lines
 //! over each folder in name order (exact `f32` Debug output): two builds with the same digest
-//! give the same results bit for bit. With `--time` it prints the fastest and the median of
+//! give the same results bit for bit. `ROAD_VPSTEP` (VP candidate spacing, degrees) and
+//! `ROAD_THETA` (Hough angle step, degrees) override the defaults, as in `road_eval`, for the
+//! accuracy / time trade-off. With `--time` it prints the fastest and the median of
 //! 200 rounds over the bundled frames, per frame, for each stage and the whole update: a
 //! noisy shared host slows some rounds, rarely all of them (criterion's means are in
 //! `cargo bench -p beobot-benches --bench road`).
@@ -36,6 +38,19 @@ fn frames(dir: &Path) -> Vec<PathBuf> {
     v
 }
 
+/// The parameters for a `width`×`height` frame with the environment's overrides.
+fn params(width: u32, height: u32) -> HoughRoadParams {
+    let mut p = HoughRoadParams::for_size(width, height);
+    let env = |name: &str| std::env::var(name).ok().and_then(|v| v.parse::<f32>().ok());
+    if let Some(k) = env("ROAD_VPSTEP") {
+        p.vp.step_deg = k;
+    }
+    if let Some(k) = env("ROAD_THETA") {
+        p.hough.theta = k.to_radians();
+    }
+    p
+}
+
 fn gray(path: &Path) -> image::GrayImage {
     image::open(path).expect("frame").to_luma8()
 }
@@ -54,7 +69,7 @@ fn digest() -> String {
         for path in &paths {
             let g = gray(path);
             let (w, h) = g.dimensions();
-            let p = HoughRoadParams::for_size(w, h);
+            let p = params(w, h);
             let name = path.file_name().unwrap_or_default().to_string_lossy();
             let edges = canny_sobel(&g, &p.canny).expect("canny");
             let n_edges = edges.as_raw().iter().filter(|&&v| v != 0).count();
@@ -97,7 +112,7 @@ fn timed(rounds: usize, n: usize, mut f: impl FnMut(usize)) -> (f64, f64) {
 fn time_stages(assets: &[image::GrayImage]) {
     use std::hint::black_box;
     let (w, h) = assets[0].dimensions();
-    let p = HoughRoadParams::for_size(w, h);
+    let p = params(w, h);
     let n = assets.len();
     let edges: Vec<_> = assets
         .iter()
@@ -155,7 +170,7 @@ fn main() {
     }
     let passes: usize = args.first().and_then(|a| a.parse().ok()).unwrap_or(5);
     let (w, h) = assets[0].dimensions();
-    let mut t = HoughRoadTracker::new(HoughRoadParams::for_size(w, h));
+    let mut t = HoughRoadTracker::new(params(w, h));
     let mut lines = 0;
     for _ in 0..passes {
         for g in &assets {

@@ -67,6 +67,8 @@ impl HitProbe for RawProbe<'_> {
 #[derive(Debug, Clone)]
 pub(crate) struct HitMap {
     pw: usize,
+    /// min(pw, 2^31): every column an i32 probe can name is below 2^31.
+    col_limit: u32,
     h: i32,
     data: Vec<u8>,
 }
@@ -91,6 +93,7 @@ impl HitMap {
         }
         Self {
             pw,
+            col_limit: pw.min(1 << 31) as u32,
             h: h as i32,
             data,
         }
@@ -100,13 +103,15 @@ impl HitMap {
 impl HitProbe for HitMap {
     #[inline]
     fn hit(&self, x: i32, y: i32) -> bool {
-        // Saturating: far-off lines round to i32::MAX.
-        let col = x.saturating_add(1);
-        y >= 0
-            && y < self.h
-            && col >= 0
-            && (col as usize) < self.pw
-            && self.data[y as usize * self.pw + col as usize] != 0
+        // Saturating: far-off lines round to i32::MAX. A negative i32 is at least 2^31 as
+        // u32, above both limits, so one unsigned comparison per axis tests both ends.
+        let (col, row) = (x.saturating_add(1) as u32, y as u32);
+        row < self.h as u32
+            && col < self.col_limit
+            && self
+                .data
+                .get(row as usize * self.pw + col as usize)
+                .is_some_and(|&v| v != 0)
     }
 }
 

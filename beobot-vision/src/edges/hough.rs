@@ -275,6 +275,8 @@ fn ppht<A: Accumulator>(
     idx.clear();
     idx.resize(counts.len(), A::Index::default());
     let idx = &mut idx[..];
+    // One maximum per block of eight angles (the last block may be partial).
+    let mut block_max = vec![A::Cell::MIN; idx.len().div_ceil(8)];
     mask.clear();
     mask.extend(edges.as_raw().iter().map(|&v| u8::from(v != 0)));
     let mask = &mut mask[..];
@@ -299,29 +301,36 @@ fn ppht<A: Accumulator>(
         if mask[(py * w + px) as usize] == 0 {
             continue;
         }
-        // Index pass (vectorizes), then the scatter with a running maximum.
+        // Index pass (vectorizes), then the scatter in blocks of eight angles, keeping each
+        // block's maximum: the first angle with the overall maximum is then found from the
+        // block maxima and one block, not by re-reading the cells from the first angle on.
         accum.indices(tables, px, py, idx);
-        // Two maxima, unrolled by four: the loop overhead was a quarter of the instructions.
-        let (mut m0, mut m1) = (A::Cell::MIN, A::Cell::MIN);
-        let mut quads = idx.chunks_exact(4);
-        for q in quads.by_ref() {
-            m0 = m0.max(accum.cell(q[0]).vote());
-            m1 = m1.max(accum.cell(q[1]).vote());
-            m0 = m0.max(accum.cell(q[2]).vote());
-            m1 = m1.max(accum.cell(q[3]).vote());
+        let mut blocks = idx.chunks_exact(8);
+        for (q, bm) in blocks.by_ref().zip(block_max.iter_mut()) {
+            let v0 = accum.cell(q[0]).vote().max(accum.cell(q[1]).vote());
+            let v1 = accum.cell(q[2]).vote().max(accum.cell(q[3]).vote());
+            let v2 = accum.cell(q[4]).vote().max(accum.cell(q[5]).vote());
+            let v3 = accum.cell(q[6]).vote().max(accum.cell(q[7]).vote());
+            *bm = v0.max(v1).max(v2.max(v3));
         }
-        for &i in quads.remainder() {
-            m0 = m0.max(accum.cell(i).vote());
+        if let Some(bm) = block_max.get_mut(idx.len() / 8) {
+            *bm = A::Cell::MIN;
+            for &i in blocks.remainder() {
+                *bm = (*bm).max(accum.cell(i).vote());
+            }
         }
-        let max_val = m0.max(m1);
+        let max_val = block_max.iter().copied().fold(A::Cell::MIN, Ord::max);
         if max_val.count() < threshold {
             continue;
         }
         // OpenCV keeps the first angle with the maximum count.
-        let max_n = idx
-            .iter()
-            .position(|&i| *accum.cell(i) == max_val)
-            .unwrap_or(0);
+        let max_n = block_max.iter().position(|&m| m == max_val).map_or(0, |k| {
+            8 * k
+                + idx[8 * k..]
+                    .iter()
+                    .position(|&i| *accum.cell(i) == max_val)
+                    .unwrap_or(0)
+        });
         let a = -trig[2 * max_n + 1];
         let b = trig[2 * max_n];
         let xflag = a.abs() > b.abs();

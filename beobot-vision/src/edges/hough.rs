@@ -82,7 +82,7 @@ type TableKey = (i32, i32, u32, u32);
 
 /// Reusable buffers of [`hough_segments_with`]: the angle and product tables (kept while the
 /// image size, `rho` and `theta` stay the same), the accumulator, the edge mask, the point
-/// list and the per-angle indices and counts. A frame loop that keeps one avoids rebuilding
+/// list and the per-angle indices. A frame loop that keeps one avoids rebuilding
 /// and re-faulting about 0.6 MB per 320×240 frame.
 #[derive(Clone, Default)]
 pub struct HoughScratch {
@@ -94,8 +94,6 @@ pub struct HoughScratch {
     points: Vec<(i32, i32)>,
     idx16: Vec<u16>,
     idx32: Vec<u32>,
-    counts16: Vec<i16>,
-    counts32: Vec<i32>,
 }
 
 impl std::fmt::Debug for HoughScratch {
@@ -185,8 +183,6 @@ pub fn hough_segments_with(
         points,
         idx16,
         idx32,
-        counts16,
-        counts32,
     } = scratch;
     if tables.as_ref().is_some_and(|(k, _)| *k != key) {
         *tables = None;
@@ -207,18 +203,14 @@ pub fn hough_segments_with(
     // images and halve the accumulator's cache footprint.
     let bound = (f64::from(params.rho) * 1.5 + 2.0) * f64::from(w.max(h));
     if bound < f64::from(i16::MAX) {
-        Ok(hough_core(
-            edges, params, tables, acc16, counts16, &mut bufs,
-        ))
+        Ok(hough_core(edges, params, tables, acc16, true, &mut bufs))
     } else {
-        Ok(hough_core(
-            edges, params, tables, acc32, counts32, &mut bufs,
-        ))
+        Ok(hough_core(edges, params, tables, acc32, true, &mut bufs))
     }
 }
 
-/// The per-call buffers of [`hough_core`] other than the accumulator and the counts: the
-/// edge mask, the shuffled points and the per-angle indices of both accumulator forms.
+/// The per-call buffers of [`hough_core`] other than the accumulator: the edge mask, the
+/// shuffled points and the per-angle indices of both accumulator forms.
 struct Buffers<'a> {
     mask: &'a mut Vec<u8>,
     points: &'a mut Vec<(i32, i32)>,
@@ -226,36 +218,36 @@ struct Buffers<'a> {
     idx32: &'a mut Vec<u32>,
 }
 
+/// The transform on `T` cells: [`Folded`] when the tables are folded and `fold` allows it
+/// (always, outside the tests), [`Wide`] otherwise.
 fn hough_core<T: VoteCell>(
     edges: &GrayImage,
     params: &HoughSegmentParams,
     tables: &(AngleTable, ProductTable),
     accum: &mut Vec<T>,
-    counts: &mut Vec<T>,
+    fold: bool,
     bufs: &mut Buffers<'_>,
 ) -> Vec<LineSegment> {
     // Signed as in OpenCV: un-voting also removes pixels that had not voted yet, so cells can
     // go negative.
     accum.clear();
-    counts.clear();
-    counts.resize(tables.0.base.len(), T::default());
     let Buffers {
         mask,
         points,
         idx16,
         idx32,
     } = bufs;
-    if tables.1.folded {
+    if fold && tables.1.folded {
         accum.resize(1 << 16, T::default());
         if let Ok(cells) = <&mut [T; 1 << 16]>::try_from(&mut accum[..]) {
             let mut acc = Folded(cells);
-            return ppht(edges, params, tables, &mut acc, counts, idx16, mask, points);
+            return ppht(edges, params, tables, &mut acc, idx16, mask, points);
         }
     }
     accum.clear();
     accum.resize(tables.0.cells, T::default());
     let mut acc = Wide(&mut accum[..]);
-    ppht(edges, params, tables, &mut acc, counts, idx32, mask, points)
+    ppht(edges, params, tables, &mut acc, idx32, mask, points)
 }
 
 /// The progressive probabilistic Hough transform proper (OpenCV's `HoughLinesP` loop).
@@ -265,7 +257,6 @@ fn ppht<A: Accumulator>(
     params: &HoughSegmentParams,
     tables: &(AngleTable, ProductTable),
     accum: &mut A,
-    counts: &mut [A::Cell],
     idx: &mut Vec<A::Index>,
     mask: &mut Vec<u8>,
     points: &mut Vec<(i32, i32)>,
@@ -273,7 +264,7 @@ fn ppht<A: Accumulator>(
     let (w, h) = (edges.width() as i32, edges.height() as i32);
     let trig = &tables.0.trig;
     idx.clear();
-    idx.resize(counts.len(), A::Index::default());
+    idx.resize(tables.0.base.len(), A::Index::default());
     let idx = &mut idx[..];
     // One maximum per block of eight angles (the last block may be partial).
     let mut block_max = vec![A::Cell::MIN; idx.len().div_ceil(8)];
@@ -541,7 +532,7 @@ mod proptests {
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(64))]
         #[test]
-        fn i16_and_i32_accumulators_agree(w in 1u32..60, h in 1u32..60, density in 1u64..6, seed in any::<u64>()) {
+        fn accumulator_forms_agree(w in 1u32..60, h in 1u32..60, density in 1u64..6, seed in any::<u64>()) {
             let mut s = seed;
             let e = GrayImage::from_fn(w, h, |_, _| image::Luma([if splitmix(&mut s).is_multiple_of(density) { 255 } else { 0 }]));
             let p = HoughSegmentParams { threshold: 4, ..Default::default() };
@@ -550,9 +541,15 @@ mod proptests {
             let tables = (t, prod);
             let (mut mask, mut points, mut idx16, mut idx32) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
             let mut bufs = Buffers { mask: &mut mask, points: &mut points, idx16: &mut idx16, idx32: &mut idx32 };
-            let narrow = hough_core(&e, &p, &tables, &mut Vec::<i16>::new(), &mut Vec::new(), &mut bufs);
-            let wide = hough_core(&e, &p, &tables, &mut Vec::<i32>::new(), &mut Vec::new(), &mut bufs);
-            prop_assert_eq!(narrow, wide);
+            // i16 and i32 cells, each on the folded (u16-indexed) and the unfolded accumulator.
+            prop_assert!(tables.1.folded);
+            let folded16 = hough_core(&e, &p, &tables, &mut Vec::<i16>::new(), true, &mut bufs);
+            for fold in [true, false] {
+                let other16 = hough_core(&e, &p, &tables, &mut Vec::<i16>::new(), fold, &mut bufs);
+                let other32 = hough_core(&e, &p, &tables, &mut Vec::<i32>::new(), fold, &mut bufs);
+                prop_assert_eq!(&folded16, &other16);
+                prop_assert_eq!(&folded16, &other32);
+            }
         }
 
     }

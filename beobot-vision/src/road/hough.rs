@@ -19,6 +19,11 @@
 //! | 2°, 1° | 32.7 M | 34 | 5.8 / 9.4 % |
 //! | 1°, 2° | 34.9 M | 31 | 12.3 / 4.5 % |
 //! | 2°, 2° | 31.8 M | 38 | 10.9 / 5.8 % |
+//!
+//! Or the full recognition runs on one frame in `k` and the others only track
+//! ([`HoughRoadParams::detection_interval`], the dissertation's two pipelines): at 3, on a real
+//! frame moving 1 px per frame, 2.3–2.7 ms per frame instead of 5.0–5.6 ms; on a synthetic road
+//! turning 0.4° per frame the VP stays within 5.6 px of the truth instead of 1.3 px.
 
 use image::GrayImage;
 use nalgebra::Point2;

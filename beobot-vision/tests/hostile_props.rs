@@ -120,6 +120,13 @@ fn finite_img(m: &FloatImage) -> bool {
     m.as_raw().iter().all(|v| v.is_finite())
 }
 
+/// `$strategy`'s values in `$field` of `$d`, every other field as `$d` has it.
+macro_rules! edit {
+    ($strategy:expr, $ty:ident { $field:ident }, $d:expr) => {
+        $strategy.prop_map(move |v| $ty { $field: v, ..$d }).boxed()
+    };
+}
+
 fn gabor_params() -> impl Strategy<Value = GaborParams> {
     (xf(), xf(), xf(), xu(), xu()).prop_map(|(period_px, sigma_px, elongation, half, n)| {
         GaborParams {
@@ -142,40 +149,13 @@ fn vp_params() -> impl Strategy<Value = GaborVpParams> {
         })
     };
     one_of(vec![
-        xu32()
-            .prop_map(move |v| GaborVpParams {
-                work_width: v,
-                ..d()
-            })
-            .boxed(),
-        xu().prop_map(move |v| GaborVpParams { scales: v, ..d() })
-            .boxed(),
-        xf().prop_map(move |v| GaborVpParams {
-            min_confidence: v,
-            ..d()
-        })
-        .boxed(),
-        xf().prop_map(move |v| GaborVpParams {
-            min_response: v,
-            ..d()
-        })
-        .boxed(),
-        xf().prop_map(move |v| GaborVpParams {
-            radius_fraction: v,
-            ..d()
-        })
-        .boxed(),
-        xf().prop_map(move |v| GaborVpParams {
-            max_gamma_deg: v,
-            ..d()
-        })
-        .boxed(),
-        xu32()
-            .prop_map(move |v| GaborVpParams {
-                voter_step: v,
-                ..d()
-            })
-            .boxed(),
+        edit!(xu32(), GaborVpParams { work_width }, d()),
+        edit!(xu(), GaborVpParams { scales }, d()),
+        edit!(xf(), GaborVpParams { min_confidence }, d()),
+        edit!(xf(), GaborVpParams { min_response }, d()),
+        edit!(xf(), GaborVpParams { radius_fraction }, d()),
+        edit!(xf(), GaborVpParams { max_gamma_deg }, d()),
+        edit!(xu32(), GaborVpParams { voter_step }, d()),
         (xf(), xf())
             .prop_map(move |v| GaborVpParams {
                 candidate_x: v,
@@ -188,14 +168,8 @@ fn vp_params() -> impl Strategy<Value = GaborVpParams> {
                 ..d()
             })
             .boxed(),
-        xu32()
-            .prop_map(move |v| GaborVpParams {
-                coarse_step: v,
-                ..d()
-            })
-            .boxed(),
-        xu().prop_map(move |v| GaborVpParams { memory: v, ..d() })
-            .boxed(),
+        edit!(xu32(), GaborVpParams { coarse_step }, d()),
+        edit!(xu(), GaborVpParams { memory }, d()),
         g(|p, v| p.period_px = v).boxed(),
         g(|p, v| p.sigma_px = v).boxed(),
         g(|p, v| p.elongation = v).boxed(),
@@ -226,115 +200,34 @@ fn one_of<T: std::fmt::Debug>(edits: Vec<BoxedStrategy<T>>) -> impl Strategy<Val
 fn boundary_params() -> impl Strategy<Value = BoundaryParams> {
     let d = BoundaryParams::default();
     one_of(vec![
-        xf().prop_map(move |v| BoundaryParams {
-            min_angle_deg: v,
-            ..d
-        })
-        .boxed(),
-        xf().prop_map(move |v| BoundaryParams {
-            max_angle_deg: v,
-            ..d
-        })
-        .boxed(),
-        xf().prop_map(move |v| BoundaryParams { step_deg: v, ..d })
-            .boxed(),
-        xf().prop_map(move |v| BoundaryParams { fan_deg: v, ..d })
-            .boxed(),
-        xf().prop_map(move |v| BoundaryParams {
-            road_color_weight: v,
-            ..d
-        })
-        .boxed(),
-        xf().prop_map(move |v| BoundaryParams {
-            std_epsilon: v,
-            ..d
-        })
-        .boxed(),
-        xf().prop_map(move |v| BoundaryParams {
-            seed_fan_deg: v,
-            ..d
-        })
-        .boxed(),
-        xf().prop_map(move |v| BoundaryParams {
-            first_edge_share: v,
-            ..d
-        })
-        .boxed(),
+        edit!(xf(), BoundaryParams { min_angle_deg }, d),
+        edit!(xf(), BoundaryParams { max_angle_deg }, d),
+        edit!(xf(), BoundaryParams { step_deg }, d),
+        edit!(xf(), BoundaryParams { fan_deg }, d),
+        edit!(xf(), BoundaryParams { road_color_weight }, d),
+        edit!(xf(), BoundaryParams { std_epsilon }, d),
+        edit!(xf(), BoundaryParams { seed_fan_deg }, d),
+        edit!(xf(), BoundaryParams { first_edge_share }, d),
     ])
 }
 
 fn region_params() -> impl Strategy<Value = RoadRegionParams> {
     let d = RoadRegionParams::default();
     one_of(vec![
-        xu32()
-            .prop_map(move |v| RoadRegionParams { work_width: v, ..d })
-            .boxed(),
-        xu32()
-            .prop_map(move |v| RoadRegionParams {
-                work_height: v,
-                ..d
-            })
-            .boxed(),
-        xu32()
-            .prop_map(move |v| RoadRegionParams {
-                window_half_width: v,
-                ..d
-            })
-            .boxed(),
-        xu32()
-            .prop_map(move |v| RoadRegionParams {
-                window_row_low: v,
-                ..d
-            })
-            .boxed(),
-        xu32()
-            .prop_map(move |v| RoadRegionParams {
-                window_row_high: v,
-                ..d
-            })
-            .boxed(),
-        xu().prop_map(move |v| RoadRegionParams {
-            min_region_px: v,
-            ..d
-        })
-        .boxed(),
-        xf().prop_map(move |v| RoadRegionParams {
-            color_accept: v,
-            ..d
-        })
-        .boxed(),
-        xf().prop_map(move |v| RoadRegionParams { blend: v, ..d })
-            .boxed(),
-        xf().prop_map(move |v| RoadRegionParams {
-            change_pixels: v,
-            ..d
-        })
-        .boxed(),
-        xf().prop_map(move |v| RoadRegionParams {
-            overlap_back: v,
-            ..d
-        })
-        .boxed(),
-        xu32()
-            .prop_map(move |v| RoadRegionParams {
-                fit_rows_top: v,
-                ..d
-            })
-            .boxed(),
-        xu32()
-            .prop_map(move |v| RoadRegionParams {
-                fit_rows_bottom: v,
-                ..d
-            })
-            .boxed(),
-        xu32()
-            .prop_map(move |v| RoadRegionParams { center_row: v, ..d })
-            .boxed(),
-        xf().prop_map(move |v| RoadRegionParams {
-            segment_share: v,
-            ..d
-        })
-        .boxed(),
+        edit!(xu32(), RoadRegionParams { work_width }, d),
+        edit!(xu32(), RoadRegionParams { work_height }, d),
+        edit!(xu32(), RoadRegionParams { window_half_width }, d),
+        edit!(xu32(), RoadRegionParams { window_row_low }, d),
+        edit!(xu32(), RoadRegionParams { window_row_high }, d),
+        edit!(xu(), RoadRegionParams { min_region_px }, d),
+        edit!(xf(), RoadRegionParams { color_accept }, d),
+        edit!(xf(), RoadRegionParams { blend }, d),
+        edit!(xf(), RoadRegionParams { change_pixels }, d),
+        edit!(xf(), RoadRegionParams { overlap_back }, d),
+        edit!(xu32(), RoadRegionParams { fit_rows_top }, d),
+        edit!(xu32(), RoadRegionParams { fit_rows_bottom }, d),
+        edit!(xu32(), RoadRegionParams { center_row }, d),
+        edit!(xf(), RoadRegionParams { segment_share }, d),
         (xf(), xf(), xu())
             .prop_map(move |(sigma, k, min_size)| RoadRegionParams {
                 segmentation: SegmentationParams { sigma, k, min_size },
@@ -404,6 +297,7 @@ fn hough_params() -> impl Strategy<Value = HoughRoadParams> {
                 p
             })
             .boxed(),
+        edit!(xu(), HoughRoadParams { detection_interval }, d),
         (xf(), xf())
             .prop_map(move |(a, b)| {
                 let mut p = d;
@@ -418,33 +312,18 @@ fn hough_params() -> impl Strategy<Value = HoughRoadParams> {
 fn sift_params() -> impl Strategy<Value = SiftParams> {
     let d = SiftParams::default;
     one_of(vec![
-        xu().prop_map(move |v| SiftParams {
-            octave_layers: v,
-            ..d()
-        })
-        .boxed(),
-        xf().prop_map(move |v| SiftParams { sigma: v, ..d() })
-            .boxed(),
-        xf().prop_map(move |v| SiftParams {
-            initial_blur: v,
-            ..d()
-        })
-        .boxed(),
-        xf().prop_map(move |v| SiftParams {
-            contrast_threshold: v,
-            ..d()
-        })
-        .boxed(),
-        xf().prop_map(move |v| SiftParams {
-            edge_threshold: v,
-            ..d()
-        })
-        .boxed(),
-        xf().prop_map(move |v| SiftParams {
-            orientation_peak_ratio: v,
-            ..d()
-        })
-        .boxed(),
+        edit!(xu(), SiftParams { octave_layers }, d()),
+        edit!(xf(), SiftParams { sigma }, d()),
+        edit!(xf(), SiftParams { initial_blur }, d()),
+        edit!(xf(), SiftParams { contrast_threshold }, d()),
+        edit!(xf(), SiftParams { edge_threshold }, d()),
+        edit!(
+            xf(),
+            SiftParams {
+                orientation_peak_ratio
+            },
+            d()
+        ),
         (xu(), any::<bool>())
             .prop_map(move |(v, upsample)| SiftParams {
                 max_features: v,

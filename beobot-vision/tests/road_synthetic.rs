@@ -70,17 +70,22 @@ fn hough_single_frame_vp_and_center() {
     }
 }
 
+/// Frame `k` of a road turning right 0.4° per frame, the robot 0.2 m off its middle.
+fn turning_road(k: usize) -> RoadScene {
+    RoadScene {
+        heading: (0.4 * k as f32).to_radians(),
+        offset: 0.2,
+        seed: 3,
+        ..RoadScene::default()
+    }
+}
+
 #[test]
 fn hough_tracker_follows_a_turning_road() {
     let mut t = HoughRoadTracker::new(HoughRoadParams::default());
     let mut last = None;
     for k in 0..15 {
-        let sc = RoadScene {
-            heading: (0.4 * k as f32).to_radians(),
-            offset: 0.2,
-            seed: 3,
-            ..RoadScene::default()
-        };
+        let sc = turning_road(k);
         let r = t.update(&gray(&sc.render())).unwrap();
         last = Some((r, sc));
     }
@@ -114,12 +119,7 @@ fn hough_tracker_between_full_recognitions_only_tracks() {
     });
     let (mut tracked, mut worst) = (0, (0.0f32, 0.0f32));
     for k in 0..24 {
-        let sc = RoadScene {
-            heading: (0.4 * k as f32).to_radians(),
-            offset: 0.2,
-            seed: 3,
-            ..RoadScene::default()
-        };
+        let sc = turning_road(k);
         let g = gray(&sc.render());
         let (a, b) = (every.update(&g).unwrap(), third.update(&g).unwrap());
         // Before any line is healthy every frame gets the full recognition.

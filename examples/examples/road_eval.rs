@@ -248,14 +248,21 @@ fn env(name: &str) -> Option<f32> {
     std::env::var(name).ok().and_then(|v| v.parse().ok())
 }
 
+/// `field` from the environment variable `name` when it is set.
+fn set(name: &str, field: &mut f32) {
+    if let Some(k) = env(name) {
+        *field = k;
+    }
+}
+
 /// Defaults, with overrides from the environment for tuning sweeps: region ROAD_K,
 /// ROAD_KF (k factor), ROAD_MIN_SIZE, ROAD_SIGMA, ROAD_MERGE, ROAD_STRETCH, ROAD_MEANX (row
 /// middle), ROAD_FT/ROAD_FB (fit rows), ROAD_SHARE (segmented share), ROAD_RW/ROAD_RH (work
 /// size); fusion ROAD_BSD/ROAD_RSD (center sd), ROAD_GATE; Gabor ROAD_GAMMA, ROAD_CONF,
 /// ROAD_KONG, ROAD_HALVE, ROAD_STEP; Gabor boundaries ROAD_SEED (road-color fan), ROAD_RCW
 /// (its weight), ROAD_FAN, ROAD_FIRST (first-edge share), ROAD_RSTEP (ray spacing),
-/// ROAD_MINA/ROAD_MAXA (ray angle range); Hough ROAD_ABOVE, ROAD_VPSTEP (VP candidate spacing, degrees), ROAD_THETA (Hough
-/// angle step, degrees), ROAD_MIN_EDGELS, ROAD_MIN_FIT.
+/// ROAD_MINA/ROAD_MAXA (ray angle range); Hough ROAD_ABOVE, ROAD_VPSTEP (VP candidate
+/// spacing, degrees), ROAD_THETA (Hough angle step, degrees), ROAD_MIN_EDGELS, ROAD_MIN_FIT.
 fn tuned(m: RoadMethod, cam: &Camera) -> RoadParams {
     let mut p = RoadParams::defaults(m, cam);
     let boundary = match &mut p {
@@ -264,27 +271,13 @@ fn tuned(m: RoadMethod, cam: &Camera) -> RoadParams {
         _ => None,
     };
     if let Some(b) = boundary {
-        if let Some(k) = env("ROAD_RSTEP") {
-            b.step_deg = k;
-        }
-        if let Some(k) = env("ROAD_MINA") {
-            b.min_angle_deg = k;
-        }
-        if let Some(k) = env("ROAD_MAXA") {
-            b.max_angle_deg = k;
-        }
-        if let Some(k) = env("ROAD_FIRST") {
-            b.first_edge_share = k;
-        }
-        if let Some(k) = env("ROAD_SEED") {
-            b.seed_fan_deg = k;
-        }
-        if let Some(k) = env("ROAD_RCW") {
-            b.road_color_weight = k;
-        }
-        if let Some(k) = env("ROAD_FAN") {
-            b.fan_deg = k;
-        }
+        set("ROAD_RSTEP", &mut b.step_deg);
+        set("ROAD_MINA", &mut b.min_angle_deg);
+        set("ROAD_MAXA", &mut b.max_angle_deg);
+        set("ROAD_FIRST", &mut b.first_edge_share);
+        set("ROAD_SEED", &mut b.seed_fan_deg);
+        set("ROAD_RCW", &mut b.road_color_weight);
+        set("ROAD_FAN", &mut b.fan_deg);
     }
     let gabor = match &mut p {
         RoadParams::Gabor(g, _) => Some(g),
@@ -292,12 +285,8 @@ fn tuned(m: RoadMethod, cam: &Camera) -> RoadParams {
         _ => None,
     };
     if let Some(g) = gabor {
-        if let Some(k) = env("ROAD_GAMMA") {
-            g.max_gamma_deg = k;
-        }
-        if let Some(k) = env("ROAD_CONF") {
-            g.min_confidence = k;
-        }
+        set("ROAD_GAMMA", &mut g.max_gamma_deg);
+        set("ROAD_CONF", &mut g.min_confidence);
         if env("ROAD_KONG").is_some_and(|k| k > 0.0) {
             g.rule = beobot_vision::road::gabor_vp::VoteRule::Kong;
         }
@@ -310,24 +299,16 @@ fn tuned(m: RoadMethod, cam: &Camera) -> RoadParams {
         if let Some(k) = env("ROAD_WW") {
             g.work_width = k as u32;
         }
-        if let Some(k) = env("ROAD_PERIOD") {
-            g.gabor.period_px = k;
-        }
-        if let Some(k) = env("ROAD_GSIGMA") {
-            g.gabor.sigma_px = k;
-        }
+        set("ROAD_PERIOD", &mut g.gabor.period_px);
+        set("ROAD_GSIGMA", &mut g.gabor.sigma_px);
         if let Some(k) = env("ROAD_GHALF") {
             g.gabor.half_size = k as usize;
         }
-        if let Some(k) = env("ROAD_ELONG") {
-            g.gabor.elongation = k;
-        }
+        set("ROAD_ELONG", &mut g.gabor.elongation);
         if let Some(k) = env("ROAD_SCALES") {
             g.scales = k as usize;
         }
-        if let Some(k) = env("ROAD_NV") {
-            g.near_vertical_deg = k;
-        }
+        set("ROAD_NV", &mut g.near_vertical_deg);
         if env("ROAD_PERMAP").is_some_and(|k| k > 0.0) {
             g.normalization = beobot_vision::road::gabor_vp::GaborNormalization::PerMap;
         }
@@ -344,15 +325,9 @@ fn tuned(m: RoadMethod, cam: &Camera) -> RoadParams {
             ..
         } = &mut g.candidates
         {
-            if let Some(k) = env("ROAD_AZ") {
-                *max_azimuth_deg = k;
-            }
-            if let Some(k) = env("ROAD_PITCH") {
-                *max_pitch_deg = k;
-            }
-            if let Some(k) = env("ROAD_COARSE") {
-                *coarse_deg = k;
-            }
+            set("ROAD_AZ", max_azimuth_deg);
+            set("ROAD_PITCH", max_pitch_deg);
+            set("ROAD_COARSE", coarse_deg);
         }
     }
     let hough = match &mut p {
@@ -361,12 +336,8 @@ fn tuned(m: RoadMethod, cam: &Camera) -> RoadParams {
         _ => None,
     };
     if let Some(h) = hough {
-        if let Some(k) = env("ROAD_ABOVE") {
-            h.vp.above_weight = k;
-        }
-        if let Some(k) = env("ROAD_VPSTEP") {
-            h.vp.step_deg = k;
-        }
+        set("ROAD_ABOVE", &mut h.vp.above_weight);
+        set("ROAD_VPSTEP", &mut h.vp.step_deg);
         if let Some(k) = env("ROAD_THETA") {
             h.hough.theta = k.to_radians();
         }
@@ -375,9 +346,7 @@ fn tuned(m: RoadMethod, cam: &Camera) -> RoadParams {
         if let Some(k) = env("ROAD_MIN_EDGELS") {
             h.lines.min_edgels = k as usize;
         }
-        if let Some(k) = env("ROAD_MIN_FIT") {
-            h.lines.min_fitness = k;
-        }
+        set("ROAD_MIN_FIT", &mut h.lines.min_fitness);
     }
     if let RoadParams::Fused(f) = &mut p {
         if let Some(k) = env("ROAD_BSD") {
@@ -399,21 +368,15 @@ fn tuned(m: RoadMethod, cam: &Camera) -> RoadParams {
         if let Some(k) = env("ROAD_KF") {
             r.segmentation.k *= k;
         }
-        if let Some(k) = env("ROAD_K") {
-            r.segmentation.k = k;
-        }
+        set("ROAD_K", &mut r.segmentation.k);
         if let Some(k) = env("ROAD_MIN_SIZE") {
             r.segmentation.min_size = k as usize;
         }
-        if let Some(k) = env("ROAD_MERGE") {
-            r.merge_color = k;
-        }
+        set("ROAD_MERGE", &mut r.merge_color);
         if let Some(k) = env("ROAD_STRETCH") {
             r.stretch_contrast = k > 0.0;
         }
-        if let Some(k) = env("ROAD_SIGMA") {
-            r.segmentation.sigma = k;
-        }
+        set("ROAD_SIGMA", &mut r.segmentation.sigma);
         if env("ROAD_MEANX").is_some_and(|k| k > 0.0) {
             r.row_middle = beobot_vision::road::region::RowMiddle::MeanX;
         }
@@ -423,9 +386,7 @@ fn tuned(m: RoadMethod, cam: &Camera) -> RoadParams {
         if let Some(k) = env("ROAD_FB") {
             r.fit_rows_bottom = k as u32;
         }
-        if let Some(k) = env("ROAD_SHARE") {
-            r.segment_share = k;
-        }
+        set("ROAD_SHARE", &mut r.segment_share);
         if let Some(k) = env("ROAD_RW") {
             r.work_width = k as u32;
         }

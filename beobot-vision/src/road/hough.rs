@@ -484,13 +484,12 @@ impl HoughRoadTracker {
         (sw > 0.0).then(|| s / sw)
     }
 
-    /// Healthy lines with a positive score.
-    fn healthy(&self) -> Vec<RoadLine> {
+    /// The lines of `health` with a positive score.
+    fn scored(&self, health: LineHealth) -> impl Iterator<Item = RoadLine> + '_ {
         self.lines
             .iter()
-            .filter(|t| t.health == LineHealth::Healthy && t.line.score > 0.0)
+            .filter(move |t| t.health == health && t.line.score > 0.0)
             .map(|t| t.line)
-            .collect()
     }
 
     /// One frame: track existing lines, detect with the previous VP as prior, merge, refine
@@ -522,7 +521,7 @@ impl HoughRoadTracker {
         self.tracked_only = 0;
         self.track(&edges)?;
         self.merge(&detections);
-        let healthy = self.healthy();
+        let healthy: Vec<RoadLine> = self.scored(LineHealth::Healthy).collect();
         // A side of the road without a healthy line takes this frame's best detection there:
         // a boundary the tracker lost (one that leaves through the image side moves faster
         // than the ±10 px search when the robot turns) is back as soon as it is detected
@@ -558,14 +557,14 @@ impl HoughRoadTracker {
         ) else {
             return Ok(None);
         };
-        if self.healthy().is_empty() {
+        if self.scored(LineHealth::Healthy).next().is_none() {
             return Ok(None);
         }
         self.params.validate()?;
         let edges = canny_sobel_with(gray, &self.params.canny, &mut self.scratch.0)?;
         let before = self.lines.clone();
         self.track(&edges)?;
-        let lines = self.healthy();
+        let mut lines: Vec<RoadLine> = self.scored(LineHealth::Healthy).collect();
         if lines.is_empty() {
             // Lost them all: this frame gets the full recognition on the lines it started
             // with, as with an interval of 1.
@@ -575,15 +574,9 @@ impl HoughRoadTracker {
         self.tracked_only += 1;
         // A side without a healthy line takes its best line still starting, the last
         // detection projected forward (as a full frame takes its best detection there).
-        let mut lines = lines;
         let (l, r) = pick_boundaries(&lines, prev.x);
         if l.is_none() || r.is_none() {
-            let starting: Vec<RoadLine> = self
-                .lines
-                .iter()
-                .filter(|t| t.health == LineHealth::Starting && t.line.score > 0.0)
-                .map(|t| t.line)
-                .collect();
+            let starting: Vec<RoadLine> = self.scored(LineHealth::Starting).collect();
             let (sl, sr) = pick_boundaries(&starting, prev.x);
             lines.extend(l.is_none().then_some(sl).flatten());
             lines.extend(r.is_none().then_some(sr).flatten());

@@ -131,39 +131,27 @@ pub(super) trait VoteCell: Copy + Default + Ord {
     fn count(self) -> i32;
 }
 
-impl VoteCell for i16 {
-    const MIN: Self = i16::MIN;
-    #[inline]
-    fn vote(&mut self) -> Self {
-        *self += 1;
-        *self
-    }
-    #[inline]
-    fn unvote(&mut self) {
-        *self -= 1;
-    }
-    #[inline]
-    fn count(self) -> i32 {
-        i32::from(self)
-    }
+macro_rules! vote_cell {
+    ($($t:ty),*) => {$(
+        impl VoteCell for $t {
+            const MIN: Self = <$t>::MIN;
+            #[inline]
+            fn vote(&mut self) -> Self {
+                *self += 1;
+                *self
+            }
+            #[inline]
+            fn unvote(&mut self) {
+                *self -= 1;
+            }
+            #[inline]
+            fn count(self) -> i32 {
+                i32::from(self)
+            }
+        }
+    )*};
 }
-
-impl VoteCell for i32 {
-    const MIN: Self = i32::MIN;
-    #[inline]
-    fn vote(&mut self) -> Self {
-        *self += 1;
-        *self
-    }
-    #[inline]
-    fn unvote(&mut self) {
-        *self -= 1;
-    }
-    #[inline]
-    fn count(self) -> i32 {
-        self
-    }
-}
+vote_cell!(i16, i32);
 
 /// The accumulator as the vote loop sees it: per-angle cell indices of a pixel and the cell
 /// at an index.

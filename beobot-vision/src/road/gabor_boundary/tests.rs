@@ -87,20 +87,27 @@ fn flat_field(w: u32, h: u32) -> OrientationField {
     }
 }
 
+/// Three colors in wedges around `vp`: `colors[0]` below the angle `at[0]` (degrees from
+/// the +x axis, y down), `colors[1]` up to `at[1]`, `colors[2]` beyond.
+fn three_wedges(w: u32, h: u32, vp: Point2<f32>, at: [f32; 2], colors: [[u8; 3]; 3]) -> RgbImage {
+    RgbImage::from_fn(w, h, |x, y| {
+        let a = (y as f32 - vp.y).atan2(x as f32 - vp.x).to_degrees();
+        let k = usize::from(a >= at[0]) + usize::from(a >= at[1]);
+        image::Rgb(colors[k])
+    })
+}
+
 #[test]
 fn seeded_road_color_prefers_the_road_edge() {
     let (w, h) = (160u32, 120u32);
     let vp = Point2::new(80.0, 20.0);
-    let rgb = RgbImage::from_fn(w, h, |x, y| {
-        let a = (y as f32 - vp.y).atan2(x as f32 - vp.x).to_degrees();
-        if a < 110.0 {
-            image::Rgb([100, 100, 100])
-        } else if a < 130.0 {
-            image::Rgb([160, 100, 100])
-        } else {
-            image::Rgb([160, 100, 190])
-        }
-    });
+    let rgb = three_wedges(
+        w,
+        h,
+        vp,
+        [110.0, 130.0],
+        [[100, 100, 100], [160, 100, 100], [160, 100, 190]],
+    );
     let field = flat_field(w, h);
     let none = BoundaryParams {
         seed_fan_deg: 0.0,
@@ -127,16 +134,13 @@ fn seeded_road_color_prefers_the_road_edge() {
 fn first_edge_share_takes_the_kerb_before_the_sidewalk_edge() {
     let (w, h) = (160u32, 120u32);
     let vp = Point2::new(80.0, 20.0);
-    let rgb = RgbImage::from_fn(w, h, |x, y| {
-        let a = (y as f32 - vp.y).atan2(x as f32 - vp.x).to_degrees();
-        if a < 115.0 {
-            image::Rgb([100, 100, 100])
-        } else if a < 140.0 {
-            image::Rgb([112, 112, 112])
-        } else {
-            image::Rgb([170, 90, 60])
-        }
-    });
+    let rgb = three_wedges(
+        w,
+        h,
+        vp,
+        [115.0, 140.0],
+        [[100, 100, 100], [112, 112, 112], [170, 90, 60]],
+    );
     let field = flat_field(w, h);
     let strongest = find_boundaries(&field, &rgb, vp, None, &BoundaryParams::default());
     let l = strongest.left.unwrap();

@@ -6,7 +6,7 @@
 use std::hint::black_box;
 use std::path::Path;
 
-use beobot_vision::frontend::{FrontEndParams, front_end, front_end_parallel};
+use beobot_vision::frontend::{FrontEnd, FrontEndParams, front_end, front_end_parallel};
 use beobot_vision::gabor::{GaborParams, gabor_pyramid};
 use beobot_vision::pyramid::{FloatImage, PyramidParams, gaussian_pyramid};
 use beobot_vision::saliency::{
@@ -29,6 +29,11 @@ fn bench_frontend(c: &mut Criterion) {
     let p = FrontEndParams::default();
     g.bench_function("front_end", |b| {
         b.iter(|| front_end(black_box(&img), &p).unwrap())
+    });
+    // The same frame through a `FrontEnd` that keeps its buffers from one frame to the next.
+    let mut fe = FrontEnd::new(p.clone());
+    g.bench_function("front_end_reused", |b| {
+        b.iter(|| fe.run(black_box(&img)).unwrap())
     });
     g.bench_function("saliency_maps", |b| {
         b.iter(|| saliency_maps(black_box(&img), &p.saliency).unwrap())

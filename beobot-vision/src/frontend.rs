@@ -30,7 +30,9 @@ use crate::VisionError;
 use crate::attention::{AttentionParams, SalientPoint, SalientRegion, salient_regions};
 use crate::gist::gist_from_maps;
 use crate::pyramid::FloatImage;
-use crate::saliency::{SaliencyMaps, SaliencyParams, saliency_maps, saliency_maps_parallel};
+use crate::saliency::{
+    SaliencyMaps, SaliencyParams, SaliencyWorkspace, saliency_maps, saliency_maps_parallel,
+};
 use crate::salient_features::salient_feature_vectors;
 
 /// Parameters of [`front_end`].
@@ -105,6 +107,63 @@ pub fn front_end(img: &RgbImage, params: &FrontEndParams) -> Result<FrontEndResu
     Ok(finish(&saliency_maps(img, &params.saliency)?, params))
 }
 
+/// [`front_end`] over a sequence of frames, keeping its buffers from one frame to the next
+/// (a [`SaliencyWorkspace`]): the same results, without allocating and faulting in the
+/// frame's maps afresh each time (see the module's table for what that costs).
+///
+/// # Example
+/// ```
+/// use beobot_vision::frontend::{front_end, FrontEnd, FrontEndParams};
+/// let mut fe = FrontEnd::new(FrontEndParams::default());
+/// for x0 in [30u32, 60, 90] {
+///     let mut img = image::RgbImage::from_pixel(160, 120, image::Rgb([50, 50, 50]));
+///     for y in 40..60 { for x in x0..x0 + 20 { img.put_pixel(x, y, image::Rgb([240, 200, 20])); } }
+///     let r = fe.run(&img).unwrap();
+///     assert_eq!(r, front_end(&img, fe.params()).unwrap());
+/// }
+/// ```
+#[derive(Debug, Clone)]
+pub struct FrontEnd {
+    params: FrontEndParams,
+    workspace: SaliencyWorkspace,
+}
+
+impl FrontEnd {
+    /// A front end with these parameters and no buffers yet. The parameters are checked on
+    /// each frame, as [`front_end`] checks them.
+    #[must_use]
+    pub fn new(params: FrontEndParams) -> Self {
+        Self {
+            params,
+            workspace: SaliencyWorkspace::new(),
+        }
+    }
+
+    /// The parameters.
+    #[must_use]
+    pub fn params(&self) -> &FrontEndParams {
+        &self.params
+    }
+
+    /// [`front_end`] on one frame.
+    ///
+    /// # Errors
+    /// As [`front_end`].
+    pub fn run(&mut self, img: &RgbImage) -> Result<FrontEndResult, VisionError> {
+        self.params.attention.validate()?;
+        let maps = self.workspace.saliency_maps(img, &self.params.saliency)?;
+        let out = finish(&maps, &self.params);
+        self.workspace.recycle(maps);
+        Ok(out)
+    }
+
+    /// Bytes of the buffers kept for the next frame.
+    #[must_use]
+    pub fn held_bytes(&self) -> usize {
+        self.workspace.held_bytes()
+    }
+}
+
 /// [`front_end`] with the channel work spread over rayon's pool (large images); same result.
 ///
 /// # Errors
@@ -126,7 +185,11 @@ mod proptests {
     use proptest::prelude::*;
 
     fn arb_image() -> impl Strategy<Value = RgbImage> {
-        (0u32..90, 0u32..90, any::<u64>()).prop_map(|(w, h, seed)| {
+        arb_image_in(0..90)
+    }
+
+    fn arb_image_in(side: std::ops::Range<u32>) -> impl Strategy<Value = RgbImage> {
+        (side.clone(), side, any::<u64>()).prop_map(|(w, h, seed)| {
             RgbImage::from_fn(w, h, |x, y| {
                 let v = ((u64::from(x) * 0x9E37_79B9) ^ (u64::from(y) * 0x85EB_CA6B) ^ seed) as u32;
                 image::Rgb([v as u8, (v >> 8) as u8, (v >> 16) as u8])
@@ -161,6 +224,63 @@ mod proptests {
             let ok = matches!(e, VisionError::EmptyImage { .. } | VisionError::TooSmall { .. });
             prop_assert!(ok);
         }
+    }
+
+    fn arb_params() -> impl Strategy<Value = FrontEndParams> {
+        prop_oneof![
+            Just(SaliencyParams::default()),
+            Just(SaliencyParams::brain_mt_levels()),
+            Just(SaliencyParams::gabor_local_max()),
+            Just(SaliencyParams::iterative()),
+        ]
+        .prop_map(|saliency| FrontEndParams {
+            saliency,
+            ..FrontEndParams::default()
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+        /// Frames of changing sizes (errors among them) through one `FrontEnd` give what
+        /// `front_end` gives each alone: a reused buffer never leaks a stale value.
+        #[test]
+        fn reused_buffers_change_nothing(
+            params in arb_params(),
+            frames in proptest::collection::vec(arb_image_in(60..100), 1..5),
+            repeat in 1usize..3,
+        ) {
+            let mut fe = FrontEnd::new(params.clone());
+            for img in frames.iter().flat_map(|f| std::iter::repeat_n(f, repeat)) {
+                let fresh = front_end(img, &params);
+                let reused = fe.run(img);
+                prop_assert_eq!(fresh, reused);
+            }
+        }
+    }
+
+    #[test]
+    fn the_workspace_keeps_one_frames_buffers() {
+        let img = RgbImage::from_fn(160, 120, |x, y| {
+            image::Rgb([(x * 3) as u8, (y * 5) as u8, ((x ^ y) * 7) as u8])
+        });
+        let mut fe = FrontEnd::new(FrontEndParams::default());
+        assert_eq!(fe.held_bytes(), 0);
+        fe.run(&img).unwrap();
+        let one = fe.held_bytes();
+        // A 160x120 frame's maps and pyramids: well over a megabyte...
+        assert!(one > 1_500_000, "{one}");
+        // ...and the same buffers again on every later frame of that size, not more.
+        for _ in 0..4 {
+            fe.run(&img).unwrap();
+            assert_eq!(fe.held_bytes(), one);
+        }
+        // A frame of another size starts afresh; an error leaves the buffers alone.
+        let small = RgbImage::from_pixel(80, 64, image::Rgb([9, 90, 200]));
+        fe.run(&small).unwrap();
+        assert!(fe.held_bytes() < one / 2, "{}", fe.held_bytes());
+        assert!(fe.run(&RgbImage::new(10, 10)).is_err());
+        // A clone starts without buffers.
+        assert_eq!(fe.clone().held_bytes(), 0);
     }
 
     #[test]

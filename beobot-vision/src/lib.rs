@@ -117,6 +117,8 @@ pub mod oriented;
 mod par;
 #[cfg(all(feature = "saliency", feature = "road"))]
 pub mod pipeline;
+#[cfg(feature = "saliency")]
+mod pool;
 pub mod pyramid;
 #[cfg(feature = "sift")]
 pub mod ransac;

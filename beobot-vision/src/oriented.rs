@@ -20,9 +20,9 @@
 //! `(cos(theta + 90 deg), sin(theta + 90 deg))`.
 
 use crate::VisionError;
+use crate::pool::Pool;
 use crate::pyramid::{
-    FloatImage, check_image, min_size_for_levels, separable_cols, separable_filter_raw,
-    separable_rows,
+    FloatImage, check_image, min_size_for_levels, separable_cols, separable_rows,
 };
 
 /// The 9-tap binomial low-pass `[1 8 28 56 70 56 28 8 1] / 256` (INVT `lowPass9`).
@@ -97,10 +97,10 @@ pub(crate) fn attenuate_border_px(m: &mut [f32], w: usize, h: usize, b: usize) {
 }
 
 /// Every second sample of every second row (`floor(w/2) x floor(h/2)`).
-fn decimate(src: &[f32], w: usize, h: usize) -> (Vec<f32>, usize, usize) {
+fn decimate(src: &[f32], w: usize, h: usize, pool: &mut Pool) -> (Vec<f32>, usize, usize) {
     // A 1-pixel side stays 1 (the toolkit's pyramids never go below 1x1).
     let (w2, h2) = ((w / 2).max(1), (h / 2).max(1));
-    let mut out = Vec::with_capacity(w2 * h2);
+    let mut out = pool.empty(w2 * h2);
     for y in 0..h2 {
         let row = &src[2 * y * w..2 * y * w + w];
         out.extend(row.iter().step_by(2).take(w2));
@@ -139,9 +139,17 @@ struct RowPasses {
     rs: Option<Vec<f32>>,
 }
 
-fn row_passes(src: &[f32], w: usize, h: usize, kx: f32, gain: f32, sc: &mut Scratch) -> RowPasses {
+fn row_passes(
+    src: &[f32],
+    w: usize,
+    h: usize,
+    kx: f32,
+    gain: f32,
+    sc: &mut Scratch,
+    pool: &mut Pool,
+) -> RowPasses {
     let col = phase_table(kx, w);
-    let Scratch { tmp, pool, .. } = sc;
+    let tmp = &mut sc.tmp;
     let mut pass = |sine: bool| {
         tmp.clear();
         for row in src.chunks_exact(w) {
@@ -151,10 +159,7 @@ fn row_passes(src: &[f32], w: usize, h: usize, kx: f32, gain: f32, sc: &mut Scra
                 tmp.extend(row.iter().zip(&col).map(|(&v, &(c, _))| gain * v * c));
             }
         }
-        // Every sample is written by the pass: a pooled buffer from a larger level only
-        // shrinks, so nothing is zeroed after the frame's first level.
-        let mut out = pool.pop().unwrap_or_default();
-        out.resize(w * h, 0.0);
+        let mut out = pool.zeroed(w * h);
         separable_rows(tmp, w, h, &LOWPASS9, &mut out);
         out
     };
@@ -167,8 +172,29 @@ fn row_passes(src: &[f32], w: usize, h: usize, kx: f32, gain: f32, sc: &mut Scra
 #[derive(Default)]
 pub(crate) struct Scratch {
     tmp: Vec<f32>,
-    pool: Vec<Vec<f32>>,
     planes: Planes,
+}
+
+impl Scratch {
+    /// Scratch for levels of at most `n` pixels, its buffers from `pool`.
+    fn from_pool(pool: &mut Pool, n: usize) -> Self {
+        Self {
+            tmp: pool.empty(n),
+            planes: Planes {
+                re: pool.empty(n),
+                im: pool.empty(n),
+                lr: pool.empty(n),
+                li: pool.empty(n),
+            },
+        }
+    }
+
+    fn into_pool(self, pool: &mut Pool) {
+        let Planes { re, im, lr, li } = self.planes;
+        for v in [self.tmp, re, im, lr, li] {
+            pool.give(v);
+        }
+    }
 }
 
 /// Scratch planes of [`energy_from_rows`], reused across the angles and levels of a frame.
@@ -190,6 +216,7 @@ fn energy_from_rows(
     ky: f32,
     params: &OrientedParams,
     p: &mut Planes,
+    pool: &mut Pool,
 ) -> Vec<f32> {
     let tab = phase_table(ky, h);
     p.re.clear();
@@ -212,11 +239,12 @@ fn energy_from_rows(
     p.li.resize(w * h, 0.0);
     separable_cols(&p.re, w, h, &LOWPASS9, &mut p.lr);
     separable_cols(&p.im, w, h, &LOWPASS9, &mut p.li);
-    let mut out: Vec<f32> =
+    let mut out = pool.empty(w * h);
+    out.extend(
         p.lr.iter()
             .zip(&p.li)
-            .map(|(&a, &b)| (a * a + b * b).sqrt())
-            .collect();
+            .map(|(&a, &b)| (a * a + b * b).sqrt()),
+    );
     attenuate_border_px(&mut out, w, h, params.border);
     out
 }
@@ -229,9 +257,18 @@ pub(crate) fn oriented_filter_raw(
     theta: f32,
     params: &OrientedParams,
 ) -> Vec<f32> {
-    oriented_angles_raw(src, w, h, &[theta], params, &mut Scratch::default())
-        .pop()
-        .expect("one angle")
+    let mut pool = Pool::default();
+    oriented_angles_raw(
+        src,
+        w,
+        h,
+        &[theta],
+        params,
+        &mut Scratch::default(),
+        &mut pool,
+    )
+    .pop()
+    .expect("one angle")
 }
 
 /// Oriented energies of one level at each of `angles`, the row passes computed once per
@@ -244,6 +281,7 @@ pub(crate) fn oriented_angles_raw(
     angles: &[f32],
     params: &OrientedParams,
     sc: &mut Scratch,
+    pool: &mut Pool,
 ) -> Vec<Vec<f32>> {
     let mut cache: Vec<(u32, RowPasses)> = Vec::new();
     let out = angles
@@ -253,17 +291,19 @@ pub(crate) fn oriented_angles_raw(
             let i = match cache.iter().position(|(b, _)| *b == kx.to_bits()) {
                 Some(i) => i,
                 None => {
-                    let rows = row_passes(src, w, h, kx, params.gain, sc);
+                    let rows = row_passes(src, w, h, kx, params.gain, sc, pool);
                     cache.push((kx.to_bits(), rows));
                     cache.len() - 1
                 }
             };
-            energy_from_rows(&cache[i].1, w, h, ky, params, &mut sc.planes)
+            energy_from_rows(&cache[i].1, w, h, ky, params, &mut sc.planes, pool)
         })
         .collect();
     for (_, r) in cache {
-        sc.pool.push(r.rc);
-        sc.pool.extend(r.rs);
+        pool.give(r.rc);
+        if let Some(rs) = r.rs {
+            pool.give(rs);
+        }
     }
     out
 }
@@ -312,14 +352,19 @@ pub(crate) fn laplacian_levels(
     h: usize,
     from: usize,
     levels: usize,
+    pool: &mut Pool,
 ) -> Vec<Option<FloatImage>> {
     let mut out = Vec::with_capacity(levels);
-    let (mut g, mut gw, mut gh) = (img.to_vec(), w, h);
+    let (mut g, mut gw, mut gh) = (pool.copy_of(img), w, h);
     for l in 0..levels {
-        let mut lp = vec![0.0f32; gw * gh];
-        separable_filter_raw(&g, gw, gh, &LOWPASS9, &mut lp);
+        let mut lp = pool.zeroed(gw * gh);
+        let mut rows = pool.zeroed(gw * gh);
+        separable_rows(&g, gw, gh, &LOWPASS9, &mut rows);
+        separable_cols(&rows, gw, gh, &LOWPASS9, &mut lp);
+        pool.give(rows);
         if l >= from {
-            let lap: Vec<f32> = g.iter().zip(&lp).map(|(a, b)| a - b).collect();
+            let mut lap = pool.empty(gw * gh);
+            lap.extend(g.iter().zip(&lp).map(|(a, b)| a - b));
             out.push(Some(
                 FloatImage::from_raw(gw as u32, gh as u32, lap).expect("size"),
             ));
@@ -327,9 +372,13 @@ pub(crate) fn laplacian_levels(
             out.push(None);
         }
         if l + 1 < levels {
-            (g, gw, gh) = decimate(&lp, gw, gh);
+            let (next, nw, nh) = decimate(&lp, gw, gh, pool);
+            pool.give(std::mem::replace(&mut g, next));
+            (gw, gh) = (nw, nh);
         }
+        pool.give(lp);
     }
+    pool.give(g);
     out
 }
 
@@ -354,10 +403,12 @@ pub(crate) fn laplacian_levels(
 pub fn laplacian_pyramid(img: &FloatImage, levels: usize) -> Result<Vec<FloatImage>, VisionError> {
     check_levels(img, levels)?;
     let (w, h) = (img.width() as usize, img.height() as usize);
-    Ok(laplacian_levels(img.as_raw(), w, h, 0, levels)
-        .into_iter()
-        .map(|l| l.expect("from 0"))
-        .collect())
+    Ok(
+        laplacian_levels(img.as_raw(), w, h, 0, levels, &mut Pool::default())
+            .into_iter()
+            .map(|l| l.expect("from 0"))
+            .collect(),
+    )
 }
 
 fn check_levels(img: &FloatImage, levels: usize) -> Result<(), VisionError> {
@@ -375,29 +426,33 @@ fn check_levels(img: &FloatImage, levels: usize) -> Result<(), VisionError> {
     Ok(())
 }
 
-/// Oriented energies of levels `from..levels` at the given angles (`None` below `from`).
+/// Oriented energies of the levels `levels` (`from..end`; `None` below `from`) at the given
+/// angles.
 pub(crate) fn oriented_levels_raw(
     intensity: &[f32],
-    w: usize,
-    h: usize,
-    from: usize,
-    levels: usize,
+    (w, h): (usize, usize),
+    levels: std::ops::Range<usize>,
     angles: &[f32],
     params: &OrientedParams,
+    pool: &mut Pool,
 ) -> Vec<Option<Vec<FloatImage>>> {
-    let mut sc = Scratch::default();
-    laplacian_levels(intensity, w, h, from, levels)
+    let mut sc = Scratch::from_pool(pool, w * h);
+    let out = laplacian_levels(intensity, w, h, levels.start, levels.end, pool)
         .into_iter()
         .map(|lap| {
             lap.map(|l| {
                 let (lw, lh) = (l.width() as usize, l.height() as usize);
-                oriented_angles_raw(l.as_raw(), lw, lh, angles, params, &mut sc)
+                let maps = oriented_angles_raw(l.as_raw(), lw, lh, angles, params, &mut sc, pool)
                     .into_iter()
                     .map(|m| FloatImage::from_raw(lw as u32, lh as u32, m).expect("size"))
-                    .collect()
+                    .collect();
+                pool.give_image(l);
+                maps
             })
         })
-        .collect()
+        .collect();
+    sc.into_pool(pool);
+    out
 }
 
 /// [`oriented_levels_raw`] with one rayon job per (level, angle); same results.
@@ -411,7 +466,7 @@ pub(crate) fn oriented_levels_par(
     params: &OrientedParams,
 ) -> Vec<Option<Vec<FloatImage>>> {
     use crate::par::prelude::*;
-    let laps = laplacian_levels(intensity, w, h, from, levels);
+    let laps = laplacian_levels(intensity, w, h, from, levels, &mut Pool::default());
     let jobs: Vec<(usize, usize)> = laps
         .iter()
         .enumerate()
@@ -467,12 +522,17 @@ pub fn oriented_pyramid_levels(
         .map(|k| k as f32 * std::f32::consts::PI / orientations as f32)
         .collect();
     let (w, h) = (img.width() as usize, img.height() as usize);
-    Ok(
-        oriented_levels_raw(img.as_raw(), w, h, 0, levels, &angles, params)
-            .into_iter()
-            .map(|l| l.expect("from 0"))
-            .collect(),
+    Ok(oriented_levels_raw(
+        img.as_raw(),
+        (w, h),
+        0..levels,
+        &angles,
+        params,
+        &mut Pool::default(),
     )
+    .into_iter()
+    .map(|l| l.expect("from 0"))
+    .collect())
 }
 
 #[cfg(test)]

@@ -33,7 +33,7 @@ use image::RgbImage;
 
 use crate::VisionError;
 use crate::attention::SalientPoint;
-use crate::frontend::{FrontEndParams, FrontEndResult, front_end};
+use crate::frontend::{FrontEnd, FrontEndParams, FrontEndResult};
 use crate::imageops::{PixelMap, fit_rgb, size_for_width};
 use crate::road::{Camera, RoadEstimate, RoadEstimator, RoadMethod};
 
@@ -147,6 +147,8 @@ pub struct Pipeline {
     road_size: Option<(u32, u32)>,
     hough: Option<RoadEstimator>,
     fused: Option<RoadEstimator>,
+    /// The front end with its buffers kept from frame to frame.
+    front_end: FrontEnd,
     last_front_end: Option<FrontEndResult>,
 }
 
@@ -158,6 +160,7 @@ impl Pipeline {
     pub fn new(params: PipelineParams) -> Result<Self, VisionError> {
         params.validate()?;
         Ok(Self {
+            front_end: FrontEnd::new(params.front_end.clone()),
             params,
             road_size: None,
             hough: None,
@@ -239,7 +242,7 @@ impl Pipeline {
         t.resize = millis_since(s);
 
         let s = Instant::now();
-        let fe = front_end(&small, &p.front_end)?;
+        let fe = self.front_end.run(&small)?;
         t.front_end = millis_since(s);
 
         let camera = Camera::beobot(rw, rh);

@@ -310,6 +310,24 @@ pub(crate) fn blur_decimate_unchecked(img: &FloatImage, kernel: &[f32]) -> Float
     FloatImage::from_raw(w2 as u32, h2 as u32, out).expect("buffer size matches")
 }
 
+/// [`blur_decimate_unchecked`] into a buffer of `pool`, `tmp` the band scratch.
+#[cfg(feature = "saliency")]
+pub(crate) fn blur_decimate_pooled(
+    img: &FloatImage,
+    kernel: &[f32],
+    pool: &mut crate::pool::Pool,
+    tmp: &mut Vec<f32>,
+) -> FloatImage {
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    if w < 2 || h < 2 {
+        return blur_decimate_thin(img, kernel);
+    }
+    let (w2, h2) = (w / 2, h / 2);
+    let mut out = pool.zeroed(w2 * h2);
+    blur_decimate_band(img.as_raw(), 0, w, h, kernel, 0..h2, &mut out, tmp);
+    FloatImage::from_raw(w2 as u32, h2 as u32, out).expect("buffer size matches")
+}
+
 /// One pyramid step of a map with a side of 1 pixel: that side stays 1 (the toolkit's
 /// pyramids never go below 1x1), the other is blurred and decimated as usual.
 fn blur_decimate_thin(img: &FloatImage, kernel: &[f32]) -> FloatImage {

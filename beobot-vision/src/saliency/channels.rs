@@ -13,6 +13,7 @@ use super::{
     orientation_maps, post_process, weights,
 };
 use crate::VisionError;
+use crate::pool::Pool;
 use crate::pyramid::{FloatImage, normalized_kernel};
 
 /// The sub-channels of `params` in the order of [`super::SaliencyMaps::channels`]: red-green,
@@ -77,7 +78,8 @@ pub fn sub_channel_maps(
         }
     }
     let kernel = normalized_kernel(&params.pyramid_kernel)?;
-    let pyr = raw_pyramids(img, params, &kernel, false);
+    let mut pool = Pool::default();
+    let pyr = raw_pyramids(img, params, &kernel, false, &mut pool);
     let wanted: Vec<usize> = channels
         .iter()
         .filter_map(|c| match c {
@@ -85,16 +87,17 @@ pub fn sub_channel_maps(
             _ => None,
         })
         .collect();
-    let orient = (!wanted.is_empty()).then(|| orientations_of(img, &pyr, params, &wanted));
+    let orient =
+        (!wanted.is_empty()).then(|| orientations_of(img, &pyr, params, &wanted, &mut pool));
     let map_size = pyr.intensity[params.map_level].dimensions();
     let (wc, wi, wo) = weights(params);
     let (rg, by, it) = (refs(&pyr.rg), refs(&pyr.by), refs(&pyr.intensity));
     Ok(channels
         .iter()
         .map(|&c| match c {
-            SubChannel::RedGreen => channel_maps(c, &rg, params, map_size, wc),
-            SubChannel::BlueYellow => channel_maps(c, &by, params, map_size, wc),
-            SubChannel::Intensity => channel_maps(c, &it, params, map_size, wi),
+            SubChannel::RedGreen => channel_maps(c, &rg, params, map_size, wc, &mut pool),
+            SubChannel::BlueYellow => channel_maps(c, &by, params, map_size, wc, &mut pool),
+            SubChannel::Intensity => channel_maps(c, &it, params, map_size, wi, &mut pool),
             SubChannel::Orientation(k) => {
                 let j = wanted.iter().position(|&w| w == k).unwrap_or(0);
                 let levels: Vec<&FloatImage> = orient
@@ -109,7 +112,7 @@ pub fn sub_channel_maps(
                             .collect()
                     })
                     .unwrap_or_default();
-                channel_maps(c, &levels, params, map_size, wo)
+                channel_maps(c, &levels, params, map_size, wo, &mut pool)
             }
             SubChannel::Flicker => unreachable!("refused above"),
         })
@@ -122,15 +125,16 @@ fn orientations_of(
     pyr: &RawPyramids,
     params: &SaliencyParams,
     wanted: &[usize],
+    pool: &mut Pool,
 ) -> Vec<Option<Vec<FloatImage>>> {
     match &params.orientation_filter {
         OrientationFilter::OrientedPyramid(o) => {
             // Each angle is filtered on its own, so a subset gives the same maps.
             let all = params.gabor.angles_rad();
             let angles: Vec<f32> = wanted.iter().map(|&k| all[k]).collect();
-            super::oriented_maps(img, pyr, params, o, &angles, false)
+            super::oriented_maps(img, pyr, params, o, &angles, false, pool)
         }
-        OrientationFilter::Gabor => orientation_maps(img, pyr, params, false)
+        OrientationFilter::Gabor => orientation_maps(img, pyr, params, false, pool)
             .into_iter()
             .map(|level| level.map(|v| wanted.iter().map(|&k| v[k].clone()).collect()))
             .collect(),
@@ -165,7 +169,12 @@ pub fn combine_channels(
             actual: c.conspicuity.dimensions(),
         });
     }
-    Ok(combine_unchecked(channels, size, params))
+    Ok(combine_unchecked(
+        channels,
+        size,
+        params,
+        &mut Pool::default(),
+    ))
 }
 
 /// [`combine_channels`] on channels known to be complete and of size `map_size`.
@@ -173,8 +182,9 @@ pub(super) fn combine_unchecked(
     channels: &[ChannelMaps],
     map_size: (u32, u32),
     params: &SaliencyParams,
+    pool: &mut Pool,
 ) -> FloatImage {
-    let mut saliency = super::maps::combine(channels, map_size);
+    let mut saliency = super::maps::combine(channels, map_size, pool);
     post_process(&mut saliency, params);
     saliency
 }

@@ -3,6 +3,7 @@
 
 use super::{ChannelMaps, SaliencyParams, SubChannel, SurroundResampling};
 use crate::normalize::{IterativeKernels, MAXNORM_MAX, Normalization, normalize_raw_with};
+use crate::pool::Pool;
 use crate::pyramid::{FloatImage, axis_taps, resize_bilinear_raw};
 
 /// Resamples a map to `(dw, dh)`: exact block averaging for integer shrink factors,
@@ -39,9 +40,9 @@ pub(crate) fn resample(src: &FloatImage, dw: u32, dh: u32) -> FloatImage {
 /// bilinear with pixel-center alignment, `src = (x + 0.5) * w / dw - 0.5`): shrinking by 4
 /// averages the middle 2x2 of each 4x4 block rather than all 16 pixels, by 2 it averages
 /// each 2x2 block, and a coarser center level is interpolated up.
-pub(crate) fn rescale_bilinear(src: &FloatImage, dw: u32, dh: u32) -> FloatImage {
+pub(crate) fn rescale_bilinear(src: &FloatImage, dw: u32, dh: u32, pool: &mut Pool) -> FloatImage {
     let (w, h) = (src.width() as usize, src.height() as usize);
-    let mut out = vec![0.0f32; dw as usize * dh as usize];
+    let mut out = pool.zeroed(dw as usize * dh as usize);
     resize_bilinear_raw(src.as_raw(), w, h, dw as usize, dh as usize, &mut out);
     FloatImage::from_raw(dw, dh, out).expect("size")
 }
@@ -51,22 +52,25 @@ pub(crate) fn center_surround(
     center: &FloatImage,
     surround: &FloatImage,
     mode: SurroundResampling,
+    pool: &mut Pool,
 ) -> FloatImage {
     let (w, h) = center.dimensions();
     let (sw, sh) = surround.dimensions();
     if sw <= w && sh <= h && (sw, sh) != (w, h) {
         if mode == SurroundResampling::Replicate {
-            return center_surround_replicate(center, surround);
+            return center_surround_replicate(center, surround, pool);
         }
-        return center_surround_up(center, surround);
+        return center_surround_up(center, surround, pool);
     }
     let up = resample(surround, w, h);
-    let data = center
-        .as_raw()
-        .iter()
-        .zip(up.as_raw())
-        .map(|(c, s)| (c - s).abs())
-        .collect();
+    let mut data = pool.empty(w as usize * h as usize);
+    data.extend(
+        center
+            .as_raw()
+            .iter()
+            .zip(up.as_raw())
+            .map(|(c, s)| (c - s).abs()),
+    );
     FloatImage::from_raw(w, h, data).expect("size")
 }
 
@@ -74,12 +78,16 @@ pub(crate) fn center_surround(
 /// under center pixel `(x, y)`, `fx = w / sw` and `fy = h / sh` in whole pixels: the
 /// toolkit's `centerSurround`, which walks the center and steps to the next surround pixel
 /// every `fx` columns and `fy` rows, the last surround column and row covering what is left.
-pub(super) fn center_surround_replicate(center: &FloatImage, surround: &FloatImage) -> FloatImage {
+pub(super) fn center_surround_replicate(
+    center: &FloatImage,
+    surround: &FloatImage,
+    pool: &mut Pool,
+) -> FloatImage {
     let (w, h) = (center.width() as usize, center.height() as usize);
     let (sw, sh) = (surround.width() as usize, surround.height() as usize);
     let (fx, fy) = (w / sw, h / sh);
     let s = surround.as_raw();
-    let mut out = Vec::with_capacity(w * h);
+    let mut out = pool.empty(w * h);
     // The surround row repeated to the center's width, built once per surround row (every
     // `fy` center rows); each center row is then one whole-row difference, which vectorises
     // (runs of `fx` = 8 or 16 pixels did not).
@@ -106,13 +114,17 @@ pub(super) fn center_surround_replicate(center: &FloatImage, surround: &FloatIma
 /// then every center row is a vectorisable lerp of two of them, minus the center, in
 /// absolute value. Same bilinear weights as [`resize_bilinear_raw`], only the x/y order of
 /// the two lerps differs (float rounding).
-pub(super) fn center_surround_up(center: &FloatImage, surround: &FloatImage) -> FloatImage {
+pub(super) fn center_surround_up(
+    center: &FloatImage,
+    surround: &FloatImage,
+    pool: &mut Pool,
+) -> FloatImage {
     let (w, h) = (center.width() as usize, center.height() as usize);
     let (sw, sh) = (surround.width() as usize, surround.height() as usize);
     let xt = axis_taps(sw, w);
     let yt = axis_taps(sh, h);
     let s = surround.as_raw();
-    let mut hr = vec![0.0f32; sh * w];
+    let mut hr = pool.zeroed(sh * w);
     for (sy, hrow) in hr.chunks_exact_mut(w).enumerate() {
         let row = &s[sy * sw..(sy + 1) * sw];
         for (o, &(x0, x1, fx)) in hrow.iter_mut().zip(&xt) {
@@ -122,7 +134,7 @@ pub(super) fn center_surround_up(center: &FloatImage, surround: &FloatImage) -> 
     let c = center.as_raw();
     // Filled row by row without zeroing first: these full-resolution maps are the largest
     // allocations of a frame.
-    let mut out = Vec::with_capacity(w * h);
+    let mut out = pool.empty(w * h);
     for (crow, &(y0, y1, fy)) in c.chunks_exact(w).zip(&yt) {
         let (a, b) = (&hr[y0 * w..(y0 + 1) * w], &hr[y1 * w..(y1 + 1) * w]);
         out.extend(
@@ -132,6 +144,7 @@ pub(super) fn center_surround_up(center: &FloatImage, surround: &FloatImage) -> 
                 .map(|((&cv, &av), &bv)| (cv - (av + fy * (bv - av))).abs()),
         );
     }
+    pool.give(hr);
     FloatImage::from_raw(w as u32, h as u32, out).expect("size")
 }
 
@@ -160,20 +173,22 @@ pub(crate) fn channel_maps(
     params: &SaliencyParams,
     map_size: (u32, u32),
     weight: f32,
+    pool: &mut Pool,
 ) -> ChannelMaps {
-    let mut raw_cs = Vec::new();
-    let mut cs_at_map = Vec::new();
-    let mut normalized_cs = Vec::new();
+    let n_maps = params.center_levels.len() * params.deltas.len();
+    let mut raw_cs = Vec::with_capacity(n_maps);
+    let mut cs_at_map = Vec::with_capacity(n_maps);
+    let mut normalized_cs = Vec::with_capacity(n_maps);
     let (mw, mh) = (map_size.0 as usize, map_size.1 as usize);
-    let mut sum = vec![0.0f32; mw * mh];
+    let mut sum = pool.zeroed(mw * mh);
     let kernels = matches!(params.normalization, Normalization::Iterative { .. })
         .then(|| IterativeKernels::new(mw, mh));
     let k = kernels.as_ref();
     for &c in &params.center_levels {
         for &d in &params.deltas {
-            let cs = center_surround(levels[c], levels[c + d], params.surround_resampling);
-            let at_map = rescale_bilinear(&cs, map_size.0, map_size.1);
-            let mut n = at_map.as_raw().clone();
+            let cs = center_surround(levels[c], levels[c + d], params.surround_resampling, pool);
+            let at_map = rescale_bilinear(&cs, map_size.0, map_size.1, pool);
+            let mut n = pool.copy_of(at_map.as_raw());
             if params.attenuate_borders {
                 attenuate_borders(&mut n, mw, mh);
             }
@@ -248,8 +263,12 @@ pub(super) fn refs(v: &[FloatImage]) -> Vec<&FloatImage> {
     v.iter().collect()
 }
 
-pub(crate) fn combine(channels: &[ChannelMaps], map_size: (u32, u32)) -> FloatImage {
-    let mut sm = vec![0.0f32; map_size.0 as usize * map_size.1 as usize];
+pub(crate) fn combine(
+    channels: &[ChannelMaps],
+    map_size: (u32, u32),
+    pool: &mut Pool,
+) -> FloatImage {
+    let mut sm = pool.zeroed(map_size.0 as usize * map_size.1 as usize);
     for ch in channels {
         for (s, v) in sm.iter_mut().zip(ch.conspicuity.as_raw()) {
             *s += ch.weight * v;

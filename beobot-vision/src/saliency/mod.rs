@@ -58,6 +58,7 @@ use pyramids::{build_pyramid, orientation_levels, raw_pyramids};
 
 use crate::VisionError;
 use crate::oriented::OrientedParams;
+use crate::pool::Pool;
 use crate::pyramid::{FloatImage, normalized_kernel};
 
 /// One sub-channel of the model.
@@ -172,13 +173,20 @@ pub(crate) fn orientation_maps(
     pyr: &RawPyramids,
     params: &SaliencyParams,
     parallel: bool,
+    pool: &mut Pool,
 ) -> Vec<Option<Vec<FloatImage>>> {
     let from = params.orientation_from();
     match &params.orientation_filter {
         OrientationFilter::Gabor => orientation_levels(&pyr.intensity, from, &params.gabor),
-        OrientationFilter::OrientedPyramid(o) => {
-            oriented_maps(img, pyr, params, o, &params.gabor.angles_rad(), parallel)
-        }
+        OrientationFilter::OrientedPyramid(o) => oriented_maps(
+            img,
+            pyr,
+            params,
+            o,
+            &params.gabor.angles_rad(),
+            parallel,
+            pool,
+        ),
     }
 }
 
@@ -192,6 +200,7 @@ pub(crate) fn oriented_maps(
     o: &OrientedParams,
     angles: &[f32],
     parallel: bool,
+    pool: &mut Pool,
 ) -> Vec<Option<Vec<FloatImage>>> {
     let from = params.orientation_from();
     let (w, h) = (img.width() as usize, img.height() as usize);
@@ -206,7 +215,7 @@ pub(crate) fn oriented_maps(
     if parallel {
         crate::oriented::oriented_levels_par(base, w, h, from, levels, angles, o)
     } else {
-        crate::oriented::oriented_levels_raw(base, w, h, from, levels, angles, o)
+        crate::oriented::oriented_levels_raw(base, (w, h), from..levels, angles, o, pool)
     }
 }
 
@@ -261,14 +270,109 @@ pub(crate) fn apply_center_bias(map: &mut FloatImage, sigma: f32) {
 /// assert!((23..32).contains(&at.0) && (10..19).contains(&at.1), "{at:?}");
 /// ```
 pub fn saliency_maps(img: &RgbImage, params: &SaliencyParams) -> Result<SaliencyMaps, VisionError> {
-    check_input(img, params)?;
-    let kernel = normalized_kernel(&params.pyramid_kernel)?;
-    let pyr = raw_pyramids(img, params, &kernel, false);
-    let orient = orientation_maps(img, &pyr, params, false);
-    Ok(assemble(img.dimensions(), &pyr, orient, params, |jobs| {
-        jobs.into_iter().map(|j| j()).collect()
-    }))
+    SaliencyWorkspace::new().saliency_maps(img, params)
 }
+
+/// Buffers kept from one frame to the next, for a loop over frames of one size.
+///
+/// [`SaliencyWorkspace::saliency_maps`] computes exactly what [`saliency_maps`] does; once
+/// [`SaliencyWorkspace::recycle`] has taken a frame's maps back, the next frame reuses their
+/// memory and that of the pyramids instead of allocating it afresh. That is worth about a
+/// third of a 160x120 frame's time with glibc's allocator: the frame's maps (2.6 MB at the
+/// peak) would otherwise be handed back to the kernel when dropped and every page faulted in
+/// again on the next frame. A frame of another size starts the workspace afresh; a clone
+/// starts without buffers.
+///
+/// # Example
+/// ```
+/// use beobot_vision::saliency::{saliency_maps, SaliencyParams, SaliencyWorkspace};
+/// let p = SaliencyParams::default();
+/// let mut ws = SaliencyWorkspace::new();
+/// for shade in [40u8, 90, 140] {
+///     let mut img = image::RgbImage::from_pixel(160, 120, image::Rgb([shade, 60, 60]));
+///     for y in 40..60 { for x in 70..90 { img.put_pixel(x, y, image::Rgb([240, 200, 20])); } }
+///     let maps = ws.saliency_maps(&img, &p).unwrap();
+///     assert_eq!(maps, saliency_maps(&img, &p).unwrap());
+///     ws.recycle(maps);
+/// }
+/// assert!(ws.held_bytes() > 1_000_000);
+/// ```
+#[derive(Debug, Default)]
+pub struct SaliencyWorkspace {
+    pool: Pool,
+    size: Option<(u32, u32)>,
+}
+
+/// A clone starts without buffers (they are a cache, not state).
+impl Clone for SaliencyWorkspace {
+    fn clone(&self) -> Self {
+        Self::new()
+    }
+}
+
+impl SaliencyWorkspace {
+    /// An empty workspace.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// [`saliency_maps`] with the buffers of earlier frames.
+    ///
+    /// # Errors
+    /// As [`saliency_maps`].
+    pub fn saliency_maps(
+        &mut self,
+        img: &RgbImage,
+        params: &SaliencyParams,
+    ) -> Result<SaliencyMaps, VisionError> {
+        check_input(img, params)?;
+        let kernel = normalized_kernel(&params.pyramid_kernel)?;
+        if self.size != Some(img.dimensions()) {
+            self.pool.clear();
+            self.size = Some(img.dimensions());
+        }
+        let pool = &mut self.pool;
+        let pyr = raw_pyramids(img, params, &kernel, false, pool);
+        let orient = orientation_maps(img, &pyr, params, false, pool);
+        let maps = assemble(
+            img.dimensions(),
+            &pyr,
+            orient,
+            params,
+            pool,
+            |jobs, pool| jobs.into_iter().map(|j| j(pool)).collect(),
+        );
+        let RawPyramids { rg, by, intensity } = pyr;
+        pool.give_images(rg.into_iter().chain(by).chain(intensity));
+        Ok(maps)
+    }
+
+    /// Takes a frame's maps back for the next frame's use.
+    pub fn recycle(&mut self, maps: SaliencyMaps) {
+        let pool = &mut self.pool;
+        for c in maps.channels {
+            pool.give_images(
+                c.raw_cs
+                    .into_iter()
+                    .chain(c.cs_at_map)
+                    .chain(c.normalized_cs),
+            );
+            pool.give_image(c.conspicuity);
+        }
+        pool.give_images(maps.gist_orientation.into_iter().flatten());
+        pool.give_image(maps.saliency);
+    }
+
+    /// Bytes of the buffers held for the next frame.
+    #[must_use]
+    pub fn held_bytes(&self) -> usize {
+        self.pool.held_bytes()
+    }
+}
+
+/// One sub-channel's center-surround and conspicuity maps, its buffers from the pool given.
+pub(crate) type ChannelJob<'a> = Box<dyn FnOnce(&mut Pool) -> ChannelMaps + Send + Sync + 'a>;
 
 /// Runs the per-sub-channel jobs (serially or in parallel via `run`) and combines them.
 pub(crate) fn assemble(
@@ -276,9 +380,8 @@ pub(crate) fn assemble(
     pyr: &RawPyramids,
     orient: Vec<Option<Vec<FloatImage>>>,
     params: &SaliencyParams,
-    run: impl for<'a> FnOnce(
-        Vec<Box<dyn FnOnce() -> ChannelMaps + Send + Sync + 'a>>,
-    ) -> Vec<ChannelMaps>,
+    pool: &mut Pool,
+    run: impl for<'a> FnOnce(Vec<ChannelJob<'a>>, &mut Pool) -> Vec<ChannelMaps>,
 ) -> SaliencyMaps {
     let map_size = pyr.intensity[params.map_level].dimensions();
     let (wc, wi, wo) = weights(params);
@@ -296,25 +399,28 @@ pub(crate) fn assemble(
         })
         .collect();
     let (rg, by, it) = (refs(&pyr.rg), refs(&pyr.by), refs(&pyr.intensity));
-    let mut jobs: Vec<Box<dyn FnOnce() -> ChannelMaps + Send + Sync + '_>> = vec![
-        Box::new(move || channel_maps(SubChannel::RedGreen, &rg, params, map_size, wc)),
-        Box::new(move || channel_maps(SubChannel::BlueYellow, &by, params, map_size, wc)),
-        Box::new(move || channel_maps(SubChannel::Intensity, &it, params, map_size, wi)),
+    let mut jobs: Vec<ChannelJob<'_>> = vec![
+        Box::new(move |p| channel_maps(SubChannel::RedGreen, &rg, params, map_size, wc, p)),
+        Box::new(move |p| channel_maps(SubChannel::BlueYellow, &by, params, map_size, wc, p)),
+        Box::new(move |p| channel_maps(SubChannel::Intensity, &it, params, map_size, wi, p)),
     ];
     for (k, lv) in per_orientation.into_iter().enumerate() {
-        jobs.push(Box::new(move || {
-            channel_maps(SubChannel::Orientation(k), &lv, params, map_size, wo)
+        jobs.push(Box::new(move |p| {
+            channel_maps(SubChannel::Orientation(k), &lv, params, map_size, wo, p)
         }));
     }
-    let channels = run(jobs);
+    let channels = run(jobs, pool);
     // The combination a distributed master makes too (`combine_channels`).
-    let saliency = channels::combine_unchecked(&channels, map_size, params);
-    let gist_orientation = orient
-        .into_iter()
-        .skip(params.gist_orientation_from)
-        .take(4)
-        .map(|o| o.expect("computed from orientation_from"))
-        .collect();
+    let saliency = channels::combine_unchecked(&channels, map_size, params, pool);
+    let from = params.gist_orientation_from;
+    let mut gist_orientation = Vec::with_capacity(4);
+    for (l, o) in orient.into_iter().enumerate() {
+        match o {
+            Some(maps) if (from..from + 4).contains(&l) => gist_orientation.push(maps),
+            Some(maps) => pool.give_images(maps),
+            None => assert!(l >= from + 4 || l < from, "computed from orientation_from"),
+        }
+    }
     SaliencyMaps {
         input_size,
         channels,
@@ -367,15 +473,17 @@ pub fn saliency_maps_with_flicker(
     let base = FloatImage::from_raw(img.width(), img.height(), diff).expect("size");
     let pyr = build_pyramid(base, &kernel, params.pyramid_levels());
     let map_size = maps.saliency.dimensions();
+    let mut pool = Pool::default();
     let ch = channel_maps(
         SubChannel::Flicker,
         &refs(&pyr),
         params,
         map_size,
         params.flicker_weight,
+        &mut pool,
     );
     maps.channels.push(ch);
-    maps.saliency = channels::combine_unchecked(&maps.channels, map_size, params);
+    maps.saliency = channels::combine_unchecked(&maps.channels, map_size, params, &mut pool);
     Ok(maps)
 }
 

@@ -4,10 +4,12 @@ use image::RgbImage;
 
 use super::pyramids::raw_pyramids;
 use super::{
-    OrientationFilter, SaliencyMaps, SaliencyParams, assemble, check_input, orientation_maps,
+    ChannelJob, ChannelMaps, OrientationFilter, SaliencyMaps, SaliencyParams, assemble,
+    check_input, orientation_maps,
 };
 use crate::VisionError;
 use crate::gabor::{SeparableBank, carrier_groups, gabor_magnitude};
+use crate::pool::Pool;
 use crate::pyramid::{FloatImage, normalized_kernel};
 
 /// [`saliency_maps`](super::saliency_maps) with the pyramids, Gabor levels and sub-channels spread over rayon's
@@ -23,15 +25,21 @@ pub fn saliency_maps_parallel(
     check_input(img, params)?;
     let kernel = normalized_kernel(&params.pyramid_kernel)?;
     let levels = params.pyramid_levels();
-    let pyr = raw_pyramids(img, params, &kernel, true);
+    let mut pool = Pool::default();
+    let pyr = raw_pyramids(img, params, &kernel, true, &mut pool);
     if matches!(
         params.orientation_filter,
         OrientationFilter::OrientedPyramid(_)
     ) {
-        let orient = orientation_maps(img, &pyr, params, true);
-        return Ok(assemble(img.dimensions(), &pyr, orient, params, |jobs| {
-            jobs.into_par_iter().map(|j| j()).collect()
-        }));
+        let orient = orientation_maps(img, &pyr, params, true, &mut pool);
+        return Ok(assemble(
+            img.dimensions(),
+            &pyr,
+            orient,
+            params,
+            &mut pool,
+            par_run,
+        ));
     }
     let from = params.orientation_from();
     // One job per (level, shared carrier): the finest level dominates, so split it by
@@ -68,7 +76,20 @@ pub fn saliency_maps_parallel(
             level[k] = m;
         }
     }
-    Ok(assemble(img.dimensions(), &pyr, orient, params, |jobs| {
-        jobs.into_par_iter().map(|j| j()).collect()
-    }))
+    Ok(assemble(
+        img.dimensions(),
+        &pyr,
+        orient,
+        params,
+        &mut pool,
+        par_run,
+    ))
+}
+
+/// Each sub-channel's job on rayon's pool, with buffers of its own.
+fn par_run(jobs: Vec<ChannelJob<'_>>, _: &mut Pool) -> Vec<ChannelMaps> {
+    use crate::par::prelude::*;
+    jobs.into_par_iter()
+        .map(|j| j(&mut Pool::default()))
+        .collect()
 }

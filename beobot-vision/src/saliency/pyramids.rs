@@ -6,18 +6,16 @@ use image::RgbImage;
 use super::{RawPyramids, SaliencyParams};
 use crate::channels::rgby_pixel;
 use crate::gabor::{GaborParams, Scratch, SeparableBank, gabor_magnitude};
+use crate::pool::Pool;
 use crate::pyramid::{
-    FloatImage, blur_decimate_band, blur_decimate_parallel, blur_decimate_unchecked,
+    FloatImage, blur_decimate_band, blur_decimate_parallel, blur_decimate_pooled,
+    blur_decimate_unchecked,
 };
 
 /// Level-0 channels in one pass over the pixels.
-pub(crate) fn base_channels(img: &RgbImage, threshold: f32) -> [FloatImage; 3] {
+pub(crate) fn base_channels(img: &RgbImage, threshold: f32, pool: &mut Pool) -> [FloatImage; 3] {
     let n = img.width() as usize * img.height() as usize;
-    let (mut rg, mut by, mut it) = (
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-    );
+    let (mut rg, mut by, mut it) = (pool.empty(n), pool.empty(n), pool.empty(n));
     for p in img.as_raw().chunks_exact(3) {
         let (r, g, b) = (f32::from(p[0]), f32::from(p[1]), f32::from(p[2]));
         let (a, c) = rgby_pixel(r, g, b, threshold);
@@ -55,6 +53,7 @@ pub(super) fn fused_level1(
     threshold: f32,
     kernel: &[f32],
     parallel: bool,
+    pool: &mut Pool,
 ) -> [FloatImage; 3] {
     use crate::par::prelude::*;
     let (w, h) = (img.width() as usize, img.height() as usize);
@@ -86,9 +85,9 @@ pub(super) fn fused_level1(
         }
     };
     let (mut rg, mut by, mut it) = (
-        vec![0.0f32; w2 * h2],
-        vec![0.0f32; w2 * h2],
-        vec![0.0f32; w2 * h2],
+        pool.zeroed(w2 * h2),
+        pool.zeroed(w2 * h2),
+        pool.zeroed(w2 * h2),
     );
     let chunk = FUSED_BAND * w2;
     if parallel {
@@ -122,6 +121,7 @@ pub(super) fn raw_pyramids(
     params: &SaliencyParams,
     kernel: &[f32],
     parallel: bool,
+    pool: &mut Pool,
 ) -> RawPyramids {
     let levels = params.pyramid_levels();
     let mut from = params.center_levels.iter().copied().min().unwrap_or(0);
@@ -130,40 +130,45 @@ pub(super) fn raw_pyramids(
     if params.orientation_filter == super::OrientationFilter::Gabor {
         from = from.min(params.orientation_from());
     }
-    let build = |base: FloatImage, start: Vec<FloatImage>| {
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let mut tmp = pool.empty(w * (h / 2));
+    let mut build = |base: FloatImage, start: Vec<FloatImage>, pool: &mut Pool| {
         let mut out = start;
+        out.reserve(levels);
         out.push(base);
         while out.len() < levels {
             let last = out.last().expect("non-empty");
             let next = if parallel {
                 blur_decimate_parallel(last, kernel)
             } else {
-                blur_decimate_unchecked(last, kernel)
+                blur_decimate_pooled(last, kernel, pool, &mut tmp)
             };
             out.push(next);
         }
         out
     };
-    if from >= 1 && params.map_level >= 1 && levels >= 2 {
-        let [rg, by, it] = fused_level1(img, params.luminance_threshold, kernel, parallel);
+    let pyr = if from >= 1 && params.map_level >= 1 && levels >= 2 {
+        let [rg, by, it] = fused_level1(img, params.luminance_threshold, kernel, parallel, pool);
         let empty = || vec![FloatImage::new(0, 0)];
         RawPyramids {
-            rg: build(rg, empty()),
-            by: build(by, empty()),
-            intensity: build(it, empty()),
+            rg: build(rg, empty(), pool),
+            by: build(by, empty(), pool),
+            intensity: build(it, empty(), pool),
         }
     } else {
         let [rg, by, it] = if parallel {
             base_channels_parallel(img, params.luminance_threshold)
         } else {
-            base_channels(img, params.luminance_threshold)
+            base_channels(img, params.luminance_threshold, pool)
         };
         RawPyramids {
-            rg: build(rg, Vec::new()),
-            by: build(by, Vec::new()),
-            intensity: build(it, Vec::new()),
+            rg: build(rg, Vec::new(), pool),
+            by: build(by, Vec::new(), pool),
+            intensity: build(it, Vec::new(), pool),
         }
-    }
+    };
+    pool.give(tmp);
+    pyr
 }
 
 pub(crate) fn build_pyramid(base: FloatImage, kernel: &[f32], levels: usize) -> Vec<FloatImage> {

@@ -4,6 +4,7 @@ use super::maps::{center_surround, resample, rescale_bilinear};
 use super::pyramids::{base_channels, fused_level1};
 use super::*;
 use crate::channels::BEOBOT_LUMINANCE_THRESHOLD;
+use crate::pool::Pool;
 use crate::pyramid::{binomial5, blur_decimate_parallel, blur_decimate_unchecked};
 use image::{Luma, Rgb};
 
@@ -13,7 +14,7 @@ fn center_surround_hand_values() {
     let s = FloatImage::from_raw(2, 1, vec![2.0, 2.0]).unwrap();
     for mode in [SurroundResampling::Replicate, SurroundResampling::Bilinear] {
         assert_eq!(
-            center_surround(&c, &s, mode).into_raw(),
+            center_surround(&c, &s, mode, &mut Pool::default()).into_raw(),
             vec![3.0, 3.0, 1.0, 1.0, 3.0, 3.0, 1.0, 1.0]
         );
     }
@@ -21,14 +22,17 @@ fn center_surround_hand_values() {
     // interpolates between the two surround pixels instead.
     let c = FloatImage::from_raw(4, 1, vec![0.0; 4]).unwrap();
     let s = FloatImage::from_raw(2, 1, vec![2.0, 6.0]).unwrap();
-    let rep = center_surround(&c, &s, SurroundResampling::Replicate).into_raw();
+    let rep =
+        center_surround(&c, &s, SurroundResampling::Replicate, &mut Pool::default()).into_raw();
     assert_eq!(rep, vec![2.0, 2.0, 6.0, 6.0]);
-    let bil = center_surround(&c, &s, SurroundResampling::Bilinear).into_raw();
+    let bil =
+        center_surround(&c, &s, SurroundResampling::Bilinear, &mut Pool::default()).into_raw();
     assert_eq!(bil, vec![2.0, 3.0, 5.0, 6.0]);
     // A width that is no multiple of the surround's: the last surround pixel covers the rest
     // (5 / 2 = 2 center pixels per surround pixel, the fifth falls on the second).
     let c = FloatImage::from_raw(5, 1, vec![0.0; 5]).unwrap();
-    let rep = center_surround(&c, &s, SurroundResampling::Replicate).into_raw();
+    let rep =
+        center_surround(&c, &s, SurroundResampling::Replicate, &mut Pool::default()).into_raw();
     assert_eq!(rep, vec![2.0, 2.0, 6.0, 6.0, 6.0]);
     // Block averaging for an exact factor.
     let m = FloatImage::from_raw(4, 2, vec![1.0, 3.0, 5.0, 7.0, 1.0, 3.0, 5.0, 7.0]).unwrap();
@@ -41,16 +45,22 @@ fn center_surround_maps_reach_the_map_level_bilinearly() {
     // The toolkit's `rescale`: shrinking 8x4 to 2x1 samples at x = 1.5 and 5.5, y = 1.5, the
     // mean of the middle 2x2 pixels of each 4x4 block (not of all 16).
     let m = FloatImage::from_fn(8, 4, |x, y| Luma([(x + 10 * y) as f32]));
-    assert_eq!(rescale_bilinear(&m, 2, 1).into_raw(), vec![16.5, 20.5]);
+    assert_eq!(
+        rescale_bilinear(&m, 2, 1, &mut Pool::default()).into_raw(),
+        vec![16.5, 20.5]
+    );
     // Halving averages each 2x2 block, as block averaging does.
     let h = FloatImage::from_raw(4, 2, vec![1.0, 3.0, 5.0, 7.0, 1.0, 3.0, 5.0, 7.0]).unwrap();
-    assert_eq!(rescale_bilinear(&h, 2, 1).into_raw(), vec![2.0, 6.0]);
+    assert_eq!(
+        rescale_bilinear(&h, 2, 1, &mut Pool::default()).into_raw(),
+        vec![2.0, 6.0]
+    );
     // The same size is a copy; a coarser map is interpolated up (x = 0.25, 0.75 -> clamped,
     // then between the two pixels).
-    assert_eq!(rescale_bilinear(&h, 4, 2), h);
+    assert_eq!(rescale_bilinear(&h, 4, 2, &mut Pool::default()), h);
     let s = FloatImage::from_raw(2, 1, vec![2.0, 6.0]).unwrap();
     assert_eq!(
-        rescale_bilinear(&s, 4, 1).into_raw(),
+        rescale_bilinear(&s, 4, 1, &mut Pool::default()).into_raw(),
         vec![2.0, 3.0, 5.0, 6.0]
     );
 }
@@ -88,9 +98,15 @@ fn fused_level1_equals_blur_decimate_of_base_channels() {
         Rgb([(x * 3) as u8, (y * 5) as u8, ((x * y) % 253) as u8])
     });
     let k = normalized_kernel(&binomial5()).unwrap();
-    let base = base_channels(&img, BEOBOT_LUMINANCE_THRESHOLD);
+    let base = base_channels(&img, BEOBOT_LUMINANCE_THRESHOLD, &mut Pool::default());
     for parallel in [false, true] {
-        let fused = fused_level1(&img, BEOBOT_LUMINANCE_THRESHOLD, &k, parallel);
+        let fused = fused_level1(
+            &img,
+            BEOBOT_LUMINANCE_THRESHOLD,
+            &k,
+            parallel,
+            &mut Pool::default(),
+        );
         for (f, b) in fused.iter().zip(&base) {
             assert_eq!(f, &blur_decimate_unchecked(b, &k));
             assert_eq!(f, &blur_decimate_parallel(b, &k));

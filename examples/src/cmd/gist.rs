@@ -3,8 +3,8 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use beobot_vision::gist::gist;
-use beobot_vision::saliency::SaliencyParams;
+use beobot_vision::gist::gist_from_maps;
+use beobot_vision::saliency::{SaliencyParams, SaliencyWorkspace};
 use serde::Serialize;
 
 use crate::common::{CliError, JsonLines, for_each_file};
@@ -51,12 +51,18 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
     let (files, errors) = collect_inputs(&args.inputs, IMAGE_EXTENSIONS);
     let mut out = JsonLines::open(args.out.as_deref())?;
     let params = args.params.load(Params::default())?;
+    // Frames of one size reuse the previous frame's buffers.
+    let mut workspace = SaliencyWorkspace::new();
     let code = for_each_file(&files, errors, |path| {
         let img = load_image(path, args.max_pixels)?.into_rgb8();
         let (w, h) = img.dimensions();
         let (ww, wh) = fit_within(w, h, args.max_side);
         let work = fit_rgb(&img, ww, wh).map_err(|e| CliError::at(path, e))?;
-        let g = gist(&work, &params).map_err(|e| CliError::at(path, e))?;
+        let maps = workspace
+            .saliency_maps(&work, &params)
+            .map_err(|e| CliError::at(path, e))?;
+        let g = gist_from_maps(&maps);
+        workspace.recycle(maps);
         out.write(&Record {
             image: path.display().to_string(),
             gist: g,

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use beobot_vision::frontend::{FrontEndParams, front_end};
+use beobot_vision::frontend::{FrontEnd, FrontEndParams};
 use beobot_vision::imageops::{
     PixelMap, fit_rgb, fit_within, float_to_gray_scaled, resize_bilinear,
 };
@@ -65,13 +65,15 @@ pub(crate) fn run(args: Args) -> Result<ExitCode, CliError> {
     }
     let mut out = JsonLines::open(args.out.as_deref())?;
     let params = args.params.load(Params::default())?;
+    // Frames of one size reuse the previous frame's buffers.
+    let mut front_end = FrontEnd::new(params);
     let code = for_each_file(&files, errors, |path| {
         let img = load_image(path, args.max_pixels)?.into_rgb8();
         let start = Instant::now();
         let (w, h) = img.dimensions();
         let (ww, wh) = fit_within(w, h, args.max_side);
         let work = fit_rgb(&img, ww, wh).map_err(|e| CliError::at(path, e))?;
-        let r = front_end(&work, &params).map_err(|e| CliError::at(path, e))?;
+        let r = front_end.run(&work).map_err(|e| CliError::at(path, e))?;
         let map = PixelMap::new((ww, wh), (w, h)).map_err(|e| CliError::at(path, e))?;
         // Box edges scaled to input pixels, rounded to whole pixels inside the image.
         let edge = |v: f32, max: u32| (v.round().max(0.0) as u32).min(max);

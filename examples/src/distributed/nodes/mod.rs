@@ -12,6 +12,7 @@ use super::landmarks::{DbArgs, DistributedSearch, SyntheticDb, run_worker, serve
 use super::msg::{Gist, Header, Image, Landmarks, LaserScan, Road, Time, Twist, WheelOdometry};
 use crate::common::{CliError, JsonLines};
 use crate::input::{IMAGE_EXTENSIONS, SHRINKING_MAX_PIXELS, collect_inputs, load_image};
+use beobot_vision::frontend::FrontEnd;
 use beobot_vision::imageops::{PixelMap, fit_rgb};
 use beobot_vision::pipeline::PipelineParams;
 
@@ -129,6 +130,8 @@ pub(crate) fn frontend(
     let gist_out = b.publisher::<Gist>()?;
     let lm_out = b.publisher::<Landmarks>()?;
     let mut out = JsonLines::open(None)?;
+    // Keeps the frame's buffers from one frame to the next.
+    let mut front_end = FrontEnd::new(params.front_end.clone());
     let mut done = 0u64;
     while count.is_none_or(|c| done < c) {
         let Some(frame) = frames.recv_timeout(POLL) else {
@@ -148,8 +151,7 @@ pub(crate) fn frontend(
         let start = Instant::now();
         let work = (params.front_end_width, params.front_end_height);
         let small = fit_rgb(&rgb, work.0, work.1).map_err(CliError::plain)?;
-        let fe = beobot_vision::frontend::front_end(&small, &params.front_end)
-            .map_err(CliError::plain)?;
+        let fe = front_end.run(&small).map_err(CliError::plain)?;
         // Boxes in the camera frame's pixels, as the library's pipeline reports them.
         let to_input = PixelMap::new(work, rgb.dimensions()).map_err(CliError::plain)?;
         // Outputs keep the frame's stamp, so latency is measured from the camera.

@@ -1,0 +1,152 @@
+//! Float buffers lent out and taken back, so that a loop over frames of one size reuses the
+//! previous frame's maps instead of allocating them afresh.
+//!
+//! Why it matters: a 160x120 frame of the saliency front end allocates about 4 MB of maps
+//! (2.6 MB live at the peak). Freed at the end of the frame, that memory sits on top of the
+//! heap, and glibc's allocator hands it back to the kernel (its trim threshold is 128 KiB),
+//! so the next frame faults every page in again: about 250 page faults and a third of the
+//! frame's time. Keeping the buffers keeps the pages.
+
+use crate::pyramid::FloatImage;
+
+/// Buffers sorted by exact capacity. A size's buffers never outnumber those lent out of it,
+/// so buffers the pool never lent (made elsewhere and handed in) do not pile up.
+#[derive(Default)]
+pub(crate) struct Pool {
+    bins: Vec<Bin>,
+}
+
+/// Sizes and bytes only: the buffers' contents are stale.
+impl std::fmt::Debug for Pool {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Pool")
+            .field("sizes", &self.bins.len())
+            .field("held_bytes", &self.held_bytes())
+            .finish()
+    }
+}
+
+struct Bin {
+    cap: usize,
+    free: Vec<Vec<f32>>,
+    lent: usize,
+}
+
+impl Pool {
+    fn bin(&mut self, cap: usize) -> &mut Bin {
+        let i = match self.bins.iter().position(|b| b.cap == cap) {
+            Some(i) => i,
+            None => {
+                self.bins.push(Bin {
+                    cap,
+                    free: Vec::new(),
+                    lent: 0,
+                });
+                self.bins.len() - 1
+            }
+        };
+        &mut self.bins[i]
+    }
+
+    /// An empty buffer of capacity `cap` (`Vec::with_capacity` when none is free).
+    pub(crate) fn empty(&mut self, cap: usize) -> Vec<f32> {
+        if cap == 0 {
+            return Vec::new();
+        }
+        let b = self.bin(cap);
+        b.lent += 1;
+        match b.free.pop() {
+            Some(mut v) => {
+                v.clear();
+                v
+            }
+            None => Vec::with_capacity(cap),
+        }
+    }
+
+    /// `len` zeros.
+    pub(crate) fn zeroed(&mut self, len: usize) -> Vec<f32> {
+        let mut v = self.empty(len);
+        v.resize(len, 0.0);
+        v
+    }
+
+    /// A copy of `src`.
+    pub(crate) fn copy_of(&mut self, src: &[f32]) -> Vec<f32> {
+        let mut v = self.empty(src.len());
+        v.extend_from_slice(src);
+        v
+    }
+
+    /// Takes `v` back (dropped when its size has no buffer lent out).
+    pub(crate) fn give(&mut self, v: Vec<f32>) {
+        let cap = v.capacity();
+        if let Some(b) = self.bins.iter_mut().find(|b| b.cap == cap)
+            && b.lent > 0
+        {
+            b.lent -= 1;
+            b.free.push(v);
+        }
+    }
+
+    pub(crate) fn give_image(&mut self, m: FloatImage) {
+        self.give(m.into_raw());
+    }
+
+    pub(crate) fn give_images(&mut self, ms: impl IntoIterator<Item = FloatImage>) {
+        for m in ms {
+            self.give_image(m);
+        }
+    }
+
+    /// Drops every buffer held.
+    pub(crate) fn clear(&mut self) {
+        self.bins.clear();
+    }
+
+    /// Bytes held (free buffers only).
+    pub(crate) fn held_bytes(&self) -> usize {
+        self.bins
+            .iter()
+            .map(|b| b.free.len() * b.cap * std::mem::size_of::<f32>())
+            .sum()
+    }
+
+    /// Free buffers held.
+    #[cfg(test)]
+    pub(crate) fn held(&self) -> usize {
+        self.bins.iter().map(|b| b.free.len()).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lends_back_what_it_was_given_and_drops_strangers() {
+        let mut p = Pool::default();
+        let a = p.zeroed(100);
+        assert_eq!((a.len(), a.capacity()), (100, 100));
+        let ptr = a.as_ptr();
+        p.give(a);
+        assert_eq!(p.held(), 1);
+        assert_eq!(p.held_bytes(), 400);
+        // The same buffer comes back, emptied.
+        let b = p.empty(100);
+        assert_eq!((b.len(), b.as_ptr()), (0, ptr));
+        // A buffer the pool never lent is dropped: nothing of its size is out...
+        p.give(vec![1.0; 50]);
+        assert_eq!(p.held(), 0);
+        // ...and of a size that is out, it stands in for the one lent.
+        p.give(vec![1.0; 100]);
+        assert_eq!(p.held(), 1);
+        drop(b);
+        p.give(vec![2.0; 100]);
+        assert_eq!(p.held(), 1);
+        assert!(p.zeroed(100).iter().all(|&v| v == 0.0));
+        assert_eq!(p.empty(0).capacity(), 0);
+        p.clear();
+        assert_eq!(p.held_bytes(), 0);
+    }
+}

@@ -159,7 +159,8 @@ fn row_passes(
                 tmp.extend(row.iter().zip(&col).map(|(&v, &(c, _))| gain * v * c));
             }
         }
-        let mut out = pool.zeroed(w * h);
+        // The row pass writes every sample.
+        let mut out = pool.overwritten(w * h);
         separable_rows(tmp, w, h, &LOWPASS9, &mut out);
         out
     };
@@ -183,8 +184,9 @@ impl Scratch {
             planes: Planes {
                 re: pool.empty(n),
                 im: pool.empty(n),
-                lr: pool.empty(n),
-                li: pool.empty(n),
+                // The column passes write every sample of these two.
+                lr: pool.overwritten(n),
+                li: pool.overwritten(n),
             },
         }
     }
@@ -357,8 +359,9 @@ pub(crate) fn laplacian_levels(
     let mut out = Vec::with_capacity(levels);
     let (mut g, mut gw, mut gh) = (pool.copy_of(img), w, h);
     for l in 0..levels {
-        let mut lp = pool.zeroed(gw * gh);
-        let mut rows = pool.zeroed(gw * gh);
+        // Both passes write every sample.
+        let mut lp = pool.overwritten(gw * gh);
+        let mut rows = pool.overwritten(gw * gh);
         separable_rows(&g, gw, gh, &LOWPASS9, &mut rows);
         separable_cols(&rows, gw, gh, &LOWPASS9, &mut lp);
         pool.give(rows);

@@ -71,6 +71,24 @@ impl Pool {
         v
     }
 
+    /// `len` values for a caller that overwrites every one: a lent buffer keeps what its
+    /// last user left (any values, never uninitialised memory), so it is not zeroed again.
+    pub(crate) fn overwritten(&mut self, len: usize) -> Vec<f32> {
+        if len == 0 {
+            return Vec::new();
+        }
+        let b = self.bin(len);
+        b.lent += 1;
+        match b.free.pop() {
+            Some(mut v) => {
+                v.truncate(len);
+                v.resize(len, 0.0);
+                v
+            }
+            None => vec![0.0; len],
+        }
+    }
+
     /// A copy of `src`.
     pub(crate) fn copy_of(&mut self, src: &[f32]) -> Vec<f32> {
         let mut v = self.empty(src.len());
@@ -145,6 +163,15 @@ mod tests {
         p.give(vec![2.0; 100]);
         assert_eq!(p.held(), 1);
         assert!(p.zeroed(100).iter().all(|&v| v == 0.0));
+        // `overwritten` hands back what was left in the buffer, at the length asked for.
+        let mut c = p.zeroed(100);
+        c.fill(7.0);
+        p.give(c);
+        let d = p.overwritten(100);
+        assert_eq!((d.len(), d[99]), (100, 7.0));
+        p.give(d);
+        assert_eq!(p.overwritten(100).capacity(), 100);
+        assert_eq!(p.overwritten(30).len(), 30);
         assert_eq!(p.empty(0).capacity(), 0);
         p.clear();
         assert_eq!(p.held_bytes(), 0);

@@ -323,7 +323,8 @@ pub(crate) fn blur_decimate_pooled(
         return blur_decimate_thin(img, kernel);
     }
     let (w2, h2) = (w / 2, h / 2);
-    let mut out = pool.zeroed(w2 * h2);
+    // The band writes every output pixel.
+    let mut out = pool.overwritten(w2 * h2);
     blur_decimate_band(img.as_raw(), 0, w, h, kernel, 0..h2, &mut out, tmp);
     FloatImage::from_raw(w2 as u32, h2 as u32, out).expect("buffer size matches")
 }

@@ -42,7 +42,8 @@ pub(crate) fn resample(src: &FloatImage, dw: u32, dh: u32) -> FloatImage {
 /// each 2x2 block, and a coarser center level is interpolated up.
 pub(crate) fn rescale_bilinear(src: &FloatImage, dw: u32, dh: u32, pool: &mut Pool) -> FloatImage {
     let (w, h) = (src.width() as usize, src.height() as usize);
-    let mut out = pool.zeroed(dw as usize * dh as usize);
+    // The resize writes every sample.
+    let mut out = pool.overwritten(dw as usize * dh as usize);
     resize_bilinear_raw(src.as_raw(), w, h, dw as usize, dh as usize, &mut out);
     FloatImage::from_raw(dw, dh, out).expect("size")
 }
@@ -124,7 +125,7 @@ pub(super) fn center_surround_up(
     let xt = axis_taps(sw, w);
     let yt = axis_taps(sh, h);
     let s = surround.as_raw();
-    let mut hr = pool.zeroed(sh * w);
+    let mut hr = pool.overwritten(sh * w);
     for (sy, hrow) in hr.chunks_exact_mut(w).enumerate() {
         let row = &s[sy * sw..(sy + 1) * sw];
         for (o, &(x0, x1, fx)) in hrow.iter_mut().zip(&xt) {

@@ -84,10 +84,11 @@ pub(super) fn fused_level1(
             blur_decimate_band(src, lo, w, h, kernel, a..a + rows, out, &mut bufs.1);
         }
     };
+    // Every band writes all its rows.
     let (mut rg, mut by, mut it) = (
-        pool.zeroed(w2 * h2),
-        pool.zeroed(w2 * h2),
-        pool.zeroed(w2 * h2),
+        pool.overwritten(w2 * h2),
+        pool.overwritten(w2 * h2),
+        pool.overwritten(w2 * h2),
     );
     let chunk = FUSED_BAND * w2;
     if parallel {

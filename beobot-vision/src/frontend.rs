@@ -4,25 +4,28 @@
 //! pyramids and center-surround maps.
 //!
 //! What one 160x120 frame costs on one core, by configuration (the `frontend` bench frame;
-//! instructions counted with callgrind, wall time the minimum of two series of 400
-//! single-frame runs interleaved over the configurations on a shared 2-core host, load average 7-9, with
-//! glibc's default allocator settings and with its heap trimming off,
-//! `MALLOC_TRIM_THRESHOLD_=1000000000`), beside the MIT1003 held-out NSS of the saliency map
-//! (`tests/mit1003_saliency.rs`):
+//! instructions counted with callgrind, which does not depend on the host's load; wall time
+//! the fastest and the median of 50 batches of 20 frames, in six series interleaved over the
+//! two entry points on the shared 2-core host at load average about 1, stop 27), beside the
+//! MIT1003 held-out NSS of the saliency map (`tests/mit1003_saliency.rs`). "Reused" is
+//! [`FrontEnd::run`], which keeps the frame's buffers for the next frame; "fresh" is
+//! [`front_end`], which allocates them each time:
 //!
-//! | configuration | instructions | wall | wall, no trimming | NSS |
-//! |---|---|---|---|---|
-//! | default (Beobot) | 18.5 M | 1.84 ms | 1.32 ms | 1.026 |
-//! | [`SaliencyParams::brain_mt_levels`] | 16.6 M | 1.20 ms | 1.13 ms | 0.964 |
-//! | [`SaliencyParams::gabor_local_max`] | 18.6 M | 1.82 ms | 1.32 ms | 0.674 |
-//! | surround interpolated | 19.8 M | 2.01 ms | 1.41 ms | 1.008 |
-//! | [`SaliencyParams::iterative`] | 32.5 M | 2.57 ms | 1.98 ms | 0.884 |
+//! | configuration | instructions, fresh / reused | wall, reused: fastest / median | NSS |
+//! |---|---|---|---|
+//! | default (Beobot) | 18.4 / 17.2 M | 1.33-1.41 / 1.39-1.54 ms (fresh 1.38-1.44 / 1.44-1.89) | 1.026 |
+//! | [`SaliencyParams::brain_mt_levels`] | 16.7 / 15.8 M | 1.16-1.17 / 1.22-1.24 ms | 0.964 |
+//! | [`SaliencyParams::gabor_local_max`] | 18.6 / 18.3 M | 1.39-1.44 / 1.59-1.85 ms (fresh 2.1-2.3 ms) | 0.674 |
+//! | surround interpolated | 19.6 / 18.4 M | 1.48-1.55 / 1.53-2.63 ms | 1.008 |
+//! | [`SaliencyParams::iterative`] | 32.3 / 31.2 M | 2.08-2.09 / 2.19-2.28 ms | 0.884 |
 //!
-//! A frame allocates and frees about 0.7 MB of maps; glibc hands the freed top of the heap
-//! back to the kernel after every frame, and the next frame's fresh pages (about 180 page
-//! faults, 1 with trimming off) cost about 0.5 ms. A process that runs the front end in a
-//! loop can keep that memory (the environment variable above, or an allocator that does not
-//! trim); with it the default is within the 1.5 ms budget, without it not.
+//! The host's speed moves by up to 1.5x from minute to minute at the same load, so a
+//! criterion mean moves with it (the default through `FrontEnd`: 1.47-1.86 ms in four runs
+//! within four minutes, `front_end` 1.48-1.75 ms). Without the reuse, a frame's maps (2.6 MB at the peak) were freed
+//! at its end, glibc handed the top of the heap back to the kernel and the next frame
+//! faulted about 250 pages in again; `FrontEnd` takes no page fault after its first frame
+//! and allocates 252 KB per frame (the result it hands back and the salient regions' small
+//! maps) where a fresh frame allocates 2.9 MB.
 
 use image::RgbImage;
 

@@ -87,7 +87,9 @@
 //!   the first); [`road::gabor_boundary::GaborRoadTracker`] and [`road::fusion::FusedRoadEstimator`]
 //!   reset their state; [`tracker::RegionTrack`] restarts at the rescaled position
 //!   ([`tracker::TrackStatus::Reset`]); [`road::region::RoadRegionEstimator`] and
-//!   [`road::heading::HeadingFilter`] hold size-independent state.
+//!   [`road::heading::HeadingFilter`] hold size-independent state;
+//!   [`frontend::FrontEnd`] and [`saliency::SaliencyWorkspace`] drop the buffers they keep
+//!   for the next frame and start afresh.
 #![deny(missing_docs)]
 #![cfg_attr(docsrs, feature(doc_cfg))]
 

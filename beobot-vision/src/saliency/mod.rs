@@ -37,6 +37,9 @@
 //! prediction ([`SaliencyParams::fixation_prediction`]) it scores 0.809 / 1.106 / 0.334.
 //! See also [`SaliencyParams::gabor_local_max`] and [`SaliencyParams::brain_mt_levels`].
 //!
+//! Over a sequence of frames, [`SaliencyWorkspace`] gives the same maps as [`saliency_maps`]
+//! and keeps their buffers from one frame to the next.
+//!
 //! For the distributed computation of dissertation 2.5.2.2 (Table 2.9), [`sub_channel_maps`]
 //! computes the maps of chosen sub-channels alone and [`combine_channels`] makes the saliency
 //! map of them; [`saliency_maps`] is built of the same pieces, so the results are identical.

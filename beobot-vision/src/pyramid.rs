@@ -351,8 +351,51 @@ fn blur_decimate_thin(img: &FloatImage, kernel: &[f32]) -> FloatImage {
 /// same arithmetic as in the whole-image call, so bands can be computed independently (in
 /// parallel, or from rows generated on the fly) with identical results. `out` holds
 /// `y2s.len()` rows of `w / 2`; `tmp` is scratch.
+///
+/// With AVX2 (detected at run time) the same loops run compiled for 8-lane vectors: the same
+/// operations in the same order, bit for bit the same result.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn blur_decimate_band(
+    src: &[f32],
+    src_row0: usize,
+    w: usize,
+    h: usize,
+    kernel: &[f32],
+    y2s: std::ops::Range<usize>,
+    out: &mut [f32],
+    tmp: &mut Vec<f32>,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2, checked just above.
+        #[allow(unsafe_code)]
+        unsafe {
+            blur_decimate_band_avx2(src, src_row0, w, h, kernel, y2s, out, tmp);
+        }
+        return;
+    }
+    blur_decimate_band_body(src, src_row0, w, h, kernel, y2s, out, tmp);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+fn blur_decimate_band_avx2(
+    src: &[f32],
+    src_row0: usize,
+    w: usize,
+    h: usize,
+    kernel: &[f32],
+    y2s: std::ops::Range<usize>,
+    out: &mut [f32],
+    tmp: &mut Vec<f32>,
+) {
+    blur_decimate_band_body(src, src_row0, w, h, kernel, y2s, out, tmp);
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn blur_decimate_band_body(
     src: &[f32],
     src_row0: usize,
     w: usize,
@@ -544,6 +587,25 @@ pub fn float_to_gray_scaled(img: &FloatImage) -> GrayImage {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_dispatched_band_equals_the_plain_loops_bitwise() {
+        // On an AVX2 machine `blur_decimate_band` takes the 8-lane build; the plain loops
+        // are what every other CPU runs.
+        for (w, h) in [(2usize, 2usize), (9, 5), (33, 17), (160, 120)] {
+            let src: Vec<f32> = (0..w * h)
+                .map(|i| ((i * 131) % 997) as f32 * 0.731 - 300.0)
+                .collect();
+            let k = super::binomial5();
+            let (w2, h2) = (w / 2, h / 2);
+            let (mut a, mut b) = (vec![0.0; w2 * h2], vec![1.0; w2 * h2]);
+            let (mut ta, mut tb) = (Vec::new(), Vec::new());
+            super::blur_decimate_band(&src, 0, w, h, &k, 0..h2, &mut a, &mut ta);
+            super::blur_decimate_band_body(&src, 0, w, h, &k, 0..h2, &mut b, &mut tb);
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&a), bits(&b), "{w}x{h}");
+        }
+    }
+
     #[test]
     fn thin_levels_stop_at_one_pixel() {
         let k = normalized_kernel(&binomial5()).unwrap();

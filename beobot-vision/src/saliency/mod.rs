@@ -280,11 +280,11 @@ pub fn saliency_maps(img: &RgbImage, params: &SaliencyParams) -> Result<Saliency
 ///
 /// [`SaliencyWorkspace::saliency_maps`] computes exactly what [`saliency_maps`] does; once
 /// [`SaliencyWorkspace::recycle`] has taken a frame's maps back, the next frame reuses their
-/// memory and that of the pyramids instead of allocating it afresh. That is worth about a
-/// third of a 160x120 frame's time with glibc's allocator: the frame's maps (2.6 MB at the
-/// peak) would otherwise be handed back to the kernel when dropped and every page faulted in
-/// again on the next frame. A frame of another size starts the workspace afresh; a clone
-/// starts without buffers.
+/// memory and that of the pyramids instead of allocating it afresh (2.9 MB for a 160x120
+/// frame). With glibc's allocator, freed maps that large at the top of the heap can be
+/// handed back to the kernel and faulted in again on the next frame, which cost up to a
+/// third of the frame's time before the workspace existed. A frame of another size starts
+/// the workspace afresh; a clone starts without buffers.
 ///
 /// # Example
 /// ```

@@ -7,7 +7,7 @@
 //! The morphological clean-up of Walther's `estimateShape` (opening and closing with a 5x5
 //! diamond) is not applied: the mask is the raw 4-connected component.
 
-use crate::normalize::gaussian_blur_raw;
+use crate::normalize::gaussian_blur_rows_raw;
 use crate::pyramid::FloatImage;
 use crate::saliency::SaliencyMaps;
 
@@ -317,12 +317,15 @@ pub fn salient_regions(maps: &SaliencyMaps, params: &AttentionParams) -> Vec<Sal
         let area = bits.iter().filter(|&&b| b).count();
         // Suppress: blurred mask scaled to [0, 3], clamped to 1 (BeobotBrainMT).
         let maskf: Vec<f32> = bits.iter().map(|&b| if b { 1.0 } else { 0.0 }).collect();
-        gaussian_blur_raw(
+        // The mask's rows: the blur skips the empty ones (same result).
+        let first = bits.iter().position(|&b| b).map_or(0, |i| i / mw);
+        let last = bits.iter().rposition(|&b| b).map_or(0, |i| i / mw + 1);
+        gaussian_blur_rows_raw(
             &maskf,
-            mw,
-            mh,
+            (mw, mh),
             params.ior_sigma_px.max(0.1),
             mw.max(mh),
+            first..last,
             &mut blur,
         );
         let bmax = blur.iter().copied().fold(0.0f32, f32::max);

@@ -4,7 +4,7 @@
 //! uses the local-maxima form (INVT `BeobotBrainMT`: `VCXNORM_MAXNORM`).
 
 use crate::VisionError;
-use crate::pyramid::{FloatImage, check_image, separable_filter_raw};
+use crate::pyramid::{FloatImage, check_image, separable_filter_raw, separable_filter_rows_raw};
 
 /// Which N(.) to apply.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -212,6 +212,25 @@ fn gaussian_1d(sigma: f32, limit: usize) -> Vec<f32> {
 /// Largest kernel half-width blurred exactly; wider Gaussians use three box passes
 /// (Wells 1986), which keeps N(.) linear in the map size on 4000x4000 inputs.
 const EXACT_HALF_LIMIT: usize = 16;
+
+/// [`gaussian_blur_raw`] of a non-negative map that is zero outside the rows `rows` (a
+/// region's mask): the same result, without filtering the zero rows when the kernel is
+/// exact (the box passes blur everything).
+pub(crate) fn gaussian_blur_rows_raw(
+    src: &[f32],
+    (w, h): (usize, usize),
+    sigma: f32,
+    limit: usize,
+    rows: std::ops::Range<usize>,
+    out: &mut [f32],
+) {
+    let half = ((3.0 * sigma).ceil() as usize).min(limit);
+    if half <= EXACT_HALF_LIMIT {
+        separable_filter_rows_raw(src, (w, h), &gaussian_1d(sigma, limit), rows, out);
+    } else {
+        gaussian_blur_raw(src, w, h, sigma, limit, out);
+    }
+}
 
 /// Same-size Gaussian blur (weights renormalized at borders), `sigma` in pixels, kernel
 /// half-width capped at `limit`.

@@ -27,6 +27,8 @@ pub use separable::separable_filter;
 /// Most pixels [`resize_bilinear`] (and [`crate::imageops::downsample_rgb`]) create beyond
 /// the input's own count: 2^28, 1 GiB of f32.
 pub const MAX_UPSAMPLED_PIXELS: usize = crate::numeric::MAX_UPSAMPLED_PIXELS;
+#[cfg(feature = "saliency")]
+pub(crate) use separable::separable_filter_rows_raw;
 pub(crate) use separable::{separable_cols, separable_filter_raw, separable_rows};
 
 /// A single-channel `f32` image: the map type used throughout the front end.

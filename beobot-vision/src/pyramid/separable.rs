@@ -56,6 +56,37 @@ pub(crate) fn separable_filter_raw(src: &[f32], w: usize, h: usize, k: &[f32], o
     separable_cols(&tmp, w, h, k, out);
 }
 
+/// [`separable_filter_raw`] of an image that is zero outside the rows `rows`: those rows'
+/// row pass and their terms in the column pass are skipped. Each skipped term would add
+/// `k * 0 = +0` to a sum that starts at `+0`, so for input without negative zeros the
+/// result is the whole-image filter's, bit for bit.
+#[cfg_attr(not(feature = "saliency"), allow(dead_code))]
+pub(crate) fn separable_filter_rows_raw(
+    src: &[f32],
+    (w, h): (usize, usize),
+    k: &[f32],
+    rows: std::ops::Range<usize>,
+    out: &mut [f32],
+) {
+    let rows = rows.start.min(h)..rows.end.min(h);
+    let mut tmp = vec![0.0f32; w * h];
+    if !rows.is_empty() {
+        let band = rows.start * w..rows.end * w;
+        separable_rows(&src[band.clone()], w, rows.len(), k, &mut tmp[band]);
+    }
+    let r = k.len() / 2;
+    for (y, orow) in out.chunks_exact_mut(w.max(1)).enumerate().take(h) {
+        let (lo, hi, norm) = border_norm(k, y, h);
+        orow.fill(0.0);
+        for sy in lo.max(rows.start)..=hi.min(rows.end.saturating_sub(1)) {
+            let kt = k[sy + r - y] * norm;
+            for (o, &s) in orow.iter_mut().zip(&tmp[sy * w..(sy + 1) * w]) {
+                *o += kt * s;
+            }
+        }
+    }
+}
+
 /// The horizontal pass of [`separable_filter_raw`] (`out` has `w*h`).
 pub(crate) fn separable_rows(src: &[f32], w: usize, h: usize, k: &[f32], out: &mut [f32]) {
     match k.len() {
@@ -214,6 +245,37 @@ mod tests {
                 rows_generic(&src, w, h, &k, &mut t);
                 cols_generic(&t, w, h, &k, &mut b);
                 assert_eq!(a, b, "{w}x{h} len {len}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_filter_skipping_zero_rows_equals_the_whole_filter_bitwise() {
+        for (w, h) in [(1usize, 1usize), (5, 3), (40, 30), (17, 29)] {
+            for len in [5usize, 9, 25] {
+                let k = normalized_kernel(
+                    &(0..len)
+                        .map(|i| (-((i as f32 - (len / 2) as f32) / 4.0).powi(2)).exp())
+                        .collect::<Vec<_>>(),
+                )
+                .unwrap();
+                for rows in [0..0, 0..1, 2..3, 1..h, 0..h, h / 2..h + 5] {
+                    let src: Vec<f32> = (0..w * h)
+                        .map(|i| {
+                            let y = i / w;
+                            if rows.contains(&y) && (i * 7) % 3 != 0 {
+                                1.0
+                            } else {
+                                0.0
+                            }
+                        })
+                        .collect();
+                    let (mut a, mut b) = (vec![0.0; w * h], vec![9.0; w * h]);
+                    separable_filter_raw(&src, w, h, &k, &mut a);
+                    separable_filter_rows_raw(&src, (w, h), &k, rows.clone(), &mut b);
+                    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(&a), bits(&b), "{w}x{h} len {len} rows {rows:?}");
+                }
             }
         }
     }

@@ -14,7 +14,7 @@
 //!
 //! | configuration | instructions, fresh / reused | wall, fastest batch, reused (fresh) | NSS |
 //! |---|---|---|---|
-//! | default (Beobot) | 16.0 / 14.9 M | 1.29-1.30 ms (1.36-1.41 ms) | 1.026 |
+//! | default (Beobot) | 16.0 / 14.9 M | 1.29-1.30 ms (1.36-1.45 ms) | 1.026 |
 //! | [`SaliencyParams::brain_mt_levels`] | 14.4 / 13.5 M | 1.13-1.16 ms | 0.964 |
 //! | [`SaliencyParams::gabor_local_max`] | 16.3 / 16.0 M | 1.36-1.45 ms (2.20-2.40 ms) | 0.674 |
 //! | surround interpolated | 17.1 / 16.0 M | 1.38-1.44 ms | 1.008 |

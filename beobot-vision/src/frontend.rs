@@ -5,8 +5,8 @@
 //!
 //! What one 160x120 frame costs on one core, by configuration (the `frontend` bench frame;
 //! instructions counted with callgrind, which does not depend on the host's load; wall time
-//! the fastest of 50 batches of 20 frames, in three series on the shared 2-core host at
-//! load average about 1, stop 27), beside the MIT1003 held-out NSS of the saliency map
+//! the fastest of 50 batches of 20 frames, in five series over ten minutes on the shared
+//! 2-core host at load average about 1, stop 27), beside the MIT1003 held-out NSS of the saliency map
 //! (`tests/mit1003_saliency.rs`). "Reused" is [`FrontEnd::run`], which keeps the frame's
 //! buffers for the next frame; "fresh" is [`front_end`], which allocates them each time.
 //! The separable passes and the pyramid decimation run an AVX2 build of their loops where
@@ -14,17 +14,18 @@
 //!
 //! | configuration | instructions, fresh / reused | wall, fastest batch, reused (fresh) | NSS |
 //! |---|---|---|---|
-//! | default (Beobot) | 16.0 / 14.9 M | 1.29-1.30 ms (1.36-1.45 ms) | 1.026 |
-//! | [`SaliencyParams::brain_mt_levels`] | 14.4 / 13.5 M | 1.13-1.16 ms | 0.964 |
-//! | [`SaliencyParams::gabor_local_max`] | 16.3 / 16.0 M | 1.36-1.45 ms (2.20-2.40 ms) | 0.674 |
-//! | surround interpolated | 17.1 / 16.0 M | 1.38-1.44 ms | 1.008 |
-//! | [`SaliencyParams::iterative`] | 29.8 / 28.7 M | 1.98-2.17 ms | 0.884 |
+//! | default (Beobot) | 16.0 / 14.9 M | 1.17-1.30 ms (1.24-1.45 ms) | 1.026 |
+//! | [`SaliencyParams::brain_mt_levels`] | 14.4 / 13.5 M | 1.02-1.16 ms | 0.964 |
+//! | [`SaliencyParams::gabor_local_max`] | 16.3 / 16.0 M | 1.23-1.45 ms (1.95-2.40 ms) | 0.674 |
+//! | surround interpolated | 17.1 / 16.0 M | 1.26-1.44 ms | 1.008 |
+//! | [`SaliencyParams::iterative`] | 29.8 / 28.7 M | 1.93-2.17 ms | 0.884 |
 //!
 //! The host alternates, for seconds at a time, between that speed and one about 1.7x
 //! slower (the default through `FrontEnd` at 1.25-1.35 ms per batch, then 2.1-2.3 ms, in
 //! the same run), whatever the configuration, so medians and criterion's means depend on
-//! the mix: criterion measured the default through `FrontEnd` at 1.44-1.64 ms in one
-//! quarter hour and 1.65-2.14 ms in the next (`front_end` 1.44-2.15 and 1.62-2.42 ms).
+//! the mix: over an hour, criterion measured the default through `FrontEnd` at 1.44-2.16 ms
+//! and `front_end` at 1.44-2.42 ms (nine runs each), where the median batch of a run in the
+//! fast phase is 1.25-1.27 ms (`front_end` 1.27-1.30 ms).
 //! Without the reuse, a frame's maps (2.6 MB at the peak) were freed at its end, glibc
 //! handed the top of the heap back to the kernel and the next frame faulted about 250 pages
 //! in again; `FrontEnd` takes no page fault after its first frame and allocates 252 KB per

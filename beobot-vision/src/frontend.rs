@@ -24,8 +24,9 @@
 //! slower (the default through `FrontEnd` at 1.25-1.35 ms per batch, then 2.1-2.3 ms, in
 //! the same run), whatever the configuration, so medians and criterion's means depend on
 //! the mix: over an hour, criterion measured the default through `FrontEnd` at 1.44-2.16 ms
-//! and `front_end` at 1.44-2.42 ms (nine runs each), where the median batch of a run in the
-//! fast phase is 1.25-1.27 ms (`front_end` 1.27-1.30 ms).
+//! and `front_end` at 1.44-2.42 ms (twelve runs each, over this stop's last three builds),
+//! where the median batch of a run in the fast phase is 1.24-1.27 ms (`front_end`
+//! 1.27-1.30 ms).
 //! Without the reuse, a frame's maps (2.6 MB at the peak) were freed at its end, glibc
 //! handed the top of the heap back to the kernel and the next frame faulted about 250 pages
 //! in again; `FrontEnd` takes no page fault after its first frame and allocates 252 KB per

@@ -315,17 +315,23 @@ pub fn salient_regions(maps: &SaliencyMaps, params: &AttentionParams) -> Vec<Sal
             (b, ShapeSource::SaliencyMap)
         });
         let area = bits.iter().filter(|&&b| b).count();
-        // Suppress: blurred mask scaled to [0, 3], clamped to 1 (BeobotBrainMT).
+        // The mask's extent (empty: x0 > x1, y0 > y1).
+        let (mut x0, mut y0, mut x1, mut y1) = (mw, mh, 0usize, 0usize);
+        for (i, _) in bits.iter().enumerate().filter(|(_, b)| **b) {
+            x0 = x0.min(i % mw);
+            x1 = x1.max(i % mw);
+            y0 = y0.min(i / mw);
+            y1 = y1.max(i / mw);
+        }
+        // Suppress: blurred mask scaled to [0, 3], clamped to 1 (BeobotBrainMT). The blur
+        // skips the rows outside the mask (same result).
         let maskf: Vec<f32> = bits.iter().map(|&b| if b { 1.0 } else { 0.0 }).collect();
-        // The mask's rows: the blur skips the empty ones (same result).
-        let first = bits.iter().position(|&b| b).map_or(0, |i| i / mw);
-        let last = bits.iter().rposition(|&b| b).map_or(0, |i| i / mw + 1);
         gaussian_blur_rows_raw(
             &maskf,
             (mw, mh),
             params.ior_sigma_px.max(0.1),
             mw.max(mh),
-            first..last,
+            y0..y1 + 1,
             &mut blur,
         );
         let bmax = blur.iter().copied().fold(0.0f32, f32::max);
@@ -335,14 +341,7 @@ pub fn salient_regions(maps: &SaliencyMaps, params: &AttentionParams) -> Vec<Sal
             }
         }
         sm[bi] = 0.0;
-        // Boxes.
-        let (mut x0, mut y0, mut x1, mut y1) = (mw, mh, 0usize, 0usize);
-        for (i, _) in bits.iter().enumerate().filter(|(_, b)| **b) {
-            x0 = x0.min(i % mw);
-            x1 = x1.max(i % mw);
-            y0 = y0.min(i / mw);
-            y1 = y1.max(i / mw);
-        }
+        // Boxes: the extent and a map pixel around it.
         let (x0, y0) = (x0.saturating_sub(1), y0.saturating_sub(1));
         let (x1, y1) = ((x1 + 2).min(mw), (y1 + 2).min(mh));
         let mask_bbox = [

@@ -146,6 +146,39 @@ pub(crate) fn atan_small(x: f32) -> f32 {
     x - x * (s1 + s2)
 }
 
+/// Defines `fn $name` that runs the pixel loop `$body` (an `#[inline(always)]` function of
+/// the same arguments) compiled for AVX2 when the CPU has it (detected at run time), as it
+/// is otherwise: the same operations in the same order, so the same result either way (Rust
+/// never fuses a multiply and an add on its own), with 8-lane vectors instead of SSE's 4.
+/// Generic parameters go in the first brackets, the body's arguments for them in the second.
+macro_rules! avx2_dispatch {
+    (
+        $(#[$attr:meta])*
+        $vis:vis fn $name:ident [$($gen:tt)*] ($($arg:ident: $ty:ty),* $(,)?)
+            => $body:ident [$($garg:tt)*];
+    ) => {
+        $(#[$attr])*
+        $vis fn $name<$($gen)*>($($arg: $ty),*) {
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") {
+                #[target_feature(enable = "avx2")]
+                #[allow(clippy::too_many_arguments)]
+                fn avx2<$($gen)*>($($arg: $ty),*) {
+                    $body::<$($garg)*>($($arg),*);
+                }
+                // SAFETY: the CPU supports AVX2, checked just above.
+                #[allow(unsafe_code)]
+                unsafe {
+                    avx2::<$($garg)*>($($arg),*);
+                }
+                return;
+            }
+            $body::<$($garg)*>($($arg),*);
+        }
+    };
+}
+pub(crate) use avx2_dispatch;
+
 #[cfg(test)]
 mod tests {
     use super::*;

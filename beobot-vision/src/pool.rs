@@ -48,14 +48,19 @@ impl Pool {
         &mut self.bins[i]
     }
 
+    /// A free buffer of capacity `cap`, if any, counted as lent either way.
+    fn lend(&mut self, cap: usize) -> Option<Vec<f32>> {
+        let b = self.bin(cap);
+        b.lent += 1;
+        b.free.pop()
+    }
+
     /// An empty buffer of capacity `cap` (`Vec::with_capacity` when none is free).
     pub(crate) fn empty(&mut self, cap: usize) -> Vec<f32> {
         if cap == 0 {
             return Vec::new();
         }
-        let b = self.bin(cap);
-        b.lent += 1;
-        match b.free.pop() {
+        match self.lend(cap) {
             Some(mut v) => {
                 v.clear();
                 v
@@ -77,9 +82,7 @@ impl Pool {
         if len == 0 {
             return Vec::new();
         }
-        let b = self.bin(len);
-        b.lent += 1;
-        match b.free.pop() {
+        match self.lend(len) {
             Some(mut v) => {
                 v.truncate(len);
                 v.resize(len, 0.0);

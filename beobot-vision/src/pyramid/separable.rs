@@ -138,32 +138,18 @@ fn col_taps(src: &[f32], w: usize, h: usize, k: &[f32], y: usize, orow: &mut [f3
 /// Lanes of the register-blocked inner loops.
 const LANES: usize = 8;
 
-/// `out[i] = sum_t kk[t] * rows[t][i]`, accumulated from 0 in tap order (the same order,
-/// hence the same rounding, as the tap-major passes of the generic path), eight outputs
-/// held in registers at a time instead of `K` read-modify-write passes over memory.
-///
-/// On x86-64 CPUs with AVX2 (detected at run time) the same loop is compiled for 8-lane
-/// vectors, one block per register instead of two: the same multiplications and additions in
-/// the same order (no fused multiply-add), so bit for bit the same result, in about 40 %
-/// fewer instructions.
-#[inline]
-fn weighted_rows<const K: usize>(kk: &[f32; K], rows: [&[f32]; K], out: &mut [f32]) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2, checked just above.
-        #[allow(unsafe_code)]
-        unsafe {
-            weighted_rows_avx2(kk, rows, out);
-        }
-        return;
-    }
-    weighted_rows_body(kk, rows, out);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn weighted_rows_avx2<const K: usize>(kk: &[f32; K], rows: [&[f32]; K], out: &mut [f32]) {
-    weighted_rows_body(kk, rows, out);
+crate::numeric::avx2_dispatch! {
+    /// `out[i] = sum_t kk[t] * rows[t][i]`, accumulated from 0 in tap order (the same order,
+    /// hence the same rounding, as the tap-major passes of the generic path), eight outputs
+    /// held in registers at a time instead of `K` read-modify-write passes over memory.
+    ///
+    /// On x86-64 CPUs with AVX2 (detected at run time) the same loop is compiled for 8-lane
+    /// vectors, one block per register instead of two: the same multiplications and additions in
+    /// the same order (no fused multiply-add), so bit for bit the same result, in about 40 %
+    /// fewer instructions.
+    #[inline]
+    fn weighted_rows[const K: usize](kk: &[f32; K], rows: [&[f32]; K], out: &mut [f32])
+        => weighted_rows_body[K];
 }
 
 #[inline(always)]

@@ -4,8 +4,8 @@ use image::RgbImage;
 
 use super::pyramids::raw_pyramids;
 use super::{
-    ChannelJob, ChannelMaps, OrientationFilter, SaliencyMaps, SaliencyParams, assemble,
-    check_input, orientation_maps,
+    ChannelJob, ChannelMaps, OrientationFilter, RawPyramids, SaliencyMaps, SaliencyParams,
+    assemble, check_input, orientation_maps,
 };
 use crate::VisionError;
 use crate::gabor::{SeparableBank, carrier_groups, gabor_magnitude};
@@ -21,26 +21,30 @@ pub fn saliency_maps_parallel(
     img: &RgbImage,
     params: &SaliencyParams,
 ) -> Result<SaliencyMaps, VisionError> {
-    use crate::par::prelude::*;
     check_input(img, params)?;
     let kernel = normalized_kernel(&params.pyramid_kernel)?;
-    let levels = params.pyramid_levels();
     let mut pool = Pool::default();
     let pyr = raw_pyramids(img, params, &kernel, true, &mut pool);
-    if matches!(
-        params.orientation_filter,
-        OrientationFilter::OrientedPyramid(_)
-    ) {
-        let orient = orientation_maps(img, &pyr, params, true, &mut pool);
-        return Ok(assemble(
-            img.dimensions(),
-            &pyr,
-            orient,
-            params,
-            &mut pool,
-            par_run,
-        ));
-    }
+    let orient = match params.orientation_filter {
+        OrientationFilter::OrientedPyramid(_) => {
+            orientation_maps(img, &pyr, params, true, &mut pool)
+        }
+        OrientationFilter::Gabor => gabor_levels_par(&pyr, params),
+    };
+    Ok(assemble(
+        img.dimensions(),
+        &pyr,
+        orient,
+        params,
+        &mut pool,
+        par_run,
+    ))
+}
+
+/// The Gabor bank's orientation levels, one rayon job per (level, shared carrier).
+fn gabor_levels_par(pyr: &RawPyramids, params: &SaliencyParams) -> Vec<Option<Vec<FloatImage>>> {
+    use crate::par::prelude::*;
+    let levels = params.pyramid_levels();
     let from = params.orientation_from();
     // One job per (level, shared carrier): the finest level dominates, so split it by
     // carrier (theta = 0, pi/2, and each mirrored pair).
@@ -76,14 +80,7 @@ pub fn saliency_maps_parallel(
             level[k] = m;
         }
     }
-    Ok(assemble(
-        img.dimensions(),
-        &pyr,
-        orient,
-        params,
-        &mut pool,
-        par_run,
-    ))
+    orient
 }
 
 /// Each sub-channel's job on rayon's pool, with buffers of its own.

@@ -1,0 +1,179 @@
+//! One pyramid step, blur and decimation in one pass (the module's functions, unchecked):
+//! the kept rows' vertical pass, then the kept columns' horizontal pass, borders
+//! renormalized.
+
+use super::{BorderTap, FloatImage, border_norm, separable};
+
+/// Blur + decimate for validated input (w, h >= 2, kernel normalized).
+pub(crate) fn blur_decimate_unchecked(img: &FloatImage, kernel: &[f32]) -> FloatImage {
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    if w < 2 || h < 2 {
+        return blur_decimate_thin(img, kernel);
+    }
+    let (w2, h2) = (w / 2, h / 2);
+    let mut out = vec![0.0f32; w2 * h2];
+    let mut tmp = Vec::new();
+    blur_decimate_band(img.as_raw(), 0, w, h, kernel, 0..h2, &mut out, &mut tmp);
+    FloatImage::from_raw(w2 as u32, h2 as u32, out).expect("buffer size matches")
+}
+
+/// [`blur_decimate_unchecked`] into a buffer of `pool`, `tmp` the band scratch.
+#[cfg(feature = "saliency")]
+pub(crate) fn blur_decimate_pooled(
+    img: &FloatImage,
+    kernel: &[f32],
+    pool: &mut crate::pool::Pool,
+    tmp: &mut Vec<f32>,
+) -> FloatImage {
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    if w < 2 || h < 2 {
+        return blur_decimate_thin(img, kernel);
+    }
+    let (w2, h2) = (w / 2, h / 2);
+    // The band writes every output pixel.
+    let mut out = pool.overwritten(w2 * h2);
+    blur_decimate_band(img.as_raw(), 0, w, h, kernel, 0..h2, &mut out, tmp);
+    FloatImage::from_raw(w2 as u32, h2 as u32, out).expect("buffer size matches")
+}
+
+/// One pyramid step of a map with a side of 1 pixel: that side stays 1 (the toolkit's
+/// pyramids never go below 1x1), the other is blurred and decimated as usual.
+fn blur_decimate_thin(img: &FloatImage, kernel: &[f32]) -> FloatImage {
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let step = |n: usize| if n < 2 { 1 } else { n / 2 };
+    let (w2, h2) = (step(w), step(h));
+    let mut blurred = vec![0.0f32; w * h];
+    // Along a 1-pixel side the border-renormalized kernel is the identity.
+    separable::separable_filter_raw(img.as_raw(), w, h, kernel, &mut blurred);
+    let (sx, sy) = (usize::from(w >= 2) + 1, usize::from(h >= 2) + 1);
+    let out = (0..h2)
+        .flat_map(|y| (0..w2).map(move |x| (x, y)))
+        .map(|(x, y)| blurred[y * sy * w + x * sx])
+        .collect();
+    FloatImage::from_raw(w2 as u32, h2 as u32, out).expect("buffer size matches")
+}
+
+crate::numeric::avx2_dispatch! {
+    /// Output rows `y2s` of [`blur_decimate_unchecked`] of a `w x h` image of which `src` holds
+    /// rows `src_row0..` (at least the rows the band's taps reach). Every output pixel gets the
+    /// same arithmetic as in the whole-image call, so bands can be computed independently (in
+    /// parallel, or from rows generated on the fly) with identical results. `out` holds
+    /// `y2s.len()` rows of `w / 2`; `tmp` is scratch.
+    ///
+    /// With AVX2 (detected at run time) the same loops run compiled for 8-lane vectors: the same
+    /// operations in the same order, bit for bit the same result.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn blur_decimate_band[](
+        src: &[f32],
+        src_row0: usize,
+        w: usize,
+        h: usize,
+        kernel: &[f32],
+        y2s: std::ops::Range<usize>,
+        out: &mut [f32],
+        tmp: &mut Vec<f32>,
+    ) => blur_decimate_band_body[];
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn blur_decimate_band_body(
+    src: &[f32],
+    src_row0: usize,
+    w: usize,
+    h: usize,
+    kernel: &[f32],
+    y2s: std::ops::Range<usize>,
+    out: &mut [f32],
+    tmp: &mut Vec<f32>,
+) {
+    let w2 = w / 2;
+    let r = kernel.len() / 2;
+    let rows = y2s.len();
+    // Vertical pass for the kept rows only: each is a weighted sum of whole input rows, which
+    // the compiler vectorises along x.
+    tmp.clear();
+    tmp.resize(rows * w, 0.0);
+    for (i, y2) in y2s.enumerate() {
+        let cy = 2 * y2;
+        let row = &mut tmp[i * w..(i + 1) * w];
+        let (lo, hi, norm) = border_norm(kernel, cy, h);
+        for sy in lo..=hi {
+            let k = kernel[sy + r - cy] * norm;
+            let srow = &src[(sy - src_row0) * w..(sy - src_row0 + 1) * w];
+            for (o, &s) in row.iter_mut().zip(srow) {
+                *o += k * s;
+            }
+        }
+    }
+    // Horizontal pass for the kept columns.
+    let borders: Vec<BorderTap> = (0..w2)
+        .map(|x2| 2 * x2)
+        .filter(|&cx| !(cx >= r && cx + r < w))
+        .map(|cx| BorderTap::new(kernel, cx, w))
+        .collect();
+    for i in 0..rows {
+        let row = &tmp[i * w..(i + 1) * w];
+        let orow = &mut out[i * w2..(i + 1) * w2];
+        for (x2, o) in orow.iter_mut().enumerate() {
+            let cx = 2 * x2;
+            if cx >= r && cx + r < w {
+                let mut s = 0.0;
+                for (k, &v) in kernel.iter().zip(&row[cx - r..=cx + r]) {
+                    s += k * v;
+                }
+                *o = s;
+            }
+        }
+        for b in &borders {
+            orow[b.at / 2] = b.apply(kernel, row);
+        }
+    }
+}
+
+/// [`blur_decimate_unchecked`] with bands of output rows spread over rayon's pool (large
+/// levels only); identical result.
+#[cfg_attr(not(feature = "saliency"), allow(dead_code))]
+pub(crate) fn blur_decimate_parallel(img: &FloatImage, kernel: &[f32]) -> FloatImage {
+    use crate::par::prelude::*;
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    if w * h < 1 << 18 {
+        return blur_decimate_unchecked(img, kernel);
+    }
+    let (w2, h2) = (w / 2, h / 2);
+    const BAND: usize = 32;
+    let mut out = vec![0.0f32; w2 * h2];
+    out.par_chunks_mut(BAND * w2.max(1))
+        .enumerate()
+        .for_each_init(Vec::new, |tmp, (b, chunk)| {
+            let a = b * BAND;
+            let rows = chunk.len() / w2.max(1);
+            blur_decimate_band(img.as_raw(), 0, w, h, kernel, a..a + rows, chunk, tmp);
+        });
+    FloatImage::from_raw(w2 as u32, h2 as u32, out).expect("buffer size matches")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pyramid::binomial5;
+
+    #[test]
+    fn the_dispatched_band_equals_the_plain_loops_bitwise() {
+        // On an AVX2 machine `blur_decimate_band` takes the 8-lane build; the plain loops
+        // are what every other CPU runs.
+        for (w, h) in [(2usize, 2usize), (9, 5), (33, 17), (160, 120)] {
+            let src: Vec<f32> = (0..w * h)
+                .map(|i| ((i * 131) % 997) as f32 * 0.731 - 300.0)
+                .collect();
+            let k = binomial5();
+            let (w2, h2) = (w / 2, h / 2);
+            let (mut a, mut b) = (vec![0.0; w2 * h2], vec![1.0; w2 * h2]);
+            let (mut ta, mut tb) = (Vec::new(), Vec::new());
+            blur_decimate_band(&src, 0, w, h, &k, 0..h2, &mut a, &mut ta);
+            blur_decimate_band_body(&src, 0, w, h, &k, 0..h2, &mut b, &mut tb);
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&a), bits(&b), "{w}x{h}");
+        }
+    }
+}

@@ -103,9 +103,8 @@ pub fn rgby_opponency(
 #[inline]
 pub(crate) fn rgby_pixel(r: f32, g: f32, b: f32, threshold: f32) -> (f32, f32) {
     let lum = r + g + b;
-    if lum < 3.0 * threshold || lum <= 0.0 {
-        return (0.0, 0.0);
-    }
+    // Computed for every pixel and discarded for dark ones (where `255 / lum` may be
+    // infinite): no branch, so the pixel loops vectorise.
     let s = 255.0 / lum;
     let (r, g, b) = (r * s, g * s, b * s);
     let red = (r - (g + b) * 0.5).clamp(0.0, 255.0);
@@ -113,7 +112,12 @@ pub(crate) fn rgby_pixel(r: f32, g: f32, b: f32, threshold: f32) -> (f32, f32) {
     let blue0 = b - (r + g) * 0.5;
     let yellow = (-2.0 * (blue0 + (r - g).abs())).clamp(0.0, 255.0);
     let blue = blue0.clamp(0.0, 255.0);
-    (red - green, blue - yellow)
+    let dark = (lum < 3.0 * threshold) | (lum <= 0.0);
+    if dark {
+        (0.0, 0.0)
+    } else {
+        (red - green, blue - yellow)
+    }
 }
 
 /// Flicker: `|current - previous|` of two consecutive intensity frames (INVT flicker
@@ -195,6 +199,10 @@ mod tests {
         assert_eq!(px(255, 255, 0), (0.0, -255.0));
         // Grey: all terms 0.
         assert_eq!(px(128, 128, 128), (0.0, 0.0));
+        // Black with no threshold: lum = 0, where 255 / lum is infinite: still zero.
+        let black = RgbImage::from_pixel(1, 1, Rgb([0, 0, 0]));
+        let (rg, by) = rgby_opponency(&black, 0.0).unwrap();
+        assert_eq!((rg.get_pixel(0, 0)[0], by.get_pixel(0, 0)[0]), (0.0, 0.0));
         // Too dark: lum = 75 < 76.5 -> zero even though it is pure red.
         assert_eq!(px(75, 0, 0), (0.0, 0.0));
         assert_eq!(px(77, 0, 0), (255.0, 0.0));

@@ -117,6 +117,7 @@ pub(crate) fn normalize_raw_with(
     for v in data.iter_mut() {
         *v = v.max(0.0);
     }
+    let mut range = None;
     if let Some(m) = rescale_to {
         let (lo, hi) = min_max(data);
         // Differences at rounding level (a flat input through the pyramid and Gabor filters)
@@ -124,6 +125,8 @@ pub(crate) fn normalize_raw_with(
         if hi - lo > FLAT_RANGE {
             let s = m / (hi - lo);
             data.iter_mut().for_each(|v| *v = (*v - lo) * s);
+            // Rounding is monotonic, so the rescaled extremes are those of the extremes.
+            range = Some((0.0, (hi - lo) * s));
         } else {
             // A flat map carries no information.
             data.fill(0.0);
@@ -132,7 +135,7 @@ pub(crate) fn normalize_raw_with(
     }
     match kind {
         Normalization::None => {}
-        Normalization::LocalMax => local_max(data, w, h, rescale_to),
+        Normalization::LocalMax => local_max(data, w, h, rescale_to, range),
         Normalization::Iterative { iterations } => match kernels {
             Some(k) if (k.w, k.h) == (w, h) => iterative_with(data, iterations, k),
             _ => iterative(data, w, h, iterations),
@@ -160,14 +163,26 @@ fn min_max(data: &[f32]) -> (f32, f32) {
     tail.iter().fold(init, |(a, b), &v| (a.min(v), b.max(v)))
 }
 
-fn local_max(data: &mut [f32], w: usize, h: usize, rescale_to: Option<f32>) {
-    let (lo, hi) = min_max(data);
+fn local_max(
+    data: &mut [f32],
+    w: usize,
+    h: usize,
+    rescale_to: Option<f32>,
+    range: Option<(f32, f32)>,
+) {
+    let (lo, hi) = range.unwrap_or_else(|| min_max(data));
     let m = rescale_to.unwrap_or(hi);
     if hi <= 0.0 || w < 3 || h < 3 {
         return;
     }
     let thresh = lo + (hi - lo) / 10.0;
+    // Every summand is an `f32` in `[thresh, hi]` with `hi < 10.001 thresh` (`lo >= 0`), so
+    // all are whole multiples of the spacing `q` of `f32` at `thresh`, each below `2^28 q`:
+    // below 2^25 of them the `f64` sum is exact in any order, and eight lanes give the
+    // sequential loop's sum bit for bit.
+    let lanes = w * h < 1 << 25;
     let (mut n, mut sum) = (0usize, 0.0f64);
+    let (mut ln, mut lsum) = ([0usize; 8], [0.0f64; 8]);
     for y in 1..h - 1 {
         // Row slices aligned on x: no bounds checks in the scan.
         let (up, mid, down) = (
@@ -175,18 +190,35 @@ fn local_max(data: &mut [f32], w: usize, h: usize, rescale_to: Option<f32>) {
             &data[y * w..(y + 1) * w],
             &data[(y + 1) * w + 1..(y + 2) * w - 1],
         );
-        let it = mid[1..w - 1]
-            .iter()
-            .zip(&mid[..w - 2])
-            .zip(&mid[2..])
-            .zip(up.iter().zip(down));
-        for (((&v, &left), &right), (&u, &d)) in it {
-            // Non-short-circuit `&`: no data-dependent branches in the scan.
-            let is_max = (v >= thresh) & (v >= left) & (v >= right) & (v >= u) & (v >= d);
+        let (c, left, right) = (&mid[1..w - 1], &mid[..w - 2], &mid[2..]);
+        // Non-short-circuit `&`: no data-dependent branches in the scan.
+        let peak = |v: f32, l: f32, r: f32, u: f32, d: f32| {
+            (v >= thresh) & (v >= l) & (v >= r) & (v >= u) & (v >= d)
+        };
+        let mut start = 0;
+        if lanes {
+            let it = c
+                .chunks_exact(8)
+                .zip(left.chunks_exact(8))
+                .zip(right.chunks_exact(8))
+                .zip(up.chunks_exact(8).zip(down.chunks_exact(8)));
+            for (((cv, lv), rv), (uv, dv)) in it {
+                for i in 0..8 {
+                    let is_max = peak(cv[i], lv[i], rv[i], uv[i], dv[i]);
+                    ln[i] += usize::from(is_max);
+                    lsum[i] += if is_max { f64::from(cv[i]) } else { 0.0 };
+                }
+            }
+            start = c.len() / 8 * 8;
+        }
+        for i in start..c.len() {
+            let is_max = peak(c[i], left[i], right[i], up[i], down[i]);
             n += usize::from(is_max);
-            sum += if is_max { f64::from(v) } else { 0.0 };
+            sum += if is_max { f64::from(c[i]) } else { 0.0 };
         }
     }
+    n += ln.iter().sum::<usize>();
+    sum += lsum.iter().sum::<f64>();
     let f = match n {
         0 => return,
         1 => m * m,
@@ -474,6 +506,76 @@ mod tests {
             m.put_pixel(x, y, Luma([v]));
         }
         m
+    }
+
+    /// The local-max N(.) as a plain sequential loop: clamp, rescale, extremes found again,
+    /// one `f64` sum over the maxima in scan order.
+    fn local_max_reference(data: &mut [f32], w: usize, h: usize, m: f32) {
+        data.iter_mut().for_each(|v| *v = v.max(0.0));
+        let (lo, hi) = min_max(data);
+        if hi - lo <= FLAT_RANGE {
+            data.fill(0.0);
+            return;
+        }
+        let s = m / (hi - lo);
+        data.iter_mut().for_each(|v| *v = (*v - lo) * s);
+        let (lo, hi) = min_max(data);
+        if hi <= 0.0 || w < 3 || h < 3 {
+            return;
+        }
+        let thresh = lo + (hi - lo) / 10.0;
+        let (mut n, mut sum) = (0usize, 0.0f64);
+        for y in 1..h - 1 {
+            for x in 1..w - 1 {
+                let v = data[y * w + x];
+                let nb = [
+                    data[y * w + x - 1],
+                    data[y * w + x + 1],
+                    data[(y - 1) * w + x],
+                    data[(y + 1) * w + x],
+                ];
+                if v >= thresh && nb.iter().all(|&u| v >= u) {
+                    n += 1;
+                    sum += f64::from(v);
+                }
+            }
+        }
+        let f = match n {
+            0 => return,
+            1 => m * m,
+            _ => (m - (sum / n as f64) as f32).powi(2),
+        };
+        data.iter_mut().for_each(|v| *v *= f);
+    }
+
+    #[test]
+    fn local_max_equals_the_sequential_loop_bitwise() {
+        // Rows shorter and longer than the eight lanes, many maxima and few, values over
+        // several binades (the lanes' sums are exact only if every summand is a multiple of
+        // the threshold's spacing).
+        let mut s = 7u32;
+        for (w, h) in [
+            (3usize, 3usize),
+            (9, 4),
+            (10, 7),
+            (17, 5),
+            (40, 30),
+            (160, 120),
+        ] {
+            for spread in [1.0f32, 1e3, 1e-3] {
+                let mut a: Vec<f32> = (0..w * h)
+                    .map(|_| {
+                        s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                        ((s >> 8) as f32 / (1u32 << 24) as f32 - 0.2) * spread
+                    })
+                    .collect();
+                let mut b = a.clone();
+                normalize_raw(&mut a, w, h, Normalization::LocalMax, Some(10.0));
+                local_max_reference(&mut b, w, h, 10.0);
+                let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&a), bits(&b), "{w}x{h} spread {spread}");
+            }
+        }
     }
 
     #[test]

@@ -90,19 +90,27 @@ fn blur_decimate_band_body(
     let w2 = w / 2;
     let r = kernel.len() / 2;
     let rows = y2s.len();
-    // Vertical pass for the kept rows only: each is a weighted sum of whole input rows, which
-    // the compiler vectorises along x.
-    tmp.clear();
-    tmp.resize(rows * w, 0.0);
+    // `rows` kept rows of the vertical pass, then one row's even and odd samples; each row
+    // is written whole below (the border rows zeroed first), so old contents may stay.
+    tmp.resize(rows * w + w, 0.0);
+    let (vert, split) = tmp.split_at_mut(rows * w);
+    // Vertical pass for the kept rows only: each is a weighted sum of whole input rows.
     for (i, y2) in y2s.enumerate() {
         let cy = 2 * y2;
-        let row = &mut tmp[i * w..(i + 1) * w];
+        let row = &mut vert[i * w..(i + 1) * w];
         let (lo, hi, norm) = border_norm(kernel, cy, h);
-        for sy in lo..=hi {
-            let k = kernel[sy + r - cy] * norm;
-            let srow = &src[(sy - src_row0) * w..(sy - src_row0 + 1) * w];
-            for (o, &s) in row.iter_mut().zip(srow) {
-                *o += k * s;
+        let srow = |sy: usize| &src[(sy - src_row0) * w..(sy - src_row0 + 1) * w];
+        if kernel.len() == 5 && hi - lo + 1 == 5 {
+            // `0 + k0 s0 + k1 s1 + ...`, the order of the loop below.
+            let kt: [f32; 5] = std::array::from_fn(|t| kernel[t] * norm);
+            separable::weighted_rows_body(&kt, std::array::from_fn(|t| srow(lo + t)), row);
+        } else {
+            row.fill(0.0);
+            for sy in lo..=hi {
+                let k = kernel[sy + r - cy] * norm;
+                for (o, &s) in row.iter_mut().zip(srow(sy)) {
+                    *o += k * s;
+                }
             }
         }
     }
@@ -113,22 +121,59 @@ fn blur_decimate_band_body(
         .map(|cx| BorderTap::new(kernel, cx, w))
         .collect();
     for i in 0..rows {
-        let row = &tmp[i * w..(i + 1) * w];
+        let row = &vert[i * w..(i + 1) * w];
         let orow = &mut out[i * w2..(i + 1) * w2];
-        for (x2, o) in orow.iter_mut().enumerate() {
-            let cx = 2 * x2;
-            if cx >= r && cx + r < w {
-                let mut s = 0.0;
-                for (k, &v) in kernel.iter().zip(&row[cx - r..=cx + r]) {
-                    s += k * v;
+        if kernel.len() == 5 {
+            interior_5(row, kernel, split, orow);
+        } else {
+            for (x2, o) in orow.iter_mut().enumerate() {
+                let cx = 2 * x2;
+                if cx >= r && cx + r < w {
+                    let mut s = 0.0;
+                    for (k, &v) in kernel.iter().zip(&row[cx - r..=cx + r]) {
+                        s += k * v;
+                    }
+                    *o = s;
                 }
-                *o = s;
             }
         }
         for b in &borders {
             orow[b.at / 2] = b.apply(kernel, row);
         }
     }
+}
+
+/// The interior outputs `orow[x2] = sum_t k_t row[2 x2 - 2 + t]` (those whose 5 taps all
+/// fall inside the row) of the horizontal pass, accumulated in tap order from 0 like the
+/// generic loop: the row split into its even and odd samples, so each tap reads a
+/// contiguous run and the sums vectorise along x. `split` holds at least `row.len()`.
+#[inline(always)]
+fn interior_5(row: &[f32], kernel: &[f32], split: &mut [f32], orow: &mut [f32]) {
+    let w = row.len();
+    if w < 5 {
+        return;
+    }
+    let (ne, no) = (w.div_ceil(2), w / 2);
+    let (even, rest) = split.split_at_mut(ne);
+    let odd = &mut rest[..no];
+    for (e, &v) in even.iter_mut().zip(row.iter().step_by(2)) {
+        *e = v;
+    }
+    for (o, &v) in odd.iter_mut().zip(row.iter().skip(1).step_by(2)) {
+        *o = v;
+    }
+    // Interior: 2 x2 >= 2 and 2 x2 + 2 < w.
+    let (a, b) = (1, (w - 1) / 2);
+    let n = b - a;
+    let kk: [f32; 5] = std::array::from_fn(|t| kernel[t]);
+    let taps = [
+        &even[a - 1..a - 1 + n],
+        &odd[a - 1..a - 1 + n],
+        &even[a..a + n],
+        &odd[a..a + n],
+        &even[a + 1..a + 1 + n],
+    ];
+    separable::weighted_rows_body(&kk, taps, &mut orow[a..b]);
 }
 
 /// [`blur_decimate_unchecked`] with bands of output rows spread over rayon's pool (large
@@ -157,6 +202,73 @@ pub(crate) fn blur_decimate_parallel(img: &FloatImage, kernel: &[f32]) -> FloatI
 mod tests {
     use super::*;
     use crate::pyramid::binomial5;
+
+    /// The band as plain tap-major loops for any kernel: each kept row summed from 0 in tap
+    /// order, then each kept column.
+    fn band_reference(src: &[f32], w: usize, h: usize, kernel: &[f32]) -> Vec<f32> {
+        let (w2, h2, r) = (w / 2, h / 2, kernel.len() / 2);
+        let mut out = vec![0.0; w2 * h2];
+        for y2 in 0..h2 {
+            let (lo, hi, norm) = border_norm(kernel, 2 * y2, h);
+            let mut row = vec![0.0f32; w];
+            for sy in lo..=hi {
+                let k = kernel[sy + r - 2 * y2] * norm;
+                for (o, &s) in row.iter_mut().zip(&src[sy * w..(sy + 1) * w]) {
+                    *o += k * s;
+                }
+            }
+            for x2 in 0..w2 {
+                let cx = 2 * x2;
+                out[y2 * w2 + x2] = if cx >= r && cx + r < w {
+                    let mut s = 0.0;
+                    for (k, &v) in kernel.iter().zip(&row[cx - r..=cx + r]) {
+                        s += k * v;
+                    }
+                    s
+                } else {
+                    BorderTap::new(kernel, cx, w).apply(kernel, &row)
+                };
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_five_tap_band_equals_the_plain_loops_bitwise() {
+        // The 5-tap path (whole-row vertical sums, even/odd split) and the generic one (a
+        // 7-tap kernel), odd and even sides, borders on both ends, reused scratch.
+        let mut tmp = Vec::new();
+        let seven = [
+            1.0 / 64.0,
+            6.0 / 64.0,
+            15.0 / 64.0,
+            20.0 / 64.0,
+            15.0 / 64.0,
+            6.0 / 64.0,
+            1.0 / 64.0,
+        ];
+        for (w, h) in [
+            (2usize, 2usize),
+            (4, 3),
+            (5, 5),
+            (6, 9),
+            (9, 5),
+            (33, 17),
+            (160, 120),
+        ] {
+            let src: Vec<f32> = (0..w * h)
+                .map(|i| ((i * 131) % 997) as f32 * 0.731 - 300.0)
+                .collect();
+            for k in [&binomial5()[..], &[0.1, 0.2, 0.4, 0.2, 0.1], &seven] {
+                let (w2, h2) = (w / 2, h / 2);
+                let mut a = vec![7.0; w2 * h2];
+                blur_decimate_band(&src, 0, w, h, k, 0..h2, &mut a, &mut tmp);
+                let b = band_reference(&src, w, h, k);
+                let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&a), bits(&b), "{w}x{h} kernel {k:?}");
+            }
+        }
+    }
 
     #[test]
     fn the_dispatched_band_equals_the_plain_loops_bitwise() {

@@ -153,7 +153,11 @@ crate::numeric::avx2_dispatch! {
 }
 
 #[inline(always)]
-fn weighted_rows_body<const K: usize>(kk: &[f32; K], rows: [&[f32]; K], out: &mut [f32]) {
+pub(super) fn weighted_rows_body<const K: usize>(
+    kk: &[f32; K],
+    rows: [&[f32]; K],
+    out: &mut [f32],
+) {
     let n = out.len();
     let blocks = n / LANES * LANES;
     for x in (0..blocks).step_by(LANES) {

@@ -15,14 +15,13 @@ use crate::pyramid::{
 /// Level-0 channels in one pass over the pixels.
 pub(crate) fn base_channels(img: &RgbImage, threshold: f32, pool: &mut Pool) -> [FloatImage; 3] {
     let n = img.width() as usize * img.height() as usize;
-    let (mut rg, mut by, mut it) = (pool.empty(n), pool.empty(n), pool.empty(n));
-    for p in img.as_raw().chunks_exact(3) {
-        let (r, g, b) = (f32::from(p[0]), f32::from(p[1]), f32::from(p[2]));
-        let (a, c) = rgby_pixel(r, g, b, threshold);
-        rg.push(a);
-        by.push(c);
-        it.push((r + g + b) * (1.0 / 3.0));
-    }
+    // `base_row` writes every sample.
+    let (mut rg, mut by, mut it) = (
+        pool.overwritten(n),
+        pool.overwritten(n),
+        pool.overwritten(n),
+    );
+    base_row(img.as_raw(), threshold, &mut rg, &mut by, &mut it);
     let mk = |d| FloatImage::from_raw(img.width(), img.height(), d).expect("size");
     [mk(rg), mk(by), mk(it)]
 }
@@ -132,7 +131,8 @@ pub(super) fn raw_pyramids(
         from = from.min(params.orientation_from());
     }
     let (w, h) = (img.width() as usize, img.height() as usize);
-    let mut tmp = pool.empty(w * (h / 2));
+    // The band scratch of `blur_decimate_pooled`: the kept rows plus one split row.
+    let mut tmp = pool.empty(w * (h / 2) + w);
     let mut build = |base: FloatImage, start: Vec<FloatImage>, pool: &mut Pool| {
         let mut out = start;
         out.reserve(levels);

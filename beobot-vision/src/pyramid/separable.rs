@@ -138,15 +138,19 @@ fn col_taps(src: &[f32], w: usize, h: usize, k: &[f32], y: usize, orow: &mut [f3
 /// Lanes of the register-blocked inner loops.
 const LANES: usize = 8;
 
+/// The wide blocks of [`weighted_rows`]: four 8-lane registers of sums.
+const WIDE: usize = 32;
+
 crate::numeric::avx2_dispatch! {
     /// `out[i] = sum_t kk[t] * rows[t][i]`, accumulated from 0 in tap order (the same order,
-    /// hence the same rounding, as the tap-major passes of the generic path), eight outputs
-    /// held in registers at a time instead of `K` read-modify-write passes over memory.
+    /// hence the same rounding, as the tap-major passes of the generic path), blocks of 32
+    /// and then 8 outputs held in registers instead of `K` read-modify-write passes over
+    /// memory.
     ///
     /// On x86-64 CPUs with AVX2 (detected at run time) the same loop is compiled for 8-lane
-    /// vectors, one block per register instead of two: the same multiplications and additions in
-    /// the same order (no fused multiply-add), so bit for bit the same result, in about 40 %
-    /// fewer instructions.
+    /// vectors, half the registers per block of SSE2's 4-lane ones: the same multiplications
+    /// and additions in the same order (no fused multiply-add), so bit for bit the same
+    /// result, in about 40 % fewer instructions.
     #[inline]
     fn weighted_rows[const K: usize](kk: &[f32; K], rows: [&[f32]; K], out: &mut [f32])
         => weighted_rows_body[K];
@@ -159,24 +163,39 @@ pub(super) fn weighted_rows_body<const K: usize>(
     out: &mut [f32],
 ) {
     let n = out.len();
-    let blocks = n / LANES * LANES;
-    for x in (0..blocks).step_by(LANES) {
-        let mut acc = [0.0f32; LANES];
-        for t in 0..K {
-            let src = &rows[t][x..x + LANES];
-            for i in 0..LANES {
-                acc[i] += kk[t] * src[i];
-            }
-        }
-        out[x..x + LANES].copy_from_slice(&acc);
-    }
-    for x in blocks..n {
+    // Wide blocks first: each row's bounds are checked once per block, so the checks cost
+    // less the wider the block; every output still gets `0 + k0 s0 + k1 s1 + ...`.
+    let x = weighted_blocks::<K, WIDE>(kk, &rows, out, 0);
+    let x = weighted_blocks::<K, LANES>(kk, &rows, out, x);
+    for x in x..n {
         let mut a = 0.0f32;
         for t in 0..K {
             a += kk[t] * rows[t][x];
         }
         out[x] = a;
     }
+}
+
+/// Outputs from `x` on in blocks of `B` while a whole block fits; returns where it stopped.
+#[inline(always)]
+fn weighted_blocks<const K: usize, const B: usize>(
+    kk: &[f32; K],
+    rows: &[&[f32]; K],
+    out: &mut [f32],
+    mut x: usize,
+) -> usize {
+    while x + B <= out.len() {
+        let mut acc = [0.0f32; B];
+        for t in 0..K {
+            let src = &rows[t][x..x + B];
+            for i in 0..B {
+                acc[i] += kk[t] * src[i];
+            }
+        }
+        out[x..x + B].copy_from_slice(&acc);
+        x += B;
+    }
+    x
 }
 
 /// [`separable_rows`] for a kernel of length `K`: interior samples through
@@ -274,7 +293,7 @@ mod tests {
     fn the_dispatched_weighted_rows_equal_the_plain_loop_bitwise() {
         // On an AVX2 machine `weighted_rows` takes the 8-lane build; the plain loop is what
         // every other CPU runs. Odd values and lengths, blocks and tail both.
-        for n in [0usize, 1, 7, 8, 9, 31, 160] {
+        for n in [0usize, 1, 7, 8, 9, 31, 32, 33, 40, 47, 152, 160] {
             let rows: Vec<Vec<f32>> = (0..9)
                 .map(|t| {
                     (0..n)
@@ -287,11 +306,13 @@ mod tests {
             let (mut a, mut b) = (vec![0.0; n], vec![1.0; n]);
             weighted_rows(&kk, r, &mut a);
             weighted_rows_body(&kk, r, &mut b);
-            assert_eq!(
-                a.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
-                b.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
-                "n {n}"
-            );
+            // And both equal one output at a time, taps in order.
+            let c: Vec<f32> = (0..n)
+                .map(|i| (0..9).fold(0.0f32, |s, t| s + kk[t] * rows[t][i]))
+                .collect();
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&a), bits(&b), "n {n}");
+            assert_eq!(bits(&a), bits(&c), "n {n}");
         }
     }
 }

@@ -148,7 +148,8 @@ fn row_passes(
     sc: &mut Scratch,
     pool: &mut Pool,
 ) -> RowPasses {
-    let col = phase_table(kx, w);
+    let key = (kx.to_bits(), w);
+    let col = pool.take_table(key, || phase_table(kx, w));
     let tmp = &mut sc.tmp;
     let mut pass = |sine: bool| {
         tmp.clear();
@@ -166,6 +167,7 @@ fn row_passes(
     };
     let rc = pass(false);
     let rs = (kx != 0.0).then(|| pass(true));
+    pool.give_table(key, col);
     RowPasses { rc, rs }
 }
 
@@ -220,7 +222,8 @@ fn energy_from_rows(
     p: &mut Planes,
     pool: &mut Pool,
 ) -> Vec<f32> {
-    let tab = phase_table(ky, h);
+    let key = (ky.to_bits(), h);
+    let tab = pool.take_table(key, || phase_table(ky, h));
     p.re.clear();
     p.im.clear();
     for (j, &(cy, sy)) in tab.iter().enumerate() {
@@ -248,6 +251,7 @@ fn energy_from_rows(
             .map(|(&a, &b)| (a * a + b * b).sqrt()),
     );
     attenuate_border_px(&mut out, w, h, params.border);
+    pool.give_table(key, tab);
     out
 }
 

@@ -14,7 +14,16 @@ use crate::pyramid::FloatImage;
 #[derive(Default)]
 pub(crate) struct Pool {
     bins: Vec<Bin>,
+    /// Small tables that depend on a parameter and a length only (the oriented pyramid's
+    /// carrier phases, a sine and cosine per sample), kept across frames.
+    tables: Vec<(TableKey, Vec<(f32, f32)>)>,
 }
+
+/// A table's parameter (as bits) and length.
+pub(crate) type TableKey = (u32, usize);
+
+/// Tables kept at most; past this the oldest go (a caller cycling through many sizes).
+const MAX_TABLES: usize = 256;
 
 /// Sizes and bytes only: the buffers' contents are stale.
 impl std::fmt::Debug for Pool {
@@ -120,17 +129,46 @@ impl Pool {
         }
     }
 
-    /// Drops every buffer held.
-    pub(crate) fn clear(&mut self) {
-        self.bins.clear();
+    /// The table for `key`, taken out of the pool (hand it back with [`Pool::give_table`]),
+    /// or `make()` if none is held.
+    pub(crate) fn take_table(
+        &mut self,
+        key: TableKey,
+        make: impl FnOnce() -> Vec<(f32, f32)>,
+    ) -> Vec<(f32, f32)> {
+        match self.tables.iter().position(|(k, _)| *k == key) {
+            Some(i) => self.tables.swap_remove(i).1,
+            None => make(),
+        }
     }
 
-    /// Bytes held (free buffers only).
+    /// Keeps `table` for the next [`Pool::take_table`] of `key`.
+    pub(crate) fn give_table(&mut self, key: TableKey, table: Vec<(f32, f32)>) {
+        if self.tables.len() >= MAX_TABLES {
+            self.tables.remove(0);
+        }
+        self.tables.push((key, table));
+    }
+
+    /// Drops every buffer and table held.
+    pub(crate) fn clear(&mut self) {
+        self.bins.clear();
+        self.tables.clear();
+    }
+
+    /// Bytes held (free buffers and tables).
     pub(crate) fn held_bytes(&self) -> usize {
-        self.bins
+        let buffers: usize = self
+            .bins
             .iter()
             .map(|b| b.free.len() * b.cap * std::mem::size_of::<f32>())
-            .sum()
+            .sum();
+        let tables: usize = self
+            .tables
+            .iter()
+            .map(|(_, t)| t.capacity() * std::mem::size_of::<(f32, f32)>())
+            .sum();
+        buffers + tables
     }
 
     /// Free buffers held.
@@ -143,6 +181,29 @@ impl Pool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tables_come_back_by_key_and_stay_bounded() {
+        let mut p = Pool::default();
+        let mut made = 0;
+        let mut make = |v: f32| {
+            made += 1;
+            vec![(v, v); 3]
+        };
+        let t = p.take_table((1, 3), || make(1.0));
+        p.give_table((1, 3), t);
+        // Held: the same table comes back without being made again; another key is made.
+        assert_eq!(p.take_table((1, 3), || make(9.0)), vec![(1.0, 1.0); 3]);
+        assert_eq!(p.take_table((2, 3), || make(2.0)), vec![(2.0, 2.0); 3]);
+        assert_eq!(made, 2);
+        for i in 0..2 * MAX_TABLES {
+            p.give_table((i as u32, 1), vec![(0.0, 0.0)]);
+        }
+        assert_eq!(p.tables.len(), MAX_TABLES);
+        assert_eq!(p.held_bytes(), MAX_TABLES * 8);
+        p.clear();
+        assert_eq!(p.held_bytes(), 0);
+    }
 
     #[test]
     fn lends_back_what_it_was_given_and_drops_strangers() {

@@ -371,6 +371,23 @@ pub(crate) fn resize_bilinear_raw(
     }
     let xt = axis_taps(w, dw);
     let yt = axis_taps(h, dh);
+    match paired_taps(&xt, w, dw) {
+        Some((2, fx)) => shrink_paired::<2>(src, w, &yt, fx, dw, out),
+        Some((4, fx)) => shrink_paired::<4>(src, w, &yt, fx, dw, out),
+        _ => resize_taps(src, w, &xt, &yt, out),
+    }
+}
+
+/// The general bilinear resize: each output row's vertical blend over the whole row, then
+/// the horizontal blend of each output column.
+fn resize_taps(
+    src: &[f32],
+    w: usize,
+    xt: &[(usize, usize, f32)],
+    yt: &[(usize, usize, f32)],
+    out: &mut [f32],
+) {
+    let dw = xt.len();
     let mut row = vec![0.0f32; w];
     for (dy, &(y0, y1, fy)) in yt.iter().enumerate() {
         let r0 = &src[y0 * w..(y0 + 1) * w];
@@ -379,8 +396,50 @@ pub(crate) fn resize_bilinear_raw(
             *o = a + fy * (b - a);
         }
         let orow = &mut out[dy * dw..(dy + 1) * dw];
-        for (o, &(x0, x1, fx)) in orow.iter_mut().zip(&xt) {
+        for (o, &(x0, x1, fx)) in orow.iter_mut().zip(xt) {
             *o = row[x0] + fx * (row[x1] - row[x0]);
+        }
+    }
+}
+
+/// `Some((f, fx))` when `w = f dw` and every output column blends the two middle samples
+/// of its block of `f` with the same weight `fx` (an even shrink: `fx = 0.5`).
+fn paired_taps(xt: &[(usize, usize, f32)], w: usize, dw: usize) -> Option<(usize, f32)> {
+    let f = w / dw.max(1);
+    let fx = xt.first()?.2;
+    let paired = f >= 2
+        && f.is_multiple_of(2)
+        && w == f * dw
+        && xt
+            .iter()
+            .enumerate()
+            .all(|(d, &(x0, x1, t))| x0 == f * d + f / 2 - 1 && x1 == x0 + 1 && t == fx);
+    paired.then_some((f, fx))
+}
+
+/// [`resize_bilinear_raw`] for [`paired_taps`]' shrink by `F`: each output blends only the
+/// two samples it reads of each of its two rows, with the general path's arithmetic (the
+/// vertical blend of both columns, then the horizontal one), so bit for bit its result.
+fn shrink_paired<const F: usize>(
+    src: &[f32],
+    w: usize,
+    yt: &[(usize, usize, f32)],
+    fx: f32,
+    dw: usize,
+    out: &mut [f32],
+) {
+    let i = F / 2 - 1;
+    for (orow, &(y0, y1, fy)) in out.chunks_exact_mut(dw).zip(yt) {
+        let r0 = &src[y0 * w..(y0 + 1) * w];
+        let r1 = &src[y1 * w..(y1 + 1) * w];
+        for ((o, c0), c1) in orow
+            .iter_mut()
+            .zip(r0.chunks_exact(F))
+            .zip(r1.chunks_exact(F))
+        {
+            let a = c0[i] + fy * (c1[i] - c0[i]);
+            let b = c0[i + 1] + fy * (c1[i + 1] - c0[i + 1]);
+            *o = a + fx * (b - a);
         }
     }
 }
@@ -419,6 +478,35 @@ pub fn float_to_gray_scaled(img: &FloatImage) -> GrayImage {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn an_even_shrink_equals_the_general_resize_bitwise() {
+        // Shrinks by 2 and 4 (the center-surround maps to the map level) take the paired
+        // path; the others (odd factor, uneven sides, enlargement) the general one.
+        for ((w, h), (dw, dh)) in [
+            ((160, 120), (40, 30)),
+            ((80, 60), (40, 30)),
+            ((8, 2), (4, 1)),
+            ((40, 30), (20, 29)),
+            ((30, 9), (10, 3)),
+            ((41, 30), (20, 15)),
+            ((10, 6), (20, 12)),
+        ] {
+            let src: Vec<f32> = (0..w * h)
+                .map(|i| ((i * 131) % 997) as f32 * 0.731 - 300.0)
+                .collect();
+            let (mut a, mut b) = (vec![0.0; dw * dh], vec![0.0; dw * dh]);
+            resize_bilinear_raw(&src, w, h, dw, dh, &mut a);
+            resize_taps(&src, w, &axis_taps(w, dw), &axis_taps(h, dh), &mut b);
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&a), bits(&b), "{w}x{h} -> {dw}x{dh}");
+        }
+        let paired = |w, dw| paired_taps(&axis_taps(w, dw), w, dw).map(|p| p.0);
+        assert_eq!(
+            (paired(160, 40), paired(80, 40), paired(30, 10)),
+            (Some(4), Some(2), None)
+        );
+    }
+
     #[test]
     fn thin_levels_stop_at_one_pixel() {
         let k = normalized_kernel(&binomial5()).unwrap();

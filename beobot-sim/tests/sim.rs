@@ -197,18 +197,20 @@ proptest! {
     #[test]
     fn the_scene_near_the_robot_casts_as_the_whole_scene(
         cx in 0.0f32..300.0, cy in -10.0f32..110.0,
-        dx in -3.0f32..3.0, dy in -3.0f32..3.0,
+        off in 0.0f32..3.0, off_dir in -3.2f32..3.2,
         peds in prop::collection::vec((-20.0f32..20.0, -20.0f32..20.0), 0..12),
         heading in -3.2f32..3.2,
     ) {
         // The library world; a scan from within 3 m of the cut-out's center with 30 m
         // beams sees the same surfaces in the cut-out of radius 33 m as in the whole
-        // scene, pedestrians included.
+        // scene, pedestrians included (`Scene::near`'s contract). The offset is drawn in a
+        // disc: a square of side 6 m reaches 4.2 m out, where a surface 30 m away can lie
+        // outside the cut-out.
         let w = builtin::world("library").unwrap();
         let scene = Scene::new(&w);
         let center = Point2::new(cx, cy);
         let near = scene.near(center, 33.0);
-        let o = center + Vector2::new(dx, dy);
+        let o = center + Vector2::new(off_dir.cos(), off_dir.sin()) * off;
         let peds: Vec<Point2<f32>> = peds.iter().map(|(x, y)| o + Vector2::new(*x, *y)).collect();
         let angles = beobot_sim::sensors::SensorParams::default().laser_angles();
         let pose = Isometry2::new(o.coords, heading);

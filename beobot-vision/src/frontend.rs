@@ -5,31 +5,36 @@
 //!
 //! What one 160x120 frame costs on one core, by configuration (the `frontend` bench frame;
 //! instructions counted with callgrind, which does not depend on the host's load; wall time
-//! the fastest of 50 batches of 20 frames, in five series over ten minutes on the shared
-//! 2-core host at load average about 1, stop 27), beside the MIT1003 held-out NSS of the saliency map
+//! the fastest and the median of 50 batches of 20 frames, three series at 14:42 on
+//! 2026-12-18, and criterion's mean at 14:43-14:46, on the shared 2-core host at load
+//! average about 1), beside the MIT1003 held-out NSS of the saliency map
 //! (`tests/mit1003_saliency.rs`). "Reused" is [`FrontEnd::run`], which keeps the frame's
-//! buffers for the next frame; "fresh" is [`front_end`], which allocates them each time.
-//! The separable passes and the pyramid decimation run an AVX2 build of their loops where
-//! the CPU has it (this host does), with the same results:
+//! buffers (and the oriented pyramid's phase tables) for the next frame; "fresh" is
+//! [`front_end`], which allocates them each time. The separable passes and the pyramid
+//! decimation run an AVX2 build of their loops where the CPU has it (this host does), with
+//! the same results:
 //!
-//! | configuration | instructions, fresh / reused | wall, fastest batch, reused (fresh) | NSS |
-//! |---|---|---|---|
-//! | default (Beobot) | 16.0 / 14.9 M | 1.17-1.30 ms (1.24-1.45 ms) | 1.026 |
-//! | [`SaliencyParams::brain_mt_levels`] | 14.4 / 13.5 M | 1.02-1.16 ms | 0.964 |
-//! | [`SaliencyParams::gabor_local_max`] | 16.3 / 16.0 M | 1.23-1.45 ms (1.95-2.40 ms) | 0.674 |
-//! | surround interpolated | 17.1 / 16.0 M | 1.26-1.44 ms | 1.008 |
-//! | [`SaliencyParams::iterative`] | 29.8 / 28.7 M | 1.93-2.17 ms | 0.884 |
+//! | configuration | instructions, reused / fresh | batches, reused: fastest, median | criterion, reused / fresh | NSS |
+//! |---|---|---|---|---|
+//! | default (Beobot) | 10.8 / 12.4 M | 1.15, 1.19-1.21 ms | 1.20 / 1.30 ms | 1.026 |
+//! | [`SaliencyParams::brain_mt_levels`] | 10.7 / 11.9 M | 1.13, 1.18 ms | - / 1.29 ms | 0.964 |
+//! | [`SaliencyParams::gabor_local_max`] | 12.2 / 12.7 M | 1.24-1.30, 1.27-1.34 ms | - / 1.36 ms | 0.674 |
+//! | surround interpolated | 11.9 / 13.6 M | 1.24-1.26, 1.26-1.50 ms | - / 1.43 ms | 1.008 |
+//! | [`SaliencyParams::iterative`] | 25.4 / 27.0 M | 2.29-2.37, 2.40-2.45 ms | - / 2.55 ms | 0.884 |
 //!
-//! The host alternates, for seconds at a time, between that speed and one about 1.7x
-//! slower (the default through `FrontEnd` at 1.25-1.35 ms per batch, then 2.1-2.3 ms, in
-//! the same run), whatever the configuration, so medians and criterion's means depend on
-//! the mix: over an hour, criterion measured the default through `FrontEnd` at 1.44-2.16 ms
-//! and `front_end` at 1.44-2.42 ms (twelve runs each, over this stop's last three builds),
-//! where the median batch of a run in the fast phase is 1.24-1.27 ms (`front_end`
-//! 1.27-1.30 ms).
+//! The default's 10.8 M instructions were 14.9 M at the start of the day (18.5 M a stop
+//! earlier) with the same output bit for bit: the pyramid step's 5-tap sums vectorised
+//! (even and odd samples split), a branchless color opponency, eight lanes in N(.)'s scan
+//! for maxima, blocks of 32 outputs in the weighted row sums, the phase tables kept, and
+//! the shrink to the map level reading only the pixels it blends. The old build and the new
+//! one, 25 batches each, interleaved three times at 14:46: fastest batch 1.66-1.68 against
+//! 1.18-1.19 ms, median 1.71-1.73 against 1.23-1.26 ms; criterion measured the old build at
+//! 1.80 / 1.87 ms (fresh / reused) at 14:05.
+//! The host alternates, for seconds at a time, between its speed and one about 1.7x slower,
+//! so single figures depend on the phase they fall in.
 //! Without the reuse, a frame's maps (2.6 MB at the peak) were freed at its end, glibc
 //! handed the top of the heap back to the kernel and the next frame faulted about 250 pages
-//! in again; `FrontEnd` takes no page fault after its first frame and allocates 252 KB per
+//! in again; `FrontEnd` takes no page fault after its first frame and allocates 224 KB per
 //! frame (the result it hands back and the salient regions' small maps) where a fresh frame
 //! allocates 2.9 MB.
 

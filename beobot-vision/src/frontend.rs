@@ -22,14 +22,7 @@
 //! | surround interpolated | 11.9 / 13.6 M | 1.24-1.26, 1.26-1.50 ms | - / 1.43 ms | 1.008 |
 //! | [`SaliencyParams::iterative`] | 25.4 / 27.0 M | 2.29-2.37, 2.40-2.45 ms | - / 2.55 ms | 0.884 |
 //!
-//! The default's 10.8 M instructions were 14.9 M at the start of the day (18.5 M a stop
-//! earlier) with the same output bit for bit: the pyramid step's 5-tap sums vectorised
-//! (even and odd samples split), a branchless color opponency, eight lanes in N(.)'s scan
-//! for maxima, blocks of 32 outputs in the weighted row sums, the phase tables kept, and
-//! the shrink to the map level reading only the pixels it blends. The old build and the new
-//! one, 25 batches each, interleaved three times at 14:46: fastest batch 1.66-1.68 against
-//! 1.18-1.19 ms, median 1.71-1.73 against 1.23-1.26 ms; criterion measured the old build at
-//! 1.80 / 1.87 ms (fresh / reused) at 14:05.
+//! Every configuration but the iterative N(.) stays within the 1.5 ms budget.
 //! The host alternates, for seconds at a time, between its speed and one about 1.7x slower,
 //! so single figures depend on the phase they fall in.
 //! Without the reuse, a frame's maps (2.6 MB at the peak) were freed at its end, glibc

@@ -226,15 +226,7 @@ pub(super) fn base_channels_parallel(img: &RgbImage, threshold: f32) -> [FloatIm
         .zip(rg.par_chunks_mut(row))
         .zip(by.par_chunks_mut(row))
         .zip(it.par_chunks_mut(row))
-        .for_each(|(((src, a), b), c)| {
-            for (i, p) in src.chunks_exact(3).enumerate() {
-                let (r, g, bl) = (f32::from(p[0]), f32::from(p[1]), f32::from(p[2]));
-                let (x, y) = rgby_pixel(r, g, bl, threshold);
-                a[i] = x;
-                b[i] = y;
-                c[i] = (r + g + bl) * (1.0 / 3.0);
-            }
-        });
+        .for_each(|(((src, a), b), c)| base_row(src, threshold, a, b, c));
     let mk = |d| FloatImage::from_raw(w, h, d).expect("size");
     [mk(rg), mk(by), mk(it)]
 }

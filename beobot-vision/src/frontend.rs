@@ -22,9 +22,11 @@
 //! | surround interpolated | 11.9 / 13.6 M | 1.24-1.26, 1.26-1.50 ms | - / 1.43 ms | 1.008 |
 //! | [`SaliencyParams::iterative`] | 25.4 / 27.0 M | 2.29-2.37, 2.40-2.45 ms | - / 2.55 ms | 0.884 |
 //!
-//! Every configuration but the iterative N(.) stays within the 1.5 ms budget.
-//! The host alternates, for seconds at a time, between its speed and one about 1.7x slower,
-//! so single figures depend on the phase they fall in.
+//! At that speed every configuration but the iterative N(.) stays within the 1.5 ms budget.
+//! The host alternates between phases of different speed: at 15:36-15:41 criterion
+//! measured the default at 1.57-2.16 ms reused and 1.72-2.92 ms fresh, with batches of the
+//! same binary ranging 1.6-3.1 ms, so wall times depend on the phase they fall in and the
+//! instruction counts do not.
 //! Without the reuse, a frame's maps (2.6 MB at the peak) were freed at its end, glibc
 //! handed the top of the heap back to the kernel and the next frame faulted about 250 pages
 //! in again; `FrontEnd` takes no page fault after its first frame and allocates 224 KB per

@@ -1,5 +1,7 @@
 //! Float buffers lent out and taken back, so that a loop over frames of one size reuses the
-//! previous frame's maps instead of allocating them afresh.
+//! previous frame's maps instead of allocating them afresh; and the small tables that
+//! depend only on a parameter and a size (the oriented pyramid's carrier phases), kept
+//! instead of computed again.
 //!
 //! Why it matters: a 160x120 frame of the saliency front end allocates about 4 MB of maps
 //! (2.6 MB live at the peak). Freed at the end of the frame, that memory sits on top of the

@@ -87,6 +87,28 @@ fn blur_decimate_band_body(
     out: &mut [f32],
     tmp: &mut Vec<f32>,
 ) {
+    // The kernel lengths the separable passes build for, as they do.
+    match kernel.len() {
+        5 => band::<5>(src, src_row0, (w, h), kernel, y2s, out, tmp),
+        7 => band::<7>(src, src_row0, (w, h), kernel, y2s, out, tmp),
+        9 => band::<9>(src, src_row0, (w, h), kernel, y2s, out, tmp),
+        _ => band::<0>(src, src_row0, (w, h), kernel, y2s, out, tmp),
+    }
+}
+
+/// [`blur_decimate_band`] for a kernel of `K` taps through the register-blocked sums
+/// (`K = 0`: any length, plain tap-major loops). Every output is `0 + k0 s0 + k1 s1 + ...`
+/// in tap order either way, so the result is the same bit for bit.
+#[inline(always)]
+fn band<const K: usize>(
+    src: &[f32],
+    src_row0: usize,
+    (w, h): (usize, usize),
+    kernel: &[f32],
+    y2s: std::ops::Range<usize>,
+    out: &mut [f32],
+    tmp: &mut Vec<f32>,
+) {
     let w2 = w / 2;
     let r = kernel.len() / 2;
     let rows = y2s.len();
@@ -100,9 +122,8 @@ fn blur_decimate_band_body(
         let row = &mut vert[i * w..(i + 1) * w];
         let (lo, hi, norm) = border_norm(kernel, cy, h);
         let srow = |sy: usize| &src[(sy - src_row0) * w..(sy - src_row0 + 1) * w];
-        if kernel.len() == 5 && hi - lo + 1 == 5 {
-            // `0 + k0 s0 + k1 s1 + ...`, the order of the loop below.
-            let kt: [f32; 5] = std::array::from_fn(|t| kernel[t] * norm);
+        if K > 0 && hi - lo + 1 == K {
+            let kt: [f32; K] = std::array::from_fn(|t| kernel[t] * norm);
             separable::weighted_rows_body(&kt, std::array::from_fn(|t| srow(lo + t)), row);
         } else {
             row.fill(0.0);
@@ -123,8 +144,8 @@ fn blur_decimate_band_body(
     for i in 0..rows {
         let row = &vert[i * w..(i + 1) * w];
         let orow = &mut out[i * w2..(i + 1) * w2];
-        if kernel.len() == 5 {
-            interior_5(row, kernel, split, orow);
+        if K > 0 {
+            interior::<K>(row, kernel, split, orow);
         } else {
             for (x2, o) in orow.iter_mut().enumerate() {
                 let cx = 2 * x2;
@@ -143,36 +164,35 @@ fn blur_decimate_band_body(
     }
 }
 
-/// The interior outputs `orow[x2] = sum_t k_t row[2 x2 - 2 + t]` (those whose 5 taps all
-/// fall inside the row) of the horizontal pass, accumulated in tap order from 0 like the
-/// generic loop: the row split into its even and odd samples, so each tap reads a
-/// contiguous run and the sums vectorise along x. `split` holds at least `row.len()`.
+/// The interior outputs `orow[x2] = sum_t k_t row[2 x2 - r + t]` (those whose `K` taps all
+/// fall inside the row, `r = K / 2`) of the horizontal pass: the row split into its even
+/// and odd samples, so each tap reads a contiguous run and the sums vectorise along x.
+/// `split` holds at least `row.len()`.
 #[inline(always)]
-fn interior_5(row: &[f32], kernel: &[f32], split: &mut [f32], orow: &mut [f32]) {
-    let w = row.len();
-    if w < 5 {
+fn interior<const K: usize>(row: &[f32], kernel: &[f32], split: &mut [f32], orow: &mut [f32]) {
+    let (w, r) = (row.len(), K / 2);
+    // Interior: 2 x2 >= r and 2 x2 + r < w.
+    let (a, b) = (r.div_ceil(2), (w + 1).saturating_sub(r) / 2);
+    if b <= a {
         return;
     }
-    let (ne, no) = (w.div_ceil(2), w / 2);
-    let (even, rest) = split.split_at_mut(ne);
-    let odd = &mut rest[..no];
+    let (even, rest) = split.split_at_mut(w.div_ceil(2));
+    let odd = &mut rest[..w / 2];
     for (e, &v) in even.iter_mut().zip(row.iter().step_by(2)) {
         *e = v;
     }
     for (o, &v) in odd.iter_mut().zip(row.iter().skip(1).step_by(2)) {
         *o = v;
     }
-    // Interior: 2 x2 >= 2 and 2 x2 + 2 < w.
-    let (a, b) = (1, (w - 1) / 2);
     let n = b - a;
-    let kk: [f32; 5] = std::array::from_fn(|t| kernel[t]);
-    let taps = [
-        &even[a - 1..a - 1 + n],
-        &odd[a - 1..a - 1 + n],
-        &even[a..a + n],
-        &odd[a..a + n],
-        &even[a + 1..a + 1 + n],
-    ];
+    // Tap `t` of output `a` reads sample `s = 2 a + t - r`: even sample `s / 2` or odd
+    // sample `(s - 1) / 2`, and the later outputs the ones after it.
+    let taps: [&[f32]; K] = std::array::from_fn(|t| {
+        let s = 2 * a + t - r;
+        let samples = if s % 2 == 0 { &*even } else { &*odd };
+        &samples[s / 2..s / 2 + n]
+    });
+    let kk: [f32; K] = std::array::from_fn(|t| kernel[t]);
     separable::weighted_rows_body(&kk, taps, &mut orow[a..b]);
 }
 
@@ -234,9 +254,10 @@ mod tests {
     }
 
     #[test]
-    fn the_five_tap_band_equals_the_plain_loops_bitwise() {
-        // The 5-tap path (whole-row vertical sums, even/odd split) and the generic one (a
-        // 7-tap kernel), odd and even sides, borders on both ends, reused scratch.
+    fn the_fixed_length_band_equals_the_plain_loops_bitwise() {
+        // The fixed-length paths (whole-row vertical sums, even/odd split; 5, 7 and 9 taps)
+        // and the generic one (3 taps), odd and even sides, borders on both ends, reused
+        // scratch.
         let mut tmp = Vec::new();
         let seven = [
             1.0 / 64.0,
@@ -259,7 +280,14 @@ mod tests {
             let src: Vec<f32> = (0..w * h)
                 .map(|i| ((i * 131) % 997) as f32 * 0.731 - 300.0)
                 .collect();
-            for k in [&binomial5()[..], &[0.1, 0.2, 0.4, 0.2, 0.1], &seven] {
+            let nine = [1.0, 8.0, 28.0, 56.0, 70.0, 56.0, 28.0, 8.0, 1.0].map(|v| v / 256.0);
+            for k in [
+                &binomial5()[..],
+                &[0.1, 0.2, 0.4, 0.2, 0.1],
+                &seven,
+                &nine,
+                &[0.25, 0.5, 0.25],
+            ] {
                 let (w2, h2) = (w / 2, h / 2);
                 let mut a = vec![7.0; w2 * h2];
                 blur_decimate_band(&src, 0, w, h, k, 0..h2, &mut a, &mut tmp);

@@ -162,18 +162,12 @@ pub(super) fn weighted_rows_body<const K: usize>(
     rows: [&[f32]; K],
     out: &mut [f32],
 ) {
-    let n = out.len();
     // Wide blocks first: each row's bounds are checked once per block, so the checks cost
-    // less the wider the block; every output still gets `0 + k0 s0 + k1 s1 + ...`.
+    // less the wider the block; every output still gets `0 + k0 s0 + k1 s1 + ...`. Single
+    // outputs take what is left.
     let x = weighted_blocks::<K, WIDE>(kk, &rows, out, 0);
     let x = weighted_blocks::<K, LANES>(kk, &rows, out, x);
-    for x in x..n {
-        let mut a = 0.0f32;
-        for t in 0..K {
-            a += kk[t] * rows[t][x];
-        }
-        out[x] = a;
-    }
+    weighted_blocks::<K, 1>(kk, &rows, out, x);
 }
 
 /// Outputs from `x` on in blocks of `B` while a whole block fits; returns where it stopped.

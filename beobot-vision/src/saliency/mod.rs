@@ -415,13 +415,14 @@ pub(crate) fn assemble(
     let channels = run(jobs, pool);
     // The combination a distributed master makes too (`combine_channels`).
     let saliency = channels::combine_unchecked(&channels, map_size, params, pool);
-    let from = params.gist_orientation_from;
+    // The gist's four levels are kept; the other levels' maps go back to the pool.
+    let gist_levels = params.gist_orientation_from..params.gist_orientation_from + 4;
     let mut gist_orientation = Vec::with_capacity(4);
     for (l, o) in orient.into_iter().enumerate() {
-        match o {
-            Some(maps) if (from..from + 4).contains(&l) => gist_orientation.push(maps),
-            Some(maps) => pool.give_images(maps),
-            None => assert!(l >= from + 4 || l < from, "computed from orientation_from"),
+        if gist_levels.contains(&l) {
+            gist_orientation.push(o.expect("computed from orientation_from"));
+        } else if let Some(maps) = o {
+            pool.give_images(maps);
         }
     }
     SaliencyMaps {
